@@ -1,0 +1,383 @@
+// heading_change_encoder_test.cpp: the heading-change encoder on synthetic tracks (clean, noisy, stops, drift).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "augur/core/encoder.hpp"
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+double deg(double degrees) { return degrees * kPi / 180.0; }
+
+/// The six polygons of simulator/data/behaviors.json (vertices at scale 1, counter-clockwise
+/// where simple) with their documented signed turns, copied here so the expected symbols do
+/// not come from the encoder.
+struct Polygon {
+  std::string name;
+  std::vector<std::pair<double, double>> vertices;
+  std::vector<double> turns_deg;  // at vertices 1..n-1, then back at vertex 0
+};
+
+std::vector<Polygon> paper_polygons() {
+  return {
+      {"rectangle", {{0, 0}, {3, 0}, {3, 1.5}, {0, 1.5}}, {90, 90, 90, 90}},
+      {"triangle", {{0, 0}, {3, 0}, {1.5, 2.5981}}, {120, 120, 120}},
+      {"trapezoid", {{0, 0}, {3.5, 0}, {2.5, 1.7321}, {1.0, 1.7321}}, {120, 60, 60, 120}},
+      {"convex_box", {{0, 0}, {2.5, 0}, {2.5, 1.5}, {1.25, 2.2217}, {0, 1.5}}, {90, 60, 60, 60, 90}},
+      {"concave_box",
+       {{0, 0}, {3, 0}, {3, 2}, {2, 2}, {2, 1}, {1, 1}, {1, 2}, {0, 2}},
+       {90, 90, 90, -90, -90, 90, 90, 90}},
+      {"hourglass", {{0, 0}, {2.0, 0}, {0, 3.4641}, {2.0, 3.4641}}, {120, -120, -120, 120}},
+  };
+}
+
+/// The symbol each of the behaviors' turns must map to with the default 30° bins
+/// (round(turn / 30) mod 12), written out by hand.
+int expected_symbol(double turn_deg) {
+  const int rounded = static_cast<int>(std::lround(turn_deg));
+  switch (rounded) {
+    case 60: return 2;
+    case 90: return 3;
+    case 120: return 4;
+    case -60: return 10;
+    case -90: return 9;
+    case -120: return 8;
+    default: ADD_FAILURE() << "no expected symbol for a turn of " << turn_deg; return -1;
+  }
+}
+
+/// How the synthetic agent moves and how its track is corrupted.
+struct Motion {
+  double speed = 0.5;             // m/s on the legs
+  double corner_speed = 0.2;      // m/s while turning at a corner
+  double turn_rate_deg = 120.0;   // deg/s at the corners
+  double sample_period = 0.05;    // s between track samples (20 Hz)
+  double velocity_noise = 0.0;    // m/s, Gaussian on vx and vy (Kalman-filter noise)
+  double wobble_deg = 0.0;        // deg, amplitude of a damped heading oscillation after corners
+  double wobble_hz = 1.5;
+  double wobble_decay_s = 1.0;
+  double sample_jitter = 0.0;     // fraction of sample_period added at random (irregular sampling)
+};
+
+/// Builds a track: a sequence of (turn, then straight leg) moves sampled at Motion's rate.
+class TrackBuilder {
+ public:
+  TrackBuilder(Motion motion, double initial_heading, std::uint64_t seed)
+      : motion_(motion), heading_(initial_heading), rng_(seed) {}
+
+  /// Drive straight at `speed` for `duration` seconds.
+  void straight(double duration, double speed) {
+    const double end = time_ + duration;
+    while (next_sample_ < end) emit(heading_ + wobble(next_sample_), speed);
+    time_ = end;
+  }
+  void straight(double duration) { straight(duration, motion_.speed); }
+
+  /// Turn by `turn` radians at the corner turn rate, moving at the corner speed.
+  void turn(double turn) {
+    const double duration = std::abs(turn) / deg(motion_.turn_rate_deg);
+    const double start = time_;
+    const double start_heading = heading_;
+    const double end = start + duration;
+    while (next_sample_ < end) {
+      const double progress = (next_sample_ - start) / duration;
+      emit(start_heading + turn * progress, motion_.corner_speed);
+    }
+    heading_ = start_heading + turn;
+    time_ = end;
+    last_corner_end_ = end;
+  }
+
+  /// Stand still (true speed 0, the track still reports noise) for `duration` seconds.
+  void stand(double duration) { straight(duration, 0.0); }
+
+  /// A heading that drifts at `rate` rad/s for `duration` seconds.
+  void drift(double duration, double rate) {
+    const double end = time_ + duration;
+    const double start = time_;
+    const double start_heading = heading_;
+    while (next_sample_ < end) {
+      emit(start_heading + rate * (next_sample_ - start) + wobble(next_sample_), motion_.speed);
+    }
+    heading_ = start_heading + rate * duration;
+    time_ = end;
+  }
+
+  /// Speed rises linearly from 0 to `speed` over `duration` (a slow start).
+  void accelerate(double duration, double speed) {
+    const double start = time_;
+    const double end = start + duration;
+    while (next_sample_ < end) emit(heading_, speed * (next_sample_ - start) / duration);
+    time_ = end;
+  }
+
+  std::vector<augur::TrackSample> samples() const { return samples_; }
+
+ private:
+  double wobble(double t) const {
+    if (motion_.wobble_deg == 0.0 || last_corner_end_ < 0.0) return 0.0;
+    const double since = t - last_corner_end_;
+    return deg(motion_.wobble_deg) * std::exp(-since / motion_.wobble_decay_s) *
+           std::sin(2.0 * kPi * motion_.wobble_hz * since);
+  }
+
+  void emit(double heading, double speed) {
+    double vx = speed * std::cos(heading);
+    double vy = speed * std::sin(heading);
+    if (motion_.velocity_noise > 0.0) {
+      std::normal_distribution<double> noise(0.0, motion_.velocity_noise);
+      vx += noise(rng_);
+      vy += noise(rng_);
+    }
+    samples_.push_back({next_sample_, 0.0, 0.0, vx, vy});
+    double step = motion_.sample_period;
+    if (motion_.sample_jitter > 0.0) {
+      std::uniform_real_distribution<double> jitter(0.0, motion_.sample_jitter);
+      step *= 1.0 + jitter(rng_);
+    }
+    next_sample_ += step;
+  }
+
+  Motion motion_;
+  double heading_;
+  double time_ = 0.0;
+  double next_sample_ = 0.0;
+  double last_corner_end_ = -1.0;
+  std::mt19937_64 rng_;
+  std::vector<augur::TrackSample> samples_;
+};
+
+/// Drives `polygon` once around (scaled, rotated, optionally mirrored) and then along its first
+/// leg again, so every vertex including the closing one is turned once.
+std::vector<augur::TrackSample> drive_polygon(const Polygon& polygon, double scale,
+                                              double rotation, bool clockwise,
+                                              const Motion& motion, std::uint64_t seed) {
+  const auto& v = polygon.vertices;
+  const std::size_t n = v.size();
+  auto leg_heading = [&](std::size_t i) {
+    const auto& a = v[i % n];
+    const auto& b = v[(i + 1) % n];
+    const double h = std::atan2(b.second - a.second, b.first - a.first);
+    return (clockwise ? -h : h) + rotation;  // mirroring about x negates every heading
+  };
+  auto leg_length = [&](std::size_t i) {
+    const auto& a = v[i % n];
+    const auto& b = v[(i + 1) % n];
+    return scale * std::hypot(b.first - a.first, b.second - a.second);
+  };
+  TrackBuilder builder(motion, leg_heading(0), seed);
+  for (std::size_t i = 0; i <= n; ++i) {
+    if (i > 0) {
+      const double turn = std::remainder(leg_heading(i) - leg_heading(i - 1), 2.0 * kPi);
+      builder.turn(turn);
+    }
+    builder.straight(leg_length(i) / motion.speed);
+  }
+  return builder.samples();
+}
+
+std::vector<int> encode(const std::vector<augur::TrackSample>& samples,
+                        const augur::HeadingChangeParams& params = {}) {
+  augur::HeadingChangeEncoder encoder(params);
+  std::vector<int> symbols;
+  for (const auto& sample : samples) {
+    if (auto symbol = encoder.observe(sample)) symbols.push_back(*symbol);
+  }
+  return symbols;
+}
+
+std::vector<int> expected_symbols(const Polygon& polygon, bool clockwise) {
+  std::vector<int> symbols;
+  for (double turn : polygon.turns_deg) symbols.push_back(expected_symbol(clockwise ? -turn : turn));
+  return symbols;
+}
+
+// The geometry copied above agrees with the documented turns (guards the test's own data).
+TEST(HeadingChangeEncoder, PolygonDataMatchesDocumentedTurns) {
+  for (const auto& polygon : paper_polygons()) {
+    const std::size_t n = polygon.vertices.size();
+    ASSERT_EQ(polygon.turns_deg.size(), n) << polygon.name;
+    for (std::size_t i = 1; i <= n; ++i) {
+      const auto& a = polygon.vertices[(i - 1) % n];
+      const auto& b = polygon.vertices[i % n];
+      const auto& c = polygon.vertices[(i + 1) % n];
+      const double turn = std::remainder(std::atan2(c.second - b.second, c.first - b.first) -
+                                             std::atan2(b.second - a.second, b.first - a.first),
+                                         2.0 * kPi);
+      EXPECT_NEAR(turn * 180.0 / kPi, polygon.turns_deg[i - 1], 0.05) << polygon.name << " " << i;
+    }
+  }
+}
+
+// The default parameters give M = 12 symbols; other bin widths give 360 / width.
+TEST(HeadingChangeEncoder, AlphabetSizeIsBinsPerCircle) {
+  EXPECT_EQ(augur::HeadingChangeEncoder(augur::HeadingChangeParams{}).alphabet_size(), 12);
+  augur::HeadingChangeParams params;
+  params.bin_width_deg = 45.0;
+  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 8);
+}
+
+// Bin widths that do not divide the circle are rejected at construction.
+TEST(HeadingChangeEncoder, RejectsBinWidthThatDoesNotDivideTheCircle) {
+  augur::HeadingChangeParams params;
+  params.bin_width_deg = 35.0;
+  EXPECT_THROW(augur::HeadingChangeEncoder{params}, std::invalid_argument);
+}
+
+// Every clean polygon, at three scales, four headings and both directions, emits exactly one
+// symbol per corner, and each symbol is the documented turn's bin.
+TEST(HeadingChangeEncoder, CleanPolygonsEmitOneSymbolPerCorner) {
+  const Motion motion;
+  for (const auto& polygon : paper_polygons()) {
+    for (double scale : {0.5, 1.0, 1.5}) {
+      for (double rotation_deg : {0.0, 37.0, 200.0, 315.0}) {
+        for (bool clockwise : {false, true}) {
+          const auto samples = drive_polygon(polygon, scale, deg(rotation_deg), clockwise, motion, 1);
+          EXPECT_EQ(encode(samples), expected_symbols(polygon, clockwise))
+              << polygon.name << " scale " << scale << " rotation " << rotation_deg
+              << (clockwise ? " clockwise" : " counter-clockwise");
+        }
+      }
+    }
+  }
+}
+
+// With Kalman-like velocity noise, PID-like overshoot after corners and irregular sampling,
+// random episodes (the paper's randomisation) still give exactly the documented symbols.
+TEST(HeadingChangeEncoder, NoisyPolygonsEmitTheDocumentedSymbols) {
+  Motion motion;
+  motion.velocity_noise = 0.02;  // ~2.3° of heading noise at 0.5 m/s
+  motion.wobble_deg = 6.0;
+  motion.sample_jitter = 0.5;
+  std::mt19937_64 rng(20240501);
+  std::uniform_real_distribution<double> scale(0.5, 1.5);
+  std::uniform_real_distribution<double> rotation(0.0, 2.0 * kPi);
+  std::bernoulli_distribution clockwise(0.5);
+  for (const auto& polygon : paper_polygons()) {
+    for (int episode = 0; episode < 25; ++episode) {
+      const double s = scale(rng);
+      const double r = rotation(rng);
+      const bool cw = clockwise(rng);
+      const auto samples = drive_polygon(polygon, s, r, cw, motion, rng());
+      EXPECT_EQ(encode(samples), expected_symbols(polygon, cw))
+          << polygon.name << " episode " << episode << " scale " << s << " rotation " << r;
+    }
+  }
+}
+
+// Stopping and restarting in the same direction emits nothing; restarting after a turn in
+// place emits that turn's symbol once the new heading settles.
+TEST(HeadingChangeEncoder, StopsAndStartsEmitOnlyRealTurns) {
+  Motion motion;
+  motion.velocity_noise = 0.01;
+  TrackBuilder same_direction(motion, deg(30), 7);
+  same_direction.straight(2.0);
+  same_direction.stand(3.0);
+  same_direction.accelerate(1.0, 0.5);
+  same_direction.straight(2.0);
+  EXPECT_TRUE(encode(same_direction.samples()).empty());
+
+  TrackBuilder turned_in_place(motion, deg(30), 8);
+  turned_in_place.straight(2.0);
+  turned_in_place.stand(1.0);
+  turned_in_place.turn(deg(-90));  // corner speed 0.2 m/s: still above min_speed
+  turned_in_place.stand(1.0);
+  turned_in_place.accelerate(1.0, 0.5);
+  turned_in_place.straight(2.0);
+  EXPECT_EQ(encode(turned_in_place.samples()), std::vector<int>{9});
+}
+
+// A slow start, in which the heading of a nearly still agent is pure noise, emits nothing.
+TEST(HeadingChangeEncoder, SlowStartEmitsNothing) {
+  Motion motion;
+  motion.velocity_noise = 0.03;
+  TrackBuilder builder(motion, deg(100), 9);
+  builder.stand(5.0);
+  builder.accelerate(4.0, 0.5);
+  builder.straight(3.0);
+  EXPECT_TRUE(encode(builder.samples()).empty());
+}
+
+// A slow drift of the heading (5°/s for a minute: 300° in all) never emits.
+TEST(HeadingChangeEncoder, SlowDriftEmitsNothing) {
+  Motion motion;
+  motion.velocity_noise = 0.01;
+  for (double rate_deg : {2.0, 5.0, -5.0, 10.0}) {
+    TrackBuilder builder(motion, deg(10), 11);
+    builder.straight(2.0);
+    builder.drift(60.0, deg(rate_deg));
+    EXPECT_TRUE(encode(builder.samples()).empty()) << rate_deg << " deg/s";
+  }
+}
+
+// PID wobble of ±5° around a straight line, sustained for a minute, emits nothing.
+TEST(HeadingChangeEncoder, SustainedWobbleEmitsNothing) {
+  Motion motion;
+  motion.wobble_deg = 5.0;
+  motion.wobble_decay_s = 1e9;  // no decay
+  motion.velocity_noise = 0.01;
+  TrackBuilder builder(motion, deg(-45), 13);
+  builder.straight(1.0);
+  builder.turn(0.0);  // starts the wobble clock
+  builder.straight(60.0);
+  EXPECT_TRUE(encode(builder.samples()).empty());
+}
+
+// Turns map to round(turn / 30) mod 12 near the bin edges (within the encoder's ~1° precision); turns below min_turn_deg emit nothing.
+TEST(HeadingChangeEncoder, TurnsMapToNearestBin) {
+  const Motion motion;
+  const std::vector<std::pair<double, int>> cases = {
+      {40.0, 1}, {50.0, 2}, {-40.0, 11}, {-50.0, 10}, {175.0, 6}, {-170.0, 6}, {33.0, 1}};
+  for (const auto& [turn_deg, symbol] : cases) {
+    TrackBuilder builder(motion, deg(75), 17);
+    builder.straight(1.0);
+    builder.turn(deg(turn_deg));
+    builder.straight(1.0);
+    EXPECT_EQ(encode(builder.samples()), std::vector<int>{symbol}) << turn_deg;
+  }
+  for (double small_turn : {10.0, -20.0, 28.0}) {
+    TrackBuilder builder(motion, deg(75), 19);
+    builder.straight(1.0);
+    builder.turn(deg(small_turn));
+    builder.straight(1.0);
+    EXPECT_TRUE(encode(builder.samples()).empty()) << small_turn;
+  }
+}
+
+// reset() forgets the reference heading: the first settled heading after it emits nothing.
+TEST(HeadingChangeEncoder, ResetForgetsTheReferenceHeading) {
+  const Motion motion;
+  TrackBuilder first(motion, deg(0), 23);
+  first.straight(1.0);
+  TrackBuilder second(motion, deg(90), 29);
+  second.straight(1.0);
+  augur::HeadingChangeEncoder encoder(augur::HeadingChangeParams{});
+  for (const auto& sample : first.samples()) EXPECT_FALSE(encoder.observe(sample).has_value());
+  encoder.reset();
+  for (auto sample : second.samples()) {
+    sample.t += 10.0;
+    EXPECT_FALSE(encoder.observe(sample).has_value());
+  }
+}
+
+// A coarser quantisation (45° bins, M = 8) still separates the behaviors' turns where it can.
+TEST(HeadingChangeEncoder, CoarserBinsQuantiseTurns) {
+  augur::HeadingChangeParams params;
+  params.bin_width_deg = 45.0;
+  const Motion motion;
+  TrackBuilder builder(motion, deg(10), 31);
+  builder.straight(1.0);
+  builder.turn(deg(90));
+  builder.straight(1.0);
+  builder.turn(deg(-135));
+  builder.straight(1.0);
+  EXPECT_EQ(encode(builder.samples(), params), (std::vector<int>{2, 5}));
+}
+
+}  // namespace
