@@ -1,0 +1,365 @@
+// normalizer.cpp: max_O P(O_1..t | λ) for t = 1..T by best-first branch-and-bound over prefixes.
+//
+// The search, for one target length t:
+//   - A node is a prefix O_1..k, held as log P(O_1..k) plus the normalised forward vector
+//     α̂_k = α_k / Σ α_k (Rabiner 1989, eqs. 19-20 with the scaling of section V.A), so nothing
+//     underflows however long t is.
+//   - Its upper bound is P(O_1..k) · Σ_s α̂_k(s) u_{t-k}(s), where u_r(s) bounds the best
+//     continuation from state s:  max_{O_{k+1..k+r}} P(O_{k+1..k+r} | q_k = s) ≤ u_r(s), with
+//         u_0(s) = 1,   u_r(s) = max_o Σ_j a_sj b_j(o) u_{r-1}(j)      (sum over states,
+//     max over symbols). Induction on r proves it, because the max over a suffix of a sum is at
+//     most the sum of the maxes. u_r ≤ g_r pointwise, where g_r(s) = Σ_j a_sj max_o b_j(o) g_{r-1}(j)
+//     is the header's looser form (the max over the symbol sits outside the sum over j instead of
+//     inside it), so every node the g-bound prunes is pruned here too, and many more.
+//     The bound never increases from a node to its children, so best-first order is sound.
+//   - A beam search over all lengths at once, and the previous length's optimum extended by its
+//     best next symbol, supply the starting lower bound (the incumbent).
+//   - Nodes are popped highest bound first; children whose bound cannot beat the incumbent are
+//     dropped, length-t children update the incumbent. The search ends, exact, when the best
+//     open bound no longer beats the incumbent; or, inexact, when the node budget is spent.
+//
+// Across lengths: max_{t+1} ≤ max_t, because Σ_o P(O_1..t, o) = P(O_1..t). So upper bounds carry
+// forward (upper_{t+1} ≤ upper_t), and lower bounds carry backward (the length-t prefix of the
+// sequence behind lower_{t+1} has probability at least exp(lower_{t+1})).
+#include "augur/core/normalizer.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <queue>
+#include <vector>
+
+namespace augur {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+
+double log_or_neg_inf(double x) { return x > 0.0 ? std::log(x) : kNegInf; }
+
+/// u_r for r = 0..max_r, each stored as exp(log_scale[r]) · scaled[r] with max_s scaled[r](s) = 1,
+/// so that long horizons do not underflow.
+struct ContinuationBound {
+  std::vector<Eigen::VectorXd> scaled;
+  std::vector<double> log_scale;
+};
+
+ContinuationBound continuation_bound(const Hmm& hmm, std::size_t max_r) {
+  const Eigen::MatrixXd& A = hmm.A();
+  const Eigen::MatrixXd& B = hmm.B();
+  const Eigen::Index n = A.rows();
+  ContinuationBound u;
+  u.scaled.reserve(max_r + 1);
+  u.log_scale.reserve(max_r + 1);
+  u.scaled.push_back(Eigen::VectorXd::Ones(n));
+  u.log_scale.push_back(0.0);
+  Eigen::MatrixXd emit_then_continue(B.rows(), B.cols());  // (j, o) ↦ b_j(o) u_{r-1}(j)
+  for (std::size_t r = 1; r <= max_r; ++r) {
+    emit_then_continue = B.array().colwise() * u.scaled.back().array();
+    // (A · emit_then_continue)(s, o) = Σ_j a_sj b_j(o) u_{r-1}(j); maximise over o.
+    Eigen::VectorXd next = (A * emit_then_continue).rowwise().maxCoeff();
+    const double peak = next.maxCoeff();
+    double log_peak = kNegInf;
+    if (peak > 0.0) {
+      next /= peak;
+      log_peak = std::log(peak);
+    }
+    u.scaled.push_back(std::move(next));
+    u.log_scale.push_back(u.log_scale.back() + log_peak);
+  }
+  return u;
+}
+
+/// One prefix kept by the beam search: log P(O_1..k) and α̂_k.
+struct Prefix {
+  double log_probability = kNegInf;
+  Eigen::VectorXd alpha;
+};
+
+/// Extends a prefix by `symbol`: α_{k+1}(j) = [Σ_i α̂_k(i) a_ij] b_j(o) (Rabiner eq. 20),
+/// normalised. `predicted` is Aᵀα̂_k. Returns a prefix with log P = -inf when the symbol is impossible.
+Prefix extend(const Prefix& prefix, const Eigen::VectorXd& predicted, const Eigen::MatrixXd& B,
+              int symbol) {
+  Prefix child;
+  child.alpha = predicted.cwiseProduct(B.col(symbol));
+  const double scale = child.alpha.sum();
+  if (scale > 0.0) {
+    child.alpha /= scale;
+    child.log_probability = prefix.log_probability + std::log(scale);
+  }
+  return child;
+}
+
+/// The root "prefix": the empty sequence, whose next-state distribution is π rather than Aᵀα̂.
+/// Extending it by o gives α_1 = π ∘ b(o) (Rabiner eq. 19).
+Eigen::VectorXd predicted_state(const Hmm& hmm, const Prefix& prefix, std::size_t length) {
+  if (length == 0) return hmm.pi();
+  return hmm.A().transpose() * prefix.alpha;
+}
+
+/// Best prefix of every length 1..max_length found by a beam of the `width` most likely prefixes.
+std::vector<Prefix> beam_search(const Hmm& hmm, std::size_t max_length, std::size_t width) {
+  const int m = hmm.num_symbols();
+  width = std::max<std::size_t>(width, 1);
+  std::vector<Prefix> best(max_length + 1);
+  std::vector<Prefix> beam(1);
+  beam[0].log_probability = 0.0;
+  beam[0].alpha = hmm.pi();
+
+  struct Candidate {
+    double log_probability;
+    std::size_t parent;
+    int symbol;
+  };
+  std::vector<Candidate> candidates;
+  std::vector<Eigen::VectorXd> predicted;
+  for (std::size_t length = 0; length < max_length; ++length) {
+    candidates.clear();
+    predicted.resize(beam.size());
+    for (std::size_t b = 0; b < beam.size(); ++b) {
+      predicted[b] = predicted_state(hmm, beam[b], length);
+      const Eigen::VectorXd scale = hmm.B().transpose() * predicted[b];  // P(o | prefix)
+      for (int o = 0; o < m; ++o) {
+        if (scale(o) > 0.0) {
+          candidates.push_back({beam[b].log_probability + std::log(scale(o)), b, o});
+        }
+      }
+    }
+    // A valid HMM always has a possible next symbol (each row of B sums to 1).
+    if (candidates.empty()) break;
+    const std::size_t keep = std::min(width, candidates.size());
+    // Highest probability first; ties by (parent, symbol) so the result is deterministic.
+    std::partial_sort(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(keep),
+                      candidates.end(), [](const Candidate& x, const Candidate& y) {
+                        if (x.log_probability != y.log_probability) {
+                          return x.log_probability > y.log_probability;
+                        }
+                        if (x.parent != y.parent) return x.parent < y.parent;
+                        return x.symbol < y.symbol;
+                      });
+    std::vector<Prefix> next_beam;
+    next_beam.reserve(keep);
+    for (std::size_t c = 0; c < keep; ++c) {
+      next_beam.push_back(
+          extend(beam[candidates[c].parent], predicted[candidates[c].parent], hmm.B(),
+                 candidates[c].symbol));
+    }
+    beam = std::move(next_beam);
+    best[length + 1] = beam.front();
+  }
+  return best;
+}
+
+/// Best-first branch-and-bound for one target length.
+class BranchAndBound {
+ public:
+  BranchAndBound(const Hmm& hmm, const ContinuationBound& u, const NormalizerOptions& options)
+      : hmm_(hmm), u_(u), options_(options), n_(hmm.num_states()), m_(hmm.num_symbols()) {}
+
+  struct Result {
+    Prefix best;             // the incumbent on return: the best length-t sequence found
+    double log_upper;        // certified upper bound on log max_O P(O_1..t)
+    bool budget_exhausted;
+  };
+
+  /// Searches length `t`, starting from the incumbent `start` (a real length-t sequence).
+  Result run(std::size_t t, Prefix start) {
+    target_ = t;
+    incumbent_ = start.log_probability;
+    incumbent_record_ = kNoRecord;
+    max_pruned_bound_ = kNegInf;
+    records_log_probability_.clear();
+    records_depth_.clear();
+    records_predicted_.clear();
+    open_ = decltype(open_)();
+
+    if (options_.node_budget == 0) {
+      const double upper = std::max(start.log_probability, root_bound());
+      return Result{std::move(start), upper, true};
+    }
+    expand(0.0, 0, hmm_.pi());  // the root: the empty prefix, next-state distribution π
+    std::size_t expansions = 1;
+    bool exhausted = false;
+    Eigen::VectorXd alpha(n_);
+    while (!open_.empty()) {
+      const OpenNode top = open_.top();
+      if (top.bound <= incumbent_ + options_.relative_tolerance) break;  // nothing left can win
+      if (expansions >= options_.node_budget) {
+        exhausted = true;
+        break;
+      }
+      open_.pop();
+      double log_probability = 0.0;
+      materialise(top.record, top.symbol, alpha, log_probability);
+      expand(log_probability, records_depth_[top.record] + 1, hmm_.A().transpose() * alpha);
+      ++expansions;
+    }
+
+    Result result;
+    result.budget_exhausted = exhausted;
+    if (incumbent_record_ != kNoRecord) {
+      start.alpha.resize(n_);
+      materialise(incumbent_record_, incumbent_symbol_, start.alpha, start.log_probability);
+    }
+    result.best = std::move(start);
+    // Every node ever dropped had a bound ≤ max_pruned_bound_, every open one ≤ the top.
+    double upper = std::max(result.best.log_probability, max_pruned_bound_);
+    if (!open_.empty()) upper = std::max(upper, open_.top().bound);
+    result.log_upper = upper;
+    return result;
+  }
+
+  /// The bound of the whole tree before any expansion: max_o Σ_j π_j b_j(o) u_{t-1}(j).
+  double root_bound() const {
+    const Eigen::VectorXd weighted = hmm_.pi().cwiseProduct(u_.scaled[target_ - 1]);
+    const double best = (hmm_.B().transpose() * weighted).maxCoeff();
+    return log_or_neg_inf(best) + u_.log_scale[target_ - 1];
+  }
+
+ private:
+  static constexpr std::uint32_t kNoRecord = std::numeric_limits<std::uint32_t>::max();
+
+  /// An unexpanded child: the expanded parent it hangs from, the symbol that extends it, and its
+  /// upper bound. Its α̂ is recomputed on pop (N multiplications), which keeps the open list at
+  /// 16 bytes a node instead of 8N + 16.
+  struct OpenNode {
+    double bound;
+    std::uint32_t record;
+    std::int32_t symbol;
+  };
+  struct LowerPriority {
+    // Highest bound first; among equal bounds the most recently expanded parent (deeper, so it
+    // reaches complete sequences and raises the incumbent sooner).
+    bool operator()(const OpenNode& x, const OpenNode& y) const {
+      if (x.bound != y.bound) return x.bound < y.bound;
+      return x.record < y.record;
+    }
+  };
+
+  /// α̂ and log P of the child (record, symbol) from the parent's stored Aᵀα̂.
+  void materialise(std::uint32_t record, int symbol, Eigen::VectorXd& alpha,
+                   double& log_probability) const {
+    alpha = predicted(record).cwiseProduct(hmm_.B().col(symbol));
+    const double scale = alpha.sum();  // > 0: impossible children are never stored
+    alpha /= scale;
+    log_probability = records_log_probability_[record] + std::log(scale);
+  }
+
+  Eigen::Map<const Eigen::VectorXd> predicted(std::uint32_t record) const {
+    return Eigen::Map<const Eigen::VectorXd>(
+        records_predicted_.data() + static_cast<std::size_t>(record) * n_, n_);
+  }
+
+  /// Expands the node with log P(O_1..depth) = log_probability and next-state distribution
+  /// `predicted` (Σ = 1): scores each of its M children.
+  void expand(double log_probability, std::size_t depth, const Eigen::VectorXd& predicted) {
+    const auto record = static_cast<std::uint32_t>(records_depth_.size());
+    records_log_probability_.push_back(log_probability);
+    records_depth_.push_back(depth);
+    records_predicted_.insert(records_predicted_.end(), predicted.data(),
+                              predicted.data() + n_);
+    const std::size_t remaining = target_ - depth - 1;  // steps after the child's symbol
+    if (remaining == 0) {
+      // Children are complete sequences: P(O_1..t) = P(O_1..t-1) · Σ_j predicted_j b_j(o).
+      const Eigen::VectorXd scale = hmm_.B().transpose() * predicted;
+      for (int o = 0; o < m_; ++o) {
+        const double value = log_probability + log_or_neg_inf(scale(o));
+        if (value > incumbent_) {
+          incumbent_ = value;
+          incumbent_record_ = record;
+          incumbent_symbol_ = o;
+        }
+      }
+      return;
+    }
+    // Child bound: P(O_1..depth) · Σ_j predicted_j b_j(o) u_remaining(j).
+    const Eigen::VectorXd weighted = predicted.cwiseProduct(u_.scaled[remaining]);
+    const Eigen::VectorXd bound = hmm_.B().transpose() * weighted;
+    for (int o = 0; o < m_; ++o) {
+      if (!(bound(o) > 0.0)) continue;  // the child is impossible
+      const double log_bound = log_probability + u_.log_scale[remaining] + std::log(bound(o));
+      if (log_bound > incumbent_ + options_.relative_tolerance) {
+        open_.push({log_bound, record, o});
+      } else {
+        max_pruned_bound_ = std::max(max_pruned_bound_, log_bound);
+      }
+    }
+  }
+
+  const Hmm& hmm_;
+  const ContinuationBound& u_;
+  const NormalizerOptions& options_;
+  const Eigen::Index n_;
+  const int m_;
+
+  std::size_t target_ = 0;
+  double incumbent_ = kNegInf;
+  std::uint32_t incumbent_record_ = kNoRecord;
+  int incumbent_symbol_ = 0;
+  double max_pruned_bound_ = kNegInf;
+  // Expanded nodes ("records"), structure of arrays.
+  std::vector<double> records_log_probability_;
+  std::vector<std::size_t> records_depth_;
+  std::vector<double> records_predicted_;  // N per record: Aᵀα̂ (π for the root)
+  std::priority_queue<OpenNode, std::vector<OpenNode>, LowerPriority> open_;
+};
+
+/// The best length+1 sequence that starts with `prefix`.
+Prefix extend_greedily(const Hmm& hmm, const Prefix& prefix, std::size_t length) {
+  const Eigen::VectorXd predicted = predicted_state(hmm, prefix, length);
+  const Eigen::VectorXd scale = hmm.B().transpose() * predicted;
+  Eigen::Index symbol = 0;
+  scale.maxCoeff(&symbol);
+  return extend(prefix, predicted, hmm.B(), static_cast<int>(symbol));
+}
+
+}  // namespace
+
+std::vector<NormalizerBound> compute_normalizer(const Hmm& hmm, std::size_t max_length,
+                                                const NormalizerOptions& options) {
+  std::vector<NormalizerBound> bounds;
+  if (max_length == 0) return bounds;
+  bounds.reserve(max_length);
+  const double tolerance = options.relative_tolerance;
+  const ContinuationBound u = continuation_bound(hmm, max_length);
+  const std::vector<Prefix> beam_best = beam_search(hmm, max_length, options.beam_width);
+  BranchAndBound search(hmm, u, options);
+
+  Prefix previous_best;         // the optimum (or the best found) for length t-1
+  double previous_upper = 0.0;  // log 1: no sequence is more likely than certain
+  for (std::size_t t = 1; t <= max_length; ++t) {
+    Prefix start = beam_best[t];
+    if (t > 1 && previous_best.log_probability > kNegInf) {
+      Prefix extended = extend_greedily(hmm, previous_best, t - 1);
+      if (extended.log_probability > start.log_probability) start = std::move(extended);
+    }
+    NormalizerBound bound;
+    if (start.log_probability >= previous_upper - tolerance) {
+      // The incumbent already meets max_{t-1} ≥ max_t: it is optimal, no search needed.
+      bound.log_lower = start.log_probability;
+      bound.log_upper = previous_upper;
+      previous_best = std::move(start);
+    } else {
+      BranchAndBound::Result result = search.run(t, std::move(start));
+      bound.log_lower = result.best.log_probability;
+      bound.log_upper = std::min(result.log_upper, previous_upper);
+      previous_best = std::move(result.best);
+    }
+    bound.exact = false;  // settled below, once the lower bounds have been carried back
+    previous_upper = bound.log_upper;
+    bounds.push_back(bound);
+  }
+  // lower_t ≥ lower_{t+1}: the length-t prefix of that sequence is at least as likely.
+  for (std::size_t i = max_length - 1; i-- > 0;) {
+    bounds[i].log_lower = std::max(bounds[i].log_lower, bounds[i + 1].log_lower);
+  }
+  for (NormalizerBound& bound : bounds) {
+    // Bounds that meet within the tolerance (or cross by rounding) are the exact value.
+    bound.exact = bound.log_upper - bound.log_lower <= tolerance;
+    if (bound.exact) bound.log_upper = bound.log_lower;
+  }
+  return bounds;
+}
+
+}  // namespace augur
