@@ -1,0 +1,8 @@
+# Benchmarks (Google Benchmark and bench/ scripts). Never part of ctest.
+find_package(benchmark REQUIRED)
+foreach(area core plugins server simulator)
+  string(TOUPPER ${area} area_upper)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND (area STREQUAL "core" OR AUGUR_BUILD_${area_upper}))
+    add_subdirectory(${area})
+  endif()
+endforeach()

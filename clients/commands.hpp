@@ -1,0 +1,15 @@
+// commands.hpp: the `augur` CLI's command groups; each group registers its subcommands.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+namespace augur::cli {
+
+/// validate, score, decode, train, normalize, sample (offline_commands.cpp).
+void register_offline_commands(CLI::App& app);
+/// export-plugin (plugin_commands.cpp).
+void register_plugin_commands(CLI::App& app);
+/// models, watch, query, agents, reset, stats, record, replay, publish-tracks (online_commands.cpp).
+void register_online_commands(CLI::App& app);
+
+}  // namespace augur::cli

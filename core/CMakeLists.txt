@@ -1,0 +1,32 @@
+# libaugur-core: HMM math, recognisers, encoders and the model JSON codec.
+# Depends on Eigen and nlohmann-json only: no DDS, no threads beyond std::thread in Baum-Welch,
+# no filesystem watching.
+set(AUGUR_CORE_SOURCES
+  src/error.cpp
+  src/hmm.cpp
+  src/forward_step.cpp
+  src/forward_filter.cpp
+  src/algorithms.cpp
+  src/baum_welch.cpp
+  src/normalizer.cpp
+  src/recognizer.cpp
+  src/encoder.cpp
+  src/heading_change_encoder.cpp
+  src/json_numbers.cpp
+  src/json_fields.cpp
+  src/json_reader.cpp
+  src/model.cpp)
+# Files still being written by parallel work are skipped until they exist.
+foreach(source IN LISTS AUGUR_CORE_SOURCES)
+  if(NOT EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${source})
+    list(REMOVE_ITEM AUGUR_CORE_SOURCES ${source})
+  endif()
+endforeach()
+add_library(augur_core ${AUGUR_CORE_SOURCES})
+add_library(augur::core ALIAS augur_core)
+target_include_directories(augur_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(augur_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Threads::Threads)
+set_target_properties(augur_core PROPERTIES OUTPUT_NAME augur-core EXPORT_NAME core)
+augur_strict_warnings(augur_core)

@@ -1,0 +1,43 @@
+// algorithms.hpp: batch HMM operations: likelihood, Viterbi, posteriors and sampling.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "augur/core/hmm.hpp"
+
+namespace augur {
+
+using Sequence = std::vector<int>;
+
+/// log P(O | λ) by the scaled forward recursion (Rabiner 1989, eqs. 19-21, 91-92);
+/// -inf for an impossible sequence, 0 for an empty one.
+/// @throws std::out_of_range when a symbol is outside [0, M).
+double log_likelihood(const Hmm& hmm, const Sequence& sequence);
+
+/// log P(O | λ) of many sequences. Sequences are interleaved eight at a time across SIMD lanes;
+/// each result is bit-identical to log_likelihood() and to ForwardFilter.
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences);
+
+struct ViterbiResult {
+  std::vector<int> path;  ///< most likely state sequence q_1..q_T; empty when impossible
+  double log_probability; ///< log P(O, Q* | λ); -inf when impossible
+};
+
+/// Most likely state path (Rabiner 1989, eqs. 105 in log space). Ties go to the lowest state index.
+ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence);
+
+/// γ_t(i) = P(q_t = i | O, λ) (Rabiner 1989, eq. 27), T×N; rows of an impossible sequence are 0.
+Eigen::MatrixXd posterior_states(const Hmm& hmm, const Sequence& sequence);
+
+struct SampledSequence {
+  std::vector<int> states;
+  std::vector<int> symbols;
+};
+
+/// Draws `count` sequences of `length` symbols; the same seed gives the same sequences on every
+/// platform (std::mt19937_64 with hand-written draws, no std distributions).
+std::vector<SampledSequence> sample(const Hmm& hmm, int count, int length, std::uint64_t seed);
+
+}  // namespace augur

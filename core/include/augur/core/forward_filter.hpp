@@ -1,0 +1,94 @@
+// forward_filter.hpp: the online scaled forward recursion, one observation at a time.
+#pragma once
+
+#include <Eigen/Core>
+#include <cmath>
+#include <cstddef>
+#include <memory>
+#include <vector>
+
+#include "augur/core/hmm.hpp"
+
+namespace augur {
+
+namespace detail {
+/// Accumulates log Π c_t over the forward scales c_t ∈ (0, 1], taking the logarithm only every
+/// kLogEvery scales (or sooner, before the running product could underflow). Online and batch
+/// scoring both use it, which keeps them bit-identical.
+class ScaleAccumulator {
+ public:
+  static constexpr int kLogEvery = 16;
+  static constexpr double kFlushBelow = 1e-150;  // product * scale then stays above DBL_MIN
+
+  void add(double scale) {
+    if (count_ == kLogEvery || product_ < kFlushBelow || scale < kFlushBelow) {
+      log_sum_ += std::log(product_);
+      product_ = 1.0;
+      count_ = 0;
+    }
+    product_ *= scale;
+    ++count_;
+  }
+  double total() const { return log_sum_ + std::log(product_); }
+
+ private:
+  double log_sum_ = 0.0;
+  double product_ = 1.0;
+  int count_ = 0;
+};
+}  // namespace detail
+
+/// Online forward filter (Rabiner 1989, eqs. 19-21 with the scaling of section V.A).
+///
+/// After t observations it holds the scaled forward variable α̂_t(i) = P(q_t = i | O_1..t) and
+/// the cumulative log P(O_1..t | λ). Each observe() costs O(N²) and never underflows.
+/// Batch scoring (log_likelihood) runs the very same arithmetic, so scoring a sequence here one
+/// symbol at a time gives bit-identical results.
+///
+/// An impossible observation makes log P = -inf (never NaN); the filter then stays at -inf until
+/// reset(). The filter shares the Hmm's immutable parameter tables, so it does not depend on the
+/// Hmm object's lifetime.
+///
+/// @pre 0 <= symbol < hmm.num_symbols() for observe(); violating it throws std::out_of_range.
+///
+/// Example:
+///   augur::ForwardFilter filter(hmm);
+///   for (int s : {0, 2, 1}) filter.observe(s);
+///   double lp = filter.log_likelihood();
+///   Eigen::VectorXd next = filter.predict_next_symbol();
+class ForwardFilter {
+ public:
+  explicit ForwardFilter(const Hmm& hmm);
+
+  /// Forgets every observation; the filter is as new.
+  void reset();
+
+  /// Adds one observation; returns log P(O_1..t).
+  /// @throws std::out_of_range when symbol is outside [0, M).
+  double observe(int symbol);
+
+  /// log P(O_1..t | λ); 0 before any observation, -inf once impossible.
+  double log_likelihood() const;
+
+  /// Number of observations since construction or reset().
+  std::size_t length() const { return length_; }
+
+  /// True once an observation had probability 0.
+  bool impossible() const { return impossible_; }
+
+  /// P(q_t = i | O_1..t); π before any observation; all zeros once impossible.
+  const Eigen::VectorXd& state_probabilities() const { return alpha_; }
+
+  /// P(O_{t+1} = k | O_1..t), size M, summing to 1; all zeros once impossible.
+  Eigen::VectorXd predict_next_symbol() const;
+
+ private:
+  std::shared_ptr<const detail::ForwardTables> tables_;
+  Eigen::VectorXd alpha_;
+  Eigen::VectorXd scratch_;
+  std::size_t length_ = 0;
+  bool impossible_ = false;
+  detail::ScaleAccumulator log_scale_;
+};
+
+}  // namespace augur

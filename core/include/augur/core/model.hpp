@@ -1,0 +1,67 @@
+// model.hpp: behavior models ("augur.behavior/1" files) and their JSON codec.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "augur/core/encoder.hpp"
+#include "augur/core/error.hpp"
+#include "augur/core/hmm.hpp"
+#include "augur/core/normalizer.hpp"
+
+namespace augur {
+
+inline constexpr const char* kBehaviorFormat = "augur.behavior/1";
+/// Files larger than this are rejected before parsing (a model is a few KB).
+inline constexpr std::size_t kMaxModelFileBytes = 8u * 1024u * 1024u;
+/// JSON nested deeper than this is rejected while parsing, before any tree is built.
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+/// One behavior: an HMM, the encoder that feeds it, and what the recogniser needs.
+/// See docs/model-format.md and schemas/behavior-model.schema.json.
+struct BehaviorModel {
+  std::string name;
+  std::string version;
+  std::string description;
+  EncoderSpec encoder;
+  Hmm hmm;
+  double expected_length;  ///< T_i, in events (> 0)
+  double threshold;        ///< L_i at or above which the behavior is "occurring", in (0, 1]
+  /// Bounds for t = 1..normalizer.size(); empty until computed (see with_normalizer()).
+  std::vector<NormalizerBound> normalizer;
+  nlohmann::json training;  ///< provenance, free-form object; null when absent
+};
+
+/// Parses JSON text with the depth limit, so hostile input can't overflow the stack.
+/// @throws augur::Error [augur.json.*] naming `source` and the line/column.
+nlohmann::json parse_json_text(const std::string& text, const std::string& source);
+
+/// Reads and parses a JSON file (size-limited, depth-limited).
+/// @throws augur::Error naming the file.
+nlohmann::json read_json_file(const std::string& path, std::size_t max_bytes = kMaxModelFileBytes);
+
+/// Validates a behavior-model JSON object and builds the model. Unknown keys are rejected.
+/// @throws augur::Error naming `source`, the JSON pointer and the rule.
+BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::string& source);
+
+/// Parses a bare HMM object {"pi": [...], "A": [[...]], "B": [[...]]} (extra keys rejected
+/// unless listed in `allowed_extra_keys`).
+/// @throws augur::Error
+Hmm hmm_from_json(const nlohmann::json& json, const std::string& source,
+                  const std::string& path = "", const std::vector<std::string>& allowed_extra_keys = {});
+
+/// Loads a behavior model file.
+/// @throws augur::Error
+BehaviorModel load_behavior_model(const std::string& path);
+
+nlohmann::json hmm_to_json(const Hmm& hmm);
+nlohmann::json behavior_model_to_json(const BehaviorModel& model);
+
+/// The normaliser horizon used for a model: ceil(2 * T_i), at least 1.
+std::size_t normalizer_horizon(const BehaviorModel& model);
+
+/// Returns `model` with its normaliser computed up to normalizer_horizon(), unless present.
+BehaviorModel with_normalizer(BehaviorModel model, const NormalizerOptions& options = {});
+
+}  // namespace augur

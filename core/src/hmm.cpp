@@ -1,0 +1,91 @@
+// hmm.cpp: validation of (π, A, B).
+#include "augur/core/hmm.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <utility>
+
+#include "forward_step.hpp"
+
+namespace augur {
+namespace {
+
+std::string format_number(double value) {
+  std::ostringstream out;
+  out.precision(10);
+  out << value;
+  return out.str();
+}
+
+Error hmm_error(const char* id, const std::string& location, const std::string& rule) {
+  return Error(id, "<input>", location, rule);
+}
+
+// Checks one probability vector: finite, non-negative, summing to 1 within kRowSumTolerance.
+// `label` names the row in messages ("pi", "A row 3"); `element` names one entry ("A[3][1]").
+std::optional<Error> check_row(const Eigen::Ref<const Eigen::RowVectorXd>& row,
+                               const std::string& location, const std::string& label,
+                               const std::string& element) {
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k < row.size(); ++k) {
+    const double value = row(k);
+    const std::string cell = location + "/" + std::to_string(k);
+    if (!std::isfinite(value)) {
+      return hmm_error("augur.model.202", cell,
+                       element + "[" + std::to_string(k) + "] is not a finite number");
+    }
+    if (value < 0.0) {
+      return hmm_error("augur.model.203", cell,
+                       element + "[" + std::to_string(k) + "] = " + format_number(value) +
+                           " is negative, expected a probability >= 0");
+    }
+    sum += value;
+  }
+  if (std::abs(sum - 1.0) > kRowSumTolerance) {
+    return hmm_error("augur.model.204", location,
+                     label + " sums to " + format_number(sum) + ", expected 1 ± 1e-6");
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd& A,
+                                const Eigen::MatrixXd& B) {
+  const Eigen::Index n = pi.size();
+  if (n < 1) return hmm_error("augur.model.201", "/pi", "pi is empty, expected at least 1 state");
+  if (A.rows() != n || A.cols() != n) {
+    return hmm_error("augur.model.201", "/A",
+                     "A is " + std::to_string(A.rows()) + "x" + std::to_string(A.cols()) +
+                         ", expected " + std::to_string(n) + "x" + std::to_string(n) +
+                         " (N = size of pi)");
+  }
+  if (B.rows() != n) {
+    return hmm_error("augur.model.201", "/B",
+                     "B has " + std::to_string(B.rows()) + " rows, expected " + std::to_string(n) +
+                         " (N = size of pi)");
+  }
+  if (B.cols() < 1) return hmm_error("augur.model.201", "/B/0", "B rows are empty, expected M >= 1");
+  if (auto error = check_row(pi.transpose(), "/pi", "pi", "pi")) return error;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::string index = std::to_string(i);
+    if (auto error = check_row(A.row(i), "/A/" + index, "A row " + index, "A[" + index + "]")) {
+      return error;
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const std::string index = std::to_string(i);
+    if (auto error = check_row(B.row(i), "/B/" + index, "B row " + index, "B[" + index + "]")) {
+      return error;
+    }
+  }
+  return std::nullopt;
+}
+
+Hmm::Hmm(Eigen::VectorXd pi, Eigen::MatrixXd A, Eigen::MatrixXd B)
+    : pi_(std::move(pi)), A_(std::move(A)), B_(std::move(B)) {
+  if (auto error = check(pi_, A_, B_)) throw *error;
+  tables_ = std::make_shared<const detail::ForwardTables>(*this);
+}
+
+}  // namespace augur

@@ -1,0 +1,87 @@
+// json_reader.cpp: size- and depth-limited JSON parsing with errors that name file, line, column.
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "augur/core/model.hpp"
+
+namespace augur {
+namespace {
+
+// "line L, column C" of a byte offset.
+std::string line_and_column(const std::string& text, std::size_t offset) {
+  std::size_t line = 1, column = 1;
+  for (std::size_t k = 0; k < offset && k < text.size(); ++k) {
+    if (text[k] == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+}  // namespace
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
+  if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
+    throw Error("augur.json.101", source, "line 1, column 1", "file is empty, expected a JSON object");
+  }
+  // A linear pre-scan bounds the nesting before any tree is built, so hostile input can't
+  // exhaust the stack, neither while parsing nor while destroying the tree.
+  std::size_t depth = 0;
+  bool in_string = false;
+  for (std::size_t k = 0; k < text.size(); ++k) {
+    const char c = text[k];
+    if (in_string) {
+      if (c == '\\') {
+        ++k;
+      } else if (c == '"') {
+        in_string = false;
+      }
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '{' || c == '[') {
+      if (++depth > kMaxJsonDepth) {
+        throw Error("augur.json.103", source, line_and_column(text, k),
+                    "JSON nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      }
+    } else if (c == '}' || c == ']') {
+      if (depth > 0) --depth;
+    }
+  }
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    std::string rule = e.what();
+    // nlohmann's text is "[json.exception.parse_error.101] parse error at line 1, column 5: ...".
+    const std::size_t colon = rule.find(": ");
+    if (colon != std::string::npos) rule = rule.substr(colon + 2);
+    const bool truncated = e.byte >= text.size();
+    throw Error(truncated ? "augur.json.104" : "augur.json.102", source,
+                line_and_column(text, e.byte == 0 ? 0 : e.byte - 1),
+                (truncated ? "truncated JSON: " : "malformed JSON: ") + rule);
+  }
+}
+
+nlohmann::json read_json_file(const std::string& path, std::size_t max_bytes) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) {
+    throw Error("augur.json.105", path, "", std::string("cannot open: ") + std::strerror(errno));
+  }
+  in.seekg(0, std::ios::end);
+  const std::streamoff size = in.tellg();
+  if (size > static_cast<std::streamoff>(max_bytes)) {
+    throw Error("augur.json.106", path, "",
+                "file is " + std::to_string(size) + " bytes, larger than the limit of " +
+                    std::to_string(max_bytes) + " bytes");
+  }
+  in.seekg(0, std::ios::beg);
+  std::ostringstream contents;
+  contents << in.rdbuf();
+  return parse_json_text(contents.str(), path);
+}
+
+}  // namespace augur

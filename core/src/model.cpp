@@ -1,0 +1,228 @@
+// model.cpp: the "augur.behavior/1" model codec (JSON <-> BehaviorModel), with full validation.
+#include "augur/core/model.hpp"
+
+#include <cmath>
+
+#include "augur/core/json_numbers.hpp"
+#include "json_fields.hpp"
+
+namespace augur {
+namespace {
+
+const std::vector<std::string> kModelKeys = {"format",    "name",           "version",
+                                             "description", "encoder",      "hmm",
+                                             "expected_length", "threshold", "normalizer",
+                                             "training"};
+
+Error located(const Error& error, const std::string& source) {
+  return Error(error.id(), source, error.location(), error.rule());
+}
+
+// A JSON array of numbers at `path`; every element must be a finite number.
+std::vector<double> number_array(const nlohmann::json& json, const std::string& path,
+                                 const std::string& source) {
+  if (!json.is_array()) {
+    throw Error("augur.model.201", source, path,
+                "expected an array of numbers, found " + detail::json_type_name(json));
+  }
+  std::vector<double> values;
+  values.reserve(json.size());
+  for (std::size_t k = 0; k < json.size(); ++k) {
+    const auto& element = json[k];
+    const std::string where = path + "/" + std::to_string(k);
+    if (!element.is_number()) {
+      throw Error("augur.model.202", source, where,
+                  "expected a number, found " + detail::json_type_name(element) +
+                      (element.is_string() ? " (" + element.dump() + ")" : ""));
+    }
+    values.push_back(element.get<double>());
+  }
+  return values;
+}
+
+// A JSON array of equal-length number arrays as a matrix; `columns` < 0 means "any, but equal".
+Eigen::MatrixXd number_matrix(const nlohmann::json& json, const std::string& path,
+                              const std::string& source, const std::string& name) {
+  if (!json.is_array() || json.empty()) {
+    throw Error("augur.model.201", source, path,
+                name + " must be a non-empty array of rows, found " +
+                    (json.is_array() ? std::string("an empty array") : detail::json_type_name(json)));
+  }
+  Eigen::MatrixXd matrix;
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    const std::string row_path = path + "/" + std::to_string(i);
+    const std::vector<double> row = number_array(json[i], row_path, source);
+    if (i == 0) matrix.resize(static_cast<Eigen::Index>(json.size()), static_cast<Eigen::Index>(row.size()));
+    if (static_cast<Eigen::Index>(row.size()) != matrix.cols()) {
+      throw Error("augur.model.201", source, row_path,
+                  name + " row " + std::to_string(i) + " has " + std::to_string(row.size()) +
+                      " entries, expected " + std::to_string(matrix.cols()) + " like row 0");
+    }
+    for (std::size_t k = 0; k < row.size(); ++k) {
+      matrix(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)) = row[k];
+    }
+  }
+  return matrix;
+}
+
+bool valid_name(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
+std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json, const std::string& source) {
+  if (!json.is_array()) {
+    throw Error("augur.model.401", source, "/normalizer",
+                "expected an array of {log_lower, log_upper, exact}, found " +
+                    detail::json_type_name(json));
+  }
+  std::vector<NormalizerBound> bounds;
+  for (std::size_t k = 0; k < json.size(); ++k) {
+    const std::string path = "/normalizer/" + std::to_string(k);
+    const detail::JsonFields fields(json[k], path, source);
+    fields.reject_unknown_keys({"log_lower", "log_upper", "exact"});
+    // A log bound is a finite number, or null for -inf (no sequence of that length is possible).
+    auto log_bound = [&](const std::string& key) {
+      return fields.at(key).is_null() ? number_or_neg_inf(nullptr) : fields.number(key);
+    };
+    NormalizerBound bound{log_bound("log_lower"), log_bound("log_upper"), false};
+    if (!fields.at("exact").is_boolean()) {
+      throw fields.error("augur.model.102", "exact", "expected a boolean");
+    }
+    bound.exact = fields.at("exact").get<bool>();
+    if (bound.log_lower > bound.log_upper || bound.log_upper > 0.0) {
+      throw Error("augur.model.401", source, path,
+                  "bounds must satisfy log_lower <= log_upper <= 0");
+    }
+    bounds.push_back(bound);
+  }
+  return bounds;
+}
+
+}  // namespace
+
+Hmm hmm_from_json(const nlohmann::json& json, const std::string& source, const std::string& path,
+                  const std::vector<std::string>& allowed_extra_keys) {
+  const detail::JsonFields fields(json, path, source);
+  std::vector<std::string> allowed = {"pi", "A", "B"};
+  allowed.insert(allowed.end(), allowed_extra_keys.begin(), allowed_extra_keys.end());
+  fields.reject_unknown_keys(allowed);
+  const std::vector<double> pi_values = number_array(fields.at("pi"), path + "/pi", source);
+  const Eigen::MatrixXd A = number_matrix(fields.at("A"), path + "/A", source, "A");
+  const Eigen::MatrixXd B = number_matrix(fields.at("B"), path + "/B", source, "B");
+  const Eigen::VectorXd pi = Eigen::Map<const Eigen::VectorXd>(pi_values.data(),
+                                                               static_cast<Eigen::Index>(pi_values.size()));
+  if (auto error = Hmm::check(pi, A, B)) throw error->relocated(source, path);
+  return Hmm(pi, A, B);
+}
+
+BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::string& source) {
+  const detail::JsonFields fields(json, "", source);
+  fields.reject_unknown_keys(kModelKeys);
+  const std::string format = fields.string("format");
+  if (format != kBehaviorFormat) {
+    throw fields.error("augur.model.105", "format",
+                       "unsupported format \"" + format + "\", expected \"" + kBehaviorFormat + "\"");
+  }
+  const std::string name = fields.string("name");
+  if (!valid_name(name)) {
+    throw fields.error("augur.model.106", "name",
+                       "name \"" + name + "\" must be 1-64 characters of [A-Za-z0-9_.-]");
+  }
+  EncoderSpec encoder;
+  try {
+    encoder = parse_encoder_spec(fields.at("encoder"), "/encoder");
+  } catch (const Error& error) {
+    throw located(error, source);
+  }
+  Hmm hmm = hmm_from_json(fields.at("hmm"), source, "/hmm");
+  if (hmm.num_symbols() != encoder.alphabet_size()) {
+    throw Error("augur.model.303", source, "/hmm/B/0",
+                "B has M = " + std::to_string(hmm.num_symbols()) + " symbols, but encoder \"" +
+                    encoder.name + "\" emits " + std::to_string(encoder.alphabet_size()));
+  }
+  const double expected_length = fields.number("expected_length");
+  if (!(expected_length > 0.0)) {
+    throw fields.error("augur.model.107", "expected_length", "expected_length (T_i) must be > 0");
+  }
+  const double threshold = fields.number("threshold");
+  if (!(threshold > 0.0 && threshold <= 1.0)) {
+    throw fields.error("augur.model.108", "threshold", "threshold must lie in (0, 1]");
+  }
+  BehaviorModel model{name,
+                      fields.string("version"),
+                      fields.string_or("description", ""),
+                      encoder,
+                      std::move(hmm),
+                      expected_length,
+                      threshold,
+                      {},
+                      nullptr};
+  if (fields.has("normalizer")) model.normalizer = normalizer_from_json(fields.at("normalizer"), source);
+  if (fields.has("training")) {
+    if (!fields.at("training").is_object()) {
+      throw fields.error("augur.model.102", "training", "expected an object");
+    }
+    model.training = fields.at("training");
+  }
+  return model;
+}
+
+BehaviorModel load_behavior_model(const std::string& path) {
+  return behavior_model_from_json(read_json_file(path), path);
+}
+
+nlohmann::json hmm_to_json(const Hmm& hmm) {
+  auto rows = [](const Eigen::MatrixXd& matrix) {
+    nlohmann::json json = nlohmann::json::array();
+    for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (Eigen::Index k = 0; k < matrix.cols(); ++k) row.push_back(matrix(i, k));
+      json.push_back(row);
+    }
+    return json;
+  };
+  nlohmann::json pi = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < hmm.pi().size(); ++i) pi.push_back(hmm.pi()(i));
+  return {{"pi", pi}, {"A", rows(hmm.A())}, {"B", rows(hmm.B())}};
+}
+
+nlohmann::json behavior_model_to_json(const BehaviorModel& model) {
+  nlohmann::json json = {{"format", kBehaviorFormat},
+                         {"name", model.name},
+                         {"version", model.version},
+                         {"description", model.description},
+                         {"encoder", model.encoder.to_json()},
+                         {"hmm", hmm_to_json(model.hmm)},
+                         {"expected_length", model.expected_length},
+                         {"threshold", model.threshold}};
+  if (!model.normalizer.empty()) {
+    nlohmann::json bounds = nlohmann::json::array();
+    for (const auto& bound : model.normalizer) {
+      bounds.push_back({{"log_lower", json_number(bound.log_lower)},
+                        {"log_upper", json_number(bound.log_upper)},
+                        {"exact", bound.exact}});
+    }
+    json["normalizer"] = bounds;
+  }
+  if (model.training.is_object()) json["training"] = model.training;
+  return json;
+}
+
+std::size_t normalizer_horizon(const BehaviorModel& model) {
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(2.0 * model.expected_length)));
+}
+
+BehaviorModel with_normalizer(BehaviorModel model, const NormalizerOptions& options) {
+  if (model.normalizer.empty()) {
+    model.normalizer = compute_normalizer(model.hmm, normalizer_horizon(model), options);
+  }
+  return model;
+}
+
+}  // namespace augur

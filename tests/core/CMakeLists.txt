@@ -1,0 +1,22 @@
+# Unit and property tests of libaugur-core.
+include(GoogleTest)
+set(AUGUR_CORE_TESTS
+  hmm_test
+  forward_filter_test
+  algorithms_test
+  baum_welch_test
+  reference_test
+  recognizer_test
+  model_test
+  json_numbers_test
+  normalizer_test
+  heading_change_encoder_test)
+foreach(test_name IN LISTS AUGUR_CORE_TESTS)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test_name}.cpp)
+    add_executable(${test_name} ${test_name}.cpp)
+    target_link_libraries(${test_name} PRIVATE augur::core GTest::gtest_main GTest::gmock)
+    target_compile_definitions(${test_name} PRIVATE AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}")
+    augur_strict_warnings(${test_name})
+    gtest_discover_tests(${test_name} PROPERTIES LABELS "unit;core" DISCOVERY_TIMEOUT 60)
+  endif()
+endforeach()
