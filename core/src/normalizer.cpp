@@ -45,20 +45,53 @@ struct ContinuationBound {
   std::vector<double> log_scale;
 };
 
+/// Lookahead blocks are enumerated while M^L stays within this many symbol blocks per step.
+constexpr double kMaxLookaheadBlocks = 4096.0;
+constexpr int kMaxLookahead = 4;
+
+/// best(s) ← max(best(s), max over blocks o_1..o_level of [A·diag(b(o_1))···A·diag(b(o_level))·tail](s)),
+/// i.e. the best block of `level` symbols from state s followed by the continuation bound `tail`.
+void block_maximum(const Hmm& hmm, const Eigen::VectorXd& tail, int level,
+                   Eigen::VectorXd& best) {
+  for (int o = 0; o < hmm.num_symbols(); ++o) {
+    const Eigen::VectorXd through = hmm.A() * hmm.B().col(o).cwiseProduct(tail);
+    if (level == 1) {
+      best = best.cwiseMax(through);
+    } else {
+      block_maximum(hmm, through, level - 1, best);
+    }
+  }
+}
+
+/// u_0 = 1 and, for r ≥ 1, the tightest of the L-symbol lookahead bounds for L = 1..min(r, Lmax):
+///   u_r(s) = min_L  max_{o_1..o_L} Σ_{j_1..j_L} a_{s j_1} b_{j_1}(o_1) ··· a_{j_{L-1} j_L} b_{j_L}(o_L) u_{r-L}(j_L).
+/// L = 1 is u_r(s) = max_o Σ_j a_sj b_j(o) u_{r-1}(j). Each is admissible by induction on r (a
+/// block chosen for the whole sum is one of the blocks each state may choose), so their minimum is.
+/// A longer block is tighter, because one block must serve every path through it.
 ContinuationBound continuation_bound(const Hmm& hmm, std::size_t max_r) {
-  const Eigen::MatrixXd& A = hmm.A();
-  const Eigen::MatrixXd& B = hmm.B();
-  const Eigen::Index n = A.rows();
+  const Eigen::Index n = hmm.num_states();
+  int lookahead = 1;
+  while (lookahead < kMaxLookahead &&
+         std::pow(static_cast<double>(hmm.num_symbols()), lookahead + 1) <= kMaxLookaheadBlocks) {
+    ++lookahead;
+  }
   ContinuationBound u;
   u.scaled.reserve(max_r + 1);
   u.log_scale.reserve(max_r + 1);
   u.scaled.push_back(Eigen::VectorXd::Ones(n));
   u.log_scale.push_back(0.0);
-  Eigen::MatrixXd emit_then_continue(B.rows(), B.cols());  // (j, o) ↦ b_j(o) u_{r-1}(j)
   for (std::size_t r = 1; r <= max_r; ++r) {
-    emit_then_continue = B.array().colwise() * u.scaled.back().array();
-    // (A · emit_then_continue)(s, o) = Σ_j a_sj b_j(o) u_{r-1}(j); maximise over o.
-    Eigen::VectorXd next = (A * emit_then_continue).rowwise().maxCoeff();
+    const double reference = u.log_scale[r - 1];  // candidates are expressed relative to u_{r-1}
+    Eigen::VectorXd next = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+    if (reference == kNegInf) next.setZero();
+    for (int level = 1; level <= lookahead && static_cast<std::size_t>(level) <= r &&
+                        reference > kNegInf;
+         ++level) {
+      Eigen::VectorXd candidate = Eigen::VectorXd::Zero(n);
+      block_maximum(hmm, u.scaled[r - level], level, candidate);
+      candidate *= std::exp(u.log_scale[r - level] - reference);
+      next = next.cwiseMin(candidate);
+    }
     const double peak = next.maxCoeff();
     double log_peak = kNegInf;
     if (peak > 0.0) {
@@ -66,7 +99,7 @@ ContinuationBound continuation_bound(const Hmm& hmm, std::size_t max_r) {
       log_peak = std::log(peak);
     }
     u.scaled.push_back(std::move(next));
-    u.log_scale.push_back(u.log_scale.back() + log_peak);
+    u.log_scale.push_back(reference + log_peak);
   }
   return u;
 }

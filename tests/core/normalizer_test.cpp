@@ -119,6 +119,16 @@ TEST(Normalizer, MatchesBruteForceOnSparseModels) {
   }
 }
 
+// Longer sequences (t ≤ 10), where the multi-symbol lookahead of the bound is fully used.
+TEST(Normalizer, MatchesBruteForceAtLength10) {
+  for (std::uint64_t seed = 1; seed <= 3; ++seed) {
+    for (double zeros : {0.0, 0.4}) {
+      expect_exact_match(random_model(3, 3, 555 * seed, zeros), 10,
+                         "N=3 M=3 seed=" + std::to_string(seed) + " zeros=" + std::to_string(zeros));
+    }
+  }
+}
+
 // A symbol that no state can emit (a zero column of B) is never chosen and causes no NaN.
 TEST(Normalizer, SymbolImpossibleInEveryState) {
   Eigen::VectorXd pi(3);
