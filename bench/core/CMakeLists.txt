@@ -1,0 +1,16 @@
+# Google Benchmark cases for libaugur-core, and the GHMM side-by-side driver (bench/compare-ghmm).
+add_executable(augur_core_bench core_bench.cpp)
+target_link_libraries(augur_core_bench PRIVATE augur::core benchmark::benchmark)
+augur_strict_warnings(augur_core_bench)
+
+# The GHMM comparison is built only where Debian's libghmm-dev is installed.
+find_path(GHMM_INCLUDE_DIR ghmm/model.h)
+find_library(GHMM_LIBRARY NAMES ghmm)
+if(GHMM_INCLUDE_DIR AND GHMM_LIBRARY)
+  add_executable(augur_compare_ghmm compare_ghmm.cpp clapack_stubs.c)
+  target_include_directories(augur_compare_ghmm SYSTEM PRIVATE ${GHMM_INCLUDE_DIR})
+  target_link_libraries(augur_compare_ghmm PRIVATE augur::core ${GHMM_LIBRARY})
+  augur_strict_warnings(augur_compare_ghmm)
+else()
+  message(STATUS "GHMM (libghmm-dev) not found: bench/compare-ghmm is not built")
+endif()

@@ -1,0 +1,91 @@
+// core_bench.cpp: Google Benchmark cases for forward scoring, Baum-Welch and the normaliser.
+//
+// Every case reports `time_per_obs` (a counter, printed in seconds with an SI prefix, e.g.
+// "5.6ns"): wall time divided by the observations processed (× iterations for Baum-Welch).
+#include <benchmark/benchmark.h>
+
+#include <cstdint>
+#include <vector>
+
+#include "augur/core/algorithms.hpp"
+#include "augur/core/baum_welch.hpp"
+#include "augur/core/normalizer.hpp"
+
+namespace {
+
+constexpr int kStates = 8;
+constexpr int kSymbols = 16;
+
+std::vector<augur::Sequence> sample_symbols(const augur::Hmm& hmm, int count, int length,
+                                            std::uint64_t seed) {
+  std::vector<augur::Sequence> sequences;
+  for (augur::SampledSequence& sampled : augur::sample(hmm, count, length, seed)) {
+    sequences.push_back(std::move(sampled.symbols));
+  }
+  return sequences;
+}
+
+/// Seconds per unit, shown per observation: rate × invert, scaled by the work of one iteration.
+benchmark::Counter per_observation(double observations_per_iteration) {
+  return benchmark::Counter(observations_per_iteration,
+                            benchmark::Counter::kIsIterationInvariantRate |
+                                benchmark::Counter::kInvert);
+}
+
+// log P(O | λ) of 10,000 sequences of length 50, N = 8, M = 16 (batch: interleaved lanes).
+void BM_ForwardBatch(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 10000, 50, 2);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::log_likelihoods(hmm, sequences));
+  }
+  state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
+}
+BENCHMARK(BM_ForwardBatch)->Unit(benchmark::kMillisecond);
+
+// log P(O | λ) of one sequence of length 1,000,000 (latency-bound: one step depends on the last).
+void BM_ForwardLongSequence(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Sequence sequence = sample_symbols(hmm, 1, 1000000, 3).front();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::log_likelihood(hmm, sequence));
+  }
+  state.counters["time_per_obs"] = per_observation(1e6);
+}
+BENCHMARK(BM_ForwardLongSequence)->Unit(benchmark::kMillisecond);
+
+// Exactly 20 Baum-Welch iterations over 1,000 sequences of length 50, N = 8, M = 16.
+void BM_BaumWelch20(benchmark::State& state) {
+  const augur::Hmm truth = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Hmm initial = augur::random_hmm(kStates, kSymbols, 4);
+  const std::vector<augur::Sequence> sequences = sample_symbols(truth, 1000, 50, 5);
+  augur::BaumWelchOptions options;
+  options.max_iterations = 20;
+  options.tolerance = 0.0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::baum_welch(initial, sequences, options));
+  }
+  state.counters["time_per_obs_iter"] = per_observation(1000.0 * 50.0 * 20.0);
+}
+BENCHMARK(BM_BaumWelch20)->Unit(benchmark::kMillisecond);
+
+// The normaliser for t = 1..30 of a 6-state, 16-symbol random model (the argument is its seed:
+// seed 1 is easy, seeds 2 and 3 spend the node budget at some lengths). `exact` is the fraction
+// of the 30 lengths proved exact; time_per_obs is per length t.
+void BM_Normalizer(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(6, kSymbols, static_cast<std::uint64_t>(state.range(0)));
+  double exact = 0.0;
+  for (auto _ : state) {
+    const std::vector<augur::NormalizerBound> bounds = augur::compute_normalizer(hmm, 30);
+    exact = 0.0;
+    for (const augur::NormalizerBound& bound : bounds) exact += bound.exact ? 1.0 : 0.0;
+    benchmark::DoNotOptimize(bounds.data());
+  }
+  state.counters["time_per_obs"] = per_observation(30.0);
+  state.counters["exact"] = exact / 30.0;
+}
+BENCHMARK(BM_Normalizer)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
