@@ -3,16 +3,16 @@
 // Prints exactly
 //   forward_ns_per_obs augur=X ghmm=Y ratio=Z
 //   baum_welch_ns_per_obs_iter augur=X ghmm=Y ratio=Z
-// (ratio = augur / ghmm, each time the best of --repeats runs) and exits 1 when the two libraries
+// (ratio = augur / ghmm; each time is the process CPU time of the best of --repeats runs) and exits 1 when the two libraries
 // disagree: per-sequence log P(O | λ) beyond 1e-9 relative, or the total log-likelihood after
 // the Baum-Welch iterations beyond 1e-8 relative. Usage: see bench/compare-ghmm.
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <string>
+#include <time.h>
 #include <vector>
 
 #include "augur/core/algorithms.hpp"
@@ -112,13 +112,21 @@ ghmm_dseq* to_ghmm(const std::vector<augur::Sequence>& sequences) {
   return set;
 }
 
-/// Best wall time of `repeats` runs of `work`, in nanoseconds.
+/// CPU time of this process in nanoseconds. Both libraries run on one thread here, so CPU time
+/// equals wall time on an idle machine and stays honest on a shared one.
+double cpu_time_ns() {
+  timespec now{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) * 1e9 + static_cast<double>(now.tv_nsec);
+}
+
+/// Best CPU time of `repeats` runs of `work`, in nanoseconds.
 double best_time_ns(int repeats, const std::function<void()>& work) {
   double best = 0.0;
   for (int r = 0; r < repeats; ++r) {
-    const auto start = std::chrono::steady_clock::now();
+    const double start = cpu_time_ns();
     work();
-    const double ns = std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - start).count();
+    const double ns = cpu_time_ns() - start;
     if (r == 0 || ns < best) best = ns;
   }
   return best;
