@@ -105,7 +105,7 @@ typedef struct augur_plugin_descriptor {
   uint32_t flags;       /* 0; reserved for future use */
 
   /* --- metadata --- */
-  const char* name;        /* unique model name: [A-Za-z0-9_.-]+ */
+  const char* name;        /* unique model name: 1-64 characters of [A-Za-z0-9_.-] */
   const char* version;     /* free form, e.g. "1.2.0" */
   const char* description; /* one line */
   /* The encoder spec as a JSON object (the model file's "encoder" section, e.g.

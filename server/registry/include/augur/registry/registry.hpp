@@ -18,6 +18,9 @@
 #include "augur/core/normalizer.hpp"
 
 namespace augur::registry {
+namespace detail {
+struct RegistryState;
+}  // namespace detail
 
 /// Where a model came from.
 enum class ModelKind {
@@ -204,8 +207,8 @@ struct RegistryOptions {
 /// Threading: every public member is thread-safe. Loading runs on the watcher thread (after
 /// start()) or on the thread calling rescan(); loads are serialised. Subscribers are called
 /// after a new snapshot is published, one at a time, in publication order, on the loading
-/// thread, with no registry lock held; they must not call unsubscribe() or stop() on the same
-/// registry from inside the callback.
+/// thread, with no registry lock held. A callback may call snapshot(), rescan(), subscribe() and
+/// unsubscribe(), but not stop() or the destructor.
 ///
 /// @throws augur::Error [augur.registry.1xx] from the constructor or start() when the
 ///         directory is missing or cannot be watched. Nothing else throws on bad model files.
@@ -254,13 +257,13 @@ class ModelRegistry {
   const std::string& directory() const { return directory_; }
 
  private:
-  struct State;
   void watch_loop();
-  void publish(const Snapshot& next);
+  /// Reloads `paths` (nullptr: the whole directory), publishes and notifies when anything changed.
+  void reload(const std::vector<std::string>* paths);
 
   std::string directory_;
   RegistryOptions options_;
-  std::unique_ptr<State> state_;  // file table, names, subscribers; see registry.cpp
+  std::unique_ptr<detail::RegistryState> state_;  // file table, snapshot, subscribers; see registry.cpp
   std::thread watcher_;
 };
 

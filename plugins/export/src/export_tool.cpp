@@ -1,0 +1,21 @@
+// export_tool.cpp: build-time twin of `augur export-plugin` (the in-tree examples are generated with it).
+#include <exception>
+#include <iostream>
+
+#include "augur/core/model.hpp"
+#include "augur/plugin_export/export.hpp"
+
+int main(int argc, char** argv) {
+  if (argc != 3) {
+    std::cerr << "usage: augur-export-plugin-tool MODEL.json OUTPUT_DIR\n";
+    return 2;
+  }
+  try {
+    const auto model = augur::with_normalizer(augur::load_behavior_model(argv[1]));
+    augur::plugin_export::write_plugin_project(augur::plugin_export::generate_plugin_project(model), argv[2]);
+  } catch (const std::exception& e) {
+    std::cerr << "augur-export-plugin-tool: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
