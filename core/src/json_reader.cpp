@@ -59,7 +59,8 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
     // nlohmann's text is "[json.exception.parse_error.101] parse error at line 1, column 5: ...".
     const std::size_t colon = rule.find(": ");
     if (colon != std::string::npos) rule = rule.substr(colon + 2);
-    const bool truncated = e.byte >= text.size();
+    const bool truncated =
+        rule.find("unexpected end of input") != std::string::npos || e.byte > text.size();
     throw Error(truncated ? "augur.json.104" : "augur.json.102", source,
                 line_and_column(text, e.byte == 0 ? 0 : e.byte - 1),
                 (truncated ? "truncated JSON: " : "malformed JSON: ") + rule);

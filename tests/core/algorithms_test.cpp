@@ -1,0 +1,189 @@
+// algorithms_test.cpp: batch algorithms against brute-force enumeration on small random models.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "augur/core/algorithms.hpp"
+#include "augur/core/forward_filter.hpp"
+#include "test_support.hpp"
+
+namespace augur {
+namespace {
+
+using test::near_relative;
+
+// Every sequence of length T over M symbols, for brute force over observation space.
+std::vector<Sequence> all_sequences(int m, int length) {
+  std::vector<Sequence> result;
+  Sequence current(length, 0);
+  while (true) {
+    result.push_back(current);
+    int k = 0;
+    while (k < length && ++current[k] == m) current[k++] = 0;
+    if (k == length) break;
+  }
+  return result;
+}
+
+// Forward log P equals the log of the sum over all state paths, for dense and sparse models.
+TEST(Forward, MatchesBruteForceOverStatePaths) {
+  std::mt19937_64 rng(7);
+  for (int n = 1; n <= 4; ++n) {
+    for (int m = 1; m <= 4; ++m) {
+      const Hmm hmm = test::random_sparse_hmm(n, m, rng, n > 1 ? 0.3 : 0.0);
+      for (int length = 1; length <= 6; ++length) {
+        for (const Sequence& sequence : all_sequences(m, std::min(length, 3))) {
+          const double expected = std::log(test::brute_force_probability(hmm, sequence));
+          EXPECT_TRUE(near_relative(log_likelihood(hmm, sequence), expected, 1e-12));
+        }
+      }
+    }
+  }
+}
+
+// P(O) summed over every O of length T is 1: the scaled recursion loses no mass.
+TEST(Forward, ProbabilitiesOfAllSequencesSumToOne) {
+  std::mt19937_64 rng(11);
+  const Hmm hmm = test::random_sparse_hmm(3, 3, rng, 0.2);
+  const auto sequences = all_sequences(3, 5);
+  double total = 0.0;
+  for (double lp : log_likelihoods(hmm, sequences)) total += std::exp(lp);
+  EXPECT_NEAR(total, 1.0, 1e-12);
+}
+
+// Interleaved batch scoring is bit-identical to one-at-a-time scoring, for mixed lengths.
+TEST(Forward, BatchEqualsSingleExactly) {
+  std::mt19937_64 rng(3);
+  const Hmm hmm = test::random_sparse_hmm(5, 4, rng, 0.2);
+  std::vector<Sequence> sequences;
+  for (int s = 0; s < 37; ++s) {
+    sequences.push_back(sample(hmm, 1, 1 + static_cast<int>(rng() % 90), rng())[0].symbols);
+  }
+  sequences.push_back({});
+  const std::vector<double> batch = log_likelihoods(hmm, sequences);
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    EXPECT_EQ(batch[s], log_likelihood(hmm, sequences[s])) << "sequence " << s;
+  }
+  EXPECT_EQ(batch.back(), 0.0);
+}
+
+// A sequence containing an impossible symbol scores -inf, never NaN, in batch and alone.
+TEST(Forward, ImpossibleSequenceIsMinusInfinity) {
+  const Hmm hmm(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished(),
+                (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished());
+  const double inf = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(log_likelihood(hmm, {0, 0, 1}), -inf);
+  EXPECT_EQ(log_likelihoods(hmm, {{0, 1}, {0}, {1}}), (std::vector<double>{-inf, 0.0, -inf}));
+}
+
+// A very long sequence does not underflow: log P equals the sum of per-step closed forms.
+TEST(Forward, LongSequenceDoesNotUnderflow) {
+  // One state, uniform over 4 symbols: log P = T log(1/4) exactly in closed form.
+  const Hmm hmm(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Ones(1, 1),
+                Eigen::MatrixXd::Constant(1, 4, 0.25));
+  Sequence sequence(200000);
+  for (std::size_t t = 0; t < sequence.size(); ++t) sequence[t] = static_cast<int>(t % 4);
+  EXPECT_TRUE(near_relative(log_likelihood(hmm, sequence), 200000 * std::log(0.25), 1e-12));
+}
+
+// Out-of-range symbols are rejected with a message naming the sequence, position and range.
+TEST(Forward, OutOfRangeSymbolThrows) {
+  std::mt19937_64 rng(1);
+  const Hmm hmm = test::random_sparse_hmm(2, 3, rng);
+  try {
+    log_likelihoods(hmm, {{0, 1}, {2, 3}});
+    FAIL() << "expected std::out_of_range";
+  } catch (const std::out_of_range& e) {
+    EXPECT_STREQ(e.what(), "sequence 1, position 1: symbol 3 is out of range, expected 0..2 (M = 3)");
+  }
+  EXPECT_THROW(viterbi(hmm, {-1}), std::out_of_range);
+}
+
+// Viterbi finds the maximum over all state paths (brute force) and breaks ties to the lowest index.
+TEST(Viterbi, MatchesBruteForceAndBreaksTiesLow) {
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 30; ++trial) {
+    const int n = 1 + trial % 4;
+    const Hmm hmm = test::random_sparse_hmm(n, 3, rng, 0.2);
+    const Sequence sequence = sample(hmm, 1, 5, rng())[0].symbols;
+    std::vector<int> best_path;
+    double best = -std::numeric_limits<double>::infinity();
+    int paths = 1;
+    for (std::size_t t = 0; t < sequence.size(); ++t) paths *= n;
+    for (int code = 0; code < paths; ++code) {
+      std::vector<int> path(sequence.size());
+      for (std::size_t t = sequence.size(), rest = code; t-- > 0; rest /= n) path[t] = rest % n;
+      double lp = std::log(hmm.pi()(path[0])) + std::log(hmm.B()(path[0], sequence[0]));
+      for (std::size_t t = 1; t < sequence.size(); ++t) {
+        lp += std::log(hmm.A()(path[t - 1], path[t])) + std::log(hmm.B()(path[t], sequence[t]));
+      }
+      if (lp > best + 1e-12) {
+        best = lp;
+        best_path = path;
+      }
+    }
+    const ViterbiResult result = viterbi(hmm, sequence);
+    EXPECT_TRUE(near_relative(result.log_probability, best, 1e-12));
+    EXPECT_EQ(result.path, best_path) << "trial " << trial;
+  }
+  // Fully symmetric model: every path ties, so the all-zero path wins.
+  const Hmm symmetric(Eigen::VectorXd::Constant(3, 1.0 / 3), Eigen::MatrixXd::Constant(3, 3, 1.0 / 3),
+                      Eigen::MatrixXd::Constant(3, 2, 0.5));
+  EXPECT_EQ(viterbi(symmetric, {0, 1, 1, 0}).path, (std::vector<int>{0, 0, 0, 0}));
+}
+
+// Posterior state probabilities equal brute-force marginals over state paths.
+TEST(Posterior, MatchesBruteForceMarginals) {
+  std::mt19937_64 rng(9);
+  const Hmm hmm = test::random_sparse_hmm(3, 3, rng, 0.2);
+  const Sequence sequence = sample(hmm, 1, 4, 99)[0].symbols;
+  const Eigen::MatrixXd gamma = posterior_states(hmm, sequence);
+  const double total = test::brute_force_probability(hmm, sequence);
+  for (std::size_t t = 0; t < sequence.size(); ++t) {
+    for (int state = 0; state < 3; ++state) {
+      // P(q_t = state, O) by enumerating paths through `state` at t.
+      std::vector<int> path(sequence.size(), 0);
+      double through = 0.0;
+      while (true) {
+        if (path[t] == state) {
+          double p = hmm.pi()(path[0]) * hmm.B()(path[0], sequence[0]);
+          for (std::size_t u = 1; u < sequence.size(); ++u) {
+            p *= hmm.A()(path[u - 1], path[u]) * hmm.B()(path[u], sequence[u]);
+          }
+          through += p;
+        }
+        std::size_t k = 0;
+        while (k < sequence.size() && ++path[k] == 3) path[k++] = 0;
+        if (k == sequence.size()) break;
+      }
+      EXPECT_NEAR(gamma(static_cast<int>(t), state), through / total, 1e-12);
+    }
+  }
+}
+
+// Sampling is reproducible from the seed, differs across seeds, and follows B's frequencies.
+TEST(Sample, SeededAndDistributedAsTheModel) {
+  const Hmm hmm(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 0.0, 1.0, 1.0, 0.0).finished(),
+                (Eigen::Matrix2d() << 0.25, 0.75, 1.0, 0.0).finished());
+  const auto first = sample(hmm, 200, 50, 42);
+  const auto again = sample(hmm, 200, 50, 42);
+  const auto other = sample(hmm, 200, 50, 43);
+  int ones_in_state0 = 0, visits_state0 = 0;
+  for (std::size_t s = 0; s < first.size(); ++s) {
+    EXPECT_EQ(first[s].symbols, again[s].symbols);
+    for (std::size_t t = 0; t < 50; ++t) {
+      EXPECT_EQ(first[s].states[t], static_cast<int>(t % 2));  // A alternates deterministically
+      if (first[s].states[t] == 0) {
+        ++visits_state0;
+        ones_in_state0 += first[s].symbols[t];
+      } else {
+        EXPECT_EQ(first[s].symbols[t], 0);
+      }
+    }
+  }
+  EXPECT_NE(first[0].symbols, other[0].symbols);
+  EXPECT_NEAR(static_cast<double>(ones_in_state0) / visits_state0, 0.75, 0.02);
+}
+
+}  // namespace
+}  // namespace augur

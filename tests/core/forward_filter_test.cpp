@@ -1,0 +1,100 @@
+// forward_filter_test.cpp: the online filter equals batch scoring and behaves at the edges.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "augur/core/forward_filter.hpp"
+#include "test_support.hpp"
+
+namespace augur {
+namespace {
+
+// Scoring one symbol at a time gives bit-identical log P to batch scoring at every prefix.
+TEST(ForwardFilter, OnlineEqualsBatchExactlyAtEveryPrefix) {
+  std::mt19937_64 rng(21);
+  for (int trial = 0; trial < 10; ++trial) {
+    const Hmm hmm = test::random_sparse_hmm(2 + trial % 6, 2 + trial % 5, rng, 0.2);
+    const Sequence sequence = sample(hmm, 1, 120, rng())[0].symbols;
+    ForwardFilter filter(hmm);
+    for (std::size_t t = 0; t < sequence.size(); ++t) {
+      const double online = filter.observe(sequence[t]);
+      const Sequence prefix(sequence.begin(), sequence.begin() + static_cast<long>(t) + 1);
+      ASSERT_EQ(online, log_likelihood(hmm, prefix)) << "trial " << trial << " t " << t;
+    }
+    EXPECT_EQ(filter.log_likelihood(), log_likelihoods(hmm, {sequence})[0]);
+  }
+}
+
+// The predicted next-symbol distribution equals P(O_1..t, k) / P(O_1..t) by brute force.
+TEST(ForwardFilter, PredictionMatchesRatioOfJointProbabilities) {
+  std::mt19937_64 rng(4);
+  const Hmm hmm = test::random_sparse_hmm(3, 4, rng, 0.2);
+  const Sequence sequence = sample(hmm, 1, 4, 8)[0].symbols;
+  ForwardFilter filter(hmm);
+  // Before any observation the prediction is π·B.
+  const Eigen::VectorXd first = filter.predict_next_symbol();
+  for (int k = 0; k < 4; ++k) EXPECT_NEAR(first(k), (hmm.pi().transpose() * hmm.B())(k), 1e-15);
+  for (int symbol : sequence) filter.observe(symbol);
+  const Eigen::VectorXd next = filter.predict_next_symbol();
+  const double joint = test::brute_force_probability(hmm, sequence);
+  double total = 0.0;
+  for (int k = 0; k < 4; ++k) {
+    Sequence extended = sequence;
+    extended.push_back(k);
+    EXPECT_NEAR(next(k), test::brute_force_probability(hmm, extended) / joint, 1e-12);
+    total += next(k);
+  }
+  EXPECT_NEAR(total, 1.0, 1e-12);
+}
+
+// An impossible observation gives -inf (never NaN), stays -inf, and reset() makes it usable again.
+TEST(ForwardFilter, ImpossibleObservationThenReset) {
+  const Hmm hmm(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished(),
+                (Eigen::Matrix2d() << 0.5, 0.5, 0.0, 1.0).finished());
+  ForwardFilter filter(hmm);
+  filter.observe(0);
+  EXPECT_NEAR(filter.log_likelihood(), std::log(0.5), 1e-15);
+  // State 0 can emit 1, so this is possible; then a 2-state impossible case: none.
+  const Hmm strict(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished(),
+                   (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished());
+  ForwardFilter impossible(strict);
+  EXPECT_EQ(impossible.observe(1), -std::numeric_limits<double>::infinity());
+  EXPECT_TRUE(impossible.impossible());
+  EXPECT_EQ(impossible.observe(0), -std::numeric_limits<double>::infinity());
+  EXPECT_EQ(impossible.predict_next_symbol(), Eigen::Vector2d::Zero());
+  impossible.reset();
+  EXPECT_EQ(impossible.length(), 0u);
+  EXPECT_EQ(impossible.observe(0), 0.0);  // P = 1
+  EXPECT_FALSE(impossible.impossible());
+}
+
+// An out-of-range symbol throws with the range, and leaves the filter unchanged.
+TEST(ForwardFilter, OutOfRangeSymbolThrowsAndChangesNothing) {
+  std::mt19937_64 rng(2);
+  const Hmm hmm = test::random_sparse_hmm(2, 3, rng);
+  ForwardFilter filter(hmm);
+  filter.observe(1);
+  const double before = filter.log_likelihood();
+  try {
+    filter.observe(3);
+    FAIL();
+  } catch (const std::out_of_range& e) {
+    EXPECT_STREQ(e.what(), "symbol 3 is out of range, expected 0..2 (M = 3)");
+  }
+  EXPECT_EQ(filter.length(), 1u);
+  EXPECT_EQ(filter.log_likelihood(), before);
+}
+
+// The filter does not depend on the Hmm object staying alive (it shares immutable tables).
+TEST(ForwardFilter, OutlivesTheHmmObject) {
+  std::mt19937_64 rng(6);
+  auto hmm = std::make_unique<Hmm>(test::random_sparse_hmm(3, 3, rng));
+  const Hmm copy = *hmm;
+  ForwardFilter filter(*hmm);
+  hmm.reset();
+  filter.observe(2);
+  EXPECT_EQ(filter.log_likelihood(), log_likelihood(copy, {2}));
+}
+
+}  // namespace
+}  // namespace augur

@@ -1,0 +1,141 @@
+// model_test.cpp: the behavior-model codec: round trip and every validation error path.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "augur/core/model.hpp"
+
+namespace augur {
+namespace {
+
+using ::testing::HasSubstr;
+
+nlohmann::json valid_model() {
+  nlohmann::json b = nlohmann::json::array();
+  for (int i = 0; i < 2; ++i) {
+    nlohmann::json row = nlohmann::json::array();
+    for (int k = 0; k < 12; ++k) row.push_back(1.0 / 12);
+    b.push_back(row);
+  }
+  return {{"format", "augur.behavior/1"},
+          {"name", "square"},
+          {"version", "1.0.0"},
+          {"description", "a test model"},
+          {"encoder", {{"name", "heading_change"}, {"bin_width_deg", 30}}},
+          {"hmm", {{"pi", {0.5, 0.5}}, {"A", {{0.9, 0.1}, {0.2, 0.8}}}, {"B", b}}},
+          {"expected_length", 4},
+          {"threshold", 0.5}};
+}
+
+std::string error_of(const nlohmann::json& json) {
+  try {
+    behavior_model_from_json(json, "models/square.json");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
+// A valid model parses, and writing then reading it gives the same model.
+TEST(ModelCodec, RoundTrip) {
+  const BehaviorModel model = behavior_model_from_json(valid_model(), "x.json");
+  EXPECT_EQ(model.name, "square");
+  EXPECT_EQ(model.encoder.alphabet_size(), 12);
+  EXPECT_EQ(model.hmm.num_states(), 2);
+  const BehaviorModel again = behavior_model_from_json(behavior_model_to_json(model), "y.json");
+  EXPECT_EQ(again.hmm.A(), model.hmm.A());
+  EXPECT_EQ(again.encoder.key(), model.encoder.key());
+  EXPECT_EQ(again.threshold, 0.5);
+}
+
+// Every rule names the file, the JSON pointer and the rule broken.
+TEST(ModelCodec, ErrorsNameFilePathAndRule) {
+  auto with = [](const std::string& pointer, const nlohmann::json& value) {
+    nlohmann::json json = valid_model();
+    json[nlohmann::json::json_pointer(pointer)] = value;
+    return json;
+  };
+  nlohmann::json unknown = valid_model();
+  unknown["colour"] = "red";
+  EXPECT_THAT(error_of(unknown),
+              HasSubstr("models/square.json: /colour: unknown key \"colour\", expected one of: format, name"));
+  nlohmann::json missing = valid_model();
+  missing.erase("hmm");
+  EXPECT_EQ(error_of(missing), "models/square.json: /: missing required key \"hmm\" [augur.model.101]");
+  EXPECT_EQ(error_of(with("/format", "augur.behavior/2")),
+            "models/square.json: /format: unsupported format \"augur.behavior/2\", expected \"augur.behavior/1\" [augur.model.105]");
+  EXPECT_EQ(error_of(with("/name", "has space")),
+            "models/square.json: /name: name \"has space\" must be 1-64 characters of [A-Za-z0-9_.-] [augur.model.106]");
+  EXPECT_EQ(error_of(with("/hmm/A/1/0", "NaN")),
+            "models/square.json: /hmm/A/1/0: expected a number, found a string (\"NaN\") [augur.model.202]");
+  EXPECT_EQ(error_of(with("/hmm/A/1", {0.2, 0.9})),
+            "models/square.json: /hmm/A/1: A row 1 sums to 1.1, expected 1 ± 1e-6 [augur.model.204]");
+  EXPECT_EQ(error_of(with("/hmm/A/0", {1.1, -0.1})),
+            "models/square.json: /hmm/A/0/1: A[0][1] = -0.1 is negative, expected a probability >= 0 [augur.model.203]");
+  EXPECT_EQ(error_of(with("/hmm/A/1", {1.0})),
+            "models/square.json: /hmm/A/1: A row 1 has 1 entries, expected 2 like row 0 [augur.model.201]");
+  EXPECT_EQ(error_of(with("/hmm/pi", "0.5")),
+            "models/square.json: /hmm/pi: expected an array of numbers, found a string [augur.model.201]");
+  EXPECT_EQ(error_of(with("/hmm/B", {{0.5, 0.5}, {0.5, 0.5}})),
+            "models/square.json: /hmm/B/0: B has M = 2 symbols, but encoder \"heading_change\" emits 12 [augur.model.303]");
+  EXPECT_EQ(error_of(with("/encoder/name", "sonar")),
+            "models/square.json: /encoder/name: unknown encoder \"sonar\", expected \"heading_change\" or \"external\" [augur.model.302]");
+  EXPECT_EQ(error_of(with("/encoder/bin_width_deg", 7)),
+            "models/square.json: /encoder/bin_width_deg: bin width must divide 360 and lie in (0, 180] [augur.model.301]");
+  EXPECT_THAT(error_of(with("/encoder/speed", 1)), HasSubstr("/encoder/speed: unknown key \"speed\""));
+  EXPECT_EQ(error_of(with("/expected_length", 0)),
+            "models/square.json: /expected_length: expected_length (T_i) must be > 0 [augur.model.107]");
+  EXPECT_EQ(error_of(with("/threshold", 1.5)),
+            "models/square.json: /threshold: threshold must lie in (0, 1] [augur.model.108]");
+  EXPECT_EQ(error_of(with("/threshold", "high")),
+            "models/square.json: /threshold: expected a number, found a string [augur.model.102]");
+  EXPECT_EQ(error_of(nlohmann::json::array()), "models/square.json: /: expected an object, found an array [augur.model.102]");
+}
+
+// The external encoder takes its alphabet size from the spec.
+TEST(ModelCodec, ExternalEncoder) {
+  nlohmann::json json = valid_model();
+  json["encoder"] = {{"name", "external"}, {"channel", "gestures"}, {"alphabet_size", 12}};
+  const BehaviorModel model = behavior_model_from_json(json, "x.json");
+  EXPECT_EQ(model.encoder.observation_channel(), "gestures");
+  json["encoder"]["alphabet_size"] = 0;
+  EXPECT_THAT(error_of(json), HasSubstr("/encoder/alphabet_size: must be >= 1"));
+}
+
+class JsonFiles : public ::testing::Test {
+ protected:
+  std::string write(const std::string& text) {
+    std::ofstream(path_, std::ios::binary) << text;
+    return path_;
+  }
+  void TearDown() override { std::remove(path_.c_str()); }
+  std::string path_ = ::testing::TempDir() + "/augur_model_test.json";
+};
+
+// Malformed, truncated and empty files, deep nesting and huge files each get their own error.
+TEST_F(JsonFiles, BadTextIsRejectedWithLocation) {
+  auto error_of_file = [&](const std::string& text) {
+    try {
+      load_behavior_model(write(text));
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of_file(""), path_ + ": line 1, column 1: file is empty, expected a JSON object [augur.json.101]");
+  EXPECT_THAT(error_of_file("{\"format\": \"augur.behavior/1\",\n \"name\": }"),
+              HasSubstr(path_ + ": line 2, column 10: malformed JSON: "));
+  EXPECT_THAT(error_of_file("{\"format\": \"augur"), HasSubstr("truncated JSON"));
+  EXPECT_EQ(error_of_file(std::string(100000, '[') + std::string(100000, ']')),
+            path_ + ": line 1, column 65: JSON nested deeper than 64 levels [augur.json.103]");
+  std::string big(kMaxModelFileBytes + 1, ' ');
+  EXPECT_EQ(error_of_file(big), path_ + ": file is " + std::to_string(big.size()) +
+                                    " bytes, larger than the limit of " +
+                                    std::to_string(kMaxModelFileBytes) + " bytes [augur.json.106]");
+  EXPECT_THAT(error_of_file("{}"), HasSubstr("missing required key \"format\""));
+}
+
+}  // namespace
+}  // namespace augur

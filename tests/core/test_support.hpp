@@ -1,0 +1,81 @@
+// test_support.hpp: shared helpers for the core tests (reading tests/data, random models, brute force).
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "augur/core/algorithms.hpp"
+#include "augur/core/hmm.hpp"
+#include "augur/core/model.hpp"
+
+namespace augur::test {
+
+inline std::string data_path(const std::string& relative) {
+  return std::string(AUGUR_TEST_DATA_DIR) + "/" + relative;
+}
+
+inline nlohmann::json read_json(const std::string& relative) {
+  std::ifstream in(data_path(relative));
+  EXPECT_TRUE(in.good()) << "cannot open " << data_path(relative);
+  return nlohmann::json::parse(in);
+}
+
+inline std::vector<Sequence> read_sequences(const std::string& relative) {
+  return read_json(relative).get<std::vector<Sequence>>();
+}
+
+/// |actual - expected| <= relative * |expected| + absolute; -inf equals -inf.
+inline ::testing::AssertionResult near_relative(double actual, double expected,
+                                                double relative = 1e-9, double absolute = 1e-15) {
+  if (std::isinf(expected) && actual == expected) return ::testing::AssertionSuccess();
+  if (std::abs(actual - expected) <= relative * std::abs(expected) + absolute) {
+    return ::testing::AssertionSuccess();
+  }
+  return ::testing::AssertionFailure() << "actual " << actual << " differs from expected "
+                                       << expected << " by " << std::abs(actual - expected);
+}
+
+/// A random HMM with about `zero_fraction` of the entries set to 0 (structural zeros), every row
+/// keeping at least one positive entry.
+inline Hmm random_sparse_hmm(int n, int m, std::mt19937_64& rng, double zero_fraction = 0.0) {
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  auto row = [&](int size) {
+    Eigen::VectorXd values(size);
+    for (int k = 0; k < size; ++k) values(k) = uniform(rng) < zero_fraction ? 0.0 : uniform(rng) + 0.05;
+    if (values.sum() == 0.0) values(static_cast<int>(rng() % size)) = 1.0;
+    return Eigen::VectorXd(values / values.sum());
+  };
+  Eigen::VectorXd pi = row(n);
+  Eigen::MatrixXd A(n, n), B(n, m);
+  for (int i = 0; i < n; ++i) {
+    A.row(i) = row(n).transpose();
+    B.row(i) = row(m).transpose();
+  }
+  return Hmm(pi, A, B);
+}
+
+/// P(O | λ) by summing over every state path: O(N^T), for small cases only.
+inline double brute_force_probability(const Hmm& hmm, const Sequence& sequence) {
+  const int n = hmm.num_states();
+  const std::size_t length = sequence.size();
+  std::vector<int> path(length, 0);
+  double total = 0.0;
+  while (true) {
+    double p = hmm.pi()(path[0]) * hmm.B()(path[0], sequence[0]);
+    for (std::size_t t = 1; t < length; ++t) {
+      p *= hmm.A()(path[t - 1], path[t]) * hmm.B()(path[t], sequence[t]);
+    }
+    total += p;
+    std::size_t k = 0;
+    while (k < length && ++path[k] == n) path[k++] = 0;
+    if (k == length) break;
+  }
+  return total;
+}
+
+}  // namespace augur::test
