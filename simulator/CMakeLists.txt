@@ -1,0 +1,51 @@
+# augur-sim: the Simbody two-robot simulator and laser tracker (the reference client).
+find_package(Simbody REQUIRED CONFIG PATHS /usr/lib/x86_64-linux-gnu/cmake/simbody)
+find_package(CLI11 REQUIRED)
+
+# augur::sim: world, dynamics, sensors, EKF, follower, laser, detector, tracker, episodes, JSONL.
+# No DDS here, so tests of physics and tracking link nothing of the network.
+add_library(augur_sim STATIC
+  src/geometry.cpp
+  src/world.cpp
+  src/behaviors.cpp
+  src/config.cpp
+  src/dynamics.cpp
+  src/drive.cpp
+  src/sensors.cpp
+  src/ekf.cpp
+  src/pid.cpp
+  src/path_follower.cpp
+  src/laser.cpp
+  src/kalman.cpp
+  src/detector.cpp
+  src/tracker.cpp
+  src/episode.cpp
+  src/simulation.cpp
+  src/jsonl_writer.cpp
+  src/data_files.cpp
+  src/progress.cpp)
+add_library(augur::sim ALIAS augur_sim)
+target_include_directories(augur_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(augur_sim
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE ${Simbody_LIBRARIES})
+target_include_directories(augur_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
+target_compile_definitions(augur_sim PRIVATE AUGUR_SIM_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+# Simbody 3.7 on Debian is built without NDEBUG and segfaults in realizeTopology when its headers
+# are compiled with it; only the file that includes Simbody gets -UNDEBUG.
+set_source_files_properties(src/dynamics.cpp PROPERTIES COMPILE_OPTIONS "-UNDEBUG")
+augur_strict_warnings(augur_sim)
+
+# augur::sim_dds: the DDS publisher, separate so that nothing else needs DDS.
+add_library(augur_sim_dds STATIC src/dds_publisher.cpp)
+add_library(augur::sim_dds ALIAS augur_sim_dds)
+target_link_libraries(augur_sim_dds PUBLIC augur::sim PRIVATE augur::dds_types)
+augur_strict_warnings(augur_sim_dds)
+
+add_executable(augur-sim main.cpp)
+target_link_libraries(augur-sim PRIVATE augur::sim augur::sim_dds CLI11::CLI11)
+augur_strict_warnings(augur-sim)
+
+install(TARGETS augur-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES data/behaviors.json DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/data)
+install(DIRECTORY worlds/ DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/worlds FILES_MATCHING PATTERN "*.json")

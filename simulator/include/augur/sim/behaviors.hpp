@@ -1,0 +1,51 @@
+// behaviors.hpp: the paper's six behavior polygons and the randomised paths built from them.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "augur/sim/geometry.hpp"
+
+namespace augur::sim {
+
+/// One behavior polygon at scale 1, vertices in metres, traversed in order and closed back to the
+/// first vertex (the format of simulator/data/behaviors.json).
+struct BehaviorShape {
+  std::string name;
+  std::vector<Vec2> vertices;
+};
+
+/// The per-episode randomisation of DESIGN.md / behaviors.json: the polygon is mirrored when
+/// clockwise (y -> -y, which negates every turn), scaled, rotated by `heading` and moved so
+/// that its first vertex lands on `origin`.
+struct PathParams {
+  double heading = 0.0;   ///< rad, rotation of the polygon, uniform in [0, 2 pi)
+  double scale = 1.0;     ///< uniform in [0.5, 1.5]
+  bool clockwise = false; ///< mirror image
+  Vec2 origin{};          ///< world position of the first vertex
+};
+
+/// Closed path through world-frame waypoints: waypoints[0] is the start and the last waypoint
+/// equals the first, so a full lap visits vertices.size() + 1 points.
+struct Path {
+  std::vector<Vec2> waypoints;
+  double length() const;
+};
+
+/// The polygon of `shape` placed by `params`, as a closed path.
+Path make_path(const BehaviorShape& shape, const PathParams& params);
+
+/// The six behaviors, sorted by name (nlohmann::json objects iterate in key order).
+/// @throws SimError (ids 111-114) when the file is missing or malformed.
+class BehaviorLibrary {
+ public:
+  static BehaviorLibrary load(const std::string& path);
+  const std::vector<BehaviorShape>& shapes() const { return shapes_; }
+  /// @throws SimError 115 for an unknown name, listing the known ones.
+  const BehaviorShape& find(const std::string& name) const;
+
+ private:
+  std::vector<BehaviorShape> shapes_;
+};
+
+}  // namespace augur::sim

@@ -1,0 +1,48 @@
+// episode.hpp: draws randomised episodes and places each path in free space in the observer's view.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "augur/sim/behaviors.hpp"
+#include "augur/sim/config.hpp"
+#include "augur/sim/rng.hpp"
+#include "augur/sim/world.hpp"
+
+namespace augur::sim {
+
+/// Everything that defines one episode; with the same spec and config a run is identical.
+struct EpisodeSpec {
+  std::uint32_t index = 0;     ///< 0-based episode number within the run
+  std::string behavior;        ///< behavior name (a key of behaviors.json)
+  PathParams params;           ///< heading, scale, direction, origin
+  Path path;                   ///< the placed, closed polygon
+  std::uint64_t seed = 0;      ///< seed of this episode's sensor noise
+};
+
+/// Draws episodes: a behavior (the requested one, or uniform over the library), a heading
+/// uniform in [0, 2 pi), a scale uniform in [scale_min, scale_max] and the direction (clockwise
+/// with probability 1/2), then a position by rejection sampling such that every point of the
+/// path, sampled every 5 cm, keeps `clearance` from all obstacles, lies between min_range and
+/// max_range of the observer and is in its line of sight.
+///
+/// @throws SimError 131 when no placement is found (the world is too cluttered for the path).
+class EpisodeGenerator {
+ public:
+  EpisodeGenerator(const World& world, const BehaviorLibrary& library, const ExperimentParams& p, std::uint64_t seed);
+
+  /// The next episode; `behavior` empty means a random one.
+  EpisodeSpec next(const std::string& behavior = "");
+  /// True when every sampled point of `path` satisfies the placement rules.
+  bool placement_ok(const Path& path) const;
+
+ private:
+  const World* world_;            // not owned; outlives the generator
+  const BehaviorLibrary* library_;  // not owned; outlives the generator
+  ExperimentParams p_;
+  Rng rng_;
+  std::uint64_t seed_;
+  std::uint32_t count_ = 0;
+};
+
+}  // namespace augur::sim

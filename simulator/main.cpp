@@ -1,0 +1,167 @@
+// main.cpp: the augur-sim command line: the live demo over DDS and `record` to JSON Lines.
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "augur/sim/behaviors.hpp"
+#include "augur/sim/config.hpp"
+#include "augur/sim/data_files.hpp"
+#include "augur/sim/dds_publisher.hpp"
+#include "augur/sim/episode.hpp"
+#include "augur/sim/error.hpp"
+#include "augur/sim/jsonl_writer.hpp"
+#include "augur/sim/progress.hpp"
+#include "augur/sim/simulation.hpp"
+#include "augur/sim/world.hpp"
+
+namespace {
+
+// Set by SIGINT/SIGTERM; the episode loop checks it after every control tick.
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+struct Common {
+  std::string world = "office";
+  std::string behaviors;
+  std::string config;
+  std::string behavior;
+  bool random = false;
+  std::uint64_t seed = 1;
+  std::size_t episodes = 0;
+};
+
+void add_common(CLI::App& app, Common& c) {
+  app.add_option("--world", c.world, "World file, or the name of one in the data directory (office, cluttered)")
+      ->capture_default_str();
+  app.add_option("--behaviors", c.behaviors, "Behavior polygons (default: the data directory's behaviors.json)");
+  app.add_option("--config", c.config, "JSON file overriding simulation parameters (see docs/simulator.md)");
+  auto* b = app.add_option("--behavior", c.behavior, "Drive only this behavior (rectangle, triangle, trapezoid, "
+                                                      "convex_box, concave_box, hourglass)");
+  app.add_flag("--random", c.random, "Draw a random behavior each episode (the default)")->excludes(b);
+  app.add_option("--seed", c.seed, "Seed; a seed gives identical output every run")->capture_default_str();
+}
+
+struct Loaded {
+  augur::sim::World world;
+  augur::sim::BehaviorLibrary library;
+  augur::sim::SimConfig config;
+};
+
+Loaded load(const Common& c) {
+  Loaded l{augur::sim::World::load(augur::sim::resolve_world(c.world)),
+           augur::sim::BehaviorLibrary::load(c.behaviors.empty() ? augur::sim::default_behaviors_file() : c.behaviors),
+           {}};
+  if (!c.config.empty()) l.config.apply_file(c.config);
+  if (!c.behavior.empty()) (void)l.library.find(c.behavior);  // fail early on an unknown name
+  return l;
+}
+
+int run_live(const Common& c, bool realtime, std::uint32_t domain, const std::string& dds_config, bool no_scan) {
+  Loaded l = load(c);
+  augur::sim::Simulation sim(l.world, l.config);
+  augur::sim::EpisodeGenerator gen(l.world, l.library, l.config.experiment, c.seed);
+  augur::sim::DdsPublisher publisher(domain, dds_config.empty() ? augur::sim::loopback_dds_config() : dds_config,
+                                     !no_scan);
+  std::fprintf(stderr, "augur-sim: world %s, domain %u, seed %llu, %s; publishing rt/augur/tracks, %srt/augur/ground_truth\n",
+               l.world.name().c_str(), domain, static_cast<unsigned long long>(c.seed),
+               realtime ? "real time" : "as fast as possible", no_scan ? "" : "rt/augur/scan, ");
+  const auto wall0 = std::chrono::steady_clock::now();
+  const double sim0 = sim.time();
+  const auto hook = [&](double t) {
+    if (realtime)
+      std::this_thread::sleep_until(wall0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                std::chrono::duration<double>(t - sim0)));
+    return !g_stop.load();
+  };
+  for (std::size_t e = 0; (c.episodes == 0 || e < c.episodes) && !g_stop.load(); ++e) {
+    const auto spec = gen.next(c.behavior);
+    std::fprintf(stderr, "episode %u: %s, scale %.2f, %s, heading %.0f deg, start (%.2f, %.2f)\n", spec.index,
+                 spec.behavior.c_str(), spec.params.scale, spec.params.clockwise ? "cw" : "ccw",
+                 spec.params.heading * 57.29577951308232, spec.params.origin.x, spec.params.origin.y);
+    const auto r = sim.run_episode(spec, &publisher, hook);
+    std::fprintf(stderr, "episode %u: %s after %.1f s, tracked in %d of %d frames\n", spec.index,
+                 r.completed ? "done" : "stopped", r.t_end - r.t_start, r.frames_tracked, r.frames);
+  }
+  return 0;
+}
+
+int run_record(const Common& c, const std::string& out_path) {
+  Loaded l = load(c);
+  std::ofstream out(out_path);
+  if (!out) throw augur::sim::SimError(151, out_path, "cannot open the output file for writing");
+  augur::sim::Simulation sim(l.world, l.config);
+  augur::sim::EpisodeGenerator gen(l.world, l.library, l.config.experiment, c.seed);
+  augur::sim::JsonlWriter writer(out);
+  writer.write_header({{"seed", c.seed},
+                       {"episodes", c.episodes},
+                       {"world", l.world.name()},
+                       {"behavior", c.behavior.empty() ? "random" : c.behavior},
+                       {"frame_id", "map"},
+                       {"observer", {{"x", l.world.observer().x}, {"y", l.world.observer().y}, {"theta", l.world.observer().theta}}},
+                       {"config", l.config.to_json()}});
+  augur::sim::ProgressBar bar(stderr, c.episodes, "record");
+  const double sim0 = sim.time();
+  const auto hook = [&](double) { return !g_stop.load(); };
+  std::size_t e = 0;
+  for (; e < c.episodes && !g_stop.load(); ++e) {
+    bar.update(e, sim.time() - sim0);
+    sim.run_episode(gen.next(c.behavior), &writer, hook);
+  }
+  bar.update(e, sim.time() - sim0);
+  bar.finish();
+  out.flush();
+  if (!out) throw augur::sim::SimError(152, out_path, "write failed (disk full?)");
+  std::fprintf(stderr, "augur-sim: wrote %zu episodes (%.0f simulated s) to %s\n", e, sim.time() - sim0, out_path.c_str());
+  return g_stop.load() ? 130 : 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"augur-sim: the Simbody two-robot simulator and laser tracker of Augur.\n"
+               "An observer robot tracks an agent robot driving the paper's six behaviors with a planar laser.\n\n"
+               "Examples:\n"
+               "  augur-sim --realtime --domain 0 --behavior triangle    live demo over DDS (loopback)\n"
+               "  augur-sim --episodes 20 --seed 7                       20 episodes as fast as possible\n"
+               "  augur-sim record -o runs.jsonl --episodes 100 --seed 1 record tracks and ground truth\n"};
+  app.set_version_flag("--version", "augur-sim 0.1.0");
+  Common live;
+  bool realtime = false;
+  bool no_scan = false;
+  std::uint32_t domain = 0;
+  std::string dds_config;
+  add_common(app, live);
+  app.add_flag("--realtime", realtime, "Pace the simulation to the wall clock (the demo); default: as fast as possible");
+  app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
+  app.add_option("--dds-config", dds_config,
+                 "Cyclone DDS config (XML or file:// URI); default: loopback only, no multicast");
+  app.add_option("--episodes", live.episodes, "Episodes to run; 0 runs until interrupted")->capture_default_str();
+  app.add_flag("--no-scan", no_scan, "Do not publish rt/augur/scan");
+
+  Common rec;
+  rec.episodes = 10;
+  std::string out_path;
+  auto* record = app.add_subcommand("record", "Record episodes as JSON Lines (tracks, ground truth), as fast as possible");
+  add_common(*record, rec);
+  record->add_option("-o,--output", out_path, "Output file (.jsonl)")->required();
+  record->add_option("--episodes", rec.episodes, "Episodes to record")->capture_default_str()->check(CLI::PositiveNumber);
+  record->footer("Example:\n  augur-sim record -o runs.jsonl --episodes 100 --seed 1 --world office");
+
+  CLI11_PARSE(app, argc, argv);
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    if (record->parsed()) return run_record(rec, out_path);
+    return run_live(live, realtime, domain, dds_config, no_scan);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "augur-sim: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,65 @@
+// behaviors.cpp: loads behaviors.json and turns a polygon plus its randomisation into a path.
+#include "augur/sim/behaviors.hpp"
+
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "augur/sim/error.hpp"
+
+namespace augur::sim {
+
+double Path::length() const {
+  double len = 0.0;
+  for (size_t i = 1; i < waypoints.size(); ++i) len += norm(waypoints[i] - waypoints[i - 1]);
+  return len;
+}
+
+Path make_path(const BehaviorShape& shape, const PathParams& params) {
+  Path path;
+  const Vec2 first = shape.vertices.front();
+  for (size_t i = 0; i <= shape.vertices.size(); ++i) {
+    Vec2 v = shape.vertices[i % shape.vertices.size()] - first;
+    if (params.clockwise) v.y = -v.y;
+    path.waypoints.push_back(params.origin + rotate(params.scale * v, params.heading));
+  }
+  return path;
+}
+
+BehaviorLibrary BehaviorLibrary::load(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw SimError(111, path, "cannot open the behaviors file");
+  nlohmann::json j;
+  try {
+    in >> j;
+  } catch (const nlohmann::json::parse_error& e) {
+    throw SimError(112, path, std::string("not valid JSON: ") + e.what());
+  }
+  if (!j.contains("behaviors") || !j["behaviors"].is_object())
+    throw SimError(113, path, "/behaviors: missing, expected an object of named polygons");
+  BehaviorLibrary lib;
+  for (const auto& [name, b] : j["behaviors"].items()) {
+    const std::string where = "/behaviors/" + name + "/vertices";
+    if (!b.contains("vertices") || !b["vertices"].is_array() || b["vertices"].size() < 3)
+      throw SimError(114, path, where + ": expected an array of at least 3 [x, y] vertices");
+    BehaviorShape shape{name, {}};
+    for (const auto& v : b["vertices"]) {
+      if (!v.is_array() || v.size() != 2 || !v[0].is_number() || !v[1].is_number())
+        throw SimError(114, path, where + ": expected [x, y] numbers, got " + v.dump());
+      shape.vertices.push_back({v[0].get<double>(), v[1].get<double>()});
+    }
+    lib.shapes_.push_back(std::move(shape));
+  }
+  return lib;
+}
+
+const BehaviorShape& BehaviorLibrary::find(const std::string& name) const {
+  std::string known;
+  for (const auto& s : shapes_) {
+    if (s.name == name) return s;
+    known += (known.empty() ? "" : ", ") + s.name;
+  }
+  throw SimError(115, "--behavior", "unknown behavior \"" + name + "\", expected one of: " + known);
+}
+
+}  // namespace augur::sim

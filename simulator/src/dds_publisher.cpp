@@ -1,0 +1,137 @@
+// dds_publisher.cpp: Cyclone DDS writers for tracks, scans and ground truth.
+#include "augur/sim/dds_publisher.hpp"
+
+#include <cmath>
+
+#include <dds/dds.h>
+
+#include "augur.h"
+#include "augur/sim/error.hpp"
+
+namespace augur::sim {
+namespace {
+
+dds_entity_t check(dds_entity_t rc, const char* call) {
+  if (rc < 0) throw SimError(141, "dds", std::string(call) + " failed: " + dds_strretcode(rc));
+  return rc;
+}
+
+builtin_interfaces_msg_dds__Time_ to_time(double t) {
+  const double sec = std::floor(t);
+  builtin_interfaces_msg_dds__Time_ stamp;
+  stamp.sec = static_cast<int32_t>(sec);
+  stamp.nanosec = static_cast<uint32_t>(std::min(999999999.0, std::round((t - sec) * 1e9)));
+  return stamp;
+}
+
+// The generated types hold char*; dds_write only reads them.
+char* text(const char* s) { return const_cast<char*>(s); }
+
+}  // namespace
+
+const char* loopback_dds_config() {
+  return "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
+         "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
+         "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
+         "</Discovery></Domain></CycloneDDS>";
+}
+
+DdsPublisher::DdsPublisher(std::uint32_t domain, const std::string& config, bool publish_scan)
+    : publish_scan_(publish_scan) {
+  if (!config.empty()) {
+    const dds_entity_t d = dds_create_domain(domain, config.c_str());
+    // PRECONDITION_NOT_MET: the domain already exists in this process; use it as configured.
+    if (d < 0 && d != DDS_RETCODE_PRECONDITION_NOT_MET) check(d, "dds_create_domain");
+    domain_ = d > 0 ? d : 0;
+  }
+  participant_ = check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant");
+  try {
+    dds_qos_t* qos = dds_create_qos();
+    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10);
+    dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
+    const auto make_writer = [&](const dds_topic_descriptor_t* desc, const char* name) {
+      const dds_entity_t topic = check(dds_create_topic(participant_, desc, name, nullptr, nullptr), "dds_create_topic");
+      return check(dds_create_writer(participant_, topic, qos, nullptr), "dds_create_writer");
+    };
+    tracks_writer_ = make_writer(&augur_msgs_msg_dds__TrackArray__desc, "rt/augur/tracks");
+    scan_writer_ = make_writer(&sensor_msgs_msg_dds__LaserScan__desc, "rt/augur/scan");
+    truth_writer_ = make_writer(&augur_msgs_msg_dds__GroundTruth__desc, "rt/augur/ground_truth");
+    dds_delete_qos(qos);
+  } catch (...) {
+    dds_delete(participant_);
+    if (domain_ > 0) dds_delete(domain_);
+    throw;
+  }
+}
+
+DdsPublisher::~DdsPublisher() {
+  dds_delete(participant_);
+  if (domain_ > 0) dds_delete(domain_);
+}
+
+void DdsPublisher::frame(const Frame& f) {
+  publish_tracks(f.t, *f.tracks);
+  if (publish_scan_) publish_scan(*f.scan);
+  publish_truth(f.t, f.episode, f.truth);
+}
+
+void DdsPublisher::publish_tracks(double t, const std::vector<TrackEstimate>& tracks) {
+  std::vector<augur_msgs_msg_dds__Track_> buffer(tracks.size());
+  for (size_t i = 0; i < tracks.size(); ++i) {
+    buffer[i].agent_id = tracks[i].id;
+    buffer[i].x = tracks[i].x;
+    buffer[i].y = tracks[i].y;
+    buffer[i].vx = tracks[i].vx;
+    buffer[i].vy = tracks[i].vy;
+    for (size_t k = 0; k < 16; ++k) buffer[i].covariance[k] = tracks[i].covariance[k];
+  }
+  augur_msgs_msg_dds__TrackArray_ msg{};
+  msg.header.stamp = to_time(t);
+  msg.header.frame_id = text("map");
+  msg.tracks._length = msg.tracks._maximum = static_cast<uint32_t>(buffer.size());
+  msg.tracks._buffer = buffer.data();
+  msg.tracks._release = false;
+  check(dds_write(tracks_writer_, &msg), "dds_write(rt/augur/tracks)");
+}
+
+void DdsPublisher::publish_scan(const LaserScan& scan) {
+  sensor_msgs_msg_dds__LaserScan_ msg{};
+  msg.header.stamp = to_time(scan.stamp);
+  msg.header.frame_id = text("observer_laser");
+  msg.angle_min = static_cast<float>(scan.angle_min);
+  msg.angle_increment = static_cast<float>(scan.angle_increment);
+  msg.angle_max = static_cast<float>(scan.angle_min + scan.angle_increment * (static_cast<double>(scan.ranges.size()) - 1));
+  msg.time_increment = 0.0f;  // the simulated scan is taken at one instant
+  msg.scan_time = static_cast<float>(scan.scan_time);
+  msg.range_min = static_cast<float>(scan.range_min);
+  msg.range_max = static_cast<float>(scan.range_max);
+  msg.ranges._length = msg.ranges._maximum = static_cast<uint32_t>(scan.ranges.size());
+  msg.ranges._buffer = const_cast<float*>(scan.ranges.data());
+  msg.ranges._release = false;
+  check(dds_write(scan_writer_, &msg), "dds_write(rt/augur/scan)");
+}
+
+void DdsPublisher::publish_truth(double t, std::uint32_t episode, const GroundTruthSample& truth) {
+  augur_msgs_msg_dds__GroundTruth_ msg{};
+  msg.header.stamp = to_time(t);
+  msg.header.frame_id = text("map");
+  msg.agent_id = truth.agent_id;
+  msg.x = truth.pose.x;
+  msg.y = truth.pose.y;
+  msg.theta = truth.pose.theta;
+  msg.vx = truth.velocity.x;
+  msg.vy = truth.velocity.y;
+  msg.behavior = text(truth.behavior.c_str());
+  msg.episode = episode;
+  msg.fraction = truth.fraction;
+  check(dds_write(truth_writer_, &msg), "dds_write(rt/augur/ground_truth)");
+}
+
+std::uint32_t DdsPublisher::track_subscribers() const {
+  dds_publication_matched_status_t status{};
+  check(dds_get_publication_matched_status(tracks_writer_, &status), "dds_get_publication_matched_status");
+  return status.current_count;
+}
+
+}  // namespace augur::sim

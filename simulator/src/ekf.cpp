@@ -1,0 +1,72 @@
+// ekf.cpp: odometry EKF (encoders + gyro), see ekf.hpp for the model.
+#include "augur/sim/ekf.hpp"
+
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "augur/sim/geometry.hpp"
+
+namespace augur::sim {
+
+OdometryEkf::OdometryEkf(const EkfParams& p, const RobotParams& robot, int ticks_per_rev)
+    : p_(p),
+      wheel_radius_(robot.wheel_radius),
+      track_width_(robot.track_width),
+      metres_per_tick_(2.0 * 3.14159265358979323846 * robot.wheel_radius / ticks_per_rev) {}
+
+void OdometryEkf::reset(const Pose2& start, std::array<std::int64_t, 2> ticks) {
+  last_ticks_ = ticks;
+  s_ = State::Zero();
+  s_ << start.x, start.y, start.theta, 0.0, 0.0, 0.0;
+  P_ = Cov::Zero();
+  P_(5, 5) = p_.initial_bias_sigma * p_.initial_bias_sigma;
+  P_(3, 3) = P_(4, 4) = 1e-6;
+}
+
+void OdometryEkf::step(std::array<std::int64_t, 2> ticks, double gyro, double dt) {
+  // 1. Velocity prediction (random walk).
+  P_(3, 3) += std::pow(p_.accel_noise * dt, 2);
+  P_(4, 4) += std::pow(p_.yaw_accel_noise * dt, 2);
+  P_(5, 5) += p_.bias_walk * p_.bias_walk * dt;
+
+  // 2. Update with wheel speeds and the gyro.
+  Eigen::Vector3d z;
+  z << (ticks[0] - last_ticks_[0]) * metres_per_tick_ / dt, (ticks[1] - last_ticks_[1]) * metres_per_tick_ / dt, gyro;
+  last_ticks_ = ticks;
+  Eigen::Matrix<double, 3, 6> H = Eigen::Matrix<double, 3, 6>::Zero();
+  H(0, 3) = 1.0;
+  H(0, 4) = -track_width_ / 2.0;
+  H(1, 3) = 1.0;
+  H(1, 4) = track_width_ / 2.0;
+  H(2, 4) = 1.0;
+  H(2, 5) = 1.0;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Zero();
+  R(0, 0) = R(1, 1) = p_.wheel_speed_noise * p_.wheel_speed_noise;
+  R(2, 2) = p_.gyro_noise * p_.gyro_noise;
+  const Eigen::Vector3d innovation = z - H * s_;
+  const Eigen::Matrix3d S = H * P_ * H.transpose() + R;
+  const Eigen::Matrix<double, 6, 3> K = P_ * H.transpose() * S.inverse();
+  s_ += K * innovation;
+  const Cov I_KH = Cov::Identity() - K * H;
+  P_ = I_KH * P_ * I_KH.transpose() + K * R * K.transpose();  // Joseph form, stays symmetric PSD
+
+  // 3. Pose propagation with the midpoint heading.
+  const double v = s_(3), w = s_(4);
+  const double mid = s_(2) + 0.5 * w * dt;
+  const double c = std::cos(mid), s = std::sin(mid);
+  Cov J = Cov::Identity();
+  J(0, 2) = -v * dt * s;
+  J(0, 3) = dt * c;
+  J(0, 4) = -0.5 * v * dt * dt * s;
+  J(1, 2) = v * dt * c;
+  J(1, 3) = dt * s;
+  J(1, 4) = 0.5 * v * dt * dt * c;
+  J(2, 4) = dt;
+  s_(0) += v * dt * c;
+  s_(1) += v * dt * s;
+  s_(2) = wrap_angle(s_(2) + w * dt);
+  P_ = J * P_ * J.transpose();
+}
+
+}  // namespace augur::sim

@@ -1,0 +1,72 @@
+// jsonl_writer.cpp: JSON Lines serialisation of a recording.
+#include "augur/sim/jsonl_writer.hpp"
+
+namespace augur::sim {
+
+void JsonlWriter::line(const nlohmann::json& j) { *out_ << j.dump() << '\n'; }
+
+void JsonlWriter::write_header(const nlohmann::json& header) {
+  nlohmann::json j = header;
+  j["type"] = "header";
+  j["format"] = "augur.sim.record/1";
+  line(j);
+}
+
+void JsonlWriter::begin_episode(const EpisodeSpec& spec, double t) {
+  nlohmann::json waypoints = nlohmann::json::array();
+  for (const auto& w : spec.path.waypoints) waypoints.push_back({w.x, w.y});
+  line({{"type", "episode"},
+        {"t", t},
+        {"episode", spec.index},
+        {"behavior", spec.behavior},
+        {"heading", spec.params.heading},
+        {"scale", spec.params.scale},
+        {"direction", spec.params.clockwise ? "cw" : "ccw"},
+        {"origin", {spec.params.origin.x, spec.params.origin.y}},
+        {"path_length", spec.path.length()},
+        {"waypoints", waypoints},
+        {"seed", spec.seed}});
+}
+
+void JsonlWriter::frame(const Frame& f) {
+  const auto& truth = f.truth;
+  line({{"type", "truth"},
+        {"t", f.t},
+        {"episode", f.episode},
+        {"agent_id", truth.agent_id},
+        {"x", truth.pose.x},
+        {"y", truth.pose.y},
+        {"theta", truth.pose.theta},
+        {"vx", truth.velocity.x},
+        {"vy", truth.velocity.y},
+        {"behavior", truth.behavior},
+        {"fraction", truth.fraction}});
+  for (const auto& tr : *f.tracks) {
+    line({{"type", "track"},
+          {"t", f.t},
+          {"episode", f.episode},
+          {"agent_id", tr.id},
+          {"x", tr.x},
+          {"y", tr.y},
+          {"vx", tr.vx},
+          {"vy", tr.vy},
+          {"cov", tr.covariance},
+          {"coasting", tr.coasting},
+          {"frame_id", "map"}});
+  }
+}
+
+void JsonlWriter::end_episode(const EpisodeSpec& spec, const EpisodeResult& r) {
+  line({{"type", "episode_end"},
+        {"t", r.t_end},
+        {"episode", spec.index},
+        {"behavior", spec.behavior},
+        {"completed", r.completed},
+        {"duration", r.t_end - r.t_start},
+        {"distance", r.distance},
+        {"frames", r.frames},
+        {"frames_tracked", r.frames_tracked}});
+  out_->flush();
+}
+
+}  // namespace augur::sim
