@@ -1,0 +1,25 @@
+// forward_lanes.hpp (private): forward scoring of 8 independent sequences at once, one per SIMD lane.
+#pragma once
+
+#include <vector>
+
+#include "forward_step.hpp"
+
+namespace augur::detail {
+
+/// Sequences scored together by forward_lanes().
+inline constexpr int kForwardLanes = 8;
+
+/// log P(O | λ) of up to kForwardLanes sequences (`lanes[0..used)`), written to results[0..used).
+///
+/// Lane l holds sequence l; α is stored state-major with the 8 lanes of one state in one 64-byte
+/// vector, so every step of the recursion (Rabiner 1989, eqs. 19-20, scaled as in section V.A)
+/// is one vector operation for all 8 sequences. Per lane it performs exactly the operations of
+/// forward_first / forward_next and ScaleAccumulator, in the same order (no FMA, no
+/// reassociation), so each result is bit-identical to scoring that sequence alone. −inf for an
+/// impossible sequence, 0 for an empty one.
+/// @pre every symbol is in [0, M) (callers check with check_sequences), used ≤ kForwardLanes.
+void forward_lanes(const ForwardTables& tables, const std::vector<int>* const* lanes, int used,
+                   double* results);
+
+}  // namespace augur::detail
