@@ -20,3 +20,12 @@ foreach(test_name IN LISTS AUGUR_CORE_TESTS)
     gtest_discover_tests(${test_name} PROPERTIES LABELS "unit;core" DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+# The shipped JSON Schema stays true: it accepts the valid models and rejects the invalid ones.
+find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(DEBIAN_PYTHON3)
+  add_test(NAME schema.AcceptsValidRejectsInvalid
+           COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/schema_test.py
+                   ${PROJECT_SOURCE_DIR}/schemas/behavior-model.schema.json ${AUGUR_TEST_DATA_DIR}/models)
+  set_tests_properties(schema.AcceptsValidRejectsInvalid PROPERTIES LABELS "unit;core")
+endif()

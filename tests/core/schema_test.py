@@ -1,0 +1,33 @@
+#!/usr/bin/python3
+"""schema_test.py: the shipped JSON Schema accepts the valid models and rejects the invalid ones.
+
+Run with Debian's /usr/bin/python3 (python3-jsonschema). Usage: schema_test.py SCHEMA MODELS_DIR
+"""
+import glob
+import json
+import os
+import sys
+
+import jsonschema
+
+schema_path, models_dir = sys.argv[1], sys.argv[2]
+with open(schema_path) as f:
+    schema = json.load(f)
+jsonschema.Draft202012Validator.check_schema(schema)
+validator = jsonschema.Draft202012Validator(schema)
+
+failures = []
+valid = sorted(glob.glob(os.path.join(models_dir, "valid", "*.json")))
+invalid = sorted(glob.glob(os.path.join(models_dir, "invalid", "*.json")))
+assert valid and invalid, "no test models found"
+for path in valid:
+    errors = list(validator.iter_errors(json.load(open(path))))
+    if errors:
+        failures.append(f"{path}: rejected: {errors[0].message}")
+for path in invalid:
+    if not list(validator.iter_errors(json.load(open(path)))):
+        failures.append(f"{path}: accepted but should be rejected")
+for line in failures:
+    print(line)
+print(f"{len(valid)} valid and {len(invalid)} invalid models checked, {len(failures)} failures")
+sys.exit(1 if failures else 0)
