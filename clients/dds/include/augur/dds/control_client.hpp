@@ -1,0 +1,70 @@
+// control_client.hpp: the client side of augurd's request/reply over rt/augur/control/*.
+#pragma once
+
+#include <dds/dds.h>
+
+#include <chrono>
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "augur/dds/participant.hpp"
+
+namespace augur::dds {
+
+struct ControlResult {
+  int status_code = 0;       ///< ReplyStatus; 0 = ok
+  std::string message;       ///< "ok" or the error
+  std::string payload_json;  ///< the result, JSON text
+};
+
+/// Sends control requests to augurd and waits for the one reply meant for this client.
+///
+/// Every client has a unique id (host, pid and a random part). Replies travel on one shared
+/// topic; this client keeps those that carry its id and the sequence number it is waiting for,
+/// and drops every other (counted in foreign_replies_dropped()). A request that gets no reply
+/// within retry_interval is sent again with the same sequence number: augurd answers a repeat
+/// from its reply cache without executing it twice, and a late duplicate reply is dropped here.
+/// That covers a reply writer that had not matched this client's reader yet.
+///
+/// Not thread-safe: one request at a time per client.
+///
+/// Example:
+///   augur::dds::Participant participant(60, "");
+///   augur::dds::ControlClient client(participant);
+///   auto reply = client.request(augur::dds::kListAgents, 0, std::chrono::seconds(5));
+class ControlClient {
+ public:
+  explicit ControlClient(const Participant& participant);
+  ~ControlClient();
+  ControlClient(const ControlClient&) = delete;
+  ControlClient& operator=(const ControlClient&) = delete;
+
+  /// Waits until a daemon's control endpoints match this client's (true) or `timeout` passes.
+  bool wait_for_daemon(std::chrono::milliseconds timeout) const;
+
+  /// Sends one request and returns its reply, or nothing after `timeout`.
+  std::optional<ControlResult> request(const std::string& command, std::uint64_t agent_id,
+                                       std::chrono::milliseconds timeout,
+                                       std::chrono::milliseconds retry_interval =
+                                           std::chrono::milliseconds(300));
+
+  const std::string& client_id() const { return client_id_; }
+  std::uint64_t foreign_replies_dropped() const { return foreign_replies_dropped_; }
+
+ private:
+  void send(const std::string& command, std::uint64_t agent_id, std::uint64_t sequence_number);
+
+  std::string client_id_;
+  std::uint64_t next_sequence_number_ = 1;
+  std::uint64_t foreign_replies_dropped_ = 0;
+  dds_entity_t request_writer_ = 0;
+  dds_entity_t reply_reader_ = 0;
+  dds_entity_t waitset_ = 0;
+  dds_entity_t reply_available_ = 0;
+};
+
+/// A client id unique to this process: "<host>/<pid>/<random hex>".
+std::string make_client_id();
+
+}  // namespace augur::dds

@@ -1,0 +1,28 @@
+// qos.hpp: the QoS of every Augur topic, in one place (docs/protocol.md explains each choice).
+#pragma once
+
+#include <dds/dds.h>
+
+#include <memory>
+
+namespace augur::dds {
+
+struct QosDeleter {
+  void operator()(dds_qos_t* qos) const { dds_delete_qos(qos); }
+};
+using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
+
+/// Tracks and observations (in): reliable, volatile, keep-last 256 per writer and reader, so a
+/// burst of frames is absorbed while a slow daemon never blocks a sensor for long.
+Qos input_stream_qos();
+/// Likelihoods (out): reliable, volatile, keep-last 256.
+Qos estimate_writer_qos();
+/// Readers of likelihoods that must not lose a sample (benchmarks, recorders): reliable keep-all.
+Qos lossless_reader_qos();
+/// Models and status (out): reliable, transient-local, keep-last 1: a late joiner gets the
+/// whole current catalogue (or the latest status) at once.
+Qos latest_state_qos();
+/// Control request and reply: reliable, volatile, keep-last 64.
+Qos control_qos();
+
+}  // namespace augur::dds

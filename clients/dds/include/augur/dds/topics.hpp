@@ -1,0 +1,47 @@
+// topics.hpp: the DDS topic names of Augur's API and the C types that travel on them.
+#pragma once
+
+#include "augur.h"
+
+namespace augur::dds {
+
+// ROS 2 shows "rt/augur/x" as "/augur/x". See docs/protocol.md for the QoS of each.
+inline constexpr const char* kTracksTopic = "rt/augur/tracks";
+inline constexpr const char* kObservationsTopic = "rt/augur/observations";
+inline constexpr const char* kLikelihoodsTopic = "rt/augur/likelihoods";
+inline constexpr const char* kModelsTopic = "rt/augur/models";
+inline constexpr const char* kStatusTopic = "rt/augur/status";
+inline constexpr const char* kControlRequestTopic = "rt/augur/control/request";
+inline constexpr const char* kControlReplyTopic = "rt/augur/control/reply";
+
+using Time = builtin_interfaces_msg_dds__Time_;
+using Header = std_msgs_msg_dds__Header_;
+using Track = augur_msgs_msg_dds__Track_;
+using TrackArray = augur_msgs_msg_dds__TrackArray_;
+using Observation = augur_msgs_msg_dds__Observation_;
+using ObservationArray = augur_msgs_msg_dds__ObservationArray_;
+using ModelScore = augur_msgs_msg_dds__ModelScore_;
+using BehaviorEstimate = augur_msgs_msg_dds__BehaviorEstimate_;
+using ModelInfo = augur_msgs_msg_dds__ModelInfo_;
+using ModelCatalog = augur_msgs_msg_dds__ModelCatalog_;
+using Counter = augur_msgs_msg_dds__Counter_;
+using DaemonStatus = augur_msgs_msg_dds__DaemonStatus_;
+using ControlRequest = augur_msgs_msg_dds__ControlRequest_;
+using ControlReply = augur_msgs_msg_dds__ControlReply_;
+
+/// Control commands (ControlRequest_.command) and reply status codes (ControlReply_.status_code).
+inline constexpr const char* kListModels = "list_models";
+inline constexpr const char* kGetEstimate = "get_estimate";
+inline constexpr const char* kListAgents = "list_agents";
+inline constexpr const char* kResetAgent = "reset_agent";
+inline constexpr const char* kStats = "stats";
+
+enum ReplyStatus : int {
+  kReplyOk = 0,
+  kReplyUnknownCommand = 1,
+  kReplyUnknownAgent = 2,
+  kReplyNoEstimateYet = 3,
+  kReplyInternalError = 4,
+};
+
+}  // namespace augur::dds

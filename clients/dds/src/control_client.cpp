@@ -1,0 +1,114 @@
+// control_client.cpp: request/reply with client id and sequence number, retry and filtering.
+#include "augur/dds/control_client.hpp"
+
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <random>
+#include <thread>
+
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+
+namespace augur::dds {
+
+std::string make_client_id() {
+  std::array<char, 256> host{};
+  if (gethostname(host.data(), host.size() - 1) != 0) host[0] = '\0';
+  std::random_device entropy;
+  const std::uint64_t nonce = (static_cast<std::uint64_t>(entropy()) << 32) ^ entropy();
+  std::array<char, 17> hex{};
+  std::snprintf(hex.data(), hex.size(), "%016llx", static_cast<unsigned long long>(nonce));
+  return std::string(host.data()) + "/" + std::to_string(getpid()) + "/" + hex.data();
+}
+
+ControlClient::ControlClient(const Participant& participant) : client_id_(make_client_id()) {
+  const Qos qos = control_qos();
+  const dds_entity_t request_topic =
+      participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, kControlRequestTopic);
+  const dds_entity_t reply_topic =
+      participant.topic(&augur_msgs_msg_dds__ControlReply__desc, kControlReplyTopic);
+  request_writer_ = check(dds_create_writer(participant.handle(), request_topic, qos.get(), nullptr),
+                          "dds_create_writer(control/request)");
+  reply_reader_ = check(dds_create_reader(participant.handle(), reply_topic, qos.get(), nullptr),
+                        "dds_create_reader(control/reply)");
+  waitset_ = check(dds_create_waitset(participant.handle()), "dds_create_waitset");
+  reply_available_ = check(dds_create_readcondition(reply_reader_, DDS_ANY_STATE),
+                           "dds_create_readcondition");
+  check_status(dds_waitset_attach(waitset_, reply_available_, 0), "dds_waitset_attach");
+}
+
+ControlClient::~ControlClient() {
+  // Entities belong to the participant; delete ours so a long-lived participant does not grow.
+  dds_delete(waitset_);
+  dds_delete(reply_reader_);
+  dds_delete(request_writer_);
+}
+
+bool ControlClient::wait_for_daemon(std::chrono::milliseconds timeout) const {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    dds_publication_matched_status_t publication{};
+    dds_subscription_matched_status_t subscription{};
+    dds_get_publication_matched_status(request_writer_, &publication);
+    dds_get_subscription_matched_status(reply_reader_, &subscription);
+    if (publication.current_count > 0 && subscription.current_count > 0) return true;
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+}
+
+void ControlClient::send(const std::string& command, std::uint64_t agent_id,
+                         std::uint64_t sequence_number) {
+  ControlRequest request{};
+  request.client_id = const_cast<char*>(client_id_.c_str());
+  request.sequence_number = sequence_number;
+  request.command = const_cast<char*>(command.c_str());
+  request.agent_id = agent_id;
+  check_status(dds_write(request_writer_, &request), "dds_write(control/request)");
+}
+
+std::optional<ControlResult> ControlClient::request(const std::string& command,
+                                                    std::uint64_t agent_id,
+                                                    std::chrono::milliseconds timeout,
+                                                    std::chrono::milliseconds retry_interval) {
+  const std::uint64_t sequence_number = next_sequence_number_++;
+  const auto start = std::chrono::steady_clock::now();
+  const auto deadline = start + timeout;
+  auto next_send = start;
+  while (true) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) return std::nullopt;
+    if (now >= next_send) {
+      send(command, agent_id, sequence_number);
+      next_send = now + retry_interval;
+    }
+    const auto wake = std::min(deadline, next_send);
+    const auto wait_ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(wake - now).count();
+    dds_waitset_wait(waitset_, nullptr, 0, wait_ns > 0 ? wait_ns : 0);
+
+    constexpr int kBatch = 16;
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(reply_reader_, samples, infos, kBatch, kBatch);
+    std::optional<ControlResult> result;
+    for (int i = 0; i < count; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto* reply = static_cast<const ControlReply*>(samples[i]);
+      const bool mine = reply->client_id != nullptr && client_id_ == reply->client_id;
+      if (!mine) {
+        ++foreign_replies_dropped_;
+        continue;
+      }
+      if (reply->sequence_number != sequence_number || result.has_value()) continue;  // a stale duplicate
+      result = ControlResult{reply->status_code, reply->message ? reply->message : "",
+                             reply->payload_json ? reply->payload_json : ""};
+    }
+    if (count > 0) dds_return_loan(reply_reader_, samples, count);
+    if (result.has_value()) return result;
+  }
+}
+
+}  // namespace augur::dds

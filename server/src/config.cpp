@@ -1,0 +1,133 @@
+// config.cpp: parsing and validating augurd's JSON config.
+#include "config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "augur/core/error.hpp"
+
+namespace augur::server {
+namespace {
+
+using nlohmann::json;
+
+[[noreturn]] void bad_value(const std::string& source, const std::string& path,
+                            const std::string& rule) {
+  throw Error("augur.server.104", source, path, rule);
+}
+
+void reject_unknown_keys(const json& object, const std::string& source, const std::string& path,
+                         std::initializer_list<const char*> known) {
+  for (const auto& [key, value] : object.items()) {
+    if (!key.empty() && key[0] == '_') continue;  // "_comment" and friends document the file
+    bool is_known = false;
+    for (const char* name : known) is_known = is_known || key == name;
+    if (!is_known) {
+      throw Error("augur.server.103", source, path + "/" + key, "unknown setting");
+    }
+  }
+}
+
+template <class T>
+void read(const json& object, const char* key, T& target, const std::string& source,
+          const std::string& path) {
+  const auto it = object.find(key);
+  if (it == object.end()) return;
+  try {
+    target = it->get<T>();
+  } catch (const json::exception&) {
+    bad_value(source, path + "/" + key, "has the wrong type (" + std::string(it->type_name()) + ")");
+  }
+}
+
+void require_positive(double value, const std::string& source, const std::string& path) {
+  if (!(std::isfinite(value) && value > 0.0)) bad_value(source, path, "must be a positive number");
+}
+
+}  // namespace
+
+DaemonConfig config_from_json(const json& root, const std::string& source, DaemonConfig config) {
+  if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
+  reject_unknown_keys(root, source, "",
+                      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
+                       "idle_timeout_s", "status_period_s", "episode"});
+  read(root, "models_dir", config.models_dir, source, "");
+  read(root, "domain", config.domain, source, "");
+  read(root, "dds_config", config.dds_config, source, "");
+  read(root, "log_level", config.log_level, source, "");
+  read(root, "workers", config.workers, source, "");
+  read(root, "max_agents", config.max_agents, source, "");
+  read(root, "idle_timeout_s", config.idle_timeout_s, source, "");
+  read(root, "status_period_s", config.status_period_s, source, "");
+  const auto episode = root.find("episode");
+  if (episode != root.end()) {
+    if (!episode->is_object()) bad_value(source, "/episode", "must be an object");
+    reject_unknown_keys(*episode, source, "/episode",
+                        {"track_lost_timeout_s", "standstill_speed", "standstill_time_s",
+                         "restart_when_no_model_fits", "max_length_factor"});
+    EpisodePolicy& policy = config.episode;
+    read(*episode, "track_lost_timeout_s", policy.track_lost_timeout_s, source, "/episode");
+    read(*episode, "standstill_speed", policy.standstill_speed, source, "/episode");
+    read(*episode, "standstill_time_s", policy.standstill_time_s, source, "/episode");
+    read(*episode, "restart_when_no_model_fits", policy.restart_when_no_model_fits, source,
+         "/episode");
+    read(*episode, "max_length_factor", policy.max_length_factor, source, "/episode");
+  }
+  validate(config, source);
+  return config;
+}
+
+DaemonConfig load_config_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("augur.server.101", path, "file", "cannot read the config file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  json root;
+  try {
+    root = json::parse(text.str());
+  } catch (const json::parse_error& e) {
+    throw Error("augur.server.102", path, "byte " + std::to_string(e.byte),
+                "not valid JSON (JSON has no comments; use \"_comment\" keys)");
+  }
+  return config_from_json(root, path);
+}
+
+void validate(const DaemonConfig& config, const std::string& source) {
+  const std::string levels[] = {"debug", "info", "notice", "warning", "error"};
+  bool level_known = false;
+  for (const auto& level : levels) level_known = level_known || level == config.log_level;
+  if (!level_known) bad_value(source, "/log_level", "must be debug, info, notice, warning or error");
+  if (config.domain > 230) bad_value(source, "/domain", "must be a DDS domain id in 0..230");
+  if (config.workers < 1 || config.workers > 64) bad_value(source, "/workers", "must be in 1..64");
+  if (config.max_agents < 1) bad_value(source, "/max_agents", "must be at least 1");
+  require_positive(config.idle_timeout_s, source, "/idle_timeout_s");
+  require_positive(config.status_period_s, source, "/status_period_s");
+  require_positive(config.episode.track_lost_timeout_s, source, "/episode/track_lost_timeout_s");
+  require_positive(config.episode.standstill_time_s, source, "/episode/standstill_time_s");
+  if (!(config.episode.standstill_speed >= 0.0 && std::isfinite(config.episode.standstill_speed))) {
+    bad_value(source, "/episode/standstill_speed", "must be a number >= 0");
+  }
+  if (!(config.episode.max_length_factor >= 0.0 && std::isfinite(config.episode.max_length_factor))) {
+    bad_value(source, "/episode/max_length_factor", "must be a number >= 0 (0 disables)");
+  }
+}
+
+nlohmann::json to_json(const DaemonConfig& config) {
+  return {{"models_dir", config.models_dir},
+          {"domain", config.domain},
+          {"dds_config", config.dds_config},
+          {"log_level", config.log_level},
+          {"workers", config.workers},
+          {"max_agents", config.max_agents},
+          {"idle_timeout_s", config.idle_timeout_s},
+          {"status_period_s", config.status_period_s},
+          {"episode",
+           {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
+            {"standstill_speed", config.episode.standstill_speed},
+            {"standstill_time_s", config.episode.standstill_time_s},
+            {"restart_when_no_model_fits", config.episode.restart_when_no_model_fits},
+            {"max_length_factor", config.episode.max_length_factor}}}};
+}
+
+}  // namespace augur::server

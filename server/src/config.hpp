@@ -1,0 +1,54 @@
+// config.hpp: augurd's configuration (JSON file plus command-line flags) and its validation.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace augur::server {
+
+/// When an agent's recognisers restart (a new *episode*). See docs/operations.md, "Episodes".
+struct EpisodePolicy {
+  /// A track whose previous sample is older than this (sensor time) starts a new episode.
+  double track_lost_timeout_s = 2.0;
+  /// Below this speed (m/s) the agent counts as standing still.
+  double standstill_speed = 0.05;
+  /// Standing still this long (s, sensor time) ends the episode; the next event starts a new one.
+  double standstill_time_s = 3.0;
+  /// When a symbol makes every model impossible (log P = -inf for all), the behavior that was
+  /// being scored has ended: restart the episode and score the symbol as its first event.
+  bool restart_when_no_model_fits = true;
+  /// An episode longer than this many times the longest expected length T_i of its models
+  /// restarts (past 2·T_i the normaliser table ends and L is only a bound). 0 disables.
+  double max_length_factor = 2.0;
+};
+
+/// Everything augurd is configured with. Defaults are safe: loopback-only DDS.
+struct DaemonConfig {
+  std::string models_dir;          ///< required
+  std::uint32_t domain = 0;        ///< DDS domain id
+  std::string dds_config;          ///< Cyclone XML file; "" = the built-in loopback-only config
+  std::string log_level = "info";  ///< debug, info, notice, warning, error
+  int workers = 2;                 ///< recognition threads; agents are sharded by id over them
+  std::uint32_t max_agents = 10000;  ///< beyond it the least recently seen agent is evicted
+  double idle_timeout_s = 60.0;    ///< an agent without input this long (wall clock) is dropped
+  double status_period_s = 1.0;    ///< how often rt/augur/status is published
+  EpisodePolicy episode;
+};
+
+/// Reads a config file. Keys starting with "_" (e.g. "_comment") are ignored, so files can
+/// carry their own documentation; any other unknown key is an error.
+/// @throws augur::Error [augur.server.101] unreadable, [augur.server.102] not JSON,
+///         [augur.server.103] unknown key, [augur.server.104] bad value.
+DaemonConfig load_config_file(const std::string& path);
+/// The same from already parsed JSON (`source` names it in errors).
+DaemonConfig config_from_json(const nlohmann::json& json, const std::string& source,
+                              DaemonConfig defaults = {});
+/// Checks the values that flags may also have set.
+/// @throws augur::Error [augur.server.104] naming the setting.
+void validate(const DaemonConfig& config, const std::string& source);
+/// The effective configuration, as JSON (for --check and the log).
+nlohmann::json to_json(const DaemonConfig& config);
+
+}  // namespace augur::server

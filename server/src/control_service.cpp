@@ -1,0 +1,116 @@
+// control_service.cpp: dispatching control requests to shards and caching their replies.
+#include "control_service.hpp"
+
+#include <atomic>
+#include <memory>
+
+#include "augur/core/json_numbers.hpp"
+
+namespace augur::server {
+
+ControlService::ControlService(DaemonEndpoints& endpoints, WorkerPool& pool,
+                               std::function<registry::Snapshot()> snapshot,
+                               std::function<nlohmann::json()> stats)
+    : endpoints_(endpoints), pool_(pool), snapshot_(std::move(snapshot)), stats_(std::move(stats)) {}
+
+bool ControlService::admit(const Key& key) {
+  std::optional<Reply> cached;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = cache_.find(key);
+    if (it == cache_.end()) {
+      cache_.emplace(key, std::nullopt);
+      order_.push_back(key);
+      while (order_.size() > kReplyCacheSize) {
+        cache_.erase(order_.front());
+        order_.pop_front();
+      }
+      return true;
+    }
+    cached = it->second;
+  }
+  if (cached.has_value()) {
+    endpoints_.publish_reply(key.first, key.second, cached->status_code, cached->message,
+                             cached->payload);
+  }
+  return false;
+}
+
+void ControlService::reply(const Key& key, int status_code, const std::string& message,
+                           const nlohmann::json& payload) {
+  Reply stored{status_code, message, dump_json(payload)};
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const auto it = cache_.find(key);
+    if (it != cache_.end()) it->second = stored;
+  }
+  endpoints_.publish_reply(key.first, key.second, stored.status_code, stored.message,
+                           stored.payload);
+}
+
+void ControlService::handle(const dds::ControlRequest& request) {
+  const Key key{request.client_id != nullptr ? request.client_id : "", request.sequence_number};
+  const std::string command = request.command != nullptr ? request.command : "";
+  if (!admit(key)) return;
+  const std::uint64_t agent_id = request.agent_id;
+
+  if (command == dds::kListModels) {
+    reply(key, dds::kReplyOk, "ok", catalog_to_json(*snapshot_()));
+  } else if (command == dds::kStats) {
+    reply(key, dds::kReplyOk, "ok", stats_());
+  } else if (command == dds::kGetEstimate || command == dds::kResetAgent) {
+    const bool reset = command == dds::kResetAgent;
+    pool_.post(pool_.shard_of(agent_id), ShardTask{[this, key, agent_id, reset](Shard& shard) {
+      const auto result = reset ? shard.reset_agent(agent_id) : shard.latest_estimates(agent_id);
+      if (!result.has_value()) {
+        reply(key, dds::kReplyUnknownAgent, "unknown agent " + std::to_string(agent_id),
+              nlohmann::json::object());
+      } else if (!reset && result->empty()) {
+        reply(key, dds::kReplyNoEstimateYet,
+              "agent " + std::to_string(agent_id) + " has no estimate in this episode yet",
+              nlohmann::json::object());
+      } else if (reset) {
+        reply(key, dds::kReplyOk, "ok", *result);
+      } else {
+        // "estimate" is the most recent BehaviorEstimate; "estimates" the latest per encoder.
+        const nlohmann::json* newest = &result->front();
+        auto stamp_of = [](const nlohmann::json& e) {
+          const auto& stamp = e.at("header").at("stamp");
+          return std::make_pair(stamp.at("sec").get<std::int64_t>(),
+                                stamp.at("nanosec").get<std::int64_t>());
+        };
+        for (const auto& estimate : *result) {
+          if (stamp_of(estimate) > stamp_of(*newest)) newest = &estimate;
+        }
+        reply(key, dds::kReplyOk, "ok", {{"estimate", *newest}, {"estimates", *result}});
+      }
+    }});
+  } else if (command == dds::kListAgents) {
+    struct Gather {
+      std::mutex mutex;
+      nlohmann::json agents = nlohmann::json::array();
+      std::size_t remaining;
+    };
+    auto gather = std::make_shared<Gather>();
+    gather->remaining = pool_.size();
+    for (std::size_t worker = 0; worker < pool_.size(); ++worker) {
+      pool_.post(worker, ShardTask{[this, key, gather](Shard& shard) {
+        const nlohmann::json part = shard.list_agents();
+        bool last = false;
+        {
+          std::lock_guard<std::mutex> lock(gather->mutex);
+          for (const auto& agent : part) gather->agents.push_back(agent);
+          last = --gather->remaining == 0;
+        }
+        if (last) reply(key, dds::kReplyOk, "ok", {{"agents", gather->agents}});
+      }});
+    }
+  } else {
+    reply(key, dds::kReplyUnknownCommand,
+          "unknown command \"" + command +
+              "\" (expected list_models, get_estimate, list_agents, reset_agent or stats)",
+          nlohmann::json::object());
+  }
+}
+
+}  // namespace augur::server

@@ -1,0 +1,65 @@
+// control_service.hpp: augurd's answers to rt/augur/control/request (exactly one reply per request).
+#pragma once
+
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <utility>
+
+#include <nlohmann/json.hpp>
+
+#include "augur/dds/topics.hpp"
+#include "augur/registry/registry.hpp"
+#include "dds_endpoints.hpp"
+#include "worker_pool.hpp"
+
+namespace augur::server {
+
+/// Executes control requests and replies to the client that asked.
+///
+/// Commands (docs/protocol.md): list_models, get_estimate, list_agents, reset_agent, stats.
+/// Agent commands run on the shard that owns the agent, in order with its data; list_agents
+/// gathers every shard and replies when the last one has answered.
+///
+/// Exactly-once: requests are keyed by (client_id, sequence_number). A repeat of a request
+/// already answered gets the cached reply again without being executed twice (a client
+/// retries when its reply reader had not matched yet); a repeat of one still being executed is
+/// ignored. The cache keeps the last kReplyCacheSize requests.
+///
+/// handle() runs on the ingest thread; replies may be sent from worker threads.
+class ControlService {
+ public:
+  static constexpr std::size_t kReplyCacheSize = 1024;
+
+  ControlService(DaemonEndpoints& endpoints, WorkerPool& pool,
+                 std::function<registry::Snapshot()> snapshot,
+                 std::function<nlohmann::json()> stats);
+
+  void handle(const dds::ControlRequest& request);
+
+ private:
+  using Key = std::pair<std::string, std::uint64_t>;
+  struct Reply {
+    int status_code = 0;
+    std::string message;
+    std::string payload;
+  };
+  void reply(const Key& key, int status_code, const std::string& message,
+             const nlohmann::json& payload);
+  /// Inserts `key` as in flight; false when it was seen before (the cached reply is resent).
+  bool admit(const Key& key);
+
+  DaemonEndpoints& endpoints_;
+  WorkerPool& pool_;
+  std::function<registry::Snapshot()> snapshot_;
+  std::function<nlohmann::json()> stats_;
+  std::mutex mutex_;  // control path only: the cache is touched by ingest and worker threads
+  std::map<Key, std::optional<Reply>> cache_;
+  std::deque<Key> order_;
+};
+
+}  // namespace augur::server

@@ -1,0 +1,308 @@
+// daemon.cpp: wiring augurd together and running its main, ingest and status loops.
+#include "daemon.hpp"
+
+#include <signal.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+
+#include "augur/dds/topics.hpp"
+#include "log.hpp"
+
+namespace augur::server {
+namespace {
+
+Stamp stamp_of(const dds::Time& time) { return Stamp{time.sec, time.nanosec}; }
+
+sigset_t service_signals() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGHUP);
+  return set;
+}
+
+}  // namespace
+
+void block_service_signals() {
+  const sigset_t set = service_signals();
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+}
+
+Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
+  registry::RegistryOptions options;
+  options.log = [](std::string_view line) {
+    const bool is_error = line.find("[augur.") != std::string_view::npos;
+    log_line(is_error ? LogLevel::warning : LogLevel::info, line);
+  };
+  registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
+  participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
+  endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
+  pool_ = std::make_unique<WorkerPool>(config_, *endpoints_);
+  control_ = std::make_unique<ControlService>(
+      *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
+
+  waitset_ = dds::check(dds_create_waitset(participant_->handle()), "dds_create_waitset");
+  wakeup_ = dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
+  dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
+  for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
+                              endpoints_->request_reader()}) {
+    const dds_entity_t condition =
+        dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
+    dds::check_status(dds_waitset_attach(waitset_, condition, reader), "dds_waitset_attach(reader)");
+  }
+
+  registry_->subscribe([this](const registry::Snapshot& snapshot) {
+    {
+      std::lock_guard<std::mutex> lock(snapshot_mutex_);
+      if (latest_snapshot_ == nullptr || snapshot->revision > latest_snapshot_->revision) {
+        latest_snapshot_ = snapshot;
+      }
+    }
+    catalog_changed_ = true;
+    dds_set_guardcondition(wakeup_, true);
+  });
+}
+
+Daemon::~Daemon() {
+  stop_ = true;
+  if (wakeup_ > 0) dds_set_guardcondition(wakeup_, true);
+  if (ingest_.joinable()) ingest_.join();
+  if (pool_ != nullptr) pool_->stop();
+  if (registry_ != nullptr) registry_->stop();
+  control_.reset();
+  pool_.reset();
+  endpoints_.reset();
+  participant_.reset();  // deletes every DDS entity
+}
+
+registry::Snapshot Daemon::current_snapshot() const {
+  std::lock_guard<std::mutex> lock(snapshot_mutex_);
+  return latest_snapshot_ != nullptr ? latest_snapshot_ : registry_->snapshot();
+}
+
+void Daemon::distribute_catalog() {
+  const registry::Snapshot snapshot = current_snapshot();
+  endpoints_->publish_catalog(*snapshot);
+  for (std::size_t worker = 0; worker < pool_->size(); ++worker) {
+    pool_->post(worker, CatalogUpdate{snapshot});
+  }
+  log(LogLevel::notice, "catalogue revision {}: {} models loaded, {} errors", snapshot->revision,
+      snapshot->models.size(), snapshot->num_errors());
+}
+
+void Daemon::take_tracks() {
+  constexpr int kBatch = 64;
+  std::vector<std::vector<TrackInput>> buckets(pool_->size());
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(endpoints_->tracks_reader(), samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto* frame = static_cast<const dds::TrackArray*>(samples[i]);
+      auto frame_id = std::make_shared<const std::string>(
+          frame->header.frame_id != nullptr ? frame->header.frame_id : "");
+      const Stamp stamp = stamp_of(frame->header.stamp);
+      for (uint32_t k = 0; k < frame->tracks._length; ++k) {
+        const dds::Track& track = frame->tracks._buffer[k];
+        buckets[pool_->shard_of(track.agent_id)].push_back(
+            TrackInput{track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id});
+      }
+      tracks_received_.fetch_add(frame->tracks._length, std::memory_order_relaxed);
+    }
+    dds_return_loan(endpoints_->tracks_reader(), samples, count);
+    for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
+      if (buckets[worker].empty()) continue;
+      pool_->post(worker, std::move(buckets[worker]));
+      buckets[worker] = {};
+    }
+    if (count < kBatch) break;
+  }
+}
+
+void Daemon::take_observations() {
+  constexpr int kBatch = 64;
+  std::vector<std::vector<ObservationInput>> buckets(pool_->size());
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(endpoints_->observations_reader(), samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto* batch = static_cast<const dds::ObservationArray*>(samples[i]);
+      auto frame_id = std::make_shared<const std::string>(
+          batch->header.frame_id != nullptr ? batch->header.frame_id : "");
+      for (uint32_t k = 0; k < batch->observations._length; ++k) {
+        const dds::Observation& observation = batch->observations._buffer[k];
+        buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
+            observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
+            observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
+            frame_id});
+      }
+      observations_received_.fetch_add(batch->observations._length, std::memory_order_relaxed);
+    }
+    dds_return_loan(endpoints_->observations_reader(), samples, count);
+    for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
+      if (buckets[worker].empty()) continue;
+      pool_->post(worker, std::move(buckets[worker]));
+      buckets[worker] = {};
+    }
+    if (count < kBatch) break;
+  }
+}
+
+void Daemon::take_requests() {
+  constexpr int kBatch = 16;
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(endpoints_->request_reader(), samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      if (!infos[i].valid_data) continue;
+      try {
+        control_->handle(*static_cast<const dds::ControlRequest*>(samples[i]));
+      } catch (const std::exception& e) {
+        log(LogLevel::error, "control request failed: {}", e.what());
+      }
+    }
+    dds_return_loan(endpoints_->request_reader(), samples, count);
+    if (count < kBatch) break;
+  }
+}
+
+void Daemon::ingest_loop() {
+  dds_attach_t triggered[4];
+  while (!stop_) {
+    dds_waitset_wait(waitset_, triggered, 4, DDS_SECS(1));
+    bool unused = false;
+    dds_take_guardcondition(wakeup_, &unused);
+    if (stop_) break;
+    if (catalog_changed_.exchange(false)) distribute_catalog();
+    take_tracks();
+    take_observations();
+    take_requests();
+  }
+}
+
+StatusRecord Daemon::collect_status() {
+  StatusRecord status;
+  const auto now = std::chrono::steady_clock::now();
+  status.uptime_s = std::chrono::duration<double>(now - started_).count();
+  const registry::Snapshot snapshot = current_snapshot();
+  status.models_loaded = static_cast<std::uint32_t>(snapshot->models.size());
+  status.model_errors = static_cast<std::uint32_t>(snapshot->num_errors());
+  status.max_agents = config_.max_agents;
+  status.tracks_received = tracks_received_.load(std::memory_order_relaxed);
+  status.observations_received = observations_received_.load(std::memory_order_relaxed);
+  std::array<std::uint64_t, kRejectionCount> rejected{};
+  for (std::size_t worker = 0; worker < pool_->size(); ++worker) {
+    const ShardCounters& counters = pool_->counters(worker);
+    status.agents += counters.agents.load(std::memory_order_relaxed);
+    status.agents_evicted += counters.agents_evicted.load(std::memory_order_relaxed);
+    status.agents_expired += counters.agents_expired.load(std::memory_order_relaxed);
+    status.estimates_published += counters.estimates.load(std::memory_order_relaxed);
+    for (std::size_t r = 0; r < kRejectionCount; ++r) {
+      rejected[r] += counters.rejected[r].load(std::memory_order_relaxed);
+    }
+  }
+  for (std::size_t r = 0; r < kRejectionCount; ++r) {
+    status.rejected.emplace_back(to_string(static_cast<Rejection>(r)), rejected[r]);
+  }
+  return status;
+}
+
+nlohmann::json Daemon::status_json() {
+  const StatusRecord status = collect_status();
+  nlohmann::json rejected = nlohmann::json::object();
+  for (const auto& [name, value] : status.rejected) rejected[name] = value;
+  return {{"uptime_s", status.uptime_s},
+          {"models_loaded", status.models_loaded},
+          {"model_errors", status.model_errors},
+          {"agents", status.agents},
+          {"max_agents", status.max_agents},
+          {"agents_evicted", status.agents_evicted},
+          {"agents_expired", status.agents_expired},
+          {"tracks_received", status.tracks_received},
+          {"observations_received", status.observations_received},
+          {"estimates_published", status.estimates_published},
+          {"rejected", rejected}};
+}
+
+int Daemon::run() {
+  registry_->start();  // loads every model before READY
+  {
+    std::lock_guard<std::mutex> lock(snapshot_mutex_);
+    const registry::Snapshot loaded = registry_->snapshot();
+    if (latest_snapshot_ == nullptr || loaded->revision > latest_snapshot_->revision) {
+      latest_snapshot_ = loaded;
+    }
+  }
+  catalog_changed_ = true;
+  ingest_ = std::thread([this] { ingest_loop(); });
+  dds_set_guardcondition(wakeup_, true);
+  systemd_.ready();
+  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}",
+      config_.domain, config_.models_dir, config_.workers, config_.max_agents,
+      config_.dds_config.empty() ? ", DDS on loopback only (built-in config)"
+                                 : ", DDS config " + config_.dds_config);
+
+  const sigset_t signals = service_signals();
+  auto period = std::chrono::duration<double>(config_.status_period_s);
+  if (systemd_.watchdog_interval().has_value()) {
+    period = std::min(period, std::chrono::duration<double>(*systemd_.watchdog_interval()) / 2.0);
+  }
+  auto next_status = std::chrono::steady_clock::now();
+  while (true) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= next_status) {
+      StatusRecord status = collect_status();
+      const double elapsed = std::chrono::duration<double>(now - last_status_time_).count();
+      if (elapsed > 0) {
+        status.track_rate_hz = static_cast<double>(status.tracks_received - last_tracks_) / elapsed;
+        status.estimate_rate_hz =
+            static_cast<double>(status.estimates_published - last_estimates_) / elapsed;
+      }
+      last_status_time_ = now;
+      last_tracks_ = status.tracks_received;
+      last_estimates_ = status.estimates_published;
+      endpoints_->publish_status(status);
+      systemd_.status(fmt::format("{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
+                                  status.models_loaded, status.model_errors, status.agents,
+                                  status.track_rate_hz, status.estimate_rate_hz));
+      systemd_.watchdog();
+      next_status = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
+    }
+    const auto wait = std::max(std::chrono::nanoseconds(0),
+                               std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                   next_status - std::chrono::steady_clock::now()));
+    timespec timeout{static_cast<time_t>(wait.count() / 1000000000),
+                     static_cast<long>(wait.count() % 1000000000)};
+    const int signal = sigtimedwait(&signals, nullptr, &timeout);
+    if (signal == SIGTERM || signal == SIGINT) {
+      log(LogLevel::notice, "received {}, shutting down", signal == SIGTERM ? "SIGTERM" : "SIGINT");
+      break;
+    }
+    if (signal == SIGHUP) {
+      systemd_.reloading();
+      log(LogLevel::notice, "received SIGHUP, rescanning {}", config_.models_dir);
+      registry_->rescan();
+      systemd_.ready();
+    }
+  }
+  systemd_.stopping();
+  stop_ = true;
+  dds_set_guardcondition(wakeup_, true);
+  if (ingest_.joinable()) ingest_.join();
+  pool_->stop();
+  registry_->stop();
+  log(LogLevel::notice, "augurd stopped");
+  return 0;
+}
+
+}  // namespace augur::server

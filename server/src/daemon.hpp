@@ -1,0 +1,80 @@
+// daemon.hpp: augurd's life cycle: registry, DDS endpoints, workers, ingest, status and signals.
+#pragma once
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "augur/dds/participant.hpp"
+#include "augur/registry/registry.hpp"
+#include "config.hpp"
+#include "control_service.hpp"
+#include "dds_endpoints.hpp"
+#include "systemd_notifier.hpp"
+#include "worker_pool.hpp"
+
+namespace augur::server {
+
+/// The running daemon.
+///
+/// Threads: the main thread waits for signals synchronously (sigtimedwait; there are no
+/// asynchronous handlers) and publishes status; one ingest thread waits on a DDS waitset for
+/// tracks, observations, control requests and catalogue changes, and posts work to the
+/// worker pool; the workers score and publish estimates.
+///
+/// @pre SIGTERM, SIGINT and SIGHUP are blocked in every thread (block_service_signals() before
+///      any thread is started, DDS's included).
+class Daemon {
+ public:
+  /// @throws augur::Error when the models directory or DDS cannot be set up.
+  explicit Daemon(DaemonConfig config);
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
+
+  /// Serves until SIGTERM or SIGINT; SIGHUP rescans the models directory. Returns the exit code.
+  int run();
+
+ private:
+  void ingest_loop();
+  void take_tracks();
+  void take_observations();
+  void take_requests();
+  void distribute_catalog();
+  StatusRecord collect_status();
+  nlohmann::json status_json();
+  registry::Snapshot current_snapshot() const;
+
+  DaemonConfig config_;
+  std::chrono::steady_clock::time_point started_ = std::chrono::steady_clock::now();
+  SystemdNotifier systemd_;
+  std::unique_ptr<registry::ModelRegistry> registry_;
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<DaemonEndpoints> endpoints_;
+  std::unique_ptr<WorkerPool> pool_;
+  std::unique_ptr<ControlService> control_;
+  dds_entity_t waitset_ = 0;
+  dds_entity_t wakeup_ = 0;  // guard condition: catalogue changed or stop requested
+
+  mutable std::mutex snapshot_mutex_;  // catalogue hand-over from the registry thread
+  registry::Snapshot latest_snapshot_;
+  std::atomic<bool> catalog_changed_{false};
+  std::atomic<bool> stop_{false};
+  std::atomic<std::uint64_t> tracks_received_{0};
+  std::atomic<std::uint64_t> observations_received_{0};
+  std::thread ingest_;
+
+  // Rates, computed by the status publisher between two status samples.
+  std::chrono::steady_clock::time_point last_status_time_ = started_;
+  std::uint64_t last_tracks_ = 0;
+  std::uint64_t last_estimates_ = 0;
+};
+
+/// Blocks SIGTERM, SIGINT and SIGHUP in the calling thread (and every thread it starts later).
+void block_service_signals();
+
+}  // namespace augur::server

@@ -1,0 +1,147 @@
+// dds_endpoints.cpp: creating augurd's DDS entities and converting its records to wire types.
+#include "dds_endpoints.hpp"
+
+#include <chrono>
+
+#include "augur/dds/json_views.hpp"
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+#include "estimate_message.hpp"
+#include "log.hpp"
+
+namespace augur::server {
+namespace {
+
+char* text(const std::string& value) { return const_cast<char*>(value.c_str()); }
+
+dds::Time wall_time(std::chrono::system_clock::time_point when) {
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
+  return dds::Time{static_cast<int32_t>(ns / 1000000000), static_cast<uint32_t>(ns % 1000000000)};
+}
+
+dds::Time now() { return wall_time(std::chrono::system_clock::now()); }
+
+/// The catalogue's C form, pointing into `catalog` and into `storage` (strings it had to make).
+struct CatalogMessage {
+  explicit CatalogMessage(const registry::Catalog& catalog) {
+    infos.resize(catalog.entries.size());
+    for (std::size_t i = 0; i < catalog.entries.size(); ++i) {
+      const registry::CatalogEntry& entry = catalog.entries[i];
+      dds::ModelInfo& info = infos[i];
+      info.name = text(entry.name);
+      info.version = text(entry.version);
+      info.description = text(entry.description);
+      info.source = text(entry.source_file);
+      info.kind = const_cast<char*>(registry::to_string(entry.kind));
+      info.n_states = static_cast<uint32_t>(entry.num_states);
+      info.n_symbols = static_cast<uint32_t>(entry.num_symbols);
+      info.expected_length = entry.expected_length;
+      info.threshold = entry.threshold;
+      info.encoder = text(entry.encoder);
+      info.status = const_cast<char*>(registry::to_string(entry.status));
+      info.error = text(entry.last_error);
+      info.load_time = wall_time(entry.load_time);
+    }
+    message.header.stamp = now();
+    message.header.frame_id = const_cast<char*>("");
+    message.revision = catalog.revision;
+    message.models._buffer = infos.data();
+    message.models._length = static_cast<uint32_t>(infos.size());
+    message.models._maximum = message.models._length;
+    message.models._release = false;
+  }
+  std::vector<dds::ModelInfo> infos;
+  dds::ModelCatalog message{};
+};
+
+}  // namespace
+
+DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
+  const dds_entity_t p = participant.handle();
+  const auto tracks = participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
+  const auto observations =
+      participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic);
+  const auto likelihoods =
+      participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic);
+  const auto models = participant.topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic);
+  const auto status = participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic);
+  const auto request =
+      participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlRequestTopic);
+  const auto reply = participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic);
+
+  const dds::Qos input = dds::input_stream_qos();
+  const dds::Qos estimates = dds::estimate_writer_qos();
+  const dds::Qos latest = dds::latest_state_qos();
+  const dds::Qos control = dds::control_qos();
+  tracks_reader_ = dds::check(dds_create_reader(p, tracks, input.get(), nullptr), "dds_create_reader(tracks)");
+  observations_reader_ = dds::check(dds_create_reader(p, observations, input.get(), nullptr),
+                                    "dds_create_reader(observations)");
+  request_reader_ = dds::check(dds_create_reader(p, request, control.get(), nullptr),
+                               "dds_create_reader(control/request)");
+  estimate_writer_ = dds::check(dds_create_writer(p, likelihoods, estimates.get(), nullptr),
+                                "dds_create_writer(likelihoods)");
+  catalog_writer_ = dds::check(dds_create_writer(p, models, latest.get(), nullptr), "dds_create_writer(models)");
+  status_writer_ = dds::check(dds_create_writer(p, status, latest.get(), nullptr), "dds_create_writer(status)");
+  reply_writer_ = dds::check(dds_create_writer(p, reply, control.get(), nullptr),
+                             "dds_create_writer(control/reply)");
+}
+
+void DaemonEndpoints::publish(const EstimateRecord& estimate) {
+  const EstimateMessage message(estimate);
+  const dds_return_t result = dds_write(estimate_writer_, &message.get());
+  if (result < 0) log(LogLevel::warning, "dds_write(likelihoods) failed: {}", dds_strretcode(result));
+}
+
+void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {
+  const CatalogMessage message(catalog);
+  const dds_return_t result = dds_write(catalog_writer_, &message.message);
+  if (result < 0) log(LogLevel::warning, "dds_write(models) failed: {}", dds_strretcode(result));
+}
+
+void DaemonEndpoints::publish_status(const StatusRecord& status) {
+  std::vector<dds::Counter> rejected;
+  for (const auto& [name, value] : status.rejected) rejected.push_back(dds::Counter{text(name), value});
+  dds::DaemonStatus message{};
+  message.header.stamp = now();
+  message.header.frame_id = const_cast<char*>("");
+  message.uptime_s = status.uptime_s;
+  message.models_loaded = status.models_loaded;
+  message.model_errors = status.model_errors;
+  message.agents = status.agents;
+  message.max_agents = status.max_agents;
+  message.agents_evicted = status.agents_evicted;
+  message.agents_expired = status.agents_expired;
+  message.tracks_received = status.tracks_received;
+  message.observations_received = status.observations_received;
+  message.estimates_published = status.estimates_published;
+  message.track_rate_hz = status.track_rate_hz;
+  message.estimate_rate_hz = status.estimate_rate_hz;
+  message.rejected._buffer = rejected.data();
+  message.rejected._length = static_cast<uint32_t>(rejected.size());
+  message.rejected._maximum = message.rejected._length;
+  message.rejected._release = false;
+  const dds_return_t result = dds_write(status_writer_, &message);
+  if (result < 0) log(LogLevel::warning, "dds_write(status) failed: {}", dds_strretcode(result));
+}
+
+void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t sequence_number,
+                                    int status_code, const std::string& message,
+                                    const std::string& payload_json) {
+  dds::ControlReply reply{};
+  reply.client_id = text(client_id);
+  reply.sequence_number = sequence_number;
+  reply.status_code = status_code;
+  reply.message = text(message);
+  reply.payload_json = text(payload_json);
+  const dds_return_t result = dds_write(reply_writer_, &reply);
+  if (result < 0) log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
+}
+
+nlohmann::json catalog_to_json(const registry::Catalog& catalog) {
+  const CatalogMessage message(catalog);
+  nlohmann::json json = dds::to_json(message.message);
+  json.erase("header");
+  return json;
+}
+
+}  // namespace augur::server

@@ -1,0 +1,49 @@
+// estimate.hpp: one BehaviorEstimate as augurd builds it, and where it goes.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace augur::server {
+
+/// A point in sensor time: the stamp of the input that triggered an event.
+struct Stamp {
+  std::int32_t sec = 0;
+  std::uint32_t nanosec = 0;
+  double seconds() const { return sec + nanosec * 1e-9; }
+};
+
+struct ModelScoreRecord {
+  std::string model;
+  double log_p = 0.0;
+  double posterior = 0.0;
+  double likelihood = 0.0;
+  double fraction = 0.0;
+  bool occurring = false;
+  bool normalizer_exact = true;
+};
+
+/// The C++ side of augur_msgs::msg::BehaviorEstimate (field for field).
+struct EstimateRecord {
+  Stamp stamp;
+  std::string frame_id;
+  std::uint64_t agent_id = 0;
+  std::string encoder;
+  std::uint64_t episode = 0;
+  std::uint32_t t = 0;
+  std::uint32_t symbol = 0;
+  std::vector<ModelScoreRecord> scores;
+  std::string most_likely;
+  double most_likely_fraction = 0.0;
+  std::vector<double> next_symbol_probabilities;
+};
+
+/// Receives every estimate a shard produces. Called on the shard's thread.
+class EstimateSink {
+ public:
+  virtual ~EstimateSink() = default;
+  virtual void publish(const EstimateRecord& estimate) = 0;
+};
+
+}  // namespace augur::server

@@ -1,0 +1,45 @@
+// estimate_message.cpp: zero-copy C view of an estimate, and its JSON.
+#include "estimate_message.hpp"
+
+#include "augur/dds/json_views.hpp"
+
+namespace augur::server {
+namespace {
+char* text(const std::string& value) { return const_cast<char*>(value.c_str()); }
+}  // namespace
+
+EstimateMessage::EstimateMessage(const EstimateRecord& record) {
+  message_.header.stamp.sec = record.stamp.sec;
+  message_.header.stamp.nanosec = record.stamp.nanosec;
+  message_.header.frame_id = text(record.frame_id);
+  message_.agent_id = record.agent_id;
+  message_.encoder = text(record.encoder);
+  message_.episode = record.episode;
+  message_.t = record.t;
+  message_.symbol = record.symbol;
+  scores_.resize(record.scores.size());
+  for (std::size_t i = 0; i < record.scores.size(); ++i) {
+    const ModelScoreRecord& score = record.scores[i];
+    scores_[i] = dds::ModelScore{text(score.model), score.log_p,    score.posterior,
+                                 score.likelihood,  score.fraction, score.occurring,
+                                 score.normalizer_exact};
+  }
+  message_.scores._buffer = scores_.data();
+  message_.scores._length = static_cast<uint32_t>(scores_.size());
+  message_.scores._maximum = message_.scores._length;
+  message_.scores._release = false;
+  message_.most_likely = text(record.most_likely);
+  message_.most_likely_fraction = record.most_likely_fraction;
+  message_.next_symbol_probabilities._buffer =
+      const_cast<double*>(record.next_symbol_probabilities.data());
+  message_.next_symbol_probabilities._length =
+      static_cast<uint32_t>(record.next_symbol_probabilities.size());
+  message_.next_symbol_probabilities._maximum = message_.next_symbol_probabilities._length;
+  message_.next_symbol_probabilities._release = false;
+}
+
+nlohmann::json to_json(const EstimateRecord& record) {
+  return dds::to_json(EstimateMessage(record).get());
+}
+
+}  // namespace augur::server

@@ -1,0 +1,27 @@
+// estimate_message.hpp: an EstimateRecord viewed as the generated BehaviorEstimate_ C struct.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <vector>
+
+#include "augur/dds/topics.hpp"
+#include "estimate.hpp"
+
+namespace augur::server {
+
+/// A BehaviorEstimate_ whose strings and sequences point into `record` (no copies): valid while
+/// both live, for one dds_write or one to_json.
+class EstimateMessage {
+ public:
+  explicit EstimateMessage(const EstimateRecord& record);
+  const dds::BehaviorEstimate& get() const { return message_; }
+
+ private:
+  dds::BehaviorEstimate message_{};
+  std::vector<dds::ModelScore> scores_;
+};
+
+/// The estimate as JSON, exactly as `augur query --json` and record print it.
+nlohmann::json to_json(const EstimateRecord& record);
+
+}  // namespace augur::server

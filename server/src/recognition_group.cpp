@@ -1,0 +1,204 @@
+// recognition_group.cpp: scoring one agent's symbols under one encoder's models, with episodes.
+#include "recognition_group.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+
+#include "augur/core/recognizer.hpp"
+
+namespace augur::server {
+
+RecognitionGroup::RecognitionGroup(std::string encoder_key, std::optional<EncoderSpec> encoder,
+                                   const registry::Catalog& catalog)
+    : encoder_key_(std::move(encoder_key)) {
+  raw_ = encoder_key_ == registry::kRawEncoderKey;
+  if (encoder.has_value()) {
+    channel_ = encoder->observation_channel();
+    num_symbols_ = encoder->alphabet_size();
+    if (encoder->name == "heading_change") heading_encoder_.emplace(encoder->heading_change);
+  }
+  restart(catalog, true);
+}
+
+void RecognitionGroup::open_sessions(
+    const std::vector<std::shared_ptr<const registry::Model>>& models, bool replay_history) {
+  for (const auto& model : models) {
+    try {
+      Scored scored{model, model->create_session()};
+      if (replay_history) {
+        for (int symbol : history_) scored.session->observe(symbol);
+      }
+      models_.push_back(std::move(scored));
+    } catch (const std::exception&) {
+      ++pending_failures_;  // a plugin that cannot open a session is skipped for this agent
+    }
+  }
+  std::sort(models_.begin(), models_.end(),
+            [](const Scored& a, const Scored& b) { return a.model->name() < b.model->name(); });
+}
+
+void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_encoder) {
+  models_.clear();
+  history_.clear();
+  history_complete_ = true;
+  length_ = 0;
+  latest_.reset();
+  ++episode_;
+  revision_ = catalog.revision;
+  open_sessions(catalog.with_encoder(encoder_key_), false);
+  if (reset_encoder && heading_encoder_.has_value()) heading_encoder_->reset();
+}
+
+void RecognitionGroup::reconcile(const registry::Catalog& catalog) {
+  if (catalog.revision == revision_) return;
+  revision_ = catalog.revision;
+  // Removed models stop being scored now.
+  models_.erase(std::remove_if(models_.begin(), models_.end(),
+                               [&](const Scored& scored) {
+                                 return catalog.find(scored.model->name()) == nullptr;
+                               }),
+                models_.end());
+  // Added models join now (catching up on this episode) when the history allows it.
+  std::vector<std::shared_ptr<const registry::Model>> added;
+  for (const auto& model : catalog.with_encoder(encoder_key_)) {
+    const bool present = std::any_of(models_.begin(), models_.end(), [&](const Scored& scored) {
+      return scored.model->name() == model->name();
+    });
+    if (!present) added.push_back(model);
+  }
+  if (!added.empty() && history_complete_) open_sessions(added, true);
+}
+
+double RecognitionGroup::longest_expected_length() const {
+  double longest = 0.0;
+  for (const auto& scored : models_) {
+    longest = std::max(longest, scored.model->entry().expected_length);
+  }
+  return longest;
+}
+
+std::vector<EstimateRecord> RecognitionGroup::observe_sample(
+    const TrackSample& sample, const Stamp& stamp, const std::string& frame_id,
+    std::uint64_t agent_id, const EpisodePolicy& policy, const registry::Catalog& catalog,
+    std::uint64_t& scoring_failures) {
+  std::vector<EstimateRecord> estimates;
+  if (heading_encoder_.has_value()) {
+    if (const auto symbol = heading_encoder_->observe(sample)) {
+      estimates.push_back(observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog,
+                                         scoring_failures));
+    }
+    return estimates;
+  }
+  if (!raw_) return estimates;
+  // Raw-sample plugins decide their own events; each one that fires gets its own estimate.
+  for (auto& scored : models_) {
+    try {
+      if (const auto score = scored.session->observe_sample(sample)) {
+        const std::vector<const registry::Score*> scores{&*score};
+        EstimateRecord estimate = make_estimate(scores, score->symbol, stamp, frame_id, agent_id);
+        estimate.scores[0].model = scored.model->name();
+        estimate.t = static_cast<std::uint32_t>(score->length);
+        estimates.push_back(std::move(estimate));
+      }
+    } catch (const std::exception&) {
+      ++scoring_failures;
+    }
+  }
+  if (!estimates.empty()) latest_ = estimates.back();
+  return estimates;
+}
+
+EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
+                                                const std::string& frame_id,
+                                                std::uint64_t agent_id,
+                                                const EpisodePolicy& policy,
+                                                const registry::Catalog& catalog,
+                                                std::uint64_t& scoring_failures) {
+  const double longest = longest_expected_length();
+  if (policy.max_length_factor > 0.0 && longest > 0.0 &&
+      static_cast<double>(length_) >= std::ceil(policy.max_length_factor * longest)) {
+    restart(catalog, false);  // the longest behavior should have ended long ago
+  }
+
+  auto score_all = [&]() {
+    // A session that throws (a failing plugin) is dropped for the rest of this episode.
+    for (std::size_t i = models_.size(); i-- > 0;) {
+      try {
+        models_[i].session->observe(symbol);
+      } catch (const std::exception&) {
+        ++scoring_failures;
+        models_.erase(models_.begin() + static_cast<std::ptrdiff_t>(i));
+      }
+    }
+    std::vector<const registry::Score*> scores;
+    scores.reserve(models_.size());
+    for (const auto& scored : models_) scores.push_back(&scored.session->current());
+    return scores;
+  };
+
+  std::vector<const registry::Score*> scores = score_all();
+  const bool none_fits =
+      !scores.empty() && std::all_of(scores.begin(), scores.end(), [](const registry::Score* s) {
+        return std::isinf(s->log_p) && s->log_p < 0;
+      });
+  if (none_fits && policy.restart_when_no_model_fits && length_ > 0) {
+    // The behavior being scored has ended: this symbol opens the next episode.
+    restart(catalog, false);
+    scores = score_all();
+  }
+  ++length_;
+  if (history_.size() < kMaxHistory) {
+    history_.push_back(symbol);
+  } else {
+    history_complete_ = false;
+  }
+  scoring_failures += pending_failures_;
+  pending_failures_ = 0;
+  latest_ = make_estimate(scores, symbol, stamp, frame_id, agent_id);
+  return *latest_;
+}
+
+EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry::Score*>& scores,
+                                               int symbol, const Stamp& stamp,
+                                               const std::string& frame_id,
+                                               std::uint64_t agent_id) const {
+  EstimateRecord estimate;
+  estimate.stamp = stamp;
+  estimate.frame_id = frame_id;
+  estimate.agent_id = agent_id;
+  estimate.encoder = encoder_key_;
+  estimate.episode = episode_;
+  estimate.t = static_cast<std::uint32_t>(length_);
+  estimate.symbol = static_cast<std::uint32_t>(symbol);
+
+  std::vector<double> log_p;
+  log_p.reserve(scores.size());
+  for (const auto* score : scores) log_p.push_back(score->log_p);
+  const std::vector<double> posterior = exclusive_posterior(log_p);
+  const int best = most_likely(posterior);
+
+  estimate.scores.reserve(scores.size());
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    const registry::Score& score = *scores[i];
+    ModelScoreRecord record;
+    record.model = i < models_.size() ? models_[i].model->name() : std::string();
+    record.log_p = score.log_p;
+    record.posterior = posterior[i];
+    record.likelihood = score.likelihood;
+    record.fraction = score.fraction;
+    record.occurring = score.occurring;
+    record.normalizer_exact = score.likelihood_exact;
+    estimate.scores.push_back(std::move(record));
+  }
+  if (best >= 0) {
+    estimate.most_likely = estimate.scores[static_cast<std::size_t>(best)].model;
+    estimate.most_likely_fraction = scores[static_cast<std::size_t>(best)]->fraction;
+    estimate.next_symbol_probabilities = scores[static_cast<std::size_t>(best)]->next_symbol;
+  } else {
+    estimate.next_symbol_probabilities.assign(static_cast<std::size_t>(std::max(num_symbols_, 0)), 0.0);
+  }
+  return estimate;
+}
+
+}  // namespace augur::server

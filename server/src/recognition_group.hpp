@@ -1,0 +1,92 @@
+// recognition_group.hpp: one agent's online recognition under the models that share one encoder.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "augur/core/encoder.hpp"
+#include "augur/registry/registry.hpp"
+#include "config.hpp"
+#include "estimate.hpp"
+
+namespace augur::server {
+
+/// The recognisers of one agent for one encoder key: a scoring session per model, the episode
+/// they belong to, and (for track-fed encoders) the agent's encoder state.
+///
+/// Hot reload (reconcile()): a model removed from the catalogue stops being scored at once; a
+/// model added joins at once, replaying this episode's symbols so its t matches the others
+/// (when the episode is longer than kMaxHistory it joins at the next episode); a model replaced
+/// by a new version keeps its old session until the episode restarts, then the new version
+/// takes over.
+///
+/// Not thread-safe: owned by one shard thread.
+class RecognitionGroup {
+ public:
+  /// Symbols kept per episode so that a model added mid-episode can catch up.
+  static constexpr std::size_t kMaxHistory = 4096;
+
+  RecognitionGroup(std::string encoder_key, std::optional<EncoderSpec> encoder,
+                   const registry::Catalog& catalog);
+
+  const std::string& encoder_key() const { return encoder_key_; }
+  /// The channel name observations carry for this group ("" for raw-sample plugins).
+  const std::string& channel() const { return channel_; }
+  bool consumes_raw_samples() const { return raw_; }
+  bool track_fed() const { return heading_encoder_.has_value() || raw_; }
+  int num_symbols() const { return num_symbols_; }
+  std::uint64_t episode() const { return episode_; }
+  std::size_t length() const { return length_; }
+  std::size_t num_models() const { return models_.size(); }
+  const std::optional<EstimateRecord>& latest() const { return latest_; }
+
+  /// Applies a new catalogue (see the class comment). Cheap when the revision is unchanged.
+  void reconcile(const registry::Catalog& catalog);
+  /// Starts a new episode now: fresh sessions from `catalog`, t = 0, the estimate cleared.
+  /// `reset_encoder` also forgets the track encoder's heading (a new track, lost, standstill).
+  void restart(const registry::Catalog& catalog, bool reset_encoder);
+
+  /// Encodes one track sample (heading-change groups) or hands it to raw-sample plugins, and
+  /// returns the estimates of the events it completed (usually none).
+  std::vector<EstimateRecord> observe_sample(const TrackSample& sample, const Stamp& stamp,
+                                             const std::string& frame_id, std::uint64_t agent_id,
+                                             const EpisodePolicy& policy,
+                                             const registry::Catalog& catalog,
+                                             std::uint64_t& scoring_failures);
+  /// Scores one symbol. @pre 0 <= symbol < num_symbols().
+  EstimateRecord observe_symbol(int symbol, const Stamp& stamp, const std::string& frame_id,
+                                std::uint64_t agent_id, const EpisodePolicy& policy,
+                                const registry::Catalog& catalog, std::uint64_t& scoring_failures);
+
+ private:
+  struct Scored {
+    std::shared_ptr<const registry::Model> model;
+    std::unique_ptr<registry::ScoringSession> session;
+  };
+  /// Sessions for `models`, dropping (and counting) any that fails to create.
+  void open_sessions(const std::vector<std::shared_ptr<const registry::Model>>& models,
+                     bool replay_history);
+  EstimateRecord make_estimate(const std::vector<const registry::Score*>& scores, int symbol,
+                               const Stamp& stamp, const std::string& frame_id,
+                               std::uint64_t agent_id) const;
+  double longest_expected_length() const;
+
+  std::string encoder_key_;
+  std::string channel_;
+  bool raw_ = false;
+  int num_symbols_ = 0;
+  std::optional<HeadingChangeEncoder> heading_encoder_;
+  std::vector<Scored> models_;  // sorted by name
+  std::uint64_t revision_ = 0;
+  std::uint64_t episode_ = 0;
+  std::size_t length_ = 0;
+  std::vector<int> history_;
+  bool history_complete_ = true;
+  std::uint64_t pending_failures_ = 0;
+  std::optional<EstimateRecord> latest_;
+};
+
+}  // namespace augur::server

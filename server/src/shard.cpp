@@ -1,0 +1,289 @@
+// shard.cpp: per-agent routing, episode rules, input checks, LRU and idle limits of one worker.
+#include "shard.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "estimate_message.hpp"
+
+namespace augur::server {
+namespace {
+
+bool finite(double value) { return std::isfinite(value); }
+
+}  // namespace
+
+Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink& sink,
+             ShardCounters& counters)
+    : policy_(config.episode),
+      max_agents_(std::max<std::uint32_t>(1, max_agents)),
+      idle_timeout_(std::chrono::nanoseconds(static_cast<std::int64_t>(config.idle_timeout_s * 1e9))),
+      sink_(sink),
+      counters_(counters),
+      catalog_(std::make_shared<const registry::Catalog>()) {}
+
+void Shard::handle(ShardMessage& message, SteadyTime now) {
+  if (auto* tracks = std::get_if<std::vector<TrackInput>>(&message)) {
+    for (const auto& track : *tracks) handle_track(track, now);
+  } else if (auto* observations = std::get_if<std::vector<ObservationInput>>(&message)) {
+    for (const auto& observation : *observations) handle_observation(observation, now);
+  } else if (auto* update = std::get_if<CatalogUpdate>(&message)) {
+    apply_catalog(std::move(update->snapshot));
+  } else if (auto* task = std::get_if<ShardTask>(&message)) {
+    task->run(*this);
+  }
+  counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
+}
+
+void Shard::apply_catalog(registry::Snapshot snapshot) {
+  if (snapshot == nullptr) return;
+  catalog_ = std::move(snapshot);
+  encoders_.clear();
+  for (const auto& key : catalog_->encoder_keys()) {
+    EncoderInfo info;
+    info.key = key;
+    const auto models = catalog_->with_encoder(key);
+    if (!models.empty()) info.spec = models.front()->encoder();
+    if (info.spec.has_value()) info.channel = info.spec->observation_channel();
+    info.track_fed = key == registry::kRawEncoderKey ||
+                     (info.spec.has_value() && info.spec->name == "heading_change");
+    encoders_.push_back(std::move(info));
+  }
+  // Agents catch up lazily (sync_groups) on their next input; removed models stop at once
+  // because nothing is scored before sync_groups runs.
+}
+
+Shard::Agent& Shard::touch(std::uint64_t agent_id, SteadyTime now) {
+  auto it = agents_.find(agent_id);
+  if (it != agents_.end()) {
+    lru_.splice(lru_.begin(), lru_, it->second.lru);
+    it->second.last_seen = now;
+    return it->second;
+  }
+  while (agents_.size() >= max_agents_ && !lru_.empty()) {
+    agents_.erase(lru_.back());
+    lru_.pop_back();
+    ShardCounters::bump(counters_.agents_evicted);
+  }
+  lru_.push_front(agent_id);
+  Agent& agent = agents_[agent_id];
+  agent.lru = lru_.begin();
+  agent.last_seen = now;
+  agent.revision = catalog_->revision;
+  return agent;
+}
+
+RecognitionGroup& Shard::group_for(Agent& agent, const EncoderInfo& info) {
+  for (auto& group : agent.groups) {
+    if (group.encoder_key() == info.key) return group;
+  }
+  agent.groups.emplace_back(info.key, info.spec, *catalog_);
+  ShardCounters::bump(counters_.episodes_started);
+  return agent.groups.back();
+}
+
+void Shard::sync_groups(Agent& agent) {
+  if (agent.revision == catalog_->revision) return;
+  agent.revision = catalog_->revision;
+  const auto keys = catalog_->encoder_keys();
+  agent.groups.erase(std::remove_if(agent.groups.begin(), agent.groups.end(),
+                                    [&](const RecognitionGroup& group) {
+                                      return std::find(keys.begin(), keys.end(),
+                                                       group.encoder_key()) == keys.end();
+                                    }),
+                     agent.groups.end());
+  for (auto& group : agent.groups) group.reconcile(*catalog_);
+}
+
+void Shard::restart_all(Agent& agent, bool reset_encoders) {
+  for (auto& group : agent.groups) {
+    group.restart(*catalog_, reset_encoders);
+    ShardCounters::bump(counters_.episodes_started);
+  }
+}
+
+void Shard::publish(const EstimateRecord& estimate) {
+  sink_.publish(estimate);
+  ShardCounters::bump(counters_.estimates);
+}
+
+void Shard::count_failures(std::uint64_t failures) {
+  for (std::uint64_t i = 0; i < failures; ++i) counters_.add(Rejection::scoring_failed);
+}
+
+void Shard::handle_track(const TrackInput& track, SteadyTime now) {
+  ShardCounters::bump(counters_.tracks);
+  if (!finite(track.x) || !finite(track.y) || !finite(track.vx) || !finite(track.vy)) {
+    counters_.add(Rejection::track_not_finite);
+    return;
+  }
+  if (track.stamp.nanosec >= 1000000000u) {
+    counters_.add(Rejection::bad_stamp);
+    return;
+  }
+  const double t = track.stamp.seconds();
+  const bool known = agents_.count(track.agent_id) > 0;
+  if (known) {
+    const Agent& existing = agents_.at(track.agent_id);
+    if (existing.has_track_stamp && t < existing.last_track_stamp) {
+      counters_.add(Rejection::timestamp_backwards);
+      return;
+    }
+  }
+  Agent& agent = touch(track.agent_id, now);
+  sync_groups(agent);
+  for (const auto& info : encoders_) {
+    if (info.track_fed) group_for(agent, info);
+  }
+  if (agent.has_track_stamp && t - agent.last_track_stamp > policy_.track_lost_timeout_s) {
+    restart_all(agent, true);  // the track was lost and found again
+  }
+  agent.has_track_stamp = true;
+  agent.last_track_stamp = t;
+
+  const double speed = std::hypot(track.vx, track.vy);
+  if (speed < policy_.standstill_speed) {
+    if (!agent.standing) {
+      agent.standing = true;
+      agent.standing_since = t;
+      agent.standstill_ended = false;
+    } else if (!agent.standstill_ended && t - agent.standing_since >= policy_.standstill_time_s) {
+      agent.standstill_ended = true;
+      restart_all(agent, true);
+    }
+  } else {
+    agent.standing = false;
+  }
+
+  const TrackSample sample{t, track.x, track.y, track.vx, track.vy};
+  static const std::string no_frame;
+  const std::string& frame_id = track.frame_id != nullptr ? *track.frame_id : no_frame;
+  for (auto& group : agent.groups) {
+    if (!group.track_fed()) continue;
+    std::uint64_t failures = 0;
+    for (const auto& estimate :
+         group.observe_sample(sample, track.stamp, frame_id, track.agent_id, policy_, *catalog_,
+                              failures)) {
+      publish(estimate);
+    }
+    count_failures(failures);
+  }
+}
+
+void Shard::handle_observation(const ObservationInput& observation, SteadyTime now) {
+  ShardCounters::bump(counters_.observations);
+  if (observation.stamp.nanosec >= 1000000000u) {
+    counters_.add(Rejection::bad_stamp);
+    return;
+  }
+  std::vector<const EncoderInfo*> targets;
+  for (const auto& info : encoders_) {
+    if (!info.channel.empty() && info.channel == observation.channel) targets.push_back(&info);
+  }
+  if (targets.empty()) {
+    counters_.add(Rejection::unknown_encoder);
+    return;
+  }
+  const bool in_range = std::any_of(targets.begin(), targets.end(), [&](const EncoderInfo* info) {
+    return info->spec.has_value() &&
+           observation.symbol < static_cast<std::uint32_t>(info->spec->alphabet_size());
+  });
+  if (!in_range) {
+    counters_.add(Rejection::symbol_out_of_range);
+    return;
+  }
+  const double t = observation.stamp.seconds();
+  const auto existing = agents_.find(observation.agent_id);
+  if (existing != agents_.end()) {
+    for (const auto& state : existing->second.channels) {
+      if (state.channel != observation.channel) continue;
+      if (state.has_stamp && t < state.last_stamp) {
+        counters_.add(Rejection::timestamp_backwards);
+        return;
+      }
+      if (state.has_sequence && observation.sequence_number <= state.last_sequence) {
+        counters_.add(Rejection::sequence_repeated);
+        return;
+      }
+    }
+  }
+  Agent& agent = touch(observation.agent_id, now);
+  sync_groups(agent);
+  ChannelState* state = nullptr;
+  for (auto& candidate : agent.channels) {
+    if (candidate.channel == observation.channel) state = &candidate;
+  }
+  if (state == nullptr) {
+    agent.channels.push_back(ChannelState{observation.channel});
+    state = &agent.channels.back();
+  }
+  if (state->has_sequence && observation.sequence_number > state->last_sequence + 1) {
+    counters_.add(Rejection::sequence_gap);  // counted; the symbol is still scored
+  }
+  state->has_sequence = true;
+  state->last_sequence = observation.sequence_number;
+  state->has_stamp = true;
+  state->last_stamp = t;
+
+  static const std::string no_frame;
+  const std::string& frame_id = observation.frame_id != nullptr ? *observation.frame_id : no_frame;
+  for (const EncoderInfo* info : targets) {
+    if (observation.symbol >= static_cast<std::uint32_t>(info->spec->alphabet_size())) continue;
+    RecognitionGroup& group = group_for(agent, *info);
+    std::uint64_t failures = 0;
+    publish(group.observe_symbol(static_cast<int>(observation.symbol), observation.stamp, frame_id,
+                                 observation.agent_id, policy_, *catalog_, failures));
+    count_failures(failures);
+  }
+}
+
+void Shard::expire_idle(SteadyTime now) {
+  while (!lru_.empty()) {
+    const auto it = agents_.find(lru_.back());
+    if (it == agents_.end() || now - it->second.last_seen <= idle_timeout_) break;
+    agents_.erase(it);
+    lru_.pop_back();
+    ShardCounters::bump(counters_.agents_expired);
+  }
+  counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
+}
+
+std::optional<nlohmann::json> Shard::latest_estimates(std::uint64_t agent_id) const {
+  const auto it = agents_.find(agent_id);
+  if (it == agents_.end()) return std::nullopt;
+  nlohmann::json estimates = nlohmann::json::array();
+  for (const auto& group : it->second.groups) {
+    if (group.latest().has_value()) estimates.push_back(to_json(*group.latest()));
+  }
+  return estimates;
+}
+
+std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
+  const auto it = agents_.find(agent_id);
+  if (it == agents_.end()) return std::nullopt;
+  Agent& agent = it->second;
+  sync_groups(agent);
+  restart_all(agent, true);
+  agent.standstill_ended = agent.standing;  // a standstill in progress does not restart again
+  nlohmann::json episodes = nlohmann::json::object();
+  for (const auto& group : agent.groups) episodes[group.encoder_key()] = group.episode();
+  return nlohmann::json{{"agent_id", agent_id}, {"episodes", episodes}};
+}
+
+nlohmann::json Shard::list_agents() const {
+  nlohmann::json agents = nlohmann::json::array();
+  for (const auto& [agent_id, agent] : agents_) {
+    nlohmann::json encoders = nlohmann::json::array();
+    for (const auto& group : agent.groups) {
+      encoders.push_back({{"encoder", group.encoder_key()},
+                          {"episode", group.episode()},
+                          {"t", group.length()},
+                          {"most_likely",
+                           group.latest().has_value() ? group.latest()->most_likely : ""}});
+    }
+    agents.push_back({{"agent_id", agent_id}, {"encoders", encoders}});
+  }
+  return agents;
+}
+
+}  // namespace augur::server

@@ -1,0 +1,138 @@
+// shard.hpp: one worker's share of the agents: their recognisers, episodes, limits and counters.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <list>
+#include <memory>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <variant>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "augur/registry/registry.hpp"
+#include "config.hpp"
+#include "counters.hpp"
+#include "estimate.hpp"
+#include "recognition_group.hpp"
+
+namespace augur::server {
+
+using SteadyTime = std::chrono::steady_clock::time_point;
+
+/// One track of one sensor frame, addressed to the shard that owns the agent.
+struct TrackInput {
+  std::uint64_t agent_id = 0;
+  double x = 0, y = 0, vx = 0, vy = 0;
+  Stamp stamp;
+  std::shared_ptr<const std::string> frame_id;
+};
+
+/// One pre-encoded observation.
+struct ObservationInput {
+  std::uint64_t agent_id = 0;
+  std::string channel;
+  std::uint32_t symbol = 0;
+  std::uint64_t sequence_number = 0;
+  Stamp stamp;
+  std::shared_ptr<const std::string> frame_id;
+};
+
+class Shard;
+/// Work that must run on the shard's own thread (control requests).
+struct ShardTask {
+  std::function<void(Shard&)> run;
+};
+struct CatalogUpdate {
+  registry::Snapshot snapshot;
+};
+/// What a worker receives, in order. std::monostate asks the worker to stop.
+using ShardMessage = std::variant<std::monostate, std::vector<TrackInput>,
+                                  std::vector<ObservationInput>, CatalogUpdate, ShardTask>;
+
+/// The agents whose ids hash to this shard, and everything about them.
+///
+/// Episode rules (docs/operations.md, "Episodes"): an agent's recognisers restart when it is
+/// first seen (a new track id), when its previous track sample is older than
+/// track_lost_timeout_s, when it has stood still for standstill_time_s, on reset_agent, and,
+/// per encoder, when no model fits the newest symbol or the episode outgrows
+/// max_length_factor · max T_i.
+///
+/// Limits: at most `max_agents` agents (the least recently seen is evicted first) and none idle
+/// for longer than idle_timeout_s (wall clock).
+///
+/// Bad input is counted in ShardCounters and dropped (Rejection); nothing here throws on input.
+/// Not thread-safe: everything runs on the owning worker thread.
+class Shard {
+ public:
+  Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink& sink,
+        ShardCounters& counters);
+
+  /// Handles one message; `now` is the wall-clock time of receipt (for idle timeouts and LRU).
+  void handle(ShardMessage& message, SteadyTime now);
+  /// Drops agents idle for longer than idle_timeout_s.
+  void expire_idle(SteadyTime now);
+
+  std::size_t num_agents() const { return agents_.size(); }
+  /// The latest estimate of each of the agent's encoders (JSON of BehaviorEstimate), or
+  /// nothing when the agent is unknown. An empty array means no event yet in this episode.
+  std::optional<nlohmann::json> latest_estimates(std::uint64_t agent_id) const;
+  /// Restarts the agent's recognisers; returns the new episode per encoder, or nothing when
+  /// the agent is unknown.
+  std::optional<nlohmann::json> reset_agent(std::uint64_t agent_id);
+  /// One summary object per agent: id, episode and t per encoder, most likely behavior.
+  nlohmann::json list_agents() const;
+
+ private:
+  struct ChannelState {
+    std::string channel;
+    bool has_sequence = false;
+    std::uint64_t last_sequence = 0;
+    bool has_stamp = false;
+    double last_stamp = 0.0;
+  };
+  struct Agent {
+    std::list<std::uint64_t>::iterator lru;
+    SteadyTime last_seen;
+    std::vector<RecognitionGroup> groups;
+    std::uint64_t revision = 0;
+    bool has_track_stamp = false;
+    double last_track_stamp = 0.0;
+    bool standing = false;
+    double standing_since = 0.0;
+    bool standstill_ended = false;
+    std::vector<ChannelState> channels;
+  };
+  struct EncoderInfo {
+    std::string key;
+    std::optional<EncoderSpec> spec;
+    std::string channel;
+    bool track_fed = false;
+  };
+
+  void apply_catalog(registry::Snapshot snapshot);
+  void handle_track(const TrackInput& track, SteadyTime now);
+  void handle_observation(const ObservationInput& observation, SteadyTime now);
+  Agent& touch(std::uint64_t agent_id, SteadyTime now);
+  void sync_groups(Agent& agent);
+  RecognitionGroup& group_for(Agent& agent, const EncoderInfo& info);
+  void restart_all(Agent& agent, bool reset_encoders);
+  void publish(const EstimateRecord& estimate);
+  void count_failures(std::uint64_t failures);
+
+  EpisodePolicy policy_;
+  std::uint32_t max_agents_;
+  std::chrono::nanoseconds idle_timeout_;
+  EstimateSink& sink_;
+  ShardCounters& counters_;
+  registry::Snapshot catalog_;
+  std::vector<EncoderInfo> encoders_;
+  std::unordered_map<std::uint64_t, Agent> agents_;
+  std::list<std::uint64_t> lru_;  // front = most recently seen
+};
+
+}  // namespace augur::server

@@ -1,0 +1,51 @@
+// worker_pool.hpp: the recognition threads; each owns one Shard and the agents that hash to it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "config.hpp"
+#include "counters.hpp"
+#include "estimate.hpp"
+#include "shard.hpp"
+#include "spsc_queue.hpp"
+
+namespace augur::server {
+
+/// A fixed pool of workers. Agent ids are hashed to a worker, so one agent's inputs are
+/// handled by one thread, in the order they were posted, and shards share nothing: no locks
+/// on the hot path. Only one thread (the DDS ingest thread) may call post().
+class WorkerPool {
+ public:
+  /// Each shard gets ceil(max_agents / workers) agents.
+  WorkerPool(const DaemonConfig& config, EstimateSink& sink);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  std::size_t size() const { return workers_.size(); }
+  /// The worker that owns `agent_id`.
+  std::size_t shard_of(std::uint64_t agent_id) const;
+  /// Queues a message for one worker (blocks while its queue is full). Single producer only.
+  void post(std::size_t worker, ShardMessage message);
+  /// Stops every worker after it has handled what was queued before. Idempotent.
+  void stop();
+
+  const ShardCounters& counters(std::size_t worker) const { return *workers_[worker]->counters; }
+
+ private:
+  struct Worker {
+    std::unique_ptr<ShardCounters> counters;
+    std::unique_ptr<Shard> shard;
+    std::unique_ptr<SpscQueue<ShardMessage>> queue;
+    std::thread thread;
+  };
+  static void run(Worker& worker);
+
+  std::vector<std::unique_ptr<Worker>> workers_;
+  bool stopped_ = false;
+};
+
+}  // namespace augur::server
