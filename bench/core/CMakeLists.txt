@@ -18,6 +18,13 @@ if(GHMM_INCLUDE_DIR AND GHMM_LIBRARY)
   target_include_directories(augur_compare_ghmm SYSTEM PRIVATE ${GHMM_INCLUDE_DIR})
   target_link_libraries(augur_compare_ghmm PRIVATE augur::core ${GHMM_LIBRARY})
   augur_strict_warnings(augur_compare_ghmm)
+  # Also time the 8-lane forward kernel alone (reported on stderr) while log_likelihoods does
+  # not use it yet.
+  target_include_directories(augur_compare_ghmm PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+  target_compile_definitions(augur_compare_ghmm PRIVATE AUGUR_COMPARE_FORWARD_LANES)
+  if(NOT "src/forward_lanes.cpp" IN_LIST augur_core_sources)
+    target_sources(augur_compare_ghmm PRIVATE ${PROJECT_SOURCE_DIR}/core/src/forward_lanes.cpp)
+  endif()
 else()
   message(STATUS "GHMM (libghmm-dev) not found: bench/compare-ghmm is not built")
 endif()
