@@ -55,7 +55,7 @@ augur_strict_warnings(square_cdhmm)
 # --- the installed package: include/augur/plugin.h + lib/cmake/Augur ---
 set(AUGUR_CMAKE_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/Augur)
 install(FILES include/augur/plugin.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/augur COMPONENT devel)
-install(TARGETS augur_plugin_api EXPORT AugurPluginTargets)
+install(TARGETS augur_plugin_api EXPORT AugurPluginTargets COMPONENT devel)
 install(EXPORT AugurPluginTargets NAMESPACE augur:: DESTINATION ${AUGUR_CMAKE_INSTALL_DIR} COMPONENT devel)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/AugurConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/AugurConfig.cmake

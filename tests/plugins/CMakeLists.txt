@@ -1,0 +1,71 @@
+# Tests of the plugin ABI, the .so loader, export-plugin and the model registry (real files, real dlopen).
+# Labels: unit;plugins (no inotify timing) and system;plugins (watcher, threads, out-of-tree build).
+include(GoogleTest)
+
+# --- the test plugins: one source, one variant per defect ---
+set(AUGUR_TEST_SO_DIR ${CMAKE_CURRENT_BINARY_DIR}/so)
+set(AUGUR_TEST_PLUGINS)
+function(augur_test_plugin name)
+  augur_add_behavior_plugin(${name} SOURCES test_plugin.c OUTPUT_DIRECTORY ${AUGUR_TEST_SO_DIR})
+  target_compile_definitions(${name} PRIVATE ${ARGN})
+  augur_strict_warnings(${name})
+  set(AUGUR_TEST_PLUGINS ${AUGUR_TEST_PLUGINS} ${name} PARENT_SCOPE)
+endfunction()
+augur_test_plugin(tp_versioned_v1 TP_NAME="versioned" TP_VERSION=1)
+augur_test_plugin(tp_versioned_v2 TP_NAME="versioned" TP_VERSION=2)
+augur_test_plugin(tp_versioned_v3 TP_NAME="versioned" TP_VERSION=3)
+augur_test_plugin(tp_with_hmm TP_NAME="hmm_plugin" TP_WITH_HMM)
+augur_test_plugin(tp_bad_major TP_BAD_MAJOR)
+augur_test_plugin(tp_small_struct TP_SMALL_STRUCT)
+augur_test_plugin(tp_null_observe TP_NULL_OBSERVE)
+augur_test_plugin(tp_no_entry TP_NO_ENTRY)
+augur_test_plugin(tp_bad_dims TP_BAD_DIMS)
+augur_test_plugin(tp_bad_m TP_BAD_M)
+
+# Exported plugins of two reference HMMs (one with structural zeros, one scored past its normaliser table).
+foreach(model sparse_export rand_export)
+  set(_src ${CMAKE_CURRENT_BINARY_DIR}/exported/${model})
+  add_custom_command(
+    OUTPUT ${_src}/${model}_plugin.c
+    COMMAND augur_export_plugin_tool ${CMAKE_CURRENT_SOURCE_DIR}/data/${model}.json ${_src}
+    DEPENDS augur_export_plugin_tool ${CMAKE_CURRENT_SOURCE_DIR}/data/${model}.json
+    VERBATIM)
+  augur_add_behavior_plugin(${model} SOURCES ${_src}/${model}_plugin.c OUTPUT_DIRECTORY ${AUGUR_TEST_SO_DIR})
+  augur_strict_warnings(${model})
+  list(APPEND AUGUR_TEST_PLUGINS ${model})
+endforeach()
+
+function(augur_plugin_test name labels)
+  add_executable(${name} ${name}.cpp)
+  target_link_libraries(${name} PRIVATE augur::registry augur::plugin_api augur::plugin_export GTest::gtest_main
+                                        GTest::gmock)
+  target_compile_definitions(${name} PRIVATE
+    AUGUR_TEST_SO_DIR="${AUGUR_TEST_SO_DIR}"
+    AUGUR_EXAMPLE_SO_DIR="$<TARGET_FILE_DIR:square_cdhmm>"
+    AUGUR_EXAMPLE_JSON_DIR="${PROJECT_SOURCE_DIR}/plugins/examples/exported"
+    AUGUR_PLUGIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  add_dependencies(${name} ${AUGUR_TEST_PLUGINS} zigzag_demo square_cdhmm)
+  augur_strict_warnings(${name})
+  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+endfunction()
+
+augur_plugin_test(plugin_loader_test "unit;plugins")
+augur_plugin_test(registry_test "unit;plugins")
+augur_plugin_test(registry_watch_test "system;plugins")
+augur_plugin_test(registry_concurrency_test "system;plugins")
+
+# --- out-of-tree build against the installed package ---
+add_executable(plugins_load_check load_check.cpp)
+target_link_libraries(plugins_load_check PRIVATE augur::registry)
+augur_strict_warnings(plugins_load_check)
+add_test(NAME plugins_out_of_tree
+  COMMAND ${CMAKE_COMMAND}
+    -DAUGUR_BINARY_DIR=${PROJECT_BINARY_DIR}
+    -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/out_of_tree_work
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DLOAD_CHECK=$<TARGET_FILE:plugins_load_check>
+    -DEXPORT_TOOL=$<TARGET_FILE:augur_export_plugin_tool>
+    -DMODEL_JSON=${CMAKE_CURRENT_SOURCE_DIR}/data/rand_export.json
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.cmake)
+set_tests_properties(plugins_out_of_tree PROPERTIES LABELS "system;plugins" TIMEOUT 300)

@@ -1,0 +1,43 @@
+// load_check.cpp: loads plugins with the real registry loader and prints what it sees (for out_of_tree.cmake).
+#include <cstdio>
+#include <exception>
+#include <random>
+
+#include "augur/registry/registry.hpp"
+
+// usage: load_check PLUGIN.so... [EXPORTED.so MODEL.json]: prints one line per plugin; when the last
+// two arguments are an exported .so and its JSON model, also compares them on random sequences.
+int main(int argc, char** argv) {
+  try {
+    for (int k = 1; k < argc; ++k) {
+      auto model = augur::registry::load_model_file(argv[k]);
+      auto session = model->create_session();
+      std::printf("%s %s %s N=%d M=%d log_p(0)=%.10f\n", model->name().c_str(), model->entry().version.c_str(),
+                  augur::registry::to_string(model->kind()), model->entry().num_states, model->num_symbols(),
+                  session->observe(0).log_p);
+    }
+    if (argc >= 4) {
+      auto plugin = augur::registry::load_model_file(argv[argc - 2]);
+      auto json = augur::registry::load_model_file(argv[argc - 1]);
+      std::mt19937_64 rng(7);
+      for (int run = 0; run < 50; ++run) {
+        auto a = plugin->create_session();
+        auto b = json->create_session();
+        for (int t = 0; t < 40; ++t) {
+          const int s = static_cast<int>(rng() % static_cast<unsigned>(json->num_symbols()));
+          const auto& x = a->observe(s);
+          const auto& y = b->observe(s);
+          if (x.log_p != y.log_p || x.likelihood != y.likelihood) {
+            std::printf("differ at t=%d: %.17g %.17g\n", t + 1, x.log_p, y.log_p);
+            return 1;
+          }
+        }
+      }
+      std::printf("identical\n");
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "load_check: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}
