@@ -185,14 +185,28 @@ std::vector<Prefix> beam_search(const Hmm& hmm, std::size_t max_length, std::siz
 }
 
 /// Best-first branch-and-bound for one target length.
+///
+/// An expanded node is a "record": log P of its prefix, its depth, its next-state distribution
+/// Aᵀα̂ (π for the root) and its children's symbols sorted by bound, best first. The open list
+/// holds at most one entry per record, its best child not yet expanded: popping child k pushes
+/// child k+1, whose bound is no larger. That keeps the heap at about one entry per expansion
+/// instead of M, which matters because the heap, not the arithmetic, is what runs out of cache.
 class BranchAndBound {
  public:
   BranchAndBound(const Hmm& hmm, const ContinuationBound& u, const NormalizerOptions& options)
-      : hmm_(hmm), u_(u), options_(options), n_(hmm.num_states()), m_(hmm.num_symbols()) {}
+      : hmm_(hmm),
+        u_(u),
+        options_(options),
+        n_(hmm.num_states()),
+        m_(hmm.num_symbols()),
+        alpha_(n_),
+        predicted_(n_),
+        weighted_(n_),
+        child_bound_(m_) {}
 
   struct Result {
-    Prefix best;             // the incumbent on return: the best length-t sequence found
-    double log_upper;        // certified upper bound on log max_O P(O_1..t)
+    Prefix best;       // the incumbent on return: the best length-t sequence found
+    double log_upper;  // certified upper bound on log max_O P(O_1..t)
     bool budget_exhausted;
   };
 
@@ -205,16 +219,18 @@ class BranchAndBound {
     records_log_probability_.clear();
     records_depth_.clear();
     records_predicted_.clear();
+    records_children_.clear();
+    records_child_count_.clear();
     open_ = decltype(open_)();
 
     if (options_.node_budget == 0) {
       const double upper = std::max(start.log_probability, root_bound());
       return Result{std::move(start), upper, true};
     }
-    expand(0.0, 0, hmm_.pi());  // the root: the empty prefix, next-state distribution π
+    predicted_ = hmm_.pi();
+    expand(0.0, 0);  // the root: the empty prefix, next-state distribution π
     std::size_t expansions = 1;
     bool exhausted = false;
-    Eigen::VectorXd alpha(n_);
     while (!open_.empty()) {
       const OpenNode top = open_.top();
       if (top.bound <= incumbent_ + options_.relative_tolerance) break;  // nothing left can win
@@ -223,9 +239,11 @@ class BranchAndBound {
         break;
       }
       open_.pop();
+      offer_child(top.record, top.rank + 1);  // the next sibling takes this one's place
       double log_probability = 0.0;
-      materialise(top.record, top.symbol, alpha, log_probability);
-      expand(log_probability, records_depth_[top.record] + 1, hmm_.A().transpose() * alpha);
+      materialise(top.record, child_symbol(top.record, top.rank), alpha_, log_probability);
+      predicted_.noalias() = hmm_.A().transpose() * alpha_;
+      expand(log_probability, records_depth_[top.record] + 1);
       ++expansions;
     }
 
@@ -236,7 +254,8 @@ class BranchAndBound {
       materialise(incumbent_record_, incumbent_symbol_, start.alpha, start.log_probability);
     }
     result.best = std::move(start);
-    // Every node ever dropped had a bound ≤ max_pruned_bound_, every open one ≤ the top.
+    // Every child never opened had a bound ≤ max_pruned_bound_; every open child, and each of
+    // its unopened siblings, ≤ the top of the heap.
     double upper = std::max(result.best.log_probability, max_pruned_bound_);
     if (!open_.empty()) upper = std::max(upper, open_.top().bound);
     result.log_upper = upper;
@@ -253,13 +272,11 @@ class BranchAndBound {
  private:
   static constexpr std::uint32_t kNoRecord = std::numeric_limits<std::uint32_t>::max();
 
-  /// An unexpanded child: the expanded parent it hangs from, the symbol that extends it, and its
-  /// upper bound. Its α̂ is recomputed on pop (N multiplications), which keeps the open list at
-  /// 16 bytes a node instead of 8N + 16.
+  /// The child of rank `rank` (0 = best bound) of an expanded record, not yet expanded itself.
   struct OpenNode {
     double bound;
     std::uint32_t record;
-    std::int32_t symbol;
+    std::uint32_t rank;
   };
   struct LowerPriority {
     // Highest bound first; among equal bounds the most recently expanded parent (deeper, so it
@@ -270,6 +287,15 @@ class BranchAndBound {
     }
   };
 
+  int child_symbol(std::uint32_t record, std::uint32_t rank) const {
+    return records_children_[static_cast<std::size_t>(record) * m_ + rank];
+  }
+
+  Eigen::Map<const Eigen::VectorXd> predicted(std::uint32_t record) const {
+    return Eigen::Map<const Eigen::VectorXd>(
+        records_predicted_.data() + static_cast<std::size_t>(record) * n_, n_);
+  }
+
   /// α̂ and log P of the child (record, symbol) from the parent's stored Aᵀα̂.
   void materialise(std::uint32_t record, int symbol, Eigen::VectorXd& alpha,
                    double& log_probability) const {
@@ -279,26 +305,39 @@ class BranchAndBound {
     log_probability = records_log_probability_[record] + std::log(scale);
   }
 
-  Eigen::Map<const Eigen::VectorXd> predicted(std::uint32_t record) const {
-    return Eigen::Map<const Eigen::VectorXd>(
-        records_predicted_.data() + static_cast<std::size_t>(record) * n_, n_);
+  /// Bound of the child (record, symbol): P(O_1..depth) · Σ_j predicted_j b_j(o) u_remaining(j).
+  double child_log_bound(std::uint32_t record, int symbol) const {
+    const std::size_t remaining = target_ - records_depth_[record] - 1;
+    const double weighted_sum =
+        (predicted(record).cwiseProduct(u_.scaled[remaining])).dot(hmm_.B().col(symbol));
+    return records_log_probability_[record] + u_.log_scale[remaining] + std::log(weighted_sum);
+  }
+
+  /// Opens the child of rank `rank` of `record` if it exists and can still beat the incumbent.
+  void offer_child(std::uint32_t record, std::uint32_t rank) {
+    if (rank >= records_child_count_[record]) return;
+    const double bound = child_log_bound(record, child_symbol(record, rank));
+    if (bound > incumbent_ + options_.relative_tolerance) {
+      open_.push({bound, record, rank});
+    } else {
+      // Its later siblings have smaller bounds still, so this one stands for them all.
+      max_pruned_bound_ = std::max(max_pruned_bound_, bound);
+    }
   }
 
   /// Expands the node with log P(O_1..depth) = log_probability and next-state distribution
-  /// `predicted` (Σ = 1): scores each of its M children.
-  void expand(double log_probability, std::size_t depth, const Eigen::VectorXd& predicted) {
-    const auto record = static_cast<std::uint32_t>(records_depth_.size());
-    records_log_probability_.push_back(log_probability);
-    records_depth_.push_back(depth);
-    records_predicted_.insert(records_predicted_.end(), predicted.data(),
-                              predicted.data() + n_);
+  /// predicted_ (Σ = 1): complete sequences update the incumbent; otherwise its children are
+  /// ranked by bound and the best one is opened.
+  void expand(double log_probability, std::size_t depth) {
     const std::size_t remaining = target_ - depth - 1;  // steps after the child's symbol
     if (remaining == 0) {
       // Children are complete sequences: P(O_1..t) = P(O_1..t-1) · Σ_j predicted_j b_j(o).
-      const Eigen::VectorXd scale = hmm_.B().transpose() * predicted;
+      child_bound_.noalias() = hmm_.B().transpose() * predicted_;
+      std::uint32_t record = kNoRecord;  // stored only if one of them becomes the incumbent
       for (int o = 0; o < m_; ++o) {
-        const double value = log_probability + log_or_neg_inf(scale(o));
+        const double value = log_probability + log_or_neg_inf(child_bound_(o));
         if (value > incumbent_) {
+          if (record == kNoRecord) record = push_record(log_probability, depth);
           incumbent_ = value;
           incumbent_record_ = record;
           incumbent_symbol_ = o;
@@ -306,18 +345,32 @@ class BranchAndBound {
       }
       return;
     }
-    // Child bound: P(O_1..depth) · Σ_j predicted_j b_j(o) u_remaining(j).
-    const Eigen::VectorXd weighted = predicted.cwiseProduct(u_.scaled[remaining]);
-    const Eigen::VectorXd bound = hmm_.B().transpose() * weighted;
+    weighted_ = predicted_.cwiseProduct(u_.scaled[remaining]);
+    child_bound_.noalias() = hmm_.B().transpose() * weighted_;
+    const std::uint32_t record = push_record(log_probability, depth);
+    int* children = records_children_.data() + static_cast<std::size_t>(record) * m_;
+    int count = 0;
     for (int o = 0; o < m_; ++o) {
-      if (!(bound(o) > 0.0)) continue;  // the child is impossible
-      const double log_bound = log_probability + u_.log_scale[remaining] + std::log(bound(o));
-      if (log_bound > incumbent_ + options_.relative_tolerance) {
-        open_.push({log_bound, record, o});
-      } else {
-        max_pruned_bound_ = std::max(max_pruned_bound_, log_bound);
-      }
+      if (child_bound_(o) > 0.0) children[count++] = o;  // a zero bound: the child is impossible
     }
+    // Best bound first; ties by symbol, so the search is deterministic.
+    std::sort(children, children + count, [this](int x, int y) {
+      if (child_bound_(x) != child_bound_(y)) return child_bound_(x) > child_bound_(y);
+      return x < y;
+    });
+    records_child_count_.back() = static_cast<std::uint32_t>(count);
+    offer_child(record, 0);
+  }
+
+  /// Stores the node being expanded (predicted_ and its log P) and returns its index.
+  std::uint32_t push_record(double log_probability, std::size_t depth) {
+    const auto record = static_cast<std::uint32_t>(records_depth_.size());
+    records_log_probability_.push_back(log_probability);
+    records_depth_.push_back(depth);
+    records_predicted_.insert(records_predicted_.end(), predicted_.data(), predicted_.data() + n_);
+    records_children_.resize(records_children_.size() + static_cast<std::size_t>(m_));
+    records_child_count_.push_back(0);
+    return record;
   }
 
   const Hmm& hmm_;
@@ -325,6 +378,10 @@ class BranchAndBound {
   const NormalizerOptions& options_;
   const Eigen::Index n_;
   const int m_;
+  Eigen::VectorXd alpha_;        // scratch: α̂ of the node being expanded
+  Eigen::VectorXd predicted_;    // scratch: its Aᵀα̂
+  Eigen::VectorXd weighted_;     // scratch: predicted ∘ û_remaining
+  Eigen::VectorXd child_bound_;  // scratch: per symbol, the (scaled) bound of each child
 
   std::size_t target_ = 0;
   double incumbent_ = kNegInf;
@@ -334,7 +391,9 @@ class BranchAndBound {
   // Expanded nodes ("records"), structure of arrays.
   std::vector<double> records_log_probability_;
   std::vector<std::size_t> records_depth_;
-  std::vector<double> records_predicted_;  // N per record: Aᵀα̂ (π for the root)
+  std::vector<double> records_predicted_;        // N per record: Aᵀα̂ (π for the root)
+  std::vector<int> records_children_;            // M per record: symbols, best bound first
+  std::vector<std::uint32_t> records_child_count_;  // how many of them are possible
   std::priority_queue<OpenNode, std::vector<OpenNode>, LowerPriority> open_;
 };
 
