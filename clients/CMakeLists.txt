@@ -3,8 +3,16 @@ find_package(CLI11 REQUIRED)
 add_executable(augur
   main.cpp
   offline_commands.cpp
+  encode_command.cpp
   plugin_commands.cpp
-  online_commands.cpp)
-target_link_libraries(augur PRIVATE augur::core CLI11::CLI11)
+  online_commands.cpp
+  online_common.cpp
+  online_watch.cpp
+  online_recording.cpp)
+# The DDS API library (clients/dds) is added by server/ when the server is built.
+if(NOT TARGET augur::dds_api)
+  add_subdirectory(dds)
+endif()
+target_link_libraries(augur PRIVATE augur::core CLI11::CLI11 augur::dds_api)
 augur_strict_warnings(augur)
 install(TARGETS augur RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -4,10 +4,12 @@
 namespace augur::dds {
 namespace {
 
-Qos reliable(dds_durability_kind_t durability, dds_history_kind_t history, int32_t depth) {
+Qos reliable(dds_durability_kind_t durability, dds_history_kind_t history, int32_t depth,
+             dds_duration_t max_blocking = DDS_MSECS(100)) {
   Qos qos(dds_create_qos());
-  // A writer blocks at most 100 ms when a reader's resources are full, then reports a timeout.
-  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
+  // A writer blocks at most max_blocking when a reader's resources are full, then reports a
+  // timeout instead of silently dropping.
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, max_blocking);
   dds_qset_durability(qos.get(), durability);
   dds_qset_history(qos.get(), history, depth);
   return qos;
@@ -15,8 +17,14 @@ Qos reliable(dds_durability_kind_t durability, dds_history_kind_t history, int32
 
 }  // namespace
 
-Qos input_stream_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 256); }
-Qos estimate_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 256); }
+Qos input_stream_qos() {
+  // Keep-all within 4096 samples: a daemon that falls behind pushes back on the sensor (its
+  // write blocks up to 1 s) instead of losing frames.
+  Qos qos = reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, 0, DDS_SECS(1));
+  dds_qset_resource_limits(qos.get(), 4096, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  return qos;
+}
+Qos estimate_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 1024); }
 Qos lossless_reader_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, 0); }
 Qos latest_state_qos() { return reliable(DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1); }
 Qos control_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 64); }

@@ -12,10 +12,11 @@ struct QosDeleter {
 };
 using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 
-/// Tracks and observations (in): reliable, volatile, keep-last 256 per writer and reader, so a
-/// burst of frames is absorbed while a slow daemon never blocks a sensor for long.
+/// Tracks and observations (in): reliable, volatile, keep-all within 4096 samples, writes block
+/// up to 1 s: a daemon that falls behind slows the publisher down instead of losing frames.
 Qos input_stream_qos();
-/// Likelihoods (out): reliable, volatile, keep-last 256.
+/// Likelihoods (out): reliable, volatile, keep-last 1024: a stalled subscriber can never stall
+/// recognition (it loses the oldest estimates instead).
 Qos estimate_writer_qos();
 /// Readers of likelihoods that must not lose a sample (benchmarks, recorders): reliable keep-all.
 Qos lossless_reader_qos();
