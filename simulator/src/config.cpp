@@ -13,8 +13,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(RobotParams, radius, mass, wheel_radius, trac
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(OdometryNoise, ticks_per_rev, wheel_radius_error, tick_noise, gyro_noise,
                                    gyro_bias, gyro_bias_walk)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(LaserParams, beams, range_min, range_max, rate_hz, range_noise)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EkfParams, accel_noise, yaw_accel_noise, bias_walk, wheel_speed_noise,
-                                   gyro_noise, initial_bias_sigma)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(EkfParams, accel_noise, yaw_accel_noise, bias_walk, speed_noise,
+                                   encoder_yaw_rate_noise, gyro_noise, initial_bias_sigma, zupt_intervals, zupt_noise)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(FollowerParams, vertex_tolerance, align_tolerance, turn_threshold, heading_kp,
                                    heading_ki, heading_kd, cross_track_gain, approach_gain)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TrackerParams, detection_range, cluster_gap, map_margin, max_fit_rms,

@@ -71,13 +71,17 @@ std::vector<Detection> AgentDetector::detect(const LaserScan& scan) {
     points_[i] = sensor + static_cast<double>(r) * unit_from_angle(angle);
     foreground_[i] = 1;
   }
+  // Neighbouring returns on one object lie about r * angle_increment apart, more at grazing angles.
+  const auto gap = [&](size_t i) {
+    return p_.cluster_gap + 2.0 * static_cast<double>(scan.ranges[i]) * scan.angle_increment;
+  };
   // Find a beam that starts a cluster so that a cluster across the wrap-around is not split.
   size_t start = 0;
   bool any = false;
   for (size_t i = 0; i < n; ++i) {
     const size_t prev = (i + n - 1) % n;
     if (foreground_[i] != 0) any = true;
-    if (foreground_[i] != 0 && (foreground_[prev] == 0 || norm(points_[i] - points_[prev]) > p_.cluster_gap)) {
+    if (foreground_[i] != 0 && (foreground_[prev] == 0 || norm(points_[i] - points_[prev]) > gap(i))) {
       start = i;
       break;
     }
@@ -87,7 +91,7 @@ std::vector<Detection> AgentDetector::detect(const LaserScan& scan) {
   std::vector<Vec2> cluster;
   const auto flush = [&]() {
     const int m = static_cast<int>(cluster.size());
-    if (m >= p_.min_points && norm(cluster.back() - cluster.front()) <= 2.0 * radius_ + p_.cluster_gap) {
+    if (m >= p_.min_points && norm(cluster.back() - cluster.front()) <= 2.0 * radius_ + p_.map_margin) {
       Detection det;
       if (fit_circle(cluster.data(), m, radius_, sensor, det.center, det.rms) && det.rms <= p_.max_fit_rms &&
           norm(det.center - sensor) <= p_.detection_range) {
@@ -103,7 +107,7 @@ std::vector<Detection> AgentDetector::detect(const LaserScan& scan) {
       if (!cluster.empty()) flush();
       continue;
     }
-    if (!cluster.empty() && norm(points_[i] - cluster.back()) > p_.cluster_gap) flush();
+    if (!cluster.empty() && norm(points_[i] - cluster.back()) > gap(i)) flush();
     cluster.push_back(points_[i]);
   }
   if (!cluster.empty()) flush();

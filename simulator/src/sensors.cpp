@@ -1,6 +1,7 @@
 // sensors.cpp: noise models of the wheel encoders and the gyro.
 #include "augur/sim/sensors.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace augur::sim {
@@ -17,7 +18,9 @@ std::array<std::int64_t, 2> WheelEncoders::read(std::array<double, 2> wheel_angl
   for (int i = 0; i < 2; ++i) {
     const double increment = (wheel_angle[i] - last_angle_[i]) * p_.ticks_per_rev / kTwoPi;
     last_angle_[i] = wheel_angle[i];
-    count_[i] += increment + (p_.tick_noise > 0.0 ? p_.tick_noise * noise(rng_) : 0.0);
+    // Slip-like noise that grows with the motion up to one tick: a wheel at rest emits no ticks.
+    const double sigma = p_.tick_noise * std::min(1.0, std::abs(increment));
+    count_[i] += increment + (sigma > 0.0 ? sigma * noise(rng_) : 0.0);
     ticks[i] = static_cast<std::int64_t>(std::floor(count_[i]));
   }
   return ticks;

@@ -28,8 +28,8 @@ struct RobotParams {
 struct OdometryNoise {
   int ticks_per_rev = 2578;           ///< wheel encoder resolution (Kobuki)
   double wheel_radius_error = 0.004;  ///< relative sigma of each true wheel radius vs nominal
-  double tick_noise = 0.5;            ///< ticks, sigma of the Gaussian noise on each tick increment
-  double gyro_noise = 0.005;          ///< rad/s, sigma of white noise on each gyro sample
+  double tick_noise = 0.5;            ///< ticks, sigma of the noise on an increment of one tick or more
+  double gyro_noise = 0.002;          ///< rad/s, sigma of white noise on each gyro sample
   double gyro_bias = 0.002;           ///< rad/s, sigma of the constant per-episode bias
   double gyro_bias_walk = 1e-5;       ///< rad/s per sqrt(s), random walk of the bias
 };
@@ -47,10 +47,14 @@ struct LaserParams {
 struct EkfParams {
   double accel_noise = 1.0;      ///< m/s^2, process noise on v
   double yaw_accel_noise = 4.0;  ///< rad/s^2, process noise on omega
-  double bias_walk = 1e-4;       ///< rad/s per sqrt(s), process noise on the gyro bias
-  double wheel_speed_noise = 0.01;  ///< m/s, measurement sigma of each wheel speed
-  double gyro_noise = 0.005;        ///< rad/s, measurement sigma of the gyro
+  double bias_walk = 1e-5;       ///< rad/s per sqrt(s), process noise on the gyro bias
+  double speed_noise = 0.01;     ///< m/s, sigma of the encoders' mean wheel speed
+  double encoder_yaw_rate_noise = 0.2;  ///< rad/s, sigma of (v_r - v_l)/w: large, because unequal
+                                        ///< wheel radii bias it for good (the gyro is trusted for yaw)
+  double gyro_noise = 0.002;     ///< rad/s, measurement sigma of the gyro
   double initial_bias_sigma = 0.003;  ///< rad/s
+  int zupt_intervals = 10;       ///< control intervals with no tick on either wheel that mean "at rest"
+  double zupt_noise = 0.001;     ///< m/s and rad/s, sigma of the zero-velocity pseudo-measurement
 };
 
 /// The trajectory follower of the agent.
@@ -66,7 +70,7 @@ struct FollowerParams {
 /// The observer's laser tracker.
 struct TrackerParams {
   double detection_range = 7.5;   ///< m, the agent is only detected up to this range
-  double cluster_gap = 0.12;      ///< m, neighbouring points further apart start a new cluster
+  double cluster_gap = 0.10;      ///< m, plus 2 r dtheta: neighbouring points further apart start a new cluster
   double map_margin = 0.05;       ///< m, points this close to the map are wall/furniture, not agent
   double max_fit_rms = 0.03;      ///< m, circle fit residual above this rejects the cluster
   int min_points = 2;             ///< points a cluster needs to be a detection

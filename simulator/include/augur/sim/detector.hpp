@@ -21,11 +21,12 @@ struct Detection {
 /// 1. Background: each beam's range is compared with the range the static map gives for the
 ///    same beam from the same sensor pose (cast once and cached while the sensor stays put); a
 ///    return within map_margin of it is wall or furniture.
-/// 2. Clustering: consecutive foreground returns closer than cluster_gap form a cluster (the scan
-///    is circular, so the last and first beams may join).
+/// 2. Clustering: consecutive foreground returns closer than cluster_gap + 2 r angle_increment
+///    (r the range, so the threshold follows the beam spacing) form a cluster (the scan is
+///    circular, so the last and first beams may join).
 /// 3. Circle fit: Gauss-Newton on sum (|p_i - c| - R)^2 with R known, started behind the
 ///    cluster's centroid as seen from the sensor. A cluster is kept when it has min_points,
-///    spans no more than 2R plus the gap, fits within max_fit_rms, has its centre farther from
+///    spans no more than 2R + map_margin, fits within max_fit_rms, has its centre farther from
 ///    the sensor than its points (a convex arc facing the sensor) and lies within detection_range.
 class AgentDetector {
  public:

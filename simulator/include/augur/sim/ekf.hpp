@@ -17,8 +17,13 @@ namespace augur::sim {
 /// speed and yaw rate over the most recent control interval, and the gyro bias b. Each step,
 /// with interval dt:
 ///  1. velocity prediction: v, omega, b random-walk (Q from accel_noise, yaw_accel_noise, bias_walk);
-///  2. update with z = (v_l, v_r, g): the wheel rim speeds from encoder tick increments and the
-///     gyro sample, h(s) = (v - omega w/2, v + omega w/2, omega + b), linear, so H is constant;
+///  2. update with z = (v_enc, omega_enc, g): the encoders' mean wheel speed (v_l + v_r)/2 and
+///     yaw rate (v_r - v_l)/w from tick increments, and the gyro sample; h(s) = (v, omega,
+///     omega + b), linear, so H is constant. omega_enc gets a large sigma because unequal wheel
+///     radii bias it for the whole run; the gyro carries the yaw rate;
+///  2b. zero-velocity update: after zupt_intervals intervals without a tick on either wheel the
+///     robot is at rest, and v = 0, omega = 0 are fused with sigma zupt_noise. This is where the
+///     gyro bias is learnt (the agent stands still before each behavior);
 ///  3. pose propagation with the midpoint heading theta + omega dt / 2 (Thrun et al.,
 ///     Probabilistic Robotics, 2005, sec. 5.4), P <- J P J^T with J its Jacobian.
 /// Ordering 2 before 3 uses each interval's measured speed for that same interval, so the pose
@@ -45,9 +50,12 @@ class OdometryEkf {
   const Cov& covariance() const { return P_; }
 
  private:
+  void update(const Eigen::Vector3d& z, const Eigen::Matrix<double, 3, 6>& H, const Eigen::Vector3d& sigma);
+
   EkfParams p_;
-  double wheel_radius_, track_width_;
+  double track_width_;
   double metres_per_tick_;
+  int still_intervals_ = 0;
   std::array<std::int64_t, 2> last_ticks_{};
   State s_ = State::Zero();
   Cov P_ = Cov::Zero();

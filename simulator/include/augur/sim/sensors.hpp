@@ -10,8 +10,9 @@
 namespace augur::sim {
 
 /// Quadrature wheel encoders. read() turns the true wheel angles into integer tick counts with
-/// Gaussian noise (sigma tick_noise) added to each increment; the fractional remainder carries
-/// over, so there is no systematic quantisation drift.
+/// Gaussian noise added to each increment, of sigma tick_noise * min(1, |increment in ticks|), so
+/// a wheel at rest emits no ticks; the fractional remainder carries over, so there is no
+/// systematic quantisation drift.
 class WheelEncoders {
  public:
   WheelEncoders(const OdometryNoise& p, std::uint64_t seed);
