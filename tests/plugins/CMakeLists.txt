@@ -1,6 +1,10 @@
 # Tests of the plugin ABI, the .so loader, export-plugin and the model registry (real files, real dlopen).
 # Labels: unit;plugins (no inotify timing) and system;plugins (watcher, threads, out-of-tree build).
 include(GoogleTest)
+if(NOT TARGET augur::registry)
+  message(STATUS "tests/plugins: skipped (augur::registry is built with the server: AUGUR_BUILD_SERVER=ON)")
+  return()
+endif()
 
 # --- the test plugins: one source, one variant per defect ---
 set(AUGUR_TEST_SO_DIR ${CMAKE_CURRENT_BINARY_DIR}/so)
@@ -35,7 +39,11 @@ foreach(model sparse_export rand_export)
   list(APPEND AUGUR_TEST_PLUGINS ${model})
 endforeach()
 
-function(augur_plugin_test name labels)
+# Every test here carries "plugins" through the directory (gtest_discover_tests would split a
+# "unit;plugins" list into two property arguments); each test adds "unit" or "system".
+set_property(DIRECTORY APPEND PROPERTY LABELS plugins)
+
+function(augur_plugin_test name label)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE augur::registry augur::plugin_api augur::plugin_export GTest::gtest_main
                                         GTest::gmock)
@@ -46,13 +54,13 @@ function(augur_plugin_test name labels)
     AUGUR_PLUGIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   add_dependencies(${name} ${AUGUR_TEST_PLUGINS} zigzag_demo square_cdhmm)
   augur_strict_warnings(${name})
-  gtest_discover_tests(${name} PROPERTIES LABELS "${labels}" DISCOVERY_TIMEOUT 60)
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
-augur_plugin_test(plugin_loader_test "unit;plugins")
-augur_plugin_test(registry_test "unit;plugins")
-augur_plugin_test(registry_watch_test "system;plugins")
-augur_plugin_test(registry_concurrency_test "system;plugins")
+augur_plugin_test(plugin_loader_test unit)
+augur_plugin_test(registry_test unit)
+augur_plugin_test(registry_watch_test system)
+augur_plugin_test(registry_concurrency_test system)
 
 # --- out-of-tree build against the installed package ---
 add_executable(plugins_load_check load_check.cpp)

@@ -91,7 +91,8 @@ class ScoringSession {
 
   /// Adds one observation symbol and returns the updated score.
   /// @throws std::out_of_range when symbol is outside [0, M);
-  /// @throws std::logic_error when the model consumes raw samples (consumes_raw_samples()).
+  /// @throws std::logic_error when the model consumes raw samples (consumes_raw_samples());
+  /// @throws augur::Error [augur.plugin.302] when a plugin reports an internal failure.
   virtual const Score& observe(int symbol) = 0;
 
   /// Adds one raw track sample (t in seconds, position in m, velocity in m/s). Returns the new
@@ -207,8 +208,8 @@ struct RegistryOptions {
 /// Threading: every public member is thread-safe. Loading runs on the watcher thread (after
 /// start()) or on the thread calling rescan(); loads are serialised. Subscribers are called
 /// after a new snapshot is published, one at a time, in publication order, on the loading
-/// thread, with no registry lock held. A callback may call snapshot(), rescan(), subscribe() and
-/// unsubscribe(), but not stop() or the destructor.
+/// thread, with no registry lock held. A callback may call snapshot(), subscribe() and
+/// unsubscribe(), but not rescan(), stop() or the destructor (hand work to another thread).
 ///
 /// @throws augur::Error [augur.registry.1xx] from the constructor or start() when the
 ///         directory is missing or cannot be watched. Nothing else throws on bad model files.
