@@ -32,8 +32,9 @@ struct NormalizerOptions {
 /// Finding the most likely observation sequence is NP-hard (Lyngsø & Pedersen 2002). This runs
 /// best-first branch-and-bound over prefixes: a node is a prefix O_1..k with its forward vector
 /// α_k; its admissible upper bound is Σ_s α_k(s)·g_{t-k}(s), where g_0 = 1 and
-/// g_r(s) = Σ_j a_sj · max_o b_j(o) · g_{r-1}(j) (sum over states, max over symbols). A beam search
-/// supplies the starting lower bound. Within the node budget the result is exact; otherwise it
+/// g_r(s) = Σ_j a_sj · max_o b_j(o) · g_{r-1}(j) (sum over states, max over symbols). The search
+/// uses a tighter admissible u_r ≤ g_r, with the max over the next L ≤ 4 symbols taken outside
+/// the sum over states (see normalizer.cpp). A beam search supplies the starting lower bound. Within the node budget the result is exact; otherwise it
 /// is a certified [lower, upper] interval with exact = false.
 std::vector<NormalizerBound> compute_normalizer(const Hmm& hmm, std::size_t max_length,
                                                 const NormalizerOptions& options = {});
