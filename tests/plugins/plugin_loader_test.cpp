@@ -1,6 +1,4 @@
 // plugin_loader_test.cpp: real dlopen of good and defective .so plugins, exported-plugin equality, the CD-HMM example.
-#include <dlfcn.h>
-
 #include <random>
 
 #include "augur/core/recognizer.hpp"
@@ -199,6 +197,24 @@ INSTANTIATE_TEST_SUITE_P(
                       std::make_pair(plugin_data("sparse_export.json"), so_path("sparse_export")),
                       std::make_pair(plugin_data("rand_export.json"), so_path("rand_export"))),
     [](const auto& info) { return std::filesystem::path(info.param.second).stem().string(); });
+
+// A plugin that exports its HMM can be scored by the host's own RecognizerSet, with the same
+// log P and L as the plugin's own sessions (and as the JSON model it came from).
+TEST(ExportedPluginHost, RecognizerSetOnExportedHmmMatchesPluginSession) {
+  auto plugin = load_model_file(so_path("rand_export"));
+  ASSERT_NE(plugin->behavior_model(), nullptr);
+  RecognizerSet set({plugin->behavior_model()});
+  auto session = plugin->create_session();
+  std::mt19937_64 rng(99);
+  for (int t = 0; t < 40; ++t) {
+    const int symbol = static_cast<int>(rng() % 6);
+    set.observe(symbol);
+    const auto& score = session->observe(symbol);
+    ASSERT_EQ(set.scores()[0].log_p, score.log_p) << "t = " << t + 1;
+    ASSERT_EQ(set.scores()[0].likelihood, score.likelihood) << "t = " << t + 1;
+    ASSERT_EQ(set.scores()[0].occurring, score.occurring);
+  }
+}
 
 // The sparse model's reference sequences include impossible ones: both give -inf, never NaN.
 TEST(ExportedPluginReference, ImpossibleSequencesGiveMinusInfinity) {

@@ -30,20 +30,9 @@ struct augur_plugin_session {
   uint64_t length;
 };
 
-/* Counts live sessions, so the host can be checked for leaks and for early dlclose. */
-static long g_live_sessions = 0;
+static augur_plugin_session* create_session(void) { return (augur_plugin_session*)calloc(1, sizeof(augur_plugin_session)); }
 
-static augur_plugin_session* create_session(void) {
-  augur_plugin_session* s = (augur_plugin_session*)calloc(1, sizeof *s);
-  if (s != NULL) __atomic_add_fetch(&g_live_sessions, 1, __ATOMIC_SEQ_CST);
-  return s;
-}
-
-static void destroy_session(augur_plugin_session* s) {
-  if (s == NULL) return;
-  __atomic_sub_fetch(&g_live_sessions, 1, __ATOMIC_SEQ_CST);
-  free(s);
-}
+static void destroy_session(augur_plugin_session* s) { free(s); }
 
 static void reset(augur_plugin_session* s) { s->length = 0; }
 
@@ -111,6 +100,3 @@ AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behaviour_plugin_misspe
 #else
 AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behavior_plugin(void) { return &kDescriptor; }
 #endif
-
-/* Test hook (not part of the ABI): live sessions of this copy of the library. */
-AUGUR_PLUGIN_EXPORT long augur_test_live_sessions(void) { return __atomic_load_n(&g_live_sessions, __ATOMIC_SEQ_CST); }
