@@ -26,6 +26,7 @@ find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(DEBIAN_PYTHON3)
   add_test(NAME schema.AcceptsValidRejectsInvalid
            COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/schema_test.py
-                   ${PROJECT_SOURCE_DIR}/schemas/behavior-model.schema.json ${AUGUR_TEST_DATA_DIR}/models)
+                   ${PROJECT_SOURCE_DIR}/schemas/behavior-model.schema.json ${AUGUR_TEST_DATA_DIR}/models
+                   ${PROJECT_SOURCE_DIR}/plugins/models)
   set_tests_properties(schema.AcceptsValidRejectsInvalid PROPERTIES LABELS "unit;core")
 endif()

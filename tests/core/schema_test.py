@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """schema_test.py: the shipped JSON Schema accepts the valid models and rejects the invalid ones.
 
-Run with Debian's /usr/bin/python3 (python3-jsonschema). Usage: schema_test.py SCHEMA MODELS_DIR
+Run with Debian's /usr/bin/python3 (python3-jsonschema). Usage: schema_test.py SCHEMA MODELS_DIR [SHIPPED_MODELS_DIR...]
+MODELS_DIR holds valid/ and invalid/; every SHIPPED_MODELS_DIR/*.json must be valid too.
 """
 import glob
 import json
@@ -10,7 +11,7 @@ import sys
 
 import jsonschema
 
-schema_path, models_dir = sys.argv[1], sys.argv[2]
+schema_path, models_dir, shipped_dirs = sys.argv[1], sys.argv[2], sys.argv[3:]
 with open(schema_path) as f:
     schema = json.load(f)
 jsonschema.Draft202012Validator.check_schema(schema)
@@ -18,6 +19,8 @@ validator = jsonschema.Draft202012Validator(schema)
 
 failures = []
 valid = sorted(glob.glob(os.path.join(models_dir, "valid", "*.json")))
+for shipped in shipped_dirs:
+    valid += sorted(glob.glob(os.path.join(shipped, "*.json")))
 invalid = sorted(glob.glob(os.path.join(models_dir, "invalid", "*.json")))
 assert valid and invalid, "no test models found"
 for path in valid:
