@@ -1,0 +1,102 @@
+// sim_bench.cpp: simulated seconds per wall second for full episodes, and the cost of one scan.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <ctime>
+
+#include "augur/sim/simulation.hpp"
+
+namespace augur::sim {
+namespace {
+
+struct Inputs {
+  World world = World::load(AUGUR_SIM_DIR "/worlds/office.json");
+  BehaviorLibrary library = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  SimConfig config;
+};
+
+const Inputs& inputs() {
+  static const Inputs in;
+  return in;
+}
+
+// Full episodes (random behaviors, office world): Simbody dynamics at 50 Hz control, encoders,
+// gyro, EKF, PID follower, and at 10 Hz the 360-beam laser, detector and tracker.
+// sim_s_per_wall_s is the real-time factor.
+void BM_Episode(benchmark::State& state) {
+  const auto& in = inputs();
+  Simulation sim(in.world, in.config);
+  EpisodeGenerator gen(in.world, in.library, in.config.experiment, 1);
+  double simulated = 0.0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const std::clock_t cpu0 = std::clock();
+  for (auto _ : state) {
+    const auto r = sim.run_episode(gen.next(), nullptr);
+    simulated += r.t_end - r.t_start;
+    benchmark::DoNotOptimize(r.final_truth.x);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double cpu = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  // On a shared machine wall time includes waiting for a core; CPU time is what one core costs.
+  state.counters["sim_s_per_wall_s"] = simulated / wall;
+  state.counters["sim_s_per_cpu_s"] = simulated / cpu;
+  state.counters["sim_s_per_episode"] = simulated / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_Episode)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// The agent 4 m from the observer, in the office.
+const std::vector<Circle> kAgent{Circle{{3.0, 2.6}, 0.175}};
+
+// Ray casting one 360-beam scan with noise.
+void BM_ScanCast(benchmark::State& state) {
+  const auto& in = inputs();
+  LaserCaster laser(in.world, in.config.laser);
+  Rng rng(1);
+  LaserScan scan;
+  for (auto _ : state) {
+    laser.scan(in.world.observer(), kAgent, rng, scan);
+    benchmark::DoNotOptimize(scan.ranges.data());
+  }
+}
+BENCHMARK(BM_ScanCast)->Unit(benchmark::kMicrosecond);
+
+// Detection (background subtraction, clustering, circle fit) and tracking of one scan.
+void BM_ScanDetectTrack(benchmark::State& state) {
+  const auto& in = inputs();
+  LaserCaster laser(in.world, in.config.laser);
+  AgentDetector detector(in.world, in.config.laser, in.config.tracker, in.config.robot.radius);
+  Tracker tracker(in.config.tracker);
+  Rng rng(1);
+  LaserScan scan;
+  laser.scan(in.world.observer(), kAgent, rng, scan);
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.1;
+    const auto& tracks = tracker.update(t, detector.detect(scan));
+    benchmark::DoNotOptimize(tracks.data());
+  }
+}
+BENCHMARK(BM_ScanDetectTrack)->Unit(benchmark::kMicrosecond);
+
+// One whole scan: ray cast + detect + track.
+void BM_ScanCastAndTrack(benchmark::State& state) {
+  const auto& in = inputs();
+  LaserCaster laser(in.world, in.config.laser);
+  AgentDetector detector(in.world, in.config.laser, in.config.tracker, in.config.robot.radius);
+  Tracker tracker(in.config.tracker);
+  Rng rng(1);
+  LaserScan scan;
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.1;
+    laser.scan(in.world.observer(), kAgent, rng, scan);
+    const auto& tracks = tracker.update(t, detector.detect(scan));
+    benchmark::DoNotOptimize(tracks.data());
+  }
+}
+BENCHMARK(BM_ScanCastAndTrack)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+}  // namespace augur::sim
+
+BENCHMARK_MAIN();
