@@ -1,4 +1,5 @@
-// plugin_commands.cpp: `augur export-plugin MODEL.json -o DIR`: a trained JSON model as a compilable .so plugin.
+// plugin_commands.cpp: `augur export-plugin MODEL.json -o DIR`: a trained JSON model as a
+// compilable .so plugin.
 #include <iostream>
 #include <memory>
 #include <string>
@@ -23,16 +24,19 @@ struct ExportArgs {
 
 void run_export(const ExportArgs& args) {
 #ifndef AUGUR_HAVE_PLUGIN_EXPORT
-  throw Error("augur.plugin.403", args.model, "", "this augur was built without plugins (AUGUR_BUILD_PLUGINS=OFF)");
+  throw Error("augur.plugin.403", args.model, "",
+              "this augur was built without plugins (AUGUR_BUILD_PLUGINS=OFF)");
 #else
   // The normaliser is computed once here (unless the file carries one) and embedded in the source.
   const BehaviorModel model = with_normalizer(load_behavior_model(args.model));
   const auto project = plugin_export::generate_plugin_project(model);
-  for (const auto& path : plugin_export::write_plugin_project(project, args.output)) std::cout << path << "\n";
+  for (const auto& path : plugin_export::write_plugin_project(project, args.output))
+    std::cout << path << "\n";
   std::cerr << "augur: exported \"" << model.name << "\" (N = " << model.hmm.num_states()
-            << ", M = " << model.hmm.num_symbols() << ", normaliser t = 1.." << model.normalizer.size()
-            << "); build it with:\n  cmake -S " << args.output << " -B " << args.output
-            << "/build -DCMAKE_PREFIX_PATH=<augur prefix> && cmake --build " << args.output << "/build\n";
+            << ", M = " << model.hmm.num_symbols() << ", normaliser t = 1.."
+            << model.normalizer.size() << "); build it with:\n  cmake -S " << args.output << " -B "
+            << args.output << "/build -DCMAKE_PREFIX_PATH=<augur prefix> && cmake --build "
+            << args.output << "/build\n";
 #endif
 }
 
@@ -40,17 +44,24 @@ void run_export(const ExportArgs& args) {
 
 void register_plugin_commands(CLI::App& app) {
   auto* command = app.add_subcommand(
-      "export-plugin", "Write a behavior model as a self-contained C plugin source and its CMake project.");
+      "export-plugin",
+      "Write a behavior model as a self-contained C plugin source and its CMake project.");
   auto args = std::make_shared<ExportArgs>();
-  command->add_option("MODEL", args->model, "behavior model file (augur.behavior/1 JSON)")->required()->check(CLI::ExistingFile);
-  command->add_option("-o,--output", args->output, "output directory (created when missing; files overwritten)")
+  command->add_option("MODEL", args->model, "behavior model file (augur.behavior/1 JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  command
+      ->add_option("-o,--output", args->output,
+                   "output directory (created when missing; files overwritten)")
       ->required();
   command->footer(
-      "The .so scores exactly like the JSON model (bit-identical log P and L) and exports its HMM.\n"
+      "The .so scores exactly like the JSON model (bit-identical log P and L) and exports its "
+      "HMM.\n"
       "Example:\n"
       "  augur export-plugin plugins/models/square.json -o /tmp/square-plugin\n"
       "  cmake -S /tmp/square-plugin -B /tmp/square-plugin/build -DCMAKE_PREFIX_PATH=/usr/local\n"
-      "  cmake --build /tmp/square-plugin/build && cp /tmp/square-plugin/build/square.so /var/lib/augur/models/\n"
+      "  cmake --build /tmp/square-plugin/build && cp /tmp/square-plugin/build/square.so "
+      "/var/lib/augur/models/\n"
       "Prints the paths written, one per line.");
   command->callback([args] { run_export(*args); });
 }

@@ -1,4 +1,5 @@
-// registry_latency.cpp: measures directory-change-to-catalogue latency of the model registry (target < 200 ms).
+// registry_latency.cpp: measures directory-change-to-catalogue latency of the model registry
+// (target < 200 ms).
 //
 // For each kind of change (a new JSON model written in place, a JSON model replaced by rename, a
 // .so copied in, a file deleted) it times from just before the file operation to the subscriber
@@ -6,6 +7,8 @@
 // registry waits for the file to be quiet) plus validation, the normaliser and the swap.
 //
 // usage: augur-registry-latency [repetitions=30] [debounce_ms=50]
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
@@ -18,8 +21,6 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <unistd.h>
 
 #include "augur/registry/registry.hpp"
 
@@ -37,7 +38,8 @@ struct Waiter {
   /// Waits until `done(snapshot)` holds for a published snapshot; returns when it was published.
   Clock::time_point wait_for(const std::function<bool(const augur::registry::Catalog&)>& done) {
     std::unique_lock<std::mutex> lock(mutex);
-    if (!changed.wait_for(lock, std::chrono::seconds(10), [&] { return latest != nullptr && done(*latest); })) {
+    if (!changed.wait_for(lock, std::chrono::seconds(10),
+                          [&] { return latest != nullptr && done(*latest); })) {
       std::fprintf(stderr, "timed out waiting for the catalogue\n");
       std::exit(1);
     }
@@ -54,9 +56,11 @@ std::string model_text(int version) {
 
 void report(const char* what, std::vector<double> ms) {
   std::sort(ms.begin(), ms.end());
-  const auto at = [&](double q) { return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * ms.size()))]; };
-  std::printf("%-28s n=%-3zu median %6.1f ms   p95 %6.1f ms   max %6.1f ms\n", what, ms.size(), at(0.5), at(0.95),
-              ms.back());
+  const auto at = [&](double q) {
+    return ms[std::min(ms.size() - 1, static_cast<std::size_t>(q * ms.size()))];
+  };
+  std::printf("%-28s n=%-3zu median %6.1f ms   p95 %6.1f ms   max %6.1f ms\n", what, ms.size(),
+              at(0.5), at(0.95), ms.back());
 }
 
 }  // namespace
@@ -110,17 +114,22 @@ int main(int argc, char** argv) {
     replace.push_back(ms(t0, waiter.wait_for(version_is("zigzag_demo", version))));
     // 3. a .so copied in (cp), then 4. deleted.
     t0 = Clock::now();
-    fs::copy_file(AUGUR_LATENCY_PLUGIN, dir / "square_cdhmm.so", fs::copy_options::overwrite_existing);
-    plugin.push_back(ms(t0, waiter.wait_for([](const augur::registry::Catalog& c) { return c.find("square_cdhmm") != nullptr; })));
+    fs::copy_file(AUGUR_LATENCY_PLUGIN, dir / "square_cdhmm.so",
+                  fs::copy_options::overwrite_existing);
+    plugin.push_back(ms(t0, waiter.wait_for([](const augur::registry::Catalog& c) {
+      return c.find("square_cdhmm") != nullptr;
+    })));
     t0 = Clock::now();
     fs::remove(dir / "square_cdhmm.so");
     fs::remove(json);
-    removal.push_back(ms(t0, waiter.wait_for(
-                                 [&](const augur::registry::Catalog& c) { return absent("square_cdhmm")(c) && absent("zigzag_demo")(c); })));
+    removal.push_back(ms(t0, waiter.wait_for([&](const augur::registry::Catalog& c) {
+      return absent("square_cdhmm")(c) && absent("zigzag_demo")(c);
+    })));
   }
   registry.stop();
   fs::remove_all(dir);
-  std::printf("registry change-to-catalogue latency, debounce %d ms (target < 200 ms):\n", debounce_ms);
+  std::printf("registry change-to-catalogue latency, debounce %d ms (target < 200 ms):\n",
+              debounce_ms);
   report("new JSON model (write)", create);
   report("JSON model replaced (mv)", replace);
   report(".so plugin copied in (cp)", plugin);

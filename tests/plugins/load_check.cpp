@@ -1,20 +1,22 @@
-// load_check.cpp: loads plugins with the real registry loader and prints what it sees (for out_of_tree.cmake).
+// load_check.cpp: loads plugins with the real registry loader and prints what it sees (for
+// out_of_tree.cmake).
 #include <cstdio>
 #include <exception>
 #include <random>
 
 #include "augur/registry/registry.hpp"
 
-// usage: load_check PLUGIN.so... [EXPORTED.so MODEL.json]: prints one line per plugin; when the last
-// two arguments are an exported .so and its JSON model, also compares them on random sequences.
+// usage: load_check PLUGIN.so... [EXPORTED.so MODEL.json]: prints one line per plugin; when the
+// last two arguments are an exported .so and its JSON model, also compares them on random
+// sequences.
 int main(int argc, char** argv) {
   try {
     for (int k = 1; k < argc; ++k) {
       auto model = augur::registry::load_model_file(argv[k]);
       auto session = model->create_session();
-      std::printf("%s %s %s N=%d M=%d log_p(0)=%.10f\n", model->name().c_str(), model->entry().version.c_str(),
-                  augur::registry::to_string(model->kind()), model->entry().num_states, model->num_symbols(),
-                  session->observe(0).log_p);
+      std::printf("%s %s %s N=%d M=%d log_p(0)=%.10f\n", model->name().c_str(),
+                  model->entry().version.c_str(), augur::registry::to_string(model->kind()),
+                  model->entry().num_states, model->num_symbols(), session->observe(0).log_p);
     }
     if (argc >= 4) {
       auto plugin = augur::registry::load_model_file(argv[argc - 2]);

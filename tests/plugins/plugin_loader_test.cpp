@@ -1,4 +1,5 @@
-// plugin_loader_test.cpp: real dlopen of good and defective .so plugins, exported-plugin equality, the CD-HMM example.
+// plugin_loader_test.cpp: real dlopen of good and defective .so plugins, exported-plugin equality,
+// the CD-HMM example.
 #include <random>
 
 #include "augur/core/recognizer.hpp"
@@ -9,8 +10,8 @@
 namespace augur::test {
 namespace {
 
-using ::testing::HasSubstr;
 using registry::load_model_file;
+using ::testing::HasSubstr;
 
 /// The message load_model_file() throws for `path`, or "" when it loads.
 std::string load_error(const std::string& path) {
@@ -53,7 +54,8 @@ TEST(PluginLoader, LoadsGoodPluginAndScoresThroughIt) {
   EXPECT_EQ(session->observe(0).log_p, -1.0);
 }
 
-// A text file named .so is rejected by dlopen, and the message names the user's file, not the private copy.
+// A text file named .so is rejected by dlopen, and the message names the user's file, not the
+// private copy.
 TEST(PluginLoader, RejectsTextFileNamedSo) {
   TempDir dir;
   write_file(dir / "text.so", "this is not a shared library\n");
@@ -74,48 +76,60 @@ TEST(PluginLoader, RejectsEmptySo) {
 TEST(PluginLoader, RejectsMissingEntryPoint) {
   TempDir dir;
   EXPECT_EQ(load_error(staged(dir, "tp_no_entry")),
-            dir / "tp_no_entry.so: dlsym: no entry point augur_behavior_plugin(); is it declared extern \"C\" "
-                  "AUGUR_PLUGIN_EXPORT? [augur.plugin.104]");
+            dir /
+                "tp_no_entry.so: dlsym: no entry point augur_behavior_plugin(); is it declared "
+                "extern \"C\" "
+                "AUGUR_PLUGIN_EXPORT? [augur.plugin.104]");
 }
 
 // A plugin built for another major ABI is rejected before anything else is read.
 TEST(PluginLoader, RejectsWrongMajorAbi) {
   TempDir dir;
   EXPECT_EQ(load_error(staged(dir, "tp_bad_major")),
-            dir / "tp_bad_major.so: descriptor.abi_major: plugin ABI 2.0 is not supported; this host supports ABI "
-                  "1.x (up to 1.0); rebuild the plugin against this plugin.h [augur.plugin.106]");
+            dir /
+                "tp_bad_major.so: descriptor.abi_major: plugin ABI 2.0 is not supported; this host "
+                "supports ABI "
+                "1.x (up to 1.0); rebuild the plugin against this plugin.h [augur.plugin.106]");
 }
 
 // A descriptor shorter than ABI 1.0's required fields is rejected.
 TEST(PluginLoader, RejectsTooSmallStructSize) {
   TempDir dir;
-  EXPECT_EQ(load_error(staged(dir, "tp_small_struct")),
-            dir / ("tp_small_struct.so: descriptor.struct_size: struct_size is 16, expected at least " +
-                   std::to_string(AUGUR_PLUGIN_DESCRIPTOR_MIN_SIZE_V1) + " for ABI 1.x [augur.plugin.107]"));
+  EXPECT_EQ(
+      load_error(staged(dir, "tp_small_struct")),
+      dir / ("tp_small_struct.so: descriptor.struct_size: struct_size is 16, expected at least " +
+             std::to_string(AUGUR_PLUGIN_DESCRIPTOR_MIN_SIZE_V1) +
+             " for ABI 1.x [augur.plugin.107]"));
 }
 
 // A NULL required callback is named in the message.
 TEST(PluginLoader, RejectsNullRequiredCallback) {
   TempDir dir;
-  EXPECT_EQ(load_error(staged(dir, "tp_null_observe")),
-            dir / "tp_null_observe.so: descriptor.observe_symbol: required callback observe_symbol is NULL "
-                  "[augur.plugin.108]");
+  EXPECT_EQ(
+      load_error(staged(dir, "tp_null_observe")),
+      dir /
+          "tp_null_observe.so: descriptor.observe_symbol: required callback observe_symbol is NULL "
+          "[augur.plugin.108]");
 }
 
 // HMM parameters whose M differs from the descriptor's are rejected.
 TEST(PluginLoader, RejectsMismatchedHmmDimensions) {
   TempDir dir;
   EXPECT_EQ(load_error(staged(dir, "tp_bad_dims")),
-            dir / "tp_bad_dims.so: descriptor.hmm.num_symbols: HMM has 5 symbols but the descriptor declares "
-                  "num_symbols = 4 [augur.plugin.112]");
+            dir /
+                "tp_bad_dims.so: descriptor.hmm.num_symbols: HMM has 5 symbols but the descriptor "
+                "declares "
+                "num_symbols = 4 [augur.plugin.112]");
 }
 
 // num_symbols must equal the encoder's alphabet.
 TEST(PluginLoader, RejectsMNotMatchingEncoder) {
   TempDir dir;
-  EXPECT_EQ(load_error(staged(dir, "tp_bad_m")),
-            dir / "tp_bad_m.so: descriptor.num_symbols: num_symbols is 5 but encoder "
-                  R"({"alphabet_size":4,"channel":"test","name":"external"} has 4 symbols [augur.plugin.111])");
+  EXPECT_EQ(
+      load_error(staged(dir, "tp_bad_m")),
+      dir /
+          "tp_bad_m.so: descriptor.num_symbols: num_symbols is 5 but encoder "
+          R"({"alphabet_size":4,"channel":"test","name":"external"} has 4 symbols [augur.plugin.111])");
 }
 
 // A plugin's HMM parameters become a BehaviorModel (with a normaliser) the host can score itself.
@@ -143,7 +157,8 @@ TEST(PluginLoader, LibraryIsClosedAfterLastSession) {
 }
 
 /// Scores `sequence` with `a` and `b` and expects bit-identical results at every step.
-void expect_identical(const registry::Model& a, const registry::Model& b, const std::vector<int>& sequence) {
+void expect_identical(const registry::Model& a, const registry::Model& b,
+                      const std::vector<int>& sequence) {
   auto sa = a.create_session();
   auto sb = b.create_session();
   EXPECT_EQ(sa->current().next_symbol, sb->current().next_symbol);
@@ -193,7 +208,8 @@ TEST_P(ExportedPlugin, MatchesJsonModelBitForBit) {
 
 INSTANTIATE_TEST_SUITE_P(
     Models, ExportedPlugin,
-    ::testing::Values(std::make_pair(std::string(AUGUR_EXAMPLE_JSON_DIR) + "/zigzag_demo.json", example_so("zigzag_demo")),
+    ::testing::Values(std::make_pair(std::string(AUGUR_EXAMPLE_JSON_DIR) + "/zigzag_demo.json",
+                                     example_so("zigzag_demo")),
                       std::make_pair(plugin_data("sparse_export.json"), so_path("sparse_export")),
                       std::make_pair(plugin_data("rand_export.json"), so_path("rand_export"))),
     [](const auto& info) { return std::filesystem::path(info.param.second).stem().string(); });
@@ -249,19 +265,23 @@ TEST(PluginExport, RequiresNormalizer) {
     FAIL() << "expected augur::Error";
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
-                 "rand_export: /normalizer: the model has no normaliser; compute it first (augur::with_normalizer) "
+                 "rand_export: /normalizer: the model has no normaliser; compute it first "
+                 "(augur::with_normalizer) "
                  "[augur.plugin.401]");
   }
 }
 
-// The generated project is self-contained: only plugin.h and the C library, and a find_package(Augur) build.
+// The generated project is self-contained: only plugin.h and the C library, and a
+// find_package(Augur) build.
 TEST(PluginExport, GeneratesSelfContainedProject) {
-  const auto project = plugin_export::generate_plugin_project(with_normalizer(load_behavior_model(plugin_data("rand_export.json"))));
+  const auto project = plugin_export::generate_plugin_project(
+      with_normalizer(load_behavior_model(plugin_data("rand_export.json"))));
   EXPECT_EQ(project.source_name, "rand_export_plugin.c");
   EXPECT_THAT(project.source, HasSubstr("#include \"augur/plugin.h\""));
   EXPECT_THAT(project.source, ::testing::Not(HasSubstr("#include <augur/core")));
   EXPECT_THAT(project.cmake_lists, HasSubstr("find_package(Augur 0.1 REQUIRED)"));
-  EXPECT_THAT(project.cmake_lists, HasSubstr("augur_add_behavior_plugin(rand_export SOURCES rand_export_plugin.c)"));
+  EXPECT_THAT(project.cmake_lists,
+              HasSubstr("augur_add_behavior_plugin(rand_export SOURCES rand_export_plugin.c)"));
 }
 
 /// Samples of an agent driving a polygon with the given exterior turn (deg) at 0.3 m/s, 10 Hz,
@@ -283,7 +303,8 @@ std::vector<TrackSample> polygon_track(double turn_deg, int corners) {
 }
 
 /// Feeds a track to a raw-sample session; returns every event's score.
-std::vector<registry::Score> drive(registry::ScoringSession& session, const std::vector<TrackSample>& track) {
+std::vector<registry::Score> drive(registry::ScoringSession& session,
+                                   const std::vector<TrackSample>& track) {
   std::vector<registry::Score> events;
   for (const auto& sample : track) {
     if (auto score = session.observe_sample(sample)) events.push_back(*score);

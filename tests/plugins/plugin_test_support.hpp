@@ -1,4 +1,5 @@
-// plugin_test_support.hpp: temp directories, file helpers and model generators for the plugin tests.
+// plugin_test_support.hpp: temp directories, file helpers and model generators for the plugin
+// tests.
 #pragma once
 
 #include <gmock/gmock.h>
@@ -19,11 +20,15 @@
 namespace augur::test {
 
 /// The built test plugins (tests/plugins/CMakeLists.txt) and example plugins.
-inline std::string so_path(const std::string& name) { return std::string(AUGUR_TEST_SO_DIR) + "/" + name + ".so"; }
+inline std::string so_path(const std::string& name) {
+  return std::string(AUGUR_TEST_SO_DIR) + "/" + name + ".so";
+}
 inline std::string example_so(const std::string& name) {
   return std::string(AUGUR_EXAMPLE_SO_DIR) + "/" + name + ".so";
 }
-inline std::string plugin_data(const std::string& name) { return std::string(AUGUR_PLUGIN_TEST_DATA) + "/" + name; }
+inline std::string plugin_data(const std::string& name) {
+  return std::string(AUGUR_PLUGIN_TEST_DATA) + "/" + name;
+}
 
 /// A fresh directory under $TMPDIR, removed with everything in it at scope exit.
 class TempDir {
@@ -72,21 +77,24 @@ inline void install_file(const std::string& from, const std::string& to) {
 }
 
 /// P(symbol 0) in every step of the "signature" model of version v: 1 / (v + 1).
-inline double signature_probability(int version) { return 1.0 / (version + 1.0); }
+inline double signature_probability(int version) {
+  return 1.0 / (version + 1.0);
+}
 
 /// A valid one-state model whose version is readable from its scores: after one symbol 0,
 /// log P = log(1 / (version + 1)). M = 4 (external encoder, channel "test").
 inline std::string signature_model(const std::string& name, int version) {
   const double p = signature_probability(version);
   const double q = (1.0 - p) / 3.0;
-  nlohmann::json model = {{"format", "augur.behavior/1"},
-                          {"name", name},
-                          {"version", std::to_string(version)},
-                          {"description", "signature model"},
-                          {"encoder", {{"name", "external"}, {"channel", "test"}, {"alphabet_size", 4}}},
-                          {"hmm", {{"pi", {1.0}}, {"A", {{1.0}}}, {"B", {{p, q, q, 1.0 - p - q - q}}}}},
-                          {"expected_length", 4},
-                          {"threshold", 0.5}};
+  nlohmann::json model = {
+      {"format", "augur.behavior/1"},
+      {"name", name},
+      {"version", std::to_string(version)},
+      {"description", "signature model"},
+      {"encoder", {{"name", "external"}, {"channel", "test"}, {"alphabet_size", 4}}},
+      {"hmm", {{"pi", {1.0}}, {"A", {{1.0}}}, {"B", {{p, q, q, 1.0 - p - q - q}}}}},
+      {"expected_length", 4},
+      {"threshold", 0.5}};
   return model.dump(1);
 }
 
@@ -102,7 +110,8 @@ inline bool eventually(const std::function<bool()>& condition,
 }
 
 /// The catalogue entry for `file` (a name in the directory), or nullptr.
-inline const registry::CatalogEntry* entry_for(const registry::Catalog& catalog, const std::string& file) {
+inline const registry::CatalogEntry* entry_for(const registry::Catalog& catalog,
+                                               const std::string& file) {
   for (const auto& e : catalog.entries) {
     if (std::filesystem::path(e.source_file).filename() == file) return &e;
   }

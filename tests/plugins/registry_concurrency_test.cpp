@@ -1,4 +1,5 @@
-// registry_concurrency_test.cpp: models are added, replaced and deleted while worker threads score continuously.
+// registry_concurrency_test.cpp: models are added, replaced and deleted while worker threads score
+// continuously.
 #include <atomic>
 #include <deque>
 
@@ -12,8 +13,8 @@ using registry::ModelRegistry;
 /// What one worker found.
 struct Tally {
   std::uint64_t scores = 0;
-  std::uint64_t torn = 0;       // a score that does not match the model version it came from
-  std::uint64_t held_bad = 0;   // a long-lived session whose library changed under it
+  std::uint64_t torn = 0;      // a score that does not match the model version it came from
+  std::uint64_t held_bad = 0;  // a long-lived session whose library changed under it
   std::string first_problem;
 };
 
@@ -22,7 +23,8 @@ bool consistent(const registry::Model& model, registry::ScoringSession& session)
   const int version = std::stoi(model.entry().version);
   const std::size_t t = session.current().length + 1;
   const double log_p = session.observe(0).log_p;
-  if (model.kind() == registry::ModelKind::plugin) return log_p == -static_cast<double>(t) * version;
+  if (model.kind() == registry::ModelKind::plugin)
+    return log_p == -static_cast<double>(t) * version;
   return std::abs(log_p - static_cast<double>(t) * std::log(signature_probability(version))) < 1e-9;
 }
 
@@ -50,7 +52,9 @@ TEST(RegistryConcurrency, SwapsUnderContinuousScoring) {
     for (int w = 0; w < kWorkers; ++w) {
       workers.emplace_back([&, w] {
         Tally& tally = tallies[static_cast<std::size_t>(w)];
-        std::deque<std::pair<std::shared_ptr<const registry::Model>, std::unique_ptr<registry::ScoringSession>>> held;
+        std::deque<std::pair<std::shared_ptr<const registry::Model>,
+                             std::unique_ptr<registry::ScoringSession>>>
+            held;
         while (!done.load()) {
           const auto snapshot = registry.snapshot();
           for (const auto& model : snapshot->models) {
@@ -59,7 +63,8 @@ TEST(RegistryConcurrency, SwapsUnderContinuousScoring) {
               ++tally.scores;
               if (!consistent(*model, *session)) {
                 ++tally.torn;
-                if (tally.first_problem.empty()) tally.first_problem = model->name() + " v" + model->entry().version;
+                if (tally.first_problem.empty())
+                  tally.first_problem = model->name() + " v" + model->entry().version;
               }
             }
             if (held.size() < 16) held.emplace_back(model, std::move(session));
@@ -68,7 +73,8 @@ TEST(RegistryConcurrency, SwapsUnderContinuousScoring) {
             if (session->current().length > 1000) session->reset();
             if (!consistent(*model, *session)) ++tally.held_bad;
           }
-          if (!held.empty() && tally.scores % 7 == 0) held.pop_front();  // end sessions now and then
+          if (!held.empty() && tally.scores % 7 == 0)
+            held.pop_front();  // end sessions now and then
         }
       });
     }
@@ -77,13 +83,25 @@ TEST(RegistryConcurrency, SwapsUnderContinuousScoring) {
     for (int step = 0; std::chrono::steady_clock::now() < deadline; ++step) {
       const int version = 1 + step % 3;
       switch (step % 6) {
-        case 0: write_file_atomically(dir / "sig.json", signature_model("sig", version)); break;
-        case 1: install_file(so_path("tp_versioned_v" + std::to_string(version)), dir / "versioned.so"); break;
-        case 2: write_file(dir / "sig.json", signature_model("sig", version)); break;  // in place
-        case 3: write_file(dir / "sig.json", "{\"format\": \"augur.behavior/1\", \"name\": \"sig\"");  // bad: kept old
+        case 0:
+          write_file_atomically(dir / "sig.json", signature_model("sig", version));
           break;
-        case 4: std::filesystem::remove(dir / "versioned.so"); break;
-        case 5: copy_file(so_path("tp_versioned_v" + std::to_string(version)), dir / "versioned.so"); break;
+        case 1:
+          install_file(so_path("tp_versioned_v" + std::to_string(version)), dir / "versioned.so");
+          break;
+        case 2:
+          write_file(dir / "sig.json", signature_model("sig", version));
+          break;  // in place
+        case 3:
+          write_file(dir / "sig.json",
+                     "{\"format\": \"augur.behavior/1\", \"name\": \"sig\"");  // bad: kept old
+          break;
+        case 4:
+          std::filesystem::remove(dir / "versioned.so");
+          break;
+        case 5:
+          copy_file(so_path("tp_versioned_v" + std::to_string(version)), dir / "versioned.so");
+          break;
       }
       std::this_thread::sleep_for(std::chrono::milliseconds(15));
     }
@@ -105,7 +123,8 @@ TEST(RegistryConcurrency, SwapsUnderContinuousScoring) {
     EXPECT_GT(publications.load(), 20u);
     registry.stop();
   }
-  EXPECT_EQ(registry::open_plugin_libraries(), libraries_before);  // every dlopen matched by a dlclose
+  EXPECT_EQ(registry::open_plugin_libraries(),
+            libraries_before);  // every dlopen matched by a dlclose
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// registry_test.cpp: the registry's catalogue rules and the bad-input corpus (real files, real dlopen, no inotify).
+// registry_test.cpp: the registry's catalogue rules and the bad-input corpus (real files, real
+// dlopen, no inotify).
 #include <fstream>
 
 #include "plugin_test_support.hpp"
@@ -6,10 +7,10 @@
 namespace augur::test {
 namespace {
 
-using ::testing::HasSubstr;
 using registry::ModelRegistry;
 using registry::ModelStatus;
 using registry::RegistryOptions;
+using ::testing::HasSubstr;
 
 RegistryOptions no_watch() {
   RegistryOptions options;
@@ -18,7 +19,8 @@ RegistryOptions no_watch() {
 }
 
 /// A good model's JSON with one edit applied.
-std::string edited(const std::function<void(nlohmann::json&)>& edit, const std::string& name = "bad") {
+std::string edited(const std::function<void(nlohmann::json&)>& edit,
+                   const std::string& name = "bad") {
   nlohmann::json model = nlohmann::json::parse(signature_model(name, 1));
   edit(model);
   return model.dump(1);
@@ -26,7 +28,8 @@ std::string edited(const std::function<void(nlohmann::json&)>& edit, const std::
 
 /// Sets the mtime of `path` `seconds_ago` in the past (for "older file wins" ordering).
 void age(const std::string& path, int seconds_ago) {
-  const auto when = std::filesystem::file_time_type::clock::now() - std::chrono::seconds(seconds_ago);
+  const auto when =
+      std::filesystem::file_time_type::clock::now() - std::chrono::seconds(seconds_ago);
   std::filesystem::last_write_time(path, when);
 }
 
@@ -42,12 +45,18 @@ std::vector<Case> write_corpus(const TempDir& dir) {
   write_file(dir / "truncated.json", good.substr(0, good.size() / 2));
   write_file(dir / "empty.json", "");
   write_file(dir / "wrong_shape.json", edited([](auto& m) { m["hmm"]["A"] = {{0.5, 0.5}}; }));
-  write_file(dir / "negative.json", edited([](auto& m) { m["hmm"]["B"][0] = {1.2, -0.1, -0.05, -0.05}; }));
+  write_file(dir / "negative.json", edited([](auto& m) {
+               m["hmm"]["B"][0] = {1.2, -0.1, -0.05, -0.05};
+             }));
   write_file(dir / "nan_string.json", edited([](auto& m) { m["hmm"]["B"][0][1] = "NaN"; }));
-  write_file(dir / "row_sum.json", edited([](auto& m) { m["hmm"]["B"][0] = {0.5, 0.5, 0.1, 0.1}; }));
+  write_file(dir / "row_sum.json", edited([](auto& m) {
+               m["hmm"]["B"][0] = {0.5, 0.5, 0.1, 0.1};
+             }));
   write_file(dir / "m_mismatch.json", edited([](auto& m) { m["encoder"]["alphabet_size"] = 5; }));
   write_file(dir / "unknown_key.json", edited([](auto& m) { m["colour"] = "blue"; }));
-  write_file(dir / "unknown_encoder.json", edited([](auto& m) { m["encoder"] = {{"name", "sonar"}}; }));
+  write_file(dir / "unknown_encoder.json", edited([](auto& m) {
+               m["encoder"] = {{"name", "sonar"}};
+             }));
   write_file(dir / "huge_t.json", edited([](auto& m) { m["expected_length"] = 1e9; }));
   {
     std::ofstream deep(dir / "deep.json");
@@ -68,31 +77,57 @@ std::vector<Case> write_corpus(const TempDir& dir) {
   copy_file(so_path("tp_bad_dims"), dir / "bad_dims.so");
   copy_file(so_path("tp_bad_m"), dir / "bad_m.so");
   return {
-      {"malformed.json", {dir / "malformed.json: line 1, column 40: malformed JSON: ", "[augur.json.102]"}},
+      {"malformed.json",
+       {dir / "malformed.json: line 1, column 40: malformed JSON: ", "[augur.json.102]"}},
       {"truncated.json", {dir / "truncated.json: ", "truncated JSON: ", "[augur.json.104]"}},
-      {"empty.json", {dir / "empty.json: line 1, column 1: file is empty, expected a JSON object [augur.json.101]"}},
-      {"wrong_shape.json", {dir / "wrong_shape.json: /hmm/A: A is 1x2, expected 1x1 (N = size of pi) [augur.model.201]"}},
-      {"negative.json", {dir / "negative.json: /hmm/B/0/1: B[0][1] = -0.1 is negative, expected a probability >= 0 "
-                              "[augur.model.203]"}},
-      {"nan_string.json", {dir / "nan_string.json: /hmm/B/0/1: expected a number, found a string (\"NaN\") "
-                                "[augur.model.202]"}},
-      {"row_sum.json", {dir / "row_sum.json: /hmm/B/0: ", "sums to 1.2, expected 1 ± 1e-6 [augur.model.204]"}},
-      {"m_mismatch.json", {dir / "m_mismatch.json: /hmm/B/0: B has M = 4 symbols, but encoder \"external\" emits 5 "
-                                 "[augur.model.303]"}},
-      {"unknown_key.json", {dir / "unknown_key.json: /colour: unknown key \"colour\"", "[augur.model.103]"}},
-      {"unknown_encoder.json", {dir / "unknown_encoder.json: /encoder/name: ", "[augur.model.302]"}},
-      {"huge_t.json", {dir / "huge_t.json: /expected_length: expected_length 1000000000.000000 needs a normaliser of "
-                             "2000000000 steps, more than the registry computes (4096)", "[augur.registry.104]"}},
-      {"deep.json", {dir / "deep.json: line 1, column 65: JSON nested deeper than 64 levels [augur.json.103]"}},
-      {"huge.json", {dir / "huge.json: file is ", "bytes, larger than the limit of 8388608 bytes [augur.json.106]"}},
+      {"empty.json",
+       {dir /
+        "empty.json: line 1, column 1: file is empty, expected a JSON object [augur.json.101]"}},
+      {"wrong_shape.json",
+       {dir /
+        "wrong_shape.json: /hmm/A: A is 1x2, expected 1x1 (N = size of pi) [augur.model.201]"}},
+      {"negative.json",
+       {dir / "negative.json: /hmm/B/0/1: B[0][1] = -0.1 is negative, expected a probability >= 0 "
+              "[augur.model.203]"}},
+      {"nan_string.json",
+       {dir / "nan_string.json: /hmm/B/0/1: expected a number, found a string (\"NaN\") "
+              "[augur.model.202]"}},
+      {"row_sum.json",
+       {dir / "row_sum.json: /hmm/B/0: ", "sums to 1.2, expected 1 ± 1e-6 [augur.model.204]"}},
+      {"m_mismatch.json",
+       {dir / "m_mismatch.json: /hmm/B/0: B has M = 4 symbols, but encoder \"external\" emits 5 "
+              "[augur.model.303]"}},
+      {"unknown_key.json",
+       {dir / "unknown_key.json: /colour: unknown key \"colour\"", "[augur.model.103]"}},
+      {"unknown_encoder.json",
+       {dir / "unknown_encoder.json: /encoder/name: ", "[augur.model.302]"}},
+      {"huge_t.json",
+       {dir / "huge_t.json: /expected_length: expected_length 1000000000.000000 needs a normaliser "
+              "of "
+              "2000000000 steps, more than the registry computes (4096)",
+        "[augur.registry.104]"}},
+      {"deep.json",
+       {dir / "deep.json: line 1, column 65: JSON nested deeper than 64 levels [augur.json.103]"}},
+      {"huge.json",
+       {dir / "huge.json: file is ",
+        "bytes, larger than the limit of 8388608 bytes [augur.json.106]"}},
       {"text.so", {dir / "text.so: dlopen: not a loadable shared library: ", "[augur.plugin.103]"}},
-      {"no_entry.so", {dir / "no_entry.so: dlsym: no entry point augur_behavior_plugin()", "[augur.plugin.104]"}},
-      {"bad_major.so", {dir / "bad_major.so: descriptor.abi_major: plugin ABI 2.0 is not supported", "[augur.plugin.106]"}},
-      {"small_struct.so", {dir / "small_struct.so: descriptor.struct_size: struct_size is 16", "[augur.plugin.107]"}},
-      {"null_observe.so", {dir / "null_observe.so: descriptor.observe_symbol: required callback observe_symbol is NULL "
-                                 "[augur.plugin.108]"}},
-      {"bad_dims.so", {dir / "bad_dims.so: descriptor.hmm.num_symbols: HMM has 5 symbols", "[augur.plugin.112]"}},
-      {"bad_m.so", {dir / "bad_m.so: descriptor.num_symbols: num_symbols is 5 but encoder", "[augur.plugin.111]"}},
+      {"no_entry.so",
+       {dir / "no_entry.so: dlsym: no entry point augur_behavior_plugin()", "[augur.plugin.104]"}},
+      {"bad_major.so",
+       {dir / "bad_major.so: descriptor.abi_major: plugin ABI 2.0 is not supported",
+        "[augur.plugin.106]"}},
+      {"small_struct.so",
+       {dir / "small_struct.so: descriptor.struct_size: struct_size is 16", "[augur.plugin.107]"}},
+      {"null_observe.so",
+       {dir /
+        "null_observe.so: descriptor.observe_symbol: required callback observe_symbol is NULL "
+        "[augur.plugin.108]"}},
+      {"bad_dims.so",
+       {dir / "bad_dims.so: descriptor.hmm.num_symbols: HMM has 5 symbols", "[augur.plugin.112]"}},
+      {"bad_m.so",
+       {dir / "bad_m.so: descriptor.num_symbols: num_symbols is 5 but encoder",
+        "[augur.plugin.111]"}},
   };
 }
 
@@ -149,8 +184,9 @@ TEST(RegistryCatalog, DuplicateNameIsAnErrorOnTheNewerFile) {
   const auto* newer = entry_for(*snapshot, "a_new.json");
   ASSERT_NE(newer, nullptr);
   EXPECT_EQ(newer->status, ModelStatus::error);
-  EXPECT_EQ(newer->last_error, dir / "a_new.json: /name: model name \"twin\" is already served by " +
-                                   (dir / "b_old.json") + " [augur.registry.201]");
+  EXPECT_EQ(newer->last_error,
+            dir / "a_new.json: /name: model name \"twin\" is already served by " +
+                (dir / "b_old.json") + " [augur.registry.201]");
 
   std::filesystem::remove(dir / "b_old.json");
   snapshot = registry.rescan();
@@ -231,7 +267,8 @@ TEST(RegistryCatalog, MissingDirectoryThrows) {
     FAIL();
   } catch (const Error& e) {
     EXPECT_STREQ(e.what(),
-                 "/nonexistent/augur-models: directory: the models directory is not a readable directory: No such file "
+                 "/nonexistent/augur-models: directory: the models directory is not a readable "
+                 "directory: No such file "
                  "or directory [augur.registry.101]");
   }
 }
@@ -241,7 +278,8 @@ TEST(RegistryCatalog, SubscribersSeeEachChange) {
   TempDir dir;
   ModelRegistry registry(dir.path(), no_watch());
   std::vector<std::uint64_t> revisions;
-  const auto id = registry.subscribe([&](const registry::Snapshot& s) { revisions.push_back(s->revision); });
+  const auto id =
+      registry.subscribe([&](const registry::Snapshot& s) { revisions.push_back(s->revision); });
   registry.start();
   write_file(dir / "m.json", signature_model("m", 1));
   registry.rescan();

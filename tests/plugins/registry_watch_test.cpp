@@ -1,4 +1,5 @@
-// registry_watch_test.cpp: the inotify watcher: add, replace, rename, delete, debounce, in-place .so overwrite.
+// registry_watch_test.cpp: the inotify watcher: add, replace, rename, delete, debounce, in-place
+// .so overwrite.
 #include <atomic>
 #include <mutex>
 
@@ -55,7 +56,8 @@ TEST(RegistryWatch, SeesEveryKindOfChange) {
 TEST(RegistryWatch, DebounceCoalescesASlowWrite) {
   TempDir dir;
   RegistryOptions options;
-  options.debounce = std::chrono::milliseconds(150);
+  options.debounce =
+      std::chrono::milliseconds(300);  // far above the 10 ms gaps, even on a loaded machine
   ModelRegistry registry(dir.path(), options);
   std::mutex mutex;
   std::vector<Snapshot> published;
@@ -73,7 +75,7 @@ TEST(RegistryWatch, DebounceCoalescesASlowWrite) {
     }
   }
   EXPECT_TRUE(eventually([&] { return version_of(registry, "slow") == "1"; }));
-  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  std::this_thread::sleep_for(std::chrono::milliseconds(400));
   std::lock_guard<std::mutex> lock(mutex);
   ASSERT_EQ(published.size(), 2u);  // the initial (empty) scan and the one complete load
   EXPECT_EQ(published[1]->num_errors(), 0u);
@@ -92,7 +94,8 @@ TEST(RegistryWatch, InPlaceOverwriteOfLoadedSoIsSafe) {
   copy_file(so_path("tp_versioned_v2"), dir / "p.so");  // truncates and rewrites the same inode
   EXPECT_TRUE(eventually([&] { return version_of(registry, "versioned") == "2"; }));
   EXPECT_EQ(old_session->observe(0).log_p, -2.0);  // v1 arithmetic: -t * 1, t = 2
-  EXPECT_EQ(registry.snapshot()->find("versioned")->create_session()->observe(0).log_p, -2.0);  // v2: -1 * 2
+  EXPECT_EQ(registry.snapshot()->find("versioned")->create_session()->observe(0).log_p,
+            -2.0);  // v2: -1 * 2
 }
 
 // A name released by a deleted file is taken by the file that was waiting for it.

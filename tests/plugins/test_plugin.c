@@ -1,4 +1,5 @@
-/* test_plugin.c: a tiny plugin whose variants (compile definitions) are the good and bad .so test cases. */
+/* test_plugin.c: a tiny plugin whose variants (compile definitions) are the good and bad .so test
+ * cases. */
 /*
  * TP_NAME, TP_VERSION (a positive integer) name the model. Its score is a signature of the
  * version: after t symbols log_p = -t * TP_VERSION exactly, so a test can tell which version
@@ -30,14 +31,21 @@ struct augur_plugin_session {
   uint64_t length;
 };
 
-static augur_plugin_session* create_session(void) { return (augur_plugin_session*)calloc(1, sizeof(augur_plugin_session)); }
+static augur_plugin_session* create_session(void) {
+  return (augur_plugin_session*)calloc(1, sizeof(augur_plugin_session));
+}
 
-static void destroy_session(augur_plugin_session* s) { free(s); }
+static void destroy_session(augur_plugin_session* s) {
+  free(s);
+}
 
-static void reset(augur_plugin_session* s) { s->length = 0; }
+static void reset(augur_plugin_session* s) {
+  s->length = 0;
+}
 
-__attribute__((unused)) static int32_t observe_symbol(augur_plugin_session* s, int32_t symbol, augur_plugin_score* out, double* next,
-                              uint32_t capacity) {
+__attribute__((unused)) static int32_t observe_symbol(augur_plugin_session* s, int32_t symbol,
+                                                      augur_plugin_score* out, double* next,
+                                                      uint32_t capacity) {
   uint32_t k;
   if (symbol < 0 || symbol >= (int32_t)TP_M) return AUGUR_PLUGIN_E_SYMBOL;
   ++s->length;
@@ -63,8 +71,9 @@ static const double kB[2 * 4] = {0.25, 0.25, 0.25, 0.25, 0.7, 0.1, 0.1, 0.1};
 #endif
 static const double kPi[2] = {0.5, 0.5};
 static const double kA[4] = {0.9, 0.1, 0.2, 0.8};
-static const augur_plugin_hmm kHmm = {sizeof(augur_plugin_hmm), 2u, TP_HMM_M, 0u, kPi, kA, kB, NULL, NULL, NULL,
-                                      {NULL, NULL, NULL, NULL}};
+static const augur_plugin_hmm kHmm = {
+    sizeof(augur_plugin_hmm), 2u, TP_HMM_M, 0u, kPi, kA, kB, NULL, NULL, NULL,
+    {NULL, NULL, NULL, NULL}};
 #define TP_HMM_PTR (&kHmm)
 #else
 #define TP_HMM_PTR NULL
@@ -81,22 +90,35 @@ static const augur_plugin_descriptor kDescriptor = {
 #else
     AUGUR_PLUGIN_ABI_MAJOR,
 #endif
-    AUGUR_PLUGIN_ABI_MINOR, 0u,
-    TP_NAME, STR(TP_VERSION), "test plugin",
+    AUGUR_PLUGIN_ABI_MINOR,
+    0u,
+    TP_NAME,
+    STR(TP_VERSION),
+    "test plugin",
     "{\"name\": \"external\", \"channel\": \"test\", \"alphabet_size\": 4}",
-    TP_M, 0u, 4.0, 0.5,
-    create_session, destroy_session, reset,
+    TP_M,
+    0u,
+    4.0,
+    0.5,
+    create_session,
+    destroy_session,
+    reset,
 #ifdef TP_NULL_OBSERVE
     NULL,
 #else
     observe_symbol,
 #endif
-    NULL, NULL,
+    NULL,
+    NULL,
     TP_HMM_PTR,
     {NULL}};
 
 #ifdef TP_NO_ENTRY
-AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behaviour_plugin_misspelt(void) { return &kDescriptor; }
+AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behaviour_plugin_misspelt(void) {
+  return &kDescriptor;
+}
 #else
-AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behavior_plugin(void) { return &kDescriptor; }
+AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behavior_plugin(void) {
+  return &kDescriptor;
+}
 #endif

@@ -1,4 +1,5 @@
-/* turn_angle_cdhmm.c: example plugin: a continuous-density HMM over turn angles, fed raw track samples. */
+/* turn_angle_cdhmm.c: example plugin: a continuous-density HMM over turn angles, fed raw track
+ * samples. */
 /*
  * The paper (Han & Veloso) quantises the turn angle into discrete symbols and names continuous
  * densities as future work. This plugin does that: each state emits the signed turn angle θ
@@ -127,8 +128,10 @@ static void predict(const augur_plugin_session* s, double* next) {
     for (j = 0; j < N_STATES; ++j) {
       double mass = 0.0;
       for (w = -1; w <= 1; ++w) { /* the bin and its images one turn away */
-        const double lo = (centre - 0.5 * BIN_WIDTH_DEG + 360.0 * w - kMean[j]) / (kSigma[j] * sqrt(2.0));
-        const double hi = (centre + 0.5 * BIN_WIDTH_DEG + 360.0 * w - kMean[j]) / (kSigma[j] * sqrt(2.0));
+        const double lo =
+            (centre - 0.5 * BIN_WIDTH_DEG + 360.0 * w - kMean[j]) / (kSigma[j] * sqrt(2.0));
+        const double hi =
+            (centre + 0.5 * BIN_WIDTH_DEG + 360.0 * w - kMean[j]) / (kSigma[j] * sqrt(2.0));
         mass += 0.5 * (erf(hi) - erf(lo));
       }
       p += state[j] * mass;
@@ -186,16 +189,21 @@ static augur_plugin_session* create_session(void) {
   return s;
 }
 
-static void destroy_session(augur_plugin_session* s) { free(s); }
+static void destroy_session(augur_plugin_session* s) {
+  free(s);
+}
 
-static void reset(augur_plugin_session* s) { session_reset(s); }
+static void reset(augur_plugin_session* s) {
+  session_reset(s);
+}
 
-static int32_t observe_sample(augur_plugin_session* s, const augur_track_sample* in, augur_plugin_score* out,
-                              double* next, uint32_t capacity) {
+static int32_t observe_sample(augur_plugin_session* s, const augur_track_sample* in,
+                              augur_plugin_score* out, double* next, uint32_t capacity) {
   double heading;
-  if (s == NULL || in == NULL || out == NULL || (next != NULL && capacity < N_BINS)) return AUGUR_PLUGIN_E_ARGUMENT;
-  if (!isfinite(in->t) || !isfinite(in->x) || !isfinite(in->y) || !isfinite(in->vx) || !isfinite(in->vy) ||
-      (s->has_time && in->t < s->last_t)) {
+  if (s == NULL || in == NULL || out == NULL || (next != NULL && capacity < N_BINS))
+    return AUGUR_PLUGIN_E_ARGUMENT;
+  if (!isfinite(in->t) || !isfinite(in->x) || !isfinite(in->y) || !isfinite(in->vx) ||
+      !isfinite(in->vy) || (s->has_time && in->t < s->last_t)) {
     return AUGUR_PLUGIN_E_SAMPLE;
   }
   s->has_time = 1;
@@ -231,12 +239,24 @@ static int32_t predict_first(const augur_plugin_session* s, double* next, uint32
 }
 
 static const augur_plugin_descriptor kDescriptor = {
-    sizeof(augur_plugin_descriptor), AUGUR_PLUGIN_ABI_MAJOR, AUGUR_PLUGIN_ABI_MINOR, 0u,
-    "square_cdhmm", "1.0.0",
+    sizeof(augur_plugin_descriptor),
+    AUGUR_PLUGIN_ABI_MAJOR,
+    AUGUR_PLUGIN_ABI_MINOR,
+    0u,
+    "square_cdhmm",
+    "1.0.0",
     "Counter-clockwise square as a continuous-density HMM over turn angles (raw track samples)",
     AUGUR_PLUGIN_ENCODER_RAW,
-    N_BINS, N_STATES, EXPECTED_LENGTH, 0.3,
-    create_session, destroy_session, reset, NULL, observe_sample, predict_first,
+    N_BINS,
+    N_STATES,
+    EXPECTED_LENGTH,
+    0.3,
+    create_session,
+    destroy_session,
+    reset,
+    NULL,
+    observe_sample,
+    predict_first,
     NULL,
     {NULL}};
 

@@ -1,4 +1,5 @@
-// export_tool.cpp: build-time twin of `augur export-plugin` (the in-tree examples are generated with it).
+// export_tool.cpp: build-time twin of `augur export-plugin` (the in-tree examples are generated
+// with it).
 #include <exception>
 #include <iostream>
 
@@ -12,7 +13,8 @@ int main(int argc, char** argv) {
   }
   try {
     const auto model = augur::with_normalizer(augur::load_behavior_model(argv[1]));
-    augur::plugin_export::write_plugin_project(augur::plugin_export::generate_plugin_project(model), argv[2]);
+    augur::plugin_export::write_plugin_project(augur::plugin_export::generate_plugin_project(model),
+                                               argv[2]);
   } catch (const std::exception& e) {
     std::cerr << "augur-export-plugin-tool: " << e.what() << "\n";
     return 1;

@@ -48,10 +48,10 @@ extern "C" {
 #define AUGUR_PLUGIN_ENCODER_RAW "raw"
 
 /* Return codes of the observe callbacks. */
-#define AUGUR_PLUGIN_OK 0          /* an event was scored; *out is filled */
-#define AUGUR_PLUGIN_NO_EVENT 1    /* observe_sample only: the sample completed no event */
-#define AUGUR_PLUGIN_E_SYMBOL (-1) /* symbol outside [0, num_symbols) */
-#define AUGUR_PLUGIN_E_SAMPLE (-2) /* sample not finite, or its time goes backwards */
+#define AUGUR_PLUGIN_OK 0            /* an event was scored; *out is filled */
+#define AUGUR_PLUGIN_NO_EVENT 1      /* observe_sample only: the sample completed no event */
+#define AUGUR_PLUGIN_E_SYMBOL (-1)   /* symbol outside [0, num_symbols) */
+#define AUGUR_PLUGIN_E_SAMPLE (-2)   /* sample not finite, or its time goes backwards */
 #define AUGUR_PLUGIN_E_ARGUMENT (-3) /* a NULL pointer or too small a buffer */
 #define AUGUR_PLUGIN_E_INTERNAL (-4) /* anything else (e.g. out of memory) */
 
@@ -82,13 +82,13 @@ typedef struct augur_plugin_score {
  * host can score the model with its own recogniser. All arrays are row-major and live as
  * long as the library is loaded. */
 typedef struct augur_plugin_hmm {
-  uint32_t struct_size; /* sizeof(augur_plugin_hmm) as the plugin was built */
-  uint32_t num_states;  /* N */
-  uint32_t num_symbols; /* M; must equal the descriptor's num_symbols */
+  uint32_t struct_size;       /* sizeof(augur_plugin_hmm) as the plugin was built */
+  uint32_t num_states;        /* N */
+  uint32_t num_symbols;       /* M; must equal the descriptor's num_symbols */
   uint32_t normalizer_length; /* entries in the normaliser arrays; 0 = host computes it */
-  const double* pi;     /* [N]      pi_i = P(q_1 = i) */
-  const double* a;      /* [N * N]  a[i*N + j] = P(q_{t+1} = j | q_t = i) */
-  const double* b;      /* [N * M]  b[j*M + k] = P(O_t = k | q_t = j) */
+  const double* pi;           /* [N]      pi_i = P(q_1 = i) */
+  const double* a;            /* [N * N]  a[i*N + j] = P(q_{t+1} = j | q_t = i) */
+  const double* b;            /* [N * M]  b[j*M + k] = P(O_t = k | q_t = j) */
   /* For t = 1..normalizer_length: bounds on log max_O P(O_1..t | model) (may all be NULL). */
   const double* normalizer_log_lower;
   const double* normalizer_log_upper;
@@ -111,10 +111,10 @@ typedef struct augur_plugin_descriptor {
   /* The encoder spec as a JSON object (the model file's "encoder" section, e.g.
    * {"name":"heading_change","bin_width_deg":30}), or AUGUR_PLUGIN_ENCODER_RAW. */
   const char* encoder;
-  uint32_t num_symbols;    /* M: the alphabet of observe_symbol and of the prediction */
-  uint32_t num_states;     /* N, informational; 0 when the model has no discrete states */
-  double expected_length;  /* T_i, in events, > 0 */
-  double threshold;        /* L at or above which the behavior is "occurring", in (0, 1] */
+  uint32_t num_symbols;   /* M: the alphabet of observe_symbol and of the prediction */
+  uint32_t num_states;    /* N, informational; 0 when the model has no discrete states */
+  double expected_length; /* T_i, in events, > 0 */
+  double threshold;       /* L at or above which the behavior is "occurring", in (0, 1] */
 
   /* --- functions (required unless marked optional) --- */
   /* A new session, or NULL on failure (e.g. out of memory). */
@@ -127,8 +127,8 @@ typedef struct augur_plugin_descriptor {
    * P(O_{t+1} = k | O_1..t) into next_symbol[0..num_symbols) (capacity >= num_symbols).
    * Returns AUGUR_PLUGIN_OK or an error code (the session is then unchanged).
    * Required unless encoder is AUGUR_PLUGIN_ENCODER_RAW. */
-  int32_t (*observe_symbol)(augur_plugin_session* session, int32_t symbol,
-                            augur_plugin_score* out, double* next_symbol, uint32_t capacity);
+  int32_t (*observe_symbol)(augur_plugin_session* session, int32_t symbol, augur_plugin_score* out,
+                            double* next_symbol, uint32_t capacity);
   /* Adds one raw track sample; the plugin does its own event detection. Returns
    * AUGUR_PLUGIN_OK (an event: *out and next_symbol written), AUGUR_PLUGIN_NO_EVENT, or an
    * error code. Required when encoder is AUGUR_PLUGIN_ENCODER_RAW, optional otherwise. */

@@ -23,7 +23,8 @@ class JsonSession final : public ScoringSession {
   const Score& observe(int symbol) override {
     const double log_p = filter_.observe(symbol);  // throws std::out_of_range
     const std::size_t t = filter_.length();
-    const Likelihood l = nonexclusive_likelihood(log_p, t, behavior_->expected_length, behavior_->normalizer);
+    const Likelihood l =
+        nonexclusive_likelihood(log_p, t, behavior_->expected_length, behavior_->normalizer);
     score_.log_p = log_p;
     score_.likelihood = l.value;
     score_.likelihood_exact = l.exact;
@@ -72,16 +73,21 @@ class JsonModel final : public Model {
 
 }  // namespace
 
-std::shared_ptr<const Model> load_json_model(const std::string& path, const RegistryOptions& options) {
-  BehaviorModel parsed = behavior_model_from_json(read_json_file(path, options.max_json_bytes), path);
+std::shared_ptr<const Model> load_json_model(const std::string& path,
+                                             const RegistryOptions& options) {
+  BehaviorModel parsed =
+      behavior_model_from_json(read_json_file(path, options.max_json_bytes), path);
   const std::size_t horizon = normalizer_horizon(parsed);
   if (parsed.normalizer.empty() && horizon > kMaxNormalizerHorizon) {
     throw Error("augur.registry.104", path, "/expected_length",
-                "expected_length " + std::to_string(parsed.expected_length) + " needs a normaliser of " +
-                    std::to_string(horizon) + " steps, more than the registry computes (" +
-                    std::to_string(kMaxNormalizerHorizon) + "); precompute \"normalizer\" with `augur normalize`");
+                "expected_length " + std::to_string(parsed.expected_length) +
+                    " needs a normaliser of " + std::to_string(horizon) +
+                    " steps, more than the registry computes (" +
+                    std::to_string(kMaxNormalizerHorizon) +
+                    "); precompute \"normalizer\" with `augur normalize`");
   }
-  auto behavior = std::make_shared<const BehaviorModel>(with_normalizer(std::move(parsed), options.normalizer));
+  auto behavior =
+      std::make_shared<const BehaviorModel>(with_normalizer(std::move(parsed), options.normalizer));
 
   CatalogEntry entry;
   entry.name = behavior->name;

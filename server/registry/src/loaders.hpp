@@ -15,7 +15,8 @@ inline constexpr std::size_t kMaxNormalizerHorizon = 4096;
 /// Loads an "augur.behavior/1" file (size- and depth-limited parse, full validation,
 /// normaliser computed when absent).
 /// @throws augur::Error naming the file, the JSON pointer and the rule.
-std::shared_ptr<const Model> load_json_model(const std::string& path, const RegistryOptions& options);
+std::shared_ptr<const Model> load_json_model(const std::string& path,
+                                             const RegistryOptions& options);
 
 /// Copies the .so into `copy_dir`, dlopens the copy, unlinks it, checks the descriptor.
 /// @throws augur::Error [augur.plugin.*] naming the file and the defect.

@@ -1,4 +1,5 @@
-// registry.cpp: the model registry: directory scan, inotify watcher with debounce, atomic catalogue swaps.
+// registry.cpp: the model registry: directory scan, inotify watcher with debounce, atomic catalogue
+// swaps.
 #include "augur/registry/registry.hpp"
 
 #include <dirent.h>
@@ -22,16 +23,22 @@
 
 namespace augur::registry {
 
-const char* to_string(ModelKind kind) { return kind == ModelKind::json ? "json" : "so"; }
-const char* to_string(ModelStatus status) { return status == ModelStatus::loaded ? "loaded" : "error"; }
+const char* to_string(ModelKind kind) {
+  return kind == ModelKind::json ? "json" : "so";
+}
+const char* to_string(ModelStatus status) {
+  return status == ModelStatus::loaded ? "loaded" : "error";
+}
 
 std::shared_ptr<const Model> Catalog::find(std::string_view name) const {
-  auto it = std::lower_bound(models.begin(), models.end(), name,
-                             [](const std::shared_ptr<const Model>& m, std::string_view n) { return m->name() < n; });
+  auto it = std::lower_bound(
+      models.begin(), models.end(), name,
+      [](const std::shared_ptr<const Model>& m, std::string_view n) { return m->name() < n; });
   return it != models.end() && (*it)->name() == name ? *it : nullptr;
 }
 
-std::vector<std::shared_ptr<const Model>> Catalog::with_encoder(std::string_view encoder_key) const {
+std::vector<std::shared_ptr<const Model>> Catalog::with_encoder(
+    std::string_view encoder_key) const {
   std::vector<std::shared_ptr<const Model>> out;
   for (const auto& m : models) {
     if (m->entry().encoder == encoder_key) out.push_back(m);
@@ -46,23 +53,27 @@ std::vector<std::string> Catalog::encoder_keys() const {
 }
 
 std::size_t Catalog::num_errors() const {
-  return static_cast<std::size_t>(std::count_if(entries.begin(), entries.end(), [](const CatalogEntry& e) {
-    return e.status == ModelStatus::error;
-  }));
+  return static_cast<std::size_t>(
+      std::count_if(entries.begin(), entries.end(),
+                    [](const CatalogEntry& e) { return e.status == ModelStatus::error; }));
 }
 
 namespace detail {
 
-std::string file_stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
+std::string file_stem(const std::string& path) {
+  return std::filesystem::path(path).stem().string();
+}
 
 std::string make_private_copy_dir() {
   const char* tmp = std::getenv("TMPDIR");
-  std::string pattern = std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/augur-plugins-XXXXXX";
+  std::string pattern =
+      std::string(tmp != nullptr && *tmp != '\0' ? tmp : "/tmp") + "/augur-plugins-XXXXXX";
   std::vector<char> buffer(pattern.begin(), pattern.end());
   buffer.push_back('\0');
   if (::mkdtemp(buffer.data()) == nullptr) {
     throw Error("augur.registry.103", pattern, "mkdtemp",
-                std::string("cannot create a private directory for plugin copies: ") + std::strerror(errno));
+                std::string("cannot create a private directory for plugin copies: ") +
+                    std::strerror(errno));
   }
   return buffer.data();
 }
@@ -97,7 +108,8 @@ struct Stamp {
   std::int64_t mtime_ns = 0;
   std::int64_t ctime_ns = 0;
   bool operator==(const Stamp& o) const {
-    return dev == o.dev && ino == o.ino && size == o.size && mtime_ns == o.mtime_ns && ctime_ns == o.ctime_ns;
+    return dev == o.dev && ino == o.ino && size == o.size && mtime_ns == o.mtime_ns &&
+           ctime_ns == o.ctime_ns;
   }
 };
 
@@ -125,7 +137,8 @@ constexpr const char* kDuplicateId = "augur.registry.201";
 
 namespace detail {
 struct RegistryState {
-  // Serialises loading (watcher thread and rescan() callers). Guards `files`, `revision`, `started`.
+  // Serialises loading (watcher thread and rescan() callers). Guards `files`, `revision`,
+  // `started`.
   std::mutex load_mutex;
   std::map<std::string, FileRecord> files;  // by path
   std::uint64_t revision = 0;
@@ -152,7 +165,9 @@ struct RegistryState {
 using detail::RegistryState;
 
 ModelRegistry::ModelRegistry(std::string models_dir, RegistryOptions options)
-    : directory_(std::move(models_dir)), options_(std::move(options)), state_(std::make_unique<RegistryState>()) {
+    : directory_(std::move(models_dir)),
+      options_(std::move(options)),
+      state_(std::make_unique<RegistryState>()) {
   std::error_code ec;
   const auto absolute = std::filesystem::absolute(directory_, ec);
   if (!ec) directory_ = absolute.lexically_normal().string();
@@ -167,7 +182,8 @@ ModelRegistry::ModelRegistry(std::string models_dir, RegistryOptions options)
     problem = std::strerror(errno);
   }
   if (!problem.empty()) {
-    throw Error("augur.registry.101", directory_, "directory", "the models directory is not a readable directory: " + problem);
+    throw Error("augur.registry.101", directory_, "directory",
+                "the models directory is not a readable directory: " + problem);
   }
   if (options_.plugin_copy_dir.empty()) {
     state_->copy_dir = detail::make_private_copy_dir();
@@ -187,13 +203,15 @@ namespace {
 std::shared_ptr<const Model> load_file(const std::string& path, const std::string& copy_dir,
                                        const RegistryOptions& options) {
   std::string name = std::filesystem::path(path).filename().string();
-  if (file_type(name) == FileType::plugin) return detail::load_plugin_model(path, copy_dir, options);
+  if (file_type(name) == FileType::plugin)
+    return detail::load_plugin_model(path, copy_dir, options);
   return detail::load_json_model(path, options);
 }
 
 }  // namespace
 
-std::shared_ptr<const Model> load_model_file(const std::string& path, const RegistryOptions& options) {
+std::shared_ptr<const Model> load_model_file(const std::string& path,
+                                             const RegistryOptions& options) {
   std::string dir = options.plugin_copy_dir;
   const bool own = dir.empty();
   if (own) dir = detail::make_private_copy_dir();
@@ -255,7 +273,8 @@ class Loader {
     }
     for (const auto& path : gone) refresh(path, false);
     std::sort(present.begin(), present.end(), [](const auto& a, const auto& b) {
-      return a.first.mtime_ns != b.first.mtime_ns ? a.first.mtime_ns < b.first.mtime_ns : a.second < b.second;
+      return a.first.mtime_ns != b.first.mtime_ns ? a.first.mtime_ns < b.first.mtime_ns
+                                                  : a.second < b.second;
     });
     for (const auto& [stamp, path] : present) {
       auto it = s_.files.find(path);
@@ -278,27 +297,29 @@ class Loader {
       return;
     } catch (const std::exception& e) {
       // Not an augur::Error (e.g. std::bad_alloc from a hostile size): still never fatal.
-      reject(record, path, "augur.registry.105", path + ": load: " + e.what() + " [augur.registry.105]");
+      reject(record, path, "augur.registry.105",
+             path + ": load: " + e.what() + " [augur.registry.105]");
       return;
     }
     const std::string& name = model->name();
     for (const auto& [other_path, other] : s_.files) {
       if (other_path != path && other.serving != nullptr && other.serving->name() == name) {
         reject(record, path, kDuplicateId,
-               path + ": /name: model name \"" + name + "\" is already served by " + other_path + " [" +
-                   kDuplicateId + "]");
+               path + ": /name: model name \"" + name + "\" is already served by " + other_path +
+                   " [" + kDuplicateId + "]");
         return;
       }
     }
     const std::string previous = record.serving != nullptr ? record.serving->name() : "";
     record.serving = model;
     record.entry = model->entry();
-    s_.log(std::string(is_new || previous.empty() ? "loaded " : "replaced ") + path + " (model \"" + name + "\", " +
-           to_string(model->kind()) + ")");
+    s_.log(std::string(is_new || previous.empty() ? "loaded " : "replaced ") + path + " (model \"" +
+           name + "\", " + to_string(model->kind()) + ")");
     if (!previous.empty() && previous != name) retry_waiting();
   }
 
-  void reject(FileRecord& record, const std::string& path, const std::string& id, const std::string& message) {
+  void reject(FileRecord& record, const std::string& path, const std::string& id,
+              const std::string& message) {
     record.entry.last_error = message;
     record.entry.last_error_id = id;
     if (record.serving != nullptr) {
@@ -308,8 +329,9 @@ class Loader {
       CatalogEntry entry;
       entry.name = detail::file_stem(path);
       entry.source_file = path;
-      entry.kind = file_type(std::filesystem::path(path).filename().string()) == FileType::plugin ? ModelKind::plugin
-                                                                                                 : ModelKind::json;
+      entry.kind = file_type(std::filesystem::path(path).filename().string()) == FileType::plugin
+                       ? ModelKind::plugin
+                       : ModelKind::json;
       entry.status = ModelStatus::error;
       entry.last_error = message;
       entry.last_error_id = id;
@@ -401,8 +423,9 @@ void ModelRegistry::start() {
     if (state_->inotify_fd < 0) {
       throw Error("augur.registry.102", directory_, "inotify_init1", std::strerror(errno));
     }
-    const std::uint32_t mask = IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | IN_MOVED_FROM | IN_DELETE | IN_MODIFY |
-                               IN_ATTRIB | IN_DELETE_SELF | IN_MOVE_SELF | IN_ONLYDIR;
+    const std::uint32_t mask = IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | IN_MOVED_FROM |
+                               IN_DELETE | IN_MODIFY | IN_ATTRIB | IN_DELETE_SELF | IN_MOVE_SELF |
+                               IN_ONLYDIR;
     if (::inotify_add_watch(state_->inotify_fd, directory_.c_str(), mask) < 0) {
       const std::string why = std::strerror(errno);
       ::close(state_->inotify_fd);
@@ -439,7 +462,8 @@ void ModelRegistry::stop() {
 
 void ModelRegistry::watch_loop() {
   using Clock = std::chrono::steady_clock;
-  std::map<std::string, Clock::time_point> pending;  // path -> when it will have been quiet long enough
+  std::map<std::string, Clock::time_point>
+      pending;  // path -> when it will have been quiet long enough
   bool full_rescan = false;
   alignas(inotify_event) char buffer[64 * 1024];
   for (;;) {
@@ -449,7 +473,8 @@ void ModelRegistry::watch_loop() {
     } else if (!pending.empty()) {
       Clock::time_point earliest = Clock::time_point::max();
       for (const auto& [path, due] : pending) earliest = std::min(earliest, due);
-      const auto wait = std::chrono::ceil<std::chrono::milliseconds>(earliest - Clock::now()).count();
+      const auto wait =
+          std::chrono::ceil<std::chrono::milliseconds>(earliest - Clock::now()).count();
       timeout_ms = static_cast<int>(std::max<long long>(0, wait));
     }
     pollfd fds[2] = {{state_->inotify_fd, POLLIN, 0}, {state_->wake_fd, POLLIN, 0}};
@@ -471,7 +496,9 @@ void ModelRegistry::watch_loop() {
             continue;
           }
           if ((event->mask & (IN_DELETE_SELF | IN_MOVE_SELF)) != 0) {
-            if (options_.log) options_.log("the models directory " + directory_ + " was removed or moved; models stay loaded");
+            if (options_.log)
+              options_.log("the models directory " + directory_ +
+                           " was removed or moved; models stay loaded");
             continue;
           }
           if (event->len == 0 || (event->mask & IN_ISDIR) != 0) continue;

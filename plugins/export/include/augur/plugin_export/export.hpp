@@ -10,10 +10,11 @@ namespace augur::plugin_export {
 
 /// The files of an exported plugin project.
 struct PluginProject {
-  std::string target;          ///< CMake target and .so name: the model name ("square" -> square.so)
-  std::string source_name;     ///< e.g. "square_plugin.c"
-  std::string source;          ///< the C99 source (includes only augur/plugin.h, <math.h>, <stdlib.h>)
-  std::string cmake_lists;     ///< CMakeLists.txt using find_package(Augur) + augur_add_behavior_plugin
+  std::string target;       ///< CMake target and .so name: the model name ("square" -> square.so)
+  std::string source_name;  ///< e.g. "square_plugin.c"
+  std::string source;       ///< the C99 source (includes only augur/plugin.h, <math.h>, <stdlib.h>)
+  std::string
+      cmake_lists;  ///< CMakeLists.txt using find_package(Augur) + augur_add_behavior_plugin
 };
 
 /// Generates the plugin for `model`. The model must carry its normaliser (augur::with_normalizer):
@@ -31,6 +32,7 @@ PluginProject generate_plugin_project(const BehaviorModel& model);
 
 /// Writes the project's files into `directory` (created when missing) and returns their paths.
 /// @throws augur::Error [augur.plugin.402] when a file cannot be written.
-std::vector<std::string> write_plugin_project(const PluginProject& project, const std::string& directory);
+std::vector<std::string> write_plugin_project(const PluginProject& project,
+                                              const std::string& directory);
 
 }  // namespace augur::plugin_export

@@ -1,4 +1,5 @@
-// registry.hpp: the hot-reloading behavior-model registry (JSON models and .so plugins) used by augurd.
+// registry.hpp: the hot-reloading behavior-model registry (JSON models and .so plugins) used by
+// augurd.
 #pragma once
 
 #include <chrono>
@@ -6,11 +7,11 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
-#include <utility>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "augur/core/encoder.hpp"
@@ -31,7 +32,8 @@ enum class ModelKind {
 const char* to_string(ModelKind kind);
 
 enum class ModelStatus {
-  loaded,  ///< a model from this file is serving (last_error may still say its newest content was rejected)
+  loaded,  ///< a model from this file is serving (last_error may still say its newest content was
+           ///< rejected)
   error,   ///< no model from this file is serving; last_error says why
 };
 /// "loaded" or "error".
@@ -53,27 +55,28 @@ struct CatalogEntry {
   std::string description;  ///< "" when unknown
   std::string source_file;  ///< absolute path of the file in the models directory
   ModelKind kind = ModelKind::json;
-  int num_states = 0;              ///< N; 0 when unknown (e.g. a plugin without HMM parameters)
-  int num_symbols = 0;             ///< M
-  double expected_length = 0.0;    ///< T_i, in events
-  double threshold = 0.0;          ///< L_i at or above which the behavior is "occurring"
-  std::string encoder;             ///< EncoderSpec::key(), or kRawEncoderKey for raw-sample plugins
+  int num_states = 0;            ///< N; 0 when unknown (e.g. a plugin without HMM parameters)
+  int num_symbols = 0;           ///< M
+  double expected_length = 0.0;  ///< T_i, in events
+  double threshold = 0.0;        ///< L_i at or above which the behavior is "occurring"
+  std::string encoder;           ///< EncoderSpec::key(), or kRawEncoderKey for raw-sample plugins
   ModelStatus status = ModelStatus::error;
-  std::string last_error;          ///< full message "file: location: rule [augur.x.nnn]"; "" when none
-  std::string last_error_id;       ///< the stable id alone, e.g. "augur.plugin.105"; "" when none
+  std::string last_error;     ///< full message "file: location: rule [augur.x.nnn]"; "" when none
+  std::string last_error_id;  ///< the stable id alone, e.g. "augur.plugin.105"; "" when none
   /// When the serving version was loaded (or, for an error entry, when the last attempt failed).
   std::chrono::system_clock::time_point load_time{};
 };
 
 /// What a scoring session says after one event (one observation symbol).
 struct Score {
-  double log_p = 0.0;            ///< log P(O_1..t | λ); -inf once impossible (never NaN)
-  double likelihood = 0.0;       ///< the paper's non-exclusive L_i(t) (see augur::nonexclusive_likelihood)
+  double log_p = 0.0;  ///< log P(O_1..t | λ); -inf once impossible (never NaN)
+  double likelihood =
+      0.0;  ///< the paper's non-exclusive L_i(t) (see augur::nonexclusive_likelihood)
   bool likelihood_exact = true;  ///< false when the normaliser was only bounded
   double fraction = 0.0;         ///< t / T_i, not capped
   bool occurring = false;        ///< likelihood >= threshold
   std::size_t length = 0;        ///< t, events since creation or reset()
-  int symbol = -1;               ///< the symbol of this event (for raw-sample plugins, the plugin's own bin)
+  int symbol = -1;  ///< the symbol of this event (for raw-sample plugins, the plugin's own bin)
   std::vector<double> next_symbol;  ///< P(O_{t+1} = k | O_1..t), size M; all zeros once impossible
 };
 
@@ -144,7 +147,9 @@ class Model : public std::enable_shared_from_this<Model> {
  protected:
   Model(CatalogEntry entry, std::optional<EncoderSpec> encoder,
         std::shared_ptr<const BehaviorModel> behavior_model)
-      : entry_(std::move(entry)), encoder_(std::move(encoder)), behavior_model_(std::move(behavior_model)) {}
+      : entry_(std::move(entry)),
+        encoder_(std::move(encoder)),
+        behavior_model_(std::move(behavior_model)) {}
 
  private:
   CatalogEntry entry_;
@@ -155,8 +160,8 @@ class Model : public std::enable_shared_from_this<Model> {
 /// An immutable snapshot of the registry: every file's entry and every serving model.
 /// A snapshot never changes; the registry publishes a new one on every change.
 struct Catalog {
-  std::uint64_t revision = 0;  ///< increments on every published change; 0 before start()
-  std::vector<CatalogEntry> entries;                 ///< one per model file, sorted by source_file
+  std::uint64_t revision = 0;         ///< increments on every published change; 0 before start()
+  std::vector<CatalogEntry> entries;  ///< one per model file, sorted by source_file
   std::vector<std::shared_ptr<const Model>> models;  ///< the serving models, sorted by name
 
   /// The serving model with this name, or nullptr.
@@ -264,7 +269,8 @@ class ModelRegistry {
 
   std::string directory_;
   RegistryOptions options_;
-  std::unique_ptr<detail::RegistryState> state_;  // file table, snapshot, subscribers; see registry.cpp
+  std::unique_ptr<detail::RegistryState>
+      state_;  // file table, snapshot, subscribers; see registry.cpp
   std::thread watcher_;
 };
 
@@ -272,7 +278,8 @@ class ModelRegistry {
 /// For `augur validate` and tests. Plugins are loaded from a private copy in `plugin_copy_dir`
 /// ("" = $TMPDIR or /tmp).
 /// @throws augur::Error naming the file, the location and the rule.
-std::shared_ptr<const Model> load_model_file(const std::string& path, const RegistryOptions& options = {});
+std::shared_ptr<const Model> load_model_file(const std::string& path,
+                                             const RegistryOptions& options = {});
 
 /// Number of plugin libraries currently dlopen'ed by this process through the registry
 /// (a replaced .so is counted until its last session ends). For tests and `stats`.
