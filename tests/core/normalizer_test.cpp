@@ -222,7 +222,9 @@ TEST(Normalizer, MonotoneNonIncreasingInLength) {
   for (std::uint64_t seed = 1; seed <= 4; ++seed) {
     for (double zeros : {0.0, 0.3}) {
       const Hmm hmm = random_model(5, 6, 99 * seed, zeros);
-      const std::vector<NormalizerBound> bounds = compute_normalizer(hmm, 25);
+      NormalizerOptions options;
+      options.node_budget = 20000;  // some lengths run out of it: both kinds of result are checked
+      const std::vector<NormalizerBound> bounds = compute_normalizer(hmm, 25, options);
       ASSERT_EQ(bounds.size(), 25u);
       expect_monotone(bounds, "seed=" + std::to_string(seed) + " zeros=" + std::to_string(zeros));
       for (const NormalizerBound& bound : bounds) {
@@ -235,9 +237,9 @@ TEST(Normalizer, MonotoneNonIncreasingInLength) {
 
 // Long horizons stay finite (the search is scaled, nothing underflows to 0).
 TEST(Normalizer, LongHorizonDoesNotUnderflow) {
-  const Hmm hmm = random_model(3, 8, 5, 0.0);
-  const std::vector<NormalizerBound> bounds = compute_normalizer(hmm, 1500);
-  ASSERT_EQ(bounds.size(), 1500u);
+  const Hmm hmm = random_model(3, 3, 5, 0.0);
+  const std::vector<NormalizerBound> bounds = compute_normalizer(hmm, 3000);
+  ASSERT_EQ(bounds.size(), 3000u);
   EXPECT_TRUE(std::isfinite(bounds.back().log_lower));
   EXPECT_LT(bounds.back().log_lower, -745.0);  // below the smallest positive double
   EXPECT_TRUE(std::isfinite(bounds.back().log_upper));
