@@ -104,6 +104,11 @@ ContinuationBound continuation_bound(const Hmm& hmm, std::size_t max_r) {
   return u;
 }
 
+/// The slack in log space; a negative or NaN option means none.
+double search_tolerance(const NormalizerOptions& options) {
+  return std::max(0.0, options.relative_tolerance);
+}
+
 /// One prefix kept by the beam search: log P(O_1..k) and α̂_k.
 struct Prefix {
   double log_probability = kNegInf;
@@ -202,7 +207,8 @@ class BranchAndBound {
         alpha_(n_),
         predicted_(n_),
         weighted_(n_),
-        child_bound_(m_) {}
+        child_bound_(m_),
+        tolerance_(search_tolerance(options)) {}
 
   struct Result {
     Prefix best;       // the incumbent on return: the best length-t sequence found
@@ -233,7 +239,7 @@ class BranchAndBound {
     bool exhausted = false;
     while (!open_.empty()) {
       const OpenNode top = open_.top();
-      if (top.bound <= incumbent_ + options_.relative_tolerance) break;  // nothing left can win
+      if (top.bound <= incumbent_ + tolerance_) break;  // nothing left can win
       if (expansions >= options_.node_budget) {
         exhausted = true;
         break;
@@ -317,7 +323,7 @@ class BranchAndBound {
   void offer_child(std::uint32_t record, std::uint32_t rank) {
     if (rank >= records_child_count_[record]) return;
     const double bound = child_log_bound(record, child_symbol(record, rank));
-    if (bound > incumbent_ + options_.relative_tolerance) {
+    if (bound > incumbent_ + tolerance_) {
       open_.push({bound, record, rank});
     } else {
       // Its later siblings have smaller bounds still, so this one stands for them all.
@@ -382,6 +388,7 @@ class BranchAndBound {
   Eigen::VectorXd predicted_;    // scratch: its Aᵀα̂
   Eigen::VectorXd weighted_;     // scratch: predicted ∘ û_remaining
   Eigen::VectorXd child_bound_;  // scratch: per symbol, the (scaled) bound of each child
+  const double tolerance_;
 
   std::size_t target_ = 0;
   double incumbent_ = kNegInf;
@@ -413,7 +420,7 @@ std::vector<NormalizerBound> compute_normalizer(const Hmm& hmm, std::size_t max_
   std::vector<NormalizerBound> bounds;
   if (max_length == 0) return bounds;
   bounds.reserve(max_length);
-  const double tolerance = options.relative_tolerance;
+  const double tolerance = search_tolerance(options);
   const ContinuationBound u = continuation_bound(hmm, max_length);
   const std::vector<Prefix> beam_best = beam_search(hmm, max_length, options.beam_width);
   BranchAndBound search(hmm, u, options);
