@@ -10,12 +10,15 @@
 //     max over symbols). Induction on r proves it, because the max over a suffix of a sum is at
 //     most the sum of the maxes. u_r ≤ g_r pointwise, where g_r(s) = Σ_j a_sj max_o b_j(o) g_{r-1}(j)
 //     is the header's looser form (the max over the symbol sits outside the sum over j instead of
-//     inside it), so every node the g-bound prunes is pruned here too, and many more.
-//     The bound never increases from a node to its children, so best-first order is sound.
+//     inside it), so every node the g-bound prunes is pruned here too, and many more. u is
+//     tightened further by taking the max over blocks of up to 4 symbols at once (while M^L ≤
+//     4096); see continuation_bound(). The bound never increases from a node to its children,
+//     so best-first order is sound.
 //   - A beam search over all lengths at once, and the previous length's optimum extended by its
 //     best next symbol, supply the starting lower bound (the incumbent).
-//   - Nodes are popped highest bound first; children whose bound cannot beat the incumbent are
-//     dropped, length-t children update the incumbent. The search ends, exact, when the best
+//   - Nodes are popped highest bound first (an expanded node keeps its children ranked and has
+//     only its best unexpanded one in the heap); children whose bound cannot beat the incumbent
+//     are dropped, length-t children update the incumbent. The search ends, exact, when the best
 //     open bound no longer beats the incumbent; or, inexact, when the node budget is spent.
 //
 // Across lengths: max_{t+1} ≤ max_t, because Σ_o P(O_1..t, o) = P(O_1..t). So upper bounds carry
