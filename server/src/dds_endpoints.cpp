@@ -24,23 +24,13 @@ dds::Time now() { return wall_time(std::chrono::system_clock::now()); }
 /// The catalogue's C form, pointing into `catalog` and into `storage` (strings it had to make).
 struct CatalogMessage {
   explicit CatalogMessage(const registry::Catalog& catalog) {
-    infos.resize(catalog.entries.size());
-    for (std::size_t i = 0; i < catalog.entries.size(); ++i) {
-      const registry::CatalogEntry& entry = catalog.entries[i];
-      dds::ModelInfo& info = infos[i];
-      info.name = text(entry.name);
-      info.version = text(entry.version);
-      info.description = text(entry.description);
-      info.source = text(entry.source_file);
-      info.kind = const_cast<char*>(registry::to_string(entry.kind));
-      info.n_states = static_cast<uint32_t>(entry.num_states);
-      info.n_symbols = static_cast<uint32_t>(entry.num_symbols);
-      info.expected_length = entry.expected_length;
-      info.threshold = entry.threshold;
-      info.encoder = text(entry.encoder);
-      info.status = const_cast<char*>(registry::to_string(entry.status));
-      info.error = text(entry.last_error);
-      info.load_time = wall_time(entry.load_time);
+    // A file whose newest content was rejected while an older version keeps serving gives two
+    // entries: the serving model ("loaded") and the rejected file ("error", with its message).
+    for (const registry::CatalogEntry& entry : catalog.entries) {
+      infos.push_back(info_of(entry, entry.status == registry::ModelStatus::loaded));
+      if (entry.status == registry::ModelStatus::loaded && !entry.last_error.empty()) {
+        infos.push_back(info_of(entry, false));
+      }
     }
     message.header.stamp = now();
     message.header.frame_id = const_cast<char*>("");
@@ -49,6 +39,23 @@ struct CatalogMessage {
     message.models._length = static_cast<uint32_t>(infos.size());
     message.models._maximum = message.models._length;
     message.models._release = false;
+  }
+  static dds::ModelInfo info_of(const registry::CatalogEntry& entry, bool serving) {
+    dds::ModelInfo info{};
+    info.name = text(entry.name);
+    info.version = text(entry.version);
+    info.description = text(entry.description);
+    info.source = text(entry.source_file);
+    info.kind = const_cast<char*>(registry::to_string(entry.kind));
+    info.n_states = static_cast<uint32_t>(entry.num_states);
+    info.n_symbols = static_cast<uint32_t>(entry.num_symbols);
+    info.expected_length = entry.expected_length;
+    info.threshold = entry.threshold;
+    info.encoder = text(entry.encoder);
+    info.status = const_cast<char*>(serving ? "loaded" : "error");
+    info.error = serving ? const_cast<char*>("") : text(entry.last_error);
+    info.load_time = wall_time(entry.load_time);
+    return info;
   }
   std::vector<dds::ModelInfo> infos;
   dds::ModelCatalog message{};

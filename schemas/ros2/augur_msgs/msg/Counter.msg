@@ -1,0 +1,3 @@
+# A named counter.
+string name
+uint64 value

@@ -1,0 +1,3 @@
+# Topic /augur/observations.
+std_msgs/Header header
+Observation[] observations

@@ -1,0 +1,31 @@
+# augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
+# on loopback (each test its own domain id, 60-99); unit tests cover the config and the contract files.
+include(GoogleTest)
+
+add_executable(augur_server_unit_test
+  config_test.cpp
+  ros2_msgs_match_idl_test.cpp)
+target_link_libraries(augur_server_unit_test PRIVATE augur::server GTest::gtest_main)
+target_compile_definitions(augur_server_unit_test PRIVATE
+  AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+augur_strict_warnings(augur_server_unit_test)
+gtest_discover_tests(augur_server_unit_test PROPERTIES LABELS "unit;server")
+
+if(TARGET augur)
+  add_executable(augur_server_system_test
+    system_support.cpp
+    catalog_system_test.cpp
+    scoring_system_test.cpp
+    control_system_test.cpp
+    robustness_system_test.cpp
+    episode_system_test.cpp
+    service_system_test.cpp)
+  target_link_libraries(augur_server_system_test PRIVATE augur::dds_api augur::core GTest::gtest_main)
+  target_compile_definitions(augur_server_system_test PRIVATE
+    AUGURD_PATH="$<TARGET_FILE:augurd>"
+    AUGUR_CLI_PATH="$<TARGET_FILE:augur>")
+  add_dependencies(augur_server_system_test augurd augur)
+  augur_strict_warnings(augur_server_system_test)
+  gtest_discover_tests(augur_server_system_test PROPERTIES LABELS "system;server" TIMEOUT 120
+    DISCOVERY_TIMEOUT 30)
+endif()

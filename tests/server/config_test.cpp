@@ -1,0 +1,90 @@
+// config_test.cpp: augurd's config: defaults, "_comment" keys, error ids and messages, the shipped example.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "augur/core/error.hpp"
+#include "config.hpp"
+
+namespace augur::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string error_of(const nlohmann::json& json) {
+  try {
+    config_from_json(json, "augurd.json");
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// The defaults are safe: loopback-only DDS (no dds_config), bounded agents.
+TEST(Config, DefaultsAreSafe) {
+  const DaemonConfig config;
+  EXPECT_EQ(config.dds_config, "");
+  EXPECT_EQ(config.max_agents, 10000u);
+  EXPECT_EQ(config.workers, 2);
+  EXPECT_NO_THROW(validate(config, "<defaults>"));
+}
+
+// Keys starting with "_" document the file and are ignored; every setting is read.
+TEST(Config, ReadsSettingsAndIgnoresCommentKeys) {
+  const auto config = config_from_json(
+      {{"_comment", "hello"},
+       {"models_dir", "/m"},
+       {"domain", 7},
+       {"workers", 3},
+       {"episode", {{"_comment", "x"}, {"standstill_time_s", 1.5}, {"restart_when_no_model_fits", false}}}},
+      "augurd.json");
+  EXPECT_EQ(config.models_dir, "/m");
+  EXPECT_EQ(config.domain, 7u);
+  EXPECT_EQ(config.workers, 3);
+  EXPECT_EQ(config.episode.standstill_time_s, 1.5);
+  EXPECT_FALSE(config.episode.restart_when_no_model_fits);
+  EXPECT_EQ(config.episode.track_lost_timeout_s, 2.0);
+}
+
+// Unknown keys, wrong types and bad values name the file, the JSON pointer and the rule.
+TEST(Config, ErrorsNameTheSettingAndTheRule) {
+  EXPECT_EQ(error_of({{"max_agentz", 1}}), "augurd.json: /max_agentz: unknown setting [augur.server.103]");
+  EXPECT_EQ(error_of({{"episode", {{"standstill", 1}}}}),
+            "augurd.json: /episode/standstill: unknown setting [augur.server.103]");
+  EXPECT_EQ(error_of({{"workers", "two"}}), "augurd.json: /workers: has the wrong type (string) [augur.server.104]");
+  EXPECT_EQ(error_of({{"workers", 0}}), "augurd.json: /workers: must be in 1..64 [augur.server.104]");
+  EXPECT_EQ(error_of({{"idle_timeout_s", -1}}),
+            "augurd.json: /idle_timeout_s: must be a positive number [augur.server.104]");
+  EXPECT_EQ(error_of({{"log_level", "loud"}}),
+            "augurd.json: /log_level: must be debug, info, notice, warning or error [augur.server.104]");
+  EXPECT_EQ(error_of({{"domain", 231}}), "augurd.json: /domain: must be a DDS domain id in 0..230 [augur.server.104]");
+}
+
+// A file that is not JSON says so, and that JSON has no comments.
+TEST(Config, NonJsonFileIsRejected) {
+  const std::string path = ::testing::TempDir() + "/augurd-bad.json";
+  std::ofstream(path) << "{ // comment\n}";
+  try {
+    load_config_file(path);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.id(), "augur.server.102");
+    EXPECT_THAT(e.what(), HasSubstr("JSON has no comments; use \"_comment\" keys"));
+  }
+  EXPECT_THROW(load_config_file("/nonexistent/augurd.json"), Error);
+}
+
+// The shipped example config is valid and spells out every default.
+TEST(Config, ShippedExampleIsValidAndMatchesTheDefaults) {
+  const std::string path = std::string(AUGUR_SOURCE_DIR) + "/packaging/augurd.json";
+  ASSERT_TRUE(std::filesystem::exists(path));
+  const DaemonConfig example = load_config_file(path);
+  DaemonConfig defaults;
+  defaults.models_dir = example.models_dir;
+  EXPECT_EQ(to_json(example), to_json(defaults));
+}
+
+}  // namespace
+}  // namespace augur::server

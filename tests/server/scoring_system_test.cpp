@@ -1,0 +1,137 @@
+// scoring_system_test.cpp: estimates published by augurd agree with batch HMM math done here.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "augur/core/algorithms.hpp"
+#include "system_support.hpp"
+
+namespace augur::test {
+namespace {
+
+/// P(O_{t+1} | O_1..t) by the plain (unscaled) forward recursion, written out here.
+std::vector<double> next_symbol_by_enumeration(const Hmm& hmm, const std::vector<int>& symbols) {
+  Eigen::VectorXd alpha = hmm.pi().cwiseProduct(hmm.B().col(symbols[0]));
+  for (std::size_t t = 1; t < symbols.size(); ++t) {
+    alpha = (hmm.A().transpose() * alpha).cwiseProduct(hmm.B().col(symbols[t]));
+  }
+  const Eigen::VectorXd next_state = hmm.A().transpose() * (alpha / alpha.sum());
+  std::vector<double> next;
+  for (int k = 0; k < hmm.num_symbols(); ++k) next.push_back(next_state.dot(hmm.B().col(k)));
+  return next;
+}
+
+// Every estimate of an observation stream carries, for each model, the batch log P of the
+// symbols so far, the exclusive posterior, t / T as the fraction, and the most likely model's
+// next-symbol distribution.
+TEST(ScoringSystem, ObservationEstimatesMatchBatchScoring) {
+  TempDir models;
+  const ModelSpec alpha{"alpha", external_encoder(4), 3, 4, 41, 5.0};
+  const ModelSpec beta{"beta", external_encoder(4), 2, 4, 42, 10.0};
+  write_model(models.file("alpha.json"), alpha);
+  write_model(models.file("beta.json"), beta);
+  Daemon daemon(65, models.path(), {"--workers", "3"});
+  TestBus bus(65);
+  bus.wait_for_daemon();
+
+  const std::vector<int> symbols{3, 0, 0, 2, 1, 3, 3, 0};
+  for (std::size_t i = 0; i < symbols.size(); ++i) bus.publish_observation(12345, "test", symbols[i], i + 1, 100.0 + i);
+  const auto estimates = bus.take_estimates(symbols.size());
+  ASSERT_EQ(estimates.size(), symbols.size()) << daemon.log();
+
+  const Hmm hmms[2] = {model_hmm(alpha), model_hmm(beta)};
+  const double lengths[2] = {5.0, 10.0};
+  for (std::size_t t = 1; t <= symbols.size(); ++t) {
+    const auto& estimate = estimates[t - 1];
+    const std::vector<int> prefix(symbols.begin(), symbols.begin() + static_cast<long>(t));
+    EXPECT_EQ(estimate.at("agent_id"), 12345u);
+    EXPECT_EQ(estimate.at("episode"), 1);
+    EXPECT_EQ(estimate.at("t"), t);
+    EXPECT_EQ(estimate.at("symbol"), symbols[t - 1]);
+    double log_p[2];
+    for (int m = 0; m < 2; ++m) {
+      const auto& score = estimate.at("scores")[static_cast<std::size_t>(m)];
+      log_p[m] = log_likelihood(hmms[m], prefix);
+      EXPECT_NEAR(score.at("log_p").get<double>(), log_p[m], 1e-9);
+      EXPECT_NEAR(score.at("fraction").get<double>(), t / lengths[m], 1e-12);
+      EXPECT_GE(score.at("likelihood").get<double>(), 0.0);
+      EXPECT_LE(score.at("likelihood").get<double>(), 1.0 + 1e-12);
+    }
+    const double posterior_alpha = 1.0 / (1.0 + std::exp(log_p[1] - log_p[0]));
+    EXPECT_NEAR(estimate.at("scores")[0].at("posterior").get<double>(), posterior_alpha, 1e-9);
+    const int best = posterior_alpha >= 0.5 ? 0 : 1;
+    EXPECT_EQ(estimate.at("most_likely"), best == 0 ? "alpha" : "beta");
+    const auto expected_next = next_symbol_by_enumeration(hmms[best], prefix);
+    for (std::size_t k = 0; k < expected_next.size(); ++k) {
+      EXPECT_NEAR(estimate.at("next_symbol_probabilities")[k].get<double>(), expected_next[k], 1e-9);
+    }
+  }
+}
+
+/// Drives a square of 2 m sides at 0.5 m/s, 20 Hz, counter-clockwise from heading 0.
+std::vector<std::pair<double, TestBus::TrackState>> square_track(std::uint64_t agent, double start) {
+  std::vector<std::pair<double, TestBus::TrackState>> samples;
+  double t = start;
+  const double speed = 0.5;
+  const double pi = 3.14159265358979323846;
+  for (int leg = 0; leg < 5; ++leg) {
+    const double heading = leg * pi / 2;
+    for (int i = 0; i < 80; ++i, t += 0.05) {
+      samples.push_back({t, {agent, 0, 0, speed * std::cos(heading), speed * std::sin(heading)}});
+    }
+  }
+  return samples;
+}
+
+// Tracks are encoded with the model's heading-change encoder: a square gives one symbol per
+// corner (90° = symbol 3 with 30° bins), scored like the batch log-likelihood.
+TEST(ScoringSystem, TracksAreEncodedAndScored) {
+  TempDir models;
+  const ModelSpec square{"square", {{"name", "heading_change"}}, 2, 12, 51, 4.0};
+  write_model(models.file("square.json"), square);
+  Daemon daemon(66, models.path());
+  TestBus bus(66);
+  bus.wait_for_daemon();
+
+  for (const auto& [t, track] : square_track(77, 1000.0)) bus.publish_tracks({track}, t);
+  const auto estimates = bus.take_estimates(4);
+  ASSERT_EQ(estimates.size(), 4u) << daemon.log();
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(estimates[i].at("symbol"), 3);
+    EXPECT_EQ(estimates[i].at("t"), i + 1);
+    EXPECT_EQ(estimates[i].at("header").at("frame_id"), "map");
+    EXPECT_NEAR(estimates[i].at("scores")[0].at("log_p").get<double>(),
+                log_likelihood(model_hmm(square), std::vector<int>(i + 1, 3)), 1e-9);
+  }
+}
+
+// Many agents interleaved in the same frames are scored independently, whichever worker owns them.
+TEST(ScoringSystem, AgentsInterleavedInFramesAreIndependent) {
+  TempDir models;
+  const ModelSpec alpha{"alpha", external_encoder(3), 2, 3, 61};
+  write_model(models.file("alpha.json"), alpha);
+  Daemon daemon(67, models.path(), {"--workers", "4"});
+  TestBus bus(67);
+  bus.wait_for_daemon();
+  constexpr int kAgents = 20;
+  constexpr int kSteps = 5;
+  for (int step = 0; step < kSteps; ++step) {
+    for (int agent = 0; agent < kAgents; ++agent) {
+      bus.publish_observation(static_cast<std::uint64_t>(agent), "test", static_cast<std::uint32_t>((agent + step) % 3),
+                              static_cast<std::uint64_t>(step + 1), 1.0 + step);
+    }
+  }
+  const auto estimates = bus.take_estimates(kAgents * kSteps);
+  ASSERT_EQ(estimates.size(), static_cast<std::size_t>(kAgents * kSteps));
+  const Hmm hmm = model_hmm(alpha);
+  for (const auto& estimate : estimates) {
+    if (estimate.at("t") != kSteps) continue;
+    const int agent = estimate.at("agent_id").get<int>();
+    std::vector<int> symbols;
+    for (int step = 0; step < kSteps; ++step) symbols.push_back((agent + step) % 3);
+    EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(hmm, symbols), 1e-9);
+  }
+}
+
+}  // namespace
+}  // namespace augur::test

@@ -1,0 +1,100 @@
+// service_system_test.cpp: augurd as a service: signals, --check, logging format, config errors.
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <signal.h>
+
+#include <sstream>
+#include <thread>
+
+#include "system_support.hpp"
+
+namespace augur::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+// SIGTERM and SIGINT shut down gracefully (exit 0, "stopped" logged); every log line carries
+// a journald priority prefix.
+TEST(ServiceSystem, TermAndIntShutDownGracefully) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 111});
+  for (int signal : {SIGTERM, SIGINT}) {
+    Daemon daemon(85, models.path());
+    TestBus bus(85);
+    bus.wait_for_daemon();
+    daemon.process().send(signal);
+    ASSERT_EQ(daemon.process().wait(10s), 0) << daemon.log();
+    const std::string log = daemon.log();
+    EXPECT_THAT(log, HasSubstr(signal == SIGTERM ? "<5>received SIGTERM, shutting down"
+                                                 : "<5>received SIGINT, shutting down"));
+    EXPECT_THAT(log, HasSubstr("<5>augurd stopped"));
+    std::istringstream lines(log);
+    std::string line;
+    while (std::getline(lines, line)) {
+      ASSERT_GE(line.size(), 3u);
+      EXPECT_EQ(line[0], '<') << line;
+      EXPECT_EQ(line[2], '>') << line;
+    }
+  }
+}
+
+// SIGHUP rescans the directory (picking up changes) and the daemon keeps serving.
+TEST(ServiceSystem, HangupRescansTheModels) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 112});
+  Daemon daemon(86, models.path());
+  TestBus bus(86);
+  bus.wait_for_daemon();
+  write_model(models.file("beta.json"), {"beta", external_encoder(3), 2, 3, 113});
+  daemon.process().send(SIGHUP);
+  ASSERT_TRUE(bus.wait_for_catalog([](const nlohmann::json& c) { return c.at("models").size() == 2; }));
+  ASSERT_TRUE(eventually([&] { return daemon.log().find("received SIGHUP, rescanning") != std::string::npos; }));
+  EXPECT_TRUE(daemon.process().running());
+  EXPECT_EQ(bus.control("stats").status_code, 0);
+}
+
+// --check validates the config and every model, prints them, and exits 0 only when all load.
+TEST(ServiceSystem, CheckValidatesConfigAndModels) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 114});
+  CommandResult good = run_daemon_to_exit({"--models", models.path(), "--check"});
+  EXPECT_EQ(good.exit_code, 0) << good.err;
+  EXPECT_THAT(good.out, HasSubstr("1 models loaded, 0 errors"));
+
+  write_file(models.file("broken.json"), "[1, 2");
+  CommandResult bad = run_daemon_to_exit({"--models", models.path(), "--check"});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_THAT(bad.out, HasSubstr("1 models loaded, 1 errors"));
+  EXPECT_THAT(bad.out, HasSubstr("broken.json"));
+
+  TempDir configs;
+  write_file(configs.file("augurd.json"), R"({"models_dir": "/nowhere", "max_agentz": 5})");
+  CommandResult typo = run_daemon_to_exit({"--config", configs.file("augurd.json"), "--check"});
+  EXPECT_EQ(typo.exit_code, 1);
+  EXPECT_THAT(typo.err, HasSubstr(configs.file("augurd.json") + ": /max_agentz: unknown setting [augur.server.103]"));
+
+  CommandResult no_models = run_daemon_to_exit({"--domain", "86"});
+  EXPECT_EQ(no_models.exit_code, 1);
+  EXPECT_THAT(no_models.err,
+              HasSubstr("<3>augurd: <command line>: /models_dir: no models directory: pass --models DIR "
+                        "or set \"models_dir\" [augur.server.105]"));
+}
+
+// A config file sets the daemon up; flags override it.
+TEST(ServiceSystem, ConfigFileAndFlagsCombine) {
+  TempDir models;
+  TempDir configs;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 115});
+  write_file(configs.file("augurd.json"),
+             nlohmann::json{{"_comment", "test"}, {"models_dir", models.path()}, {"domain", 3},
+                            {"max_agents", 7}, {"episode", {{"standstill_time_s", 9.0}}}}
+                 .dump());
+  Daemon daemon(87, models.path(), {"--config", configs.file("augurd.json")});
+  TestBus bus(87);
+  bus.wait_for_daemon();  // --domain 87 overrode "domain": 3
+  EXPECT_EQ(bus.stats().at("max_agents"), 7);
+}
+
+}  // namespace
+}  // namespace augur::test

@@ -1,0 +1,351 @@
+// system_support.cpp: processes, temporary model files and the DDS test bus for system tests.
+#include "system_support.hpp"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+#include "augur/dds/json_views.hpp"
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+
+namespace augur::test {
+namespace fs = std::filesystem;
+
+TempDir::TempDir() {
+  const char* base = std::getenv("TMPDIR");
+  std::string pattern = std::string(base != nullptr ? base : "/tmp") + "/augurd-test-XXXXXX";
+  if (mkdtemp(pattern.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
+  path_ = pattern;
+}
+
+TempDir::~TempDir() {
+  std::error_code ignored;
+  fs::remove_all(path_, ignored);
+}
+
+Process::Process(const std::vector<std::string>& argv, const std::string& log_path)
+    : log_path_(log_path) {
+  std::vector<char*> args;
+  for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
+  args.push_back(nullptr);
+  pid_ = fork();
+  if (pid_ < 0) throw std::runtime_error("fork failed");
+  if (pid_ == 0) {
+    const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+}
+
+Process::~Process() {
+  if (running()) {
+    kill(pid_, SIGKILL);
+    wait(5s);
+  }
+}
+
+bool Process::running() {
+  if (exit_code_.has_value()) return false;
+  int status = 0;
+  const pid_t done = waitpid(pid_, &status, WNOHANG);
+  if (done == pid_) {
+    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return false;
+  }
+  return true;
+}
+
+void Process::send(int signal) const { kill(pid_, signal); }
+
+std::optional<int> Process::wait(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (running()) {
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(10ms);
+  }
+  return exit_code_;
+}
+
+std::string Process::log() const {
+  std::ifstream in(log_path_);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+long Process::rss_kib() const {
+  std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+  }
+  return -1;
+}
+
+namespace {
+
+std::string read_all(int fd) {
+  std::string out;
+  char buffer[4096];
+  ssize_t n = 0;
+  while ((n = read(fd, buffer, sizeof buffer)) > 0) out.append(buffer, static_cast<std::size_t>(n));
+  return out;
+}
+
+CommandResult run(const std::string& program, const std::vector<std::string>& args,
+                  std::chrono::milliseconds timeout) {
+  TempDir dir;
+  const std::string out_path = dir.file("out");
+  const std::string err_path = dir.file("err");
+  std::vector<std::string> argv{program};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> raw;
+  for (auto& arg : argv) raw.push_back(arg.data());
+  raw.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int out = open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(out, STDOUT_FILENO);
+    dup2(err, STDERR_FILENO);
+    execv(raw[0], raw.data());
+    _exit(127);
+  }
+  CommandResult result;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int status = 0;
+  while (waitpid(pid, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() >= deadline) {
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+      break;
+    }
+    std::this_thread::sleep_for(5ms);
+  }
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const int out = open(out_path.c_str(), O_RDONLY);
+  result.out = read_all(out);
+  close(out);
+  const int err = open(err_path.c_str(), O_RDONLY);
+  result.err = read_all(err);
+  close(err);
+  return result;
+}
+
+std::vector<double> random_row(std::mt19937_64& rng, int size) {
+  std::uniform_real_distribution<double> uniform(0.1, 1.0);
+  std::vector<double> row(static_cast<std::size_t>(size));
+  double sum = 0;
+  for (auto& value : row) sum += value = uniform(rng);
+  for (auto& value : row) value /= sum;
+  return row;
+}
+
+}  // namespace
+
+CommandResult run_cli(const std::vector<std::string>& args, std::chrono::milliseconds timeout) {
+  return run(AUGUR_CLI_PATH, args, timeout);
+}
+
+CommandResult run_daemon_to_exit(const std::vector<std::string>& args, std::chrono::milliseconds timeout) {
+  return run(AUGURD_PATH, args, timeout);
+}
+
+nlohmann::json external_encoder(int symbols, const std::string& channel) {
+  return {{"name", "external"}, {"channel", channel}, {"alphabet_size", symbols}};
+}
+
+nlohmann::json model_json(const ModelSpec& spec) {
+  std::mt19937_64 rng(spec.seed);
+  nlohmann::json a = nlohmann::json::array();
+  nlohmann::json b = nlohmann::json::array();
+  for (int i = 0; i < spec.states; ++i) a.push_back(random_row(rng, spec.states));
+  for (int i = 0; i < spec.states; ++i) b.push_back(random_row(rng, spec.symbols));
+  return {{"format", "augur.behavior/1"},
+          {"name", spec.name},
+          {"version", spec.version},
+          {"description", "sampled for a system test"},
+          {"encoder", spec.encoder},
+          {"hmm", {{"pi", random_row(rng, spec.states)}, {"A", a}, {"B", b}}},
+          {"expected_length", spec.expected_length},
+          {"threshold", spec.threshold}};
+}
+
+Hmm model_hmm(const ModelSpec& spec) {
+  const nlohmann::json hmm = model_json(spec).at("hmm");
+  const int n = spec.states;
+  const int m = spec.symbols;
+  Eigen::VectorXd pi(n);
+  Eigen::MatrixXd a(n, n);
+  Eigen::MatrixXd b(n, m);
+  for (int i = 0; i < n; ++i) {
+    pi(i) = hmm["pi"][static_cast<std::size_t>(i)].get<double>();
+    for (int j = 0; j < n; ++j) a(i, j) = hmm["A"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<double>();
+    for (int k = 0; k < m; ++k) b(i, k) = hmm["B"][static_cast<std::size_t>(i)][static_cast<std::size_t>(k)].get<double>();
+  }
+  return Hmm(pi, a, b);
+}
+
+void write_file(const std::string& path, const std::string& contents) {
+  const std::string temporary = fs::path(path).parent_path() / ("." + fs::path(path).filename().string() + ".tmp");
+  {
+    std::ofstream out(temporary, std::ios::binary);
+    out << contents;
+  }
+  fs::rename(temporary, path);
+}
+
+void write_model(const std::string& path, const ModelSpec& spec) {
+  write_file(path, model_json(spec).dump(2));
+}
+
+Daemon::Daemon(std::uint32_t domain, const std::string& models_dir,
+               const std::vector<std::string>& extra_args) {
+  std::vector<std::string> argv{AUGURD_PATH, "--models", models_dir, "--domain", std::to_string(domain)};
+  argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  process_ = std::make_unique<Process>(argv, log_dir_.file("augurd.log"));
+}
+
+TestBus::TestBus(std::uint32_t domain) {
+  participant_ = std::make_unique<dds::Participant>(domain, "");
+  const dds_entity_t p = participant_->handle();
+  const dds::Qos input = dds::input_stream_qos();
+  const dds::Qos lossless = dds::lossless_reader_qos();
+  const dds::Qos latest = dds::latest_state_qos();
+  tracks_writer_ = dds::check(dds_create_writer(p, participant_->topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic), input.get(), nullptr), "writer");
+  observations_writer_ = dds::check(dds_create_writer(p, participant_->topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic), input.get(), nullptr), "writer");
+  estimates_reader_ = dds::check(dds_create_reader(p, participant_->topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic), lossless.get(), nullptr), "reader");
+  catalog_reader_ = dds::check(dds_create_reader(p, participant_->topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic), latest.get(), nullptr), "reader");
+  control_ = std::make_unique<dds::ControlClient>(*participant_);
+}
+
+TestBus::~TestBus() {
+  control_.reset();
+  participant_.reset();
+}
+
+void TestBus::wait_for_daemon(std::chrono::milliseconds timeout) {
+  const auto catalog = wait_for_catalog([](const nlohmann::json& c) { return c.at("revision") >= 1; }, timeout);
+  if (!catalog.has_value()) throw std::runtime_error("augurd published no catalogue");
+  auto matched = [&] {
+    dds_publication_matched_status_t tracks{}, observations{};
+    dds_subscription_matched_status_t estimates{};
+    dds_get_publication_matched_status(tracks_writer_, &tracks);
+    dds_get_publication_matched_status(observations_writer_, &observations);
+    dds_get_subscription_matched_status(estimates_reader_, &estimates);
+    return tracks.current_count > 0 && observations.current_count > 0 && estimates.current_count > 0;
+  };
+  if (!eventually(matched, timeout)) throw std::runtime_error("augurd's endpoints did not match");
+  if (!control_->wait_for_daemon(timeout)) throw std::runtime_error("augurd's control endpoints did not match");
+}
+
+void TestBus::publish_observation(std::uint64_t agent_id, const std::string& channel,
+                                  std::uint32_t symbol, std::uint64_t sequence_number,
+                                  double stamp_s) {
+  dds::Observation observation{};
+  observation.agent_id = agent_id;
+  observation.encoder = const_cast<char*>(channel.c_str());
+  observation.symbol = symbol;
+  observation.sequence_number = sequence_number;
+  observation.stamp.sec = static_cast<int32_t>(std::floor(stamp_s));
+  observation.stamp.nanosec = static_cast<uint32_t>((stamp_s - std::floor(stamp_s)) * 1e9);
+  dds::ObservationArray batch{};
+  batch.header.stamp = observation.stamp;
+  batch.header.frame_id = const_cast<char*>("test");
+  batch.observations._buffer = &observation;
+  batch.observations._length = 1;
+  batch.observations._maximum = 1;
+  dds::check_status(dds_write(observations_writer_, &batch), "dds_write(observations)");
+}
+
+void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
+                                 std::uint32_t nanosec) {
+  std::vector<dds::Track> wire(tracks.size());
+  for (std::size_t i = 0; i < tracks.size(); ++i) {
+    wire[i] = dds::Track{};
+    wire[i].agent_id = tracks[i].agent_id;
+    wire[i].x = tracks[i].x;
+    wire[i].y = tracks[i].y;
+    wire[i].vx = tracks[i].vx;
+    wire[i].vy = tracks[i].vy;
+  }
+  dds::TrackArray frame{};
+  frame.header.stamp.sec = sec;
+  frame.header.stamp.nanosec = nanosec;
+  frame.header.frame_id = const_cast<char*>("map");
+  frame.tracks._buffer = wire.data();
+  frame.tracks._length = static_cast<uint32_t>(wire.size());
+  frame.tracks._maximum = frame.tracks._length;
+  dds::check_status(dds_write(tracks_writer_, &frame), "dds_write(tracks)");
+}
+
+void TestBus::publish_tracks(const std::vector<TrackState>& tracks, double stamp_s) {
+  const double whole = std::floor(stamp_s);
+  publish_tracks_raw(tracks, static_cast<std::int32_t>(whole),
+                     static_cast<std::uint32_t>(std::lround((stamp_s - whole) * 1e9)) % 1000000000u);
+}
+
+std::vector<nlohmann::json> TestBus::take_estimates(std::size_t count, std::chrono::milliseconds timeout) {
+  std::vector<nlohmann::json> estimates;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (estimates.size() < count && std::chrono::steady_clock::now() < deadline) {
+    void* samples[64] = {};
+    dds_sample_info_t infos[64];
+    const int taken = dds_take(estimates_reader_, samples, infos, 64, 64);
+    for (int i = 0; i < taken; ++i) {
+      if (infos[i].valid_data) estimates.push_back(dds::to_json(*static_cast<const dds::BehaviorEstimate*>(samples[i])));
+    }
+    if (taken > 0) dds_return_loan(estimates_reader_, samples, taken);
+    if (taken <= 0) std::this_thread::sleep_for(2ms);
+  }
+  return estimates;
+}
+
+std::optional<nlohmann::json> TestBus::wait_for_catalog(
+    const std::function<bool(const nlohmann::json&)>& accept, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (true) {
+    void* samples[8] = {};
+    dds_sample_info_t infos[8];
+    const int taken = dds_take(catalog_reader_, samples, infos, 8, 8);
+    for (int i = 0; i < taken; ++i) {
+      if (infos[i].valid_data) latest_catalog_ = dds::to_json(*static_cast<const dds::ModelCatalog*>(samples[i]));
+    }
+    if (taken > 0) dds_return_loan(catalog_reader_, samples, taken);
+    if (latest_catalog_.has_value() && accept(*latest_catalog_)) return latest_catalog_;
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(10ms);
+  }
+}
+
+dds::ControlResult TestBus::control(const std::string& command, std::uint64_t agent_id) {
+  const auto reply = control_->request(command, agent_id, 10s);
+  if (!reply.has_value()) throw std::runtime_error("no reply to " + command);
+  return *reply;
+}
+
+nlohmann::json TestBus::stats() { return nlohmann::json::parse(control(dds::kStats).payload_json); }
+
+bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!condition()) {
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(20ms);
+  }
+  return true;
+}
+
+}  // namespace augur::test

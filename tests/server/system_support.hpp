@@ -1,0 +1,151 @@
+// system_support.hpp: helpers for augurd system tests: processes, model files, a DDS test bus.
+#pragma once
+
+#include <sys/types.h>
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "augur/core/hmm.hpp"
+#include "augur/dds/control_client.hpp"
+#include "augur/dds/participant.hpp"
+
+namespace augur::test {
+
+using namespace std::chrono_literals;
+
+/// A fresh directory under $TMPDIR, removed with its contents at destruction.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  const std::string& path() const { return path_; }
+  std::string file(const std::string& name) const { return path_ + "/" + name; }
+
+ private:
+  std::string path_;
+};
+
+/// A child process (stdout and stderr to a log file), killed at destruction if still running.
+class Process {
+ public:
+  Process(const std::vector<std::string>& argv, const std::string& log_path);
+  ~Process();
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
+
+  pid_t pid() const { return pid_; }
+  bool running();
+  void send(int signal) const;
+  /// Waits for exit; returns the exit code (128 + signal when killed), nothing on timeout.
+  std::optional<int> wait(std::chrono::milliseconds timeout);
+  std::string log() const;
+  /// Resident set size in KiB, from /proc.
+  long rss_kib() const;
+
+ private:
+  pid_t pid_ = -1;
+  std::string log_path_;
+  std::optional<int> exit_code_;
+};
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  ///< stdout
+  std::string err;  ///< stderr
+};
+/// Runs `augur ARGS...` to completion (killed after `timeout`).
+CommandResult run_cli(const std::vector<std::string>& args, std::chrono::milliseconds timeout = 20s);
+/// Runs `augurd ARGS...` to completion.
+CommandResult run_daemon_to_exit(const std::vector<std::string>& args,
+                                 std::chrono::milliseconds timeout = 20s);
+
+/// A random HMM with N states and M symbols (fixed seed) and its model file.
+struct ModelSpec {
+  std::string name;
+  nlohmann::json encoder;
+  int states = 2;
+  int symbols = 3;
+  std::uint64_t seed = 1;
+  double expected_length = 4.0;
+  double threshold = 0.5;
+  std::string version = "1.0";
+};
+/// The model JSON ("augur.behavior/1").
+nlohmann::json model_json(const ModelSpec& spec);
+/// The same parameters as an augur::Hmm, for independent checks with augur::log_likelihood.
+Hmm model_hmm(const ModelSpec& spec);
+/// Writes the model to `path` atomically (temporary file, then rename).
+void write_model(const std::string& path, const ModelSpec& spec);
+/// Writes raw bytes to `path` atomically.
+void write_file(const std::string& path, const std::string& contents);
+
+/// The external-encoder spec used by most tests: channel "test", M symbols.
+nlohmann::json external_encoder(int symbols, const std::string& channel = "test");
+
+/// A running augurd on `domain`, with its own log file.
+class Daemon {
+ public:
+  Daemon(std::uint32_t domain, const std::string& models_dir,
+         const std::vector<std::string>& extra_args = {});
+  Process& process() { return *process_; }
+  std::string log() const { return process_->log(); }
+
+ private:
+  TempDir log_dir_;
+  std::unique_ptr<Process> process_;
+};
+
+/// The test's own DDS participant: publishes tracks and observations, reads estimates and the
+/// catalogue, and sends control requests.
+class TestBus {
+ public:
+  explicit TestBus(std::uint32_t domain);
+  ~TestBus();
+
+  /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours.
+  void wait_for_daemon(std::chrono::milliseconds timeout = 15s);
+
+  void publish_observation(std::uint64_t agent_id, const std::string& channel, std::uint32_t symbol,
+                           std::uint64_t sequence_number, double stamp_s);
+  struct TrackState {
+    std::uint64_t agent_id;
+    double x, y, vx, vy;
+  };
+  void publish_tracks(const std::vector<TrackState>& tracks, double stamp_s);
+  /// A frame with raw stamp fields (for bad-stamp tests).
+  void publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec, std::uint32_t nanosec);
+
+  /// Collects estimates (JSON, as augur query prints) until `count` arrived or `timeout`.
+  std::vector<nlohmann::json> take_estimates(std::size_t count, std::chrono::milliseconds timeout = 10s);
+  /// The newest catalogue that satisfies `accept`, waiting up to `timeout`.
+  std::optional<nlohmann::json> wait_for_catalog(const std::function<bool(const nlohmann::json&)>& accept,
+                                                 std::chrono::milliseconds timeout = 10s);
+  /// One control request; throws on timeout.
+  dds::ControlResult control(const std::string& command, std::uint64_t agent_id = 0);
+  /// The daemon's stats (control "stats").
+  nlohmann::json stats();
+
+  const dds::Participant& participant() const { return *participant_; }
+
+ private:
+  std::unique_ptr<dds::Participant> participant_;
+  std::unique_ptr<dds::ControlClient> control_;
+  int tracks_writer_ = 0;
+  int observations_writer_ = 0;
+  int estimates_reader_ = 0;
+  int catalog_reader_ = 0;
+  std::optional<nlohmann::json> latest_catalog_;
+};
+
+/// Polls `condition` every 20 ms until it holds or `timeout` passes.
+bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout = 10s);
+
+}  // namespace augur::test
