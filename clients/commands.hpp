@@ -7,6 +7,8 @@ namespace augur::cli {
 
 /// validate, score, decode, train, normalize, sample (offline_commands.cpp).
 void register_offline_commands(CLI::App& app);
+/// encode: recorded tracks to symbol sequences (encode_command.cpp).
+void register_encode_command(CLI::App& app);
 /// export-plugin (plugin_commands.cpp).
 void register_plugin_commands(CLI::App& app);
 /// models, watch, query, agents, reset, stats, record, replay, publish-tracks (online_commands.cpp).

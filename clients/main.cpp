@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
                "Offline commands work on files; online commands talk to augurd over DDS."};
   app.require_subcommand(1);
   augur::cli::register_offline_commands(app);
+  augur::cli::register_encode_command(app);
   augur::cli::register_plugin_commands(app);
   augur::cli::register_online_commands(app);
   try {
