@@ -1,6 +1,9 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
 # on loopback (each test its own domain id, 60-99); unit tests cover the config and the contract files.
 include(GoogleTest)
+# Every test here carries the "server" label; a list in gtest_discover_tests PROPERTIES would be
+# split into separate property names, so the second label comes from the directory.
+set_property(DIRECTORY APPEND PROPERTY LABELS server)
 
 add_executable(augur_server_unit_test
   config_test.cpp
@@ -9,7 +12,7 @@ target_link_libraries(augur_server_unit_test PRIVATE augur::server GTest::gtest_
 target_compile_definitions(augur_server_unit_test PRIVATE
   AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 augur_strict_warnings(augur_server_unit_test)
-gtest_discover_tests(augur_server_unit_test PROPERTIES LABELS "unit;server")
+gtest_discover_tests(augur_server_unit_test PROPERTIES LABELS unit)
 
 if(TARGET augur)
   add_executable(augur_server_system_test
@@ -26,6 +29,6 @@ if(TARGET augur)
     AUGUR_CLI_PATH="$<TARGET_FILE:augur>")
   add_dependencies(augur_server_system_test augurd augur)
   augur_strict_warnings(augur_server_system_test)
-  gtest_discover_tests(augur_server_system_test PROPERTIES LABELS "system;server" TIMEOUT 120
+  gtest_discover_tests(augur_server_system_test PROPERTIES LABELS system TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
 endif()

@@ -39,7 +39,8 @@ TEST(ControlSystem, QueryResetAndAgentsGiveCorrectReplies) {
   const CommandResult agents = run_cli({"agents", "--domain", "70", "--json"});
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   std::vector<std::uint64_t> ids;
-  for (const auto& agent : nlohmann::json::parse(agents.out).at("agents")) ids.push_back(agent.at("agent_id"));
+  const auto listed = nlohmann::json::parse(agents.out);
+  for (const auto& agent : listed.at("agents")) ids.push_back(agent.at("agent_id"));
   std::sort(ids.begin(), ids.end());
   EXPECT_EQ(ids, (std::vector<std::uint64_t>{5, 6}));
 
