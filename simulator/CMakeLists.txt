@@ -33,7 +33,8 @@ target_include_directories(augur_sim SYSTEM PRIVATE ${Simbody_INCLUDE_DIR})
 target_compile_definitions(augur_sim PRIVATE AUGUR_SIM_SOURCE_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
 # Simbody 3.7 on Debian is built without NDEBUG and segfaults in realizeTopology when its headers
 # are compiled with it; only the file that includes Simbody gets -UNDEBUG.
-set_source_files_properties(src/dynamics.cpp PROPERTIES COMPILE_OPTIONS "-UNDEBUG")
+# GCC 12 also reports false -Warray-bounds hits inside SimTK::Row/Rotation under -fsanitize=address.
+set_source_files_properties(src/dynamics.cpp PROPERTIES COMPILE_OPTIONS "-UNDEBUG;-Wno-array-bounds")
 augur_strict_warnings(augur_sim)
 
 # augur::sim_dds: the DDS publisher, separate so that nothing else needs DDS.

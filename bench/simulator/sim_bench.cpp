@@ -47,7 +47,7 @@ BENCHMARK(BM_Episode)->Unit(benchmark::kMillisecond)->MinTime(3.0);
 // The agent 4 m from the observer, in the office.
 const std::vector<Circle> kAgent{Circle{{3.0, 2.6}, 0.175}};
 
-// Ray casting one 360-beam scan with noise.
+// Ray casting one 360-beam scan with noise, from the standing observer (static map cached).
 void BM_ScanCast(benchmark::State& state) {
   const auto& in = inputs();
   LaserCaster laser(in.world, in.config.laser);
@@ -59,6 +59,22 @@ void BM_ScanCast(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ScanCast)->Unit(benchmark::kMicrosecond);
+
+// The same with the static-map cache defeated (the sensor pose changes every scan), i.e. the full
+// O(beams x obstacles) cast a moving observer would pay.
+void BM_ScanCastMovingSensor(benchmark::State& state) {
+  const auto& in = inputs();
+  LaserCaster laser(in.world, in.config.laser);
+  Rng rng(1);
+  LaserScan scan;
+  Pose2 pose = in.world.observer();
+  for (auto _ : state) {
+    pose.theta = pose.theta == 0.0 ? 1e-9 : 0.0;
+    laser.scan(pose, kAgent, rng, scan);
+    benchmark::DoNotOptimize(scan.ranges.data());
+  }
+}
+BENCHMARK(BM_ScanCastMovingSensor)->Unit(benchmark::kMicrosecond);
 
 // Detection (background subtraction, clustering, circle fit) and tracking of one scan.
 void BM_ScanDetectTrack(benchmark::State& state) {

@@ -24,9 +24,9 @@ struct LaserScan {
 };
 
 /// Casts `beams` rays over a full turn from the sensor pose against every segment and circle of
-/// the world plus the dynamic circles passed in (the agent), in plain 2D: about O(beams x
-/// obstacles), no acceleration structure, which at ~60 obstacles and 360 beams is tens of
-/// microseconds. Gaussian range noise (sigma range_noise) is added to each hit; hits are clamped
+/// the world plus the dynamic circles passed in (the agent), in plain 2D. The static part,
+/// O(beams x obstacles), is cast once per sensor pose and cached (the observer stands still), so
+/// a scan costs O(beams x dynamic circles). Not thread-safe: the cache is mutable. Gaussian range noise (sigma range_noise) is added to each hit; hits are clamped
 /// to [range_min, range_max] and misses are +inf. The whole scan is taken at one instant.
 class LaserCaster {
  public:
@@ -41,6 +41,11 @@ class LaserCaster {
  private:
   const World* world_;  // not owned; the World outlives the caster
   LaserParams p_;
+  // Static-map ranges for cached_pose_ (range_max where static_hit_ is 0).
+  mutable bool cache_valid_ = false;
+  mutable Pose2 cached_pose_;
+  mutable std::vector<double> static_ranges_;
+  mutable std::vector<char> static_hit_;
 };
 
 }  // namespace augur::sim
