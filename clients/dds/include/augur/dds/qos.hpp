@@ -15,8 +15,9 @@ using Qos = std::unique_ptr<dds_qos_t, QosDeleter>;
 /// Tracks and observations (in): reliable, volatile, keep-all within 4096 samples, writes block
 /// up to 1 s: a daemon that falls behind slows the publisher down instead of losing frames.
 Qos input_stream_qos();
-/// Likelihoods (out): reliable, volatile, keep-last 1024: a stalled subscriber can never stall
-/// recognition (it loses the oldest estimates instead).
+/// Likelihoods (out): reliable, volatile, keep-last 16384. Deep enough that a subscriber that
+/// keeps up loses nothing in bursts (Cyclone throttles the writer on unacknowledged bytes
+/// before the depth is reached); a dead subscriber costs memory, never a stall.
 Qos estimate_writer_qos();
 /// Readers of likelihoods that must not lose a sample (benchmarks, recorders): reliable keep-all.
 Qos lossless_reader_qos();

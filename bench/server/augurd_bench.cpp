@@ -1,0 +1,391 @@
+// augurd_bench.cpp: augurd end-to-end latency and throughput, measured beside ddsperf in the same run.
+//
+// 1. ddsperf ping/pong round-trip time (loopback config, its own domain);
+// 2. latency: one agent, 6 heading-change models; for every track sample that completes an
+//    event (known in advance by running the same encoder here), the time from dds_write of the
+//    track to receipt of its BehaviorEstimate;
+// 3. ddsperf pub/sub throughput with samples the size of one TrackArray frame;
+// 4. throughput: 1,000 agents per frame, 6 models, reliable; every estimate is counted against
+//    the number this program predicts with the same encoder (none may be lost).
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <random>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <tuple>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "augur/core/encoder.hpp"
+#include "augur/dds/participant.hpp"
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+
+namespace {
+
+namespace dds = augur::dds;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kFrameStep = 0.1;  // s of sensor time between frames
+constexpr int kModels = 6;
+
+struct ChildProcess {
+  pid_t pid = -1;
+  std::string output_path;
+};
+
+ChildProcess spawn(const std::vector<std::string>& argv, const std::string& output_path) {
+  ChildProcess child{fork(), output_path};
+  if (child.pid == 0) {
+    setenv("CYCLONEDDS_URI", "file://" AUGUR_LOOPBACK_CONFIG, 1);
+    const int fd = open(output_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    std::vector<char*> args;
+    for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
+    args.push_back(nullptr);
+    execvp(args[0], args.data());
+    _exit(127);
+  }
+  return child;
+}
+
+void finish(const ChildProcess& child, bool terminate) {
+  if (terminate) kill(child.pid, SIGTERM);
+  int status = 0;
+  waitpid(child.pid, &status, 0);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+double median(std::vector<double> values) {
+  if (values.empty()) return NAN;
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return NAN;
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(std::min<double>(values.size() - 1, std::floor(p * values.size())));
+  return values[index];
+}
+
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five;
+  in >> one >> five;
+  return one + " " + five;
+}
+
+/// The per-second p50 and p99 RTT lines of `ddsperf ping` ("50% 27.3us 90% ... 99% 74.1us").
+struct DdsperfRtt {
+  double p50_us = NAN;
+  double p99_us = NAN;
+  double mean_us = NAN;
+};
+
+DdsperfRtt ddsperf_rtt(int domain, const std::string& dir) {
+  const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "8", "pong", "waitset"}, dir + "/pong.txt");
+  std::this_thread::sleep_for(300ms);
+  const auto ping = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "6", "ping", "waitset"}, dir + "/ping.txt");
+  finish(ping, false);
+  finish(pong, true);
+  const std::string text = read_text(dir + "/ping.txt");
+  const std::regex line(R"(mean ([0-9.]+)us min [0-9.]+us 50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
+  std::vector<double> p50, p99, mean;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
+    mean.push_back(std::stod((*it)[1]));
+    p50.push_back(std::stod((*it)[2]));
+    p99.push_back(std::stod((*it)[3]));
+  }
+  if (p50.size() > 1) {  // drop the first second (discovery, warm-up)
+    mean.erase(mean.begin());
+    p50.erase(p50.begin());
+    p99.erase(p99.begin());
+  }
+  return {median(p50), median(p99), median(mean)};
+}
+
+/// `ddsperf pub size S` into `ddsperf sub`: the median of the per-second sample rates (kS/s).
+double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) {
+  const auto sub = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "8", "sub", "waitset"}, dir + "/sub.txt");
+  std::this_thread::sleep_for(300ms);
+  const auto pub = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "6", "pub", "size", std::to_string(size)},
+                         dir + "/pub.txt");
+  finish(pub, false);
+  finish(sub, true);
+  const std::string text = read_text(dir + "/sub.txt");
+  const std::regex line(R"(lost (\d+) rate ([0-9.]+) kS/s)");
+  std::vector<double> rates;
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
+    rates.push_back(std::stod((*it)[2]));
+  }
+  if (rates.size() > 2) rates.erase(rates.begin());  // warm-up second
+  return median(rates);
+}
+
+std::vector<double> random_row(std::mt19937_64& rng, int size) {
+  std::uniform_real_distribution<double> uniform(0.05, 1.0);
+  std::vector<double> row(static_cast<std::size_t>(size));
+  double sum = 0;
+  for (auto& value : row) sum += value = uniform(rng);
+  for (auto& value : row) value /= sum;
+  return row;
+}
+
+void write_models(const std::string& dir) {
+  for (int m = 0; m < kModels; ++m) {
+    std::mt19937_64 rng(1000 + m);
+    const int states = 4 + m % 3 * 2;
+    nlohmann::json a = nlohmann::json::array(), b = nlohmann::json::array();
+    for (int i = 0; i < states; ++i) a.push_back(random_row(rng, states));
+    for (int i = 0; i < states; ++i) b.push_back(random_row(rng, 12));
+    const nlohmann::json model = {{"format", "augur.behavior/1"},
+                                  {"name", "behavior" + std::to_string(m)},
+                                  {"version", "1"},
+                                  {"encoder", {{"name", "heading_change"}}},
+                                  {"hmm", {{"pi", random_row(rng, states)}, {"A", a}, {"B", b}}},
+                                  {"expected_length", 6.0},
+                                  {"threshold", 0.5}};
+    std::ofstream(dir + "/behavior" + std::to_string(m) + ".json") << model.dump();
+  }
+}
+
+/// Agent `agent`'s velocity in frame `frame`: straight legs of `period` frames, turning ±90°.
+std::pair<double, double> velocity(std::uint64_t agent, std::uint64_t frame, std::uint64_t period) {
+  const std::uint64_t leg = frame / period;
+  const double heading = static_cast<double>(agent % 36) * 10.0 * kPi / 180.0 + (leg % 2 == 0 ? 0.0 : kPi / 2);
+  return {0.5 * std::cos(heading), 0.5 * std::sin(heading)};
+}
+
+dds::TrackArray frame_of(std::vector<dds::Track>& storage, double stamp) {
+  dds::TrackArray frame{};
+  frame.header.stamp.sec = static_cast<int32_t>(std::floor(stamp));
+  frame.header.stamp.nanosec = static_cast<uint32_t>(std::lround((stamp - std::floor(stamp)) * 1e9)) % 1000000000u;
+  frame.header.frame_id = const_cast<char*>("map");
+  frame.tracks._buffer = storage.data();
+  frame.tracks._length = static_cast<uint32_t>(storage.size());
+  frame.tracks._maximum = frame.tracks._length;
+  return frame;
+}
+
+struct Endpoints {
+  dds_entity_t tracks_writer;
+  dds_entity_t estimates_reader;
+  dds_entity_t waitset;
+};
+
+Endpoints connect(const augur::dds::Participant& participant) {
+  const dds::Qos input = dds::input_stream_qos();
+  const dds::Qos lossless = dds::lossless_reader_qos();
+  Endpoints endpoints{};
+  endpoints.tracks_writer = dds::check(
+      dds_create_writer(participant.handle(), participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
+                        input.get(), nullptr), "writer");
+  endpoints.estimates_reader = dds::check(
+      dds_create_reader(participant.handle(),
+                        participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
+                        lossless.get(), nullptr), "reader");
+  endpoints.waitset = dds_create_waitset(participant.handle());
+  dds_waitset_attach(endpoints.waitset, dds_create_readcondition(endpoints.estimates_reader, DDS_ANY_STATE), 0);
+  const auto deadline = Clock::now() + 15s;
+  while (Clock::now() < deadline) {
+    dds_publication_matched_status_t pub{};
+    dds_subscription_matched_status_t sub{};
+    dds_get_publication_matched_status(endpoints.tracks_writer, &pub);
+    dds_get_subscription_matched_status(endpoints.estimates_reader, &sub);
+    if (pub.current_count > 0 && sub.current_count > 0) break;
+    std::this_thread::sleep_for(10ms);
+  }
+  std::this_thread::sleep_for(500ms);  // let augurd finish loading and publish its catalogue
+  return endpoints;
+}
+
+std::size_t take_all(dds_entity_t reader) {
+  std::size_t count = 0;
+  while (true) {
+    void* samples[256] = {};
+    dds_sample_info_t infos[256];
+    const int taken = dds_take(reader, samples, infos, 256, 256);
+    if (taken <= 0) break;
+    for (int i = 0; i < taken; ++i) count += infos[i].valid_data ? 1 : 0;
+    dds_return_loan(reader, samples, taken);
+    if (taken < 256) break;
+  }
+  return count;
+}
+
+struct Latency {
+  double p50_us, p99_us, mean_us, max_us;
+  std::size_t events;
+  std::size_t missing;
+};
+
+Latency measure_latency(const Endpoints& endpoints, std::size_t events_wanted) {
+  constexpr std::uint64_t kPeriod = 8;
+  augur::HeadingChangeEncoder encoder(augur::HeadingChangeParams{});
+  std::vector<double> latencies;
+  std::size_t missing = 0;
+  std::vector<augur::dds::Track> track(1);
+  track[0] = augur::dds::Track{};
+  track[0].agent_id = 1;
+  std::size_t events = 0;
+  for (std::uint64_t frame = 0; events < events_wanted + 50; ++frame) {
+    const double stamp = 1000.0 + frame * kFrameStep;
+    const auto [vx, vy] = velocity(1, frame, kPeriod);
+    track[0].vx = vx;
+    track[0].vy = vy;
+    const bool triggers = encoder.observe({stamp, 0, 0, vx, vy}).has_value();
+    const auto message = frame_of(track, stamp);
+    const auto sent = Clock::now();
+    dds_write(endpoints.tracks_writer, &message);
+    if (!triggers) continue;
+    ++events;
+    std::size_t received = 0;
+    while (received == 0 && Clock::now() - sent < 1s) {
+      dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
+      received = take_all(endpoints.estimates_reader);
+    }
+    const auto arrived = Clock::now();
+    if (received == 0) {
+      ++missing;
+      continue;
+    }
+    if (events > 50) latencies.push_back(std::chrono::duration<double, std::micro>(arrived - sent).count());
+  }
+  double sum = 0;
+  for (double value : latencies) sum += value;
+  return {percentile(latencies, 0.5), percentile(latencies, 0.99), sum / latencies.size(),
+          *std::max_element(latencies.begin(), latencies.end()), latencies.size(), missing};
+}
+
+struct Throughput {
+  double tracks_per_s;
+  std::size_t tracks;
+  std::size_t expected_estimates;
+  std::size_t received_estimates;
+  double seconds;
+};
+
+Throughput measure_throughput(const Endpoints& endpoints, std::size_t agents, std::size_t frames) {
+  constexpr std::uint64_t kPeriod = 10;
+  std::vector<augur::HeadingChangeEncoder> encoders(agents, augur::HeadingChangeEncoder(augur::HeadingChangeParams{}));
+  std::size_t expected = 0;
+  std::vector<std::vector<augur::dds::Track>> storage(frames, std::vector<augur::dds::Track>(agents));
+  for (std::size_t f = 0; f < frames; ++f) {
+    const double stamp = 5000.0 + f * kFrameStep;
+    for (std::size_t a = 0; a < agents; ++a) {
+      auto& track = storage[f][a];
+      track = augur::dds::Track{};
+      track.agent_id = 100000 + a;
+      std::tie(track.vx, track.vy) = velocity(a, f, kPeriod);
+      if (encoders[a].observe({stamp, 0, 0, track.vx, track.vy}).has_value()) ++expected;
+    }
+  }
+  std::atomic<bool> done{false};
+  const auto start = Clock::now();
+  std::thread publisher([&] {
+    for (std::size_t f = 0; f < frames; ++f) {
+      const auto message = frame_of(storage[f], 5000.0 + f * kFrameStep);
+      while (dds_write(endpoints.tracks_writer, &message) == DDS_RETCODE_TIMEOUT) {
+      }
+    }
+    done = true;
+  });
+  std::size_t received = 0;
+  auto last = Clock::now();
+  while (received < expected && Clock::now() - last < 5s) {
+    dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
+    const std::size_t got = take_all(endpoints.estimates_reader);
+    if (got > 0) last = Clock::now();
+    received += got;
+  }
+  publisher.join();
+  const double seconds = std::chrono::duration<double>(last - start).count();
+  return {static_cast<double>(agents * frames) / seconds, agents * frames, expected, received, seconds};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const int domain = argc > 1 ? std::atoi(argv[1]) : 96;
+  const std::size_t latency_events = argc > 2 ? std::stoul(argv[2]) : 2000;
+  const std::size_t frames = argc > 3 ? std::stoul(argv[3]) : 400;
+  constexpr std::size_t kAgents = 1000;
+
+  char dir_template[] = "/tmp/augurd-bench-XXXXXX";
+  const std::string dir = mkdtemp(dir_template);
+  std::filesystem::create_directories(dir + "/models");
+  write_models(dir + "/models");
+  std::cout << "load average before: " << load_average() << "\n";
+
+  const DdsperfRtt rtt = ddsperf_rtt(domain + 1, dir);
+  std::printf("ddsperf ping/pong RTT: p50 %.1f us, p99 %.1f us, mean %.1f us\n", rtt.p50_us, rtt.p99_us, rtt.mean_us);
+
+  const auto daemon = spawn({AUGURD_PATH, "--models", dir + "/models", "--domain", std::to_string(domain),
+                             "--workers", "2", "--max-agents", "20000", "--log-level", "warning"},
+                            dir + "/augurd.log");
+  Latency latency{};
+  Throughput throughput{};
+  {
+    augur::dds::Participant participant(static_cast<std::uint32_t>(domain), "");
+    const Endpoints endpoints = connect(participant);
+    latency = measure_latency(endpoints, latency_events);
+    std::printf("augurd track->estimate latency (1 agent, %d models, %zu events): p50 %.1f us, p99 %.1f us, "
+                "mean %.1f us, max %.1f us, missing %zu\n",
+                kModels, latency.events, latency.p50_us, latency.p99_us, latency.mean_us, latency.max_us,
+                latency.missing);
+    std::printf("ratio p50 / ddsperf RTT p50: %.2f\n", latency.p50_us / rtt.p50_us);
+    throughput = measure_throughput(endpoints, kAgents, frames);
+    std::printf("augurd throughput (%zu agents/frame, %d models, reliable): %.0f track updates/s "
+                "(%zu tracks in %.2f s), estimates %zu of %zu expected (lost %zd)\n",
+                kAgents, kModels, throughput.tracks_per_s, throughput.tracks, throughput.seconds,
+                throughput.received_estimates, throughput.expected_estimates,
+                static_cast<std::ptrdiff_t>(throughput.expected_estimates) -
+                    static_cast<std::ptrdiff_t>(throughput.received_estimates));
+  }
+  finish(daemon, true);
+
+  const std::size_t frame_bytes = 4 + 4 + 4 + 4 + kAgents * sizeof(augur::dds::Track);
+  const double ddsperf_frames_k = ddsperf_throughput(domain + 2, dir, frame_bytes);
+  const double ddsperf_small_k = ddsperf_throughput(domain + 3, dir, sizeof(augur::dds::Track));
+  std::printf("ddsperf pub/sub, %zu-byte samples (one frame of %zu tracks): %.2f kS/s = %.0f track updates/s\n",
+              frame_bytes, kAgents, ddsperf_frames_k, ddsperf_frames_k * 1000 * kAgents);
+  std::printf("ddsperf pub/sub, %zu-byte samples (one track each): %.1f kS/s\n", sizeof(augur::dds::Track),
+              ddsperf_small_k);
+  std::cout << "load average after: " << load_average() << "\n";
+
+  const nlohmann::json report = {
+      {"ddsperf_rtt_p50_us", rtt.p50_us}, {"ddsperf_rtt_p99_us", rtt.p99_us},
+      {"latency_p50_us", latency.p50_us}, {"latency_p99_us", latency.p99_us},
+      {"latency_ratio_p50", latency.p50_us / rtt.p50_us}, {"latency_events", latency.events},
+      {"latency_missing", latency.missing}, {"throughput_tracks_per_s", throughput.tracks_per_s},
+      {"estimates_expected", throughput.expected_estimates},
+      {"estimates_received", throughput.received_estimates},
+      {"ddsperf_frame_kSps", ddsperf_frames_k}, {"ddsperf_track_sized_kSps", ddsperf_small_k}};
+  std::cout << report.dump() << "\n";
+  std::filesystem::remove_all(dir);
+  return throughput.received_estimates == throughput.expected_estimates && latency.missing == 0 ? 0 : 1;
+}
