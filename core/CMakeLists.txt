@@ -6,6 +6,7 @@ set(AUGUR_CORE_SOURCES
   src/hmm.cpp
   src/forward_step.cpp
   src/forward_filter.cpp
+  src/forward_lanes.cpp
   src/algorithms.cpp
   src/baum_welch.cpp
   src/normalizer.cpp
@@ -30,3 +31,6 @@ target_include_directories(augur_core PUBLIC
 target_link_libraries(augur_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json PRIVATE Threads::Threads)
 set_target_properties(augur_core PROPERTIES OUTPUT_NAME augur-core EXPORT_NAME core)
 augur_strict_warnings(augur_core)
+# Online, batch and lane-interleaved scoring must stay bit-identical: never fuse a*b+c into an
+# FMA (GCC's default -ffp-contract=fast would, in the AVX-512 clone of the lane kernel).
+target_compile_options(augur_core PRIVATE -ffp-contract=off)

@@ -18,9 +18,6 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
-#ifdef AUGUR_COMPARE_FORWARD_LANES
-#include "forward_lanes.hpp"  // private to libaugur-core; see bench/core/CMakeLists.txt
-#endif
 
 extern "C" {
 #include <ghmm/ghmm.h>
@@ -184,31 +181,6 @@ int main(int argc, char** argv) {
     }
   }
   const double forward_observations = double(settings.forward_sequences) * settings.length;
-#ifdef AUGUR_COMPARE_FORWARD_LANES
-  // The 8-lane kernel on its own, while log_likelihoods does not use it yet (stderr only, so that
-  // stdout keeps its two lines). It must agree with log_likelihood() bit for bit.
-  std::vector<double> lanes_logp(forward_data.size());
-  const double lanes_ns = best_time_ns(settings.repeats, [&] {
-    for (std::size_t start = 0; start < forward_data.size(); start += augur::detail::kForwardLanes) {
-      const augur::Sequence* lanes[augur::detail::kForwardLanes];
-      const int used = static_cast<int>(
-          std::min<std::size_t>(augur::detail::kForwardLanes, forward_data.size() - start));
-      for (int l = 0; l < used; ++l) lanes[l] = &forward_data[start + static_cast<std::size_t>(l)];
-      augur::detail::forward_lanes(*truth.tables(), lanes, used, lanes_logp.data() + start);
-    }
-  });
-  for (std::size_t i = 0; i < forward_data.size(); ++i) {
-    if (std::memcmp(&lanes_logp[i], &augur_logp[i], sizeof(double)) != 0) {
-      if (agree) {
-        std::fprintf(stderr, "forward_lanes mismatch: sequence %zu lanes=%.17g augur=%.17g\n", i,
-                     lanes_logp[i], augur_logp[i]);
-      }
-      agree = false;
-    }
-  }
-  std::fprintf(stderr, "note: detail::forward_lanes kernel alone: %.3f ns/obs, ratio=%.3f to ghmm\n",
-               lanes_ns / forward_observations, lanes_ns / ghmm_forward_ns);
-#endif
 
   // Baum-Welch: exactly `iterations` re-estimations from the same initial model.
   const augur::Hmm initial =

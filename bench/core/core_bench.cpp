@@ -11,7 +11,6 @@
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/normalizer.hpp"
-#include "forward_lanes.hpp"  // private to libaugur-core: the batch kernel on its own
 
 namespace {
 
@@ -44,25 +43,6 @@ void BM_ForwardBatch(benchmark::State& state) {
   state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
 }
 BENCHMARK(BM_ForwardBatch)->Unit(benchmark::kMillisecond);
-
-// The same work through detail::forward_lanes directly, eight sequences per call.
-void BM_ForwardLanesKernel(benchmark::State& state) {
-  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
-  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 10000, 50, 2);
-  std::vector<double> results(sequences.size());
-  for (auto _ : state) {
-    for (std::size_t start = 0; start < sequences.size(); start += augur::detail::kForwardLanes) {
-      const augur::Sequence* lanes[augur::detail::kForwardLanes];
-      const int used = static_cast<int>(
-          std::min<std::size_t>(augur::detail::kForwardLanes, sequences.size() - start));
-      for (int l = 0; l < used; ++l) lanes[l] = &sequences[start + static_cast<std::size_t>(l)];
-      augur::detail::forward_lanes(*hmm.tables(), lanes, used, results.data() + start);
-    }
-    benchmark::DoNotOptimize(results.data());
-  }
-  state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
-}
-BENCHMARK(BM_ForwardLanesKernel)->Unit(benchmark::kMillisecond);
 
 // log P(O | λ) of one sequence of length 1,000,000 (latency-bound: one step depends on the last).
 void BM_ForwardLongSequence(benchmark::State& state) {

@@ -2,19 +2,18 @@
 #include "augur/core/algorithms.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <random>
 
+#include "forward_lanes.hpp"
 #include "forward_step.hpp"
 
 namespace augur {
 namespace {
 
 constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
-constexpr int kLanes = 8;
 
 double score_one(const detail::ForwardTables& tables, const Sequence& sequence) {
   if (sequence.empty()) return 0.0;
@@ -29,72 +28,6 @@ double score_one(const detail::ForwardTables& tables, const Sequence& sequence) 
     alpha.swap(next);
   }
   return log_scale.total();
-}
-
-// Scores up to kLanes sequences at once with the forward variables interleaved lane by lane
-// (alpha[i * kLanes + l] is state i of lane l). Each lane runs exactly the arithmetic of
-// forward_first / forward_next, so the results equal score_one() bit for bit; the interleaving
-// only lets the independent dependency chains of the lanes overlap in the CPU.
-__attribute__((target_clones("avx2", "default"))) void score_lanes(
-    const detail::ForwardTables& tables, const Sequence* const* lanes, int lanes_used,
-    double* results) {
-  const int n = tables.num_states;
-  std::vector<double> alpha(static_cast<std::size_t>(n) * kLanes, 0.0);
-  std::vector<double> next(static_cast<std::size_t>(n) * kLanes, 0.0);
-  std::array<detail::ScaleAccumulator, kLanes> log_scale{};
-  std::array<bool, kLanes> impossible{};
-  std::array<std::size_t, kLanes> length{};
-  std::array<const double*, kLanes> emission{};
-  std::size_t longest = 0;
-  for (int l = 0; l < kLanes; ++l) {
-    length[l] = l < lanes_used ? lanes[l]->size() : 0;
-    longest = std::max(longest, length[l]);
-  }
-  const double* a = tables.A.data();
-  for (std::size_t t = 0; t < longest; ++t) {
-    for (int l = 0; l < kLanes; ++l) {
-      emission[l] = tables.emission(t < length[l] ? (*lanes[l])[t] : 0);
-    }
-    if (t == 0) {
-      for (int j = 0; j < n; ++j) {
-        for (int l = 0; l < kLanes; ++l) next[j * kLanes + l] = tables.pi[j] * emission[l][j];
-      }
-    } else {
-      for (int j = 0; j < n; ++j) {
-        double sum[kLanes] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-        for (int i = 0; i < n; ++i) {
-          const double a_ij = a[i * n + j];
-          for (int l = 0; l < kLanes; ++l) sum[l] += alpha[i * kLanes + l] * a_ij;
-        }
-        for (int l = 0; l < kLanes; ++l) next[j * kLanes + l] = sum[l] * emission[l][j];
-      }
-    }
-    double scale[kLanes] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-    for (int j = 0; j < n; ++j) {
-      for (int l = 0; l < kLanes; ++l) scale[l] += next[j * kLanes + l];
-    }
-    double inverse[kLanes];
-    for (int l = 0; l < kLanes; ++l) inverse[l] = scale[l] > 0.0 ? 1.0 / scale[l] : 1.0;
-    for (int j = 0; j < n; ++j) {
-      for (int l = 0; l < kLanes; ++l) next[j * kLanes + l] *= inverse[l];
-    }
-    for (int l = 0; l < kLanes; ++l) {
-      if (t >= length[l] || impossible[l]) continue;
-      if (scale[l] > 0.0) {
-        log_scale[l].add(scale[l]);
-      } else {
-        impossible[l] = true;
-      }
-    }
-    alpha.swap(next);
-  }
-  for (int l = 0; l < lanes_used; ++l) {
-    if (length[l] == 0) {
-      results[l] = 0.0;
-    } else {
-      results[l] = impossible[l] ? kNegativeInfinity : log_scale[l].total();
-    }
-  }
 }
 
 // A uniform double in [0, 1) from 53 random bits: the same on every platform.
@@ -118,7 +51,7 @@ int draw(const Weights& weights, int size, std::mt19937_64& rng) {
 }  // namespace
 
 double log_likelihood(const Hmm& hmm, const Sequence& sequence) {
-  detail::check_sequences({sequence}, hmm.num_symbols());
+  detail::check_sequence(sequence, hmm.num_symbols());
   return score_one(*hmm.tables(), sequence);
 }
 
@@ -131,19 +64,20 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
     return sequences[x].size() > sequences[y].size();
   });
   std::vector<double> results(sequences.size());
+  constexpr int kLanes = detail::kForwardLanes;
   const Sequence* lanes[kLanes];
   double lane_results[kLanes];
   for (std::size_t start = 0; start < order.size(); start += kLanes) {
     const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
     for (int l = 0; l < used; ++l) lanes[l] = &sequences[order[start + l]];
-    score_lanes(*hmm.tables(), lanes, used, lane_results);
+    detail::forward_lanes(*hmm.tables(), lanes, used, lane_results);
     for (int l = 0; l < used; ++l) results[order[start + l]] = lane_results[l];
   }
   return results;
 }
 
 ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
-  detail::check_sequences({sequence}, hmm.num_symbols());
+  detail::check_sequence(sequence, hmm.num_symbols());
   const int n = hmm.num_states();
   const std::size_t length = sequence.size();
   if (length == 0) return {{}, 0.0};
@@ -189,7 +123,7 @@ ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
 }
 
 Eigen::MatrixXd posterior_states(const Hmm& hmm, const Sequence& sequence) {
-  detail::check_sequences({sequence}, hmm.num_symbols());
+  detail::check_sequence(sequence, hmm.num_symbols());
   const int n = hmm.num_states();
   Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(sequence.size()), n);
   std::vector<double> alpha, beta, scale;

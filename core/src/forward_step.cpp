@@ -63,18 +63,29 @@ bool forward_backward(const ForwardTables& tables, const std::vector<int>& seque
   return true;
 }
 
-void check_sequences(const std::vector<std::vector<int>>& sequences, int num_symbols) {
-  for (std::size_t s = 0; s < sequences.size(); ++s) {
-    for (std::size_t t = 0; t < sequences[s].size(); ++t) {
-      const int symbol = sequences[s][t];
-      if (symbol < 0 || symbol >= num_symbols) {
-        throw std::out_of_range("sequence " + std::to_string(s) + ", position " +
-                                std::to_string(t) + ": symbol " + std::to_string(symbol) +
-                                " is out of range, expected 0.." + std::to_string(num_symbols - 1) +
-                                " (M = " + std::to_string(num_symbols) + ")");
-      }
+namespace {
+// "position T: symbol S is out of range, expected 0..M-1 (M = M)" when a symbol is outside [0, M).
+void check_symbols_of(const std::vector<int>& sequence, int num_symbols, const std::string& prefix) {
+  for (std::size_t t = 0; t < sequence.size(); ++t) {
+    const int symbol = sequence[t];
+    if (symbol < 0 || symbol >= num_symbols) {
+      throw std::out_of_range(prefix + "position " + std::to_string(t) + ": symbol " +
+                              std::to_string(symbol) + " is out of range, expected 0.." +
+                              std::to_string(num_symbols - 1) + " (M = " +
+                              std::to_string(num_symbols) + ")");
     }
   }
+}
+}  // namespace
+
+void check_sequences(const std::vector<std::vector<int>>& sequences, int num_symbols) {
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    check_symbols_of(sequences[s], num_symbols, "sequence " + std::to_string(s) + ", ");
+  }
+}
+
+void check_sequence(const std::vector<int>& sequence, int num_symbols) {
+  check_symbols_of(sequence, num_symbols, "");
 }
 
 }  // namespace augur::detail

@@ -78,5 +78,7 @@ bool forward_backward(const ForwardTables& tables, const std::vector<int>& seque
 /// Throws std::out_of_range naming the sequence, position and symbol when any symbol is outside
 /// [0, M).
 void check_sequences(const std::vector<std::vector<int>>& sequences, int num_symbols);
+/// The same for one sequence (no copy); the message names the position and symbol.
+void check_sequence(const std::vector<int>& sequence, int num_symbols);
 
 }  // namespace augur::detail
