@@ -114,5 +114,24 @@ TEST(RegistryWatch, WaitingDuplicateTakesOverWhenHolderIsDeleted) {
   EXPECT_TRUE(eventually([&] { return version_of(registry, "twin") == "2"; }));
 }
 
+// Kubernetes-style volumes swap a "..data" symlink atomically; the models are symlinks through
+// it. The swap alone (no event on the model's own name) reloads them.
+TEST(RegistryWatch, SymlinkSwapOfDataDirectoryReloadsModels) {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "..v1");
+  write_file(dir / "..v1/m.json", signature_model("m", 1));
+  std::filesystem::create_directory_symlink("..v1", dir / "..data");
+  std::filesystem::create_symlink("..data/m.json", dir / "m.json");
+  ModelRegistry registry(dir.path());
+  registry.start();
+  EXPECT_EQ(version_of(registry, "m"), "1");
+
+  std::filesystem::create_directory(dir / "..v2");
+  write_file(dir / "..v2/m.json", signature_model("m", 2));
+  std::filesystem::create_directory_symlink("..v2", dir / "..data_tmp");
+  std::filesystem::rename(dir / "..data_tmp", dir / "..data");
+  EXPECT_TRUE(eventually([&] { return version_of(registry, "m") == "2"; }));
+}
+
 }  // namespace
 }  // namespace augur::test

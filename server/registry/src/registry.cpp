@@ -132,6 +132,8 @@ struct FileRecord {
 };
 
 constexpr const char* kDuplicateId = "augur.registry.201";
+/// A pending-change key (never a file path) that stands for "rescan the whole directory".
+const std::string kRescanEverything = "*";
 
 }  // namespace
 
@@ -501,9 +503,15 @@ void ModelRegistry::watch_loop() {
                            " was removed or moved; models stay loaded");
             continue;
           }
-          if (event->len == 0 || (event->mask & IN_ISDIR) != 0) continue;
+          if (event->len == 0) continue;
           const std::string name(event->name);
-          if (file_type(name) == FileType::none) continue;
+          if (name.compare(0, 2, "..") == 0 && (event->mask & IN_MOVED_TO) != 0) {
+            // An atomic swap of a "..data" symlink (Kubernetes ConfigMap/Secret volumes, and
+            // other deployers): the model files are symlinks through it, so re-read them all.
+            pending[kRescanEverything] = Clock::now() + options_.debounce;
+            continue;
+          }
+          if ((event->mask & IN_ISDIR) != 0 || file_type(name) == FileType::none) continue;
           pending[directory_ + "/" + name] = Clock::now() + options_.debounce;
         }
       }
@@ -518,7 +526,7 @@ void ModelRegistry::watch_loop() {
         ++it;
       }
     }
-    if (full_rescan) {
+    if (full_rescan || std::find(due.begin(), due.end(), kRescanEverything) != due.end()) {
       full_rescan = false;
       reload(nullptr);
       continue;
