@@ -190,7 +190,7 @@ struct RegistryOptions {
   std::size_t max_json_bytes = kMaxModelFileBytes;
   std::size_t max_plugin_bytes = 256u * 1024u * 1024u;
   /// Receives one line per load, replacement, removal and error (e.g. to spdlog). May be empty.
-  /// Called on the loading thread, never while a registry lock is held.
+  /// Called on the loading thread, before the subscribers, under the same rules as they are.
   std::function<void(std::string_view line)> log;
 };
 
