@@ -51,7 +51,8 @@ struct Workspace {
   std::vector<double> alpha, beta, scale;
 };
 
-void accumulate_sequence(const detail::ForwardTables& tables, const Sequence& sequence,
+__attribute__((target_clones("avx2", "default"))) void accumulate_sequence(
+    const detail::ForwardTables& tables, const Sequence& sequence,
                          std::size_t index, Workspace& work, ExpectedCounts& counts) {
   const int n = tables.num_states;
   const int m = tables.num_symbols;

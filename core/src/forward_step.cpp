@@ -30,7 +30,9 @@ void check_symbol(int symbol, int num_symbols) {
 
 namespace augur::detail {
 
-bool forward_backward(const ForwardTables& tables, const std::vector<int>& sequence,
+// Cloned for AVX2 where the CPU has it (FMA stays off: see core/CMakeLists.txt).
+__attribute__((target_clones("avx2", "default"))) bool forward_backward(
+    const ForwardTables& tables, const std::vector<int>& sequence,
                       std::vector<double>& alpha, std::vector<double>& beta,
                       std::vector<double>& scale) {
   const int n = tables.num_states;
