@@ -281,6 +281,45 @@ Latency measure_latency(const Endpoints& endpoints, std::size_t events_wanted) {
           *std::max_element(latencies.begin(), latencies.end()), latencies.size(), missing};
 }
 
+/// Like ddsperf ping/pong: one observation (every one is an event) at a time, the next sent as
+/// soon as its estimate arrives. The same path as tracks minus the encoder.
+Latency measure_observation_latency(const Endpoints& endpoints, dds_entity_t observations_writer,
+                                    std::size_t events_wanted) {
+  std::vector<double> latencies;
+  std::size_t missing = 0;
+  std::string channel = "heading_change";
+  for (std::size_t i = 0; i < events_wanted + 50; ++i) {
+    dds::Observation observation{};
+    observation.agent_id = 2;
+    observation.encoder = channel.data();
+    observation.symbol = static_cast<uint32_t>(i % 12);
+    observation.sequence_number = i + 1;
+    observation.stamp.sec = static_cast<int32_t>(i);
+    dds::ObservationArray batch{};
+    batch.header.frame_id = const_cast<char*>("map");
+    batch.header.stamp = observation.stamp;
+    batch.observations._buffer = &observation;
+    batch.observations._length = 1;
+    batch.observations._maximum = 1;
+    const auto sent = Clock::now();
+    dds_write(observations_writer, &batch);
+    std::size_t received = 0;
+    while (received == 0 && Clock::now() - sent < 1s) {
+      dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
+      received = take_all(endpoints.estimates_reader);
+    }
+    if (received == 0) {
+      ++missing;
+      continue;
+    }
+    if (i >= 50) latencies.push_back(std::chrono::duration<double, std::micro>(Clock::now() - sent).count());
+  }
+  double sum = 0;
+  for (double value : latencies) sum += value;
+  return {percentile(latencies, 0.5), percentile(latencies, 0.99), sum / latencies.size(),
+          *std::max_element(latencies.begin(), latencies.end()), latencies.size(), missing};
+}
+
 struct Throughput {
   double tracks_per_s;
   std::size_t tracks;
@@ -344,29 +383,52 @@ int main(int argc, char** argv) {
   const DdsperfRtt rtt = ddsperf_rtt(domain + 1, dir);
   std::printf("ddsperf ping/pong RTT: p50 %.1f us, p99 %.1f us, mean %.1f us\n", rtt.p50_us, rtt.p99_us, rtt.mean_us);
 
-  const auto daemon = spawn({AUGURD_PATH, "--models", dir + "/models", "--domain", std::to_string(domain),
-                             "--workers", "2", "--max-agents", "20000", "--log-level", "warning"},
-                            dir + "/augurd.log");
-  Latency latency{};
-  Throughput throughput{};
-  {
-    augur::dds::Participant participant(static_cast<std::uint32_t>(domain), "");
-    const Endpoints endpoints = connect(participant);
-    latency = measure_latency(endpoints, latency_events);
-    std::printf("augurd track->estimate latency (1 agent, %d models, %zu events): p50 %.1f us, p99 %.1f us, "
-                "mean %.1f us, max %.1f us, missing %zu\n",
-                kModels, latency.events, latency.p50_us, latency.p99_us, latency.mean_us, latency.max_us,
-                latency.missing);
-    std::printf("ratio p50 / ddsperf RTT p50: %.2f\n", latency.p50_us / rtt.p50_us);
-    throughput = measure_throughput(endpoints, kAgents, frames);
-    std::printf("augurd throughput (%zu agents/frame, %d models, reliable): %.0f track updates/s "
-                "(%zu tracks in %.2f s), estimates %zu of %zu expected (lost %zd)\n",
-                kAgents, kModels, throughput.tracks_per_s, throughput.tracks, throughput.seconds,
-                throughput.received_estimates, throughput.expected_estimates,
-                static_cast<std::ptrdiff_t>(throughput.expected_estimates) -
-                    static_cast<std::ptrdiff_t>(throughput.received_estimates));
+  struct Run {
+    int workers;
+    Latency latency;
+    Latency observation_latency;
+    Throughput throughput;
+  };
+  std::vector<Run> runs;
+  for (int workers : {2, 0}) {
+    const int run_domain = domain + 10 + workers;
+    const auto daemon = spawn({AUGURD_PATH, "--models", dir + "/models", "--domain", std::to_string(run_domain),
+                               "--workers", std::to_string(workers), "--max-agents", "20000", "--log-level", "warning"},
+                              dir + "/augurd.log");
+    Run run{workers, {}, {}, {}};
+    {
+      augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
+      const Endpoints endpoints = connect(participant);
+      run.latency = measure_latency(endpoints, latency_events);
+      const Latency& latency = run.latency;
+      std::printf("augurd --workers %d: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f us, "
+                  "p99 %.1f us, mean %.1f us, max %.1f us, missing %zu; p50 / ddsperf RTT p50 = %.2f\n",
+                  workers, kModels, latency.events, latency.p50_us, latency.p99_us, latency.mean_us,
+                  latency.max_us, latency.missing, latency.p50_us / rtt.p50_us);
+      const dds::Qos input = dds::input_stream_qos();
+      const dds_entity_t observations_writer = dds::check(
+          dds_create_writer(participant.handle(),
+                            participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
+                            input.get(), nullptr), "writer");
+      std::this_thread::sleep_for(500ms);
+      run.observation_latency = measure_observation_latency(endpoints, observations_writer, latency_events);
+      std::printf("augurd --workers %d: observation->estimate latency (back to back, %zu events): p50 %.1f us, "
+                  "p99 %.1f us, mean %.1f us; p50 / ddsperf RTT p50 = %.2f\n",
+                  workers, run.observation_latency.events, run.observation_latency.p50_us,
+                  run.observation_latency.p99_us, run.observation_latency.mean_us,
+                  run.observation_latency.p50_us / rtt.p50_us);
+      run.throughput = measure_throughput(endpoints, kAgents, frames);
+      const Throughput& throughput = run.throughput;
+      std::printf("augurd --workers %d: throughput (%zu agents/frame, %d models, reliable): %.0f track updates/s "
+                  "(%zu tracks in %.2f s), estimates %zu of %zu expected (lost %zd)\n",
+                  workers, kAgents, kModels, throughput.tracks_per_s, throughput.tracks, throughput.seconds,
+                  throughput.received_estimates, throughput.expected_estimates,
+                  static_cast<std::ptrdiff_t>(throughput.expected_estimates) -
+                      static_cast<std::ptrdiff_t>(throughput.received_estimates));
+    }
+    finish(daemon, true);
+    runs.push_back(run);
   }
-  finish(daemon, true);
 
   const std::size_t frame_bytes = 4 + 4 + 4 + 4 + kAgents * sizeof(augur::dds::Track);
   const double ddsperf_frames_k = ddsperf_throughput(domain + 2, dir, frame_bytes);
@@ -377,15 +439,25 @@ int main(int argc, char** argv) {
               ddsperf_small_k);
   std::cout << "load average after: " << load_average() << "\n";
 
-  const nlohmann::json report = {
-      {"ddsperf_rtt_p50_us", rtt.p50_us}, {"ddsperf_rtt_p99_us", rtt.p99_us},
-      {"latency_p50_us", latency.p50_us}, {"latency_p99_us", latency.p99_us},
-      {"latency_ratio_p50", latency.p50_us / rtt.p50_us}, {"latency_events", latency.events},
-      {"latency_missing", latency.missing}, {"throughput_tracks_per_s", throughput.tracks_per_s},
-      {"estimates_expected", throughput.expected_estimates},
-      {"estimates_received", throughput.received_estimates},
-      {"ddsperf_frame_kSps", ddsperf_frames_k}, {"ddsperf_track_sized_kSps", ddsperf_small_k}};
+  nlohmann::json report = {{"ddsperf_rtt_p50_us", rtt.p50_us},
+                            {"ddsperf_rtt_p99_us", rtt.p99_us},
+                            {"ddsperf_frame_kSps", ddsperf_frames_k},
+                            {"ddsperf_track_sized_kSps", ddsperf_small_k}};
+  bool all_delivered = true;
+  for (const Run& run : runs) {
+    const std::string prefix = "workers" + std::to_string(run.workers) + "_";
+    report[prefix + "latency_p50_us"] = run.latency.p50_us;
+    report[prefix + "latency_p99_us"] = run.latency.p99_us;
+    report[prefix + "latency_ratio_p50"] = run.latency.p50_us / rtt.p50_us;
+    report[prefix + "observation_latency_p50_us"] = run.observation_latency.p50_us;
+    report[prefix + "observation_latency_p99_us"] = run.observation_latency.p99_us;
+    report[prefix + "throughput_tracks_per_s"] = run.throughput.tracks_per_s;
+    report[prefix + "estimates_expected"] = run.throughput.expected_estimates;
+    report[prefix + "estimates_received"] = run.throughput.received_estimates;
+    all_delivered = all_delivered && run.latency.missing == 0 && run.observation_latency.missing == 0 &&
+                    run.throughput.received_estimates == run.throughput.expected_estimates;
+  }
   std::cout << report.dump() << "\n";
   std::filesystem::remove_all(dir);
-  return throughput.received_estimates == throughput.expected_estimates && latency.missing == 0 ? 0 : 1;
+  return all_delivered ? 0 : 1;
 }

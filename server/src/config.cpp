@@ -99,7 +99,9 @@ void validate(const DaemonConfig& config, const std::string& source) {
   for (const auto& level : levels) level_known = level_known || level == config.log_level;
   if (!level_known) bad_value(source, "/log_level", "must be debug, info, notice, warning or error");
   if (config.domain > 230) bad_value(source, "/domain", "must be a DDS domain id in 0..230");
-  if (config.workers < 1 || config.workers > 64) bad_value(source, "/workers", "must be in 1..64");
+  if (config.workers < 0 || config.workers > 64) {
+    bad_value(source, "/workers", "must be in 0..64 (0: score on the DDS thread)");
+  }
   if (config.max_agents < 1) bad_value(source, "/max_agents", "must be at least 1");
   require_positive(config.idle_timeout_s, source, "/idle_timeout_s");
   require_positive(config.status_period_s, source, "/status_period_s");

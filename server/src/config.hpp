@@ -30,7 +30,9 @@ struct DaemonConfig {
   std::uint32_t domain = 0;        ///< DDS domain id
   std::string dds_config;          ///< Cyclone XML file; "" = the built-in loopback-only config
   std::string log_level = "info";  ///< debug, info, notice, warning, error
-  int workers = 2;                 ///< recognition threads; agents are sharded by id over them
+  /// Recognition threads; agents are sharded by id over them. 0 scores on the DDS ingest
+  /// thread itself (one thread hop less: lowest latency, one core's throughput).
+  int workers = 2;
   std::uint32_t max_agents = 10000;  ///< beyond it the least recently seen agent is evicted
   double idle_timeout_s = 60.0;    ///< an agent without input this long (wall clock) is dropped
   double status_period_s = 1.0;    ///< how often rt/augur/status is published

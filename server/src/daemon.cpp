@@ -178,8 +178,13 @@ void Daemon::take_requests() {
 
 void Daemon::ingest_loop() {
   dds_attach_t triggered[4];
+  auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
-    dds_waitset_wait(waitset_, triggered, 4, DDS_SECS(1));
+    dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(250));
+    if (std::chrono::steady_clock::now() >= next_sweep) {
+      pool_->expire_idle();  // inline mode only (workers = 0)
+      next_sweep = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
+    }
     bool unused = false;
     dds_take_guardcondition(wakeup_, &unused);
     if (stop_) break;

@@ -1,6 +1,7 @@
 // worker_pool.cpp: worker threads draining their queues into their shards.
 #include "worker_pool.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 namespace augur::server {
@@ -19,16 +20,17 @@ std::uint64_t mix(std::uint64_t x) {
 }
 }  // namespace
 
-WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink) {
-  const auto count = static_cast<std::uint32_t>(config.workers);
+WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink) : inline_(config.workers == 0) {
+  const auto count = static_cast<std::uint32_t>(std::max(1, config.workers));
   const std::uint32_t per_shard = (config.max_agents + count - 1) / count;
   for (std::uint32_t i = 0; i < count; ++i) {
     auto worker = std::make_unique<Worker>();
     worker->counters = std::make_unique<ShardCounters>();
     worker->shard = std::make_unique<Shard>(config, per_shard, sink, *worker->counters);
-    worker->queue = std::make_unique<SpscQueue<ShardMessage>>(kQueueCapacity);
+    if (!inline_) worker->queue = std::make_unique<SpscQueue<ShardMessage>>(kQueueCapacity);
     workers_.push_back(std::move(worker));
   }
+  if (inline_) return;
   for (auto& worker : workers_) {
     Worker* raw = worker.get();
     worker->thread = std::thread([raw] { run(*raw); });
@@ -42,12 +44,21 @@ std::size_t WorkerPool::shard_of(std::uint64_t agent_id) const {
 }
 
 void WorkerPool::post(std::size_t worker, ShardMessage message) {
+  if (inline_) {
+    if (!stopped_) workers_[worker]->shard->handle(message, std::chrono::steady_clock::now());
+    return;
+  }
   workers_[worker]->queue->push(std::move(message));
+}
+
+void WorkerPool::expire_idle() {
+  if (inline_) workers_.front()->shard->expire_idle(std::chrono::steady_clock::now());
 }
 
 void WorkerPool::stop() {
   if (stopped_) return;
   stopped_ = true;
+  if (inline_) return;
   for (auto& worker : workers_) worker->queue->push(std::monostate{});
   for (auto& worker : workers_) {
     if (worker->thread.joinable()) worker->thread.join();

@@ -17,6 +17,10 @@ namespace augur::server {
 /// A fixed pool of workers. Agent ids are hashed to a worker, so one agent's inputs are
 /// handled by one thread, in the order they were posted, and shards share nothing: no locks
 /// on the hot path. Only one thread (the DDS ingest thread) may call post().
+///
+/// With `workers` = 0 there is one shard and no thread: post() handles each message at once
+/// on the calling thread (one thread hop less per event, for latency on few cores), and the
+/// caller must call expire_idle() periodically.
 class WorkerPool {
  public:
   /// Each shard gets ceil(max_agents / workers) agents.
@@ -32,6 +36,8 @@ class WorkerPool {
   void post(std::size_t worker, ShardMessage message);
   /// Stops every worker after it has handled what was queued before. Idempotent.
   void stop();
+  /// Inline mode only (workers = 0): drops idle agents; a no-op with worker threads.
+  void expire_idle();
 
   const ShardCounters& counters(std::size_t worker) const { return *workers_[worker]->counters; }
 
@@ -45,6 +51,7 @@ class WorkerPool {
   static void run(Worker& worker);
 
   std::vector<std::unique_ptr<Worker>> workers_;
+  bool inline_ = false;
   bool stopped_ = false;
 };
 

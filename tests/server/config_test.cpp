@@ -54,7 +54,8 @@ TEST(Config, ErrorsNameTheSettingAndTheRule) {
   EXPECT_EQ(error_of({{"episode", {{"standstill", 1}}}}),
             "augurd.json: /episode/standstill: unknown setting [augur.server.103]");
   EXPECT_EQ(error_of({{"workers", "two"}}), "augurd.json: /workers: has the wrong type (string) [augur.server.104]");
-  EXPECT_EQ(error_of({{"workers", 0}}), "augurd.json: /workers: must be in 1..64 [augur.server.104]");
+  EXPECT_EQ(error_of({{"workers", -1}}),
+            "augurd.json: /workers: must be in 0..64 (0: score on the DDS thread) [augur.server.104]");
   EXPECT_EQ(error_of({{"idle_timeout_s", -1}}),
             "augurd.json: /idle_timeout_s: must be a positive number [augur.server.104]");
   EXPECT_EQ(error_of({{"log_level", "loud"}}),

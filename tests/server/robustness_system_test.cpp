@@ -96,20 +96,23 @@ TEST(RobustnessSystem, FloodOfAgentIdsStaysWithinMaxAgents) {
   EXPECT_LE(nlohmann::json::parse(agents.out).at("agents").size(), 1000u);
 }
 
-// An agent without input for idle_timeout is dropped and counted as expired.
+// An agent without input for idle_timeout is dropped and counted as expired, with worker
+// threads and with scoring inline on the DDS thread (--workers 0).
 TEST(RobustnessSystem, IdleAgentsExpire) {
-  TempDir models;
-  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 93});
-  Daemon daemon(77, models.path(), {"--idle-timeout", "0.5"});
-  TestBus bus(77);
-  bus.wait_for_daemon();
-  bus.publish_observation(8, "test", 0, 1, 1.0);
-  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
-  ASSERT_TRUE(eventually([&] {
-    const auto stats = bus.stats();
-    return stats.at("agents") == 0 && stats.at("agents_expired") == 1;
-  }, 5s));
-  EXPECT_EQ(run_cli({"query", "8", "--domain", "77"}).exit_code, 2);
+  for (const auto& [domain, workers] : {std::pair{77, "2"}, std::pair{78, "0"}}) {
+    TempDir models;
+    write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 93});
+    Daemon daemon(domain, models.path(), {"--idle-timeout", "0.5", "--workers", workers});
+    TestBus bus(domain);
+    bus.wait_for_daemon();
+    bus.publish_observation(8, "test", 0, 1, 1.0);
+    ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+    ASSERT_TRUE(eventually([&] {
+      const auto stats = bus.stats();
+      return stats.at("agents") == 0 && stats.at("agents_expired") == 1;
+    }, 5s)) << "workers " << workers;
+    EXPECT_EQ(run_cli({"query", "8", "--domain", std::to_string(domain)}).exit_code, 2);
+  }
 }
 
 }  // namespace

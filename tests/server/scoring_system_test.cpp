@@ -84,12 +84,13 @@ std::vector<std::pair<double, TestBus::TrackState>> square_track(std::uint64_t a
 }
 
 // Tracks are encoded with the model's heading-change encoder: a square gives one symbol per
-// corner (90° = symbol 3 with 30° bins), scored like the batch log-likelihood.
+// corner (90° = symbol 3 with 30° bins), scored like the batch log-likelihood. (Scored inline
+// on the DDS thread: --workers 0.)
 TEST(ScoringSystem, TracksAreEncodedAndScored) {
   TempDir models;
   const ModelSpec square{"square", {{"name", "heading_change"}}, 2, 12, 51, 4.0};
   write_model(models.file("square.json"), square);
-  Daemon daemon(66, models.path());
+  Daemon daemon(66, models.path(), {"--workers", "0"});
   TestBus bus(66);
   bus.wait_for_daemon();
 
