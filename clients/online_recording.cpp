@@ -110,10 +110,24 @@ void run_record(const RecordOptions& options) {
   if (!options.online.json) std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
 }
 
+/// Waits up to `wait_s` until `writer` has a matched reader.
+void wait_for_reader(dds_entity_t writer, double wait_s) {
+  const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
+  while (Clock::now() < deadline) {
+    dds_publication_matched_status_t status{};
+    dds_get_publication_matched_status(writer, &status);
+    if (status.current_count > 0) return;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+}
+
 /// Writers for the topics a recording can replay, created on first use.
 class ReplayWriters {
  public:
-  explicit ReplayWriters(const dds::Participant& participant) : participant_(participant) {}
+  /// Each writer, when created, waits up to `wait_s` for a subscriber so its first samples
+  /// are not lost to discovery.
+  ReplayWriters(const dds::Participant& participant, double wait_s)
+      : participant_(participant), wait_s_(wait_s) {}
 
   dds_entity_t writer(const std::string& topic) {
     auto& slot = writers_[topic];
@@ -130,24 +144,15 @@ class ReplayWriters {
       slot = make_writer(participant_, &augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic,
                          dds::latest_state_qos());
     }
+    if (slot != 0) wait_for_reader(slot, wait_s_);
     return slot;
   }
 
  private:
   const dds::Participant& participant_;
+  double wait_s_;
   std::map<std::string, dds_entity_t> writers_;
 };
-
-/// Waits up to `wait_s` until `writer` has a matched reader.
-void wait_for_reader(dds_entity_t writer, double wait_s) {
-  const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
-  while (Clock::now() < deadline) {
-    dds_publication_matched_status_t status{};
-    dds_get_publication_matched_status(writer, &status);
-    if (status.current_count > 0) return;
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
 
 template <class T>
 bool publish_json(dds_entity_t writer, const json& sample, const dds_topic_descriptor_t* descriptor) {
@@ -167,10 +172,9 @@ void replay(const ReplayOptions& options, bool only_tracks) {
     exit_with(kExitFailure);
   }
   dds::Participant participant(options.online.domain, options.online.dds_config);
-  ReplayWriters writers(participant);
+  ReplayWriters writers(participant, options.wait_s);
   const auto start = Clock::now();
   std::optional<double> first_time_s;
-  bool waited = false;
   std::size_t published = 0;
   std::size_t line_number = 0;
   std::string text;
@@ -200,10 +204,6 @@ void replay(const ReplayOptions& options, bool only_tracks) {
     if (only_tracks && topic != "tracks") continue;
     const dds_entity_t writer = writers.writer(topic);
     if (writer == 0) continue;  // status is recorded but never replayed
-    if (!waited) {
-      wait_for_reader(writer, options.wait_s);
-      waited = true;
-    }
     if (!first_time_s.has_value()) first_time_s = time_s;
     if (options.rate > 0) {
       const double due = (time_s - *first_time_s) / options.rate;
@@ -249,7 +249,7 @@ void register_recording_commands(CLI::App& app) {
         "  augur replay session.jsonl --rate 2");
     command->add_option("input", options->input, "a file written by augur record")->required();
     command->add_option("--rate", options->rate, "speed-up factor; 0 = as fast as possible (default 1)");
-    command->add_option("--wait", options->wait_s, "seconds to wait for a subscriber first (default 2)");
+    command->add_option("--wait", options->wait_s, "seconds to wait for a subscriber of each topic (default 2)");
     add_online_options(*command, options->online);
     command->callback([options] { replay(*options, false); });
   }

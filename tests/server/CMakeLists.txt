@@ -28,6 +28,13 @@ if(TARGET augur)
     AUGURD_PATH="$<TARGET_FILE:augurd>"
     AUGUR_CLI_PATH="$<TARGET_FILE:augur>")
   add_dependencies(augur_server_system_test augurd augur)
+  # The plugins engineer's example .so models, when plugins are built: augurd serves them too.
+  if(TARGET square_cdhmm AND TARGET zigzag_demo)
+    target_compile_definitions(augur_server_system_test PRIVATE
+      AUGUR_RAW_PLUGIN_PATH="$<TARGET_FILE:square_cdhmm>"
+      AUGUR_SYMBOL_PLUGIN_PATH="$<TARGET_FILE:zigzag_demo>")
+    add_dependencies(augur_server_system_test square_cdhmm zigzag_demo)
+  endif()
   augur_strict_warnings(augur_server_system_test)
   gtest_discover_tests(augur_server_system_test PROPERTIES LABELS system TIMEOUT 120
     DISCOVERY_TIMEOUT 30)

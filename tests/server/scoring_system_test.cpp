@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
 
 #include "augur/core/algorithms.hpp"
 #include "system_support.hpp"
@@ -133,6 +134,42 @@ TEST(ScoringSystem, AgentsInterleavedInFramesAreIndependent) {
     EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(hmm, symbols), 1e-9);
   }
 }
+
+#if defined(AUGUR_RAW_PLUGIN_PATH) && defined(AUGUR_SYMBOL_PLUGIN_PATH)
+// Compiled .so models are served like JSON ones: listed with kind "so"; a plugin that consumes
+// raw track samples gets the agent's track and publishes one estimate per event it detects.
+TEST(ScoringSystem, PluginModelsAreServed) {
+  TempDir models;
+  std::filesystem::copy_file(AUGUR_RAW_PLUGIN_PATH, models.file("square_cdhmm.so"));
+  std::filesystem::copy_file(AUGUR_SYMBOL_PLUGIN_PATH, models.file("zigzag_demo.so"));
+  Daemon daemon(68, models.path());
+  TestBus bus(68);
+  bus.wait_for_daemon();
+  const auto catalog = bus.wait_for_catalog([](const nlohmann::json& c) { return c.at("models").size() == 2; });
+  ASSERT_TRUE(catalog.has_value()) << daemon.log();
+  std::string raw_model;
+  for (const auto& model : catalog->at("models")) {
+    EXPECT_EQ(model.at("kind"), "so");
+    EXPECT_EQ(model.at("status"), "loaded") << model.dump();
+    if (model.at("encoder") == "raw") raw_model = model.at("name");
+  }
+  ASSERT_FALSE(raw_model.empty());
+
+  for (const auto& [t, track] : square_track(5, 10.0)) bus.publish_tracks({track}, t);
+  std::vector<nlohmann::json> raw;
+  for (const auto& estimate : bus.take_estimates(100, 3s)) {  // zigzag_demo may publish too
+    if (estimate.at("encoder") == "raw") raw.push_back(estimate);
+  }
+  ASSERT_EQ(raw.size(), 4u) << daemon.log();
+  for (std::size_t i = 0; i < raw.size(); ++i) {
+    EXPECT_EQ(raw[i].at("t"), i + 1);
+    ASSERT_EQ(raw[i].at("scores").size(), 1u);
+    EXPECT_EQ(raw[i].at("scores")[0].at("model"), raw_model);
+    EXPECT_EQ(raw[i].at("most_likely"), raw_model);
+    EXPECT_EQ(raw[i].at("next_symbol_probabilities").size(), 12u);
+  }
+}
+#endif
 
 }  // namespace
 }  // namespace augur::test

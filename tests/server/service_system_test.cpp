@@ -4,6 +4,9 @@
 
 #include <signal.h>
 
+#include <cmath>
+#include <fstream>
+#include <map>
 #include <sstream>
 #include <thread>
 
@@ -94,6 +97,66 @@ TEST(ServiceSystem, ConfigFileAndFlagsCombine) {
   TestBus bus(87);
   bus.wait_for_daemon();  // --domain 87 overrode "domain": 3
   EXPECT_EQ(bus.stats().at("max_agents"), 7);
+}
+
+// publish-tracks feeds a JSON Lines file of tracks to augurd; watch --json prints the
+// estimates; record captures them; replay publishes the recording again.
+TEST(ServiceSystem, PublishTracksWatchRecordAndReplay) {
+  TempDir models;
+  TempDir files;
+  write_model(models.file("square.json"), {"square", {{"name", "heading_change"}}, 2, 12, 116});
+  Daemon daemon(88, models.path());
+  TestBus bus(88);
+  bus.wait_for_daemon();
+  {
+    std::ofstream out(files.file("tracks.jsonl"));
+    const double pi = 3.14159265358979323846;
+    double t = 100.0;
+    for (int leg = 0; leg < 3; ++leg) {
+      for (int i = 0; i < 40; ++i, t += 0.05) {
+        const double sec = std::floor(t);
+        out << nlohmann::json{{"header", {{"stamp", {{"sec", static_cast<int>(sec)}, {"nanosec", static_cast<long>(std::lround((t - sec) * 1e9)) % 1000000000}}}, {"frame_id", "map"}}},
+                              {"tracks", {{{"agent_id", 42}, {"x", 0}, {"y", 0}, {"vx", 0.5 * std::cos(leg * pi / 2)}, {"vy", 0.5 * std::sin(leg * pi / 2)}}}}}
+                   .dump()
+            << "\n";
+      }
+    }
+  }
+  TempDir logs;
+  Process watch({AUGUR_CLI_PATH, "watch", "--domain", "88", "--json", "--count", "2", "--duration", "20"},
+                logs.file("watch.txt"));
+  Process record({AUGUR_CLI_PATH, "record", "--domain", "88", "-o", files.file("session.jsonl"), "--duration", "6"},
+                 logs.file("record.txt"));
+  std::this_thread::sleep_for(1500ms);
+  const CommandResult published = run_cli({"publish-tracks", files.file("tracks.jsonl"), "--domain", "88", "--rate", "0", "--json"});
+  ASSERT_EQ(published.exit_code, 0) << published.err;
+  EXPECT_EQ(nlohmann::json::parse(published.out).at("published"), 120);
+  ASSERT_EQ(watch.wait(15s), 0);
+  std::istringstream watched(watch.log());
+  std::string line;
+  int estimates = 0;
+  while (std::getline(watched, line)) {
+    const auto estimate = nlohmann::json::parse(line);
+    EXPECT_EQ(estimate.at("agent_id"), 42);
+    EXPECT_EQ(estimate.at("symbol"), 3);
+    ++estimates;
+  }
+  EXPECT_EQ(estimates, 2);
+  ASSERT_EQ(record.wait(15s), 0);
+  std::ifstream recorded(files.file("session.jsonl"));
+  std::map<std::string, int> topics;
+  while (std::getline(recorded, line)) ++topics[nlohmann::json::parse(line).at("topic").get<std::string>()];
+  EXPECT_EQ(topics["tracks"], 120);
+  EXPECT_EQ(topics["likelihoods"], 2);
+  EXPECT_GE(topics["models"], 1);
+
+  // Replaying the recording's likelihoods reaches a subscriber on another domain.
+  TestBus listener(89);
+  const CommandResult replayed = run_cli({"replay", files.file("session.jsonl"), "--domain", "89", "--rate", "0", "--wait", "2"});
+  ASSERT_EQ(replayed.exit_code, 0) << replayed.err;
+  const auto replayed_estimates = listener.take_estimates(2, 5s);
+  ASSERT_EQ(replayed_estimates.size(), 2u);
+  EXPECT_EQ(replayed_estimates[0].at("agent_id"), 42);
 }
 
 }  // namespace
