@@ -40,6 +40,7 @@ struct ReplayOptions {
   std::string input;
   double rate = 1.0;          // 0 = as fast as possible
   double wait_s = 2.0;        // for subscribers to match before sending
+  std::uint32_t subscribers = 1;  // how many to wait for
 };
 
 /// Reads everything available on `reader` and appends it to `out`; returns how many samples.
@@ -110,13 +111,13 @@ void run_record(const RecordOptions& options) {
   if (!options.online.json) std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
 }
 
-/// Waits up to `wait_s` until `writer` has a matched reader.
-void wait_for_reader(dds_entity_t writer, double wait_s) {
+/// Waits up to `wait_s` until `writer` has `subscribers` matched readers.
+void wait_for_reader(dds_entity_t writer, double wait_s, std::uint32_t subscribers) {
   const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
   while (Clock::now() < deadline) {
     dds_publication_matched_status_t status{};
     dds_get_publication_matched_status(writer, &status);
-    if (status.current_count > 0) return;
+    if (status.current_count >= subscribers) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }
@@ -126,8 +127,8 @@ class ReplayWriters {
  public:
   /// Each writer, when created, waits up to `wait_s` for a subscriber so its first samples
   /// are not lost to discovery.
-  ReplayWriters(const dds::Participant& participant, double wait_s)
-      : participant_(participant), wait_s_(wait_s) {}
+  ReplayWriters(const dds::Participant& participant, double wait_s, std::uint32_t subscribers)
+      : participant_(participant), wait_s_(wait_s), subscribers_(subscribers) {}
 
   dds_entity_t writer(const std::string& topic) {
     auto& slot = writers_[topic];
@@ -144,13 +145,14 @@ class ReplayWriters {
       slot = make_writer(participant_, &augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic,
                          dds::latest_state_qos());
     }
-    if (slot != 0) wait_for_reader(slot, wait_s_);
+    if (slot != 0) wait_for_reader(slot, wait_s_, subscribers_);
     return slot;
   }
 
  private:
   const dds::Participant& participant_;
   double wait_s_;
+  std::uint32_t subscribers_;
   std::map<std::string, dds_entity_t> writers_;
 };
 
@@ -172,7 +174,7 @@ void replay(const ReplayOptions& options, bool only_tracks) {
     exit_with(kExitFailure);
   }
   dds::Participant participant(options.online.domain, options.online.dds_config);
-  ReplayWriters writers(participant, options.wait_s);
+  ReplayWriters writers(participant, options.wait_s, options.subscribers);
   const auto start = Clock::now();
   std::optional<double> first_time_s;
   std::size_t published = 0;
@@ -249,7 +251,8 @@ void register_recording_commands(CLI::App& app) {
         "  augur replay session.jsonl --rate 2");
     command->add_option("input", options->input, "a file written by augur record")->required();
     command->add_option("--rate", options->rate, "speed-up factor; 0 = as fast as possible (default 1)");
-    command->add_option("--wait", options->wait_s, "seconds to wait for a subscriber of each topic (default 2)");
+    command->add_option("--wait", options->wait_s, "seconds to wait for subscribers of each topic (default 2)");
+    command->add_option("--subscribers", options->subscribers, "subscribers to wait for (default 1)");
     add_online_options(*command, options->online);
     command->callback([options] { replay(*options, false); });
   }
@@ -263,6 +266,8 @@ void register_recording_commands(CLI::App& app) {
     command->add_option("input", options->input, "JSON Lines file of tracks")->required();
     command->add_option("--rate", options->rate, "speed-up factor; 0 = as fast as possible (default 1)");
     command->add_option("--wait", options->wait_s, "seconds to wait for augurd to match first (default 2)");
+    command->add_option("--subscribers", options->subscribers,
+                        "subscribers to wait for, e.g. 2 for augurd and a recorder (default 1)");
     add_online_options(*command, options->online);
     command->callback([options] { replay(*options, true); });
   }

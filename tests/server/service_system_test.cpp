@@ -10,6 +10,8 @@
 #include <sstream>
 #include <thread>
 
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
 #include "system_support.hpp"
 
 namespace augur::test {
@@ -125,10 +127,20 @@ TEST(ServiceSystem, PublishTracksWatchRecordAndReplay) {
   TempDir logs;
   Process watch({AUGUR_CLI_PATH, "watch", "--domain", "88", "--json", "--count", "2", "--duration", "20"},
                 logs.file("watch.txt"));
-  Process record({AUGUR_CLI_PATH, "record", "--domain", "88", "-o", files.file("session.jsonl"), "--duration", "6"},
+  Process record({AUGUR_CLI_PATH, "record", "--domain", "88", "-o", files.file("session.jsonl"), "--duration", "12"},
                  logs.file("record.txt"));
-  std::this_thread::sleep_for(1500ms);
-  const CommandResult published = run_cli({"publish-tracks", files.file("tracks.jsonl"), "--domain", "88", "--rate", "0", "--json"});
+  // A silent writer on rt/augur/likelihoods shows when watch and record (and this bus) subscribe.
+  const dds::Qos qos = dds::estimate_writer_qos();
+  const dds_entity_t probe = dds_create_writer(
+      bus.participant().handle(),
+      bus.participant().topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic), qos.get(), nullptr);
+  ASSERT_TRUE(eventually([&] {
+    dds_publication_matched_status_t status{};
+    dds_get_publication_matched_status(probe, &status);
+    return status.current_count >= 3;
+  }, 15s));
+  const CommandResult published = run_cli({"publish-tracks", files.file("tracks.jsonl"), "--domain", "88", "--rate",
+                                           "0", "--json", "--subscribers", "2", "--wait", "10"});
   ASSERT_EQ(published.exit_code, 0) << published.err;
   EXPECT_EQ(nlohmann::json::parse(published.out).at("published"), 120);
   ASSERT_EQ(watch.wait(15s), 0);
