@@ -1,4 +1,5 @@
 // online_watch.cpp: `augur watch`: a live view of the likelihoods, redrawn in place with ANSI.
+#include <csignal>
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
@@ -19,6 +20,10 @@ namespace augur::cli {
 namespace {
 
 using nlohmann::json;
+
+/// Set by SIGINT/SIGTERM so the loop ends and the terminal (cursor) is restored.
+volatile std::sig_atomic_t g_stop_requested = 0;
+extern "C" void request_stop(int) { g_stop_requested = 1; }
 
 struct WatchOptions {
   OnlineOptions online;
@@ -71,7 +76,9 @@ void run_watch(const WatchOptions& options) {
   std::size_t received = 0;
   const bool live_view = !options.online.json;
   if (live_view) std::cout << "\x1b[?25l";  // hide the cursor while redrawing
-  while (true) {
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
+  while (g_stop_requested == 0) {
     const auto now = std::chrono::steady_clock::now();
     if (options.duration_s > 0 && now - start >= std::chrono::duration<double>(options.duration_s)) break;
     if (options.count > 0 && received >= options.count) break;
