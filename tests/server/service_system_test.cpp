@@ -2,9 +2,15 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -42,6 +48,64 @@ TEST(ServiceSystem, TermAndIntShutDownGracefully) {
       EXPECT_EQ(line[2], '>') << line;
     }
   }
+}
+
+/// A datagram socket standing in for systemd's NOTIFY_SOCKET.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::string& path) : path_(path) {
+    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_un address{};
+    address.sun_family = AF_UNIX;
+    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
+    bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
+  }
+  ~NotifySocket() { close(fd_); }
+  /// Collects messages until one contains `needle` or `timeout` passes; returns them joined.
+  std::string wait_for(const std::string& needle, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline) {
+      pollfd poll_fd{fd_, POLLIN, 0};
+      if (poll(&poll_fd, 1, 50) > 0) {
+        char buffer[4096];
+        const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
+        if (n > 0) received_ += std::string(buffer, static_cast<std::size_t>(n)) + "\n";
+      }
+      if (received_.find(needle) != std::string::npos) break;
+    }
+    return received_;
+  }
+
+ private:
+  std::string path_;
+  int fd_ = -1;
+  std::string received_;
+};
+
+// augurd reports its state to systemd: READY=1 when serving, STATUS= lines, WATCHDOG=1 when
+// WatchdogSec is set, RELOADING=1 with MONOTONIC_USEC and READY=1 again on SIGHUP, and
+// STOPPING=1 on SIGTERM.
+TEST(ServiceSystem, ReportsItsStateToSystemd) {
+  TempDir models;
+  TempDir run_dir;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 117});
+  NotifySocket notify(run_dir.file("notify"));
+  setenv("NOTIFY_SOCKET", run_dir.file("notify").c_str(), 1);
+  setenv("WATCHDOG_USEC", "400000", 1);
+  Daemon daemon(90, models.path());
+  unsetenv("NOTIFY_SOCKET");
+  unsetenv("WATCHDOG_USEC");
+  std::string messages = notify.wait_for("WATCHDOG=1", 10s);
+  EXPECT_THAT(messages, HasSubstr("READY=1"));
+  EXPECT_THAT(messages, HasSubstr("STATUS=1 models (0 errors), 0 agents"));
+  EXPECT_THAT(messages, HasSubstr("WATCHDOG=1"));
+  daemon.process().send(SIGHUP);
+  messages = notify.wait_for("MONOTONIC_USEC=", 10s);
+  EXPECT_THAT(messages, HasSubstr("RELOADING=1\nMONOTONIC_USEC="));
+  daemon.process().send(SIGTERM);
+  messages = notify.wait_for("STOPPING=1", 10s);
+  EXPECT_THAT(messages, HasSubstr("STOPPING=1"));
+  EXPECT_EQ(daemon.process().wait(10s), 0);
 }
 
 // SIGHUP rescans the directory (picking up changes) and the daemon keeps serving.
