@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config,
                  "Cyclone DDS XML config file; default: built-in loopback-only config");
   app.add_option("--log-level", log_level, "debug, info, notice, warning or error");
-  app.add_option("--workers", workers, "recognition threads (default 2)");
+  app.add_option("--workers", workers, "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
   app.add_option("--max-agents", max_agents, "most agents tracked at once (default 10000)");
   app.add_option("--idle-timeout", idle_timeout, "seconds without input before an agent is dropped");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");
