@@ -1,5 +1,7 @@
 # Unit and property tests of libaugur-core.
 include(GoogleTest)
+# gtest_discover_tests flattens a list given to PROPERTIES, so the area label is set per directory.
+set_property(DIRECTORY APPEND PROPERTY LABELS core)
 set(AUGUR_CORE_TESTS
   hmm_test
   forward_filter_test
@@ -17,7 +19,7 @@ foreach(test_name IN LISTS AUGUR_CORE_TESTS)
     target_link_libraries(${test_name} PRIVATE augur::core GTest::gtest_main GTest::gmock)
     target_compile_definitions(${test_name} PRIVATE AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}")
     augur_strict_warnings(${test_name})
-    gtest_discover_tests(${test_name} PROPERTIES LABELS "unit;core" DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${test_name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
 

@@ -1,6 +1,8 @@
 # Tests of augur-sim. Labels: "unit;simulator" (fast, no DDS, no episodes) and
 # "system;simulator" (runs episodes, real DDS on loopback, or the augur-sim binary).
 include(GoogleTest)
+# gtest_discover_tests flattens a list given to PROPERTIES, so the area label is set per directory.
+set_property(DIRECTORY APPEND PROPERTY LABELS simulator)
 
 set(AUGUR_SIM_UNIT_TESTS
   geometry_test
@@ -18,14 +20,14 @@ foreach(name IN LISTS AUGUR_SIM_UNIT_TESTS)
   target_link_libraries(sim_${name} PRIVATE augur::sim GTest::gtest_main)
   target_compile_definitions(sim_${name} PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator")
   augur_strict_warnings(sim_${name})
-  gtest_discover_tests(sim_${name} PROPERTIES LABELS "unit;simulator" DISCOVERY_TIMEOUT 30)
+  gtest_discover_tests(sim_${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
 endforeach()
 
 add_executable(sim_simulation_test simulation_test.cpp)
 target_link_libraries(sim_simulation_test PRIVATE augur::sim GTest::gtest_main)
 target_compile_definitions(sim_simulation_test PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator")
 augur_strict_warnings(sim_simulation_test)
-gtest_discover_tests(sim_simulation_test PROPERTIES LABELS "system;simulator" TIMEOUT 120 DISCOVERY_TIMEOUT 30)
+gtest_discover_tests(sim_simulation_test PROPERTIES LABELS system TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 
 # Real DDS on loopback: domain 40, the project's loopback config.
 add_executable(sim_dds_publisher_test dds_publisher_test.cpp)
@@ -33,7 +35,7 @@ target_link_libraries(sim_dds_publisher_test PRIVATE augur::sim_dds augur::dds_t
 target_compile_definitions(sim_dds_publisher_test PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator"
   AUGUR_DDS_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 augur_strict_warnings(sim_dds_publisher_test)
-gtest_discover_tests(sim_dds_publisher_test PROPERTIES LABELS "system;simulator" TIMEOUT 60 DISCOVERY_TIMEOUT 30
+gtest_discover_tests(sim_dds_publisher_test PROPERTIES LABELS system TIMEOUT 60 DISCOVERY_TIMEOUT 30
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 
 # The augur-sim binary: record to JSONL, --help, bad input (domain 41 for the live run).
@@ -42,5 +44,5 @@ target_link_libraries(sim_cli_test PRIVATE nlohmann_json::nlohmann_json GTest::g
 target_compile_definitions(sim_cli_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>")
 add_dependencies(sim_cli_test augur-sim)
 augur_strict_warnings(sim_cli_test)
-gtest_discover_tests(sim_cli_test PROPERTIES LABELS "system;simulator" TIMEOUT 60 DISCOVERY_TIMEOUT 30
+gtest_discover_tests(sim_cli_test PROPERTIES LABELS system TIMEOUT 60 DISCOVERY_TIMEOUT 30
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
