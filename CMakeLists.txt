@@ -48,8 +48,13 @@ if(AUGUR_BUILD_SERVER OR AUGUR_BUILD_SIMULATOR OR AUGUR_BUILD_CLIENTS)
   find_package(CycloneDDS REQUIRED)
   add_subdirectory(schemas)
 endif()
-if(AUGUR_BUILD_PLUGINS)
+# The CLI's export-plugin command needs the plugin generator, so clients imply plugins.
+if(AUGUR_BUILD_PLUGINS OR AUGUR_BUILD_CLIENTS)
   add_subdirectory(plugins)
+endif()
+# The model registry builds without the DDS server, for plugin work on its own.
+if(AUGUR_BUILD_PLUGINS AND NOT AUGUR_BUILD_SERVER)
+  add_subdirectory(server/registry)
 endif()
 if(AUGUR_BUILD_SERVER)
   add_subdirectory(server)
@@ -66,3 +71,12 @@ endif()
 if(AUGUR_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# The CMake package (find_package(Augur)): the plugin API and augur_add_behavior_plugin come from
+# plugins/; the C++ libraries are exported here.
+install(TARGETS augur_core EXPORT AugurTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel)
+if(TARGET augur_registry)
+  install(TARGETS augur_registry EXPORT AugurTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT devel)
+endif()
+install(DIRECTORY core/include/augur/core DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/augur COMPONENT devel)
+install(EXPORT AugurTargets NAMESPACE augur:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/Augur COMPONENT devel)

@@ -13,6 +13,6 @@ add_executable(augur
 if(NOT TARGET augur::dds_api)
   add_subdirectory(dds)
 endif()
-target_link_libraries(augur PRIVATE augur::core CLI11::CLI11 augur::dds_api)
+target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds_api)
 augur_strict_warnings(augur)
 install(TARGETS augur RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

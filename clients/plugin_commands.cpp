@@ -7,12 +7,7 @@
 #include "augur/core/model.hpp"
 #include "commands.hpp"
 
-// plugins/ provides the generator (augur::plugin_export); with AUGUR_BUILD_PLUGINS=OFF the
-// command still exists and says so.
-#if __has_include("augur/plugin_export/export.hpp")
 #include "augur/plugin_export/export.hpp"
-#define AUGUR_HAVE_PLUGIN_EXPORT 1
-#endif
 
 namespace augur::cli {
 namespace {
@@ -23,10 +18,6 @@ struct ExportArgs {
 };
 
 void run_export(const ExportArgs& args) {
-#ifndef AUGUR_HAVE_PLUGIN_EXPORT
-  throw Error("augur.plugin.403", args.model, "",
-              "this augur was built without plugins (AUGUR_BUILD_PLUGINS=OFF)");
-#else
   // The normaliser is computed once here (unless the file carries one) and embedded in the source.
   const BehaviorModel model = with_normalizer(load_behavior_model(args.model));
   const auto project = plugin_export::generate_plugin_project(model);
@@ -37,7 +28,6 @@ void run_export(const ExportArgs& args) {
             << model.normalizer.size() << "); build it with:\n  cmake -S " << args.output << " -B "
             << args.output << "/build -DCMAKE_PREFIX_PATH=<augur prefix> && cmake --build "
             << args.output << "/build\n";
-#endif
 }
 
 }  // namespace

@@ -167,7 +167,7 @@ EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry:
   estimate.stamp = stamp;
   estimate.frame_id = frame_id;
   estimate.agent_id = agent_id;
-  estimate.encoder = encoder_key_;
+  estimate.encoder = encoder_name();
   estimate.episode = episode_;
   estimate.t = static_cast<std::uint32_t>(length_);
   estimate.symbol = static_cast<std::uint32_t>(symbol);

@@ -33,6 +33,9 @@ class RecognitionGroup {
                    const registry::Catalog& catalog);
 
   const std::string& encoder_key() const { return encoder_key_; }
+  /// What estimates and control replies call this group: the channel name (e.g.
+  /// "heading_change"), or "raw" for raw-sample plugins.
+  const std::string& encoder_name() const { return raw_ ? encoder_key_ : channel_; }
   /// The channel name observations carry for this group ("" for raw-sample plugins).
   const std::string& channel() const { return channel_; }
   bool consumes_raw_samples() const { return raw_; }

@@ -266,7 +266,7 @@ std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
   restart_all(agent, true);
   agent.standstill_ended = agent.standing;  // a standstill in progress does not restart again
   nlohmann::json episodes = nlohmann::json::object();
-  for (const auto& group : agent.groups) episodes[group.encoder_key()] = group.episode();
+  for (const auto& group : agent.groups) episodes[group.encoder_name()] = group.episode();
   return nlohmann::json{{"agent_id", agent_id}, {"episodes", episodes}};
 }
 
@@ -275,7 +275,7 @@ nlohmann::json Shard::list_agents() const {
   for (const auto& [agent_id, agent] : agents_) {
     nlohmann::json encoders = nlohmann::json::array();
     for (const auto& group : agent.groups) {
-      encoders.push_back({{"encoder", group.encoder_key()},
+      encoders.push_back({{"encoder", group.encoder_name()},
                           {"episode", group.episode()},
                           {"t", group.length()},
                           {"most_likely",
