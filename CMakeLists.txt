@@ -26,7 +26,9 @@ include(AugurWarnings)
 include(GNUInstallDirs)
 
 if(AUGUR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
+    # GCC 12 reports false maybe-uninitialized in libstdc++'s <regex> under ASan at -O1.
+    -Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(AUGUR_TSAN)

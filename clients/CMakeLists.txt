@@ -15,4 +15,6 @@ if(NOT TARGET augur::dds_api)
 endif()
 target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds_api)
 augur_strict_warnings(augur)
+# CLI11 and nlohmann-json dominate the compile time of every command file: parse them once.
+target_precompile_headers(augur PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
 install(TARGETS augur RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

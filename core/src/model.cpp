@@ -65,16 +65,6 @@ Eigen::MatrixXd number_matrix(const nlohmann::json& json, const std::string& pat
   return matrix;
 }
 
-bool valid_name(const std::string& name) {
-  if (name.empty() || name.size() > 64) return false;
-  for (char c : name) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
-    if (!ok) return false;
-  }
-  return true;
-}
-
 std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json, const std::string& source) {
   if (!json.is_array()) {
     throw Error("augur.model.401", source, "/normalizer",
@@ -106,6 +96,16 @@ std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json, co
 
 }  // namespace
 
+bool is_valid_model_name(const std::string& name) {
+  if (name.empty() || name.size() > 64) return false;
+  for (char c : name) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '_' || c == '-' || c == '.';
+    if (!ok) return false;
+  }
+  return true;
+}
+
 Hmm hmm_from_json(const nlohmann::json& json, const std::string& source, const std::string& path,
                   const std::vector<std::string>& allowed_extra_keys) {
   const detail::JsonFields fields(json, path, source);
@@ -130,7 +130,7 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
                        "unsupported format \"" + format + "\", expected \"" + kBehaviorFormat + "\"");
   }
   const std::string name = fields.string("name");
-  if (!valid_name(name)) {
+  if (!is_valid_model_name(name)) {
     throw fields.error("augur.model.106", "name",
                        "name \"" + name + "\" must be 1-64 characters of [A-Za-z0-9_.-]");
   }

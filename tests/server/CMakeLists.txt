@@ -36,6 +36,7 @@ if(TARGET augur)
     add_dependencies(augur_server_system_test square_cdhmm zigzag_demo)
   endif()
   augur_strict_warnings(augur_server_system_test)
+  target_precompile_headers(augur_server_system_test PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
   gtest_discover_tests(augur_server_system_test PROPERTIES LABELS system TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
 endif()

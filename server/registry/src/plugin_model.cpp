@@ -133,16 +133,6 @@ std::string dl_message(const std::string& copy, const std::string& path) {
   return text;
 }
 
-bool valid_name(const std::string& name) {
-  if (name.empty() || name.size() > 64) return false;
-  for (char c : name) {
-    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
-                    c == '_' || c == '-' || c == '.';
-    if (!ok) return false;
-  }
-  return true;
-}
-
 std::string number(double v) {
   char text[64];
   std::snprintf(text, sizeof text, "%.17g", v);
@@ -423,7 +413,7 @@ std::shared_ptr<const Model> load_plugin_model(const std::string& path, const st
   entry.source_file = path;
   entry.kind = ModelKind::plugin;
   entry.name = d.name != nullptr ? d.name : "";
-  if (!valid_name(entry.name)) {
+  if (!is_valid_model_name(entry.name)) {
     fail("augur.plugin.109", path, "descriptor.name",
          "name \"" + entry.name + "\" is not 1-64 characters of [A-Za-z0-9_.-]");
   }

@@ -33,6 +33,9 @@ struct BehaviorModel {
   nlohmann::json training;  ///< provenance, free-form object; null when absent
 };
 
+/// True for a valid model name: 1-64 characters of [A-Za-z0-9_.-] (file names and topics stay safe).
+bool is_valid_model_name(const std::string& name);
+
 /// Parses JSON text with the depth limit, so hostile input can't overflow the stack.
 /// @throws augur::Error [augur.json.*] naming `source` and the line/column.
 nlohmann::json parse_json_text(const std::string& text, const std::string& source);
