@@ -25,19 +25,24 @@ struct ForwardTables {
   const double* emission(int symbol) const { return BT.data() + symbol * num_states; }
 };
 
+/// Divides α by its sum c (Rabiner eq. 91) and returns c; leaves an all-zero α as it is.
+inline double normalize(double* alpha, int n) {
+  double scale = 0.0;
+  for (int j = 0; j < n; ++j) scale += alpha[j];
+  if (scale > 0.0) {
+    const double inverse = 1.0 / scale;
+    for (int j = 0; j < n; ++j) alpha[j] *= inverse;
+  }
+  return scale;
+}
+
 /// α_1(j) = π_j b_j(O_1) (Rabiner eq. 19), normalised in place; returns the scale c_1 = Σ_j α_1(j).
 /// When c_1 == 0 the output is left all zero.
 inline double forward_first(const ForwardTables& tables, int symbol, double* alpha_out) {
   const int n = tables.num_states;
   const double* b = tables.emission(symbol);
   for (int j = 0; j < n; ++j) alpha_out[j] = tables.pi[j] * b[j];
-  double scale = 0.0;
-  for (int j = 0; j < n; ++j) scale += alpha_out[j];
-  if (scale > 0.0) {
-    const double inverse = 1.0 / scale;
-    for (int j = 0; j < n; ++j) alpha_out[j] *= inverse;
-  }
-  return scale;
+  return normalize(alpha_out, n);
 }
 
 /// α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}) (Rabiner eq. 20), normalised; returns the scale.
@@ -51,13 +56,7 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
     for (int i = 0; i < n; ++i) sum += alpha[i] * a[i * n + j];
     alpha_out[j] = sum * b[j];
   }
-  double scale = 0.0;
-  for (int j = 0; j < n; ++j) scale += alpha_out[j];
-  if (scale > 0.0) {
-    const double inverse = 1.0 / scale;
-    for (int j = 0; j < n; ++j) alpha_out[j] *= inverse;
-  }
-  return scale;
+  return normalize(alpha_out, n);
 }
 
 /// Throws std::out_of_range naming the symbol and M when symbol is outside [0, M).
