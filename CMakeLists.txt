@@ -21,6 +21,13 @@ option(AUGUR_BUILD_CLIENTS "Build the augur CLI" ON)
 option(AUGUR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(AUGUR_TSAN "Build with ThreadSanitizer" OFF)
 
+# ccache, when installed, makes rebuilds in other checkouts and presets cheap.
+find_program(AUGUR_CCACHE ccache)
+if(AUGUR_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${AUGUR_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${AUGUR_CCACHE})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(AugurWarnings)
 include(GNUInstallDirs)

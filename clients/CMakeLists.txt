@@ -9,11 +9,7 @@ add_executable(augur
   online_common.cpp
   online_watch.cpp
   online_recording.cpp)
-# The DDS API library (clients/dds) is added by server/ when the server is built.
-if(NOT TARGET augur::dds_api)
-  add_subdirectory(dds)
-endif()
-target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds_api)
+target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds)
 augur_strict_warnings(augur)
 # CLI11 and nlohmann-json dominate the compile time of every command file: parse them once.
 target_precompile_headers(augur PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)

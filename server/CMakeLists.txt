@@ -1,10 +1,6 @@
 # augurd: the recognition daemon (registry, DDS endpoints, per-agent sessions, service life cycle).
 add_subdirectory(registry)
 
-# The DDS API library is shared with the CLI; it lives with the clients (it never needs the server).
-if(NOT TARGET augur::dds_api)
-  add_subdirectory(${PROJECT_SOURCE_DIR}/clients/dds ${PROJECT_BINARY_DIR}/clients/dds)
-endif()
 
 find_package(CLI11 REQUIRED)
 find_package(fmt REQUIRED)
@@ -27,7 +23,7 @@ add_library(augur_server STATIC
 add_library(augur::server ALIAS augur_server)
 target_include_directories(augur_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(augur_server
-  PUBLIC augur::registry augur::dds_api augur::core fmt::fmt Threads::Threads
+  PUBLIC augur::registry augur::dds augur::core fmt::fmt Threads::Threads
   PRIVATE PkgConfig::SYSTEMD)
 augur_strict_warnings(augur_server)
 

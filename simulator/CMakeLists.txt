@@ -40,7 +40,7 @@ augur_strict_warnings(augur_sim)
 # augur::sim_dds: the DDS publisher, separate so that nothing else needs DDS.
 add_library(augur_sim_dds STATIC src/dds_publisher.cpp)
 add_library(augur::sim_dds ALIAS augur_sim_dds)
-target_link_libraries(augur_sim_dds PUBLIC augur::sim PRIVATE augur::dds_types)
+target_link_libraries(augur_sim_dds PUBLIC augur::sim augur::dds)
 augur_strict_warnings(augur_sim_dds)
 
 add_executable(augur-sim main.cpp)

@@ -13,6 +13,7 @@
 #include "augur/sim/behaviors.hpp"
 #include "augur/sim/config.hpp"
 #include "augur/sim/data_files.hpp"
+#include "augur/dds/topics.hpp"
 #include "augur/sim/dds_publisher.hpp"
 #include "augur/sim/episode.hpp"
 #include "augur/sim/error.hpp"
@@ -67,11 +68,11 @@ int run_live(const Common& c, bool realtime, std::uint32_t domain, const std::st
   Loaded l = load(c);
   augur::sim::Simulation sim(l.world, l.config);
   augur::sim::EpisodeGenerator gen(l.world, l.library, l.config.experiment, c.seed);
-  augur::sim::DdsPublisher publisher(domain, dds_config.empty() ? augur::sim::loopback_dds_config() : dds_config,
-                                     !no_scan);
-  std::fprintf(stderr, "augur-sim: world %s, domain %u, seed %llu, %s; publishing rt/augur/tracks, %srt/augur/ground_truth\n",
+  augur::sim::DdsPublisher publisher(domain, dds_config, !no_scan);
+  std::fprintf(stderr, "augur-sim: world %s, domain %u, seed %llu, %s; publishing %s, %s%s%s\n",
                l.world.name().c_str(), domain, static_cast<unsigned long long>(c.seed),
-               realtime ? "real time" : "as fast as possible", no_scan ? "" : "rt/augur/scan, ");
+               realtime ? "real time" : "as fast as possible", augur::dds::kTracksTopic,
+               no_scan ? "" : augur::dds::kScanTopic, no_scan ? "" : ", ", augur::dds::kGroundTruthTopic);
   const auto wall0 = std::chrono::steady_clock::now();
   const double sim0 = sim.time();
   const auto hook = [&](double t) {
@@ -141,9 +142,9 @@ int main(int argc, char** argv) {
   app.add_flag("--realtime", realtime, "Pace the simulation to the wall clock (the demo); default: as fast as possible");
   app.add_option("--domain", domain, "DDS domain id")->capture_default_str();
   app.add_option("--dds-config", dds_config,
-                 "Cyclone DDS config (XML or file:// URI); default: loopback only, no multicast");
+                 "Cyclone DDS config file; default: the built-in loopback-only config, no multicast");
   app.add_option("--episodes", live.episodes, "Episodes to run; 0 runs until interrupted")->capture_default_str();
-  app.add_flag("--no-scan", no_scan, "Do not publish rt/augur/scan");
+  app.add_flag("--no-scan", no_scan, "Do not publish the laser scan (rt/augur/scan)");
 
   Common rec;
   rec.episodes = 10;

@@ -1,16 +1,17 @@
-// dds_publisher.cpp: Cyclone DDS writers for tracks, scans and ground truth.
+// dds_publisher.cpp: Cyclone DDS writers for tracks, scans and ground truth, on the binding in schemas/.
 #include "augur/sim/dds_publisher.hpp"
 
 #include <cmath>
 
-#include <dds/dds.h>
-
-#include "augur.h"
+#include "augur/dds/participant.hpp"
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
 #include "augur/sim/error.hpp"
 
 namespace augur::sim {
 namespace {
 
+// SimError 141 names the DDS call; the binding's own errors become the same id.
 dds_entity_t check(dds_entity_t rc, const char* call) {
   if (rc < 0) throw SimError(141, "dds", std::string(call) + " failed: " + dds_strretcode(rc));
   return rc;
@@ -27,48 +28,29 @@ builtin_interfaces_msg_dds__Time_ to_time(double t) {
 // The generated types hold char*; dds_write only reads them.
 char* text(const char* s) { return const_cast<char*>(s); }
 
+std::unique_ptr<dds::Participant> make_participant(std::uint32_t domain, const std::string& config_file) {
+  try {
+    return std::make_unique<dds::Participant>(domain, config_file);
+  } catch (const augur::Error& e) {
+    throw SimError(141, "dds", e.what());
+  }
+}
+
 }  // namespace
 
-const char* loopback_dds_config() {
-  return "<CycloneDDS><Domain Id=\"any\"><General><Interfaces><NetworkInterface name=\"lo\"/></Interfaces>"
-         "<AllowMulticast>false</AllowMulticast></General><Discovery><ParticipantIndex>auto</ParticipantIndex>"
-         "<MaxAutoParticipantIndex>30</MaxAutoParticipantIndex><Peers><Peer address=\"127.0.0.1\"/></Peers>"
-         "</Discovery></Domain></CycloneDDS>";
+DdsPublisher::DdsPublisher(std::uint32_t domain, const std::string& config_file, bool publish_scan)
+    : participant_(make_participant(domain, config_file)), publish_scan_(publish_scan) {
+  const dds::Qos qos = dds::sensor_writer_qos();
+  const auto make_writer = [&](const dds_topic_descriptor_t* desc, const char* name) {
+    const dds_entity_t topic = check(dds_create_topic(participant_->handle(), desc, name, nullptr, nullptr), "dds_create_topic");
+    return check(dds_create_writer(participant_->handle(), topic, qos.get(), nullptr), "dds_create_writer");
+  };
+  tracks_writer_ = make_writer(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
+  scan_writer_ = make_writer(&sensor_msgs_msg_dds__LaserScan__desc, dds::kScanTopic);
+  truth_writer_ = make_writer(&augur_msgs_msg_dds__GroundTruth__desc, dds::kGroundTruthTopic);
 }
 
-DdsPublisher::DdsPublisher(std::uint32_t domain, const std::string& config, bool publish_scan)
-    : publish_scan_(publish_scan) {
-  if (!config.empty()) {
-    const dds_entity_t d = dds_create_domain(domain, config.c_str());
-    // PRECONDITION_NOT_MET: the domain already exists in this process; use it as configured.
-    if (d < 0 && d != DDS_RETCODE_PRECONDITION_NOT_MET) check(d, "dds_create_domain");
-    domain_ = d > 0 ? d : 0;
-  }
-  participant_ = check(dds_create_participant(domain, nullptr, nullptr), "dds_create_participant");
-  try {
-    dds_qos_t* qos = dds_create_qos();
-    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_MSECS(100));
-    dds_qset_history(qos, DDS_HISTORY_KEEP_LAST, 10);
-    dds_qset_durability(qos, DDS_DURABILITY_VOLATILE);
-    const auto make_writer = [&](const dds_topic_descriptor_t* desc, const char* name) {
-      const dds_entity_t topic = check(dds_create_topic(participant_, desc, name, nullptr, nullptr), "dds_create_topic");
-      return check(dds_create_writer(participant_, topic, qos, nullptr), "dds_create_writer");
-    };
-    tracks_writer_ = make_writer(&augur_msgs_msg_dds__TrackArray__desc, "rt/augur/tracks");
-    scan_writer_ = make_writer(&sensor_msgs_msg_dds__LaserScan__desc, "rt/augur/scan");
-    truth_writer_ = make_writer(&augur_msgs_msg_dds__GroundTruth__desc, "rt/augur/ground_truth");
-    dds_delete_qos(qos);
-  } catch (...) {
-    dds_delete(participant_);
-    if (domain_ > 0) dds_delete(domain_);
-    throw;
-  }
-}
-
-DdsPublisher::~DdsPublisher() {
-  dds_delete(participant_);
-  if (domain_ > 0) dds_delete(domain_);
-}
+DdsPublisher::~DdsPublisher() = default;
 
 void DdsPublisher::frame(const Frame& f) {
   publish_tracks(f.t, *f.tracks);

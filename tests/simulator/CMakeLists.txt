@@ -31,7 +31,7 @@ gtest_discover_tests(sim_simulation_test PROPERTIES LABELS system TIMEOUT 120 DI
 
 # Real DDS on loopback: domain 40, the project's loopback config.
 add_executable(sim_dds_publisher_test dds_publisher_test.cpp)
-target_link_libraries(sim_dds_publisher_test PRIVATE augur::sim_dds augur::dds_types GTest::gtest_main)
+target_link_libraries(sim_dds_publisher_test PRIVATE augur::sim_dds augur::dds GTest::gtest_main)
 target_compile_definitions(sim_dds_publisher_test PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator"
   AUGUR_DDS_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 augur_strict_warnings(sim_dds_publisher_test)

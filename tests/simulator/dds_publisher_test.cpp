@@ -2,26 +2,19 @@
 #include "augur/sim/dds_publisher.hpp"
 
 #include <chrono>
-#include <fstream>
-#include <sstream>
 #include <thread>
 
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
-#include "augur.h"
+#include "augur/dds/participant.hpp"
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
 
 namespace augur::sim {
 namespace {
 
 constexpr dds_domainid_t kDomain = 40;  // simulator tests use domains 40-49
-
-std::string loopback_config() {
-  std::ifstream in(AUGUR_DDS_CONFIG);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
 
 // Waits until `pred` holds, for at most `seconds`.
 template <typename Pred>
@@ -36,37 +29,23 @@ bool wait_for(Pred pred, double seconds) {
 
 class DdsPublisherTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    // The test owns the domain, configured from the project's loopback file.
-    domain_ = dds_create_domain(kDomain, loopback_config().c_str());
-    ASSERT_GT(domain_, 0) << dds_strretcode(domain_);
-    participant_ = dds_create_participant(kDomain, nullptr, nullptr);
-    ASSERT_GT(participant_, 0) << dds_strretcode(participant_);
-  }
-  void TearDown() override { dds_delete(domain_); }
-
+  // The subscriber's participant owns the domain, on the project's loopback config file.
   dds_entity_t reader(const dds_topic_descriptor_t* desc, const char* name) {
-    const dds_entity_t topic = dds_create_topic(participant_, desc, name, nullptr, nullptr);
-    dds_qos_t* qos = dds_create_qos();
-    dds_qset_reliability(qos, DDS_RELIABILITY_RELIABLE, DDS_SECS(1));
-    dds_qset_history(qos, DDS_HISTORY_KEEP_ALL, 0);
-    const dds_entity_t r = dds_create_reader(participant_, topic, qos, nullptr);
-    dds_delete_qos(qos);
-    return r;
+    const dds::Qos qos = dds::lossless_reader_qos();
+    return dds_create_reader(participant_.handle(), participant_.topic(desc, name), qos.get(), nullptr);
   }
 
-  dds_entity_t domain_ = 0;
-  dds_entity_t participant_ = 0;
+  dds::Participant participant_{kDomain, AUGUR_DDS_CONFIG};
 };
 
 // TrackArray samples published on rt/augur/tracks arrive intact at a reliable subscriber, and
 // LaserScan and GroundTruth on their topics.
 TEST_F(DdsPublisherTest, SubscriberReceivesTracksScanAndTruth) {
-  const dds_entity_t tracks_reader = reader(&augur_msgs_msg_dds__TrackArray__desc, "rt/augur/tracks");
-  const dds_entity_t scan_reader = reader(&sensor_msgs_msg_dds__LaserScan__desc, "rt/augur/scan");
-  const dds_entity_t truth_reader = reader(&augur_msgs_msg_dds__GroundTruth__desc, "rt/augur/ground_truth");
+  const dds_entity_t tracks_reader = reader(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
+  const dds_entity_t scan_reader = reader(&sensor_msgs_msg_dds__LaserScan__desc, dds::kScanTopic);
+  const dds_entity_t truth_reader = reader(&augur_msgs_msg_dds__GroundTruth__desc, dds::kGroundTruthTopic);
   ASSERT_GT(tracks_reader, 0);
-  DdsPublisher pub(kDomain, loopback_dds_config());
+  DdsPublisher pub(kDomain, "");  // the built-in loopback config; the domain exists already
   ASSERT_TRUE(wait_for([&] { return pub.track_subscribers() >= 1; }, 10.0)) << "no reader matched";
 
   TrackEstimate tr;

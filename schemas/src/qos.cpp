@@ -27,6 +27,7 @@ Qos input_stream_qos() {
 Qos estimate_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 16384); }
 Qos lossless_reader_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, 0); }
 Qos latest_state_qos() { return reliable(DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1); }
+Qos sensor_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 10); }
 Qos control_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 64); }
 
 }  // namespace augur::dds

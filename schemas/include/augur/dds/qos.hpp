@@ -24,6 +24,10 @@ Qos lossless_reader_qos();
 /// Models and status (out): reliable, transient-local, keep-last 1: a late joiner gets the
 /// whole current catalogue (or the latest status) at once.
 Qos latest_state_qos();
+/// The simulator's sensor streams (tracks, scan, ground truth) as it writes them: reliable,
+/// volatile, keep-last 10. Reliable so that both reliable and best-effort readers match; keep-last
+/// so that a slow reader loses old frames rather than stalling the simulation.
+Qos sensor_writer_qos();
 /// Control request and reply: reliable, volatile, keep-last 64.
 Qos control_qos();
 

@@ -13,6 +13,9 @@ inline constexpr const char* kModelsTopic = "rt/augur/models";
 inline constexpr const char* kStatusTopic = "rt/augur/status";
 inline constexpr const char* kControlRequestTopic = "rt/augur/control/request";
 inline constexpr const char* kControlReplyTopic = "rt/augur/control/reply";
+// Published by augur-sim: the laser scan (RViz shows it) and ground truth for evaluation.
+inline constexpr const char* kScanTopic = "rt/augur/scan";
+inline constexpr const char* kGroundTruthTopic = "rt/augur/ground_truth";
 
 using Time = builtin_interfaces_msg_dds__Time_;
 using Header = std_msgs_msg_dds__Header_;
@@ -28,6 +31,8 @@ using Counter = augur_msgs_msg_dds__Counter_;
 using DaemonStatus = augur_msgs_msg_dds__DaemonStatus_;
 using ControlRequest = augur_msgs_msg_dds__ControlRequest_;
 using ControlReply = augur_msgs_msg_dds__ControlReply_;
+using GroundTruth = augur_msgs_msg_dds__GroundTruth_;
+using LaserScan = sensor_msgs_msg_dds__LaserScan_;
 
 /// Control commands (ControlRequest_.command) and reply status codes (ControlReply_.status_code).
 inline constexpr const char* kListModels = "list_models";
