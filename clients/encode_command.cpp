@@ -1,5 +1,6 @@
 // encode_command.cpp: `augur encode`: turns recorded tracks (augur-sim JSON Lines) into symbol
-// sequences for training, one sequence per episode and agent.
+// sequences for training, one sequence per episode and agent. Episodes that did not complete
+// (timed out, or stopped) are left out: their tracks do not show the whole behavior.
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -14,16 +15,23 @@ namespace augur::cli {
 namespace {
 
 struct EpisodeTrack {
+  long long episode = 0;
   std::string behavior;
   std::vector<TrackSample> samples;
 };
 
+struct Recording {
+  std::map<std::pair<long long, long long>, EpisodeTrack> tracks;  // by (episode, agent id)
+  std::set<long long> completed;                                   // episodes that completed
+};
+
 // Reads "episode" and "track" lines; other line types are skipped.
-std::map<std::pair<long long, long long>, EpisodeTrack> read_recording(const std::string& path) {
+Recording read_recording(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw Error("augur.cli.605", path, "", "cannot open recording");
   std::map<long long, std::string> behavior_of_episode;
-  std::map<std::pair<long long, long long>, EpisodeTrack> tracks;
+  Recording recording;
+  auto& tracks = recording.tracks;
   std::string line;
   for (std::size_t number = 1; std::getline(in, line); ++number) {
     if (line.empty()) continue;
@@ -38,9 +46,12 @@ std::map<std::pair<long long, long long>, EpisodeTrack> read_recording(const std
     try {
       if (type == "episode") {
         behavior_of_episode[json.at("episode").get<long long>()] = json.value("behavior", "");
+      } else if (type == "episode_end") {
+        if (json.at("completed").get<bool>()) recording.completed.insert(json.at("episode").get<long long>());
       } else if (type == "track") {
         const long long episode = json.at("episode").get<long long>();
         EpisodeTrack& track = tracks[{episode, json.at("agent_id").get<long long>()}];
+        track.episode = episode;
         track.behavior = behavior_of_episode[episode];
         track.samples.push_back({json.at("t").get<double>(), json.at("x").get<double>(),
                                  json.at("y").get<double>(), json.at("vx").get<double>(),
@@ -50,7 +61,7 @@ std::map<std::pair<long long, long long>, EpisodeTrack> read_recording(const std
       throw Error("augur.cli.605", path, where, std::string("bad track line: ") + e.what());
     }
   }
-  return tracks;
+  return recording;
 }
 
 void run_encode(const std::vector<std::string>& recordings, const std::string& encoder_json,
@@ -61,14 +72,20 @@ void run_encode(const std::vector<std::string>& recordings, const std::string& e
   } catch (const Error& e) {
     throw Error(e.id(), "--encoder", e.location(), e.rule());
   }
-  if (spec.name != "heading_change") {
+  if (!spec.tracks_based()) {
     throw Error("augur.cli.606", "--encoder", "/encoder/name",
-                "only tracks-based encoders can encode recordings (\"heading_change\")");
+                "only track encoders can encode recordings (\"heading_change\", \"turn_leg_ratio\")");
   }
   nlohmann::json sequences = nlohmann::json::array();
-  for (const auto& recording : recordings) {
-    for (const auto& [key, track] : read_recording(recording)) {
+  std::size_t incomplete = 0;
+  for (const auto& path : recordings) {
+    const Recording recording = read_recording(path);
+    for (const auto& [key, track] : recording.tracks) {
       if (!behavior.empty() && track.behavior != behavior) continue;
+      if (recording.completed.count(track.episode) == 0) {
+        ++incomplete;
+        continue;
+      }
       HeadingChangeEncoder encoder(spec.heading_change);
       nlohmann::json symbols = nlohmann::json::array();
       for (const auto& sample : track.samples) {
@@ -76,6 +93,9 @@ void run_encode(const std::vector<std::string>& recordings, const std::string& e
       }
       if (!symbols.empty()) sequences.push_back(symbols);
     }
+  }
+  if (incomplete > 0) {
+    std::cerr << "augur encode: left out " << incomplete << " track(s) of episodes that did not complete\n";
   }
   const std::string text = dump_json(sequences) + "\n";
   if (out_path.empty()) {

@@ -5,26 +5,56 @@
 #include "json_fields.hpp"
 
 namespace augur {
+namespace {
+
+// "leg_ratio_edges": 1 to 8 finite, positive, strictly increasing numbers.
+std::vector<double> parse_leg_ratio_edges(const nlohmann::json& encoder, const std::string& path) {
+  const std::string where = path + "/leg_ratio_edges";
+  const auto fail = [&](const std::string& at, const std::string& rule) {
+    return Error("augur.model.301", "<input>", at, rule);
+  };
+  const auto it = encoder.find("leg_ratio_edges");
+  if (it == encoder.end()) throw Error("augur.model.101", "<input>", where, "required key is missing");
+  if (!it->is_array() || it->empty() || it->size() > 8) {
+    throw fail(where, "must be an array of 1 to 8 increasing positive numbers");
+  }
+  std::vector<double> edges;
+  for (std::size_t i = 0; i < it->size(); ++i) {
+    const nlohmann::json& value = (*it)[i];
+    const std::string at = where + "/" + std::to_string(i);
+    if (!value.is_number() || !std::isfinite(value.get<double>()) || !(value.get<double>() > 0.0)) {
+      throw fail(at, "must be a finite number > 0");
+    }
+    if (!edges.empty() && !(value.get<double>() > edges.back())) {
+      throw fail(at, "edges must increase strictly");
+    }
+    edges.push_back(value.get<double>());
+  }
+  return edges;
+}
+
+}  // namespace
+
+bool EncoderSpec::tracks_based() const { return name == "heading_change" || name == "turn_leg_ratio"; }
 
 int EncoderSpec::alphabet_size() const {
-  if (name == "heading_change") {
-    return static_cast<int>(std::lround(360.0 / heading_change.bin_width_deg));
-  }
-  return external_alphabet_size;
+  return tracks_based() ? heading_change.alphabet_size() : external_alphabet_size;
 }
 
-std::string EncoderSpec::observation_channel() const {
-  return name == "heading_change" ? name : channel;
-}
+std::string EncoderSpec::observation_channel() const { return tracks_based() ? name : channel; }
 
 nlohmann::json EncoderSpec::to_json() const {
-  if (name == "heading_change") {
-    return {{"name", name},
-            {"bin_width_deg", heading_change.bin_width_deg},
-            {"min_speed", heading_change.min_speed},
-            {"min_turn_deg", heading_change.min_turn_deg},
-            {"settle_time", heading_change.settle_time},
-            {"settle_tolerance_deg", heading_change.settle_tolerance_deg}};
+  if (tracks_based()) {
+    nlohmann::json json = {{"name", name},
+                           {"bin_width_deg", heading_change.bin_width_deg},
+                           {"min_speed", heading_change.min_speed},
+                           {"min_turn_deg", heading_change.min_turn_deg},
+                           {"settle_time", heading_change.settle_time},
+                           {"settle_tolerance_deg", heading_change.settle_tolerance_deg}};
+    // Written only when used, so files and keys of encoders without them stay as they were.
+    if (heading_change.stop_time > 0.0) json["stop_time"] = heading_change.stop_time;
+    if (name == "turn_leg_ratio") json["leg_ratio_edges"] = heading_change.leg_ratio_edges;
+    return json;
   }
   return {{"name", name}, {"channel", channel}, {"alphabet_size", external_alphabet_size}};
 }
@@ -35,9 +65,11 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
   const detail::JsonFields fields(json, path, "<input>");
   EncoderSpec spec;
   spec.name = fields.string("name");
-  if (spec.name == "heading_change") {
-    fields.reject_unknown_keys({"name", "bin_width_deg", "min_speed", "min_turn_deg", "settle_time",
-                                "settle_tolerance_deg"});
+  if (spec.tracks_based()) {
+    std::vector<std::string> keys{"name",        "bin_width_deg",        "min_speed", "min_turn_deg",
+                                  "settle_time", "settle_tolerance_deg", "stop_time"};
+    if (spec.name == "turn_leg_ratio") keys.push_back("leg_ratio_edges");
+    fields.reject_unknown_keys(keys);
     HeadingChangeParams& p = spec.heading_change;
     p.bin_width_deg = fields.number_or("bin_width_deg", p.bin_width_deg);
     p.min_speed = fields.number_or("min_speed", p.min_speed);
@@ -58,12 +90,16 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
     if (!(p.settle_tolerance_deg > 0.0)) {
       throw fields.error("augur.model.301", "settle_tolerance_deg", "must be > 0");
     }
+    p.stop_time = fields.number_or("stop_time", p.stop_time);
+    if (p.stop_time < 0.0) throw fields.error("augur.model.301", "stop_time", "must be >= 0 (0: no stop symbol)");
+    if (spec.name == "turn_leg_ratio") p.leg_ratio_edges = parse_leg_ratio_edges(json, path);
   } else if (spec.name == "external") {
     fields.reject_unknown_keys({"name", "channel", "alphabet_size"});
     spec.channel = fields.string("channel");
-    if (spec.channel.empty() || spec.channel == "heading_change") {
+    if (spec.channel.empty() || spec.channel == "heading_change" || spec.channel == "turn_leg_ratio") {
       throw fields.error("augur.model.301", "channel",
-                         "channel must be a non-empty name other than \"heading_change\"");
+                         "channel must be a non-empty name other than a track encoder's "
+                         "(\"heading_change\", \"turn_leg_ratio\")");
     }
     spec.external_alphabet_size = fields.integer("alphabet_size");
     if (spec.external_alphabet_size < 1) {
@@ -72,7 +108,7 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
   } else {
     throw fields.error("augur.model.302", "name",
                        "unknown encoder \"" + spec.name +
-                           "\", expected \"heading_change\" or \"external\"");
+                           "\", expected \"heading_change\", \"turn_leg_ratio\" or \"external\"");
   }
   return spec;
 }

@@ -1,4 +1,5 @@
-// heading_change_encoder.cpp: the event-based heading-change encoder (velocity direction settles -> symbol).
+// heading_change_encoder.cpp: the event-based track encoders (velocity direction settles -> symbol;
+// standing still after moving -> "stopped").
 //
 // The encoder is a small state machine over the direction of the velocity:
 //
@@ -21,6 +22,12 @@
 //     2 * settle_tolerance_deg / settle_time (32°/s with the defaults) settles part-way and is
 //     also absorbed. Agents following polygons turn far faster than that at their corners.
 //   - The very first settled heading of an episode only sets the reference; turns are events.
+//   - Legs run from corner to corner. A corner is where the last settled heading before the
+//     turn was last seen (the first leg begins where the first settled heading began).
+//     turn_leg_ratio uses the ratio of the leg just ended to the one before it.
+//   - With stop_time > 0, standing still (below min_speed) for stop_time after a settled heading
+//     emits "stopped" once and then starts afresh, as reset() does: a stop ends a behavior.
+//     Corners where the agent turns in place are shorter stops than stop_time.
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -42,22 +49,51 @@ double wrap_angle(double radians) {
   return wrapped;
 }
 
-int symbol_count(const HeadingChangeParams& params) {
-  return static_cast<int>(std::lround(360.0 / params.bin_width_deg));
+}  // namespace
+
+int HeadingChangeParams::turn_bins() const { return static_cast<int>(std::lround(360.0 / bin_width_deg)); }
+
+int HeadingChangeParams::ratio_bins() const {
+  return leg_ratio_edges.empty() ? 1 : static_cast<int>(leg_ratio_edges.size()) + 2;
 }
 
-}  // namespace
+int HeadingChangeParams::alphabet_size() const { return turn_bins() * ratio_bins() + (stop_time > 0.0 ? 1 : 0); }
+
+int HeadingChangeParams::stop_symbol() const { return stop_time > 0.0 ? turn_bins() * ratio_bins() : -1; }
+
+int HeadingChangeParams::turn_symbol(double turn_deg, double leg, double previous_leg) const {
+  const int bins = turn_bins();
+  const long bin = std::lround(turn_deg / bin_width_deg);
+  const int turn_bin = static_cast<int>(((bin % bins) + bins) % bins);
+  if (leg_ratio_edges.empty()) return turn_bin;
+  int ratio_bin = 0;  // the first turn of an episode: no earlier leg to compare with
+  if (previous_leg > 0.0) {
+    const double ratio = leg / previous_leg;
+    ratio_bin = 1;
+    for (const double edge : leg_ratio_edges) {
+      if (ratio >= edge) ++ratio_bin;
+    }
+  }
+  return turn_bin * ratio_bins() + ratio_bin;
+}
 
 HeadingChangeEncoder::HeadingChangeEncoder(const HeadingChangeParams& params) : params_(params) {
   // parse_encoder_spec() validates model files; this guards direct construction.
   const bool bins_divide_circle =
       params.bin_width_deg > 0.0 &&
       std::abs(360.0 / params.bin_width_deg - std::round(360.0 / params.bin_width_deg)) < 1e-9;
+  bool edges_increasing = true;
+  for (std::size_t i = 0; i < params.leg_ratio_edges.size(); ++i) {
+    const double edge = params.leg_ratio_edges[i];
+    if (!(edge > 0.0) || (i > 0 && !(edge > params.leg_ratio_edges[i - 1]))) edges_increasing = false;
+  }
   if (!bins_divide_circle || !(params.min_speed >= 0.0) || !(params.min_turn_deg >= 0.0) ||
-      !(params.settle_time >= 0.0) || !(params.settle_tolerance_deg > 0.0)) {
+      !(params.settle_time >= 0.0) || !(params.settle_tolerance_deg > 0.0) ||
+      !(params.stop_time >= 0.0) || !edges_increasing) {
     throw std::invalid_argument(
-        "HeadingChangeEncoder: bin_width_deg must divide 360, min_speed, min_turn_deg and "
-        "settle_time must be >= 0 and settle_tolerance_deg > 0");
+        "HeadingChangeEncoder: bin_width_deg must divide 360, min_speed, min_turn_deg, "
+        "settle_time and stop_time must be >= 0, settle_tolerance_deg > 0, and "
+        "leg_ratio_edges positive and increasing");
   }
 }
 
@@ -70,17 +106,40 @@ void HeadingChangeEncoder::reset() {
   candidate_sum_x_ = 0.0;
   candidate_sum_y_ = 0.0;
   candidate_committed_ = false;
+  has_outlier_ = false;  // a held-back sample must not seed the next episode's first candidate
+  corner_x_ = corner_y_ = leg_end_x_ = leg_end_y_ = 0.0;
+  previous_leg_ = 0.0;
+  // still_ is kept: a stop in progress does not emit "stopped" again after a reset.
 }
 
-int HeadingChangeEncoder::alphabet_size() const { return symbol_count(params_); }
+int HeadingChangeEncoder::alphabet_size() const { return params_.alphabet_size(); }
+
+void HeadingChangeEncoder::end_candidate() {
+  if (has_candidate_ && candidate_committed_) {
+    leg_end_x_ = candidate_last_x_;  // the settled heading ended here: the next corner, so far
+    leg_end_y_ = candidate_last_y_;
+  }
+  has_candidate_ = false;
+}
+
+std::optional<int> HeadingChangeEncoder::observe_still(double now) {
+  end_candidate();  // no heading while (nearly) still: settle afresh once moving
+  has_outlier_ = false;
+  if (!still_) {
+    still_ = true;
+    still_since_ = now;
+  }
+  if (params_.stop_time > 0.0 && has_reference_ && now - still_since_ >= params_.stop_time) {
+    reset();  // the behavior has ended; the next motion starts a new one
+    return params_.stop_symbol();
+  }
+  return std::nullopt;
+}
 
 std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
   const double speed = std::hypot(sample.vx, sample.vy);
-  if (!(speed >= params_.min_speed) || speed == 0.0) {
-    has_candidate_ = false;  // no heading while (nearly) still: settle afresh once moving
-    has_outlier_ = false;
-    return std::nullopt;
-  }
+  if (!(speed >= params_.min_speed) || speed == 0.0) return observe_still(sample.t);
+  still_ = false;
   const double heading = std::atan2(sample.vy, sample.vx);
   const double tolerance = degrees_to_radians(params_.settle_tolerance_deg);
 
@@ -88,7 +147,7 @@ std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
       has_candidate_ && std::abs(wrap_angle(heading - candidate_heading_)) <= tolerance;
   if (in_band) {
     has_outlier_ = false;  // a lone sample outside the band was noise
-    add_to_candidate(heading);
+    add_to_candidate(sample);
     return settle(sample.t);
   }
   if (has_candidate_ && !has_outlier_) {
@@ -102,7 +161,7 @@ std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
     has_outlier_ = false;
     start_candidate(outlier_);
     if (std::abs(wrap_angle(heading - candidate_heading_)) <= tolerance) {
-      add_to_candidate(heading);
+      add_to_candidate(sample);
     } else {
       start_candidate(sample);
     }
@@ -113,15 +172,21 @@ std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
 }
 
 void HeadingChangeEncoder::start_candidate(const TrackSample& first) {
+  end_candidate();
   has_candidate_ = true;
   candidate_since_ = first.t;
+  candidate_x_ = first.x;
+  candidate_y_ = first.y;
   candidate_sum_x_ = 0.0;
   candidate_sum_y_ = 0.0;
   candidate_committed_ = false;
-  add_to_candidate(std::atan2(first.vy, first.vx));
+  add_to_candidate(first);
 }
 
-void HeadingChangeEncoder::add_to_candidate(double heading) {
+void HeadingChangeEncoder::add_to_candidate(const TrackSample& sample) {
+  const double heading = std::atan2(sample.vy, sample.vx);
+  candidate_last_x_ = sample.x;
+  candidate_last_y_ = sample.y;
   candidate_sum_x_ += std::cos(heading);
   candidate_sum_y_ += std::sin(heading);
   candidate_heading_ = std::atan2(candidate_sum_y_, candidate_sum_x_);
@@ -140,11 +205,21 @@ std::optional<int> HeadingChangeEncoder::settle(double now) {
   const double turn_deg = radians_to_degrees(wrap_angle(candidate_heading_ - reference_heading_));
   has_reference_ = true;
   reference_heading_ = candidate_heading_;
-  if (!had_reference || std::abs(turn_deg) < params_.min_turn_deg) return std::nullopt;
+  if (!had_reference) {
+    corner_x_ = candidate_x_;  // the first leg begins where the agent began to move
+    corner_y_ = candidate_y_;
+    return std::nullopt;
+  }
+  if (std::abs(turn_deg) < params_.min_turn_deg) return std::nullopt;
 
-  const int symbols = symbol_count(params_);
-  const long bin = std::lround(turn_deg / params_.bin_width_deg);
-  return static_cast<int>(((bin % symbols) + symbols) % symbols);
+  // The corner is where the previous settled heading was last seen: the agent slows into a
+  // corner along its leg, so this is steadier than where the new heading began to settle.
+  const double leg = std::hypot(leg_end_x_ - corner_x_, leg_end_y_ - corner_y_);
+  const int symbol = params_.turn_symbol(turn_deg, leg, previous_leg_);
+  previous_leg_ = leg;
+  corner_x_ = leg_end_x_;
+  corner_y_ = leg_end_y_;
+  return symbol;
 }
 
 }  // namespace augur

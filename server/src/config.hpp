@@ -15,7 +15,8 @@ struct EpisodePolicy {
   /// Below this speed (m/s) the agent counts as standing still.
   double standstill_speed = 0.05;
   /// Standing still this long (s, sensor time) ends the episode; the next event starts a new one.
-  double standstill_time_s = 3.0;
+  /// Longer than the shipped encoders' stop_time (3 s), so their "stopped" symbol is scored first.
+  double standstill_time_s = 4.0;
   /// When a symbol makes every model impossible (log P = -inf for all), the behavior that was
   /// being scored has ended: restart the episode and score the symbol as its first event.
   bool restart_when_no_model_fits = true;

@@ -16,7 +16,7 @@ RecognitionGroup::RecognitionGroup(std::string encoder_key, std::optional<Encode
   if (encoder.has_value()) {
     channel_ = encoder->observation_channel();
     num_symbols_ = encoder->alphabet_size();
-    if (encoder->name == "heading_change") heading_encoder_.emplace(encoder->heading_change);
+    if (encoder->tracks_based()) heading_encoder_.emplace(encoder->heading_change);
   }
   restart(catalog, true);
 }

@@ -46,7 +46,7 @@ void Shard::apply_catalog(registry::Snapshot snapshot) {
     if (!models.empty()) info.spec = models.front()->encoder();
     if (info.spec.has_value()) info.channel = info.spec->observation_channel();
     info.track_fed = key == registry::kRawEncoderKey ||
-                     (info.spec.has_value() && info.spec->name == "heading_change");
+                     (info.spec.has_value() && info.spec->tracks_based());
     encoders_.push_back(std::move(info));
   }
   // Agents catch up lazily (sync_groups) on their next input; removed models stop at once

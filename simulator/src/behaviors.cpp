@@ -1,6 +1,7 @@
 // behaviors.cpp: loads behaviors.json and turns a polygon plus its randomisation into a path.
 #include "augur/sim/behaviors.hpp"
 
+#include <algorithm>
 #include <fstream>
 
 #include <nlohmann/json.hpp>
@@ -15,13 +16,20 @@ double Path::length() const {
   return len;
 }
 
-Path make_path(const BehaviorShape& shape, const PathParams& params) {
+Path make_path(const BehaviorShape& shape, const PathParams& params, double closing_leg) {
   Path path;
-  const Vec2 first = shape.vertices.front();
-  for (size_t i = 0; i <= shape.vertices.size(); ++i) {
-    Vec2 v = shape.vertices[i % shape.vertices.size()] - first;
+  const std::size_t n = shape.vertices.size();
+  const Vec2 first = shape.vertices[params.start_vertex % n];
+  for (size_t i = 0; i <= n; ++i) {
+    Vec2 v = shape.vertices[(params.start_vertex + i) % n] - first;
     if (params.clockwise) v.y = -v.y;
     path.waypoints.push_back(params.origin + rotate(params.scale * v, params.heading));
+  }
+  path.perimeter = path.length();
+  if (closing_leg > 0.0) {
+    const Vec2 leg = path.waypoints[1] - path.waypoints[0];
+    const double along = std::min(closing_leg, 0.5 * norm(leg));
+    path.waypoints.push_back(path.waypoints[0] + (along / norm(leg)) * leg);
   }
   return path;
 }

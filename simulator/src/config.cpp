@@ -21,7 +21,8 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TrackerParams, detection_range, cluster_gap, 
                                    min_points, measurement_sigma, accel_noise, gate, timeout, confirm_hits,
                                    initial_speed_sigma)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExperimentParams, control_rate_hz, integrator_accuracy, max_range, min_range,
-                                   clearance, scale_min, scale_max, settle_time, timeout_per_metre)
+                                   clearance, scale_min, scale_max, settle_time, timeout_per_metre, closing_leg,
+                                   end_pause, random_start_vertex)
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SimConfig, robot, odometry, laser, ekf, follower, tracker, experiment)
 
 nlohmann::json SimConfig::to_json() const { return *this; }
@@ -36,13 +37,22 @@ void SimConfig::apply(const nlohmann::json& j, const std::string& where) {
       const std::string path = "/" + section + "/" + key;
       if (!full[section].contains(key)) throw SimError(121, where, path + ": unknown key");
       const auto& current = full[section][key];
+      if (current.is_boolean()) {
+        if (!value.is_boolean()) throw SimError(122, where, path + ": expected true or false, got " + value.dump());
+        full[section][key] = value;
+        continue;
+      }
       const bool integer = current.is_number_integer();
       if (!value.is_number() || (integer && !value.is_number_integer()))
         throw SimError(122, where, path + ": expected " + (integer ? "an integer" : "a number") + ", got " + value.dump());
       full[section][key] = value;
     }
   }
-  *this = full.get<SimConfig>();
+  const SimConfig applied = full.get<SimConfig>();
+  if (applied.tracker.min_points < 3) {
+    throw SimError(122, where, "/tracker/min_points: must be >= 3 (two points always fit a circle of known radius)");
+  }
+  *this = applied;
 }
 
 void SimConfig::apply_file(const std::string& path) {
@@ -65,6 +75,17 @@ SimConfig SimConfig::noiseless() const {
   c.odometry.gyro_bias = 0.0;
   c.odometry.gyro_bias_walk = 0.0;
   c.laser.range_noise = 0.0;
+  return c;
+}
+
+SimConfig SimConfig::with_noise_scaled(double factor) const {
+  SimConfig c = *this;
+  c.odometry.wheel_radius_error *= factor;
+  c.odometry.tick_noise *= factor;
+  c.odometry.gyro_noise *= factor;
+  c.odometry.gyro_bias *= factor;
+  c.odometry.gyro_bias_walk *= factor;
+  c.laser.range_noise *= factor;
   return c;
 }
 

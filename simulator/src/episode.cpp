@@ -11,7 +11,17 @@ namespace augur::sim {
 
 EpisodeGenerator::EpisodeGenerator(const World& world, const BehaviorLibrary& library, const ExperimentParams& p,
                                    std::uint64_t seed)
-    : world_(&world), library_(&library), p_(p), rng_(derive_seed(seed, 100)), seed_(seed) {}
+    : world_(&world), library_(&library), p_(p), choice_rng_(derive_seed(seed, 100)), seed_(seed) {}
+
+EpisodeGenerator::Stream& EpisodeGenerator::stream_of(const std::string& behavior) {
+  auto it = streams_.find(behavior);
+  if (it == streams_.end()) {
+    std::uint64_t name_hash = 1469598103934665603ULL;  // FNV-1a: stable across runs and platforms
+    for (const unsigned char ch : behavior) name_hash = (name_hash ^ ch) * 1099511628211ULL;
+    it = streams_.emplace(behavior, Stream{Rng(derive_seed(seed_, name_hash)), 0}).first;
+  }
+  return it->second;
+}
 
 bool EpisodeGenerator::placement_ok(const Path& path) const {
   const Vec2 obs{world_->observer().x, world_->observer().y};
@@ -33,23 +43,28 @@ EpisodeSpec EpisodeGenerator::next(const std::string& behavior) {
   constexpr double kTwoPi = 6.28318530717958647692;
   EpisodeSpec spec;
   spec.index = count_++;
-  spec.seed = derive_seed(seed_, 1000 + spec.index);
   const auto& shapes = library_->shapes();
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const BehaviorShape* shape = nullptr;
   if (behavior.empty()) {
-    shape = &shapes[std::min(shapes.size() - 1, static_cast<size_t>(unit(rng_) * shapes.size()))];
+    shape = &shapes[std::min(shapes.size() - 1, static_cast<size_t>(unit(choice_rng_) * shapes.size()))];
   } else {
     shape = &library_->find(behavior);
   }
   spec.behavior = shape->name;
+  Stream& stream = stream_of(shape->name);
+  Rng& rng = stream.rng;
+  spec.seed = derive_seed(rng(), 1000 + stream.count++);
   const Vec2 obs{world_->observer().x, world_->observer().y};
   for (int draw = 0; draw < 200; ++draw) {
     PathParams pp;
-    pp.heading = kTwoPi * unit(rng_);
-    pp.scale = p_.scale_min + (p_.scale_max - p_.scale_min) * unit(rng_);
-    pp.clockwise = unit(rng_) < 0.5;
-    const Path local = make_path(*shape, pp);  // first vertex at the origin
+    pp.heading = kTwoPi * unit(rng);
+    pp.scale = p_.scale_min + (p_.scale_max - p_.scale_min) * unit(rng);
+    pp.clockwise = unit(rng) < 0.5;
+    if (p_.random_start_vertex) {
+      pp.start_vertex = std::min(shape->vertices.size() - 1, static_cast<size_t>(unit(rng) * shape->vertices.size()));
+    }
+    const Path local = make_path(*shape, pp, p_.closing_leg);  // start vertex at the origin
     Vec2 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
     Vec2 hi{-lo.x, -lo.y};
     for (const auto& w : local.waypoints) {
@@ -61,8 +76,8 @@ EpisodeSpec EpisodeGenerator::next(const std::string& behavior) {
       const double x0 = obs.x - p_.max_range - lo.x, x1 = obs.x + p_.max_range - hi.x;
       const double y0 = obs.y - p_.max_range - lo.y, y1 = obs.y + p_.max_range - hi.y;
       if (x1 <= x0 || y1 <= y0) break;
-      pp.origin = {x0 + (x1 - x0) * unit(rng_), y0 + (y1 - y0) * unit(rng_)};
-      Path placed = make_path(*shape, pp);
+      pp.origin = {x0 + (x1 - x0) * unit(rng), y0 + (y1 - y0) * unit(rng)};
+      Path placed = make_path(*shape, pp, p_.closing_leg);
       if (placement_ok(placed)) {
         spec.params = pp;
         spec.path = std::move(placed);

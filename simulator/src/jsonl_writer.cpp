@@ -23,7 +23,9 @@ void JsonlWriter::begin_episode(const EpisodeSpec& spec, double t) {
         {"scale", spec.params.scale},
         {"direction", spec.params.clockwise ? "cw" : "ccw"},
         {"origin", {spec.params.origin.x, spec.params.origin.y}},
+        {"start_vertex", spec.params.start_vertex},
         {"path_length", spec.path.length()},
+        {"perimeter", spec.path.perimeter},
         {"waypoints", waypoints},
         {"seed", spec.seed}});
 }
@@ -65,7 +67,8 @@ void JsonlWriter::end_episode(const EpisodeSpec& spec, const EpisodeResult& r) {
         {"duration", r.t_end - r.t_start},
         {"distance", r.distance},
         {"frames", r.frames},
-        {"frames_tracked", r.frames_tracked}});
+        {"frames_tracked", r.frames_tracked},
+        {"track_ids", r.track_ids}});
   out_->flush();
 }
 

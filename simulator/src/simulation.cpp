@@ -9,6 +9,23 @@
 #include "augur/sim/sensors.hpp"
 
 namespace augur::sim {
+namespace {
+
+// The confirmed track nearest the agent's true position, within 0.5 m; 0 when there is none.
+std::uint64_t track_of_agent(const std::vector<TrackEstimate>& tracks, Vec2 agent) {
+  std::uint64_t id = 0;
+  double best = 0.5;
+  for (const auto& track : tracks) {
+    const double d = std::hypot(track.x - agent.x, track.y - agent.y);
+    if (d <= best) {
+      best = d;
+      id = track.id;
+    }
+  }
+  return id;
+}
+
+}  // namespace
 
 Simulation::Simulation(const World& world, const SimConfig& config)
     : world_(&world),
@@ -44,24 +61,31 @@ EpisodeResult Simulation::run_episode(const EpisodeSpec& spec, FrameSink* sink, 
 
   EpisodeResult result;
   result.t_start = dynamics_.time();
-  const double path_length = spec.path.length();
-  const double t_limit = result.t_start + c.experiment.settle_time + c.experiment.timeout_per_metre * path_length;
+  const double perimeter = spec.path.perimeter > 0.0 ? spec.path.perimeter : spec.path.length();
+  const double t_limit = result.t_start + c.experiment.settle_time +
+                         c.experiment.timeout_per_metre * spec.path.length() + c.experiment.end_pause;
   if (sink != nullptr) sink->begin_episode(spec, result.t_start);
 
   Pose2 truth = start;
   bool following = false;
+  double pause_since = -1.0;  // when the follower arrived and the end pause began
+  std::uint64_t agent_track = 0;
   for (long tick = 1;; ++tick) {
     // Control on the odometry estimate.
     DriveCommand cmd;
     if (!following && dynamics_.time() - result.t_start >= c.experiment.settle_time - 1e-9) following = true;
-    if (following) {
+    if (following && !follower.done()) {
       const std::size_t before = follower.target();
       cmd = follower.update(ekf.pose(), dt);
       if (follower.target() != before) result.arrivals.push_back({before, dynamics_.time(), truth, ekf.pose()});
     }
     if (follower.done()) {
-      result.completed = true;
-      break;
+      cmd = DriveCommand{};  // stand still: the end of the behavior is a stop
+      if (pause_since < 0.0) pause_since = dynamics_.time();
+      if (dynamics_.time() - pause_since >= c.experiment.end_pause - 1e-9) {
+        result.completed = true;
+        break;
+      }
     }
     drive.command(cmd.v, cmd.omega);
     drive.step(dt);
@@ -84,6 +108,8 @@ EpisodeResult Simulation::run_episode(const EpisodeSpec& spec, FrameSink* sink, 
       const auto& tracks = tracker_.update(t, detector_.detect(scan_));
       ++result.frames;
       if (!tracks.empty()) ++result.frames_tracked;
+      agent_track = track_of_agent(tracks, {truth.x, truth.y});
+      if (agent_track != 0) result.track_ids.insert(agent_track);
       if (sink != nullptr) {
         Frame f;
         f.t = t;
@@ -93,7 +119,8 @@ EpisodeResult Simulation::run_episode(const EpisodeSpec& spec, FrameSink* sink, 
         f.truth.pose = truth;
         f.truth.velocity = dynamics_.velocity(RobotDynamics::kAgent);
         f.truth.behavior = following ? spec.behavior : "";
-        f.truth.fraction = std::min(1.0, result.distance / path_length);
+        f.truth.agent_id = agent_track;
+        f.truth.fraction = std::min(1.0, result.distance / perimeter);
         sink->frame(f);
       }
     }

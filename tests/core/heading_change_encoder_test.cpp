@@ -130,24 +130,28 @@ class TrackBuilder {
   void emit(double heading, double speed) {
     double vx = speed * std::cos(heading);
     double vy = speed * std::sin(heading);
+    const double true_vx = vx, true_vy = vy;
     if (motion_.velocity_noise > 0.0) {
       std::normal_distribution<double> noise(0.0, motion_.velocity_noise);
       vx += noise(rng_);
       vy += noise(rng_);
     }
-    samples_.push_back({next_sample_, 0.0, 0.0, vx, vy});
+    samples_.push_back({next_sample_, x_, y_, vx, vy});
     double step = motion_.sample_period;
     if (motion_.sample_jitter > 0.0) {
       std::uniform_real_distribution<double> jitter(0.0, motion_.sample_jitter);
       step *= 1.0 + jitter(rng_);
     }
     next_sample_ += step;
+    x_ += true_vx * step;  // the true path, so leg lengths are exact
+    y_ += true_vy * step;
   }
 
   Motion motion_;
   double heading_;
   double time_ = 0.0;
   double next_sample_ = 0.0;
+  double x_ = 0.0, y_ = 0.0;
   double last_corner_end_ = -1.0;
   std::mt19937_64 rng_;
   std::vector<augur::TrackSample> samples_;
@@ -378,6 +382,151 @@ TEST(HeadingChangeEncoder, CoarserBinsQuantiseTurns) {
   builder.turn(deg(-135));
   builder.straight(1.0);
   EXPECT_EQ(encode(builder.samples(), params), (std::vector<int>{2, 5}));
+}
+
+
+// ---- The end of a behavior: the "stopped" symbol ------------------------------------------
+
+augur::HeadingChangeParams with_stop(double stop_time = 3.0) {
+  augur::HeadingChangeParams params;
+  params.stop_time = stop_time;
+  return params;
+}
+
+// A lap with its closing turn, then a stand longer than stop_time, ends with "stopped" (the
+// last symbol, 12 with 30° bins), and the alphabet grows by one.
+TEST(HeadingChangeEncoder, StandingStillAfterABehaviorEmitsStopped) {
+  const auto params = with_stop();
+  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 13);
+  for (const auto& polygon : paper_polygons()) {
+    Motion motion;
+    auto samples = drive_polygon(polygon, 1.0, 0.3, false, motion, 5);
+    TrackBuilder tail(motion, 0.0, 6);
+    tail.stand(3.5);
+    const double t0 = samples.back().t + motion.sample_period;
+    for (auto s : tail.samples()) {
+      s.t += t0;
+      samples.push_back(s);
+    }
+    auto expected = expected_symbols(polygon, false);
+    expected.push_back(12);
+    EXPECT_EQ(encode(samples, params), expected) << polygon.name;
+  }
+}
+
+// Stops shorter than stop_time (a corner turned in place) emit nothing; a stop before any
+// motion emits nothing; after "stopped" the next motion starts afresh (its first settled
+// heading is a reference, not a turn).
+TEST(HeadingChangeEncoder, ShortStopsAndStopsBeforeMotionEmitNothing) {
+  Motion motion;
+  TrackBuilder builder(motion, 0.0, 9);
+  builder.stand(5.0);         // standing before moving: nothing to end
+  builder.straight(3.0);
+  builder.stand(2.5);         // shorter than 3 s
+  builder.turn(deg(90));
+  builder.straight(3.0);      // turn: 3
+  builder.stand(4.0);         // stopped: 12
+  builder.turn(deg(90));
+  builder.straight(3.0);      // a new episode: reference only
+  builder.turn(deg(-90));
+  builder.straight(3.0);      // turn: 9
+  EXPECT_EQ(encode(builder.samples(), with_stop()), (std::vector<int>{3, 12, 9}));
+  // Without a stop_time the same track never says "stopped".
+  EXPECT_EQ(encode(builder.samples()), (std::vector<int>{3, 3, 9}));
+}
+
+// reset() also forgets a sample held back as a possible outlier: before the fix it seeded the
+// next episode's first candidate with its old time stamp, so a first leg shorter than
+// settle_time settled at once and the next corner emitted a turn.
+TEST(HeadingChangeEncoder, ResetForgetsAHeldBackOutlier) {
+  augur::HeadingChangeEncoder encoder(augur::HeadingChangeParams{});
+  double t = 0.0;
+  auto feed = [&](double heading, double duration) {
+    std::vector<int> out;
+    for (const double end = t + duration; t < end; t += 0.05) {
+      if (auto s = encoder.observe({t, 0.0, 0.0, 0.5 * std::cos(heading), 0.5 * std::sin(heading)})) out.push_back(*s);
+    }
+    return out;
+  };
+  EXPECT_TRUE(feed(0.0, 2.0).empty());
+  EXPECT_TRUE(feed(deg(90), 0.05).empty());  // one sample outside the band: held back
+  encoder.reset();
+  t += 10.0;
+  EXPECT_TRUE(feed(deg(92), 0.3).empty());   // shorter than settle_time: never settles
+  EXPECT_TRUE(feed(deg(182), 2.0).empty()) << "the first settled heading of an episode is no turn";
+}
+
+// ---- turn_leg_ratio ---------------------------------------------------------------------
+
+/// The turn_leg_ratio symbol, written out by hand for edges {0.56, 0.8, 1.2, 1.83}: R = 6,
+/// symbol = turn_bin * 6 + ratio_bin, ratio_bin 0 for the first turn.
+int expected_ratio_symbol(double turn_deg, double ratio) {
+  const int turn_bin = expected_symbol(turn_deg);
+  int ratio_bin = 0;
+  if (ratio > 0.0) ratio_bin = ratio < 0.56 ? 1 : ratio < 0.8 ? 2 : ratio < 1.2 ? 3 : ratio < 1.83 ? 4 : 5;
+  return turn_bin * 6 + ratio_bin;
+}
+
+augur::HeadingChangeParams leg_ratio_params() {
+  augur::HeadingChangeParams params = with_stop();
+  params.leg_ratio_edges = {0.56, 0.8, 1.2, 1.83};
+  return params;
+}
+
+// Every polygon, at several scales, rotations and both directions, gives the same symbols: the
+// turn and the ratio of each leg to the one before, from the polygon's own geometry. The agent
+// turns in place at corners, as the simulated robot does.
+TEST(TurnLegRatioEncoder, SymbolsAreInvariantToHeadingScaleAndDirection) {
+  const auto params = leg_ratio_params();
+  Motion in_place;
+  in_place.corner_speed = 0.0;
+  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 12 * 6 + 1);
+  for (const auto& polygon : paper_polygons()) {
+    const auto& v = polygon.vertices;
+    const std::size_t n = v.size();
+    auto length = [&](std::size_t i) {
+      const auto& a = v[i % n];
+      const auto& b = v[(i + 1) % n];
+      return std::hypot(b.first - a.first, b.second - a.second);
+    };
+    for (const bool clockwise : {false, true}) {
+      std::vector<int> expected;
+      for (std::size_t k = 0; k < n; ++k) {
+        const double turn = clockwise ? -polygon.turns_deg[k] : polygon.turns_deg[k];
+        expected.push_back(expected_ratio_symbol(turn, k == 0 ? 0.0 : length(k) / length(k - 1)));
+      }
+      for (const double scale : {0.5, 1.0, 1.5}) {
+        for (const double rotation : {0.0, 2.0, 4.5}) {
+          EXPECT_EQ(encode(drive_polygon(polygon, scale, rotation, clockwise, in_place, 3), params), expected)
+              << polygon.name << " scale " << scale << " rotation " << rotation << (clockwise ? " cw" : " ccw");
+        }
+      }
+    }
+  }
+}
+
+// The encoder spec round-trips through JSON and rejects bad edges with the JSON path.
+TEST(TurnLegRatioEncoder, SpecParsesAndRejectsBadEdges) {
+  const auto spec = augur::parse_encoder_spec(
+      nlohmann::json::parse(R"({"name": "turn_leg_ratio", "stop_time": 3, "leg_ratio_edges": [0.56, 0.8, 1.2, 1.83]})"));
+  EXPECT_TRUE(spec.tracks_based());
+  EXPECT_EQ(spec.alphabet_size(), 73);
+  EXPECT_EQ(spec.observation_channel(), "turn_leg_ratio");
+  EXPECT_EQ(augur::parse_encoder_spec(spec.to_json()).key(), spec.key());
+  const auto error_of = [](const char* text) {
+    try {
+      augur::parse_encoder_spec(nlohmann::json::parse(text));
+    } catch (const augur::Error& e) {
+      return std::string(e.location()) + " " + e.id();
+    }
+    return std::string("no error");
+  };
+  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1.0, 0.5]})"),
+            "/encoder/leg_ratio_edges/1 augur.model.301");
+  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [-1]})"), "/encoder/leg_ratio_edges/0 augur.model.301");
+  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio"})"), "/encoder/leg_ratio_edges augur.model.101");
+  EXPECT_EQ(error_of(R"({"name": "heading_change", "leg_ratio_edges": [1]})"), "/encoder/leg_ratio_edges augur.model.103");
+  EXPECT_EQ(error_of(R"({"name": "heading_change", "stop_time": -1})"), "/encoder/stop_time augur.model.301");
 }
 
 }  // namespace

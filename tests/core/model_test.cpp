@@ -81,7 +81,7 @@ TEST(ModelCodec, ErrorsNameFilePathAndRule) {
   EXPECT_EQ(error_of(with("/hmm/B", {{0.5, 0.5}, {0.5, 0.5}})),
             "models/square.json: /hmm/B/0: B has M = 2 symbols, but encoder \"heading_change\" emits 12 [augur.model.303]");
   EXPECT_EQ(error_of(with("/encoder/name", "sonar")),
-            "models/square.json: /encoder/name: unknown encoder \"sonar\", expected \"heading_change\" or \"external\" [augur.model.302]");
+            "models/square.json: /encoder/name: unknown encoder \"sonar\", expected \"heading_change\", \"turn_leg_ratio\" or \"external\" [augur.model.302]");
   EXPECT_EQ(error_of(with("/encoder/bin_width_deg", 7)),
             "models/square.json: /encoder/bin_width_deg: bin width must divide 360 and lie in (0, 180] [augur.model.301]");
   EXPECT_THAT(error_of(with("/encoder/speed", 1)), HasSubstr("/encoder/speed: unknown key \"speed\""));

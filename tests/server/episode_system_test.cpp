@@ -48,7 +48,7 @@ TEST(EpisodeSystem, TrackLostStartsANewEpisode) {
   EXPECT_EQ(estimates[0].at("symbol"), 3);
 }
 
-// Standing still for standstill_time_s (3 s) ends the episode; the next corner after the
+// Standing still for standstill_time_s (4 s) ends the episode; the next corner after the
 // agent moves again is event 1 of episode 2. A short stop changes nothing.
 TEST(EpisodeSystem, StandingStillStartsANewEpisode) {
   TempDir models;
@@ -65,7 +65,7 @@ TEST(EpisodeSystem, StandingStillStartsANewEpisode) {
   EXPECT_EQ(estimates[1].at("episode"), 1);
   EXPECT_EQ(estimates[1].at("t"), 2);
 
-  t = drive(bus, 4, t, kPi, 4.0, 0.0);  // a 4 s standstill
+  t = drive(bus, 4, t, kPi, 5.0, 0.0);  // a 5 s standstill
   t = drive(bus, 4, t, kPi, 2.0);
   t = drive(bus, 4, t, -kPi / 2, 2.0);
   estimates = bus.take_estimates(1);

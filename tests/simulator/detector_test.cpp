@@ -1,6 +1,9 @@
 // detector_test.cpp: finding a round robot in a scan, and rejecting walls, furniture and far targets.
 #include "augur/sim/detector.hpp"
 
+#include "augur/sim/config.hpp"
+#include "augur/sim/error.hpp"
+
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -76,6 +79,39 @@ TEST(AgentDetector, RejectsLargeUnmappedObject) {
   LaserScan scan;
   caster.cast({}, {}, scan);
   EXPECT_TRUE(detector.detect(scan).empty());
+}
+
+// A cluster of two points always fits a circle of known radius exactly, so the residual gate
+// cannot reject it: two isolated returns (two thin posts 8 cm apart, not in the map) are no
+// agent, and a config asking for fewer than 3 points is refused.
+TEST(AgentDetector, TwoPointClustersAreNoDetection) {
+  Fixture f;
+  World with_posts = World::from_json(nlohmann::json::parse(R"({
+    "format": "augur.world/1", "name": "posts", "bounds": {"min": [-10, -10], "max": [10, 10]},
+    "circles": [{"center": [5, 0.0], "radius": 0.01}, {"center": [5, 0.045], "radius": 0.01}],
+    "observer": {"x": 0, "y": 0}})"),
+                                      "posts");
+  LaserCaster caster(with_posts, f.laser);
+  AgentDetector detector(f.world, f.laser, f.tracker, f.radius);
+  LaserScan scan;
+  caster.cast({}, {}, scan);
+  int hits = 0;
+  for (const float r : scan.ranges) hits += (std::isfinite(r) && r < 5.2f) ? 1 : 0;
+  ASSERT_EQ(hits, 2) << "the posts give two returns";
+  EXPECT_TRUE(detector.detect(scan).empty());
+  SimConfig config;
+  EXPECT_THROW(config.apply(nlohmann::json::parse(R"({"tracker": {"min_points": 2}})"), "test"), SimError);
+}
+
+// The agent at the paper's 7.5 m still gives at least 3 returns with the 0.5° laser.
+TEST(AgentDetector, SeesTheAgentAtSevenAndAHalfMetres) {
+  Fixture f;
+  for (const double bearing : {0.0, 0.3, 1.1, 2.0, -2.9}) {
+    const Vec2 c{7.4 * std::cos(bearing), 7.4 * std::sin(bearing)};
+    const auto d = f.detect({Circle{c, 0.175}});
+    ASSERT_EQ(d.size(), 1u) << bearing;
+    EXPECT_GE(d[0].points, 3);
+  }
 }
 
 }  // namespace

@@ -88,5 +88,54 @@ TEST(EpisodeGenerator, SameSeedSameEpisodes) {
   }
 }
 
+// Every behavior draws from its own stream: with one seed, the rectangle's and the triangle's
+// first episodes differ in heading, scale and noise seed (before, every behavior got the same
+// draws), and a behavior's k-th episode is the same whatever was drawn before it.
+TEST(EpisodeGenerator, EveryBehaviorHasItsOwnRandomStream) {
+  const auto lib = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  const World w = World::load(AUGUR_SIM_DIR "/worlds/office.json");
+  std::set<double> headings, scales;
+  std::set<std::uint64_t> seeds;
+  for (const auto& shape : lib.shapes()) {
+    EpisodeGenerator gen(w, lib, {}, 7);
+    const auto spec = gen.next(shape.name);
+    headings.insert(spec.params.heading);
+    scales.insert(spec.params.scale);
+    seeds.insert(spec.seed);
+  }
+  EXPECT_EQ(headings.size(), 6u);
+  EXPECT_EQ(scales.size(), 6u);
+  EXPECT_EQ(seeds.size(), 6u);
+
+  EpisodeGenerator alone(w, lib, {}, 7), mixed(w, lib, {}, 7);
+  (void)mixed.next("hourglass");
+  (void)mixed.next("triangle");
+  const auto a = alone.next("rectangle"), b = mixed.next("rectangle");
+  EXPECT_EQ(a.params.heading, b.params.heading);
+  EXPECT_EQ(a.params.origin.x, b.params.origin.x);
+  EXPECT_EQ(a.seed, b.seed);
+}
+
+// With random_start_vertex the lap starts at each vertex of the polygon (the hard setting); the
+// path is still a closed lap whose perimeter is the polygon's, plus the closing leg.
+TEST(EpisodeGenerator, RandomStartVertexCoversEveryVertex) {
+  const auto lib = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  const World w = World::load(AUGUR_SIM_DIR "/worlds/office.json");
+  ExperimentParams p;
+  p.random_start_vertex = true;
+  EpisodeGenerator gen(w, lib, p, 9);
+  std::set<std::size_t> starts;
+  for (int k = 0; k < 40; ++k) {
+    const auto spec = gen.next("trapezoid");
+    starts.insert(spec.params.start_vertex);
+    const auto& wp = spec.path.waypoints;
+    ASSERT_EQ(wp.size(), 4u + 2u);
+    EXPECT_NEAR(norm(wp[4] - wp[0]), 0.0, 1e-9);
+    EXPECT_NEAR(spec.path.perimeter, 9.0 * spec.params.scale, 1e-3);
+    expect_placed_correctly(w, spec, p);
+  }
+  EXPECT_EQ(starts.size(), 4u);
+}
+
 }  // namespace
 }  // namespace augur::sim

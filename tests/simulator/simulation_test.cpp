@@ -51,7 +51,8 @@ Vec2 expected_vertex(const std::string& behavior, const PathParams& pp, size_t k
 }
 
 // With exact sensors the robot physically reaches every vertex of every behavior within 5 cm
-// (the follower's 3 cm tolerance plus wheel slip), and ends back at the start.
+// (the follower's 3 cm tolerance plus wheel slip), is back at the start, and then drives the
+// closing leg (so the closing turn can be seen) to its end point before the end pause.
 TEST(Simulation, ReachesEveryVertexWithinTolerance) {
   Inputs s;
   const SimConfig config = SimConfig{}.noiseless();
@@ -61,11 +62,18 @@ TEST(Simulation, ReachesEveryVertexWithinTolerance) {
     const auto spec = gen.next(shape.name);
     const auto r = sim.run_episode(spec, nullptr);
     ASSERT_TRUE(r.completed) << shape.name;
-    ASSERT_EQ(r.arrivals.size(), shape.vertices.size()) << shape.name;
+    ASSERT_EQ(r.arrivals.size(), shape.vertices.size() + 1) << shape.name << ": every vertex, then the closing leg";
     for (const auto& a : r.arrivals) {
-      const Vec2 v = expected_vertex(shape.name, spec.params, a.index);
-      EXPECT_LT(std::hypot(a.truth.x - v.x, a.truth.y - v.y), 0.05) << shape.name << " vertex " << a.index;
+      Vec2 v = expected_vertex(shape.name, spec.params, a.index);
+      if (a.index > shape.vertices.size()) {  // the closing leg ends 0.6 m (at most half the first leg) along it
+        const Vec2 v0 = expected_vertex(shape.name, spec.params, 0), v1 = expected_vertex(shape.name, spec.params, 1);
+        const double along = std::min(0.6, 0.5 * std::hypot(v1.x - v0.x, v1.y - v0.y));
+        const double leg = std::hypot(v1.x - v0.x, v1.y - v0.y);
+        v = {v0.x + along / leg * (v1.x - v0.x), v0.y + along / leg * (v1.y - v0.y)};
+      }
+      EXPECT_LT(std::hypot(a.truth.x - v.x, a.truth.y - v.y), 0.05) << shape.name << " waypoint " << a.index;
     }
+    EXPECT_GE(r.t_end - r.arrivals.back().t, config.experiment.end_pause - 0.05) << "the agent stands at the end";
   }
 }
 
@@ -86,6 +94,7 @@ TEST(Simulation, EkfDriftPerLapIsBounded) {
     EXPECT_LT(std::abs(std::remainder(r.final_odometry.theta - r.final_truth.theta, 2 * kPi)), 3.0 * kPi / 180)
         << spec.behavior;
     for (const auto& a : r.arrivals) {
+      if (a.index > spec.path.waypoints.size() - 2) continue;  // the closing leg's end is no vertex
       const Vec2 v = expected_vertex(spec.behavior, spec.params, a.index);
       EXPECT_LT(std::hypot(a.truth.x - v.x, a.truth.y - v.y), 0.05 + 0.02 * r.distance)
           << spec.behavior << " vertex " << a.index;
@@ -93,13 +102,13 @@ TEST(Simulation, EkfDriftPerLapIsBounded) {
   }
 }
 
-// With the agent kept within 5 m of the observer, the track's position RMSE against the truth is
-// at most 5 cm and its velocity RMSE at most 0.1 m/s (the agent's top speed is 0.3 m/s); the
-// agent is tracked in nearly every frame, under a single track id per episode.
-TEST(Simulation, TrackerRmseWithinFiveMetres) {
+// Out to the paper's 7.5 m, the track's position RMSE against the truth is at most 5 cm and
+// its velocity RMSE at most 0.1 m/s (the agent's top speed is 0.3 m/s); the agent is tracked
+// in nearly every frame, under a single track id per episode, and truth carries that id.
+TEST(Simulation, TrackerRmseOutToSevenAndAHalfMetres) {
   Inputs s;
   SimConfig config;
-  config.experiment.max_range = 5.0;
+  ASSERT_EQ(config.experiment.max_range, 7.5);
   Simulation sim(s.world, config);
   EpisodeGenerator gen(s.world, s.library, config.experiment, 23);
   double se_pos = 0, se_vel = 0;
@@ -113,6 +122,7 @@ TEST(Simulation, TrackerRmseWithinFiveMetres) {
       ASSERT_LE(row.tracks.size(), 1u) << "t = " << row.t;
       for (const auto& tr : row.tracks) {
         ids.insert(tr.id);
+        EXPECT_EQ(row.truth.agent_id, tr.id) << "truth joins the track by agent id";
         se_pos += std::pow(tr.x - row.truth.pose.x, 2) + std::pow(tr.y - row.truth.pose.y, 2);
         se_vel += std::pow(tr.vx - row.truth.velocity.x, 2) + std::pow(tr.vy - row.truth.velocity.y, 2);
         ++n;

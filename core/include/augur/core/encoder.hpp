@@ -4,22 +4,45 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "augur/core/error.hpp"
 
 namespace augur {
 
-/// Parameters of the heading-change encoder (all in the model's "encoder" section).
-/// It emits one symbol each time the direction of the velocity has changed and then settled:
-/// symbol = round(turn / bin_width) mod (360 / bin_width), with turn the signed heading change
-/// in degrees, counter-clockwise positive. With the default 30° bins, ±60°, ±90° and ±120° turns
-/// sit in the centres of bins 2/10, 3/9 and 4/8, 15° from either edge.
+/// Parameters of the track encoders (all in the model's "encoder" section); see
+/// docs/model-format.md for the symbols.
+///
+/// Both track encoders emit one symbol each time the direction of the velocity has changed and
+/// then settled, with turn the signed heading change in degrees, counter-clockwise positive,
+/// and turn_bin = round(turn / bin_width) mod (360 / bin_width). With the default 30° bins,
+/// ±60°, ±90° and ±120° turns sit in the centres of bins 2/10, 3/9 and 4/8.
+///  - "heading_change" (the paper's encoder): symbol = turn_bin.
+///  - "turn_leg_ratio" (Augur's own): symbol = turn_bin * R + ratio_bin, where R =
+///    leg_ratio_edges.size() + 2, ratio_bin is 0 for the first turn of an episode (no earlier
+///    leg) and otherwise 1 + the number of edges below length(leg just ended) / length(leg
+///    before it). Ratios are invariant to the behavior's heading, scale and direction.
+/// With stop_time > 0 both add one last symbol, "stopped": the agent stood still (slower than
+/// min_speed) for stop_time after moving, which is how a behavior ends.
 struct HeadingChangeParams {
-  double bin_width_deg = 30.0;        ///< must divide 360; M = 360 / bin_width_deg
+  double bin_width_deg = 30.0;        ///< must divide 360
   double min_speed = 0.08;            ///< m/s; below it the heading is undefined and ignored
   double min_turn_deg = 30.0;         ///< settled turns smaller than this emit nothing
   double settle_time = 0.5;           ///< s the heading must stay within settle_tolerance_deg
   double settle_tolerance_deg = 8.0;  ///< deg; the band that counts as "settled"
+  double stop_time = 0.0;             ///< s standing still that emits "stopped"; 0: never
+  std::vector<double> leg_ratio_edges;  ///< increasing, > 0; non-empty only for turn_leg_ratio
+
+  /// Turn bins per circle: 360 / bin_width_deg.
+  int turn_bins() const;
+  /// Symbols per turn bin: 1, or leg_ratio_edges.size() + 2 with leg ratios.
+  int ratio_bins() const;
+  /// M: turn_bins() * ratio_bins(), plus 1 with a stop symbol.
+  int alphabet_size() const;
+  /// The "stopped" symbol (the last one), or -1 when stop_time is 0.
+  int stop_symbol() const;
+  /// The symbol of a settled turn; previous_leg <= 0 means there was no earlier leg.
+  int turn_symbol(double turn_deg, double leg, double previous_leg) const;
 };
 
 /// An encoder spec as written in a model file, e.g.
@@ -27,15 +50,17 @@ struct HeadingChangeParams {
 ///   {"name": "external", "channel": "gestures", "alphabet_size": 8}.
 /// Models that share an encoder spec (same key()) form one recogniser set.
 struct EncoderSpec {
-  std::string name;                    ///< "heading_change" or "external"
-  HeadingChangeParams heading_change;  ///< used when name == "heading_change"
+  std::string name;                    ///< "heading_change", "turn_leg_ratio" or "external"
+  HeadingChangeParams heading_change;  ///< used by the track encoders (tracks_based())
   std::string channel;                 ///< used when name == "external"
   int external_alphabet_size = 0;      ///< used when name == "external"
 
   /// Number of symbols M this encoder emits.
   int alphabet_size() const;
+  /// True for the encoders that turn tracks into symbols ("heading_change", "turn_leg_ratio").
+  bool tracks_based() const;
   /// The name observations carry on rt/augur/observations to feed models with this encoder:
-  /// "heading_change" or the external channel.
+  /// the track encoder's name, or the external channel.
   std::string observation_channel() const;
   /// A canonical string; equal keys mean identical encoders.
   std::string key() const;
@@ -56,20 +81,24 @@ struct TrackSample {
   double vy;
 };
 
-/// Online heading-change encoder for one agent (see HeadingChangeParams).
-/// Feed samples in time order; observe() returns a symbol when an event completes.
+/// Online track encoder for one agent: "heading_change" or "turn_leg_ratio" (see
+/// HeadingChangeParams). Feed samples in time order; observe() returns a symbol when an event
+/// completes.
 /// @pre samples are finite and t does not decrease (callers reject bad samples first).
 class HeadingChangeEncoder {
  public:
   explicit HeadingChangeEncoder(const HeadingChangeParams& params);
+  /// Forgets everything: the next settled heading starts a new episode.
   void reset();
   std::optional<int> observe(const TrackSample& sample);
   int alphabet_size() const;
 
  private:
   void start_candidate(const TrackSample& first);
-  void add_to_candidate(double heading);
+  void add_to_candidate(const TrackSample& sample);
+  void end_candidate();
   std::optional<int> settle(double now);
+  std::optional<int> observe_still(double now);
 
   HeadingChangeParams params_;
   bool has_reference_ = false;   // a settled heading exists
@@ -77,6 +106,8 @@ class HeadingChangeEncoder {
   bool has_candidate_ = false;
   double candidate_heading_ = 0; // rad, heading being checked for settling
   double candidate_since_ = 0;   // s
+  double candidate_x_ = 0, candidate_y_ = 0;  // m, where the candidate began
+  double candidate_last_x_ = 0, candidate_last_y_ = 0;  // m, its latest in-band sample
   // Running circular mean of the candidate's headings (sum of unit vectors), so noise averages out.
   double candidate_sum_x_ = 0;
   double candidate_sum_y_ = 0;
@@ -85,6 +116,14 @@ class HeadingChangeEncoder {
   // candidate from it, an in-band one discards it (so single noise spikes do not break settling).
   bool has_outlier_ = false;
   TrackSample outlier_{};
+  // Legs: the corner where the current leg began, where the latest settled heading ended (the
+  // next corner, once a turn settles), and the length of the leg before (0: none yet).
+  double corner_x_ = 0, corner_y_ = 0;
+  double leg_end_x_ = 0, leg_end_y_ = 0;
+  double previous_leg_ = 0;
+  // Standing still: since when, and whether "stopped" was already emitted for this stop.
+  bool still_ = false;
+  double still_since_ = 0;
 };
 
 }  // namespace augur

@@ -1,6 +1,7 @@
 // behaviors.hpp: the paper's six behavior polygons and the randomised paths built from them.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -22,18 +23,22 @@ struct PathParams {
   double heading = 0.0;   ///< rad, rotation of the polygon, uniform in [0, 2 pi)
   double scale = 1.0;     ///< uniform in [0.5, 1.5]
   bool clockwise = false; ///< mirror image
-  Vec2 origin{};          ///< world position of the first vertex
+  Vec2 origin{};          ///< world position of the start vertex
+  std::size_t start_vertex = 0;  ///< the lap starts (and ends) at this vertex of the polygon
 };
 
-/// Closed path through world-frame waypoints: waypoints[0] is the start and the last waypoint
-/// equals the first, so a full lap visits vertices.size() + 1 points.
+/// A lap of the polygon through world-frame waypoints: waypoints[0] is the start vertex and
+/// waypoints[vertices] is the start vertex again; after it come the closing-leg waypoints (at
+/// most one), driven so that the closing turn at the start vertex can be seen.
 struct Path {
   std::vector<Vec2> waypoints;
-  double length() const;
+  double perimeter = 0.0;  ///< m, the lap alone (what "percent executed" is measured against)
+  double length() const;   ///< m, every waypoint, the closing leg included
 };
 
-/// The polygon of `shape` placed by `params`, as a closed path.
-Path make_path(const BehaviorShape& shape, const PathParams& params);
+/// The polygon of `shape` placed by `params`, as a lap plus a closing leg of `closing_leg` m
+/// along the first leg (capped at half of it; 0 for none).
+Path make_path(const BehaviorShape& shape, const PathParams& params, double closing_leg = 0.0);
 
 /// The six behaviors, sorted by name (nlohmann::json objects iterate in key order).
 /// @throws SimError (ids 111-114) when the file is missing or malformed.

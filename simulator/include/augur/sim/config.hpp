@@ -36,7 +36,7 @@ struct OdometryNoise {
 
 /// The observer's planar laser (an LDS-like scanner with a longer range).
 struct LaserParams {
-  int beams = 360;             ///< over a full turn, angle_min = -pi
+  int beams = 720;             ///< over a full turn (0.5°), angle_min = -pi: 4+ returns on the agent at 7.5 m
   double range_min = 0.12;     ///< m
   double range_max = 10.0;     ///< m
   double rate_hz = 10.0;       ///< scans per second
@@ -73,7 +73,9 @@ struct TrackerParams {
   double cluster_gap = 0.10;      ///< m, plus 2 r dtheta: neighbouring points further apart start a new cluster
   double map_margin = 0.05;       ///< m, points this close to the map are wall/furniture, not agent
   double max_fit_rms = 0.03;      ///< m, circle fit residual above this rejects the cluster
-  int min_points = 2;             ///< points a cluster needs to be a detection
+  /// Points a cluster needs to be a detection. At least 3: two points always fit a circle of
+  /// known radius exactly, so the residual gate could not reject anything.
+  int min_points = 3;
   double measurement_sigma = 0.02;   ///< m, detection position sigma given to the Kalman filter
   double accel_noise = 1.0;       ///< m/s^2, white-acceleration process noise of the CV model
   double gate = 13.8;             ///< chi-square gate on the 2-dof innovation (99.9 %)
@@ -92,6 +94,13 @@ struct ExperimentParams {
   double scale_min = 0.5, scale_max = 1.5;
   double settle_time = 1.0;       ///< s, the agent stands still before it starts the behavior
   double timeout_per_metre = 12.0;  ///< s, an episode is abandoned after this many s per metre of path
+  /// m, driven along the first leg again after the lap, so that the closing turn at the first
+  /// vertex is seen (capped at half the first leg). 0: the episode ends at the first vertex.
+  double closing_leg = 0.6;
+  /// s, the agent stands still at the end of the behavior (the stop an encoder can observe).
+  double end_pause = 4.0;
+  /// Start the lap at a random vertex of the polygon (the experiment's hard setting).
+  bool random_start_vertex = false;
 };
 
 /// All parameters. Every field has a default; a JSON config may override any subset, e.g.
@@ -114,6 +123,8 @@ struct SimConfig {
   nlohmann::json to_json() const;
   /// A copy with every sensor noise set to zero (for tests of control and geometry).
   SimConfig noiseless() const;
+  /// A copy with every sensor noise (laser range, wheel encoders, gyro, wheel radius) times `factor`.
+  SimConfig with_noise_scaled(double factor) const;
 };
 
 }  // namespace augur::sim

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 
 #include "augur/sim/behaviors.hpp"
@@ -21,10 +22,15 @@ struct EpisodeSpec {
 };
 
 /// Draws episodes: a behavior (the requested one, or uniform over the library), a heading
-/// uniform in [0, 2 pi), a scale uniform in [scale_min, scale_max] and the direction (clockwise
-/// with probability 1/2), then a position by rejection sampling such that every point of the
-/// path, sampled every 5 cm, keeps `clearance` from all obstacles, lies between min_range and
-/// max_range of the observer and is in its line of sight.
+/// uniform in [0, 2 pi), a scale uniform in [scale_min, scale_max], the direction (clockwise
+/// with probability 1/2) and, with random_start_vertex, the start vertex; then a position by
+/// rejection sampling such that every point of the path (closing leg included), sampled every
+/// 5 cm, keeps `clearance` from all obstacles, lies between min_range and max_range of the
+/// observer and is in its line of sight.
+///
+/// Every behavior has its own random stream, derived from the seed and the behavior's name: the
+/// k-th episode of a behavior (its draws and its sensor noise) is the same whichever other
+/// behaviors are drawn before it, and two behaviors never share draws.
 ///
 /// @throws SimError 131 when no placement is found (the world is too cluttered for the path).
 class EpisodeGenerator {
@@ -40,9 +46,16 @@ class EpisodeGenerator {
   const World* world_;            // not owned; outlives the generator
   const BehaviorLibrary* library_;  // not owned; outlives the generator
   ExperimentParams p_;
-  Rng rng_;
+  struct Stream {
+    Rng rng;
+    std::uint32_t count = 0;  // episodes drawn from it
+  };
+  Stream& stream_of(const std::string& behavior);
+
+  Rng choice_rng_;  // picks the behavior when none is requested
   std::uint64_t seed_;
   std::uint32_t count_ = 0;
+  std::map<std::string, Stream> streams_;
 };
 
 }  // namespace augur::sim

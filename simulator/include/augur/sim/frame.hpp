@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -14,11 +15,13 @@ namespace augur::sim {
 
 /// The truth about the agent at a frame.
 struct GroundTruthSample {
-  std::uint64_t agent_id = 1;  ///< the simulated agent (not a track id)
+  /// The id of the track that follows the agent (the nearest confirmed track within 0.5 m), so
+  /// truth joins tracks and estimates by agent id; 0 while no track follows it.
+  std::uint64_t agent_id = 0;
   Pose2 pose;
   Vec2 velocity;               ///< m/s, world frame
   std::string behavior;        ///< "" while the agent stands still before its behavior
-  double fraction = 0.0;       ///< distance driven / path length, in [0, 1]
+  double fraction = 0.0;       ///< distance driven / lap perimeter, capped to [0, 1]
 };
 
 /// A vertex the follower reached, with the truth and the odometry at that moment.
@@ -31,12 +34,13 @@ struct VertexArrival {
 
 /// Summary of a finished episode.
 struct EpisodeResult {
-  bool completed = false;      ///< false when it hit the time limit or was stopped
+  bool completed = false;      ///< the lap, closing leg and end pause were all driven; false on the time limit or a stop
   double t_start = 0.0, t_end = 0.0;
   double distance = 0.0;       ///< m driven (truth)
   std::vector<VertexArrival> arrivals;
   Pose2 final_truth, final_odometry;
   int frames = 0, frames_tracked = 0;
+  std::set<std::uint64_t> track_ids;  ///< ids of the tracks that followed the agent (1 unless it was lost)
 };
 
 /// One laser frame (10 Hz by default).
