@@ -43,10 +43,24 @@ add_library(augur::sim_dds ALIAS augur_sim_dds)
 target_link_libraries(augur_sim_dds PUBLIC augur::sim augur::dds)
 augur_strict_warnings(augur_sim_dds)
 
+# augur::sim_experiment: the paper's experiment through augurd over DDS (it runs the augurd
+# executable; it never links the server). The oracle and metrics need only core.
+add_library(augur_sim_experiment STATIC
+  src/experiment.cpp
+  src/experiment_metrics.cpp
+  src/oracle.cpp
+  src/model_set.cpp
+  src/render.cpp
+  src/daemon_process.cpp)
+add_library(augur::sim_experiment ALIAS augur_sim_experiment)
+target_link_libraries(augur_sim_experiment PUBLIC augur::sim augur::sim_dds augur::core)
+augur_strict_warnings(augur_sim_experiment)
+
 add_executable(augur-sim main.cpp)
-target_link_libraries(augur-sim PRIVATE augur::sim augur::sim_dds CLI11::CLI11)
+target_link_libraries(augur-sim PRIVATE augur::sim augur::sim_dds augur::sim_experiment CLI11::CLI11)
 augur_strict_warnings(augur-sim)
 
 install(TARGETS augur-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES data/behaviors.json DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/data)
+install(PROGRAMS scripts/plot_experiment.py scripts/plot_render.py DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/scripts)
 install(DIRECTORY worlds/ DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/worlds FILES_MATCHING PATTERN "*.json")

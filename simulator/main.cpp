@@ -16,6 +16,8 @@
 #include "augur/dds/topics.hpp"
 #include "augur/sim/dds_publisher.hpp"
 #include "augur/sim/episode.hpp"
+#include "augur/sim/experiment.hpp"
+#include "augur/sim/render.hpp"
 #include "augur/sim/error.hpp"
 #include "augur/sim/jsonl_writer.hpp"
 #include "augur/sim/progress.hpp"
@@ -34,6 +36,7 @@ struct Common {
   std::string config;
   std::string behavior;
   bool random = false;
+  std::string setting = "paper";
   std::uint64_t seed = 1;
   std::size_t episodes = 0;
 };
@@ -47,6 +50,10 @@ void add_common(CLI::App& app, Common& c) {
                                                       "convex_box, concave_box, hourglass)");
   app.add_flag("--random", c.random, "Draw a random behavior each episode (the default)")->excludes(b);
   app.add_option("--seed", c.seed, "Seed; a seed gives identical output every run")->capture_default_str();
+  app.add_option("--setting", c.setting,
+                 "paper: laps start at the first vertex; hard: a random start vertex and twice the sensor noise")
+      ->check(CLI::IsMember({"paper", "hard"}))
+      ->capture_default_str();
 }
 
 struct Loaded {
@@ -60,6 +67,7 @@ Loaded load(const Common& c) {
            augur::sim::BehaviorLibrary::load(c.behaviors.empty() ? augur::sim::default_behaviors_file() : c.behaviors),
            {}};
   if (!c.config.empty()) l.config.apply_file(c.config);
+  if (c.setting == "hard") l.config = augur::sim::hard_setting(l.config);
   if (!c.behavior.empty()) (void)l.library.find(c.behavior);  // fail early on an unknown name
   return l;
 }
@@ -104,6 +112,7 @@ int run_record(const Common& c, const std::string& out_path) {
                        {"episodes", c.episodes},
                        {"world", l.world.name()},
                        {"behavior", c.behavior.empty() ? "random" : c.behavior},
+                       {"setting", c.setting},
                        {"frame_id", "map"},
                        {"observer", {{"x", l.world.observer().x}, {"y", l.world.observer().y}, {"theta", l.world.observer().theta}}},
                        {"config", l.config.to_json()}});
@@ -155,11 +164,56 @@ int main(int argc, char** argv) {
   record->add_option("--episodes", rec.episodes, "Episodes to record")->capture_default_str()->check(CLI::PositiveNumber);
   record->footer("Example:\n  augur-sim record -o runs.jsonl --episodes 100 --seed 1 --world office");
 
+  augur::sim::ExperimentOptions experiment_options;
+  auto* experiment = app.add_subcommand(
+      "experiment", "The paper's experiment: every behavior x --episodes through augurd over DDS, with figures");
+  experiment->add_option("--episodes", experiment_options.episodes, "Episodes per behavior")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  experiment->add_option("--seed", experiment_options.seed, "Seed (never a training seed: see the models' \"training\")")
+      ->capture_default_str();
+  experiment->add_option("-o,--output", experiment_options.out_dir, "Output directory")->required();
+  experiment->add_option("--setting", experiment_options.setting,
+                         "paper: laps start at the first vertex; hard: a random start vertex and twice the sensor noise")
+      ->check(CLI::IsMember({"paper", "hard"}))
+      ->capture_default_str();
+  experiment->add_option("--encoder", experiment_options.encoder,
+                         std::string("Model set: plugins/models/ENCODER (heading_change, turn_leg_ratio); default ") +
+                             augur::sim::kDefaultEncoder);
+  experiment->add_option("--models", experiment_options.models_dir, "Model directory (overrides --encoder's set)");
+  experiment->add_option("--augurd", experiment_options.augurd, "augurd executable (default: the one beside augur-sim)");
+  experiment->add_option("--domain", experiment_options.domain, "DDS domain for augurd and the experiment")->capture_default_str();
+  experiment->add_option("--world", experiment_options.world, "World file or name")->capture_default_str();
+  experiment->add_option("--config", experiment_options.config_file, "JSON file overriding simulation parameters");
+  bool no_figures = false;
+  experiment->add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
+  experiment->footer("Example:\n  augur-sim experiment --episodes 10 --seed 1 -o results/paper\n"
+                     "  augur-sim experiment --setting hard --encoder heading_change --seed 2 -o results/hard-hc");
+
+  augur::sim::RenderOptions render_options;
+  auto* render = app.add_subcommand("render", "Draw an episode top-down: a PNG, or with --episode an animated GIF");
+  render->add_option("-o,--output", render_options.out, "FILE.png (or FILE.gif with --episode)")->required();
+  render->add_option("--seed", render_options.seed, "Seed")->capture_default_str();
+  render->add_flag("--episode", render_options.episode, "Animate the whole episode with the live L bars (GIF)");
+  render->add_option("--behavior", render_options.behavior, "Behavior (default: a random one)");
+  render->add_option("--setting", render_options.setting, "paper or hard")
+      ->check(CLI::IsMember({"paper", "hard"}))
+      ->capture_default_str();
+  render->add_option("--world", render_options.world, "World file or name")->capture_default_str();
+  render->add_option("--encoder", render_options.encoder, "Model set for the L bars");
+  render->add_option("--models", render_options.models_dir, "Model directory for the L bars");
+  render->footer("Example:\n  augur-sim render --seed 4 -o scene.png\n  augur-sim render --episode --behavior hourglass -o episode.gif");
+
   CLI11_PARSE(app, argc, argv);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   try {
     if (record->parsed()) return run_record(rec, out_path);
+    if (render->parsed()) return augur::sim::run_render(render_options);
+    if (experiment->parsed()) {
+      experiment_options.figures = !no_figures;
+      return augur::sim::run_experiment(experiment_options);
+    }
     return run_live(live, realtime, domain, dds_config, no_scan);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "augur-sim: %s\n", e.what());

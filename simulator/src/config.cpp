@@ -78,6 +78,12 @@ SimConfig SimConfig::noiseless() const {
   return c;
 }
 
+SimConfig hard_setting(const SimConfig& config) {
+  SimConfig c = config.with_noise_scaled(2.0);
+  c.experiment.random_start_vertex = true;
+  return c;
+}
+
 SimConfig SimConfig::with_noise_scaled(double factor) const {
   SimConfig c = *this;
   c.odometry.wheel_radius_error *= factor;

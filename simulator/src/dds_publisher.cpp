@@ -38,16 +38,17 @@ std::unique_ptr<dds::Participant> make_participant(std::uint32_t domain, const s
 
 }  // namespace
 
-DdsPublisher::DdsPublisher(std::uint32_t domain, const std::string& config_file, bool publish_scan)
+DdsPublisher::DdsPublisher(std::uint32_t domain, const std::string& config_file, bool publish_scan, bool lossless)
     : participant_(make_participant(domain, config_file)), publish_scan_(publish_scan) {
-  const dds::Qos qos = dds::sensor_writer_qos();
-  const auto make_writer = [&](const dds_topic_descriptor_t* desc, const char* name) {
+  const dds::Qos sensor_qos = dds::sensor_writer_qos();
+  const dds::Qos lossless_qos = dds::input_stream_qos();
+  const auto make_writer = [&](const dds_topic_descriptor_t* desc, const char* name, const dds::Qos& qos) {
     const dds_entity_t topic = check(dds_create_topic(participant_->handle(), desc, name, nullptr, nullptr), "dds_create_topic");
     return check(dds_create_writer(participant_->handle(), topic, qos.get(), nullptr), "dds_create_writer");
   };
-  tracks_writer_ = make_writer(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
-  scan_writer_ = make_writer(&sensor_msgs_msg_dds__LaserScan__desc, dds::kScanTopic);
-  truth_writer_ = make_writer(&augur_msgs_msg_dds__GroundTruth__desc, dds::kGroundTruthTopic);
+  tracks_writer_ = make_writer(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic, lossless ? lossless_qos : sensor_qos);
+  scan_writer_ = make_writer(&sensor_msgs_msg_dds__LaserScan__desc, dds::kScanTopic, sensor_qos);
+  truth_writer_ = make_writer(&augur_msgs_msg_dds__GroundTruth__desc, dds::kGroundTruthTopic, sensor_qos);
 }
 
 DdsPublisher::~DdsPublisher() = default;

@@ -46,3 +46,21 @@ add_dependencies(sim_cli_test augur-sim)
 augur_strict_warnings(sim_cli_test)
 gtest_discover_tests(sim_cli_test PROPERTIES LABELS system TIMEOUT 60 DISCOVERY_TIMEOUT 30
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
+
+# The experiment's oracle and metrics (pure, no DDS).
+add_executable(sim_experiment_test experiment_test.cpp)
+target_link_libraries(sim_experiment_test PRIVATE augur::sim_experiment GTest::gtest_main)
+target_compile_definitions(sim_experiment_test PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator")
+augur_strict_warnings(sim_experiment_test)
+gtest_discover_tests(sim_experiment_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+
+if(TARGET augurd)
+  # `augur-sim experiment` with the real augurd on loopback DDS (domain 42).
+  add_executable(sim_experiment_system_test experiment_system_test.cpp)
+  target_link_libraries(sim_experiment_system_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_compile_definitions(sim_experiment_system_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>"
+    AUGURD_EXE="$<TARGET_FILE:augurd>" AUGUR_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models/turn_leg_ratio")
+  add_dependencies(sim_experiment_system_test augur-sim augurd)
+  augur_strict_warnings(sim_experiment_system_test)
+  gtest_discover_tests(sim_experiment_system_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)
+endif()

@@ -127,4 +127,7 @@ struct SimConfig {
   SimConfig with_noise_scaled(double factor) const;
 };
 
+/// The experiment's hard setting: `config` with a random start vertex and twice its sensor noise.
+SimConfig hard_setting(const SimConfig& config);
+
 }  // namespace augur::sim

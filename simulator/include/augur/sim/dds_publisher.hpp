@@ -26,7 +26,10 @@ class DdsPublisher : public FrameSink {
  public:
   /// `config_file` is a Cyclone DDS config file for `domain`; empty means the built-in
   /// loopback-only config. If the domain already exists in this process, it is used as it is.
-  DdsPublisher(std::uint32_t domain, const std::string& config_file, bool publish_scan = true);
+  /// `lossless` writes tracks as augurd's input QoS (keep-all, blocking) instead, so a
+  /// simulation faster than real time never outruns the daemon (the experiment).
+  DdsPublisher(std::uint32_t domain, const std::string& config_file, bool publish_scan = true,
+               bool lossless = false);
   ~DdsPublisher() override;
   DdsPublisher(const DdsPublisher&) = delete;
   DdsPublisher& operator=(const DdsPublisher&) = delete;

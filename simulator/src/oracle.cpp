@@ -1,0 +1,105 @@
+// oracle.cpp: ideal laps through the real encoder, and the earliest unambiguous prefix.
+#include "augur/sim/oracle.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace augur::sim {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kSpeed = 0.3, kPeriod = 0.1, kClosingLeg = 0.6, kEndStop = 4.0;
+
+struct IdealDriver {
+  explicit IdealDriver(const HeadingChangeParams& params) : encoder(params) {}
+  HeadingChangeEncoder encoder;
+  double t = 0.0;
+  std::vector<int> symbols;
+  std::vector<double> sample_percent;  // percent at each emitted symbol's corner
+  double corner_percent = 0.0;
+
+  void sample(Vec2 p, Vec2 v) {
+    if (auto s = encoder.observe({t, p.x, p.y, v.x, v.y})) {
+      symbols.push_back(*s);
+      sample_percent.push_back(corner_percent);
+    }
+    t += kPeriod;
+  }
+  void stand(Vec2 p, double seconds) {
+    for (double s = 0.0; s < seconds; s += kPeriod) sample(p, {0.0, 0.0});
+  }
+  void leg(Vec2 a, Vec2 b) {
+    const double length = norm(b - a);
+    const Vec2 v = (kSpeed / length) * (b - a);
+    for (double d = 0.0; d < length; d += kSpeed * kPeriod) sample(a + (d / length) * (b - a), v);
+  }
+};
+
+}  // namespace
+
+IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params, const EncoderSpec& spec) {
+  const Path path = make_path(shape, params, kClosingLeg);
+  const std::size_t n = shape.vertices.size();
+  IdealDriver driver(spec.heading_change);
+  driver.stand(path.waypoints[0], 1.0);
+  double done = 0.0;
+  for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
+    driver.leg(path.waypoints[i - 1], path.waypoints[i]);
+    done += norm(path.waypoints[i] - path.waypoints[i - 1]);
+    // The turn at this waypoint shows once the next leg settles: attribute it to this corner.
+    driver.corner_percent = std::min(100.0, 100.0 * done / path.perimeter);
+    if (i <= n) driver.stand(path.waypoints[i], 1.0);  // turning in place
+  }
+  driver.corner_percent = 100.0;
+  driver.stand(path.waypoints.back(), kEndStop);
+  return {driver.symbols, driver.sample_percent};
+}
+
+std::map<std::string, std::optional<double>> oracle_percent(const std::vector<BehaviorShape>& shapes,
+                                                            const EncoderSpec& spec, bool random_start_vertex) {
+  std::map<std::string, std::vector<IdealSymbols>> variants;
+  for (const auto& shape : shapes) {
+    const std::size_t starts = random_start_vertex ? shape.vertices.size() : 1;
+    for (std::size_t start = 0; start < starts; ++start) {
+      for (const bool clockwise : {false, true}) {
+        for (const double heading : {0.0, 1.3, 2.9, 4.4}) {
+          for (const double scale : {0.5, 1.0, 1.5}) {
+            PathParams p;
+            p.heading = heading;
+            p.scale = scale;
+            p.clockwise = clockwise;
+            p.start_vertex = start;
+            variants[shape.name].push_back(ideal_symbols(shape, p, spec));
+          }
+        }
+      }
+    }
+  }
+  const auto is_prefix = [](const std::vector<int>& prefix, std::size_t k, const std::vector<int>& of) {
+    return k <= of.size() && std::equal(prefix.begin(), prefix.begin() + static_cast<std::ptrdiff_t>(k), of.begin());
+  };
+  std::map<std::string, std::optional<double>> result;
+  for (const auto& [name, own] : variants) {
+    std::optional<double> worst = 0.0;
+    for (const auto& v : own) {
+      std::optional<double> at;
+      for (std::size_t k = 1; k <= v.symbols.size() && !at; ++k) {
+        bool shared = false;
+        for (const auto& [other, theirs] : variants) {
+          if (other == name) continue;
+          for (const auto& w : theirs) shared = shared || is_prefix(v.symbols, k, w.symbols);
+        }
+        if (!shared) at = v.percent[k - 1];
+      }
+      if (!at) {
+        worst.reset();
+        break;
+      }
+      worst = std::max(*worst, *at);
+    }
+    result[name] = worst;
+  }
+  return result;
+}
+
+}  // namespace augur::sim

@@ -1,0 +1,90 @@
+// experiment_system_test.cpp: `augur-sim experiment` end to end: the real augurd over loopback DDS.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace {
+
+std::string run(const std::string& args, int* status) {
+  const std::string cmd = std::string(AUGUR_SIM_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  *status = pclose(p);
+  return out;
+}
+
+// One episode of each behavior (domain 42): summary.json has exactly the documented shape, every
+// episode's CSV has the documented columns and ends at 100 % with "stopped", and augurd's
+// estimates were joined to every episode.
+TEST(ExperimentSystem, WritesTheDocumentedOutputs) {
+  const std::string dir = ::testing::TempDir() + "/experiment_system";
+  std::filesystem::remove_all(dir);
+  int status = 0;
+  const std::string out = run("experiment --episodes 1 --seed 3 --domain 42 --no-figures -o " + dir +
+                                  " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+                              &status);
+  ASSERT_EQ(status, 0) << out;
+  nlohmann::json summary;
+  std::ifstream(dir + "/summary.json") >> summary;
+  std::set<std::string> keys;
+  for (const auto& [key, value] : summary.items()) keys.insert(key);
+  EXPECT_EQ(keys, (std::set<std::string>{"setting", "encoder", "episodes_per_behavior", "seed", "behaviors"}));
+  EXPECT_EQ(summary["setting"], "paper");
+  EXPECT_EQ(summary["episodes_per_behavior"], 1);
+  EXPECT_EQ(summary["seed"], 3);
+  ASSERT_EQ(summary["behaviors"].size(), 6u);
+  for (const auto& [name, b] : summary["behaviors"].items()) {
+    std::set<std::string> fields;
+    for (const auto& [key, value] : b.items()) fields.insert(key);
+    EXPECT_EQ(fields, (std::set<std::string>{"mean_curve_highest_from_percent", "episodes_highest_from_percent",
+                                             "highest_from_first_observation", "posterior_accuracy", "oracle_percent"}))
+        << name;
+    EXPECT_EQ(b["episodes_highest_from_percent"].size(), 1u);
+    for (const char* p : {"25", "40", "100"}) EXPECT_TRUE(b["posterior_accuracy"][p].is_number()) << name;
+
+    std::ifstream csv(dir + "/episodes/" + name + "-0.csv");
+    std::string header, line, last;
+    std::getline(csv, header);
+    EXPECT_EQ(header.rfind("time,percent,symbol,", 0), 0u) << header;
+    EXPECT_NE(header.find(name + "_L," + name + "_logp," + name + "_posterior"), std::string::npos);
+    int rows = 0;
+    while (std::getline(csv, line)) {
+      last = line;
+      ++rows;
+    }
+    ASSERT_GE(rows, 3) << name << ": estimates joined to the episode";
+    std::stringstream fields_of_last(last);
+    std::string time, percent, symbol;
+    std::getline(fields_of_last, time, ',');
+    std::getline(fields_of_last, percent, ',');
+    std::getline(fields_of_last, symbol, ',');
+    EXPECT_EQ(std::stod(percent), 100.0) << name;
+    EXPECT_EQ(symbol, "72") << name << ": the last event is \"stopped\" (12 x 6)";
+  }
+  nlohmann::json quality;
+  std::ifstream(dir + "/encoder.json") >> quality;
+  EXPECT_GT(quality["estimates_received"].get<int>(), 20);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/summary.md"));
+}
+
+// A missing model directory is a clear error naming it, and no augurd is left behind.
+TEST(ExperimentSystem, MissingModelSetIsAClearError) {
+  int status = 0;
+  const std::string out = run("experiment --episodes 1 --domain 42 --no-figures -o " + ::testing::TempDir() +
+                                  "/experiment_bad --models /nonexistent/models",
+                              &status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("/nonexistent/models"), std::string::npos) << out;
+  EXPECT_NE(out.find("162"), std::string::npos) << out;
+}
+
+}  // namespace

@@ -1,0 +1,103 @@
+// experiment_test.cpp: the experiment's oracle and metrics against values worked out by hand.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "augur/sim/behaviors.hpp"
+#include "augur/sim/experiment_metrics.hpp"
+#include "augur/sim/oracle.hpp"
+
+namespace augur::sim {
+namespace {
+
+EncoderSpec spec_of(const char* json) { return parse_encoder_spec(nlohmann::json::parse(json)); }
+
+const char* kHeadingChange = R"({"name": "heading_change", "stop_time": 3.0})";
+const char* kTurnLegRatio = R"({"name": "turn_leg_ratio", "stop_time": 3.0, "leg_ratio_edges": [0.56, 0.8, 1.2, 1.83]})";
+
+// Ideal heading-change symbols of a counter-clockwise rectangle: four 90° turns (bin 3), the
+// closing one at 100 %, then "stopped" (12); corners at 3/9, 4.5/9, 7.5/9 and 9/9 of the lap.
+TEST(Oracle, IdealSymbolsOfTheRectangle) {
+  const auto library = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  PathParams params;
+  params.heading = 0.7;
+  params.scale = 1.3;
+  const IdealSymbols ideal = ideal_symbols(library.find("rectangle"), params, spec_of(kHeadingChange));
+  EXPECT_EQ(ideal.symbols, (std::vector<int>{3, 3, 3, 3, 12}));
+  const std::vector<double> percent{100.0 / 3, 50.0, 250.0 / 3, 100.0, 100.0};
+  ASSERT_EQ(ideal.percent.size(), percent.size());
+  for (std::size_t k = 0; k < percent.size(); ++k) EXPECT_NEAR(ideal.percent[k], percent[k], 1e-6) << k;
+}
+
+// The paper's encoder: the rectangle is a prefix of the concave box until its closing turn
+// (100 %); the concave box is told apart at its first right turn (7 of 12 m); the others at their
+// second corner: triangle 6/9, trapezoid 5.5/9, convex box 4/8.387, hourglass 6/12.
+// Augur's turn_leg_ratio separates the rectangle (legs 1.5/3) from the concave box (2/3) at
+// their second corner: 4.5/9 and 5/12.
+TEST(Oracle, OraclePercentsOfBothEncoders) {
+  const auto library = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  const auto paper = oracle_percent(library.shapes(), spec_of(kHeadingChange), false);
+  const double convex = 100.0 * 4.0 / (2.5 + 1.5 + 2 * std::hypot(1.25, 0.7217) + 1.5);
+  const std::map<std::string, double> expected_paper{{"rectangle", 100.0},   {"triangle", 200.0 / 3},
+                                                     {"trapezoid", 550.0 / 9}, {"convex_box", convex},
+                                                     {"concave_box", 700.0 / 12}, {"hourglass", 50.0}};
+  for (const auto& [name, percent] : expected_paper) {
+    ASSERT_TRUE(paper.at(name).has_value()) << name;
+    EXPECT_NEAR(*paper.at(name), percent, 0.05) << name;
+  }
+  const auto ours = oracle_percent(library.shapes(), spec_of(kTurnLegRatio), false);
+  auto expected_ours = expected_paper;
+  expected_ours["rectangle"] = 50.0;
+  expected_ours["concave_box"] = 500.0 / 12;
+  for (const auto& [name, percent] : expected_ours) {
+    ASSERT_TRUE(ours.at(name).has_value()) << name;
+    EXPECT_NEAR(*ours.at(name), percent, 0.05) << name;
+  }
+}
+
+EpisodeScores two_model_episode() {
+  // Model 0 is the truth. Events at 30 %, 55 % and 100 %.
+  EpisodeScores e{"a", {}};
+  e.events.push_back({1.0, 30.0, 3, {0.2, 0.4}, {-1.0, -0.5}, {0.3, 0.7}});
+  e.events.push_back({2.0, 55.0, 3, {0.6, 0.1}, {-1.0, -3.0}, {0.9, 0.1}});
+  e.events.push_back({3.0, 100.0, 12, {0.9, 0.0}, {-1.1, -9.0}, {1.0, 0.0}});
+  return e;
+}
+
+TEST(ExperimentMetrics, CurvesHoldTheLatestEvent) {
+  const auto curve = likelihood_curve(two_model_episode(), 2);
+  ASSERT_EQ(curve.size(), 101u);
+  EXPECT_EQ(curve[29], (std::vector<double>{0.0, 0.0}));
+  EXPECT_EQ(curve[30], (std::vector<double>{0.2, 0.4}));
+  EXPECT_EQ(curve[54], (std::vector<double>{0.2, 0.4}));
+  EXPECT_EQ(curve[55], (std::vector<double>{0.6, 0.1}));
+  EXPECT_EQ(curve[100], (std::vector<double>{0.9, 0.0}));
+  EXPECT_EQ(highest_from_percent(curve, 0), 55);
+  EXPECT_FALSE(highest_from_percent(curve, 1).has_value());
+  const auto mean = mean_curve({curve, likelihood_curve(EpisodeScores{"a", {}}, 2)});
+  EXPECT_DOUBLE_EQ(mean[60][0], 0.3);
+}
+
+TEST(ExperimentMetrics, FirstObservationAndPosteriorAtPercent) {
+  const auto e = two_model_episode();
+  EXPECT_FALSE(highest_from_first_observation(e, 0));
+  EXPECT_FALSE(most_likely_at(e, 25.0).has_value());  // nothing observed by 25 %
+  EXPECT_EQ(most_likely_at(e, 40.0), 1u);
+  EXPECT_EQ(most_likely_at(e, 100.0), 0u);
+  auto early = e;
+  early.events[0].likelihood = {0.5, 0.4};
+  EXPECT_TRUE(highest_from_first_observation(early, 0));
+}
+
+TEST(ExperimentMetrics, SymbolMatchCountsMissedAndSpurious) {
+  const auto m = match_symbols({3, 3, 3, 3, 12}, {3, 5, 3, 3, 12});
+  EXPECT_EQ(m.matched, 4u);
+  EXPECT_EQ(m.missed, 1u);
+  EXPECT_EQ(m.spurious, 1u);
+  const auto none = match_symbols({3, 3}, {});
+  EXPECT_EQ(none.missed, 2u);
+  EXPECT_EQ(none.spurious, 0u);
+}
+
+}  // namespace
+}  // namespace augur::sim
