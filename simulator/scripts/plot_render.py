@@ -50,6 +50,12 @@ def draw(scene, frame, ax, bars):
         ax.plot(tx, ty, color="tab:red", linewidth=1.0, label="track")
     if "track" in frame:
         ax.add_patch(ellipse(frame["track"]))
+    # Zoom on the observer and the lap, as the paper's figures do.
+    xs = [ox] + list(px)
+    ys = [oy] + list(py)
+    margin = 1.5
+    ax.set_xlim(min(xs) - margin, max(xs) + margin)
+    ax.set_ylim(min(ys) - margin, max(ys) + margin)
     ax.set_aspect("equal")
     ax.set_title(f"{scene['world']}: {scene['behavior']}, {frame['percent']:.0f} % done, t = {frame['t']:.1f} s",
                  fontsize=9)
@@ -66,7 +72,7 @@ def draw(scene, frame, ax, bars):
 
 def main(scene_file, out):
     scene = json.load(open(scene_file))
-    fig, (ax, bars) = plt.subplots(1, 2, figsize=(8.5, 4.6), dpi=80, gridspec_kw={"width_ratios": [3, 1.2]})
+    fig, (ax, bars) = plt.subplots(1, 2, figsize=(8.5, 4.6), dpi=70, gridspec_kw={"width_ratios": [3, 1.2]})
     frames = scene["frames"]
     if out.endswith(".gif"):
         anim = animation.FuncAnimation(fig, lambda i: draw(scene, frames[i], ax, bars), frames=len(frames))

@@ -216,7 +216,9 @@ std::string percent_text(const nlohmann::json& v) {
 }
 
 /// summary.md: the table, then the paper's three claims, each met or not and what the oracle says.
-std::string summary_markdown(const nlohmann::json& summary, const nlohmann::json& quality) {
+/// `first_symbol_names` counts the behaviors whose oracle percent is at their first corner, i.e.
+/// whose first symbol already names them.
+std::string summary_markdown(const nlohmann::json& summary, const nlohmann::json& quality, int first_symbol_names) {
   std::string md = "# Recognition experiment: " + summary["setting"].get<std::string>() + " setting, " +
                    summary["encoder"].get<std::string>() + " encoder\n\n";
   md += std::to_string(summary["episodes_per_behavior"].get<int>()) + " episodes per behavior, seed " +
@@ -253,7 +255,13 @@ std::string summary_markdown(const nlohmann::json& summary, const nlohmann::json
   md += "| ... by 25 % in five of six | " + std::to_string(by25) + " of " + std::to_string(behaviors) +
         " (oracle allows " + std::to_string(oracle_le25) + ") | " + verdict(by25 >= 5, oracle_le25 < 5) + " |\n";
   md += "| ... from the first observation in half the cases | " + std::to_string(first) + " of " +
-        std::to_string(episodes) + " episodes | " + verdict(2 * first >= episodes, false) + " |\n";
+        std::to_string(episodes) + " episodes | " +
+        (2 * first >= episodes ? std::string("**met**")
+         : first_symbol_names == 0
+             ? std::string("not met; no behavior's first symbol is its own (oracle), so a lead from event 1 needs the "
+                           "behaviors that share it to be longer")
+             : std::string("not met, although the oracle allows it")) +
+        " |\n";
   md += "\n## The encoder on these episodes\n\n";
   char line[256];
   std::snprintf(line, sizeof line,
@@ -423,7 +431,20 @@ int run_experiment(const ExperimentOptions& o) {
   write_file(out / "summary.json", summary.dump(1) + "\n");
   write_file(out / "encoder.json", quality.dump(1) + "\n");
   write_file(out / "curves.json", curves.dump() + "\n");
-  write_file(out / "summary.md", summary_markdown(summary, quality));
+  // Behaviors named by their first symbol: the oracle percent is at the first corner.
+  int first_symbol_names = 0;
+  for (const auto& shape : library.shapes()) {
+    const auto& v = shape.vertices;
+    double perimeter = 0.0, first_leg_longest = 0.0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const double leg = norm(v[(i + 1) % v.size()] - v[i]);
+      perimeter += leg;
+      if (i == 0 || config.experiment.random_start_vertex) first_leg_longest = std::max(first_leg_longest, leg);
+    }
+    const auto& o = oracle.at(shape.name);
+    first_symbol_names += o && *o <= 100.0 * first_leg_longest / perimeter + 1e-6 ? 1 : 0;
+  }
+  write_file(out / "summary.md", summary_markdown(summary, quality, first_symbol_names));
 
   if (o.figures) {
     const std::string script = plot_script();

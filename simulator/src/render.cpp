@@ -84,7 +84,7 @@ int run_render(const RenderOptions& o) {
   Simulation sim(world, config);
   EpisodeGenerator generator(world, library, config.experiment, o.seed);
   const EpisodeSpec spec = generator.next(o.behavior);
-  SceneRecorder recorder(set, o.episode ? 4 : 1);
+  SceneRecorder recorder(set, o.episode ? 8 : 1);
   sim.run_episode(spec, &recorder);
 
   nlohmann::json frames = recorder.take_frames();
