@@ -67,3 +67,6 @@ install(FILES
   ${CMAKE_CURRENT_BINARY_DIR}/AugurConfigVersion.cmake
   ${PROJECT_SOURCE_DIR}/cmake/AugurPlugin.cmake
   DESTINATION ${AUGUR_CMAKE_INSTALL_DIR} COMPONENT devel)
+
+# --- the shipped model sets, one directory per encoder (copy one into augurd's models_dir) ---
+install(DIRECTORY models/ DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/models FILES_MATCHING PATTERN "*.json")
