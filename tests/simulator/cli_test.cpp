@@ -8,17 +8,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "process_support.hpp"
+
 namespace {
 
 std::string run(const std::string& args, int* status) {
-  const std::string cmd = std::string(AUGUR_SIM_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  *status = pclose(p);
-  return out;
+  return augur::sim::test::run_program(AUGUR_SIM_EXE, args, status);
 }
 
 // `record` writes a header, then per episode an episode line, truth and track lines and an end.
