@@ -36,10 +36,12 @@ def draw(scene, frame, ax, bars):
         ax.add_patch(Circle((x, y), r, color="dimgray"))
     px, py = zip(*scene["path"])
     ax.plot(px, py, color="tab:green", linestyle="--", linewidth=0.8, label="lap")
+    ox, oy, oth = scene["observer"]
     if frame["scan"]:
         sx, sy = zip(*frame["scan"])
-        ax.scatter(sx, sy, s=1.5, color="tab:orange", label="laser")
-    ox, oy, oth = scene["observer"]
+        for x, y in frame["scan"][::3]:  # the beams, faintly
+            ax.plot([ox, x], [oy, y], color="tab:orange", alpha=0.12, linewidth=0.5)
+        ax.scatter(sx, sy, s=2.0, color="tab:orange", label="laser")
     ax.add_patch(Circle((ox, oy), scene["radius"], color="tab:blue"))
     ax.plot([ox, ox + 0.35 * math.cos(oth)], [oy, oy + 0.35 * math.sin(oth)], color="white", linewidth=1.5)
     ax_, ay_, ath = frame["agent"]
