@@ -6,7 +6,10 @@
 #include <limits>
 #include <numeric>
 #include <random>
+#include <stdexcept>
+#include <string>
 
+#include "augur/core/forward_filter.hpp"
 #include "forward_lanes.hpp"
 #include "forward_step.hpp"
 
@@ -15,23 +18,19 @@ namespace {
 
 constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
 
-double score_one(const detail::ForwardTables& tables, const Sequence& sequence) {
-  if (sequence.empty()) return 0.0;
-  const int n = tables.num_states;
-  std::vector<double> alpha(n), next(n);
-  detail::ScaleAccumulator log_scale;
-  for (std::size_t t = 0; t < sequence.size(); ++t) {
-    const double scale = t == 0 ? detail::forward_first(tables, sequence[t], next.data())
-                                : detail::forward_next(tables, alpha.data(), sequence[t], next.data());
-    if (scale <= 0.0) return kNegativeInfinity;
-    log_scale.add(scale);
-    alpha.swap(next);
+// One sequence through the online filter's steps, so batch and online scoring agree bit for bit.
+double score_one(const Hmm& hmm, const Sequence& sequence) {
+  ForwardFilter filter(hmm);
+  for (int symbol : sequence) {
+    if (filter.observe(symbol) == kNegativeInfinity) return kNegativeInfinity;
   }
-  return log_scale.total();
+  return filter.log_likelihood();
 }
 
 // A uniform double in [0, 1) from 53 random bits: the same on every platform.
-double uniform01(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+double uniform01(std::mt19937_64& rng) {
+  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
+}
 
 // Index k drawn with probability weights[k] (weights sum to 1).
 template <typename Weights>
@@ -52,7 +51,7 @@ int draw(const Weights& weights, int size, std::mt19937_64& rng) {
 
 double log_likelihood(const Hmm& hmm, const Sequence& sequence) {
   detail::check_sequence(sequence, hmm.num_symbols());
-  return score_one(*hmm.tables(), sequence);
+  return score_one(hmm, sequence);
 }
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences) {
@@ -67,11 +66,16 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
   constexpr int kLanes = detail::kForwardLanes;
   const Sequence* lanes[kLanes];
   double lane_results[kLanes];
+  bool lane_out_of_range[kLanes];
   for (std::size_t start = 0; start < order.size(); start += kLanes) {
     const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
     for (int l = 0; l < used; ++l) lanes[l] = &sequences[order[start + l]];
-    detail::forward_lanes(*hmm.tables(), lanes, used, lane_results);
-    for (int l = 0; l < used; ++l) results[order[start + l]] = lane_results[l];
+    detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
+    for (int l = 0; l < used; ++l) {
+      // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
+      results[order[start + l]] =
+          lane_out_of_range[l] ? score_one(hmm, *lanes[l]) : lane_results[l];
+    }
   }
   return results;
 }
@@ -84,7 +88,8 @@ ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
   const Eigen::VectorXd log_pi = hmm.pi().array().log();
   const Eigen::MatrixXd log_A = hmm.A().array().log();
   const Eigen::MatrixXd log_B = hmm.B().array().log();
-  // δ_t(j) = max_i [δ_{t-1}(i) + log a_ij] + log b_j(O_t); ψ_t(j) = the argmax (Rabiner eqs. 32-35).
+  // δ_t(j) = max_i [δ_{t-1}(i) + log a_ij] + log b_j(O_t); ψ_t(j) = the argmax (Rabiner eqs.
+  // 32-35).
   std::vector<double> delta(n), next(n);
   std::vector<int> backpointer(length * n, 0);
   for (int j = 0; j < n; ++j) delta[j] = log_pi(j) + log_B(j, sequence[0]);
@@ -125,13 +130,51 @@ ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
 Eigen::MatrixXd posterior_states(const Hmm& hmm, const Sequence& sequence) {
   detail::check_sequence(sequence, hmm.num_symbols());
   const int n = hmm.num_states();
-  Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(sequence.size()), n);
-  std::vector<double> alpha, beta, scale;
-  if (!detail::forward_backward(*hmm.tables(), sequence, alpha, beta, scale)) return gamma;
-  for (std::size_t t = 0; t < sequence.size(); ++t) {
-    for (int i = 0; i < n; ++i) gamma(static_cast<Eigen::Index>(t), i) = alpha[t * n + i] * beta[t * n + i];
+  const auto length = static_cast<Eigen::Index>(sequence.size());
+  Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(length, n);
+  detail::PosteriorWork work;
+  std::vector<double> values;
+  if (detail::posteriors(*hmm.tables(), sequence, work, values, nullptr, 1.0) ==
+      kNegativeInfinity) {
+    return gamma;
+  }
+  for (Eigen::Index t = 0; t < length; ++t) {
+    for (int i = 0; i < n; ++i) gamma(t, i) = values[static_cast<std::size_t>(t) * n + i];
   }
   return gamma;
+}
+
+std::vector<int> posterior_decode(const Eigen::MatrixXd& gamma) {
+  std::vector<int> states(static_cast<std::size_t>(gamma.rows()), -1);
+  for (Eigen::Index t = 0; t < gamma.rows(); ++t) {
+    double best = 0.0;
+    for (Eigen::Index i = 0; i < gamma.cols(); ++i) {
+      if (gamma(t, i) > best) {  // strict: ties keep the lowest state index
+        best = gamma(t, i);
+        states[static_cast<std::size_t>(t)] = static_cast<int>(i);
+      }
+    }
+  }
+  return states;
+}
+
+Eigen::MatrixXd predict_symbols(const Hmm& hmm, const Sequence& sequence, int steps) {
+  if (steps < 0) {
+    throw std::invalid_argument("steps = " + std::to_string(steps) + " is negative, expected >= 0");
+  }
+  detail::check_sequence(sequence, hmm.num_symbols());
+  ForwardFilter filter(hmm);
+  for (int symbol : sequence) filter.observe(symbol);
+  Eigen::MatrixXd result = Eigen::MatrixXd::Zero(steps, hmm.num_symbols());
+  if (filter.impossible()) return result;
+  // P(q_{t+k} | O_1..t) = α̂_t Aᵏ (π when t = 0 and k = 1); P(O_{t+k} = o | O_1..t) = Σ_j of it
+  // times b_j(o).
+  Eigen::RowVectorXd state = filter.state_probabilities().transpose();
+  for (int k = 0; k < steps; ++k) {
+    if (k > 0 || !sequence.empty()) state = state * hmm.A();
+    result.row(k) = state * hmm.B();
+  }
+  return result;
 }
 
 std::vector<SampledSequence> sample(const Hmm& hmm, int count, int length, std::uint64_t seed) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <random>
+#include <sstream>
 #include <thread>
 
 #include "forward_step.hpp"
@@ -20,7 +21,10 @@ constexpr std::size_t kChunkSize = 32;
 // Expected counts of one E-step (Rabiner 1989, eqs. 37-40 summed over sequences, eq. 109).
 struct ExpectedCounts {
   explicit ExpectedCounts(int n = 0, int m = 0)
-      : pi(n, 0.0), A_numerator(n * n, 0.0), A_denominator(n, 0.0), B_numerator(n * m, 0.0),
+      : pi(n, 0.0),
+        A_numerator(n * n, 0.0),
+        A_denominator(n, 0.0),
+        B_numerator(n * m, 0.0),
         B_denominator(n, 0.0) {}
 
   void add(const ExpectedCounts& other) {
@@ -33,66 +37,55 @@ struct ExpectedCounts {
     add_vector(B_numerator, other.B_numerator);
     add_vector(B_denominator, other.B_denominator);
     log_likelihood += other.log_likelihood;
-    sequences_used += other.sequences_used;
+    weight_used += other.weight_used;
     impossible.insert(impossible.end(), other.impossible.begin(), other.impossible.end());
   }
 
-  std::vector<double> pi;             // Σ γ_1(i)
+  std::vector<double> pi;             // Σ w γ_1(i)
   std::vector<double> A_numerator;    // Σ_t<T ξ_t(i, j)
   std::vector<double> A_denominator;  // Σ_t<T γ_t(i)
   std::vector<double> B_numerator;    // Σ_{t: O_t = k} γ_t(j), at [j * M + k]
   std::vector<double> B_denominator;  // Σ_t γ_t(j)
-  double log_likelihood = 0.0;
-  std::size_t sequences_used = 0;
+  double log_likelihood = 0.0;        // Σ w log P
+  double weight_used = 0.0;           // Σ w over the sequences that were possible
   std::vector<std::size_t> impossible;
 };
 
 struct Workspace {
-  std::vector<double> alpha, beta, scale;
+  detail::PosteriorWork posterior;
+  std::vector<double> gamma;
 };
 
-__attribute__((target_clones("avx2", "default"))) void accumulate_sequence(
-    const detail::ForwardTables& tables, const Sequence& sequence,
-                         std::size_t index, Workspace& work, ExpectedCounts& counts) {
+void accumulate_sequence(const detail::ForwardTables& tables, const Sequence& sequence,
+                         std::size_t index, double weight, Workspace& work,
+                         ExpectedCounts& counts) {
   const int n = tables.num_states;
   const int m = tables.num_symbols;
-  if (!detail::forward_backward(tables, sequence, work.alpha, work.beta, work.scale)) {
+  const double log_p = detail::posteriors(tables, sequence, work.posterior, work.gamma,
+                                          counts.A_numerator.data(), weight);
+  if (log_p == -std::numeric_limits<double>::infinity()) {
     counts.impossible.push_back(index);
     return;
   }
+  counts.log_likelihood += weight * log_p;
+  counts.weight_used += weight;
   const std::size_t length = sequence.size();
-  detail::ScaleAccumulator log_scale;
-  for (std::size_t t = 0; t < length; ++t) log_scale.add(work.scale[t]);
-  counts.log_likelihood += log_scale.total();
-  ++counts.sequences_used;
-  const double* a = tables.A.data();
   for (std::size_t t = 0; t < length; ++t) {
-    const double* alpha = work.alpha.data() + t * n;
-    const double* beta = work.beta.data() + t * n;
+    const double* gamma = work.gamma.data() + t * n;
     const int symbol = sequence[t];
     for (int i = 0; i < n; ++i) {
-      const double gamma = alpha[i] * beta[i];  // γ_t(i) = α̂_t(i) β̂_t(i)
-      if (t == 0) counts.pi[i] += gamma;
-      counts.B_numerator[i * m + symbol] += gamma;
-      counts.B_denominator[i] += gamma;
-      if (t + 1 < length) counts.A_denominator[i] += gamma;
-    }
-    if (t + 1 == length) break;
-    // ξ_t(i, j) = α̂_t(i) a_ij b_j(O_{t+1}) β̂_{t+1}(j) / c_{t+1}
-    const double* b = tables.emission(sequence[t + 1]);
-    const double* beta_next = work.beta.data() + (t + 1) * n;
-    const double inverse_scale = 1.0 / work.scale[t + 1];
-    for (int i = 0; i < n; ++i) {
-      const double alpha_i = alpha[i] * inverse_scale;
-      for (int j = 0; j < n; ++j) {
-        counts.A_numerator[i * n + j] += alpha_i * a[i * n + j] * b[j] * beta_next[j];
-      }
+      const double weighted = weight * gamma[i];  // w γ_t(i)
+      if (t == 0) counts.pi[i] += weighted;
+      counts.B_numerator[i * m + symbol] += weighted;
+      counts.B_denominator[i] += weighted;
+      if (t + 1 < length) counts.A_denominator[i] += weighted;
     }
   }
 }
 
 ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequences,
-                           const std::vector<std::size_t>& used, int threads) {
+                           const std::vector<double>& weights, const std::vector<std::size_t>& used,
+                           int threads) {
   const detail::ForwardTables& tables = *hmm.tables();
   const std::size_t chunks = (used.size() + kChunkSize - 1) / kChunkSize;
   std::vector<ExpectedCounts> chunk_counts(chunks,
@@ -103,7 +96,8 @@ ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequence
     for (std::size_t c = next_chunk++; c < chunks; c = next_chunk++) {
       const std::size_t end = std::min(used.size(), (c + 1) * kChunkSize);
       for (std::size_t k = c * kChunkSize; k < end; ++k) {
-        accumulate_sequence(tables, sequences[used[k]], used[k], work, chunk_counts[c]);
+        const double weight = weights.empty() ? 1.0 : weights[used[k]];
+        accumulate_sequence(tables, sequences[used[k]], used[k], weight, work, chunk_counts[c]);
       }
     }
   };
@@ -119,7 +113,8 @@ ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequence
 }
 
 // Re-estimates one probability row: numerator + pseudocount where the initial parameter is not
-// a structural zero, divided by the row total. A row with a zero total is left unchanged.
+// a structural zero, divided by the row total, then renormalised. A row with a zero total is
+// left unchanged.
 void reestimate_row(const double* numerator, double denominator, const double* initial,
                     const double* current, int size, double pseudocount, double* out) {
   double total = denominator;
@@ -130,62 +125,127 @@ void reestimate_row(const double* numerator, double denominator, const double* i
     std::copy(current, current + size, out);
     return;
   }
+  double sum = 0.0;
   for (int k = 0; k < size; ++k) {
-    if (initial[k] == 0.0) {
-      out[k] = 0.0;
-      continue;
-    }
-    const double extra = pseudocount > 0.0 ? pseudocount : 0.0;
-    out[k] = (numerator[k] + extra) / total;
+    out[k] = initial[k] == 0.0 ? 0.0 : (numerator[k] + pseudocount) / total;
+    sum += out[k];
   }
+  if (!(sum > 0.0)) {  // every count underflowed: keep the row rather than divide by zero
+    std::copy(current, current + size, out);
+    return;
+  }
+  for (int k = 0; k < size; ++k) out[k] /= sum;
 }
 
 Hmm maximization(const Hmm& initial, const Hmm& current, const ExpectedCounts& counts,
-                 double pseudocount) {
+                 const BaumWelchOptions& options) {
   const int n = current.num_states();
   const int m = current.num_symbols();
   // Row-major copies, so rows are contiguous.
   using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
   const RowMajor initial_A = initial.A(), initial_B = initial.B();
   const RowMajor current_A = current.A(), current_B = current.B();
-  RowMajor A(n, n), B(n, m);
-  Eigen::VectorXd pi(n);
-  reestimate_row(counts.pi.data(), static_cast<double>(counts.sequences_used), initial.pi().data(),
-                 current.pi().data(), n, pseudocount, pi.data());
+  RowMajor A = current_A, B = current_B;
+  Eigen::VectorXd pi = current.pi();
+  if (!options.freeze_pi) {
+    reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
+                   n, options.pi_pseudocount.value_or(options.pseudocount), pi.data());
+  }
   for (int i = 0; i < n; ++i) {
-    reestimate_row(counts.A_numerator.data() + i * n, counts.A_denominator[i],
-                   initial_A.row(i).data(), current_A.row(i).data(), n, pseudocount,
-                   A.row(i).data());
-    reestimate_row(counts.B_numerator.data() + i * m, counts.B_denominator[i],
-                   initial_B.row(i).data(), current_B.row(i).data(), m, pseudocount,
-                   B.row(i).data());
+    if (!options.freeze_A) {
+      reestimate_row(counts.A_numerator.data() + i * n, counts.A_denominator[i],
+                     initial_A.row(i).data(), current_A.row(i).data(), n,
+                     options.A_pseudocount.value_or(options.pseudocount), A.row(i).data());
+    }
+    if (!options.freeze_B) {
+      reestimate_row(counts.B_numerator.data() + i * m, counts.B_denominator[i],
+                     initial_B.row(i).data(), current_B.row(i).data(), m,
+                     options.B_pseudocount.value_or(options.pseudocount), B.row(i).data());
+    }
   }
   return Hmm(pi, A, B);
 }
 
+Error option_error(const std::string& option, const std::string& rule) {
+  return Error("augur.train.302", "<training options>", option, rule);
+}
+
+std::string format_value(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
 }  // namespace
+
+std::optional<Error> check_options(const BaumWelchOptions& options, std::size_t sequence_count) {
+  if (options.max_iterations < 0) {
+    return option_error("max_iterations",
+                        "max_iterations = " + std::to_string(options.max_iterations) +
+                            " is negative, expected >= 0");
+  }
+  if (!(options.tolerance >= 0.0) || !std::isfinite(options.tolerance)) {
+    return option_error("tolerance", "tolerance = " + format_value(options.tolerance) +
+                                         ", expected a finite number >= 0");
+  }
+  const std::pair<const char*, double> pseudocounts[] = {
+      {"pseudocount", options.pseudocount},
+      {"pi_pseudocount", options.pi_pseudocount.value_or(0.0)},
+      {"A_pseudocount", options.A_pseudocount.value_or(0.0)},
+      {"B_pseudocount", options.B_pseudocount.value_or(0.0)}};
+  for (const auto& [name, value] : pseudocounts) {
+    if (!(value >= 0.0) || !std::isfinite(value)) {
+      return option_error(name, std::string(name) + " = " + format_value(value) +
+                                    ", expected a finite number >= 0");
+    }
+  }
+  if (options.threads < 1) {
+    return option_error("threads",
+                        "threads = " + std::to_string(options.threads) + ", expected >= 1");
+  }
+  if (!options.weights.empty() && options.weights.size() != sequence_count) {
+    return option_error("weights", std::to_string(options.weights.size()) + " weights for " +
+                                       std::to_string(sequence_count) +
+                                       " sequences, expected one per sequence");
+  }
+  for (std::size_t s = 0; s < options.weights.size(); ++s) {
+    const double weight = options.weights[s];
+    if (!(weight >= 0.0) || !std::isfinite(weight)) {
+      return option_error("weights/" + std::to_string(s),
+                          "weight of sequence " + std::to_string(s) + " = " + format_value(weight) +
+                              ", expected a finite number >= 0");
+    }
+  }
+  return std::nullopt;
+}
 
 BaumWelchResult baum_welch(const Hmm& initial, const std::vector<Sequence>& sequences,
                            const BaumWelchOptions& options) {
+  if (auto error = check_options(options, sequences.size())) throw *error;
   detail::check_sequences(sequences, initial.num_symbols());
   std::vector<std::size_t> used;
   std::vector<std::size_t> skipped;
   for (std::size_t s = 0; s < sequences.size(); ++s) {
-    (sequences[s].empty() ? skipped : used).push_back(s);
+    const bool weightless = !options.weights.empty() && options.weights[s] == 0.0;
+    (sequences[s].empty() || weightless ? skipped : used).push_back(s);
   }
   BaumWelchResult result{initial, {}, {}, 0, false};
   for (int k = 0;; ++k) {
     if (k == options.max_iterations) {
       // L_n only needs the forward pass.
-      double total = 0.0;
       std::vector<Sequence> kept;
       kept.reserve(used.size());
       for (std::size_t s : used) kept.push_back(sequences[s]);
-      for (double value : log_likelihoods(result.model, kept)) total += value;
+      const std::vector<double> final_log_p = log_likelihoods(result.model, kept);
+      double total = 0.0;
+      for (std::size_t u = 0; u < used.size(); ++u) {
+        total += (options.weights.empty() ? 1.0 : options.weights[used[u]]) * final_log_p[u];
+      }
       result.loglik_history.push_back(total);
       break;
     }
-    ExpectedCounts counts = expectation(result.model, sequences, used, options.threads);
+    ExpectedCounts counts =
+        expectation(result.model, sequences, options.weights, used, options.threads);
     if (!counts.impossible.empty()) {
       // Sequences impossible under the current model carry no information: drop them for good.
       skipped.insert(skipped.end(), counts.impossible.begin(), counts.impossible.end());
@@ -197,19 +257,19 @@ BaumWelchResult baum_welch(const Hmm& initial, const std::vector<Sequence>& sequ
     if (used.empty()) {
       throw Error("augur.train.301", "<training data>", "",
                   "no usable sequence: all " + std::to_string(sequences.size()) +
-                      " are empty or impossible under the initial model");
+                      " are empty, of weight 0 or impossible under the initial model");
     }
     result.loglik_history.push_back(counts.log_likelihood);
     if (options.on_iteration) options.on_iteration(k, counts.log_likelihood);
     if (k > 0 && options.tolerance > 0.0) {
       const double previous = result.loglik_history[k - 1];
-      const double improvement = (counts.log_likelihood - previous) / std::abs(previous);
-      if (improvement < options.tolerance) {
+      const double improvement = counts.log_likelihood - previous;
+      if (improvement < options.tolerance * std::max(std::abs(previous), 1.0)) {
         result.converged = true;
         break;
       }
     }
-    result.model = maximization(initial, result.model, counts, options.pseudocount);
+    result.model = maximization(initial, result.model, counts, options);
     ++result.iterations;
   }
   std::sort(skipped.begin(), skipped.end());
@@ -237,6 +297,13 @@ Hmm random_hmm(int num_states, int num_symbols, std::uint64_t seed) {
 
 TrainingResult train(int num_symbols, const std::vector<Sequence>& sequences,
                      const TrainingOptions& options) {
+  if (options.states < 1) {
+    throw option_error("states", "states = " + std::to_string(options.states) + ", expected >= 1");
+  }
+  if (options.restarts < 1) {
+    throw option_error("restarts",
+                       "restarts = " + std::to_string(options.restarts) + ", expected >= 1");
+  }
   TrainingResult result{baum_welch(random_hmm(options.states, num_symbols, options.seed), sequences,
                                    options.baum_welch),
                         0,

@@ -1,4 +1,5 @@
-// forward_filter.cpp: the online scaled forward filter.
+// forward_filter.cpp: the online scaled forward filter, with log-space steps where the range needs
+// them.
 #include "augur/core/forward_filter.hpp"
 
 #include <limits>
@@ -8,7 +9,11 @@
 namespace augur {
 
 ForwardFilter::ForwardFilter(const Hmm& hmm)
-    : tables_(hmm.tables()), alpha_(hmm.num_states()), scratch_(hmm.num_states()) {
+    : tables_(hmm.tables()),
+      alpha_(hmm.num_states()),
+      scratch_(hmm.num_states()),
+      log_alpha_(hmm.num_states()),
+      log_terms_(hmm.num_states()) {
   reset();
 }
 
@@ -16,6 +21,8 @@ void ForwardFilter::reset() {
   for (int i = 0; i < tables_->num_states; ++i) alpha_(i) = tables_->pi[i];
   length_ = 0;
   impossible_ = false;
+  log_steps_ = !tables_->first_step_safe;
+  linear_safe_ = tables_->first_step_safe;
   log_scale_ = detail::ScaleAccumulator();
 }
 
@@ -23,15 +30,51 @@ double ForwardFilter::observe(int symbol) {
   detail::check_symbol(symbol, tables_->num_symbols);
   ++length_;
   if (impossible_) return log_likelihood();
-  const double scale = length_ == 1
-                           ? detail::forward_first(*tables_, symbol, scratch_.data())
-                           : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data());
-  alpha_.swap(scratch_);
-  if (scale > 0.0) {
+  const int n = tables_->num_states;
+  if (!log_steps_ && !linear_safe_) {
+    // α̂_t left the safe range: continue in log space from it (still exact: this step is not taken).
+    for (int i = 0; i < n; ++i) {
+      log_alpha_(i) =
+          alpha_(i) > 0.0 ? std::log(alpha_(i)) : -std::numeric_limits<double>::infinity();
+    }
+    log_steps_ = true;
+  }
+  if (!log_steps_) {
+    const double scale =
+        length_ == 1 ? detail::forward_first(*tables_, symbol, scratch_.data())
+                     : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data());
+    alpha_.swap(scratch_);
+    if (!(scale > 0.0)) {  // in the safe range a zero scale is a real zero
+      impossible_ = true;
+      alpha_.setZero();
+      return log_likelihood();
+    }
     log_scale_.add(scale);
-  } else {
+    linear_safe_ = detail::min_positive(alpha_.data(), n) >= tables_->alpha_floor;
+    return log_likelihood();
+  }
+  const double log_scale = length_ == 1
+                               ? detail::log_forward_first(*tables_, symbol, scratch_.data())
+                               : detail::log_forward_next(*tables_, log_alpha_.data(), symbol,
+                                                          scratch_.data(), log_terms_.data());
+  if (log_scale == -std::numeric_limits<double>::infinity()) {
     impossible_ = true;
     alpha_.setZero();
+    return log_likelihood();
+  }
+  log_alpha_.swap(scratch_);
+  log_scale_.add_log(log_scale);
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    alpha_(i) = std::exp(log_alpha_(i));
+    if (log_alpha_(i) > -std::numeric_limits<double>::infinity())
+      smallest = std::min(smallest, log_alpha_(i));
+  }
+  // Back to linear steps once every positive α̂(i) is clearly inside the safe range again.
+  constexpr double kReturnMargin = 1.0;
+  if (smallest >= tables_->log_alpha_floor + kReturnMargin) {
+    log_steps_ = false;
+    linear_safe_ = true;
   }
   return log_likelihood();
 }

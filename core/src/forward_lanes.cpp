@@ -1,4 +1,5 @@
-// forward_lanes.cpp: the 8-lane interleaved forward kernel for batch scoring (see forward_lanes.hpp).
+// forward_lanes.cpp: the 8-lane interleaved forward kernel for batch scoring (see
+// forward_lanes.hpp).
 #include "forward_lanes.hpp"
 
 // Bit-identity with the scalar kernel forbids fusing a*b+c into one FMA (the AVX-512 clone
@@ -38,7 +39,8 @@ static_assert(kForwardLanes == 8, "Lanes holds 8 doubles");
 }  // namespace
 
 __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
-    const ForwardTables& tables, const std::vector<int>* const* lanes, int used, double* results) {
+    const ForwardTables& tables, const std::vector<int>* const* lanes, int used, double* results,
+    bool* out_of_range) {
   const int n = tables.num_states;
   // alpha, next and the emission column b_j(O_t) of each lane, N vectors each, 64-byte aligned.
   std::vector<double> buffer;
@@ -54,9 +56,11 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
   }
   std::array<ScaleAccumulator, kForwardLanes> log_scale{};
   std::array<bool, kForwardLanes> impossible{};
+  for (int l = 0; l < used; ++l) out_of_range[l] = !tables.first_step_safe && length[l] > 0;
   const double* a = tables.A.data();
   const Lanes zero = {};
   const Lanes one = zero + 1.0;
+  const Lanes infinity = zero + std::numeric_limits<double>::infinity();
 
   for (std::size_t t = 0; t < longest; ++t) {
     // Gather b_j(O_t) lane by lane; a lane past its end (or unused) reads symbol 0, harmlessly.
@@ -80,11 +84,18 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
     Lanes scale = zero;
     for (int j = 0; j < n; ++j) scale += next[j];
     const Lanes inverse = scale > zero ? one / scale : one;
-    for (int j = 0; j < n; ++j) next[j] *= inverse;
+    Lanes smallest = infinity;  // the smallest positive α̂_t(j) of each lane
+    for (int j = 0; j < n; ++j) {
+      next[j] *= inverse;
+      const Lanes positive = next[j] > zero ? next[j] : infinity;
+      smallest = positive < smallest ? positive : smallest;
+    }
     for (int l = 0; l < used; ++l) {
       if (t >= length[l] || impossible[l]) continue;
       if (scale[l] > 0.0) {
         log_scale[l].add(scale[l]);
+        // The next step needs α̂_t in the safe range (as in ForwardFilter::observe).
+        if (t + 1 < length[l] && smallest[l] < tables.alpha_floor) out_of_range[l] = true;
       } else {
         impossible[l] = true;
       }

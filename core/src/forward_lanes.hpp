@@ -1,4 +1,5 @@
-// forward_lanes.hpp (private): forward scoring of 8 independent sequences at once, one per SIMD lane.
+// forward_lanes.hpp (private): forward scoring of 8 independent sequences at once, one per SIMD
+// lane.
 #pragma once
 
 #include <vector>
@@ -18,8 +19,11 @@ inline constexpr int kForwardLanes = 8;
 /// forward_first / forward_next and ScaleAccumulator, in the same order (no FMA, no
 /// reassociation), so each result is bit-identical to scoring that sequence alone. −inf for an
 /// impossible sequence, 0 for an empty one.
+/// out_of_range[l] is set when lane l needed a step outside the linear range (its α̂ fell below
+/// ForwardTables::alpha_floor, or the model's first step is not safe); its result is then not
+/// to be used, and the caller scores that sequence with the filter's steps instead.
 /// @pre every symbol is in [0, M) (callers check with check_sequences), used ≤ kForwardLanes.
 void forward_lanes(const ForwardTables& tables, const std::vector<int>* const* lanes, int used,
-                   double* results);
+                   double* results, bool* out_of_range);
 
 }  // namespace augur::detail

@@ -1,10 +1,18 @@
 // forward_step.cpp: the kernel tables and the symbol range check.
 #include "forward_step.hpp"
 
+#include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
 namespace augur::detail {
+
+namespace {
+double log_or_minus_infinity(double p) {
+  return p > 0.0 ? std::log(p) : -std::numeric_limits<double>::infinity();
+}
+}  // namespace
 
 ForwardTables::ForwardTables(const Hmm& hmm)
     : num_states(hmm.num_states()),
@@ -16,13 +24,28 @@ ForwardTables::ForwardTables(const Hmm& hmm)
     for (int j = 0; j < num_states; ++j) A[i * num_states + j] = hmm.A()(i, j);
     for (int o = 0; o < num_symbols; ++o) BT[o * num_states + i] = hmm.B()(i, o);
   }
+  auto logs = [](const std::vector<double>& values) {
+    std::vector<double> result(values.size());
+    for (std::size_t k = 0; k < values.size(); ++k) result[k] = log_or_minus_infinity(values[k]);
+    return result;
+  };
+  log_pi = logs(pi);
+  log_A = logs(A);
+  log_BT = logs(BT);
+  const double smallest_a = min_positive(A.data(), static_cast<int>(A.size()));
+  const double smallest_b = min_positive(BT.data(), static_cast<int>(BT.size()));
+  const double smallest_pi = min_positive(pi.data(), num_states);
+  // Computed in log space: the product of two tiny probabilities may itself underflow.
+  log_alpha_floor = std::log(kSafeProduct) - std::log(smallest_a) - std::log(smallest_b);
+  alpha_floor = std::exp(log_alpha_floor);  // +inf when no linear step is safe
+  first_step_safe = std::log(smallest_pi) + std::log(smallest_b) >= std::log(kSafeProduct);
 }
 
 void check_symbol(int symbol, int num_symbols) {
   if (symbol < 0 || symbol >= num_symbols) {
     throw std::out_of_range("symbol " + std::to_string(symbol) + " is out of range, expected 0.." +
-                            std::to_string(num_symbols - 1) + " (M = " +
-                            std::to_string(num_symbols) + ")");
+                            std::to_string(num_symbols - 1) +
+                            " (M = " + std::to_string(num_symbols) + ")");
   }
 }
 
@@ -30,51 +53,146 @@ void check_symbol(int symbol, int num_symbols) {
 
 namespace augur::detail {
 
-// Cloned for AVX2 where the CPU has it (FMA stays off: see core/CMakeLists.txt).
-__attribute__((target_clones("avx2", "default"))) bool forward_backward(
-    const ForwardTables& tables, const std::vector<int>& sequence,
-                      std::vector<double>& alpha, std::vector<double>& beta,
-                      std::vector<double>& scale) {
+namespace {
+
+constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
+
+// The scaled recursion, when every step is in the safe range; returns false when it is not (the
+// caller then runs log_posteriors). Sets log_p to -inf for an impossible sequence.
+bool linear_posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
+                       PosteriorWork& work, std::vector<double>& gamma, double* xi_sum,
+                       double weight, double& log_p) {
   const int n = tables.num_states;
   const std::size_t length = sequence.size();
-  if (length == 0) return false;
-  alpha.resize(length * n);
-  beta.resize(length * n);
-  scale.resize(length);
-  scale[0] = forward_first(tables, sequence[0], alpha.data());
-  if (scale[0] <= 0.0) return false;
-  for (std::size_t t = 1; t < length; ++t) {
-    scale[t] = forward_next(tables, alpha.data() + (t - 1) * n, sequence[t], alpha.data() + t * n);
-    if (scale[t] <= 0.0) return false;
+  if (!tables.first_step_safe) return false;
+  double* alpha = work.alpha.data();
+  double* beta = work.beta.data();
+  double* scale = work.scale.data();
+  ScaleAccumulator log_scale;
+  for (std::size_t t = 0; t < length; ++t) {
+    if (t > 0 && min_positive(alpha + (t - 1) * n, n) < tables.alpha_floor) return false;
+    scale[t] = t == 0 ? forward_first(tables, sequence[0], alpha)
+                      : forward_next(tables, alpha + (t - 1) * n, sequence[t], alpha + t * n);
+    if (scale[t] <= 0.0) {
+      log_p = kMinusInfinity;
+      return true;  // in the safe range, a zero scale is a real zero
+    }
+    log_scale.add(scale[t]);
   }
-  // β̂_T = 1; β̂_t(i) = Σ_j a_ij b_j(O_{t+1}) β̂_{t+1}(j) / c_{t+1} (Rabiner eq. 25, scaled).
-  double* last = beta.data() + (length - 1) * n;
-  for (int i = 0; i < n; ++i) last[i] = 1.0;
+  log_p = log_scale.total();
+  // β̂_T = 1; β̂_t(i) = Σ_j a_ij b_j(O_{t+1}) β̂_{t+1}(j) / c_{t+1} (Rabiner eq. 25, scaled), and 0
+  // where α̂_t(i) = 0 (see the header).
+  double* last = beta + (length - 1) * n;
+  for (int i = 0; i < n; ++i) last[i] = alpha[(length - 1) * n + i] > 0.0 ? 1.0 : 0.0;
   const double* a = tables.A.data();
   for (std::size_t t = length - 1; t-- > 0;) {
     const double* b = tables.emission(sequence[t + 1]);
-    const double* beta_next = beta.data() + (t + 1) * n;
-    double* beta_now = beta.data() + t * n;
+    const double* beta_next = beta + (t + 1) * n;
+    const double* alpha_now = alpha + t * n;
+    double* beta_now = beta + t * n;
     const double inverse_scale = 1.0 / scale[t + 1];
     for (int i = 0; i < n; ++i) {
       double sum = 0.0;
       for (int j = 0; j < n; ++j) sum += a[i * n + j] * b[j] * beta_next[j];
-      beta_now[i] = sum * inverse_scale;
+      beta_now[i] = alpha_now[i] > 0.0 ? sum * inverse_scale : 0.0;
+    }
+  }
+  for (std::size_t k = 0; k < length * n; ++k) gamma[k] = alpha[k] * beta[k];
+  if (xi_sum == nullptr) return true;
+  // ξ_t(i, j) = α̂_t(i) a_ij b_j(O_{t+1}) β̂_{t+1}(j) / c_{t+1}
+  for (std::size_t t = 0; t + 1 < length; ++t) {
+    const double* b = tables.emission(sequence[t + 1]);
+    const double* alpha_now = alpha + t * n;
+    const double* beta_next = beta + (t + 1) * n;
+    const double inverse_scale = weight / scale[t + 1];
+    for (int i = 0; i < n; ++i) {
+      const double alpha_i = alpha_now[i] * inverse_scale;
+      if (alpha_i == 0.0) continue;
+      for (int j = 0; j < n; ++j) xi_sum[i * n + j] += alpha_i * a[i * n + j] * b[j] * beta_next[j];
     }
   }
   return true;
 }
 
+// The same in log space: log α̂_t (normalised), log β̂_t (scaled by the same log c_t) and
+// γ_t = exp(log α̂_t + log β̂_t). Exact to rounding whatever the range.
+double log_posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
+                      PosteriorWork& work, std::vector<double>& gamma, double* xi_sum,
+                      double weight) {
+  const int n = tables.num_states;
+  const std::size_t length = sequence.size();
+  double* log_alpha = work.alpha.data();
+  double* log_beta = work.beta.data();
+  double* log_scale = work.scale.data();
+  double* terms = work.terms.data();
+  double log_p = 0.0;
+  for (std::size_t t = 0; t < length; ++t) {
+    log_scale[t] = t == 0 ? log_forward_first(tables, sequence[0], log_alpha)
+                          : log_forward_next(tables, log_alpha + (t - 1) * n, sequence[t],
+                                             log_alpha + t * n, terms);
+    if (log_scale[t] == kMinusInfinity) return kMinusInfinity;
+    log_p += log_scale[t];
+  }
+  for (int i = 0; i < n; ++i) log_beta[(length - 1) * n + i] = 0.0;
+  const double* log_a = tables.log_A.data();
+  for (std::size_t t = length - 1; t-- > 0;) {
+    const double* log_b = tables.log_emission(sequence[t + 1]);
+    const double* next = log_beta + (t + 1) * n;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) terms[j] = log_a[i * n + j] + log_b[j] + next[j];
+      log_beta[t * n + i] = log_sum_exp(terms, n) - log_scale[t + 1];
+    }
+  }
+  for (std::size_t k = 0; k < length * n; ++k) {
+    const double log_gamma = log_alpha[k] + log_beta[k];
+    gamma[k] = log_gamma == kMinusInfinity ? 0.0 : std::exp(log_gamma);
+  }
+  if (xi_sum == nullptr) return log_p;
+  for (std::size_t t = 0; t + 1 < length; ++t) {
+    const double* log_b = tables.log_emission(sequence[t + 1]);
+    const double* next = log_beta + (t + 1) * n;
+    for (int i = 0; i < n; ++i) {
+      const double from = log_alpha[t * n + i] - log_scale[t + 1];
+      if (from == kMinusInfinity) continue;
+      for (int j = 0; j < n; ++j) {
+        const double log_xi = from + log_a[i * n + j] + log_b[j] + next[j];
+        if (log_xi > kMinusInfinity) xi_sum[i * n + j] += weight * std::exp(log_xi);
+      }
+    }
+  }
+  return log_p;
+}
+
+}  // namespace
+
+// Cloned for AVX2 where the CPU has it (FMA stays off: see core/CMakeLists.txt).
+__attribute__((target_clones("avx2", "default"))) double posteriors(
+    const ForwardTables& tables, const std::vector<int>& sequence, PosteriorWork& work,
+    std::vector<double>& gamma, double* xi_sum, double weight) {
+  const int n = tables.num_states;
+  const std::size_t length = sequence.size();
+  gamma.resize(length * n);
+  if (length == 0) return 0.0;
+  work.alpha.resize(length * n);
+  work.beta.resize(length * n);
+  work.scale.resize(length);
+  work.terms.resize(static_cast<std::size_t>(n));
+  double log_p = 0.0;
+  if (linear_posteriors(tables, sequence, work, gamma, xi_sum, weight, log_p)) return log_p;
+  return log_posteriors(tables, sequence, work, gamma, xi_sum, weight);
+}
+
 namespace {
 // "position T: symbol S is out of range, expected 0..M-1 (M = M)" when a symbol is outside [0, M).
-void check_symbols_of(const std::vector<int>& sequence, int num_symbols, const std::string& prefix) {
+void check_symbols_of(const std::vector<int>& sequence, int num_symbols,
+                      const std::string& prefix) {
   for (std::size_t t = 0; t < sequence.size(); ++t) {
     const int symbol = sequence[t];
     if (symbol < 0 || symbol >= num_symbols) {
       throw std::out_of_range(prefix + "position " + std::to_string(t) + ": symbol " +
                               std::to_string(symbol) + " is out of range, expected 0.." +
-                              std::to_string(num_symbols - 1) + " (M = " +
-                              std::to_string(num_symbols) + ")");
+                              std::to_string(num_symbols - 1) +
+                              " (M = " + std::to_string(num_symbols) + ")");
     }
   }
 }

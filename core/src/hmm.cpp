@@ -65,7 +65,8 @@ std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd
                      "B has " + std::to_string(B.rows()) + " rows, expected " + std::to_string(n) +
                          " (N = size of pi)");
   }
-  if (B.cols() < 1) return hmm_error("augur.model.201", "/B/0", "B rows are empty, expected M >= 1");
+  if (B.cols() < 1)
+    return hmm_error("augur.model.201", "/B/0", "B rows are empty, expected M >= 1");
   if (auto error = check_row(pi.transpose(), "/pi", "pi", "pi")) return error;
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::string index = std::to_string(i);
@@ -85,6 +86,11 @@ std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd
 Hmm::Hmm(Eigen::VectorXd pi, Eigen::MatrixXd A, Eigen::MatrixXd B)
     : pi_(std::move(pi)), A_(std::move(A)), B_(std::move(B)) {
   if (auto error = check(pi_, A_, B_)) throw *error;
+  // Rows within the tolerance are made to sum to 1 (to rounding), so that every bound derived
+  // from "a row sums to 1" (the normaliser's, the forward scales' c_t <= 1) holds.
+  pi_ /= pi_.sum();
+  for (Eigen::Index i = 0; i < A_.rows(); ++i) A_.row(i) /= A_.row(i).sum();
+  for (Eigen::Index i = 0; i < B_.rows(); ++i) B_.row(i) /= B_.row(i).sum();
   tables_ = std::make_shared<const detail::ForwardTables>(*this);
 }
 

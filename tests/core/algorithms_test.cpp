@@ -1,9 +1,10 @@
 // algorithms_test.cpp: batch algorithms against brute-force enumeration on small random models.
+#include "augur/core/algorithms.hpp"
+
 #include <gtest/gtest.h>
 
 #include <limits>
 
-#include "augur/core/algorithms.hpp"
 #include "augur/core/forward_filter.hpp"
 #include "test_support.hpp"
 
@@ -32,7 +33,7 @@ TEST(Forward, MatchesBruteForceOverStatePaths) {
     for (int m = 1; m <= 4; ++m) {
       const Hmm hmm = test::random_sparse_hmm(n, m, rng, n > 1 ? 0.3 : 0.0);
       for (int length = 1; length <= 6; ++length) {
-        for (const Sequence& sequence : all_sequences(m, std::min(length, 3))) {
+        for (const Sequence& sequence : all_sequences(m, length)) {
           const double expected = std::log(test::brute_force_probability(hmm, sequence));
           EXPECT_TRUE(near_relative(log_likelihood(hmm, sequence), expected, 1e-12));
         }
@@ -94,7 +95,8 @@ TEST(Forward, OutOfRangeSymbolThrows) {
     log_likelihoods(hmm, {{0, 1}, {2, 3}});
     FAIL() << "expected std::out_of_range";
   } catch (const std::out_of_range& e) {
-    EXPECT_STREQ(e.what(), "sequence 1, position 1: symbol 3 is out of range, expected 0..2 (M = 3)");
+    EXPECT_STREQ(e.what(),
+                 "sequence 1, position 1: symbol 3 is out of range, expected 0..2 (M = 3)");
   }
   EXPECT_THROW(viterbi(hmm, {-1}), std::out_of_range);
 }
@@ -127,36 +129,88 @@ TEST(Viterbi, MatchesBruteForceAndBreaksTiesLow) {
     EXPECT_EQ(result.path, best_path) << "trial " << trial;
   }
   // Fully symmetric model: every path ties, so the all-zero path wins.
-  const Hmm symmetric(Eigen::VectorXd::Constant(3, 1.0 / 3), Eigen::MatrixXd::Constant(3, 3, 1.0 / 3),
+  const Hmm symmetric(Eigen::VectorXd::Constant(3, 1.0 / 3),
+                      Eigen::MatrixXd::Constant(3, 3, 1.0 / 3),
                       Eigen::MatrixXd::Constant(3, 2, 0.5));
   EXPECT_EQ(viterbi(symmetric, {0, 1, 1, 0}).path, (std::vector<int>{0, 0, 0, 0}));
 }
 
-// Posterior state probabilities equal brute-force marginals over state paths.
+// An impossible sequence has no Viterbi path and all-zero posteriors (never NaN).
+TEST(Viterbi, ImpossibleSequenceHasNoPath) {
+  Eigen::MatrixXd B(2, 3);
+  B << 0.5, 0.5, 0.0, 0.5, 0.5, 0.0;  // symbol 2 is never emitted
+  const Hmm hmm(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Constant(0.5), B);
+  const ViterbiResult result = viterbi(hmm, {0, 2, 1});
+  EXPECT_TRUE(result.path.empty());
+  EXPECT_EQ(result.log_probability, -std::numeric_limits<double>::infinity());
+  const Eigen::MatrixXd gamma = posterior_states(hmm, {0, 2, 1});
+  EXPECT_EQ(gamma, Eigen::MatrixXd::Zero(3, 2));
+  EXPECT_EQ(posterior_decode(gamma), (std::vector<int>{-1, -1, -1}));
+  EXPECT_EQ(posterior_states(hmm, {}).rows(), 0);
+  EXPECT_TRUE(viterbi(hmm, {}).path.empty());
+}
+
+// The k-step prediction equals ratios of brute-force joint probabilities; steps < 0 is refused.
+TEST(Predict, KStepDistributionMatchesBruteForce) {
+  std::mt19937_64 rng(19);
+  const Hmm hmm = test::random_sparse_hmm(3, 3, rng, 0.2);
+  const Sequence observed = sample(hmm, 1, 3, 5)[0].symbols;
+  const Eigen::MatrixXd predicted = predict_symbols(hmm, observed, 3);
+  ASSERT_EQ(predicted.rows(), 3);
+  const double joint = test::brute_force_probability(hmm, observed);
+  for (int k = 1; k <= 3; ++k) {
+    // P(O_{t+k} = o | O_1..t) = Σ over the k-1 symbols between of P(O_1..t, ..., o) / P(O_1..t).
+    for (int o = 0; o < 3; ++o) {
+      double total = 0.0;
+      for (const Sequence& middle : all_sequences(3, k - 1)) {
+        Sequence extended = observed;
+        if (k > 1) extended.insert(extended.end(), middle.begin(), middle.end());
+        extended.push_back(o);
+        total += test::brute_force_probability(hmm, extended);
+        if (k == 1) break;
+      }
+      EXPECT_NEAR(predicted(k - 1, o), total / joint, 1e-12) << "k " << k << " o " << o;
+    }
+    EXPECT_NEAR(predicted.row(k - 1).sum(), 1.0, 1e-12);
+  }
+  // Before any observation the first step is π·B.
+  EXPECT_LT(
+      (predict_symbols(hmm, {}, 1).row(0) - hmm.pi().transpose() * hmm.B()).cwiseAbs().maxCoeff(),
+      1e-15);
+  EXPECT_THROW(predict_symbols(hmm, observed, -1), std::invalid_argument);
+  EXPECT_EQ(predict_symbols(hmm, observed, 0).rows(), 0);
+}
+
+// Posterior state probabilities equal brute-force marginals over state paths, for every
+// sequence of length 1..5 over a 3-state model with structural zeros.
 TEST(Posterior, MatchesBruteForceMarginals) {
   std::mt19937_64 rng(9);
   const Hmm hmm = test::random_sparse_hmm(3, 3, rng, 0.2);
-  const Sequence sequence = sample(hmm, 1, 4, 99)[0].symbols;
-  const Eigen::MatrixXd gamma = posterior_states(hmm, sequence);
-  const double total = test::brute_force_probability(hmm, sequence);
-  for (std::size_t t = 0; t < sequence.size(); ++t) {
-    for (int state = 0; state < 3; ++state) {
-      // P(q_t = state, O) by enumerating paths through `state` at t.
-      std::vector<int> path(sequence.size(), 0);
-      double through = 0.0;
-      while (true) {
-        if (path[t] == state) {
-          double p = hmm.pi()(path[0]) * hmm.B()(path[0], sequence[0]);
-          for (std::size_t u = 1; u < sequence.size(); ++u) {
-            p *= hmm.A()(path[u - 1], path[u]) * hmm.B()(path[u], sequence[u]);
+  for (int length = 1; length <= 5; ++length) {
+    for (const Sequence& sequence : all_sequences(3, length)) {
+      const Eigen::MatrixXd gamma = posterior_states(hmm, sequence);
+      const double total = test::brute_force_probability(hmm, sequence);
+      for (std::size_t t = 0; t < sequence.size(); ++t) {
+        for (int state = 0; state < 3; ++state) {
+          // P(q_t = state, O) by enumerating paths through `state` at t.
+          std::vector<int> path(sequence.size(), 0);
+          double through = 0.0;
+          while (true) {
+            if (path[t] == state) {
+              double p = hmm.pi()(path[0]) * hmm.B()(path[0], sequence[0]);
+              for (std::size_t u = 1; u < sequence.size(); ++u) {
+                p *= hmm.A()(path[u - 1], path[u]) * hmm.B()(path[u], sequence[u]);
+              }
+              through += p;
+            }
+            std::size_t k = 0;
+            while (k < sequence.size() && ++path[k] == 3) path[k++] = 0;
+            if (k == sequence.size()) break;
           }
-          through += p;
+          EXPECT_NEAR(gamma(static_cast<int>(t), state), total > 0.0 ? through / total : 0.0,
+                      1e-12);
         }
-        std::size_t k = 0;
-        while (k < sequence.size() && ++path[k] == 3) path[k++] = 0;
-        if (k == sequence.size()) break;
       }
-      EXPECT_NEAR(gamma(static_cast<int>(t), state), through / total, 1e-12);
     }
   }
 }

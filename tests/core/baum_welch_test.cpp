@@ -1,7 +1,11 @@
 // baum_welch_test.cpp: Baum-Welch properties: monotone likelihood, zeros, skips, restarts.
+#include "augur/core/baum_welch.hpp"
+
 #include <gtest/gtest.h>
 
-#include "augur/core/baum_welch.hpp"
+#include <cmath>
+#include <limits>
+
 #include "test_support.hpp"
 
 namespace augur {
@@ -29,12 +33,181 @@ TEST(BaumWelch, LogLikelihoodIsMonotone) {
     const BaumWelchResult result = baum_welch(random_hmm(3, 4, rng()), data, options);
     ASSERT_EQ(result.loglik_history.size(), 26u);
     for (std::size_t k = 1; k < result.loglik_history.size(); ++k) {
-      EXPECT_GE(result.loglik_history[k], result.loglik_history[k - 1] - 1e-9 * std::abs(result.loglik_history[k - 1]));
+      EXPECT_GE(result.loglik_history[k],
+                result.loglik_history[k - 1] - 1e-9 * std::abs(result.loglik_history[k - 1]));
     }
-    double final_total = 0.0;
-    for (double lp : log_likelihoods(result.model, data)) final_total += lp;
-    EXPECT_TRUE(test::near_relative(result.loglik_history.back(), final_total, 1e-12));
   }
+}
+
+// L_n, the history's last entry, is the log P of the data under the final model: checked by
+// summing over every state path (short sequences, so brute force is cheap).
+TEST(BaumWelch, FinalLogLikelihoodMatchesBruteForce) {
+  std::mt19937_64 rng(32);
+  const Hmm truth = test::random_sparse_hmm(3, 4, rng, 0.2);
+  std::vector<Sequence> data;
+  for (int s = 0; s < 30; ++s) data.push_back(sample(truth, 1, 1 + s % 6, rng())[0].symbols);
+  BaumWelchOptions options;
+  options.max_iterations = 7;
+  const BaumWelchResult result = baum_welch(random_hmm(3, 4, 5), data, options);
+  double brute_force = 0.0;
+  for (const Sequence& sequence : data) {
+    brute_force += std::log(test::brute_force_probability(result.model, sequence));
+  }
+  EXPECT_TRUE(test::near_relative(result.loglik_history.back(), brute_force, 1e-12));
+}
+
+// Invalid options are refused with augur.train.302 naming the option, before any work.
+TEST(BaumWelch, RejectsInvalidOptions) {
+  const Hmm hmm = random_hmm(2, 2, 1);
+  const std::vector<Sequence> data = {{0, 1}, {1}};
+  auto expect_refused = [&](BaumWelchOptions options, const std::string& location) {
+    try {
+      baum_welch(hmm, data, options);
+      ADD_FAILURE() << "expected augur.train.302 for " << location;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.id(), "augur.train.302");
+      EXPECT_EQ(e.location(), location);
+    }
+  };
+  BaumWelchOptions options;
+  options.max_iterations = -1;
+  expect_refused(options, "max_iterations");
+  options = {};
+  options.tolerance = -1e-3;
+  expect_refused(options, "tolerance");
+  options.tolerance = std::nan("");
+  expect_refused(options, "tolerance");
+  options = {};
+  options.pseudocount = -0.5;
+  expect_refused(options, "pseudocount");
+  options = {};
+  options.B_pseudocount = std::numeric_limits<double>::infinity();
+  expect_refused(options, "B_pseudocount");
+  options = {};
+  options.threads = 0;
+  expect_refused(options, "threads");
+  options = {};
+  options.weights = {1.0};
+  expect_refused(options, "weights");
+  options.weights = {1.0, -2.0};
+  expect_refused(options, "weights/1");
+  TrainingOptions training;
+  training.states = 0;
+  EXPECT_THROW(train(2, data, training), Error);
+  training.states = 2;
+  training.restarts = 0;
+  EXPECT_THROW(train(2, data, training), Error);
+}
+
+// max_iterations = 0 runs no iteration and reports L_0 only.
+TEST(BaumWelch, ZeroIterationsReturnsTheInitialModel) {
+  const Hmm hmm = random_hmm(2, 3, 4);
+  BaumWelchOptions options;
+  options.max_iterations = 0;
+  options.tolerance = 0.0;
+  const BaumWelchResult result = baum_welch(hmm, {{0, 2, 1}}, options);
+  EXPECT_EQ(result.iterations, 0);
+  EXPECT_EQ(result.model.A(), hmm.A());
+  ASSERT_EQ(result.loglik_history.size(), 1u);
+  EXPECT_TRUE(test::near_relative(result.loglik_history[0],
+                                  std::log(test::brute_force_probability(hmm, {0, 2, 1})), 1e-12));
+}
+
+// Data that is certain under the model has L = 0: the convergence test must not divide by it.
+TEST(BaumWelch, ConvergesWhenLogLikelihoodIsZero) {
+  const Hmm certain(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Ones(1, 1),
+                    (Eigen::MatrixXd(1, 2) << 1.0, 0.0).finished());
+  BaumWelchOptions options;
+  options.max_iterations = 1000;
+  options.tolerance = 1e-9;
+  const BaumWelchResult result = baum_welch(certain, {{0, 0, 0}}, options);
+  EXPECT_TRUE(result.converged);
+  EXPECT_EQ(result.iterations, 1);
+  EXPECT_EQ(result.loglik_history, (std::vector<double>{0.0, 0.0}));
+}
+
+// A row never visited: unchanged without pseudocounts, uniform over its allowed entries with.
+TEST(BaumWelch, UnvisitedRowFollowsThePseudocounts) {
+  Eigen::MatrixXd A(3, 3), B(3, 3);
+  A << 0.6, 0.4, 0.0, 0.3, 0.7, 0.0, 0.2, 0.3, 0.5;  // state 2 is unreachable
+  B << 0.9, 0.1, 0.0, 0.2, 0.8, 0.0, 0.5, 0.25, 0.25;
+  const Hmm initial(Eigen::Vector3d(0.5, 0.5, 0.0), A, B);
+  BaumWelchOptions options;
+  options.max_iterations = 2;
+  options.pseudocount = 1.0;
+  const BaumWelchResult result = baum_welch(initial, {{0, 1, 0, 1}, {1, 1}}, options);
+  EXPECT_EQ(result.model.A().row(2), Eigen::RowVector3d::Constant(1.0 / 3));
+  EXPECT_EQ(result.model.B().row(2), Eigen::RowVector3d::Constant(1.0 / 3));
+  EXPECT_EQ(result.model.pi()(2), 0.0);    // structural zero
+  EXPECT_EQ(result.model.B()(0, 2), 0.0);  // structural zero
+}
+
+// Per-matrix pseudocounts apply to their matrix only; the shared one fills the others.
+TEST(BaumWelch, PerMatrixPseudocounts) {
+  Eigen::MatrixXd A(2, 2), B(2, 3);
+  A << 0.5, 0.5, 0.5, 0.5;
+  B << 0.4, 0.3, 0.3, 0.3, 0.3, 0.4;
+  const Hmm initial(Eigen::Vector2d(0.5, 0.5), A, B);
+  const std::vector<Sequence> data = {{0, 1, 1, 0}, {1, 0}};  // symbol 2 never seen
+  BaumWelchOptions options;
+  options.max_iterations = 1;
+  options.B_pseudocount = 2.0;
+  const Hmm with_b = baum_welch(initial, data, options).model;
+  EXPECT_GT(with_b.B()(0, 2), 0.0);
+  options = {};
+  options.max_iterations = 1;
+  options.pseudocount = 2.0;
+  options.B_pseudocount = 0.0;
+  const Hmm without_b = baum_welch(initial, data, options).model;
+  EXPECT_EQ(without_b.B()(0, 2), 0.0);
+  EXPECT_EQ(without_b.B()(1, 2), 0.0);
+  // A pseudocount far above the expected counts makes A uniform, and leaves B alone.
+  options = {};
+  options.max_iterations = 1;
+  options.A_pseudocount = 1e9;  // overwhelms the counts: A becomes uniform
+  const Hmm huge_a = baum_welch(initial, data, options).model;
+  EXPECT_NEAR(huge_a.A()(0, 0), 0.5, 1e-8);
+  EXPECT_EQ(huge_a.B()(0, 2), 0.0);  // B has no pseudocount here
+}
+
+// A frozen matrix keeps its initial values; the others train.
+TEST(BaumWelch, FrozenMatricesStayPut) {
+  std::mt19937_64 rng(40);
+  const Hmm truth = test::random_sparse_hmm(3, 4, rng);
+  const auto data = sampled(truth, 20, 15, 6);
+  const Hmm initial = random_hmm(3, 4, 9);
+  BaumWelchOptions options;
+  options.max_iterations = 5;
+  options.freeze_pi = true;
+  options.freeze_B = true;
+  const BaumWelchResult result = baum_welch(initial, data, options);
+  EXPECT_EQ(result.model.pi(), initial.pi());
+  EXPECT_EQ(result.model.B(), initial.B());
+  EXPECT_GT((result.model.A() - initial.A()).cwiseAbs().maxCoeff(), 1e-3);
+  for (std::size_t k = 1; k < result.loglik_history.size(); ++k) {
+    EXPECT_GE(result.loglik_history[k], result.loglik_history[k - 1] - 1e-9);
+  }
+}
+
+// A weight of 2 is the same as giving the sequence twice; weight 0 skips it.
+TEST(BaumWelch, WeightsActAsRepetitions) {
+  std::mt19937_64 rng(41);
+  const Hmm truth = test::random_sparse_hmm(2, 3, rng);
+  const auto data = sampled(truth, 6, 12, 7);
+  const Hmm initial = random_hmm(2, 3, 10);
+  BaumWelchOptions weighted;
+  weighted.max_iterations = 4;
+  weighted.weights = {2.0, 1.0, 1.0, 0.0, 1.0, 1.0};
+  std::vector<Sequence> repeated = {data[0], data[0], data[1], data[2], data[4], data[5]};
+  BaumWelchOptions plain;
+  plain.max_iterations = 4;
+  const BaumWelchResult a = baum_welch(initial, data, weighted);
+  const BaumWelchResult b = baum_welch(initial, repeated, plain);
+  EXPECT_LT((a.model.A() - b.model.A()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((a.model.B() - b.model.B()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_LT((a.model.pi() - b.model.pi()).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_TRUE(test::near_relative(a.loglik_history.back(), b.loglik_history.back(), 1e-12));
+  EXPECT_EQ(a.skipped_sequences, (std::vector<std::size_t>{3}));
 }
 
 // Structural zeros stay exactly zero, with and without pseudocounts; pseudocounts keep an unseen

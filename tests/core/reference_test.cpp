@@ -57,7 +57,8 @@ TEST_P(ReferenceCase, BaumWelchMatches) {
     EXPECT_EQ(result.iterations, iterations);
     const Hmm expected = hmm_from_json(it.value(), "expected", "", {"loglik_history"});
     for (int i = 0; i < expected.num_states(); ++i) {
-      EXPECT_TRUE(near_relative(result.model.pi()(i), expected.pi()(i))) << "n=" << iterations << " pi " << i;
+      EXPECT_TRUE(near_relative(result.model.pi()(i), expected.pi()(i)))
+          << "n=" << iterations << " pi " << i;
       for (int j = 0; j < expected.num_states(); ++j) {
         EXPECT_TRUE(near_relative(result.model.A()(i, j), expected.A()(i, j)))
             << "n=" << iterations << " A " << i << "," << j;
@@ -76,13 +77,17 @@ TEST_P(ReferenceCase, BaumWelchMatches) {
   }
 }
 
-// The same Baum-Welch run on 3 threads gives bit-identical parameters.
+// The same Baum-Welch run on 3 threads gives bit-identical parameters. The data is repeated to
+// well over 3 chunks of 32 sequences, so every worker has chunks to take.
 TEST_P(ReferenceCase, BaumWelchThreadsDoNotChangeResult) {
+  std::vector<Sequence> data;
+  while (data.size() < 400) data.insert(data.end(), sequences_.begin(), sequences_.end());
   BaumWelchOptions options;
   options.max_iterations = 5;
-  const BaumWelchResult single = baum_welch(*hmm_, sequences_, options);
+  const BaumWelchResult single = baum_welch(*hmm_, data, options);
   options.threads = 3;
-  const BaumWelchResult threaded = baum_welch(*hmm_, sequences_, options);
+  const BaumWelchResult threaded = baum_welch(*hmm_, data, options);
+  EXPECT_EQ(single.model.pi(), threaded.model.pi());
   EXPECT_EQ(single.model.A(), threaded.model.A());
   EXPECT_EQ(single.model.B(), threaded.model.B());
   EXPECT_EQ(single.loglik_history, threaded.loglik_history);

@@ -17,19 +17,30 @@ using Sequence = std::vector<int>;
 double log_likelihood(const Hmm& hmm, const Sequence& sequence);
 
 /// log P(O | λ) of many sequences. Sequences are interleaved eight at a time across SIMD lanes;
-/// each result is bit-identical to log_likelihood() and to ForwardFilter.
+/// each result is bit-identical to log_likelihood() and to ForwardFilter (a sequence whose
+/// forward vector leaves the linear kernels' range is scored again by the filter's steps).
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences);
 
 struct ViterbiResult {
-  std::vector<int> path;  ///< most likely state sequence q_1..q_T; empty when impossible
-  double log_probability; ///< log P(O, Q* | λ); -inf when impossible
+  std::vector<int> path;   ///< most likely state sequence q_1..q_T; empty when impossible
+  double log_probability;  ///< log P(O, Q* | λ); -inf when impossible
 };
 
 /// Most likely state path (Rabiner 1989, eqs. 105 in log space). Ties go to the lowest state index.
 ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence);
 
 /// γ_t(i) = P(q_t = i | O, λ) (Rabiner 1989, eq. 27), T×N; rows of an impossible sequence are 0.
+/// Finite (never NaN) on every valid model and sequence: see detail::posteriors.
 Eigen::MatrixXd posterior_states(const Hmm& hmm, const Sequence& sequence);
+
+/// Maximum a posteriori state of each step, argmax_i γ_t(i) (ties to the lowest index); -1 for
+/// an all-zero row (an impossible sequence).
+std::vector<int> posterior_decode(const Eigen::MatrixXd& gamma);
+
+/// P(O_{t+k} = o | O_1..t, λ) for k = 1..steps (row k-1, size M each, summing to 1), where t is
+/// the length of `sequence`; all zeros for an impossible sequence.
+/// @throws std::invalid_argument when steps < 0; std::out_of_range on a symbol outside [0, M).
+Eigen::MatrixXd predict_symbols(const Hmm& hmm, const Sequence& sequence, int steps);
 
 struct SampledSequence {
   std::vector<int> states;

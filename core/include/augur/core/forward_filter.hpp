@@ -29,6 +29,8 @@ class ScaleAccumulator {
     product_ *= scale;
     ++count_;
   }
+  /// Adds a scale given by its logarithm (the log-space steps).
+  void add_log(double log_scale) { log_sum_ += log_scale; }
   double total() const { return log_sum_ + std::log(product_); }
 
  private:
@@ -44,6 +46,12 @@ class ScaleAccumulator {
 /// the cumulative log P(O_1..t | λ). Each observe() costs O(N²) and never underflows.
 /// Batch scoring (log_likelihood) runs the very same arithmetic, so scoring a sequence here one
 /// symbol at a time gives bit-identical results.
+///
+/// Steps run in the linear scaled arithmetic while it is exact to rounding (every positive α̂(i)
+/// far enough above the smallest normal double); where a state's probability falls out of that
+/// range (a decaying state of a left-right chain, probabilities near 1e-300) the filter steps in
+/// log space until the range allows linear steps again. So log P is finite for every possible
+/// sequence, whatever the model. Batch scoring makes the same choices at the same steps.
 ///
 /// An impossible observation makes log P = -inf (never NaN); the filter then stays at -inf until
 /// reset(). The filter shares the Hmm's immutable parameter tables, so it does not depend on the
@@ -86,6 +94,10 @@ class ForwardFilter {
   std::shared_ptr<const detail::ForwardTables> tables_;
   Eigen::VectorXd alpha_;
   Eigen::VectorXd scratch_;
+  Eigen::VectorXd log_alpha_;  ///< log α̂_t, while stepping in log space
+  Eigen::VectorXd log_terms_;  ///< scratch of the log-space step
+  bool log_steps_ = false;     ///< the next step runs in log space
+  bool linear_safe_ = false;   ///< α̂_t is in the linear steps' safe range
   std::size_t length_ = 0;
   bool impossible_ = false;
   detail::ScaleAccumulator log_scale_;

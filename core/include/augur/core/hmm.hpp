@@ -25,7 +25,10 @@ inline constexpr double kRowSumTolerance = 1e-6;
 ///   - `B(j, k)` = P(O_t = k | q_t = j), N×M, each row sums to 1.
 /// Symbols are 0-based ints in [0, M).
 ///
-/// The constructor validates everything; a constructed Hmm is always valid and immutable.
+/// The constructor validates everything; a constructed Hmm is always valid and immutable. Rows
+/// that pass (sum to 1 within kRowSumTolerance) are divided by their sum, so pi(), A() and B()
+/// sum to 1 to rounding. Any non-negative finite value is accepted, subnormal ones included:
+/// the algorithms step in log space wherever the linear range does not suffice.
 /// @throws augur::Error when a shape is wrong, a value is not finite or negative, or a row
 ///         does not sum to 1 within kRowSumTolerance. The location is a JSON pointer relative
 ///         to the HMM object, e.g. "/A/3", and the rule says what was found ("row sums to 1.2").
