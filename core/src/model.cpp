@@ -9,10 +9,9 @@
 namespace augur {
 namespace {
 
-const std::vector<std::string> kModelKeys = {"format",    "name",           "version",
-                                             "description", "encoder",      "hmm",
-                                             "expected_length", "threshold", "normalizer",
-                                             "training"};
+const std::vector<std::string> kModelKeys = {
+    "format",          "name",      "version",    "description", "encoder", "hmm",
+    "expected_length", "threshold", "normalizer", "training"};
 
 Error located(const Error& error, const std::string& source) {
   return Error(error.id(), source, error.location(), error.rule());
@@ -44,15 +43,17 @@ std::vector<double> number_array(const nlohmann::json& json, const std::string& 
 Eigen::MatrixXd number_matrix(const nlohmann::json& json, const std::string& path,
                               const std::string& source, const std::string& name) {
   if (!json.is_array() || json.empty()) {
-    throw Error("augur.model.201", source, path,
-                name + " must be a non-empty array of rows, found " +
-                    (json.is_array() ? std::string("an empty array") : detail::json_type_name(json)));
+    throw Error(
+        "augur.model.201", source, path,
+        name + " must be a non-empty array of rows, found " +
+            (json.is_array() ? std::string("an empty array") : detail::json_type_name(json)));
   }
   Eigen::MatrixXd matrix;
   for (std::size_t i = 0; i < json.size(); ++i) {
     const std::string row_path = path + "/" + std::to_string(i);
     const std::vector<double> row = number_array(json[i], row_path, source);
-    if (i == 0) matrix.resize(static_cast<Eigen::Index>(json.size()), static_cast<Eigen::Index>(row.size()));
+    if (i == 0)
+      matrix.resize(static_cast<Eigen::Index>(json.size()), static_cast<Eigen::Index>(row.size()));
     if (static_cast<Eigen::Index>(row.size()) != matrix.cols()) {
       throw Error("augur.model.201", source, row_path,
                   name + " row " + std::to_string(i) + " has " + std::to_string(row.size()) +
@@ -65,7 +66,8 @@ Eigen::MatrixXd number_matrix(const nlohmann::json& json, const std::string& pat
   return matrix;
 }
 
-std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json, const std::string& source) {
+std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json,
+                                                  const std::string& source) {
   if (!json.is_array()) {
     throw Error("augur.model.401", source, "/normalizer",
                 "expected an array of {log_lower, log_upper, exact}, found " +
@@ -115,8 +117,8 @@ Hmm hmm_from_json(const nlohmann::json& json, const std::string& source, const s
   const std::vector<double> pi_values = number_array(fields.at("pi"), path + "/pi", source);
   const Eigen::MatrixXd A = number_matrix(fields.at("A"), path + "/A", source, "A");
   const Eigen::MatrixXd B = number_matrix(fields.at("B"), path + "/B", source, "B");
-  const Eigen::VectorXd pi = Eigen::Map<const Eigen::VectorXd>(pi_values.data(),
-                                                               static_cast<Eigen::Index>(pi_values.size()));
+  const Eigen::VectorXd pi = Eigen::Map<const Eigen::VectorXd>(
+      pi_values.data(), static_cast<Eigen::Index>(pi_values.size()));
   if (auto error = Hmm::check(pi, A, B)) throw error->relocated(source, path);
   return Hmm(pi, A, B);
 }
@@ -126,8 +128,9 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
   fields.reject_unknown_keys(kModelKeys);
   const std::string format = fields.string("format");
   if (format != kBehaviorFormat) {
-    throw fields.error("augur.model.105", "format",
-                       "unsupported format \"" + format + "\", expected \"" + kBehaviorFormat + "\"");
+    throw fields.error(
+        "augur.model.105", "format",
+        "unsupported format \"" + format + "\", expected \"" + kBehaviorFormat + "\"");
   }
   const std::string name = fields.string("name");
   if (!is_valid_model_name(name)) {
@@ -163,7 +166,10 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
                       threshold,
                       {},
                       nullptr};
-  if (fields.has("normalizer")) model.normalizer = normalizer_from_json(fields.at("normalizer"), source);
+  if (fields.has("normalizer")) {
+    model.normalizer = normalizer_from_json(fields.at("normalizer"), source);
+    if (auto error = check_normalizer(model.hmm, model.normalizer)) throw located(*error, source);
+  }
   if (fields.has("training")) {
     if (!fields.at("training").is_object()) {
       throw fields.error("augur.model.102", "training", "expected an object");

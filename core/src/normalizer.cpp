@@ -8,12 +8,15 @@
 //     continuation from state s:  max_{O_{k+1..k+r}} P(O_{k+1..k+r} | q_k = s) ≤ u_r(s), with
 //         u_0(s) = 1,   u_r(s) = max_o Σ_j a_sj b_j(o) u_{r-1}(j)      (sum over states,
 //     max over symbols). Induction on r proves it, because the max over a suffix of a sum is at
-//     most the sum of the maxes. u_r ≤ g_r pointwise, where g_r(s) = Σ_j a_sj max_o b_j(o) g_{r-1}(j)
-//     is the header's looser form (the max over the symbol sits outside the sum over j instead of
-//     inside it), so every node the g-bound prunes is pruned here too, and many more. u is
-//     tightened further by taking the max over blocks of up to 4 symbols at once (while M^L ≤
-//     4096); see continuation_bound(). The bound never increases from a node to its children,
-//     so best-first order is sound.
+//     most the sum of the maxes. u_r ≤ g_r pointwise, where g_r(s) = Σ_j a_sj max_o b_j(o)
+//     g_{r-1}(j) is the header's looser form (the max over the symbol sits outside the sum over j
+//     instead of inside it), so every node the g-bound prunes is pruned here too, and many more. u
+//     is tightened further by taking the max over blocks of up to 4 symbols at once (while M^L ≤
+//     4096); see continuation_bound(). With one-symbol lookahead the bound never increases
+//     from a node to its children; with longer blocks it can (a child's block starts one symbol
+//     later), which best-first search tolerates: every node's bound is admissible for its own
+//     subtree, so the search stays exact, and the certified upper bound is the largest bound
+//     left unexplored.
 //   - A beam search over all lengths at once, and the previous length's optimum extended by its
 //     best next symbol, supply the starting lower bound (the incumbent).
 //   - Nodes are popped highest bound first (an expanded node keeps its children ranked and has
@@ -32,6 +35,8 @@
 #include <cstdint>
 #include <limits>
 #include <queue>
+#include <sstream>
+#include <string>
 #include <vector>
 
 namespace augur {
@@ -39,7 +44,9 @@ namespace {
 
 constexpr double kNegInf = -std::numeric_limits<double>::infinity();
 
-double log_or_neg_inf(double x) { return x > 0.0 ? std::log(x) : kNegInf; }
+double log_or_neg_inf(double x) {
+  return x > 0.0 ? std::log(x) : kNegInf;
+}
 
 /// u_r for r = 0..max_r, each stored as exp(log_scale[r]) · scaled[r] with max_s scaled[r](s) = 1,
 /// so that long horizons do not underflow.
@@ -52,10 +59,10 @@ struct ContinuationBound {
 constexpr double kMaxLookaheadBlocks = 4096.0;
 constexpr int kMaxLookahead = 4;
 
-/// best(s) ← max(best(s), max over blocks o_1..o_level of [A·diag(b(o_1))···A·diag(b(o_level))·tail](s)),
-/// i.e. the best block of `level` symbols from state s followed by the continuation bound `tail`.
-void block_maximum(const Hmm& hmm, const Eigen::VectorXd& tail, int level,
-                   Eigen::VectorXd& best) {
+/// best(s) ← max(best(s), max over blocks o_1..o_level of
+/// [A·diag(b(o_1))···A·diag(b(o_level))·tail](s)), i.e. the best block of `level` symbols from
+/// state s followed by the continuation bound `tail`.
+void block_maximum(const Hmm& hmm, const Eigen::VectorXd& tail, int level, Eigen::VectorXd& best) {
   for (int o = 0; o < hmm.num_symbols(); ++o) {
     const Eigen::VectorXd through = hmm.A() * hmm.B().col(o).cwiseProduct(tail);
     if (level == 1) {
@@ -67,7 +74,8 @@ void block_maximum(const Hmm& hmm, const Eigen::VectorXd& tail, int level,
 }
 
 /// u_0 = 1 and, for r ≥ 1, the tightest of the L-symbol lookahead bounds for L = 1..min(r, Lmax):
-///   u_r(s) = min_L  max_{o_1..o_L} Σ_{j_1..j_L} a_{s j_1} b_{j_1}(o_1) ··· a_{j_{L-1} j_L} b_{j_L}(o_L) u_{r-L}(j_L).
+///   u_r(s) = min_L  max_{o_1..o_L} Σ_{j_1..j_L} a_{s j_1} b_{j_1}(o_1) ··· a_{j_{L-1} j_L}
+///   b_{j_L}(o_L) u_{r-L}(j_L).
 /// L = 1 is u_r(s) = max_o Σ_j a_sj b_j(o) u_{r-1}(j). Each is admissible by induction on r (a
 /// block chosen for the whole sum is one of the blocks each state may choose), so their minimum is.
 /// A longer block is tighter, because one block must serve every path through it.
@@ -87,8 +95,8 @@ ContinuationBound continuation_bound(const Hmm& hmm, std::size_t max_r) {
     const double reference = u.log_scale[r - 1];  // candidates are expressed relative to u_{r-1}
     Eigen::VectorXd next = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
     if (reference == kNegInf) next.setZero();
-    for (int level = 1; level <= lookahead && static_cast<std::size_t>(level) <= r &&
-                        reference > kNegInf;
+    for (int level = 1;
+         level <= lookahead && static_cast<std::size_t>(level) <= r && reference > kNegInf;
          ++level) {
       Eigen::VectorXd candidate = Eigen::VectorXd::Zero(n);
       block_maximum(hmm, u.scaled[r - level], level, candidate);
@@ -119,7 +127,8 @@ struct Prefix {
 };
 
 /// Extends a prefix by `symbol`: α_{k+1}(j) = [Σ_i α̂_k(i) a_ij] b_j(o) (Rabiner eq. 20),
-/// normalised. `predicted` is Aᵀα̂_k. Returns a prefix with log P = -inf when the symbol is impossible.
+/// normalised. `predicted` is Aᵀα̂_k. Returns a prefix with log P = -inf when the symbol is
+/// impossible.
 Prefix extend(const Prefix& prefix, const Eigen::VectorXd& predicted, const Eigen::MatrixXd& B,
               int symbol) {
   Prefix child;
@@ -182,9 +191,8 @@ std::vector<Prefix> beam_search(const Hmm& hmm, std::size_t max_length, std::siz
     std::vector<Prefix> next_beam;
     next_beam.reserve(keep);
     for (std::size_t c = 0; c < keep; ++c) {
-      next_beam.push_back(
-          extend(beam[candidates[c].parent], predicted[candidates[c].parent], hmm.B(),
-                 candidates[c].symbol));
+      next_beam.push_back(extend(beam[candidates[c].parent], predicted[candidates[c].parent],
+                                 hmm.B(), candidates[c].symbol));
     }
     beam = std::move(next_beam);
     best[length + 1] = beam.front();
@@ -401,8 +409,8 @@ class BranchAndBound {
   // Expanded nodes ("records"), structure of arrays.
   std::vector<double> records_log_probability_;
   std::vector<std::size_t> records_depth_;
-  std::vector<double> records_predicted_;        // N per record: Aᵀα̂ (π for the root)
-  std::vector<int> records_children_;            // M per record: symbols, best bound first
+  std::vector<double> records_predicted_;           // N per record: Aᵀα̂ (π for the root)
+  std::vector<int> records_children_;               // M per record: symbols, best bound first
   std::vector<std::uint32_t> records_child_count_;  // how many of them are possible
   std::priority_queue<OpenNode, std::vector<OpenNode>, LowerPriority> open_;
 };
@@ -416,7 +424,71 @@ Prefix extend_greedily(const Hmm& hmm, const Prefix& prefix, std::size_t length)
   return extend(prefix, predicted, hmm.B(), static_cast<int>(symbol));
 }
 
+/// The admissible bound u_r with one-symbol lookahead only: log max_O P(O_1..t) ≤ log of
+/// max_o Σ_j π_j b_j(o) u_{t-1}(j), for t = 1..max_length. O(T·M·N²).
+std::vector<double> simple_upper_bounds(const Hmm& hmm, std::size_t max_length) {
+  const Eigen::Index n = hmm.num_states();
+  std::vector<double> bounds;
+  Eigen::VectorXd u = Eigen::VectorXd::Ones(n);  // u_{t-1}, scaled to max 1
+  double log_scale = 0.0;
+  for (std::size_t t = 1; t <= max_length; ++t) {
+    double best = 0.0;
+    for (int o = 0; o < hmm.num_symbols(); ++o) {
+      best = std::max(best, hmm.pi().dot(hmm.B().col(o).cwiseProduct(u)));
+    }
+    bounds.push_back(log_or_neg_inf(best) + log_scale);
+    Eigen::VectorXd next = Eigen::VectorXd::Zero(n);
+    for (int o = 0; o < hmm.num_symbols(); ++o) {
+      next = next.cwiseMax(hmm.A() * hmm.B().col(o).cwiseProduct(u));
+    }
+    const double peak = next.maxCoeff();
+    if (!(peak > 0.0)) {
+      bounds.resize(max_length, kNegInf);
+      break;
+    }
+    u = next / peak;
+    log_scale += std::log(peak);
+  }
+  return bounds;
+}
+
 }  // namespace
+
+std::optional<Error> check_normalizer(const Hmm& hmm, const std::vector<NormalizerBound>& bounds) {
+  if (bounds.empty()) return std::nullopt;
+  const std::vector<Prefix> found = beam_search(hmm, bounds.size(), 16);
+  const std::vector<double> upper = simple_upper_bounds(hmm, bounds.size());
+  auto slack = [](double x) { return std::isfinite(x) ? 1e-9 * std::max(1.0, std::abs(x)) : 0.0; };
+  auto format = [](double x) {
+    std::ostringstream out;
+    out.precision(10);
+    out << x;
+    return out.str();
+  };
+  for (std::size_t k = 0; k < bounds.size(); ++k) {
+    const NormalizerBound& bound = bounds[k];
+    const std::string where = "/normalizer/" + std::to_string(k);
+    const std::string t = "t = " + std::to_string(k + 1);
+    const double achieved = found[k + 1].log_probability;
+    if (bound.log_upper < achieved - slack(achieved)) {
+      return Error("augur.model.402", "<input>", where,
+                   t + ": log_upper " + format(bound.log_upper) +
+                       " is below the log P of a real sequence (" + format(achieved) +
+                       "), so it is not an upper bound for this HMM");
+    }
+    if (bound.log_lower > upper[k] + slack(upper[k])) {
+      return Error("augur.model.402", "<input>", where,
+                   t + ": log_lower " + format(bound.log_lower) +
+                       " is above what any sequence can reach (" + format(upper[k]) + ")");
+    }
+    if (bound.exact && bound.log_upper - bound.log_lower > slack(bound.log_upper)) {
+      return Error("augur.model.402", "<input>", where,
+                   t + ": marked exact, but log_lower " + format(bound.log_lower) +
+                       " differs from log_upper " + format(bound.log_upper));
+    }
+  }
+  return std::nullopt;
+}
 
 std::vector<NormalizerBound> compute_normalizer(const Hmm& hmm, std::size_t max_length,
                                                 const NormalizerOptions& options) {

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace augur {
 
@@ -34,13 +35,23 @@ int most_likely(const std::vector<double>& posterior) {
 
 Likelihood nonexclusive_likelihood(double log_p, std::size_t t, double expected_length,
                                    const std::vector<NormalizerBound>& normalizer) {
-  if (t == 0 || normalizer.empty()) return {0.0, normalizer.empty() ? false : true};
+  if (normalizer.empty()) {
+    throw std::invalid_argument(
+        "nonexclusive_likelihood needs a normaliser (compute it with augur::with_normalizer)");
+  }
+  if (t == 0) return {0.0, true};
   const bool beyond_table = t > normalizer.size();
   const NormalizerBound& bound = normalizer[std::min(t, normalizer.size()) - 1];
-  if (!std::isfinite(log_p) || !std::isfinite(bound.log_upper)) return {0.0, bound.exact && !beyond_table};
+  const bool exact = bound.exact && !beyond_table;
+  if (!std::isfinite(log_p) || !std::isfinite(bound.log_upper)) return {0.0, exact};
   const double fraction = std::min(static_cast<double>(t), expected_length) / expected_length;
   const double value = std::exp(log_p - bound.log_upper) * fraction;
-  return {std::min(value, 1.0), bound.exact && !beyond_table};
+  // A certified upper bound keeps the ratio at most 1 but for rounding, which alone is clamped.
+  // Above that the normaliser is not an upper bound for this sequence: L is reported as it is,
+  // above 1, and not exact.
+  constexpr double kRounding = 1e-9;
+  if (value > 1.0 + kRounding) return {value, false};
+  return {std::min(value, 1.0), exact};
 }
 
 RecognizerSet::RecognizerSet(std::vector<std::shared_ptr<const BehaviorModel>> models)
@@ -50,6 +61,10 @@ RecognizerSet::RecognizerSet(std::vector<std::shared_ptr<const BehaviorModel>> m
       throw Error("augur.recognizer.501", model->name, "/encoder",
                   "encoder differs from that of \"" + models_.front()->name +
                       "\"; a recogniser set needs one shared encoder");
+    }
+    if (model->normalizer.empty()) {
+      throw Error("augur.recognizer.502", model->name, "/normalizer",
+                  "the model has no normaliser; a recogniser needs one (augur::with_normalizer)");
     }
     filters_.emplace_back(model->hmm);
   }

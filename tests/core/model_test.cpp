@@ -1,11 +1,12 @@
 // model_test.cpp: the behavior-model codec: round trip and every validation error path.
+#include "augur/core/model.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <fstream>
-
-#include "augur/core/model.hpp"
 
 namespace augur {
 namespace {
@@ -59,42 +60,85 @@ TEST(ModelCodec, ErrorsNameFilePathAndRule) {
   };
   nlohmann::json unknown = valid_model();
   unknown["colour"] = "red";
-  EXPECT_THAT(error_of(unknown),
-              HasSubstr("models/square.json: /colour: unknown key \"colour\", expected one of: format, name"));
+  EXPECT_THAT(
+      error_of(unknown),
+      HasSubstr(
+          "models/square.json: /colour: unknown key \"colour\", expected one of: format, name"));
   nlohmann::json missing = valid_model();
   missing.erase("hmm");
-  EXPECT_EQ(error_of(missing), "models/square.json: /: missing required key \"hmm\" [augur.model.101]");
+  EXPECT_EQ(error_of(missing),
+            "models/square.json: /: missing required key \"hmm\" [augur.model.101]");
   EXPECT_EQ(error_of(with("/format", "augur.behavior/2")),
-            "models/square.json: /format: unsupported format \"augur.behavior/2\", expected \"augur.behavior/1\" [augur.model.105]");
+            "models/square.json: /format: unsupported format \"augur.behavior/2\", expected "
+            "\"augur.behavior/1\" [augur.model.105]");
   EXPECT_EQ(error_of(with("/name", "has space")),
-            "models/square.json: /name: name \"has space\" must be 1-64 characters of [A-Za-z0-9_.-] [augur.model.106]");
+            "models/square.json: /name: name \"has space\" must be 1-64 characters of "
+            "[A-Za-z0-9_.-] [augur.model.106]");
   EXPECT_EQ(error_of(with("/hmm/A/1/0", "NaN")),
-            "models/square.json: /hmm/A/1/0: expected a number, found a string (\"NaN\") [augur.model.202]");
-  EXPECT_EQ(error_of(with("/hmm/A/1", {0.2, 0.9})),
-            "models/square.json: /hmm/A/1: A row 1 sums to 1.1, expected 1 ± 1e-6 [augur.model.204]");
+            "models/square.json: /hmm/A/1/0: expected a number, found a string (\"NaN\") "
+            "[augur.model.202]");
+  EXPECT_EQ(
+      error_of(with("/hmm/A/1", {0.2, 0.9})),
+      "models/square.json: /hmm/A/1: A row 1 sums to 1.1, expected 1 ± 1e-6 [augur.model.204]");
   EXPECT_EQ(error_of(with("/hmm/A/0", {1.1, -0.1})),
-            "models/square.json: /hmm/A/0/1: A[0][1] = -0.1 is negative, expected a probability >= 0 [augur.model.203]");
+            "models/square.json: /hmm/A/0/1: A[0][1] = -0.1 is negative, expected a probability >= "
+            "0 [augur.model.203]");
   EXPECT_EQ(error_of(with("/hmm/A/1", {1.0})),
-            "models/square.json: /hmm/A/1: A row 1 has 1 entries, expected 2 like row 0 [augur.model.201]");
+            "models/square.json: /hmm/A/1: A row 1 has 1 entries, expected 2 like row 0 "
+            "[augur.model.201]");
   EXPECT_EQ(error_of(with("/hmm/pi", "0.5")),
-            "models/square.json: /hmm/pi: expected an array of numbers, found a string [augur.model.201]");
+            "models/square.json: /hmm/pi: expected an array of numbers, found a string "
+            "[augur.model.201]");
   EXPECT_EQ(error_of(with("/hmm/B", {{0.5, 0.5}, {0.5, 0.5}})),
-            "models/square.json: /hmm/B/0: B has M = 2 symbols, but encoder \"heading_change\" emits 12 [augur.model.303]");
+            "models/square.json: /hmm/B/0: B has M = 2 symbols, but encoder \"heading_change\" "
+            "emits 12 [augur.model.303]");
   EXPECT_EQ(error_of(with("/encoder/name", "sonar")),
-            "models/square.json: /encoder/name: unknown encoder \"sonar\", expected \"heading_change\" or \"external\" [augur.model.302]");
+            "models/square.json: /encoder/name: unknown encoder \"sonar\", expected "
+            "\"heading_change\" or \"external\" [augur.model.302]");
   EXPECT_EQ(error_of(with("/encoder/bin_width_deg", 7)),
-            "models/square.json: /encoder/bin_width_deg: bin width must divide 360 and lie in (0, 180] [augur.model.301]");
-  EXPECT_THAT(error_of(with("/encoder/speed", 1)), HasSubstr("/encoder/speed: unknown key \"speed\""));
-  EXPECT_EQ(error_of(with("/expected_length", 0)),
-            "models/square.json: /expected_length: expected_length (T_i) must be > 0 [augur.model.107]");
+            "models/square.json: /encoder/bin_width_deg: bin width must divide 360 and lie in (0, "
+            "180] [augur.model.301]");
+  EXPECT_THAT(error_of(with("/encoder/speed", 1)),
+              HasSubstr("/encoder/speed: unknown key \"speed\""));
+  EXPECT_EQ(
+      error_of(with("/expected_length", 0)),
+      "models/square.json: /expected_length: expected_length (T_i) must be > 0 [augur.model.107]");
   EXPECT_EQ(error_of(with("/threshold", 1.5)),
             "models/square.json: /threshold: threshold must lie in (0, 1] [augur.model.108]");
   EXPECT_EQ(error_of(with("/threshold", "high")),
             "models/square.json: /threshold: expected a number, found a string [augur.model.102]");
-  EXPECT_EQ(error_of(nlohmann::json::array()), "models/square.json: /: expected an object, found an array [augur.model.102]");
+  EXPECT_EQ(error_of(nlohmann::json::array()),
+            "models/square.json: /: expected an object, found an array [augur.model.102]");
 }
 
 // The external encoder takes its alphabet size from the spec.
+// A normaliser in a file is checked against its HMM: bounds that no sequence can satisfy are
+// refused with augur.model.402 at the entry, consistent ones load as written.
+TEST(ModelCodec, FileNormalizerIsCheckedAgainstTheHmm) {
+  nlohmann::json json =
+      read_json_file(std::string(AUGUR_TEST_DATA_DIR) + "/models/valid/gesture.json");
+  // t = 1: max_o P(o) = max(0.4, 0.25, 0.35) = 0.4 for this HMM.
+  const double best = std::log(0.4);
+  json["normalizer"] = {{{"log_lower", best}, {"log_upper", best}, {"exact", true}}};
+  EXPECT_EQ(behavior_model_from_json(json, "g.json").normalizer.size(), 1u);
+  auto refused = [&](double lower, double upper, bool exact) {
+    json["normalizer"] = {{{"log_lower", best}, {"log_upper", best}, {"exact", true}},
+                          {{"log_lower", lower}, {"log_upper", upper}, {"exact", exact}}};
+    try {
+      behavior_model_from_json(json, "g.json");
+      return std::string("accepted");
+    } catch (const Error& e) {
+      EXPECT_EQ(e.location(), "/normalizer/1");
+      return e.id();
+    }
+  };
+  // t = 2: the best pair is (0, 0) with P = 0.18; an upper bound of log 0.01 is too low.
+  EXPECT_EQ(refused(std::log(0.005), std::log(0.01), false), "augur.model.402");
+  EXPECT_EQ(refused(std::log(0.9), std::log(0.95), false), "augur.model.402");  // lower too high
+  EXPECT_EQ(refused(std::log(0.1), std::log(0.2), true), "augur.model.402");    // "exact" apart
+  EXPECT_EQ(refused(std::log(0.1), std::log(0.2), false), "accepted");
+}
+
 TEST(ModelCodec, ExternalEncoder) {
   nlohmann::json json = valid_model();
   json["encoder"] = {{"name", "external"}, {"channel", "gestures"}, {"alphabet_size", 12}};
@@ -124,7 +168,8 @@ TEST_F(JsonFiles, BadTextIsRejectedWithLocation) {
     }
     return std::string("no error");
   };
-  EXPECT_EQ(error_of_file(""), path_ + ": line 1, column 1: file is empty, expected a JSON object [augur.json.101]");
+  EXPECT_EQ(error_of_file(""),
+            path_ + ": line 1, column 1: file is empty, expected a JSON object [augur.json.101]");
   EXPECT_THAT(error_of_file("{\"format\": \"augur.behavior/1\",\n \"name\": }"),
               HasSubstr(path_ + ": line 2, column 10: malformed JSON: "));
   EXPECT_THAT(error_of_file("{\"format\": \"augur"), HasSubstr("truncated JSON"));

@@ -1,9 +1,10 @@
 // recognizer_test.cpp: exclusive posterior, the paper's L_i(t), and recogniser sets.
+#include "augur/core/recognizer.hpp"
+
 #include <gtest/gtest.h>
 
 #include <limits>
 
-#include "augur/core/recognizer.hpp"
 #include "test_support.hpp"
 
 namespace augur {
@@ -21,7 +22,8 @@ std::shared_ptr<const BehaviorModel> make_model(const std::string& name, const H
 
 // The posterior equals P_i / Σ P_j computed directly, even when the P's underflow as doubles.
 TEST(ExclusivePosterior, MatchesDirectRatioAndSurvivesUnderflow) {
-  const std::vector<double> direct = exclusive_posterior({std::log(0.2), std::log(0.6), std::log(0.2)});
+  const std::vector<double> direct =
+      exclusive_posterior({std::log(0.2), std::log(0.6), std::log(0.2)});
   EXPECT_NEAR(direct[0], 0.2, 1e-15);
   EXPECT_NEAR(direct[1], 0.6, 1e-15);
   const std::vector<double> tiny = exclusive_posterior({-2000.0, -2000.0 + std::log(3.0)});
@@ -47,7 +49,38 @@ TEST(NonexclusiveLikelihood, FollowsThePaperFormula) {
   // Past T_i the fraction saturates at 1; past the table, the last entry bounds the normaliser.
   EXPECT_NEAR(nonexclusive_likelihood(std::log(0.05), 3, 2.0, table).value, 0.2, 1e-15);
   EXPECT_FALSE(nonexclusive_likelihood(std::log(0.05), 3, 2.0, table).exact);
-  EXPECT_EQ(nonexclusive_likelihood(-std::numeric_limits<double>::infinity(), 1, 4.0, table).value, 0.0);
+  EXPECT_EQ(nonexclusive_likelihood(-std::numeric_limits<double>::infinity(), 1, 4.0, table).value,
+            0.0);
+}
+
+// The normaliser is a precondition: without one L cannot be computed, and that is an error.
+TEST(NonexclusiveLikelihood, RequiresANormalizerAndDoesNotHideABadOne) {
+  EXPECT_THROW(nonexclusive_likelihood(std::log(0.5), 1, 2.0, {}), std::invalid_argument);
+  // log P above the "upper bound": the ratio is reported as it is, not exact, not clamped to 1.
+  const std::vector<NormalizerBound> wrong = {{std::log(0.1), std::log(0.1), true}};
+  const Likelihood l = nonexclusive_likelihood(std::log(0.3), 1, 1.0, wrong);
+  EXPECT_NEAR(l.value, 3.0, 1e-12);
+  EXPECT_FALSE(l.exact);
+  // Rounding above 1 is clamped, and stays exact.
+  const Likelihood rounded = nonexclusive_likelihood(std::log(0.1) + 1e-12, 1, 1.0, wrong);
+  EXPECT_EQ(rounded.value, 1.0);
+  EXPECT_TRUE(rounded.exact);
+}
+
+TEST(RecognizerSet, RefusesAModelWithoutNormalizer) {
+  EncoderSpec encoder;
+  encoder.name = "external";
+  encoder.channel = "test";
+  encoder.external_alphabet_size = 2;
+  std::mt19937_64 rng(3);
+  auto bare = std::make_shared<const BehaviorModel>(BehaviorModel{
+      "bare", "1", "", encoder, test::random_sparse_hmm(2, 2, rng), 3.0, 0.5, {}, nullptr});
+  try {
+    RecognizerSet set({bare});
+    FAIL() << "expected augur.recognizer.502";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.id(), "augur.recognizer.502");
+  }
 }
 
 // A recogniser set's scores equal independent computations per model after every observation.
@@ -76,7 +109,8 @@ TEST(RecognizerSet, ScoresMatchIndependentComputation) {
     EXPECT_NEAR(scores[1].fraction, t / 3.0, 1e-15);
     // Past the table (6 = 2·T entries) the last entry stands in for the normaliser.
     const std::size_t row = std::min(prefix.size(), b->normalizer.size()) - 1;
-    const double expected_L = std::exp(lp_b - b->normalizer[row].log_upper) * std::min(t, 3.0) / 3.0;
+    const double expected_L =
+        std::exp(lp_b - b->normalizer[row].log_upper) * std::min(t, 3.0) / 3.0;
     EXPECT_NEAR(scores[1].likelihood, expected_L, 1e-10);
     EXPECT_EQ(scores[1].occurring, scores[1].likelihood >= 0.3);
   }

@@ -24,7 +24,9 @@ int most_likely(const std::vector<double>& posterior);
 /// measures how typical the sequence is. For t beyond the normaliser table the last entry is
 /// used (max P(O_1..t) never increases with t, so this overestimates the normaliser and L is a
 /// lower bound; it is reported as not exact). L always uses the certified upper bound of the
-/// normaliser, so L is never overestimated.
+/// normaliser, so L is never overestimated. A ratio above 1 by more than rounding (1e-9) means
+/// the normaliser is not an upper bound: it is returned as it is, with exact = false, not clamped.
+/// @throws std::invalid_argument when `normalizer` is empty (the precondition).
 struct Likelihood {
   double value;
   bool exact;
@@ -47,8 +49,9 @@ struct ModelScore {
 /// Holds one ForwardFilter per model; observe() costs O(Σ N_i²). Models are shared immutable
 /// snapshots, so a hot-swapped model never changes under a running set.
 /// @pre every model has the same encoder key and a computed normaliser (with_normalizer()).
-/// @throws augur::Error from the constructor when encoders differ; std::out_of_range from
-///         observe() when a symbol is outside [0, M).
+/// @throws augur::Error from the constructor when encoders differ [augur.recognizer.501] or a
+///         model has no normaliser [augur.recognizer.502]; std::out_of_range from observe() when
+///         a symbol is outside [0, M).
 ///
 /// Example:
 ///   augur::RecognizerSet set({square, triangle});
