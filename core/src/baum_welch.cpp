@@ -325,4 +325,88 @@ TrainingResult train(int num_symbols, const std::vector<Sequence>& sequences,
   return result;
 }
 
+int free_parameters(const Hmm& hmm) {
+  auto row_parameters = [](const auto& row) {
+    int positive = 0;
+    for (Eigen::Index k = 0; k < row.size(); ++k) positive += row(k) > 0.0 ? 1 : 0;
+    return positive - 1;
+  };
+  int count = row_parameters(hmm.pi());
+  for (Eigen::Index i = 0; i < hmm.A().rows(); ++i) {
+    count += row_parameters(hmm.A().row(i)) + row_parameters(hmm.B().row(i));
+  }
+  return count;
+}
+
+SelectionResult select_model(int num_symbols, const std::vector<Sequence>& sequences,
+                             const SelectionOptions& options) {
+  if (options.min_states < 1 || options.max_states < options.min_states) {
+    throw option_error("states", "states " + std::to_string(options.min_states) + ":" +
+                                     std::to_string(options.max_states) +
+                                     " is not a range of sizes >= 1 (MIN:MAX with MIN <= MAX)");
+  }
+  const bool heldout = options.criterion == SelectionCriterion::heldout;
+  if (heldout && options.heldout_every < 2) {
+    throw option_error("heldout_every", "heldout_every = " + std::to_string(options.heldout_every) +
+                                            ", expected >= 2");
+  }
+  std::vector<std::size_t> heldout_indices;
+  std::vector<SelectionCandidate> candidates;
+  std::optional<TrainingResult> best;
+  int best_states = 0;
+  std::vector<Sequence> training, scoring;
+  std::vector<double> training_weights;
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    const bool held =
+        heldout && static_cast<int>(s % static_cast<std::size_t>(options.heldout_every)) ==
+                       options.heldout_every - 1;
+    if (held) {
+      heldout_indices.push_back(s);
+      scoring.push_back(sequences[s]);
+    } else {
+      training.push_back(sequences[s]);
+      if (!options.training.baum_welch.weights.empty()) {
+        training_weights.push_back(options.training.baum_welch.weights.at(s));
+      }
+    }
+  }
+  if (heldout && (scoring.empty() || training.empty())) {
+    throw option_error("heldout_every",
+                       "held-out selection needs sequences both to train on and to score; " +
+                           std::to_string(sequences.size()) + " sequences give " +
+                           std::to_string(training.size()) + " and " +
+                           std::to_string(scoring.size()));
+  }
+  double observations = 0.0;
+  for (const Sequence& sequence : training) observations += static_cast<double>(sequence.size());
+  TrainingOptions per_size = options.training;
+  if (heldout) per_size.baum_welch.weights = training_weights;
+  double best_score = 0.0;
+  for (int n = options.min_states; n <= options.max_states; ++n) {
+    per_size.states = n;
+    TrainingResult trained = train(num_symbols, training, per_size);
+    SelectionCandidate candidate;
+    candidate.states = n;
+    candidate.parameters = free_parameters(trained.best.model);
+    candidate.loglik = trained.best.loglik_history.back();
+    candidate.bic =
+        -2.0 * candidate.loglik + candidate.parameters * std::log(std::max(observations, 1.0));
+    double score = -candidate.bic;
+    if (heldout) {
+      candidate.heldout_loglik = 0.0;
+      for (double value : log_likelihoods(trained.best.model, scoring))
+        candidate.heldout_loglik += value;
+      score = candidate.heldout_loglik;
+    }
+    candidates.push_back(candidate);
+    if (!best || score > best_score) {  // strict: ties keep the smaller size
+      best_score = score;
+      best = std::move(trained);
+      best_states = n;
+    }
+  }
+  return SelectionResult{std::move(*best), best_states, std::move(candidates),
+                         std::move(heldout_indices)};
+}
+
 }  // namespace augur

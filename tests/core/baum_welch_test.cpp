@@ -298,3 +298,80 @@ TEST(Train, RestartsAreSeededAndKeepTheBest) {
 
 }  // namespace
 }  // namespace augur
+
+namespace augur {
+namespace {
+
+// Free parameters: positive entries minus one per row of π, A and B.
+TEST(ModelSelection, FreeParametersSkipStructuralZeros) {
+  Eigen::MatrixXd A(2, 2), B(2, 3);
+  A << 0.5, 0.5, 0.0, 1.0;
+  B << 0.5, 0.5, 0.0, 0.2, 0.3, 0.5;
+  EXPECT_EQ(free_parameters(Hmm(Eigen::Vector2d(1.0, 0.0), A, B)), 0 + 1 + 0 + 1 + 2);
+  EXPECT_EQ(free_parameters(random_hmm(4, 6, 1)), 3 + 4 * 3 + 4 * 5);
+}
+
+// Two well-separated states generate the data: BIC picks N = 2 out of 1..3, and each
+// candidate's score is the formula applied to its own trained model.
+TEST(ModelSelection, BicFindsTheGeneratingSize) {
+  Eigen::MatrixXd A(2, 2), B(2, 4);
+  A << 0.9, 0.1, 0.1, 0.9;
+  B << 0.45, 0.45, 0.05, 0.05, 0.05, 0.05, 0.45, 0.45;
+  const Hmm truth(Eigen::Vector2d(0.5, 0.5), A, B);
+  std::vector<Sequence> data;
+  for (const auto& s : sample(truth, 60, 40, 11)) data.push_back(s.symbols);
+  SelectionOptions options;
+  options.min_states = 1;
+  options.max_states = 3;
+  options.training.restarts = 2;
+  options.training.baum_welch.max_iterations = 60;
+  options.training.baum_welch.tolerance = 1e-7;
+  const SelectionResult result = select_model(4, data, options);
+  ASSERT_EQ(result.candidates.size(), 3u);
+  EXPECT_EQ(result.best_states, 2);
+  EXPECT_EQ(result.best.best.model.num_states(), 2);
+  int argmin = 0;
+  for (int c = 0; c < 3; ++c) {
+    const SelectionCandidate& candidate = result.candidates[c];
+    EXPECT_EQ(candidate.states, c + 1);
+    EXPECT_TRUE(test::near_relative(
+        candidate.bic, -2.0 * candidate.loglik + candidate.parameters * std::log(2400.0), 1e-12));
+    if (candidate.bic < result.candidates[argmin].bic) argmin = c;
+  }
+  EXPECT_EQ(argmin + 1, result.best_states);
+  double total = 0.0;
+  for (double value : log_likelihoods(result.best.best.model, data)) total += value;
+  EXPECT_TRUE(test::near_relative(result.candidates[1].loglik, total, 1e-12));
+}
+
+// Held-out selection trains without every 4th sequence and scores exactly those.
+TEST(ModelSelection, HeldOutScoresTheHeldOutSequences) {
+  std::mt19937_64 rng(50);
+  const Hmm truth = test::random_sparse_hmm(2, 3, rng);
+  std::vector<Sequence> data;
+  for (const auto& s : sample(truth, 12, 20, 3)) data.push_back(s.symbols);
+  SelectionOptions options;
+  options.min_states = 1;
+  options.max_states = 2;
+  options.criterion = SelectionCriterion::heldout;
+  options.heldout_every = 4;
+  options.training.baum_welch.max_iterations = 10;
+  const SelectionResult result = select_model(3, data, options);
+  EXPECT_EQ(result.heldout, (std::vector<std::size_t>{3, 7, 11}));
+  double heldout = 0.0;
+  for (double value : log_likelihoods(result.best.best.model, {data[3], data[7], data[11]})) {
+    heldout += value;
+  }
+  const SelectionCandidate& chosen = result.candidates[result.best_states - 1];
+  EXPECT_TRUE(test::near_relative(chosen.heldout_loglik, heldout, 1e-12));
+  for (const auto& candidate : result.candidates)
+    EXPECT_LE(candidate.heldout_loglik, chosen.heldout_loglik);
+  options.min_states = 3;
+  EXPECT_THROW(select_model(3, data, options), Error);  // max < min
+  options.min_states = 1;
+  options.heldout_every = 1;
+  EXPECT_THROW(select_model(3, data, options), Error);
+}
+
+}  // namespace
+}  // namespace augur

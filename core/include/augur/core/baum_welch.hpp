@@ -95,6 +95,53 @@ struct TrainingResult {
 TrainingResult train(int num_symbols, const std::vector<Sequence>& sequences,
                      const TrainingOptions& options);
 
+/// Free parameters of an HMM: for π and each row of A and B, its positive entries minus one (a
+/// structural zero is not a parameter, and each row's sum-to-1 removes one).
+int free_parameters(const Hmm& hmm);
+
+/// How select_model() compares the candidate sizes.
+enum class SelectionCriterion {
+  /// Bayesian information criterion −2 L + p ln(T_total) on the training data (lowest wins).
+  bic,
+  /// log-likelihood of held-out sequences (every `heldout_every`-th one, not trained on; highest
+  /// wins).
+  heldout,
+};
+
+struct SelectionOptions {
+  int min_states = 2;
+  int max_states = 8;
+  SelectionCriterion criterion = SelectionCriterion::bic;
+  /// With heldout: sequence s is held out when s % heldout_every == heldout_every - 1 (>= 2).
+  int heldout_every = 5;
+  /// Restarts, seed and Baum-Welch options for every size (`states` is ignored).
+  TrainingOptions training;
+};
+
+struct SelectionCandidate {
+  int states = 0;
+  int parameters = 0;           ///< free_parameters() of the trained model
+  double loglik = 0.0;          ///< final log-likelihood on the training sequences
+  double bic = 0.0;             ///< −2 loglik + parameters · ln(training observations)
+  double heldout_loglik = 0.0;  ///< log-likelihood of the held-out sequences (heldout only)
+};
+
+struct SelectionResult {
+  TrainingResult best;  ///< the winning size's training
+  int best_states;
+  std::vector<SelectionCandidate> candidates;  ///< one per size, min_states..max_states
+  std::vector<std::size_t> heldout;            ///< indices of the held-out sequences
+};
+
+/// Model selection over N = min_states..max_states: trains each size with train() and keeps the
+/// best by the criterion (ties to the smaller N). With heldout, sizes are trained on the other
+/// sequences only; a held-out sequence impossible under a candidate makes its held-out
+/// log-likelihood -inf.
+/// @throws augur::Error [augur.train.302] when min_states < 1, max_states < min_states,
+///         heldout_every < 2, or heldout leaves no sequence to train on or none to score.
+SelectionResult select_model(int num_symbols, const std::vector<Sequence>& sequences,
+                             const SelectionOptions& options);
+
 /// A random valid HMM, reproducible from the seed: every entry of π, A and B is drawn uniformly
 /// from [0.2, 1.2) and each row divided by its sum (not a Dirichlet draw: entries stay within a
 /// factor 6 of each other, so no state starts out dead).
