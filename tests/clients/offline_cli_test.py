@@ -53,6 +53,27 @@ def brute_probability(model, seq):
     return total
 
 
+def brute_joint(model, seq, t, state):
+    """P(q_t = state, O) summed over every state path through `state` at t."""
+    n = len(model["pi"])
+    total = 0.0
+    for path in itertools.product(range(n), repeat=len(seq)):
+        if path[t] != state:
+            continue
+        p = model["pi"][path[0]] * model["B"][path[0]][seq[0]]
+        for u in range(1, len(seq)):
+            p *= model["A"][path[u - 1]][path[u]] * model["B"][path[u]][seq[u]]
+        total += p
+    return total
+
+
+def write(tmp, name, value):
+    path = os.path.join(tmp, name)
+    with open(path, "w") as f:
+        json.dump(value, f)
+    return path
+
+
 class Score(unittest.TestCase):
     def test_matches_reference_loglik(self):
         """score prints {"loglik": [...]} equal to the reference within 1e-9 relative."""
@@ -97,7 +118,180 @@ class Decode(unittest.TestCase):
                 self.assertTrue(close(a["logp"], e["logp"]))
 
 
+class ScoreSummary(unittest.TestCase):
+    def test_summary_counts_parameters_and_totals(self):
+        """--summary: totals, free parameters (structural zeros excluded), AIC and BIC by their formulas."""
+        with tempfile.TemporaryDirectory() as tmp:
+            model = {"pi": [1.0, 0.0], "A": [[0.5, 0.5], [0.0, 1.0]], "B": [[0.5, 0.5, 0.0], [0.2, 0.3, 0.5]]}
+            seqs = [[0, 1, 2], [1], [0, 2]]
+            out = json.loads(run("score", "--summary", write(tmp, "m.json", model), write(tmp, "s.json", seqs)).stdout)
+            summary = out["summary"]
+            loglik = sum(math.log(brute_probability(model, q)) for q in seqs)
+            self.assertEqual(summary["sequences"], 3)
+            self.assertEqual(summary["observations"], 6)
+            self.assertEqual(summary["parameters"], 0 + 1 + 0 + 1 + 2)
+            self.assertTrue(close(summary["loglik"], loglik, 1e-12))
+            self.assertTrue(close(summary["loglik_per_observation"], loglik / 6, 1e-12))
+            self.assertTrue(close(summary["aic"], -2 * loglik + 2 * 4, 1e-12))
+            self.assertTrue(close(summary["bic"], -2 * loglik + 4 * math.log(6), 1e-12))
+            # An impossible sequence makes the data's log-likelihood null (-inf) and is counted.
+            out = json.loads(run("score", "--summary", write(tmp, "m.json", model), write(tmp, "s.json", [[2, 0]])).stdout)
+            self.assertIsNone(out["summary"]["loglik"])
+            self.assertEqual(out["summary"]["impossible_sequences"], 1)
+
+
+class Posterior(unittest.TestCase):
+    def test_gamma_and_map_match_brute_force(self):
+        """posterior prints γ_t(i) = P(q_t = i | O) by brute force, and argmax_i γ_t(i) as map."""
+        model = load(case("tiny_n2_m3", "model.json"))
+        with tempfile.TemporaryDirectory() as tmp:
+            seqs = [[0, 1, 2, 2], [2], [1, 0]]
+            out = json.loads(run("posterior", case("tiny_n2_m3", "model.json"), write(tmp, "s.json", seqs)).stdout)["posterior"]
+            self.assertEqual(len(out), 3)
+            for entry, seq in zip(out, seqs):
+                total = brute_probability(model, seq)
+                self.assertTrue(close(entry["logp"], math.log(total), 1e-12))
+                for t in range(len(seq)):
+                    expected = [brute_joint(model, seq, t, i) / total for i in range(2)]
+                    for a, e in zip(entry["gamma"][t], expected):
+                        self.assertAlmostEqual(a, e, places=12)
+                    self.assertEqual(entry["map"][t], 0 if expected[0] >= expected[1] else 1)
+
+    def test_unreachable_state_gives_finite_posteriors(self):
+        """Issue 9: π = (1, 0), A = I, B1 = δ0 on 400 zeros gave NaN; now state 0 has γ = 1 throughout."""
+        with tempfile.TemporaryDirectory() as tmp:
+            model = write(tmp, "m.json", {"pi": [1, 0], "A": [[1, 0], [0, 1]], "B": [[0.1] * 10, [1] + [0] * 9]})
+            seqs = write(tmp, "s.json", [[0] * 400])
+            out = json.loads(run("posterior", model, seqs).stdout)["posterior"][0]
+            self.assertEqual(out["gamma"], [[1.0, 0.0]] * 400)
+            self.assertEqual(out["map"], [0] * 400)
+            out_path = os.path.join(tmp, "trained.json")
+            run("train", "--init", model, "--iterations", "2", seqs, "-o", out_path)
+            self.assertEqual(load(out_path)["pi"], [1.0, 0.0])
+
+    def test_impossible_sequence(self):
+        """An impossible sequence: logp null, γ all 0, map -1."""
+        with tempfile.TemporaryDirectory() as tmp:
+            model = write(tmp, "m.json", {"pi": [1, 0], "A": [[1, 0], [0, 1]], "B": [[1, 0], [0, 1]]})
+            out = json.loads(run("posterior", model, write(tmp, "s.json", [[0, 1]])).stdout)["posterior"][0]
+            self.assertIsNone(out["logp"])
+            self.assertEqual(out["gamma"], [[0.0, 0.0], [0.0, 0.0]])
+            self.assertEqual(out["map"], [-1, -1])
+
+
+class Predict(unittest.TestCase):
+    def test_next_symbols_match_brute_force(self):
+        """predict --steps k: row k is P(O_t+k = o | O_1..t) = Σ P(O_1..t, any k-1 symbols, o) / P(O_1..t)."""
+        model = load(case("tiny_n2_m3", "model.json"))
+        with tempfile.TemporaryDirectory() as tmp:
+            seqs = [[0, 2], [1]]
+            out = json.loads(run("predict", case("tiny_n2_m3", "model.json"), write(tmp, "s.json", seqs), "--steps", "3").stdout)["predict"]
+            for entry, seq in zip(out, seqs):
+                self.assertEqual(entry["after"], len(seq))
+                self.assertEqual(len(entry["next"]), 3)
+                base = brute_probability(model, seq)
+                for k in range(1, 4):
+                    for o in range(3):
+                        joint = sum(brute_probability(model, seq + list(mid) + [o]) for mid in itertools.product(range(3), repeat=k - 1))
+                        self.assertAlmostEqual(entry["next"][k - 1][o], joint / base, places=12)
+            result = run("predict", case("tiny_n2_m3", "model.json"), write(tmp, "s.json", seqs), "--steps", "-1", check=False)
+            self.assertNotEqual(result.returncode, 0)
+
+
 class Train(unittest.TestCase):
+    def test_bad_options_are_refused(self):
+        """--max-iterations -1 with --tolerance 0 looped forever; now it is a clear error."""
+        with tempfile.TemporaryDirectory() as tmp:
+            seqs = write(tmp, "s.json", [[0, 1, 1]])
+            encoder = '{"name":"external","channel":"test","alphabet_size":2}'
+            out = os.path.join(tmp, "o.json")
+            result = run("train", "--states", "2", "--max-iterations", "-1", "--tolerance", "0", "--encoder", encoder, seqs, "-o", out, check=False)
+            self.assertNotEqual(result.returncode, 0)
+            self.assertIn("max_iterations = -1 is negative, expected >= 0 [augur.train.302]", result.stderr)
+            result = run("train", "--states", "2", "--pseudocount", "-1", "--encoder", encoder, seqs, "-o", out, check=False)
+            self.assertIn("[augur.train.302]", result.stderr)
+            result = run("train", "--states", "4:2", "--encoder", encoder, seqs, "-o", out, check=False)
+            self.assertNotEqual(result.returncode, 0)
+            self.assertIn("MAX is below MIN", result.stderr)
+            result = run("train", "--states", "2", "--weights", write(tmp, "w.json", [1, 2]), "--encoder", encoder, seqs, "-o", out, check=False)
+            self.assertIn("[augur.cli.605]", result.stderr)
+            result = run("train", "--states", "2", "--freeze", "Q", "--encoder", encoder, seqs, "-o", out, check=False)
+            self.assertNotEqual(result.returncode, 0)
+
+    def test_select_bic_over_a_range_of_sizes(self):
+        """--states 1:3 --select bic keeps the size with the lowest BIC and writes every candidate."""
+        with tempfile.TemporaryDirectory() as tmp:
+            truth = write(tmp, "truth.json", {"pi": [0.5, 0.5], "A": [[0.9, 0.1], [0.1, 0.9]],
+                                              "B": [[0.45, 0.45, 0.05, 0.05], [0.05, 0.05, 0.45, 0.45]]})
+            seqs = os.path.join(tmp, "seqs.json")
+            open(seqs, "w").write(run("sample", truth, "--count", "60", "--length", "40", "--seed", "11").stdout)
+            out_path = os.path.join(tmp, "two.json")
+            run("train", "--states", "1:3", "--select", "bic", "--restarts", "2", "--seed", "1", "--encoder",
+                '{"name":"external","channel":"test","alphabet_size":4}', seqs, "-o", out_path)
+            out = load(out_path)
+            selection = out["training"]["selection"]
+            self.assertEqual(selection["criterion"], "bic")
+            self.assertEqual([c["states"] for c in selection["candidates"]], [1, 2, 3])
+            best = min(selection["candidates"], key=lambda c: c["bic"])
+            self.assertEqual(selection["chosen_states"], best["states"])
+            self.assertEqual(len(out["hmm"]["pi"]), best["states"])
+            self.assertEqual(best["states"], 2)
+            for c in selection["candidates"]:
+                n, m = c["states"], 4
+                self.assertEqual(c["parameters"], (n - 1) + n * (n - 1) + n * (m - 1))
+                self.assertTrue(close(c["bic"], -2 * c["loglik"] + c["parameters"] * math.log(60 * 40), 1e-12))
+            summary = json.loads(run("score", "--summary", out_path, seqs).stdout)["summary"]
+            self.assertTrue(close(summary["loglik"], best["loglik"], 1e-9))
+
+    def test_select_heldout(self):
+        """--select heldout scores every k-th sequence, not trained on, and keeps the best."""
+        with tempfile.TemporaryDirectory() as tmp:
+            truth = case("tiny_n2_m3", "model.json")
+            seqs = os.path.join(tmp, "seqs.json")
+            open(seqs, "w").write(run("sample", truth, "--count", "20", "--length", "15", "--seed", "4").stdout)
+            out_path = os.path.join(tmp, "h.json")
+            run("train", "--states", "1:2", "--select", "heldout", "--heldout-every", "4", "--max-iterations", "30",
+                "--encoder", '{"name":"external","channel":"test","alphabet_size":3}', seqs, "-o", out_path)
+            selection = load(out_path)["training"]["selection"]
+            self.assertEqual(selection["heldout_sequences"], [3, 7, 11, 15, 19])
+            best = max(selection["candidates"], key=lambda c: c["heldout_loglik"])
+            self.assertEqual(selection["chosen_states"], best["states"])
+            held = [load(seqs)[i] for i in selection["heldout_sequences"]]
+            scored = json.loads(run("score", out_path, write(tmp, "held.json", held)).stdout)["loglik"]
+            self.assertTrue(close(sum(scored), best["heldout_loglik"], 1e-9))
+
+    def test_priors_freezing_and_weights(self):
+        """Per-matrix pseudocounts, --freeze and --weights change exactly what they name."""
+        with tempfile.TemporaryDirectory() as tmp:
+            model = {"pi": [0.6, 0.4], "A": [[0.7, 0.3], [0.4, 0.6]], "B": [[0.5, 0.4, 0.1], [0.1, 0.3, 0.6]]}
+            init = write(tmp, "init.json", model)
+            seqs = write(tmp, "s.json", [[0, 1, 0, 0], [1, 1], [0, 0, 1]])  # symbol 2 never seen
+            frozen = os.path.join(tmp, "frozen.json")
+            run("train", "--init", init, "--iterations", "3", "--freeze", "pi,B", seqs, "-o", frozen)
+            out = load(frozen)
+            self.assertEqual(out["pi"], model["pi"])
+            self.assertEqual(out["B"], model["B"])
+            self.assertNotEqual(out["A"], model["A"])
+            no_prior = os.path.join(tmp, "plain.json")
+            run("train", "--init", init, "--iterations", "1", seqs, "-o", no_prior)
+            self.assertEqual(load(no_prior)["B"][0][2], 0.0)  # unseen symbol: ML gives 0
+            prior_b = os.path.join(tmp, "prior_b.json")
+            run("train", "--init", init, "--iterations", "1", "--pseudocount-B", "1", seqs, "-o", prior_b)
+            self.assertGreater(load(prior_b)["B"][0][2], 0.0)
+            self.assertEqual(load(prior_b)["A"], load(no_prior)["A"])  # A has no pseudocount
+            # Weight 2 on the first sequence equals listing it twice.
+            weighted = os.path.join(tmp, "weighted.json")
+            run("train", "--init", init, "--iterations", "2", "--weights", write(tmp, "w.json", [2, 1, 1]), seqs, "-o", weighted)
+            repeated = os.path.join(tmp, "repeated.json")
+            run("train", "--init", init, "--iterations", "2", write(tmp, "r.json", [[0, 1, 0, 0], [0, 1, 0, 0], [1, 1], [0, 0, 1]]), "-o", repeated)
+            for key in ["pi", "A", "B"]:
+                a, b = load(weighted)[key], load(repeated)[key]
+                flat_a = a if key == "pi" else [x for row in a for x in row]
+                flat_b = b if key == "pi" else [x for row in b for x in row]
+                for x, y in zip(flat_a, flat_b):
+                    self.assertAlmostEqual(x, y, places=12)
+
+
     def test_init_runs_exactly_n_iterations(self):
         """train --init on a bare HMM gives the reference parameters and loglik_history."""
         with tempfile.TemporaryDirectory() as tmp:
