@@ -10,6 +10,7 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
+#include "augur/core/forward_filter.hpp"
 #include "augur/core/normalizer.hpp"
 
 namespace {
@@ -28,9 +29,9 @@ std::vector<augur::Sequence> sample_symbols(const augur::Hmm& hmm, int count, in
 
 /// Seconds per unit, shown per observation: rate × invert, scaled by the work of one iteration.
 benchmark::Counter per_observation(double observations_per_iteration) {
-  return benchmark::Counter(observations_per_iteration,
-                            benchmark::Counter::kIsIterationInvariantRate |
-                                benchmark::Counter::kInvert);
+  return benchmark::Counter(
+      observations_per_iteration,
+      benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
 
 // log P(O | λ) of 10,000 sequences of length 50, N = 8, M = 16 (batch: interleaved lanes).
@@ -43,6 +44,46 @@ void BM_ForwardBatch(benchmark::State& state) {
   state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
 }
 BENCHMARK(BM_ForwardBatch)->Unit(benchmark::kMillisecond);
+
+// The online step: ForwardFilter::observe, one event at a time (log P formed after every event),
+// N = 8, M = 16, over a stream of 1,000,000 events.
+void BM_OnlineStep(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Sequence events = sample_symbols(hmm, 1, 1000000, 3).front();
+  augur::ForwardFilter filter(hmm);
+  for (auto _ : state) {
+    filter.reset();
+    double log_p = 0.0;
+    for (int symbol : events) log_p = filter.observe(symbol);
+    benchmark::DoNotOptimize(log_p);
+  }
+  state.counters["time_per_obs"] = per_observation(1e6);
+}
+BENCHMARK(BM_OnlineStep)->Unit(benchmark::kMillisecond);
+
+// Batch scoring on 1 and 2 worker threads (the argument), N = 8, M = 16, 10,000 × 50. Timed in
+// wall time: the point is how much sooner the answer comes.
+void BM_ForwardBatchThreads(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 10000, 50, 2);
+  const int threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::log_likelihoods(hmm, sequences, threads));
+  }
+  state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
+}
+BENCHMARK(BM_ForwardBatchThreads)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The large case: N = 32, M = 64, batch forward over 2,000 sequences of length 50.
+void BM_ForwardBatchLarge(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(32, 64, 1);
+  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 2000, 50, 2);
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::log_likelihoods(hmm, sequences));
+  }
+  state.counters["time_per_obs"] = per_observation(2000.0 * 50.0);
+}
+BENCHMARK(BM_ForwardBatchLarge)->Unit(benchmark::kMillisecond);
 
 // log P(O | λ) of one sequence of length 1,000,000 (latency-bound: one step depends on the last).
 void BM_ForwardLongSequence(benchmark::State& state) {
@@ -69,6 +110,35 @@ void BM_BaumWelch20(benchmark::State& state) {
   state.counters["time_per_obs_iter"] = per_observation(1000.0 * 50.0 * 20.0);
 }
 BENCHMARK(BM_BaumWelch20)->Unit(benchmark::kMillisecond);
+
+// 5 Baum-Welch iterations, 1,000 sequences of length 50, on 1 and 2 threads (wall time).
+void BM_BaumWelchThreads(benchmark::State& state) {
+  const augur::Hmm truth = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Hmm initial = augur::random_hmm(kStates, kSymbols, 4);
+  const std::vector<augur::Sequence> sequences = sample_symbols(truth, 1000, 50, 5);
+  augur::BaumWelchOptions options;
+  options.max_iterations = 5;
+  options.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::baum_welch(initial, sequences, options));
+  }
+  state.counters["time_per_obs_iter"] = per_observation(1000.0 * 50.0 * 5.0);
+}
+BENCHMARK(BM_BaumWelchThreads)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The large case: 5 Baum-Welch iterations, N = 32, M = 64, 500 sequences of length 50.
+void BM_BaumWelchLarge(benchmark::State& state) {
+  const augur::Hmm truth = augur::random_hmm(32, 64, 1);
+  const augur::Hmm initial = augur::random_hmm(32, 64, 4);
+  const std::vector<augur::Sequence> sequences = sample_symbols(truth, 500, 50, 5);
+  augur::BaumWelchOptions options;
+  options.max_iterations = 5;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::baum_welch(initial, sequences, options));
+  }
+  state.counters["time_per_obs_iter"] = per_observation(500.0 * 50.0 * 5.0);
+}
+BENCHMARK(BM_BaumWelchLarge)->Unit(benchmark::kMillisecond);
 
 // The normaliser for t = 1..30 of a 6-state, 16-symbol random model (the argument is its seed:
 // seed 1 is easy, seeds 2 and 3 spend the node budget at some lengths). `exact` is the fraction

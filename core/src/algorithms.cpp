@@ -2,12 +2,14 @@
 #include "augur/core/algorithms.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <thread>
 
 #include "augur/core/forward_filter.hpp"
 #include "forward_lanes.hpp"
@@ -22,7 +24,8 @@ constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
 double score_one(const Hmm& hmm, const Sequence& sequence) {
   ForwardFilter filter(hmm);
   for (int symbol : sequence) {
-    if (filter.observe(symbol) == kNegativeInfinity) return kNegativeInfinity;
+    filter.add(symbol);
+    if (filter.impossible()) return kNegativeInfinity;
   }
   return filter.log_likelihood();
 }
@@ -55,6 +58,14 @@ double log_likelihood(const Hmm& hmm, const Sequence& sequence) {
 }
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences) {
+  return log_likelihoods(hmm, sequences, 1);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    int threads) {
+  if (threads < 1) {
+    throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
+  }
   detail::check_sequences(sequences, hmm.num_symbols());
   // Longest first, so the lanes of one block have similar lengths and little idle work.
   std::vector<std::size_t> order(sequences.size());
@@ -64,19 +75,32 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
   });
   std::vector<double> results(sequences.size());
   constexpr int kLanes = detail::kForwardLanes;
-  const Sequence* lanes[kLanes];
-  double lane_results[kLanes];
-  bool lane_out_of_range[kLanes];
-  for (std::size_t start = 0; start < order.size(); start += kLanes) {
-    const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
-    for (int l = 0; l < used; ++l) lanes[l] = &sequences[order[start + l]];
-    detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
-    for (int l = 0; l < used; ++l) {
-      // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
-      results[order[start + l]] =
-          lane_out_of_range[l] ? score_one(hmm, *lanes[l]) : lane_results[l];
+  const std::size_t blocks = (order.size() + kLanes - 1) / kLanes;
+  // Blocks of kLanes sequences are taken in turn by the workers; each is scored the same way
+  // whoever takes it.
+  std::atomic<std::size_t> next_block{0};
+  auto worker = [&] {
+    const Sequence* lanes[kLanes];
+    double lane_results[kLanes];
+    bool lane_out_of_range[kLanes];
+    for (std::size_t block = next_block++; block < blocks; block = next_block++) {
+      const std::size_t start = block * kLanes;
+      const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
+      for (int l = 0; l < used; ++l) lanes[l] = &sequences[order[start + l]];
+      detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
+      for (int l = 0; l < used; ++l) {
+        // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
+        results[order[start + l]] =
+            lane_out_of_range[l] ? score_one(hmm, *lanes[l]) : lane_results[l];
+      }
     }
-  }
+  };
+  const int workers = static_cast<int>(
+      std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(blocks, 1)));
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
+  worker();
+  for (auto& thread : pool) thread.join();
   return results;
 }
 
@@ -164,7 +188,7 @@ Eigen::MatrixXd predict_symbols(const Hmm& hmm, const Sequence& sequence, int st
   }
   detail::check_sequence(sequence, hmm.num_symbols());
   ForwardFilter filter(hmm);
-  for (int symbol : sequence) filter.observe(symbol);
+  for (int symbol : sequence) filter.add(symbol);
   Eigen::MatrixXd result = Eigen::MatrixXd::Zero(steps, hmm.num_symbols());
   if (filter.impossible()) return result;
   // P(q_{t+k} | O_1..t) = α̂_t Aᵏ (π when t = 0 and k = 1); P(O_{t+k} = o | O_1..t) = Σ_j of it

@@ -27,9 +27,15 @@ void ForwardFilter::reset() {
 }
 
 double ForwardFilter::observe(int symbol) {
+  add(symbol);
+  return log_likelihood();
+}
+
+// Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
+__attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
   detail::check_symbol(symbol, tables_->num_symbols);
   ++length_;
-  if (impossible_) return log_likelihood();
+  if (impossible_) return;
   const int n = tables_->num_states;
   if (!log_steps_ && !linear_safe_) {
     // α̂_t left the safe range: continue in log space from it (still exact: this step is not taken).
@@ -40,18 +46,20 @@ double ForwardFilter::observe(int symbol) {
     log_steps_ = true;
   }
   if (!log_steps_) {
+    double smallest = 0.0;
     const double scale =
-        length_ == 1 ? detail::forward_first(*tables_, symbol, scratch_.data())
-                     : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data());
+        length_ == 1
+            ? detail::forward_first(*tables_, symbol, scratch_.data(), smallest)
+            : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data(), smallest);
     alpha_.swap(scratch_);
     if (!(scale > 0.0)) {  // in the safe range a zero scale is a real zero
       impossible_ = true;
       alpha_.setZero();
-      return log_likelihood();
+      return;
     }
     log_scale_.add(scale);
-    linear_safe_ = detail::min_positive(alpha_.data(), n) >= tables_->alpha_floor;
-    return log_likelihood();
+    linear_safe_ = smallest >= tables_->alpha_floor;
+    return;
   }
   const double log_scale = length_ == 1
                                ? detail::log_forward_first(*tables_, symbol, scratch_.data())
@@ -60,7 +68,7 @@ double ForwardFilter::observe(int symbol) {
   if (log_scale == -std::numeric_limits<double>::infinity()) {
     impossible_ = true;
     alpha_.setZero();
-    return log_likelihood();
+    return;
   }
   log_alpha_.swap(scratch_);
   log_scale_.add_log(log_scale);
@@ -76,7 +84,6 @@ double ForwardFilter::observe(int symbol) {
     log_steps_ = false;
     linear_safe_ = true;
   }
-  return log_likelihood();
 }
 
 double ForwardFilter::log_likelihood() const {

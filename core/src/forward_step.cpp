@@ -1,10 +1,12 @@
 // forward_step.cpp: the kernel tables and the symbol range check.
 #include "forward_step.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace augur::detail {
 
@@ -19,9 +21,16 @@ ForwardTables::ForwardTables(const Hmm& hmm)
       num_symbols(hmm.num_symbols()),
       pi(hmm.pi().data(), hmm.pi().data() + hmm.num_states()),
       A(static_cast<std::size_t>(num_states) * num_states),
+      padded_states((num_states + kBlock - 1) / kBlock * kBlock),
+      A_padded(static_cast<std::size_t>(num_states) * padded_states, 0.0),
+      AT_padded(static_cast<std::size_t>(num_states) * padded_states, 0.0),
       BT(static_cast<std::size_t>(num_symbols) * num_states) {
   for (int i = 0; i < num_states; ++i) {
-    for (int j = 0; j < num_states; ++j) A[i * num_states + j] = hmm.A()(i, j);
+    for (int j = 0; j < num_states; ++j) {
+      A[i * num_states + j] = hmm.A()(i, j);
+      A_padded[i * padded_states + j] = hmm.A()(i, j);
+      AT_padded[j * padded_states + i] = hmm.A()(i, j);
+    }
     for (int o = 0; o < num_symbols; ++o) BT[o * num_states + i] = hmm.B()(i, o);
   }
   auto logs = [](const std::vector<double>& values) {
@@ -59,20 +68,28 @@ constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
 
 // The scaled recursion, when every step is in the safe range; returns false when it is not (the
 // caller then runs log_posteriors). Sets log_p to -inf for an impossible sequence.
-bool linear_posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
-                       PosteriorWork& work, std::vector<double>& gamma, double* xi_sum,
-                       double weight, double& log_p) {
+//
+// The backward pass is fused with γ and ξ: with w_j = b_j(O_{t+1}) β̂_{t+1}(j) and
+// p_ij = a_ij w_j, β̂_t(i) = Σ_j p_ij / c_{t+1} and ξ_t(i, j) = α̂_t(i) p_ij / c_{t+1}, so one
+// pass over (j, i) serves both; i is innermost (A read transposed, ξ accumulated transposed) so
+// that it vectorises. Only two rows of β̂ are kept. Where α̂_t(i) = 0, β̂_t(i) is set to 0 (the
+// masking rule, see the header; the unmasked value may overflow, and is never multiplied), and
+// the ξ terms of row i are 0 · p_ij = 0 because every p_ij is finite.
+__attribute__((always_inline)) inline bool linear_posteriors(
+    const ForwardTables& tables, const std::vector<int>& sequence, PosteriorWork& work,
+    std::vector<double>& gamma, double* xi_sum, double weight, double& log_p) {
   const int n = tables.num_states;
   const std::size_t length = sequence.size();
   if (!tables.first_step_safe) return false;
   double* alpha = work.alpha.data();
-  double* beta = work.beta.data();
   double* scale = work.scale.data();
   ScaleAccumulator log_scale;
+  double smallest = 0.0;  // of α̂_{t-1}
   for (std::size_t t = 0; t < length; ++t) {
-    if (t > 0 && min_positive(alpha + (t - 1) * n, n) < tables.alpha_floor) return false;
-    scale[t] = t == 0 ? forward_first(tables, sequence[0], alpha)
-                      : forward_next(tables, alpha + (t - 1) * n, sequence[t], alpha + t * n);
+    if (t > 0 && smallest < tables.alpha_floor) return false;
+    scale[t] =
+        t == 0 ? forward_first(tables, sequence[0], alpha, smallest)
+               : forward_next(tables, alpha + (t - 1) * n, sequence[t], alpha + t * n, smallest);
     if (scale[t] <= 0.0) {
       log_p = kMinusInfinity;
       return true;  // in the safe range, a zero scale is a real zero
@@ -80,35 +97,51 @@ bool linear_posteriors(const ForwardTables& tables, const std::vector<int>& sequ
     log_scale.add(scale[t]);
   }
   log_p = log_scale.total();
-  // β̂_T = 1; β̂_t(i) = Σ_j a_ij b_j(O_{t+1}) β̂_{t+1}(j) / c_{t+1} (Rabiner eq. 25, scaled), and 0
-  // where α̂_t(i) = 0 (see the header).
-  double* last = beta + (length - 1) * n;
-  for (int i = 0; i < n; ++i) last[i] = alpha[(length - 1) * n + i] > 0.0 ? 1.0 : 0.0;
-  const double* a = tables.A.data();
+  // Blocks of four states i: β̂ sums, weight · α̂_t(i) / c_{t+1} and ξ, padded with zeros.
+  const int stride = tables.padded_states;
+  double* beta_next = work.beta.data();   // β̂_{t+1}
+  double* beta_now = beta_next + stride;  // β̂_t, unmasked sums first
+  double* from = work.terms.data();
+  double* xi_t = work.xi_transposed.data();  // xi_t[j*P + i] = Σ_t ξ_t(i, j)
+  if (xi_sum != nullptr) std::fill(xi_t, xi_t + static_cast<std::size_t>(n) * stride, 0.0);
+  std::fill(beta_next, beta_next + 2 * stride, 0.0);
+  std::fill(from, from + stride, 0.0);
+  const double* last_alpha = alpha + (length - 1) * n;
+  for (int i = 0; i < n; ++i) {
+    beta_next[i] = last_alpha[i] > 0.0 ? 1.0 : 0.0;  // β̂_T = 1 (masked)
+    gamma[(length - 1) * n + i] = last_alpha[i] * beta_next[i];
+  }
+  const double* at = tables.AT_padded.data();
   for (std::size_t t = length - 1; t-- > 0;) {
     const double* b = tables.emission(sequence[t + 1]);
-    const double* beta_next = beta + (t + 1) * n;
     const double* alpha_now = alpha + t * n;
-    double* beta_now = beta + t * n;
     const double inverse_scale = 1.0 / scale[t + 1];
-    for (int i = 0; i < n; ++i) {
-      double sum = 0.0;
-      for (int j = 0; j < n; ++j) sum += a[i * n + j] * b[j] * beta_next[j];
-      beta_now[i] = alpha_now[i] > 0.0 ? sum * inverse_scale : 0.0;
+    const double weighted_inverse = weight * inverse_scale;
+    for (int i = 0; i < n; ++i) from[i] = alpha_now[i] * weighted_inverse;
+    for (int block = 0; block < n; block += kBlock) {
+      Block sum = {0.0, 0.0, 0.0, 0.0};
+      const Block from_block = block_at(from + block);
+      for (int j = 0; j < n; ++j) {
+        const double w = b[j] * beta_next[j];
+        if (w == 0.0) continue;  // every p_ij of this column is 0
+        const Block p = block_at(at + j * stride + block) * w;
+        sum += p;
+        if (xi_sum != nullptr) {
+          block_at(xi_t + j * stride + block) += from_block * p;
+        }
+      }
+      block_at(beta_now + block) = sum;
     }
-  }
-  for (std::size_t k = 0; k < length * n; ++k) gamma[k] = alpha[k] * beta[k];
-  if (xi_sum == nullptr) return true;
-  // ξ_t(i, j) = α̂_t(i) a_ij b_j(O_{t+1}) β̂_{t+1}(j) / c_{t+1}
-  for (std::size_t t = 0; t + 1 < length; ++t) {
-    const double* b = tables.emission(sequence[t + 1]);
-    const double* alpha_now = alpha + t * n;
-    const double* beta_next = beta + (t + 1) * n;
-    const double inverse_scale = weight / scale[t + 1];
+    double* gamma_now = gamma.data() + t * n;
     for (int i = 0; i < n; ++i) {
-      const double alpha_i = alpha_now[i] * inverse_scale;
-      if (alpha_i == 0.0) continue;
-      for (int j = 0; j < n; ++j) xi_sum[i * n + j] += alpha_i * a[i * n + j] * b[j] * beta_next[j];
+      beta_now[i] = alpha_now[i] > 0.0 ? beta_now[i] * inverse_scale : 0.0;
+      gamma_now[i] = alpha_now[i] * beta_now[i];
+    }
+    std::swap(beta_now, beta_next);
+  }
+  if (xi_sum != nullptr) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) xi_sum[i * n + j] += xi_t[j * stride + i];
     }
   }
   return true;
@@ -174,11 +207,14 @@ __attribute__((target_clones("avx2", "default"))) double posteriors(
   gamma.resize(length * n);
   if (length == 0) return 0.0;
   work.alpha.resize(length * n);
-  work.beta.resize(length * n);
+  work.beta.resize(2 * static_cast<std::size_t>(tables.padded_states));
   work.scale.resize(length);
-  work.terms.resize(static_cast<std::size_t>(n));
+  const std::size_t stride = static_cast<std::size_t>(tables.padded_states);
+  work.terms.resize(stride);
+  work.xi_transposed.resize(static_cast<std::size_t>(n) * stride);
   double log_p = 0.0;
   if (linear_posteriors(tables, sequence, work, gamma, xi_sum, weight, log_p)) return log_p;
+  work.beta.resize(length * n);
   return log_posteriors(tables, sequence, work, gamma, xi_sum, weight);
 }
 

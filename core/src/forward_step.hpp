@@ -15,6 +15,19 @@
 
 namespace augur::detail {
 
+/// Four doubles as one vector (one ymm with AVX2, two xmm otherwise); element-wise IEEE ops only,
+/// so each element sees exactly the scalar arithmetic. Loaded and stored unaligned (aligned(8)).
+typedef double Block __attribute__((vector_size(4 * sizeof(double)), aligned(8), may_alias));
+inline constexpr int kBlock = 4;
+
+/// The block of four doubles at p (p need not be 32-byte aligned).
+inline const Block& block_at(const double* p) {
+  return *reinterpret_cast<const Block*>(p);
+}
+inline Block& block_at(double* p) {
+  return *reinterpret_cast<Block*>(p);
+}
+
 /// Below this, a product of probabilities may leave the normal range of doubles (DBL_MIN is
 /// 2.2e-308), where rounding is no longer relative; the linear kernels stay above it.
 inline constexpr double kSafeProduct = 1e-280;
@@ -28,6 +41,12 @@ struct ForwardTables {
   int num_symbols;
   std::vector<double> pi;
   std::vector<double> A;
+  /// N rounded up to a multiple of kBlock: the row stride of A_padded and AT_padded.
+  int padded_states;
+  /// A with rows padded by zeros to padded_states: A_padded[i*P + j] = a_ij.
+  std::vector<double> A_padded;
+  /// A transposed, rows padded by zeros: AT_padded[j*P + i] = a_ij.
+  std::vector<double> AT_padded;
   std::vector<double> BT;
   std::vector<double> log_pi;
   std::vector<double> log_A;
@@ -93,37 +112,58 @@ inline double log_forward_next(const ForwardTables& tables, const double* log_al
 }
 
 /// Divides α by its sum c (Rabiner eq. 91) and returns c; leaves an all-zero α as it is.
-inline double normalize(double* alpha, int n) {
-  double scale = 0.0;
-  for (int j = 0; j < n; ++j) scale += alpha[j];
+/// The sum is taken in four interleaved partial sums (j mod 4), added pairwise: a short
+/// dependency chain, and the order the lane kernel uses too. Sets `smallest` to the smallest
+/// positive normalised α(j) (+inf when none), for the range check of the next step.
+inline double normalize(double* alpha, int n, double& smallest) {
+  double partial[4] = {0.0, 0.0, 0.0, 0.0};
+  for (int j = 0; j < n; ++j) partial[j & 3] += alpha[j];
+  const double scale = (partial[0] + partial[1]) + (partial[2] + partial[3]);
+  smallest = std::numeric_limits<double>::infinity();
   if (scale > 0.0) {
     const double inverse = 1.0 / scale;
-    for (int j = 0; j < n; ++j) alpha[j] *= inverse;
+    for (int j = 0; j < n; ++j) {
+      alpha[j] *= inverse;
+      const double positive = alpha[j] > 0.0 ? alpha[j] : std::numeric_limits<double>::infinity();
+      smallest = positive < smallest ? positive : smallest;
+    }
   }
   return scale;
 }
 
-/// α_1(j) = π_j b_j(O_1) (Rabiner eq. 19), normalised in place; returns the scale c_1 = Σ_j α_1(j).
+/// α_1(j) = π_j b_j(O_1) (Rabiner eq. 19), normalised in place; returns the scale c_1 = Σ_j α_1(j)
+/// and sets `smallest` as normalize() does.
 /// When c_1 == 0 the output is left all zero.
-inline double forward_first(const ForwardTables& tables, int symbol, double* alpha_out) {
+inline double forward_first(const ForwardTables& tables, int symbol, double* alpha_out,
+                            double& smallest) {
   const int n = tables.num_states;
   const double* b = tables.emission(symbol);
   for (int j = 0; j < n; ++j) alpha_out[j] = tables.pi[j] * b[j];
-  return normalize(alpha_out, n);
+  return normalize(alpha_out, n, smallest);
 }
 
 /// α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}) (Rabiner eq. 20), normalised; returns the scale.
+/// Every sum is two partial sums from 0.0, over even and over odd i in ascending order, added
+/// (the order of the lane kernel), for four j at a time held in register blocks.
 inline double forward_next(const ForwardTables& tables, const double* alpha, int symbol,
-                           double* alpha_out) {
+                           double* alpha_out, double& smallest) {
   const int n = tables.num_states;
-  const double* a = tables.A.data();
+  const int stride = tables.padded_states;
+  const double* a = tables.A_padded.data();
   const double* b = tables.emission(symbol);
-  for (int j = 0; j < n; ++j) {
-    double sum = 0.0;
-    for (int i = 0; i < n; ++i) sum += alpha[i] * a[i * n + j];
-    alpha_out[j] = sum * b[j];
+  for (int block = 0; block < n; block += kBlock) {
+    Block even = {0.0, 0.0, 0.0, 0.0};
+    Block odd = even;
+    int i = 0;
+    for (; i + 1 < n; i += 2) {
+      even += alpha[i] * block_at(a + i * stride + block);
+      odd += alpha[i + 1] * block_at(a + (i + 1) * stride + block);
+    }
+    if (i < n) even += alpha[i] * block_at(a + i * stride + block);
+    const Block sum = even + odd;
+    for (int k = 0; k < kBlock && block + k < n; ++k) alpha_out[block + k] = sum[k] * b[block + k];
   }
-  return normalize(alpha_out, n);
+  return normalize(alpha_out, n, smallest);
 }
 
 /// Throws std::out_of_range naming the symbol and M when symbol is outside [0, M).
@@ -135,7 +175,7 @@ namespace augur::detail {
 
 /// Scratch space of posteriors(), reused across sequences.
 struct PosteriorWork {
-  std::vector<double> alpha, beta, scale, terms;
+  std::vector<double> alpha, beta, scale, terms, xi_transposed;
 };
 
 /// Forward-backward over one sequence (Rabiner 1989, eqs. 18-27 and 37, scaled as in section V.A).

@@ -21,6 +21,12 @@ double log_likelihood(const Hmm& hmm, const Sequence& sequence);
 /// forward vector leaves the linear kernels' range is scored again by the filter's steps).
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences);
 
+/// The same on `threads` worker threads (>= 1; 1 runs on the calling thread); the results do not
+/// depend on the thread count, bit for bit.
+/// @throws std::invalid_argument when threads < 1.
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    int threads);
+
 struct ViterbiResult {
   std::vector<int> path;   ///< most likely state sequence q_1..q_T; empty when impossible
   double log_probability;  ///< log P(O, Q* | λ); -inf when impossible

@@ -75,6 +75,11 @@ class ForwardFilter {
   /// @throws std::out_of_range when symbol is outside [0, M).
   double observe(int symbol);
 
+  /// Adds one observation, like observe(), without forming log P (saves a logarithm per step
+  /// where only the final value is needed). Same state afterwards, bit for bit.
+  /// @throws std::out_of_range when symbol is outside [0, M).
+  void add(int symbol);
+
   /// log P(O_1..t | λ); 0 before any observation, -inf once impossible.
   double log_likelihood() const;
 
