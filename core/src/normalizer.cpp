@@ -235,6 +235,7 @@ class BranchAndBound {
     max_pruned_bound_ = kNegInf;
     records_log_probability_.clear();
     records_depth_.clear();
+    records_bound_.clear();
     records_predicted_.clear();
     records_children_.clear();
     records_child_count_.clear();
@@ -245,7 +246,7 @@ class BranchAndBound {
       return Result{std::move(start), upper, true};
     }
     predicted_ = hmm_.pi();
-    expand(0.0, 0);  // the root: the empty prefix, next-state distribution π
+    expand(0.0, 0, std::numeric_limits<double>::infinity());  // the root: the empty prefix, π
     std::size_t expansions = 1;
     bool exhausted = false;
     while (!open_.empty()) {
@@ -260,7 +261,7 @@ class BranchAndBound {
       double log_probability = 0.0;
       materialise(top.record, child_symbol(top.record, top.rank), alpha_, log_probability);
       predicted_.noalias() = hmm_.A().transpose() * alpha_;
-      expand(log_probability, records_depth_[top.record] + 1);
+      expand(log_probability, records_depth_[top.record] + 1, top.bound);
       ++expansions;
     }
 
@@ -333,7 +334,9 @@ class BranchAndBound {
   /// Opens the child of rank `rank` of `record` if it exists and can still beat the incumbent.
   void offer_child(std::uint32_t record, std::uint32_t rank) {
     if (rank >= records_child_count_[record]) return;
-    const double bound = child_log_bound(record, child_symbol(record, rank));
+    // The parent's bound holds for the child's subtree too: the smaller of the two is admissible.
+    const double bound =
+        std::min(child_log_bound(record, child_symbol(record, rank)), records_bound_[record]);
     if (bound > incumbent_ + tolerance_) {
       open_.push({bound, record, rank});
     } else {
@@ -345,7 +348,7 @@ class BranchAndBound {
   /// Expands the node with log P(O_1..depth) = log_probability and next-state distribution
   /// predicted_ (Σ = 1): complete sequences update the incumbent; otherwise its children are
   /// ranked by bound and the best one is opened.
-  void expand(double log_probability, std::size_t depth) {
+  void expand(double log_probability, std::size_t depth, double bound) {
     const std::size_t remaining = target_ - depth - 1;  // steps after the child's symbol
     if (remaining == 0) {
       // Children are complete sequences: P(O_1..t) = P(O_1..t-1) · Σ_j predicted_j b_j(o).
@@ -354,7 +357,7 @@ class BranchAndBound {
       for (int o = 0; o < m_; ++o) {
         const double value = log_probability + log_or_neg_inf(child_bound_(o));
         if (value > incumbent_) {
-          if (record == kNoRecord) record = push_record(log_probability, depth);
+          if (record == kNoRecord) record = push_record(log_probability, depth, bound);
           incumbent_ = value;
           incumbent_record_ = record;
           incumbent_symbol_ = o;
@@ -364,7 +367,7 @@ class BranchAndBound {
     }
     weighted_ = predicted_.cwiseProduct(u_.scaled[remaining]);
     child_bound_.noalias() = hmm_.B().transpose() * weighted_;
-    const std::uint32_t record = push_record(log_probability, depth);
+    const std::uint32_t record = push_record(log_probability, depth, bound);
     int* children = records_children_.data() + static_cast<std::size_t>(record) * m_;
     int count = 0;
     for (int o = 0; o < m_; ++o) {
@@ -380,10 +383,11 @@ class BranchAndBound {
   }
 
   /// Stores the node being expanded (predicted_ and its log P) and returns its index.
-  std::uint32_t push_record(double log_probability, std::size_t depth) {
+  std::uint32_t push_record(double log_probability, std::size_t depth, double bound) {
     const auto record = static_cast<std::uint32_t>(records_depth_.size());
     records_log_probability_.push_back(log_probability);
     records_depth_.push_back(depth);
+    records_bound_.push_back(bound);
     records_predicted_.insert(records_predicted_.end(), predicted_.data(), predicted_.data() + n_);
     records_children_.resize(records_children_.size() + static_cast<std::size_t>(m_));
     records_child_count_.push_back(0);
@@ -409,6 +413,7 @@ class BranchAndBound {
   // Expanded nodes ("records"), structure of arrays.
   std::vector<double> records_log_probability_;
   std::vector<std::size_t> records_depth_;
+  std::vector<double> records_bound_;               // the bound the record had when it was opened
   std::vector<double> records_predicted_;           // N per record: Aᵀα̂ (π for the root)
   std::vector<int> records_children_;               // M per record: symbols, best bound first
   std::vector<std::uint32_t> records_child_count_;  // how many of them are possible
