@@ -68,6 +68,23 @@ TEST(Forward, BatchEqualsSingleExactly) {
   EXPECT_EQ(batch.back(), 0.0);
 }
 
+// Batch scoring on several threads gives the same bits as on one; threads < 1 is refused.
+TEST(Forward, ThreadsDoNotChangeResults) {
+  std::mt19937_64 rng(23);
+  const Hmm hmm = test::random_sparse_hmm(4, 5, rng, 0.2);
+  std::vector<Sequence> sequences;
+  for (int s = 0; s < 300; ++s) {
+    sequences.push_back(sample(hmm, 1, 1 + static_cast<int>(rng() % 60), rng())[0].symbols);
+  }
+  const std::vector<double> one = log_likelihoods(hmm, sequences, 1);
+  EXPECT_EQ(log_likelihoods(hmm, sequences, 3), one);
+  EXPECT_EQ(log_likelihoods(hmm, sequences), one);
+  for (std::size_t s = 0; s < sequences.size(); s += 37) {
+    EXPECT_EQ(one[s], log_likelihood(hmm, sequences[s]));
+  }
+  EXPECT_THROW(log_likelihoods(hmm, sequences, 0), std::invalid_argument);
+}
+
 // A sequence containing an impossible symbol scores -inf, never NaN, in batch and alone.
 TEST(Forward, ImpossibleSequenceIsMinusInfinity) {
   const Hmm hmm(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished(),

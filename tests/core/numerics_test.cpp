@@ -226,6 +226,33 @@ TEST(Numerics, LongLeftRightSequenceMatchesReference) {
   }
 }
 
+// Online scoring switches to log-space steps and back; at every prefix it equals batch scoring
+// bit for bit, and add() leaves the same state as observe().
+TEST(Numerics, OnlineEqualsBatchThroughLogSpaceSteps) {
+  // State 1 decays by a factor 1e-30 per step while the symbol is 0, then revives on symbol 1.
+  Eigen::MatrixXd A(2, 2), B(2, 2);
+  A << 0.5, 0.5, 0.5, 0.5;
+  B << 1.0 - 1e-30, 1e-30, 1e-30, 1.0 - 1e-30;
+  const Hmm hmm(Eigen::Vector2d(0.5, 0.5), Eigen::Matrix2d::Identity(), B);
+  Sequence sequence(40, 0);
+  sequence.insert(sequence.end(), 40, 1);
+  ForwardFilter online(hmm), quiet(hmm);
+  for (std::size_t t = 0; t < sequence.size(); ++t) {
+    const double value = online.observe(sequence[t]);
+    quiet.add(sequence[t]);
+    const Sequence prefix(sequence.begin(), sequence.begin() + static_cast<long>(t) + 1);
+    ASSERT_EQ(value, log_likelihood(hmm, prefix)) << "t " << t;
+    ASSERT_EQ(quiet.log_likelihood(), value) << "t " << t;
+    ASSERT_EQ(log_likelihoods(hmm, {prefix})[0], value) << "t " << t;
+  }
+  const Reference r = reference(hmm, sequence);
+  EXPECT_TRUE(log_p_matches(online.log_likelihood(), r.log_p, sequence.size()));
+  // The dense model A of the same B never leaves the linear range: still equal to the reference.
+  const Hmm mixing(Eigen::Vector2d(0.5, 0.5), A, B);
+  EXPECT_TRUE(log_p_matches(log_likelihood(mixing, sequence), reference(mixing, sequence).log_p,
+                            sequence.size()));
+}
+
 // A state whose probability underflows every double and later is the only one that explains a
 // symbol: the linear recursion alone would call the sequence impossible; it has P ≈ e^-2125.
 TEST(Numerics, UnderflowedStateStillCounts) {
