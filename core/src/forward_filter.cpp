@@ -33,7 +33,8 @@ double ForwardFilter::observe(int symbol) {
 
 // Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
 __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
-  detail::check_symbol(symbol, tables_->num_symbols);
+  if (symbol < 0 || symbol >= tables_->num_symbols)
+    detail::check_symbol(symbol, tables_->num_symbols);  // throws std::out_of_range
   ++length_;
   if (impossible_) return;
   const int n = tables_->num_states;
