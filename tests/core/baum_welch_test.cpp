@@ -278,6 +278,36 @@ TEST(BaumWelch, StopsAtRelativeTolerance) {
   EXPECT_EQ(static_cast<int>(h.size()), result.iterations + 1);
 }
 
+// on_iteration sees every iteration with the L it reports in the history; on_restart every restart
+// with its final L.
+TEST(BaumWelch, CallbacksSeeEveryStep) {
+  std::mt19937_64 rng(60);
+  const Hmm truth = test::random_sparse_hmm(2, 3, rng);
+  const auto data = sampled(truth, 10, 12, 8);
+  std::vector<std::pair<int, double>> seen;
+  BaumWelchOptions options;
+  options.max_iterations = 4;
+  options.on_iteration = [&](int k, double loglik) { seen.emplace_back(k, loglik); };
+  const BaumWelchResult result = baum_welch(random_hmm(2, 3, 3), data, options);
+  ASSERT_EQ(seen.size(), 4u);
+  for (int k = 0; k < 4; ++k) {
+    EXPECT_EQ(seen[k].first, k);
+    EXPECT_EQ(seen[k].second, result.loglik_history[k]);
+  }
+  TrainingOptions training;
+  training.states = 2;
+  training.restarts = 3;
+  training.baum_welch.max_iterations = 3;
+  std::vector<std::pair<int, double>> restarts;
+  training.on_restart = [&](int r, double loglik) { restarts.emplace_back(r, loglik); };
+  const TrainingResult trained = train(3, data, training);
+  ASSERT_EQ(restarts.size(), 3u);
+  for (int r = 0; r < 3; ++r) {
+    EXPECT_EQ(restarts[r].first, r);
+    EXPECT_EQ(restarts[r].second, trained.restart_logliks[r]);
+  }
+}
+
 // Restarts are seeded (same seed, same result) and the best restart is kept.
 TEST(Train, RestartsAreSeededAndKeepTheBest) {
   std::mt19937_64 rng(12);

@@ -31,7 +31,7 @@ inline std::vector<Sequence> read_sequences(const std::string& relative) {
 
 /// |actual - expected| <= relative * |expected| + absolute; -inf equals -inf.
 inline ::testing::AssertionResult near_relative(double actual, double expected,
-                                                double relative = 1e-9, double absolute = 1e-15) {
+                                                double relative = 1e-12, double absolute = 1e-15) {
   if (std::isinf(expected) && actual == expected) return ::testing::AssertionSuccess();
   if (std::abs(actual - expected) <= relative * std::abs(expected) + absolute) {
     return ::testing::AssertionSuccess();
