@@ -1,6 +1,7 @@
 // hmm.cpp: validation of (π, A, B).
 #include "augur/core/hmm.hpp"
 
+#include <cfloat>
 #include <cmath>
 #include <sstream>
 #include <utility>
@@ -87,10 +88,15 @@ Hmm::Hmm(Eigen::VectorXd pi, Eigen::MatrixXd A, Eigen::MatrixXd B)
     : pi_(std::move(pi)), A_(std::move(A)), B_(std::move(B)) {
   if (auto error = check(pi_, A_, B_)) throw *error;
   // Rows within the tolerance are made to sum to 1 (to rounding), so that every bound derived
-  // from "a row sums to 1" (the normaliser's, the forward scales' c_t <= 1) holds.
-  pi_ /= pi_.sum();
-  for (Eigen::Index i = 0; i < A_.rows(); ++i) A_.row(i) /= A_.row(i).sum();
-  for (Eigen::Index i = 0; i < B_.rows(); ++i) B_.row(i) /= B_.row(i).sum();
+  // from "a row sums to 1" (the normaliser's, the forward scales' c_t <= 1) holds. A row whose
+  // sum is 1 but for the rounding of the sum itself is left exactly as written.
+  auto renormalise = [](auto&& row) {
+    const double sum = row.sum();
+    if (std::abs(sum - 1.0) > static_cast<double>(row.size()) * DBL_EPSILON) row /= sum;
+  };
+  renormalise(pi_);
+  for (Eigen::Index i = 0; i < A_.rows(); ++i) renormalise(A_.row(i));
+  for (Eigen::Index i = 0; i < B_.rows(); ++i) renormalise(B_.row(i));
   tables_ = std::make_shared<const detail::ForwardTables>(*this);
 }
 

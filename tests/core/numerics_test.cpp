@@ -327,6 +327,11 @@ TEST(Numerics, RowsAreRenormalisedOnLoad) {
   }
   EXPECT_DOUBLE_EQ(hmm.A()(0, 0), 0.3 / 1.0000009);
   EXPECT_EQ(hmm.B()(1, 1), 0.0);  // zeros stay zeros
+  // A row that sums to 1 but for the rounding of the sum (0.7 + 0.1 + 0.1 + 0.1 = 1 - 1.1e-16)
+  // is kept exactly as written.
+  const Hmm exact(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Ones(1, 1),
+                  (Eigen::MatrixXd(1, 4) << 0.7, 0.1, 0.1, 0.1).finished());
+  EXPECT_EQ(exact.B()(0, 0), 0.7);
 }
 
 // Subnormal probabilities are accepted from a file and handled in log space.

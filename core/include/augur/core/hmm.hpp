@@ -27,7 +27,8 @@ inline constexpr double kRowSumTolerance = 1e-6;
 ///
 /// The constructor validates everything; a constructed Hmm is always valid and immutable. Rows
 /// that pass (sum to 1 within kRowSumTolerance) are divided by their sum, so pi(), A() and B()
-/// sum to 1 to rounding. Any non-negative finite value is accepted, subnormal ones included:
+/// sum to 1 to rounding; a row whose sum differs from 1 by no more than the rounding of the sum
+/// itself (size · DBL_EPSILON) is kept exactly as given. Any non-negative finite value is accepted, subnormal ones included:
 /// the algorithms step in log space wherever the linear range does not suffice.
 /// @throws augur::Error when a shape is wrong, a value is not finite or negative, or a row
 ///         does not sum to 1 within kRowSumTolerance. The location is a JSON pointer relative
