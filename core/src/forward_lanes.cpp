@@ -75,21 +75,14 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
     if (t == 0) {
       for (int j = 0; j < n; ++j) next[j] = tables.pi[j] * emission[j];  // eq. 19
     } else {
-      for (int j = 0; j < n; ++j) {  // eq. 20: [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}), as forward_next
-        Lanes even = zero;
-        Lanes odd = zero;
-        int i = 0;
-        for (; i + 1 < n; i += 2) {
-          even += alpha[i] * a[i * n + j];
-          odd += alpha[i + 1] * a[(i + 1) * n + j];
-        }
-        if (i < n) even += alpha[i] * a[i * n + j];
-        next[j] = (even + odd) * emission[j];
+      for (int j = 0; j < n; ++j) {  // eq. 20: [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}), i in order
+        Lanes sum = zero;
+        for (int i = 0; i < n; ++i) sum += alpha[i] * a[i * n + j];
+        next[j] = sum * emission[j];
       }
     }
-    Lanes partial[4] = {zero, zero, zero, zero};  // as normalize()
-    for (int j = 0; j < n; ++j) partial[j & 3] += next[j];
-    const Lanes scale = (partial[0] + partial[1]) + (partial[2] + partial[3]);
+    Lanes scale = zero;
+    for (int j = 0; j < n; ++j) scale += next[j];
     const Lanes inverse = scale > zero ? one / scale : one;
     Lanes smallest = infinity;  // the smallest positive α̂_t(j) of each lane
     for (int j = 0; j < n; ++j) {

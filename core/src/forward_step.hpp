@@ -112,13 +112,12 @@ inline double log_forward_next(const ForwardTables& tables, const double* log_al
 }
 
 /// Divides α by its sum c (Rabiner eq. 91) and returns c; leaves an all-zero α as it is.
-/// The sum is taken in four interleaved partial sums (j mod 4), added pairwise: a short
-/// dependency chain, and the order the lane kernel uses too. Sets `smallest` to the smallest
-/// positive normalised α(j) (+inf when none), for the range check of the next step.
+/// The sum runs over j in ascending order: the order of the lane kernel and of exported
+/// plugins (plugins/export), which reproduce these results bit for bit. Sets `smallest` to the
+/// smallest positive normalised α(j) (+inf when none), for the range check of the next step.
 inline double normalize(double* alpha, int n, double& smallest) {
-  double partial[4] = {0.0, 0.0, 0.0, 0.0};
-  for (int j = 0; j < n; ++j) partial[j & 3] += alpha[j];
-  const double scale = (partial[0] + partial[1]) + (partial[2] + partial[3]);
+  double scale = 0.0;
+  for (int j = 0; j < n; ++j) scale += alpha[j];
   smallest = std::numeric_limits<double>::infinity();
   if (scale > 0.0) {
     const double inverse = 1.0 / scale;
@@ -143,8 +142,8 @@ inline double forward_first(const ForwardTables& tables, int symbol, double* alp
 }
 
 /// α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}) (Rabiner eq. 20), normalised; returns the scale.
-/// Every sum is two partial sums from 0.0, over even and over odd i in ascending order, added
-/// (the order of the lane kernel), for four j at a time held in register blocks.
+/// Every sum runs over i in ascending order from 0.0 (the order of the lane kernel and of
+/// exported plugins), for four j at a time held in one register block.
 inline double forward_next(const ForwardTables& tables, const double* alpha, int symbol,
                            double* alpha_out, double& smallest) {
   const int n = tables.num_states;
@@ -152,15 +151,8 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
   const double* a = tables.A_padded.data();
   const double* b = tables.emission(symbol);
   for (int block = 0; block < n; block += kBlock) {
-    Block even = {0.0, 0.0, 0.0, 0.0};
-    Block odd = even;
-    int i = 0;
-    for (; i + 1 < n; i += 2) {
-      even += alpha[i] * block_at(a + i * stride + block);
-      odd += alpha[i + 1] * block_at(a + (i + 1) * stride + block);
-    }
-    if (i < n) even += alpha[i] * block_at(a + i * stride + block);
-    const Block sum = even + odd;
+    Block sum = {0.0, 0.0, 0.0, 0.0};
+    for (int i = 0; i < n; ++i) sum += alpha[i] * block_at(a + i * stride + block);
     for (int k = 0; k < kBlock && block + k < n; ++k) alpha_out[block + k] = sum[k] * b[block + k];
   }
   return normalize(alpha_out, n, smallest);
