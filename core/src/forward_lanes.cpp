@@ -57,7 +57,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
   std::array<ScaleAccumulator, kForwardLanes> log_scale{};
   std::array<bool, kForwardLanes> impossible{};
   for (int l = 0; l < used; ++l) out_of_range[l] = !tables.first_step_safe && length[l] > 0;
-  const double* a = tables.A.data();
+  const double* at = tables.AT_padded.data();  // column j of A is contiguous: at[j*P + i]
+  const int stride = tables.padded_states;
   const Lanes zero = {};
   const Lanes one = zero + 1.0;
   const Lanes infinity = zero + std::numeric_limits<double>::infinity();
@@ -77,7 +78,8 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
     } else {
       for (int j = 0; j < n; ++j) {  // eq. 20: [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}), i in order
         Lanes sum = zero;
-        for (int i = 0; i < n; ++i) sum += alpha[i] * a[i * n + j];
+        const double* a_column = at + j * stride;
+        for (int i = 0; i < n; ++i) sum += alpha[i] * a_column[i];
         next[j] = sum * emission[j];
       }
     }
