@@ -1,4 +1,5 @@
-// forward_filter.cpp: the online scaled forward filter.
+// forward_filter.cpp: the online scaled forward filter, with log-space steps where the range needs
+// them.
 #include "augur/core/forward_filter.hpp"
 
 #include <limits>
@@ -8,7 +9,11 @@
 namespace augur {
 
 ForwardFilter::ForwardFilter(const Hmm& hmm)
-    : tables_(hmm.tables()), alpha_(hmm.num_states()), scratch_(hmm.num_states()) {
+    : tables_(hmm.tables()),
+      alpha_(hmm.num_states()),
+      scratch_(hmm.num_states()),
+      log_alpha_(hmm.num_states()),
+      log_terms_(hmm.num_states()) {
   reset();
 }
 
@@ -16,24 +21,70 @@ void ForwardFilter::reset() {
   for (int i = 0; i < tables_->num_states; ++i) alpha_(i) = tables_->pi[i];
   length_ = 0;
   impossible_ = false;
+  log_steps_ = !tables_->first_step_safe;
+  linear_safe_ = tables_->first_step_safe;
   log_scale_ = detail::ScaleAccumulator();
 }
 
 double ForwardFilter::observe(int symbol) {
-  detail::check_symbol(symbol, tables_->num_symbols);
+  add(symbol);
+  return log_likelihood();
+}
+
+// Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
+__attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
+  if (symbol < 0 || symbol >= tables_->num_symbols)
+    detail::check_symbol(symbol, tables_->num_symbols);  // throws std::out_of_range
   ++length_;
-  if (impossible_) return log_likelihood();
-  const double scale = length_ == 1
-                           ? detail::forward_first(*tables_, symbol, scratch_.data())
-                           : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data());
-  alpha_.swap(scratch_);
-  if (scale > 0.0) {
+  if (impossible_) return;
+  const int n = tables_->num_states;
+  if (!log_steps_ && !linear_safe_) {
+    // α̂_t left the safe range: continue in log space from it (still exact: this step is not taken).
+    for (int i = 0; i < n; ++i) {
+      log_alpha_(i) =
+          alpha_(i) > 0.0 ? std::log(alpha_(i)) : -std::numeric_limits<double>::infinity();
+    }
+    log_steps_ = true;
+  }
+  if (!log_steps_) {
+    double smallest = 0.0;
+    const double scale =
+        length_ == 1
+            ? detail::forward_first(*tables_, symbol, scratch_.data(), smallest)
+            : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data(), smallest);
+    alpha_.swap(scratch_);
+    if (!(scale > 0.0)) {  // in the safe range a zero scale is a real zero
+      impossible_ = true;
+      alpha_.setZero();
+      return;
+    }
     log_scale_.add(scale);
-  } else {
+    linear_safe_ = smallest >= tables_->alpha_floor;
+    return;
+  }
+  const double log_scale = length_ == 1
+                               ? detail::log_forward_first(*tables_, symbol, scratch_.data())
+                               : detail::log_forward_next(*tables_, log_alpha_.data(), symbol,
+                                                          scratch_.data(), log_terms_.data());
+  if (log_scale == -std::numeric_limits<double>::infinity()) {
     impossible_ = true;
     alpha_.setZero();
+    return;
   }
-  return log_likelihood();
+  log_alpha_.swap(scratch_);
+  log_scale_.add_log(log_scale);
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    alpha_(i) = std::exp(log_alpha_(i));
+    if (log_alpha_(i) > -std::numeric_limits<double>::infinity())
+      smallest = std::min(smallest, log_alpha_(i));
+  }
+  // Back to linear steps once every positive α̂(i) is clearly inside the safe range again.
+  constexpr double kReturnMargin = 1.0;
+  if (smallest >= tables_->log_alpha_floor + kReturnMargin) {
+    log_steps_ = false;
+    linear_safe_ = true;
+  }
 }
 
 double ForwardFilter::log_likelihood() const {
