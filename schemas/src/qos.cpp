@@ -30,4 +30,20 @@ Qos latest_state_qos() { return reliable(DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HIS
 Qos sensor_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 10); }
 Qos control_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 64); }
 
+Qos ros2_sensor_data_qos() {
+  Qos qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 5);
+  return qos;
+}
+
+Qos best_effort_input_qos() {
+  Qos qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 64);
+  return qos;
+}
+
 }  // namespace augur::dds

@@ -48,10 +48,16 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   wakeup_ = dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
   for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
-                              endpoints_->request_reader()}) {
+                              endpoints_->request_reader(), endpoints_->best_effort_tracks().reader(),
+                              endpoints_->best_effort_observations().reader()}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset_, condition, reader), "dds_waitset_attach(reader)");
+  }
+  // The best-effort readers themselves trigger on SUBSCRIPTION_MATCHED (their status mask).
+  for (dds::BestEffortInput* input :
+       {&endpoints_->best_effort_tracks(), &endpoints_->best_effort_observations()}) {
+    dds::check_status(dds_waitset_attach(waitset_, input->reader(), 0), "dds_waitset_attach(matched)");
   }
 
   registry_->subscribe([this](const registry::Snapshot& snapshot) {
@@ -93,13 +99,20 @@ void Daemon::distribute_catalog() {
       snapshot->models.size(), snapshot->num_errors());
 }
 
-void Daemon::take_tracks() {
+void Daemon::refresh_best_effort_writers() {
+  for (dds::BestEffortInput* input :
+       {&endpoints_->best_effort_tracks(), &endpoints_->best_effort_observations()}) {
+    if (input->writers_changed()) input->refresh_writers();
+  }
+}
+
+void Daemon::take_tracks(dds_entity_t reader) {
   constexpr int kBatch = 64;
   std::vector<std::vector<TrackInput>> buckets(pool_->size());
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->tracks_reader(), samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
@@ -114,7 +127,7 @@ void Daemon::take_tracks() {
       }
       tracks_received_.fetch_add(frame->tracks._length, std::memory_order_relaxed);
     }
-    dds_return_loan(endpoints_->tracks_reader(), samples, count);
+    dds_return_loan(reader, samples, count);
     for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
       if (buckets[worker].empty()) continue;
       pool_->post(worker, std::move(buckets[worker]));
@@ -124,13 +137,13 @@ void Daemon::take_tracks() {
   }
 }
 
-void Daemon::take_observations() {
+void Daemon::take_observations(dds_entity_t reader) {
   constexpr int kBatch = 64;
   std::vector<std::vector<ObservationInput>> buckets(pool_->size());
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->observations_reader(), samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
@@ -146,7 +159,7 @@ void Daemon::take_observations() {
       }
       observations_received_.fetch_add(batch->observations._length, std::memory_order_relaxed);
     }
-    dds_return_loan(endpoints_->observations_reader(), samples, count);
+    dds_return_loan(reader, samples, count);
     for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
       if (buckets[worker].empty()) continue;
       pool_->post(worker, std::move(buckets[worker]));
@@ -177,10 +190,10 @@ void Daemon::take_requests() {
 }
 
 void Daemon::ingest_loop() {
-  dds_attach_t triggered[4];
+  dds_attach_t triggered[8];
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
-    dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(250));
+    dds_waitset_wait(waitset_, triggered, 8, DDS_MSECS(250));
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
       next_sweep = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
@@ -189,8 +202,11 @@ void Daemon::ingest_loop() {
     dds_take_guardcondition(wakeup_, &unused);
     if (stop_) break;
     if (catalog_changed_.exchange(false)) distribute_catalog();
-    take_tracks();
-    take_observations();
+    refresh_best_effort_writers();
+    take_tracks(endpoints_->tracks_reader());
+    take_tracks(endpoints_->best_effort_tracks().reader());
+    take_observations(endpoints_->observations_reader());
+    take_observations(endpoints_->best_effort_observations().reader());
     take_requests();
   }
 }

@@ -41,8 +41,9 @@ class Daemon {
 
  private:
   void ingest_loop();
-  void take_tracks();
-  void take_observations();
+  void take_tracks(dds_entity_t reader);
+  void take_observations(dds_entity_t reader);
+  void refresh_best_effort_writers();
   void take_requests();
   void distribute_catalog();
   StatusRecord collect_status();

@@ -83,6 +83,10 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   tracks_reader_ = dds::check(dds_create_reader(p, tracks, input.get(), nullptr), "dds_create_reader(tracks)");
   observations_reader_ = dds::check(dds_create_reader(p, observations, input.get(), nullptr),
                                     "dds_create_reader(observations)");
+  best_effort_tracks_ = std::make_unique<dds::BestEffortInput>(
+      participant, &augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
+  best_effort_observations_ = std::make_unique<dds::BestEffortInput>(
+      participant, &augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic);
   request_reader_ = dds::check(dds_create_reader(p, request, control.get(), nullptr),
                                "dds_create_reader(control/request)");
   estimate_writer_ = dds::check(dds_create_writer(p, likelihoods, estimates.get(), nullptr),

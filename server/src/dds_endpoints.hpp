@@ -4,9 +4,11 @@
 #include <dds/dds.h>
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "augur/dds/best_effort_input.hpp"
 #include "augur/dds/participant.hpp"
 #include "augur/registry/registry.hpp"
 #include "estimate.hpp"
@@ -31,7 +33,8 @@ struct StatusRecord {
 };
 
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and
-/// control requests; writers of likelihoods, the catalogue, status and control replies. The
+/// control requests (tracks and observations each twice: a reliable reader for reliable
+/// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput); writers of likelihoods, the catalogue, status and control replies. The
 /// writers are thread-safe (Cyclone serialises dds_write), so workers publish directly.
 class DaemonEndpoints : public EstimateSink {
  public:
@@ -41,6 +44,8 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t tracks_reader() const { return tracks_reader_; }
   dds_entity_t observations_reader() const { return observations_reader_; }
   dds_entity_t request_reader() const { return request_reader_; }
+  dds::BestEffortInput& best_effort_tracks() { return *best_effort_tracks_; }
+  dds::BestEffortInput& best_effort_observations() { return *best_effort_observations_; }
 
   void publish(const EstimateRecord& estimate) override;
   void publish_catalog(const registry::Catalog& catalog);
@@ -52,6 +57,8 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t tracks_reader_ = 0;
   dds_entity_t observations_reader_ = 0;
   dds_entity_t request_reader_ = 0;
+  std::unique_ptr<dds::BestEffortInput> best_effort_tracks_;
+  std::unique_ptr<dds::BestEffortInput> best_effort_observations_;
   dds_entity_t estimate_writer_ = 0;
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;

@@ -1,5 +1,5 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
-# on loopback (each test its own domain id, 60-99); unit tests cover the config and the contract files.
+# on loopback (each test its own domain id, 60-99 and 100-129); unit tests cover the config and the contract files.
 include(GoogleTest)
 # Every test here carries the "server" label; a list in gtest_discover_tests PROPERTIES would be
 # split into separate property names, so the second label comes from the directory.
@@ -22,7 +22,8 @@ if(TARGET augur)
     control_system_test.cpp
     robustness_system_test.cpp
     episode_system_test.cpp
-    service_system_test.cpp)
+    service_system_test.cpp
+    ros2_qos_system_test.cpp)
   target_link_libraries(augur_server_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_server_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"

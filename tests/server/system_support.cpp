@@ -293,9 +293,10 @@ void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int
 }
 
 void TestBus::publish_tracks(const std::vector<TrackState>& tracks, double stamp_s) {
-  const double whole = std::floor(stamp_s);
-  publish_tracks_raw(tracks, static_cast<std::int32_t>(whole),
-                     static_cast<std::uint32_t>(std::lround((stamp_s - whole) * 1e9)) % 1000000000u);
+  // Rounded to whole nanoseconds first, so that 1000.9999999999 becomes 1001 s, not 1000 s.
+  const long long nanoseconds = std::llround(stamp_s * 1e9);
+  publish_tracks_raw(tracks, static_cast<std::int32_t>(nanoseconds / 1000000000),
+                     static_cast<std::uint32_t>(nanoseconds % 1000000000));
 }
 
 std::vector<nlohmann::json> TestBus::take_estimates(std::size_t count, std::chrono::milliseconds timeout) {

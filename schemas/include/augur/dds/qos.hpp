@@ -30,5 +30,12 @@ Qos latest_state_qos();
 Qos sensor_writer_qos();
 /// Control request and reply: reliable, volatile, keep-last 64.
 Qos control_qos();
+/// ROS 2's sensor-data profile (rmw_qos_profile_sensor_data) as a ROS node publishes tracks with
+/// it: best effort, volatile, keep-last 5.
+Qos ros2_sensor_data_qos();
+/// augurd's second reader of each input topic, the one that matches best-effort publishers:
+/// best effort, volatile, keep-last 64 (a daemon that falls behind loses the oldest frames of a
+/// best-effort source, as that source chose; reliable sources keep back-pressure on the other).
+Qos best_effort_input_qos();
 
 }  // namespace augur::dds
