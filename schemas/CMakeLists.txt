@@ -17,7 +17,8 @@ add_library(augur_dds STATIC
   src/qos.cpp
   src/json_views.cpp
   src/control_client.cpp
-  src/best_effort_input.cpp)
+  src/best_effort_input.cpp
+  src/ros2_service.cpp)
 add_library(augur::dds ALIAS augur_dds)
 # idlc_generate yields an INTERFACE library whose INTERFACE_SOURCES are the generated C files.
 # Linking it PRIVATE compiles them here, once, and not again in every consumer; consumers get

@@ -48,7 +48,8 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   wakeup_ = dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
   for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
-                              endpoints_->request_reader(), endpoints_->best_effort_tracks().reader(),
+                              endpoints_->request_reader(), endpoints_->service_request_reader(),
+                              endpoints_->best_effort_tracks().reader(),
                               endpoints_->best_effort_observations().reader()}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
@@ -189,6 +190,35 @@ void Daemon::take_requests() {
   }
 }
 
+void Daemon::take_service_requests() {
+  constexpr int kBatch = 16;
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(endpoints_->service_request_reader(), samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto& call = *static_cast<const dds::ControlServiceRequest*>(samples[i]);
+      // rmw_cyclonedds's rule: reply only once the client's reply reader can receive it.
+      endpoints_->wait_for_service_client(infos[i].publication_handle, std::chrono::milliseconds(100));
+      std::string client_id = service_client_id(call.client_guid);
+      dds::ControlRequest request{};
+      request.client_id = client_id.data();
+      request.sequence_number = static_cast<std::uint64_t>(call.sequence_number);
+      request.command = call.command;
+      request.agent_id = call.agent_id;
+      try {
+        control_->handle(request);
+      } catch (const std::exception& e) {
+        log(LogLevel::error, "control service request failed: {}", e.what());
+      }
+    }
+    dds_return_loan(endpoints_->service_request_reader(), samples, count);
+    if (count < kBatch) break;
+  }
+}
+
 void Daemon::ingest_loop() {
   dds_attach_t triggered[8];
   auto next_sweep = std::chrono::steady_clock::now();
@@ -208,6 +238,7 @@ void Daemon::ingest_loop() {
     take_observations(endpoints_->observations_reader());
     take_observations(endpoints_->best_effort_observations().reader());
     take_requests();
+    take_service_requests();
   }
 }
 

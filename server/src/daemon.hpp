@@ -45,6 +45,7 @@ class Daemon {
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
   void take_requests();
+  void take_service_requests();
   void distribute_catalog();
   StatusRecord collect_status();
   nlohmann::json status_json();

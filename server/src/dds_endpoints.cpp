@@ -2,9 +2,13 @@
 #include "dds_endpoints.hpp"
 
 #include <chrono>
+#include <cstdio>
+#include <optional>
+#include <thread>
 
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/qos.hpp"
+#include "augur/dds/ros2_service.hpp"
 #include "augur/dds/topics.hpp"
 #include "estimate_message.hpp"
 #include "log.hpp"
@@ -20,6 +24,32 @@ dds::Time wall_time(std::chrono::system_clock::time_point when) {
 }
 
 dds::Time now() { return wall_time(std::chrono::system_clock::now()); }
+
+constexpr const char* kServiceClientPrefix = "rmw_cyclonedds/";
+
+/// The client's 64-bit id when `client_id` names a client of the ROS 2 service.
+std::optional<std::uint64_t> service_client_guid(const std::string& client_id) {
+  const std::string prefix = kServiceClientPrefix;
+  if (client_id.size() != prefix.size() + 16 || client_id.compare(0, prefix.size(), prefix) != 0) {
+    return std::nullopt;
+  }
+  return std::stoull(client_id.substr(prefix.size()), nullptr, 16);
+}
+
+/// The clientid in the USER_DATA of each reply reader matched with `writer` holds `client`.
+bool reply_reader_matched(dds_entity_t writer, const std::string& client) {
+  dds_instance_handle_t readers[64];
+  const dds_return_t count = dds_get_matched_subscriptions(writer, readers, 64);
+  for (dds_return_t i = 0; i < count && i < 64; ++i) {
+    if (client.empty()) return true;
+    dds_builtintopic_endpoint_t* endpoint = dds_get_matched_subscription_data(writer, readers[i]);
+    if (endpoint == nullptr) continue;
+    const bool same = dds::user_data_value(endpoint->qos, dds::kClientIdKey) == client;
+    dds_builtintopic_free_endpoint(endpoint);
+    if (same) return true;
+  }
+  return false;
+}
 
 /// The catalogue's C form, pointing into `catalog` and into `storage` (strings it had to make).
 struct CatalogMessage {
@@ -95,6 +125,39 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   status_writer_ = dds::check(dds_create_writer(p, status, latest.get(), nullptr), "dds_create_writer(status)");
   reply_writer_ = dds::check(dds_create_writer(p, reply, control.get(), nullptr),
                              "dds_create_writer(control/reply)");
+  create_service_endpoints(participant);
+}
+
+void DaemonEndpoints::create_service_endpoints(const dds::Participant& participant) {
+  const dds::Qos service = dds::ros2_service_qos(
+      dds::ros2_user_data(dds::kServiceIdKey, dds::guid_id(participant.handle())));
+  service_request_reader_ = dds::check(
+      dds_create_reader(participant.handle(),
+                        participant.topic(&augur_msgs_srv_dds__Control_Request__desc, dds::kControlServiceRequestTopic),
+                        service.get(), nullptr), "dds_create_reader(rq/augur/controlRequest)");
+  service_reply_writer_ = dds::check(
+      dds_create_writer(participant.handle(),
+                        participant.topic(&augur_msgs_srv_dds__Control_Response__desc, dds::kControlServiceReplyTopic),
+                        service.get(), nullptr), "dds_create_writer(rr/augur/controlReply)");
+}
+
+void DaemonEndpoints::wait_for_service_client(dds_instance_handle_t request_writer,
+                                              std::chrono::milliseconds timeout) const {
+  std::string client;
+  if (dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(service_request_reader_, request_writer)) {
+    client = dds::user_data_value(endpoint->qos, dds::kClientIdKey);
+    dds_builtintopic_free_endpoint(endpoint);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!reply_reader_matched(service_reply_writer_, client) && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+}
+
+std::string service_client_id(std::uint64_t client_guid) {
+  char hex[17];
+  std::snprintf(hex, sizeof(hex), "%016llx", static_cast<unsigned long long>(client_guid));
+  return std::string(kServiceClientPrefix) + hex;
 }
 
 void DaemonEndpoints::publish(const EstimateRecord& estimate) {
@@ -138,6 +201,10 @@ void DaemonEndpoints::publish_status(const StatusRecord& status) {
 void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t sequence_number,
                                     int status_code, const std::string& message,
                                     const std::string& payload_json) {
+  if (const auto guid = service_client_guid(client_id)) {
+    publish_service_reply(*guid, sequence_number, status_code, message, payload_json);
+    return;
+  }
   dds::ControlReply reply{};
   reply.client_id = text(client_id);
   reply.sequence_number = sequence_number;
@@ -146,6 +213,19 @@ void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t 
   reply.payload_json = text(payload_json);
   const dds_return_t result = dds_write(reply_writer_, &reply);
   if (result < 0) log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
+}
+
+void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid, std::uint64_t sequence_number,
+                                            int status_code, const std::string& message,
+                                            const std::string& payload_json) {
+  dds::ControlServiceResponse response{};
+  response.client_guid = client_guid;
+  response.sequence_number = static_cast<std::int64_t>(sequence_number);
+  response.status_code = status_code;
+  response.message = text(message);
+  response.payload_json = text(payload_json);
+  const dds_return_t result = dds_write(service_reply_writer_, &response);
+  if (result < 0) log(LogLevel::warning, "dds_write(rr/augur/controlReply) failed: {}", dds_strretcode(result));
 }
 
 nlohmann::json catalog_to_json(const registry::Catalog& catalog) {

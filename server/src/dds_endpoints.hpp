@@ -3,6 +3,7 @@
 
 #include <dds/dds.h>
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -44,16 +45,28 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t tracks_reader() const { return tracks_reader_; }
   dds_entity_t observations_reader() const { return observations_reader_; }
   dds_entity_t request_reader() const { return request_reader_; }
+  /// The request reader of the ROS 2 service /augur/control (rmw_cyclonedds form).
+  dds_entity_t service_request_reader() const { return service_request_reader_; }
   dds::BestEffortInput& best_effort_tracks() { return *best_effort_tracks_; }
   dds::BestEffortInput& best_effort_observations() { return *best_effort_observations_; }
 
   void publish(const EstimateRecord& estimate) override;
   void publish_catalog(const registry::Catalog& catalog);
   void publish_status(const StatusRecord& status);
+  /// A reply to a control request; to a request of the ROS 2 service (client_id from
+  /// service_client_id()) on its reply topic, with the rmw_cyclonedds header.
   void publish_reply(const std::string& client_id, std::uint64_t sequence_number, int status_code,
                      const std::string& message, const std::string& payload_json);
+  /// Waits up to `timeout` until the reply reader of the client whose request writer is
+  /// `request_writer` has matched the service's reply writer (rmw_cyclonedds's rule, by the
+  /// clientid in USER_DATA; a client without one: until any reply reader has matched).
+  void wait_for_service_client(dds_instance_handle_t request_writer, std::chrono::milliseconds timeout) const;
 
  private:
+  void create_service_endpoints(const dds::Participant& participant);
+  void publish_service_reply(std::uint64_t client_guid, std::uint64_t sequence_number, int status_code,
+                             const std::string& message, const std::string& payload_json);
+
   dds_entity_t tracks_reader_ = 0;
   dds_entity_t observations_reader_ = 0;
   dds_entity_t request_reader_ = 0;
@@ -63,7 +76,13 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;
   dds_entity_t reply_writer_ = 0;
+  dds_entity_t service_request_reader_ = 0;
+  dds_entity_t service_reply_writer_ = 0;
 };
+
+/// The client id under which augurd keys and answers a request of the ROS 2 service:
+/// "rmw_cyclonedds/" and the client's 64-bit id in 16 hex digits.
+std::string service_client_id(std::uint64_t client_guid);
 
 /// The catalogue in the `augur models --json` form ({"revision", "models": [...]}).
 nlohmann::json catalog_to_json(const registry::Catalog& catalog);

@@ -23,7 +23,8 @@ if(TARGET augur)
     robustness_system_test.cpp
     episode_system_test.cpp
     service_system_test.cpp
-    ros2_qos_system_test.cpp)
+    ros2_qos_system_test.cpp
+    ros2_service_system_test.cpp)
   target_link_libraries(augur_server_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_server_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"

@@ -44,12 +44,15 @@ std::string msg_type(std::string idl) {
   return "?" + idl;
 }
 
-/// The structs of module augur_msgs::msg::dds_ in the IDL, as .msg fields.
-std::map<std::string, Fields> idl_structs(const std::string& idl_text) {
+/// The structs of module augur_msgs::<kind>::dds_ ("msg" or "srv") in the IDL, as .msg fields.
+std::map<std::string, Fields> idl_structs(const std::string& idl_text, const std::string& kind = "msg") {
   const std::string text = strip_comments(idl_text, "//");
-  const auto module_start = text.find("module augur_msgs");
-  EXPECT_NE(module_start, std::string::npos);
-  const std::string body = text.substr(module_start);
+  const std::regex module_re("module\\s+augur_msgs\\s*\\{\\s*module\\s+" + kind + "\\s*\\{");
+  std::smatch module;
+  EXPECT_TRUE(std::regex_search(text, module, module_re)) << "no module augur_msgs::" << kind;
+  const auto module_start = static_cast<std::size_t>(module.position(0));
+  const auto module_end = text.find("}; }; };", module_start);
+  const std::string body = text.substr(module_start, module_end - module_start);
   std::map<std::string, Fields> structs;
   const std::regex struct_re(R"(@final\s+struct\s+(\w+)_\s*\{([^}]*)\})");
   const std::regex field_re(R"(^\s*(sequence<\s*([\w:]+)\s*>|[\w:]+)\s+(\w+)(\[(\d+)\])?\s*;)");
@@ -101,6 +104,40 @@ TEST(Ros2Messages, MsgFilesMatchTheIdlFieldByField) {
   for (const auto& [name, fields] : structs) {
     EXPECT_NE(cmake.find("\"msg/" + name + ".msg\""), std::string::npos) << name << " missing from CMakeLists.txt";
   }
+}
+
+/// A .srv file's request and response fields (the two sides of "---").
+std::pair<Fields, Fields> srv_fields(const std::string& srv_text) {
+  const auto separator = srv_text.find("\n---");
+  EXPECT_NE(separator, std::string::npos);
+  return {msg_fields(srv_text.substr(0, separator)), msg_fields(srv_text.substr(separator + 4))};
+}
+
+// Every .srv file of the package has its Name_Request_ and Name_Response_ in module
+// augur_msgs::srv::dds_, each opening with rmw_cyclonedds's header (uint64 client id, int64
+// sequence number) and then the .srv's fields in order: the bytes a ROS 2 service call puts
+// on the wire through rmw_cyclonedds.
+TEST(Ros2Messages, SrvFilesMatchTheIdlBehindTheRmwCycloneddsHeader) {
+  const fs::path root = AUGUR_SOURCE_DIR;
+  const auto structs = idl_structs(read_file(root / "schemas/augur.idl"), "srv");
+  const Fields header{{"uint64", "client_guid"}, {"int64", "sequence_number"}};
+  const std::string cmake = read_file(root / "schemas/ros2/augur_msgs/CMakeLists.txt");
+  std::size_t srv_files = 0;
+  for (const auto& entry : fs::directory_iterator(root / "schemas/ros2/augur_msgs/srv")) {
+    if (entry.path().extension() != ".srv") continue;
+    ++srv_files;
+    const std::string name = entry.path().stem().string();
+    const auto [request, response] = srv_fields(read_file(entry.path()));
+    for (const auto& [side, fields] : {std::pair{name + "_Request", request}, std::pair{name + "_Response", response}}) {
+      ASSERT_EQ(structs.count(side), 1u) << side << "_ missing from module augur_msgs::srv::dds_";
+      Fields expected = header;
+      expected.insert(expected.end(), fields.begin(), fields.end());
+      EXPECT_EQ(structs.at(side), expected) << side;
+    }
+    EXPECT_NE(cmake.find("\"srv/" + name + ".srv\""), std::string::npos) << name << " missing from CMakeLists.txt";
+  }
+  EXPECT_EQ(srv_files, 1u);
+  EXPECT_EQ(structs.size(), 2 * srv_files) << "a struct of augur_msgs::srv has no .srv file";
 }
 
 // The IDL keeps every type @final (XCDR1, readable by Fast DDS and ROS 2) and keyless.

@@ -1,4 +1,4 @@
-# augur_msgs: ROS 2 messages identical on the wire to schemas/augur.idl (build with colcon).
+# augur_msgs: ROS 2 messages and the control service identical on the wire to schemas/augur.idl (build with colcon).
 cmake_minimum_required(VERSION 3.8)
 project(augur_msgs)
 
@@ -21,6 +21,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControlRequest.msg"
   "msg/ControlReply.msg"
   "msg/GroundTruth.msg"
+  "srv/Control.srv"
   DEPENDENCIES builtin_interfaces std_msgs)
 
 ament_export_dependencies(rosidl_default_runtime)

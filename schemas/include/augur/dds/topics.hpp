@@ -13,6 +13,10 @@ inline constexpr const char* kModelsTopic = "rt/augur/models";
 inline constexpr const char* kStatusTopic = "rt/augur/status";
 inline constexpr const char* kControlRequestTopic = "rt/augur/control/request";
 inline constexpr const char* kControlReplyTopic = "rt/augur/control/reply";
+// The same commands as the ROS 2 service /augur/control, the way rmw_cyclonedds names its
+// topics ("rq/" + service + "Request", "rr/" + service + "Reply").
+inline constexpr const char* kControlServiceRequestTopic = "rq/augur/controlRequest";
+inline constexpr const char* kControlServiceReplyTopic = "rr/augur/controlReply";
 // Published by augur-sim: the laser scan (RViz shows it) and ground truth for evaluation.
 inline constexpr const char* kScanTopic = "rt/augur/scan";
 inline constexpr const char* kGroundTruthTopic = "rt/augur/ground_truth";
@@ -32,6 +36,8 @@ using DaemonStatus = augur_msgs_msg_dds__DaemonStatus_;
 using ControlRequest = augur_msgs_msg_dds__ControlRequest_;
 using ControlReply = augur_msgs_msg_dds__ControlReply_;
 using GroundTruth = augur_msgs_msg_dds__GroundTruth_;
+using ControlServiceRequest = augur_msgs_srv_dds__Control_Request_;
+using ControlServiceResponse = augur_msgs_srv_dds__Control_Response_;
 using LaserScan = sensor_msgs_msg_dds__LaserScan_;
 
 /// Control commands (ControlRequest_.command) and reply status codes (ControlReply_.status_code).
