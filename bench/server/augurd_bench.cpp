@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -21,6 +22,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <random>
 #include <regex>
 #include <sstream>
@@ -99,33 +101,36 @@ std::string load_average() {
   return one + " " + five;
 }
 
-/// The per-second p50 and p99 RTT lines of `ddsperf ping` ("50% 27.3us 90% ... 99% 74.1us").
+/// The per-second p50 and p99 RTT lines of `ddsperf ping` ("50% 27.3us 90% ... 99% 74.1us"),
+/// gathered over every interleaved ddsperf run of the benchmark.
 struct DdsperfRtt {
-  double p50_us = NAN;
-  double p99_us = NAN;
-  double mean_us = NAN;
+  std::vector<double> p50_us, p99_us, mean_us;
+  double p50() const { return median(p50_us); }
+  double p99() const { return median(p99_us); }
+  double mean() const { return median(mean_us); }
 };
 
-DdsperfRtt ddsperf_rtt(int domain, const std::string& dir) {
-  const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "8", "pong", "waitset"}, dir + "/pong.txt");
+/// One `ddsperf ping`/`pong` run of `seconds`; its per-second lines (but the first, warm-up) join `rtt`.
+void ddsperf_rtt(int domain, const std::string& dir, int seconds, DdsperfRtt& rtt) {
+  const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong", "waitset"},
+                          dir + "/pong.txt");
   std::this_thread::sleep_for(300ms);
-  const auto ping = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "6", "ping", "waitset"}, dir + "/ping.txt");
+  const auto ping = spawn({"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping", "waitset"},
+                          dir + "/ping.txt");
   finish(ping, false);
   finish(pong, true);
   const std::string text = read_text(dir + "/ping.txt");
   const std::regex line(R"(mean ([0-9.]+)us min [0-9.]+us 50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
-  std::vector<double> p50, p99, mean;
+  bool first = true;
   for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
-    mean.push_back(std::stod((*it)[1]));
-    p50.push_back(std::stod((*it)[2]));
-    p99.push_back(std::stod((*it)[3]));
+    if (first) {  // the first second holds discovery and warm-up
+      first = false;
+      continue;
+    }
+    rtt.mean_us.push_back(std::stod((*it)[1]));
+    rtt.p50_us.push_back(std::stod((*it)[2]));
+    rtt.p99_us.push_back(std::stod((*it)[3]));
   }
-  if (p50.size() > 1) {  // drop the first second (discovery, warm-up)
-    mean.erase(mean.begin());
-    p50.erase(p50.begin());
-    p99.erase(p99.begin());
-  }
-  return {median(p50), median(p99), median(mean)};
 }
 
 /// `ddsperf pub size S` into `ddsperf sub`: the median of the per-second sample rates (kS/s).
@@ -223,101 +228,197 @@ Endpoints connect(const augur::dds::Participant& participant) {
   return endpoints;
 }
 
-std::size_t take_all(dds_entity_t reader) {
+/// What take_all found: how many estimates, and for the last one its writer's source
+/// timestamp and the time it was taken here (dds_time(), ns).
+struct Taken {
   std::size_t count = 0;
+  std::int64_t source_ns = 0;
+  std::int64_t received_ns = 0;
+};
+
+Taken take_all(dds_entity_t reader) {
+  Taken taken_all;
   while (true) {
     void* samples[256] = {};
     dds_sample_info_t infos[256];
     const int taken = dds_take(reader, samples, infos, 256, 256);
     if (taken <= 0) break;
-    for (int i = 0; i < taken; ++i) count += infos[i].valid_data ? 1 : 0;
+    const std::int64_t now = dds_time();
+    for (int i = 0; i < taken; ++i) {
+      if (!infos[i].valid_data) continue;
+      ++taken_all.count;
+      taken_all.source_ns = infos[i].source_timestamp;
+      taken_all.received_ns = now;
+    }
     dds_return_loan(reader, samples, taken);
     if (taken < 256) break;
   }
-  return count;
+  return taken_all;
 }
 
+/// Waits up to 1 s for the estimate of one event; nothing when none came.
+std::optional<Taken> await_estimate(const Endpoints& endpoints) {
+  const std::int64_t deadline = dds_time() + DDS_SECS(1);
+  while (dds_time() < deadline) {
+    dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
+    const Taken taken = take_all(endpoints.estimates_reader);
+    if (taken.count > 0) return taken;
+  }
+  return std::nullopt;
+}
+
+/// One kind of latency (track or observation -> estimate), gathered over interleaved chunks.
 struct Latency {
-  double p50_us, p99_us, mean_us, max_us;
-  std::size_t events;
-  std::size_t missing;
+  std::vector<double> end_to_end_us;        // dds_write of the input -> receipt of the estimate
+  std::vector<double> reader_delivery_us;   // the estimate's source timestamp -> its receipt
+  std::size_t missing = 0;
+  double p50() const { return percentile(end_to_end_us, 0.5); }
+  double p99() const { return percentile(end_to_end_us, 0.99); }
+  double mean() const {
+    double sum = 0;
+    for (double value : end_to_end_us) sum += value;
+    return end_to_end_us.empty() ? NAN : sum / end_to_end_us.size();
+  }
+  double max() const {
+    return end_to_end_us.empty() ? NAN : *std::max_element(end_to_end_us.begin(), end_to_end_us.end());
+  }
+  void add(std::int64_t sent_ns, const std::optional<Taken>& taken, bool keep) {
+    if (!taken.has_value()) {
+      ++missing;
+      return;
+    }
+    if (!keep) return;
+    end_to_end_us.push_back(static_cast<double>(taken->received_ns - sent_ns) / 1e3);
+    reader_delivery_us.push_back(static_cast<double>(taken->received_ns - taken->source_ns) / 1e3);
+  }
 };
 
-Latency measure_latency(const Endpoints& endpoints, std::size_t events_wanted) {
-  constexpr std::uint64_t kPeriod = 8;
-  augur::HeadingChangeEncoder encoder(augur::HeadingChangeParams{});
-  std::vector<double> latencies;
-  std::size_t missing = 0;
-  std::vector<augur::dds::Track> track(1);
-  track[0] = augur::dds::Track{};
-  track[0].agent_id = 1;
-  std::size_t events = 0;
-  for (std::uint64_t frame = 0; events < events_wanted + 50; ++frame) {
-    const double stamp = 1000.0 + frame * kFrameStep;
-    const auto [vx, vy] = velocity(1, frame, kPeriod);
-    track[0].vx = vx;
-    track[0].vy = vy;
-    const bool triggers = encoder.observe({stamp, 0, 0, vx, vy}).has_value();
-    const auto message = frame_of(track, stamp);
-    const auto sent = Clock::now();
-    dds_write(endpoints.tracks_writer, &message);
-    if (!triggers) continue;
-    ++events;
-    std::size_t received = 0;
-    while (received == 0 && Clock::now() - sent < 1s) {
-      dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
-      received = take_all(endpoints.estimates_reader);
-    }
-    const auto arrived = Clock::now();
-    if (received == 0) {
-      ++missing;
-      continue;
-    }
-    if (events > 50) latencies.push_back(std::chrono::duration<double, std::micro>(arrived - sent).count());
+/// One agent driving straight legs of kPeriod frames with 90° turns, as a 10 Hz sensor sees it:
+/// frames 0.1 s apart in sensor time and `interval` apart in wall time, so nothing is queued
+/// when a frame arrives. Each frame that completes a heading-change event (known by running
+/// the same encoder here) is timed from its dds_write to the receipt of its estimate.
+class TrackLatencyRun {
+ public:
+  static constexpr std::uint64_t kPeriod = 6;
+  explicit TrackLatencyRun(std::chrono::milliseconds interval)
+      : interval_(interval), encoder_(augur::HeadingChangeParams{}), track_(1) {
+    track_[0] = augur::dds::Track{};
+    track_[0].agent_id = 1;
   }
-  double sum = 0;
-  for (double value : latencies) sum += value;
-  return {percentile(latencies, 0.5), percentile(latencies, 0.99), sum / latencies.size(),
-          *std::max_element(latencies.begin(), latencies.end()), latencies.size(), missing};
-}
+  void run(const Endpoints& endpoints, std::size_t events_wanted, Latency& latency) {
+    for (std::size_t events = 0; events < events_wanted; ++frame_) {
+      const double stamp = 1000.0 + frame_ * kFrameStep;
+      const auto [vx, vy] = velocity(1, frame_, kPeriod);
+      track_[0].vx = vx;
+      track_[0].vy = vy;
+      const bool triggers = encoder_.observe({stamp, 0, 0, vx, vy}).has_value();
+      const auto message = frame_of(track_, stamp);
+      std::this_thread::sleep_until(next_frame_);
+      next_frame_ = Clock::now() + interval_;
+      const std::int64_t sent = dds_time();
+      dds_write(endpoints.tracks_writer, &message);
+      if (!triggers) continue;
+      ++events;
+      ++total_events_;
+      latency.add(sent, await_estimate(endpoints), total_events_ > kWarmUpEvents);
+    }
+  }
+
+ private:
+  static constexpr std::size_t kWarmUpEvents = 10;
+  std::chrono::milliseconds interval_;
+  augur::HeadingChangeEncoder encoder_;
+  std::vector<augur::dds::Track> track_;
+  std::uint64_t frame_ = 0;
+  std::size_t total_events_ = 0;
+  Clock::time_point next_frame_ = Clock::now();
+};
 
 /// Like ddsperf ping/pong: one observation (every one is an event) at a time, the next sent as
 /// soon as its estimate arrives. The same path as tracks minus the encoder.
-Latency measure_observation_latency(const Endpoints& endpoints, dds_entity_t observations_writer,
-                                    std::size_t events_wanted) {
-  std::vector<double> latencies;
-  std::size_t missing = 0;
-  std::string channel = "heading_change";
-  for (std::size_t i = 0; i < events_wanted + 50; ++i) {
-    dds::Observation observation{};
-    observation.agent_id = 2;
-    observation.encoder = channel.data();
-    observation.symbol = static_cast<uint32_t>(i % 12);
-    observation.sequence_number = i + 1;
-    observation.stamp.sec = static_cast<int32_t>(i);
-    dds::ObservationArray batch{};
-    batch.header.frame_id = const_cast<char*>("map");
-    batch.header.stamp = observation.stamp;
-    batch.observations._buffer = &observation;
-    batch.observations._length = 1;
-    batch.observations._maximum = 1;
-    const auto sent = Clock::now();
-    dds_write(observations_writer, &batch);
-    std::size_t received = 0;
-    while (received == 0 && Clock::now() - sent < 1s) {
-      dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
-      received = take_all(endpoints.estimates_reader);
+class ObservationLatencyRun {
+ public:
+  void run(const Endpoints& endpoints, dds_entity_t observations_writer, std::size_t events_wanted,
+           Latency& latency) {
+    std::string channel = "heading_change";
+    for (std::size_t i = 0; i < events_wanted; ++i, ++sent_) {
+      dds::Observation observation{};
+      observation.agent_id = 2;
+      observation.encoder = channel.data();
+      observation.symbol = static_cast<uint32_t>(sent_ % 12);
+      observation.sequence_number = sent_ + 1;
+      observation.stamp.sec = static_cast<int32_t>(sent_);
+      dds::ObservationArray batch{};
+      batch.header.frame_id = const_cast<char*>("map");
+      batch.header.stamp = observation.stamp;
+      batch.observations._buffer = &observation;
+      batch.observations._length = 1;
+      batch.observations._maximum = 1;
+      const std::int64_t sent = dds_time();
+      dds_write(observations_writer, &batch);
+      latency.add(sent, await_estimate(endpoints), sent_ >= kWarmUpEvents);
     }
-    if (received == 0) {
-      ++missing;
-      continue;
-    }
-    if (i >= 50) latencies.push_back(std::chrono::duration<double, std::micro>(Clock::now() - sent).count());
   }
-  double sum = 0;
-  for (double value : latencies) sum += value;
-  return {percentile(latencies, 0.5), percentile(latencies, 0.99), sum / latencies.size(),
-          *std::max_element(latencies.begin(), latencies.end()), latencies.size(), missing};
+
+ private:
+  static constexpr std::size_t kWarmUpEvents = 50;
+  std::uint64_t sent_ = 0;
+};
+
+/// The stages of one event inside augurd, from its --latency-trace CSV (see latency_trace.hpp).
+struct StageTable {
+  static constexpr int kStages = 9;  // columns after "agent"
+  std::vector<std::array<std::int64_t, kStages>> rows;
+};
+
+StageTable read_trace(const std::string& path, std::uint64_t agent, std::size_t skip) {
+  StageTable table;
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);  // header
+  std::size_t seen = 0;
+  while (std::getline(in, line)) {
+    std::stringstream fields(line);
+    std::string field;
+    std::getline(fields, field, ',');
+    if (std::stoull(field) != agent) continue;
+    std::array<std::int64_t, StageTable::kStages> row{};
+    for (auto& value : row) {
+      std::getline(fields, field, ',');
+      value = std::stoll(field);
+    }
+    if (seen++ >= skip) table.rows.push_back(row);
+  }
+  return table;
+}
+
+struct StageRow {
+  std::string name;
+  double p50_us, p99_us;
+};
+
+/// p50 and p99 of each stage (the time from one stamp to the next), then the estimate's
+/// delivery to the reader as the bench measured it, then the whole path.
+std::vector<StageRow> stage_rows(const StageTable& table, const Latency& latency) {
+  static const char* names[] = {"DDS delivery (write -> in augurd's reader)", "wake-up (-> ingest thread runs)",
+                                "take", "queue hop (-> worker; 0 inline)", "encode",
+                                "score (6 models)", "build the estimate", "write the estimate"};
+  std::vector<StageRow> rows;
+  for (int stage = 0; stage + 1 < StageTable::kStages; ++stage) {
+    std::vector<double> values;
+    for (const auto& row : table.rows) values.push_back(static_cast<double>(row[stage + 1] - row[stage]) / 1e3);
+    rows.push_back({names[stage], percentile(values, 0.5), percentile(values, 0.99)});
+  }
+  rows.push_back({"delivery to the reader (estimate write -> taken)", percentile(latency.reader_delivery_us, 0.5),
+                  percentile(latency.reader_delivery_us, 0.99)});
+  rows.push_back({"total (input write -> estimate taken)", latency.p50(), latency.p99()});
+  return rows;
+}
+
+void print_stage_table(const std::string& title, const std::vector<StageRow>& rows, std::size_t events) {
+  std::printf("\n%s (%zu traced events)\n", title.c_str(), events);
+  std::printf("| stage | p50 us | p99 us |\n|---|---:|---:|\n");
+  for (const auto& row : rows) std::printf("| %s | %.1f | %.1f |\n", row.name.c_str(), row.p50_us, row.p99_us);
 }
 
 struct Throughput {
@@ -357,7 +458,7 @@ Throughput measure_throughput(const Endpoints& endpoints, std::size_t agents, st
   auto last = Clock::now();
   while (received < expected && Clock::now() - last < 5s) {
     dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(100));
-    const std::size_t got = take_all(endpoints.estimates_reader);
+    const std::size_t got = take_all(endpoints.estimates_reader).count;
     if (got > 0) last = Clock::now();
     received += got;
   }
@@ -370,53 +471,62 @@ Throughput measure_throughput(const Endpoints& endpoints, std::size_t agents, st
 
 int main(int argc, char** argv) {
   const int domain = argc > 1 ? std::atoi(argv[1]) : 96;
-  const std::size_t latency_events = argc > 2 ? std::stoul(argv[2]) : 2000;
+  const std::size_t latency_events = argc > 2 ? std::stoul(argv[2]) : 150;
   const std::size_t frames = argc > 3 ? std::stoul(argv[3]) : 400;
+  const auto frame_interval = std::chrono::milliseconds(argc > 4 ? std::stoi(argv[4]) : 100);
+  const std::size_t rounds = argc > 5 ? std::stoul(argv[5]) : 5;
   constexpr std::size_t kAgents = 1000;
+  constexpr std::size_t kObservationEventsPerRound = 400;
 
   char dir_template[] = "/tmp/augurd-bench-XXXXXX";
   const std::string dir = mkdtemp(dir_template);
   std::filesystem::create_directories(dir + "/models");
   write_models(dir + "/models");
   std::cout << "load average before: " << load_average() << "\n";
-
-  const DdsperfRtt rtt = ddsperf_rtt(domain + 1, dir);
-  std::printf("ddsperf ping/pong RTT: p50 %.1f us, p99 %.1f us, mean %.1f us\n", rtt.p50_us, rtt.p99_us, rtt.mean_us);
+  std::printf("track frames every %lld ms (a 10 Hz sensor: 100), %zu rounds of ddsperf ping/pong interleaved with "
+              "augurd's latency runs\n", static_cast<long long>(frame_interval.count()), rounds);
 
   struct Run {
     int workers;
     Latency latency;
     Latency observation_latency;
     Throughput throughput;
+    std::vector<StageRow> track_stages, observation_stages;
   };
+  DdsperfRtt rtt;
   std::vector<Run> runs;
   for (int workers : {2, 0}) {
     const int run_domain = domain + 10 + workers;
+    const std::string trace_path = dir + "/trace" + std::to_string(workers) + ".csv";
     const auto daemon = spawn({AUGURD_PATH, "--models", dir + "/models", "--domain", std::to_string(run_domain),
-                               "--workers", std::to_string(workers), "--max-agents", "20000", "--log-level", "warning"},
+                               "--workers", std::to_string(workers), "--max-agents", "20000", "--log-level", "warning",
+                               "--latency-trace", trace_path},
                               dir + "/augurd.log");
-    Run run{workers, {}, {}, {}};
+    Run run{workers, {}, {}, {}, {}, {}};
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
       const Endpoints endpoints = connect(participant);
-      run.latency = measure_latency(endpoints, latency_events);
-      const Latency& latency = run.latency;
-      std::printf("augurd --workers %d: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f us, "
-                  "p99 %.1f us, mean %.1f us, max %.1f us, missing %zu; p50 / ddsperf RTT p50 = %.2f\n",
-                  workers, kModels, latency.events, latency.p50_us, latency.p99_us, latency.mean_us,
-                  latency.max_us, latency.missing, latency.p50_us / rtt.p50_us);
       const dds::Qos input = dds::input_stream_qos();
       const dds_entity_t observations_writer = dds::check(
           dds_create_writer(participant.handle(),
                             participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
                             input.get(), nullptr), "writer");
       std::this_thread::sleep_for(500ms);
-      run.observation_latency = measure_observation_latency(endpoints, observations_writer, latency_events);
+      TrackLatencyRun tracks(frame_interval);
+      ObservationLatencyRun observations;
+      for (std::size_t round = 0; round < rounds; ++round) {
+        ddsperf_rtt(domain + 1, dir, 3, rtt);
+        tracks.run(endpoints, (latency_events + rounds - 1) / rounds, run.latency);
+        observations.run(endpoints, observations_writer, kObservationEventsPerRound, run.observation_latency);
+      }
+      std::printf("augurd --workers %d: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f us, "
+                  "p99 %.1f us, mean %.1f us, max %.1f us, missing %zu\n",
+                  workers, kModels, run.latency.end_to_end_us.size(), run.latency.p50(), run.latency.p99(),
+                  run.latency.mean(), run.latency.max(), run.latency.missing);
       std::printf("augurd --workers %d: observation->estimate latency (back to back, %zu events): p50 %.1f us, "
-                  "p99 %.1f us, mean %.1f us; p50 / ddsperf RTT p50 = %.2f\n",
-                  workers, run.observation_latency.events, run.observation_latency.p50_us,
-                  run.observation_latency.p99_us, run.observation_latency.mean_us,
-                  run.observation_latency.p50_us / rtt.p50_us);
+                  "p99 %.1f us, mean %.1f us, missing %zu\n",
+                  workers, run.observation_latency.end_to_end_us.size(), run.observation_latency.p50(),
+                  run.observation_latency.p99(), run.observation_latency.mean(), run.observation_latency.missing);
       run.throughput = measure_throughput(endpoints, kAgents, frames);
       const Throughput& throughput = run.throughput;
       std::printf("augurd --workers %d: throughput (%zu agents/frame, %d models, reliable): %.0f track updates/s "
@@ -427,7 +537,21 @@ int main(int argc, char** argv) {
                       static_cast<std::ptrdiff_t>(throughput.received_estimates));
     }
     finish(daemon, true);
-    runs.push_back(run);
+    const StageTable track_trace = read_trace(trace_path, 1, 10);
+    const StageTable observation_trace = read_trace(trace_path, 2, 50);
+    run.track_stages = stage_rows(track_trace, run.latency);
+    run.observation_stages = stage_rows(observation_trace, run.observation_latency);
+    print_stage_table("augurd --workers " + std::to_string(workers) + ": track -> estimate, per stage",
+                      run.track_stages, track_trace.rows.size());
+    print_stage_table("augurd --workers " + std::to_string(workers) + ": observation -> estimate, per stage",
+                      run.observation_stages, observation_trace.rows.size());
+    runs.push_back(std::move(run));
+  }
+  std::printf("\nddsperf ping/pong RTT over %zu interleaved seconds: p50 %.1f us, p99 %.1f us, mean %.1f us\n",
+              rtt.p50_us.size(), rtt.p50(), rtt.p99(), rtt.mean());
+  for (const Run& run : runs) {
+    std::printf("augurd --workers %d: p50 / ddsperf RTT p50: track %.2f, observation %.2f\n", run.workers,
+                run.latency.p50() / rtt.p50(), run.observation_latency.p50() / rtt.p50());
   }
 
   const std::size_t frame_bytes = 4 + 4 + 4 + 4 + kAgents * sizeof(augur::dds::Track);
@@ -439,21 +563,26 @@ int main(int argc, char** argv) {
               ddsperf_small_k);
   std::cout << "load average after: " << load_average() << "\n";
 
-  nlohmann::json report = {{"ddsperf_rtt_p50_us", rtt.p50_us},
-                            {"ddsperf_rtt_p99_us", rtt.p99_us},
-                            {"ddsperf_frame_kSps", ddsperf_frames_k},
-                            {"ddsperf_track_sized_kSps", ddsperf_small_k}};
+  nlohmann::json report = {{"ddsperf_rtt_p50_us", rtt.p50()},
+                           {"ddsperf_rtt_p99_us", rtt.p99()},
+                           {"frame_interval_ms", frame_interval.count()},
+                           {"ddsperf_frame_kSps", ddsperf_frames_k},
+                           {"ddsperf_track_sized_kSps", ddsperf_small_k}};
   bool all_delivered = true;
   for (const Run& run : runs) {
     const std::string prefix = "workers" + std::to_string(run.workers) + "_";
-    report[prefix + "latency_p50_us"] = run.latency.p50_us;
-    report[prefix + "latency_p99_us"] = run.latency.p99_us;
-    report[prefix + "latency_ratio_p50"] = run.latency.p50_us / rtt.p50_us;
-    report[prefix + "observation_latency_p50_us"] = run.observation_latency.p50_us;
-    report[prefix + "observation_latency_p99_us"] = run.observation_latency.p99_us;
+    report[prefix + "latency_p50_us"] = run.latency.p50();
+    report[prefix + "latency_p99_us"] = run.latency.p99();
+    report[prefix + "latency_ratio_p50"] = run.latency.p50() / rtt.p50();
+    report[prefix + "observation_latency_p50_us"] = run.observation_latency.p50();
+    report[prefix + "observation_latency_p99_us"] = run.observation_latency.p99();
+    report[prefix + "observation_latency_ratio_p50"] = run.observation_latency.p50() / rtt.p50();
     report[prefix + "throughput_tracks_per_s"] = run.throughput.tracks_per_s;
     report[prefix + "estimates_expected"] = run.throughput.expected_estimates;
     report[prefix + "estimates_received"] = run.throughput.received_estimates;
+    nlohmann::json stages = nlohmann::json::object();
+    for (const StageRow& row : run.track_stages) stages[row.name] = row.p50_us;
+    report[prefix + "track_stage_p50_us"] = stages;
     all_delivered = all_delivered && run.latency.missing == 0 && run.observation_latency.missing == 0 &&
                     run.throughput.received_estimates == run.throughput.expected_estimates;
   }

@@ -8,12 +8,25 @@
 #include <cmath>
 
 #include "augur/dds/topics.hpp"
+#include "latency_trace.hpp"
 #include "log.hpp"
 
 namespace augur::server {
 namespace {
 
 Stamp stamp_of(const dds::Time& time) { return Stamp{time.sec, time.nanosec}; }
+
+void on_data_available(dds_entity_t, void*) { trace::note_delivery(dds_time()); }
+
+/// A latency trace record for one taken sample: its source time, delivery, wake-up and take.
+std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info, std::int64_t woke_ns,
+                           std::int64_t taken_ns) {
+  const std::uint32_t slot = trace::begin(agent_id);
+  trace::set(slot, trace::kSource, info.source_timestamp);
+  trace::set(slot, trace::kWoke, woke_ns);
+  trace::set(slot, trace::kTaken, taken_ns);
+  return slot;
+}
 
 sigset_t service_signals() {
   sigset_t set;
@@ -40,6 +53,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
   participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
   endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
+  if (!config_.latency_trace.empty()) enable_latency_trace();
   pool_ = std::make_unique<WorkerPool>(config_, *endpoints_);
   control_ = std::make_unique<ControlService>(
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
@@ -71,6 +85,17 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     catalog_changed_ = true;
     dds_set_guardcondition(wakeup_, true);
   });
+}
+
+void Daemon::enable_latency_trace() {
+  trace::enable(1u << 20);
+  // Only for the trace: a listener that notes when a sample is stored in the reader (on
+  // Cyclone's receive thread); the ingest thread still takes it through its waitset.
+  dds_listener_t* listener = dds_create_listener(nullptr);
+  dds_lset_data_available(listener, &on_data_available);
+  dds_set_listener(endpoints_->tracks_reader(), listener);
+  dds_set_listener(endpoints_->observations_reader(), listener);
+  dds_delete_listener(listener);
 }
 
 Daemon::~Daemon() {
@@ -115,16 +140,21 @@ void Daemon::take_tracks(dds_entity_t reader) {
     dds_sample_info_t infos[kBatch];
     const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
+    const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       const auto* frame = static_cast<const dds::TrackArray*>(samples[i]);
+      const std::uint32_t slot =
+          trace::enabled() && frame->tracks._length > 0
+              ? trace_sample(frame->tracks._buffer[0].agent_id, infos[i], woke_ns_, taken_ns)
+              : 0;
       auto frame_id = std::make_shared<const std::string>(
           frame->header.frame_id != nullptr ? frame->header.frame_id : "");
       const Stamp stamp = stamp_of(frame->header.stamp);
       for (uint32_t k = 0; k < frame->tracks._length; ++k) {
         const dds::Track& track = frame->tracks._buffer[k];
         buckets[pool_->shard_of(track.agent_id)].push_back(
-            TrackInput{track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id});
+            TrackInput{track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
       }
       tracks_received_.fetch_add(frame->tracks._length, std::memory_order_relaxed);
     }
@@ -146,9 +176,14 @@ void Daemon::take_observations(dds_entity_t reader) {
     dds_sample_info_t infos[kBatch];
     const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
+    const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       const auto* batch = static_cast<const dds::ObservationArray*>(samples[i]);
+      const std::uint32_t slot =
+          trace::enabled() && batch->observations._length > 0
+              ? trace_sample(batch->observations._buffer[0].agent_id, infos[i], woke_ns_, taken_ns)
+              : 0;
       auto frame_id = std::make_shared<const std::string>(
           batch->header.frame_id != nullptr ? batch->header.frame_id : "");
       for (uint32_t k = 0; k < batch->observations._length; ++k) {
@@ -156,7 +191,7 @@ void Daemon::take_observations(dds_entity_t reader) {
         buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
             observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
             observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
-            frame_id});
+            frame_id, slot});
       }
       observations_received_.fetch_add(batch->observations._length, std::memory_order_relaxed);
     }
@@ -224,6 +259,7 @@ void Daemon::ingest_loop() {
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
     dds_waitset_wait(waitset_, triggered, 8, DDS_MSECS(250));
+    if (trace::enabled()) woke_ns_ = dds_time();
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
       next_sweep = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
@@ -353,6 +389,7 @@ int Daemon::run() {
   if (ingest_.joinable()) ingest_.join();
   pool_->stop();
   registry_->stop();
+  if (!config_.latency_trace.empty()) trace::write_csv(config_.latency_trace);
   log(LogLevel::notice, "augurd stopped");
   return 0;
 }

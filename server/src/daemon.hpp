@@ -41,6 +41,7 @@ class Daemon {
 
  private:
   void ingest_loop();
+  void enable_latency_trace();
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
@@ -61,6 +62,7 @@ class Daemon {
   std::unique_ptr<ControlService> control_;
   dds_entity_t waitset_ = 0;
   dds_entity_t wakeup_ = 0;  // guard condition: catalogue changed or stop requested
+  std::int64_t woke_ns_ = 0;  // latency trace: when the ingest thread's waitset last returned
 
   mutable std::mutex snapshot_mutex_;  // catalogue hand-over from the registry thread
   registry::Snapshot latest_snapshot_;

@@ -11,6 +11,7 @@
 #include "augur/dds/ros2_service.hpp"
 #include "augur/dds/topics.hpp"
 #include "estimate_message.hpp"
+#include "latency_trace.hpp"
 #include "log.hpp"
 
 namespace augur::server {
@@ -162,7 +163,9 @@ std::string service_client_id(std::uint64_t client_guid) {
 
 void DaemonEndpoints::publish(const EstimateRecord& estimate) {
   const EstimateMessage message(estimate);
+  trace::mark(trace::kBuilt);
   const dds_return_t result = dds_write(estimate_writer_, &message.get());
+  trace::mark(trace::kWritten);
   if (result < 0) log(LogLevel::warning, "dds_write(likelihoods) failed: {}", dds_strretcode(result));
 }
 

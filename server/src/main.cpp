@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
       "  augurd --config /etc/augur/augurd.json --check"};
   std::string config_file;
   std::optional<std::string> models_dir, dds_config, log_level;
+  std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents;
   std::optional<int> workers;
   std::optional<double> idle_timeout;
@@ -58,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--workers", workers, "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
   app.add_option("--max-agents", max_agents, "most agents tracked at once (default 10000)");
   app.add_option("--idle-timeout", idle_timeout, "seconds without input before an agent is dropped");
+  app.add_option("--latency-trace", latency_trace,
+                 "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -71,6 +74,7 @@ int main(int argc, char** argv) {
     if (workers) config.workers = *workers;
     if (max_agents) config.max_agents = *max_agents;
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
+    config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
     augur::server::validate(config, source);
     if (config.models_dir.empty()) {

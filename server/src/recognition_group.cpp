@@ -6,6 +6,7 @@
 #include <exception>
 
 #include "augur/core/recognizer.hpp"
+#include "latency_trace.hpp"
 
 namespace augur::server {
 
@@ -85,6 +86,7 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
   std::vector<EstimateRecord> estimates;
   if (heading_encoder_.has_value()) {
     if (const auto symbol = heading_encoder_->observe(sample)) {
+      trace::mark(trace::kEncoded);
       estimates.push_back(observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog,
                                          scoring_failures));
     }
@@ -147,6 +149,7 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
     restart(catalog, false);
     scores = score_all();
   }
+  trace::mark(trace::kScored);
   ++length_;
   if (history_.size() < kMaxHistory) {
     history_.push_back(symbol);

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "estimate_message.hpp"
+#include "latency_trace.hpp"
 
 namespace augur::server {
 namespace {
@@ -112,6 +113,8 @@ void Shard::count_failures(std::uint64_t failures) {
 }
 
 void Shard::handle_track(const TrackInput& track, SteadyTime now) {
+  trace::set_current(track.trace_slot);
+  trace::mark(trace::kDequeued);
   ShardCounters::bump(counters_.tracks);
   if (!finite(track.x) || !finite(track.y) || !finite(track.vx) || !finite(track.vy)) {
     counters_.add(Rejection::track_not_finite);
@@ -171,6 +174,9 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
 }
 
 void Shard::handle_observation(const ObservationInput& observation, SteadyTime now) {
+  trace::set_current(observation.trace_slot);
+  trace::mark(trace::kDequeued);
+  trace::mark(trace::kEncoded);  // pre-encoded
   ShardCounters::bump(counters_.observations);
   if (observation.stamp.nanosec >= 1000000000u) {
     counters_.add(Rejection::bad_stamp);

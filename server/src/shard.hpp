@@ -30,6 +30,7 @@ struct TrackInput {
   double x = 0, y = 0, vx = 0, vy = 0;
   Stamp stamp;
   std::shared_ptr<const std::string> frame_id;
+  std::uint32_t trace_slot = 0;  ///< latency trace record of its frame (0: not traced)
 };
 
 /// One pre-encoded observation.
@@ -40,6 +41,7 @@ struct ObservationInput {
   std::uint64_t sequence_number = 0;
   Stamp stamp;
   std::shared_ptr<const std::string> frame_id;
+  std::uint32_t trace_slot = 0;  ///< latency trace record of its batch (0: not traced)
 };
 
 class Shard;
