@@ -8,6 +8,7 @@
 // 4. throughput: 1,000 agents per frame, 6 models, reliable; every estimate is counted against
 //    the number this program predicts with the same encoder (none may be lost).
 #include <fcntl.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -110,13 +111,17 @@ struct DdsperfRtt {
   double mean() const { return median(mean_us); }
 };
 
-/// One `ddsperf ping`/`pong` run of `seconds`; its per-second lines (but the first, warm-up) join `rtt`.
-void ddsperf_rtt(int domain, const std::string& dir, int seconds, DdsperfRtt& rtt) {
+/// One `ddsperf ping`/`pong` run of `seconds`; its per-second lines (but the first, warm-up) join
+/// `rtt`. `rate` "" pings back to back (the next ping when the pong arrives); "10Hz" pings as a
+/// 10 Hz sensor publishes, so each ping finds both processes idle, like augurd's track frames.
+void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::string& rate, DdsperfRtt& rtt) {
   const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong", "waitset"},
                           dir + "/pong.txt");
   std::this_thread::sleep_for(300ms);
-  const auto ping = spawn({"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping", "waitset"},
-                          dir + "/ping.txt");
+  std::vector<std::string> ping_argv{"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
+  if (!rate.empty()) ping_argv.push_back(rate);
+  ping_argv.push_back("waitset");
+  const auto ping = spawn(ping_argv, dir + "/ping.txt");
   finish(ping, false);
   finish(pong, true);
   const std::string text = read_text(dir + "/ping.txt");
@@ -475,6 +480,14 @@ int main(int argc, char** argv) {
   const std::size_t frames = argc > 3 ? std::stoul(argv[3]) : 400;
   const auto frame_interval = std::chrono::milliseconds(argc > 4 ? std::stoi(argv[4]) : 100);
   const std::size_t rounds = argc > 5 ? std::stoul(argv[5]) : 5;
+  // "rt": the benchmark, augurd and ddsperf (children inherit it) run SCHED_FIFO 20 during the
+  // latency rounds; "-": as they are. Arguments after it go to augurd (e.g. --spin-us 200).
+  const bool realtime = argc > 6 && std::string(argv[6]) == "rt";
+  const std::vector<std::string> extra_daemon_args(argv + std::min(argc, 7), argv + argc);
+  if (realtime) {
+    const sched_param priority{20};
+    if (sched_setscheduler(0, SCHED_FIFO, &priority) != 0) std::perror("sched_setscheduler");
+  }
   constexpr std::size_t kAgents = 1000;
   constexpr std::size_t kObservationEventsPerRound = 400;
 
@@ -493,15 +506,17 @@ int main(int argc, char** argv) {
     Throughput throughput;
     std::vector<StageRow> track_stages, observation_stages;
   };
-  DdsperfRtt rtt;
+  DdsperfRtt rtt, rtt_10hz;
   std::vector<Run> runs;
   for (int workers : {2, 0}) {
     const int run_domain = domain + 10 + workers;
     const std::string trace_path = dir + "/trace" + std::to_string(workers) + ".csv";
-    const auto daemon = spawn({AUGURD_PATH, "--models", dir + "/models", "--domain", std::to_string(run_domain),
-                               "--workers", std::to_string(workers), "--max-agents", "20000", "--log-level", "warning",
-                               "--latency-trace", trace_path},
-                              dir + "/augurd.log");
+    std::vector<std::string> daemon_argv{AUGURD_PATH, "--models", dir + "/models", "--domain",
+                                         std::to_string(run_domain), "--workers", std::to_string(workers),
+                                         "--max-agents", "20000", "--log-level", "warning",
+                                         "--latency-trace", trace_path};
+    daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
+    const auto daemon = spawn(daemon_argv, dir + "/augurd.log");
     Run run{workers, {}, {}, {}, {}, {}};
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
@@ -515,7 +530,8 @@ int main(int argc, char** argv) {
       TrackLatencyRun tracks(frame_interval);
       ObservationLatencyRun observations;
       for (std::size_t round = 0; round < rounds; ++round) {
-        ddsperf_rtt(domain + 1, dir, 3, rtt);
+        ddsperf_rtt(domain + 1, dir, 3, "", rtt);
+        ddsperf_rtt(domain + 1, dir, 3, "10Hz", rtt_10hz);
         tracks.run(endpoints, (latency_events + rounds - 1) / rounds, run.latency);
         observations.run(endpoints, observations_writer, kObservationEventsPerRound, run.observation_latency);
       }
@@ -549,11 +565,18 @@ int main(int argc, char** argv) {
   }
   std::printf("\nddsperf ping/pong RTT over %zu interleaved seconds: p50 %.1f us, p99 %.1f us, mean %.1f us\n",
               rtt.p50_us.size(), rtt.p50(), rtt.p99(), rtt.mean());
+  std::printf("ddsperf ping/pong RTT at 10 Hz over %zu interleaved seconds: p50 %.1f us, p99 %.1f us\n",
+              rtt_10hz.p50_us.size(), rtt_10hz.p50(), rtt_10hz.p99());
   for (const Run& run : runs) {
-    std::printf("augurd --workers %d: p50 / ddsperf RTT p50: track %.2f, observation %.2f\n", run.workers,
-                run.latency.p50() / rtt.p50(), run.observation_latency.p50() / rtt.p50());
+    std::printf("augurd --workers %d: p50 / ddsperf RTT p50: track %.2f (%.2f of the 10 Hz RTT), observation %.2f\n",
+                run.workers, run.latency.p50() / rtt.p50(), run.latency.p50() / rtt_10hz.p50(),
+                run.observation_latency.p50() / rtt.p50());
   }
 
+  if (realtime) {  // the throughput runs saturate the cores: not at real-time priority
+    const sched_param normal{0};
+    sched_setscheduler(0, SCHED_OTHER, &normal);
+  }
   const std::size_t frame_bytes = 4 + 4 + 4 + 4 + kAgents * sizeof(augur::dds::Track);
   const double ddsperf_frames_k = ddsperf_throughput(domain + 2, dir, frame_bytes);
   const double ddsperf_small_k = ddsperf_throughput(domain + 3, dir, sizeof(augur::dds::Track));
@@ -565,7 +588,10 @@ int main(int argc, char** argv) {
 
   nlohmann::json report = {{"ddsperf_rtt_p50_us", rtt.p50()},
                            {"ddsperf_rtt_p99_us", rtt.p99()},
+                           {"ddsperf_rtt_10hz_p50_us", rtt_10hz.p50()},
+                           {"ddsperf_rtt_10hz_p99_us", rtt_10hz.p99()},
                            {"frame_interval_ms", frame_interval.count()},
+                           {"realtime", realtime},
                            {"ddsperf_frame_kSps", ddsperf_frames_k},
                            {"ddsperf_track_sized_kSps", ddsperf_small_k}};
   bool all_delivered = true;
@@ -574,6 +600,7 @@ int main(int argc, char** argv) {
     report[prefix + "latency_p50_us"] = run.latency.p50();
     report[prefix + "latency_p99_us"] = run.latency.p99();
     report[prefix + "latency_ratio_p50"] = run.latency.p50() / rtt.p50();
+    report[prefix + "latency_ratio_10hz_p50"] = run.latency.p50() / rtt_10hz.p50();
     report[prefix + "observation_latency_p50_us"] = run.observation_latency.p50();
     report[prefix + "observation_latency_p99_us"] = run.observation_latency.p99();
     report[prefix + "observation_latency_ratio_p50"] = run.observation_latency.p50() / rtt.p50();

@@ -51,7 +51,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
   reject_unknown_keys(root, source, "",
                       {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
-                       "idle_timeout_s", "status_period_s", "episode"});
+                       "idle_timeout_s", "status_period_s", "spin_us", "episode"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -60,6 +60,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "max_agents", config.max_agents, source, "");
   read(root, "idle_timeout_s", config.idle_timeout_s, source, "");
   read(root, "status_period_s", config.status_period_s, source, "");
+  read(root, "spin_us", config.spin_us, source, "");
   const auto episode = root.find("episode");
   if (episode != root.end()) {
     if (!episode->is_object()) bad_value(source, "/episode", "must be an object");
@@ -103,6 +104,7 @@ void validate(const DaemonConfig& config, const std::string& source) {
     bad_value(source, "/workers", "must be in 0..64 (0: score on the DDS thread)");
   }
   if (config.max_agents < 1) bad_value(source, "/max_agents", "must be at least 1");
+  if (config.spin_us > 10000) bad_value(source, "/spin_us", "must be in 0..10000 (microseconds)");
   require_positive(config.idle_timeout_s, source, "/idle_timeout_s");
   require_positive(config.status_period_s, source, "/status_period_s");
   require_positive(config.episode.track_lost_timeout_s, source, "/episode/track_lost_timeout_s");
@@ -124,6 +126,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"max_agents", config.max_agents},
           {"idle_timeout_s", config.idle_timeout_s},
           {"status_period_s", config.status_period_s},
+          {"spin_us", config.spin_us},
           {"episode",
            {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
             {"standstill_speed", config.episode.standstill_speed},

@@ -36,6 +36,10 @@ struct DaemonConfig {
   std::uint32_t max_agents = 10000;  ///< beyond it the least recently seen agent is evicted
   double idle_timeout_s = 60.0;    ///< an agent without input this long (wall clock) is dropped
   double status_period_s = 1.0;    ///< how often rt/augur/status is published
+  /// After handling input, the ingest thread polls this many microseconds for more before it
+  /// blocks (no wake-up when the next sample comes that soon; costs that much CPU per input).
+  /// 0 = block at once. At most 10000.
+  std::uint32_t spin_us = 0;
   /// Command line only (--latency-trace FILE): stage timestamps of every input sample that
   /// gave an estimate, written as CSV at exit (bench/server reads them). "" = off.
   std::string latency_trace;

@@ -254,11 +254,22 @@ void Daemon::take_service_requests() {
   }
 }
 
-void Daemon::ingest_loop() {
+void Daemon::wait_for_input() {
   dds_attach_t triggered[8];
+  if (config_.spin_us > 0) {
+    // Poll (zero timeout) for a while: input that comes this soon needs no thread wake-up.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
+    do {
+      if (dds_waitset_wait(waitset_, triggered, 8, 0) > 0) return;
+    } while (std::chrono::steady_clock::now() < until);
+  }
+  dds_waitset_wait(waitset_, triggered, 8, DDS_MSECS(250));
+}
+
+void Daemon::ingest_loop() {
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
-    dds_waitset_wait(waitset_, triggered, 8, DDS_MSECS(250));
+    wait_for_input();
     if (trace::enabled()) woke_ns_ = dds_time();
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)

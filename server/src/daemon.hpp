@@ -41,6 +41,7 @@ class Daemon {
 
  private:
   void ingest_loop();
+  void wait_for_input();
   void enable_latency_trace();
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);

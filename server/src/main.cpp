@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   std::string config_file;
   std::optional<std::string> models_dir, dds_config, log_level;
   std::string latency_trace;
-  std::optional<std::uint32_t> domain, max_agents;
+  std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
   std::optional<double> idle_timeout;
   bool check = false;
@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   app.add_option("--workers", workers, "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
   app.add_option("--max-agents", max_agents, "most agents tracked at once (default 10000)");
   app.add_option("--idle-timeout", idle_timeout, "seconds without input before an agent is dropped");
+  app.add_option("--spin-us", spin_us,
+                 "poll this many microseconds for more input before blocking (default 0; lower latency, more CPU)");
   app.add_option("--latency-trace", latency_trace,
                  "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");
@@ -74,6 +76,7 @@ int main(int argc, char** argv) {
     if (workers) config.workers = *workers;
     if (max_agents) config.max_agents = *max_agents;
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
+    if (spin_us) config.spin_us = *spin_us;
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
     augur::server::validate(config, source);
