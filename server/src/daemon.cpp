@@ -151,6 +151,9 @@ void Daemon::take_tracks(dds_entity_t reader) {
       auto frame_id = std::make_shared<const std::string>(
           frame->header.frame_id != nullptr ? frame->header.frame_id : "");
       const Stamp stamp = stamp_of(frame->header.stamp);
+      // Room for an even share of the frame (and a little more) per worker: no regrowth.
+      const std::size_t share = frame->tracks._length / buckets.size() + frame->tracks._length / 8 + 1;
+      for (auto& bucket : buckets) bucket.reserve(bucket.size() + share);
       for (uint32_t k = 0; k < frame->tracks._length; ++k) {
         const dds::Track& track = frame->tracks._buffer[k];
         buckets[pool_->shard_of(track.agent_id)].push_back(
