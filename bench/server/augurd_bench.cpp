@@ -114,11 +114,14 @@ struct DdsperfRtt {
 /// One `ddsperf ping`/`pong` run of `seconds`; its per-second lines (but the first, warm-up) join
 /// `rtt`. `rate` "" pings back to back (the next ping when the pong arrives); "10Hz" pings as a
 /// 10 Hz sensor publishes, so each ping finds both processes idle, like augurd's track frames.
-void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::string& rate, DdsperfRtt& rtt) {
-  const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds + 2), "pong", "waitset"},
+void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::string& rate,
+                 DdsperfRtt& rtt) {
+  const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D",
+                           std::to_string(seconds + 2), "pong", "waitset"},
                           dir + "/pong.txt");
   std::this_thread::sleep_for(300ms);
-  std::vector<std::string> ping_argv{"ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
+  std::vector<std::string> ping_argv{
+      "ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
   if (!rate.empty()) ping_argv.push_back(rate);
   ping_argv.push_back("waitset");
   const auto ping = spawn(ping_argv, dir + "/ping.txt");
@@ -274,8 +277,8 @@ std::optional<Taken> await_estimate(const Endpoints& endpoints) {
 
 /// One kind of latency (track or observation -> estimate), gathered over interleaved chunks.
 struct Latency {
-  std::vector<double> end_to_end_us;        // dds_write of the input -> receipt of the estimate
-  std::vector<double> reader_delivery_us;   // the estimate's source timestamp -> its receipt
+  std::vector<double> end_to_end_us;       // dds_write of the input -> receipt of the estimate
+  std::vector<double> reader_delivery_us;  // the estimate's source timestamp -> its receipt
   std::size_t missing = 0;
   double p50() const { return percentile(end_to_end_us, 0.5); }
   double p99() const { return percentile(end_to_end_us, 0.99); }
@@ -285,7 +288,8 @@ struct Latency {
     return end_to_end_us.empty() ? NAN : sum / end_to_end_us.size();
   }
   double max() const {
-    return end_to_end_us.empty() ? NAN : *std::max_element(end_to_end_us.begin(), end_to_end_us.end());
+    return end_to_end_us.empty() ? NAN
+                                 : *std::max_element(end_to_end_us.begin(), end_to_end_us.end());
   }
   void add(std::int64_t sent_ns, const std::optional<Taken>& taken, bool keep) {
     if (!taken.has_value()) {
@@ -405,25 +409,34 @@ struct StageRow {
 /// p50 and p99 of each stage (the time from one stamp to the next), then the estimate's
 /// delivery to the reader as the bench measured it, then the whole path.
 std::vector<StageRow> stage_rows(const StageTable& table, const Latency& latency) {
-  static const char* names[] = {"DDS delivery (write -> in augurd's reader)", "wake-up (-> ingest thread runs)",
-                                "take", "queue hop (-> worker; 0 inline)", "encode",
-                                "score (6 models)", "build the estimate", "write the estimate"};
+  static const char* names[] = {"DDS delivery (write -> in augurd's reader)",
+                                "wake-up (-> ingest thread runs)",
+                                "take",
+                                "queue hop (-> worker; 0 inline)",
+                                "encode",
+                                "score (6 models)",
+                                "build the estimate",
+                                "write the estimate"};
   std::vector<StageRow> rows;
   for (int stage = 0; stage + 1 < StageTable::kStages; ++stage) {
     std::vector<double> values;
-    for (const auto& row : table.rows) values.push_back(static_cast<double>(row[stage + 1] - row[stage]) / 1e3);
+    for (const auto& row : table.rows)
+      values.push_back(static_cast<double>(row[stage + 1] - row[stage]) / 1e3);
     rows.push_back({names[stage], percentile(values, 0.5), percentile(values, 0.99)});
   }
-  rows.push_back({"delivery to the reader (estimate write -> taken)", percentile(latency.reader_delivery_us, 0.5),
+  rows.push_back({"delivery to the reader (estimate write -> taken)",
+                  percentile(latency.reader_delivery_us, 0.5),
                   percentile(latency.reader_delivery_us, 0.99)});
   rows.push_back({"total (input write -> estimate taken)", latency.p50(), latency.p99()});
   return rows;
 }
 
-void print_stage_table(const std::string& title, const std::vector<StageRow>& rows, std::size_t events) {
+void print_stage_table(const std::string& title, const std::vector<StageRow>& rows,
+                       std::size_t events) {
   std::printf("\n%s (%zu traced events)\n", title.c_str(), events);
   std::printf("| stage | p50 us | p99 us |\n|---|---:|---:|\n");
-  for (const auto& row : rows) std::printf("| %s | %.1f | %.1f |\n", row.name.c_str(), row.p50_us, row.p99_us);
+  for (const auto& row : rows)
+    std::printf("| %s | %.1f | %.1f |\n", row.name.c_str(), row.p50_us, row.p99_us);
 }
 
 struct Throughput {
@@ -496,8 +509,11 @@ int main(int argc, char** argv) {
   std::filesystem::create_directories(dir + "/models");
   write_models(dir + "/models");
   std::cout << "load average before: " << load_average() << "\n";
-  std::printf("track frames every %lld ms (a 10 Hz sensor: 100), %zu rounds of ddsperf ping/pong interleaved with "
-              "augurd's latency runs\n", static_cast<long long>(frame_interval.count()), rounds);
+  std::printf(
+      "track frames every %lld ms (a 10 Hz sensor: 100), %zu rounds of ddsperf ping/pong "
+      "interleaved with "
+      "augurd's latency runs\n",
+      static_cast<long long>(frame_interval.count()), rounds);
 
   struct Run {
     int workers;
@@ -511,10 +527,19 @@ int main(int argc, char** argv) {
   for (int workers : {2, 0}) {
     const int run_domain = domain + 10 + workers;
     const std::string trace_path = dir + "/trace" + std::to_string(workers) + ".csv";
-    std::vector<std::string> daemon_argv{AUGURD_PATH, "--models", dir + "/models", "--domain",
-                                         std::to_string(run_domain), "--workers", std::to_string(workers),
-                                         "--max-agents", "20000", "--log-level", "warning",
-                                         "--latency-trace", trace_path};
+    std::vector<std::string> daemon_argv{AUGURD_PATH,
+                                         "--models",
+                                         dir + "/models",
+                                         "--domain",
+                                         std::to_string(run_domain),
+                                         "--workers",
+                                         std::to_string(workers),
+                                         "--max-agents",
+                                         "20000",
+                                         "--log-level",
+                                         "warning",
+                                         "--latency-trace",
+                                         trace_path};
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon = spawn(daemon_argv, dir + "/augurd.log");
     Run run{workers, {}, {}, {}, {}, {}};
@@ -533,16 +558,22 @@ int main(int argc, char** argv) {
         ddsperf_rtt(domain + 1, dir, 3, "", rtt);
         ddsperf_rtt(domain + 1, dir, 3, "10Hz", rtt_10hz);
         tracks.run(endpoints, (latency_events + rounds - 1) / rounds, run.latency);
-        observations.run(endpoints, observations_writer, kObservationEventsPerRound, run.observation_latency);
+        observations.run(endpoints, observations_writer, kObservationEventsPerRound,
+                         run.observation_latency);
       }
-      std::printf("augurd --workers %d: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f us, "
-                  "p99 %.1f us, mean %.1f us, max %.1f us, missing %zu\n",
-                  workers, kModels, run.latency.end_to_end_us.size(), run.latency.p50(), run.latency.p99(),
-                  run.latency.mean(), run.latency.max(), run.latency.missing);
-      std::printf("augurd --workers %d: observation->estimate latency (back to back, %zu events): p50 %.1f us, "
-                  "p99 %.1f us, mean %.1f us, missing %zu\n",
-                  workers, run.observation_latency.end_to_end_us.size(), run.observation_latency.p50(),
-                  run.observation_latency.p99(), run.observation_latency.mean(), run.observation_latency.missing);
+      std::printf(
+          "augurd --workers %d: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f "
+          "us, "
+          "p99 %.1f us, mean %.1f us, max %.1f us, missing %zu\n",
+          workers, kModels, run.latency.end_to_end_us.size(), run.latency.p50(), run.latency.p99(),
+          run.latency.mean(), run.latency.max(), run.latency.missing);
+      std::printf(
+          "augurd --workers %d: observation->estimate latency (back to back, %zu events): p50 %.1f "
+          "us, "
+          "p99 %.1f us, mean %.1f us, missing %zu\n",
+          workers, run.observation_latency.end_to_end_us.size(), run.observation_latency.p50(),
+          run.observation_latency.p99(), run.observation_latency.mean(),
+          run.observation_latency.missing);
       run.throughput = measure_throughput(endpoints, kAgents, frames);
       const Throughput& throughput = run.throughput;
       std::printf("augurd --workers %d: throughput (%zu agents/frame, %d models, reliable): %.0f track updates/s "
@@ -557,20 +588,27 @@ int main(int argc, char** argv) {
     const StageTable observation_trace = read_trace(trace_path, 2, 50);
     run.track_stages = stage_rows(track_trace, run.latency);
     run.observation_stages = stage_rows(observation_trace, run.observation_latency);
-    print_stage_table("augurd --workers " + std::to_string(workers) + ": track -> estimate, per stage",
-                      run.track_stages, track_trace.rows.size());
-    print_stage_table("augurd --workers " + std::to_string(workers) + ": observation -> estimate, per stage",
-                      run.observation_stages, observation_trace.rows.size());
+    print_stage_table(
+        "augurd --workers " + std::to_string(workers) + ": track -> estimate, per stage",
+        run.track_stages, track_trace.rows.size());
+    print_stage_table(
+        "augurd --workers " + std::to_string(workers) + ": observation -> estimate, per stage",
+        run.observation_stages, observation_trace.rows.size());
     runs.push_back(std::move(run));
   }
-  std::printf("\nddsperf ping/pong RTT over %zu interleaved seconds: p50 %.1f us, p99 %.1f us, mean %.1f us\n",
-              rtt.p50_us.size(), rtt.p50(), rtt.p99(), rtt.mean());
-  std::printf("ddsperf ping/pong RTT at 10 Hz over %zu interleaved seconds: p50 %.1f us, p99 %.1f us\n",
-              rtt_10hz.p50_us.size(), rtt_10hz.p50(), rtt_10hz.p99());
+  std::printf(
+      "\nddsperf ping/pong RTT over %zu interleaved seconds: p50 %.1f us, p99 %.1f us, mean %.1f "
+      "us\n",
+      rtt.p50_us.size(), rtt.p50(), rtt.p99(), rtt.mean());
+  std::printf(
+      "ddsperf ping/pong RTT at 10 Hz over %zu interleaved seconds: p50 %.1f us, p99 %.1f us\n",
+      rtt_10hz.p50_us.size(), rtt_10hz.p50(), rtt_10hz.p99());
   for (const Run& run : runs) {
-    std::printf("augurd --workers %d: p50 / ddsperf RTT p50: track %.2f (%.2f of the 10 Hz RTT), observation %.2f\n",
-                run.workers, run.latency.p50() / rtt.p50(), run.latency.p50() / rtt_10hz.p50(),
-                run.observation_latency.p50() / rtt.p50());
+    std::printf(
+        "augurd --workers %d: p50 / ddsperf RTT p50: track %.2f (%.2f of the 10 Hz RTT), "
+        "observation %.2f\n",
+        run.workers, run.latency.p50() / rtt.p50(), run.latency.p50() / rtt_10hz.p50(),
+        run.observation_latency.p50() / rtt.p50());
   }
 
   if (realtime) {  // the throughput runs saturate the cores: not at real-time priority

@@ -20,7 +20,8 @@ BestEffortInput::BestEffortInput(const Participant& participant,
   const Qos qos = best_effort_input_qos();
   reader_ = check(dds_create_reader(participant.handle(), topic_, qos.get(), nullptr),
                   "dds_create_reader(best effort)");
-  check_status(dds_set_status_mask(reader_, DDS_SUBSCRIPTION_MATCHED_STATUS), "dds_set_status_mask");
+  check_status(dds_set_status_mask(reader_, DDS_SUBSCRIPTION_MATCHED_STATUS),
+               "dds_set_status_mask");
 }
 
 BestEffortInput::~BestEffortInput() {
@@ -50,11 +51,13 @@ void BestEffortInput::refresh_writers() {
   }
   std::vector<dds_instance_handle_t> best_effort;
   for (dds_return_t i = 0; i < count; ++i) {
-    dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader_, matched[static_cast<std::size_t>(i)]);
+    dds_builtintopic_endpoint_t* endpoint =
+        dds_get_matched_publication_data(reader_, matched[static_cast<std::size_t>(i)]);
     if (endpoint == nullptr) continue;  // unmatched meanwhile
     dds_reliability_kind_t kind = DDS_RELIABILITY_RELIABLE;
     dds_duration_t blocking = 0;
-    if (dds_qget_reliability(endpoint->qos, &kind, &blocking) && kind == DDS_RELIABILITY_BEST_EFFORT) {
+    if (dds_qget_reliability(endpoint->qos, &kind, &blocking) &&
+        kind == DDS_RELIABILITY_BEST_EFFORT) {
       best_effort.push_back(matched[static_cast<std::size_t>(i)]);
     }
     dds_builtintopic_free_endpoint(endpoint);

@@ -5,7 +5,9 @@
 
 namespace augur::dds {
 
-std::string ros2_user_data(const std::string& key, const std::string& id) { return key + "=" + id + ";"; }
+std::string ros2_user_data(const std::string& key, const std::string& id) {
+  return key + "=" + id + ";";
+}
 
 std::string user_data_value(const dds_qos_t* qos, const std::string& key) {
   void* value = nullptr;

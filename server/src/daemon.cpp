@@ -16,11 +16,13 @@ namespace {
 
 Stamp stamp_of(const dds::Time& time) { return Stamp{time.sec, time.nanosec}; }
 
-void on_data_available(dds_entity_t, void*) { trace::note_delivery(dds_time()); }
+void on_data_available(dds_entity_t, void*) {
+  trace::note_delivery(dds_time());
+}
 
 /// A latency trace record for one taken sample: its source time, delivery, wake-up and take.
-std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info, std::int64_t woke_ns,
-                           std::int64_t taken_ns) {
+std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info,
+                           std::int64_t woke_ns, std::int64_t taken_ns) {
   const std::uint32_t slot = trace::begin(agent_id);
   trace::set(slot, trace::kSource, info.source_timestamp);
   trace::set(slot, trace::kWoke, woke_ns);
@@ -72,7 +74,8 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   // The best-effort readers themselves trigger on SUBSCRIPTION_MATCHED (their status mask).
   for (dds::BestEffortInput* input :
        {&endpoints_->best_effort_tracks(), &endpoints_->best_effort_observations()}) {
-    dds::check_status(dds_waitset_attach(waitset_, input->reader(), 0), "dds_waitset_attach(matched)");
+    dds::check_status(dds_waitset_attach(waitset_, input->reader(), 0),
+                      "dds_waitset_attach(matched)");
   }
 
   registry_->subscribe([this](const registry::Snapshot& snapshot) {
@@ -152,12 +155,13 @@ void Daemon::take_tracks(dds_entity_t reader) {
           frame->header.frame_id != nullptr ? frame->header.frame_id : "");
       const Stamp stamp = stamp_of(frame->header.stamp);
       // Room for an even share of the frame (and a little more) per worker: no regrowth.
-      const std::size_t share = frame->tracks._length / buckets.size() + frame->tracks._length / 8 + 1;
+      const std::size_t share =
+          frame->tracks._length / buckets.size() + frame->tracks._length / 8 + 1;
       for (auto& bucket : buckets) bucket.reserve(bucket.size() + share);
       for (uint32_t k = 0; k < frame->tracks._length; ++k) {
         const dds::Track& track = frame->tracks._buffer[k];
-        buckets[pool_->shard_of(track.agent_id)].push_back(
-            TrackInput{track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
+        buckets[pool_->shard_of(track.agent_id)].push_back(TrackInput{
+            track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
       }
       tracks_received_.fetch_add(frame->tracks._length, std::memory_order_relaxed);
     }
@@ -193,8 +197,8 @@ void Daemon::take_observations(dds_entity_t reader) {
         const dds::Observation& observation = batch->observations._buffer[k];
         buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
             observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
-            observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
-            frame_id, slot});
+            observation.symbol, observation.sequence_number, stamp_of(observation.stamp), frame_id,
+            slot});
       }
       observations_received_.fetch_add(batch->observations._length, std::memory_order_relaxed);
     }
@@ -233,13 +237,15 @@ void Daemon::take_service_requests() {
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->service_request_reader(), samples, infos, kBatch, kBatch);
+    const int count =
+        dds_take(endpoints_->service_request_reader(), samples, infos, kBatch, kBatch);
     if (count <= 0) break;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       const auto& call = *static_cast<const dds::ControlServiceRequest*>(samples[i]);
       // rmw_cyclonedds's rule: reply only once the client's reply reader can receive it.
-      endpoints_->wait_for_service_client(infos[i].publication_handle, std::chrono::milliseconds(100));
+      endpoints_->wait_for_service_client(infos[i].publication_handle,
+                                          std::chrono::milliseconds(100));
       std::string client_id = service_client_id(call.client_guid);
       dds::ControlRequest request{};
       request.client_id = client_id.data();
@@ -261,7 +267,8 @@ void Daemon::wait_for_input() {
   dds_attach_t triggered[8];
   if (config_.spin_us > 0) {
     // Poll (zero timeout) for a while: input that comes this soon needs no thread wake-up.
-    const auto until = std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
     do {
       if (dds_waitset_wait(waitset_, triggered, 8, 0) > 0) return;
     } while (std::chrono::steady_clock::now() < until);

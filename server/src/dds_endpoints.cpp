@@ -132,25 +132,31 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
 void DaemonEndpoints::create_service_endpoints(const dds::Participant& participant) {
   const dds::Qos service = dds::ros2_service_qos(
       dds::ros2_user_data(dds::kServiceIdKey, dds::guid_id(participant.handle())));
-  service_request_reader_ = dds::check(
-      dds_create_reader(participant.handle(),
-                        participant.topic(&augur_msgs_srv_dds__Control_Request__desc, dds::kControlServiceRequestTopic),
-                        service.get(), nullptr), "dds_create_reader(rq/augur/controlRequest)");
-  service_reply_writer_ = dds::check(
-      dds_create_writer(participant.handle(),
-                        participant.topic(&augur_msgs_srv_dds__Control_Response__desc, dds::kControlServiceReplyTopic),
-                        service.get(), nullptr), "dds_create_writer(rr/augur/controlReply)");
+  service_request_reader_ =
+      dds::check(dds_create_reader(participant.handle(),
+                                   participant.topic(&augur_msgs_srv_dds__Control_Request__desc,
+                                                     dds::kControlServiceRequestTopic),
+                                   service.get(), nullptr),
+                 "dds_create_reader(rq/augur/controlRequest)");
+  service_reply_writer_ =
+      dds::check(dds_create_writer(participant.handle(),
+                                   participant.topic(&augur_msgs_srv_dds__Control_Response__desc,
+                                                     dds::kControlServiceReplyTopic),
+                                   service.get(), nullptr),
+                 "dds_create_writer(rr/augur/controlReply)");
 }
 
 void DaemonEndpoints::wait_for_service_client(dds_instance_handle_t request_writer,
                                               std::chrono::milliseconds timeout) const {
   std::string client;
-  if (dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(service_request_reader_, request_writer)) {
+  if (dds_builtintopic_endpoint_t* endpoint =
+          dds_get_matched_publication_data(service_request_reader_, request_writer)) {
     client = dds::user_data_value(endpoint->qos, dds::kClientIdKey);
     dds_builtintopic_free_endpoint(endpoint);
   }
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!reply_reader_matched(service_reply_writer_, client) && std::chrono::steady_clock::now() < deadline) {
+  while (!reply_reader_matched(service_reply_writer_, client) &&
+         std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
 }
@@ -218,8 +224,9 @@ void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t 
   if (result < 0) log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
 }
 
-void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid, std::uint64_t sequence_number,
-                                            int status_code, const std::string& message,
+void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid,
+                                            std::uint64_t sequence_number, int status_code,
+                                            const std::string& message,
                                             const std::string& payload_json) {
   dds::ControlServiceResponse response{};
   response.client_guid = client_guid;
@@ -228,7 +235,8 @@ void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid, std::uint
   response.message = text(message);
   response.payload_json = text(payload_json);
   const dds_return_t result = dds_write(service_reply_writer_, &response);
-  if (result < 0) log(LogLevel::warning, "dds_write(rr/augur/controlReply) failed: {}", dds_strretcode(result));
+  if (result < 0)
+    log(LogLevel::warning, "dds_write(rr/augur/controlReply) failed: {}", dds_strretcode(result));
 }
 
 nlohmann::json catalog_to_json(const registry::Catalog& catalog) {

@@ -35,8 +35,9 @@ struct StatusRecord {
 
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and
 /// control requests (tracks and observations each twice: a reliable reader for reliable
-/// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput); writers of likelihoods, the catalogue, status and control replies. The
-/// writers are thread-safe (Cyclone serialises dds_write), so workers publish directly.
+/// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput);
+/// writers of likelihoods, the catalogue, status and control replies. The writers are thread-safe
+/// (Cyclone serialises dds_write), so workers publish directly.
 class DaemonEndpoints : public EstimateSink {
  public:
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
@@ -60,12 +61,14 @@ class DaemonEndpoints : public EstimateSink {
   /// Waits up to `timeout` until the reply reader of the client whose request writer is
   /// `request_writer` has matched the service's reply writer (rmw_cyclonedds's rule, by the
   /// clientid in USER_DATA; a client without one: until any reply reader has matched).
-  void wait_for_service_client(dds_instance_handle_t request_writer, std::chrono::milliseconds timeout) const;
+  void wait_for_service_client(dds_instance_handle_t request_writer,
+                               std::chrono::milliseconds timeout) const;
 
  private:
   void create_service_endpoints(const dds::Participant& participant);
-  void publish_service_reply(std::uint64_t client_guid, std::uint64_t sequence_number, int status_code,
-                             const std::string& message, const std::string& payload_json);
+  void publish_service_reply(std::uint64_t client_guid, std::uint64_t sequence_number,
+                             int status_code, const std::string& message,
+                             const std::string& payload_json);
 
   dds_entity_t tracks_reader_ = 0;
   dds_entity_t observations_reader_ = 0;

@@ -18,7 +18,7 @@ struct Record {
 };
 
 bool g_enabled = false;
-std::vector<Record> g_records;             // slot 0 is never used
+std::vector<Record> g_records;  // slot 0 is never used
 std::atomic<std::uint32_t> g_next_slot{1};
 std::vector<std::int64_t> g_deliveries;  // listener calls, in order
 std::atomic<std::size_t> g_next_delivery{0};
@@ -32,7 +32,9 @@ void enable(std::size_t capacity) {
   g_enabled = true;
 }
 
-bool enabled() { return g_enabled; }
+bool enabled() {
+  return g_enabled;
+}
 
 std::uint32_t begin(std::uint64_t agent_id) {
   if (!g_enabled) return 0;
@@ -46,7 +48,9 @@ void set(std::uint32_t slot, Stage stage, std::int64_t ns) {
   if (slot != 0) g_records[slot].ns[stage] = ns;
 }
 
-void set_current(std::uint32_t slot) { t_current = slot; }
+void set_current(std::uint32_t slot) {
+  t_current = slot;
+}
 
 void mark(Stage stage) {
   if (t_current != 0) g_records[t_current].ns[stage] = dds_time();
@@ -62,13 +66,15 @@ void write_csv(const std::string& path) {
   out << "agent,source,delivered,woke,taken,dequeued,encoded,scored,built,written\n";
   const std::size_t used = std::min<std::size_t>(g_next_slot.load(), g_records.size());
   const std::size_t deliveries = std::min(g_next_delivery.load(), g_deliveries.size());
-  std::vector<std::int64_t> delivered(g_deliveries.begin(), g_deliveries.begin() + static_cast<long>(deliveries));
+  std::vector<std::int64_t> delivered(g_deliveries.begin(),
+                                      g_deliveries.begin() + static_cast<long>(deliveries));
   std::sort(delivered.begin(), delivered.end());  // listener threads may interleave
   for (std::size_t slot = 1; slot < used; ++slot) {
     Record record = g_records[slot];
     if (record.ns[kWritten] == 0) continue;
     const auto first = std::lower_bound(delivered.begin(), delivered.end(), record.ns[kSource]);
-    record.ns[kDelivered] = first == delivered.end() ? record.ns[kWoke] : std::min(*first, record.ns[kWoke]);
+    record.ns[kDelivered] =
+        first == delivered.end() ? record.ns[kWoke] : std::min(*first, record.ns[kWoke]);
     out << record.agent_id;
     for (const std::int64_t ns : record.ns) out << ',' << ns;
     out << '\n';

@@ -1,4 +1,5 @@
-// latency_trace.hpp: optional per-event stage timestamps (augurd --latency-trace FILE) for the per-stage latency table.
+// latency_trace.hpp: optional per-event stage timestamps (augurd --latency-trace FILE) for the
+// per-stage latency table.
 #pragma once
 
 #include <cstdint>

@@ -60,7 +60,8 @@ int main(int argc, char** argv) {
   app.add_option("--max-agents", max_agents, "most agents tracked at once (default 10000)");
   app.add_option("--idle-timeout", idle_timeout, "seconds without input before an agent is dropped");
   app.add_option("--spin-us", spin_us,
-                 "poll this many microseconds for more input before blocking (default 0; lower latency, more CPU)");
+                 "poll this many microseconds for more input before blocking (default 0; lower "
+                 "latency, more CPU)");
   app.add_option("--latency-trace", latency_trace,
                  "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");

@@ -61,7 +61,8 @@ TEST(Config, ErrorsNameTheSettingAndTheRule) {
   EXPECT_EQ(error_of({{"log_level", "loud"}}),
             "augurd.json: /log_level: must be debug, info, notice, warning or error [augur.server.104]");
   EXPECT_EQ(error_of({{"domain", 231}}), "augurd.json: /domain: must be a DDS domain id in 0..230 [augur.server.104]");
-  EXPECT_EQ(error_of({{"spin_us", 10001}}), "augurd.json: /spin_us: must be in 0..10000 (microseconds) [augur.server.104]");
+  EXPECT_EQ(error_of({{"spin_us", 10001}}),
+            "augurd.json: /spin_us: must be in 0..10000 (microseconds) [augur.server.104]");
 }
 
 // A file that is not JSON says so, and that JSON has no comments.

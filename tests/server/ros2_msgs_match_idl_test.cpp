@@ -45,7 +45,8 @@ std::string msg_type(std::string idl) {
 }
 
 /// The structs of module augur_msgs::<kind>::dds_ ("msg" or "srv") in the IDL, as .msg fields.
-std::map<std::string, Fields> idl_structs(const std::string& idl_text, const std::string& kind = "msg") {
+std::map<std::string, Fields> idl_structs(const std::string& idl_text,
+                                          const std::string& kind = "msg") {
   const std::string text = strip_comments(idl_text, "//");
   const std::regex module_re("module\\s+augur_msgs\\s*\\{\\s*module\\s+" + kind + "\\s*\\{");
   std::smatch module;
@@ -128,13 +129,15 @@ TEST(Ros2Messages, SrvFilesMatchTheIdlBehindTheRmwCycloneddsHeader) {
     ++srv_files;
     const std::string name = entry.path().stem().string();
     const auto [request, response] = srv_fields(read_file(entry.path()));
-    for (const auto& [side, fields] : {std::pair{name + "_Request", request}, std::pair{name + "_Response", response}}) {
+    for (const auto& [side, fields] :
+         {std::pair{name + "_Request", request}, std::pair{name + "_Response", response}}) {
       ASSERT_EQ(structs.count(side), 1u) << side << "_ missing from module augur_msgs::srv::dds_";
       Fields expected = header;
       expected.insert(expected.end(), fields.begin(), fields.end());
       EXPECT_EQ(structs.at(side), expected) << side;
     }
-    EXPECT_NE(cmake.find("\"srv/" + name + ".srv\""), std::string::npos) << name << " missing from CMakeLists.txt";
+    EXPECT_NE(cmake.find("\"srv/" + name + ".srv\""), std::string::npos)
+        << name << " missing from CMakeLists.txt";
   }
   EXPECT_EQ(srv_files, 1u);
   EXPECT_EQ(structs.size(), 2 * srv_files) << "a struct of augur_msgs::srv has no .srv file";

@@ -1,4 +1,5 @@
-// ros2_qos_system_test.cpp: ROS 2 publishers as they are: sensor-data (best effort) and reliable, at once.
+// ros2_qos_system_test.cpp: ROS 2 publishers as they are: sensor-data (best effort) and reliable,
+// at once.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,12 +21,16 @@ class SensorDataPublisher {
   explicit SensorDataPublisher(const dds::Participant& participant) {
     const dds::Qos qos = dds::ros2_sensor_data_qos();
     tracks_ = dds::check(dds_create_writer(participant.handle(),
-                                           participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
-                                           qos.get(), nullptr), "writer(tracks)");
+                                           participant.topic(&augur_msgs_msg_dds__TrackArray__desc,
+                                                             dds::kTracksTopic),
+                                           qos.get(), nullptr),
+                         "writer(tracks)");
     observations_ = dds::check(
-        dds_create_writer(participant.handle(),
-                          participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
-                          qos.get(), nullptr), "writer(observations)");
+        dds_create_writer(
+            participant.handle(),
+            participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
+            qos.get(), nullptr),
+        "writer(observations)");
   }
   bool matched() const {
     dds_publication_matched_status_t tracks{}, observations{};
@@ -45,7 +50,8 @@ class SensorDataPublisher {
     frame.tracks._length = frame.tracks._maximum = 1;
     dds::check_status(dds_write(tracks_, &frame), "dds_write(tracks)");
   }
-  void observation(std::uint64_t agent, std::uint32_t symbol, std::uint64_t sequence_number, double stamp_s) const {
+  void observation(std::uint64_t agent, std::uint32_t symbol, std::uint64_t sequence_number,
+                   double stamp_s) const {
     dds::Observation observation{};
     observation.agent_id = agent;
     observation.encoder = const_cast<char*>("test");
@@ -63,16 +69,19 @@ class SensorDataPublisher {
  private:
   static dds::Time stamp_of(double stamp_s) {
     const long long nanoseconds = std::llround(stamp_s * 1e9);
-    return dds::Time{static_cast<int32_t>(nanoseconds / 1000000000), static_cast<uint32_t>(nanoseconds % 1000000000)};
+    return dds::Time{static_cast<int32_t>(nanoseconds / 1000000000),
+                     static_cast<uint32_t>(nanoseconds % 1000000000)};
   }
   dds_entity_t tracks_ = 0;
   dds_entity_t observations_ = 0;
 };
 
 /// Estimates grouped by agent, in arrival order.
-std::map<std::uint64_t, std::vector<nlohmann::json>> by_agent(const std::vector<nlohmann::json>& estimates) {
+std::map<std::uint64_t, std::vector<nlohmann::json>> by_agent(
+    const std::vector<nlohmann::json>& estimates) {
   std::map<std::uint64_t, std::vector<nlohmann::json>> agents;
-  for (const auto& estimate : estimates) agents[estimate.at("agent_id").get<std::uint64_t>()].push_back(estimate);
+  for (const auto& estimate : estimates)
+    agents[estimate.at("agent_id").get<std::uint64_t>()].push_back(estimate);
   return agents;
 }
 
@@ -92,7 +101,8 @@ TEST(Ros2QosSystem, BestEffortAndReliableTrackPublishersShareTheTopic) {
   TestBus bus(100);
   bus.wait_for_daemon();
   SensorDataPublisher sensor(bus.participant());
-  ASSERT_TRUE(eventually([&] { return sensor.matched(); })) << "a best-effort writer must match augurd";
+  ASSERT_TRUE(eventually([&] { return sensor.matched(); }))
+      << "a best-effort writer must match augurd";
   // Best effort may lose what arrives before augurd has seen the writer: probe until it counts.
   double probe_stamp = 1.0;
   ASSERT_TRUE(eventually([&] {
@@ -108,8 +118,8 @@ TEST(Ros2QosSystem, BestEffortAndReliableTrackPublishersShareTheTopic) {
     const double vx = kSpeed * std::cos(leg * kPi / 2), vy = kSpeed * std::sin(leg * kPi / 2);
     for (int i = 0; i < 80; ++i, t += 0.05, ++frames) {
       bus.publish_tracks({{1, 0, 0, vx, vy}}, t);  // reliable
-      sensor.track(2, vx, vy, t);                   // best effort
-      std::this_thread::sleep_for(1ms);             // a sensor's pace, not a burst
+      sensor.track(2, vx, vy, t);                  // best effort
+      std::this_thread::sleep_for(1ms);            // a sensor's pace, not a burst
     }
   }
   const auto agents = by_agent(bus.take_estimates(100, 3s));
@@ -153,7 +163,7 @@ TEST(Ros2QosSystem, BestEffortAndReliableObservationPublishersShareTheTopic) {
   for (std::size_t i = 0; i < symbols.size(); ++i) {
     const auto symbol = static_cast<std::uint32_t>(symbols[i]);
     bus.publish_observation(3, "test", symbol, i + 1, 10.0 + i);  // reliable
-    sensor.observation(4, symbol, i + 1, 10.0 + i);              // best effort
+    sensor.observation(4, symbol, i + 1, 10.0 + i);               // best effort
     std::this_thread::sleep_for(2ms);
   }
   const auto agents = by_agent(bus.take_estimates(100, 2s));
@@ -165,7 +175,8 @@ TEST(Ros2QosSystem, BestEffortAndReliableObservationPublishersShareTheTopic) {
     for (std::size_t t = 1; t <= symbols.size(); ++t) {
       EXPECT_EQ(estimates[t - 1].at("t"), t);
       EXPECT_NEAR(estimates[t - 1].at("scores")[0].at("log_p").get<double>(),
-                  log_likelihood(hmm, std::vector<int>(symbols.begin(), symbols.begin() + static_cast<long>(t))),
+                  log_likelihood(hmm, std::vector<int>(symbols.begin(),
+                                                       symbols.begin() + static_cast<long>(t))),
                   1e-9);
     }
   }

@@ -1,7 +1,7 @@
-// ros2_service_system_test.cpp: augurd's control service in rmw_cyclonedds's form, asked by clients built from the IDL alone.
-#include <gtest/gtest.h>
-
+// ros2_service_system_test.cpp: augurd's control service in rmw_cyclonedds's form, asked by clients
+// built from the IDL alone.
 #include <dds/ddsi/ddsi_serdata.h>
+#include <gtest/gtest.h>
 
 #include <cstring>
 #include <map>
@@ -27,18 +27,24 @@ struct Response {
 /// "clientid=...;", and the header (client id, sequence number) as the first two fields.
 class IdlServiceClient {
  public:
-  IdlServiceClient(const dds::Participant& participant, std::uint64_t client_guid, const std::string& client_name)
+  IdlServiceClient(const dds::Participant& participant, std::uint64_t client_guid,
+                   const std::string& client_name)
       : client_guid_(client_guid) {
     const dds::Qos qos = dds::ros2_service_qos(dds::ros2_user_data(dds::kClientIdKey, client_name));
-    // "rq/" + "augur/control" + "Request" and "rr/" + "augur/control" + "Reply", as rmw_cyclonedds names them.
-    request_writer_ = dds::check(
-        dds_create_writer(participant.handle(),
-                          participant.topic(&augur_msgs_srv_dds__Control_Request__desc, "rq/augur/controlRequest"),
-                          qos.get(), nullptr), "writer(rq)");
+    // "rq/" + "augur/control" + "Request" and "rr/" + "augur/control" + "Reply", as rmw_cyclonedds
+    // names them.
+    request_writer_ =
+        dds::check(dds_create_writer(participant.handle(),
+                                     participant.topic(&augur_msgs_srv_dds__Control_Request__desc,
+                                                       "rq/augur/controlRequest"),
+                                     qos.get(), nullptr),
+                   "writer(rq)");
     response_reader_ = dds::check(
-        dds_create_reader(participant.handle(),
-                          participant.topic(&augur_msgs_srv_dds__Control_Response__desc, "rr/augur/controlReply"),
-                          qos.get(), nullptr), "reader(rr)");
+        dds_create_reader(
+            participant.handle(),
+            participant.topic(&augur_msgs_srv_dds__Control_Response__desc, "rr/augur/controlReply"),
+            qos.get(), nullptr),
+        "reader(rr)");
   }
   /// rmw_service_server_is_available: the request writer and the response reader both matched.
   bool server_available() const {
@@ -48,7 +54,8 @@ class IdlServiceClient {
     dds_get_subscription_matched_status(response_reader_, &responses);
     return requests.current_count > 0 && responses.current_count > 0;
   }
-  void send(std::int64_t sequence_number, const std::string& command, std::uint64_t agent_id) const {
+  void send(std::int64_t sequence_number, const std::string& command,
+            std::uint64_t agent_id) const {
     augur_msgs_srv_dds__Control_Request_ request{};
     request.client_guid = client_guid_;
     request.sequence_number = sequence_number;
@@ -67,7 +74,8 @@ class IdlServiceClient {
       for (int i = 0; i < taken; ++i) {
         if (!infos[i].valid_data) continue;
         const auto& r = *static_cast<const augur_msgs_srv_dds__Control_Response_*>(samples[i]);
-        responses.push_back({r.client_guid, r.sequence_number, r.status_code, r.message, r.payload_json});
+        responses.push_back(
+            {r.client_guid, r.sequence_number, r.status_code, r.message, r.payload_json});
       }
       if (taken > 0) dds_return_loan(response_reader_, samples, taken);
       std::this_thread::sleep_for(5ms);
@@ -106,7 +114,8 @@ TEST(Ros2ServiceSystem, ClientsBuiltFromTheIdlGetTheirOwnResponses) {
 
   const IdlServiceClient first(bus.participant(), 0x0123456789abcdefull, "01.02.03.04");
   const IdlServiceClient second(bus.participant(), 0xfedcba9876543210ull, "05.06.07.08");
-  ASSERT_TRUE(eventually([&] { return first.server_available() && second.server_available(); })) << daemon.log();
+  ASSERT_TRUE(eventually([&] { return first.server_available() && second.server_available(); }))
+      << daemon.log();
   first.send(1, dds::kListModels, 0);
   second.send(1, dds::kGetEstimate, 7);
   first.send(2, dds::kGetEstimate, 7);
@@ -120,9 +129,11 @@ TEST(Ros2ServiceSystem, ClientsBuiltFromTheIdlGetTheirOwnResponses) {
   ASSERT_EQ(mine.size(), 3u);
   ASSERT_EQ(theirs.size(), 2u);
   for (const auto& replies : {mine, theirs}) {
-    for (const auto& [sequence_number, responses] : replies) EXPECT_EQ(responses.size(), 1u) << sequence_number;
+    for (const auto& [sequence_number, responses] : replies)
+      EXPECT_EQ(responses.size(), 1u) << sequence_number;
   }
-  const nlohmann::json plain_models = nlohmann::json::parse(bus.control(dds::kListModels).payload_json);
+  const nlohmann::json plain_models =
+      nlohmann::json::parse(bus.control(dds::kListModels).payload_json);
   EXPECT_EQ(mine.at(1)[0].status_code, dds::kReplyOk);
   EXPECT_EQ(nlohmann::json::parse(mine.at(1)[0].payload_json), plain_models);
   for (const Response& estimate : {mine.at(2)[0], theirs.at(1)[0]}) {
@@ -192,12 +203,15 @@ class CdrBytes {
 };
 
 /// The serialised form (encapsulation header included) of `sample` as Cyclone puts it on the wire.
-std::vector<unsigned char> wire_bytes(const dds::Participant& participant, const dds_topic_descriptor_t* descriptor,
+std::vector<unsigned char> wire_bytes(const dds::Participant& participant,
+                                      const dds_topic_descriptor_t* descriptor,
                                       const char* topic_name, const void* sample) {
   const dds_entity_t topic = participant.topic(descriptor, topic_name);
   const dds::Qos qos = dds::ros2_service_qos("");
-  const dds_entity_t reader = dds::check(dds_create_reader(participant.handle(), topic, qos.get(), nullptr), "reader");
-  const dds_entity_t writer = dds::check(dds_create_writer(participant.handle(), topic, qos.get(), nullptr), "writer");
+  const dds_entity_t reader =
+      dds::check(dds_create_reader(participant.handle(), topic, qos.get(), nullptr), "reader");
+  const dds_entity_t writer =
+      dds::check(dds_create_writer(participant.handle(), topic, qos.get(), nullptr), "writer");
   dds::check_status(dds_write(writer, sample), "dds_write");
   std::vector<unsigned char> bytes;
   for (int attempt = 0; attempt < 200 && bytes.empty(); ++attempt) {
@@ -238,7 +252,8 @@ TEST(Ros2ServiceSystem, SrvTypesAreTheRmwCycloneddsLayoutByteForByte) {
   request.agent_id = 0x0102030405060708ull;
   const auto expected_request =
       CdrBytes().u64(request.client_guid).i64(-3).str("reset_agent").u64(request.agent_id).bytes();
-  EXPECT_EQ(payload(wire_bytes(participant, &augur_msgs_srv_dds__Control_Request__desc, "rq/augur/controlRequest", &request),
+  EXPECT_EQ(payload(wire_bytes(participant, &augur_msgs_srv_dds__Control_Request__desc,
+                               "rq/augur/controlRequest", &request),
                     expected_request.size()),
             payload(expected_request, expected_request.size()));
 
@@ -250,7 +265,8 @@ TEST(Ros2ServiceSystem, SrvTypesAreTheRmwCycloneddsLayoutByteForByte) {
   response.payload_json = const_cast<char*>("{}");
   const auto expected_response =
       CdrBytes().u64(response.client_guid).i64(7).i32(2).str("unknown agent 9").str("{}").bytes();
-  EXPECT_EQ(payload(wire_bytes(participant, &augur_msgs_srv_dds__Control_Response__desc, "rr/augur/controlReply", &response),
+  EXPECT_EQ(payload(wire_bytes(participant, &augur_msgs_srv_dds__Control_Response__desc,
+                               "rr/augur/controlReply", &response),
                     expected_response.size()),
             payload(expected_response, expected_response.size()));
 }

@@ -1,4 +1,5 @@
-// best_effort_input.hpp: a reader that meets best-effort (ROS 2 sensor-data) publishers of an input topic.
+// best_effort_input.hpp: a reader that meets best-effort (ROS 2 sensor-data) publishers of an input
+// topic.
 #pragma once
 
 #include <dds/dds.h>

@@ -1,4 +1,5 @@
-// ros2_service.hpp: the pieces of a ROS 2 service the way rmw_cyclonedds puts it on DDS (USER_DATA ids, QoS).
+// ros2_service.hpp: the pieces of a ROS 2 service the way rmw_cyclonedds puts it on DDS (USER_DATA
+// ids, QoS).
 #pragma once
 
 #include <dds/dds.h>
