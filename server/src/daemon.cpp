@@ -91,7 +91,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
 }
 
 void Daemon::enable_latency_trace() {
-  trace::enable(1u << 20);
+  trace::enable(1u << 17);  // 131,072 traced samples (10 MiB)
   // Only for the trace: a listener that notes when a sample is stored in the reader (on
   // Cyclone's receive thread); the ingest thread still takes it through its waitset.
   dds_listener_t* listener = dds_create_listener(nullptr);
@@ -148,7 +148,7 @@ void Daemon::take_tracks(dds_entity_t reader) {
       if (!infos[i].valid_data) continue;
       const auto* frame = static_cast<const dds::TrackArray*>(samples[i]);
       const std::uint32_t slot =
-          trace::enabled() && frame->tracks._length > 0
+          trace::enabled() && frame->tracks._length == 1
               ? trace_sample(frame->tracks._buffer[0].agent_id, infos[i], woke_ns_, taken_ns)
               : 0;
       auto frame_id = std::make_shared<const std::string>(
@@ -188,7 +188,7 @@ void Daemon::take_observations(dds_entity_t reader) {
       if (!infos[i].valid_data) continue;
       const auto* batch = static_cast<const dds::ObservationArray*>(samples[i]);
       const std::uint32_t slot =
-          trace::enabled() && batch->observations._length > 0
+          trace::enabled() && batch->observations._length == 1
               ? trace_sample(batch->observations._buffer[0].agent_id, infos[i], woke_ns_, taken_ns)
               : 0;
       auto frame_id = std::make_shared<const std::string>(

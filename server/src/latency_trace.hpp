@@ -27,6 +27,8 @@ enum Stage : int {
 void enable(std::size_t capacity);
 bool enabled();
 /// A new record for one input sample of `agent_id`, or 0 (tracing off, or all slots used).
+/// Only samples that carry one track or one observation are traced, so each record is
+/// written by one worker.
 std::uint32_t begin(std::uint64_t agent_id);
 void set(std::uint32_t slot, Stage stage, std::int64_t ns);
 /// The record the calling thread is working on (a shard sets it before it handles a sample).
