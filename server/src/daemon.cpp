@@ -8,12 +8,27 @@
 #include <cmath>
 
 #include "augur/dds/topics.hpp"
+#include "latency_trace.hpp"
 #include "log.hpp"
 
 namespace augur::server {
 namespace {
 
 Stamp stamp_of(const dds::Time& time) { return Stamp{time.sec, time.nanosec}; }
+
+void on_data_available(dds_entity_t, void*) {
+  trace::note_delivery(dds_time());
+}
+
+/// A latency trace record for one taken sample: its source time, delivery, wake-up and take.
+std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info,
+                           std::int64_t woke_ns, std::int64_t taken_ns) {
+  const std::uint32_t slot = trace::begin(agent_id);
+  trace::set(slot, trace::kSource, info.source_timestamp);
+  trace::set(slot, trace::kWoke, woke_ns);
+  trace::set(slot, trace::kTaken, taken_ns);
+  return slot;
+}
 
 sigset_t service_signals() {
   sigset_t set;
@@ -40,6 +55,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
   participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
   endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
+  if (!config_.latency_trace.empty()) enable_latency_trace();
   pool_ = std::make_unique<WorkerPool>(config_, *endpoints_);
   control_ = std::make_unique<ControlService>(
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
@@ -48,10 +64,18 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   wakeup_ = dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
   for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
-                              endpoints_->request_reader()}) {
+                              endpoints_->request_reader(), endpoints_->service_request_reader(),
+                              endpoints_->best_effort_tracks().reader(),
+                              endpoints_->best_effort_observations().reader()}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset_, condition, reader), "dds_waitset_attach(reader)");
+  }
+  // The best-effort readers themselves trigger on SUBSCRIPTION_MATCHED (their status mask).
+  for (dds::BestEffortInput* input :
+       {&endpoints_->best_effort_tracks(), &endpoints_->best_effort_observations()}) {
+    dds::check_status(dds_waitset_attach(waitset_, input->reader(), 0),
+                      "dds_waitset_attach(matched)");
   }
 
   registry_->subscribe([this](const registry::Snapshot& snapshot) {
@@ -64,6 +88,17 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     catalog_changed_ = true;
     dds_set_guardcondition(wakeup_, true);
   });
+}
+
+void Daemon::enable_latency_trace() {
+  trace::enable(1u << 17);  // 131,072 traced samples (10 MiB)
+  // Only for the trace: a listener that notes when a sample is stored in the reader (on
+  // Cyclone's receive thread); the ingest thread still takes it through its waitset.
+  dds_listener_t* listener = dds_create_listener(nullptr);
+  dds_lset_data_available(listener, &on_data_available);
+  dds_set_listener(endpoints_->tracks_reader(), listener);
+  dds_set_listener(endpoints_->observations_reader(), listener);
+  dds_delete_listener(listener);
 }
 
 Daemon::~Daemon() {
@@ -93,28 +128,44 @@ void Daemon::distribute_catalog() {
       snapshot->models.size(), snapshot->num_errors());
 }
 
-void Daemon::take_tracks() {
+void Daemon::refresh_best_effort_writers() {
+  for (dds::BestEffortInput* input :
+       {&endpoints_->best_effort_tracks(), &endpoints_->best_effort_observations()}) {
+    if (input->writers_changed()) input->refresh_writers();
+  }
+}
+
+void Daemon::take_tracks(dds_entity_t reader) {
   constexpr int kBatch = 64;
   std::vector<std::vector<TrackInput>> buckets(pool_->size());
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->tracks_reader(), samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
+    const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       const auto* frame = static_cast<const dds::TrackArray*>(samples[i]);
+      const std::uint32_t slot =
+          trace::enabled() && frame->tracks._length == 1
+              ? trace_sample(frame->tracks._buffer[0].agent_id, infos[i], woke_ns_, taken_ns)
+              : 0;
       auto frame_id = std::make_shared<const std::string>(
           frame->header.frame_id != nullptr ? frame->header.frame_id : "");
       const Stamp stamp = stamp_of(frame->header.stamp);
+      // Room for an even share of the frame (and a little more) per worker: no regrowth.
+      const std::size_t share =
+          frame->tracks._length / buckets.size() + frame->tracks._length / 8 + 1;
+      for (auto& bucket : buckets) bucket.reserve(bucket.size() + share);
       for (uint32_t k = 0; k < frame->tracks._length; ++k) {
         const dds::Track& track = frame->tracks._buffer[k];
-        buckets[pool_->shard_of(track.agent_id)].push_back(
-            TrackInput{track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id});
+        buckets[pool_->shard_of(track.agent_id)].push_back(TrackInput{
+            track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
       }
       tracks_received_.fetch_add(frame->tracks._length, std::memory_order_relaxed);
     }
-    dds_return_loan(endpoints_->tracks_reader(), samples, count);
+    dds_return_loan(reader, samples, count);
     for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
       if (buckets[worker].empty()) continue;
       pool_->post(worker, std::move(buckets[worker]));
@@ -124,29 +175,34 @@ void Daemon::take_tracks() {
   }
 }
 
-void Daemon::take_observations() {
+void Daemon::take_observations(dds_entity_t reader) {
   constexpr int kBatch = 64;
   std::vector<std::vector<ObservationInput>> buckets(pool_->size());
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->observations_reader(), samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
+    const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       const auto* batch = static_cast<const dds::ObservationArray*>(samples[i]);
+      const std::uint32_t slot =
+          trace::enabled() && batch->observations._length == 1
+              ? trace_sample(batch->observations._buffer[0].agent_id, infos[i], woke_ns_, taken_ns)
+              : 0;
       auto frame_id = std::make_shared<const std::string>(
           batch->header.frame_id != nullptr ? batch->header.frame_id : "");
       for (uint32_t k = 0; k < batch->observations._length; ++k) {
         const dds::Observation& observation = batch->observations._buffer[k];
         buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
             observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
-            observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
-            frame_id});
+            observation.symbol, observation.sequence_number, stamp_of(observation.stamp), frame_id,
+            slot});
       }
       observations_received_.fetch_add(batch->observations._length, std::memory_order_relaxed);
     }
-    dds_return_loan(endpoints_->observations_reader(), samples, count);
+    dds_return_loan(reader, samples, count);
     for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
       if (buckets[worker].empty()) continue;
       pool_->post(worker, std::move(buckets[worker]));
@@ -176,11 +232,55 @@ void Daemon::take_requests() {
   }
 }
 
+void Daemon::take_service_requests() {
+  constexpr int kBatch = 16;
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count =
+        dds_take(endpoints_->service_request_reader(), samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      if (!infos[i].valid_data) continue;
+      const auto& call = *static_cast<const dds::ControlServiceRequest*>(samples[i]);
+      // rmw_cyclonedds's rule: reply only once the client's reply reader can receive it.
+      endpoints_->wait_for_service_client(infos[i].publication_handle,
+                                          std::chrono::milliseconds(100));
+      std::string client_id = service_client_id(call.client_guid);
+      dds::ControlRequest request{};
+      request.client_id = client_id.data();
+      request.sequence_number = static_cast<std::uint64_t>(call.sequence_number);
+      request.command = call.command;
+      request.agent_id = call.agent_id;
+      try {
+        control_->handle(request);
+      } catch (const std::exception& e) {
+        log(LogLevel::error, "control service request failed: {}", e.what());
+      }
+    }
+    dds_return_loan(endpoints_->service_request_reader(), samples, count);
+    if (count < kBatch) break;
+  }
+}
+
+void Daemon::wait_for_input() {
+  dds_attach_t triggered[8];
+  if (config_.spin_us > 0) {
+    // Poll (zero timeout) for a while: input that comes this soon needs no thread wake-up.
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
+    do {
+      if (dds_waitset_wait(waitset_, triggered, 8, 0) > 0) return;
+    } while (std::chrono::steady_clock::now() < until);
+  }
+  dds_waitset_wait(waitset_, triggered, 8, DDS_MSECS(250));
+}
+
 void Daemon::ingest_loop() {
-  dds_attach_t triggered[4];
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
-    dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(250));
+    wait_for_input();
+    if (trace::enabled()) woke_ns_ = dds_time();
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
       next_sweep = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
@@ -189,9 +289,13 @@ void Daemon::ingest_loop() {
     dds_take_guardcondition(wakeup_, &unused);
     if (stop_) break;
     if (catalog_changed_.exchange(false)) distribute_catalog();
-    take_tracks();
-    take_observations();
+    refresh_best_effort_writers();
+    take_tracks(endpoints_->tracks_reader());
+    take_tracks(endpoints_->best_effort_tracks().reader());
+    take_observations(endpoints_->observations_reader());
+    take_observations(endpoints_->best_effort_observations().reader());
     take_requests();
+    take_service_requests();
   }
 }
 
@@ -306,6 +410,7 @@ int Daemon::run() {
   if (ingest_.joinable()) ingest_.join();
   pool_->stop();
   registry_->stop();
+  if (!config_.latency_trace.empty()) trace::write_csv(config_.latency_trace);
   log(LogLevel::notice, "augurd stopped");
   return 0;
 }
