@@ -8,7 +8,8 @@ add_executable(augur
   online_commands.cpp
   online_common.cpp
   online_watch.cpp
-  online_recording.cpp)
+  online_recording.cpp
+  security_command.cpp)
 target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds)
 augur_strict_warnings(augur)
 # CLI11 and nlohmann-json dominate the compile time of every command file: parse them once.

@@ -14,6 +14,7 @@ int main(int argc, char** argv) {
   augur::cli::register_encode_command(app);
   augur::cli::register_plugin_commands(app);
   augur::cli::register_online_commands(app);
+  augur::cli::register_security_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

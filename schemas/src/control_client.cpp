@@ -23,7 +23,8 @@ std::string make_client_id() {
   return std::string(host.data()) + "/" + std::to_string(getpid()) + "/" + hex.data();
 }
 
-ControlClient::ControlClient(const Participant& participant) : client_id_(make_client_id()) {
+ControlClient::ControlClient(const Participant& participant)
+    : client_id_(make_client_id()), participant_(participant) {
   const Qos qos = control_qos();
   const dds_entity_t request_topic =
       participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, kControlRequestTopic);
@@ -43,6 +44,7 @@ ControlClient::~ControlClient() {
   // Entities belong to the participant; delete ours so a long-lived participant does not grow.
   dds_delete(waitset_);
   dds_delete(reply_reader_);
+  if (admin_writer_ > 0) dds_delete(admin_writer_);
   dds_delete(request_writer_);
 }
 
@@ -59,6 +61,32 @@ bool ControlClient::wait_for_daemon(std::chrono::milliseconds timeout) const {
   }
 }
 
+dds_entity_t ControlClient::writer_for(const std::string& command) {
+  if (!changes_state(command.c_str())) return request_writer_;
+  if (admin_writer_ == 0) {
+    // dds_create_topic or dds_create_writer fail (NOT_ALLOWED_BY_SECURITY) for a participant
+    // whose permissions do not grant the admin topic; any other failure is a real error.
+    const dds_entity_t topic = dds_create_topic(participant_.handle(), &augur_msgs_msg_dds__ControlRequest__desc,
+                                                kControlAdminRequestTopic, nullptr, nullptr);
+    const Qos qos = control_qos();
+    admin_writer_ = topic < 0 ? topic : dds_create_writer(participant_.handle(), topic, qos.get(), nullptr);
+    if (admin_writer_ < 0 && admin_writer_ != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
+      check(admin_writer_, "dds_create_writer(control/admin_request)");
+    }
+    if (admin_writer_ > 0) {
+      // Wait briefly for augurd's admin reader so that the first write is not sent to nobody
+      // (the retry would cover it, one retry_interval later).
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+      dds_publication_matched_status_t matched{};
+      while (dds_get_publication_matched_status(admin_writer_, &matched) == DDS_RETCODE_OK &&
+             matched.current_count == 0 && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    }
+  }
+  return admin_writer_ > 0 ? admin_writer_ : request_writer_;
+}
+
 void ControlClient::send(const std::string& command, std::uint64_t agent_id,
                          std::uint64_t sequence_number) {
   ControlRequest request{};
@@ -66,7 +94,7 @@ void ControlClient::send(const std::string& command, std::uint64_t agent_id,
   request.sequence_number = sequence_number;
   request.command = const_cast<char*>(command.c_str());
   request.agent_id = agent_id;
-  check_status(dds_write(request_writer_, &request), "dds_write(control/request)");
+  check_status(dds_write(writer_for(command), &request), "dds_write(control/request)");
 }
 
 std::optional<ControlResult> ControlClient::request(const std::string& command,

@@ -48,10 +48,22 @@ void ControlService::reply(const Key& key, int status_code, const std::string& m
                            stored.payload);
 }
 
-void ControlService::handle(const dds::ControlRequest& request) {
+bool ControlService::refuse_unpermitted(const Key& key, const std::string& command, Channel channel) {
+  if (channel == Channel::admin_request || !dds::changes_state(command.c_str())) return false;
+  not_permitted_.fetch_add(1, std::memory_order_relaxed);
+  reply(key, dds::kReplyNotPermitted,
+        command + " changes state and is accepted only on " + dds::kControlAdminRequestTopic +
+            ", which this client could not write (with DDS Security only the admin role may; "
+            "see docs/security.md)",
+        nlohmann::json::object());
+  return true;
+}
+
+void ControlService::handle(const dds::ControlRequest& request, Channel channel) {
   const Key key{request.client_id != nullptr ? request.client_id : "", request.sequence_number};
   const std::string command = request.command != nullptr ? request.command : "";
   if (!admit(key)) return;
+  if (refuse_unpermitted(key, command, channel)) return;
   const std::uint64_t agent_id = request.agent_id;
 
   if (command == dds::kListModels) {

@@ -1,6 +1,7 @@
 // control_service.hpp: augurd's answers to rt/augur/control/request (exactly one reply per request).
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -30,16 +31,27 @@ namespace augur::server {
 /// retries when its reply reader had not matched yet); a repeat of one still being executed is
 /// ignored. The cache keeps the last kReplyCacheSize requests.
 ///
+/// Permissions: a state-changing command (reset_agent) is executed only when it arrived on
+/// rt/augur/control/admin_request, which DDS Security lets only the admin role write
+/// (docs/security.md). On rt/augur/control/request it is refused with kReplyNotPermitted and
+/// counted (not_permitted()).
+///
 /// handle() runs on the ingest thread; replies may be sent from worker threads.
 class ControlService {
  public:
   static constexpr std::size_t kReplyCacheSize = 1024;
 
+  /// The topic a request arrived on.
+  enum class Channel { request, admin_request };
+
   ControlService(DaemonEndpoints& endpoints, WorkerPool& pool,
                  std::function<registry::Snapshot()> snapshot,
                  std::function<nlohmann::json()> stats);
 
-  void handle(const dds::ControlRequest& request);
+  void handle(const dds::ControlRequest& request, Channel channel = Channel::request);
+
+  /// State-changing requests refused because they did not come on the admin topic.
+  std::uint64_t not_permitted() const { return not_permitted_.load(std::memory_order_relaxed); }
 
  private:
   using Key = std::pair<std::string, std::uint64_t>;
@@ -52,6 +64,9 @@ class ControlService {
              const nlohmann::json& payload);
   /// Inserts `key` as in flight; false when it was seen before (the cached reply is resent).
   bool admit(const Key& key);
+  /// Replies kReplyNotPermitted (and counts it) when `command` changes state and `channel` is
+  /// not the admin topic; true when it did.
+  bool refuse_unpermitted(const Key& key, const std::string& command, Channel channel);
 
   DaemonEndpoints& endpoints_;
   WorkerPool& pool_;
@@ -60,6 +75,7 @@ class ControlService {
   std::mutex mutex_;  // control path only: the cache is touched by ingest and worker threads
   std::map<Key, std::optional<Reply>> cache_;
   std::deque<Key> order_;
+  std::atomic<std::uint64_t> not_permitted_{0};
 };
 
 }  // namespace augur::server

@@ -48,7 +48,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   wakeup_ = dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
   for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
-                              endpoints_->request_reader()}) {
+                              endpoints_->request_reader(), endpoints_->admin_request_reader()}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset_, condition, reader), "dds_waitset_attach(reader)");
@@ -157,30 +157,35 @@ void Daemon::take_observations() {
 }
 
 void Daemon::take_requests() {
+  take_requests_from(endpoints_->request_reader(), ControlService::Channel::request);
+  take_requests_from(endpoints_->admin_request_reader(), ControlService::Channel::admin_request);
+}
+
+void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
   constexpr int kBatch = 16;
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->request_reader(), samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       try {
-        control_->handle(*static_cast<const dds::ControlRequest*>(samples[i]));
+        control_->handle(*static_cast<const dds::ControlRequest*>(samples[i]), channel);
       } catch (const std::exception& e) {
         log(LogLevel::error, "control request failed: {}", e.what());
       }
     }
-    dds_return_loan(endpoints_->request_reader(), samples, count);
+    dds_return_loan(reader, samples, count);
     if (count < kBatch) break;
   }
 }
 
 void Daemon::ingest_loop() {
-  dds_attach_t triggered[4];
+  dds_attach_t triggered[5];
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
-    dds_waitset_wait(waitset_, triggered, 4, DDS_MSECS(250));
+    dds_waitset_wait(waitset_, triggered, 5, DDS_MSECS(250));
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
       next_sweep = std::chrono::steady_clock::now() + std::chrono::milliseconds(250);
@@ -219,6 +224,7 @@ StatusRecord Daemon::collect_status() {
   for (std::size_t r = 0; r < kRejectionCount; ++r) {
     status.rejected.emplace_back(to_string(static_cast<Rejection>(r)), rejected[r]);
   }
+  if (control_ != nullptr) status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
   return status;
 }
 

@@ -44,6 +44,7 @@ class Daemon {
   void take_tracks();
   void take_observations();
   void take_requests();
+  void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
   void distribute_catalog();
   StatusRecord collect_status();
   nlohmann::json status_json();

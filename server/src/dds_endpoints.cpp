@@ -61,6 +61,15 @@ struct CatalogMessage {
   dds::ModelCatalog message{};
 };
 
+/// The reader of state-changing requests, on their own topic so that DDS Security can grant
+/// writing it to the admin role only.
+dds_entity_t make_admin_request_reader(const dds::Participant& participant, const dds::Qos& qos) {
+  const auto topic =
+      participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlAdminRequestTopic);
+  return dds::check(dds_create_reader(participant.handle(), topic, qos.get(), nullptr),
+                    "dds_create_reader(control/admin_request)");
+}
+
 }  // namespace
 
 DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
@@ -85,6 +94,7 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
                                     "dds_create_reader(observations)");
   request_reader_ = dds::check(dds_create_reader(p, request, control.get(), nullptr),
                                "dds_create_reader(control/request)");
+  admin_request_reader_ = make_admin_request_reader(participant, control);
   estimate_writer_ = dds::check(dds_create_writer(p, likelihoods, estimates.get(), nullptr),
                                 "dds_create_writer(likelihoods)");
   catalog_writer_ = dds::check(dds_create_writer(p, models, latest.get(), nullptr), "dds_create_writer(models)");

@@ -41,6 +41,8 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t tracks_reader() const { return tracks_reader_; }
   dds_entity_t observations_reader() const { return observations_reader_; }
   dds_entity_t request_reader() const { return request_reader_; }
+  /// rt/augur/control/admin_request: state-changing requests (admin role only, with security).
+  dds_entity_t admin_request_reader() const { return admin_request_reader_; }
 
   void publish(const EstimateRecord& estimate) override;
   void publish_catalog(const registry::Catalog& catalog);
@@ -52,6 +54,7 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t tracks_reader_ = 0;
   dds_entity_t observations_reader_ = 0;
   dds_entity_t request_reader_ = 0;
+  dds_entity_t admin_request_reader_ = 0;
   dds_entity_t estimate_writer_ = 0;
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;

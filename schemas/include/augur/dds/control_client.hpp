@@ -27,6 +27,11 @@ struct ControlResult {
 /// from its reply cache without executing it twice, and a late duplicate reply is dropped here.
 /// That covers a reply writer that had not matched this client's reader yet.
 ///
+/// State-changing commands (changes_state(): reset_agent) go to rt/augur/control/admin_request.
+/// Its writer is made on first use; when DDS Security does not let this participant write that
+/// topic (it is not `admin`), the request goes to rt/augur/control/request instead, where augurd
+/// refuses it with kReplyNotPermitted and counts it (docs/security.md).
+///
 /// Not thread-safe: one request at a time per client.
 ///
 /// Example:
@@ -54,11 +59,16 @@ class ControlClient {
 
  private:
   void send(const std::string& command, std::uint64_t agent_id, std::uint64_t sequence_number);
+  /// The writer for `command`: the admin writer (made on first use) for state-changing
+  /// commands when this participant may write the admin topic, the request writer otherwise.
+  dds_entity_t writer_for(const std::string& command);
 
   std::string client_id_;
   std::uint64_t next_sequence_number_ = 1;
   std::uint64_t foreign_replies_dropped_ = 0;
+  const Participant& participant_;
   dds_entity_t request_writer_ = 0;
+  dds_entity_t admin_writer_ = 0;    // 0 until first needed; < 0 when security forbids it
   dds_entity_t reply_reader_ = 0;
   dds_entity_t waitset_ = 0;
   dds_entity_t reply_available_ = 0;

@@ -23,7 +23,8 @@ std::string dds_config_xml(const std::string& config_file);
 
 /// A domain created explicitly from the config (so CYCLONEDDS_URI never silently opens the
 /// process to a network) and one participant on it. Deleting it deletes every entity made
-/// from it.
+/// from it. Participants of one process on one domain share the domain, which is deleted with
+/// the last of them (never under another participant).
 ///
 /// Example:
 ///   augur::dds::Participant participant(60, "");   // loopback only
@@ -31,7 +32,8 @@ std::string dds_config_xml(const std::string& config_file);
 class Participant {
  public:
   /// @throws augur::Error [augur.dds.101/102/103] when the config is unreadable or invalid,
-  ///         or DDS cannot start.
+  ///         or DDS cannot start; [augur.dds.104] when another Participant of this process
+  ///         uses the domain with a different config.
   Participant(std::uint32_t domain_id, const std::string& config_file);
   ~Participant();
   Participant(const Participant&) = delete;
@@ -44,7 +46,6 @@ class Participant {
 
  private:
   std::uint32_t domain_id_;
-  dds_entity_t domain_ = 0;  // 0 when the domain already existed in this process
   dds_entity_t participant_ = 0;
 };
 

@@ -1,6 +1,8 @@
 // topics.hpp: the DDS topic names of Augur's API and the C types that travel on them.
 #pragma once
 
+#include <string_view>
+
 #include "augur.h"
 
 namespace augur::dds {
@@ -13,6 +15,10 @@ inline constexpr const char* kModelsTopic = "rt/augur/models";
 inline constexpr const char* kStatusTopic = "rt/augur/status";
 inline constexpr const char* kControlRequestTopic = "rt/augur/control/request";
 inline constexpr const char* kControlReplyTopic = "rt/augur/control/reply";
+// State-changing requests (reset_agent) travel on their own topic, so that DDS Security
+// permissions can allow it to the admin role only (docs/security.md). augurd refuses them on
+// kControlRequestTopic.
+inline constexpr const char* kControlAdminRequestTopic = "rt/augur/control/admin_request";
 // Published by augur-sim: the laser scan (RViz shows it) and ground truth for evaluation.
 inline constexpr const char* kScanTopic = "rt/augur/scan";
 inline constexpr const char* kGroundTruthTopic = "rt/augur/ground_truth";
@@ -47,6 +53,13 @@ enum ReplyStatus : int {
   kReplyUnknownAgent = 2,
   kReplyNoEstimateYet = 3,
   kReplyInternalError = 4,
+  kReplyNotPermitted = 5,  ///< a state-changing command that did not come on the admin topic
 };
+
+/// True for the commands that change augurd's state (reset_agent): they are accepted only on
+/// kControlAdminRequestTopic.
+inline bool changes_state(const char* command) {
+  return command != nullptr && std::string_view(command) == kResetAgent;
+}
 
 }  // namespace augur::dds
