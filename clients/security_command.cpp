@@ -36,22 +36,26 @@ struct Role {
 };
 
 std::vector<const char*> every_topic() {
-  return {dds::kTracksTopic,       dds::kObservationsTopic,   dds::kLikelihoodsTopic,
-          dds::kModelsTopic,       dds::kStatusTopic,         dds::kControlRequestTopic,
-          dds::kControlReplyTopic, dds::kControlAdminRequestTopic, dds::kScanTopic,
-          dds::kGroundTruthTopic};
+  return {dds::kTracksTopic,       dds::kObservationsTopic,
+          dds::kLikelihoodsTopic,  dds::kModelsTopic,
+          dds::kStatusTopic,       dds::kControlRequestTopic,
+          dds::kControlReplyTopic, dds::kControlAdminRequestTopic,
+          dds::kScanTopic,         dds::kGroundTruthTopic};
 }
 
 std::vector<Role> augur_roles() {
   return {
-      {"augurd", "the daemon: reads input and requests, writes what it computes",
+      {"augurd",
+       "the daemon: reads input and requests, writes what it computes",
        {dds::kLikelihoodsTopic, dds::kModelsTopic, dds::kStatusTopic, dds::kControlReplyTopic},
        {dds::kTracksTopic, dds::kObservationsTopic, dds::kControlRequestTopic,
         dds::kControlAdminRequestTopic}},
-      {"tracker", "a tracker or augur-sim: publishes tracks and observations (and the sensor streams)",
+      {"tracker",
+       "a tracker or augur-sim: publishes tracks and observations (and the sensor streams)",
        {dds::kTracksTopic, dds::kObservationsTopic, dds::kScanTopic, dds::kGroundTruthTopic},
        {}},
-      {"viewer", "reads likelihoods, models and status; sends read-only requests",
+      {"viewer",
+       "reads likelihoods, models and status; sends read-only requests",
        {dds::kControlRequestTopic},
        {dds::kLikelihoodsTopic, dds::kModelsTopic, dds::kStatusTopic, dds::kControlReplyTopic}},
       {"admin", "everything, including state-changing requests (reset)", every_topic(),
@@ -72,7 +76,8 @@ struct InitArgs {
 /// Runs openssl with `args` (no shell); throws [augur.security.102] with openssl's own message.
 void openssl(const std::vector<std::string>& args, const std::string& dir) {
   int output[2];
-  if (pipe(output) != 0) fail("augur.security.101", dir, std::string("pipe: ") + std::strerror(errno));
+  if (pipe(output) != 0)
+    fail("augur.security.101", dir, std::string("pipe: ") + std::strerror(errno));
   const pid_t child = fork();
   if (child < 0) fail("augur.security.101", dir, std::string("fork: ") + std::strerror(errno));
   if (child == 0) {
@@ -105,8 +110,8 @@ void openssl(const std::vector<std::string>& args, const std::string& dir) {
   }
   if (code != 0) {
     while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
-    fail("augur.security.102", dir, "openssl " + args.front() + " failed (exit " +
-                                        std::to_string(code) + "): " + text);
+    fail("augur.security.102", dir,
+         "openssl " + args.front() + " failed (exit " + std::to_string(code) + "): " + text);
   }
 }
 
@@ -146,8 +151,9 @@ std::string utc_time(std::chrono::system_clock::time_point when) {
 void make_identity(const fs::path& dir, const fs::path& key, const fs::path& certificate,
                    const std::string& subject, const std::string& issuer, int days) {
   const std::string where = dir.string();
-  openssl({"genpkey", "-algorithm", "EC", "-pkeyopt", "ec_paramgen_curve:P-256", "-out", key.string()},
-          where);
+  openssl(
+      {"genpkey", "-algorithm", "EC", "-pkeyopt", "ec_paramgen_curve:P-256", "-out", key.string()},
+      where);
   fs::permissions(key, fs::perms::owner_read | fs::perms::owner_write);
   if (issuer.empty()) {
     openssl({"req", "-x509", "-new", "-sha256", "-key", key.string(), "-subj", subject, "-days",
@@ -155,13 +161,15 @@ void make_identity(const fs::path& dir, const fs::path& key, const fs::path& cer
             where);
   } else {
     const fs::path request = certificate.string() + ".csr";
-    openssl({"req", "-new", "-sha256", "-key", key.string(), "-subj", subject, "-out", request.string()},
+    openssl({"req", "-new", "-sha256", "-key", key.string(), "-subj", subject, "-out",
+             request.string()},
             where);
-    openssl({"x509", "-req", "-sha256", "-in", request.string(), "-CA",
-             (dir / (issuer + ".pem")).string(), "-CAkey", (dir / "ca" / (issuer + ".key")).string(),
-             "-CAserial", (dir / "ca" / (issuer + ".srl")).string(), "-CAcreateserial", "-days",
-             std::to_string(days), "-out", certificate.string()},
-            where);
+    openssl(
+        {"x509", "-req", "-sha256", "-in", request.string(), "-CA",
+         (dir / (issuer + ".pem")).string(), "-CAkey", (dir / "ca" / (issuer + ".key")).string(),
+         "-CAserial", (dir / "ca" / (issuer + ".srl")).string(), "-CAcreateserial", "-days",
+         std::to_string(days), "-out", certificate.string()},
+        where);
     fs::remove(request);
   }
   fs::permissions(certificate, fs::perms::owner_read | fs::perms::owner_write |
@@ -188,7 +196,8 @@ std::string governance_xml() {
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
   <domain_access_rules>
     <domain_rule>
-      )") + kDomainRange + R"(
+      )") +
+         kDomainRange + R"(
       <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
       <enable_join_access_control>true</enable_join_access_control>
       <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
@@ -218,20 +227,24 @@ std::string topic_list(const char* element, const std::vector<const char*>& topi
   return xml + "</topics></" + element + ">\n";
 }
 
-std::string permissions_xml(const Role& role, const std::string& subject, const std::string& not_before,
-                            const std::string& not_after) {
+std::string permissions_xml(const Role& role, const std::string& subject,
+                            const std::string& not_before, const std::string& not_after) {
   return std::string(R"(<?xml version="1.0" encoding="UTF-8"?>
-<!-- permissions.xml: what the role ")") + role.name + R"(" may do (augur security init): )" +
-         role.purpose + R"(. -->
+<!-- permissions.xml: what the role ")") +
+         role.name + R"(" may do (augur security init): )" + role.purpose + R"(. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
      xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_permissions.xsd">
   <permissions>
-    <grant name=")" + role.name + R"(">
-      <subject_name>)" + subject + R"(</subject_name>
-      <validity><not_before>)" + not_before + "</not_before><not_after>" + not_after +
+    <grant name=")" +
+         role.name + R"(">
+      <subject_name>)" +
+         subject + R"(</subject_name>
+      <validity><not_before>)" +
+         not_before + "</not_before><not_after>" + not_after +
          R"(</not_after></validity>
       <allow_rule>
-        )" + kDomainRange + "\n" + topic_list("publish", role.publish) +
+        )" +
+         kDomainRange + "\n" + topic_list("publish", role.publish) +
          topic_list("subscribe", role.subscribe) + R"(      </allow_rule>
       <default>DENY</default>
     </grant>
@@ -246,15 +259,21 @@ std::string role_config_xml(const fs::path& dir, const std::string& role) {
   const std::string security = R"(    <Security>
       <Authentication>
         <Library path="dds_security_auth" initFunction="init_authentication" finalizeFunction="finalize_authentication"/>
-        <IdentityCA>)" + file(dir / "identity_ca.pem") + R"(</IdentityCA>
-        <IdentityCertificate>)" + file(dir / role / "identity.pem") + R"(</IdentityCertificate>
-        <PrivateKey>)" + file(dir / role / "identity.key") + R"(</PrivateKey>
+        <IdentityCA>)" + file(dir / "identity_ca.pem") +
+                               R"(</IdentityCA>
+        <IdentityCertificate>)" +
+                               file(dir / role / "identity.pem") + R"(</IdentityCertificate>
+        <PrivateKey>)" + file(dir / role / "identity.key") +
+                               R"(</PrivateKey>
       </Authentication>
       <AccessControl>
         <Library path="dds_security_ac" initFunction="init_access_control" finalizeFunction="finalize_access_control"/>
-        <PermissionsCA>)" + file(dir / "permissions_ca.pem") + R"(</PermissionsCA>
-        <Governance>)" + file(dir / "governance.p7s") + R"(</Governance>
-        <Permissions>)" + file(dir / role / "permissions.p7s") + R"(</Permissions>
+        <PermissionsCA>)" + file(dir / "permissions_ca.pem") +
+                               R"(</PermissionsCA>
+        <Governance>)" + file(dir / "governance.p7s") +
+                               R"(</Governance>
+        <Permissions>)" + file(dir / role / "permissions.p7s") +
+                               R"(</Permissions>
       </AccessControl>
       <Cryptographic>
         <Library path="dds_security_crypto" initFunction="init_crypto" finalizeFunction="finalize_crypto"/>
@@ -263,10 +282,12 @@ std::string role_config_xml(const fs::path& dir, const std::string& role) {
   </Domain>)";
   std::string xml = dds::dds_config_xml("");
   const std::size_t end = xml.rfind("</Domain>");
-  if (end == std::string::npos) fail("augur.security.104", role, "the built-in DDS config has no </Domain>");
+  if (end == std::string::npos)
+    fail("augur.security.104", role, "the built-in DDS config has no </Domain>");
   xml.replace(end, std::string("</Domain>").size(), security.substr(2));
   const std::size_t header = xml.find("<CycloneDDS");
-  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- cyclonedds.xml: the Cyclone DDS config of role \"" +
+  return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<!-- cyclonedds.xml: the Cyclone DDS config "
+         "of role \"" +
          role + "\" (augur security init): Augur's loopback-only config with DDS Security. -->\n" +
          xml.substr(header);
 }
@@ -299,12 +320,14 @@ void run_init(const InitArgs& args) {
   for (const Role& role : augur_roles()) {
     const fs::path role_dir = dir / role.name;
     fs::create_directories(role_dir, error);
-    if (error) fail("augur.security.104", role_dir.string(), "cannot create the directory: " + error.message());
+    if (error)
+      fail("augur.security.104", role_dir.string(),
+           "cannot create the directory: " + error.message());
     make_identity(dir, role_dir / "identity.key", role_dir / "identity.pem",
                   std::string("/O=Augur/CN=") + role.name, "identity_ca", args.days);
     // The subject exactly as the access-control plugin compares it (RFC 2253).
-    std::string subject = openssl_output({"x509", "-noout", "-subject", "-nameopt", "RFC2253", "-in",
-                                          (role_dir / "identity.pem").string()},
+    std::string subject = openssl_output({"x509", "-noout", "-subject", "-nameopt", "RFC2253",
+                                          "-in", (role_dir / "identity.pem").string()},
                                          where, (role_dir / "subject.txt").string());
     if (subject.rfind("subject=", 0) == 0) subject = subject.substr(8);
     write_text(role_dir / "permissions.xml", permissions_xml(role, subject, not_before, not_after),
@@ -313,23 +336,28 @@ void run_init(const InitArgs& args) {
     write_text(role_dir / "cyclonedds.xml", role_config_xml(dir, role.name), public_file);
     std::cout << (role_dir / "cyclonedds.xml").string() << "\n";
   }
-  std::cerr << "augur: DDS Security profile in " << where << " (roles augurd, tracker, viewer, admin); run\n"
+  std::cerr << "augur: DDS Security profile in " << where
+            << " (roles augurd, tracker, viewer, admin); run\n"
             << "  augurd --dds-config " << (dir / "augurd" / "cyclonedds.xml").string() << " ...\n"
-            << "  augur-sim --dds-config " << (dir / "tracker" / "cyclonedds.xml").string() << " ...\n"
+            << "  augur-sim --dds-config " << (dir / "tracker" / "cyclonedds.xml").string()
+            << " ...\n"
             << "  augur watch --dds-config " << (dir / "viewer" / "cyclonedds.xml").string() << "\n"
-            << "Keep " << (dir / "ca").string() << " (the CA keys) off the robot; see docs/security.md.\n";
+            << "Keep " << (dir / "ca").string()
+            << " (the CA keys) off the robot; see docs/security.md.\n";
 }
 
 }  // namespace
 
 void register_security_commands(CLI::App& app) {
-  auto* security = app.add_subcommand("security", "DDS Security: make the certificates and signed "
-                                                  "permissions that lock augurd's DDS down to its roles.");
+  auto* security = app.add_subcommand("security",
+                                      "DDS Security: make the certificates and signed "
+                                      "permissions that lock augurd's DDS down to its roles.");
   security->require_subcommand(1);
   auto* init = security->add_subcommand(
-      "init", "Make a complete DDS Security profile in DIR with openssl: two CAs, an identity for "
-              "each role (augurd, tracker, viewer, admin), signed governance and permissions, and "
-              "DIR/ROLE/cyclonedds.xml for each role.");
+      "init",
+      "Make a complete DDS Security profile in DIR with openssl: two CAs, an identity for "
+      "each role (augurd, tracker, viewer, admin), signed governance and permissions, and "
+      "DIR/ROLE/cyclonedds.xml for each role.");
   auto args = std::make_shared<InitArgs>();
   init->add_option("DIR", args->dir, "profile directory (created; must be empty unless --force)")
       ->required();

@@ -156,6 +156,11 @@ std::vector<double> random_row(std::mt19937_64& rng, int size) {
 
 }  // namespace
 
+CommandResult run_program(const std::string& program, const std::vector<std::string>& args,
+                          std::chrono::milliseconds timeout) {
+  return run(program, args, timeout);
+}
+
 CommandResult run_cli(const std::vector<std::string>& args, std::chrono::milliseconds timeout) {
   return run(AUGUR_CLI_PATH, args, timeout);
 }

@@ -61,6 +61,9 @@ struct CommandResult {
   std::string out;  ///< stdout
   std::string err;  ///< stderr
 };
+/// Runs `program ARGS...` to completion (killed after `timeout`).
+CommandResult run_program(const std::string& program, const std::vector<std::string>& args,
+                          std::chrono::milliseconds timeout = 20s);
 /// Runs `augur ARGS...` to completion (killed after `timeout`).
 CommandResult run_cli(const std::vector<std::string>& args, std::chrono::milliseconds timeout = 20s);
 /// Runs `augurd ARGS...` to completion.
