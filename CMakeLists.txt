@@ -20,6 +20,7 @@ option(AUGUR_BUILD_SIMULATOR "Build augur-sim (needs Simbody and Cyclone DDS)" O
 option(AUGUR_BUILD_CLIENTS "Build the augur CLI" ON)
 option(AUGUR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(AUGUR_TSAN "Build with ThreadSanitizer" OFF)
+option(AUGUR_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the \"fuzz\" preset)" OFF)
 
 # ccache, when installed, makes rebuilds in other checkouts and presets cheap.
 find_program(AUGUR_CCACHE ccache)
@@ -36,6 +37,12 @@ if(AUGUR_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined
     # GCC 12 reports false maybe-uninitialized in libstdc++'s <regex> under ASan at -O1.
     -Wno-maybe-uninitialized)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(AUGUR_FUZZ)
+  # Coverage for libFuzzer and ASan/UBSan on everything; the fuzz targets link -fsanitize=fuzzer.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+    -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(AUGUR_TSAN)

@@ -64,6 +64,16 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
     throw Error(truncated ? "augur.json.104" : "augur.json.102", source,
                 line_and_column(text, e.byte == 0 ? 0 : e.byte - 1),
                 (truncated ? "truncated JSON: " : "malformed JSON: ") + rule);
+  } catch (const nlohmann::json::out_of_range& e) {
+    // A number too large for a double ("1e999"): nlohmann reports the token but no position.
+    const std::string what = e.what();
+    const std::size_t open = what.find('\'');
+    const std::size_t close = open == std::string::npos ? open : what.find('\'', open + 1);
+    const std::string token = close == std::string::npos ? "" : what.substr(open + 1, close - open - 1);
+    const std::size_t at = token.empty() ? std::string::npos : text.find(token);
+    throw Error("augur.json.107", source, line_and_column(text, at == std::string::npos ? 0 : at),
+                "number out of range: " + (token.empty() ? what : token) +
+                    " does not fit in a double");
   }
 }
 
