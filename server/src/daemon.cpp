@@ -1,6 +1,7 @@
 // daemon.cpp: wiring augurd together and running its main, ingest and status loops.
 #include "daemon.hpp"
 
+#include <pthread.h>
 #include <signal.h>
 
 #include <algorithm>
@@ -14,6 +15,16 @@ namespace augur::server {
 namespace {
 
 Stamp stamp_of(const dds::Time& time) { return Stamp{time.sec, time.nanosec}; }
+
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+/// How long a thread may go without coming round its loop before the watchdog stops: the
+/// loops wake at least every 250 ms, so 2 s (or half the watchdog period, if longer) is a hang.
+constexpr auto kMinStallLimit = std::chrono::seconds(2);
 
 sigset_t service_signals() {
   sigset_t set;
@@ -185,6 +196,7 @@ void Daemon::ingest_loop() {
   dds_attach_t triggered[5];
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
+    ingest_heartbeat_ns_.store(steady_now_ns(), std::memory_order_relaxed);
     dds_waitset_wait(waitset_, triggered, 5, DDS_MSECS(250));
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
@@ -198,6 +210,33 @@ void Daemon::ingest_loop() {
     take_observations();
     take_requests();
   }
+}
+
+bool Daemon::threads_progressing() {
+  std::chrono::steady_clock::duration limit = kMinStallLimit;
+  if (systemd_.watchdog_interval().has_value()) {
+    limit = std::max(limit, std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                *systemd_.watchdog_interval() / 2));
+  }
+  const std::int64_t since_ingest_ns = steady_now_ns() - ingest_heartbeat_ns_.load(std::memory_order_relaxed);
+  std::string stuck;
+  if (since_ingest_ns > std::chrono::duration_cast<std::chrono::nanoseconds>(limit).count()) {
+    stuck = "the ingest thread (augur-ingest)";
+  } else if (const auto worker = pool_->stalled_worker(limit)) {
+    stuck = "worker " + std::to_string(*worker) + " (augur-worker-" + std::to_string(*worker) + ")";
+  }
+  if (stuck.empty()) {
+    if (stall_reported_) log(LogLevel::notice, "all threads progressing again; watchdog pings resume");
+    stall_reported_ = false;
+    return true;
+  }
+  if (!stall_reported_) {
+    log(LogLevel::error, "{} has made no progress for more than {:.1f} s (a hung model or plugin?): "
+        "withholding the watchdog ping so that systemd restarts augurd",
+        stuck, std::chrono::duration<double>(limit).count());
+  }
+  stall_reported_ = true;
+  return false;
 }
 
 StatusRecord Daemon::collect_status() {
@@ -255,7 +294,9 @@ int Daemon::run() {
     }
   }
   catalog_changed_ = true;
+  ingest_heartbeat_ns_ = steady_now_ns();
   ingest_ = std::thread([this] { ingest_loop(); });
+  pthread_setname_np(ingest_.native_handle(), "augur-ingest");
   dds_set_guardcondition(wakeup_, true);
   systemd_.ready();
   log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}",
@@ -286,7 +327,7 @@ int Daemon::run() {
       systemd_.status(fmt::format("{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
                                   status.models_loaded, status.model_errors, status.agents,
                                   status.track_rate_hz, status.estimate_rate_hz));
-      systemd_.watchdog();
+      if (threads_progressing()) systemd_.watchdog();
       next_status = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
     }
     const auto wait = std::max(std::chrono::nanoseconds(0),

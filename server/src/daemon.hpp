@@ -41,6 +41,10 @@ class Daemon {
 
  private:
   void ingest_loop();
+  /// True when the ingest thread and every worker have come round their loops recently; else
+  /// logs which one is stuck (once per stall) and returns false, so that no WATCHDOG=1 is sent
+  /// and systemd restarts augurd.
+  bool threads_progressing();
   void take_tracks();
   void take_observations();
   void take_requests();
@@ -68,6 +72,8 @@ class Daemon {
   std::atomic<std::uint64_t> tracks_received_{0};
   std::atomic<std::uint64_t> observations_received_{0};
   std::thread ingest_;
+  std::atomic<std::int64_t> ingest_heartbeat_ns_{0};  // steady clock, stamped each ingest round
+  bool stall_reported_ = false;
 
   // Rates, computed by the status publisher between two status samples.
   std::chrono::steady_clock::time_point last_status_time_ = started_;

@@ -1,8 +1,11 @@
 // worker_pool.cpp: worker threads draining their queues into their shards.
 #include "worker_pool.hpp"
 
+#include <pthread.h>
+
 #include <algorithm>
 #include <chrono>
+#include <string>
 
 namespace augur::server {
 namespace {
@@ -10,6 +13,10 @@ constexpr std::size_t kQueueCapacity = 4096;
 constexpr auto kIdleSweepPeriod = std::chrono::milliseconds(250);
 
 /// splitmix64's finaliser: spreads sequential ids evenly over the shards.
+std::int64_t steady_ns(std::chrono::steady_clock::time_point when) {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
+}
+
 std::uint64_t mix(std::uint64_t x) {
   x ^= x >> 30;
   x *= 0xbf58476d1ce4e5b9ULL;
@@ -31,9 +38,12 @@ WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink) : inline_
     workers_.push_back(std::move(worker));
   }
   if (inline_) return;
-  for (auto& worker : workers_) {
-    Worker* raw = worker.get();
-    worker->thread = std::thread([raw] { run(*raw); });
+  for (std::size_t i = 0; i < workers_.size(); ++i) {
+    Worker* raw = workers_[i].get();
+    raw->heartbeat_ns = steady_ns(std::chrono::steady_clock::now());
+    raw->thread = std::thread([raw] { run(*raw); });
+    // Named so that `top -H`, gdb and the watchdog's log line can tell the workers apart.
+    pthread_setname_np(raw->thread.native_handle(), ("augur-worker-" + std::to_string(i)).c_str());
   }
 }
 
@@ -49,6 +59,15 @@ void WorkerPool::post(std::size_t worker, ShardMessage message) {
     return;
   }
   workers_[worker]->queue->push(std::move(message));
+}
+
+std::optional<std::size_t> WorkerPool::stalled_worker(std::chrono::steady_clock::duration limit) const {
+  if (inline_ || stopped_) return std::nullopt;
+  const std::int64_t oldest_allowed = steady_ns(std::chrono::steady_clock::now() - limit);
+  for (std::size_t i = 0; i < workers_.size(); ++i) {
+    if (workers_[i]->heartbeat_ns.load(std::memory_order_relaxed) < oldest_allowed) return i;
+  }
+  return std::nullopt;
 }
 
 void WorkerPool::expire_idle() {
@@ -71,6 +90,7 @@ void WorkerPool::run(Worker& worker) {
   while (true) {
     const bool got = worker.queue->pop(message, kIdleSweepPeriod);
     const auto now = std::chrono::steady_clock::now();
+    worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);
     if (got) {
       if (std::holds_alternative<std::monostate>(message)) return;
       worker.shard->handle(message, now);

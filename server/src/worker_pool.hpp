@@ -1,8 +1,11 @@
 // worker_pool.hpp: the recognition threads; each owns one Shard and the agents that hash to it.
 #pragma once
 
+#include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -41,12 +44,18 @@ class WorkerPool {
 
   const ShardCounters& counters(std::size_t worker) const { return *workers_[worker]->counters; }
 
+  /// The first worker thread that has not come round its loop (it does at least every 250 ms
+  /// when idle) for longer than `limit`: a hung model or plugin. Nothing in inline mode, where
+  /// the ingest thread's own heartbeat covers the shard.
+  std::optional<std::size_t> stalled_worker(std::chrono::steady_clock::duration limit) const;
+
  private:
   struct Worker {
     std::unique_ptr<ShardCounters> counters;
     std::unique_ptr<Shard> shard;
     std::unique_ptr<SpscQueue<ShardMessage>> queue;
     std::thread thread;
+    std::atomic<std::int64_t> heartbeat_ns{0};  // steady clock, stamped by the worker each round
   };
   static void run(Worker& worker);
 

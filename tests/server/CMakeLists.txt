@@ -44,17 +44,18 @@ endif()
 # Security and faults (domains 130-159): augurd, augur-sim and augur as real processes with
 # profiles from `augur security init`; the capture test needs root and tcpdump (skipped otherwise).
 if(TARGET augur AND TARGET augur-sim)
-  add_executable(augur_security_system_test
+  add_executable(augur_reliability_system_test
     system_support.cpp
-    security_system_test.cpp)
-  target_link_libraries(augur_security_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
-  target_compile_definitions(augur_security_system_test PRIVATE
+    security_system_test.cpp
+    fault_system_test.cpp)
+  target_link_libraries(augur_reliability_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
+  target_compile_definitions(augur_reliability_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"
     AUGUR_CLI_PATH="$<TARGET_FILE:augur>"
     AUGUR_SIM_PATH="$<TARGET_FILE:augur-sim>"
     AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  add_dependencies(augur_security_system_test augurd augur augur-sim)
-  augur_strict_warnings(augur_security_system_test)
-  gtest_discover_tests(augur_security_system_test PROPERTIES LABELS "system" TIMEOUT 120
+  add_dependencies(augur_reliability_system_test augurd augur augur-sim)
+  augur_strict_warnings(augur_reliability_system_test)
+  gtest_discover_tests(augur_reliability_system_test PROPERTIES LABELS "system" TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
 endif()
