@@ -6,3 +6,7 @@ foreach(area core plugins server simulator)
     add_subdirectory(${area})
   endif()
 endforeach()
+# DDS Security's cost needs augurd and the CLI (`augur security init` makes the profile).
+if(AUGUR_BUILD_SERVER AND AUGUR_BUILD_CLIENTS)
+  add_subdirectory(security)
+endif()
