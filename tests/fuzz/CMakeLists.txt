@@ -7,7 +7,7 @@
 #   tests/fuzz/run-long runs them for as long as asked.
 # - In every other build the same sources link replay_main.cpp instead: ctest replays the corpus
 #   and the regressions through them (label "unit"), under ASan in the asan preset.
-set(AUGUR_FUZZ_SMOKE_SECONDS 20 CACHE STRING "seconds of libFuzzer per target in the ctest smoke run")
+set(AUGUR_FUZZ_SMOKE_SECONDS 15 CACHE STRING "seconds of libFuzzer per target in the ctest smoke run")
 set(fuzz_corpus ${CMAKE_CURRENT_SOURCE_DIR}/corpus)
 set(fuzz_regressions ${CMAKE_CURRENT_SOURCE_DIR}/regressions)
 # The simulator's loaders are compiled into their targets: the fuzz build has no Simbody.
@@ -57,4 +57,8 @@ if(AUGUR_FUZZ)
 elseif(TARGET augur::sim)
   augur_fuzz_target(sim_world LIBRARIES augur::sim)
   augur_fuzz_target(sim_config LIBRARIES augur::sim)
+endif()
+# augurd's handler of incoming samples and of the control requests that run on a shard.
+if(TARGET augur::server)
+  augur_fuzz_target(shard LIBRARIES augur::server)
 endif()

@@ -1,0 +1,137 @@
+// shard_fuzz.cpp: libFuzzer target: augurd's handler of every incoming sample type (decoded
+// TrackArray and ObservationArray samples, as the ingest thread splits them), interleaved with
+// the control requests that run on a shard (get_estimate, reset_agent, list_agents), catalogue
+// updates and idle sweeps. Bad input must be counted, never fatal; the agent limit must hold.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <string>
+
+#include "augur/registry/registry.hpp"
+#include "fuzz_support.hpp"
+#include "shard.hpp"
+
+namespace {
+
+namespace server = augur::server;
+constexpr std::uint32_t kMaxAgents = 8;
+
+/// Counts what the shard publishes and checks each estimate's invariants.
+class CheckingSink : public server::EstimateSink {
+ public:
+  void publish(const server::EstimateRecord& estimate) override {
+    for (const auto& score : estimate.scores) {
+      augur::fuzz::require(!(score.posterior < 0.0) && !(score.posterior > 1.0 + 1e-9), "posterior in [0, 1]",
+                           std::to_string(score.posterior));
+    }
+  }
+};
+
+/// Two models from the project's formats: one on the heading-change encoder, one on channel "t".
+augur::registry::Snapshot load_models() {
+  const std::string dir = std::filesystem::temp_directory_path() / ("augur-shard-fuzz-" + std::to_string(getpid()));
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/heading.json") << R"({"format": "augur.behavior/1", "name": "heading", "version": "1",
+    "description": "fuzz", "encoder": {"name": "heading_change"}, "expected_length": 3, "threshold": 0.5,
+    "hmm": {"pi": [0.5, 0.5], "A": [[0.9, 0.1], [0.2, 0.8]],
+            "B": [[0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.05,0.05,0.05,0.05],
+                  [0.05,0.05,0.05,0.05,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1]]}})";
+  std::ofstream(dir + "/external.json") << R"({"format": "augur.behavior/1", "name": "external", "version": "1",
+    "description": "fuzz", "encoder": {"name": "external", "channel": "t", "alphabet_size": 3},
+    "expected_length": 2, "threshold": 0.5,
+    "hmm": {"pi": [1.0, 0.0], "A": [[0.5, 0.5], [0.0, 1.0]], "B": [[1.0, 0.0, 0.0], [0.0, 0.5, 0.5]]}})";
+  augur::registry::RegistryOptions options;
+  options.watch = false;
+  augur::registry::ModelRegistry registry(dir, options);
+  registry.start();
+  augur::registry::Snapshot snapshot = registry.snapshot();
+  std::filesystem::remove_all(dir);
+  augur::fuzz::require(snapshot->models.size() == 2, "both fuzz models load");
+  return snapshot;
+}
+
+struct Bytes {
+  const std::uint8_t* data;
+  std::size_t size;
+  std::size_t at = 0;
+  bool empty() const { return at >= size; }
+  std::uint8_t byte() { return at < size ? data[at++] : 0; }
+  std::uint32_t u32() {
+    std::uint32_t value = 0;
+    for (int i = 0; i < 4; ++i) value = value << 8 | byte();
+    return value;
+  }
+  /// Mostly ordinary numbers, sometimes the raw bits of a double (NaN, Inf, huge).
+  double number() {
+    const std::uint8_t kind = byte();
+    if (kind < 200) return (static_cast<int>(byte()) - 128) / 16.0;
+    std::uint64_t bits = static_cast<std::uint64_t>(u32()) << 32 | u32();
+    double value = 0;
+    std::memcpy(&value, &bits, sizeof value);
+    return value;
+  }
+};
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  static const augur::registry::Snapshot models = load_models();
+  server::DaemonConfig config;
+  config.models_dir = "fuzz";
+  config.idle_timeout_s = 5.0;
+  CheckingSink sink;
+  server::ShardCounters counters;
+  server::Shard shard(config, kMaxAgents, sink, counters);
+  server::ShardMessage catalog = server::CatalogUpdate{models};
+  auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
+  shard.handle(catalog, now);
+
+  Bytes in{data, size};
+  auto frame_id = std::make_shared<const std::string>("fuzz");
+  while (!in.empty()) {
+    const std::uint8_t op = in.byte() % 8;
+    const std::uint64_t agent = in.byte() % 16;  // more ids than kMaxAgents: eviction is exercised
+    const server::Stamp stamp{static_cast<std::int32_t>(in.u32() % 100), in.u32() % 1100000000u};
+    if (op <= 2) {
+      std::vector<server::TrackInput> tracks(1 + in.byte() % 4);
+      for (auto& track : tracks) {
+        track = server::TrackInput{agent, in.number(), in.number(), in.number(), in.number(), stamp, frame_id};
+      }
+      server::ShardMessage message = std::move(tracks);
+      shard.handle(message, now);
+    } else if (op <= 4) {
+      static const char* const kChannels[] = {"t", "heading_change", "unknown", ""};
+      server::ObservationInput observation{agent, kChannels[in.byte() % 4], in.byte() % 16u, in.byte(), stamp,
+                                           frame_id};
+      server::ShardMessage message = std::vector<server::ObservationInput>{observation};
+      shard.handle(message, now);
+    } else if (op == 5) {
+      server::ShardMessage task = server::ShardTask{[agent](server::Shard& s) {
+        const auto latest = s.latest_estimates(agent);
+        if (latest.has_value()) augur::fuzz::require(latest->is_array(), "latest_estimates is an array");
+      }};
+      shard.handle(task, now);
+    } else if (op == 6) {
+      server::ShardMessage task = server::ShardTask{[agent](server::Shard& s) {
+        const auto episodes = s.reset_agent(agent);
+        if (episodes.has_value()) augur::fuzz::require(episodes->is_object(), "reset_agent returns episodes");
+        augur::fuzz::require(s.list_agents().size() == s.num_agents(), "list_agents lists every agent");
+      }};
+      shard.handle(task, now);
+    } else {
+      now += std::chrono::milliseconds(in.byte() * 50);
+      shard.expire_idle(now);
+    }
+    augur::fuzz::require(shard.num_agents() <= kMaxAgents, "at most max_agents agents",
+                         std::to_string(shard.num_agents()));
+  }
+  return 0;
+}
