@@ -1,4 +1,5 @@
-# Benchmarks (Google Benchmark and bench/ scripts). Never part of ctest.
+# Benchmarks (Google Benchmark and bench/ scripts). Never part of ctest, except the soak's
+# 60-second version (bench/soak).
 find_package(benchmark REQUIRED)
 foreach(area core plugins server simulator)
   string(TOUPPER ${area} area_upper)
@@ -9,4 +10,7 @@ endforeach()
 # DDS Security's cost needs augurd and the CLI (`augur security init` makes the profile).
 if(AUGUR_BUILD_SERVER AND AUGUR_BUILD_CLIENTS)
   add_subdirectory(security)
+endif()
+if(AUGUR_BUILD_SERVER)
+  add_subdirectory(soak)
 endif()
