@@ -69,11 +69,12 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
     const std::string what = e.what();
     const std::size_t open = what.find('\'');
     const std::size_t close = open == std::string::npos ? open : what.find('\'', open + 1);
-    const std::string token = close == std::string::npos ? "" : what.substr(open + 1, close - open - 1);
+    const std::string token =
+        close == std::string::npos ? "" : what.substr(open + 1, close - open - 1);
     const std::size_t at = token.empty() ? std::string::npos : text.find(token);
-    throw Error("augur.json.107", source, line_and_column(text, at == std::string::npos ? 0 : at),
-                "number out of range: " + (token.empty() ? what : token) +
-                    " does not fit in a double");
+    throw Error(
+        "augur.json.107", source, line_and_column(text, at == std::string::npos ? 0 : at),
+        "number out of range: " + (token.empty() ? what : token) + " does not fit in a double");
   }
 }
 

@@ -66,10 +66,12 @@ dds_entity_t ControlClient::writer_for(const std::string& command) {
   if (admin_writer_ == 0) {
     // dds_create_topic or dds_create_writer fail (NOT_ALLOWED_BY_SECURITY) for a participant
     // whose permissions do not grant the admin topic; any other failure is a real error.
-    const dds_entity_t topic = dds_create_topic(participant_.handle(), &augur_msgs_msg_dds__ControlRequest__desc,
-                                                kControlAdminRequestTopic, nullptr, nullptr);
+    const dds_entity_t topic =
+        dds_create_topic(participant_.handle(), &augur_msgs_msg_dds__ControlRequest__desc,
+                         kControlAdminRequestTopic, nullptr, nullptr);
     const Qos qos = control_qos();
-    admin_writer_ = topic < 0 ? topic : dds_create_writer(participant_.handle(), topic, qos.get(), nullptr);
+    admin_writer_ =
+        topic < 0 ? topic : dds_create_writer(participant_.handle(), topic, qos.get(), nullptr);
     if (admin_writer_ < 0 && admin_writer_ != DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
       check(admin_writer_, "dds_create_writer(control/admin_request)");
     }

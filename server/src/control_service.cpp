@@ -48,7 +48,8 @@ void ControlService::reply(const Key& key, int status_code, const std::string& m
                            stored.payload);
 }
 
-bool ControlService::refuse_unpermitted(const Key& key, const std::string& command, Channel channel) {
+bool ControlService::refuse_unpermitted(const Key& key, const std::string& command,
+                                        Channel channel) {
   if (channel == Channel::admin_request || !dds::changes_state(command.c_str())) return false;
   not_permitted_.fetch_add(1, std::memory_order_relaxed);
   reply(key, dds::kReplyNotPermitted,

@@ -218,7 +218,8 @@ bool Daemon::threads_progressing() {
     limit = std::max(limit, std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                 *systemd_.watchdog_interval() / 2));
   }
-  const std::int64_t since_ingest_ns = steady_now_ns() - ingest_heartbeat_ns_.load(std::memory_order_relaxed);
+  const std::int64_t since_ingest_ns =
+      steady_now_ns() - ingest_heartbeat_ns_.load(std::memory_order_relaxed);
   std::string stuck;
   if (since_ingest_ns > std::chrono::duration_cast<std::chrono::nanoseconds>(limit).count()) {
     stuck = "the ingest thread (augur-ingest)";
@@ -226,12 +227,14 @@ bool Daemon::threads_progressing() {
     stuck = "worker " + std::to_string(*worker) + " (augur-worker-" + std::to_string(*worker) + ")";
   }
   if (stuck.empty()) {
-    if (stall_reported_) log(LogLevel::notice, "all threads progressing again; watchdog pings resume");
+    if (stall_reported_)
+      log(LogLevel::notice, "all threads progressing again; watchdog pings resume");
     stall_reported_ = false;
     return true;
   }
   if (!stall_reported_) {
-    log(LogLevel::error, "{} has made no progress for more than {:.1f} s (a hung model or plugin?): "
+    log(LogLevel::error,
+        "{} has made no progress for more than {:.1f} s (a hung model or plugin?): "
         "withholding the watchdog ping so that systemd restarts augurd",
         stuck, std::chrono::duration<double>(limit).count());
   }
@@ -263,7 +266,8 @@ StatusRecord Daemon::collect_status() {
   for (std::size_t r = 0; r < kRejectionCount; ++r) {
     status.rejected.emplace_back(to_string(static_cast<Rejection>(r)), rejected[r]);
   }
-  if (control_ != nullptr) status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
+  if (control_ != nullptr)
+    status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
   return status;
 }
 

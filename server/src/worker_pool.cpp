@@ -61,7 +61,8 @@ void WorkerPool::post(std::size_t worker, ShardMessage message) {
   workers_[worker]->queue->push(std::move(message));
 }
 
-std::optional<std::size_t> WorkerPool::stalled_worker(std::chrono::steady_clock::duration limit) const {
+std::optional<std::size_t> WorkerPool::stalled_worker(
+    std::chrono::steady_clock::duration limit) const {
   if (inline_ || stopped_) return std::nullopt;
   const std::int64_t oldest_allowed = steady_ns(std::chrono::steady_clock::now() - limit);
   for (std::size_t i = 0; i < workers_.size(); ++i) {

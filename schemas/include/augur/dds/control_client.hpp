@@ -68,7 +68,7 @@ class ControlClient {
   std::uint64_t foreign_replies_dropped_ = 0;
   const Participant& participant_;
   dds_entity_t request_writer_ = 0;
-  dds_entity_t admin_writer_ = 0;    // 0 until first needed; < 0 when security forbids it
+  dds_entity_t admin_writer_ = 0;  // 0 until first needed; < 0 when security forbids it
   dds_entity_t reply_reader_ = 0;
   dds_entity_t waitset_ = 0;
   dds_entity_t reply_available_ = 0;
