@@ -244,10 +244,13 @@ std::string capture_loopback(std::uint32_t domain, const TempDir& dir,
                              const std::function<void()>& traffic) {
   const std::string pcap = dir.file("lo-" + std::to_string(domain) + ".pcap");
   const int base = 7400 + 250 * static_cast<int>(domain);
-  Process tcpdump({"/usr/bin/tcpdump", "-i", "lo", "--immediate-mode", "-U", "-n", "-w", pcap,
-                   "udp portrange " + std::to_string(base) + "-" + std::to_string(base + 249)},
-                  dir.file("tcpdump-" + std::to_string(domain) + ".log"));
+  Process tcpdump(
+      {"/usr/bin/tcpdump", "-i", "lo", "--immediate-mode", "-B", "16384", "-U", "-n", "-w", pcap,
+       "udp portrange " + std::to_string(base) + "-" + std::to_string(base + 249)},
+      dir.file("tcpdump-" + std::to_string(domain) + ".log"));
   eventually([&] { return tcpdump.log().find("listening on lo") != std::string::npos; }, 5s);
+  std::this_thread::sleep_for(
+      300ms);  // the capture is attached when tcpdump says "listening"; margin
   traffic();
   std::this_thread::sleep_for(500ms);
   tcpdump.send(SIGINT);
@@ -299,8 +302,12 @@ TEST(SecuritySystem, NoAgentIdOrModelNameInPlaintextOnLoopback) {
   std::size_t plain_estimates = 0;
   const std::string secured_capture =
       capture_loopback(134, dir, session(134, true, &secured_estimates));
-  const std::string plain_capture =
-      capture_loopback(135, dir, session(135, false, &plain_estimates));
+  std::string plain_capture = capture_loopback(135, dir, session(135, false, &plain_estimates));
+  if (!contains_bytes(plain_capture, model_name)) {
+    // The control only shows that the search can succeed; on a loaded machine the capture
+    // sometimes misses packets (tcpdump's kernel buffer), so it gets one more try.
+    plain_capture = capture_loopback(135, dir, session(135, false, &plain_estimates));
+  }
 
   EXPECT_EQ(secured_estimates, 20u);
   EXPECT_EQ(plain_estimates, 20u);
