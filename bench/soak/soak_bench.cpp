@@ -138,7 +138,7 @@ int main(int argc, char** argv) {
     const auto period = std::chrono::duration<double>(1.0 / rate_hz);
     const auto start = Clock::now();
     auto next_sample = start;
-    long first_rss = -1, max_rss = 0, last_rss = 0;
+    long halfway_rss = -1, max_rss = 0, last_rss = 0;
     for (std::uint64_t frame = 0; frame < frames; ++frame) {
       std::this_thread::sleep_until(start +
                                     std::chrono::duration_cast<Clock::duration>(period * frame));
@@ -165,8 +165,8 @@ int main(int argc, char** argv) {
       received += take_all(reader);
       if (Clock::now() >= next_sample) {
         last_rss = rss_kib(daemon);
-        if (first_rss < 0 && frame > static_cast<std::uint64_t>(10 * rate_hz))
-          first_rss = last_rss;  // after warm-up
+        // By half time every agent's symbol history has filled: from there RSS must stay flat.
+        if (halfway_rss < 0 && frame >= frames / 2) halfway_rss = last_rss;
         max_rss = std::max(max_rss, last_rss);
         csv << std::chrono::duration<double>(Clock::now() - start).count() << "," << last_rss << ","
             << expected << "," << received << "\n";
@@ -178,17 +178,17 @@ int main(int argc, char** argv) {
       received += take_all(reader);
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    if (first_rss < 0) first_rss = last_rss;
+    if (halfway_rss < 0) halfway_rss = last_rss;
     const double growth =
-        first_rss > 0 ? static_cast<double>(last_rss - first_rss) / first_rss : 0.0;
+        halfway_rss > 0 ? static_cast<double>(last_rss - halfway_rss) / halfway_rss : 0.0;
     std::printf(
         "soak_bench: %zu agents at %.0f Hz for %.0f s: estimates %zu of %zu expected (lost %zd); "
-        "augurd RSS %ld KiB after warm-up, %ld at the end (%+.1f %%), max %ld\n",
+        "augurd RSS %ld KiB halfway, %ld at the end (%+.1f %%), max %ld\n",
         agents, rate_hz, seconds, received, expected,
-        static_cast<std::ptrdiff_t>(expected - received), first_rss, last_rss, growth * 100,
+        static_cast<std::ptrdiff_t>(expected - received), halfway_rss, last_rss, growth * 100,
         max_rss);
-    // Flat: the last sample within 10 % of the first after warm-up. None lost.
-    if (received != expected || growth > 0.10) exit_code = 1;
+    // Flat: less than 5 % growth over the second half. None lost.
+    if (received != expected || growth > 0.05) exit_code = 1;
   }
   kill(daemon, SIGTERM);
   int status = 0;
