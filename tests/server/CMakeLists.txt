@@ -49,7 +49,8 @@ if(TARGET augur AND TARGET augur-sim)
     system_support.cpp
     security_system_test.cpp
     fault_system_test.cpp
-    network_namespace_system_test.cpp)
+    network_namespace_system_test.cpp
+    participant_system_test.cpp)
   target_link_libraries(augur_reliability_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_reliability_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"
