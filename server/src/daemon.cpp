@@ -1,6 +1,7 @@
 // daemon.cpp: wiring augurd together and running its main, ingest and status loops.
 #include "daemon.hpp"
 
+#include <pthread.h>
 #include <signal.h>
 
 #include <algorithm>
@@ -29,6 +30,16 @@ std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info
   trace::set(slot, trace::kTaken, taken_ns);
   return slot;
 }
+
+std::int64_t steady_now_ns() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+/// How long a thread may go without coming round its loop before the watchdog stops: the
+/// loops wake at least every 250 ms, so 2 s (or half the watchdog period, if longer) is a hang.
+constexpr auto kMinStallLimit = std::chrono::seconds(2);
 
 sigset_t service_signals() {
   sigset_t set;
@@ -65,6 +76,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
   for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
                               endpoints_->request_reader(), endpoints_->service_request_reader(),
+                              endpoints_->admin_request_reader(),
                               endpoints_->best_effort_tracks().reader(),
                               endpoints_->best_effort_observations().reader()}) {
     const dds_entity_t condition =
@@ -213,21 +225,26 @@ void Daemon::take_observations(dds_entity_t reader) {
 }
 
 void Daemon::take_requests() {
+  take_requests_from(endpoints_->request_reader(), ControlService::Channel::request);
+  take_requests_from(endpoints_->admin_request_reader(), ControlService::Channel::admin_request);
+}
+
+void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
   constexpr int kBatch = 16;
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(endpoints_->request_reader(), samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       try {
-        control_->handle(*static_cast<const dds::ControlRequest*>(samples[i]));
+        control_->handle(*static_cast<const dds::ControlRequest*>(samples[i]), channel);
       } catch (const std::exception& e) {
         log(LogLevel::error, "control request failed: {}", e.what());
       }
     }
-    dds_return_loan(endpoints_->request_reader(), samples, count);
+    dds_return_loan(reader, samples, count);
     if (count < kBatch) break;
   }
 }
@@ -253,7 +270,9 @@ void Daemon::take_service_requests() {
       request.command = call.command;
       request.agent_id = call.agent_id;
       try {
-        control_->handle(request);
+        // The ROS 2 service may change state (reset): with DDS Security only the admin role
+        // may write its request topic (docs/security.md), as for rt/augur/control/admin_request.
+        control_->handle(request, ControlService::Channel::admin_request);
       } catch (const std::exception& e) {
         log(LogLevel::error, "control service request failed: {}", e.what());
       }
@@ -279,6 +298,7 @@ void Daemon::wait_for_input() {
 void Daemon::ingest_loop() {
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
+    ingest_heartbeat_ns_.store(steady_now_ns(), std::memory_order_relaxed);
     wait_for_input();
     if (trace::enabled()) woke_ns_ = dds_time();
     if (std::chrono::steady_clock::now() >= next_sweep) {
@@ -297,6 +317,36 @@ void Daemon::ingest_loop() {
     take_requests();
     take_service_requests();
   }
+}
+
+bool Daemon::threads_progressing() {
+  std::chrono::steady_clock::duration limit = kMinStallLimit;
+  if (systemd_.watchdog_interval().has_value()) {
+    limit = std::max(limit, std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                *systemd_.watchdog_interval() / 2));
+  }
+  const std::int64_t since_ingest_ns =
+      steady_now_ns() - ingest_heartbeat_ns_.load(std::memory_order_relaxed);
+  std::string stuck;
+  if (since_ingest_ns > std::chrono::duration_cast<std::chrono::nanoseconds>(limit).count()) {
+    stuck = "the ingest thread (augur-ingest)";
+  } else if (const auto worker = pool_->stalled_worker(limit)) {
+    stuck = "worker " + std::to_string(*worker) + " (augur-worker-" + std::to_string(*worker) + ")";
+  }
+  if (stuck.empty()) {
+    if (stall_reported_)
+      log(LogLevel::notice, "all threads progressing again; watchdog pings resume");
+    stall_reported_ = false;
+    return true;
+  }
+  if (!stall_reported_) {
+    log(LogLevel::error,
+        "{} has made no progress for more than {:.1f} s (a hung model or plugin?): "
+        "withholding the watchdog ping so that systemd restarts augurd",
+        stuck, std::chrono::duration<double>(limit).count());
+  }
+  stall_reported_ = true;
+  return false;
 }
 
 StatusRecord Daemon::collect_status() {
@@ -323,6 +373,8 @@ StatusRecord Daemon::collect_status() {
   for (std::size_t r = 0; r < kRejectionCount; ++r) {
     status.rejected.emplace_back(to_string(static_cast<Rejection>(r)), rejected[r]);
   }
+  if (control_ != nullptr)
+    status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
   return status;
 }
 
@@ -353,7 +405,9 @@ int Daemon::run() {
     }
   }
   catalog_changed_ = true;
+  ingest_heartbeat_ns_ = steady_now_ns();
   ingest_ = std::thread([this] { ingest_loop(); });
+  pthread_setname_np(ingest_.native_handle(), "augur-ingest");
   dds_set_guardcondition(wakeup_, true);
   systemd_.ready();
   log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}",
@@ -384,7 +438,7 @@ int Daemon::run() {
       systemd_.status(fmt::format("{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
                                   status.models_loaded, status.model_errors, status.agents,
                                   status.track_rate_hz, status.estimate_rate_hz));
-      systemd_.watchdog();
+      if (threads_progressing()) systemd_.watchdog();
       next_status = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
     }
     const auto wait = std::max(std::chrono::nanoseconds(0),

@@ -43,10 +43,15 @@ class Daemon {
   void ingest_loop();
   void wait_for_input();
   void enable_latency_trace();
+  /// True when the ingest thread and every worker have come round their loops recently; else
+  /// logs which one is stuck (once per stall) and returns false, so that no WATCHDOG=1 is sent
+  /// and systemd restarts augurd.
+  bool threads_progressing();
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
   void take_requests();
+  void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
   void take_service_requests();
   void distribute_catalog();
   StatusRecord collect_status();
@@ -72,6 +77,8 @@ class Daemon {
   std::atomic<std::uint64_t> tracks_received_{0};
   std::atomic<std::uint64_t> observations_received_{0};
   std::thread ingest_;
+  std::atomic<std::int64_t> ingest_heartbeat_ns_{0};  // steady clock, stamped each ingest round
+  bool stall_reported_ = false;
 
   // Rates, computed by the status publisher between two status samples.
   std::chrono::steady_clock::time_point last_status_time_ = started_;

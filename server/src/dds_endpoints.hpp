@@ -50,6 +50,8 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t service_request_reader() const { return service_request_reader_; }
   dds::BestEffortInput& best_effort_tracks() { return *best_effort_tracks_; }
   dds::BestEffortInput& best_effort_observations() { return *best_effort_observations_; }
+  /// rt/augur/control/admin_request: state-changing requests (admin role only, with security).
+  dds_entity_t admin_request_reader() const { return admin_request_reader_; }
 
   void publish(const EstimateRecord& estimate) override;
   void publish_catalog(const registry::Catalog& catalog);
@@ -75,6 +77,7 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t request_reader_ = 0;
   std::unique_ptr<dds::BestEffortInput> best_effort_tracks_;
   std::unique_ptr<dds::BestEffortInput> best_effort_observations_;
+  dds_entity_t admin_request_reader_ = 0;
   dds_entity_t estimate_writer_ = 0;
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;
