@@ -26,11 +26,6 @@ void ForwardFilter::reset() {
   log_scale_ = detail::ScaleAccumulator();
 }
 
-double ForwardFilter::observe(int symbol) {
-  add(symbol);
-  return log_likelihood();
-}
-
 // Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
 __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
   if (symbol < 0 || symbol >= tables_->num_symbols)
@@ -85,6 +80,12 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
     log_steps_ = false;
     linear_safe_ = true;
   }
+}
+
+// Defined after add(): clang refuses a call before a target_clones definition.
+double ForwardFilter::observe(int symbol) {
+  add(symbol);
+  return log_likelihood();
 }
 
 double ForwardFilter::log_likelihood() const {
