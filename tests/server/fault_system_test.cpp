@@ -24,36 +24,6 @@ namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 using ::testing::Not;
 
-/// A datagram socket standing in for systemd's NOTIFY_SOCKET.
-class NotifySocket {
- public:
-  explicit NotifySocket(const std::string& path) {
-    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
-    bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
-  }
-  ~NotifySocket() { close(fd_); }
-  /// Every message received during `duration`, one per line.
-  std::string collect(std::chrono::milliseconds duration) {
-    std::string received;
-    const auto deadline = std::chrono::steady_clock::now() + duration;
-    while (std::chrono::steady_clock::now() < deadline) {
-      pollfd poll_fd{fd_, POLLIN, 0};
-      if (poll(&poll_fd, 1, 20) > 0) {
-        char buffer[4096];
-        const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
-        if (n > 0) received += std::string(buffer, static_cast<std::size_t>(n)) + "\n";
-      }
-    }
-    return received;
-  }
-
- private:
-  int fd_ = -1;
-};
-
 /// The thread of `pid` named `name` (/proc/PID/task/TID/comm), or -1.
 pid_t thread_named(pid_t pid, const std::string& name) {
   for (const auto& task : fs::directory_iterator("/proc/" + std::to_string(pid) + "/task")) {

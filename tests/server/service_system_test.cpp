@@ -50,38 +50,6 @@ TEST(ServiceSystem, TermAndIntShutDownGracefully) {
   }
 }
 
-/// A datagram socket standing in for systemd's NOTIFY_SOCKET.
-class NotifySocket {
- public:
-  explicit NotifySocket(const std::string& path) : path_(path) {
-    fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_un address{};
-    address.sun_family = AF_UNIX;
-    std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
-    bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
-  }
-  ~NotifySocket() { close(fd_); }
-  /// Collects messages until one contains `needle` or `timeout` passes; returns them joined.
-  std::string wait_for(const std::string& needle, std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    while (std::chrono::steady_clock::now() < deadline) {
-      pollfd poll_fd{fd_, POLLIN, 0};
-      if (poll(&poll_fd, 1, 50) > 0) {
-        char buffer[4096];
-        const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
-        if (n > 0) received_ += std::string(buffer, static_cast<std::size_t>(n)) + "\n";
-      }
-      if (received_.find(needle) != std::string::npos) break;
-    }
-    return received_;
-  }
-
- private:
-  std::string path_;
-  int fd_ = -1;
-  std::string received_;
-};
-
 // augurd reports its state to systemd: READY=1 when serving, STATUS= lines, WATCHDOG=1 when
 // WatchdogSec is set, RELOADING=1 with MONOTONIC_USEC and READY=1 again on SIGHUP, and
 // STOPPING=1 on SIGTERM.

@@ -2,7 +2,10 @@
 #include "system_support.hpp"
 
 #include <fcntl.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <sys/un.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -353,5 +356,37 @@ bool eventually(const std::function<bool()>& condition, std::chrono::millisecond
   }
   return true;
 }
+
+NotifySocket::NotifySocket(const std::string& path) {
+  fd_ = socket(AF_UNIX, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+  sockaddr_un address{};
+  address.sun_family = AF_UNIX;
+  std::snprintf(address.sun_path, sizeof address.sun_path, "%s", path.c_str());
+  bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
+}
+
+NotifySocket::~NotifySocket() { close(fd_); }
+
+std::string NotifySocket::receive_for(std::chrono::milliseconds duration, const std::string& needle) {
+  std::string received;
+  const auto deadline = std::chrono::steady_clock::now() + duration;
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd poll_fd{fd_, POLLIN, 0};
+    if (poll(&poll_fd, 1, 20) > 0) {
+      char buffer[4096];
+      const ssize_t n = recv(fd_, buffer, sizeof buffer, 0);
+      if (n > 0) received += std::string(buffer, static_cast<std::size_t>(n)) + "\n";
+    }
+    if (!needle.empty() && received.find(needle) != std::string::npos) break;
+  }
+  return received;
+}
+
+std::string NotifySocket::wait_for(const std::string& needle, std::chrono::milliseconds timeout) {
+  if (received_.find(needle) == std::string::npos) received_ += receive_for(timeout, needle);
+  return received_;
+}
+
+std::string NotifySocket::collect(std::chrono::milliseconds duration) { return receive_for(duration, ""); }
 
 }  // namespace augur::test

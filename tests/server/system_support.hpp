@@ -151,4 +151,23 @@ class TestBus {
 /// Polls `condition` every 20 ms until it holds or `timeout` passes.
 bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout = 10s);
 
+/// A bound AF_UNIX datagram socket standing in for systemd's NOTIFY_SOCKET.
+class NotifySocket {
+ public:
+  explicit NotifySocket(const std::string& path);
+  ~NotifySocket();
+  NotifySocket(const NotifySocket&) = delete;
+  NotifySocket& operator=(const NotifySocket&) = delete;
+  /// Collects messages until one contains `needle` or `timeout` passes; returns every message
+  /// received so far, one per line.
+  std::string wait_for(const std::string& needle, std::chrono::milliseconds timeout);
+  /// Every message received during `duration` only, one per line.
+  std::string collect(std::chrono::milliseconds duration);
+
+ private:
+  std::string receive_for(std::chrono::milliseconds duration, const std::string& needle);
+  int fd_ = -1;
+  std::string received_;
+};
+
 }  // namespace augur::test
