@@ -111,13 +111,19 @@ void run_record(const RecordOptions& options) {
   if (!options.online.json) std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
 }
 
-/// Waits up to `wait_s` until `writer` has `subscribers` matched readers.
+/// Waits up to `wait_s` until `writer` has `subscribers` matched readers, then a little
+/// longer: discovery is not symmetric, and a reader that the writer has matched may not yet
+/// have matched the writer, so it would drop the first samples.
 void wait_for_reader(dds_entity_t writer, double wait_s, std::uint32_t subscribers) {
+  constexpr auto kReaderSideDiscovery = std::chrono::milliseconds(500);
   const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
   while (Clock::now() < deadline) {
     dds_publication_matched_status_t status{};
     dds_get_publication_matched_status(writer, &status);
-    if (status.current_count >= subscribers) return;
+    if (status.current_count >= subscribers) {
+      std::this_thread::sleep_for(kReaderSideDiscovery);
+      return;
+    }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }
