@@ -1,6 +1,9 @@
 # Benchmarks (Google Benchmark and bench/ scripts). Never part of ctest, except the soak's
 # 60-second version (bench/soak).
 find_package(benchmark REQUIRED)
+if(AUGUR_BUILD_SERVER)
+  add_subdirectory(support)
+endif()
 foreach(area core plugins server simulator)
   string(TOUPPER ${area} area_upper)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND (area STREQUAL "core" OR AUGUR_BUILD_${area_upper}))

@@ -1,10 +1,6 @@
 // security_bench.cpp: what DDS Security costs: observation -> estimate latency and sustained
 // throughput through a real augurd, with security off and on, in one run
 // (bench/security/README.md).
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -21,33 +17,13 @@
 #include "augur/dds/participant.hpp"
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
+#include "bench_support.hpp"
 
 namespace {
 
 namespace dds = augur::dds;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-
-pid_t spawn(const std::vector<std::string>& argv, const std::string& output_path) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = open(output_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    std::vector<char*> args;
-    for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
-    args.push_back(nullptr);
-    execv(args[0], args.data());
-    _exit(127);
-  }
-  return pid;
-}
-
-int run_to_exit(const std::vector<std::string>& argv, const std::string& output_path) {
-  int status = 0;
-  waitpid(spawn(argv, output_path), &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128;
-}
 
 double percentile(std::vector<double> values, double p) {
   if (values.empty()) return NAN;
@@ -159,7 +135,7 @@ Result measure(std::uint32_t domain, const std::string& daemon_config,
   std::vector<std::string> argv{AUGURD_PATH, "--models", models, "--domain", std::to_string(domain),
                                 "--workers", "0"};
   if (!daemon_config.empty()) argv.insert(argv.end(), {"--dds-config", daemon_config});
-  const pid_t daemon = spawn(argv, dir + "/augurd-" + std::to_string(domain) + ".log");
+  const augur::bench::ChildProcess daemon = augur::bench::spawn(argv, dir + "/augurd-" + std::to_string(domain) + ".log");
   Result result;
   {
     Client client(domain, client_config);
@@ -199,9 +175,7 @@ Result measure(std::uint32_t domain, const std::string& daemon_config,
     result.estimates_per_s =
         static_cast<double>(result.received) / std::chrono::duration<double>(last - start).count();
   }
-  kill(daemon, SIGTERM);
-  int status = 0;
-  waitpid(daemon, &status, 0);
+  augur::bench::finish(daemon, true);
   return result;
 }
 
@@ -215,7 +189,7 @@ int main(int argc, char** argv) {
   const std::string dir = mkdtemp(pattern);
   fs::create_directories(dir + "/models");
   write_model(dir + "/models/bench.json");
-  if (run_to_exit({AUGUR_CLI_PATH, "security", "init", dir + "/dds"}, dir + "/init.log") != 0) {
+  if (augur::bench::run_to_exit({AUGUR_CLI_PATH, "security", "init", dir + "/dds"}, dir + "/init.log") != 0) {
     std::fprintf(stderr, "security_bench: augur security init failed (see %s/init.log)\n",
                  dir.c_str());
     return 1;

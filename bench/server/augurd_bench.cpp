@@ -7,11 +7,7 @@
 // 3. ddsperf pub/sub throughput with samples the size of one TrackArray frame;
 // 4. throughput: 1,000 agents per frame, 6 models, reliable; every estimate is counted against
 //    the number this program predicts with the same encoder (none may be lost).
-#include <fcntl.h>
 #include <sched.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -38,6 +34,7 @@
 #include "augur/dds/participant.hpp"
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
+#include "bench_support.hpp"
 
 namespace {
 
@@ -48,38 +45,13 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kFrameStep = 0.1;  // s of sensor time between frames
 constexpr int kModels = 6;
 
-struct ChildProcess {
-  pid_t pid = -1;
-  std::string output_path;
-};
+using augur::bench::ChildProcess;
+using augur::bench::finish;
+using augur::bench::read_text;
 
-ChildProcess spawn(const std::vector<std::string>& argv, const std::string& output_path) {
-  ChildProcess child{fork(), output_path};
-  if (child.pid == 0) {
-    setenv("CYCLONEDDS_URI", "file://" AUGUR_LOOPBACK_CONFIG, 1);
-    const int fd = open(output_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    std::vector<char*> args;
-    for (const auto& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
-    args.push_back(nullptr);
-    execvp(args[0], args.data());
-    _exit(127);
-  }
-  return child;
-}
-
-void finish(const ChildProcess& child, bool terminate) {
-  if (terminate) kill(child.pid, SIGTERM);
-  int status = 0;
-  waitpid(child.pid, &status, 0);
-}
-
-std::string read_text(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream text;
-  text << in.rdbuf();
-  return text.str();
+/// Every child of this benchmark uses the loopback-only DDS configuration.
+ChildProcess spawn_loopback(const std::vector<std::string>& argv, const std::string& output_path) {
+  return augur::bench::spawn(argv, output_path, "file://" AUGUR_LOOPBACK_CONFIG);
 }
 
 double median(std::vector<double> values) {
@@ -116,7 +88,7 @@ struct DdsperfRtt {
 /// 10 Hz sensor publishes, so each ping finds both processes idle, like augurd's track frames.
 void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::string& rate,
                  DdsperfRtt& rtt) {
-  const auto pong = spawn({"ddsperf", "-i", std::to_string(domain), "-D",
+  const auto pong = spawn_loopback({"ddsperf", "-i", std::to_string(domain), "-D",
                            std::to_string(seconds + 2), "pong", "waitset"},
                           dir + "/pong.txt");
   std::this_thread::sleep_for(300ms);
@@ -124,7 +96,7 @@ void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::str
       "ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
   if (!rate.empty()) ping_argv.push_back(rate);
   ping_argv.push_back("waitset");
-  const auto ping = spawn(ping_argv, dir + "/ping.txt");
+  const auto ping = spawn_loopback(ping_argv, dir + "/ping.txt");
   finish(ping, false);
   finish(pong, true);
   const std::string text = read_text(dir + "/ping.txt");
@@ -143,9 +115,9 @@ void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::str
 
 /// `ddsperf pub size S` into `ddsperf sub`: the median of the per-second sample rates (kS/s).
 double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) {
-  const auto sub = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "8", "sub", "waitset"}, dir + "/sub.txt");
+  const auto sub = spawn_loopback({"ddsperf", "-i", std::to_string(domain), "-D", "8", "sub", "waitset"}, dir + "/sub.txt");
   std::this_thread::sleep_for(300ms);
-  const auto pub = spawn({"ddsperf", "-i", std::to_string(domain), "-D", "6", "pub", "size", std::to_string(size)},
+  const auto pub = spawn_loopback({"ddsperf", "-i", std::to_string(domain), "-D", "6", "pub", "size", std::to_string(size)},
                          dir + "/pub.txt");
   finish(pub, false);
   finish(sub, true);
@@ -157,33 +129,6 @@ double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) 
   }
   if (rates.size() > 2) rates.erase(rates.begin());  // warm-up second
   return median(rates);
-}
-
-std::vector<double> random_row(std::mt19937_64& rng, int size) {
-  std::uniform_real_distribution<double> uniform(0.05, 1.0);
-  std::vector<double> row(static_cast<std::size_t>(size));
-  double sum = 0;
-  for (auto& value : row) sum += value = uniform(rng);
-  for (auto& value : row) value /= sum;
-  return row;
-}
-
-void write_models(const std::string& dir) {
-  for (int m = 0; m < kModels; ++m) {
-    std::mt19937_64 rng(1000 + m);
-    const int states = 4 + m % 3 * 2;
-    nlohmann::json a = nlohmann::json::array(), b = nlohmann::json::array();
-    for (int i = 0; i < states; ++i) a.push_back(random_row(rng, states));
-    for (int i = 0; i < states; ++i) b.push_back(random_row(rng, 12));
-    const nlohmann::json model = {{"format", "augur.behavior/1"},
-                                  {"name", "behavior" + std::to_string(m)},
-                                  {"version", "1"},
-                                  {"encoder", {{"name", "heading_change"}}},
-                                  {"hmm", {{"pi", random_row(rng, states)}, {"A", a}, {"B", b}}},
-                                  {"expected_length", 6.0},
-                                  {"threshold", 0.5}};
-    std::ofstream(dir + "/behavior" + std::to_string(m) + ".json") << model.dump();
-  }
 }
 
 /// Agent `agent`'s velocity in frame `frame`: straight legs of `period` frames, turning ±90°.
@@ -507,7 +452,7 @@ int main(int argc, char** argv) {
   char dir_template[] = "/tmp/augurd-bench-XXXXXX";
   const std::string dir = mkdtemp(dir_template);
   std::filesystem::create_directories(dir + "/models");
-  write_models(dir + "/models");
+  augur::bench::write_random_models(dir + "/models", "behavior", kModels, 1000);
   std::cout << "load average before: " << load_average() << "\n";
   std::printf(
       "track frames every %lld ms (a 10 Hz sensor: 100), %zu rounds of ddsperf ping/pong "
@@ -541,7 +486,7 @@ int main(int argc, char** argv) {
                                          "--latency-trace",
                                          trace_path};
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
-    const auto daemon = spawn(daemon_argv, dir + "/augurd.log");
+    const auto daemon = spawn_loopback(daemon_argv, dir + "/augurd.log");
     Run run{workers, {}, {}, {}, {}, {}};
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");

@@ -1,10 +1,6 @@
 // soak_bench.cpp: a long run at a steady load: AGENTS agents at RATE Hz through a real augurd for
 // SECONDS, sampling augurd's RSS every second; checks that RSS stays flat and no estimate is lost.
 // Writes a CSV that bench/soak/plot_soak.py turns into a plot (bench/soak/README.md).
-#include <fcntl.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -21,6 +17,7 @@
 #include "augur/dds/participant.hpp"
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
+#include "bench_support.hpp"
 
 namespace {
 
@@ -28,34 +25,6 @@ namespace dds = augur::dds;
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 constexpr double kPi = 3.14159265358979323846;
-
-std::vector<double> random_row(std::mt19937_64& rng, int size) {
-  std::uniform_real_distribution<double> uniform(0.05, 1.0);
-  std::vector<double> row(static_cast<std::size_t>(size));
-  double sum = 0;
-  for (auto& value : row) sum += value = uniform(rng);
-  for (auto& value : row) value /= sum;
-  return row;
-}
-
-/// Six heading-change models (random, every symbol possible: one estimate per event).
-void write_models(const std::string& dir) {
-  for (int m = 0; m < 6; ++m) {
-    std::mt19937_64 rng(2000 + m);
-    const int states = 4 + m % 3 * 2;
-    nlohmann::json a = nlohmann::json::array(), b = nlohmann::json::array();
-    for (int i = 0; i < states; ++i) a.push_back(random_row(rng, states));
-    for (int i = 0; i < states; ++i) b.push_back(random_row(rng, 12));
-    std::ofstream(dir + "/soak" + std::to_string(m) + ".json") << nlohmann::json{
-        {"format", "augur.behavior/1"},
-        {"name", "soak" + std::to_string(m)},
-        {"version", "1"},
-        {"encoder", {{"name", "heading_change"}}},
-        {"hmm", {{"pi", random_row(rng, states)}, {"A", a}, {"B", b}}},
-        {"expected_length", 6.0},
-        {"threshold", 0.5}}.dump();
-  }
-}
 
 long rss_kib(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -90,17 +59,11 @@ int main(int argc, char** argv) {
 
   char pattern[] = "/tmp/augur-soak-XXXXXX";
   const std::string dir = mkdtemp(pattern);
-  write_models(dir);
-  const pid_t daemon = fork();
-  if (daemon == 0) {
-    const int fd = open((dir + ".log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, STDOUT_FILENO);
-    dup2(fd, STDERR_FILENO);
-    execl(AUGURD_PATH, AUGURD_PATH, "--models", dir.c_str(), "--domain",
-          std::to_string(domain).c_str(), "--max-agents", std::to_string(agents * 2).c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
+  augur::bench::write_random_models(dir, "soak", 6, 2000);
+  const augur::bench::ChildProcess daemon =
+      augur::bench::spawn({AUGURD_PATH, "--models", dir, "--domain", std::to_string(domain), "--max-agents",
+                           std::to_string(agents * 2)},
+                          dir + ".log");
   int exit_code = 0;
   {
     dds::Participant participant(domain, "");
@@ -164,7 +127,7 @@ int main(int argc, char** argv) {
       dds::check_status(dds_write(writer, &message), "dds_write(tracks)");
       received += take_all(reader);
       if (Clock::now() >= next_sample) {
-        last_rss = rss_kib(daemon);
+        last_rss = rss_kib(daemon.pid);
         // By half time every agent's symbol history has filled: from there RSS must stay flat.
         if (halfway_rss < 0 && frame >= frames / 2) halfway_rss = last_rss;
         max_rss = std::max(max_rss, last_rss);
@@ -190,9 +153,7 @@ int main(int argc, char** argv) {
     // Flat: less than 5 % growth over the second half. None lost.
     if (received != expected || growth > 0.05) exit_code = 1;
   }
-  kill(daemon, SIGTERM);
-  int status = 0;
-  waitpid(daemon, &status, 0);
+  augur::bench::finish(daemon, true);
   fs::remove_all(dir);
   return exit_code;
 }

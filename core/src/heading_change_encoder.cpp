@@ -25,6 +25,9 @@
 //   - Legs run from corner to corner. A corner is where the last settled heading before the
 //     turn was last seen (the first leg begins where the first settled heading began).
 //     turn_leg_ratio uses the ratio of the leg just ended to the one before it.
+//   - With leg_progress_edges, a settled leg is measured from its corner at every sample: the
+//     first sample beyond edge * (the leg before) emits that edge's progress symbol, one edge per
+//     sample, each once per leg.
 //   - With stop_time > 0, standing still (below min_speed) for stop_time after a settled heading
 //     emits "stopped" once and then starts afresh, as reset() does: a stop ends a behavior.
 //     Corners where the agent turns in place are shorter stops than stop_time.
@@ -57,9 +60,20 @@ int HeadingChangeParams::ratio_bins() const {
   return leg_ratio_edges.empty() ? 1 : static_cast<int>(leg_ratio_edges.size()) + 2;
 }
 
-int HeadingChangeParams::alphabet_size() const { return turn_bins() * ratio_bins() + (stop_time > 0.0 ? 1 : 0); }
+int HeadingChangeParams::alphabet_size() const {
+  return turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size()) + (stop_time > 0.0 ? 1 : 0);
+}
 
-int HeadingChangeParams::stop_symbol() const { return stop_time > 0.0 ? turn_bins() * ratio_bins() : -1; }
+int HeadingChangeParams::stop_symbol() const {
+  return stop_time > 0.0 ? turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size()) : -1;
+}
+
+int HeadingChangeParams::progress_symbol(std::size_t k) const { return turn_bins() * ratio_bins() + static_cast<int>(k); }
+
+bool HeadingChangeParams::is_progress_symbol(int symbol) const {
+  const int first = turn_bins() * ratio_bins();
+  return symbol >= first && symbol < first + static_cast<int>(leg_progress_edges.size());
+}
 
 int HeadingChangeParams::turn_symbol(double turn_deg, double leg, double previous_leg) const {
   const int bins = turn_bins();
@@ -82,18 +96,20 @@ HeadingChangeEncoder::HeadingChangeEncoder(const HeadingChangeParams& params) : 
   const bool bins_divide_circle =
       params.bin_width_deg > 0.0 &&
       std::abs(360.0 / params.bin_width_deg - std::round(360.0 / params.bin_width_deg)) < 1e-9;
-  bool edges_increasing = true;
-  for (std::size_t i = 0; i < params.leg_ratio_edges.size(); ++i) {
-    const double edge = params.leg_ratio_edges[i];
-    if (!(edge > 0.0) || (i > 0 && !(edge > params.leg_ratio_edges[i - 1]))) edges_increasing = false;
-  }
+  const auto increasing = [](const std::vector<double>& edges) {
+    for (std::size_t i = 0; i < edges.size(); ++i) {
+      if (!(edges[i] > 0.0) || (i > 0 && !(edges[i] > edges[i - 1]))) return false;
+    }
+    return true;
+  };
+  const bool edges_increasing = increasing(params.leg_ratio_edges) && increasing(params.leg_progress_edges);
   if (!bins_divide_circle || !(params.min_speed >= 0.0) || !(params.min_turn_deg >= 0.0) ||
       !(params.settle_time >= 0.0) || !(params.settle_tolerance_deg > 0.0) ||
       !(params.stop_time >= 0.0) || !edges_increasing) {
     throw std::invalid_argument(
         "HeadingChangeEncoder: bin_width_deg must divide 360, min_speed, min_turn_deg, "
         "settle_time and stop_time must be >= 0, settle_tolerance_deg > 0, and "
-        "leg_ratio_edges positive and increasing");
+        "leg_ratio_edges and leg_progress_edges positive and increasing");
   }
 }
 
@@ -109,6 +125,7 @@ void HeadingChangeEncoder::reset() {
   has_outlier_ = false;  // a held-back sample must not seed the next episode's first candidate
   corner_x_ = corner_y_ = leg_end_x_ = leg_end_y_ = 0.0;
   previous_leg_ = 0.0;
+  progress_edges_passed_ = 0;
   // still_ is kept: a stop in progress does not emit "stopped" again after a reset.
 }
 
@@ -148,7 +165,8 @@ std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
   if (in_band) {
     has_outlier_ = false;  // a lone sample outside the band was noise
     add_to_candidate(sample);
-    return settle(sample.t);
+    if (auto turn = settle(sample.t)) return turn;
+    return leg_progress(sample);
   }
   if (has_candidate_ && !has_outlier_) {
     has_outlier_ = true;  // hold it back: noise, or the start of a turn?
@@ -217,9 +235,20 @@ std::optional<int> HeadingChangeEncoder::settle(double now) {
   const double leg = std::hypot(leg_end_x_ - corner_x_, leg_end_y_ - corner_y_);
   const int symbol = params_.turn_symbol(turn_deg, leg, previous_leg_);
   previous_leg_ = leg;
+  progress_edges_passed_ = 0;
   corner_x_ = leg_end_x_;
   corner_y_ = leg_end_y_;
   return symbol;
+}
+
+std::optional<int> HeadingChangeEncoder::leg_progress(const TrackSample& sample) {
+  const auto& edges = params_.leg_progress_edges;
+  if (!candidate_committed_ || !(previous_leg_ > 0.0) || progress_edges_passed_ >= edges.size()) {
+    return std::nullopt;
+  }
+  const double driven = std::hypot(sample.x - corner_x_, sample.y - corner_y_);
+  if (driven <= edges[progress_edges_passed_] * previous_leg_) return std::nullopt;
+  return params_.progress_symbol(progress_edges_passed_++);
 }
 
 }  // namespace augur

@@ -265,7 +265,7 @@ std::string summary_markdown(const nlohmann::json& summary, const nlohmann::json
   md += "\n## The encoder on these episodes\n\n";
   char line[256];
   std::snprintf(line, sizeof line,
-                "Spurious symbols per episode %.2f, missed turns per episode %.2f, latency from the true corner "
+                "Spurious symbols per episode %.2f, missed symbols per episode %.2f, latency from the true corner "
                 "to the symbol: median %.2f s, 95th percentile %.2f s.\n",
                 quality["spurious_per_episode"].get<double>(), quality["missed_per_episode"].get<double>(),
                 quality["latency_median_s"].get<double>(), quality["latency_p95_s"].get<double>());
@@ -400,10 +400,16 @@ int run_experiment(const ExperimentOptions& o) {
       const SymbolMatch match = match_symbols(ideal.symbols, observed);
       spurious += match.spurious;
       missed += match.missed;
+      // Turn k is made at waypoint k + 1; leg progress and the stop symbol have no corner.
+      const HeadingChangeParams& params = set.encoder.heading_change;
+      std::vector<std::size_t> waypoint_of(ideal.symbols.size(), 0);  // 0: not a turn
+      for (std::size_t j = 0, turns = 0; j < ideal.symbols.size(); ++j) {
+        const int symbol = ideal.symbols[j];
+        if (!params.is_progress_symbol(symbol) && symbol != params.stop_symbol()) waypoint_of[j] = ++turns;
+      }
       for (const auto& [ideal_index, observed_index] : match.pairs) {
-        // Turn k is made at waypoint k + 1; the stop symbol has no corner.
         for (const auto& arrival : episodes[i].result.arrivals) {
-          if (arrival.index == ideal_index + 1 && ideal.symbols[ideal_index] != set.encoder.heading_change.stop_symbol()) {
+          if (waypoint_of[ideal_index] != 0 && arrival.index == waypoint_of[ideal_index]) {
             latencies.push_back(scores.events[observed_index].time - arrival.t);
           }
         }

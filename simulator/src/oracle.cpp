@@ -11,17 +11,21 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kSpeed = 0.3, kPeriod = 0.1, kClosingLeg = 0.6, kEndStop = 4.0;
 
 struct IdealDriver {
-  explicit IdealDriver(const HeadingChangeParams& params) : encoder(params) {}
+  IdealDriver(const HeadingChangeParams& params, double perimeter) : params(params), encoder(params), perimeter(perimeter) {}
+  HeadingChangeParams params;
   HeadingChangeEncoder encoder;
+  double perimeter;
   double t = 0.0;
   std::vector<int> symbols;
-  std::vector<double> sample_percent;  // percent at each emitted symbol's corner
-  double corner_percent = 0.0;
+  std::vector<double> symbol_percent;
+  double corner_percent = 0.0;  // turns (and the stop) count at the corner that caused them
+  double driven = 0.0;          // m along the path: leg progress counts where it happens
 
   void sample(Vec2 p, Vec2 v) {
     if (auto s = encoder.observe({t, p.x, p.y, v.x, v.y})) {
       symbols.push_back(*s);
-      sample_percent.push_back(corner_percent);
+      symbol_percent.push_back(params.is_progress_symbol(*s) ? std::min(100.0, 100.0 * driven / perimeter)
+                                                             : corner_percent);
     }
     t += kPeriod;
   }
@@ -31,7 +35,12 @@ struct IdealDriver {
   void leg(Vec2 a, Vec2 b) {
     const double length = norm(b - a);
     const Vec2 v = (kSpeed / length) * (b - a);
-    for (double d = 0.0; d < length; d += kSpeed * kPeriod) sample(a + (d / length) * (b - a), v);
+    const double start = driven;
+    for (double d = 0.0; d < length; d += kSpeed * kPeriod) {
+      driven = start + d;
+      sample(a + (d / length) * (b - a), v);
+    }
+    driven = start + length;
   }
 };
 
@@ -40,19 +49,17 @@ struct IdealDriver {
 IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params, const EncoderSpec& spec) {
   const Path path = make_path(shape, params, kClosingLeg);
   const std::size_t n = shape.vertices.size();
-  IdealDriver driver(spec.heading_change);
+  IdealDriver driver(spec.heading_change, path.perimeter);
   driver.stand(path.waypoints[0], 1.0);
-  double done = 0.0;
   for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
     driver.leg(path.waypoints[i - 1], path.waypoints[i]);
-    done += norm(path.waypoints[i] - path.waypoints[i - 1]);
     // The turn at this waypoint shows once the next leg settles: attribute it to this corner.
-    driver.corner_percent = std::min(100.0, 100.0 * done / path.perimeter);
+    driver.corner_percent = std::min(100.0, 100.0 * driver.driven / path.perimeter);
     if (i <= n) driver.stand(path.waypoints[i], 1.0);  // turning in place
   }
   driver.corner_percent = 100.0;
   driver.stand(path.waypoints.back(), kEndStop);
-  return {driver.symbols, driver.sample_percent};
+  return {driver.symbols, driver.symbol_percent};
 }
 
 std::map<std::string, std::optional<double>> oracle_percent(const std::vector<BehaviorShape>& shapes,

@@ -1,6 +1,7 @@
 // heading_change_encoder_test.cpp: the heading-change encoder on synthetic tracks (clean, noisy, stops, drift).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -473,36 +474,107 @@ augur::HeadingChangeParams leg_ratio_params() {
   return params;
 }
 
+/// Length of leg i (from vertex i to i + 1, closing back to 0) at scale 1.
+double leg_length(const Polygon& polygon, std::size_t i) {
+  const auto& v = polygon.vertices;
+  const auto& a = v[i % v.size()];
+  const auto& b = v[(i + 1) % v.size()];
+  return std::hypot(b.first - a.first, b.second - a.second);
+}
+
+/// Drives `polygon` at scales 0.5-1.5 and three rotations, turning in place at its corners as
+/// the simulated robot does, and expects the same symbols each time.
+void expect_symbols_at_every_scale_and_rotation(const Polygon& polygon, bool clockwise,
+                                                const augur::HeadingChangeParams& params,
+                                                const std::vector<int>& expected) {
+  Motion in_place;
+  in_place.corner_speed = 0.0;
+  for (const double scale : {0.5, 1.0, 1.5}) {
+    for (const double rotation : {0.0, 2.0, 4.5}) {
+      EXPECT_EQ(encode(drive_polygon(polygon, scale, rotation, clockwise, in_place, 3), params), expected)
+          << polygon.name << " scale " << scale << " rotation " << rotation << (clockwise ? " cw" : " ccw");
+    }
+  }
+}
+
 // Every polygon, at several scales, rotations and both directions, gives the same symbols: the
 // turn and the ratio of each leg to the one before, from the polygon's own geometry. The agent
 // turns in place at corners, as the simulated robot does.
 TEST(TurnLegRatioEncoder, SymbolsAreInvariantToHeadingScaleAndDirection) {
   const auto params = leg_ratio_params();
-  Motion in_place;
-  in_place.corner_speed = 0.0;
   EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 12 * 6 + 1);
   for (const auto& polygon : paper_polygons()) {
-    const auto& v = polygon.vertices;
-    const std::size_t n = v.size();
-    auto length = [&](std::size_t i) {
-      const auto& a = v[i % n];
-      const auto& b = v[(i + 1) % n];
-      return std::hypot(b.first - a.first, b.second - a.second);
-    };
+    const std::size_t n = polygon.vertices.size();
+    const auto length = [&](std::size_t i) { return leg_length(polygon, i); };
     for (const bool clockwise : {false, true}) {
       std::vector<int> expected;
       for (std::size_t k = 0; k < n; ++k) {
         const double turn = clockwise ? -polygon.turns_deg[k] : polygon.turns_deg[k];
         expected.push_back(expected_ratio_symbol(turn, k == 0 ? 0.0 : length(k) / length(k - 1)));
       }
-      for (const double scale : {0.5, 1.0, 1.5}) {
-        for (const double rotation : {0.0, 2.0, 4.5}) {
-          EXPECT_EQ(encode(drive_polygon(polygon, scale, rotation, clockwise, in_place, 3), params), expected)
-              << polygon.name << " scale " << scale << " rotation " << rotation << (clockwise ? " cw" : " ccw");
-        }
-      }
+      expect_symbols_at_every_scale_and_rotation(polygon, clockwise, params, expected);
     }
   }
+}
+
+// With leg_progress_edges {1.2}, a leg more than 1.2 times as long as the one before is
+// announced while it is driven (symbol 72, before the turn that ends it), in every polygon at
+// every scale, rotation and direction; legs up to 1.2 times the last announce nothing.
+TEST(TurnLegRatioEncoder, LegProgressIsAnnouncedBeforeTheLegEnds) {
+  auto params = leg_ratio_params();
+  params.leg_progress_edges = {1.2};
+  constexpr int kLongerThanTheLast = 12 * 6;
+  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 12 * 6 + 1 + 1);
+  EXPECT_EQ(params.stop_symbol(), 12 * 6 + 1);
+  EXPECT_TRUE(params.is_progress_symbol(kLongerThanTheLast));
+  EXPECT_FALSE(params.is_progress_symbol(params.stop_symbol()));
+  int announced = 0;
+  for (const auto& polygon : paper_polygons()) {
+    const std::size_t n = polygon.vertices.size();
+    const auto length = [&](std::size_t i) { return leg_length(polygon, i); };
+    for (const bool clockwise : {false, true}) {
+      // Legs 0 .. n-1, each ended by its turn, then leg 0 again (drive_polygon's closing leg).
+      std::vector<int> expected;
+      for (std::size_t k = 0; k <= n; ++k) {
+        if (k > 0 && length(k) / length(k - 1) > 1.2) expected.push_back(kLongerThanTheLast);
+        if (k == n) break;
+        const double turn = clockwise ? -polygon.turns_deg[k] : polygon.turns_deg[k];
+        expected.push_back(expected_ratio_symbol(turn, k == 0 ? 0.0 : length(k) / length(k - 1)));
+      }
+      announced += static_cast<int>(std::count(expected.begin(), expected.end(), kLongerThanTheLast));
+      expect_symbols_at_every_scale_and_rotation(polygon, clockwise, params, expected);
+    }
+  }
+  EXPECT_GT(announced, 0) << "the polygons have legs longer than 1.2 times the last";
+}
+
+// A reset forgets the leg being measured: no progress symbol against the last episode's leg.
+TEST(TurnLegRatioEncoder, ResetForgetsTheLegBeingMeasured) {
+  auto params = leg_ratio_params();
+  params.leg_progress_edges = {1.2};
+  // A 1 m leg, a 90° turn and 0.5 m of the next leg, then (after a reset or not) 2 m more.
+  const auto symbols_of_the_last_2_m = [&](bool reset) {
+    augur::HeadingChangeEncoder encoder(params);
+    double t = 0.0, x = 0.0, y = 0.0;
+    std::vector<int> symbols;
+    const auto drive = [&](double heading, double seconds) {
+      symbols.clear();
+      for (const double end = t + seconds; t < end; t += 0.1) {
+        const double vx = 0.5 * std::cos(heading), vy = 0.5 * std::sin(heading);
+        if (auto s = encoder.observe({t, x, y, vx, vy})) symbols.push_back(*s);
+        x += 0.1 * vx;
+        y += 0.1 * vy;
+      }
+    };
+    drive(0.0, 2.0);
+    drive(deg(90), 1.0);
+    EXPECT_EQ(symbols, std::vector<int>{expected_ratio_symbol(90, 0.0)});
+    if (reset) encoder.reset();
+    drive(deg(90), 4.0);
+    return symbols;
+  };
+  EXPECT_EQ(symbols_of_the_last_2_m(false), std::vector<int>{12 * 6}) << "2.5 m after a 1 m leg";
+  EXPECT_TRUE(symbols_of_the_last_2_m(true).empty()) << "after a reset there is no leg before";
 }
 
 // The encoder spec round-trips through JSON and rejects bad edges with the JSON path.
@@ -527,6 +599,18 @@ TEST(TurnLegRatioEncoder, SpecParsesAndRejectsBadEdges) {
   EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio"})"), "/encoder/leg_ratio_edges augur.model.101");
   EXPECT_EQ(error_of(R"({"name": "heading_change", "leg_ratio_edges": [1]})"), "/encoder/leg_ratio_edges augur.model.103");
   EXPECT_EQ(error_of(R"({"name": "heading_change", "stop_time": -1})"), "/encoder/stop_time augur.model.301");
+  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1], "leg_progress_edges": [1.5, 1.2]})"),
+            "/encoder/leg_progress_edges/1 augur.model.301");
+  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1], "leg_progress_edges": []})"),
+            "/encoder/leg_progress_edges augur.model.301");
+  EXPECT_EQ(error_of(R"({"name": "heading_change", "leg_progress_edges": [1.2]})"),
+            "/encoder/leg_progress_edges augur.model.103");
+  const auto with_progress = augur::parse_encoder_spec(nlohmann::json::parse(
+      R"({"name": "turn_leg_ratio", "stop_time": 3, "leg_ratio_edges": [0.56, 0.8, 1.2, 1.83], "leg_progress_edges": [1.2]})"));
+  EXPECT_EQ(with_progress.alphabet_size(), 74);
+  EXPECT_EQ(with_progress.heading_change.stop_symbol(), 73);
+  EXPECT_EQ(augur::parse_encoder_spec(with_progress.to_json()).key(), with_progress.key());
+  EXPECT_NE(with_progress.key(), spec.key()) << "different encoders form different recogniser sets";
 }
 
 }  // namespace

@@ -14,6 +14,8 @@ EncoderSpec spec_of(const char* json) { return parse_encoder_spec(nlohmann::json
 
 const char* kHeadingChange = R"({"name": "heading_change", "stop_time": 3.0})";
 const char* kTurnLegRatio = R"({"name": "turn_leg_ratio", "stop_time": 3.0, "leg_ratio_edges": [0.56, 0.8, 1.2, 1.83]})";
+const char* kTurnLegRatioWithProgress =
+    R"({"name": "turn_leg_ratio", "stop_time": 3.0, "leg_ratio_edges": [0.56, 0.8, 1.2, 1.83], "leg_progress_edges": [1.2]})";
 
 // Ideal heading-change symbols of a counter-clockwise rectangle: four 90° turns (bin 3), the
 // closing one at 100 %, then "stopped" (12); corners at 3/9, 4.5/9, 7.5/9 and 9/9 of the lap.
@@ -52,6 +54,17 @@ TEST(Oracle, OraclePercentsOfBothEncoders) {
   for (const auto& [name, percent] : expected_ours) {
     ASSERT_TRUE(ours.at(name).has_value()) << name;
     EXPECT_NEAR(*ours.at(name), percent, 0.05) << name;
+  }
+  // With leg progress at 1.2 the hourglass's second leg (4 m after 2 m; the triangle's and
+  // trapezoid's second legs are no longer than their first) is told once it passes 2.4 m: at
+  // 4.4 of 12 m. The others are told at a corner, as before. Samples are 3 cm apart: 0.5 % at
+  // scale 0.5.
+  const auto progress = oracle_percent(library.shapes(), spec_of(kTurnLegRatioWithProgress), false);
+  auto expected_progress = expected_ours;
+  expected_progress["hourglass"] = 100.0 * 4.4 / 12.0;
+  for (const auto& [name, percent] : expected_progress) {
+    ASSERT_TRUE(progress.at(name).has_value()) << name;
+    EXPECT_NEAR(*progress.at(name), percent, 0.6) << name;
   }
 }
 

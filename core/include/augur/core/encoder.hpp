@@ -22,6 +22,10 @@ namespace augur {
 ///    leg_ratio_edges.size() + 2, ratio_bin is 0 for the first turn of an episode (no earlier
 ///    leg) and otherwise 1 + the number of edges below length(leg just ended) / length(leg
 ///    before it). Ratios are invariant to the behavior's heading, scale and direction.
+///    With leg_progress_edges, turn_leg_ratio also tells how a leg is going before it ends:
+///    symbol T * R + k (T turn bins) once the leg being driven has become longer than
+///    leg_progress_edges[k] times the leg before it (each edge once per leg, never on the
+///    first leg). A leg twice as long as the last is then known half-way along, not at its end.
 /// With stop_time > 0 both add one last symbol, "stopped": the agent stood still (slower than
 /// min_speed) for stop_time after moving, which is how a behavior ends.
 struct HeadingChangeParams {
@@ -32,13 +36,18 @@ struct HeadingChangeParams {
   double settle_tolerance_deg = 8.0;  ///< deg; the band that counts as "settled"
   double stop_time = 0.0;             ///< s standing still that emits "stopped"; 0: never
   std::vector<double> leg_ratio_edges;  ///< increasing, > 0; non-empty only for turn_leg_ratio
+  std::vector<double> leg_progress_edges;  ///< increasing, > 0; optional, turn_leg_ratio only
 
   /// Turn bins per circle: 360 / bin_width_deg.
   int turn_bins() const;
   /// Symbols per turn bin: 1, or leg_ratio_edges.size() + 2 with leg ratios.
   int ratio_bins() const;
-  /// M: turn_bins() * ratio_bins(), plus 1 with a stop symbol.
+  /// M: turn_bins() * ratio_bins(), plus one per leg progress edge, plus 1 with a stop symbol.
   int alphabet_size() const;
+  /// The symbol "the current leg is longer than leg_progress_edges[k] times the last".
+  int progress_symbol(std::size_t k) const;
+  /// True for the symbols progress_symbol() gives (they happen mid-leg, not at a corner).
+  bool is_progress_symbol(int symbol) const;
   /// The "stopped" symbol (the last one), or -1 when stop_time is 0.
   int stop_symbol() const;
   /// The symbol of a settled turn; previous_leg <= 0 means there was no earlier leg.
@@ -99,6 +108,7 @@ class HeadingChangeEncoder {
   void end_candidate();
   std::optional<int> settle(double now);
   std::optional<int> observe_still(double now);
+  std::optional<int> leg_progress(const TrackSample& sample);
 
   HeadingChangeParams params_;
   bool has_reference_ = false;   // a settled heading exists
@@ -121,6 +131,7 @@ class HeadingChangeEncoder {
   double corner_x_ = 0, corner_y_ = 0;
   double leg_end_x_ = 0, leg_end_y_ = 0;
   double previous_leg_ = 0;
+  std::size_t progress_edges_passed_ = 0;  // of leg_progress_edges, on the current leg
   // Standing still: since when, and whether "stopped" was already emitted for this stop.
   bool still_ = false;
   double still_since_ = 0;

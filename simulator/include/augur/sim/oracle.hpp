@@ -13,7 +13,7 @@ namespace augur::sim {
 
 /// The symbols an encoder emits on an ideal lap (exact track, turns in place, the closing leg
 /// and the end stop), each with the percent of the lap executed at the corner that caused it
-/// (100 for the closing turn and the stop).
+/// (100 for the closing turn and the stop), or where it was emitted for leg progress symbols.
 struct IdealSymbols {
   std::vector<int> symbols;
   std::vector<double> percent;
