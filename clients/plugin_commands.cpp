@@ -48,9 +48,9 @@ void register_plugin_commands(CLI::App& app) {
       "The .so scores exactly like the JSON model (bit-identical log P and L) and exports its "
       "HMM.\n"
       "Example:\n"
-      "  augur export-plugin plugins/models/square.json -o /tmp/square-plugin\n"
-      "  cmake -S /tmp/square-plugin -B /tmp/square-plugin/build -DCMAKE_PREFIX_PATH=/usr/local\n"
-      "  cmake --build /tmp/square-plugin/build && cp /tmp/square-plugin/build/square.so "
+      "  augur export-plugin plugins/models/turn_leg_ratio/triangle.json -o /tmp/triangle-plugin\n"
+      "  cmake -S /tmp/triangle-plugin -B /tmp/triangle-plugin/build -DCMAKE_PREFIX_PATH=/usr/local\n"
+      "  cmake --build /tmp/triangle-plugin/build && cp /tmp/triangle-plugin/build/triangle.so "
       "/var/lib/augur/models/\n"
       "Prints the paths written, one per line.");
   command->callback([args] { run_export(*args); });
