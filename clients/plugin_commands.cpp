@@ -49,7 +49,8 @@ void register_plugin_commands(CLI::App& app) {
       "HMM.\n"
       "Example:\n"
       "  augur export-plugin plugins/models/turn_leg_ratio/triangle.json -o /tmp/triangle-plugin\n"
-      "  cmake -S /tmp/triangle-plugin -B /tmp/triangle-plugin/build -DCMAKE_PREFIX_PATH=/usr/local\n"
+      "  cmake -S /tmp/triangle-plugin -B /tmp/triangle-plugin/build "
+      "-DCMAKE_PREFIX_PATH=/usr/local\n"
       "  cmake --build /tmp/triangle-plugin/build && cp /tmp/triangle-plugin/build/triangle.so "
       "/var/lib/augur/models/\n"
       "Prints the paths written, one per line.");

@@ -135,7 +135,8 @@ Result measure(std::uint32_t domain, const std::string& daemon_config,
   std::vector<std::string> argv{AUGURD_PATH, "--models", models, "--domain", std::to_string(domain),
                                 "--workers", "0"};
   if (!daemon_config.empty()) argv.insert(argv.end(), {"--dds-config", daemon_config});
-  const augur::bench::ChildProcess daemon = augur::bench::spawn(argv, dir + "/augurd-" + std::to_string(domain) + ".log");
+  const augur::bench::ChildProcess daemon =
+      augur::bench::spawn(argv, dir + "/augurd-" + std::to_string(domain) + ".log");
   Result result;
   {
     Client client(domain, client_config);
@@ -189,7 +190,8 @@ int main(int argc, char** argv) {
   const std::string dir = mkdtemp(pattern);
   fs::create_directories(dir + "/models");
   write_model(dir + "/models/bench.json");
-  if (augur::bench::run_to_exit({AUGUR_CLI_PATH, "security", "init", dir + "/dds"}, dir + "/init.log") != 0) {
+  if (augur::bench::run_to_exit({AUGUR_CLI_PATH, "security", "init", dir + "/dds"},
+                                dir + "/init.log") != 0) {
     std::fprintf(stderr, "security_bench: augur security init failed (see %s/init.log)\n",
                  dir.c_str());
     return 1;

@@ -1,4 +1,5 @@
-// augurd_bench.cpp: augurd end-to-end latency and throughput, measured beside ddsperf in the same run.
+// augurd_bench.cpp: augurd end-to-end latency and throughput, measured beside ddsperf in the same
+// run.
 //
 // 1. ddsperf ping/pong round-trip time (loopback config, its own domain);
 // 2. latency: one agent, 6 heading-change models; for every track sample that completes an
@@ -19,6 +20,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <random>
 #include <regex>
@@ -27,8 +29,6 @@
 #include <thread>
 #include <tuple>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "augur/core/encoder.hpp"
 #include "augur/dds/participant.hpp"
@@ -89,8 +89,8 @@ struct DdsperfRtt {
 void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::string& rate,
                  DdsperfRtt& rtt) {
   const auto pong = spawn_loopback({"ddsperf", "-i", std::to_string(domain), "-D",
-                           std::to_string(seconds + 2), "pong", "waitset"},
-                          dir + "/pong.txt");
+                                    std::to_string(seconds + 2), "pong", "waitset"},
+                                   dir + "/pong.txt");
   std::this_thread::sleep_for(300ms);
   std::vector<std::string> ping_argv{
       "ddsperf", "-i", std::to_string(domain), "-D", std::to_string(seconds), "ping"};
@@ -115,10 +115,12 @@ void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::str
 
 /// `ddsperf pub size S` into `ddsperf sub`: the median of the per-second sample rates (kS/s).
 double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) {
-  const auto sub = spawn_loopback({"ddsperf", "-i", std::to_string(domain), "-D", "8", "sub", "waitset"}, dir + "/sub.txt");
+  const auto sub = spawn_loopback(
+      {"ddsperf", "-i", std::to_string(domain), "-D", "8", "sub", "waitset"}, dir + "/sub.txt");
   std::this_thread::sleep_for(300ms);
-  const auto pub = spawn_loopback({"ddsperf", "-i", std::to_string(domain), "-D", "6", "pub", "size", std::to_string(size)},
-                         dir + "/pub.txt");
+  const auto pub = spawn_loopback(
+      {"ddsperf", "-i", std::to_string(domain), "-D", "6", "pub", "size", std::to_string(size)},
+      dir + "/pub.txt");
   finish(pub, false);
   finish(sub, true);
   const std::string text = read_text(dir + "/sub.txt");

@@ -61,8 +61,8 @@ int main(int argc, char** argv) {
   const std::string dir = mkdtemp(pattern);
   augur::bench::write_random_models(dir, "soak", 6, 2000);
   const augur::bench::ChildProcess daemon =
-      augur::bench::spawn({AUGURD_PATH, "--models", dir, "--domain", std::to_string(domain), "--max-agents",
-                           std::to_string(agents * 2)},
+      augur::bench::spawn({AUGURD_PATH, "--models", dir, "--domain", std::to_string(domain),
+                           "--max-agents", std::to_string(agents * 2)},
                           dir + ".log");
   int exit_code = 0;
   {

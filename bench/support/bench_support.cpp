@@ -62,7 +62,8 @@ std::string read_text(const std::string& path) {
   return text.str();
 }
 
-void write_random_models(const std::string& dir, const std::string& prefix, int count, unsigned seed) {
+void write_random_models(const std::string& dir, const std::string& prefix, int count,
+                         unsigned seed) {
   for (int m = 0; m < count; ++m) {
     std::mt19937_64 rng(seed + static_cast<unsigned>(m));
     const int states = 4 + m % 3 * 2;

@@ -31,6 +31,7 @@ std::string read_text(const std::string& path);
 
 /// Writes `count` random heading_change models (4, 6 or 8 states, every symbol possible, so each
 /// event gives an estimate) as DIR/PREFIX<m>.json, model m seeded with seed + m.
-void write_random_models(const std::string& dir, const std::string& prefix, int count, unsigned seed);
+void write_random_models(const std::string& dir, const std::string& prefix, int count,
+                         unsigned seed);
 
 }  // namespace augur::bench

@@ -8,7 +8,8 @@ namespace augur {
 namespace {
 
 // "leg_ratio_edges" / "leg_progress_edges": 1 to 8 finite, positive, strictly increasing numbers.
-std::vector<double> parse_edges(const nlohmann::json& encoder, const std::string& path, const std::string& key) {
+std::vector<double> parse_edges(const nlohmann::json& encoder, const std::string& path,
+                                const std::string& key) {
   const std::string where = path + "/" + key;
   const auto fail = [&](const std::string& at, const std::string& rule) {
     return Error("augur.model.301", "<input>", at, rule);
@@ -54,7 +55,8 @@ nlohmann::json EncoderSpec::to_json() const {
     // Written only when used, so files and keys of encoders without them stay as they were.
     if (heading_change.stop_time > 0.0) json["stop_time"] = heading_change.stop_time;
     if (name == "turn_leg_ratio") json["leg_ratio_edges"] = heading_change.leg_ratio_edges;
-    if (!heading_change.leg_progress_edges.empty()) json["leg_progress_edges"] = heading_change.leg_progress_edges;
+    if (!heading_change.leg_progress_edges.empty())
+      json["leg_progress_edges"] = heading_change.leg_progress_edges;
     return json;
   }
   return {{"name", name}, {"channel", channel}, {"alphabet_size", external_alphabet_size}};
@@ -69,7 +71,8 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
   if (spec.tracks_based()) {
     std::vector<std::string> keys{"name",        "bin_width_deg",        "min_speed", "min_turn_deg",
                                   "settle_time", "settle_tolerance_deg", "stop_time"};
-    if (spec.name == "turn_leg_ratio") keys.insert(keys.end(), {"leg_ratio_edges", "leg_progress_edges"});
+    if (spec.name == "turn_leg_ratio")
+      keys.insert(keys.end(), {"leg_ratio_edges", "leg_progress_edges"});
     fields.reject_unknown_keys(keys);
     HeadingChangeParams& p = spec.heading_change;
     p.bin_width_deg = fields.number_or("bin_width_deg", p.bin_width_deg);
@@ -95,7 +98,8 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
     if (p.stop_time < 0.0) throw fields.error("augur.model.301", "stop_time", "must be >= 0 (0: no stop symbol)");
     if (spec.name == "turn_leg_ratio") {
       p.leg_ratio_edges = parse_edges(json, path, "leg_ratio_edges");
-      if (json.contains("leg_progress_edges")) p.leg_progress_edges = parse_edges(json, path, "leg_progress_edges");
+      if (json.contains("leg_progress_edges"))
+        p.leg_progress_edges = parse_edges(json, path, "leg_progress_edges");
     }
   } else if (spec.name == "external") {
     fields.reject_unknown_keys({"name", "channel", "alphabet_size"});

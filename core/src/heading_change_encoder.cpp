@@ -61,14 +61,18 @@ int HeadingChangeParams::ratio_bins() const {
 }
 
 int HeadingChangeParams::alphabet_size() const {
-  return turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size()) + (stop_time > 0.0 ? 1 : 0);
+  return turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size()) +
+         (stop_time > 0.0 ? 1 : 0);
 }
 
 int HeadingChangeParams::stop_symbol() const {
-  return stop_time > 0.0 ? turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size()) : -1;
+  return stop_time > 0.0 ? turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size())
+                         : -1;
 }
 
-int HeadingChangeParams::progress_symbol(std::size_t k) const { return turn_bins() * ratio_bins() + static_cast<int>(k); }
+int HeadingChangeParams::progress_symbol(std::size_t k) const {
+  return turn_bins() * ratio_bins() + static_cast<int>(k);
+}
 
 bool HeadingChangeParams::is_progress_symbol(int symbol) const {
   const int first = turn_bins() * ratio_bins();
@@ -102,7 +106,8 @@ HeadingChangeEncoder::HeadingChangeEncoder(const HeadingChangeParams& params) : 
     }
     return true;
   };
-  const bool edges_increasing = increasing(params.leg_ratio_edges) && increasing(params.leg_progress_edges);
+  const bool edges_increasing =
+      increasing(params.leg_ratio_edges) && increasing(params.leg_progress_edges);
   if (!bins_divide_circle || !(params.min_speed >= 0.0) || !(params.min_turn_deg >= 0.0) ||
       !(params.settle_time >= 0.0) || !(params.settle_tolerance_deg > 0.0) ||
       !(params.stop_time >= 0.0) || !edges_increasing) {

@@ -64,7 +64,8 @@ void take_into_workers(dds_entity_t reader, WorkerPool& pool, Sort sort) {
     if (count <= 0) break;
     const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
-      if (infos[i].valid_data) sort(*static_cast<const Sample*>(samples[i]), infos[i], taken_ns, buckets);
+      if (infos[i].valid_data)
+        sort(*static_cast<const Sample*>(samples[i]), infos[i], taken_ns, buckets);
     }
     dds_return_loan(reader, samples, count);
     for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
@@ -174,41 +175,47 @@ void Daemon::refresh_best_effort_writers() {
 }
 
 void Daemon::take_tracks(dds_entity_t reader) {
-  take_into_workers<dds::TrackArray, TrackInput>(reader, *pool_, [this](const dds::TrackArray& frame,
-                                                                         const dds_sample_info_t& info,
-                                                                         std::int64_t taken_ns, auto& buckets) {
-    const std::uint32_t slot = trace::enabled() && frame.tracks._length == 1
-                                   ? trace_sample(frame.tracks._buffer[0].agent_id, info, woke_ns_, taken_ns)
-                                   : 0;
-    auto frame_id = std::make_shared<const std::string>(frame.header.frame_id != nullptr ? frame.header.frame_id : "");
-    const Stamp stamp = stamp_of(frame.header.stamp);
-    // Room for an even share of the frame (and a little more) per worker: no regrowth.
-    const std::size_t share = frame.tracks._length / buckets.size() + frame.tracks._length / 8 + 1;
-    for (auto& bucket : buckets) bucket.reserve(bucket.size() + share);
-    for (uint32_t k = 0; k < frame.tracks._length; ++k) {
-      const dds::Track& track = frame.tracks._buffer[k];
-      buckets[pool_->shard_of(track.agent_id)].push_back(
-          TrackInput{track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
-    }
-    tracks_received_.fetch_add(frame.tracks._length, std::memory_order_relaxed);
-  });
+  take_into_workers<dds::TrackArray, TrackInput>(
+      reader, *pool_,
+      [this](const dds::TrackArray& frame, const dds_sample_info_t& info, std::int64_t taken_ns,
+             auto& buckets) {
+        const std::uint32_t slot =
+            trace::enabled() && frame.tracks._length == 1
+                ? trace_sample(frame.tracks._buffer[0].agent_id, info, woke_ns_, taken_ns)
+                : 0;
+        auto frame_id = std::make_shared<const std::string>(
+            frame.header.frame_id != nullptr ? frame.header.frame_id : "");
+        const Stamp stamp = stamp_of(frame.header.stamp);
+        // Room for an even share of the frame (and a little more) per worker: no regrowth.
+        const std::size_t share =
+            frame.tracks._length / buckets.size() + frame.tracks._length / 8 + 1;
+        for (auto& bucket : buckets) bucket.reserve(bucket.size() + share);
+        for (uint32_t k = 0; k < frame.tracks._length; ++k) {
+          const dds::Track& track = frame.tracks._buffer[k];
+          buckets[pool_->shard_of(track.agent_id)].push_back(TrackInput{
+              track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
+        }
+        tracks_received_.fetch_add(frame.tracks._length, std::memory_order_relaxed);
+      });
 }
 
 void Daemon::take_observations(dds_entity_t reader) {
   take_into_workers<dds::ObservationArray, ObservationInput>(
       reader, *pool_,
-      [this](const dds::ObservationArray& batch, const dds_sample_info_t& info, std::int64_t taken_ns, auto& buckets) {
+      [this](const dds::ObservationArray& batch, const dds_sample_info_t& info,
+             std::int64_t taken_ns, auto& buckets) {
         const std::uint32_t slot =
             trace::enabled() && batch.observations._length == 1
                 ? trace_sample(batch.observations._buffer[0].agent_id, info, woke_ns_, taken_ns)
                 : 0;
-        auto frame_id =
-            std::make_shared<const std::string>(batch.header.frame_id != nullptr ? batch.header.frame_id : "");
+        auto frame_id = std::make_shared<const std::string>(
+            batch.header.frame_id != nullptr ? batch.header.frame_id : "");
         for (uint32_t k = 0; k < batch.observations._length; ++k) {
           const dds::Observation& observation = batch.observations._buffer[k];
           buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
-              observation.agent_id, observation.encoder != nullptr ? observation.encoder : "", observation.symbol,
-              observation.sequence_number, stamp_of(observation.stamp), frame_id, slot});
+              observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
+              observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
+              frame_id, slot});
         }
         observations_received_.fetch_add(batch.observations._length, std::memory_order_relaxed);
       });

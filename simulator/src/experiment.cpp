@@ -265,9 +265,11 @@ std::string summary_markdown(const nlohmann::json& summary, const nlohmann::json
   md += "\n## The encoder on these episodes\n\n";
   char line[256];
   std::snprintf(line, sizeof line,
-                "Spurious symbols per episode %.2f, missed symbols per episode %.2f, latency from the true corner "
+                "Spurious symbols per episode %.2f, missed symbols per episode %.2f, latency from "
+                "the true corner "
                 "to the symbol: median %.2f s, 95th percentile %.2f s.\n",
-                quality["spurious_per_episode"].get<double>(), quality["missed_per_episode"].get<double>(),
+                quality["spurious_per_episode"].get<double>(),
+                quality["missed_per_episode"].get<double>(),
                 quality["latency_median_s"].get<double>(), quality["latency_p95_s"].get<double>());
   md += line;
   md += "\n`mean L highest from`: the smallest percent executed from which the true behavior's mean L stays "
@@ -405,7 +407,8 @@ int run_experiment(const ExperimentOptions& o) {
       std::vector<std::size_t> waypoint_of(ideal.symbols.size(), 0);  // 0: not a turn
       for (std::size_t j = 0, turns = 0; j < ideal.symbols.size(); ++j) {
         const int symbol = ideal.symbols[j];
-        if (!params.is_progress_symbol(symbol) && symbol != params.stop_symbol()) waypoint_of[j] = ++turns;
+        if (!params.is_progress_symbol(symbol) && symbol != params.stop_symbol())
+          waypoint_of[j] = ++turns;
       }
       for (const auto& [ideal_index, observed_index] : match.pairs) {
         for (const auto& arrival : episodes[i].result.arrivals) {

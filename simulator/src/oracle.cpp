@@ -11,7 +11,8 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kSpeed = 0.3, kPeriod = 0.1, kClosingLeg = 0.6, kEndStop = 4.0;
 
 struct IdealDriver {
-  IdealDriver(const HeadingChangeParams& params, double perimeter) : params(params), encoder(params), perimeter(perimeter) {}
+  IdealDriver(const HeadingChangeParams& params, double perimeter)
+      : params(params), encoder(params), perimeter(perimeter) {}
   HeadingChangeParams params;
   HeadingChangeEncoder encoder;
   double perimeter;
@@ -24,8 +25,9 @@ struct IdealDriver {
   void sample(Vec2 p, Vec2 v) {
     if (auto s = encoder.observe({t, p.x, p.y, v.x, v.y})) {
       symbols.push_back(*s);
-      symbol_percent.push_back(params.is_progress_symbol(*s) ? std::min(100.0, 100.0 * driven / perimeter)
-                                                             : corner_percent);
+      symbol_percent.push_back(params.is_progress_symbol(*s)
+                                   ? std::min(100.0, 100.0 * driven / perimeter)
+                                   : corner_percent);
     }
     t += kPeriod;
   }

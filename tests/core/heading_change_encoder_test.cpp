@@ -491,8 +491,10 @@ void expect_symbols_at_every_scale_and_rotation(const Polygon& polygon, bool clo
   in_place.corner_speed = 0.0;
   for (const double scale : {0.5, 1.0, 1.5}) {
     for (const double rotation : {0.0, 2.0, 4.5}) {
-      EXPECT_EQ(encode(drive_polygon(polygon, scale, rotation, clockwise, in_place, 3), params), expected)
-          << polygon.name << " scale " << scale << " rotation " << rotation << (clockwise ? " cw" : " ccw");
+      EXPECT_EQ(encode(drive_polygon(polygon, scale, rotation, clockwise, in_place, 3), params),
+                expected)
+          << polygon.name << " scale " << scale << " rotation " << rotation
+          << (clockwise ? " cw" : " ccw");
     }
   }
 }
@@ -541,7 +543,8 @@ TEST(TurnLegRatioEncoder, LegProgressIsAnnouncedBeforeTheLegEnds) {
         const double turn = clockwise ? -polygon.turns_deg[k] : polygon.turns_deg[k];
         expected.push_back(expected_ratio_symbol(turn, k == 0 ? 0.0 : length(k) / length(k - 1)));
       }
-      announced += static_cast<int>(std::count(expected.begin(), expected.end(), kLongerThanTheLast));
+      announced +=
+          static_cast<int>(std::count(expected.begin(), expected.end(), kLongerThanTheLast));
       expect_symbols_at_every_scale_and_rotation(polygon, clockwise, params, expected);
     }
   }
@@ -599,10 +602,13 @@ TEST(TurnLegRatioEncoder, SpecParsesAndRejectsBadEdges) {
   EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio"})"), "/encoder/leg_ratio_edges augur.model.101");
   EXPECT_EQ(error_of(R"({"name": "heading_change", "leg_ratio_edges": [1]})"), "/encoder/leg_ratio_edges augur.model.103");
   EXPECT_EQ(error_of(R"({"name": "heading_change", "stop_time": -1})"), "/encoder/stop_time augur.model.301");
-  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1], "leg_progress_edges": [1.5, 1.2]})"),
-            "/encoder/leg_progress_edges/1 augur.model.301");
-  EXPECT_EQ(error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1], "leg_progress_edges": []})"),
-            "/encoder/leg_progress_edges augur.model.301");
+  EXPECT_EQ(
+      error_of(
+          R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1], "leg_progress_edges": [1.5, 1.2]})"),
+      "/encoder/leg_progress_edges/1 augur.model.301");
+  EXPECT_EQ(
+      error_of(R"({"name": "turn_leg_ratio", "leg_ratio_edges": [1], "leg_progress_edges": []})"),
+      "/encoder/leg_progress_edges augur.model.301");
   EXPECT_EQ(error_of(R"({"name": "heading_change", "leg_progress_edges": [1.2]})"),
             "/encoder/leg_progress_edges augur.model.103");
   const auto with_progress = augur::parse_encoder_spec(nlohmann::json::parse(

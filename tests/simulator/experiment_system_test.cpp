@@ -63,7 +63,8 @@ TEST(ExperimentSystem, WritesTheDocumentedOutputs) {
     std::getline(fields_of_last, percent, ',');
     std::getline(fields_of_last, symbol, ',');
     EXPECT_EQ(std::stod(percent), 100.0) << name;
-    EXPECT_EQ(symbol, "73") << name << ": the last event is \"stopped\" (12 x 6 turns, 1 leg progress)";
+    EXPECT_EQ(symbol, "73") << name
+                            << ": the last event is \"stopped\" (12 x 6 turns, 1 leg progress)";
   }
   nlohmann::json quality;
   std::ifstream(dir + "/encoder.json") >> quality;
