@@ -182,7 +182,10 @@ int main(int argc, char** argv) {
                              augur::sim::kDefaultEncoder);
   experiment->add_option("--models", experiment_options.models_dir, "Model directory (overrides --encoder's set)");
   experiment->add_option("--augurd", experiment_options.augurd, "augurd executable (default: the one beside augur-sim)");
-  experiment->add_option("--domain", experiment_options.domain, "DDS domain for augurd and the experiment")->capture_default_str();
+  std::uint32_t experiment_domain = 0;
+  CLI::Option* experiment_domain_option = experiment->add_option(
+      "--domain", experiment_domain,
+      "DDS domain for augurd and the experiment (default: a free one of 201-230)");
   experiment->add_option("--world", experiment_options.world, "World file or name")->capture_default_str();
   experiment->add_option("--config", experiment_options.config_file, "JSON file overriding simulation parameters");
   bool no_figures = false;
@@ -212,6 +215,7 @@ int main(int argc, char** argv) {
     if (render->parsed()) return augur::sim::run_render(render_options);
     if (experiment->parsed()) {
       experiment_options.figures = !no_figures;
+      if (experiment_domain_option->count() > 0) experiment_options.domain = experiment_domain;
       return augur::sim::run_experiment(experiment_options);
     }
     return run_live(live, realtime, domain, dds_config, no_scan);

@@ -13,8 +13,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <cstring>
 #include <map>
 #include <optional>
+#include <random>
 #include <thread>
 
 #include "augur/core/json_numbers.hpp"
@@ -135,6 +137,53 @@ bool wait_until(Pred pred, double seconds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   return pred();
+}
+
+/// True when some participant other than a fresh probe's own shows up on `domain` (loopback)
+/// within `seconds`: another experiment, augurd or simulator that would mix with this one.
+bool domain_in_use(std::uint32_t domain, double seconds) {
+  dds::Participant probe(domain, "");
+  dds_guid_t own{};
+  dds::check_status(dds_get_guid(probe.handle(), &own), "dds_get_guid");
+  const dds_entity_t participants = dds::check(
+      dds_create_reader(probe.handle(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
+      "dds_create_reader(DCPSParticipant)");
+  return wait_until(
+      [&] {
+        void* samples[16] = {nullptr};
+        dds_sample_info_t info[16];
+        const int n = dds_read(participants, samples, info, 16, 16);
+        bool other = false;
+        for (int i = 0; i < n; ++i) {
+          const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+          other = other || (info[i].valid_data && std::memcmp(&p->key, &own, sizeof own) != 0);
+        }
+        if (n > 0) dds_return_loan(participants, samples, n);
+        return other;
+      },
+      seconds);
+}
+
+/// The experiment's domain: --domain if no one else is on it; by default a free one of
+/// kAutoDomains from 201, tried in random order, so experiments run side by side never mix.
+/// @throws SimError 165 when the named domain, or every domain tried, is in use.
+std::uint32_t choose_domain(const std::optional<std::uint32_t>& requested) {
+  constexpr double kDiscovery = 1.0;  // s: loopback discovery answers in well under this
+  if (requested) {
+    if (domain_in_use(*requested, kDiscovery)) {
+      throw SimError(165, "domain " + std::to_string(*requested),
+                     "other DDS participants are on it (another experiment, augurd or simulator; "
+                     "one that was killed holds it until its lease ends); pass another --domain");
+    }
+    return *requested;
+  }
+  constexpr std::uint32_t kFirstAutoDomain = 201, kAutoDomains = 30;
+  std::mt19937 rng(std::random_device{}());
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    const std::uint32_t domain = kFirstAutoDomain + static_cast<std::uint32_t>(rng() % kAutoDomains);
+    if (!domain_in_use(domain, kDiscovery)) return domain;
+  }
+  throw SimError(165, "domains 201-230", "8 tried, every one in use; pass a free --domain");
 }
 
 double stamp_seconds(const nlohmann::json& estimate) {
@@ -310,9 +359,10 @@ int run_experiment(const ExperimentOptions& o) {
   // augurd on its own domain, scoring inline (workers 0) so no estimate waits on a queue.
   const std::string augurd = o.augurd.empty() ? find_augurd() : o.augurd;
   if (augurd.empty()) throw SimError(161, "augurd", "not found beside augur-sim; pass --augurd PATH");
-  EstimateCollector collector(o.domain);
-  DdsPublisher publisher(o.domain, "", false, true);
-  DaemonProcess daemon(augurd, {"--models", set.dir, "--domain", std::to_string(o.domain), "--workers", "0"},
+  const std::uint32_t domain = choose_domain(o.domain);
+  EstimateCollector collector(domain);
+  DdsPublisher publisher(domain, "", false, true);
+  DaemonProcess daemon(augurd, {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0"},
                        (out / "augurd.log").string());
   const bool up = wait_until(
       [&] {
@@ -320,6 +370,8 @@ int run_experiment(const ExperimentOptions& o) {
                collector.estimates_matched();
       },
       30.0);
+  std::fprintf(stderr, "augur-sim: experiment on DDS domain %u (loopback), augurd log %s\n", domain,
+               (out / "augurd.log").string().c_str());
   if (!up || !daemon.running()) {
     throw SimError(163, (out / "augurd.log").string(), "augurd did not load the model set and match the experiment within 30 s");
   }

@@ -57,7 +57,7 @@ gtest_discover_tests(sim_experiment_test PROPERTIES LABELS unit DISCOVERY_TIMEOU
 if(TARGET augurd)
   # `augur-sim experiment` with the real augurd on loopback DDS (domain 42).
   add_executable(sim_experiment_system_test experiment_system_test.cpp)
-  target_link_libraries(sim_experiment_system_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_link_libraries(sim_experiment_system_test PRIVATE augur::dds nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(sim_experiment_system_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>"
     AUGURD_EXE="$<TARGET_FILE:augurd>" AUGUR_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models/turn_leg_ratio")
   add_dependencies(sim_experiment_system_test augur-sim augurd)

@@ -5,10 +5,12 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "augur/dds/participant.hpp"
 #include "process_support.hpp"
 
 namespace {
@@ -70,6 +72,52 @@ TEST(ExperimentSystem, WritesTheDocumentedOutputs) {
   std::ifstream(dir + "/encoder.json") >> quality;
   EXPECT_GT(quality["estimates_received"].get<int>(), 20);
   EXPECT_TRUE(std::filesystem::exists(dir + "/summary.md"));
+}
+
+nlohmann::json read_json(const std::string& path) {
+  nlohmann::json json;
+  std::ifstream(path) >> json;
+  return json;
+}
+
+// Without --domain, experiments started side by side each take a free domain: each gets
+// exactly the estimates an experiment alone gets (mixed, each daemon would score both
+// simulators' tracks, which share agent ids) and the same summary.
+TEST(ExperimentSystem, ExperimentsSideBySideDoNotMix) {
+  const std::string base = ::testing::TempDir() + "/experiment_side_by_side";
+  std::filesystem::remove_all(base);
+  const std::string args = "experiment --episodes 1 --seed 5 --no-figures --augurd " AUGURD_EXE
+                           " --models " AUGUR_MODELS_DIR " -o " + base;
+  int status = 0;
+  const std::string alone = run(args + "/alone", &status);
+  ASSERT_EQ(status, 0) << alone;
+  int status_a = 0, status_b = 0;
+  std::string out_a, out_b;
+  std::thread a([&] { out_a = run(args + "/a", &status_a); });
+  std::thread b([&] { out_b = run(args + "/b", &status_b); });
+  a.join();
+  b.join();
+  ASSERT_EQ(status_a, 0) << out_a;
+  ASSERT_EQ(status_b, 0) << out_b;
+  const auto expected = read_json(base + "/alone/encoder.json").at("estimates_received");
+  EXPECT_GT(expected.get<int>(), 20);
+  EXPECT_EQ(read_json(base + "/a/encoder.json").at("estimates_received"), expected);
+  EXPECT_EQ(read_json(base + "/b/encoder.json").at("estimates_received"), expected);
+  EXPECT_EQ(read_json(base + "/a/summary.json"), read_json(base + "/alone/summary.json"));
+  EXPECT_EQ(read_json(base + "/b/summary.json"), read_json(base + "/alone/summary.json"));
+}
+
+// A --domain that other participants are on is refused before augurd starts, naming it.
+TEST(ExperimentSystem, ANamedDomainInUseIsAClearError) {
+  const augur::dds::Participant other(43, "");
+  int status = 0;
+  const std::string out = run("experiment --episodes 1 --domain 43 --no-figures -o " + ::testing::TempDir() +
+                                  "/experiment_busy --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+                              &status);
+  EXPECT_NE(status, 0);
+  EXPECT_NE(out.find("domain 43"), std::string::npos) << out;
+  EXPECT_NE(out.find("165"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(::testing::TempDir() + "/experiment_busy/augurd.log")) << "augurd never started";
 }
 
 // A missing model directory is a clear error naming it, and no augurd is left behind.

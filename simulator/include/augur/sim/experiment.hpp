@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace augur::sim {
@@ -17,7 +18,8 @@ struct ExperimentOptions {
   std::string config_file;        ///< SimConfig overrides
   std::string models_dir;         ///< "" = the shipped set of `encoder`
   std::string augurd;             ///< "" = the augurd beside augur-sim (build tree or install)
-  std::uint32_t domain = 201;     ///< a domain of its own, so a running demo is never fed
+  /// A domain of its own, so a running demo is never fed; unset: a free one of 201-230.
+  std::optional<std::uint32_t> domain;
   bool figures = true;            ///< draw the PNGs with matplotlib (/usr/bin/python3)
 };
 
