@@ -11,9 +11,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <cstring>
 #include <map>
 #include <optional>
 #include <random>
@@ -180,7 +180,8 @@ std::uint32_t choose_domain(const std::optional<std::uint32_t>& requested) {
   constexpr std::uint32_t kFirstAutoDomain = 201, kAutoDomains = 30;
   std::mt19937 rng(std::random_device{}());
   for (int attempt = 0; attempt < 8; ++attempt) {
-    const std::uint32_t domain = kFirstAutoDomain + static_cast<std::uint32_t>(rng() % kAutoDomains);
+    const std::uint32_t domain =
+        kFirstAutoDomain + static_cast<std::uint32_t>(rng() % kAutoDomains);
     if (!domain_in_use(domain, kDiscovery)) return domain;
   }
   throw SimError(165, "domains 201-230", "8 tried, every one in use; pass a free --domain");
@@ -362,7 +363,8 @@ int run_experiment(const ExperimentOptions& o) {
   const std::uint32_t domain = choose_domain(o.domain);
   EstimateCollector collector(domain);
   DdsPublisher publisher(domain, "", false, true);
-  DaemonProcess daemon(augurd, {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0"},
+  DaemonProcess daemon(augurd,
+                       {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0"},
                        (out / "augurd.log").string());
   const bool up = wait_until(
       [&] {

@@ -1,14 +1,14 @@
 // experiment_system_test.cpp: `augur-sim experiment` end to end: the real augurd over loopback DDS.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <string>
 #include <thread>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "augur/dds/participant.hpp"
 #include "process_support.hpp"
@@ -87,7 +87,8 @@ TEST(ExperimentSystem, ExperimentsSideBySideDoNotMix) {
   const std::string base = ::testing::TempDir() + "/experiment_side_by_side";
   std::filesystem::remove_all(base);
   const std::string args = "experiment --episodes 1 --seed 5 --no-figures --augurd " AUGURD_EXE
-                           " --models " AUGUR_MODELS_DIR " -o " + base;
+                           " --models " AUGUR_MODELS_DIR " -o " +
+                           base;
   int status = 0;
   const std::string alone = run(args + "/alone", &status);
   ASSERT_EQ(status, 0) << alone;
@@ -111,13 +112,15 @@ TEST(ExperimentSystem, ExperimentsSideBySideDoNotMix) {
 TEST(ExperimentSystem, ANamedDomainInUseIsAClearError) {
   const augur::dds::Participant other(43, "");
   int status = 0;
-  const std::string out = run("experiment --episodes 1 --domain 43 --no-figures -o " + ::testing::TempDir() +
-                                  "/experiment_busy --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
-                              &status);
+  const std::string out =
+      run("experiment --episodes 1 --domain 43 --no-figures -o " + ::testing::TempDir() +
+              "/experiment_busy --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+          &status);
   EXPECT_NE(status, 0);
   EXPECT_NE(out.find("domain 43"), std::string::npos) << out;
   EXPECT_NE(out.find("165"), std::string::npos) << out;
-  EXPECT_FALSE(std::filesystem::exists(::testing::TempDir() + "/experiment_busy/augurd.log")) << "augurd never started";
+  EXPECT_FALSE(std::filesystem::exists(::testing::TempDir() + "/experiment_busy/augurd.log"))
+      << "augurd never started";
 }
 
 // A missing model directory is a clear error naming it, and no augurd is left behind.
