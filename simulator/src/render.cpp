@@ -75,6 +75,13 @@ class SceneRecorder : public FrameSink {
 }  // namespace
 
 int run_render(const RenderOptions& o) {
+  const std::string extension = fs::path(o.out).extension().string();
+  if (extension != (o.episode ? ".gif" : ".png")) {
+    throw SimError(166, o.out,
+                   o.episode
+                       ? "--episode draws an animated GIF: name the output *.gif"
+                       : "a still is a PNG: name the output *.png (or pass --episode for a *.gif)");
+  }
   const World world = World::load(resolve_world(o.world));
   const BehaviorLibrary library = BehaviorLibrary::load(default_behaviors_file());
   SimConfig config;

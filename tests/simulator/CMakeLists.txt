@@ -63,4 +63,12 @@ if(TARGET augurd)
   add_dependencies(sim_experiment_system_test augur-sim augurd)
   augur_strict_warnings(sim_experiment_system_test)
   gtest_discover_tests(sim_experiment_system_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)
+
+  # augur-sim render: the PNG and the GIF, drawn by matplotlib.
+  add_executable(sim_render_system_test render_system_test.cpp)
+  target_link_libraries(sim_render_system_test PRIVATE GTest::gtest_main)
+  target_compile_definitions(sim_render_system_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>")
+  add_dependencies(sim_render_system_test augur-sim)
+  augur_strict_warnings(sim_render_system_test)
+  gtest_discover_tests(sim_render_system_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)
 endif()
