@@ -22,11 +22,15 @@ option(AUGUR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(AUGUR_TSAN "Build with ThreadSanitizer" OFF)
 option(AUGUR_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the \"fuzz\" preset)" OFF)
 
-# ccache, when installed, makes rebuilds in other checkouts and presets cheap.
+# ccache, when installed, makes rebuilds in other checkouts and presets cheap: paths are taken
+# relative to the checkout (a fresh clone elsewhere hits the same entries), and precompiled
+# headers are cacheable.
 find_program(AUGUR_CCACHE ccache)
 if(AUGUR_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
-  set(CMAKE_C_COMPILER_LAUNCHER ${AUGUR_CCACHE})
-  set(CMAKE_CXX_COMPILER_LAUNCHER ${AUGUR_CCACHE})
+  set(augur_ccache_launcher ${CMAKE_COMMAND} -E env CCACHE_BASEDIR=${PROJECT_SOURCE_DIR} CCACHE_NOHASHDIR=1
+      CCACHE_SLOPPINESS=pch_defines,time_macros ${AUGUR_CCACHE})
+  set(CMAKE_C_COMPILER_LAUNCHER ${augur_ccache_launcher})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${augur_ccache_launcher})
 endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
