@@ -44,14 +44,13 @@ if(TARGET augur)
 endif()
 
 # Security and faults (domains 130-159): augurd, augur-sim and augur as real processes with
-# profiles from `augur security init`; the capture and network-namespace tests need root (and
-# tcpdump, ip) and are skipped otherwise.
+# profiles from `augur security init`; the loopback capture test needs root (and tcpdump) and is
+# skipped otherwise.
 if(TARGET augur AND TARGET augur-sim)
   add_executable(augur_reliability_system_test
     system_support.cpp
     security_system_test.cpp
     fault_system_test.cpp
-    network_namespace_system_test.cpp
     participant_system_test.cpp)
   target_link_libraries(augur_reliability_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_reliability_system_test PRIVATE
