@@ -21,14 +21,21 @@ void on_data_available(dds_entity_t, void*) {
   trace::note_delivery(dds_time());
 }
 
-/// A latency trace record for one taken sample: its source time, delivery, wake-up and take.
+/// A latency trace record for one taken single-agent sample: its source time, delivery, wake-up
+/// and take; 0 (no record) while tracing is off.
 std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info,
                            std::int64_t woke_ns, std::int64_t taken_ns) {
+  if (!trace::enabled()) return 0;
   const std::uint32_t slot = trace::begin(agent_id);
   trace::set(slot, trace::kSource, info.source_timestamp);
   trace::set(slot, trace::kWoke, woke_ns);
   trace::set(slot, trace::kTaken, taken_ns);
   return slot;
+}
+
+/// The frame id every input taken from one sample shares.
+std::shared_ptr<const std::string> shared_frame_id(const dds::Header& header) {
+  return std::make_shared<const std::string>(header.frame_id != nullptr ? header.frame_id : "");
 }
 
 std::int64_t steady_now_ns() {
@@ -180,11 +187,10 @@ void Daemon::take_tracks(dds_entity_t reader) {
       [this](const dds::TrackArray& frame, const dds_sample_info_t& info, std::int64_t taken_ns,
              auto& buckets) {
         const std::uint32_t slot =
-            trace::enabled() && frame.tracks._length == 1
+            frame.tracks._length == 1
                 ? trace_sample(frame.tracks._buffer[0].agent_id, info, woke_ns_, taken_ns)
                 : 0;
-        auto frame_id = std::make_shared<const std::string>(
-            frame.header.frame_id != nullptr ? frame.header.frame_id : "");
+        const auto frame_id = shared_frame_id(frame.header);
         const Stamp stamp = stamp_of(frame.header.stamp);
         // Room for an even share of the frame (and a little more) per worker: no regrowth.
         const std::size_t share =
@@ -205,11 +211,10 @@ void Daemon::take_observations(dds_entity_t reader) {
       [this](const dds::ObservationArray& batch, const dds_sample_info_t& info,
              std::int64_t taken_ns, auto& buckets) {
         const std::uint32_t slot =
-            trace::enabled() && batch.observations._length == 1
+            batch.observations._length == 1
                 ? trace_sample(batch.observations._buffer[0].agent_id, info, woke_ns_, taken_ns)
                 : 0;
-        auto frame_id = std::make_shared<const std::string>(
-            batch.header.frame_id != nullptr ? batch.header.frame_id : "");
+        const auto frame_id = shared_frame_id(batch.header);
         for (uint32_t k = 0; k < batch.observations._length; ++k) {
           const dds::Observation& observation = batch.observations._buffer[k];
           buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
