@@ -36,32 +36,42 @@ struct Role {
 };
 
 std::vector<const char*> every_topic() {
-  return {dds::kTracksTopic,       dds::kObservationsTopic,
-          dds::kLikelihoodsTopic,  dds::kModelsTopic,
-          dds::kStatusTopic,       dds::kControlRequestTopic,
-          dds::kControlReplyTopic, dds::kControlAdminRequestTopic,
-          dds::kControlServiceRequestTopic, dds::kControlServiceReplyTopic,
-          dds::kScanTopic,         dds::kGroundTruthTopic};
+  return {dds::kTracksTopic,
+          dds::kObservationsTopic,
+          dds::kLikelihoodsTopic,
+          dds::kModelsTopic,
+          dds::kStatusTopic,
+          dds::kControlRequestTopic,
+          dds::kControlReplyTopic,
+          dds::kControlAdminRequestTopic,
+          dds::kControlServiceRequestTopic,
+          dds::kControlServiceReplyTopic,
+          dds::kScanTopic,
+          dds::kGroundTruthTopic,
+          dds::kDetectionsTopic,
+          dds::kTruthTopic};
 }
 
 std::vector<Role> augur_roles() {
   return {
       {"augurd",
        "the daemon: reads input and requests, writes what it computes",
-       {dds::kLikelihoodsTopic, dds::kModelsTopic, dds::kStatusTopic, dds::kControlReplyTopic,
-        dds::kControlServiceReplyTopic},
+       {dds::kLikelihoodsTopic, dds::kDetectionsTopic, dds::kModelsTopic, dds::kStatusTopic,
+        dds::kControlReplyTopic, dds::kControlServiceReplyTopic},
        {dds::kTracksTopic, dds::kObservationsTopic, dds::kControlRequestTopic,
         dds::kControlAdminRequestTopic, dds::kControlServiceRequestTopic}},
       {"tracker",
        "a tracker or augur-sim: publishes tracks and observations (and the sensor streams)",
-       {dds::kTracksTopic, dds::kObservationsTopic, dds::kScanTopic, dds::kGroundTruthTopic},
+       {dds::kTracksTopic, dds::kObservationsTopic, dds::kScanTopic, dds::kGroundTruthTopic,
+        dds::kTruthTopic},
        {}},
       {"viewer",
        "reads likelihoods, models and status; sends read-only requests",
        {dds::kControlRequestTopic},
-       {dds::kLikelihoodsTopic, dds::kModelsTopic, dds::kStatusTopic, dds::kControlReplyTopic}},
-      {"admin", "everything, including state-changing requests (reset, also as the ROS 2 service)", every_topic(),
-       every_topic()},
+       {dds::kLikelihoodsTopic, dds::kDetectionsTopic, dds::kModelsTopic, dds::kStatusTopic,
+        dds::kControlReplyTopic, dds::kGroundTruthTopic, dds::kTruthTopic}},
+      {"admin", "everything, including state-changing requests (reset, also as the ROS 2 service)",
+       every_topic(), every_topic()},
   };
 }
 

@@ -11,7 +11,9 @@ namespace {
 
 using nlohmann::json;
 
-std::string text(const char* value) { return value == nullptr ? std::string() : std::string(value); }
+std::string text(const char* value) {
+  return value == nullptr ? std::string() : std::string(value);
+}
 
 char* dup(const json& object, const char* key) {
   const auto it = object.find(key);
@@ -47,7 +49,8 @@ void allocate(Sequence& sequence, std::size_t count) {
   sequence._length = static_cast<uint32_t>(count);
   sequence._maximum = static_cast<uint32_t>(count);
   sequence._release = true;
-  sequence._buffer = count == 0 ? nullptr : static_cast<Element*>(dds_alloc(sizeof(Element) * count));
+  sequence._buffer =
+      count == 0 ? nullptr : static_cast<Element*>(dds_alloc(sizeof(Element) * count));
   if (count > 0) std::memset(static_cast<void*>(sequence._buffer), 0, sizeof(Element) * count);
 }
 
@@ -70,7 +73,9 @@ const json& header_of(const json& object) {
 
 }  // namespace
 
-json to_json(const Time& time) { return {{"sec", time.sec}, {"nanosec", time.nanosec}}; }
+json to_json(const Time& time) {
+  return {{"sec", time.sec}, {"nanosec", time.nanosec}};
+}
 
 json to_json(const Header& header) {
   return {{"stamp", to_json(header.stamp)}, {"frame_id", text(header.frame_id)}};
@@ -130,7 +135,29 @@ json to_json(const BehaviorEstimate& estimate) {
           {"scores", scores},
           {"most_likely", text(estimate.most_likely)},
           {"most_likely_fraction", json_number(estimate.most_likely_fraction)},
-          {"next_symbol_probabilities", next}};
+          {"next_symbol_probabilities", next},
+          {"hypothesis", estimate.hypothesis}};
+}
+
+json to_json(const BehaviorDetection& detection) {
+  return {{"header", to_json(detection.header)},
+          {"agent_id", detection.agent_id},
+          {"encoder", text(detection.encoder)},
+          {"behavior", text(detection.behavior)},
+          {"hypothesis", detection.hypothesis},
+          {"state", text(detection.state)},
+          {"start", to_json(detection.start)},
+          {"end", to_json(detection.end)},
+          {"t", detection.t},
+          {"likelihood", json_number(detection.likelihood)},
+          {"posterior", json_number(detection.posterior)},
+          {"confidence", json_number(detection.confidence)}};
+}
+
+json to_json(const TruthSegment& segment) {
+  return {{"header", to_json(segment.header)}, {"agent", segment.agent},
+          {"track_id", segment.track_id},      {"behavior", text(segment.behavior)},
+          {"start", to_json(segment.start)},   {"end", to_json(segment.end)}};
 }
 
 json to_json(const ModelCatalog& catalog) {
@@ -242,6 +269,37 @@ void from_json(const json& object, OwnedSample<BehaviorEstimate>& owned) {
   for (std::size_t i = 0; i < next.size(); ++i) {
     estimate.next_symbol_probabilities._buffer[i] = number_or_neg_inf(next[i]);
   }
+  if (object.contains("hypothesis")) estimate.hypothesis = integer<uint64_t>(object, "hypothesis");
+}
+
+void from_json(const json& object, OwnedSample<BehaviorDetection>& owned) {
+  BehaviorDetection& detection = owned.get();
+  header_from_json(header_of(object), detection.header);
+  detection.agent_id = integer<uint64_t>(object, "agent_id");
+  detection.encoder = dup(object, "encoder");
+  detection.behavior = dup(object, "behavior");
+  detection.hypothesis = integer<uint64_t>(object, "hypothesis");
+  detection.state = dup(object, "state");
+  const auto start = object.find("start");
+  if (start != object.end()) time_from_json(*start, detection.start);
+  const auto end = object.find("end");
+  if (end != object.end()) time_from_json(*end, detection.end);
+  detection.t = integer<uint32_t>(object, "t");
+  detection.likelihood = number(object, "likelihood");
+  detection.posterior = number(object, "posterior");
+  detection.confidence = number(object, "confidence");
+}
+
+void from_json(const json& object, OwnedSample<TruthSegment>& owned) {
+  TruthSegment& segment = owned.get();
+  header_from_json(header_of(object), segment.header);
+  segment.agent = integer<uint32_t>(object, "agent");
+  segment.track_id = integer<uint64_t>(object, "track_id");
+  segment.behavior = dup(object, "behavior");
+  const auto start = object.find("start");
+  if (start != object.end()) time_from_json(*start, segment.start);
+  const auto end = object.find("end");
+  if (end != object.end()) time_from_json(*end, segment.end);
 }
 
 void from_json(const json& object, OwnedSample<ModelCatalog>& owned) {

@@ -24,11 +24,24 @@ Qos input_stream_qos() {
   dds_qset_resource_limits(qos.get(), 4096, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   return qos;
 }
-Qos estimate_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 16384); }
-Qos lossless_reader_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, 0); }
-Qos latest_state_qos() { return reliable(DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1); }
-Qos sensor_writer_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 10); }
-Qos control_qos() { return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 64); }
+Qos estimate_writer_qos() {
+  return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 16384);
+}
+Qos event_writer_qos() {
+  return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 4096);
+}
+Qos lossless_reader_qos() {
+  return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, 0);
+}
+Qos latest_state_qos() {
+  return reliable(DDS_DURABILITY_TRANSIENT_LOCAL, DDS_HISTORY_KEEP_LAST, 1);
+}
+Qos sensor_writer_qos() {
+  return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 10);
+}
+Qos control_qos() {
+  return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 64);
+}
 
 Qos ros2_sensor_data_qos() {
   Qos qos(dds_create_qos());

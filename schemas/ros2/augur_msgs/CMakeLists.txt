@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ObservationArray.msg"
   "msg/ModelScore.msg"
   "msg/BehaviorEstimate.msg"
+  "msg/BehaviorDetection.msg"
   "msg/ModelInfo.msg"
   "msg/ModelCatalog.msg"
   "msg/Counter.msg"
@@ -21,6 +22,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControlRequest.msg"
   "msg/ControlReply.msg"
   "msg/GroundTruth.msg"
+  "msg/TruthSegment.msg"
   "srv/Control.srv"
   DEPENDENCIES builtin_interfaces std_msgs)
 

@@ -49,10 +49,9 @@ class ControlClient {
   bool wait_for_daemon(std::chrono::milliseconds timeout) const;
 
   /// Sends one request and returns its reply, or nothing after `timeout`.
-  std::optional<ControlResult> request(const std::string& command, std::uint64_t agent_id,
-                                       std::chrono::milliseconds timeout,
-                                       std::chrono::milliseconds retry_interval =
-                                           std::chrono::milliseconds(300));
+  std::optional<ControlResult> request(
+      const std::string& command, std::uint64_t agent_id, std::chrono::milliseconds timeout,
+      std::chrono::milliseconds retry_interval = std::chrono::milliseconds(300));
 
   const std::string& client_id() const { return client_id_; }
   std::uint64_t foreign_replies_dropped() const { return foreign_replies_dropped_; }

@@ -16,6 +16,8 @@ nlohmann::json to_json(const Header& header);
 nlohmann::json to_json(const TrackArray& frame);
 nlohmann::json to_json(const ObservationArray& batch);
 nlohmann::json to_json(const BehaviorEstimate& estimate);
+nlohmann::json to_json(const BehaviorDetection& detection);
+nlohmann::json to_json(const TruthSegment& segment);
 /// {"revision": n, "models": [{"name", "version", "source", "kind", "status", "error", ...}]};
 /// "error" is null for a loaded entry (the `augur models --json` contract).
 nlohmann::json to_json(const ModelCatalog& catalog);
@@ -44,6 +46,8 @@ class OwnedSample {
 void from_json(const nlohmann::json& json, OwnedSample<TrackArray>& frame);
 void from_json(const nlohmann::json& json, OwnedSample<ObservationArray>& batch);
 void from_json(const nlohmann::json& json, OwnedSample<BehaviorEstimate>& estimate);
+void from_json(const nlohmann::json& json, OwnedSample<BehaviorDetection>& detection);
+void from_json(const nlohmann::json& json, OwnedSample<TruthSegment>& segment);
 void from_json(const nlohmann::json& json, OwnedSample<ModelCatalog>& catalog);
 
 }  // namespace augur::dds

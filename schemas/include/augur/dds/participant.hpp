@@ -1,4 +1,5 @@
-// participant.hpp: a Cyclone DDS participant on Augur's loopback-only default config (or an explicit one).
+// participant.hpp: a Cyclone DDS participant on Augur's loopback-only default config (or an
+// explicit one).
 #pragma once
 
 #include <dds/dds.h>

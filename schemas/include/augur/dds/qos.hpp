@@ -19,6 +19,10 @@ Qos input_stream_qos();
 /// keeps up loses nothing in bursts (Cyclone throttles the writer on unacknowledged bytes
 /// before the depth is reached); a dead subscriber costs memory, never a stall.
 Qos estimate_writer_qos();
+/// Detections (out, augurd) and truth segments (out, augur-sim): reliable, volatile, keep-last
+/// 4096. Rare (a few per behavior instance) and each one matters to a scorer, so deep enough that
+/// no reader that keeps up ever loses one; a dead reader costs memory, never a stall.
+Qos event_writer_qos();
 /// Readers of likelihoods that must not lose a sample (benchmarks, recorders): reliable keep-all.
 Qos lossless_reader_qos();
 /// Models and status (out): reliable, transient-local, keep-last 1: a late joiner gets the

@@ -11,6 +11,8 @@ namespace augur::dds {
 inline constexpr const char* kTracksTopic = "rt/augur/tracks";
 inline constexpr const char* kObservationsTopic = "rt/augur/observations";
 inline constexpr const char* kLikelihoodsTopic = "rt/augur/likelihoods";
+// Behavior instances found in the continuous stream (docs/recognition.md).
+inline constexpr const char* kDetectionsTopic = "rt/augur/detections";
 inline constexpr const char* kModelsTopic = "rt/augur/models";
 inline constexpr const char* kStatusTopic = "rt/augur/status";
 inline constexpr const char* kControlRequestTopic = "rt/augur/control/request";
@@ -26,6 +28,8 @@ inline constexpr const char* kControlAdminRequestTopic = "rt/augur/control/admin
 // Published by augur-sim: the laser scan (RViz shows it) and ground truth for evaluation.
 inline constexpr const char* kScanTopic = "rt/augur/scan";
 inline constexpr const char* kGroundTruthTopic = "rt/augur/ground_truth";
+// Published by augur-sim: the true behavior segments of each agent, once each has ended.
+inline constexpr const char* kTruthTopic = "rt/augur/truth";
 
 using Time = builtin_interfaces_msg_dds__Time_;
 using Header = std_msgs_msg_dds__Header_;
@@ -35,6 +39,7 @@ using Observation = augur_msgs_msg_dds__Observation_;
 using ObservationArray = augur_msgs_msg_dds__ObservationArray_;
 using ModelScore = augur_msgs_msg_dds__ModelScore_;
 using BehaviorEstimate = augur_msgs_msg_dds__BehaviorEstimate_;
+using BehaviorDetection = augur_msgs_msg_dds__BehaviorDetection_;
 using ModelInfo = augur_msgs_msg_dds__ModelInfo_;
 using ModelCatalog = augur_msgs_msg_dds__ModelCatalog_;
 using Counter = augur_msgs_msg_dds__Counter_;
@@ -42,6 +47,7 @@ using DaemonStatus = augur_msgs_msg_dds__DaemonStatus_;
 using ControlRequest = augur_msgs_msg_dds__ControlRequest_;
 using ControlReply = augur_msgs_msg_dds__ControlReply_;
 using GroundTruth = augur_msgs_msg_dds__GroundTruth_;
+using TruthSegment = augur_msgs_msg_dds__TruthSegment_;
 using ControlServiceRequest = augur_msgs_srv_dds__Control_Request_;
 using ControlServiceResponse = augur_msgs_srv_dds__Control_Response_;
 using LaserScan = sensor_msgs_msg_dds__LaserScan_;
@@ -52,6 +58,14 @@ inline constexpr const char* kGetEstimate = "get_estimate";
 inline constexpr const char* kListAgents = "list_agents";
 inline constexpr const char* kResetAgent = "reset_agent";
 inline constexpr const char* kStats = "stats";
+
+/// BehaviorDetection_.state values, in the order an instance goes through them.
+inline constexpr const char* kDetectionStarted = "started";
+inline constexpr const char* kDetectionConfirmed = "confirmed";
+inline constexpr const char* kDetectionEnded = "ended";
+inline constexpr const char* kDetectionAbandoned = "abandoned";
+/// TruthSegment_.behavior between behaviors (pauses and aimless motion).
+inline constexpr const char* kNoBehavior = "none";
 
 enum ReplyStatus : int {
   kReplyOk = 0,

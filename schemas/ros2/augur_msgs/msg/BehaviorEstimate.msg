@@ -9,3 +9,4 @@ ModelScore[] scores
 string most_likely       # argmax of the posterior; "" when no model fits
 float64 most_likely_fraction
 float64[] next_symbol_probabilities  # P(O_t+1 | O_1..t, most likely model), size M
+uint64 hypothesis       # the hypothesis these scores belong to (its detections carry the same id); 0: none
