@@ -13,6 +13,7 @@ add_library(augur_server STATIC
   src/log.cpp
   src/counters.cpp
   src/recognition_group.cpp
+  src/spotter.cpp
   src/shard.cpp
   src/worker_pool.cpp
   src/estimate_message.cpp

@@ -70,6 +70,15 @@ int HeadingChangeParams::stop_symbol() const {
                          : -1;
 }
 
+bool HeadingChangeParams::is_turn_symbol(int symbol) const {
+  return symbol >= 0 && symbol < turn_bins() * ratio_bins();
+}
+
+int HeadingChangeParams::as_first_turn(int symbol) const {
+  if (!is_turn_symbol(symbol)) return symbol;
+  return symbol - symbol % ratio_bins();
+}
+
 int HeadingChangeParams::progress_symbol(std::size_t k) const {
   return turn_bins() * ratio_bins() + static_cast<int>(k);
 }
@@ -129,6 +138,7 @@ void HeadingChangeEncoder::reset() {
   candidate_committed_ = false;
   has_outlier_ = false;  // a held-back sample must not seed the next episode's first candidate
   corner_x_ = corner_y_ = leg_end_x_ = leg_end_y_ = 0.0;
+  corner_t_ = leg_end_t_ = 0.0;
   previous_leg_ = 0.0;
   progress_edges_passed_ = 0;
   // still_ is kept: a stop in progress does not emit "stopped" again after a reset.
@@ -140,6 +150,7 @@ void HeadingChangeEncoder::end_candidate() {
   if (has_candidate_ && candidate_committed_) {
     leg_end_x_ = candidate_last_x_;  // the settled heading ended here: the next corner, so far
     leg_end_y_ = candidate_last_y_;
+    leg_end_t_ = candidate_last_t_;
   }
   has_candidate_ = false;
 }
@@ -153,6 +164,7 @@ std::optional<int> HeadingChangeEncoder::observe_still(double now) {
   }
   if (params_.stop_time > 0.0 && has_reference_ && now - still_since_ >= params_.stop_time) {
     reset();  // the behavior has ended; the next motion starts a new one
+    last_event_ = {still_since_, still_since_};
     return params_.stop_symbol();
   }
   return std::nullopt;
@@ -210,6 +222,7 @@ void HeadingChangeEncoder::add_to_candidate(const TrackSample& sample) {
   const double heading = std::atan2(sample.vy, sample.vx);
   candidate_last_x_ = sample.x;
   candidate_last_y_ = sample.y;
+  candidate_last_t_ = sample.t;
   candidate_sum_x_ += std::cos(heading);
   candidate_sum_y_ += std::sin(heading);
   candidate_heading_ = std::atan2(candidate_sum_y_, candidate_sum_x_);
@@ -231,6 +244,7 @@ std::optional<int> HeadingChangeEncoder::settle(double now) {
   if (!had_reference) {
     corner_x_ = candidate_x_;  // the first leg begins where the agent began to move
     corner_y_ = candidate_y_;
+    corner_t_ = candidate_since_;
     return std::nullopt;
   }
   if (std::abs(turn_deg) < params_.min_turn_deg) return std::nullopt;
@@ -241,8 +255,10 @@ std::optional<int> HeadingChangeEncoder::settle(double now) {
   const int symbol = params_.turn_symbol(turn_deg, leg, previous_leg_);
   previous_leg_ = leg;
   progress_edges_passed_ = 0;
+  last_event_ = {corner_t_, leg_end_t_};
   corner_x_ = leg_end_x_;
   corner_y_ = leg_end_y_;
+  corner_t_ = leg_end_t_;
   return symbol;
 }
 
@@ -253,6 +269,7 @@ std::optional<int> HeadingChangeEncoder::leg_progress(const TrackSample& sample)
   }
   const double driven = std::hypot(sample.x - corner_x_, sample.y - corner_y_);
   if (driven <= edges[progress_edges_passed_] * previous_leg_) return std::nullopt;
+  last_event_ = {corner_t_, sample.t};
   return params_.progress_symbol(progress_edges_passed_++);
 }
 

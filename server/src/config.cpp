@@ -51,7 +51,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
   reject_unknown_keys(root, source, "",
                       {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
-                       "idle_timeout_s", "status_period_s", "spin_us", "episode"});
+                       "idle_timeout_s", "status_period_s", "spin_us", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -74,6 +74,21 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
     read(*episode, "restart_when_no_model_fits", policy.restart_when_no_model_fits, source,
          "/episode");
     read(*episode, "max_length_factor", policy.max_length_factor, source, "/episode");
+  }
+  const auto recognition = root.find("recognition");
+  if (recognition != root.end()) {
+    if (!recognition->is_object()) bad_value(source, "/recognition", "must be an object");
+    reject_unknown_keys(*recognition, source, "/recognition",
+                        {"mode", "start_llr", "confirm_llr", "complete_probability",
+                         "max_hypotheses", "exclusive"});
+    RecognitionPolicy& policy = config.recognition;
+    const std::string path = "/recognition";
+    read(*recognition, "mode", policy.mode, source, path);
+    read(*recognition, "start_llr", policy.start_llr, source, path);
+    read(*recognition, "confirm_llr", policy.confirm_llr, source, path);
+    read(*recognition, "complete_probability", policy.complete_probability, source, path);
+    read(*recognition, "max_hypotheses", policy.max_hypotheses, source, path);
+    read(*recognition, "exclusive", policy.exclusive, source, path);
   }
   validate(config, source);
   return config;
@@ -112,6 +127,22 @@ void validate(const DaemonConfig& config, const std::string& source) {
   if (!(config.episode.standstill_speed >= 0.0 && std::isfinite(config.episode.standstill_speed))) {
     bad_value(source, "/episode/standstill_speed", "must be a number >= 0");
   }
+  const RecognitionPolicy& recognition = config.recognition;
+  if (recognition.mode != "continuous" && recognition.mode != "episodes") {
+    bad_value(source, "/recognition/mode", "must be \"continuous\" or \"episodes\"");
+  }
+  if (!std::isfinite(recognition.start_llr)) {
+    bad_value(source, "/recognition/start_llr", "must be a finite number (nats)");
+  }
+  if (!std::isfinite(recognition.confirm_llr)) {
+    bad_value(source, "/recognition/confirm_llr", "must be a finite number (nats)");
+  }
+  if (!(recognition.complete_probability > 0.0 && recognition.complete_probability <= 1.0)) {
+    bad_value(source, "/recognition/complete_probability", "must be in (0, 1]");
+  }
+  if (recognition.max_hypotheses < 1 || recognition.max_hypotheses > 1024) {
+    bad_value(source, "/recognition/max_hypotheses", "must be in 1..1024");
+  }
   if (!(config.episode.max_length_factor >= 0.0 && std::isfinite(config.episode.max_length_factor))) {
     bad_value(source, "/episode/max_length_factor", "must be a number >= 0 (0 disables)");
   }
@@ -132,7 +163,14 @@ nlohmann::json to_json(const DaemonConfig& config) {
             {"standstill_speed", config.episode.standstill_speed},
             {"standstill_time_s", config.episode.standstill_time_s},
             {"restart_when_no_model_fits", config.episode.restart_when_no_model_fits},
-            {"max_length_factor", config.episode.max_length_factor}}}};
+            {"max_length_factor", config.episode.max_length_factor}}},
+          {"recognition",
+           {{"mode", config.recognition.mode},
+            {"start_llr", config.recognition.start_llr},
+            {"confirm_llr", config.recognition.confirm_llr},
+            {"complete_probability", config.recognition.complete_probability},
+            {"max_hypotheses", config.recognition.max_hypotheses},
+            {"exclusive", config.recognition.exclusive}}}};
 }
 
 }  // namespace augur::server

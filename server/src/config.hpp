@@ -15,6 +15,7 @@ struct EpisodePolicy {
   /// Below this speed (m/s) the agent counts as standing still.
   double standstill_speed = 0.05;
   /// Standing still this long (s, sensor time) ends the episode; the next event starts a new one.
+  /// Only in the "episodes" recognition mode.
   /// Longer than the shipped encoders' stop_time (3 s), so their "stopped" symbol is scored first.
   double standstill_time_s = 4.0;
   /// When a symbol makes every model impossible (log P = -inf for all), the behavior that was
@@ -23,6 +24,30 @@ struct EpisodePolicy {
   /// An episode longer than this many times the longest expected length T_i of its models
   /// restarts (past 2·T_i the normaliser table ends and L is only a bound). 0 disables.
   double max_length_factor = 2.0;
+};
+
+/// How an agent's stream is searched for behaviors (docs/recognition.md).
+struct RecognitionPolicy {
+  /// "continuous": behaviors are spotted anywhere in the stream, with a hypothesis opened at
+  /// every turn, and published on rt/augur/detections (the default). "episodes": the
+  /// recognisers restart at a standstill, and one episode is one behavior (the paper's setting;
+  /// no detections).
+  std::string mode = "continuous";
+  /// Log-likelihood ratio (nats) over the filler model a hypothesis needs to be `started`.
+  double start_llr = 2.0;
+  /// Log-likelihood ratio (nats) over the filler model a complete instance needs to be
+  /// `confirmed`.
+  double confirm_llr = 8.0;
+  /// An instance is complete when its model gives at least this probability to "stopped" as the
+  /// next symbol (models with a stop symbol), or once t >= T_i (models without).
+  double complete_probability = 0.5;
+  /// Live hypotheses per agent and encoder at most (the oldest unused one goes first).
+  std::uint32_t max_hypotheses = 32;
+  /// At most one confirmed instance per agent and encoder at a time (an agent does one thing
+  /// at a time); false lets overlapping instances of different behaviors be confirmed.
+  bool exclusive = true;
+
+  bool continuous() const { return mode == "continuous"; }
 };
 
 /// Everything augurd is configured with. Defaults are safe: loopback-only DDS.
@@ -45,6 +70,7 @@ struct DaemonConfig {
   /// gave an estimate, written as CSV at exit (bench/server reads them). "" = off.
   std::string latency_trace;
   EpisodePolicy episode;
+  RecognitionPolicy recognition;
 };
 
 /// Reads a config file. Keys starting with "_" (e.g. "_comment") are ignored, so files can

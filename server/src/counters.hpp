@@ -31,6 +31,7 @@ struct ShardCounters {
   std::atomic<std::uint64_t> tracks{0};
   std::atomic<std::uint64_t> observations{0};
   std::atomic<std::uint64_t> estimates{0};
+  std::atomic<std::uint64_t> detections{0};
   std::atomic<std::uint64_t> agents_evicted{0};
   std::atomic<std::uint64_t> agents_expired{0};
   std::atomic<std::uint64_t> episodes_started{0};

@@ -368,6 +368,7 @@ StatusRecord Daemon::collect_status() {
     status.agents_evicted += counters.agents_evicted.load(std::memory_order_relaxed);
     status.agents_expired += counters.agents_expired.load(std::memory_order_relaxed);
     status.estimates_published += counters.estimates.load(std::memory_order_relaxed);
+    status.detections_published += counters.detections.load(std::memory_order_relaxed);
     for (std::size_t r = 0; r < kRejectionCount; ++r) {
       rejected[r] += counters.rejected[r].load(std::memory_order_relaxed);
     }
@@ -394,6 +395,7 @@ nlohmann::json Daemon::status_json() {
           {"tracks_received", status.tracks_received},
           {"observations_received", status.observations_received},
           {"estimates_published", status.estimates_published},
+          {"detections_published", status.detections_published},
           {"rejected", rejected}};
 }
 

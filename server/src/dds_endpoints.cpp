@@ -110,6 +110,8 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
       participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic);
   const auto likelihoods =
       participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic);
+  const auto detections =
+      participant.topic(&augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic);
   const auto models = participant.topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic);
   const auto status = participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic);
   const auto request =
@@ -132,6 +134,9 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   admin_request_reader_ = make_admin_request_reader(participant, control);
   estimate_writer_ = dds::check(dds_create_writer(p, likelihoods, estimates.get(), nullptr),
                                 "dds_create_writer(likelihoods)");
+  const dds::Qos events = dds::event_writer_qos();
+  detection_writer_ = dds::check(dds_create_writer(p, detections, events.get(), nullptr),
+                                 "dds_create_writer(detections)");
   catalog_writer_ = dds::check(dds_create_writer(p, models, latest.get(), nullptr), "dds_create_writer(models)");
   status_writer_ = dds::check(dds_create_writer(p, status, latest.get(), nullptr), "dds_create_writer(status)");
   reply_writer_ = dds::check(dds_create_writer(p, reply, control.get(), nullptr),
@@ -183,6 +188,12 @@ void DaemonEndpoints::publish(const EstimateRecord& estimate) {
   const dds_return_t result = dds_write(estimate_writer_, &message.get());
   trace::mark(trace::kWritten);
   if (result < 0) log(LogLevel::warning, "dds_write(likelihoods) failed: {}", dds_strretcode(result));
+}
+
+void DaemonEndpoints::publish(const DetectionRecord& detection) {
+  const DetectionMessage message(detection);
+  const dds_return_t result = dds_write(detection_writer_, &message.get());
+  if (result < 0) log(LogLevel::warning, "dds_write(detections) failed: {}", dds_strretcode(result));
 }
 
 void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {

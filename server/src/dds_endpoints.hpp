@@ -28,6 +28,7 @@ struct StatusRecord {
   std::uint64_t tracks_received = 0;
   std::uint64_t observations_received = 0;
   std::uint64_t estimates_published = 0;
+  std::uint64_t detections_published = 0;  ///< in `augur stats` (not in DaemonStatus_)
   double track_rate_hz = 0;
   double estimate_rate_hz = 0;
   std::vector<std::pair<std::string, std::uint64_t>> rejected;
@@ -36,7 +37,7 @@ struct StatusRecord {
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and
 /// control requests (tracks and observations each twice: a reliable reader for reliable
 /// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput);
-/// writers of likelihoods, the catalogue, status and control replies. The writers are thread-safe
+/// writers of likelihoods, detections, the catalogue, status and control replies. The writers are thread-safe
 /// (Cyclone serialises dds_write), so workers publish directly.
 class DaemonEndpoints : public EstimateSink {
  public:
@@ -54,6 +55,7 @@ class DaemonEndpoints : public EstimateSink {
   dds_entity_t admin_request_reader() const { return admin_request_reader_; }
 
   void publish(const EstimateRecord& estimate) override;
+  void publish(const DetectionRecord& detection) override;
   void publish_catalog(const registry::Catalog& catalog);
   void publish_status(const StatusRecord& status);
   /// A reply to a control request; to a request of the ROS 2 service (client_id from
@@ -79,6 +81,7 @@ class DaemonEndpoints : public EstimateSink {
   std::unique_ptr<dds::BestEffortInput> best_effort_observations_;
   dds_entity_t admin_request_reader_ = 0;
   dds_entity_t estimate_writer_ = 0;
+  dds_entity_t detection_writer_ = 0;
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;
   dds_entity_t reply_writer_ = 0;

@@ -12,6 +12,8 @@ struct Stamp {
   std::int32_t sec = 0;
   std::uint32_t nanosec = 0;
   double seconds() const { return sec + nanosec * 1e-9; }
+  /// The stamp of `seconds` (rounded to the nanosecond; negative times clamp to 0).
+  static Stamp from_seconds(double seconds);
 };
 
 struct ModelScoreRecord {
@@ -37,13 +39,32 @@ struct EstimateRecord {
   std::string most_likely;
   double most_likely_fraction = 0.0;
   std::vector<double> next_symbol_probabilities;
+  std::uint64_t hypothesis = 0;  ///< the hypothesis these scores belong to; 0: none
 };
 
-/// Receives every estimate a shard produces. Called on the shard's thread.
+/// The C++ side of augur_msgs::msg::BehaviorDetection (field for field).
+struct DetectionRecord {
+  Stamp stamp;
+  std::string frame_id;
+  std::uint64_t agent_id = 0;
+  std::string encoder;
+  std::string behavior;
+  std::uint64_t hypothesis = 0;
+  std::string state;  ///< augur::dds::kDetectionStarted, ...
+  Stamp start;
+  Stamp end;
+  std::uint32_t t = 0;
+  double likelihood = 0.0;
+  double posterior = 0.0;
+  double confidence = 0.0;
+};
+
+/// Receives every estimate and detection a shard produces. Called on the shard's thread.
 class EstimateSink {
  public:
   virtual ~EstimateSink() = default;
   virtual void publish(const EstimateRecord& estimate) = 0;
+  virtual void publish(const DetectionRecord& detection) = 0;
 };
 
 }  // namespace augur::server

@@ -1,12 +1,27 @@
-// estimate_message.cpp: zero-copy C view of an estimate, and its JSON.
+// estimate_message.cpp: zero-copy C views of estimates and detections, and their JSON.
 #include "estimate_message.hpp"
 
 #include "augur/dds/json_views.hpp"
 
+#include <cmath>
+
 namespace augur::server {
 namespace {
 char* text(const std::string& value) { return const_cast<char*>(value.c_str()); }
+dds::Time to_time(const Stamp& stamp) { return dds::Time{stamp.sec, stamp.nanosec}; }
 }  // namespace
+
+Stamp Stamp::from_seconds(double seconds) {
+  if (!(seconds > 0.0)) return {};
+  const double whole = std::floor(seconds);
+  auto nanosec = static_cast<std::uint32_t>(std::llround((seconds - whole) * 1e9));
+  auto sec = static_cast<std::int32_t>(whole);
+  if (nanosec >= 1000000000u) {
+    nanosec -= 1000000000u;
+    ++sec;
+  }
+  return {sec, nanosec};
+}
 
 EstimateMessage::EstimateMessage(const EstimateRecord& record) {
   message_.header.stamp.sec = record.stamp.sec;
@@ -36,6 +51,23 @@ EstimateMessage::EstimateMessage(const EstimateRecord& record) {
       static_cast<uint32_t>(record.next_symbol_probabilities.size());
   message_.next_symbol_probabilities._maximum = message_.next_symbol_probabilities._length;
   message_.next_symbol_probabilities._release = false;
+  message_.hypothesis = record.hypothesis;
+}
+
+DetectionMessage::DetectionMessage(const DetectionRecord& record) {
+  message_.header.stamp = to_time(record.stamp);
+  message_.header.frame_id = text(record.frame_id);
+  message_.agent_id = record.agent_id;
+  message_.encoder = text(record.encoder);
+  message_.behavior = text(record.behavior);
+  message_.hypothesis = record.hypothesis;
+  message_.state = text(record.state);
+  message_.start = to_time(record.start);
+  message_.end = to_time(record.end);
+  message_.t = record.t;
+  message_.likelihood = record.likelihood;
+  message_.posterior = record.posterior;
+  message_.confidence = record.confidence;
 }
 
 nlohmann::json to_json(const EstimateRecord& record) {

@@ -1,4 +1,4 @@
-// estimate_message.hpp: an EstimateRecord viewed as the generated BehaviorEstimate_ C struct.
+// estimate_message.hpp: estimate and detection records viewed as the generated C structs.
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -23,5 +23,15 @@ class EstimateMessage {
 
 /// The estimate as JSON, exactly as `augur query --json` and record print it.
 nlohmann::json to_json(const EstimateRecord& record);
+
+/// A BehaviorDetection_ whose strings point into `record`: valid while both live.
+class DetectionMessage {
+ public:
+  explicit DetectionMessage(const DetectionRecord& record);
+  const dds::BehaviorDetection& get() const { return message_; }
+
+ private:
+  dds::BehaviorDetection message_{};
+};
 
 }  // namespace augur::server

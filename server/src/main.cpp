@@ -43,7 +43,7 @@ int main(int argc, char** argv) {
       "  augurd --models /var/lib/augur/models --domain 0\n"
       "  augurd --config /etc/augur/augurd.json --check"};
   std::string config_file;
-  std::optional<std::string> models_dir, dds_config, log_level;
+  std::optional<std::string> models_dir, dds_config, log_level, recognition;
   std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
@@ -64,6 +64,9 @@ int main(int argc, char** argv) {
                  "latency, more CPU)");
   app.add_option("--latency-trace", latency_trace,
                  "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
+  app.add_option("--recognition", recognition,
+                 "continuous (spot behaviors anywhere in the stream, the default) or episodes "
+                 "(restart at a standstill; docs/recognition.md)");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
     if (max_agents) config.max_agents = *max_agents;
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
     if (spin_us) config.spin_us = *spin_us;
+    if (recognition) config.recognition.mode = *recognition;
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
     augur::server::validate(config, source);

@@ -11,15 +11,33 @@
 namespace augur::server {
 
 RecognitionGroup::RecognitionGroup(std::string encoder_key, std::optional<EncoderSpec> encoder,
-                                   const registry::Catalog& catalog)
-    : encoder_key_(std::move(encoder_key)) {
+                                   const registry::Catalog& catalog,
+                                   const RecognitionPolicy& recognition, double max_length_factor)
+    : encoder_key_(std::move(encoder_key)),
+      recognition_(recognition),
+      max_length_factor_(max_length_factor) {
   raw_ = encoder_key_ == registry::kRawEncoderKey;
   if (encoder.has_value()) {
     channel_ = encoder->observation_channel();
     num_symbols_ = encoder->alphabet_size();
     if (encoder->tracks_based()) heading_encoder_.emplace(encoder->heading_change);
+    encoder_spec_ = encoder;
   }
   restart(catalog, true);
+}
+
+void RecognitionGroup::open_spotter(const registry::Catalog& catalog) {
+  auto models = catalog.with_encoder(encoder_key_);
+  double longest = 0.0;
+  for (const auto& model : models) longest = std::max(longest, model->entry().expected_length);
+  const double factor = max_length_factor_ > 0.0 ? max_length_factor_ : 2.0;
+  const int stop = heading_encoder_.has_value() ? encoder_spec_->heading_change.stop_symbol() : -1;
+  spotter_.emplace(recognition_, std::move(models), num_symbols_, stop,
+                   static_cast<std::size_t>(std::ceil(factor * longest)));
+}
+
+void RecognitionGroup::close() {
+  if (spotter_.has_value()) spotter_->close(detections_);
 }
 
 void RecognitionGroup::open_sessions(
@@ -40,6 +58,16 @@ void RecognitionGroup::open_sessions(
 }
 
 void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_encoder) {
+  if (recognition_.continuous() && !raw_) {
+    close();
+    ++episode_;
+    length_ = 0;
+    latest_.reset();
+    revision_ = catalog.revision;
+    open_spotter(catalog);
+    if (reset_encoder && heading_encoder_.has_value()) heading_encoder_->reset();
+    return;
+  }
   models_.clear();
   history_.clear();
   history_complete_ = true;
@@ -54,6 +82,15 @@ void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_enco
 void RecognitionGroup::reconcile(const registry::Catalog& catalog) {
   if (catalog.revision == revision_) return;
   revision_ = catalog.revision;
+  if (spotter_.has_value()) {
+    // A changed model set closes what is under way; the stream goes on under the new set.
+    const auto models = catalog.with_encoder(encoder_key_);
+    if (models != spotter_->models()) {
+      close();
+      open_spotter(catalog);
+    }
+    return;
+  }
   // Removed models stop being scored now.
   models_.erase(std::remove_if(models_.begin(), models_.end(),
                                [&](const Scored& scored) {
@@ -87,8 +124,13 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
   if (heading_encoder_.has_value()) {
     if (const auto symbol = heading_encoder_->observe(sample)) {
       trace::mark(trace::kEncoded);
-      estimates.push_back(observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog,
-                                         scoring_failures));
+      if (spotter_.has_value()) {
+        estimates.push_back(spot(*symbol, heading_encoder_->last_event(), stamp, frame_id,
+                                 agent_id, scoring_failures));
+      } else {
+        estimates.push_back(observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog,
+                                           scoring_failures));
+      }
     }
     return estimates;
   }
@@ -98,8 +140,9 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
     try {
       if (const auto score = scored.session->observe_sample(sample)) {
         const std::vector<const registry::Score*> scores{&*score};
-        EstimateRecord estimate = make_estimate(scores, score->symbol, stamp, frame_id, agent_id);
-        estimate.scores[0].model = scored.model->name();
+        const std::vector<const std::string*> names{&scored.model->name()};
+        EstimateRecord estimate =
+            make_estimate(scores, names, score->symbol, stamp, frame_id, agent_id);
         estimate.t = static_cast<std::uint32_t>(score->length);
         estimates.push_back(std::move(estimate));
       }
@@ -117,6 +160,9 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
                                                 const EpisodePolicy& policy,
                                                 const registry::Catalog& catalog,
                                                 std::uint64_t& scoring_failures) {
+  if (spotter_.has_value()) {
+    return spot(symbol, std::nullopt, stamp, frame_id, agent_id, scoring_failures);
+  }
   const double longest = longest_expected_length();
   if (policy.max_length_factor > 0.0 && longest > 0.0 &&
       static_cast<double>(length_) >= std::ceil(policy.max_length_factor * longest)) {
@@ -158,11 +204,68 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
   }
   scoring_failures += pending_failures_;
   pending_failures_ = 0;
-  latest_ = make_estimate(scores, symbol, stamp, frame_id, agent_id);
+  std::vector<const std::string*> names;
+  names.reserve(models_.size());
+  for (const auto& scored : models_) names.push_back(&scored.model->name());
+  latest_ = make_estimate(scores, names, symbol, stamp, frame_id, agent_id);
+  latest_->hypothesis = episode_;
+  return *latest_;
+}
+
+EstimateRecord RecognitionGroup::spot(int symbol, const std::optional<EventTiming>& timing,
+                                      const Stamp& stamp, const std::string& frame_id,
+                                      std::uint64_t agent_id, std::uint64_t& scoring_failures) {
+  SpotEvent event;
+  event.symbol = symbol;
+  event.stamp = stamp;
+  const double now = stamp.seconds();
+  if (encoder_spec_.has_value() && encoder_spec_->tracks_based()) {
+    const HeadingChangeParams& params = encoder_spec_->heading_change;
+    event.is_stop = symbol == params.stop_symbol();
+    event.first_symbol = params.is_turn_symbol(symbol) ? params.as_first_turn(symbol) : -1;
+  } else {
+    event.first_symbol = symbol;  // an external encoder's behavior may begin at any symbol
+  }
+  if (timing.has_value()) {
+    event.leg_start = timing->leg_start;
+    event.leg_end = timing->leg_end;
+    event.ended_before = event.first_symbol >= 0 ? timing->leg_end : timing->leg_start;
+  } else {
+    event.leg_start = event.leg_end = now;  // symbols without legs: the event is its stamp
+    event.ended_before = length_ > 0 ? last_event_time_ : now;
+  }
+  last_event_time_ = now;
+
+  const std::size_t first_new = detections_.size();
+  spotter_->observe(event, detections_, scoring_failures);
+  for (std::size_t i = first_new; i < detections_.size(); ++i) {
+    detections_[i].agent_id = agent_id;
+    detections_[i].frame_id = frame_id;
+    detections_[i].encoder = encoder_name();
+  }
+  trace::mark(trace::kScored);
+  ++length_;
+
+  std::vector<const registry::Score*> scores;
+  std::vector<const std::string*> names;
+  const auto view = spotter_->leading();
+  if (view.has_value()) {
+    for (std::size_t i = 0; i < view->scores.size(); ++i) {
+      if (view->scores[i] == nullptr) continue;
+      scores.push_back(view->scores[i]);
+      names.push_back(&spotter_->models()[i]->name());
+    }
+  }
+  latest_ = make_estimate(scores, names, symbol, stamp, frame_id, agent_id);
+  if (view.has_value()) {
+    latest_->t = static_cast<std::uint32_t>(view->length);
+    latest_->hypothesis = view->id;
+  }
   return *latest_;
 }
 
 EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry::Score*>& scores,
+                                               const std::vector<const std::string*>& names,
                                                int symbol, const Stamp& stamp,
                                                const std::string& frame_id,
                                                std::uint64_t agent_id) const {
@@ -185,7 +288,7 @@ EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry:
   for (std::size_t i = 0; i < scores.size(); ++i) {
     const registry::Score& score = *scores[i];
     ModelScoreRecord record;
-    record.model = i < models_.size() ? models_[i].model->name() : std::string();
+    record.model = *names[i];
     record.log_p = score.log_p;
     record.posterior = posterior[i];
     record.likelihood = score.likelihood;

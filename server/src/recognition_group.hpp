@@ -11,6 +11,7 @@
 #include "augur/registry/registry.hpp"
 #include "config.hpp"
 #include "estimate.hpp"
+#include "spotter.hpp"
 
 namespace augur::server {
 
@@ -23,6 +24,11 @@ namespace augur::server {
 /// by a new version keeps its old session until the episode restarts, then the new version
 /// takes over.
 ///
+/// In the "continuous" recognition mode (the default) the group has no episodes of its own
+/// beyond restarts (a new or lost track, a reset): a Spotter searches the stream for behavior
+/// instances, the detections it finds wait in take_detections(), and each estimate reports the
+/// spotter's leading hypothesis. A catalogue change closes what is under way and starts afresh.
+///
 /// Not thread-safe: owned by one shard thread.
 class RecognitionGroup {
  public:
@@ -30,7 +36,8 @@ class RecognitionGroup {
   static constexpr std::size_t kMaxHistory = 4096;
 
   RecognitionGroup(std::string encoder_key, std::optional<EncoderSpec> encoder,
-                   const registry::Catalog& catalog);
+                   const registry::Catalog& catalog, const RecognitionPolicy& recognition = {},
+                   double max_length_factor = EpisodePolicy{}.max_length_factor);
 
   const std::string& encoder_key() const { return encoder_key_; }
   /// What estimates and control replies call this group: the channel name (e.g.
@@ -43,7 +50,14 @@ class RecognitionGroup {
   int num_symbols() const { return num_symbols_; }
   std::uint64_t episode() const { return episode_; }
   std::size_t length() const { return length_; }
-  std::size_t num_models() const { return models_.size(); }
+  std::size_t num_models() const {
+    return spotter_.has_value() ? spotter_->models().size() : models_.size();
+  }
+  bool spotting() const { return spotter_.has_value(); }
+  /// The detections made since the last call (agent_id and frame_id are the caller's to set).
+  std::vector<DetectionRecord> take_detections() { return std::move(detections_); }
+  /// Ends the instances under way (the agent is dropped); they wait in take_detections().
+  void close();
   const std::optional<EstimateRecord>& latest() const { return latest_; }
 
   /// Applies a new catalogue (see the class comment). Cheap when the revision is unchanged.
@@ -72,15 +86,22 @@ class RecognitionGroup {
   /// Sessions for `models`, dropping (and counting) any that fails to create.
   void open_sessions(const std::vector<std::shared_ptr<const registry::Model>>& models,
                      bool replay_history);
-  EstimateRecord make_estimate(const std::vector<const registry::Score*>& scores, int symbol,
+  EstimateRecord make_estimate(const std::vector<const registry::Score*>& scores,
+                               const std::vector<const std::string*>& names, int symbol,
                                const Stamp& stamp, const std::string& frame_id,
                                std::uint64_t agent_id) const;
+  /// One event in the continuous mode: the spotter's detections and the leading estimate.
+  EstimateRecord spot(int symbol, const std::optional<EventTiming>& timing, const Stamp& stamp,
+                      const std::string& frame_id, std::uint64_t agent_id,
+                      std::uint64_t& scoring_failures);
+  void open_spotter(const registry::Catalog& catalog);
   double longest_expected_length() const;
 
   std::string encoder_key_;
   std::string channel_;
   bool raw_ = false;
   int num_symbols_ = 0;
+  std::optional<EncoderSpec> encoder_spec_;
   std::optional<HeadingChangeEncoder> heading_encoder_;
   std::vector<Scored> models_;  // sorted by name
   std::uint64_t revision_ = 0;
@@ -90,6 +111,12 @@ class RecognitionGroup {
   bool history_complete_ = true;
   std::uint64_t pending_failures_ = 0;
   std::optional<EstimateRecord> latest_;
+  // Continuous mode (recognition_.continuous() and not raw).
+  RecognitionPolicy recognition_;
+  double max_length_factor_ = 0.0;
+  std::optional<Spotter> spotter_;
+  std::vector<DetectionRecord> detections_;
+  double last_event_time_ = 0.0;
 };
 
 }  // namespace augur::server

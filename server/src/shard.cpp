@@ -17,6 +17,7 @@ bool finite(double value) { return std::isfinite(value); }
 Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink& sink,
              ShardCounters& counters)
     : policy_(config.episode),
+      recognition_(config.recognition),
       max_agents_(std::max<std::uint32_t>(1, max_agents)),
       idle_timeout_(std::chrono::nanoseconds(static_cast<std::int64_t>(config.idle_timeout_s * 1e9))),
       sink_(sink),
@@ -62,7 +63,7 @@ Shard::Agent& Shard::touch(std::uint64_t agent_id, SteadyTime now) {
     return it->second;
   }
   while (agents_.size() >= max_agents_ && !lru_.empty()) {
-    agents_.erase(lru_.back());
+    drop_agent(lru_.back());
     lru_.pop_back();
     ShardCounters::bump(counters_.agents_evicted);
   }
@@ -78,7 +79,8 @@ RecognitionGroup& Shard::group_for(Agent& agent, const EncoderInfo& info) {
   for (auto& group : agent.groups) {
     if (group.encoder_key() == info.key) return group;
   }
-  agent.groups.emplace_back(info.key, info.spec, *catalog_);
+  agent.groups.emplace_back(info.key, info.spec, *catalog_, recognition_,
+                            policy_.max_length_factor);
   ShardCounters::bump(counters_.episodes_started);
   return agent.groups.back();
 }
@@ -101,6 +103,26 @@ void Shard::restart_all(Agent& agent, bool reset_encoders) {
     group.restart(*catalog_, reset_encoders);
     ShardCounters::bump(counters_.episodes_started);
   }
+}
+
+void Shard::publish_detections(RecognitionGroup& group, std::uint64_t agent_id) {
+  for (auto& detection : group.take_detections()) {
+    detection.agent_id = agent_id;
+    sink_.publish(detection);
+    ShardCounters::bump(counters_.detections);
+  }
+}
+
+void Shard::publish_detections(Agent& agent, std::uint64_t agent_id) {
+  for (auto& group : agent.groups) publish_detections(group, agent_id);
+}
+
+void Shard::drop_agent(std::uint64_t agent_id) {
+  const auto it = agents_.find(agent_id);
+  if (it == agents_.end()) return;
+  for (auto& group : it->second.groups) group.close();  // what is under way ends, and says so
+  publish_detections(it->second, agent_id);
+  agents_.erase(it);
 }
 
 void Shard::publish(const EstimateRecord& estimate) {
@@ -140,6 +162,7 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
   }
   if (agent.has_track_stamp && t - agent.last_track_stamp > policy_.track_lost_timeout_s) {
     restart_all(agent, true);  // the track was lost and found again
+    publish_detections(agent, track.agent_id);
   }
   agent.has_track_stamp = true;
   agent.last_track_stamp = t;
@@ -150,7 +173,8 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
       agent.standing = true;
       agent.standing_since = t;
       agent.standstill_ended = false;
-    } else if (!agent.standstill_ended && t - agent.standing_since >= policy_.standstill_time_s) {
+    } else if (!recognition_.continuous() && !agent.standstill_ended &&
+               t - agent.standing_since >= policy_.standstill_time_s) {
       agent.standstill_ended = true;
       restart_all(agent, true);
     }
@@ -169,6 +193,7 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
                               failures)) {
       publish(estimate);
     }
+    publish_detections(group, track.agent_id);
     count_failures(failures);
   }
 }
@@ -239,6 +264,7 @@ void Shard::handle_observation(const ObservationInput& observation, SteadyTime n
     std::uint64_t failures = 0;
     publish(group.observe_symbol(static_cast<int>(observation.symbol), observation.stamp, frame_id,
                                  observation.agent_id, policy_, *catalog_, failures));
+    publish_detections(group, observation.agent_id);
     count_failures(failures);
   }
 }
@@ -247,7 +273,7 @@ void Shard::expire_idle(SteadyTime now) {
   while (!lru_.empty()) {
     const auto it = agents_.find(lru_.back());
     if (it == agents_.end() || now - it->second.last_seen <= idle_timeout_) break;
-    agents_.erase(it);
+    drop_agent(lru_.back());
     lru_.pop_back();
     ShardCounters::bump(counters_.agents_expired);
   }
@@ -270,6 +296,7 @@ std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
   Agent& agent = it->second;
   sync_groups(agent);
   restart_all(agent, true);
+  publish_detections(agent, agent_id);
   agent.standstill_ended = agent.standing;  // a standstill in progress does not restart again
   nlohmann::json episodes = nlohmann::json::object();
   for (const auto& group : agent.groups) episodes[group.encoder_name()] = group.episode();

@@ -60,9 +60,11 @@ using ShardMessage = std::variant<std::monostate, std::vector<TrackInput>,
 ///
 /// Episode rules (docs/operations.md, "Episodes"): an agent's recognisers restart when it is
 /// first seen (a new track id), when its previous track sample is older than
-/// track_lost_timeout_s, when it has stood still for standstill_time_s, on reset_agent, and,
-/// per encoder, when no model fits the newest symbol or the episode outgrows
-/// max_length_factor · max T_i.
+/// track_lost_timeout_s, on reset_agent, and, in the "episodes" recognition mode only, when it
+/// has stood still for standstill_time_s and, per encoder, when no model fits the newest symbol
+/// or the episode outgrows max_length_factor · max T_i. In the "continuous" mode (the default)
+/// the spotter finds behaviors in the stream instead (docs/recognition.md); a dropped agent's
+/// instances under way end, and are published, first.
 ///
 /// Limits: at most `max_agents` agents (the least recently seen is evicted first) and none idle
 /// for longer than idle_timeout_s (wall clock).
@@ -123,10 +125,15 @@ class Shard {
   void sync_groups(Agent& agent);
   RecognitionGroup& group_for(Agent& agent, const EncoderInfo& info);
   void restart_all(Agent& agent, bool reset_encoders);
+  void publish_detections(RecognitionGroup& group, std::uint64_t agent_id);
+  void publish_detections(Agent& agent, std::uint64_t agent_id);
+  /// Forgets the agent, first ending (and publishing) the instances under way.
+  void drop_agent(std::uint64_t agent_id);
   void publish(const EstimateRecord& estimate);
   void count_failures(std::uint64_t failures);
 
   EpisodePolicy policy_;
+  RecognitionPolicy recognition_;
   std::uint32_t max_agents_;
   std::chrono::nanoseconds idle_timeout_;
   EstimateSink& sink_;

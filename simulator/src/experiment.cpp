@@ -364,7 +364,8 @@ int run_experiment(const ExperimentOptions& o) {
   EstimateCollector collector(domain);
   DdsPublisher publisher(domain, "", false, true);
   DaemonProcess daemon(augurd,
-                       {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0"},
+                       {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0",
+                        "--recognition", "episodes"},  // the paper's setting: one episode, one behavior
                        (out / "augurd.log").string());
   const bool up = wait_until(
       [&] {

@@ -24,7 +24,7 @@ namespace {
 namespace server = augur::server;
 constexpr std::uint32_t kMaxAgents = 8;
 
-/// Counts what the shard publishes and checks each estimate's invariants.
+/// Checks each estimate's and detection's invariants.
 class CheckingSink : public server::EstimateSink {
  public:
   void publish(const server::EstimateRecord& estimate) override {
@@ -32,6 +32,12 @@ class CheckingSink : public server::EstimateSink {
       augur::fuzz::require(!(score.posterior < 0.0) && !(score.posterior > 1.0 + 1e-9), "posterior in [0, 1]",
                            std::to_string(score.posterior));
     }
+  }
+  void publish(const server::DetectionRecord& detection) override {
+    augur::fuzz::require(detection.confidence >= 0.0 && detection.confidence <= 1.0, "confidence in [0, 1]",
+                         std::to_string(detection.confidence));
+    augur::fuzz::require(detection.end.seconds() >= detection.start.seconds(), "a detection ends after it starts",
+                         detection.behavior);
   }
 };
 

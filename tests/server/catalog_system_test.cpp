@@ -76,7 +76,7 @@ TEST(CatalogSystem, ModelCopiedInMidStreamIsScored) {
   const ModelSpec alpha{"alpha", external_encoder(3), 2, 3, 11};
   const ModelSpec beta{"beta", external_encoder(3), 3, 3, 12, 8.0};
   write_model(models.file("alpha.json"), alpha);
-  Daemon daemon(62, models.path());
+  Daemon daemon(62, models.path(), kEpisodeMode);
   TestBus bus(62);
   bus.wait_for_daemon();
 
@@ -139,7 +139,7 @@ TEST(CatalogSystem, RemovedModelStopsBeingScored) {
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 31});
   write_model(models.file("beta.json"), {"beta", external_encoder(3), 2, 3, 32});
-  Daemon daemon(64, models.path());
+  Daemon daemon(64, models.path(), kEpisodeMode);
   TestBus bus(64);
   bus.wait_for_daemon();
   bus.publish_observation(1, "test", 0, 1, 1.0);

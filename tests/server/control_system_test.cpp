@@ -131,7 +131,7 @@ TEST(ControlSystem, KilledClientDoesNotAffectTheDaemon) {
   TempDir models;
   TempDir logs;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 73});
-  Daemon daemon(72, models.path());
+  Daemon daemon(72, models.path(), kEpisodeMode);
   TestBus bus(72);
   bus.wait_for_daemon();
   bus.publish_observation(1, "test", 0, 1, 1.0);

@@ -27,7 +27,7 @@ const ModelSpec kSquare{"square", {{"name", "heading_change"}}, 2, 12, 101, 4.0}
 TEST(EpisodeSystem, TrackLostStartsANewEpisode) {
   TempDir models;
   write_model(models.file("square.json"), kSquare);
-  Daemon daemon(80, models.path());
+  Daemon daemon(80, models.path(), kEpisodeMode);
   TestBus bus(80);
   bus.wait_for_daemon();
   double t = drive(bus, 3, 100.0, 0.0, 2.0);
@@ -53,7 +53,7 @@ TEST(EpisodeSystem, TrackLostStartsANewEpisode) {
 TEST(EpisodeSystem, StandingStillStartsANewEpisode) {
   TempDir models;
   write_model(models.file("square.json"), kSquare);
-  Daemon daemon(81, models.path());
+  Daemon daemon(81, models.path(), kEpisodeMode);
   TestBus bus(81);
   bus.wait_for_daemon();
   double t = drive(bus, 4, 50.0, 0.0, 2.0);
@@ -86,7 +86,7 @@ TEST(EpisodeSystem, NoModelFittingStartsANewEpisode) {
       {"hmm", {{"pi", {1.0, 0.0}}, {"A", {{0.0, 1.0}, {0.0, 1.0}}}, {"B", {{0.5, 0.0, 0.5}, {0.0, 1.0, 0.0}}}}},
       {"expected_length", 4.0}, {"threshold", 0.5}};
   write_file(models.file("starts_then_ones.json"), alternation.dump());
-  Daemon daemon(82, models.path());
+  Daemon daemon(82, models.path(), kEpisodeMode);
   TestBus bus(82);
   bus.wait_for_daemon();
   const std::vector<std::uint32_t> symbols{0, 1, 1, 2, 1};
@@ -107,7 +107,7 @@ TEST(EpisodeSystem, NoModelFittingStartsANewEpisode) {
 TEST(EpisodeSystem, OverlongEpisodeRestarts) {
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 102, 2.0});
-  Daemon daemon(83, models.path());
+  Daemon daemon(83, models.path(), kEpisodeMode);
   TestBus bus(83);
   bus.wait_for_daemon();
   for (std::uint64_t i = 1; i <= 6; ++i) bus.publish_observation(7, "test", 0, i, static_cast<double>(i));
@@ -128,7 +128,7 @@ TEST(EpisodeSystem, ReplacedModelTakesOverAtTheNextEpisode) {
   ModelSpec old_version{"alpha", external_encoder(3), 2, 3, 103, 50.0};
   ModelSpec new_version{"alpha", external_encoder(3), 2, 3, 104, 50.0, 0.5, "2.0"};
   write_model(models.file("alpha.json"), old_version);
-  Daemon daemon(84, models.path());
+  Daemon daemon(84, models.path(), kEpisodeMode);
   TestBus bus(84);
   bus.wait_for_daemon();
   bus.publish_observation(1, "test", 0, 1, 1.0);

@@ -146,7 +146,7 @@ TEST(Ros2QosSystem, BestEffortAndReliableObservationPublishersShareTheTopic) {
   TempDir models;
   const ModelSpec alpha{"alpha", external_encoder(4), 3, 4, 101, 10.0};
   write_model(models.file("alpha.json"), alpha);
-  Daemon daemon(101, models.path(), {"--workers", "0"});
+  Daemon daemon(101, models.path(), {"--workers", "0", "--recognition", "episodes"});
   TestBus bus(101);
   bus.wait_for_daemon();
   SensorDataPublisher sensor(bus.participant());

@@ -31,7 +31,7 @@ TEST(ScoringSystem, ObservationEstimatesMatchBatchScoring) {
   const ModelSpec beta{"beta", external_encoder(4), 2, 4, 42, 10.0};
   write_model(models.file("alpha.json"), alpha);
   write_model(models.file("beta.json"), beta);
-  Daemon daemon(65, models.path(), {"--workers", "3"});
+  Daemon daemon(65, models.path(), {"--workers", "3", "--recognition", "episodes"});
   TestBus bus(65);
   bus.wait_for_daemon();
 

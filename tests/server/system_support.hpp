@@ -93,6 +93,10 @@ void write_file(const std::string& path, const std::string& contents);
 /// The external-encoder spec used by most tests: channel "test", M symbols.
 nlohmann::json external_encoder(int symbols, const std::string& channel = "test");
 
+/// augurd's arguments for the "episodes" recognition mode (recognisers restart at a standstill,
+/// no spotting): what the tests of episode rules and of whole-sequence scoring run under.
+inline const std::vector<std::string> kEpisodeMode = {"--recognition", "episodes"};
+
 /// A running augurd on `domain`, with its own log file.
 class Daemon {
  public:

@@ -50,6 +50,12 @@ struct HeadingChangeParams {
   bool is_progress_symbol(int symbol) const;
   /// The "stopped" symbol (the last one), or -1 when stop_time is 0.
   int stop_symbol() const;
+  /// True for turn symbols (the ones a settled turn emits), false for progress and "stopped".
+  bool is_turn_symbol(int symbol) const;
+  /// A turn symbol as the first turn of an episode would be written (ratio bin 0: no earlier
+  /// leg to compare with); other symbols unchanged. A behavior found in a continuous stream
+  /// starts with the turn that ends its first leg, and the models learned that turn this way.
+  int as_first_turn(int symbol) const;
   /// The symbol of a settled turn; previous_leg <= 0 means there was no earlier leg.
   int turn_symbol(double turn_deg, double leg, double previous_leg) const;
 };
@@ -90,6 +96,16 @@ struct TrackSample {
   double vy;
 };
 
+/// When the event of the last symbol happened, in sample time (seconds).
+///  - a turn: the leg it ends, from its corner (where it began) to where its heading was last
+///    seen (the corner of the turn);
+///  - a leg progress symbol: the leg under way, from its corner to the sample that emitted it;
+///  - "stopped": when the stop began (both).
+struct EventTiming {
+  double leg_start = 0.0;
+  double leg_end = 0.0;
+};
+
 /// Online track encoder for one agent: "heading_change" or "turn_leg_ratio" (see
 /// HeadingChangeParams). Feed samples in time order; observe() returns a symbol when an event
 /// completes.
@@ -101,6 +117,8 @@ class HeadingChangeEncoder {
   void reset();
   std::optional<int> observe(const TrackSample& sample);
   int alphabet_size() const;
+  /// The timing of the symbol observe() returned last (see EventTiming).
+  const EventTiming& last_event() const { return last_event_; }
 
  private:
   void start_candidate(const TrackSample& first);
@@ -118,6 +136,7 @@ class HeadingChangeEncoder {
   double candidate_since_ = 0;   // s
   double candidate_x_ = 0, candidate_y_ = 0;  // m, where the candidate began
   double candidate_last_x_ = 0, candidate_last_y_ = 0;  // m, its latest in-band sample
+  double candidate_last_t_ = 0;                          // s, and when it was taken
   // Running circular mean of the candidate's headings (sum of unit vectors), so noise averages out.
   double candidate_sum_x_ = 0;
   double candidate_sum_y_ = 0;
@@ -130,6 +149,8 @@ class HeadingChangeEncoder {
   // next corner, once a turn settles), and the length of the leg before (0: none yet).
   double corner_x_ = 0, corner_y_ = 0;
   double leg_end_x_ = 0, leg_end_y_ = 0;
+  double corner_t_ = 0, leg_end_t_ = 0;  // s, when the agent was at those two points
+  EventTiming last_event_;
   double previous_leg_ = 0;
   std::size_t progress_edges_passed_ = 0;  // of leg_progress_edges, on the current leg
   // Standing still: since when, and whether "stopped" was already emitted for this stop.

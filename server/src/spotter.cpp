@@ -1,0 +1,372 @@
+// spotter.cpp: hypotheses at candidate starts, a filler model, and the instance life cycle.
+#include "spotter.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <exception>
+#include <limits>
+
+#include "augur/core/recognizer.hpp"
+#include "augur/dds/topics.hpp"
+
+namespace augur::server {
+namespace {
+
+constexpr double kNegInf = -std::numeric_limits<double>::infinity();
+/// Share of the uniform distribution mixed into the filler, so that no symbol is impossible to it.
+constexpr double kFillerUniformShare = 0.01;
+
+double logistic(double x) {
+  return 1.0 / (1.0 + std::exp(-x));
+}
+
+/// log f(o): the mean emission row over every state of every model with HMM parameters, mixed
+/// with a little of the uniform distribution; uniform when no model has parameters.
+std::vector<double> filler_log_distribution(
+    const std::vector<std::shared_ptr<const registry::Model>>& models, int num_symbols) {
+  const auto m = static_cast<std::size_t>(std::max(num_symbols, 1));
+  std::vector<double> mean(m, 0.0);
+  double states = 0.0;
+  for (const auto& model : models) {
+    const auto& behavior = model->behavior_model();
+    if (behavior == nullptr || behavior->hmm.B().cols() != static_cast<Eigen::Index>(m)) continue;
+    const Eigen::MatrixXd& b = behavior->hmm.B();
+    for (Eigen::Index j = 0; j < b.rows(); ++j) {
+      for (std::size_t o = 0; o < m; ++o) mean[o] += b(j, static_cast<Eigen::Index>(o));
+    }
+    states += static_cast<double>(b.rows());
+  }
+  std::vector<double> log_f(m);
+  for (std::size_t o = 0; o < m; ++o) {
+    const double uniform = 1.0 / static_cast<double>(m);
+    const double f = states > 0.0 ? (1.0 - kFillerUniformShare) * mean[o] / states +
+                                        kFillerUniformShare * uniform
+                                  : uniform;
+    log_f[o] = std::log(f);
+  }
+  return log_f;
+}
+
+}  // namespace
+
+Spotter::Spotter(const RecognitionPolicy& policy,
+                 std::vector<std::shared_ptr<const registry::Model>> models, int num_symbols,
+                 int stop_symbol, std::size_t max_length)
+    : policy_(policy),
+      models_(std::move(models)),
+      num_symbols_(num_symbols),
+      stop_symbol_(stop_symbol),
+      max_length_(std::max<std::size_t>(max_length, 2)),
+      filler_log_f_(filler_log_distribution(models_, num_symbols)),
+      instances_(models_.size()) {}
+
+Spotter::Hypothesis* Spotter::find(std::uint64_t id) {
+  for (auto& h : hypotheses_) {
+    if (h.id == id) return &h;
+  }
+  return nullptr;
+}
+
+const Spotter::Hypothesis* Spotter::find(std::uint64_t id) const {
+  for (const auto& h : hypotheses_) {
+    if (h.id == id) return &h;
+  }
+  return nullptr;
+}
+
+const registry::Score* Spotter::score(const Hypothesis& h, std::size_t model) const {
+  return h.sessions[model] != nullptr ? &h.sessions[model]->current() : nullptr;
+}
+
+double Spotter::llr(const Hypothesis& h, std::size_t model) const {
+  const registry::Score* s = score(h, model);
+  return s != nullptr ? s->log_p - h.filler_log_p : kNegInf;
+}
+
+double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
+  std::vector<double> log_p(models_.size(), kNegInf);
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    if (const registry::Score* s = score(h, i)) log_p[i] = s->log_p;
+  }
+  return exclusive_posterior(log_p)[model];
+}
+
+Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
+                                        bool at_stop) const {
+  const registry::Score* s = score(h, model);
+  if (s == nullptr || std::isinf(s->log_p)) return {false, kNegInf};
+  if (at_stop) return {true, llr(h, model)};
+  if (stop_symbol_ < 0) {
+    return {static_cast<double>(h.length) >= models_[model]->entry().expected_length,
+            llr(h, model)};
+  }
+  const auto stop = static_cast<std::size_t>(stop_symbol_);
+  const double p_stop = stop < s->next_symbol.size() ? s->next_symbol[stop] : 0.0;
+  if (!(p_stop > 0.0)) return {false, kNegInf};
+  // As if the stop came now: the instance O_s..t followed by "stopped", against the filler.
+  return {p_stop >= policy_.complete_probability,
+          llr(h, model) + std::log(p_stop) - filler_log_f_[stop]};
+}
+
+const Spotter::Hypothesis* Spotter::best_for(std::size_t model) const {
+  const Hypothesis* best = nullptr;
+  double best_llr = kNegInf;
+  for (const auto& h : hypotheses_) {
+    if (h.length < 2) continue;
+    const double value = llr(h, model);
+    if (value > best_llr) {
+      best_llr = value;
+      best = &h;
+    }
+  }
+  return best;
+}
+
+void Spotter::refresh(Instance& instance, const Hypothesis& h, std::size_t model,
+                      double end) const {
+  const registry::Score* s = score(h, model);
+  instance.start = h.start_time;
+  instance.end = end;
+  instance.t = static_cast<std::uint32_t>(h.length);
+  instance.likelihood = s != nullptr ? s->likelihood : 0.0;
+  instance.posterior = posterior(h, model);
+  instance.llr = llr(h, model);
+}
+
+void Spotter::emit(std::size_t model, const Instance& instance, const char* state,
+                   const Stamp& stamp, std::vector<DetectionRecord>& detections) const {
+  DetectionRecord record;
+  record.stamp = stamp;
+  record.behavior = models_[model]->name();
+  record.hypothesis = instance.hypothesis;
+  record.state = state;
+  record.start = Stamp::from_seconds(instance.start);
+  record.end = Stamp::from_seconds(std::max(instance.end, instance.start));
+  record.t = instance.t;
+  record.likelihood = instance.likelihood;
+  record.posterior = instance.posterior;
+  record.confidence = logistic(instance.llr);
+  detections.push_back(std::move(record));
+}
+
+bool Spotter::attached(std::uint64_t id) const {
+  return std::any_of(instances_.begin(), instances_.end(), [id](const Instance& instance) {
+    return instance.active && instance.hypothesis == id;
+  });
+}
+
+void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
+  Hypothesis h;
+  h.id = next_id_++;
+  h.start_time = event.leg_start;
+  h.length = 1;
+  h.filler_log_p = filler_log_f_[static_cast<std::size_t>(event.first_symbol)];
+  h.sessions.reserve(models_.size());
+  for (const auto& model : models_) {
+    std::unique_ptr<registry::ScoringSession> session;
+    try {
+      session = model->create_session();
+      session->observe(event.first_symbol);
+    } catch (const std::exception&) {
+      session.reset();  // a plugin that cannot score is left out of this hypothesis
+      ++failures;
+    }
+    h.sessions.push_back(std::move(session));
+  }
+  hypotheses_.push_back(std::move(h));
+}
+
+void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& detections,
+                      std::uint64_t& failures) {
+  last_stamp_ = event.stamp;
+  if (event.symbol < 0 || event.symbol >= num_symbols_) return;  // callers check; never scored
+  const auto symbol = static_cast<std::size_t>(event.symbol);
+  if (after_stop_) {
+    hypotheses_.clear();  // kept until now only so that the stop's estimate had scores
+    after_stop_ = false;
+  }
+
+  // What each instance under way expected before this event: the event itself, or the stop.
+  std::vector<double> p_event(models_.size(), 0.0), p_stop(models_.size(), 0.0);
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    if (!instances_[i].active) continue;
+    const Hypothesis* h = find(instances_[i].hypothesis);
+    const registry::Score* s = h != nullptr ? score(*h, i) : nullptr;
+    if (s == nullptr) continue;
+    if (symbol < s->next_symbol.size()) p_event[i] = s->next_symbol[symbol];
+    if (stop_symbol_ >= 0 && static_cast<std::size_t>(stop_symbol_) < s->next_symbol.size()) {
+      p_stop[i] = s->next_symbol[static_cast<std::size_t>(stop_symbol_)];
+    }
+  }
+
+  // Every live hypothesis takes the event; then a new one may open at it.
+  for (auto& h : hypotheses_) {
+    for (auto& session : h.sessions) {
+      if (session == nullptr) continue;
+      try {
+        session->observe(event.symbol);
+      } catch (const std::exception&) {
+        session.reset();
+        ++failures;
+      }
+    }
+    h.filler_log_p += filler_log_f_[symbol];
+    ++h.length;
+  }
+  if (event.first_symbol >= 0 && event.first_symbol < num_symbols_)
+    open_hypothesis(event, failures);
+
+  // Instances under way: go on, end, or give up.
+  const double event_end = event.is_stop ? event.leg_start : event.leg_end;
+  std::vector<std::size_t> to_confirm;
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    Instance& instance = instances_[i];
+    if (!instance.active) continue;
+    const Hypothesis* h = find(instance.hypothesis);
+    const registry::Score* s = h != nullptr ? score(*h, i) : nullptr;
+    const bool impossible = s == nullptr || std::isinf(s->log_p);
+    const bool too_long = h != nullptr && h->length > max_length_;
+    if (instance.confirmed) {
+      if (event.is_stop && !impossible) {
+        refresh(instance, *h, i, event_end);
+      } else if (impossible || too_long || p_event[i] <= p_stop[i]) {
+        instance.end = event.ended_before;  // it ended before this event; the rest stays
+      } else {
+        refresh(instance, *h, i, event_end);
+        continue;
+      }
+      emit(i, instance, dds::kDetectionEnded, event.stamp, detections);
+      instance.active = false;
+      continue;
+    }
+    if (impossible || too_long || llr(*h, i) < policy_.start_llr) {
+      emit(i, instance, dds::kDetectionAbandoned, event.stamp, detections);
+      instance.active = false;
+      continue;
+    }
+    refresh(instance, *h, i, event_end);
+  }
+
+  // Each model's best start: a new instance, or a better start for one not yet confirmed.
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    Instance& instance = instances_[i];
+    if (instance.active && instance.confirmed) continue;
+    const Hypothesis* best = best_for(i);
+    if (best == nullptr) continue;
+    const registry::Score* s = score(*best, i);
+    const bool qualifies = s != nullptr && llr(*best, i) >= policy_.start_llr &&
+                           s->likelihood >= models_[i]->entry().threshold;
+    if (!qualifies) continue;
+    if (instance.active && instance.hypothesis == best->id) continue;
+    if (instance.active) emit(i, instance, dds::kDetectionAbandoned, event.stamp, detections);
+    instance = Instance{};
+    instance.active = true;
+    instance.hypothesis = best->id;
+    refresh(instance, *best, i, event_end);
+    emit(i, instance, dds::kDetectionStarted, event.stamp, detections);
+  }
+
+  // Started instances that are complete and strong enough are confirmed, the strongest first.
+  std::vector<std::pair<double, std::size_t>> candidates;
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    const Instance& instance = instances_[i];
+    if (!instance.active || instance.confirmed) continue;
+    const Hypothesis* h = find(instance.hypothesis);
+    const Completion c = completion(*h, i, event.is_stop);
+    if (c.complete && c.llr >= policy_.confirm_llr &&
+        instance.likelihood >= models_[i]->entry().threshold) {
+      candidates.emplace_back(c.llr, i);
+    }
+  }
+  std::sort(candidates.begin(), candidates.end(),
+            [](const auto& a, const auto& b) { return a.first > b.first; });
+  for (const auto& [complete_llr, i] : candidates) {
+    const bool another_confirmed =
+        std::any_of(instances_.begin(), instances_.end(),
+                    [](const Instance& other) { return other.active && other.confirmed; });
+    if (policy_.exclusive && another_confirmed) break;
+    Instance& instance = instances_[i];
+    instance.confirmed = true;
+    instance.llr = complete_llr;
+    emit(i, instance, dds::kDetectionConfirmed, event.stamp, detections);
+  }
+
+  if (event.is_stop) {
+    // Standing still ends every behavior: what is under way ends here, and the encoder starts
+    // afresh, so no hypothesis outlives the stop (they go at the next event).
+    end_instances(detections);
+    after_stop_ = true;
+    return;
+  }
+  prune();
+}
+
+void Spotter::prune() {
+  const auto removable = [&](const Hypothesis& h) {
+    if (attached(h.id)) return false;
+    if (h.length > max_length_) return true;
+    return std::none_of(h.sessions.begin(), h.sessions.end(), [](const auto& session) {
+      return session != nullptr && !std::isinf(session->current().log_p);
+    });
+  };
+  hypotheses_.erase(std::remove_if(hypotheses_.begin(), hypotheses_.end(), removable),
+                    hypotheses_.end());
+  while (hypotheses_.size() > policy_.max_hypotheses) {
+    const auto oldest = std::find_if(hypotheses_.begin(), hypotheses_.end(),
+                                     [&](const Hypothesis& h) { return !attached(h.id); });
+    if (oldest == hypotheses_.end()) break;
+    hypotheses_.erase(oldest);
+  }
+}
+
+void Spotter::end_instances(std::vector<DetectionRecord>& detections) {
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    Instance& instance = instances_[i];
+    if (!instance.active) continue;
+    emit(i, instance, instance.confirmed ? dds::kDetectionEnded : dds::kDetectionAbandoned,
+         last_stamp_, detections);
+    instance.active = false;
+  }
+}
+
+void Spotter::close(std::vector<DetectionRecord>& detections) {
+  end_instances(detections);
+  hypotheses_.clear();
+  after_stop_ = false;
+}
+
+std::optional<Spotter::View> Spotter::leading() const {
+  const Hypothesis* lead = nullptr;
+  double lead_llr = kNegInf;
+  bool lead_confirmed = false;
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    const Instance& instance = instances_[i];
+    if (!instance.active) continue;
+    const bool better = (instance.confirmed && !lead_confirmed) ||
+                        (instance.confirmed == lead_confirmed && instance.llr > lead_llr);
+    if (lead == nullptr || better) {
+      lead = find(instance.hypothesis);
+      lead_llr = instance.llr;
+      lead_confirmed = instance.confirmed;
+    }
+  }
+  if (lead == nullptr) {
+    for (const auto& h : hypotheses_) {
+      for (std::size_t i = 0; i < models_.size(); ++i) {
+        const double value = llr(h, i);
+        if (lead == nullptr || value > lead_llr) {
+          lead = &h;
+          lead_llr = value;
+        }
+      }
+    }
+  }
+  if (lead == nullptr) return std::nullopt;
+  View view;
+  view.id = lead->id;
+  view.length = lead->length;
+  for (std::size_t i = 0; i < models_.size(); ++i) view.scores.push_back(score(*lead, i));
+  return view;
+}
+
+}  // namespace augur::server

@@ -1,0 +1,131 @@
+// spotter.hpp: finds behavior instances in one agent's continuous symbol stream
+// (docs/recognition.md).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "augur/registry/registry.hpp"
+#include "config.hpp"
+#include "estimate.hpp"
+
+namespace augur::server {
+
+/// One observation event as the spotter sees it.
+struct SpotEvent {
+  int symbol = 0;          ///< as the encoder wrote it
+  int first_symbol = -1;   ///< the symbol as a behavior's first event; -1: no behavior starts here
+  bool is_stop = false;    ///< the encoder's "stopped": standing still ends a behavior
+  double leg_start = 0.0;  ///< s: the event's timing (augur::EventTiming); both the stamp for
+  double leg_end = 0.0;    ///<    pre-encoded observations
+  double ended_before =
+      0.0;      ///< s: when a behavior that ended before this event ended (a turn:
+                ///< its corner; a progress symbol: its leg's corner; else the last event)
+  Stamp stamp;  ///< sensor time of the input that completed the event
+};
+
+/// Spotting over a stream with no episode boundaries, for one agent and the models of one
+/// encoder. The method, and why, is docs/recognition.md; in short:
+///
+///  - Every event at which a behavior can begin (a turn) opens a *hypothesis*: a fresh scoring
+///    session per model, fed from that event on (its first symbol written as a first turn). At
+///    most policy.max_hypotheses live at once, none longer than `max_length` events.
+///  - A *filler* model scores the same events: an i.i.d. model whose symbol distribution is the
+///    mean of the emission rows of every state of every model (the ergodic threshold model of
+///    Lee and Kim, with uniform transitions). Its log-likelihood is a running sum.
+///  - For each model the best hypothesis is the one with the highest log-likelihood ratio (LLR)
+///    over the filler on the same events: the best start, as in segmental Viterbi.
+///  - An instance of a model is `started` once its best hypothesis has two events, LLR ≥
+///    start_llr and L_i ≥ the model's threshold; `confirmed` once it is complete (the model
+///    expects "stopped" next with probability ≥ complete_probability, or t ≥ T_i when it has no
+///    stop symbol) with LLR ≥ confirm_llr as a complete instance; `ended` at the first event the
+///    model finds less likely than the behavior having ended (or at its stop); `abandoned` when
+///    it stops fitting (LLR < start_llr, log P = -inf, too long) before it was confirmed.
+///
+/// Memory and time per event are bounded: O(max_hypotheses · Σ_i N_i²).
+/// Not thread-safe: owned by one shard thread.
+class Spotter {
+ public:
+  /// @param stop_symbol the encoder's "stopped" symbol, or -1
+  /// @param max_length  events a hypothesis may last (policy max_length_factor · max T_i)
+  Spotter(const RecognitionPolicy& policy,
+          std::vector<std::shared_ptr<const registry::Model>> models, int num_symbols,
+          int stop_symbol, std::size_t max_length);
+
+  /// Scores one event under every live hypothesis and appends the detections it causes to
+  /// `detections` (agent_id, encoder and frame_id are left for the caller). A session that
+  /// throws (a failing plugin) is dropped from its hypothesis and counted in `failures`.
+  void observe(const SpotEvent& event, std::vector<DetectionRecord>& detections,
+               std::uint64_t& failures);
+  /// Ends every instance under way (confirmed: ended; started: abandoned) and forgets every
+  /// hypothesis: a new track, a reset, a model change or the agent dropped.
+  void close(std::vector<DetectionRecord>& detections);
+
+  const std::vector<std::shared_ptr<const registry::Model>>& models() const { return models_; }
+  /// The hypothesis the estimates report: the one behind the strongest instance under way, or
+  /// else the one that explains the stream best (highest LLR of any model); nullptr before the
+  /// first. Its scores are in models() order (nullptr for a dropped session).
+  struct View {
+    std::uint64_t id = 0;
+    std::size_t length = 0;
+    std::vector<const registry::Score*> scores;
+  };
+  std::optional<View> leading() const;
+  std::size_t num_hypotheses() const { return hypotheses_.size(); }
+
+ private:
+  struct Hypothesis {
+    std::uint64_t id = 0;
+    double start_time = 0.0;  ///< s, when its first leg began
+    std::size_t length = 0;   ///< events
+    double filler_log_p = 0.0;
+    std::vector<std::unique_ptr<registry::ScoringSession>> sessions;  ///< per model
+  };
+  struct Instance {
+    bool active = false;
+    bool confirmed = false;
+    std::uint64_t hypothesis = 0;
+    double start = 0.0, end = 0.0;  ///< s
+    std::uint32_t t = 0;
+    double likelihood = 0.0, posterior = 0.0, llr = 0.0;
+  };
+
+  Hypothesis* find(std::uint64_t id);
+  const Hypothesis* find(std::uint64_t id) const;
+  double llr(const Hypothesis& h, std::size_t model) const;
+  double posterior(const Hypothesis& h, std::size_t model) const;
+  /// The LLR of the hypothesis as a complete instance, and whether it is complete (see the
+  /// class comment); for the stop event itself the stop is already scored.
+  struct Completion {
+    bool complete = false;
+    double llr = 0.0;
+  };
+  Completion completion(const Hypothesis& h, std::size_t model, bool at_stop) const;
+  void refresh(Instance& instance, const Hypothesis& h, std::size_t model, double end) const;
+  const registry::Score* score(const Hypothesis& h, std::size_t model) const;
+  /// The live hypothesis with the highest LLR for the model (two events at least), or nullptr.
+  const Hypothesis* best_for(std::size_t model) const;
+  void emit(std::size_t model, const Instance& instance, const char* state, const Stamp& stamp,
+            std::vector<DetectionRecord>& detections) const;
+  void open_hypothesis(const SpotEvent& event, std::uint64_t& failures);
+  void prune();
+  void end_instances(std::vector<DetectionRecord>& detections);
+  bool attached(std::uint64_t id) const;
+
+  RecognitionPolicy policy_;
+  std::vector<std::shared_ptr<const registry::Model>> models_;
+  int num_symbols_ = 0;
+  int stop_symbol_ = -1;
+  std::size_t max_length_ = 0;
+  std::vector<double> filler_log_f_;    ///< log f(o), per symbol
+  std::vector<Hypothesis> hypotheses_;  ///< oldest first
+  std::vector<Instance> instances_;     ///< per model
+  std::uint64_t next_id_ = 1;
+  Stamp last_stamp_;
+  bool after_stop_ = false;  ///< the last event was a stop: the hypotheses go at the next one
+};
+
+}  // namespace augur::server
