@@ -1,5 +1,16 @@
 # augur: the command-line client (offline tools on core; online tools over DDS).
 find_package(CLI11 REQUIRED)
+
+# The CLI's pure parts (no DDS), unit-tested on their own: track files for publish-tracks and
+# the per-agent view of watch.
+add_library(augur_cli_support STATIC
+  track_files.cpp
+  watch_view.cpp)
+add_library(augur::cli_support ALIAS augur_cli_support)
+target_include_directories(augur_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(augur_cli_support PUBLIC nlohmann_json::nlohmann_json)
+augur_strict_warnings(augur_cli_support)
+
 add_executable(augur
   main.cpp
   offline_commands.cpp
@@ -8,9 +19,11 @@ add_executable(augur
   online_commands.cpp
   online_common.cpp
   online_watch.cpp
+  online_detections.cpp
   online_recording.cpp
   security_command.cpp)
-target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds)
+target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds
+  augur::cli_support)
 augur_strict_warnings(augur)
 # CLI11 and nlohmann-json dominate the compile time of every command file: parse them once.
 target_precompile_headers(augur PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)

@@ -13,7 +13,8 @@ void register_encode_command(CLI::App& app);
 void register_plugin_commands(CLI::App& app);
 /// security init: a DDS Security profile with roles (security_command.cpp).
 void register_security_commands(CLI::App& app);
-/// models, watch, query, agents, reset, stats, record, replay, publish-tracks (online_commands.cpp).
+/// models, watch, detections, query, agents, reset, stats, record, replay, publish-tracks
+/// (online_commands.cpp).
 void register_online_commands(CLI::App& app);
 
 }  // namespace augur::cli

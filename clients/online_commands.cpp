@@ -227,6 +227,7 @@ void register_online_commands(CLI::App& app) {
     command->callback([options] { run_stats(*options); });
   }
   register_watch_command(app);
+  register_detections_command(app);
   register_recording_commands(app);
 }
 

@@ -1,9 +1,6 @@
 // online_common.cpp: shared DDS options and helpers of the online commands.
 #include "online_common.hpp"
 
-#include <algorithm>
-#include <cmath>
-
 namespace augur::cli {
 
 void add_online_options(CLI::App& command, OnlineOptions& options) {
@@ -24,19 +21,6 @@ dds_entity_t make_writer(const dds::Participant& participant, const dds_topic_de
                          const char* topic_name, const dds::Qos& qos) {
   const dds_entity_t topic = participant.topic(descriptor, topic_name);
   return dds::check(dds_create_writer(participant.handle(), topic, qos.get(), nullptr), "dds_create_writer");
-}
-
-std::string bar(double value, int width) {
-  if (!std::isfinite(value)) value = 0.0;
-  const double clamped = std::clamp(value, 0.0, 1.0);
-  const int eighths = static_cast<int>(std::lround(clamped * width * 8));
-  static const char* const partial[] = {"", "▏", "▎", "▍", "▌", "▋", "▊", "▉"};
-  std::string out;
-  for (int i = 0; i < eighths / 8; ++i) out += "█";
-  if (eighths % 8 != 0) out += partial[eighths % 8];
-  const int used = eighths / 8 + (eighths % 8 != 0 ? 1 : 0);
-  out += std::string(static_cast<std::size_t>(std::max(0, width - used)), ' ');
-  return out;
 }
 
 }  // namespace augur::cli

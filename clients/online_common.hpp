@@ -42,14 +42,13 @@ enum ExitCode : int {
   kExitNoEstimate = 3,  ///< the agent has no estimate in its current episode yet
 };
 
-/// Horizontal bar of `width` cells for a value in [0, 1] (Unicode blocks).
-std::string bar(double value, int width);
-
 }  // namespace augur::cli
 
 namespace augur::cli {
 /// `augur watch` (online_watch.cpp).
 void register_watch_command(CLI::App& app);
+/// `augur detections` (online_detections.cpp).
+void register_detections_command(CLI::App& app);
 /// `augur record`, `augur replay` and `augur publish-tracks` (online_recording.cpp).
 void register_recording_commands(CLI::App& app);
 }  // namespace augur::cli

@@ -1,24 +1,27 @@
-// online_recording.cpp: `augur record`, `augur replay` and `augur publish-tracks` (JSON Lines files).
+// online_recording.cpp: `augur record`, `augur replay` and `augur publish-tracks` (JSON Lines
+// files).
 //
 // File format: one JSON object per line,
 //   {"topic": "tracks", "time_ns": 1234, "sample": {...}}
-// where topic is tracks, observations, likelihoods, models or status (the rt/augur/<topic> name),
-// time_ns is nanoseconds since the recording began, and sample is the message as the --json
-// output of the other commands writes it. publish-tracks also accepts bare TrackArray objects
-// ({"header": ..., "tracks": [...]}), timed by their header stamps.
+// where topic is tracks, observations, likelihoods, detections, truth, models or status (the
+// rt/augur/<topic> name), time_ns is nanoseconds since the recording began, and sample is the
+// message as the --json output of the other commands writes it. publish-tracks also accepts
+// bare TrackArray objects ({"header": ..., "tracks": [...]}), timed by their header stamps, and
+// with --format the pedestrian-annotation layouts of track_files.hpp.
+#include <cmath>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 #include "augur/core/json_numbers.hpp"
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/topics.hpp"
 #include "online_common.hpp"
+#include "track_files.hpp"
 
 namespace augur::cli {
 namespace {
@@ -84,12 +87,17 @@ void run_record(const RecordOptions& options) {
       participant, &augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic, input);
   const dds_entity_t likelihoods = make_reader(
       participant, &augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic, lossless);
+  const dds_entity_t detections = make_reader(
+      participant, &augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic, lossless);
+  const dds_entity_t truth =
+      make_reader(participant, &augur_msgs_msg_dds__TruthSegment__desc, dds::kTruthTopic, lossless);
   const dds_entity_t models =
       make_reader(participant, &augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic, latest);
   const dds_entity_t status =
       make_reader(participant, &augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic, latest);
   const dds_entity_t waitset = dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
-  for (dds_entity_t reader : {tracks, observations, likelihoods, models, status}) {
+  for (dds_entity_t reader :
+       {tracks, observations, likelihoods, detections, truth, models, status}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset, condition, 0), "dds_waitset_attach");
@@ -100,12 +108,14 @@ void run_record(const RecordOptions& options) {
     if (options.duration_s > 0 && Clock::now() - start >= std::chrono::duration<double>(options.duration_s)) break;
     if (options.count > 0 && total >= options.count) break;
     dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(100));
-    const std::size_t budget = options.count > 0 ? options.count - total : 0;
-    total += drain<dds::TrackArray>(tracks, "tracks", start, out, budget);
-    total += drain<dds::ObservationArray>(observations, "observations", start, out, options.count > 0 ? options.count - total : 0);
-    total += drain<dds::BehaviorEstimate>(likelihoods, "likelihoods", start, out, options.count > 0 ? options.count - total : 0);
-    total += drain<dds::ModelCatalog>(models, "models", start, out, options.count > 0 ? options.count - total : 0);
-    total += drain<dds::DaemonStatus>(status, "status", start, out, options.count > 0 ? options.count - total : 0);
+    const auto budget = [&] { return options.count > 0 ? options.count - total : 0; };
+    total += drain<dds::TrackArray>(tracks, "tracks", start, out, budget());
+    total += drain<dds::ObservationArray>(observations, "observations", start, out, budget());
+    total += drain<dds::BehaviorEstimate>(likelihoods, "likelihoods", start, out, budget());
+    total += drain<dds::BehaviorDetection>(detections, "detections", start, out, budget());
+    total += drain<dds::TruthSegment>(truth, "truth", start, out, budget());
+    total += drain<dds::ModelCatalog>(models, "models", start, out, budget());
+    total += drain<dds::DaemonStatus>(status, "status", start, out, budget());
     out.flush();
   }
   if (!options.online.json) std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
@@ -147,6 +157,12 @@ class ReplayWriters {
     } else if (topic == "likelihoods") {
       slot = make_writer(participant_, &augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic,
                          dds::estimate_writer_qos());
+    } else if (topic == "detections") {
+      slot = make_writer(participant_, &augur_msgs_msg_dds__BehaviorDetection__desc,
+                         dds::kDetectionsTopic, dds::event_writer_qos());
+    } else if (topic == "truth") {
+      slot = make_writer(participant_, &augur_msgs_msg_dds__TruthSegment__desc, dds::kTruthTopic,
+                         dds::event_writer_qos());
     } else if (topic == "models") {
       slot = make_writer(participant_, &augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic,
                          dds::latest_state_qos());
@@ -171,12 +187,34 @@ bool publish_json(dds_entity_t writer, const json& sample, const dds_topic_descr
   return result >= 0;
 }
 
+/// Publishes one recorded sample of `topic` (a topic ReplayWriters has a writer for).
+bool publish_recorded(dds_entity_t writer, const std::string& topic, const json& sample) {
+  if (topic == "tracks") {
+    return publish_json<dds::TrackArray>(writer, sample, &augur_msgs_msg_dds__TrackArray__desc);
+  } else if (topic == "observations") {
+    return publish_json<dds::ObservationArray>(writer, sample,
+                                               &augur_msgs_msg_dds__ObservationArray__desc);
+  } else if (topic == "likelihoods") {
+    return publish_json<dds::BehaviorEstimate>(writer, sample,
+                                               &augur_msgs_msg_dds__BehaviorEstimate__desc);
+  } else if (topic == "detections") {
+    return publish_json<dds::BehaviorDetection>(writer, sample,
+                                                &augur_msgs_msg_dds__BehaviorDetection__desc);
+  } else if (topic == "truth") {
+    return publish_json<dds::TruthSegment>(writer, sample, &augur_msgs_msg_dds__TruthSegment__desc);
+  } else if (topic == "models") {
+    return publish_json<dds::ModelCatalog>(writer, sample, &augur_msgs_msg_dds__ModelCatalog__desc);
+  }
+  return false;
+}
+
 /// Publishes the lines of a recording. `only_tracks` skips every other topic and accepts bare
 /// TrackArray lines.
 void replay(const ReplayOptions& options, bool only_tracks) {
+  const std::string command = only_tracks ? "publish-tracks" : "replay";
   std::ifstream in(options.input);
   if (!in) {
-    std::cerr << "augur: cannot read " << options.input << "\n";
+    std::cerr << "augur " << command << ": cannot read " << options.input << "\n";
     exit_with(kExitFailure);
   }
   dds::Participant participant(options.online.domain, options.online.dds_config);
@@ -189,25 +227,34 @@ void replay(const ReplayOptions& options, bool only_tracks) {
   while (std::getline(in, text)) {
     ++line_number;
     if (text.empty()) continue;
+    const std::string where =
+        "augur " + command + ": " + options.input + ":" + std::to_string(line_number) + ": ";
     json line;
     try {
       line = json::parse(text);
     } catch (const json::parse_error&) {
-      std::cerr << "augur: " << options.input << ": line " << line_number << ": not JSON\n";
+      std::cerr << where << "not JSON\n";
       exit_with(kExitFailure);
     }
     std::string topic;
     json sample;
     double time_s = 0;
-    if (line.contains("topic")) {
-      topic = line.at("topic").get<std::string>();
-      sample = line.at("sample");
-      time_s = line.value("time_ns", 0.0) * 1e-9;
-    } else {
-      topic = "tracks";  // a bare TrackArray, timed by its stamp
-      sample = line;
-      const json& stamp = line.at("header").at("stamp");
-      time_s = stamp.at("sec").get<double>() + stamp.at("nanosec").get<double>() * 1e-9;
+    try {
+      if (line.contains("topic")) {
+        topic = line.at("topic").get<std::string>();
+        sample = line.at("sample");
+        time_s = line.value("time_ns", 0.0) * 1e-9;
+      } else {
+        topic = "tracks";  // a bare TrackArray, timed by its stamp
+        sample = line;
+        const json& stamp = line.at("header").at("stamp");
+        time_s = stamp.at("sec").get<double>() + stamp.at("nanosec").get<double>() * 1e-9;
+      }
+    } catch (const json::exception& e) {
+      std::cerr << where
+                << "neither a recorded line {\"topic\", \"time_ns\", \"sample\"} nor a TrackArray ("
+                << e.what() << ")\n";
+      exit_with(kExitFailure);
     }
     if (only_tracks && topic != "tracks") continue;
     const dds_entity_t writer = writers.writer(topic);
@@ -219,10 +266,12 @@ void replay(const ReplayOptions& options, bool only_tracks) {
                                                 std::chrono::duration<double>(due)));
     }
     bool ok = false;
-    if (topic == "tracks") ok = publish_json<dds::TrackArray>(writer, sample, &augur_msgs_msg_dds__TrackArray__desc);
-    if (topic == "observations") ok = publish_json<dds::ObservationArray>(writer, sample, &augur_msgs_msg_dds__ObservationArray__desc);
-    if (topic == "likelihoods") ok = publish_json<dds::BehaviorEstimate>(writer, sample, &augur_msgs_msg_dds__BehaviorEstimate__desc);
-    if (topic == "models") ok = publish_json<dds::ModelCatalog>(writer, sample, &augur_msgs_msg_dds__ModelCatalog__desc);
+    try {
+      ok = publish_recorded(writer, topic, sample);
+    } catch (const json::exception& e) {
+      std::cerr << where << "not a " << topic << " sample (" << e.what() << ")\n";
+      exit_with(kExitFailure);
+    }
     if (ok) ++published;
   }
   // Let reliable delivery finish before the participant goes away.
@@ -234,15 +283,127 @@ void replay(const ReplayOptions& options, bool only_tracks) {
   }
 }
 
+struct PublishTracksOptions {
+  ReplayOptions replay;
+  std::string format = "jsonl";
+  TrackFileOptions file;
+  std::string frame_id = "map";
+};
+
+/// The checks on --format, --fps, --hz and --max-gap that CLI11 cannot express; exits on error.
+void check_publish_options(const PublishTracksOptions& options) {
+  const auto fail = [](const std::string& message) {
+    std::cerr << "augur publish-tracks: " << message << "\n";
+    exit_with(kExitFailure);
+  };
+  if (options.format == "jsonl") {
+    if (options.file.fps != 0 || options.file.hz != 0 || options.file.max_gap_s != 0) {
+      fail("--fps, --hz and --max-gap apply to --format obsmat, trajnet and csv, not jsonl");
+    }
+    return;
+  }
+  if (!track_file_format(options.format).has_value()) {
+    fail("unknown --format " + options.format + " (expected jsonl, obsmat, trajnet or csv)");
+  }
+  if (options.format == "csv" && options.file.fps != 0) {
+    fail("--fps does not apply to csv, whose t column is in seconds");
+  }
+  if (options.format != "csv" && !(options.file.fps > 0)) {
+    fail("--format " + options.format +
+         " needs --fps F (frame numbers to seconds: t = frame / F; --fps 1 when frames are "
+         "seconds)");
+  }
+}
+
+/// A frame's time as a DDS stamp.
+dds::Time stamp_of(double t) {
+  dds::Time stamp{};
+  double whole = std::floor(t);
+  auto nanosec = static_cast<long long>(std::llround((t - whole) * 1e9));
+  if (nanosec >= 1000000000LL) {
+    whole += 1;
+    nanosec -= 1000000000LL;
+  }
+  stamp.sec = static_cast<std::int32_t>(whole);
+  stamp.nanosec = static_cast<std::uint32_t>(nanosec);
+  return stamp;
+}
+
+/// publish-tracks --format obsmat|trajnet|csv: reads and resamples the whole file first (so a
+/// bad line publishes nothing), then one TrackArray per frame, paced by the frames' times.
+void publish_track_file(const PublishTracksOptions& options) {
+  const ReplayOptions& replay_options = options.replay;
+  std::ifstream in(replay_options.input);
+  if (!in) {
+    std::cerr << "augur publish-tracks: cannot read " << replay_options.input << "\n";
+    exit_with(kExitFailure);
+  }
+  std::vector<TrackFrame> frames;
+  try {
+    frames =
+        read_track_file(in, replay_options.input, *track_file_format(options.format), options.file);
+  } catch (const TrackFileError& e) {
+    std::cerr << "augur publish-tracks: " << e.what() << "\n";
+    exit_with(kExitFailure);
+  }
+  dds::Participant participant(replay_options.online.domain, replay_options.online.dds_config);
+  const dds_entity_t writer = make_writer(participant, &augur_msgs_msg_dds__TrackArray__desc,
+                                          dds::kTracksTopic, dds::input_stream_qos());
+  wait_for_reader(writer, replay_options.wait_s, replay_options.subscribers);
+  const auto start = Clock::now();
+  std::size_t published = 0;
+  std::size_t samples = 0;
+  std::vector<dds::Track> tracks;
+  for (const TrackFrame& frame : frames) {
+    if (replay_options.rate > 0) {
+      const double due = (frame.t - frames.front().t) / replay_options.rate;
+      std::this_thread::sleep_until(
+          start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(due)));
+    }
+    tracks.assign(frame.tracks.size(), dds::Track{});
+    for (std::size_t i = 0; i < frame.tracks.size(); ++i) {
+      const TrackSample& sample = frame.tracks[i];
+      tracks[i].agent_id = sample.agent_id;
+      tracks[i].x = sample.x;
+      tracks[i].y = sample.y;
+      tracks[i].vx = sample.vx;
+      tracks[i].vy = sample.vy;
+    }
+    dds::TrackArray message{};
+    message.header.stamp = stamp_of(frame.t);
+    message.header.frame_id = const_cast<char*>(options.frame_id.c_str());
+    message.tracks._buffer = tracks.data();
+    message.tracks._length = static_cast<std::uint32_t>(tracks.size());
+    message.tracks._maximum = message.tracks._length;
+    message.tracks._release = false;  // the vector owns the tracks
+    const dds_return_t result = dds_write(writer, &message);
+    if (result < 0) {
+      std::cerr << "augur publish-tracks: dds_write failed: " << dds_strretcode(result) << "\n";
+      continue;
+    }
+    ++published;
+    samples += tracks.size();
+  }
+  // Let reliable delivery finish before the participant goes away.
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  if (replay_options.online.json) {
+    std::cout << dump_json({{"published", published}, {"tracks", samples}}) << "\n";
+  } else {
+    std::cerr << "augur publish-tracks: published " << published << " frames (" << samples
+              << " track samples) from " << replay_options.input << "\n";
+  }
+}
+
 }  // namespace
 
 void register_recording_commands(CLI::App& app) {
   {
     auto options = std::make_shared<RecordOptions>();
-    CLI::App* command = app.add_subcommand(
-        "record",
-        "Record the rt/augur/* topics (tracks, observations, likelihoods, models, status) to JSON Lines.\n"
-        "  augur record -o session.jsonl --duration 60");
+    CLI::App* command = app.add_subcommand("record",
+                                           "Record the rt/augur/* topics (tracks, observations, "
+                                           "likelihoods, detections, truth, models,\n"
+                                           "status) to JSON Lines.\n"
+                                           "  augur record -o session.jsonl --duration 60");
     command->add_option("-o,--output", options->output, "output file (.jsonl)")->required();
     command->add_option("--duration", options->duration_s, "stop after this many seconds");
     command->add_option("--count", options->count, "stop after this many samples");
@@ -253,7 +414,8 @@ void register_recording_commands(CLI::App& app) {
     auto options = std::make_shared<ReplayOptions>();
     CLI::App* command = app.add_subcommand(
         "replay",
-        "Publish a recording again (tracks, observations, likelihoods, models; status is skipped).\n"
+        "Publish a recording again (tracks, observations, likelihoods, detections, truth, models;\n"
+        "status is skipped).\n"
         "  augur replay session.jsonl --rate 2");
     command->add_option("input", options->input, "a file written by augur record")->required();
     command->add_option("--rate", options->rate, "speed-up factor; 0 = as fast as possible (default 1)");
@@ -263,19 +425,59 @@ void register_recording_commands(CLI::App& app) {
     command->callback([options] { replay(*options, false); });
   }
   {
-    auto options = std::make_shared<ReplayOptions>();
+    auto options = std::make_shared<PublishTracksOptions>();
     CLI::App* command = app.add_subcommand(
         "publish-tracks",
-        "Feed recorded tracks to augurd on rt/augur/tracks: lines of augur record, or bare\n"
-        "TrackArray objects {\"header\":{\"stamp\":{\"sec\",\"nanosec\"},\"frame_id\"},\"tracks\":[{\"agent_id\",\"x\",\"y\",\"vx\",\"vy\"}]}.\n"
-        "  augur publish-tracks tracks.jsonl --rate 0");
-    command->add_option("input", options->input, "JSON Lines file of tracks")->required();
-    command->add_option("--rate", options->rate, "speed-up factor; 0 = as fast as possible (default 1)");
-    command->add_option("--wait", options->wait_s, "seconds to wait for augurd to match first (default 2)");
-    command->add_option("--subscribers", options->subscribers,
+        "Feed tracks from a file to augurd on rt/augur/tracks. --format says the layout:\n"
+        "  jsonl    (default) lines of augur record, or bare TrackArray objects\n"
+        "           "
+        "{\"header\":{\"stamp\":{\"sec\",\"nanosec\"},\"frame_id\"},\"tracks\":[{\"agent_id\","
+        "\"x\",\"y\",\"vx\",\"vy\"}]}\n"
+        "  obsmat   whitespace columns: frame id x z y vx vz vy (ETH/BIWI; metres, z ignored)\n"
+        "  trajnet  frame id x y, whitespace or comma separated\n"
+        "  csv      a header row naming t (s), id, x, y and optionally vx, vy; other columns "
+        "ignored\n"
+        "obsmat and trajnet need --fps (t = frame / fps). --hz resamples each track to that rate "
+        "on\n"
+        "the grid k / hz (linear in position; velocity from the file, else finite differences).\n"
+        "A track whose samples are more than --max-gap s apart (default: 3 times the file's "
+        "median\n"
+        "sample interval) ends there and starts again after the gap; nothing is made up in "
+        "between.\n"
+        "  augur publish-tracks tracks.jsonl --rate 0\n"
+        "  augur publish-tracks eth/obsmat.txt --format obsmat --fps 25 --hz 10");
+    command->add_option("input", options->replay.input, "the track file")->required();
+    command->add_option("--format", options->format, "jsonl (default), obsmat, trajnet or csv");
+    command
+        ->add_option(
+            "--fps", options->file.fps,
+            "frames per second of obsmat and trajnet frame numbers (1: frames are seconds)")
+        ->check(CLI::PositiveNumber);
+    command->add_option("--hz", options->file.hz, "resample every track to this rate")
+        ->check(CLI::PositiveNumber);
+    command
+        ->add_option(
+            "--max-gap", options->file.max_gap_s,
+            "seconds between samples beyond which a track is split (default: 3 median intervals)")
+        ->check(CLI::PositiveNumber);
+    command->add_option("--frame-id", options->frame_id,
+                        "header.frame_id of the frames read with --format (default map)");
+    command->add_option(
+        "--rate", options->replay.rate,
+        "speed-up factor over the file's times; 0 = as fast as possible (default 1)");
+    command->add_option("--wait", options->replay.wait_s,
+                        "seconds to wait for augurd to match first (default 2)");
+    command->add_option("--subscribers", options->replay.subscribers,
                         "subscribers to wait for, e.g. 2 for augurd and a recorder (default 1)");
-    add_online_options(*command, options->online);
-    command->callback([options] { replay(*options, true); });
+    add_online_options(*command, options->replay.online);
+    command->callback([options] {
+      check_publish_options(*options);
+      if (options->format == "jsonl") {
+        replay(options->replay, true);
+      } else {
+        publish_track_file(*options);
+      }
+    });
   }
 }
 

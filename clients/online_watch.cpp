@@ -1,20 +1,18 @@
-// online_watch.cpp: `augur watch`: a live view of the likelihoods, redrawn in place with ANSI.
+// online_watch.cpp: `augur watch`: a live view of several agents (likelihoods, detections and the
+// simulator's truth), redrawn in place with ANSI.
 #include <csignal>
 #include <cstdio>
-#include <iomanip>
 #include <iostream>
-#include <map>
 #include <memory>
-#include <optional>
-#include <sstream>
-#include <thread>
-
 #include <nlohmann/json.hpp>
+#include <optional>
+#include <thread>
 
 #include "augur/core/json_numbers.hpp"
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/topics.hpp"
 #include "online_common.hpp"
+#include "watch_view.hpp"
 
 namespace augur::cli {
 namespace {
@@ -28,53 +26,67 @@ extern "C" void request_stop(int) { g_stop_requested = 1; }
 struct WatchOptions {
   OnlineOptions online;
   std::optional<std::uint64_t> agent;
-  std::size_t count = 0;   // 0 = no limit
-  double duration_s = 0;   // 0 = no limit
+  std::size_t count = 0;  // 0 = no limit
+  double duration_s = 0;  // 0 = no limit
+  std::size_t shown_agents = 4;
 };
 
-std::string render(const std::map<std::pair<std::uint64_t, std::string>, json>& latest,
-                   std::uint32_t domain) {
-  std::ostringstream out;
-  out << "augur watch  domain " << domain << "  " << latest.size()
-      << " agent/encoder pairs   (Ctrl-C to quit)\n\n";
-  for (const auto& [key, estimate] : latest) {
-    const std::string best = estimate.at("most_likely").get<std::string>();
-    out << "agent " << key.first << "  episode " << estimate.at("episode") << "  t "
-        << estimate.at("t") << "  symbol " << estimate.at("symbol") << "  most likely: "
-        << (best.empty() ? "(none fits)" : best) << "\n";
-    out << "  " << std::left << std::setw(16) << "model" << std::setw(24) << "L (non-exclusive)"
-        << std::setw(24) << "posterior" << "done\n";
-    for (const auto& score : estimate.at("scores")) {
-      const double likelihood = score.at("likelihood").is_null() ? 0.0 : score.at("likelihood").get<double>();
-      const double posterior = score.at("posterior").is_null() ? 0.0 : score.at("posterior").get<double>();
-      const double fraction = score.at("fraction").is_null() ? 0.0 : score.at("fraction").get<double>();
-      std::ostringstream numbers;
-      numbers << std::fixed << std::setprecision(2);
-      out << (score.at("occurring").get<bool>() ? "* " : "  ") << std::left << std::setw(16)
-          << score.at("model").get<std::string>().substr(0, 15) << bar(likelihood, 16) << " "
-          << std::fixed << std::setprecision(2) << std::setw(6) << likelihood << bar(posterior, 16)
-          << " " << std::setw(6) << posterior << std::setprecision(0) << std::setw(4)
-          << fraction * 100 << "%\n";
+/// Takes every sample available on `reader` and hands each valid one to `use`.
+template <class T, class Use>
+void take_each(dds_entity_t reader, Use&& use) {
+  constexpr int kBatch = 64;
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int taken = dds_take(reader, samples, infos, kBatch, kBatch);
+    if (taken <= 0) return;
+    for (int i = 0; i < taken; ++i) {
+      if (infos[i].valid_data) use(*static_cast<const T*>(samples[i]));
     }
-    out << "\n";
+    dds_return_loan(reader, samples, taken);
+    if (taken < kBatch) return;
   }
-  return out.str();
+}
+
+void attach(dds_entity_t waitset, dds_entity_t reader) {
+  const dds_entity_t available =
+      dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
+  dds::check_status(dds_waitset_attach(waitset, available, 0), "dds_waitset_attach");
 }
 
 void run_watch(const WatchOptions& options) {
   dds::Participant participant(options.online.domain, options.online.dds_config);
-  const dds_entity_t reader = make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimate__desc,
-                                          dds::kLikelihoodsTopic, dds::lossless_reader_qos());
-  const dds_entity_t waitset = dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
-  const dds_entity_t available = dds::check(dds_create_readcondition(reader, DDS_ANY_STATE),
-                                            "dds_create_readcondition");
-  dds::check_status(dds_waitset_attach(waitset, available, 0), "dds_waitset_attach");
+  const bool live_view = !options.online.json;
+  const dds_entity_t waitset =
+      dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
+  const dds_entity_t estimates =
+      make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic,
+                  dds::lossless_reader_qos());
+  attach(waitset, estimates);
+  // The live view also shows detections and, from augur-sim, the truth; --json prints estimates
+  // only, as it always has (`augur detections --json` prints the detections).
+  dds_entity_t detections = 0;
+  dds_entity_t ground_truth = 0;
+  dds_entity_t truth_segments = 0;
+  if (live_view) {
+    detections = make_reader(participant, &augur_msgs_msg_dds__BehaviorDetection__desc,
+                             dds::kDetectionsTopic, dds::lossless_reader_qos());
+    // The QoS augur-sim writes ground truth with: reliable keep-last, so a slow view loses old
+    // frames and never stalls the simulation.
+    ground_truth = make_reader(participant, &augur_msgs_msg_dds__GroundTruth__desc,
+                               dds::kGroundTruthTopic, dds::sensor_writer_qos());
+    truth_segments = make_reader(participant, &augur_msgs_msg_dds__TruthSegment__desc,
+                                 dds::kTruthTopic, dds::lossless_reader_qos());
+    for (dds_entity_t reader : {detections, ground_truth, truth_segments}) attach(waitset, reader);
+  }
 
-  std::map<std::pair<std::uint64_t, std::string>, json> latest;
+  WatchView view(options.shown_agents);
+  const auto wanted = [&](std::uint64_t agent_id) {
+    return !options.agent.has_value() || agent_id == *options.agent;
+  };
   const auto start = std::chrono::steady_clock::now();
   auto next_draw = start;
   std::size_t received = 0;
-  const bool live_view = !options.online.json;
   if (live_view) std::cout << "\x1b[?25l";  // hide the cursor while redrawing
   std::signal(SIGINT, request_stop);
   std::signal(SIGTERM, request_stop);
@@ -83,26 +95,31 @@ void run_watch(const WatchOptions& options) {
     if (options.duration_s > 0 && now - start >= std::chrono::duration<double>(options.duration_s)) break;
     if (options.count > 0 && received >= options.count) break;
     dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(100));
-    constexpr int kBatch = 64;
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    const int taken = dds_take(reader, samples, infos, kBatch, kBatch);
-    for (int i = 0; i < taken; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto& estimate = *static_cast<const dds::BehaviorEstimate*>(samples[i]);
-      if (options.agent.has_value() && estimate.agent_id != *options.agent) continue;
-      if (options.count > 0 && received >= options.count) continue;
+    take_each<dds::BehaviorEstimate>(estimates, [&](const dds::BehaviorEstimate& estimate) {
+      if (!wanted(estimate.agent_id)) return;
+      if (options.count > 0 && received >= options.count) return;
       ++received;
-      json view = dds::to_json(estimate);
       if (options.online.json) {
-        std::cout << dump_json(view) << "\n" << std::flush;
+        std::cout << dump_json(dds::to_json(estimate)) << "\n" << std::flush;
       } else {
-        latest[{estimate.agent_id, estimate.encoder != nullptr ? estimate.encoder : ""}] = std::move(view);
+        view.add_estimate(dds::to_json(estimate));
       }
+    });
+    if (live_view) {
+      take_each<dds::BehaviorDetection>(detections, [&](const dds::BehaviorDetection& detection) {
+        if (wanted(detection.agent_id)) view.add_detection(dds::to_json(detection));
+      });
+      take_each<dds::GroundTruth>(ground_truth, [&](const dds::GroundTruth& truth) {
+        if (wanted(truth.agent_id)) {
+          view.add_ground_truth(truth.agent_id, truth.behavior != nullptr ? truth.behavior : "");
+        }
+      });
+      take_each<dds::TruthSegment>(truth_segments, [&](const dds::TruthSegment& segment) {
+        if (wanted(segment.track_id)) view.add_truth_segment(dds::to_json(segment));
+      });
     }
-    if (taken > 0) dds_return_loan(reader, samples, taken);
     if (live_view && std::chrono::steady_clock::now() >= next_draw) {
-      std::cout << "\x1b[H\x1b[2J" << render(latest, options.online.domain) << std::flush;
+      std::cout << "\x1b[H\x1b[2J" << view.render(options.online.domain) << std::flush;
       next_draw = std::chrono::steady_clock::now() + std::chrono::milliseconds(200);
     }
   }
@@ -115,11 +132,17 @@ void register_watch_command(CLI::App& app) {
   auto options = std::make_shared<WatchOptions>();
   CLI::App* command = app.add_subcommand(
       "watch",
-      "Live view of every agent's likelihoods: a bar for each model's L and posterior,\n"
-      "redrawn in place. With --json, one BehaviorEstimate per line instead.\n"
-      "  augur watch --domain 0 --agent 7\n"
+      "Live view of several agents, redrawn in place: per agent, a bar for each model's L and\n"
+      "posterior, its detections under way (rt/augur/detections) and, when augur-sim publishes\n"
+      "it, the truth. With --json, one BehaviorEstimate per line instead.\n"
+      "  augur watch --domain 0 --agents 6\n"
+      "  augur watch --agent 7\n"
       "  augur watch --json --count 10");
   command->add_option("--agent", options->agent, "show only this agent");
+  command
+      ->add_option("--agents", options->shown_agents,
+                   "show at most this many agents, the most recently updated (default 4)")
+      ->check(CLI::PositiveNumber);
   command->add_option("--count", options->count, "exit after this many estimates");
   command->add_option("--duration", options->duration_s, "exit after this many seconds");
   add_online_options(*command, options->online);

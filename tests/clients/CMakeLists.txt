@@ -7,3 +7,12 @@ set_tests_properties(cli.offline PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME cli.encode
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/encode_cli_test.py $<TARGET_FILE:augur>)
 set_tests_properties(cli.encode PROPERTIES LABELS "cli" TIMEOUT 120)
+
+# Unit tests of the CLI's pure parts: track files for publish-tracks and the view of watch.
+include(GoogleTest)
+if(TARGET augur_cli_support)
+  add_executable(augur_cli_unit_test track_files_test.cpp watch_view_test.cpp)
+  target_link_libraries(augur_cli_unit_test PRIVATE augur::cli_support GTest::gtest_main GTest::gmock)
+  augur_strict_warnings(augur_cli_unit_test)
+  gtest_discover_tests(augur_cli_unit_test PROPERTIES LABELS "unit;cli")
+endif()
