@@ -23,6 +23,7 @@ if(TARGET augur)
     robustness_system_test.cpp
     episode_system_test.cpp
     service_system_test.cpp
+    cli_streams_system_test.cpp
     ros2_qos_system_test.cpp
     ros2_service_system_test.cpp)
   target_link_libraries(augur_server_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
