@@ -8,6 +8,7 @@
 #include <optional>
 #include <thread>
 
+#include "augur/core/error.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/topics.hpp"
@@ -69,15 +70,27 @@ void run_watch(const WatchOptions& options) {
   dds_entity_t ground_truth = 0;
   dds_entity_t truth_segments = 0;
   if (live_view) {
-    detections = make_reader(participant, &augur_msgs_msg_dds__BehaviorDetection__desc,
-                             dds::kDetectionsTopic, dds::lossless_reader_qos());
+    // Each is optional: a DDS Security profile that does not grant a topic leaves that part of
+    // the view empty instead of stopping the watch.
+    const auto optional_reader = [&](const dds_topic_descriptor_t* descriptor, const char* topic,
+                                     const dds::Qos& qos) -> dds_entity_t {
+      try {
+        const dds_entity_t reader = make_reader(participant, descriptor, topic, qos);
+        attach(waitset, reader);
+        return reader;
+      } catch (const augur::Error& e) {
+        std::cerr << "augur watch: not reading " << topic << ": " << e.what() << "\n";
+        return 0;
+      }
+    };
+    detections = optional_reader(&augur_msgs_msg_dds__BehaviorDetection__desc,
+                                 dds::kDetectionsTopic, dds::lossless_reader_qos());
     // The QoS augur-sim writes ground truth with: reliable keep-last, so a slow view loses old
     // frames and never stalls the simulation.
-    ground_truth = make_reader(participant, &augur_msgs_msg_dds__GroundTruth__desc,
-                               dds::kGroundTruthTopic, dds::sensor_writer_qos());
-    truth_segments = make_reader(participant, &augur_msgs_msg_dds__TruthSegment__desc,
-                                 dds::kTruthTopic, dds::lossless_reader_qos());
-    for (dds_entity_t reader : {detections, ground_truth, truth_segments}) attach(waitset, reader);
+    ground_truth = optional_reader(&augur_msgs_msg_dds__GroundTruth__desc, dds::kGroundTruthTopic,
+                                   dds::sensor_writer_qos());
+    truth_segments = optional_reader(&augur_msgs_msg_dds__TruthSegment__desc, dds::kTruthTopic,
+                                     dds::lossless_reader_qos());
   }
 
   WatchView view(options.shown_agents);
@@ -105,15 +118,19 @@ void run_watch(const WatchOptions& options) {
         view.add_estimate(dds::to_json(estimate));
       }
     });
-    if (live_view) {
+    if (live_view && detections != 0) {
       take_each<dds::BehaviorDetection>(detections, [&](const dds::BehaviorDetection& detection) {
         if (wanted(detection.agent_id)) view.add_detection(dds::to_json(detection));
       });
+    }
+    if (live_view && ground_truth != 0) {
       take_each<dds::GroundTruth>(ground_truth, [&](const dds::GroundTruth& truth) {
         if (wanted(truth.agent_id)) {
           view.add_ground_truth(truth.agent_id, truth.behavior != nullptr ? truth.behavior : "");
         }
       });
+    }
+    if (live_view && truth_segments != 0) {
       take_each<dds::TruthSegment>(truth_segments, [&](const dds::TruthSegment& segment) {
         if (wanted(segment.track_id)) view.add_truth_segment(dds::to_json(segment));
       });

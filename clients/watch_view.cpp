@@ -122,6 +122,7 @@ void WatchView::add_detection(const json& detection) {
 }
 
 void WatchView::add_ground_truth(std::uint64_t track_id, const std::string& behavior) {
+  if (track_id == 0) return;
   Agent& agent = touch(track_id);
   agent.has_truth_now = true;
   agent.truth_now = behavior;

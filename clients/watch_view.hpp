@@ -25,7 +25,8 @@ class WatchView {
   /// A BehaviorDetection: started and confirmed instances are live; an ended or abandoned one
   /// leaves them and joins the agent's few most recent finished instances.
   void add_detection(const nlohmann::json& detection);
-  /// A GroundTruth sample (augur-sim): the behavior under way now on that track ("" for none).
+  /// A GroundTruth sample (augur-sim): the behavior under way now on that track ("" for none);
+  /// track 0 (no track follows the agent) is skipped.
   void add_ground_truth(std::uint64_t track_id, const std::string& behavior);
   /// A TruthSegment (augur-sim): a finished stretch of one track; track 0 (no track) is skipped.
   void add_truth_segment(const nlohmann::json& segment);

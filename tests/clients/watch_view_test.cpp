@@ -62,6 +62,7 @@ TEST(WatchView, OneBlockPerAgentWithDetectionsAndTruth) {
   view.add_detection(detection(9, "triangle", 12, "abandoned", 11, 13));
   view.add_ground_truth(9, "square");
   view.add_ground_truth(3, "");
+  view.add_ground_truth(0, "square");  // no track follows that agent: not shown
   view.add_truth_segment({{"track_id", 9},
                           {"agent", 1},
                           {"behavior", "none"},
