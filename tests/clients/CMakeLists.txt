@@ -9,10 +9,12 @@ add_test(NAME cli.encode
 set_tests_properties(cli.encode PROPERTIES LABELS "cli" TIMEOUT 120)
 
 # Unit tests of the CLI's pure parts: track files for publish-tracks and the view of watch.
+# gtest_discover_tests flattens a list given to PROPERTIES, so the area label is set per directory.
 include(GoogleTest)
+set_property(DIRECTORY APPEND PROPERTY LABELS cli)
 if(TARGET augur_cli_support)
   add_executable(augur_cli_unit_test track_files_test.cpp watch_view_test.cpp)
   target_link_libraries(augur_cli_unit_test PRIVATE augur::cli_support GTest::gtest_main GTest::gmock)
   augur_strict_warnings(augur_cli_unit_test)
-  gtest_discover_tests(augur_cli_unit_test PROPERTIES LABELS "unit;cli")
+  gtest_discover_tests(augur_cli_unit_test PROPERTIES LABELS unit)
 endif()
