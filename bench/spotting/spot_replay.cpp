@@ -3,14 +3,13 @@
 //
 // Usage: spot_replay --models DIR --input RECORD.jsonl [--config augurd.json] > detections.jsonl
 // The config's "recognition" and "episode" sections apply (docs/recognition.md).
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
-#include <string>
-
-#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "augur/registry/registry.hpp"
 #include "config.hpp"
@@ -93,6 +92,7 @@ int main(int argc, char** argv) {
     frame.push_back(track);
   }
   flush();
-  std::fprintf(stderr, "spot_replay: %llu estimates\n", static_cast<unsigned long long>(sink.estimates));
+  std::fprintf(stderr, "spot_replay: %llu estimates\n",
+               static_cast<unsigned long long>(sink.estimates));
   return 0;
 }

@@ -125,11 +125,11 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
     if (const auto symbol = heading_encoder_->observe(sample)) {
       trace::mark(trace::kEncoded);
       if (spotter_.has_value()) {
-        estimates.push_back(spot(*symbol, heading_encoder_->last_event(), stamp, frame_id,
-                                 agent_id, scoring_failures));
+        estimates.push_back(spot(*symbol, heading_encoder_->last_event(), stamp, frame_id, agent_id,
+                                 scoring_failures));
       } else {
-        estimates.push_back(observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog,
-                                           scoring_failures));
+        estimates.push_back(
+            observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures));
       }
     }
     return estimates;
@@ -155,8 +155,7 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
 }
 
 EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
-                                                const std::string& frame_id,
-                                                std::uint64_t agent_id,
+                                                const std::string& frame_id, std::uint64_t agent_id,
                                                 const EpisodePolicy& policy,
                                                 const registry::Catalog& catalog,
                                                 std::uint64_t& scoring_failures) {
@@ -302,7 +301,8 @@ EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry:
     estimate.most_likely_fraction = scores[static_cast<std::size_t>(best)]->fraction;
     estimate.next_symbol_probabilities = scores[static_cast<std::size_t>(best)]->next_symbol;
   } else {
-    estimate.next_symbol_probabilities.assign(static_cast<std::size_t>(std::max(num_symbols_, 0)), 0.0);
+    estimate.next_symbol_probabilities.assign(static_cast<std::size_t>(std::max(num_symbols_, 0)),
+                                              0.0);
   }
   return estimate;
 }

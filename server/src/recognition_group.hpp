@@ -54,6 +54,10 @@ class RecognitionGroup {
     return spotter_.has_value() ? spotter_->models().size() : models_.size();
   }
   bool spotting() const { return spotter_.has_value(); }
+  /// Hypotheses the spotter holds now (0 in the episodes mode).
+  std::size_t live_hypotheses() const {
+    return spotter_.has_value() ? spotter_->num_hypotheses() : 0;
+  }
   /// The detections made since the last call (agent_id and frame_id are the caller's to set).
   std::vector<DetectionRecord> take_detections() { return std::move(detections_); }
   /// Ends the instances under way (the agent is dropped); they wait in take_detections().

@@ -10,7 +10,9 @@
 namespace augur::server {
 namespace {
 
-bool finite(double value) { return std::isfinite(value); }
+bool finite(double value) {
+  return std::isfinite(value);
+}
 
 }  // namespace
 
@@ -19,7 +21,8 @@ Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink&
     : policy_(config.episode),
       recognition_(config.recognition),
       max_agents_(std::max<std::uint32_t>(1, max_agents)),
-      idle_timeout_(std::chrono::nanoseconds(static_cast<std::int64_t>(config.idle_timeout_s * 1e9))),
+      idle_timeout_(
+          std::chrono::nanoseconds(static_cast<std::int64_t>(config.idle_timeout_s * 1e9))),
       sink_(sink),
       counters_(counters),
       catalog_(std::make_shared<const registry::Catalog>()) {}
@@ -47,8 +50,8 @@ void Shard::apply_catalog(registry::Snapshot snapshot) {
     const auto models = catalog_->with_encoder(key);
     if (!models.empty()) info.spec = models.front()->encoder();
     if (info.spec.has_value()) info.channel = info.spec->observation_channel();
-    info.track_fed = key == registry::kRawEncoderKey ||
-                     (info.spec.has_value() && info.spec->tracks_based());
+    info.track_fed =
+        key == registry::kRawEncoderKey || (info.spec.has_value() && info.spec->tracks_based());
     encoders_.push_back(std::move(info));
   }
   // Agents catch up lazily (sync_groups) on their next input; removed models stop at once
@@ -188,9 +191,8 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
   for (auto& group : agent.groups) {
     if (!group.track_fed()) continue;
     std::uint64_t failures = 0;
-    for (const auto& estimate :
-         group.observe_sample(sample, track.stamp, frame_id, track.agent_id, policy_, *catalog_,
-                              failures)) {
+    for (const auto& estimate : group.observe_sample(sample, track.stamp, frame_id, track.agent_id,
+                                                     policy_, *catalog_, failures)) {
       publish(estimate);
     }
     publish_detections(group, track.agent_id);
@@ -308,11 +310,11 @@ nlohmann::json Shard::list_agents() const {
   for (const auto& [agent_id, agent] : agents_) {
     nlohmann::json encoders = nlohmann::json::array();
     for (const auto& group : agent.groups) {
-      encoders.push_back({{"encoder", group.encoder_name()},
-                          {"episode", group.episode()},
-                          {"t", group.length()},
-                          {"most_likely",
-                           group.latest().has_value() ? group.latest()->most_likely : ""}});
+      encoders.push_back(
+          {{"encoder", group.encoder_name()},
+           {"episode", group.episode()},
+           {"t", group.length()},
+           {"most_likely", group.latest().has_value() ? group.latest()->most_likely : ""}});
     }
     agents.push_back({{"agent_id", agent_id}, {"encoders", encoders}});
   }

@@ -112,7 +112,7 @@ const Spotter::Hypothesis* Spotter::best_for(std::size_t model) const {
   const Hypothesis* best = nullptr;
   double best_llr = kNegInf;
   for (const auto& h : hypotheses_) {
-    if (h.length < 2) continue;
+    if (h.length < 2 || h.hosted[model] != 0) continue;
     const double value = llr(h, model);
     if (value > best_llr) {
       best_llr = value;
@@ -162,6 +162,7 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
   h.length = 1;
   h.filler_log_p = filler_log_f_[static_cast<std::size_t>(event.first_symbol)];
   h.sessions.reserve(models_.size());
+  h.hosted.assign(models_.size(), 0);
   for (const auto& model : models_) {
     std::unique_ptr<registry::ScoringSession> session;
     try {
@@ -229,7 +230,8 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     if (instance.confirmed) {
       if (event.is_stop && !impossible) {
         refresh(instance, *h, i, event_end);
-      } else if (impossible || too_long || p_event[i] <= p_stop[i]) {
+      } else if (impossible || too_long ||
+                 p_event[i] <= std::max(p_stop[i], std::exp(filler_log_f_[symbol]))) {
         instance.end = event.ended_before;  // it ended before this event; the rest stays
       } else {
         refresh(instance, *h, i, event_end);
@@ -247,7 +249,8 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     refresh(instance, *h, i, event_end);
   }
 
-  // Each model's best start: a new instance, or a better start for one not yet confirmed.
+  // Each model's best start: a new instance, or a better start for one not yet confirmed (a
+  // hypothesis hosts at most one instance of a model).
   for (std::size_t i = 0; i < models_.size(); ++i) {
     Instance& instance = instances_[i];
     if (instance.active && instance.confirmed) continue;
@@ -256,9 +259,9 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     const registry::Score* s = score(*best, i);
     const bool qualifies = s != nullptr && llr(*best, i) >= policy_.start_llr &&
                            s->likelihood >= models_[i]->entry().threshold;
-    if (!qualifies) continue;
-    if (instance.active && instance.hypothesis == best->id) continue;
+    if (!qualifies || (instance.active && llr(*best, i) <= instance.llr)) continue;
     if (instance.active) emit(i, instance, dds::kDetectionAbandoned, event.stamp, detections);
+    find(best->id)->hosted[i] = 1;
     instance = Instance{};
     instance.active = true;
     instance.hypothesis = best->id;

@@ -41,8 +41,9 @@ struct SpotEvent {
 ///  - An instance of a model is `started` once its best hypothesis has two events, LLR ≥
 ///    start_llr and L_i ≥ the model's threshold; `confirmed` once it is complete (the model
 ///    expects "stopped" next with probability ≥ complete_probability, or t ≥ T_i when it has no
-///    stop symbol) with LLR ≥ confirm_llr as a complete instance; `ended` at the first event the
-///    model finds less likely than the behavior having ended (or at its stop); `abandoned` when
+///    stop symbol) with LLR ≥ confirm_llr as a complete instance; `ended` at its stop, or at the
+///    first event the model finds less likely than the behavior having ended or than the filler
+///    does (the instance then ends before that event); `abandoned` when
 ///    it stops fitting (LLR < start_llr, log P = -inf, too long) before it was confirmed.
 ///
 /// Memory and time per event are bounded: O(max_hypotheses · Σ_i N_i²).
@@ -83,6 +84,7 @@ class Spotter {
     std::size_t length = 0;   ///< events
     double filler_log_p = 0.0;
     std::vector<std::unique_ptr<registry::ScoringSession>> sessions;  ///< per model
+    std::vector<char> hosted;  ///< per model: an instance of it began here (never a second one)
   };
   struct Instance {
     bool active = false;

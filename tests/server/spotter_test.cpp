@@ -1,0 +1,234 @@
+// spotter_test.cpp: augurd's continuous spotting (server/src/spotter.*) on streams built by hand:
+// where instances start and end, the thresholds, the instance life cycle and bounded memory.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "augur/core/algorithms.hpp"
+#include "augur/core/model.hpp"
+#include "augur/registry/registry.hpp"
+#include "recognition_group.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+using augur::server::DetectionRecord;
+using augur::server::RecognitionGroup;
+using augur::server::RecognitionPolicy;
+using augur::server::Stamp;
+
+constexpr int kSymbols = 5;  // a b c x noise: 0 1 2 3 4
+
+/// "abc": a, then b, then c (left to right, each state emits its symbol with 0.9).
+nlohmann::json abc_model() {
+  return {{"format", "augur.behavior/1"},
+          {"name", "abc"},
+          {"version", "1"},
+          {"description", "test"},
+          {"encoder", {{"name", "external"}, {"channel", "test"}, {"alphabet_size", kSymbols}}},
+          {"expected_length", 3.0},
+          {"threshold", 0.001},
+          {"hmm",
+           {{"pi", {1.0, 0.0, 0.0}},
+            {"A", {{0.05, 0.95, 0.0}, {0.0, 0.05, 0.95}, {0.0, 0.0, 1.0}}},
+            {"B",
+             {{0.9, 0.025, 0.025, 0.025, 0.025},
+              {0.025, 0.9, 0.025, 0.025, 0.025},
+              {0.025, 0.025, 0.9, 0.025, 0.025}}}}}};
+}
+
+/// "xx": x twice (a second behavior on the same channel).
+nlohmann::json xx_model() {
+  return {{"format", "augur.behavior/1"},
+          {"name", "xx"},
+          {"version", "1"},
+          {"description", "test"},
+          {"encoder", {{"name", "external"}, {"channel", "test"}, {"alphabet_size", kSymbols}}},
+          {"expected_length", 2.0},
+          {"threshold", 0.001},
+          {"hmm",
+           {{"pi", {1.0, 0.0}},
+            {"A", {{0.1, 0.9}, {0.0, 1.0}}},
+            {"B", {{0.025, 0.025, 0.025, 0.9, 0.025}, {0.025, 0.025, 0.025, 0.9, 0.025}}}}}};
+}
+
+/// The two models, loaded by the registry the daemon uses.
+augur::registry::Snapshot load_models() {
+  const fs::path dir =
+      fs::temp_directory_path() / ("augur-spotter-test-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  std::ofstream(dir / "abc.json") << abc_model().dump();
+  std::ofstream(dir / "xx.json") << xx_model().dump();
+  augur::registry::RegistryOptions options;
+  options.watch = false;
+  augur::registry::ModelRegistry registry(dir.string(), options);
+  registry.start();
+  auto snapshot = registry.snapshot();
+  fs::remove_all(dir);
+  return snapshot;
+}
+
+/// The filler's log f(o) for the test models, computed here from the model files: the mean of
+/// the five emission rows, mixed with 1 % of the uniform distribution.
+double filler_log(int symbol) {
+  double sum = 0.0;
+  int rows = 0;
+  for (const auto& model : {abc_model(), xx_model()}) {
+    for (const auto& row : model["hmm"]["B"]) {
+      sum += row[static_cast<std::size_t>(symbol)].get<double>();
+      ++rows;
+    }
+  }
+  return std::log(0.99 * sum / rows + 0.01 / kSymbols);
+}
+
+/// Feeds `symbols` (one a second, from t = 1 s) to one agent's group and collects detections.
+struct StreamRun {
+  std::vector<DetectionRecord> detections;
+  std::size_t most_hypotheses = 0;
+};
+StreamRun run(const std::vector<int>& symbols, const RecognitionPolicy& policy) {
+  const auto catalog = load_models();
+  const auto spec = catalog->models.front()->encoder();
+  RecognitionGroup group(spec->key(), spec, *catalog, policy, 2.0);
+  augur::server::EpisodePolicy episode;
+  StreamRun result;
+  std::uint64_t failures = 0;
+  for (std::size_t i = 0; i < symbols.size(); ++i) {
+    const Stamp stamp = Stamp::from_seconds(1.0 + static_cast<double>(i));
+    group.observe_symbol(symbols[i], stamp, "map", 7, episode, *catalog, failures);
+    for (auto& d : group.take_detections()) result.detections.push_back(d);
+    result.most_hypotheses = std::max(result.most_hypotheses, group.live_hypotheses());
+  }
+  group.close();
+  for (auto& d : group.take_detections()) result.detections.push_back(d);
+  EXPECT_EQ(failures, 0u);
+  return result;
+}
+
+std::vector<int> noise(std::size_t n) {
+  const int pattern[] = {4, 0, 4, 2, 4, 1, 4, 4, 2, 4, 0};  // never a, b, c in order; no x
+  std::vector<int> symbols;
+  for (std::size_t i = 0; i < n; ++i) symbols.push_back(pattern[i % 11]);
+  return symbols;
+}
+
+std::vector<const DetectionRecord*> in_state(const StreamRun& r, const std::string& state) {
+  std::vector<const DetectionRecord*> found;
+  for (const auto& d : r.detections)
+    if (d.state == state) found.push_back(&d);
+  return found;
+}
+
+RecognitionPolicy lenient() {
+  RecognitionPolicy policy;
+  policy.start_llr = 0.5;
+  policy.confirm_llr = 3.0;
+  return policy;
+}
+
+TEST(Spotter, FindsTheInstanceInNoiseWithItsStartAndEnd) {
+  std::vector<int> symbols = noise(20);          // events 1..20 s
+  for (int s : {0, 1, 2}) symbols.push_back(s);  // a b c at 21, 22, 23 s
+  for (int s : noise(15)) symbols.push_back(s);
+  const StreamRun r = run(symbols, lenient());
+
+  const auto confirmed = in_state(r, "confirmed");
+  ASSERT_EQ(confirmed.size(), 1u);
+  EXPECT_EQ(confirmed[0]->behavior, "abc");
+  EXPECT_EQ(confirmed[0]->agent_id, 7u);
+  EXPECT_DOUBLE_EQ(confirmed[0]->start.seconds(), 21.0);
+  EXPECT_DOUBLE_EQ(confirmed[0]->end.seconds(), 23.0);
+  EXPECT_EQ(confirmed[0]->t, 3u);
+  // The confidence is the logistic of the LLR of "abc" over the filler on a b c, computed here.
+  const augur::Hmm abc = augur::hmm_from_json(abc_model()["hmm"], "abc");
+  const double llr =
+      augur::log_likelihood(abc, {0, 1, 2}) - filler_log(0) - filler_log(1) - filler_log(2);
+  EXPECT_NEAR(confirmed[0]->confidence, 1.0 / (1.0 + std::exp(-llr)), 1e-12);
+
+  const auto ended = in_state(r, "ended");
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0]->hypothesis, confirmed[0]->hypothesis);
+  EXPECT_DOUBLE_EQ(ended[0]->end.seconds(), 23.0);    // the noise after c is not part of it
+  EXPECT_DOUBLE_EQ(ended[0]->stamp.seconds(), 24.0);  // known at the first event that does not fit
+}
+
+TEST(Spotter, ConfirmsOnlyAboveTheConfirmThreshold) {
+  std::vector<int> symbols = noise(5);
+  for (int s : {0, 1, 2}) symbols.push_back(s);
+  for (int s : noise(5)) symbols.push_back(s);
+  const augur::Hmm abc = augur::hmm_from_json(abc_model()["hmm"], "abc");
+  const double llr =
+      augur::log_likelihood(abc, {0, 1, 2}) - filler_log(0) - filler_log(1) - filler_log(2);
+  RecognitionPolicy policy = lenient();
+  policy.confirm_llr = llr + 0.01;  // just out of reach
+  EXPECT_TRUE(in_state(run(symbols, policy), "confirmed").empty());
+  policy.confirm_llr = llr - 0.01;  // just within
+  EXPECT_EQ(in_state(run(symbols, policy), "confirmed").size(), 1u);
+}
+
+TEST(Spotter, NoiseAloneConfirmsNothing) {
+  const StreamRun r = run(noise(2000), lenient());
+  EXPECT_TRUE(in_state(r, "confirmed").empty());
+}
+
+TEST(Spotter, EveryStartedInstanceEndsOnceAndBehaviorsFollowEachOther) {
+  std::vector<int> symbols;
+  for (int round = 0; round < 5; ++round) {
+    for (int k = 0; k < 7; ++k) symbols.push_back(4);  // a symbol no model favours
+    for (int s : {0, 1, 2}) symbols.push_back(s);
+    for (int s : {3, 3}) symbols.push_back(s);  // xx right after abc, no pause
+  }
+  // "x x" has an LLR of log(0.81 / f(x)^2) = 1.75 over the filler (2 of its 5 rows favour x).
+  RecognitionPolicy policy = lenient();
+  policy.confirm_llr = 1.5;
+  const StreamRun r = run(symbols, policy);
+  std::map<std::pair<std::string, std::uint64_t>, std::vector<std::string>> life;
+  for (const auto& d : r.detections) life[{d.behavior, d.hypothesis}].push_back(d.state);
+  for (const auto& [key, states] : life) {
+    ASSERT_FALSE(states.empty());
+    EXPECT_EQ(states.front(), "started") << key.first;
+    const std::string last = states.back();
+    EXPECT_TRUE(last == "ended" || last == "abandoned") << key.first << " ends " << last;
+    EXPECT_EQ(std::count(states.begin(), states.end(), "ended") +
+                  std::count(states.begin(), states.end(), "abandoned"),
+              1)
+        << key.first;
+    const auto confirmed = std::count(states.begin(), states.end(), "confirmed");
+    EXPECT_LE(confirmed, 1);
+    if (last == "ended") {
+      EXPECT_EQ(confirmed, 1);
+    }
+  }
+  std::map<std::string, int> confirmed;
+  for (const auto* d : in_state(r, "confirmed")) ++confirmed[d->behavior];
+  EXPECT_EQ(confirmed["abc"], 5);
+  EXPECT_EQ(confirmed["xx"], 5);
+}
+
+// A day of one agent's events (one a second): the live hypotheses stay within the bound.
+TEST(Spotter, ADayOfStreamKeepsTheHypothesesBounded) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> symbol(0, kSymbols - 1);
+  std::vector<int> symbols(24 * 3600);
+  for (auto& s : symbols) s = symbol(rng);
+  RecognitionPolicy policy = lenient();
+  policy.max_hypotheses = 6;
+  const StreamRun r = run(symbols, policy);
+  EXPECT_LE(r.most_hypotheses, 6u);
+  EXPECT_GT(r.most_hypotheses, 0u);
+  // Random symbols do contain "a b c" (about one in 125 positions) and "x x": found, and ended.
+  EXPECT_GT(in_state(r, "confirmed").size(), 100u);
+  EXPECT_EQ(in_state(r, "started").size(),
+            in_state(r, "ended").size() + in_state(r, "abandoned").size());
+}
+
+}  // namespace
