@@ -24,7 +24,15 @@ using augur::server::EstimateRecord;
 /// Prints detections in the form of the experiment's detections.jsonl (times in seconds).
 class PrintingSink : public augur::server::EstimateSink {
  public:
-  void publish(const EstimateRecord&) override { ++estimates; }
+  void publish(const EstimateRecord& e) override {
+    ++estimates;
+    if (!print_events) return;
+    const nlohmann::json line = {{"event", e.stamp.seconds()}, {"agent_id", e.agent_id},
+                                 {"symbol", e.symbol},         {"hypothesis", e.hypothesis},
+                                 {"t", e.t},                   {"most_likely", e.most_likely}};
+    std::cout << line.dump() << "\n";
+  }
+  bool print_events = false;
   void publish(const DetectionRecord& d) override {
     const nlohmann::json line = {{"agent_id", d.agent_id},     {"behavior", d.behavior},
                                  {"state", d.state},           {"hypothesis", d.hypothesis},
@@ -45,6 +53,8 @@ int main(int argc, char** argv) {
   app.add_option("--models", models_dir, "models directory")->required();
   app.add_option("--input", input, "augur-sim record output (.jsonl)")->required();
   app.add_option("--config", config_file, "augurd config (its recognition and episode sections)");
+  bool events = false;
+  app.add_flag("--events", events, "also print every estimate (event time, symbol, hypothesis)");
   CLI11_PARSE(app, argc, argv);
 
   augur::server::DaemonConfig config;
@@ -56,6 +66,7 @@ int main(int argc, char** argv) {
   registry.start();
 
   PrintingSink sink;
+  sink.print_events = events;
   augur::server::ShardCounters counters;
   augur::server::Shard shard(config, config.max_agents, sink, counters);
   augur::server::ShardMessage catalog = augur::server::CatalogUpdate{registry.snapshot()};

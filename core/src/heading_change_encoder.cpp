@@ -258,7 +258,7 @@ std::optional<int> HeadingChangeEncoder::settle(double now) {
   last_event_ = {corner_t_, leg_end_t_};
   corner_x_ = leg_end_x_;
   corner_y_ = leg_end_y_;
-  corner_t_ = leg_end_t_;
+  corner_t_ = candidate_since_;  // the new leg began when its heading was first seen
   return symbol;
 }
 

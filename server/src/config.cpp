@@ -37,7 +37,8 @@ void read(const json& object, const char* key, T& target, const std::string& sou
   try {
     target = it->get<T>();
   } catch (const json::exception&) {
-    bad_value(source, path + "/" + key, "has the wrong type (" + std::string(it->type_name()) + ")");
+    bad_value(source, path + "/" + key,
+              "has the wrong type (" + std::string(it->type_name()) + ")");
   }
 }
 
@@ -79,14 +80,16 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   if (recognition != root.end()) {
     if (!recognition->is_object()) bad_value(source, "/recognition", "must be an object");
     reject_unknown_keys(*recognition, source, "/recognition",
-                        {"mode", "start_llr", "confirm_llr", "complete_probability",
-                         "max_hypotheses", "exclusive"});
+                        {"mode", "start_llr", "confirm_llr", "complete_probability", "min_fraction",
+                         "end_llr_drop", "max_hypotheses", "exclusive"});
     RecognitionPolicy& policy = config.recognition;
     const std::string path = "/recognition";
     read(*recognition, "mode", policy.mode, source, path);
     read(*recognition, "start_llr", policy.start_llr, source, path);
     read(*recognition, "confirm_llr", policy.confirm_llr, source, path);
     read(*recognition, "complete_probability", policy.complete_probability, source, path);
+    read(*recognition, "min_fraction", policy.min_fraction, source, path);
+    read(*recognition, "end_llr_drop", policy.end_llr_drop, source, path);
     read(*recognition, "max_hypotheses", policy.max_hypotheses, source, path);
     read(*recognition, "exclusive", policy.exclusive, source, path);
   }
@@ -113,7 +116,8 @@ void validate(const DaemonConfig& config, const std::string& source) {
   const std::string levels[] = {"debug", "info", "notice", "warning", "error"};
   bool level_known = false;
   for (const auto& level : levels) level_known = level_known || level == config.log_level;
-  if (!level_known) bad_value(source, "/log_level", "must be debug, info, notice, warning or error");
+  if (!level_known)
+    bad_value(source, "/log_level", "must be debug, info, notice, warning or error");
   if (config.domain > 230) bad_value(source, "/domain", "must be a DDS domain id in 0..230");
   if (config.workers < 0 || config.workers > 64) {
     bad_value(source, "/workers", "must be in 0..64 (0: score on the DDS thread)");
@@ -140,10 +144,17 @@ void validate(const DaemonConfig& config, const std::string& source) {
   if (!(recognition.complete_probability > 0.0 && recognition.complete_probability <= 1.0)) {
     bad_value(source, "/recognition/complete_probability", "must be in (0, 1]");
   }
+  if (!(recognition.min_fraction >= 0.0 && recognition.min_fraction <= 1.0)) {
+    bad_value(source, "/recognition/min_fraction", "must be in [0, 1]");
+  }
+  if (!(recognition.end_llr_drop >= 0.0 && std::isfinite(recognition.end_llr_drop))) {
+    bad_value(source, "/recognition/end_llr_drop", "must be a number >= 0 (nats)");
+  }
   if (recognition.max_hypotheses < 1 || recognition.max_hypotheses > 1024) {
     bad_value(source, "/recognition/max_hypotheses", "must be in 1..1024");
   }
-  if (!(config.episode.max_length_factor >= 0.0 && std::isfinite(config.episode.max_length_factor))) {
+  if (!(config.episode.max_length_factor >= 0.0 &&
+        std::isfinite(config.episode.max_length_factor))) {
     bad_value(source, "/episode/max_length_factor", "must be a number >= 0 (0 disables)");
   }
 }
@@ -169,6 +180,8 @@ nlohmann::json to_json(const DaemonConfig& config) {
             {"start_llr", config.recognition.start_llr},
             {"confirm_llr", config.recognition.confirm_llr},
             {"complete_probability", config.recognition.complete_probability},
+            {"min_fraction", config.recognition.min_fraction},
+            {"end_llr_drop", config.recognition.end_llr_drop},
             {"max_hypotheses", config.recognition.max_hypotheses},
             {"exclusive", config.recognition.exclusive}}}};
 }

@@ -2,9 +2,8 @@
 #pragma once
 
 #include <cstdint>
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace augur::server {
 
@@ -37,10 +36,16 @@ struct RecognitionPolicy {
   double start_llr = 2.0;
   /// Log-likelihood ratio (nats) over the filler model a complete instance needs to be
   /// `confirmed`.
-  double confirm_llr = 8.0;
-  /// An instance is complete when its model gives at least this probability to "stopped" as the
-  /// next symbol (models with a stop symbol), or once t >= T_i (models without).
+  double confirm_llr = 6.0;
+  /// An instance is complete when its model expects "stopped" next more than any other symbol
+  /// or with at least this probability (models with a stop symbol), or once t >= T_i (models
+  /// without) ...
   double complete_probability = 0.5;
+  /// ... and only once t / T_i (the paper's fraction) has reached this.
+  double min_fraction = 0.5;
+  /// A confirmed instance ends once its LLR has fallen this far (nats) below the best point to
+  /// end it at; it ends at that point.
+  double end_llr_drop = 3.0;
   /// Live hypotheses per agent and encoder at most (the oldest unused one goes first).
   std::uint32_t max_hypotheses = 32;
   /// At most one confirmed instance per agent and encoder at a time (an agent does one thing
@@ -60,8 +65,8 @@ struct DaemonConfig {
   /// thread itself (one thread hop less: lowest latency, one core's throughput).
   int workers = 2;
   std::uint32_t max_agents = 10000;  ///< beyond it the least recently seen agent is evicted
-  double idle_timeout_s = 60.0;    ///< an agent without input this long (wall clock) is dropped
-  double status_period_s = 1.0;    ///< how often rt/augur/status is published
+  double idle_timeout_s = 60.0;      ///< an agent without input this long (wall clock) is dropped
+  double status_period_s = 1.0;      ///< how often rt/augur/status is published
   /// After handling input, the ingest thread polls this many microseconds for more before it
   /// blocks (no wake-up when the next sample comes that soon; costs that much CPU per input).
   /// 0 = block at once. At most 10000.

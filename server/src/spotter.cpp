@@ -83,28 +83,44 @@ double Spotter::llr(const Hypothesis& h, std::size_t model) const {
   return s != nullptr ? s->log_p - h.filler_log_p : kNegInf;
 }
 
-double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
+std::vector<double> Spotter::posteriors(const Hypothesis& h) const {
   std::vector<double> log_p(models_.size(), kNegInf);
   for (std::size_t i = 0; i < models_.size(); ++i) {
     if (const registry::Score* s = score(h, i)) log_p[i] = s->log_p;
   }
-  return exclusive_posterior(log_p)[model];
+  return exclusive_posterior(log_p);
+}
+
+double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
+  return posteriors(h)[model];
+}
+
+bool Spotter::most_likely_on(const Hypothesis& h, std::size_t model) const {
+  return most_likely(posteriors(h)) == static_cast<int>(model);
 }
 
 Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
                                         bool at_stop) const {
   const registry::Score* s = score(h, model);
   if (s == nullptr || std::isinf(s->log_p)) return {false, kNegInf};
-  if (at_stop) return {true, llr(h, model)};
+  // The paper's fraction t / T_i: an instance far shorter than the behavior is not complete.
+  const bool long_enough = static_cast<double>(h.length) >=
+                           policy_.min_fraction * models_[model]->entry().expected_length;
+  if (at_stop) return {long_enough, llr(h, model)};
   if (stop_symbol_ < 0) {
     return {static_cast<double>(h.length) >= models_[model]->entry().expected_length,
             llr(h, model)};
   }
   const auto stop = static_cast<std::size_t>(stop_symbol_);
-  const double p_stop = stop < s->next_symbol.size() ? s->next_symbol[stop] : 0.0;
+  if (stop >= s->next_symbol.size()) return {false, kNegInf};
+  const double p_stop = s->next_symbol[stop];
   if (!(p_stop > 0.0)) return {false, kNegInf};
+  // The model's best guess for the next symbol is its stop: it takes the behavior to be done.
+  const bool stop_most_likely =
+      std::max_element(s->next_symbol.begin(), s->next_symbol.end()) - s->next_symbol.begin() ==
+      static_cast<std::ptrdiff_t>(stop);
   // As if the stop came now: the instance O_s..t followed by "stopped", against the filler.
-  return {p_stop >= policy_.complete_probability,
+  return {long_enough && (stop_most_likely || p_stop >= policy_.complete_probability),
           llr(h, model) + std::log(p_stop) - filler_log_f_[stop]};
 }
 
@@ -113,6 +129,9 @@ const Spotter::Hypothesis* Spotter::best_for(std::size_t model) const {
   double best_llr = kNegInf;
   for (const auto& h : hypotheses_) {
     if (h.length < 2 || h.hosted[model] != 0) continue;
+    // Never inside an instance already found (of this model; of any, when exclusive).
+    const double found_until = policy_.exclusive ? found_until_any_ : instances_[model].found_until;
+    if (h.start_time < found_until) continue;
     const double value = llr(h, model);
     if (value > best_llr) {
       best_llr = value;
@@ -187,17 +206,17 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     after_stop_ = false;
   }
 
-  // What each instance under way expected before this event: the event itself, or the stop.
-  std::vector<double> p_event(models_.size(), 0.0), p_stop(models_.size(), 0.0);
+  // Confirmed instances: had the behavior ended just before this event, how strong would it be?
+  // The strongest such point so far is where the instance ends (as segmental Viterbi picks the
+  // best segment end).
   for (std::size_t i = 0; i < models_.size(); ++i) {
-    if (!instances_[i].active) continue;
-    const Hypothesis* h = find(instances_[i].hypothesis);
-    const registry::Score* s = h != nullptr ? score(*h, i) : nullptr;
-    if (s == nullptr) continue;
-    if (symbol < s->next_symbol.size()) p_event[i] = s->next_symbol[symbol];
-    if (stop_symbol_ >= 0 && static_cast<std::size_t>(stop_symbol_) < s->next_symbol.size()) {
-      p_stop[i] = s->next_symbol[static_cast<std::size_t>(stop_symbol_)];
-    }
+    Instance& instance = instances_[i];
+    if (!instance.active || !instance.confirmed) continue;
+    const Hypothesis* h = find(instance.hypothesis);
+    if (h == nullptr) continue;
+    const Completion before = completion(*h, i, false);
+    if (before.llr > instance.best.llr)
+      instance.best = end_point(*h, i, before.llr, event.ended_before);
   }
 
   // Every live hypothesis takes the event; then a new one may open at it.
@@ -229,16 +248,14 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     const bool too_long = h != nullptr && h->length > max_length_;
     if (instance.confirmed) {
       if (event.is_stop && !impossible) {
-        refresh(instance, *h, i, event_end);
-      } else if (impossible || too_long ||
-                 p_event[i] <= std::max(p_stop[i], std::exp(filler_log_f_[symbol]))) {
-        instance.end = event.ended_before;  // it ended before this event; the rest stays
-      } else {
-        refresh(instance, *h, i, event_end);
+        const double with_stop = llr(*h, i);  // the stop is scored: the instance ends here
+        if (with_stop > instance.best.llr) instance.best = end_point(*h, i, with_stop, event_end);
+      } else if (!impossible && !too_long &&
+                 llr(*h, i) >= instance.best.llr - policy_.end_llr_drop) {
+        refresh(instance, *h, i, event_end);  // still going, or could still end better
         continue;
       }
-      emit(i, instance, dds::kDetectionEnded, event.stamp, detections);
-      instance.active = false;
+      finish(i, instance, event, detections);
       continue;
     }
     if (impossible || too_long || llr(*h, i) < policy_.start_llr) {
@@ -262,7 +279,9 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     if (!qualifies || (instance.active && llr(*best, i) <= instance.llr)) continue;
     if (instance.active) emit(i, instance, dds::kDetectionAbandoned, event.stamp, detections);
     find(best->id)->hosted[i] = 1;
+    const double found_until = instance.found_until;
     instance = Instance{};
+    instance.found_until = found_until;
     instance.active = true;
     instance.hypothesis = best->id;
     refresh(instance, *best, i, event_end);
@@ -276,8 +295,7 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     if (!instance.active || instance.confirmed) continue;
     const Hypothesis* h = find(instance.hypothesis);
     const Completion c = completion(*h, i, event.is_stop);
-    if (c.complete && c.llr >= policy_.confirm_llr &&
-        instance.likelihood >= models_[i]->entry().threshold) {
+    if (c.complete && c.llr >= policy_.confirm_llr && most_likely_on(*h, i)) {
       candidates.emplace_back(c.llr, i);
     }
   }
@@ -288,9 +306,12 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
         std::any_of(instances_.begin(), instances_.end(),
                     [](const Instance& other) { return other.active && other.confirmed; });
     if (policy_.exclusive && another_confirmed) break;
+    // Begun inside an instance confirmed meanwhile: it overlaps what was already found.
+    if (policy_.exclusive && instances_[i].start < found_until_any_) continue;
     Instance& instance = instances_[i];
     instance.confirmed = true;
     instance.llr = complete_llr;
+    instance.best = EndPoint{};
     emit(i, instance, dds::kDetectionConfirmed, event.stamp, detections);
   }
 
@@ -326,10 +347,40 @@ void Spotter::end_instances(std::vector<DetectionRecord>& detections) {
   for (std::size_t i = 0; i < models_.size(); ++i) {
     Instance& instance = instances_[i];
     if (!instance.active) continue;
-    emit(i, instance, instance.confirmed ? dds::kDetectionEnded : dds::kDetectionAbandoned,
-         last_stamp_, detections);
-    instance.active = false;
+    if (instance.confirmed) {
+      SpotEvent now;
+      now.stamp = last_stamp_;
+      now.ended_before = instance.end;
+      finish(i, instance, now, detections);
+    } else {
+      emit(i, instance, dds::kDetectionAbandoned, last_stamp_, detections);
+      instance.active = false;
+    }
   }
+}
+
+Spotter::EndPoint Spotter::end_point(const Hypothesis& h, std::size_t model, double complete_llr,
+                                     double end) const {
+  const registry::Score* s = score(h, model);
+  return {complete_llr, end, static_cast<std::uint32_t>(h.length),
+          s != nullptr ? s->likelihood : 0.0, posterior(h, model)};
+}
+
+void Spotter::finish(std::size_t model, Instance& instance, const SpotEvent& event,
+                     std::vector<DetectionRecord>& detections) {
+  if (std::isinf(instance.best.llr)) {
+    instance.end = event.ended_before;  // no better point than just before this event
+  } else {
+    instance.end = instance.best.end;
+    instance.t = instance.best.t;
+    instance.likelihood = instance.best.likelihood;
+    instance.posterior = instance.best.posterior;
+    instance.llr = instance.best.llr;
+  }
+  emit(model, instance, dds::kDetectionEnded, event.stamp, detections);
+  instance.active = false;
+  instance.found_until = instance.end;
+  found_until_any_ = std::max(found_until_any_, instance.end);
 }
 
 void Spotter::close(std::vector<DetectionRecord>& detections) {

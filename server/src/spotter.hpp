@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -37,14 +38,16 @@ struct SpotEvent {
 ///    mean of the emission rows of every state of every model (the ergodic threshold model of
 ///    Lee and Kim, with uniform transitions). Its log-likelihood is a running sum.
 ///  - For each model the best hypothesis is the one with the highest log-likelihood ratio (LLR)
-///    over the filler on the same events: the best start, as in segmental Viterbi.
+///    over the filler on the same events: the best start, as in segmental Viterbi. A start
+///    inside an instance already confirmed (of any model, when exclusive) is not a candidate.
 ///  - An instance of a model is `started` once its best hypothesis has two events, LLR ≥
 ///    start_llr and L_i ≥ the model's threshold; `confirmed` once it is complete (the model
-///    expects "stopped" next with probability ≥ complete_probability, or t ≥ T_i when it has no
-///    stop symbol) with LLR ≥ confirm_llr as a complete instance; `ended` at its stop, or at the
-///    first event the model finds less likely than the behavior having ended or than the filler
-///    does (the instance then ends before that event); `abandoned` when
-///    it stops fitting (LLR < start_llr, log P = -inf, too long) before it was confirmed.
+///    expects "stopped" next more than any other symbol, or with probability ≥
+///    complete_probability, or t ≥ T_i when it has no stop symbol) with LLR ≥ confirm_llr as a
+///    complete instance; `ended` at its stop, or at the first event the model finds less likely
+///    than the behavior having ended or than the filler does (the instance then ends before that
+///    event); `abandoned` when it stops fitting (LLR < start_llr, log P = -inf, too long) before it
+///    was confirmed.
 ///
 /// Memory and time per event are bounded: O(max_hypotheses · Σ_i N_i²).
 /// Not thread-safe: owned by one shard thread.
@@ -86,6 +89,13 @@ class Spotter {
     std::vector<std::unique_ptr<registry::ScoringSession>> sessions;  ///< per model
     std::vector<char> hosted;  ///< per model: an instance of it began here (never a second one)
   };
+  /// Where a confirmed instance could end, and its figures there.
+  struct EndPoint {
+    double llr = -std::numeric_limits<double>::infinity();  ///< as a complete instance
+    double end = 0.0;                                       ///< s
+    std::uint32_t t = 0;
+    double likelihood = 0.0, posterior = 0.0;
+  };
   struct Instance {
     bool active = false;
     bool confirmed = false;
@@ -93,12 +103,21 @@ class Spotter {
     double start = 0.0, end = 0.0;  ///< s
     std::uint32_t t = 0;
     double likelihood = 0.0, posterior = 0.0, llr = 0.0;
+    double found_until = -1e300;  ///< s: the end of the model's last confirmed instance
+    EndPoint best;                ///< confirmed: the best end so far
   };
 
   Hypothesis* find(std::uint64_t id);
   const Hypothesis* find(std::uint64_t id) const;
   double llr(const Hypothesis& h, std::size_t model) const;
+  std::vector<double> posteriors(const Hypothesis& h) const;
   double posterior(const Hypothesis& h, std::size_t model) const;
+  /// True when the model has the highest exclusive posterior on the hypothesis.
+  bool most_likely_on(const Hypothesis& h, std::size_t model) const;
+  EndPoint end_point(const Hypothesis& h, std::size_t model, double complete_llr, double end) const;
+  /// Ends a confirmed instance at its best end point and publishes it.
+  void finish(std::size_t model, Instance& instance, const SpotEvent& event,
+              std::vector<DetectionRecord>& detections);
   /// The LLR of the hypothesis as a complete instance, and whether it is complete (see the
   /// class comment); for the stop event itself the stop is already scored.
   struct Completion {
@@ -127,7 +146,10 @@ class Spotter {
   std::vector<Instance> instances_;     ///< per model
   std::uint64_t next_id_ = 1;
   Stamp last_stamp_;
-  bool after_stop_ = false;  ///< the last event was a stop: the hypotheses go at the next one
+  bool after_stop_ = false;
+  double found_until_any_ =
+      -1e300;  ///< s: the end of the last confirmed instance of any model  ///< the last event was
+               ///< a stop: the hypotheses go at the next one
 };
 
 }  // namespace augur::server

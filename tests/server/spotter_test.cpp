@@ -158,7 +158,9 @@ TEST(Spotter, FindsTheInstanceInNoiseWithItsStartAndEnd) {
   ASSERT_EQ(ended.size(), 1u);
   EXPECT_EQ(ended[0]->hypothesis, confirmed[0]->hypothesis);
   EXPECT_DOUBLE_EQ(ended[0]->end.seconds(), 23.0);    // the noise after c is not part of it
-  EXPECT_DOUBLE_EQ(ended[0]->stamp.seconds(), 24.0);  // known at the first event that does not fit
+  // Known once the noise has taken the LLR end_llr_drop below its value at c: a few events on.
+  EXPECT_GT(ended[0]->stamp.seconds(), 23.0);
+  EXPECT_LE(ended[0]->stamp.seconds(), 30.0);
 }
 
 TEST(Spotter, ConfirmsOnlyAboveTheConfirmThreshold) {

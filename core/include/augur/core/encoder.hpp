@@ -97,8 +97,8 @@ struct TrackSample {
 };
 
 /// When the event of the last symbol happened, in sample time (seconds).
-///  - a turn: the leg it ends, from its corner (where it began) to where its heading was last
-///    seen (the corner of the turn);
+///  - a turn: the leg it ends, from when its heading was first seen (after the turn before it,
+///    or when the agent began to move) to when it was last seen (the corner of this turn);
 ///  - a leg progress symbol: the leg under way, from its corner to the sample that emitted it;
 ///  - "stopped": when the stop began (both).
 struct EventTiming {
@@ -149,7 +149,8 @@ class HeadingChangeEncoder {
   // next corner, once a turn settles), and the length of the leg before (0: none yet).
   double corner_x_ = 0, corner_y_ = 0;
   double leg_end_x_ = 0, leg_end_y_ = 0;
-  double corner_t_ = 0, leg_end_t_ = 0;  // s, when the agent was at those two points
+  double corner_t_ = 0;   // s, when the current leg's heading was first seen
+  double leg_end_t_ = 0;  // s, when the agent was at leg_end
   EventTiming last_event_;
   double previous_leg_ = 0;
   std::size_t progress_edges_passed_ = 0;  // of leg_progress_edges, on the current leg
