@@ -21,6 +21,10 @@ add_library(augur_sim STATIC
   src/tracker.cpp
   src/episode.cpp
   src/simulation.cpp
+  src/aimless.cpp
+  src/identity.cpp
+  src/truth_segments.cpp
+  src/continuous.cpp
   src/jsonl_writer.cpp
   src/data_files.cpp
   src/progress.cpp)

@@ -1,6 +1,8 @@
 // main.cpp: the augur-sim command line: the live demo over DDS and `record` to JSON Lines.
+#include <CLI/CLI.hpp>
 #include <atomic>
 #include <chrono>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
@@ -8,19 +10,18 @@
 #include <memory>
 #include <thread>
 
-#include <CLI/CLI.hpp>
-
+#include "augur/dds/topics.hpp"
 #include "augur/sim/behaviors.hpp"
 #include "augur/sim/config.hpp"
+#include "augur/sim/continuous.hpp"
 #include "augur/sim/data_files.hpp"
-#include "augur/dds/topics.hpp"
 #include "augur/sim/dds_publisher.hpp"
 #include "augur/sim/episode.hpp"
-#include "augur/sim/experiment.hpp"
-#include "augur/sim/render.hpp"
 #include "augur/sim/error.hpp"
+#include "augur/sim/experiment.hpp"
 #include "augur/sim/jsonl_writer.hpp"
 #include "augur/sim/progress.hpp"
+#include "augur/sim/render.hpp"
 #include "augur/sim/simulation.hpp"
 #include "augur/sim/world.hpp"
 
@@ -39,6 +40,9 @@ struct Common {
   std::string setting = "paper";
   std::uint64_t seed = 1;
   std::size_t episodes = 0;
+  bool continuous = false;
+  std::size_t agents = 1;
+  double minutes = 0.0;
 };
 
 void add_common(CLI::App& app, Common& c) {
@@ -54,6 +58,37 @@ void add_common(CLI::App& app, Common& c) {
                  "paper: laps start at the first vertex; hard: a random start vertex and twice the sensor noise")
       ->check(CLI::IsMember({"paper", "hard"}))
       ->capture_default_str();
+  auto* continuous =
+      app.add_flag("--continuous", c.continuous,
+                   "Continuous mode: --agents agents drive the behaviors back to back, with pauses "
+                   "and aimless motion between (docs/simulator.md)");
+  app.add_option("--agents", c.agents, "Continuous mode: agents, 1 to 8")
+      ->check(CLI::Range(1, 8))
+      ->needs(continuous)
+      ->capture_default_str();
+  app.add_option("--minutes", c.minutes,
+                 "Continuous mode: simulated minutes to run (live: 0 runs until interrupted)")
+      ->check(CLI::NonNegativeNumber)
+      ->needs(continuous)
+      ->capture_default_str();
+  continuous->excludes(b);
+}
+
+// The run summary of continuous mode on stderr: every identity the tracker lost is counted.
+void print_summary(const augur::sim::ContinuousSummary& summary, double wall_s) {
+  const double simulated = summary.t_end - summary.t_start;
+  std::fprintf(
+      stderr,
+      "augur-sim: %.0f simulated s in %.1f wall s (%.0fx real time); identity switches %d\n",
+      simulated, wall_s, wall_s > 0.0 ? simulated / wall_s : 0.0, summary.identity_switches());
+  for (const auto& a : summary.agents) {
+    std::fprintf(stderr,
+                 "  agent %u: %d behaviors completed, %d abandoned; tracked in %d of %d frames; "
+                 "%zu track ids, "
+                 "%d identity switches, %d losses\n",
+                 a.agent, a.behaviors_completed, a.behaviors_abandoned, a.frames_tracked, a.frames,
+                 a.track_ids.size(), a.identity_switches, a.tracks_lost);
+  }
 }
 
 struct Loaded {
@@ -89,6 +124,17 @@ int run_live(const Common& c, bool realtime, std::uint32_t domain, const std::st
                                                 std::chrono::duration<double>(t - sim0)));
     return !g_stop.load();
   };
+  if (c.continuous) {
+    augur::sim::ContinuousSimulation continuous(l.world, l.library, l.config, c.agents, c.seed);
+    std::fprintf(stderr, "augur-sim: continuous, %zu agents, %s; truth segments on %s\n", c.agents,
+                 c.minutes > 0.0 ? (std::to_string(c.minutes) + " simulated minutes").c_str()
+                                 : "until interrupted",
+                 augur::dds::kTruthTopic);
+    const auto summary = continuous.run(60.0 * c.minutes, &publisher, hook);
+    print_summary(summary,
+                  std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+    return 0;
+  }
   for (std::size_t e = 0; (c.episodes == 0 || e < c.episodes) && !g_stop.load(); ++e) {
     const auto spec = gen.next(c.behavior);
     std::fprintf(stderr, "episode %u: %s, scale %.2f, %s, heading %.0f deg, start (%.2f, %.2f)\n", spec.index,
@@ -101,6 +147,30 @@ int run_live(const Common& c, bool realtime, std::uint32_t domain, const std::st
   return 0;
 }
 
+// `record --continuous`: the run as JSON Lines, with a progress bar over simulated minutes.
+int record_continuous(const Common& c, const Loaded& l, augur::sim::JsonlWriter& writer,
+                      std::ofstream& out, const std::string& out_path) {
+  augur::sim::ContinuousSimulation sim(l.world, l.library, l.config, c.agents, c.seed);
+  const std::size_t minutes = static_cast<std::size_t>(std::ceil(c.minutes));
+  augur::sim::ProgressBar bar(stderr, minutes, "record");
+  const double sim0 = sim.time();
+  const auto wall0 = std::chrono::steady_clock::now();
+  const auto hook = [&](double t) {
+    bar.update(static_cast<std::size_t>((t - sim0) / 60.0), t - sim0);
+    return !g_stop.load();
+  };
+  const auto summary = sim.run(60.0 * c.minutes, &writer, hook);
+  bar.update(minutes, sim.time() - sim0);
+  bar.finish();
+  out.flush();
+  if (!out) throw augur::sim::SimError(152, out_path, "write failed (disk full?)");
+  print_summary(summary,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count());
+  std::fprintf(stderr, "augur-sim: wrote %zu agents (%.0f simulated s) to %s\n", c.agents,
+               sim.time() - sim0, out_path.c_str());
+  return g_stop.load() ? 130 : 0;
+}
+
 int run_record(const Common& c, const std::string& out_path) {
   Loaded l = load(c);
   std::ofstream out(out_path);
@@ -109,13 +179,20 @@ int run_record(const Common& c, const std::string& out_path) {
   augur::sim::EpisodeGenerator gen(l.world, l.library, l.config.experiment, c.seed);
   augur::sim::JsonlWriter writer(out);
   writer.write_header({{"seed", c.seed},
-                       {"episodes", c.episodes},
+                       {"mode", c.continuous ? "continuous" : "episodes"},
+                       {"agents", c.continuous ? c.agents : 1},
+                       {"minutes", c.minutes},
+                       {"episodes", c.continuous ? 0 : c.episodes},
                        {"world", l.world.name()},
                        {"behavior", c.behavior.empty() ? "random" : c.behavior},
                        {"setting", c.setting},
                        {"frame_id", "map"},
-                       {"observer", {{"x", l.world.observer().x}, {"y", l.world.observer().y}, {"theta", l.world.observer().theta}}},
+                       {"observer",
+                        {{"x", l.world.observer().x},
+                         {"y", l.world.observer().y},
+                         {"theta", l.world.observer().theta}}},
                        {"config", l.config.to_json()}});
+  if (c.continuous) return record_continuous(c, l, writer, out, out_path);
   augur::sim::ProgressBar bar(stderr, c.episodes, "record");
   const double sim0 = sim.time();
   const auto hook = [&](double) { return !g_stop.load(); };
@@ -135,12 +212,16 @@ int run_record(const Common& c, const std::string& out_path) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"augur-sim: the Simbody two-robot simulator and laser tracker of Augur.\n"
-               "An observer robot tracks an agent robot driving the paper's six behaviors with a planar laser.\n\n"
-               "Examples:\n"
-               "  augur-sim --realtime --domain 0 --behavior triangle    live demo over DDS (loopback)\n"
-               "  augur-sim --episodes 20 --seed 7                       20 episodes as fast as possible\n"
-               "  augur-sim record -o runs.jsonl --episodes 100 --seed 1 record tracks and ground truth\n"};
+  CLI::App app{
+      "augur-sim: the Simbody two-robot simulator and laser tracker of Augur.\n"
+      "An observer robot tracks an agent robot driving the paper's six behaviors with a planar "
+      "laser.\n\n"
+      "Examples:\n"
+      "  augur-sim --realtime --domain 0 --behavior triangle    live demo over DDS (loopback)\n"
+      "  augur-sim --episodes 20 --seed 7                       20 episodes as fast as possible\n"
+      "  augur-sim record -o runs.jsonl --episodes 100 --seed 1 record tracks and ground truth\n"
+      "  augur-sim --continuous --agents 4 --realtime           four agents, behaviors back to "
+      "back\n"};
   app.set_version_flag("--version", "augur-sim 0.1.0");
   Common live;
   bool realtime = false;
@@ -157,12 +238,15 @@ int main(int argc, char** argv) {
 
   Common rec;
   rec.episodes = 10;
+  rec.minutes = 10.0;
   std::string out_path;
   auto* record = app.add_subcommand("record", "Record episodes as JSON Lines (tracks, ground truth), as fast as possible");
   add_common(*record, rec);
   record->add_option("-o,--output", out_path, "Output file (.jsonl)")->required();
   record->add_option("--episodes", rec.episodes, "Episodes to record")->capture_default_str()->check(CLI::PositiveNumber);
-  record->footer("Example:\n  augur-sim record -o runs.jsonl --episodes 100 --seed 1 --world office");
+  record->footer(
+      "Examples:\n  augur-sim record -o runs.jsonl --episodes 100 --seed 1 --world office\n"
+      "  augur-sim record -o stream.jsonl --continuous --agents 4 --minutes 10 --seed 1");
 
   augur::sim::ExperimentOptions experiment_options;
   auto* experiment = app.add_subcommand(

@@ -23,7 +23,14 @@ NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(TrackerParams, detection_range, cluster_gap, 
 NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ExperimentParams, control_rate_hz, integrator_accuracy, max_range, min_range,
                                    clearance, scale_min, scale_max, settle_time, timeout_per_metre, closing_leg,
                                    end_pause, random_start_vertex)
-NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SimConfig, robot, odometry, laser, ekf, follower, tracker, experiment)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(ContinuousParams, pause_none_probability, pause_min, pause_max,
+                                   aimless_none_probability, aimless_min, aimless_max,
+                                   wander_speed_min, wander_yaw_sigma, wander_yaw_time,
+                                   agent_separation, avoid_distance, wall_distance, wait_distance,
+                                   wait_timeout, localisation_sigma, localisation_heading_sigma,
+                                   track_timeout, placement_draws)
+NLOHMANN_DEFINE_TYPE_NON_INTRUSIVE(SimConfig, robot, odometry, laser, ekf, follower, tracker,
+                                   experiment, continuous)
 
 nlohmann::json SimConfig::to_json() const { return *this; }
 

@@ -49,6 +49,8 @@ DdsPublisher::DdsPublisher(std::uint32_t domain, const std::string& config_file,
   tracks_writer_ = make_writer(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic, lossless ? lossless_qos : sensor_qos);
   scan_writer_ = make_writer(&sensor_msgs_msg_dds__LaserScan__desc, dds::kScanTopic, sensor_qos);
   truth_writer_ = make_writer(&augur_msgs_msg_dds__GroundTruth__desc, dds::kGroundTruthTopic, sensor_qos);
+  segment_writer_ = make_writer(&augur_msgs_msg_dds__TruthSegment__desc, dds::kTruthTopic,
+                                dds::event_writer_qos());
 }
 
 DdsPublisher::~DdsPublisher() = default;
@@ -56,7 +58,27 @@ DdsPublisher::~DdsPublisher() = default;
 void DdsPublisher::frame(const Frame& f) {
   publish_tracks(f.t, *f.tracks);
   if (publish_scan_) publish_scan(*f.scan);
-  publish_truth(f.t, f.episode, f.truth);
+  if (f.agents == nullptr) {
+    publish_truth(f.t, f.episode, f.truth);
+  } else {
+    for (const auto& truth : *f.agents) publish_truth(f.t, truth.instance, truth);
+  }
+}
+
+void DdsPublisher::segment(const TruthSegment& s) {
+  publish_segment(s);
+}
+
+void DdsPublisher::publish_segment(const TruthSegment& s) {
+  augur_msgs_msg_dds__TruthSegment_ msg{};
+  msg.header.stamp = to_time(s.end);
+  msg.header.frame_id = text("map");
+  msg.agent = s.agent;
+  msg.track_id = s.track_id;
+  msg.behavior = text(s.behavior.c_str());
+  msg.start = to_time(s.start);
+  msg.end = to_time(s.end);
+  check(dds_write(segment_writer_, &msg), "dds_write(rt/augur/truth)");
 }
 
 void DdsPublisher::publish_tracks(double t, const std::vector<TrackEstimate>& tracks) {

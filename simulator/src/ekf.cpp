@@ -1,9 +1,9 @@
 // ekf.cpp: odometry EKF (encoders + gyro), see ekf.hpp for the model.
 #include "augur/sim/ekf.hpp"
 
-#include <cmath>
-
 #include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
 
 #include "augur/sim/geometry.hpp"
 
@@ -22,6 +22,16 @@ void OdometryEkf::reset(const Pose2& start, std::array<std::int64_t, 2> ticks) {
   P_ = Cov::Zero();
   P_(5, 5) = p_.initial_bias_sigma * p_.initial_bias_sigma;
   P_(3, 3) = P_(4, 4) = 1e-6;
+}
+
+void OdometryEkf::relocalise(const Pose2& fix, double sigma_xy, double sigma_theta) {
+  s_(0) = fix.x;
+  s_(1) = fix.y;
+  s_(2) = fix.theta;
+  P_.topRows<3>().setZero();
+  P_.leftCols<3>().setZero();
+  P_(0, 0) = P_(1, 1) = std::max(1e-12, sigma_xy * sigma_xy);
+  P_(2, 2) = std::max(1e-12, sigma_theta * sigma_theta);
 }
 
 void OdometryEkf::step(std::array<std::int64_t, 2> ticks, double gyro, double dt) {

@@ -24,16 +24,20 @@ EpisodeGenerator::Stream& EpisodeGenerator::stream_of(const std::string& behavio
 }
 
 bool EpisodeGenerator::placement_ok(const Path& path) const {
-  const Vec2 obs{world_->observer().x, world_->observer().y};
+  return path_placement_ok(*world_, p_, path);
+}
+
+bool path_placement_ok(const World& world, const ExperimentParams& p, const Path& path) {
+  const Vec2 obs{world.observer().x, world.observer().y};
   for (size_t i = 1; i < path.waypoints.size(); ++i) {
     const Vec2 a = path.waypoints[i - 1], b = path.waypoints[i];
     const int steps = std::max(1, static_cast<int>(std::ceil(norm(b - a) / 0.05)));
     for (int k = 0; k <= steps; ++k) {
       const Vec2 q = a + (static_cast<double>(k) / steps) * (b - a);
       const double r = norm(q - obs);
-      if (r < p_.min_range || r > p_.max_range) return false;
-      if (!world_->is_free(q, p_.clearance)) return false;
-      if (!world_->line_of_sight(obs, q)) return false;
+      if (r < p.min_range || r > p.max_range) return false;
+      if (!world.is_free(q, p.clearance)) return false;
+      if (!world.line_of_sight(obs, q)) return false;
     }
   }
   return true;

@@ -18,6 +18,7 @@ const std::vector<TrackEstimate>& Tracker::update(double t, const std::vector<De
     tr.kf.predict(t - tr.last_time, p_.accel_noise);
     tr.last_time = t;
     tr.missed = true;
+    tr.detection = -1;
   }
   // Global nearest neighbour: take gated (track, detection) pairs cheapest first.
   std::vector<std::tuple<double, size_t, size_t>> pairs;
@@ -34,6 +35,7 @@ const std::vector<TrackEstimate>& Tracker::update(double t, const std::vector<De
     tracks_[i].missed = false;
     tracks_[i].last_detection = t;
     ++tracks_[i].hits;
+    tracks_[i].detection = static_cast<int>(j);
     detection_used[j] = 1;
   }
   // Drop tentative tracks at their first miss, and any track past the timeout.
@@ -44,7 +46,7 @@ const std::vector<TrackEstimate>& Tracker::update(double t, const std::vector<De
                 tracks_.end());
   for (size_t j = 0; j < detections.size(); ++j) {
     if (detection_used[j] != 0) continue;
-    Track tr{next_id_++, {}, t, t, 1, false};
+    Track tr{next_id_++, {}, t, t, 1, false, static_cast<int>(j)};
     tr.kf.init(detections[j].center, p_.measurement_sigma, p_.initial_speed_sigma);
     tracks_.push_back(tr);
   }
@@ -62,6 +64,7 @@ const std::vector<TrackEstimate>& Tracker::update(double t, const std::vector<De
       for (int c = 0; c < 4; ++c) e.covariance[static_cast<size_t>(4 * r + c)] = tr.kf.covariance()(r, c);
     e.last_detection = tr.last_detection;
     e.coasting = tr.missed;
+    e.detection = tr.detection;
     published_.push_back(e);
   }
   return published_;

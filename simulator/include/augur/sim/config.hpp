@@ -103,6 +103,33 @@ struct ExperimentParams {
   bool random_start_vertex = false;
 };
 
+/// Continuous mode (`--continuous`): what the agents do between behaviors, and how they keep apart.
+/// docs/simulator.md, "Continuous mode", describes the scheme.
+struct ContinuousParams {
+  double pause_none_probability = 0.3;  ///< chance that a pause between activities has length zero
+  double pause_min = 0.5, pause_max = 8.0;  ///< s, a pause's length otherwise, uniform
+  double aimless_none_probability =
+      0.2;  ///< chance that no aimless stretch comes before a behavior
+  double aimless_min = 5.0,
+         aimless_max = 40.0;      ///< s, an aimless stretch's length otherwise, uniform
+  double wander_speed_min = 0.1;  ///< m/s, slowest aimless speed (the fastest is robot.max_speed)
+  double wander_yaw_sigma = 0.6;  ///< rad/s, stationary sigma of the smooth wander's yaw rate
+  double wander_yaw_time = 2.0;   ///< s, correlation time of that yaw rate
+  double agent_separation =
+      1.0;  ///< m, a new behavior path keeps this far from other agents' paths and bodies
+  double avoid_distance = 1.2;  ///< m, aimless motion steers away from agents nearer than this
+  double wall_distance = 0.7;   ///< m, aimless motion steers away from obstacles nearer than this
+  double wait_distance = 0.9;   ///< m, an agent waits while another is this close ahead
+  double wait_timeout = 10.0;   ///< s, after waiting this long it drives on regardless
+  double localisation_sigma =
+      0.02;  ///< m, noise of the map-based position fix at each activity start
+  double localisation_heading_sigma = 0.01;  ///< rad, and of its heading
+  double track_timeout =
+      3.0;  ///< s, tracker.timeout in continuous mode, so tracks coast through occlusions
+  int placement_draws =
+      300;  ///< behavior placements tried at the agent's position before more aimless motion
+};
+
 /// All parameters. Every field has a default; a JSON config may override any subset, e.g.
 /// {"laser": {"range_noise": 0.02}, "odometry": {"gyro_bias": 0}}.
 struct SimConfig {
@@ -113,6 +140,7 @@ struct SimConfig {
   FollowerParams follower;
   TrackerParams tracker;
   ExperimentParams experiment;
+  ContinuousParams continuous;
 
   /// Applies the overrides in `j` on top of the current values.
   /// @throws SimError 121 on an unknown section or key, 122 on a value of the wrong type.

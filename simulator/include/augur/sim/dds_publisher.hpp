@@ -17,7 +17,9 @@ namespace augur::sim {
 /// A FrameSink that writes each frame to DDS, in the ROS 2 naming of schemas/augur.idl:
 ///  - rt/augur/tracks        augur_msgs::msg::dds_::TrackArray_   (frame_id "map")
 ///  - rt/augur/scan          sensor_msgs::msg::dds_::LaserScan_   (frame_id "observer_laser")
-///  - rt/augur/ground_truth  augur_msgs::msg::dds_::GroundTruth_  (frame_id "map")
+///  - rt/augur/ground_truth  augur_msgs::msg::dds_::GroundTruth_  (frame_id "map"), one per agent
+///  - rt/augur/truth         augur_msgs::msg::dds_::TruthSegment_ (continuous mode, as each ends;
+///                           augur::dds::event_writer_qos, so a scorer loses none)
 /// Topic names, QoS (augur::dds::sensor_writer_qos) and the participant come from the binding in
 /// schemas/, as for every other program. Stamps are simulated time.
 ///
@@ -38,13 +40,15 @@ class DdsPublisher : public FrameSink {
   void publish_tracks(double t, const std::vector<TrackEstimate>& tracks);
   void publish_scan(const LaserScan& scan);
   void publish_truth(double t, std::uint32_t episode, const GroundTruthSample& truth);
+  void segment(const TruthSegment& segment) override;
+  void publish_segment(const TruthSegment& segment);
 
   /// Readers currently matched on rt/augur/tracks.
   std::uint32_t track_subscribers() const;
 
  private:
   std::unique_ptr<dds::Participant> participant_;
-  std::int32_t tracks_writer_ = 0, scan_writer_ = 0, truth_writer_ = 0;
+  std::int32_t tracks_writer_ = 0, scan_writer_ = 0, truth_writer_ = 0, segment_writer_ = 0;
   bool publish_scan_;
 };
 

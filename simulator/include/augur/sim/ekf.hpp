@@ -39,6 +39,10 @@ class OdometryEkf {
 
   /// Starts at a known pose, at rest, with the encoder counts at `ticks`.
   void reset(const Pose2& start, std::array<std::int64_t, 2> ticks);
+  /// A map-based position fix (continuous mode, at each activity start): the pose becomes `fix`
+  /// with sigmas `sigma_xy` (m) and `sigma_theta` (rad), uncorrelated with the rest; the speed,
+  /// yaw rate and gyro bias keep their estimates.
+  void relocalise(const Pose2& fix, double sigma_xy, double sigma_theta);
   /// One control interval: encoder counts at its end and one gyro sample.
   void step(std::array<std::int64_t, 2> ticks, double gyro, double dt);
 

@@ -21,6 +21,11 @@ struct EpisodeSpec {
   std::uint64_t seed = 0;      ///< seed of this episode's sensor noise
 };
 
+/// The placement rules of a path: every point (closing leg included), sampled every 5 cm, keeps
+/// `p.clearance` from all obstacles, lies between p.min_range and p.max_range of the observer and
+/// is in its line of sight.
+bool path_placement_ok(const World& world, const ExperimentParams& p, const Path& path);
+
 /// Draws episodes: a behavior (the requested one, or uniform over the library), a heading
 /// uniform in [0, 2 pi), a scale uniform in [scale_min, scale_max], the direction (clockwise
 /// with probability 1/2) and, with random_start_vertex, the start vertex; then a position by

@@ -12,8 +12,13 @@ namespace augur::sim {
 
 /// A FrameSink that writes one JSON object per line: a "header" line (write_header), then per
 /// episode an "episode" line, per frame one "truth" line and one "track" line per confirmed
-/// track, and an "episode_end" line. Every line carries "type", and every track and truth line
-/// carries "t" and "episode", so each line stands on its own.
+/// track, and an "episode_end" line. Continuous mode writes per frame one "truth" line per agent
+/// and the tracks, an "instance" line per behavior placed, a "segment" line per truth segment as
+/// it ends, and a closing "summary" line. Every line carries "type", and every track and truth
+/// line carries "t" and "episode", so each line stands on its own.
+/// The run summary of continuous mode as JSON (the recording's "summary" line, the experiment).
+nlohmann::json summary_json(const ContinuousSummary& summary);
+
 class JsonlWriter : public FrameSink {
  public:
   explicit JsonlWriter(std::ostream& out) : out_(&out) {}
@@ -23,6 +28,9 @@ class JsonlWriter : public FrameSink {
   void begin_episode(const EpisodeSpec& spec, double t) override;
   void frame(const Frame& frame) override;
   void end_episode(const EpisodeSpec& spec, const EpisodeResult& result) override;
+  void begin_instance(std::uint32_t agent, const EpisodeSpec& spec, double t) override;
+  void segment(const TruthSegment& segment) override;
+  void end_run(const ContinuousSummary& summary) override;
 
  private:
   void line(const nlohmann::json& j);

@@ -36,6 +36,8 @@ class PathFollower {
   /// Index of the waypoint being driven to; waypoints before it have been reached.
   std::size_t target() const { return target_; }
   bool done() const { return target_ >= path_.waypoints.size(); }
+  /// True while it turns in place toward the current leg (rather than driving along it).
+  bool turning() const { return turning_; }
   const Path& path() const { return path_; }
 
  private:

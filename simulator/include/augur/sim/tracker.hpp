@@ -18,6 +18,7 @@ struct TrackEstimate {
   std::array<double, 16> covariance{};  ///< 4x4 row-major over (x, y, vx, vy)
   double last_detection = 0.0;          ///< s, time of the last detection fused
   bool coasting = false;                ///< true when this frame had no detection for it
+  int detection = -1;  ///< index of the detection fused this frame; -1 when coasting
 };
 
 /// Keeps one constant-velocity Kalman filter per target.
@@ -48,6 +49,7 @@ class Tracker {
     double last_time;
     int hits;
     bool missed;
+    int detection;  // fused this frame, -1 for none
   };
   TrackerParams p_;
   std::uint64_t next_id_;
