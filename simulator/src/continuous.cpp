@@ -283,6 +283,14 @@ void ContinuousSimulation::Impl::start_next_activity(ContinuousAgent& agent, dou
     agent.upcoming.push_back(Activity::kBehavior);
   }
   const Activity next = agent.upcoming.front();
+  // A behavior is placed where the agent stands still: while it is still moving it stops first.
+  if (next == Activity::kBehavior &&
+      (std::abs(agent.ekf.speed()) > 0.005 || std::abs(agent.ekf.yaw_rate()) > 0.02)) {
+    agent.activity = Activity::kPause;
+    agent.activity_until = t;
+    relabel(agent, t, kNone, sink);
+    return;
+  }
   agent.upcoming.pop_front();
   // A map-based position fix, so odometry drift stays that of one activity.
   std::normal_distribution<double> normal(0.0, 1.0);

@@ -14,7 +14,8 @@ set(AUGUR_SIM_UNIT_TESTS
   ekf_test
   detector_test
   tracker_test
-  episode_test)
+  episode_test
+  identity_test)
 foreach(name IN LISTS AUGUR_SIM_UNIT_TESTS)
   add_executable(sim_${name} ${name}.cpp)
   target_link_libraries(sim_${name} PRIVATE augur::sim GTest::gtest_main)
@@ -29,7 +30,15 @@ target_compile_definitions(sim_simulation_test PRIVATE AUGUR_SIM_DIR="${PROJECT_
 augur_strict_warnings(sim_simulation_test)
 gtest_discover_tests(sim_simulation_test PROPERTIES LABELS system TIMEOUT 120 DISCOVERY_TIMEOUT 30)
 
-# Real DDS on loopback: domain 40, the project's loopback config.
+# Continuous mode: several agents for a few simulated minutes (no DDS).
+add_executable(sim_continuous_test continuous_test.cpp)
+target_link_libraries(sim_continuous_test PRIVATE augur::sim GTest::gtest_main)
+target_compile_definitions(sim_continuous_test PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator")
+augur_strict_warnings(sim_continuous_test)
+gtest_discover_tests(sim_continuous_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)
+
+# Real DDS on loopback: domain 40 (and 44 for the truth segments of a continuous run), the
+# project's loopback config.
 add_executable(sim_dds_publisher_test dds_publisher_test.cpp)
 target_link_libraries(sim_dds_publisher_test PRIVATE augur::sim_dds augur::dds GTest::gtest_main)
 target_compile_definitions(sim_dds_publisher_test PRIVATE AUGUR_SIM_DIR="${PROJECT_SOURCE_DIR}/simulator"
@@ -38,7 +47,7 @@ augur_strict_warnings(sim_dds_publisher_test)
 gtest_discover_tests(sim_dds_publisher_test PROPERTIES LABELS system TIMEOUT 60 DISCOVERY_TIMEOUT 30
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 
-# The augur-sim binary: record to JSONL, --help, bad input (domain 41 for the live run).
+# The augur-sim binary: record to JSONL, --help, bad input (domains 41 and 45 for the live runs).
 add_executable(sim_cli_test cli_test.cpp)
 target_link_libraries(sim_cli_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
 target_compile_definitions(sim_cli_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>")

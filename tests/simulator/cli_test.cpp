@@ -69,4 +69,66 @@ TEST(AugurSimCli, LiveRunEndsAfterEpisodes) {
   EXPECT_NE(out.find("episode 0: done"), std::string::npos) << out;
 }
 
+// `record --continuous` writes a truth line per agent per frame, tracks, instance lines and
+// segment lines with the documented keys; each agent's segments tile the run, which lasts
+// --minutes of simulated time, and the closing summary counts the identity switches.
+TEST(AugurSimCli, RecordContinuousWritesSegments) {
+  const std::string file = ::testing::TempDir() + "/sim_cli_continuous.jsonl";
+  int status = 0;
+  const std::string out =
+      run("record -o " + file + " --continuous --agents 3 --minutes 1 --seed 4", &status);
+  ASSERT_EQ(status, 0) << out;
+  EXPECT_NE(out.find("identity switches"), std::string::npos) << out;
+  std::ifstream in(file);
+  std::string line;
+  std::map<std::string, int> counts;
+  std::map<int, double> reached;  // agent -> end of its last segment
+  std::map<int, int> truth_per_agent;
+  while (std::getline(in, line)) {
+    const auto j = nlohmann::json::parse(line);
+    const std::string type = j.at("type");
+    ++counts[type];
+    if (type == "header") {
+      EXPECT_EQ(j.at("mode"), "continuous");
+      EXPECT_EQ(j.at("agents"), 3);
+    }
+    if (type == "truth") ++truth_per_agent[j.at("agent").get<int>()];
+    if (type == "segment") {
+      for (const char* key : {"agent", "track_id", "behavior", "start", "end"})
+        ASSERT_TRUE(j.contains(key)) << key;
+      const int agent = j.at("agent");
+      EXPECT_EQ(j.at("start").get<double>(), reached[agent]) << line;
+      EXPECT_GT(j.at("end").get<double>(), j.at("start").get<double>());
+      reached[agent] = j.at("end").get<double>();
+    }
+    if (type == "summary") {
+      EXPECT_TRUE(j.at("summary").contains("identity_switches"));
+    }
+  }
+  EXPECT_EQ(counts["header"], 1);
+  EXPECT_EQ(counts["summary"], 1);
+  EXPECT_GE(counts["instance"], 3);
+  ASSERT_EQ(reached.size(), 3u);
+  for (const auto& [agent, end] : reached) EXPECT_NEAR(end, 60.0, 1e-6) << agent;
+  for (const auto& [agent, n] : truth_per_agent) EXPECT_EQ(n, 600) << agent;  // 10 Hz for 60 s
+}
+
+// More than eight agents, or --agents without --continuous, is refused.
+TEST(AugurSimCli, ContinuousAgentsAreChecked) {
+  int status = 0;
+  run("record -o /dev/null --continuous --agents 9", &status);
+  EXPECT_NE(status, 0);
+  run("record -o /dev/null --agents 2", &status);
+  EXPECT_NE(status, 0);
+}
+
+// A live continuous run publishes on its own domain (45) and stops after --minutes.
+TEST(AugurSimCli, LiveContinuousRunEndsAfterMinutes) {
+  int status = 0;
+  const std::string out =
+      run("--domain 45 --continuous --agents 2 --minutes 0.5 --seed 3 --no-scan", &status);
+  EXPECT_EQ(status, 0) << out;
+  EXPECT_NE(out.find("30 simulated s"), std::string::npos) << out;
+}
+
 }  // namespace

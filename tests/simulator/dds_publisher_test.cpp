@@ -1,15 +1,17 @@
 // dds_publisher_test.cpp: a real Cyclone DDS subscriber on loopback receives what the simulator publishes.
 #include "augur/sim/dds_publisher.hpp"
 
-#include <chrono>
-#include <thread>
-
 #include <dds/dds.h>
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <string>
+#include <thread>
 
 #include "augur/dds/participant.hpp"
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
+#include "augur/sim/continuous.hpp"
 
 namespace augur::sim {
 namespace {
@@ -103,6 +105,73 @@ TEST_F(DdsPublisherTest, SubscriberReceivesTracksScanAndTruth) {
   EXPECT_EQ(g->episode, 3u);
   EXPECT_EQ(g->fraction, 0.25);
   dds_return_loan(truth_reader, samples, 1);
+}
+
+// Publishes every frame and segment, and keeps the segments to compare with what arrives.
+struct TeeSink : FrameSink {
+  explicit TeeSink(DdsPublisher& publisher) : publisher(publisher) {}
+  void frame(const Frame& f) override { publisher.frame(f); }
+  void segment(const TruthSegment& s) override {
+    publisher.segment(s);
+    sent.push_back(s);
+  }
+  DdsPublisher& publisher;
+  std::vector<TruthSegment> sent;
+};
+
+// A continuous run with two agents: a lossless reader on rt/augur/truth (its own domain, 44)
+// receives every truth segment the simulation ended, with the same fields and stamps.
+TEST(DdsTruthSegments, ReaderReceivesEverySegmentOfAContinuousRun) {
+  constexpr dds_domainid_t kTruthDomain = 44;
+  dds::Participant participant(kTruthDomain, AUGUR_DDS_CONFIG);
+  const dds::Qos qos = dds::lossless_reader_qos();
+  const dds_entity_t reader = dds_create_reader(
+      participant.handle(),
+      participant.topic(&augur_msgs_msg_dds__TruthSegment__desc, dds::kTruthTopic), qos.get(),
+      nullptr);
+  ASSERT_GT(reader, 0);
+  DdsPublisher publisher(kTruthDomain, "", false);
+  // The truth reader must match the truth writer before the run publishes.
+  ASSERT_TRUE(wait_for(
+      [&] {
+        dds_subscription_matched_status_t status{};
+        return dds_get_subscription_matched_status(reader, &status) == 0 &&
+               status.current_count > 0;
+      },
+      10.0));
+  const World world = World::load(AUGUR_SIM_DIR "/worlds/office.json");
+  const BehaviorLibrary library = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  ContinuousSimulation sim(world, library, SimConfig{}, 2, 8);
+  TeeSink sink(publisher);
+  sim.run(60.0, &sink);
+  ASSERT_GE(sink.sent.size(), 4u);
+
+  std::vector<TruthSegment> received;
+  const auto seconds = [](const dds::Time& t) { return t.sec + 1e-9 * t.nanosec; };
+  ASSERT_TRUE(wait_for(
+      [&] {
+        void* samples[16] = {nullptr};
+        dds_sample_info_t info[16];
+        const int n = dds_take(reader, samples, info, 16, 16);
+        for (int i = 0; i < n; ++i) {
+          if (!info[i].valid_data) continue;
+          const auto* m = static_cast<const dds::TruthSegment*>(samples[i]);
+          EXPECT_EQ(seconds(m->header.stamp), seconds(m->end));
+          received.push_back(
+              {m->agent, m->track_id, m->behavior, seconds(m->start), seconds(m->end)});
+        }
+        if (n > 0) dds_return_loan(reader, samples, n);
+        return received.size() >= sink.sent.size();
+      },
+      10.0));
+  ASSERT_EQ(received.size(), sink.sent.size());
+  for (std::size_t i = 0; i < received.size(); ++i) {
+    EXPECT_EQ(received[i].agent, sink.sent[i].agent) << i;
+    EXPECT_EQ(received[i].track_id, sink.sent[i].track_id) << i;
+    EXPECT_EQ(received[i].behavior, sink.sent[i].behavior) << i;
+    EXPECT_NEAR(received[i].start, sink.sent[i].start, 1e-9) << i;
+    EXPECT_NEAR(received[i].end, sink.sent[i].end, 1e-9) << i;
+  }
 }
 
 }  // namespace

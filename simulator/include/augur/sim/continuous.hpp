@@ -19,10 +19,10 @@ namespace augur::sim {
 ///    uniform in [pause_min, pause_max] s), an aimless stretch (none with
 ///    aimless_none_probability, else uniform in [aimless_min, aimless_max] s; aimless.hpp), and
 ///    a behavior: the next of the six in a freshly shuffled order, at a random heading, scale,
-///    direction and start vertex, placed with its start vertex where the agent stands (it turns
-///    there to face the first leg) and only where the whole lap and closing leg meet the
-///    episodes' placement rules and keep agent_separation from every other agent and from the
-///    paths the others are driving. When no draw of placement_draws fits, the agent wanders on
+///    direction and start vertex, placed with its start vertex where the agent has come to a
+///    stop (it turns there to face the first leg) and only where the whole lap and closing leg
+///    meet the episodes' placement rules and keep agent_separation from every other agent and from
+///    the paths the others are driving. When no draw of placement_draws fits, the agent wanders on
 ///    for 5 to 15 s and tries the same behavior again.
 ///  - At the start of every activity its odometry EKF takes a map-based position fix (the truth
 ///    plus localisation noise), so its drift stays that of one activity.
