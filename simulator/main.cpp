@@ -152,11 +152,15 @@ int record_continuous(const Common& c, const Loaded& l, augur::sim::JsonlWriter&
                       std::ofstream& out, const std::string& out_path) {
   augur::sim::ContinuousSimulation sim(l.world, l.library, l.config, c.agents, c.seed);
   const std::size_t minutes = static_cast<std::size_t>(std::ceil(c.minutes));
-  augur::sim::ProgressBar bar(stderr, minutes, "record");
+  augur::sim::ProgressBar bar(stderr, minutes, "record", "minutes");
   const double sim0 = sim.time();
   const auto wall0 = std::chrono::steady_clock::now();
+  long shown = -1;  // the bar is redrawn every 10 simulated seconds
   const auto hook = [&](double t) {
-    bar.update(static_cast<std::size_t>((t - sim0) / 60.0), t - sim0);
+    if (static_cast<long>((t - sim0) / 10.0) != shown) {
+      shown = static_cast<long>((t - sim0) / 10.0);
+      bar.update(static_cast<std::size_t>((t - sim0) / 60.0), t - sim0);
+    }
     return !g_stop.load();
   };
   const auto summary = sim.run(60.0 * c.minutes, &writer, hook);

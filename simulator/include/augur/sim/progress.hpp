@@ -12,7 +12,9 @@ namespace augur::sim {
 /// total instead ("record: 10/100 episodes  5.3 s, 98x real time").
 class ProgressBar {
  public:
-  ProgressBar(std::FILE* stream, std::size_t total, std::string label);
+  /// `unit` names what is counted ("episodes", "minutes").
+  ProgressBar(std::FILE* stream, std::size_t total, std::string label,
+              std::string unit = "episodes");
   /// Shows `done` of total; `sim_seconds` is the simulated time so far.
   void update(std::size_t done, double sim_seconds);
   /// Ends the line.
@@ -23,6 +25,7 @@ class ProgressBar {
   std::FILE* stream_;
   std::size_t total_;
   std::string label_;
+  std::string unit_;
   bool terminal_;
   std::size_t next_line_ = 0;  // off a terminal: the next `done` that gets a line
   std::chrono::steady_clock::time_point start_;
