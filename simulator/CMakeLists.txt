@@ -51,7 +51,10 @@ augur_strict_warnings(augur_sim_dds)
 # executable; it never links the server). The oracle and metrics need only core.
 add_library(augur_sim_experiment STATIC
   src/experiment.cpp
+  src/experiment_support.cpp
   src/experiment_metrics.cpp
+  src/continuous_experiment.cpp
+  src/continuous_metrics.cpp
   src/oracle.cpp
   src/model_set.cpp
   src/render.cpp
@@ -66,5 +69,5 @@ augur_strict_warnings(augur-sim)
 
 install(TARGETS augur-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES data/behaviors.json DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/data)
-install(PROGRAMS scripts/plot_experiment.py scripts/plot_render.py DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/scripts)
+install(PROGRAMS scripts/plot_experiment.py scripts/plot_render.py scripts/plot_continuous.py DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/scripts)
 install(DIRECTORY worlds/ DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/worlds FILES_MATCHING PATTERN "*.json")

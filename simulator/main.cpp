@@ -261,9 +261,20 @@ int main(int argc, char** argv) {
   experiment->add_option("--seed", experiment_options.seed, "Seed (never a training seed: see the models' \"training\")")
       ->capture_default_str();
   experiment->add_option("-o,--output", experiment_options.out_dir, "Output directory")->required();
-  experiment->add_option("--setting", experiment_options.setting,
-                         "paper: laps start at the first vertex; hard: a random start vertex and twice the sensor noise")
-      ->check(CLI::IsMember({"paper", "hard"}))
+  experiment
+      ->add_option(
+          "--setting", experiment_options.setting,
+          "paper: laps start at the first vertex; hard: a random start vertex and twice the sensor "
+          "noise; continuous: --agents agents drive behaviors back to back, scored by segmental F1")
+      ->check(CLI::IsMember({"paper", "hard", "continuous"}))
+      ->capture_default_str();
+  experiment
+      ->add_option("--agents", experiment_options.agents, "Continuous setting: agents, 1 to 8")
+      ->check(CLI::Range(1, 8))
+      ->capture_default_str();
+  experiment
+      ->add_option("--minutes", experiment_options.minutes, "Continuous setting: simulated minutes")
+      ->check(CLI::PositiveNumber)
       ->capture_default_str();
   experiment->add_option("--encoder", experiment_options.encoder,
                          std::string("Model set: plugins/models/ENCODER (heading_change, turn_leg_ratio); default ") +
@@ -278,8 +289,11 @@ int main(int argc, char** argv) {
   experiment->add_option("--config", experiment_options.config_file, "JSON file overriding simulation parameters");
   bool no_figures = false;
   experiment->add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
-  experiment->footer("Example:\n  augur-sim experiment --episodes 10 --seed 1 -o results/paper\n"
-                     "  augur-sim experiment --setting hard --encoder heading_change --seed 2 -o results/hard-hc");
+  experiment->footer(
+      "Example:\n  augur-sim experiment --episodes 10 --seed 1 -o results/paper\n"
+      "  augur-sim experiment --setting hard --encoder heading_change --seed 2 -o results/hard-hc\n"
+      "  augur-sim experiment --setting continuous --agents 3 --minutes 10 --seed 5 -o "
+      "results/continuous");
 
   augur::sim::RenderOptions render_options;
   auto* render = app.add_subcommand("render", "Draw an episode top-down: a PNG, or with --episode an animated GIF");

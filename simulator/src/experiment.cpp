@@ -30,6 +30,7 @@
 #include "augur/sim/episode.hpp"
 #include "augur/sim/error.hpp"
 #include "augur/sim/experiment_metrics.hpp"
+#include "augur/sim/experiment_support.hpp"
 #include "augur/sim/model_set.hpp"
 #include "augur/sim/oracle.hpp"
 #include "augur/sim/progress.hpp"
@@ -129,64 +130,6 @@ class RecordingPublisher : public FrameSink {
   std::vector<std::pair<double, double>> frames_;
 };
 
-template <typename Pred>
-bool wait_until(Pred pred, double seconds) {
-  const auto end = Clock::now() + std::chrono::duration<double>(seconds);
-  while (Clock::now() < end) {
-    if (pred()) return true;
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  return pred();
-}
-
-/// True when some participant other than a fresh probe's own shows up on `domain` (loopback)
-/// within `seconds`: another experiment, augurd or simulator that would mix with this one.
-bool domain_in_use(std::uint32_t domain, double seconds) {
-  dds::Participant probe(domain, "");
-  dds_guid_t own{};
-  dds::check_status(dds_get_guid(probe.handle(), &own), "dds_get_guid");
-  const dds_entity_t participants = dds::check(
-      dds_create_reader(probe.handle(), DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr),
-      "dds_create_reader(DCPSParticipant)");
-  return wait_until(
-      [&] {
-        void* samples[16] = {nullptr};
-        dds_sample_info_t info[16];
-        const int n = dds_read(participants, samples, info, 16, 16);
-        bool other = false;
-        for (int i = 0; i < n; ++i) {
-          const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
-          other = other || (info[i].valid_data && std::memcmp(&p->key, &own, sizeof own) != 0);
-        }
-        if (n > 0) dds_return_loan(participants, samples, n);
-        return other;
-      },
-      seconds);
-}
-
-/// The experiment's domain: --domain if no one else is on it; by default a free one of
-/// kAutoDomains from 201, tried in random order, so experiments run side by side never mix.
-/// @throws SimError 165 when the named domain, or every domain tried, is in use.
-std::uint32_t choose_domain(const std::optional<std::uint32_t>& requested) {
-  constexpr double kDiscovery = 1.0;  // s: loopback discovery answers in well under this
-  if (requested) {
-    if (domain_in_use(*requested, kDiscovery)) {
-      throw SimError(165, "domain " + std::to_string(*requested),
-                     "other DDS participants are on it (another experiment, augurd or simulator; "
-                     "one that was killed holds it until its lease ends); pass another --domain");
-    }
-    return *requested;
-  }
-  constexpr std::uint32_t kFirstAutoDomain = 201, kAutoDomains = 30;
-  std::mt19937 rng(std::random_device{}());
-  for (int attempt = 0; attempt < 8; ++attempt) {
-    const std::uint32_t domain =
-        kFirstAutoDomain + static_cast<std::uint32_t>(rng() % kAutoDomains);
-    if (!domain_in_use(domain, kDiscovery)) return domain;
-  }
-  throw SimError(165, "domains 201-230", "8 tried, every one in use; pass a free --domain");
-}
-
 double stamp_seconds(const nlohmann::json& estimate) {
   const auto& stamp = estimate.at("header").at("stamp");
   return stamp.at("sec").get<double>() + 1e-9 * stamp.at("nanosec").get<double>();
@@ -227,12 +170,6 @@ EpisodeScores join(const EpisodeRecord& episode, const std::vector<const nlohman
 }
 
 // ---- Outputs -------------------------------------------------------------------------------
-
-void write_file(const fs::path& path, const std::string& text) {
-  std::ofstream out(path);
-  out << text;
-  if (!out) throw SimError(164, path.string(), "cannot write");
-}
 
 std::string csv_number(double v) {
   if (std::isinf(v)) return v < 0 ? "-inf" : "inf";
@@ -344,6 +281,7 @@ std::string plot_script() {
 }  // namespace
 
 int run_experiment(const ExperimentOptions& o) {
+  if (o.setting == "continuous") return run_continuous_experiment(o);
   const World world = World::load(resolve_world(o.world));
   const BehaviorLibrary library = BehaviorLibrary::load(o.behaviors_file.empty() ? default_behaviors_file() : o.behaviors_file);
   SimConfig config;

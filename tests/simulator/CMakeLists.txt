@@ -56,6 +56,12 @@ augur_strict_warnings(sim_cli_test)
 gtest_discover_tests(sim_cli_test PROPERTIES LABELS system TIMEOUT 60 DISCOVERY_TIMEOUT 30
   ENVIRONMENT "CYCLONEDDS_URI=file://${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 
+# The continuous experiment's metrics (pure, no DDS).
+add_executable(sim_continuous_metrics_test continuous_metrics_test.cpp)
+target_link_libraries(sim_continuous_metrics_test PRIVATE augur::sim_experiment GTest::gtest_main)
+augur_strict_warnings(sim_continuous_metrics_test)
+gtest_discover_tests(sim_continuous_metrics_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+
 # The experiment's oracle and metrics (pure, no DDS).
 add_executable(sim_experiment_test experiment_test.cpp)
 target_link_libraries(sim_experiment_test PRIVATE augur::sim_experiment GTest::gtest_main)
@@ -72,6 +78,15 @@ if(TARGET augurd)
   add_dependencies(sim_experiment_system_test augur-sim augurd)
   augur_strict_warnings(sim_experiment_system_test)
   gtest_discover_tests(sim_experiment_system_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)
+
+  # `augur-sim experiment --setting continuous` with the real augurd on loopback DDS (domain 46).
+  add_executable(sim_continuous_experiment_system_test continuous_experiment_system_test.cpp)
+  target_link_libraries(sim_continuous_experiment_system_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
+  target_compile_definitions(sim_continuous_experiment_system_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>"
+    AUGURD_EXE="$<TARGET_FILE:augurd>" AUGUR_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models/turn_leg_ratio")
+  add_dependencies(sim_continuous_experiment_system_test augur-sim augurd)
+  augur_strict_warnings(sim_continuous_experiment_system_test)
+  gtest_discover_tests(sim_continuous_experiment_system_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)
 
   # augur-sim render: the PNG and the GIF, drawn by matplotlib.
   add_executable(sim_render_system_test render_system_test.cpp)

@@ -8,7 +8,9 @@
 namespace augur::sim {
 
 struct ExperimentOptions {
-  std::string setting = "paper";  ///< "paper" or "hard" (random start vertex, twice the noise)
+  /// "paper", "hard" (random start vertex, twice the noise) or "continuous"
+  /// (run_continuous_experiment)
+  std::string setting = "paper";
   std::string encoder;            ///< model set: plugins/models/<encoder>; "" = the default set
   std::size_t episodes = 10;      ///< per behavior
   std::uint64_t seed = 1;         ///< never one of the models' training seeds
@@ -21,6 +23,8 @@ struct ExperimentOptions {
   /// A domain of its own, so a running demo is never fed; unset: a free one of 201-230.
   std::optional<std::uint32_t> domain;
   bool figures = true;            ///< draw the PNGs with matplotlib (/usr/bin/python3)
+  std::size_t agents = 3;         ///< continuous setting: agents
+  double minutes = 10.0;          ///< continuous setting: simulated minutes
 };
 
 /// The model set used when none is named: the best shipped one.
@@ -33,5 +37,12 @@ inline constexpr const char* kDefaultEncoder = "turn_leg_ratio";
 /// figures (<behavior>.png, confusion.png). Returns the process exit code.
 /// @throws SimError on a missing augurd or model set, a daemon that does not come up, or DDS errors.
 int run_experiment(const ExperimentOptions& options);
+
+/// The continuous setting (docs/simulator.md, "The continuous experiment"): starts augurd the same
+/// way, streams a continuous simulation of `agents` for `minutes` to it over DDS, collects every
+/// BehaviorDetection_ (rt/augur/detections) and every TruthSegment_ (rt/augur/truth) over DDS, and
+/// writes into out_dir: truth.jsonl, detections.jsonl, continuous.json (continuous_metrics.hpp),
+/// summary.md and, with figures, timeline-agent-<k>.png. Returns the process exit code.
+int run_continuous_experiment(const ExperimentOptions& options);
 
 }  // namespace augur::sim
