@@ -4,6 +4,7 @@
 #include <chrono>
 #include <ctime>
 
+#include "augur/sim/continuous.hpp"
 #include "augur/sim/simulation.hpp"
 
 namespace augur::sim {
@@ -43,6 +44,30 @@ void BM_Episode(benchmark::State& state) {
   state.counters["sim_s_per_episode"] = simulated / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_Episode)->Unit(benchmark::kMillisecond)->MinTime(3.0);
+
+// Continuous mode, Arg agents in the office: 1 + K Simbody bodies with contact among all, every
+// agent's encoders, gyro, EKF and controller, and at 10 Hz the laser with every body, detector,
+// tracker and identities. One iteration is one simulated minute; sim_s_per_cpu_s is the
+// real-time factor of one core (the issue asks for >= 100 with 4 agents).
+void BM_Continuous(benchmark::State& state) {
+  const auto& in = inputs();
+  ContinuousSimulation sim(in.world, in.library, in.config,
+                           static_cast<std::size_t>(state.range(0)), 1);
+  double simulated = 0.0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  const std::clock_t cpu0 = std::clock();
+  for (auto _ : state) {
+    const auto summary = sim.run(60.0, nullptr);
+    simulated += summary.t_end - summary.t_start;
+    benchmark::DoNotOptimize(summary.frames);
+  }
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  const double cpu = static_cast<double>(std::clock() - cpu0) / CLOCKS_PER_SEC;
+  state.counters["sim_s_per_wall_s"] = simulated / wall;
+  state.counters["sim_s_per_cpu_s"] = simulated / cpu;
+}
+BENCHMARK(BM_Continuous)->Arg(1)->Arg(4)->Arg(8)->Unit(benchmark::kMillisecond)->Iterations(5);
 
 // The agent 4 m from the observer, in the office.
 const std::vector<Circle> kAgent{Circle{{3.0, 2.6}, 0.175}};

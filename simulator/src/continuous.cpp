@@ -53,8 +53,7 @@ SimConfig continuous_config(SimConfig c) {
 
 enum class Activity { kSettle, kPause, kAimless, kBehavior };
 
-}  // namespace
-
+// One agent: its sensors, estimator, controllers, plan and truth.
 struct ContinuousAgent {
   ContinuousAgent(std::uint32_t number, std::uint64_t seed, const World& world, const SimConfig& c)
       : number(number),
@@ -101,6 +100,8 @@ struct ContinuousAgent {
   double yaw_rate = 0.0;
   std::uint64_t track = 0;
 };
+
+}  // namespace
 
 struct ContinuousSimulation::Impl {
   Impl(const World& w, const BehaviorLibrary& l, const SimConfig& config, std::size_t n,
