@@ -14,11 +14,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-#if defined(__SANITIZE_ADDRESS__)
-constexpr double kMinutes = 1.5;  // ASan is ~10x slower
-#else
+// Long enough for every behavior, many aimless turns and a dozen complete laps (also under ASan,
+// which instruments only Augur's own code, not Simbody's).
 constexpr double kMinutes = 6.0;
-#endif
 
 // Everything a run emits.
 struct Recorder : FrameSink {
@@ -106,7 +104,7 @@ TEST(Continuous, AgentsNeverOverlapWallsOrEachOther) {
 }
 
 TEST(Continuous, SixAgentsInTheClutteredWorldNeverOverlap) {
-  const ContinuousRun run = simulate("cluttered", 6, kMinutes / 3.0, 4);
+  const ContinuousRun run = simulate("cluttered", 6, 2.0, 4);
   expect_no_overlap(run);
   int completed = 0;
   for (const auto& a : run.summary.agents) completed += a.behaviors_completed;
