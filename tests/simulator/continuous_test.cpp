@@ -75,19 +75,20 @@ double point_segment_distance(Vec2 p, Vec2 a, Vec2 b) {
 }
 
 // Bodies overlap each other, the observer, walls, furniture and pillars by no more than the
-// penalty contact's compliance (1 cm) at any frame.
+// penalty contact's compliance (1 cm) at any frame; and the keeping-apart rules work: two agents
+// never come within 0.2 m of touching (their centres 2 r + 0.2 m apart).
 void expect_no_overlap(const ContinuousRun& run) {
   constexpr double kRadius = 0.175, kTolerance = 0.01;
   const Vec2 observer{run.world.observer().x, run.world.observer().y};
-  double closest_pair = 1e9, closest_wall = 1e9;
+  double closest_agents = 1e9, closest_observer = 1e9, closest_wall = 1e9;
   for (const auto& row : run.recorder.rows) {
     ASSERT_EQ(row.agents.size(), run.agents);
     for (std::size_t i = 0; i < row.agents.size(); ++i) {
       const Vec2 p{row.agents[i].pose.x, row.agents[i].pose.y};
-      closest_pair = std::min(closest_pair, std::hypot(p.x - observer.x, p.y - observer.y));
+      closest_observer = std::min(closest_observer, std::hypot(p.x - observer.x, p.y - observer.y));
       for (std::size_t j = i + 1; j < row.agents.size(); ++j)
-        closest_pair = std::min(closest_pair,
-                                std::hypot(p.x - row.agents[j].pose.x, p.y - row.agents[j].pose.y));
+        closest_agents = std::min(
+            closest_agents, std::hypot(p.x - row.agents[j].pose.x, p.y - row.agents[j].pose.y));
       for (const auto& s : run.world.segments())
         closest_wall = std::min(closest_wall, point_segment_distance(p, s.a, s.b));
       for (const auto& c : run.world.circles())
@@ -95,7 +96,8 @@ void expect_no_overlap(const ContinuousRun& run) {
             std::min(closest_wall, std::hypot(p.x - c.center.x, p.y - c.center.y) - c.radius);
     }
   }
-  EXPECT_GE(closest_pair, 2 * kRadius - kTolerance);
+  EXPECT_GE(closest_agents, 2 * kRadius + 0.2);
+  EXPECT_GE(closest_observer, 2 * kRadius - kTolerance);
   EXPECT_GE(closest_wall, kRadius - kTolerance);
 }
 
