@@ -82,10 +82,8 @@ class StreamCollector {
     return loaded_;
   }
 
-  bool truth_matched() const {
-    dds_subscription_matched_status_t status{};
-    return dds_get_subscription_matched_status(truth_, &status) == 0 && status.current_count > 0;
-  }
+  bool truth_matched() const { return matched(truth_); }
+  bool detections_matched() const { return matched(detections_); }
 
   /// Takes every detection and truth segment available now; returns how many detections.
   std::size_t drain() {
@@ -139,6 +137,11 @@ class StreamCollector {
   const std::vector<ReceivedSegment>& segments() const { return segments_; }
 
  private:
+  static bool matched(dds_entity_t reader) {
+    dds_subscription_matched_status_t status{};
+    return dds_get_subscription_matched_status(reader, &status) == 0 && status.current_count > 0;
+  }
+
   dds::Participant participant_;
   dds_entity_t detections_ = 0, truth_ = 0, catalog_ = 0;
   std::size_t loaded_ = 0;
@@ -250,6 +253,12 @@ int run_continuous_experiment(const ExperimentOptions& o) {
   if (!up || !daemon.running())
     throw SimError(163, (out / "augurd.log").string(),
                    "augurd did not load the model set and match the experiment within 30 s");
+  // An augurd with spotting has a detections writer: match it before the first track, so no
+  // detection is lost. One without publishes none; the run goes on after 3 s.
+  const bool detections_matched = wait_until([&] { return collector.detections_matched(); }, 3.0);
+  if (!detections_matched)
+    std::fprintf(stderr, "augur-sim: augurd publishes no %s; every figure will be 0\n",
+                 dds::kDetectionsTopic);
 
   StreamPublisher sink(publisher);
   const std::size_t minutes = static_cast<std::size_t>(std::ceil(o.minutes));
@@ -312,6 +321,7 @@ int run_continuous_experiment(const ExperimentOptions& o) {
   metrics["seed"] = o.seed;
   metrics["minutes"] = o.minutes;
   metrics["encoder"] = encoder_name;
+  metrics["detections_writer_matched"] = detections_matched;
   metrics["truth_segments_sent"] = sink.segments_sent;
   metrics["truth_segments_received"] = collector.segments().size();
   metrics["simulation"] = summary_json(summary);
