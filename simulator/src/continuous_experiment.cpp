@@ -239,7 +239,8 @@ int run_continuous_experiment(const ExperimentOptions& o) {
   StreamCollector collector(domain);
   DdsPublisher publisher(domain, "", false, true);
   DaemonProcess daemon(augurd,
-                       {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0"},
+                       {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0",
+                        "--recognition", "continuous"},  // spotting: no episode boundaries
                        (out / "augurd.log").string());
   const bool up = wait_until(
       [&] {
