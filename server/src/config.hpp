@@ -35,13 +35,9 @@ struct RecognitionPolicy {
   /// Log-likelihood ratio (nats) over the filler model a hypothesis needs to be `started`.
   double start_llr = 2.0;
   /// Log-likelihood ratio (nats) over the filler model a complete instance needs to be
-  /// `confirmed`.
-  double confirm_llr = 6.0;
-  /// An instance is complete when its model expects "stopped" next more than any other symbol
-  /// or with at least this probability (models with a stop symbol), or once t >= T_i (models
-  /// without) ...
-  double complete_probability = 0.5;
-  /// ... and only once t / T_i (the paper's fraction) has reached this.
+  /// `confirmed`, scored as if it stopped now (docs/recognition.md).
+  double confirm_llr = 10.0;
+  /// An instance is complete once t / T_i (the paper's fraction) has reached this.
   double min_fraction = 0.5;
   /// A confirmed instance ends once its LLR has fallen this far (nats) below the best point to
   /// end it at; it ends at that point.

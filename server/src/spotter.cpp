@@ -106,22 +106,15 @@ Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
   // The paper's fraction t / T_i: an instance far shorter than the behavior is not complete.
   const bool long_enough = static_cast<double>(h.length) >=
                            policy_.min_fraction * models_[model]->entry().expected_length;
-  if (at_stop) return {long_enough, llr(h, model)};
-  if (stop_symbol_ < 0) {
-    return {static_cast<double>(h.length) >= models_[model]->entry().expected_length,
-            llr(h, model)};
-  }
+  // Without a stop symbol, or at the stop itself, the instance is scored as it stands.
+  if (at_stop || stop_symbol_ < 0) return {long_enough, llr(h, model)};
   const auto stop = static_cast<std::size_t>(stop_symbol_);
-  if (stop >= s->next_symbol.size()) return {false, kNegInf};
-  const double p_stop = s->next_symbol[stop];
+  const double p_stop = stop < s->next_symbol.size() ? s->next_symbol[stop] : 0.0;
   if (!(p_stop > 0.0)) return {false, kNegInf};
-  // The model's best guess for the next symbol is its stop: it takes the behavior to be done.
-  const bool stop_most_likely =
-      std::max_element(s->next_symbol.begin(), s->next_symbol.end()) - s->next_symbol.begin() ==
-      static_cast<std::ptrdiff_t>(stop);
-  // As if the stop came now: the instance O_s..t followed by "stopped", against the filler.
-  return {long_enough && (stop_most_likely || p_stop >= policy_.complete_probability),
-          llr(h, model) + std::log(p_stop) - filler_log_f_[stop]};
+  // As if the stop came now: the instance O_s..t followed by "stopped", against the filler. A
+  // model that expects more of the behavior gives the stop little probability, and so the
+  // instance little strength.
+  return {long_enough, llr(h, model) + std::log(p_stop) - filler_log_f_[stop]};
 }
 
 const Spotter::Hypothesis* Spotter::best_for(std::size_t model) const {

@@ -41,13 +41,12 @@ struct SpotEvent {
 ///    over the filler on the same events: the best start, as in segmental Viterbi. A start
 ///    inside an instance already confirmed (of any model, when exclusive) is not a candidate.
 ///  - An instance of a model is `started` once its best hypothesis has two events, LLR ≥
-///    start_llr and L_i ≥ the model's threshold; `confirmed` once it is complete (the model
-///    expects "stopped" next more than any other symbol, or with probability ≥
-///    complete_probability, or t ≥ T_i when it has no stop symbol) with LLR ≥ confirm_llr as a
-///    complete instance; `ended` at its stop, or at the first event the model finds less likely
-///    than the behavior having ended or than the filler does (the instance then ends before that
-///    event); `abandoned` when it stops fitting (LLR < start_llr, log P = -inf, too long) before it
-///    was confirmed.
+///    start_llr and L_i ≥ the model's threshold; `confirmed` once it is complete (t ≥
+///    min_fraction · T_i) and strong enough scored as if it stopped now (LLR + log P(stop | O) −
+///    log f(stop) ≥ confirm_llr), while its model is the most likely on its hypothesis; `ended`
+///    at the best point to end it at (the highest such score), once its LLR has fallen
+///    end_llr_drop below it, at a stop, or when it becomes impossible; `abandoned` when it stops
+///    fitting (LLR < start_llr, log P = -inf, too long) before it was confirmed.
 ///
 /// Memory and time per event are bounded: O(max_hypotheses · Σ_i N_i²).
 /// Not thread-safe: owned by one shard thread.
