@@ -157,7 +157,7 @@ TEST(Spotter, FindsTheInstanceInNoiseWithItsStartAndEnd) {
   const auto ended = in_state(r, "ended");
   ASSERT_EQ(ended.size(), 1u);
   EXPECT_EQ(ended[0]->hypothesis, confirmed[0]->hypothesis);
-  EXPECT_DOUBLE_EQ(ended[0]->end.seconds(), 23.0);    // the noise after c is not part of it
+  EXPECT_DOUBLE_EQ(ended[0]->end.seconds(), 23.0);  // the noise after c is not part of it
   // Known once the noise has taken the LLR end_llr_drop below its value at c: a few events on.
   EXPECT_GT(ended[0]->stamp.seconds(), 23.0);
   EXPECT_LE(ended[0]->stamp.seconds(), 30.0);
@@ -231,6 +231,71 @@ TEST(Spotter, ADayOfStreamKeepsTheHypothesesBounded) {
   EXPECT_GT(in_state(r, "confirmed").size(), 100u);
   EXPECT_EQ(in_state(r, "started").size(),
             in_state(r, "ended").size() + in_state(r, "abandoned").size());
+}
+
+}  // namespace
+
+namespace {
+
+// A day of one agent wandering (10 Hz track samples: straight legs of 2-12 s at 0.5 m/s, turns
+// of any size taken in 1 s, now and then a stop of up to 6 s) through the shipped
+// turn_leg_ratio models: the hypotheses stay bounded however long the agent is watched, and the
+// wandering, which is none of the behaviors, is rarely taken for one.
+TEST(Spotter, ADayOfWanderingTracksStaysBoundedAndMostlyQuiet) {
+  augur::registry::RegistryOptions options;
+  options.watch = false;
+  augur::registry::ModelRegistry registry(
+      std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio", options);
+  registry.start();
+  const auto catalog = registry.snapshot();
+  ASSERT_EQ(catalog->models.size(), 6u);
+  const auto spec = catalog->models.front()->encoder();
+  const RecognitionPolicy policy;  // the defaults augurd runs with
+  RecognitionGroup group(spec->key(), spec, *catalog, policy, 2.0);
+  const augur::server::EpisodePolicy episode;
+
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 0.02);
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kDt = 0.1;
+  double t = 0.0, x = 0.0, y = 0.0, heading = 0.0;
+  double leg_left = 5.0, turn_left = 0.0, turn_rate = 0.0, stop_left = 0.0;
+  std::size_t events = 0, most_hypotheses = 0, confirmed = 0;
+  std::uint64_t failures = 0;
+  for (long step = 0; step < 24L * 3600 * 10; ++step) {
+    double speed = 0.5;
+    if (stop_left > 0.0) {
+      speed = 0.0;
+      stop_left -= kDt;
+    } else if (turn_left > 0.0) {
+      heading += turn_rate * kDt;
+      turn_left -= kDt;
+      speed = 0.3;
+    } else if ((leg_left -= kDt) <= 0.0) {
+      leg_left = 2.0 + 10.0 * unit(rng);
+      turn_left = 1.0;
+      turn_rate = (2.0 * unit(rng) - 1.0) * kPi;  // any turn up to 180 degrees, in 1 s
+      if (unit(rng) < 0.1) stop_left = 6.0 * unit(rng);
+    }
+    x += speed * std::cos(heading) * kDt;
+    y += speed * std::sin(heading) * kDt;
+    t += kDt;
+    const augur::TrackSample sample{t, x + noise(rng), y + noise(rng),
+                                    speed * std::cos(heading) + noise(rng),
+                                    speed * std::sin(heading) + noise(rng)};
+    events +=
+        group.observe_sample(sample, Stamp::from_seconds(t), "map", 1, episode, *catalog, failures)
+            .size();
+    for (const auto& d : group.take_detections()) confirmed += d.state == "confirmed" ? 1 : 0;
+    most_hypotheses = std::max(most_hypotheses, group.live_hypotheses());
+  }
+  EXPECT_EQ(failures, 0u);
+  EXPECT_GT(events, 10000u);  // a real day of events went through
+  EXPECT_LE(most_hypotheses, static_cast<std::size_t>(policy.max_hypotheses));
+  // The false-detection target: at most 0.5 per agent per 10 minutes, 72 in a day (15 when this
+  // test was written).
+  EXPECT_LE(confirmed, 72u) << confirmed << " detections in a day of wandering";
 }
 
 }  // namespace
