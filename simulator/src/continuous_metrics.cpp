@@ -134,16 +134,39 @@ std::optional<double> median(std::vector<double> values) {
   return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
-nlohmann::json continuous_metrics(const std::vector<TrueInstance>& truth,
+std::size_t drop_cut_instances(std::vector<TrueInstance>& truth,
+                               std::vector<DetectedInstance>& detected, double duration_s) {
+  std::vector<TrueInstance> cut;
+  const auto is_cut = [&](const TrueInstance& t) {
+    return t.behavior != kNone && t.end >= duration_s - kCutTolerance;
+  };
+  for (const auto& t : truth)
+    if (is_cut(t)) cut.push_back(t);
+  truth.erase(std::remove_if(truth.begin(), truth.end(), is_cut), truth.end());
+  detected.erase(std::remove_if(detected.begin(), detected.end(),
+                                [&](const DetectedInstance& d) {
+                                  return std::any_of(
+                                      cut.begin(), cut.end(), [&](const TrueInstance& t) {
+                                        return t.agent_id == d.agent_id &&
+                                               t.behavior == d.behavior && d.end > t.start;
+                                      });
+                                }),
+                 detected.end());
+  return cut.size();
+}
+
+nlohmann::json continuous_metrics(std::vector<TrueInstance> truth,
                                   const std::vector<DetectionSample>& samples,
                                   const std::vector<std::string>& behaviors, std::size_t agents,
                                   double duration_s, int identity_switches) {
-  const std::vector<DetectedInstance> detected = confirmed_instances(samples);
+  std::vector<DetectedInstance> detected = confirmed_instances(samples);
+  const std::size_t cut = drop_cut_instances(truth, detected, duration_s);
   nlohmann::json result = figures(truth, detected, agents, duration_s);
   result["identity_switches"] = identity_switches;
   result["agents"] = agents;
   result["duration_s"] = duration_s;
   result["detection_samples"] = samples.size();
+  result["cut_instances"] = cut;
   nlohmann::json per_behavior = nlohmann::json::object();
   for (const auto& behavior : behaviors) {
     std::vector<TrueInstance> t;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <tuple>
@@ -27,16 +28,16 @@ std::vector<nlohmann::json> read_lines(const std::string& path) {
   return lines;
 }
 
-// One simulated minute of two agents through augurd (domain 46): every documented file and key
+// Two simulated minutes of two agents through augurd (domain 46): every documented file and key
 // is there, truth.jsonl (received over DDS) is the simulator's own truth (the segments of a
-// recording with the same seed), and the figures agree with the detections received: with none
-// (an augurd without spotting) F1 and recall are 0.
+// recording with the same seed), every detected instance over DDS has a life cycle that begins
+// with `started`, and augurd found a behavior that was driven (IoU >= 0.5, computed here).
 TEST(ContinuousExperimentSystem, WritesTheDocumentedOutputs) {
   const std::string dir = ::testing::TempDir() + "/continuous_experiment_system";
   std::filesystem::remove_all(dir);
   int status = 0;
   const std::string out =
-      run("experiment --setting continuous --agents 2 --minutes 1 --seed 3 --domain 46 -o " + dir +
+      run("experiment --setting continuous --agents 2 --minutes 2 --seed 3 --domain 46 -o " + dir +
               " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
           &status);
   ASSERT_EQ(status, 0) << out;
@@ -63,18 +64,17 @@ TEST(ContinuousExperimentSystem, WritesTheDocumentedOutputs) {
   for (const auto& d : detections)
     for (const char* key : {"agent_id", "behavior", "state", "start", "end"})
       EXPECT_TRUE(d.contains(key)) << key;
-  if (detections.empty()) {
-    EXPECT_EQ(m["f1"].get<double>(), 0.0);
-    EXPECT_EQ(m["recall"].get<double>(), 0.0);
-    EXPECT_TRUE(m["delay_s"].is_null());
-  } else {
-    EXPECT_GE(m["f1"].get<double>(), 0.0);
-    EXPECT_LE(m["f1"].get<double>(), 1.0);
-  }
+  ASSERT_FALSE(detections.empty()) << "augurd published no detection";
+  std::map<std::tuple<std::uint64_t, std::string, std::uint64_t>, std::vector<std::string>> life;
+  for (const auto& d : detections)
+    life[{d.at("agent_id"), d.at("behavior"), d.at("hypothesis")}].push_back(d.at("state"));
+  for (const auto& [key, states] : life) EXPECT_EQ(states.front(), "started") << std::get<1>(key);
+  EXPECT_GE(m["f1"].get<double>(), 0.0);
+  EXPECT_LE(m["f1"].get<double>(), 1.0);
 
   // The simulator's own truth: a recording of the same run.
   const std::string recording = dir + "/same_run.jsonl";
-  run("record -o " + recording + " --continuous --agents 2 --minutes 1 --seed 3", &status);
+  run("record -o " + recording + " --continuous --agents 2 --minutes 2 --seed 3", &status);
   ASSERT_EQ(status, 0);
   using Key = std::tuple<std::uint64_t, std::string, double, double>;
   std::vector<Key> expected, received;
@@ -98,7 +98,21 @@ TEST(ContinuousExperimentSystem, WritesTheDocumentedOutputs) {
     EXPECT_NEAR(std::get<3>(received[i]), std::get<3>(expected[i]), 1e-8) << i;
     behaviors += std::get<1>(expected[i]) != "none" ? 1 : 0;
   }
-  EXPECT_EQ(m["true_instances"].get<int>(), behaviors);
+  EXPECT_EQ(m["true_instances"].get<int>() + m["cut_instances"].get<int>(), behaviors);
+
+  // A confirmed detection matches a driven behavior (IoU >= 0.5 with a true instance of the same
+  // behavior on the same track id), by brute force over both files.
+  bool found = false;
+  for (const auto& d : detections) {
+    if (d.at("state") != "ended") continue;
+    for (const auto& t : read_lines(dir + "/truth.jsonl")) {
+      if (t.at("agent_id") != d.at("agent_id") || t.at("behavior") != d.at("behavior")) continue;
+      const double d0 = d.at("start"), d1 = d.at("end"), t0 = t.at("start"), t1 = t.at("end");
+      const double overlap = std::min(d1, t1) - std::max(d0, t0);
+      found = found || overlap / (std::max(d1, t1) - std::min(d0, t0)) >= 0.5;
+    }
+  }
+  EXPECT_TRUE(found) << "no detection matches a driven behavior";
 }
 
 }  // namespace

@@ -123,6 +123,25 @@ TEST(ContinuousMetrics, NoDetectionsScoreZero) {
   EXPECT_EQ(m["true_instances"].get<int>(), 1);
 }
 
+// A run of 100 s: agent 1's triangle [80, 100] was cut short by its end (it ends within 0.5 s
+// of it), agent 2's rectangle [20, 60] was not. The cut instance and agent 1's triangle
+// detection overlapping it go; agent 1's rectangle detection [85, 99] is another behavior and
+// stays, as does everything on agent 2.
+TEST(ContinuousMetrics, InstancesCutShortByTheEndOfTheRunAreNotScored) {
+  std::vector<TrueInstance> truth{
+      {1, "none", 0, 80}, {1, "triangle", 80, 99.7}, {2, "rectangle", 20, 60}};
+  std::vector<DetectedInstance> found{detected(1, "triangle", 82, 99, 99),
+                                      detected(1, "rectangle", 85, 99, 99),
+                                      detected(2, "rectangle", 21, 60, 61)};
+  EXPECT_EQ(drop_cut_instances(truth, found, 100.0), 1u);
+  ASSERT_EQ(truth.size(), 2u);
+  EXPECT_EQ(truth[1].behavior, "rectangle");
+  ASSERT_EQ(found.size(), 2u);
+  EXPECT_EQ(found[0].behavior, "rectangle");
+  EXPECT_EQ(found[0].agent_id, 1u);
+  EXPECT_EQ(found[1].agent_id, 2u);
+}
+
 TEST(ContinuousMetrics, Median) {
   EXPECT_FALSE(median({}).has_value());
   EXPECT_EQ(*median({3.0, -1.0, 2.0}), 2.0);

@@ -69,11 +69,21 @@ int false_detections(const std::vector<TrueInstance>& truth,
 /// The median of `values`, the mean of the middle two for an even count; nullopt when empty.
 std::optional<double> median(std::vector<double> values);
 
+/// A true instance that ends this close (s) to the end of the run was cut short by it.
+inline constexpr double kCutTolerance = 0.5;
+
+/// Takes out of scoring the true behavior instances the end of the run cut short (they end
+/// within kCutTolerance of duration_s, so the behavior never completed), and the detections of
+/// the same behavior on the same agent that overlap them; returns how many instances it took.
+std::size_t drop_cut_instances(std::vector<TrueInstance>& truth,
+                               std::vector<DetectedInstance>& detected, double duration_s);
+
 /// continuous.json: f1 (at 0.5), f1_at {"0.10","0.25","0.50"}, precision, recall (at 0.5),
 /// false_per_10min (false detections per agent per 10 min), delay_s (median over the true
 /// positives at 0.5; null without one), identity_switches, counts, and per_behavior (the same
-/// figures, less identity_switches, for each of `behaviors`).
-nlohmann::json continuous_metrics(const std::vector<TrueInstance>& truth,
+/// figures, less identity_switches, for each of `behaviors`), and cut_instances: the instances
+/// left out of scoring because the end of the run cut them short (drop_cut_instances).
+nlohmann::json continuous_metrics(std::vector<TrueInstance> truth,
                                   const std::vector<DetectionSample>& samples,
                                   const std::vector<std::string>& behaviors, std::size_t agents,
                                   double duration_s, int identity_switches);
