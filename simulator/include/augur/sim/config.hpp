@@ -125,7 +125,7 @@ struct ContinuousParams {
       0.02;  ///< m, noise of the map-based position fix at each activity start
   double localisation_heading_sigma = 0.01;  ///< rad, and of its heading
   double track_timeout =
-      3.0;  ///< s, tracker.timeout in continuous mode, so tracks coast through occlusions
+      6.0;  ///< s, tracker.timeout in continuous mode, so tracks coast through occlusions
   int placement_draws =
       300;  ///< behavior placements tried at the agent's position before more aimless motion
 };
