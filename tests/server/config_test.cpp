@@ -63,6 +63,14 @@ TEST(Config, ErrorsNameTheSettingAndTheRule) {
   EXPECT_EQ(error_of({{"domain", 231}}), "augurd.json: /domain: must be a DDS domain id in 0..230 [augur.server.104]");
   EXPECT_EQ(error_of({{"spin_us", 10001}}),
             "augurd.json: /spin_us: must be in 0..10000 (microseconds) [augur.server.104]");
+  EXPECT_EQ(error_of({{"recognition", {{"mode", "spotting"}}}}),
+            "augurd.json: /recognition/mode: must be \"continuous\" or \"episodes\" [augur.server.104]");
+  EXPECT_EQ(error_of({{"recognition", {{"min_fraction", 1.5}}}}),
+            "augurd.json: /recognition/min_fraction: must be in [0, 1] [augur.server.104]");
+  EXPECT_EQ(error_of({{"recognition", {{"max_hypotheses", 0}}}}),
+            "augurd.json: /recognition/max_hypotheses: must be in 1..1024 [augur.server.104]");
+  EXPECT_EQ(error_of({{"recognition", {{"threshold", 1}}}}),
+            "augurd.json: /recognition/threshold: unknown setting [augur.server.103]");
 }
 
 // A file that is not JSON says so, and that JSON has no comments.
