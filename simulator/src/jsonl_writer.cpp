@@ -31,34 +31,28 @@ void JsonlWriter::begin_episode(const EpisodeSpec& spec, double t) {
 }
 
 void JsonlWriter::frame(const Frame& f) {
+  // The truth line of one agent; continuous runs add which agent and which of its instances.
+  const auto truth_line = [&](const auto& truth) {
+    return nlohmann::json{{"type", "truth"},
+                          {"t", f.t},
+                          {"episode", f.episode},
+                          {"agent_id", truth.agent_id},
+                          {"x", truth.pose.x},
+                          {"y", truth.pose.y},
+                          {"theta", truth.pose.theta},
+                          {"vx", truth.velocity.x},
+                          {"vy", truth.velocity.y},
+                          {"behavior", truth.behavior},
+                          {"fraction", truth.fraction}};
+  };
   if (f.agents == nullptr) {
-    const auto& truth = f.truth;
-    line({{"type", "truth"},
-          {"t", f.t},
-          {"episode", f.episode},
-          {"agent_id", truth.agent_id},
-          {"x", truth.pose.x},
-          {"y", truth.pose.y},
-          {"theta", truth.pose.theta},
-          {"vx", truth.velocity.x},
-          {"vy", truth.velocity.y},
-          {"behavior", truth.behavior},
-          {"fraction", truth.fraction}});
+    line(truth_line(f.truth));
   } else {
     for (const auto& truth : *f.agents) {
-      line({{"type", "truth"},
-            {"t", f.t},
-            {"episode", f.episode},
-            {"agent", truth.agent},
-            {"agent_id", truth.agent_id},
-            {"instance", truth.instance},
-            {"x", truth.pose.x},
-            {"y", truth.pose.y},
-            {"theta", truth.pose.theta},
-            {"vx", truth.velocity.x},
-            {"vy", truth.velocity.y},
-            {"behavior", truth.behavior},
-            {"fraction", truth.fraction}});
+      nlohmann::json j = truth_line(truth);
+      j["agent"] = truth.agent;
+      j["instance"] = truth.instance;
+      line(j);
     }
   }
   for (const auto& tr : *f.tracks) {
