@@ -21,6 +21,15 @@ option(AUGUR_BUILD_CLIENTS "Build the augur CLI" ON)
 option(AUGUR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
 option(AUGUR_TSAN "Build with ThreadSanitizer" OFF)
 option(AUGUR_FUZZ "Build the libFuzzer targets of tests/fuzz (clang; the \"fuzz\" preset)" OFF)
+# The Python package (clients/python) is loaded by Debian's uninstrumented /usr/bin/python3, which
+# cannot host an ASan, TSan or libFuzzer build of it: the sanitizer presets leave it out.
+if(AUGUR_SANITIZE OR AUGUR_TSAN OR AUGUR_FUZZ)
+  set(augur_python_default OFF)
+else()
+  set(augur_python_default ON)
+endif()
+option(AUGUR_BUILD_PYTHON "Build the Python package augur (pybind11; needs the clients)"
+       ${augur_python_default})
 
 # ccache, when installed, makes rebuilds in other checkouts and presets cheap: paths are taken
 # relative to the checkout (a fresh clone elsewhere hits the same entries), and precompiled

@@ -28,3 +28,8 @@ augur_strict_warnings(augur)
 # CLI11 and nlohmann-json dominate the compile time of every command file: parse them once.
 target_precompile_headers(augur PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
 install(TARGETS augur RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+
+# The Python package: a client of the core and of the binding, like this CLI.
+if(AUGUR_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
