@@ -7,7 +7,7 @@ if(AUGUR_FUZZ)
   return()  # the fuzz preset builds the fuzz targets only
 endif()
 add_subdirectory(core)
-foreach(area plugins server simulator clients)
+foreach(area plugins server simulator clients python)
   string(TOUPPER ${area} area_upper)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/CMakeLists.txt AND AUGUR_BUILD_${area_upper})
     add_subdirectory(${area})

@@ -5,15 +5,16 @@
 # `cmake --install` copies the package where Debian's /usr/bin/python3 looks: under
 # <prefix>/lib/python3/dist-packages for the prefix /usr, <prefix>/lib/python3.X/dist-packages
 # otherwise (/usr/local/lib/python3.11/dist-packages with the default prefix).
-if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
-  # The first python3 on PATH may be a separate install that cannot see Debian's packages.
-  set(Python3_EXECUTABLE /usr/bin/python3)
+# The first python3 on PATH may be a separate install that cannot see Debian's packages (NumPy,
+# pytest, pomegranate): build against and test with Debian's, unless told otherwise. A cache
+# variable, so tests/python runs the same interpreter.
+if(EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "The Python the package is built for")
 endif()
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
 find_package(pybind11 2.6 CONFIG REQUIRED)
 
 set(AUGUR_PYTHON_PACKAGE_DIR ${CMAKE_BINARY_DIR}/python/augur)
-set(AUGUR_PYTHON_PACKAGE_DIR ${AUGUR_PYTHON_PACKAGE_DIR} PARENT_SCOPE)
 
 # NO_EXTRAS: no LTO (the core libraries are not built with it, and it slows the link on 2 cores).
 pybind11_add_module(augur_python MODULE NO_EXTRAS

@@ -1,0 +1,141 @@
+"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144 and 145, used
+by no other test): the catalogue, agents, query, reset, stats, watch() and publish_tracks().
+Expected values follow from the tracks sent (a square: one +90° corner, symbol 3, per leg) and
+the model written here, scored by the plain forward recursion in NumPy."""
+import math
+import os
+import signal
+import subprocess
+import time
+
+import numpy as np
+import pytest
+
+import augur
+
+DOMAIN = 144
+DOMAIN_WITHOUT_DAEMON = 145
+AGENT = 77
+
+
+def random_rows(rng, rows, columns):
+    values = rng.uniform(0.1, 1.0, size=(rows, columns))
+    return values / values.sum(axis=1, keepdims=True)
+
+
+@pytest.fixture
+def square_model(tmp_path):
+    rng = np.random.default_rng(51)
+    pi, A, B = random_rows(rng, 1, 2)[0], random_rows(rng, 2, 2), random_rows(rng, 2, 12)
+    model = augur.BehaviorModel("square", augur.HMM(pi, A, B), {"name": "heading_change"},
+                                expected_length=4.0, threshold=0.5)
+    models = tmp_path / "models"
+    models.mkdir()
+    model.save(str(models / "square.json"))
+    return models, (pi, A, B)
+
+
+@pytest.fixture
+def daemon(square_model, augurd_path, tmp_path):
+    models, parameters = square_model
+    log = open(tmp_path / "augurd.log", "w")
+    # The episodes mode: one recogniser per agent, so the estimates are the prefixes 1..t.
+    process = subprocess.Popen([augurd_path, "--models", str(models), "--domain", str(DOMAIN),
+                                "--recognition", "episodes"],
+                               stdout=log, stderr=subprocess.STDOUT)
+    yield parameters
+    process.send_signal(signal.SIGTERM)
+    try:
+        process.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
+    log.close()
+
+
+def forward_log_likelihood(pi, A, B, symbols):
+    alpha = pi * B[:, symbols[0]]
+    for symbol in symbols[1:]:
+        alpha = (alpha @ A) * B[:, symbol]
+    return math.log(alpha.sum())
+
+
+def square_rows(agent, start):
+    """Rows (t, agent_id, x, y, vx, vy): a square at 0.5 m/s and 20 Hz, counter-clockwise."""
+    rows, t = [], start
+    for leg in range(5):
+        heading = leg * math.pi / 2
+        for _ in range(80):
+            rows.append((t, agent, 0.0, 0.0, 0.5 * math.cos(heading), 0.5 * math.sin(heading)))
+            t += 0.05
+    return np.array(rows)
+
+
+def test_client_against_a_real_augurd(daemon):
+    pi, A, B = daemon
+    with augur.Client(domain=DOMAIN, timeout=15) as client:
+        catalog = client.models()
+        assert [(m["name"], m["status"], m["kind"]) for m in catalog["models"]] == \
+            [("square", "loaded", "json")]
+        assert catalog["models"][0]["error"] is None
+
+        watch = client.watch(agent=AGENT, duration=30)
+        # augurd reads tracks twice (a reliable and a sensor-data reader): wait for both.
+        published = client.publish_tracks(square_rows(AGENT, 1000.0), subscribers=2, wait=10)
+        assert published == {"published": 400, "tracks": 400}
+        estimates = []
+        for line in watch:
+            assert set(line) == {"topic", "time_ns", "sample"}
+            if line["topic"] == "likelihoods":
+                estimates.append(line["sample"])
+            if len(estimates) == 4:
+                break
+        watch.close()
+        assert len(estimates) == 4
+        for t, estimate in enumerate(estimates, start=1):
+            assert estimate["agent_id"] == AGENT
+            assert estimate["t"] == t and estimate["symbol"] == 3
+            assert estimate["scores"][0]["model"] == "square"
+            assert estimate["scores"][0]["log_p"] == pytest.approx(
+                forward_log_likelihood(pi, A, B, [3] * t), abs=1e-9)
+
+        # A second agent, as TrackArray dicts (the recording form).
+        frames = [{"topic": "tracks", "time_ns": 0, "sample": {
+            "header": {"stamp": {"sec": 2000 + k, "nanosec": 0}, "frame_id": "map"},
+            "tracks": [{"agent_id": 78, "x": 0.0, "y": 0.0, "vx": 0.5, "vy": 0.0}]}}
+            for k in range(3)] + [{"topic": "likelihoods", "sample": {}}]
+        assert client.publish_tracks(frames) == {"published": 3, "tracks": 3}
+
+        deadline = time.monotonic() + 15
+        while time.monotonic() < deadline:
+            agents = {agent["agent_id"]: agent for agent in client.agents()}
+            if 78 in agents and client.stats()["tracks_received"] == 403:
+                break
+            time.sleep(0.1)
+        assert set(agents) == {AGENT, 78}
+        assert client.stats()["tracks_received"] == 403
+
+        latest = client.query(AGENT)
+        assert latest["agent_id"] == AGENT and latest["t"] == 4
+        assert [e["agent_id"] for e in client.query(AGENT, every_encoder=True)] == [AGENT]
+
+        reset = client.reset(AGENT)
+        assert reset["agent_id"] == AGENT
+        with pytest.raises(augur.ControlError) as raised:
+            client.query(AGENT)
+        assert raised.value.status_code == 3  # a new episode, no estimate yet
+        with pytest.raises(augur.ControlError) as raised:
+            client.query(12345)
+        assert raised.value.status_code == 2
+        assert "12345" in str(raised.value)
+
+
+def test_no_daemon_is_a_timeout():
+    with augur.Client(domain=DOMAIN_WITHOUT_DAEMON, timeout=0.5) as client:
+        with pytest.raises(TimeoutError):
+            client.models()
+        with pytest.raises(TimeoutError):
+            client.agents()
+        assert list(client.watch(duration=0.3)) == []
+    with pytest.raises(ValueError):
+        client.stats()  # closed
