@@ -18,3 +18,7 @@ if(AUGUR_BUILD_SERVER)
   add_subdirectory(soak)
   add_subdirectory(spotting)
 endif()
+# The Python package's benchmark needs the package.
+if(AUGUR_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()

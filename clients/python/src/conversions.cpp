@@ -33,6 +33,22 @@ int checked_symbol(T value) {
   return static_cast<int>(value);
 }
 
+bool is_contiguous(const py::array& array) {
+  return (array.flags() & py::array::c_style) != 0;
+}
+
+/// Appends symbols [begin, end) of a contiguous array to `sequence`: a plain copy for int, a
+/// checked narrowing for wider types.
+template <class T>
+void append_symbols(const T* begin, const T* end, Sequence& sequence) {
+  if constexpr (std::is_same_v<T, int>) {
+    sequence.assign(begin, end);
+  } else {
+    sequence.reserve(static_cast<std::size_t>(end - begin));
+    for (const T* symbol = begin; symbol != end; ++symbol) sequence.push_back(checked_symbol(*symbol));
+  }
+}
+
 /// Calls visit(TypeTag<T>{}) with the C type of an integer array's elements; returns false when
 /// the array holds anything else (floats, bools, objects, a foreign byte order).
 template <class Visitor>
@@ -94,6 +110,11 @@ Sequence read_sequence(const py::array& array) {
   Sequence sequence;
   const bool native = visit_integer_array(array, [&](auto tag) {
     using T = typename decltype(tag)::type;
+    if (is_contiguous(array)) {
+      const T* symbols = static_cast<const T*>(array.data());
+      append_symbols(symbols, symbols + array.shape(0), sequence);
+      return;
+    }
     const auto view = array.unchecked<T, 1>();
     sequence.resize(static_cast<std::size_t>(view.shape(0)));
     for (py::ssize_t t = 0; t < view.shape(0); ++t) {
@@ -108,8 +129,16 @@ std::vector<Sequence> read_rows(const py::array& array) {
   std::vector<Sequence> sequences;
   const bool native = visit_integer_array(array, [&](auto tag) {
     using T = typename decltype(tag)::type;
+    sequences.resize(static_cast<std::size_t>(array.shape(0)));
+    if (is_contiguous(array)) {
+      const T* row = static_cast<const T*>(array.data());
+      for (Sequence& sequence : sequences) {
+        append_symbols(row, row + array.shape(1), sequence);
+        row += array.shape(1);
+      }
+      return;
+    }
     const auto view = array.unchecked<T, 2>();
-    sequences.resize(static_cast<std::size_t>(view.shape(0)));
     for (py::ssize_t s = 0; s < view.shape(0); ++s) {
       Sequence& sequence = sequences[static_cast<std::size_t>(s)];
       sequence.resize(static_cast<std::size_t>(view.shape(1)));
