@@ -3,8 +3,8 @@
 // call overhead (conversion in and out, the binding) is the difference between the two.
 //
 // Usage: augur_python_core_timing MODEL.json SCORE_SEQS.json FIT_SEQS.json ITERATIONS REPEATS
-// Prints {"score_s": seconds, "fit_s": seconds} on one line: the best of REPEATS runs each (noise on
-// a shared machine only ever adds time, so the minimum is the cost of the work itself).
+// Prints {"score_s": seconds, "fit_s": seconds} on one line: the best of REPEATS runs each (noise
+// on a shared machine only ever adds time, so the minimum is the cost of the work itself).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -30,7 +30,8 @@ double best_seconds(int repeats, const std::function<void()>& work) {
   for (int r = 0; r < repeats; ++r) {
     const auto start = std::chrono::steady_clock::now();
     work();
-    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    times.push_back(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   return *std::min_element(times.begin(), times.end());
 }
@@ -39,7 +40,8 @@ double best_seconds(int repeats, const std::function<void()>& work) {
 
 int main(int argc, char** argv) {
   if (argc != 6) {
-    std::cerr << "usage: " << argv[0] << " MODEL.json SCORE_SEQS.json FIT_SEQS.json ITERATIONS REPEATS\n";
+    std::cerr << "usage: " << argv[0]
+              << " MODEL.json SCORE_SEQS.json FIT_SEQS.json ITERATIONS REPEATS\n";
     return 2;
   }
   try {
@@ -50,9 +52,8 @@ int main(int argc, char** argv) {
     options.max_iterations = std::atoi(argv[4]);
     const int repeats = std::atoi(argv[5]);
     double checksum = 0;
-    const double score_s = best_seconds(repeats, [&] {
-      checksum += augur::log_likelihoods(hmm, score_sequences)[0];
-    });
+    const double score_s =
+        best_seconds(repeats, [&] { checksum += augur::log_likelihoods(hmm, score_sequences)[0]; });
     const double fit_s = best_seconds(repeats, [&] {
       checksum += augur::baum_welch(hmm, fit_sequences, options).loglik_history.back();
     });

@@ -63,7 +63,8 @@ std::vector<json> take_all(dds_entity_t reader) {
     const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
     for (int i = 0; i < count; ++i) {
-      if (infos[i].valid_data) taken.push_back(dds::to_json(*static_cast<const Message*>(samples[i])));
+      if (infos[i].valid_data)
+        taken.push_back(dds::to_json(*static_cast<const Message*>(samples[i])));
     }
     dds_return_loan(reader, samples, count);
     if (count < kBatch) break;
@@ -203,7 +204,8 @@ class Client {
     {
       py::gil_scoped_release release;
       do {
-        for (json& catalog : take_all<dds::ModelCatalog>(catalog_reader_)) catalog_ = std::move(catalog);
+        for (json& catalog : take_all<dds::ModelCatalog>(catalog_reader_))
+          catalog_ = std::move(catalog);
         if (catalog_.has_value()) break;
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
       } while (Clock::now() < deadline);
@@ -231,7 +233,8 @@ class Client {
                     " within " + py::repr(py::float_(timeout_s_)).cast<std::string>() +
                     " s (is augurd running?)");
     }
-    if (reply->status_code != dds::kReplyOk) throw ControlFailure(reply->status_code, reply->message);
+    if (reply->status_code != dds::kReplyOk)
+      throw ControlFailure(reply->status_code, reply->message);
     return json::parse(reply->payload_json);
   }
 
@@ -284,14 +287,15 @@ class Client {
   /// The writer of rt/augur/tracks, made on first use; then waits up to wait_s for
   /// `subscribers` readers, and a little longer, since the reader side may not have matched the
   /// writer yet when the writer has matched it.
-  dds_entity_t tracks_writer(const dds::Participant& bus, double wait_s, std::uint32_t subscribers) {
+  dds_entity_t tracks_writer(const dds::Participant& bus, double wait_s,
+                             std::uint32_t subscribers) {
     if (tracks_writer_ > 0) return tracks_writer_;
     const dds::Qos qos = dds::input_stream_qos();
-    tracks_writer_ = dds::check(dds_create_writer(bus.handle(),
-                                                  bus.topic(&augur_msgs_msg_dds__TrackArray__desc,
-                                                            dds::kTracksTopic),
-                                                  qos.get(), nullptr),
-                                "dds_create_writer");
+    tracks_writer_ = dds::check(
+        dds_create_writer(bus.handle(),
+                          bus.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
+                          qos.get(), nullptr),
+        "dds_create_writer");
     const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
     while (Clock::now() < deadline) {
       dds_publication_matched_status_t status{};
@@ -310,14 +314,17 @@ class Client {
   /// is "tracks"; others are skipped).
   static std::vector<OutgoingFrame> frames_from_python(py::handle tracks) {
     std::vector<OutgoingFrame> frames;
-    if (py::isinstance<py::array>(tracks) && py::reinterpret_borrow<py::array>(tracks).ndim() == 2) {
-      const auto rows = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(tracks);
+    if (py::isinstance<py::array>(tracks) &&
+        py::reinterpret_borrow<py::array>(tracks).ndim() == 2) {
+      const auto rows =
+          py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(tracks);
       if (rows.shape(1) != 6) {
         throw py::value_error("expected an n×6 array of rows (t, agent_id, x, y, vx, vy)");
       }
       const auto view = rows.unchecked<2>();
       for (py::ssize_t row = 0; row < view.shape(0); ++row) {
-        if (frames.empty() || frames.back().t != view(row, 0)) frames.push_back({view(row, 0), {}, {}});
+        if (frames.empty() || frames.back().t != view(row, 0))
+          frames.push_back({view(row, 0), {}, {}});
         dds::Track track{};
         track.agent_id = static_cast<std::uint64_t>(view(row, 1));
         track.x = view(row, 2);
@@ -394,7 +401,9 @@ void register_client(py::module_& module) {
           "when none arrives (also how one waits for augurd to start).")
       .def(
           "agents",
-          [](Client& self) { return json_to_python(self.control(dds::kListAgents, 0).at("agents")); },
+          [](Client& self) {
+            return json_to_python(self.control(dds::kListAgents, 0).at("agents"));
+          },
           "The agents augurd tracks: a list of {'agent_id', 'encoders': [{'encoder', 'episode',\n"
           "'t', 'most_likely'}]}.")
       .def(

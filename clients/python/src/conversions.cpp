@@ -45,7 +45,8 @@ void append_symbols(const T* begin, const T* end, Sequence& sequence) {
     sequence.assign(begin, end);
   } else {
     sequence.reserve(static_cast<std::size_t>(end - begin));
-    for (const T* symbol = begin; symbol != end; ++symbol) sequence.push_back(checked_symbol(*symbol));
+    for (const T* symbol = begin; symbol != end; ++symbol)
+      sequence.push_back(checked_symbol(*symbol));
   }
 }
 
@@ -93,7 +94,8 @@ bool visit_integer_array(const py::array& array, Visitor&& visit) {
 py::array integer_array(py::handle object) {
   py::array array = py::array::ensure(object);
   if (!array) throw py::type_error("expected an array of integer symbols");
-  if (array.size() == 0 && array.dtype().kind() == 'f') return py::array_t<std::int32_t>(array.shape(0));
+  if (array.size() == 0 && array.dtype().kind() == 'f')
+    return py::array_t<std::int32_t>(array.shape(0));
   const char kind = array.dtype().kind();
   if (kind != 'i' && kind != 'u') {
     throw py::type_error("expected integer symbols, found an array of dtype " +
@@ -160,9 +162,9 @@ nlohmann::json json_from_python(py::handle object, const std::string& what) {
     throw py::type_error(py::repr(value).cast<std::string>() + " is not JSON serializable");
   };
   const py::object dumps = py::module_::import("json").attr("dumps");
-  const std::string text =
-      dumps(object, py::arg("allow_nan") = false, py::arg("default") = py::cpp_function(numpy_to_builtin))
-          .cast<std::string>();
+  const std::string text = dumps(object, py::arg("allow_nan") = false,
+                                 py::arg("default") = py::cpp_function(numpy_to_builtin))
+                               .cast<std::string>();
   return parse_json_text(text, what);
 }
 
@@ -170,7 +172,9 @@ py::object json_to_python(const nlohmann::json& json) {
   return py::module_::import("json").attr("loads")(json.dump());
 }
 
-Sequence sequence_from_python(py::handle symbols) { return read_sequence(integer_array(symbols)); }
+Sequence sequence_from_python(py::handle symbols) {
+  return read_sequence(integer_array(symbols));
+}
 
 std::vector<Sequence> sequences_from_python(py::handle sequences, py::handle lengths) {
   if (!lengths.is_none()) {

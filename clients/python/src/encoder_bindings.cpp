@@ -35,7 +35,8 @@ class Encoder {
     std::vector<std::array<double, 3>> events;
     py::gil_scoped_release release;
     for (py::ssize_t row = 0; row < rows.shape(0); ++row) {
-      const TrackSample sample{rows(row, 0), rows(row, 1), rows(row, 2), rows(row, 3), rows(row, 4)};
+      const TrackSample sample{rows(row, 0), rows(row, 1), rows(row, 2), rows(row, 3),
+                               rows(row, 4)};
       if (const std::optional<int> symbol = encoder_.observe(sample)) {
         symbols.push_back(*symbol);
         events.push_back({static_cast<double>(row), encoder_.last_event().leg_start,
@@ -72,7 +73,8 @@ py::object encode_result(std::pair<std::vector<int>, std::vector<std::array<doub
   auto view = timing.mutable_unchecked<2>();
   for (std::size_t k = 0; k < result.second.size(); ++k) {
     for (py::ssize_t column = 0; column < 3; ++column) {
-      view(static_cast<py::ssize_t>(k), column) = result.second[k][static_cast<std::size_t>(column)];
+      view(static_cast<py::ssize_t>(k), column) =
+          result.second[k][static_cast<std::size_t>(column)];
     }
   }
   return py::make_tuple(symbols, timing);
@@ -116,7 +118,8 @@ void register_encoders(py::module_& module) {
           "(leg_start, leg_end) of the last symbol's event, in sample time.")
       .def(
           "encode",
-          [](Encoder& self, const py::array_t<double, py::array::c_style | py::array::forcecast>& samples,
+          [](Encoder& self,
+             const py::array_t<double, py::array::c_style | py::array::forcecast>& samples,
              bool events) { return encode_result(self.encode(samples), events); },
           py::arg("samples"), py::arg("events") = false, kEncodeDoc);
   module.def(

@@ -27,8 +27,8 @@ void register_errors(py::module_& module) {
       PyErr_SetObject(error_type.ptr(), instance.ptr());
     }
   });
-  py::register_exception<cli::TrackFileError>(module, "TrackFileError", PyExc_ValueError)
-      .doc() = "A bad line in a track file: str() is 'FILE:LINE: message'.";
+  py::register_exception<cli::TrackFileError>(module, "TrackFileError", PyExc_ValueError).doc() =
+      "A bad line in a track file: str() is 'FILE:LINE: message'.";
 }
 
 }  // namespace augur::python

@@ -16,8 +16,12 @@ namespace augur::python {
 namespace {
 
 /// The HMM of either kind of model object.
-const Hmm& hmm_of(const Hmm& hmm) { return hmm; }
-const Hmm& hmm_of(const BehaviorModel& model) { return model.hmm; }
+const Hmm& hmm_of(const Hmm& hmm) {
+  return hmm;
+}
+const Hmm& hmm_of(const BehaviorModel& model) {
+  return model.hmm;
+}
 
 /// Writes a model's JSON the way `augur train` does (one-space indent, a final newline).
 void write_json_file(const nlohmann::json& json, const std::string& path) {
@@ -138,14 +142,17 @@ void add_sequence_methods(py::class_<Model, Options...>& cls) {
             auto state_view = states.mutable_unchecked<2>();
             for (int s = 0; s < count; ++s) {
               for (int t = 0; t < length; ++t) {
-                symbol_view(s, t) = sampled[static_cast<std::size_t>(s)].symbols[static_cast<std::size_t>(t)];
-                state_view(s, t) = sampled[static_cast<std::size_t>(s)].states[static_cast<std::size_t>(t)];
+                symbol_view(s, t) =
+                    sampled[static_cast<std::size_t>(s)].symbols[static_cast<std::size_t>(t)];
+                state_view(s, t) =
+                    sampled[static_cast<std::size_t>(s)].states[static_cast<std::size_t>(t)];
               }
             }
             return py::make_tuple(symbols, states);
           },
           py::arg("count"), py::arg("length"), py::arg("seed") = 1,
-          "(symbols, states), two count×length integer arrays of seeded draws; the same seed gives\n"
+          "(symbols, states), two count×length integer arrays of seeded draws; the same seed "
+          "gives\n"
           "the same sequences on every platform (and as `augur sample`).")
       .def_property_readonly(
           "free_parameters", [](const Model& model) { return free_parameters(hmm_of(model)); },
@@ -197,7 +204,8 @@ void register_hmm(py::module_& module) {
           [](const Hmm& self, const std::string& path) {
             write_json_file(hmm_to_json(self), path);
           },
-          py::arg("path"), "Writes the bare-HMM JSON file that augur.load() and `augur score` read.")
+          py::arg("path"),
+          "Writes the bare-HMM JSON file that augur.load() and `augur score` read.")
       .def("__repr__", [](const Hmm& self) {
         return "augur.HMM(states=" + std::to_string(self.num_states()) +
                ", symbols=" + std::to_string(self.num_symbols()) + ")";
@@ -219,7 +227,8 @@ void register_hmm(py::module_& module) {
       .def_readonly("log_upper", &NormalizerBound::log_upper)
       .def_readonly("exact", &NormalizerBound::exact)
       .def("__repr__", [](const NormalizerBound& bound) {
-        return "NormalizerBound(log_lower=" + py::repr(py::float_(bound.log_lower)).cast<std::string>() +
+        return "NormalizerBound(log_lower=" +
+               py::repr(py::float_(bound.log_lower)).cast<std::string>() +
                ", log_upper=" + py::repr(py::float_(bound.log_upper)).cast<std::string>() +
                ", exact=" + (bound.exact ? "True" : "False") + ")";
       });
@@ -254,10 +263,12 @@ void register_hmm(py::module_& module) {
       .def_readonly("expected_length", &BehaviorModel::expected_length, "T_i, in events.")
       .def_readonly("threshold", &BehaviorModel::threshold,
                     "L_i at or above which the behavior is occurring.")
-      .def_readonly("normalizer", &BehaviorModel::normalizer,
-                    "NormalizerBound for t = 1.., from the file or with_normalizer(); may be empty.")
+      .def_readonly(
+          "normalizer", &BehaviorModel::normalizer,
+          "NormalizerBound for t = 1.., from the file or with_normalizer(); may be empty.")
       .def_property_readonly(
-          "encoder", [](const BehaviorModel& self) { return json_to_python(self.encoder.to_json()); },
+          "encoder",
+          [](const BehaviorModel& self) { return json_to_python(self.encoder.to_json()); },
           "The encoder spec, as a dict (give it to augur.Encoder).")
       .def_property_readonly(
           "training",
@@ -274,8 +285,7 @@ void register_hmm(py::module_& module) {
             changed.normalizer.clear();  // it belonged to the old parameters
             return behavior_model_from_json(behavior_model_to_json(changed), "<with_hmm>");
           },
-          py::arg("hmm"),
-          "A copy with another HMM (same M as the encoder) and no normaliser.")
+          py::arg("hmm"), "A copy with another HMM (same M as the encoder) and no normaliser.")
       .def(
           "with_normalizer",
           [](const BehaviorModel& self, std::size_t node_budget, std::size_t beam_width,
@@ -318,8 +328,7 @@ void register_hmm(py::module_& module) {
   add_sequence_methods(behavior);
 
   module.def(
-      "load",
-      [](const std::string& path) { return load_model_json(read_json_file(path), path); },
+      "load", [](const std::string& path) { return load_model_json(read_json_file(path), path); },
       py::arg("path"),
       "The model in a model file: a BehaviorModel for an 'augur.behavior/1' file, an HMM for a\n"
       "bare {'pi', 'A', 'B'} file. Raises augur.Error (id, JSON pointer) for a bad file.");
@@ -333,8 +342,9 @@ void register_hmm(py::module_& module) {
       "normalizer",
       [](py::handle model, std::size_t length, std::size_t node_budget, std::size_t beam_width,
          double relative_tolerance) {
-        const Hmm& hmm = py::isinstance<BehaviorModel>(model) ? model.cast<const BehaviorModel&>().hmm
-                                                              : model.cast<const Hmm&>();
+        const Hmm& hmm = py::isinstance<BehaviorModel>(model)
+                             ? model.cast<const BehaviorModel&>().hmm
+                             : model.cast<const Hmm&>();
         NormalizerOptions options;
         options.node_budget = node_budget;
         options.beam_width = beam_width;
@@ -342,8 +352,7 @@ void register_hmm(py::module_& module) {
         py::gil_scoped_release release;
         return compute_normalizer(hmm, length, options);
       },
-      py::arg("model"), py::arg("length"),
-      py::arg("node_budget") = NormalizerOptions{}.node_budget,
+      py::arg("model"), py::arg("length"), py::arg("node_budget") = NormalizerOptions{}.node_budget,
       py::arg("beam_width") = NormalizerOptions{}.beam_width,
       py::arg("relative_tolerance") = NormalizerOptions{}.relative_tolerance,
       "Bounds on log max_O P(O_1..t | λ) for t = 1..length (a list of NormalizerBound): exact\n"

@@ -131,11 +131,14 @@ void register_recognition(py::module_& module) {
           py::arg("symbol"), "Adds one symbol; returns scores.")
       .def(
           "run",
-          [](Recognizer& self, py::handle symbols) { return self.run(sequence_from_python(symbols)); },
+          [](Recognizer& self, py::handle symbols) {
+            return self.run(sequence_from_python(symbols));
+          },
           py::arg("symbols"),
           "observe() of each symbol in turn; a dict of T×K arrays (log_p, posterior,\n"
           "likelihood, fraction, occurring) and most_likely (T: the model index, -1 for none).")
-      .def("reset", [](Recognizer& self) { self.set().reset(); }, "Starts a new episode.")
+      .def(
+          "reset", [](Recognizer& self) { self.set().reset(); }, "Starts a new episode.")
       .def_property_readonly(
           "scores", &Recognizer::scores,
           "A dict per model: model, log_p, posterior, likelihood, fraction, occurring, "
@@ -147,13 +150,13 @@ void register_recognition(py::module_& module) {
       .def_property_readonly(
           "occurring", [](Recognizer& self) { return self.set().occurring(); },
           "Indices of the models whose L reached their threshold.")
-      .def_property_readonly(
-          "model_names",
-          [](Recognizer& self) {
-            std::vector<std::string> names;
-            for (const auto& model : self.set().models()) names.push_back(model->name);
-            return names;
-          })
+      .def_property_readonly("model_names",
+                             [](Recognizer& self) {
+                               std::vector<std::string> names;
+                               for (const auto& model : self.set().models())
+                                 names.push_back(model->name);
+                               return names;
+                             })
       .def(
           "predict_next",
           [](Recognizer& self, int model_index) {

@@ -44,7 +44,8 @@ void check_keywords(const py::kwargs& kwargs, const std::set<std::string>& also_
 
 BaumWelchOptions baum_welch_options(const py::kwargs& kwargs) {
   BaumWelchOptions options;
-  if (kwargs.contains("max_iterations")) options.max_iterations = kwargs["max_iterations"].cast<int>();
+  if (kwargs.contains("max_iterations"))
+    options.max_iterations = kwargs["max_iterations"].cast<int>();
   if (kwargs.contains("tolerance")) options.tolerance = kwargs["tolerance"].cast<double>();
   if (kwargs.contains("pseudocount")) options.pseudocount = kwargs["pseudocount"].cast<double>();
   if (kwargs.contains("pi_pseudocount") && !kwargs["pi_pseudocount"].is_none()) {
@@ -179,8 +180,8 @@ void register_training(py::module_& module) {
         py::gil_scoped_release release;
         return train(num_symbols, batch, options);
       },
-      py::arg("num_symbols"), py::arg("sequences"), py::arg("lengths") = py::none(),
-      py::kw_only(), py::arg("states"),
+      py::arg("num_symbols"), py::arg("sequences"), py::arg("lengths") = py::none(), py::kw_only(),
+      py::arg("states"),
       (std::string("Training from scratch, as `augur train --states N`: `restarts` (1) seeded\n"
                    "random models (seed 1, then seed+1, ...) each through Baum-Welch; the best\n"
                    "final log L wins. Returns a TrainingResult.\n") +
@@ -209,9 +210,8 @@ void register_training(py::module_& module) {
         py::gil_scoped_release release;
         return select_model(num_symbols, batch, options);
       },
-      py::arg("num_symbols"), py::arg("sequences"), py::arg("lengths") = py::none(),
-      py::kw_only(), py::arg("states"), py::arg("criterion") = "bic",
-      py::arg("heldout_every") = 5,
+      py::arg("num_symbols"), py::arg("sequences"), py::arg("lengths") = py::none(), py::kw_only(),
+      py::arg("states"), py::arg("criterion") = "bic", py::arg("heldout_every") = 5,
       (std::string("Model selection over N = min(states)..max(states) (a (min, max) pair or a\n"
                    "range), as `augur train --states MIN:MAX --select`: each size trained as by\n"
                    "train(); 'bic' keeps the lowest BIC, 'heldout' the best log L on every\n"
