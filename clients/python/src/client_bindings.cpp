@@ -360,6 +360,7 @@ class Client {
 
 void register_client(py::module_& module) {
   static py::exception<ControlFailure> control_error(module, "ControlError", PyExc_RuntimeError);
+  control_error.attr("__module__") = "augur";
   control_error.doc() =
       "augurd refused a control request. status_code is its ReplyStatus (1 unknown command,\n"
       "2 unknown agent, 3 no estimate yet in this episode, 4 internal error, 5 not permitted:\n"

@@ -8,6 +8,7 @@ namespace augur::python {
 
 void register_errors(py::module_& module) {
   static py::exception<Error> error_type(module, "Error", PyExc_ValueError);
+  error_type.attr("__module__") = "augur";  // shown as augur.Error in tracebacks
   error_type.doc() =
       "Bad input (a model file, arguments, data), raised by Augur's core.\n\n"
       "Attributes: id (stable, listed in docs/errors.md, e.g. 'augur.model.204'), source (the\n"
@@ -27,8 +28,10 @@ void register_errors(py::module_& module) {
       PyErr_SetObject(error_type.ptr(), instance.ptr());
     }
   });
-  py::register_exception<cli::TrackFileError>(module, "TrackFileError", PyExc_ValueError).doc() =
-      "A bad line in a track file: str() is 'FILE:LINE: message'.";
+  auto track_file_error =
+      py::register_exception<cli::TrackFileError>(module, "TrackFileError", PyExc_ValueError);
+  track_file_error.doc() = "A bad line in a track file: str() is 'FILE:LINE: message'.";
+  track_file_error.attr("__module__") = "augur";
 }
 
 }  // namespace augur::python
