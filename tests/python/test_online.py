@@ -137,5 +137,11 @@ def test_no_daemon_is_a_timeout():
         with pytest.raises(TimeoutError):
             client.agents()
         assert list(client.watch(duration=0.3)) == []
+        with pytest.raises(ValueError, match="frame 0 is not a TrackArray"):
+            client.publish_tracks([{"header": {"stamp": {"sec": "one"}}, "tracks": []}])
+        with pytest.raises(ValueError):
+            client.publish_tracks(np.zeros((3, 5)))
+        watch = client.watch()
     with pytest.raises(ValueError):
         client.stats()  # closed
+    assert list(watch) == []  # its participant is gone: the iterator ends

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <deque>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <thread>
 
@@ -124,7 +125,10 @@ class Watch {
       }
       {
         py::gil_scoped_release release;
-        dds_waitset_wait(waitset_, nullptr, 0, DDS_MSECS(100));
+        if (dds_waitset_wait(waitset_, nullptr, 0, DDS_MSECS(100)) < 0) {
+          waitset_ = 0;  // deleted with its participant (Client.close()): the iterator ends
+          continue;
+        }
         collect<dds::BehaviorEstimate>(estimates_reader_, "likelihoods");
         collect<dds::BehaviorDetection>(detections_reader_, "detections");
       }
@@ -170,11 +174,12 @@ class Watch {
   std::deque<json> pending_;
 };
 
-/// One frame to publish: its time and either tracks from an array or a TrackArray's JSON.
+/// One frame to publish: its time and either tracks from an array or a TrackArray sample made
+/// from its JSON.
 struct OutgoingFrame {
   double t = 0;
   std::vector<dds::Track> tracks;
-  std::optional<json> message;
+  std::unique_ptr<dds::OwnedSample<dds::TrackArray>> message;
 };
 
 class Client {
@@ -194,6 +199,8 @@ class Client {
   double timeout_s() const { return timeout_s_; }
 
   void close() {
+    py::gil_scoped_release release;
+    const std::lock_guard<std::mutex> lock(mutex_);
     control_.reset();
     participant_.reset();
   }
@@ -203,6 +210,7 @@ class Client {
     const auto deadline = Clock::now() + milliseconds(timeout_s.value_or(timeout_s_));
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       do {
         for (json& catalog : take_all<dds::ModelCatalog>(catalog_reader_))
           catalog_ = std::move(catalog);
@@ -222,6 +230,7 @@ class Client {
     std::optional<dds::ControlResult> reply;
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       if (!control_) {
         control_ = std::make_unique<dds::ControlClient>(bus);
         control_->wait_for_daemon(milliseconds(timeout_s_));
@@ -246,6 +255,7 @@ class Client {
     std::size_t samples = 0;
     {
       py::gil_scoped_release release;
+      const std::lock_guard<std::mutex> lock(mutex_);
       const dds_entity_t writer = tracks_writer(bus, wait_s, subscribers);
       const auto start = Clock::now();
       for (const OutgoingFrame& frame : frames) {
@@ -255,11 +265,9 @@ class Client {
                                                     std::chrono::duration<double>(due)));
         }
         std::size_t written_tracks = 0;
-        if (frame.message.has_value()) {
-          dds::OwnedSample<dds::TrackArray> owned(&augur_msgs_msg_dds__TrackArray__desc);
-          dds::from_json(*frame.message, owned);
-          written_tracks = owned.get().tracks._length;
-          dds::check_status(dds_write(writer, &owned.get()), "dds_write");
+        if (frame.message) {
+          written_tracks = frame.message->get().tracks._length;
+          dds::check_status(dds_write(writer, &frame.message->get()), "dds_write");
         } else {
           dds::TrackArray message{};
           message.header.stamp = stamp_of(frame.t);
@@ -323,8 +331,10 @@ class Client {
       }
       const auto view = rows.unchecked<2>();
       for (py::ssize_t row = 0; row < view.shape(0); ++row) {
-        if (frames.empty() || frames.back().t != view(row, 0))
-          frames.push_back({view(row, 0), {}, {}});
+        if (frames.empty() || frames.back().t != view(row, 0)) {
+          frames.emplace_back();
+          frames.back().t = view(row, 0);
+        }
         dds::Track track{};
         track.agent_id = static_cast<std::uint64_t>(view(row, 1));
         track.x = view(row, 2);
@@ -341,14 +351,26 @@ class Client {
         if (message.at("topic") != "tracks") continue;
         message = message.at("sample");
       }
-      const json& stamp = message.at("header").at("stamp");
-      const double t = stamp.at("sec").get<double>() + stamp.at("nanosec").get<double>() * 1e-9;
-      frames.push_back({t, {}, std::move(message)});
+      OutgoingFrame frame;
+      frame.message = std::make_unique<dds::OwnedSample<dds::TrackArray>>(
+          &augur_msgs_msg_dds__TrackArray__desc);
+      try {
+        const json& stamp = message.at("header").at("stamp");
+        frame.t = stamp.at("sec").get<double>() + stamp.at("nanosec").get<double>() * 1e-9;
+        dds::from_json(message, *frame.message);
+      } catch (const json::exception& error) {
+        throw py::value_error("frame " + std::to_string(frames.size()) + " is not a TrackArray (" +
+                              error.what() + ")");
+      }
+      frames.push_back(std::move(frame));
     }
     return frames;
   }
 
   double timeout_s_;
+  // One DDS call of this client at a time (the control client is not thread-safe), taken with
+  // the GIL released so that other Python threads run meanwhile.
+  std::mutex mutex_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<dds::ControlClient> control_;
   dds_entity_t catalog_reader_ = 0;
