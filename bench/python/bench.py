@@ -10,7 +10,8 @@ Work (N=8 states, M=16 symbols, as bench/core's BM_ForwardBatch and BM_BaumWelch
   - fit: Baum-Welch, exactly 20 iterations on 1,000 sequences of 50, from the same start.
 The C++ side (augur_python_core_timing) times log_likelihoods and baum_welch on the same model
 and sequences; the overhead is (Python time - C++ time) / C++ time. Every time is the best of
---repeats runs (as timeit does: on a shared machine noise only adds), one thread each. Results are checked to agree (1e-9 on log-likelihoods and parameters).
+--repeats runs in each of --rounds turns taken by Python and C++ (as timeit does: on a shared
+machine noise only adds), one thread each. Results are checked to agree (1e-9 on log-likelihoods and parameters).
 """
 import argparse
 import json
@@ -68,7 +69,8 @@ def pomegranate_parameters(model, states):
 def main():
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--build", default="build/release", help="the CMake build directory")
-    parser.add_argument("--repeats", type=int, default=15)
+    parser.add_argument("--repeats", type=int, default=10, help="runs per round")
+    parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--pomegranate-repeats", type=int, default=3)
     args = parser.parse_args()
 
@@ -78,10 +80,6 @@ def main():
     start = augur.random_hmm(STATES, SYMBOLS, seed=4)
     rows = list(score_batch)
 
-    augur_score = best_seconds(args.repeats, lambda: start.score_many(score_batch))
-    augur_score_list = best_seconds(args.repeats, lambda: start.score_many(rows))
-    augur_fit = best_seconds(args.repeats,
-                               lambda: start.fit(fit_batch, max_iterations=ITERATIONS))
     ours = start.score_many(score_batch)
     trained = start.fit(fit_batch, max_iterations=ITERATIONS).model
 
@@ -106,17 +104,29 @@ def main():
     parameter_difference = float(max(np.max(np.abs(trained.pi - pi)),
                                      np.max(np.abs(trained.A - A)), np.max(np.abs(trained.B - B))))
 
+    # Python and C++ take turns, --rounds times, and each keeps its best: a neighbour's build
+    # that slows one of them down for a while does not bias the comparison.
     timing = pathlib.Path(args.build) / "bench" / "python" / "augur_python_core_timing"
+    augur_score = augur_score_list = augur_fit = float("inf")
+    core = {"score_s": float("inf"), "fit_s": float("inf")}
     with tempfile.TemporaryDirectory() as scratch:
         model_path = os.path.join(scratch, "model.json")
         start.save(model_path)
         for name, batch in (("score.json", score_batch), ("fit.json", fit_batch)):
             with open(os.path.join(scratch, name), "w") as file:
                 json.dump(batch.tolist(), file)
-        core = json.loads(subprocess.run(
-            [str(timing), model_path, os.path.join(scratch, "score.json"),
-             os.path.join(scratch, "fit.json"), str(ITERATIONS), str(args.repeats)],
-            capture_output=True, text=True, check=True).stdout)
+        for _ in range(args.rounds):
+            augur_score = min(augur_score, best_seconds(
+                args.repeats, lambda: start.score_many(score_batch)))
+            augur_score_list = min(augur_score_list, best_seconds(
+                args.repeats, lambda: start.score_many(rows)))
+            augur_fit = min(augur_fit, best_seconds(
+                args.repeats, lambda: start.fit(fit_batch, max_iterations=ITERATIONS)))
+            measured = json.loads(subprocess.run(
+                [str(timing), model_path, os.path.join(scratch, "score.json"),
+                 os.path.join(scratch, "fit.json"), str(ITERATIONS), str(args.repeats)],
+                capture_output=True, text=True, check=True).stdout)
+            core = {key: min(core[key], measured[key]) for key in core}
 
     results = {
         "score_10000x50": {"augur_s": augur_score, "augur_list_s": augur_score_list,

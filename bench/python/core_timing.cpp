@@ -20,8 +20,13 @@
 
 namespace {
 
+/// The sequences of a JSON file, each allocated after the one before, as the Python binding
+/// converts an array (parsing leaves them scattered among the JSON tree's nodes, which would
+/// make the core's memory access slower here than from Python).
 std::vector<augur::Sequence> read_sequences(const std::string& path) {
-  return augur::read_json_file(path, 1024u * 1024u * 1024u).get<std::vector<augur::Sequence>>();
+  const auto parsed =
+      augur::read_json_file(path, 1024u * 1024u * 1024u).get<std::vector<augur::Sequence>>();
+  return std::vector<augur::Sequence>(parsed.begin(), parsed.end());
 }
 
 /// The shortest wall time of `repeats` runs of `work`, in seconds.
