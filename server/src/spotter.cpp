@@ -193,15 +193,28 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
                       std::uint64_t& failures) {
   last_stamp_ = event.stamp;
   if (event.symbol < 0 || event.symbol >= num_symbols_) return;  // callers check; never scored
-  const auto symbol = static_cast<std::size_t>(event.symbol);
   if (after_stop_) {
     hypotheses_.clear();  // kept until now only so that the stop's estimate had scores
     after_stop_ = false;
   }
+  note_end_points(event);
+  extend(event, failures);
+  update_instances(event, detections);
+  start_instances(event, detections);
+  confirm_instances(event, detections);
+  if (event.is_stop) {
+    // Standing still ends every behavior: what is under way ends here, and the encoder starts
+    // afresh, so no hypothesis outlives the stop (they go at the next event).
+    end_instances(detections);
+    after_stop_ = true;
+    return;
+  }
+  prune();
+}
 
-  // Confirmed instances: had the behavior ended just before this event, how strong would it be?
-  // The strongest such point so far is where the instance ends (as segmental Viterbi picks the
-  // best segment end).
+void Spotter::note_end_points(const SpotEvent& event) {
+  // Had the behavior ended just before this event, how strong would it be? The strongest such
+  // point so far is where a confirmed instance ends (as segmental Viterbi picks the best end).
   for (std::size_t i = 0; i < models_.size(); ++i) {
     Instance& instance = instances_[i];
     if (!instance.active || !instance.confirmed) continue;
@@ -211,8 +224,11 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     if (before.llr > instance.best.llr)
       instance.best = end_point(*h, i, before.llr, event.ended_before);
   }
+}
 
+void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
   // Every live hypothesis takes the event; then a new one may open at it.
+  const auto symbol = static_cast<std::size_t>(event.symbol);
   for (auto& h : hypotheses_) {
     for (auto& session : h.sessions) {
       if (session == nullptr) continue;
@@ -228,10 +244,14 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
   }
   if (event.first_symbol >= 0 && event.first_symbol < num_symbols_)
     open_hypothesis(event, failures);
+}
 
+double Spotter::event_end(const SpotEvent& event) {
+  return event.is_stop ? event.leg_start : event.leg_end;
+}
+
+void Spotter::update_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections) {
   // Instances under way: go on, end, or give up.
-  const double event_end = event.is_stop ? event.leg_start : event.leg_end;
-  std::vector<std::size_t> to_confirm;
   for (std::size_t i = 0; i < models_.size(); ++i) {
     Instance& instance = instances_[i];
     if (!instance.active) continue;
@@ -242,10 +262,12 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     if (instance.confirmed) {
       if (event.is_stop && !impossible) {
         const double with_stop = llr(*h, i);  // the stop is scored: the instance ends here
-        if (with_stop > instance.best.llr) instance.best = end_point(*h, i, with_stop, event_end);
+        if (with_stop > instance.best.llr) {
+          instance.best = end_point(*h, i, with_stop, event_end(event));
+        }
       } else if (!impossible && !too_long &&
                  llr(*h, i) >= instance.best.llr - policy_.end_llr_drop) {
-        refresh(instance, *h, i, event_end);  // still going, or could still end better
+        refresh(instance, *h, i, event_end(event));  // still going, or could still end better
         continue;
       }
       finish(i, instance, event, detections);
@@ -256,9 +278,11 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
       instance.active = false;
       continue;
     }
-    refresh(instance, *h, i, event_end);
+    refresh(instance, *h, i, event_end(event));
   }
+}
 
+void Spotter::start_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections) {
   // Each model's best start: a new instance, or a better start for one not yet confirmed (a
   // hypothesis hosts at most one instance of a model).
   for (std::size_t i = 0; i < models_.size(); ++i) {
@@ -277,10 +301,12 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     instance.found_until = found_until;
     instance.active = true;
     instance.hypothesis = best->id;
-    refresh(instance, *best, i, event_end);
+    refresh(instance, *best, i, event_end(event));
     emit(i, instance, dds::kDetectionStarted, event.stamp, detections);
   }
+}
 
+void Spotter::confirm_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections) {
   // Started instances that are complete and strong enough are confirmed, the strongest first.
   std::vector<std::pair<double, std::size_t>> candidates;
   for (std::size_t i = 0; i < models_.size(); ++i) {
@@ -307,15 +333,6 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
     instance.best = EndPoint{};
     emit(i, instance, dds::kDetectionConfirmed, event.stamp, detections);
   }
-
-  if (event.is_stop) {
-    // Standing still ends every behavior: what is under way ends here, and the encoder starts
-    // afresh, so no hypothesis outlives the stop (they go at the next event).
-    end_instances(detections);
-    after_stop_ = true;
-    return;
-  }
-  prune();
 }
 
 void Spotter::prune() {

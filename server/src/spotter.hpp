@@ -106,6 +106,16 @@ class Spotter {
     EndPoint best;                ///< confirmed: the best end so far
   };
 
+  // The steps of observe(), in order.
+  void note_end_points(const SpotEvent& event);
+  void extend(const SpotEvent& event, std::uint64_t& failures);
+  void update_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections);
+  void start_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections);
+  void confirm_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections);
+  /// Where an instance that includes this event ends, so far: a stop's start, or the event's leg
+  /// end.
+  static double event_end(const SpotEvent& event);
+
   Hypothesis* find(std::uint64_t id);
   const Hypothesis* find(std::uint64_t id) const;
   double llr(const Hypothesis& h, std::size_t model) const;
