@@ -315,20 +315,6 @@ void check_publish_options(const PublishTracksOptions& options) {
   }
 }
 
-/// A frame's time as a DDS stamp.
-dds::Time stamp_of(double t) {
-  dds::Time stamp{};
-  double whole = std::floor(t);
-  auto nanosec = static_cast<long long>(std::llround((t - whole) * 1e9));
-  if (nanosec >= 1000000000LL) {
-    whole += 1;
-    nanosec -= 1000000000LL;
-  }
-  stamp.sec = static_cast<std::int32_t>(whole);
-  stamp.nanosec = static_cast<std::uint32_t>(nanosec);
-  return stamp;
-}
-
 /// publish-tracks --format obsmat|trajnet|csv: reads and resamples the whole file first (so a
 /// bad line publishes nothing), then one TrackArray per frame, paced by the frames' times.
 void publish_track_file(const PublishTracksOptions& options) {
@@ -370,7 +356,7 @@ void publish_track_file(const PublishTracksOptions& options) {
       tracks[i].vy = sample.vy;
     }
     dds::TrackArray message{};
-    message.header.stamp = stamp_of(frame.t);
+    message.header.stamp = dds::time_from_seconds(frame.t);
     message.header.frame_id = const_cast<char*>(options.frame_id.c_str());
     message.tracks._buffer = tracks.data();
     message.tracks._length = static_cast<std::uint32_t>(tracks.size());

@@ -1,6 +1,7 @@
 // json_views.cpp: JSON renderings of the DDS messages, and the reverse for replay.
 #include "augur/dds/json_views.hpp"
 
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -72,6 +73,16 @@ const json& header_of(const json& object) {
 }
 
 }  // namespace
+
+Time time_from_seconds(double seconds) {
+  double whole = std::floor(seconds);
+  auto nanosec = static_cast<long long>(std::llround((seconds - whole) * 1e9));
+  if (nanosec >= 1000000000LL) {
+    whole += 1;
+    nanosec -= 1000000000LL;
+  }
+  return Time{static_cast<std::int32_t>(whole), static_cast<std::uint32_t>(nanosec)};
+}
 
 json to_json(const Time& time) {
   return {{"sec", time.sec}, {"nanosec", time.nanosec}};

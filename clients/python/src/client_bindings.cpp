@@ -73,20 +73,6 @@ std::vector<json> take_all(dds_entity_t reader) {
   return taken;
 }
 
-/// A frame's time as a DDS stamp.
-dds::Time stamp_of(double t) {
-  dds::Time stamp{};
-  double whole = std::floor(t);
-  auto nanosec = static_cast<long long>(std::llround((t - whole) * 1e9));
-  if (nanosec >= 1000000000LL) {
-    whole += 1;
-    nanosec -= 1000000000LL;
-  }
-  stamp.sec = static_cast<std::int32_t>(whole);
-  stamp.nanosec = static_cast<std::uint32_t>(nanosec);
-  return stamp;
-}
-
 /// The iterator Client.watch() returns: estimates (rt/augur/likelihoods) and detections
 /// (rt/augur/detections) as recording lines {"topic", "time_ns", "sample"}.
 class Watch {
@@ -270,7 +256,7 @@ class Client {
           dds::check_status(dds_write(writer, &frame.message->get()), "dds_write");
         } else {
           dds::TrackArray message{};
-          message.header.stamp = stamp_of(frame.t);
+          message.header.stamp = dds::time_from_seconds(frame.t);
           message.header.frame_id = const_cast<char*>(frame_id.c_str());
           message.tracks._buffer = const_cast<dds::Track*>(frame.tracks.data());
           message.tracks._length = static_cast<std::uint32_t>(frame.tracks.size());

@@ -12,6 +12,8 @@ namespace augur::dds {
 // Every double is written as augur::json_number: full precision, -inf (and NaN) as null.
 // Field names are the IDL's; times are {"sec": s, "nanosec": ns}.
 nlohmann::json to_json(const Time& time);
+/// `seconds` as a DDS time (rounded to the nanosecond).
+Time time_from_seconds(double seconds);
 nlohmann::json to_json(const Header& header);
 nlohmann::json to_json(const TrackArray& frame);
 nlohmann::json to_json(const ObservationArray& batch);
