@@ -12,6 +12,7 @@
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/json_numbers.hpp"
+#include "augur/core/mirror.hpp"
 #include "augur/core/model.hpp"
 #include "augur/core/normalizer.hpp"
 #include "commands.hpp"
@@ -235,6 +236,7 @@ struct TrainArguments {
   std::string encoder = R"({"name": "heading_change"})";
   double expected_length = 0.0;
   double threshold = 0.5;
+  bool mirror = false;  // mirror-tied states (docs/model-format.md, "Mirror symmetry")
   std::vector<std::string> sequence_files;
   std::string out;
 };
@@ -315,6 +317,11 @@ void run_train_from_init(const TrainArguments& args) {
     throw CLI::ValidationError("SEQS", "--init takes exactly one SEQS file");
   }
   const ModelFile model = load_model_file(args.init);
+  if (args.mirror || (model.behavior && model.behavior->mirror_symmetric)) {
+    // Baum-Welch on the 2N states would untie the twins; the base model is what gets trained.
+    throw CLI::ValidationError("--init", args.init + " is mirror-tied (or --mirror was given): "
+                                         "train it from scratch with --states N --mirror");
+  }
   const auto sequences = load_sequences(args.sequence_files[0]);
   check_symbols(sequences, model.hmm.num_symbols(), args.sequence_files[0]);
   BaumWelchOptions options;
@@ -382,6 +389,15 @@ void run_train_from_scratch(const TrainArguments& args) {
     check_symbols(more, encoder.alphabet_size(), file);
     sequences.insert(sequences.end(), more.begin(), more.end());
   }
+  const SymbolMirror mirror = encoder.mirror_symbols();
+  if (args.mirror) {
+    if (mirror.empty()) {
+      throw CLI::ValidationError("--mirror", "needs a track encoder; \"" + encoder.name +
+                                                 "\" symbols have no mirror image");
+    }
+    // Both handednesses of a lap become one; mirror_tied() below gives the other back.
+    for (auto& sequence : sequences) sequence = canonical_handedness(sequence, mirror);
+  }
   SelectionOptions selection;
   selection.min_states = min_states;
   selection.max_states = max_states;
@@ -425,6 +441,13 @@ void run_train_from_scratch(const TrainArguments& args) {
   model.training["seed"] = args.seed;
   model.training["best_restart"] = result.best_restart;
   describe_common_options(args, options.baum_welch, model.training);
+  if (args.mirror) {
+    model.hmm = mirror_tied(model.hmm, mirror);
+    model.mirror_symmetric = true;
+    model.training["mirror"] = {
+        {"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
+        {"base_states", selected.best_states}};
+  }
   if (sizes > 1) {
     nlohmann::json candidates = nlohmann::json::array();
     for (const SelectionCandidate& candidate : selected.candidates) {
@@ -585,6 +608,9 @@ void register_offline_commands(CLI::App& app) {
     command->add_option("--expected-length", args->expected_length,
                         "from scratch: T_i (default: mean length)");
     command->add_option("--threshold", args->threshold, "from scratch: occurring threshold on L");
+    command->add_flag("--mirror", args->mirror,
+                      "from scratch: a lap and its mirror image score the same (2N mirror-tied "
+                      "states; track encoders only)");
     command->add_option("SEQS", args->sequence_files, "JSON sequence files")->required();
     command->add_option("-o,--out", args->out, "output model file")->required();
     command->footer(

@@ -12,6 +12,7 @@ set(AUGUR_CORE_SOURCES
   src/normalizer.cpp
   src/recognizer.cpp
   src/encoder.cpp
+  src/mirror.cpp
   src/heading_change_encoder.cpp
   src/json_numbers.cpp
   src/json_fields.cpp

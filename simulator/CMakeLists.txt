@@ -53,6 +53,8 @@ add_library(augur_sim_experiment STATIC
   src/experiment.cpp
   src/experiment_support.cpp
   src/experiment_metrics.cpp
+  src/experiment_summary.cpp
+  src/sweep.cpp
   src/continuous_experiment.cpp
   src/continuous_metrics.cpp
   src/oracle.cpp
@@ -69,5 +71,5 @@ augur_strict_warnings(augur-sim)
 
 install(TARGETS augur-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES data/behaviors.json DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/data)
-install(PROGRAMS scripts/plot_experiment.py scripts/plot_render.py scripts/plot_continuous.py DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/scripts)
+install(PROGRAMS scripts/plot_experiment.py scripts/plot_render.py scripts/plot_continuous.py scripts/plot_sweep.py DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/scripts)
 install(DIRECTORY worlds/ DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/worlds FILES_MATCHING PATTERN "*.json")

@@ -8,7 +8,9 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <thread>
+#include <vector>
 
 #include "augur/dds/topics.hpp"
 #include "augur/sim/behaviors.hpp"
@@ -40,6 +42,7 @@ struct Common {
   std::string setting = "paper";
   std::uint64_t seed = 1;
   std::size_t episodes = 0;
+  std::optional<double> noise_scale;
   bool continuous = false;
   std::size_t agents = 1;
   double minutes = 0.0;
@@ -58,6 +61,9 @@ void add_common(CLI::App& app, Common& c) {
                  "paper: laps start at the first vertex; hard: a random start vertex and twice the sensor noise")
       ->check(CLI::IsMember({"paper", "hard"}))
       ->capture_default_str();
+  app.add_option("--noise-scale", c.noise_scale,
+                 "Every sensor noise times this (default: 1 in the paper setting, 2 in the hard one)")
+      ->check(CLI::NonNegativeNumber);
   auto* continuous =
       app.add_flag("--continuous", c.continuous,
                    "Continuous mode: --agents agents drive the behaviors back to back, with pauses "
@@ -102,7 +108,7 @@ Loaded load(const Common& c) {
            augur::sim::BehaviorLibrary::load(c.behaviors.empty() ? augur::sim::default_behaviors_file() : c.behaviors),
            {}};
   if (!c.config.empty()) l.config.apply_file(c.config);
-  if (c.setting == "hard") l.config = augur::sim::hard_setting(l.config);
+  l.config = augur::sim::experiment_setting(l.config, c.setting, c.noise_scale);
   if (!c.behavior.empty()) (void)l.library.find(c.behavior);  // fail early on an unknown name
   return l;
 }
@@ -213,6 +219,35 @@ int run_record(const Common& c, const std::string& out_path) {
   return g_stop.load() ? 130 : 0;
 }
 
+// The options the lap experiment and the sweep share; returns the --domain option.
+CLI::Option* add_experiment_options(CLI::App& app, augur::sim::ExperimentOptions& o, std::uint32_t& domain,
+                                    bool& no_figures) {
+  app.add_option("--episodes", o.episodes, "Episodes per behavior and seed")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--seed", o.seed, "First seed (never a training seed: see the models' \"training\")")
+      ->capture_default_str();
+  auto* runs = app.add_option("--runs", o.runs, "Seeds --seed, --seed + 1, ...: every figure gets a 95 % interval")
+                   ->check(CLI::PositiveNumber)
+                   ->capture_default_str();
+  app.add_option("--seeds", o.seeds, "Seeds, comma-separated (instead of --seed and --runs)")
+      ->delimiter(',')
+      ->excludes(runs);
+  app.add_option("-o,--output", o.out_dir, "Output directory")->required();
+  app.add_option("--encoder", o.encoder,
+                 std::string("Model set: plugins/models/ENCODER (heading_change, turn_leg_ratio); default ") +
+                     augur::sim::kDefaultEncoder);
+  app.add_option("--models", o.models_dir, "Model directory (overrides --encoder's set)");
+  app.add_option("--augurd", o.augurd, "augurd executable (default: the one beside augur-sim)");
+  app.add_option("--world", o.world, "World file or name")->capture_default_str();
+  app.add_option("--behaviors", o.behaviors_file,
+                 "Behavior polygons (default: the data directory's behaviors.json)");
+  app.add_option("--config", o.config_file, "JSON file overriding simulation parameters");
+  app.add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
+  return app.add_option("--domain", domain,
+                        "DDS domain for augurd and the experiment (default: a free one of 201-230)");
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -255,12 +290,10 @@ int main(int argc, char** argv) {
   augur::sim::ExperimentOptions experiment_options;
   auto* experiment = app.add_subcommand(
       "experiment", "The paper's experiment: every behavior x --episodes through augurd over DDS, with figures");
-  experiment->add_option("--episodes", experiment_options.episodes, "Episodes per behavior")
-      ->capture_default_str()
-      ->check(CLI::PositiveNumber);
-  experiment->add_option("--seed", experiment_options.seed, "Seed (never a training seed: see the models' \"training\")")
-      ->capture_default_str();
-  experiment->add_option("-o,--output", experiment_options.out_dir, "Output directory")->required();
+  std::uint32_t experiment_domain = 0;
+  bool no_figures = false;
+  CLI::Option* experiment_domain_option =
+      add_experiment_options(*experiment, experiment_options, experiment_domain, no_figures);
   experiment
       ->add_option(
           "--setting", experiment_options.setting,
@@ -276,24 +309,34 @@ int main(int argc, char** argv) {
       ->add_option("--minutes", experiment_options.minutes, "Continuous setting: simulated minutes")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  experiment->add_option("--encoder", experiment_options.encoder,
-                         std::string("Model set: plugins/models/ENCODER (heading_change, turn_leg_ratio); default ") +
-                             augur::sim::kDefaultEncoder);
-  experiment->add_option("--models", experiment_options.models_dir, "Model directory (overrides --encoder's set)");
-  experiment->add_option("--augurd", experiment_options.augurd, "augurd executable (default: the one beside augur-sim)");
-  std::uint32_t experiment_domain = 0;
-  CLI::Option* experiment_domain_option = experiment->add_option(
-      "--domain", experiment_domain,
-      "DDS domain for augurd and the experiment (default: a free one of 201-230)");
-  experiment->add_option("--world", experiment_options.world, "World file or name")->capture_default_str();
-  experiment->add_option("--config", experiment_options.config_file, "JSON file overriding simulation parameters");
-  bool no_figures = false;
-  experiment->add_flag("--no-figures", no_figures, "Skip the matplotlib figures");
+  experiment
+      ->add_option("--noise-scale", experiment_options.noise_scale,
+                   "Every sensor noise times this (default: 1 in the paper setting, 2 in the hard one)")
+      ->check(CLI::NonNegativeNumber);
   experiment->footer(
       "Example:\n  augur-sim experiment --episodes 10 --seed 1 -o results/paper\n"
+      "  augur-sim experiment --setting hard --seeds 1,2,3,4,5 -o results/hard   (95 % intervals)\n"
       "  augur-sim experiment --setting hard --encoder heading_change --seed 2 -o results/hard-hc\n"
       "  augur-sim experiment --setting continuous --agents 3 --minutes 10 --seed 5 -o "
       "results/continuous");
+
+  augur::sim::ExperimentOptions sweep_options;
+  sweep_options.setting = "hard";
+  sweep_options.runs = 5;
+  std::vector<double> sweep_noise = {1, 2, 3, 4, 6};
+  auto* sweep = app.add_subcommand(
+      "sweep", "The experiment against sensor noise: accuracy and mean-L highest-from per noise scale");
+  std::uint32_t sweep_domain = 0;
+  bool sweep_no_figures = false;
+  CLI::Option* sweep_domain_option = add_experiment_options(*sweep, sweep_options, sweep_domain, sweep_no_figures);
+  sweep->add_option("--setting", sweep_options.setting, "paper or hard")
+      ->check(CLI::IsMember({"paper", "hard"}))
+      ->capture_default_str();
+  sweep->add_option("--noise", sweep_noise, "Noise scales, comma-separated")
+      ->delimiter(',')
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  sweep->footer("Example:\n  augur-sim sweep --noise 1,2,3,4,6 --seeds 1,2,3,4,5 -o results/sweep");
 
   augur::sim::RenderOptions render_options;
   auto* render = app.add_subcommand("render", "Draw an episode top-down: a PNG, or with --episode an animated GIF");
@@ -305,6 +348,10 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"paper", "hard"}))
       ->capture_default_str();
   render->add_option("--world", render_options.world, "World file or name")->capture_default_str();
+  render->add_option("--behaviors", render_options.behaviors_file,
+                     "Behavior polygons (default: the data directory's behaviors.json)");
+  render->add_option("--noise-scale", render_options.noise_scale, "Every sensor noise times this")
+      ->check(CLI::NonNegativeNumber);
   render->add_option("--encoder", render_options.encoder, "Model set for the L bars");
   render->add_option("--models", render_options.models_dir, "Model directory for the L bars");
   render->footer("Example:\n  augur-sim render --seed 4 -o scene.png\n  augur-sim render --episode --behavior hourglass -o episode.gif");
@@ -319,6 +366,11 @@ int main(int argc, char** argv) {
       experiment_options.figures = !no_figures;
       if (experiment_domain_option->count() > 0) experiment_options.domain = experiment_domain;
       return augur::sim::run_experiment(experiment_options);
+    }
+    if (sweep->parsed()) {
+      sweep_options.figures = !sweep_no_figures;
+      if (sweep_domain_option->count() > 0) sweep_options.domain = sweep_domain;
+      return augur::sim::run_sweep(sweep_options, sweep_noise);
     }
     return run_live(live, realtime, domain, dds_config, no_scan);
   } catch (const std::exception& e) {

@@ -36,6 +36,27 @@ std::vector<double> parse_edges(const nlohmann::json& encoder, const std::string
 
 }  // namespace
 
+std::optional<std::pair<std::string, std::string>> invalid_parameter(const HeadingChangeParams& p) {
+  const double bins = 360.0 / p.bin_width_deg;
+  if (!(p.bin_width_deg > 0.0) || p.bin_width_deg > 180.0 || std::abs(bins - std::round(bins)) > 1e-9) {
+    return std::make_pair("bin_width_deg", "bin width must divide 360 and lie in (0, 180]");
+  }
+  if (!(p.min_speed >= 0.0)) return std::make_pair("min_speed", "must be >= 0");
+  if (!(p.min_turn_deg >= 0.0 && p.min_turn_deg < 180.0)) return std::make_pair("min_turn_deg", "must lie in [0, 180)");
+  if (!(p.settle_time >= 0.0)) return std::make_pair("settle_time", "must be >= 0");
+  if (!(p.settle_tolerance_deg > 0.0)) return std::make_pair("settle_tolerance_deg", "must be > 0");
+  if (!(p.stop_time >= 0.0)) return std::make_pair("stop_time", "must be >= 0 (0: no stop symbol)");
+  for (const auto* edges : {&p.leg_ratio_edges, &p.leg_progress_edges}) {
+    for (std::size_t i = 0; i < edges->size(); ++i) {
+      if (!((*edges)[i] > 0.0) || (i > 0 && !((*edges)[i] > (*edges)[i - 1]))) {
+        return std::make_pair(edges == &p.leg_ratio_edges ? "leg_ratio_edges" : "leg_progress_edges",
+                              "edges must be positive and increase strictly");
+      }
+    }
+  }
+  return std::nullopt;
+}
+
 bool EncoderSpec::tracks_based() const { return name == "heading_change" || name == "turn_leg_ratio"; }
 
 int EncoderSpec::alphabet_size() const {
@@ -62,6 +83,13 @@ nlohmann::json EncoderSpec::to_json() const {
   return {{"name", name}, {"channel", channel}, {"alphabet_size", external_alphabet_size}};
 }
 
+std::vector<int> EncoderSpec::mirror_symbols() const {
+  std::vector<int> mirror;
+  if (!tracks_based()) return mirror;
+  for (int k = 0; k < alphabet_size(); ++k) mirror.push_back(heading_change.mirror_symbol(k));
+  return mirror;
+}
+
 std::string EncoderSpec::key() const { return to_json().dump(); }
 
 EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& path) {
@@ -80,22 +108,10 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
     p.min_turn_deg = fields.number_or("min_turn_deg", p.min_turn_deg);
     p.settle_time = fields.number_or("settle_time", p.settle_time);
     p.settle_tolerance_deg = fields.number_or("settle_tolerance_deg", p.settle_tolerance_deg);
-    const double bins = 360.0 / p.bin_width_deg;
-    if (!(p.bin_width_deg > 0.0) || p.bin_width_deg > 180.0 ||
-        std::abs(bins - std::round(bins)) > 1e-9) {
-      throw fields.error("augur.model.301", "bin_width_deg",
-                         "bin width must divide 360 and lie in (0, 180]");
-    }
-    if (p.min_speed < 0.0) throw fields.error("augur.model.301", "min_speed", "must be >= 0");
-    if (p.min_turn_deg < 0.0 || p.min_turn_deg >= 180.0) {
-      throw fields.error("augur.model.301", "min_turn_deg", "must lie in [0, 180)");
-    }
-    if (p.settle_time < 0.0) throw fields.error("augur.model.301", "settle_time", "must be >= 0");
-    if (!(p.settle_tolerance_deg > 0.0)) {
-      throw fields.error("augur.model.301", "settle_tolerance_deg", "must be > 0");
-    }
     p.stop_time = fields.number_or("stop_time", p.stop_time);
-    if (p.stop_time < 0.0) throw fields.error("augur.model.301", "stop_time", "must be >= 0 (0: no stop symbol)");
+    if (const auto invalid = invalid_parameter(p)) {
+      throw fields.error("augur.model.301", invalid->first, invalid->second);
+    }
     if (spec.name == "turn_leg_ratio") {
       p.leg_ratio_edges = parse_edges(json, path, "leg_ratio_edges");
       if (json.contains("leg_progress_edges"))

@@ -104,26 +104,17 @@ int HeadingChangeParams::turn_symbol(double turn_deg, double leg, double previou
   return turn_bin * ratio_bins() + ratio_bin;
 }
 
+int HeadingChangeParams::mirror_symbol(int symbol) const {
+  if (!is_turn_symbol(symbol)) return symbol;
+  const int bins = turn_bins();
+  const int turn_bin = symbol / ratio_bins();
+  return ((bins - turn_bin) % bins) * ratio_bins() + symbol % ratio_bins();
+}
+
 HeadingChangeEncoder::HeadingChangeEncoder(const HeadingChangeParams& params) : params_(params) {
-  // parse_encoder_spec() validates model files; this guards direct construction.
-  const bool bins_divide_circle =
-      params.bin_width_deg > 0.0 &&
-      std::abs(360.0 / params.bin_width_deg - std::round(360.0 / params.bin_width_deg)) < 1e-9;
-  const auto increasing = [](const std::vector<double>& edges) {
-    for (std::size_t i = 0; i < edges.size(); ++i) {
-      if (!(edges[i] > 0.0) || (i > 0 && !(edges[i] > edges[i - 1]))) return false;
-    }
-    return true;
-  };
-  const bool edges_increasing =
-      increasing(params.leg_ratio_edges) && increasing(params.leg_progress_edges);
-  if (!bins_divide_circle || !(params.min_speed >= 0.0) || !(params.min_turn_deg >= 0.0) ||
-      !(params.settle_time >= 0.0) || !(params.settle_tolerance_deg > 0.0) ||
-      !(params.stop_time >= 0.0) || !edges_increasing) {
-    throw std::invalid_argument(
-        "HeadingChangeEncoder: bin_width_deg must divide 360, min_speed, min_turn_deg, "
-        "settle_time and stop_time must be >= 0, settle_tolerance_deg > 0, and "
-        "leg_ratio_edges and leg_progress_edges positive and increasing");
+  // parse_encoder_spec() validates model files by the same rules; this guards direct construction.
+  if (const auto invalid = invalid_parameter(params)) {
+    throw std::invalid_argument("HeadingChangeEncoder: " + invalid->first + ": " + invalid->second);
   }
 }
 

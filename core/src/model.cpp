@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "augur/core/json_numbers.hpp"
+#include "augur/core/mirror.hpp"
 #include "json_fields.hpp"
 
 namespace augur {
@@ -11,7 +12,7 @@ namespace {
 
 const std::vector<std::string> kModelKeys = {
     "format",          "name",      "version",    "description", "encoder", "hmm",
-    "expected_length", "threshold", "normalizer", "training"};
+    "expected_length", "threshold", "normalizer", "training", "symmetry"};
 
 Error located(const Error& error, const std::string& source) {
   return Error(error.id(), source, error.location(), error.rule());
@@ -170,6 +171,23 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
     model.normalizer = normalizer_from_json(fields.at("normalizer"), source);
     if (auto error = check_normalizer(model.hmm, model.normalizer)) throw located(*error, source);
   }
+  if (fields.has("symmetry")) {
+    const std::string symmetry = fields.string("symmetry");
+    if (symmetry != "mirror" && symmetry != "none") {
+      throw fields.error("augur.model.304", "symmetry",
+                         "unknown symmetry \"" + symmetry + "\", expected \"mirror\" or \"none\"");
+    }
+    model.mirror_symmetric = symmetry == "mirror";
+  }
+  if (model.mirror_symmetric) {
+    if (!model.encoder.tracks_based()) {
+      throw fields.error("augur.model.304", "symmetry",
+                         "\"mirror\" needs a track encoder; an external encoder's symbols have no mirror");
+    }
+    if (auto error = check_mirror_tied(model.hmm, model.encoder.mirror_symbols())) {
+      throw error->relocated(source, "/hmm");
+    }
+  }
   if (fields.has("training")) {
     if (!fields.at("training").is_object()) {
       throw fields.error("augur.model.102", "training", "expected an object");
@@ -216,6 +234,7 @@ nlohmann::json behavior_model_to_json(const BehaviorModel& model) {
     }
     json["normalizer"] = bounds;
   }
+  if (model.mirror_symmetric) json["symmetry"] = "mirror";
   if (model.training.is_object()) json["training"] = model.training;
   return json;
 }

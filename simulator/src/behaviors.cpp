@@ -46,6 +46,11 @@ BehaviorLibrary BehaviorLibrary::load(const std::string& path) {
   if (!j.contains("behaviors") || !j["behaviors"].is_object())
     throw SimError(113, path, "/behaviors: missing, expected an object of named polygons");
   BehaviorLibrary lib;
+  if (j.contains("mirror_invariant")) {
+    if (!j["mirror_invariant"].is_boolean())
+      throw SimError(113, path, "/mirror_invariant: expected true or false");
+    lib.mirror_invariant_ = j["mirror_invariant"].get<bool>();
+  }
   for (const auto& [name, b] : j["behaviors"].items()) {
     const std::string where = "/behaviors/" + name + "/vertices";
     if (!b.contains("vertices") || !b["vertices"].is_array() || b["vertices"].size() < 3)

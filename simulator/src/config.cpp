@@ -85,9 +85,23 @@ SimConfig SimConfig::noiseless() const {
   return c;
 }
 
-SimConfig hard_setting(const SimConfig& config) {
-  SimConfig c = config.with_noise_scaled(2.0);
-  c.experiment.random_start_vertex = true;
+TrackerParams tracker_for_laser(const TrackerParams& tracker, const LaserParams& laser) {
+  const double k = laser.range_noise / kTrackerReferenceRangeNoise;
+  if (!(k > 1.0)) return tracker;
+  TrackerParams t = tracker;
+  t.max_fit_rms *= k;
+  t.measurement_sigma *= k;
+  t.cluster_gap *= (k + 1.0) / 2.0;
+  t.map_margin *= (k + 1.0) / 2.0;
+  return t;
+}
+
+double default_noise_scale(const std::string& setting) { return setting == "hard" ? 2.0 : 1.0; }
+
+SimConfig experiment_setting(const SimConfig& config, const std::string& setting,
+                             std::optional<double> noise_scale) {
+  SimConfig c = config.with_noise_scaled(noise_scale.value_or(default_noise_scale(setting)));
+  if (setting == "hard") c.experiment.random_start_vertex = true;
   return c;
 }
 

@@ -112,8 +112,8 @@ struct ContinuousSimulation::Impl {
         seed(s),
         dynamics(w, c.robot, c.experiment.integrator_accuracy, static_cast<int>(n)),
         laser(w, c.laser),
-        detector(w, c.laser, c.tracker, c.robot.radius),
-        tracker(c.tracker),
+        detector(w, c.laser, tracker_for_laser(c.tracker, c.laser), c.robot.radius),
+        tracker(tracker_for_laser(c.tracker, c.laser)),
         identities(n),
         laser_rng(derive_seed(s, 4)) {
     for (std::size_t a = 0; a < n; ++a)
@@ -229,7 +229,7 @@ bool ContinuousSimulation::Impl::place_behavior(ContinuousAgent& agent, double t
     PathParams pp;
     pp.heading = kTwoPi * unit(agent.plan_rng);
     pp.scale = e.scale_min + (e.scale_max - e.scale_min) * unit(agent.plan_rng);
-    pp.clockwise = unit(agent.plan_rng) < 0.5;
+    pp.clockwise = unit(agent.plan_rng) < 0.5 && library->mirror_invariant();
     pp.start_vertex =
         std::min(shape.vertices.size() - 1,
                  static_cast<std::size_t>(unit(agent.plan_rng) * shape.vertices.size()));

@@ -330,9 +330,7 @@ int run_continuous_experiment(const ExperimentOptions& o) {
   write_file(out / "summary.md", summary_markdown(metrics, o, world.name(), encoder_name));
 
   if (o.figures) {
-    const fs::path script = fs::path(data_dir()) / "scripts" / "plot_continuous.py";
-    const std::string command = "/usr/bin/python3 '" + script.string() + "' '" + out.string() + "'";
-    if (!fs::exists(script) || std::system(command.c_str()) != 0) {
+    if (!run_plot_script("plot_continuous.py", {out.string()})) {
       std::fprintf(
           stderr,
           "augur-sim: timelines not drawn (needs /usr/bin/python3 with python3-matplotlib; see "

@@ -64,7 +64,7 @@ EpisodeSpec EpisodeGenerator::next(const std::string& behavior) {
     PathParams pp;
     pp.heading = kTwoPi * unit(rng);
     pp.scale = p_.scale_min + (p_.scale_max - p_.scale_min) * unit(rng);
-    pp.clockwise = unit(rng) < 0.5;
+    pp.clockwise = unit(rng) < 0.5 && library_->mirror_invariant();  // handed behaviors: as listed
     if (p_.random_start_vertex) {
       pp.start_vertex = std::min(shape->vertices.size() - 1, static_cast<size_t>(unit(rng) * shape->vertices.size()));
     }

@@ -30,6 +30,7 @@
 #include "augur/sim/episode.hpp"
 #include "augur/sim/error.hpp"
 #include "augur/sim/experiment_metrics.hpp"
+#include "augur/sim/experiment_summary.hpp"
 #include "augur/sim/experiment_support.hpp"
 #include "augur/sim/model_set.hpp"
 #include "augur/sim/oracle.hpp"
@@ -139,34 +140,75 @@ double number_or_neg_inf(const nlohmann::json& value) {
   return value.is_null() ? -std::numeric_limits<double>::infinity() : value.get<double>();
 }
 
-/// The estimates of one episode, as scores per model in `set.names` order.
-EpisodeScores join(const EpisodeRecord& episode, const std::vector<const nlohmann::json*>& estimates,
-                   const ModelSet& set) {
-  EpisodeScores scores{episode.spec.behavior, {}};
-  for (const nlohmann::json* e : estimates) {
-    EventScores event;
-    event.time = stamp_seconds(*e);
-    const auto& frames = episode.frames;
-    const auto it = std::lower_bound(frames.begin(), frames.end(), std::make_pair(event.time - 1e-6, 0.0));
-    event.percent = it != frames.end() && std::abs(it->first - event.time) < 1e-5 ? it->second : 100.0;
-    event.symbol = e->at("symbol").get<int>();
-    const std::size_t m = set.names.size();
-    event.likelihood.assign(m, 0.0);
-    event.log_p.assign(m, -std::numeric_limits<double>::infinity());
-    event.posterior.assign(m, 0.0);
-    for (const auto& s : e->at("scores")) {
-      const auto pos = std::find(set.names.begin(), set.names.end(), s.at("model").get<std::string>());
-      if (pos == set.names.end()) continue;
-      const auto k = static_cast<std::size_t>(pos - set.names.begin());
-      event.likelihood[k] = s.at("likelihood").get<double>();
-      event.log_p[k] = number_or_neg_inf(s.at("log_p"));
-      event.posterior[k] = s.at("posterior").get<double>();
-    }
-    scores.events.push_back(std::move(event));
+// ---- Joining estimates to episodes --------------------------------------------------------
+
+/// A scored episode: what augurd saw of one track of one lap. A track that is lost and found
+/// again is two episodes, exactly as augurd sees two agents.
+struct ScoredEpisode {
+  std::size_t lap = 0;
+  EpisodeScores scores;
+};
+
+struct Joined {
+  std::vector<ScoredEpisode> episodes;  ///< laps in order, each lap's tracks in id order
+  std::size_t unmatched_agent = 0;      ///< estimates for a track id that followed no lap
+  std::size_t unmatched_frame = 0;      ///< estimates stamped with no frame of their lap
+};
+
+EventScores event_scores(const nlohmann::json& estimate, double percent, const ModelSet& set) {
+  EventScores event;
+  event.time = stamp_seconds(estimate);
+  event.percent = percent;
+  event.symbol = estimate.at("symbol").get<int>();
+  const std::size_t m = set.names.size();
+  event.likelihood.assign(m, 0.0);
+  event.log_p.assign(m, -std::numeric_limits<double>::infinity());
+  event.posterior.assign(m, 0.0);
+  for (const auto& s : estimate.at("scores")) {
+    const auto pos = std::find(set.names.begin(), set.names.end(), s.at("model").get<std::string>());
+    if (pos == set.names.end()) continue;
+    const auto k = static_cast<std::size_t>(pos - set.names.begin());
+    event.likelihood[k] = s.at("likelihood").get<double>();
+    event.log_p[k] = number_or_neg_inf(s.at("log_p"));
+    event.posterior[k] = s.at("posterior").get<double>();
   }
-  std::sort(scores.events.begin(), scores.events.end(),
-            [](const EventScores& a, const EventScores& b) { return a.time < b.time; });
-  return scores;
+  return event;
+}
+
+Joined join(const std::vector<EpisodeRecord>& laps, const std::vector<nlohmann::json>& estimates,
+            const ModelSet& set) {
+  Joined joined;
+  std::map<std::uint64_t, std::size_t> episode_of_track;
+  for (std::size_t lap = 0; lap < laps.size(); ++lap) {
+    for (const auto id : laps[lap].result.track_ids) {
+      episode_of_track[id] = joined.episodes.size();
+      joined.episodes.push_back({lap, {laps[lap].spec.behavior, {}}});
+    }
+    if (laps[lap].result.track_ids.empty()) joined.episodes.push_back({lap, {laps[lap].spec.behavior, {}}});
+  }
+  const std::string channel = set.encoder.observation_channel();
+  for (const auto& e : estimates) {
+    if (e.at("encoder").get<std::string>() != channel) continue;
+    const auto it = episode_of_track.find(e.at("agent_id").get<std::uint64_t>());
+    if (it == episode_of_track.end()) {
+      ++joined.unmatched_agent;
+      continue;
+    }
+    ScoredEpisode& episode = joined.episodes[it->second];
+    const auto& frames = laps[episode.lap].frames;
+    const double time = stamp_seconds(e);
+    const auto frame = std::lower_bound(frames.begin(), frames.end(), std::make_pair(time - 1e-6, 0.0));
+    if (frame == frames.end() || std::abs(frame->first - time) >= 1e-5) {
+      ++joined.unmatched_frame;
+      continue;
+    }
+    episode.scores.events.push_back(event_scores(e, frame->second, set));
+  }
+  for (auto& episode : joined.episodes) {
+    std::sort(episode.scores.events.begin(), episode.scores.events.end(),
+              [](const EventScores& a, const EventScores& b) { return a.time < b.time; });
+  }
+  return joined;
 }
 
 // ---- Outputs -------------------------------------------------------------------------------
@@ -192,110 +234,20 @@ void write_episode_csv(const fs::path& path, const EpisodeScores& episode, const
   write_file(path, text);
 }
 
-nlohmann::json optional_number(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
-nlohmann::json optional_number(const std::optional<int>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
+// ---- One seed ------------------------------------------------------------------------------
 
-std::string percent_text(const nlohmann::json& v) {
-  if (v.is_null()) return "never";
-  char buffer[16];
-  std::snprintf(buffer, sizeof buffer, "%.0f %%", v.get<double>());
-  return buffer;
-}
+/// What the simulator and augurd produced on one seed.
+struct SeedRun {
+  std::vector<EpisodeRecord> laps;
+  std::vector<nlohmann::json> estimates;
+};
 
-/// summary.md: the table, then the paper's three claims, each met or not and what the oracle says.
-/// `first_symbol_names` counts the behaviors whose oracle percent is at their first corner, i.e.
-/// whose first symbol already names them.
-std::string summary_markdown(const nlohmann::json& summary, const nlohmann::json& quality, int first_symbol_names) {
-  std::string md = "# Recognition experiment: " + summary["setting"].get<std::string>() + " setting, " +
-                   summary["encoder"].get<std::string>() + " encoder\n\n";
-  md += std::to_string(summary["episodes_per_behavior"].get<int>()) + " episodes per behavior, seed " +
-        std::to_string(summary["seed"].get<std::uint64_t>()) + ".\n\n";
-  md += "| behavior | mean L highest from | oracle | episodes highest from event 1 | posterior right at 25 % | 40 % | 100 % |\n";
-  md += "|---|---|---|---|---|---|---|\n";
-  int by40 = 0, by25 = 0, oracle_le40 = 0, oracle_le25 = 0, first = 0, episodes = 0, behaviors = 0;
-  for (const auto& [name, b] : summary["behaviors"].items()) {
-    const auto& acc = b["posterior_accuracy"];
-    char row[512];
-    std::snprintf(row, sizeof row, "| %s | %s | %s | %d of %zu | %.2f | %.2f | %.2f |\n", name.c_str(),
-                  percent_text(b["mean_curve_highest_from_percent"]).c_str(), percent_text(b["oracle_percent"]).c_str(),
-                  b["highest_from_first_observation"].get<int>(), b["episodes_highest_from_percent"].size(),
-                  acc["25"].get<double>(), acc["40"].get<double>(), acc["100"].get<double>());
-    md += row;
-    const auto& from = b["mean_curve_highest_from_percent"];
-    const auto& oracle = b["oracle_percent"];
-    by40 += !from.is_null() && from.get<double>() <= 40 ? 1 : 0;
-    by25 += !from.is_null() && from.get<double>() <= 25 ? 1 : 0;
-    oracle_le40 += !oracle.is_null() && oracle.get<double>() <= 40 ? 1 : 0;
-    oracle_le25 += !oracle.is_null() && oracle.get<double>() <= 25 ? 1 : 0;
-    first += b["highest_from_first_observation"].get<int>();
-    episodes += static_cast<int>(b["episodes_highest_from_percent"].size());
-    ++behaviors;
-  }
-  const auto verdict = [&](bool met, bool ruled_out) {
-    return met ? std::string("**met**") : ruled_out ? std::string("not met; the oracle rules it out on this reading of the polygons")
-                                                    : std::string("not met, although the oracle allows it");
-  };
-  md += "\n## The paper's claims\n\n| claim | measured | verdict |\n|---|---|---|\n";
-  md += "| the true behavior is highest by 40 % executed in every case | " + std::to_string(by40) + " of " +
-        std::to_string(behaviors) + " behaviors (oracle allows " + std::to_string(oracle_le40) + ") | " +
-        verdict(by40 == behaviors, oracle_le40 < behaviors) + " |\n";
-  md += "| ... by 25 % in five of six | " + std::to_string(by25) + " of " + std::to_string(behaviors) +
-        " (oracle allows " + std::to_string(oracle_le25) + ") | " + verdict(by25 >= 5, oracle_le25 < 5) + " |\n";
-  md += "| ... from the first observation in half the cases | " + std::to_string(first) + " of " +
-        std::to_string(episodes) + " episodes | " +
-        (2 * first >= episodes ? std::string("**met**")
-         : first_symbol_names == 0
-             ? std::string("not met; no behavior's first symbol is its own (oracle), so a lead from event 1 needs the "
-                           "behaviors that share it to be longer")
-             : std::string("not met, although the oracle allows it")) +
-        " |\n";
-  md += "\n## The encoder on these episodes\n\n";
-  char line[256];
-  std::snprintf(line, sizeof line,
-                "Spurious symbols per episode %.2f, missed symbols per episode %.2f, latency from "
-                "the true corner "
-                "to the symbol: median %.2f s, 95th percentile %.2f s.\n",
-                quality["spurious_per_episode"].get<double>(),
-                quality["missed_per_episode"].get<double>(),
-                quality["latency_median_s"].get<double>(), quality["latency_p95_s"].get<double>());
-  md += line;
-  md += "\n`mean L highest from`: the smallest percent executed from which the true behavior's mean L stays "
-        "strictly highest. `oracle`: the earliest percent at which the behavior's ideal symbols match no other "
-        "behavior's, over every heading, scale, direction (and start vertex in the hard setting).\n";
-  return md;
-}
-
-double quantile(std::vector<double> values, double q) {
-  if (values.empty()) return 0.0;
-  std::sort(values.begin(), values.end());
-  return values[std::min(values.size() - 1, static_cast<std::size_t>(q * static_cast<double>(values.size())))];
-}
-
-std::string plot_script() {
-  for (const auto& p : {fs::path(data_dir()) / "scripts" / "plot_experiment.py"}) {
-    if (fs::exists(p)) return p.string();
-  }
-  return "";
-}
-
-}  // namespace
-
-int run_experiment(const ExperimentOptions& o) {
-  if (o.setting == "continuous") return run_continuous_experiment(o);
-  const World world = World::load(resolve_world(o.world));
-  const BehaviorLibrary library = BehaviorLibrary::load(o.behaviors_file.empty() ? default_behaviors_file() : o.behaviors_file);
-  SimConfig config;
-  if (!o.config_file.empty()) config.apply_file(o.config_file);
-  if (o.setting == "hard") config = hard_setting(config);
-  const std::string encoder_name = o.encoder.empty() ? kDefaultEncoder : o.encoder;
-  const ModelSet set = load_model_set(o.models_dir.empty() ? default_models_dir(encoder_name) : o.models_dir);
-
-  const fs::path out(o.out_dir);
-  std::error_code error;
-  fs::create_directories(out / "episodes", error);
-  if (error) throw SimError(164, o.out_dir, error.message());
-
-  // augurd on its own domain, scoring inline (workers 0) so no estimate waits on a queue.
+/// Starts augurd on its own domain, drives every behavior × episodes on `seed` and collects every
+/// estimate augurd wrote. augurd.log goes into `dir`.
+SeedRun simulate_seed(const ExperimentOptions& o, std::uint64_t seed, const World& world,
+                      const BehaviorLibrary& library, const SimConfig& config, const ModelSet& set,
+                      const fs::path& dir) {
+  // augurd scoring inline (workers 0) so no estimate waits on a queue.
   const std::string augurd = o.augurd.empty() ? find_augurd() : o.augurd;
   if (augurd.empty()) throw SimError(161, "augurd", "not found beside augur-sim; pass --augurd PATH");
   const std::uint32_t domain = choose_domain(o.domain);
@@ -304,38 +256,37 @@ int run_experiment(const ExperimentOptions& o) {
   DaemonProcess daemon(augurd,
                        {"--models", set.dir, "--domain", std::to_string(domain), "--workers", "0",
                         "--recognition", "episodes"},  // the paper's setting: one episode, one behavior
-                       (out / "augurd.log").string());
+                       (dir / "augurd.log").string());
   const bool up = wait_until(
       [&] {
         return collector.loaded_models().size() >= set.names.size() && publisher.track_subscribers() > 0 &&
                collector.estimates_matched();
       },
       30.0);
-  std::fprintf(stderr, "augur-sim: experiment on DDS domain %u (loopback), augurd log %s\n", domain,
-               (out / "augurd.log").string().c_str());
+  std::fprintf(stderr, "augur-sim: seed %llu on DDS domain %u (loopback), augurd log %s\n",
+               static_cast<unsigned long long>(seed), domain, (dir / "augurd.log").string().c_str());
   if (!up || !daemon.running()) {
-    throw SimError(163, (out / "augurd.log").string(), "augurd did not load the model set and match the experiment within 30 s");
+    throw SimError(163, (dir / "augurd.log").string(), "augurd did not load the model set and match the experiment within 30 s");
   }
-
-  // Simulate: behaviors in name order, each on its own random stream.
+  // Behaviors in name order, each on its own random stream.
   Simulation sim(world, config);
-  EpisodeGenerator generator(world, library, config.experiment, o.seed);
+  EpisodeGenerator generator(world, library, config.experiment, seed);
   RecordingPublisher sink(publisher);
-  std::vector<EpisodeRecord> episodes;
-  ProgressBar bar(stderr, library.shapes().size() * o.episodes, "experiment");
+  SeedRun run;
+  ProgressBar bar(stderr, library.shapes().size() * o.episodes, "seed " + std::to_string(seed));
   const double sim0 = sim.time();
   for (const auto& shape : library.shapes()) {
     for (std::size_t k = 0; k < o.episodes; ++k) {
-      bar.update(episodes.size(), sim.time() - sim0);
+      bar.update(run.laps.size(), sim.time() - sim0);
       EpisodeRecord record;
       record.spec = generator.next(shape.name);
       record.result = sim.run_episode(record.spec, &sink);
       record.frames = sink.take_frames();
-      episodes.push_back(std::move(record));
+      run.laps.push_back(std::move(record));
       collector.drain();
     }
   }
-  bar.update(episodes.size(), sim.time() - sim0);
+  bar.update(run.laps.size(), sim.time() - sim0);
   bar.finish();
   // Every frame was written reliably; wait until augurd's estimates stop coming.
   auto quiet_since = Clock::now();
@@ -343,120 +294,147 @@ int run_experiment(const ExperimentOptions& o) {
     if (collector.drain() > 0) quiet_since = Clock::now();
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
+  run.estimates = collector.received();
+  return run;
+}
 
-  // Join estimates to episodes by track id and channel.
-  const std::string channel = set.encoder.observation_channel();
-  std::map<std::uint64_t, std::size_t> episode_of_track;
-  for (std::size_t i = 0; i < episodes.size(); ++i) {
-    for (const auto id : episodes[i].result.track_ids) episode_of_track[id] = i;
+/// The encoder's symbols on one lap (all its tracks) against the ideal symbols of that very lap.
+void score_encoder(const EpisodeRecord& lap, const std::vector<const EventScores*>& events,
+                   const BehaviorShape& shape, const EncoderSpec& encoder, SeedFigures& figures) {
+  std::vector<int> observed;
+  for (const EventScores* e : events) observed.push_back(e->symbol);
+  const IdealSymbols ideal = ideal_symbols(shape, lap.spec.params, encoder);
+  const SymbolMatch match = match_symbols(ideal.symbols, observed);
+  figures.spurious += match.spurious;
+  figures.missed += match.missed;
+  // Turn k is made at waypoint k + 1; leg progress and the stop symbol have no corner.
+  const HeadingChangeParams& params = encoder.heading_change;
+  std::vector<std::size_t> waypoint_of(ideal.symbols.size(), 0);  // 0: not a turn
+  for (std::size_t j = 0, turns = 0; j < ideal.symbols.size(); ++j) {
+    if (params.is_turn_symbol(ideal.symbols[j])) waypoint_of[j] = ++turns;
   }
-  std::vector<std::vector<const nlohmann::json*>> per_episode(episodes.size());
-  for (const auto& e : collector.received()) {
-    if (e.at("encoder").get<std::string>() != channel) continue;
-    const auto it = episode_of_track.find(e.at("agent_id").get<std::uint64_t>());
-    if (it != episode_of_track.end()) per_episode[it->second].push_back(&e);
+  for (const auto& [ideal_index, observed_index] : match.pairs) {
+    for (const auto& arrival : lap.result.arrivals) {
+      if (waypoint_of[ideal_index] != 0 && arrival.index == waypoint_of[ideal_index]) {
+        figures.latencies.push_back(events[observed_index]->time - arrival.t);
+      }
+    }
   }
+}
 
-  // Metrics per behavior, CSVs, the encoder's quality.
-  nlohmann::json summary = {{"setting", o.setting},           {"encoder", encoder_name},
-                            {"episodes_per_behavior", o.episodes}, {"seed", o.seed},
-                            {"behaviors", nlohmann::json::object()}};
-  const auto oracle = oracle_percent(library.shapes(), set.encoder, config.experiment.random_start_vertex);
-  nlohmann::json curves = {{"models", set.names}, {"behaviors", nlohmann::json::object()}};
-  std::vector<std::vector<int>> confusion(set.names.size(), std::vector<int>(set.names.size() + 1, 0));
-  std::size_t spurious = 0, missed = 0;
-  std::vector<double> latencies;
+/// The paper's measures on one seed; each episode's CSV goes into `dir`/episodes.
+SeedFigures score_seed(const SeedRun& run, std::uint64_t seed, const BehaviorLibrary& library,
+                       const ModelSet& set, const fs::path& dir) {
+  const Joined joined = join(run.laps, run.estimates, set);
+  SeedFigures figures;
+  figures.seed = seed;
+  figures.laps = run.laps.size();
+  figures.estimates_received = run.estimates.size();
+  figures.estimates_unmatched_agent = joined.unmatched_agent;
+  figures.estimates_unmatched_frame = joined.unmatched_frame;
+  figures.confusion.assign(set.names.size(), std::vector<int>(set.names.size() + 1, 0));
   for (const auto& shape : library.shapes()) {
     const auto truth_it = std::find(set.names.begin(), set.names.end(), shape.name);
     if (truth_it == set.names.end()) continue;  // a behavior without a model in the set
     const auto truth = static_cast<std::size_t>(truth_it - set.names.begin());
-    std::vector<std::vector<std::vector<double>>> episode_curves;
-    nlohmann::json from_percent = nlohmann::json::array();
-    int from_first = 0;
-    std::map<std::string, int> right = {{"25", 0}, {"40", 0}, {"100", 0}};
-    int k = 0;
-    for (std::size_t i = 0; i < episodes.size(); ++i) {
-      if (episodes[i].spec.behavior != shape.name) continue;
-      const EpisodeScores scores = join(episodes[i], per_episode[i], set);
-      write_episode_csv(out / "episodes" / (shape.name + "-" + std::to_string(k++) + ".csv"), scores, set);
-      episode_curves.push_back(likelihood_curve(scores, set.names.size()));
-      from_percent.push_back(optional_number(highest_from_percent(episode_curves.back(), truth)));
-      from_first += highest_from_first_observation(scores, truth) ? 1 : 0;
+    BehaviorSeedFigures& b = figures.behaviors[shape.name];
+    std::vector<std::vector<std::vector<double>>> curves;
+    std::map<int, int> right = {{25, 0}, {40, 0}, {100, 0}};
+    for (const ScoredEpisode& episode : joined.episodes) {
+      if (run.laps[episode.lap].spec.behavior != shape.name) continue;
+      write_episode_csv(dir / "episodes" / (shape.name + "-" + std::to_string(b.episodes) + ".csv"), episode.scores, set);
+      ++b.episodes;
+      curves.push_back(likelihood_curve(episode.scores, set.names.size()));
+      b.episodes_highest_from.push_back(highest_from_percent(curves.back(), truth));
+      b.episodes_highest_from_first += highest_from_first_observation(episode.scores, truth) ? 1 : 0;
       for (auto& [percent, count] : right) {
-        const auto best = most_likely_at(scores, std::stod(percent));
+        const auto best = most_likely_at(episode.scores, percent);
         count += best && *best == truth ? 1 : 0;
       }
-      const auto final_best = most_likely_at(scores, 100.0);
-      ++confusion[truth][final_best ? *final_best : set.names.size()];
-      // The encoder against the ideal symbols of this very lap.
-      std::vector<int> observed;
-      for (const auto& e : scores.events) observed.push_back(e.symbol);
-      const IdealSymbols ideal = ideal_symbols(shape, episodes[i].spec.params, set.encoder);
-      const SymbolMatch match = match_symbols(ideal.symbols, observed);
-      spurious += match.spurious;
-      missed += match.missed;
-      // Turn k is made at waypoint k + 1; leg progress and the stop symbol have no corner.
-      const HeadingChangeParams& params = set.encoder.heading_change;
-      std::vector<std::size_t> waypoint_of(ideal.symbols.size(), 0);  // 0: not a turn
-      for (std::size_t j = 0, turns = 0; j < ideal.symbols.size(); ++j) {
-        const int symbol = ideal.symbols[j];
-        if (!params.is_progress_symbol(symbol) && symbol != params.stop_symbol())
-          waypoint_of[j] = ++turns;
-      }
-      for (const auto& [ideal_index, observed_index] : match.pairs) {
-        for (const auto& arrival : episodes[i].result.arrivals) {
-          if (waypoint_of[ideal_index] != 0 && arrival.index == waypoint_of[ideal_index]) {
-            latencies.push_back(scores.events[observed_index].time - arrival.t);
-          }
-        }
-      }
+      const auto final_best = most_likely_at(episode.scores, 100.0);
+      ++figures.confusion[truth][final_best ? *final_best : set.names.size()];
     }
-    const auto mean = mean_curve(episode_curves);
-    const double n = std::max<double>(1.0, static_cast<double>(episode_curves.size()));
-    summary["behaviors"][shape.name] = {
-        {"mean_curve_highest_from_percent", optional_number(highest_from_percent(mean, truth))},
-        {"episodes_highest_from_percent", from_percent},
-        {"highest_from_first_observation", from_first},
-        {"posterior_accuracy", {{"25", right["25"] / n}, {"40", right["40"] / n}, {"100", right["100"] / n}}},
-        {"oracle_percent", optional_number(oracle.at(shape.name))}};
-    curves["behaviors"][shape.name] = {{"mean_curve", mean}};
-  }
-  const double total = std::max<double>(1.0, static_cast<double>(episodes.size()));
-  const nlohmann::json quality = {{"encoder", encoder_name},
-                                  {"episodes", episodes.size()},
-                                  {"spurious_per_episode", static_cast<double>(spurious) / total},
-                                  {"missed_per_episode", static_cast<double>(missed) / total},
-                                  {"latency_median_s", quantile(latencies, 0.5)},
-                                  {"latency_p95_s", quantile(latencies, 0.95)},
-                                  {"estimates_received", collector.received().size()}};
-  curves["confusion"] = {{"labels", set.names}, {"counts", confusion}};
-  write_file(out / "summary.json", summary.dump(1) + "\n");
-  write_file(out / "encoder.json", quality.dump(1) + "\n");
-  write_file(out / "curves.json", curves.dump() + "\n");
-  // Behaviors named by their first symbol: the oracle percent is at the first corner.
-  int first_symbol_names = 0;
-  for (const auto& shape : library.shapes()) {
-    const auto& v = shape.vertices;
-    double perimeter = 0.0, first_leg_longest = 0.0;
-    for (std::size_t i = 0; i < v.size(); ++i) {
-      const double leg = norm(v[(i + 1) % v.size()] - v[i]);
-      perimeter += leg;
-      if (i == 0 || config.experiment.random_start_vertex) first_leg_longest = std::max(first_leg_longest, leg);
+    for (const auto& [percent, count] : right) {
+      b.accuracy[percent] = static_cast<double>(count) / std::max<double>(1.0, static_cast<double>(b.episodes));
     }
-    const auto& o = oracle.at(shape.name);
-    first_symbol_names += o && *o <= 100.0 * first_leg_longest / perimeter + 1e-6 ? 1 : 0;
+    b.mean_curve = mean_curve(curves);
+    for (std::size_t lap = 0; lap < run.laps.size(); ++lap) {
+      if (run.laps[lap].spec.behavior != shape.name) continue;
+      b.laps_split += run.laps[lap].result.track_ids.size() > 1 ? 1 : 0;
+      std::vector<const EventScores*> events;
+      for (const ScoredEpisode& episode : joined.episodes) {
+        if (episode.lap != lap) continue;
+        for (const auto& e : episode.scores.events) events.push_back(&e);
+      }
+      std::sort(events.begin(), events.end(), [](const EventScores* a, const EventScores* b) { return a->time < b->time; });
+      score_encoder(run.laps[lap], events, shape, set.encoder, figures);
+    }
   }
-  write_file(out / "summary.md", summary_markdown(summary, quality, first_symbol_names));
+  return figures;
+}
 
-  if (o.figures) {
-    const std::string script = plot_script();
-    const std::string command = "/usr/bin/python3 '" + script + "' '" + out.string() + "'";
-    if (script.empty() || std::system(command.c_str()) != 0) {
-      std::fprintf(stderr, "augur-sim: figures not drawn (needs /usr/bin/python3 with python3-matplotlib; see scripts/setup)\n");
-      return 1;
-    }
+void write_summary(const fs::path& dir, const ExperimentSummary& summary) {
+  write_file(dir / "summary.json", summary_json(summary).dump(1) + "\n");
+  write_file(dir / "encoder.json", encoder_json(summary).dump(1) + "\n");
+  write_file(dir / "curves.json", curves_json(summary).dump() + "\n");
+  write_file(dir / "summary.md", summary_markdown(summary));
+}
+
+}  // namespace
+
+std::vector<std::uint64_t> experiment_seeds(const ExperimentOptions& o) {
+  if (!o.seeds.empty()) return o.seeds;
+  std::vector<std::uint64_t> seeds;
+  for (std::size_t k = 0; k < std::max<std::size_t>(1, o.runs); ++k) seeds.push_back(o.seed + k);
+  return seeds;
+}
+
+ExperimentSummary run_lap_experiment(const ExperimentOptions& o) {
+  const World world = World::load(resolve_world(o.world));
+  const BehaviorLibrary library = BehaviorLibrary::load(o.behaviors_file.empty() ? default_behaviors_file() : o.behaviors_file);
+  SimConfig base;
+  if (!o.config_file.empty()) base.apply_file(o.config_file);
+  const SimConfig config = experiment_setting(base, o.setting, o.noise_scale);
+  const std::string encoder_name = o.encoder.empty() ? kDefaultEncoder : o.encoder;
+  const ModelSet set = load_model_set(o.models_dir.empty() ? default_models_dir(encoder_name) : o.models_dir);
+  const std::vector<std::uint64_t> seeds = experiment_seeds(o);
+
+  ExperimentDescription description;
+  description.setting = o.setting;
+  description.encoder = encoder_name;
+  description.noise_scale = o.noise_scale.value_or(default_noise_scale(o.setting));
+  description.episodes_per_behavior = o.episodes;
+  description.models = set.names;
+  description.oracle_percent = oracle_percent(library.shapes(), set.encoder, config.experiment.random_start_vertex,
+                                                library.mirror_invariant());
+
+  const fs::path out(o.out_dir);
+  std::vector<SeedFigures> figures;
+  for (const auto seed : seeds) {
+    // One seed writes into out_dir itself; several, each into seed-<s>/ with its own summary.
+    const fs::path dir = seeds.size() == 1 ? out : out / ("seed-" + std::to_string(seed));
+    std::error_code error;
+    fs::create_directories(dir / "episodes", error);
+    if (error) throw SimError(164, dir.string(), error.message());
+    const SeedRun run = simulate_seed(o, seed, world, library, config, set, dir);
+    figures.push_back(score_seed(run, seed, library, set, dir));
+    if (seeds.size() > 1) write_summary(dir, summarize(description, {figures.back()}));
   }
-  std::fprintf(stderr, "augur-sim: experiment written to %s (summary.md)\n", out.string().c_str());
+  const ExperimentSummary summary = summarize(description, figures);
+  write_summary(out, summary);
+  return summary;
+}
+
+int run_experiment(const ExperimentOptions& o) {
+  if (o.setting == "continuous") return run_continuous_experiment(o);
+  const ExperimentSummary summary = run_lap_experiment(o);
+  const fs::path out(o.out_dir);
+  if (o.figures && !run_plot_script("plot_experiment.py", {out.string()})) {
+    std::fprintf(stderr, "augur-sim: figures not drawn (needs /usr/bin/python3 with python3-matplotlib; see scripts/setup)\n");
+    return 1;
+  }
+  std::fprintf(stderr, "augur-sim: experiment written to %s (summary.md); right at 100 %%: %.3f\n",
+               out.string().c_str(), summary.accuracy_100.mean);
   return 0;
 }
 

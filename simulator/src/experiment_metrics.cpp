@@ -56,6 +56,15 @@ bool highest_from_first_observation(const EpisodeScores& episode, std::size_t tr
                      [&](const EventScores& e) { return strictly_highest(e.likelihood, truth); });
 }
 
+bool highest_from_first_event(const std::vector<std::vector<double>>& curve, std::size_t truth) {
+  const auto from = highest_from_percent(curve, truth);
+  for (std::size_t p = 0; p < curve.size(); ++p) {
+    const bool observed = std::any_of(curve[p].begin(), curve[p].end(), [](double v) { return v > 0.0; });
+    if (observed) return from && static_cast<std::size_t>(*from) <= p;
+  }
+  return false;
+}
+
 std::optional<std::size_t> most_likely_at(const EpisodeScores& episode, double percent) {
   const EventScores* latest = nullptr;
   for (const auto& e : episode.events) {
@@ -64,6 +73,9 @@ std::optional<std::size_t> most_likely_at(const EpisodeScores& episode, double p
   }
   if (latest == nullptr || latest->posterior.empty()) return std::nullopt;
   const auto best = std::max_element(latest->posterior.begin(), latest->posterior.end());
+  if (!(*best > 0.0) || std::count(latest->posterior.begin(), latest->posterior.end(), *best) > 1) {
+    return std::nullopt;
+  }
   return static_cast<std::size_t>(best - latest->posterior.begin());
 }
 

@@ -1,12 +1,19 @@
 // experiment_support.cpp: a DDS domain of the experiment's own, and writing its outputs.
 #include "augur/sim/experiment_support.hpp"
 
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <random>
 
 #include "augur/dds/participant.hpp"
+#include "augur/sim/data_files.hpp"
 #include "augur/sim/error.hpp"
+
+extern char** environ;
 
 namespace augur::sim {
 
@@ -57,6 +64,23 @@ void write_file(const std::filesystem::path& path, const std::string& text) {
   std::ofstream out(path);
   out << text;
   if (!out) throw SimError(164, path.string(), "cannot write");
+}
+
+bool run_plot_script(const std::string& script, const std::vector<std::string>& arguments) {
+  const std::filesystem::path path = std::filesystem::path(data_dir()) / "scripts" / script;
+  if (!std::filesystem::exists(path)) return false;
+  std::vector<std::string> words = {"/usr/bin/python3", path.string()};
+  words.insert(words.end(), arguments.begin(), arguments.end());
+  std::vector<char*> argv;
+  for (auto& word : words) argv.push_back(word.data());
+  argv.push_back(nullptr);
+  pid_t child = 0;
+  if (posix_spawn(&child, argv[0], nullptr, nullptr, argv.data(), environ) != 0) return false;
+  int status = 0;
+  while (waitpid(child, &status, 0) < 0) {
+    if (errno != EINTR) return false;
+  }
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
 }  // namespace augur::sim

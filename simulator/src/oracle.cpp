@@ -65,12 +65,14 @@ IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params,
 }
 
 std::map<std::string, std::optional<double>> oracle_percent(const std::vector<BehaviorShape>& shapes,
-                                                            const EncoderSpec& spec, bool random_start_vertex) {
+                                                            const EncoderSpec& spec, bool random_start_vertex,
+                                                            bool both_directions) {
   std::map<std::string, std::vector<IdealSymbols>> variants;
   for (const auto& shape : shapes) {
     const std::size_t starts = random_start_vertex ? shape.vertices.size() : 1;
     for (std::size_t start = 0; start < starts; ++start) {
       for (const bool clockwise : {false, true}) {
+        if (clockwise && !both_directions) continue;
         for (const double heading : {0.0, 1.3, 2.9, 4.4}) {
           for (const double scale : {0.5, 1.0, 1.5}) {
             PathParams p;

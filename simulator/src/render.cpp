@@ -10,6 +10,7 @@
 #include "augur/sim/data_files.hpp"
 #include "augur/sim/episode.hpp"
 #include "augur/sim/error.hpp"
+#include "augur/sim/experiment_support.hpp"
 #include "augur/sim/experiment.hpp"
 #include "augur/sim/model_set.hpp"
 #include "augur/sim/simulation.hpp"
@@ -83,9 +84,9 @@ int run_render(const RenderOptions& o) {
                        : "a still is a PNG: name the output *.png (or pass --episode for a *.gif)");
   }
   const World world = World::load(resolve_world(o.world));
-  const BehaviorLibrary library = BehaviorLibrary::load(default_behaviors_file());
-  SimConfig config;
-  if (o.setting == "hard") config = hard_setting(config);
+  const BehaviorLibrary library =
+      BehaviorLibrary::load(o.behaviors_file.empty() ? default_behaviors_file() : o.behaviors_file);
+  const SimConfig config = experiment_setting(SimConfig{}, o.setting, o.noise_scale);
   const ModelSet set = load_model_set(o.models_dir.empty() ? default_models_dir(o.encoder.empty() ? kDefaultEncoder : o.encoder)
                                                            : o.models_dir);
   Simulation sim(world, config);
@@ -118,11 +119,9 @@ int run_render(const RenderOptions& o) {
     out << scene.dump();
     if (!out) throw SimError(164, scene_file, "cannot write");
   }
-  const fs::path script = fs::path(data_dir()) / "scripts" / "plot_render.py";
-  const std::string command = "/usr/bin/python3 '" + script.string() + "' '" + scene_file + "' '" + o.out + "'";
-  const int status = std::system(command.c_str());
+  const bool drawn = run_plot_script("plot_render.py", {scene_file, o.out});
   fs::remove(scene_file);
-  if (status != 0) {
+  if (!drawn) {
     std::fprintf(stderr, "augur-sim: drawing failed (needs /usr/bin/python3 with python3-matplotlib; see scripts/setup)\n");
     return 1;
   }

@@ -32,8 +32,8 @@ Simulation::Simulation(const World& world, const SimConfig& config)
       config_(config),
       dynamics_(world, config.robot, config.experiment.integrator_accuracy),
       laser_(world, config.laser),
-      detector_(world, config.laser, config.tracker, config.robot.radius),
-      tracker_(config.tracker) {}
+      detector_(world, config.laser, tracker_for_laser(config.tracker, config.laser), config.robot.radius),
+      tracker_(tracker_for_laser(config.tracker, config.laser)) {}
 
 EpisodeResult Simulation::run_episode(const EpisodeSpec& spec, FrameSink* sink, const TickHook& hook) {
   const SimConfig& c = config_;

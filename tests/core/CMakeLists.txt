@@ -13,7 +13,8 @@ set(AUGUR_CORE_TESTS
   json_numbers_test
   normalizer_test
   numerics_test
-  heading_change_encoder_test)
+  heading_change_encoder_test
+  mirror_test)
 foreach(test_name IN LISTS AUGUR_CORE_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test_name}.cpp)
     add_executable(${test_name} ${test_name}.cpp)
@@ -31,6 +32,8 @@ foreach(test_name IN LISTS AUGUR_CORE_TESTS)
     gtest_discover_tests(${test_name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
   endif()
 endforeach()
+
+target_compile_definitions(mirror_test PRIVATE AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
 
 # The shipped JSON Schema stays true: it accepts the valid models and rejects the invalid ones.
 find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -37,6 +37,25 @@ TEST(SimConfig, RejectsUnknownKeysAndWrongTypes) {
             "[augur.sim.122] c.json: /laser/range_noise: expected a number, got \"x\"");
 }
 
+// The tracker is set up for its laser: four times the range noise gives 4x the fit gate and
+// measurement sigma and 2.5x the cluster gap and map margin; a laser as quiet as the reference or
+// quieter keeps the defaults exactly.
+TEST(SimConfig, TrackerForLaserScalesTheNoiseDependentParameters) {
+  const TrackerParams defaults;
+  LaserParams laser;
+  laser.range_noise = 0.04;
+  const TrackerParams t = tracker_for_laser(defaults, laser);
+  EXPECT_DOUBLE_EQ(t.max_fit_rms, 0.12);
+  EXPECT_DOUBLE_EQ(t.measurement_sigma, 0.08);
+  EXPECT_DOUBLE_EQ(t.cluster_gap, 0.25);
+  EXPECT_DOUBLE_EQ(t.map_margin, 0.125);
+  EXPECT_EQ(t.gate, defaults.gate);
+  laser.range_noise = 0.005;
+  const TrackerParams quiet = tracker_for_laser(defaults, laser);
+  EXPECT_EQ(quiet.max_fit_rms, defaults.max_fit_rms);
+  EXPECT_EQ(quiet.cluster_gap, defaults.cluster_gap);
+}
+
 // noiseless() zeroes every sensor noise and nothing else.
 TEST(SimConfig, NoiselessZeroesSensorNoise) {
   const SimConfig c = SimConfig{}.noiseless();

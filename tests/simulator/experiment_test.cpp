@@ -5,6 +5,7 @@
 
 #include "augur/sim/behaviors.hpp"
 #include "augur/sim/experiment_metrics.hpp"
+#include "augur/sim/experiment_summary.hpp"
 #include "augur/sim/oracle.hpp"
 
 namespace augur::sim {
@@ -100,6 +101,88 @@ TEST(ExperimentMetrics, FirstObservationAndPosteriorAtPercent) {
   auto early = e;
   early.events[0].likelihood = {0.5, 0.4};
   EXPECT_TRUE(highest_from_first_observation(early, 0));
+}
+
+// A tie or an all-zero posterior is no answer, as in augurd.
+TEST(ExperimentMetrics, ATieOrAZeroPosteriorIsNone) {
+  auto e = two_model_episode();
+  e.events.back().posterior = {0.5, 0.5};
+  EXPECT_FALSE(most_likely_at(e, 100.0).has_value());
+  e.events.back().posterior = {0.0, 0.0};
+  EXPECT_FALSE(most_likely_at(e, 100.0).has_value());
+}
+
+// On a mean curve, "from the first observation" starts where some L first rises above 0.
+TEST(ExperimentMetrics, HighestFromTheFirstEventOfAMeanCurve) {
+  std::vector<std::vector<double>> curve(101, std::vector<double>{0.0, 0.0});
+  for (int p = 20; p <= 100; ++p) curve[static_cast<std::size_t>(p)] = {0.5, 0.3};
+  EXPECT_TRUE(highest_from_first_event(curve, 0));
+  EXPECT_FALSE(highest_from_first_event(curve, 1));
+  curve[20] = {0.3, 0.3};  // a tie at the first event
+  EXPECT_FALSE(highest_from_first_event(curve, 0));
+  EXPECT_FALSE(highest_from_first_event(std::vector<std::vector<double>>(101, {0.0, 0.0}), 0));
+}
+
+// The interval worked out by hand: values 0.9, 1.0, 0.8: mean 0.9, s = 0.1, t(0.975, 2) = 4.303,
+// half-width 4.303 * 0.1 / sqrt(3) = 0.24843; the upper end is clipped to 1.
+TEST(ExperimentSummary, StudentIntervalOverSeeds) {
+  const Interval i = mean_interval({0.9, 1.0, 0.8}, 0.0, 1.0);
+  EXPECT_EQ(i.n, 3u);
+  EXPECT_NEAR(i.mean, 0.9, 1e-12);
+  ASSERT_TRUE(i.low && i.high);
+  EXPECT_NEAR(*i.low, 0.9 - 0.248434, 1e-5);
+  EXPECT_EQ(*i.high, 1.0);
+  const Interval one = mean_interval({0.7}, 0.0, 1.0);
+  EXPECT_EQ(one.mean, 0.7);
+  EXPECT_FALSE(one.low.has_value());
+  const Interval five = mean_interval({1, 2, 3, 4, 5}, 0.0, 10.0);  // s = 1.5811, t(4) = 2.776
+  EXPECT_NEAR(*five.high - five.mean, 2.776 * 1.58113883 / std::sqrt(5.0), 1e-6);
+}
+
+// Two seeds combined: accuracies are the mean of the seeds', the mean curve is over every episode,
+// and the claims are counted on the mean curves, with the oracle beside them but not in the verdict.
+TEST(ExperimentSummary, SeedsCombineAndClaimsUseTheMeanCurves) {
+  ExperimentDescription d;
+  d.setting = "paper";
+  d.encoder = "test";
+  d.episodes_per_behavior = 2;
+  d.models = {"a", "b"};
+  d.oracle_percent = {{"a", 50.0}, {"b", std::nullopt}};
+  auto figures_of = [](std::uint64_t seed, double a_right, double a_level) {
+    SeedFigures f;
+    f.seed = seed;
+    f.confusion = {{1, 1, 0}, {0, 2, 0}};
+    f.laps = 4;
+    std::vector<std::vector<double>> curve(101, std::vector<double>{0.0, 0.0});
+    for (int p = 10; p <= 100; ++p) curve[static_cast<std::size_t>(p)] = {a_level, 0.2};
+    f.behaviors["a"] = {2, 0, {{25, a_right}, {40, a_right}, {100, a_right}}, curve, {}, 0};
+    std::vector<std::vector<double>> b_curve(101, std::vector<double>{0.0, 0.0});
+    for (int p = 60; p <= 100; ++p) b_curve[static_cast<std::size_t>(p)] = {0.1, 0.9};
+    f.behaviors["b"] = {2, 1, {{25, 0.0}, {40, 0.0}, {100, 1.0}}, b_curve, {}, 0};
+    return f;
+  };
+  const ExperimentSummary s = summarize(d, {figures_of(1, 0.5, 0.4), figures_of(2, 1.0, 0.0)});
+  const BehaviorSummary& a = s.behaviors.at("a");
+  EXPECT_NEAR(a.accuracy.at(100).mean, 0.75, 1e-12);
+  EXPECT_NEAR(a.mean_curve[50][0], 0.2, 1e-12);  // (0.4 + 0.0) / 2
+  EXPECT_EQ(a.mean_curve_highest_from, std::nullopt);  // 0.2 vs 0.2: a tie is not highest
+  EXPECT_EQ(a.seeds_never_highest, 1u);
+  const BehaviorSummary& b = s.behaviors.at("b");
+  EXPECT_EQ(b.mean_curve_highest_from, 60);
+  EXPECT_TRUE(b.mean_curve_highest_from_first_event);
+  EXPECT_TRUE(b.leads_before_oracle);  // no oracle percent: the symbols never tell it apart
+  EXPECT_EQ(b.laps_split, 2u);
+  EXPECT_EQ(s.confusion[0][0], 2);
+  EXPECT_NEAR(s.accuracy_100.mean, (0.75 + 1.0) / 2, 1e-12);
+  const nlohmann::json json = summary_json(s);
+  EXPECT_EQ(json["seeds"], (nlohmann::json{1, 2}));
+  EXPECT_EQ(json["claims"][0]["behaviors_meeting"], 0);  // nobody by 40 %
+  EXPECT_EQ(json["claims"][0]["met"], false);
+  EXPECT_EQ(json["claims"][2]["behaviors_meeting"], 1);  // b from its first event: half of two
+  EXPECT_EQ(json["claims"][2]["met"], true);
+  const std::string md = summary_markdown(s);
+  EXPECT_NE(md.find("| b | 60 % |"), std::string::npos) << md;
+  EXPECT_NE(md.find("t/T_i"), std::string::npos);
 }
 
 TEST(ExperimentMetrics, SymbolMatchCountsMissedAndSpurious) {

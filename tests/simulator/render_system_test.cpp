@@ -46,6 +46,21 @@ TEST(RenderSystem, WritesAPngOfOneMomentAndAGifOfAWholeEpisode) {
   EXPECT_GT(gif_frames(gif), 10) << "an animation of the whole episode";
 }
 
+// The plotting interpreter gets its arguments as a vector, never through a shell: a path with a
+// quote and a command in it is just a file name.
+TEST(RenderSystem, AnOutputPathWithAQuoteRunsNoCommand) {
+  const std::string dir = ::testing::TempDir() + "/render_quote";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string png = dir + "/it's;touch " + dir + "/pwned;'.png";
+  int status = 0;
+  const std::string out =
+      augur::sim::test::run_program(AUGUR_SIM_EXE, "render --seed 4 -o \"" + png + "\"", &status);
+  ASSERT_EQ(status, 0) << out;
+  EXPECT_EQ(read_bytes(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/pwned"));
+}
+
 // An output it cannot draw (a still as BMP, an episode as PNG) is refused before simulating,
 // with a message naming the file and error 166.
 TEST(RenderSystem, AnOutputOfTheWrongTypeIsAClearError) {

@@ -136,6 +136,32 @@ TEST(Simulation, TrackerRmseOutToSevenAndAHalfMetres) {
   EXPECT_LE(std::sqrt(se_vel / n), 0.10);
 }
 
+// With six times the laser noise (6 cm) the tracker, configured for its laser
+// (tracker_for_laser), still follows the agent under one track id per episode, within 12 cm.
+TEST(Simulation, ATrackerMatchedToItsLaserKeepsTheAgentAtSixTimesTheNoise) {
+  Inputs s;
+  const SimConfig config = SimConfig{}.with_noise_scaled(6.0);
+  Simulation sim(s.world, config);
+  EpisodeGenerator gen(s.world, s.library, config.experiment, 29);
+  for (int e = 0; e < 3; ++e) {
+    Recorder rec;
+    sim.run_episode(gen.next(), &rec);
+    std::set<std::uint64_t> ids;
+    double se_pos = 0;
+    long n = 0;
+    for (const auto& row : rec.rows) {
+      for (const auto& tr : row.tracks) {
+        ids.insert(tr.id);
+        se_pos += std::pow(tr.x - row.truth.pose.x, 2) + std::pow(tr.y - row.truth.pose.y, 2);
+        ++n;
+      }
+    }
+    EXPECT_EQ(ids.size(), 1u) << "episode " << e;
+    EXPECT_GT(n, static_cast<long>(rec.rows.size()) * 90 / 100) << "episode " << e;
+    EXPECT_LE(std::sqrt(se_pos / std::max(1L, n)), 0.12) << "episode " << e;
+  }
+}
+
 // The same seed gives bit-identical tracks and truth; another seed gives different ones.
 TEST(Simulation, SameSeedGivesIdenticalTracks) {
   Inputs s;

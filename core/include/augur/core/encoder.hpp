@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "augur/core/error.hpp"
@@ -58,7 +59,16 @@ struct HeadingChangeParams {
   int as_first_turn(int symbol) const;
   /// The symbol of a settled turn; previous_leg <= 0 means there was no earlier leg.
   int turn_symbol(double turn_deg, double leg, double previous_leg) const;
+  /// The symbol the mirror image of the track emits instead (the track reflected in a line):
+  /// a turn's bin b becomes (turn_bins() - b) mod turn_bins(), its ratio bin stays; leg progress
+  /// and "stopped" are their own mirror images.
+  int mirror_symbol(int symbol) const;
 };
+
+/// The first parameter of `params` that is out of range, as {key, rule} (e.g. {"bin_width_deg",
+/// "bin width must divide 360 and lie in (0, 180]"}); nothing when every one is valid. The one
+/// set of rules that parse_encoder_spec() and HeadingChangeEncoder both apply.
+std::optional<std::pair<std::string, std::string>> invalid_parameter(const HeadingChangeParams& params);
 
 /// An encoder spec as written in a model file, e.g.
 ///   {"name": "heading_change", "bin_width_deg": 30, ...} or
@@ -77,6 +87,9 @@ struct EncoderSpec {
   /// The name observations carry on rt/augur/observations to feed models with this encoder:
   /// the track encoder's name, or the external channel.
   std::string observation_channel() const;
+  /// mirror_symbols()[k]: the symbol a reflected track emits where the track emits k (see
+  /// HeadingChangeParams::mirror_symbol); empty for "external", whose symbols have no known mirror.
+  std::vector<int> mirror_symbols() const;
   /// A canonical string; equal keys mean identical encoders.
   std::string key() const;
   nlohmann::json to_json() const;

@@ -31,6 +31,9 @@ struct BehaviorModel {
   /// Bounds for t = 1..normalizer.size(); empty until computed (see with_normalizer()).
   std::vector<NormalizerBound> normalizer;
   nlohmann::json training;  ///< provenance, free-form object; null when absent
+  /// "symmetry": "mirror" in the file: a lap and its mirror image score the same, because the
+  /// HMM's states are mirror-tied (mirror.hpp); checked when the file is loaded.
+  bool mirror_symmetric = false;
 };
 
 /// True for a valid model name: 1-64 characters of [A-Za-z0-9_.-] (file names and topics stay safe).

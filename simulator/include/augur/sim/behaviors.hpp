@@ -46,11 +46,16 @@ class BehaviorLibrary {
  public:
   static BehaviorLibrary load(const std::string& path);
   const std::vector<BehaviorShape>& shapes() const { return shapes_; }
+  /// "mirror_invariant" in the file (default true): each behavior may be driven either way round,
+  /// and a lap and its mirror image are the same behavior (the paper's). False for handed
+  /// behaviors ("turn left at the door"): they are always driven as listed.
+  bool mirror_invariant() const { return mirror_invariant_; }
   /// @throws SimError 115 for an unknown name, listing the known ones.
   const BehaviorShape& find(const std::string& name) const;
 
  private:
   std::vector<BehaviorShape> shapes_;
+  bool mirror_invariant_ = true;
 };
 
 }  // namespace augur::sim

@@ -1,6 +1,7 @@
 // config.hpp: every physical, sensor, controller and tracker parameter, with its default and unit.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -155,7 +156,23 @@ struct SimConfig {
   SimConfig with_noise_scaled(double factor) const;
 };
 
-/// The experiment's hard setting: `config` with a random start vertex and twice its sensor noise.
-SimConfig hard_setting(const SimConfig& config);
+/// The laser range noise the tracker's defaults are set for (LaserParams::range_noise's default).
+inline constexpr double kTrackerReferenceRangeNoise = 0.01;
+
+/// `tracker` configured for `laser`, as a tracker is set up for the scanner it runs on: with a
+/// laser k = range_noise / kTrackerReferenceRangeNoise times noisier (k > 1), the circle-fit gate
+/// (max_fit_rms) and the Kalman filter's measurement_sigma grow k times, and the cluster gap and
+/// map margin (part beam geometry, part noise) (k + 1) / 2 times. Quieter lasers keep the defaults.
+/// Without it a 4 cm laser breaks the agent into clusters the fit rejects, and the track is lost
+/// every few seconds (docs/simulator.md, "Sensor noise and the tracker").
+TrackerParams tracker_for_laser(const TrackerParams& tracker, const LaserParams& laser);
+
+/// The sensor noise scale a setting uses unless told otherwise: 1 for "paper", 2 for "hard".
+double default_noise_scale(const std::string& setting);
+
+/// `config` in an experiment setting: "paper" (laps start at the first vertex) or "hard" (a random
+/// start vertex), with every sensor noise times `noise_scale` (default_noise_scale() if unset).
+SimConfig experiment_setting(const SimConfig& config, const std::string& setting,
+                             std::optional<double> noise_scale = std::nullopt);
 
 }  // namespace augur::sim

@@ -34,8 +34,13 @@ std::optional<int> highest_from_percent(const std::vector<std::vector<double>>& 
 /// True when the true model's L is strictly the highest at every event, from the first.
 bool highest_from_first_observation(const EpisodeScores& episode, std::size_t truth);
 
+/// True when `curve[p][truth]` is strictly the highest from the first percent at which any
+/// model's L is above 0 (the first observation, on a mean curve) to 100.
+bool highest_from_first_event(const std::vector<std::vector<double>>& curve, std::size_t truth);
+
 /// The model with the highest exclusive posterior after the latest event at or before
-/// `percent` (all events for 100); nullopt when no event happened by then.
+/// `percent` (all events for 100); nullopt when no event happened by then, or when the highest
+/// posterior is 0 or shared (a tie is no answer, as in augurd).
 std::optional<std::size_t> most_likely_at(const EpisodeScores& episode, double percent);
 
 /// Matches observed symbols to ideal ones (longest common subsequence).

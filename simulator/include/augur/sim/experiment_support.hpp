@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace augur::sim {
 
@@ -33,5 +34,10 @@ std::uint32_t choose_domain(const std::optional<std::uint32_t>& requested);
 
 /// Writes `text` to `path`. @throws SimError 164 when it cannot.
 void write_file(const std::filesystem::path& path, const std::string& text);
+
+/// Runs the data directory's scripts/`script` with /usr/bin/python3 and `arguments` as its
+/// argument vector (posix_spawn, never a shell, so any path is safe) and waits for it. True when
+/// it exists, ran and exited 0.
+bool run_plot_script(const std::string& script, const std::vector<std::string>& arguments);
 
 }  // namespace augur::sim

@@ -27,7 +27,9 @@ IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params,
 /// symbols, over every variant (headings, scales 0.5-1.5, both directions, and every start
 /// vertex when `random_start_vertex`), are a prefix of no other behavior's ideal symbols. The
 /// worst variant counts. nullopt when some variant's whole sequence is a prefix of another's.
+/// Handed behavior sets (`both_directions` false) are driven only as listed.
 std::map<std::string, std::optional<double>> oracle_percent(const std::vector<BehaviorShape>& shapes,
-                                                            const EncoderSpec& spec, bool random_start_vertex);
+                                                            const EncoderSpec& spec, bool random_start_vertex,
+                                                            bool both_directions = true);
 
 }  // namespace augur::sim

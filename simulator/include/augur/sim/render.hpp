@@ -2,6 +2,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 
 namespace augur::sim {
@@ -13,6 +14,8 @@ struct RenderOptions {
   std::string behavior;        ///< "" = a random one
   std::string setting = "paper";
   std::string world = "office";
+  std::string behaviors_file;  ///< "" = the data directory's behaviors.json
+  std::optional<double> noise_scale;  ///< unset: the setting's own
   std::string encoder;         ///< model set for the L bars; "" = the default set
   std::string models_dir;      ///< overrides `encoder`
 };
