@@ -300,10 +300,11 @@ SeedRun simulate_seed(const ExperimentOptions& o, std::uint64_t seed, const Worl
 
 /// The encoder's symbols on one lap (all its tracks) against the ideal symbols of that very lap.
 void score_encoder(const EpisodeRecord& lap, const std::vector<const EventScores*>& events,
-                   const BehaviorShape& shape, const EncoderSpec& encoder, SeedFigures& figures) {
+                   const BehaviorShape& shape, const EncoderSpec& encoder, const OracleSetup& setup,
+                   SeedFigures& figures) {
   std::vector<int> observed;
   for (const EventScores* e : events) observed.push_back(e->symbol);
-  const IdealSymbols ideal = ideal_symbols(shape, lap.spec.params, encoder);
+  const IdealSymbols ideal = ideal_symbols(shape, lap.spec.params, encoder, setup);
   const SymbolMatch match = match_symbols(ideal.symbols, observed);
   figures.spurious += match.spurious;
   figures.missed += match.missed;
@@ -324,7 +325,7 @@ void score_encoder(const EpisodeRecord& lap, const std::vector<const EventScores
 
 /// The paper's measures on one seed; each episode's CSV goes into `dir`/episodes.
 SeedFigures score_seed(const SeedRun& run, std::uint64_t seed, const BehaviorLibrary& library,
-                       const ModelSet& set, const fs::path& dir) {
+                       const ModelSet& set, const OracleSetup& setup, const fs::path& dir) {
   const Joined joined = join(run.laps, run.estimates, set);
   SeedFigures figures;
   figures.seed = seed;
@@ -367,7 +368,7 @@ SeedFigures score_seed(const SeedRun& run, std::uint64_t seed, const BehaviorLib
         for (const auto& e : episode.scores.events) events.push_back(&e);
       }
       std::sort(events.begin(), events.end(), [](const EventScores* a, const EventScores* b) { return a->time < b->time; });
-      score_encoder(run.laps[lap], events, shape, set.encoder, figures);
+      score_encoder(run.laps[lap], events, shape, set.encoder, setup, figures);
     }
   }
   return figures;
@@ -405,8 +406,8 @@ ExperimentSummary run_lap_experiment(const ExperimentOptions& o) {
   description.noise_scale = o.noise_scale.value_or(default_noise_scale(o.setting));
   description.episodes_per_behavior = o.episodes;
   description.models = set.names;
-  description.oracle_percent = oracle_percent(library.shapes(), set.encoder, config.experiment.random_start_vertex,
-                                                library.mirror_invariant());
+  const OracleSetup oracle = oracle_setup(config, library);
+  description.oracle_percent = oracle_percent(library.shapes(), set.encoder, oracle);
 
   const fs::path out(o.out_dir);
   std::vector<SeedFigures> figures;
@@ -417,7 +418,7 @@ ExperimentSummary run_lap_experiment(const ExperimentOptions& o) {
     fs::create_directories(dir / "episodes", error);
     if (error) throw SimError(164, dir.string(), error.message());
     const SeedRun run = simulate_seed(o, seed, world, library, config, set, dir);
-    figures.push_back(score_seed(run, seed, library, set, dir));
+    figures.push_back(score_seed(run, seed, library, set, oracle, dir));
     if (seeds.size() > 1) write_summary(dir, summarize(description, {figures.back()}));
   }
   const ExperimentSummary summary = summarize(description, figures);

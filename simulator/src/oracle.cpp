@@ -8,14 +8,15 @@ namespace augur::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
-constexpr double kSpeed = 0.3, kPeriod = 0.1, kClosingLeg = 0.6, kEndStop = 4.0;
+constexpr double kPeriod = 0.1;  // s, the laser's frame period
 
 struct IdealDriver {
-  IdealDriver(const HeadingChangeParams& params, double perimeter)
-      : params(params), encoder(params), perimeter(perimeter) {}
+  IdealDriver(const HeadingChangeParams& params, double perimeter, double speed)
+      : params(params), encoder(params), perimeter(perimeter), speed(speed) {}
   HeadingChangeParams params;
   HeadingChangeEncoder encoder;
   double perimeter;
+  double speed;
   double t = 0.0;
   std::vector<int> symbols;
   std::vector<double> symbol_percent;
@@ -36,9 +37,9 @@ struct IdealDriver {
   }
   void leg(Vec2 a, Vec2 b) {
     const double length = norm(b - a);
-    const Vec2 v = (kSpeed / length) * (b - a);
+    const Vec2 v = (speed / length) * (b - a);
     const double start = driven;
-    for (double d = 0.0; d < length; d += kSpeed * kPeriod) {
+    for (double d = 0.0; d < length; d += speed * kPeriod) {
       driven = start + d;
       sample(a + (d / length) * (b - a), v);
     }
@@ -48,10 +49,23 @@ struct IdealDriver {
 
 }  // namespace
 
-IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params, const EncoderSpec& spec) {
-  const Path path = make_path(shape, params, kClosingLeg);
+OracleSetup oracle_setup(const SimConfig& config, const BehaviorLibrary& library) {
+  OracleSetup setup;
+  setup.speed = config.robot.max_speed;
+  setup.closing_leg = config.experiment.closing_leg;
+  setup.end_stop = config.experiment.end_pause;
+  setup.scale_min = config.experiment.scale_min;
+  setup.scale_max = config.experiment.scale_max;
+  setup.random_start_vertex = config.experiment.random_start_vertex;
+  setup.both_directions = library.mirror_invariant();
+  return setup;
+}
+
+IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params, const EncoderSpec& spec,
+                           const OracleSetup& setup) {
+  const Path path = make_path(shape, params, setup.closing_leg);
   const std::size_t n = shape.vertices.size();
-  IdealDriver driver(spec.heading_change, path.perimeter);
+  IdealDriver driver(spec.heading_change, path.perimeter, setup.speed);
   driver.stand(path.waypoints[0], 1.0);
   for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
     driver.leg(path.waypoints[i - 1], path.waypoints[i]);
@@ -60,27 +74,26 @@ IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params,
     if (i <= n) driver.stand(path.waypoints[i], 1.0);  // turning in place
   }
   driver.corner_percent = 100.0;
-  driver.stand(path.waypoints.back(), kEndStop);
+  driver.stand(path.waypoints.back(), setup.end_stop);
   return {driver.symbols, driver.symbol_percent};
 }
 
 std::map<std::string, std::optional<double>> oracle_percent(const std::vector<BehaviorShape>& shapes,
-                                                            const EncoderSpec& spec, bool random_start_vertex,
-                                                            bool both_directions) {
+                                                            const EncoderSpec& spec, const OracleSetup& setup) {
   std::map<std::string, std::vector<IdealSymbols>> variants;
   for (const auto& shape : shapes) {
-    const std::size_t starts = random_start_vertex ? shape.vertices.size() : 1;
+    const std::size_t starts = setup.random_start_vertex ? shape.vertices.size() : 1;
     for (std::size_t start = 0; start < starts; ++start) {
       for (const bool clockwise : {false, true}) {
-        if (clockwise && !both_directions) continue;
+        if (clockwise && !setup.both_directions) continue;
         for (const double heading : {0.0, 1.3, 2.9, 4.4}) {
-          for (const double scale : {0.5, 1.0, 1.5}) {
+          for (const double scale : {setup.scale_min, (setup.scale_min + setup.scale_max) / 2, setup.scale_max}) {
             PathParams p;
             p.heading = heading;
             p.scale = scale;
             p.clockwise = clockwise;
             p.start_vertex = start;
-            variants[shape.name].push_back(ideal_symbols(shape, p, spec));
+            variants[shape.name].push_back(ideal_symbols(shape, p, spec, setup));
           }
         }
       }

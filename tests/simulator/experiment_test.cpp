@@ -39,7 +39,7 @@ TEST(Oracle, IdealSymbolsOfTheRectangle) {
 // their second corner: 4.5/9 and 5/12.
 TEST(Oracle, OraclePercentsOfBothEncoders) {
   const auto library = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
-  const auto paper = oracle_percent(library.shapes(), spec_of(kHeadingChange), false);
+  const auto paper = oracle_percent(library.shapes(), spec_of(kHeadingChange), OracleSetup{});
   const double convex = 100.0 * 4.0 / (2.5 + 1.5 + 2 * std::hypot(1.25, 0.7217) + 1.5);
   const std::map<std::string, double> expected_paper{{"rectangle", 100.0},   {"triangle", 200.0 / 3},
                                                      {"trapezoid", 550.0 / 9}, {"convex_box", convex},
@@ -48,7 +48,7 @@ TEST(Oracle, OraclePercentsOfBothEncoders) {
     ASSERT_TRUE(paper.at(name).has_value()) << name;
     EXPECT_NEAR(*paper.at(name), percent, 0.05) << name;
   }
-  const auto ours = oracle_percent(library.shapes(), spec_of(kTurnLegRatio), false);
+  const auto ours = oracle_percent(library.shapes(), spec_of(kTurnLegRatio), OracleSetup{});
   auto expected_ours = expected_paper;
   expected_ours["rectangle"] = 50.0;
   expected_ours["concave_box"] = 500.0 / 12;
@@ -60,12 +60,34 @@ TEST(Oracle, OraclePercentsOfBothEncoders) {
   // trapezoid's second legs are no longer than their first) is told once it passes 2.4 m: at
   // 4.4 of 12 m. The others are told at a corner, as before. Samples are 3 cm apart: 0.5 % at
   // scale 0.5.
-  const auto progress = oracle_percent(library.shapes(), spec_of(kTurnLegRatioWithProgress), false);
+  const auto progress = oracle_percent(library.shapes(), spec_of(kTurnLegRatioWithProgress), OracleSetup{});
   auto expected_progress = expected_ours;
   expected_progress["hourglass"] = 100.0 * 4.4 / 12.0;
   for (const auto& [name, percent] : expected_progress) {
     ASSERT_TRUE(progress.at(name).has_value()) << name;
     EXPECT_NEAR(*progress.at(name), percent, 0.6) << name;
+  }
+}
+
+// The hard setting (every start vertex): more variants can only make a behavior's oracle later.
+// With heading_change the rectangle's four 90° turns are a prefix of the concave box's from its
+// sixth vertex (90, 90, 90 then 90, 90, 90 cyclically) until "stopped", and the triangle's 120°
+// turns start the trapezoid (from vertex 3: 120, 120, 60) and the hourglass (from vertex 3:
+// 120, 120, -120) until its third, closing turn: both at 100 %.
+TEST(Oracle, TheHardSettingOracleFromTheConfig) {
+  const auto library = BehaviorLibrary::load(AUGUR_SIM_DIR "/data/behaviors.json");
+  const OracleSetup paper = oracle_setup(experiment_setting(SimConfig{}, "paper"), library);
+  const OracleSetup hard = oracle_setup(experiment_setting(SimConfig{}, "hard"), library);
+  EXPECT_FALSE(paper.random_start_vertex);
+  EXPECT_TRUE(hard.random_start_vertex);
+  EXPECT_EQ(hard.closing_leg, SimConfig{}.experiment.closing_leg);
+  const auto easy = oracle_percent(library.shapes(), spec_of(kHeadingChange), paper);
+  const auto harder = oracle_percent(library.shapes(), spec_of(kHeadingChange), hard);
+  EXPECT_NEAR(harder.at("rectangle").value_or(-1), 100.0, 1e-9);
+  EXPECT_NEAR(harder.at("triangle").value_or(-1), 100.0, 1e-9);
+  for (const auto& [name, percent] : easy) {
+    ASSERT_TRUE(percent.has_value()) << name;
+    EXPECT_GE(harder.at(name).value_or(101.0), *percent - 1e-9) << name;
   }
 }
 
