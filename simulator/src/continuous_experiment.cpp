@@ -220,8 +220,10 @@ int run_continuous_experiment(const ExperimentOptions& o) {
   const World world = World::load(resolve_world(o.world));
   const BehaviorLibrary library =
       BehaviorLibrary::load(o.behaviors_file.empty() ? default_behaviors_file() : o.behaviors_file);
-  SimConfig config;
-  if (!o.config_file.empty()) config.apply_file(o.config_file);
+  SimConfig base;
+  if (!o.config_file.empty()) base.apply_file(o.config_file);
+  // Continuous mode draws its own start vertices; only the noise scale is the setting's here.
+  const SimConfig config = base.with_noise_scaled(o.noise_scale.value_or(1.0));
   const std::string encoder_name = o.encoder.empty() ? kDefaultEncoder : o.encoder;
   const ModelSet set =
       load_model_set(o.models_dir.empty() ? default_models_dir(encoder_name) : o.models_dir);
