@@ -29,11 +29,6 @@ double quantile(std::vector<double> values, double q) {
 nlohmann::json optional_json(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 nlohmann::json optional_json(const std::optional<int>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
-nlohmann::json interval_json(const Interval& i) {
-  nlohmann::json ci = i.low && i.high ? nlohmann::json::array({*i.low, *i.high}) : nlohmann::json();
-  return {{"mean", i.mean}, {"ci95", ci}, {"seeds", i.n}};
-}
-
 std::string format(const char* pattern, double value) {
   char buffer[64];
   std::snprintf(buffer, sizeof buffer, pattern, value);
@@ -42,13 +37,6 @@ std::string format(const char* pattern, double value) {
 
 std::string percent_text(const std::optional<int>& v) { return v ? format("%.0f %%", *v) : "never"; }
 std::string percent_text(const std::optional<double>& v) { return v ? format("%.0f %%", *v) : "never"; }
-
-// "0.93 [0.85, 1.00]", or "0.93" with one seed.
-std::string interval_text(const Interval& i, const char* pattern) {
-  std::string text = format(pattern, i.mean);
-  if (i.low && i.high) text += " [" + format(pattern, *i.low) + ", " + format(pattern, *i.high) + "]";
-  return text;
-}
 
 struct Claim {
   std::string text;
@@ -94,6 +82,17 @@ Interval mean_interval(const std::vector<double>& values, double low_limit, doub
   interval.low = std::max(low_limit, interval.mean - half);
   interval.high = std::min(high_limit, interval.mean + half);
   return interval;
+}
+
+nlohmann::json interval_json(const Interval& i) {
+  nlohmann::json ci = i.low && i.high ? nlohmann::json::array({*i.low, *i.high}) : nlohmann::json();
+  return {{"mean", i.mean}, {"ci95", ci}, {"seeds", i.n}};
+}
+
+std::string interval_text(const Interval& i, const char* pattern) {
+  std::string text = format(pattern, i.mean);
+  if (i.low && i.high) text += " [" + format(pattern, *i.low) + ", " + format(pattern, *i.high) + "]";
+  return text;
 }
 
 ExperimentSummary summarize(const ExperimentDescription& description, const std::vector<SeedFigures>& seeds) {

@@ -1,6 +1,7 @@
 // sweep.cpp: `augur-sim sweep`: the lap experiment against sensor noise, with intervals.
 #include <cstdio>
 #include <filesystem>
+#include <vector>
 
 #include "augur/sim/error.hpp"
 #include "augur/sim/experiment.hpp"
@@ -17,21 +18,6 @@ std::string scale_name(double scale) {
   return buffer;
 }
 
-nlohmann::json interval_entry(const Interval& i) {
-  nlohmann::json ci = i.low && i.high ? nlohmann::json::array({*i.low, *i.high}) : nlohmann::json();
-  return {{"mean", i.mean}, {"ci95", ci}};
-}
-
-std::string interval_cell(const Interval& i) {
-  char buffer[64];
-  if (i.low && i.high) {
-    std::snprintf(buffer, sizeof buffer, "%.2f [%.2f, %.2f]", i.mean, *i.low, *i.high);
-  } else {
-    std::snprintf(buffer, sizeof buffer, "%.2f", i.mean);
-  }
-  return buffer;
-}
-
 }  // namespace
 
 int run_sweep(const ExperimentOptions& options, const std::vector<double>& noise_scales) {
@@ -45,55 +31,42 @@ int run_sweep(const ExperimentOptions& options, const std::vector<double>& noise
                           {"episodes_per_behavior", options.episodes},
                           {"accuracy_100", nlohmann::json::array()},
                           {"behaviors", nlohmann::json::object()}};
-  std::string md;
+  std::vector<ExperimentSummary> summaries;
   for (const double scale : noise_scales) {
     ExperimentOptions o = options;
     o.noise_scale = scale;
     o.out_dir = (out / ("noise-" + scale_name(scale))).string();
     std::fprintf(stderr, "augur-sim: sweep: noise x%s\n", scale_name(scale).c_str());
-    const ExperimentSummary summary = run_lap_experiment(o);
-    sweep["encoder"] = summary.description.encoder;
-    sweep["accuracy_100"].push_back(interval_entry(summary.accuracy_100));
-    if (md.empty()) {
-      md = "# Noise sweep: " + options.setting + " setting, " + summary.description.encoder +
-           " encoder\n\nRight at 100 % (mean over seeds [95 % CI]); each column a noise scale.\n\n| behavior |";
-      for (const double s : noise_scales) md += " ×" + scale_name(s) + " |";
-      md += "\n|---|";
-      for (std::size_t k = 0; k < noise_scales.size(); ++k) md += "---|";
-      md += "\n";
-    }
+    summaries.push_back(run_lap_experiment(o));
+  }
+  const std::string encoder = summaries.empty() ? "" : summaries.front().description.encoder;
+  sweep["encoder"] = encoder;
+  std::string md = "# Noise sweep: " + options.setting + " setting, " + encoder +
+                   " encoder\n\nRight at 100 % (mean over seeds [95 % CI]); each column a noise scale.\n\n| behavior |";
+  for (const double scale : noise_scales) md += " ×" + scale_name(scale) + " |";
+  md += "\n|---|";
+  for (std::size_t k = 0; k < noise_scales.size(); ++k) md += "---|";
+  md += "\n";
+  for (const ExperimentSummary& summary : summaries) {
+    sweep["accuracy_100"].push_back(interval_json(summary.accuracy_100));
     for (const auto& [name, b] : summary.behaviors) {
       nlohmann::json& entry = sweep["behaviors"][name];
-      entry["accuracy_100"].push_back(interval_entry(b.accuracy.at(100)));
+      entry["accuracy_100"].push_back(interval_json(b.accuracy.at(100)));
       entry["mean_curve_highest_from_percent"].push_back(
           b.mean_curve_highest_from ? nlohmann::json(*b.mean_curve_highest_from) : nlohmann::json());
-      entry["seed_highest_from_percent"].push_back(interval_entry(b.highest_from));
+      entry["seed_highest_from_percent"].push_back(interval_json(b.highest_from));
     }
   }
   // The table: one row per behavior, then all of them.
-  for (const auto& [name, entry] : sweep["behaviors"].items()) {
-    md += "| " + name + " |";
-    for (const auto& a : entry["accuracy_100"]) {
-      Interval i;
-      i.mean = a["mean"].get<double>();
-      if (!a["ci95"].is_null()) {
-        i.low = a["ci95"][0].get<double>();
-        i.high = a["ci95"][1].get<double>();
-      }
-      md += " " + interval_cell(i) + " |";
+  if (!summaries.empty()) {
+    for (const auto& [name, b] : summaries.front().behaviors) {
+      md += "| " + name + " |";
+      for (const ExperimentSummary& summary : summaries) md += " " + interval_text(summary.behaviors.at(name).accuracy.at(100), "%.2f") + " |";
+      md += "\n";
     }
-    md += "\n";
   }
   md += "| all |";
-  for (const auto& a : sweep["accuracy_100"]) {
-    Interval i;
-    i.mean = a["mean"].get<double>();
-    if (!a["ci95"].is_null()) {
-      i.low = a["ci95"][0].get<double>();
-      i.high = a["ci95"][1].get<double>();
-    }
-    md += " **" + interval_cell(i) + "** |";
-  }
+  for (const ExperimentSummary& summary : summaries) md += " **" + interval_text(summary.accuracy_100, "%.2f") + "** |";
   md += "\n";
   write_file(out / "sweep.json", sweep.dump(1) + "\n");
   write_file(out / "sweep.md", md);

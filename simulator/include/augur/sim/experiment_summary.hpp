@@ -19,6 +19,10 @@ struct Interval {
   std::size_t n = 0;
 };
 Interval mean_interval(const std::vector<double>& values, double low_limit, double high_limit);
+/// {"mean", "ci95": [low, high] or null, "seeds"}.
+nlohmann::json interval_json(const Interval& interval);
+/// "0.93 [0.85, 1.00]" (numbers by printf `pattern`), or "0.93" without an interval.
+std::string interval_text(const Interval& interval, const char* pattern);
 
 /// One behavior's figures on one seed.
 struct BehaviorSeedFigures {
