@@ -143,7 +143,7 @@ double number_or_neg_inf(const nlohmann::json& value) {
 // ---- Joining estimates to episodes --------------------------------------------------------
 
 /// A scored episode: what augurd saw of one track of one lap. A track that is lost and found
-/// again is two episodes, exactly as augurd sees two agents.
+/// again is two episodes, exactly as augurd sees two agents (when it answered on both).
 struct ScoredEpisode {
   std::size_t lap = 0;
   EpisodeScores scores;
@@ -204,10 +204,20 @@ Joined join(const std::vector<EpisodeRecord>& laps, const std::vector<nlohmann::
     }
     episode.scores.events.push_back(event_scores(e, frame->second, set));
   }
+  // A track augurd never answered on (a few frames before the agent was found again) is no
+  // episode; a lap with no answer at all is one episode, answered "none".
+  std::vector<bool> answered(laps.size(), false);
+  for (const auto& episode : joined.episodes) answered[episode.lap] = answered[episode.lap] || !episode.scores.events.empty();
+  std::vector<ScoredEpisode> kept;
+  std::vector<bool> kept_lap(laps.size(), false);
   for (auto& episode : joined.episodes) {
+    if (episode.scores.events.empty() && (answered[episode.lap] || kept_lap[episode.lap])) continue;
+    kept_lap[episode.lap] = true;
     std::sort(episode.scores.events.begin(), episode.scores.events.end(),
               [](const EventScores& a, const EventScores& b) { return a.time < b.time; });
+    kept.push_back(std::move(episode));
   }
+  joined.episodes = std::move(kept);
   return joined;
 }
 
