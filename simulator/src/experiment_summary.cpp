@@ -155,8 +155,9 @@ ExperimentSummary summarize(const ExperimentDescription& description, const std:
     b.mean_curve = mean_curve(weighted);
     b.mean_curve_highest_from = highest_from_percent(b.mean_curve, truth);
     b.mean_curve_highest_from_first_event = highest_from_first_event(b.mean_curve, truth);
+    // Bin p holds the L of [p, p + 1) %: it leads before the oracle only when the whole bin does.
     b.leads_before_oracle = b.mean_curve_highest_from &&
-                            (!b.oracle_percent || *b.mean_curve_highest_from < *b.oracle_percent);
+                            (!b.oracle_percent || *b.mean_curve_highest_from + 1 <= *b.oracle_percent);
     b.highest_from = mean_interval(highest_from, 0.0, 100.0);
     for (const auto& [percent, values] : accuracy) b.accuracy[percent] = mean_interval(values, 0.0, 1.0);
     s.behaviors[name] = std::move(b);

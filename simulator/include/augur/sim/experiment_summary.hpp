@@ -62,8 +62,9 @@ struct BehaviorSummary {
   std::vector<std::vector<double>> mean_curve;  ///< over every episode of every seed
   std::optional<int> mean_curve_highest_from;
   bool mean_curve_highest_from_first_event = false;
-  /// True when the mean curve leads before the oracle: the symbols so far fit other behaviors
-  /// as well, and L leads through t / T_i (a shorter model's L grows faster), not evidence.
+  /// True when the mean curve leads before the oracle (its whole 1 % bin before it): the symbols
+  /// so far fit other behaviors as well, and L leads through t / T_i (a shorter model's L grows
+  /// faster), not evidence.
   bool leads_before_oracle = false;
   Interval highest_from;  ///< per-seed mean-curve highest-from ("never" counts as 100)
   std::size_t seeds_never_highest = 0;
