@@ -21,13 +21,59 @@ namespace {
 constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
 
 // One sequence through the online filter's steps, so batch and online scoring agree bit for bit.
-double score_one(const Hmm& hmm, const Sequence& sequence) {
+double score_one(const Hmm& hmm, const int* symbols, std::size_t length) {
   ForwardFilter filter(hmm);
-  for (int symbol : sequence) {
-    filter.add(symbol);
+  for (std::size_t t = 0; t < length; ++t) {
+    filter.add(symbols[t]);
     if (filter.impossible()) return kNegativeInfinity;
   }
   return filter.log_likelihood();
+}
+
+// log P of every sequence, eight at a time on the lane kernel: the one implementation behind
+// every form of batch (std::vector per sequence, flat buffer with offsets).
+std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::SymbolSpan>& sequences,
+                                int threads) {
+  if (threads < 1) {
+    throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
+  }
+  detail::check_sequences(sequences, hmm.num_symbols());
+  // Longest first, so the lanes of one block have similar lengths and little idle work.
+  std::vector<std::size_t> order(sequences.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+    return sequences[x].length > sequences[y].length;
+  });
+  std::vector<double> results(sequences.size());
+  constexpr int kLanes = detail::kForwardLanes;
+  const std::size_t blocks = (order.size() + kLanes - 1) / kLanes;
+  // Blocks of kLanes sequences are taken in turn by the workers; each is scored the same way
+  // whoever takes it.
+  std::atomic<std::size_t> next_block{0};
+  auto worker = [&] {
+    detail::SymbolSpan lanes[kLanes];
+    double lane_results[kLanes];
+    bool lane_out_of_range[kLanes];
+    for (std::size_t block = next_block++; block < blocks; block = next_block++) {
+      const std::size_t start = block * kLanes;
+      const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
+      for (int l = 0; l < used; ++l) lanes[l] = sequences[order[start + l]];
+      detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
+      for (int l = 0; l < used; ++l) {
+        // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
+        results[order[start + l]] = lane_out_of_range[l]
+                                        ? score_one(hmm, lanes[l].symbols, lanes[l].length)
+                                        : lane_results[l];
+      }
+    }
+  };
+  const int workers = static_cast<int>(
+      std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(blocks, 1)));
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
+  worker();
+  for (auto& thread : pool) thread.join();
+  return results;
 }
 
 // A uniform double in [0, 1) from 53 random bits: the same on every platform.
@@ -54,7 +100,7 @@ int draw(const Weights& weights, int size, std::mt19937_64& rng) {
 
 double log_likelihood(const Hmm& hmm, const Sequence& sequence) {
   detail::check_sequence(sequence, hmm.num_symbols());
-  return score_one(hmm, sequence);
+  return score_one(hmm, sequence.data(), sequence.size());
 }
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences) {
@@ -63,45 +109,26 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
                                     int threads) {
-  if (threads < 1) {
-    throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
-  }
-  detail::check_sequences(sequences, hmm.num_symbols());
-  // Longest first, so the lanes of one block have similar lengths and little idle work.
-  std::vector<std::size_t> order(sequences.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-    return sequences[x].size() > sequences[y].size();
-  });
-  std::vector<double> results(sequences.size());
-  constexpr int kLanes = detail::kForwardLanes;
-  const std::size_t blocks = (order.size() + kLanes - 1) / kLanes;
-  // Blocks of kLanes sequences are taken in turn by the workers; each is scored the same way
-  // whoever takes it.
-  std::atomic<std::size_t> next_block{0};
-  auto worker = [&] {
-    const Sequence* lanes[kLanes];
-    double lane_results[kLanes];
-    bool lane_out_of_range[kLanes];
-    for (std::size_t block = next_block++; block < blocks; block = next_block++) {
-      const std::size_t start = block * kLanes;
-      const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
-      for (int l = 0; l < used; ++l) lanes[l] = &sequences[order[start + l]];
-      detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
-      for (int l = 0; l < used; ++l) {
-        // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
-        results[order[start + l]] =
-            lane_out_of_range[l] ? score_one(hmm, *lanes[l]) : lane_results[l];
-      }
+  std::vector<detail::SymbolSpan> spans;
+  spans.reserve(sequences.size());
+  for (const Sequence& sequence : sequences) spans.push_back({sequence.data(), sequence.size()});
+  return score_spans(hmm, spans, threads);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences, int threads) {
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    if (sequences.offset(s + 1) < sequences.offset(s)) {
+      throw std::invalid_argument("batch offsets: sequence " + std::to_string(s) + " ends at " +
+                                  std::to_string(sequences.offset(s + 1)) + ", before it starts (" +
+                                  std::to_string(sequences.offset(s)) + ")");
     }
-  };
-  const int workers = static_cast<int>(
-      std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(blocks, 1)));
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
-  return results;
+  }
+  std::vector<detail::SymbolSpan> spans;
+  spans.reserve(sequences.size());
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    spans.push_back({sequences.symbols(s), sequences.length(s)});
+  }
+  return score_spans(hmm, spans, threads);
 }
 
 ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {

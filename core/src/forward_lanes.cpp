@@ -11,6 +11,7 @@
 #include <cstddef>
 #include <limits>
 #include <memory>
+#include <vector>
 
 #include "augur/core/forward_filter.hpp"
 
@@ -39,7 +40,7 @@ static_assert(kForwardLanes == 8, "Lanes holds 8 doubles");
 }  // namespace
 
 __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
-    const ForwardTables& tables, const std::vector<int>* const* lanes, int used, double* results,
+    const ForwardTables& tables, const SymbolSpan* lanes, int used, double* results,
     bool* out_of_range) {
   const int n = tables.num_states;
   // alpha, next and the emission column b_j(O_t) of each lane, N vectors each, 64-byte aligned.
@@ -51,7 +52,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
   std::array<std::size_t, kForwardLanes> length{};
   std::size_t longest = 0;
   for (int l = 0; l < used; ++l) {
-    length[l] = lanes[l]->size();
+    length[l] = lanes[l].length;
     longest = std::max(longest, length[l]);
   }
   std::array<ScaleAccumulator, kForwardLanes> log_scale{};
@@ -67,7 +68,7 @@ __attribute__((target_clones("avx512f", "avx2", "default"))) void forward_lanes(
     // Gather b_j(O_t) lane by lane; a lane past its end (or unused) reads symbol 0, harmlessly.
     std::array<const double*, kForwardLanes> column{};
     for (int l = 0; l < kForwardLanes; ++l) {
-      column[l] = tables.emission(l < used && t < length[l] ? (*lanes[l])[t] : 0);
+      column[l] = tables.emission(l < used && t < length[l] ? lanes[l].symbols[t] : 0);
     }
     for (int j = 0; j < n; ++j) {
       emission[j] = Lanes{column[0][j], column[1][j], column[2][j], column[3][j],

@@ -2,8 +2,6 @@
 // lane.
 #pragma once
 
-#include <vector>
-
 #include "forward_step.hpp"
 
 namespace augur::detail {
@@ -11,7 +9,8 @@ namespace augur::detail {
 /// Sequences scored together by forward_lanes().
 inline constexpr int kForwardLanes = 8;
 
-/// log P(O | λ) of up to kForwardLanes sequences (`lanes[0..used)`), written to results[0..used).
+/// log P(O | λ) of up to kForwardLanes sequences (`lanes[0..used)`, each a span of symbols
+/// wherever they are stored), written to results[0..used).
 ///
 /// Lane l holds sequence l; α is stored state-major with the 8 lanes of one state in one 64-byte
 /// vector, so every step of the recursion (Rabiner 1989, eqs. 19-20, scaled as in section V.A)
@@ -23,7 +22,7 @@ inline constexpr int kForwardLanes = 8;
 /// ForwardTables::alpha_floor, or the model's first step is not safe); its result is then not
 /// to be used, and the caller scores that sequence with the filter's steps instead.
 /// @pre every symbol is in [0, M) (callers check with check_sequences), used ≤ kForwardLanes.
-void forward_lanes(const ForwardTables& tables, const std::vector<int>* const* lanes, int used,
-                   double* results, bool* out_of_range);
+void forward_lanes(const ForwardTables& tables, const SymbolSpan* lanes, int used, double* results,
+                   bool* out_of_range);
 
 }  // namespace augur::detail

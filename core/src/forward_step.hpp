@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <limits>
 #include <vector>
 
@@ -184,9 +185,18 @@ struct PosteriorWork {
 double posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
                   PosteriorWork& work, std::vector<double>& gamma, double* xi_sum, double weight);
 
+/// One sequence's symbols wherever they are stored (a std::vector, a flat batch, NumPy memory):
+/// symbols[0..length). What batch scoring works on, whatever form the batch came in.
+struct SymbolSpan {
+  const int* symbols;
+  std::size_t length;
+};
+
 /// Throws std::out_of_range naming the sequence, position and symbol when any symbol is outside
 /// [0, M).
 void check_sequences(const std::vector<std::vector<int>>& sequences, int num_symbols);
+/// The same for sequences given as spans (the same message: sequence s is spans[s]).
+void check_sequences(const std::vector<SymbolSpan>& sequences, int num_symbols);
 /// The same for one sequence (no copy); the message names the position and symbol.
 void check_sequence(const std::vector<int>& sequence, int num_symbols);
 

@@ -2,6 +2,7 @@
 #include "augur/core/model.hpp"
 
 #include <cmath>
+#include <utility>
 
 #include "augur/core/json_numbers.hpp"
 #include "json_fields.hpp"
@@ -181,6 +182,19 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
 
 BehaviorModel load_behavior_model(const std::string& path) {
   return behavior_model_from_json(read_json_file(path), path);
+}
+
+ModelFile model_file_from_json(const nlohmann::json& json, const std::string& source) {
+  if (json.is_object() && json.contains("format")) {
+    BehaviorModel model = behavior_model_from_json(json, source);
+    Hmm hmm = model.hmm;
+    return {std::move(model), std::move(hmm)};
+  }
+  return {std::nullopt, hmm_from_json(json, source)};
+}
+
+ModelFile read_model_file(const std::string& path) {
+  return model_file_from_json(read_json_file(path), path);
 }
 
 nlohmann::json hmm_to_json(const Hmm& hmm) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <limits>
+#include <string>
 
 #include "augur/core/forward_filter.hpp"
 #include "test_support.hpp"
@@ -116,6 +117,115 @@ TEST(Forward, OutOfRangeSymbolThrows) {
                  "sequence 1, position 1: symbol 3 is out of range, expected 0..2 (M = 3)");
   }
   EXPECT_THROW(viterbi(hmm, {-1}), std::out_of_range);
+}
+
+// Random sequences of mixed lengths, with empty ones among them.
+std::vector<Sequence> mixed_batch(const Hmm& hmm, int count, std::mt19937_64& rng) {
+  std::vector<Sequence> sequences;
+  for (int s = 0; s < count; ++s) {
+    const int length = s % 7 == 3 ? 0 : 1 + static_cast<int>(rng() % 90);
+    sequences.push_back(sample(hmm, 1, length, rng())[0].symbols);
+  }
+  return sequences;
+}
+
+// A flat batch (one buffer and offsets) scores each sequence as log_likelihood() and the online
+// filter do, bit for bit, on dense and sparse models and mixed lengths with empty sequences.
+TEST(FlatBatch, EqualsScalarForwardExactly) {
+  std::mt19937_64 rng(31);
+  for (const double zeros : {0.0, 0.3}) {
+    const Hmm hmm = test::random_sparse_hmm(6, 5, rng, zeros);
+    const std::vector<Sequence> sequences = mixed_batch(hmm, 53, rng);
+    const test::FlatBatch flat(sequences, 3);
+    const std::vector<double> batch = log_likelihoods(hmm, flat.view());
+    ASSERT_EQ(batch.size(), sequences.size());
+    for (std::size_t s = 0; s < sequences.size(); ++s) {
+      EXPECT_EQ(batch[s], log_likelihood(hmm, sequences[s])) << "sequence " << s;
+      ForwardFilter filter(hmm);
+      for (int symbol : sequences[s]) filter.observe(symbol);
+      EXPECT_EQ(batch[s], filter.log_likelihood()) << "sequence " << s;
+    }
+    EXPECT_EQ(batch, log_likelihoods(hmm, sequences));
+  }
+}
+
+// Impossible and empty sequences in a flat batch: -inf and 0, as log_likelihood() gives them.
+TEST(FlatBatch, ImpossibleAndEmptySequences) {
+  const Hmm hmm(Eigen::Vector2d(1.0, 0.0), (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished(),
+                (Eigen::Matrix2d() << 1.0, 0.0, 0.0, 1.0).finished());
+  const std::vector<Sequence> sequences = {{0, 1}, {}, {0}, {1}, {}, {0, 0, 0}};
+  const test::FlatBatch flat(sequences);
+  const std::vector<double> batch = log_likelihoods(hmm, flat.view());
+  ASSERT_EQ(batch.size(), sequences.size());
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    EXPECT_EQ(batch[s], log_likelihood(hmm, sequences[s])) << "sequence " << s;
+  }
+  // Only empty sequences: every offset equal.
+  const test::FlatBatch empties(std::vector<Sequence>(5), 2);
+  EXPECT_EQ(log_likelihoods(hmm, empties.view()), std::vector<double>(5, 0.0));
+}
+
+// An empty batch gives no results; its offsets are not read.
+TEST(FlatBatch, EmptyBatch) {
+  std::mt19937_64 rng(2);
+  const Hmm hmm = test::random_sparse_hmm(3, 4, rng);
+  const test::FlatBatch flat({});
+  EXPECT_TRUE(log_likelihoods(hmm, flat.view()).empty());
+  EXPECT_TRUE(log_likelihoods(hmm, flat.view(), 4).empty());
+  const SequenceBatch unread(static_cast<const int*>(nullptr),
+                             static_cast<const std::size_t*>(nullptr), 0);
+  EXPECT_TRUE(log_likelihoods(hmm, unread).empty());
+  EXPECT_EQ(log_likelihoods(hmm, unread), log_likelihoods(hmm, std::vector<Sequence>{}));
+}
+
+// More threads than one give the same bits as one thread and as the vector overload, whatever
+// the batch size (fewer blocks than threads included).
+TEST(FlatBatch, ThreadsDoNotChangeResults) {
+  std::mt19937_64 rng(41);
+  const Hmm hmm = test::random_sparse_hmm(4, 6, rng, 0.2);
+  for (const int count : {1, 7, 9, 300}) {
+    const std::vector<Sequence> sequences = mixed_batch(hmm, count, rng);
+    const test::FlatBatch flat(sequences, 1);
+    const std::vector<double> one = log_likelihoods(hmm, flat.view(), 1);
+    for (const int threads : {2, 3, 8}) {
+      EXPECT_EQ(log_likelihoods(hmm, flat.view(), threads), one) << count << " on " << threads;
+    }
+    EXPECT_EQ(log_likelihoods(hmm, sequences, 3), one);
+    for (std::size_t s = 0; s < sequences.size(); ++s) {
+      EXPECT_EQ(one[s], log_likelihood(hmm, sequences[s])) << "sequence " << s;
+    }
+  }
+  const test::FlatBatch flat({{0, 1}});
+  EXPECT_THROW(log_likelihoods(hmm, flat.view(), 0), std::invalid_argument);
+}
+
+// An out-of-range symbol raises the vector overload's error, naming the same sequence and
+// position; offsets that decrease are refused.
+TEST(FlatBatch, OutOfRangeSymbolThrowsAsTheVectorOverload) {
+  std::mt19937_64 rng(1);
+  const Hmm hmm = test::random_sparse_hmm(2, 3, rng);
+  const auto message_of = [&](const auto& sequences) -> std::string {
+    try {
+      log_likelihoods(hmm, sequences, 2);
+    } catch (const std::out_of_range& e) {
+      return e.what();
+    }
+    return "no exception";
+  };
+  for (const std::vector<Sequence>& sequences :
+       {std::vector<Sequence>{{0, 1}, {2, 3}}, std::vector<Sequence>{{}, {0}, {1, 2, -1}},
+        std::vector<Sequence>{{0}, {1}, {2}, {0, 1, 2, 1, 0, 5}}}) {
+    const std::string expected = message_of(sequences);
+    EXPECT_NE(expected, "no exception");
+    EXPECT_EQ(message_of(test::FlatBatch(sequences, 2).view()), expected);
+  }
+  EXPECT_EQ(message_of(test::FlatBatch({{0, 1}, {2, 3}}).view()),
+            "sequence 1, position 1: symbol 3 is out of range, expected 0..2 (M = 3)");
+
+  const std::vector<int> symbols = {0, 1, 2, 0};
+  const std::vector<std::size_t> offsets = {0, 3, 2};
+  EXPECT_THROW(log_likelihoods(hmm, SequenceBatch(symbols.data(), offsets.data(), 2)),
+               std::invalid_argument);
 }
 
 // Viterbi finds the maximum over all state paths (brute force) and breaks ties to the lowest index.

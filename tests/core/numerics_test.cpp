@@ -209,6 +209,29 @@ TEST(Numerics, MatchesLogSpaceReference) {
   }
 }
 
+// A flat batch of every case's sequences, some of which need the log-space steps (the lanes
+// hand them back to the filter): each result equals log_likelihood() bit for bit.
+TEST(Numerics, FlatBatchEqualsScalarThroughLogSpaceSteps) {
+  std::mt19937_64 rng(79);
+  for (const Case& c : cases()) {
+    SCOPED_TRACE(c.name);
+    std::vector<Sequence> sequences;
+    for (int length : {0, 1, 2, 3, 50, 400, 2000}) {
+      for (int trial = 0; trial < 3; ++trial) {
+        sequences.push_back(sample(c.hmm, 1, length, rng())[0].symbols);
+      }
+    }
+    const test::FlatBatch flat(sequences, 5);
+    for (const int threads : {1, 2}) {
+      const std::vector<double> batch = log_likelihoods(c.hmm, flat.view(), threads);
+      ASSERT_EQ(batch.size(), sequences.size());
+      for (std::size_t s = 0; s < sequences.size(); ++s) {
+        EXPECT_EQ(batch[s], log_likelihood(c.hmm, sequences[s])) << "sequence " << s;
+      }
+    }
+  }
+}
+
 // 10^5 observations of a left-right chain: the early states decay below any double, and the
 // answer is still the reference one.
 TEST(Numerics, LongLeftRightSequenceMatchesReference) {

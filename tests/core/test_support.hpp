@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstddef>
 #include <fstream>
 #include <random>
 #include <string>
@@ -28,6 +29,21 @@ inline nlohmann::json read_json(const std::string& relative) {
 inline std::vector<Sequence> read_sequences(const std::string& relative) {
   return read_json(relative).get<std::vector<Sequence>>();
 }
+
+/// Sequences copied one after another into one buffer, with the offsets of a SequenceBatch.
+/// `lead` symbols of padding come first, so that the first sequence does not start at offset 0.
+struct FlatBatch {
+  explicit FlatBatch(const std::vector<Sequence>& sequences, std::size_t lead = 0)
+      : symbols(lead, -1), offsets{lead} {
+    for (const Sequence& sequence : sequences) {
+      symbols.insert(symbols.end(), sequence.begin(), sequence.end());
+      offsets.push_back(symbols.size());
+    }
+  }
+  SequenceBatch view() const { return {symbols.data(), offsets.data(), offsets.size() - 1}; }
+  std::vector<int> symbols;
+  std::vector<std::size_t> offsets;
+};
 
 /// |actual - expected| <= relative * |expected| + absolute; -inf equals -inf.
 inline ::testing::AssertionResult near_relative(double actual, double expected,

@@ -2,7 +2,9 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <cstdint>
+#include <type_traits>
 #include <vector>
 
 #include "augur/core/hmm.hpp"
@@ -26,6 +28,43 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
 /// @throws std::invalid_argument when threads < 1.
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
                                     int threads);
+
+/// Many sequences stored one after another in one buffer, seen without a copy (NumPy's
+/// concatenated X with its lengths, a 2-D array's rows, a file read in one piece): sequence s is
+/// symbols[offsets[s]] .. symbols[offsets[s + 1] - 1]. offsets has count + 1 non-decreasing
+/// entries (not read when count is 0); offsets[0] need not be 0. The buffer and the offsets must
+/// outlive the view.
+class SequenceBatch {
+ public:
+  /// A template only so that a braced list of sequences such as {{0}, {0}, {1}} never converts
+  /// to a batch (a 0 would be a null pointer): it keeps calling the std::vector overloads.
+  template <
+      class Symbol, class Offset,
+      std::enable_if_t<std::is_same_v<Symbol, int> && std::is_same_v<Offset, std::size_t>, int> = 0>
+  SequenceBatch(const Symbol* symbols, const Offset* offsets, std::size_t count)
+      : symbols_(symbols), offsets_(offsets), count_(count) {}
+
+  /// The number of sequences.
+  std::size_t size() const { return count_; }
+  /// Where sequence s starts in the buffer (s <= size(): offset(size()) is where the last ends).
+  std::size_t offset(std::size_t s) const { return offsets_[s]; }
+  /// The first symbol of sequence s (s < size()).
+  const int* symbols(std::size_t s) const { return symbols_ + offsets_[s]; }
+  /// The length of sequence s (s < size()).
+  std::size_t length(std::size_t s) const { return offsets_[s + 1] - offsets_[s]; }
+
+ private:
+  const int* symbols_;
+  const std::size_t* offsets_;
+  std::size_t count_;
+};
+
+/// log_likelihoods() of the sequences of a flat batch: the same implementation, the same bits
+/// and the same errors (an out-of-range symbol names the sequence and position as above).
+/// @throws std::invalid_argument when threads < 1 or an offset is below the one before it;
+///         std::out_of_range when a symbol is outside [0, M).
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences,
+                                    int threads = 1);
 
 struct ViterbiResult {
   std::vector<int> path;   ///< most likely state sequence q_1..q_T; empty when impossible

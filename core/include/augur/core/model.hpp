@@ -2,6 +2,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -57,6 +58,21 @@ Hmm hmm_from_json(const nlohmann::json& json, const std::string& source,
 /// Loads a behavior model file.
 /// @throws augur::Error
 BehaviorModel load_behavior_model(const std::string& path);
+
+/// What a model file holds: a behavior model ('augur.behavior/1', recognised by its "format"
+/// key) or a bare HMM {"pi", "A", "B"}. `hmm` is the model's HMM either way.
+struct ModelFile {
+  std::optional<BehaviorModel> behavior;  ///< empty for a bare HMM
+  Hmm hmm;
+};
+
+/// The model of a model file's JSON, of either kind, validated.
+/// @throws augur::Error naming `source`, the JSON pointer and the rule.
+ModelFile model_file_from_json(const nlohmann::json& json, const std::string& source);
+
+/// Reads and validates a model file of either kind (what `augur score` and augur.load() take).
+/// @throws augur::Error naming the file.
+ModelFile read_model_file(const std::string& path);
 
 nlohmann::json hmm_to_json(const Hmm& hmm);
 nlohmann::json behavior_model_to_json(const BehaviorModel& model);
