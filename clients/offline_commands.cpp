@@ -19,22 +19,6 @@
 namespace augur::cli {
 namespace {
 
-// MODEL argument: a behavior model file, or a bare {"pi","A","B"} object.
-struct ModelFile {
-  std::optional<BehaviorModel> behavior;
-  Hmm hmm;
-};
-
-ModelFile load_model_file(const std::string& path) {
-  const nlohmann::json json = read_json_file(path);
-  if (json.is_object() && json.contains("format")) {
-    BehaviorModel model = behavior_model_from_json(json, path);
-    Hmm hmm = model.hmm;
-    return {std::move(model), std::move(hmm)};
-  }
-  return {std::nullopt, hmm_from_json(json, path)};
-}
-
 // SEQS argument: a JSON array of arrays of 0-based symbol ints.
 std::vector<Sequence> load_sequences(const std::string& path) {
   const nlohmann::json json = read_json_file(path, 1024u * 1024u * 1024u);
@@ -118,7 +102,7 @@ int run_validate(const std::vector<std::string>& files) {
   int bad = 0;
   for (const auto& file : files) {
     try {
-      load_model_file(file);
+      read_model_file(file);
     } catch (const Error& e) {
       std::cout << e.what() << "\n";
       ++bad;
@@ -128,7 +112,7 @@ int run_validate(const std::vector<std::string>& files) {
 }
 
 void run_score(const std::string& model_path, const std::string& sequences_path, bool summary) {
-  const ModelFile model = load_model_file(model_path);
+  const ModelFile model = read_model_file(model_path);
   const auto sequences = load_sequences(sequences_path);
   check_symbols(sequences, model.hmm.num_symbols(), sequences_path);
   const std::vector<double> log_p = log_likelihoods(model.hmm, sequences);
@@ -165,7 +149,7 @@ void run_score(const std::string& model_path, const std::string& sequences_path,
 }
 
 void run_posterior(const std::string& model_path, const std::string& sequences_path) {
-  const ModelFile model = load_model_file(model_path);
+  const ModelFile model = read_model_file(model_path);
   const auto sequences = load_sequences(sequences_path);
   check_symbols(sequences, model.hmm.num_symbols(), sequences_path);
   const std::vector<double> log_p = log_likelihoods(model.hmm, sequences);
@@ -185,7 +169,7 @@ void run_posterior(const std::string& model_path, const std::string& sequences_p
 }
 
 void run_predict(const std::string& model_path, const std::string& sequences_path, int steps) {
-  const ModelFile model = load_model_file(model_path);
+  const ModelFile model = read_model_file(model_path);
   const auto sequences = load_sequences(sequences_path);
   check_symbols(sequences, model.hmm.num_symbols(), sequences_path);
   nlohmann::json results = nlohmann::json::array();
@@ -203,7 +187,7 @@ void run_predict(const std::string& model_path, const std::string& sequences_pat
 }
 
 void run_decode(const std::string& model_path, const std::string& sequences_path) {
-  const ModelFile model = load_model_file(model_path);
+  const ModelFile model = read_model_file(model_path);
   const auto sequences = load_sequences(sequences_path);
   check_symbols(sequences, model.hmm.num_symbols(), sequences_path);
   nlohmann::json results = nlohmann::json::array();
@@ -314,7 +298,7 @@ void run_train_from_init(const TrainArguments& args) {
   if (args.sequence_files.size() != 1) {
     throw CLI::ValidationError("SEQS", "--init takes exactly one SEQS file");
   }
-  const ModelFile model = load_model_file(args.init);
+  const ModelFile model = read_model_file(args.init);
   const auto sequences = load_sequences(args.sequence_files[0]);
   check_symbols(sequences, model.hmm.num_symbols(), args.sequence_files[0]);
   BaumWelchOptions options;
@@ -451,7 +435,7 @@ void run_train_from_scratch(const TrainArguments& args) {
 }
 
 void run_normalize(const std::string& model_path, int length, std::size_t node_budget) {
-  const ModelFile model = load_model_file(model_path);
+  const ModelFile model = read_model_file(model_path);
   NormalizerOptions options;
   options.node_budget = node_budget;
   const auto bounds = compute_normalizer(model.hmm, static_cast<std::size_t>(length), options);
@@ -468,7 +452,7 @@ void run_normalize(const std::string& model_path, int length, std::size_t node_b
 }
 
 void run_sample(const std::string& model_path, int count, int length, std::uint64_t seed) {
-  const ModelFile model = load_model_file(model_path);
+  const ModelFile model = read_model_file(model_path);
   nlohmann::json sequences = nlohmann::json::array();
   for (const auto& sampled : sample(model.hmm, count, length, seed))
     sequences.push_back(sampled.symbols);

@@ -121,23 +121,6 @@ void run_record(const RecordOptions& options) {
   if (!options.online.json) std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
 }
 
-/// Waits up to `wait_s` until `writer` has `subscribers` matched readers, then a little
-/// longer: discovery is not symmetric, and a reader that the writer has matched may not yet
-/// have matched the writer, so it would drop the first samples.
-void wait_for_reader(dds_entity_t writer, double wait_s, std::uint32_t subscribers) {
-  constexpr auto kReaderSideDiscovery = std::chrono::milliseconds(500);
-  const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
-  while (Clock::now() < deadline) {
-    dds_publication_matched_status_t status{};
-    dds_get_publication_matched_status(writer, &status);
-    if (status.current_count >= subscribers) {
-      std::this_thread::sleep_for(kReaderSideDiscovery);
-      return;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-}
-
 /// Writers for the topics a recording can replay, created on first use.
 class ReplayWriters {
  public:
@@ -167,7 +150,7 @@ class ReplayWriters {
       slot = make_writer(participant_, &augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic,
                          dds::latest_state_qos());
     }
-    if (slot != 0) wait_for_reader(slot, wait_s_, subscribers_);
+    if (slot != 0) dds::wait_for_readers(slot, wait_s_, subscribers_);
     return slot;
   }
 
@@ -335,7 +318,7 @@ void publish_track_file(const PublishTracksOptions& options) {
   dds::Participant participant(replay_options.online.domain, replay_options.online.dds_config);
   const dds_entity_t writer = make_writer(participant, &augur_msgs_msg_dds__TrackArray__desc,
                                           dds::kTracksTopic, dds::input_stream_qos());
-  wait_for_reader(writer, replay_options.wait_s, replay_options.subscribers);
+  dds::wait_for_readers(writer, replay_options.wait_s, replay_options.subscribers);
   const auto start = Clock::now();
   std::size_t published = 0;
   std::size_t samples = 0;

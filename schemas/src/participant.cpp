@@ -1,10 +1,12 @@
 // participant.cpp: DDS error checks and a participant on an explicitly created domain.
 #include "augur/dds/participant.hpp"
 
+#include <chrono>
 #include <fstream>
 #include <map>
 #include <mutex>
 #include <sstream>
+#include <thread>
 
 #include "loopback_config.hpp"
 
@@ -19,6 +21,23 @@ dds_entity_t check(dds_entity_t result, const char* call) {
 }
 
 void check_status(dds_return_t status, const char* call) { check(status, call); }
+
+bool wait_for_readers(dds_entity_t writer, double wait_s, std::uint32_t readers) {
+  constexpr auto kReaderSideDiscovery = std::chrono::milliseconds(500);
+  constexpr auto kPoll = std::chrono::milliseconds(10);
+  using Clock = std::chrono::steady_clock;
+  const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
+  while (Clock::now() < deadline) {
+    dds_publication_matched_status_t status{};
+    dds_get_publication_matched_status(writer, &status);
+    if (status.current_count >= readers) {
+      std::this_thread::sleep_for(kReaderSideDiscovery);
+      return true;
+    }
+    std::this_thread::sleep_for(kPoll);
+  }
+  return false;
+}
 
 std::string dds_config_xml(const std::string& config_file) {
   if (config_file.empty()) return kLoopbackConfigXml;

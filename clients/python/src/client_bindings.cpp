@@ -290,16 +290,7 @@ class Client {
                           bus.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
                           qos.get(), nullptr),
         "dds_create_writer");
-    const auto deadline = Clock::now() + std::chrono::duration<double>(wait_s);
-    while (Clock::now() < deadline) {
-      dds_publication_matched_status_t status{};
-      dds_get_publication_matched_status(tracks_writer_, &status);
-      if (status.current_count >= subscribers) {
-        std::this_thread::sleep_for(std::chrono::milliseconds(500));
-        break;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
+    dds::wait_for_readers(tracks_writer_, wait_s, subscribers);
     return tracks_writer_;
   }
 

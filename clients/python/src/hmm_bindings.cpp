@@ -163,11 +163,10 @@ BehaviorModel behavior_model_from_python(py::handle object, const std::string& s
   return behavior_model_from_json(json_from_python(object, source), source);
 }
 
-py::object load_model_json(const nlohmann::json& json, const std::string& source) {
-  if (json.is_object() && json.contains("format")) {
-    return py::cast(behavior_model_from_json(json, source));
-  }
-  return py::cast(hmm_from_json(json, source));
+/// A model file's model as Python sees it: the BehaviorModel, or the HMM of a bare file.
+py::object model_to_python(ModelFile&& file) {
+  if (file.behavior) return py::cast(std::move(*file.behavior));
+  return py::cast(std::move(file.hmm));
 }
 
 }  // namespace
@@ -328,14 +327,14 @@ void register_hmm(py::module_& module) {
   add_sequence_methods(behavior);
 
   module.def(
-      "load", [](const std::string& path) { return load_model_json(read_json_file(path), path); },
+      "load", [](const std::string& path) { return model_to_python(read_model_file(path)); },
       py::arg("path"),
       "The model in a model file: a BehaviorModel for an 'augur.behavior/1' file, an HMM for a\n"
       "bare {'pi', 'A', 'B'} file. Raises augur.Error (id, JSON pointer) for a bad file.");
   module.def(
       "loads",
       [](const std::string& text, const std::string& source) {
-        return load_model_json(parse_json_text(text, source), source);
+        return model_to_python(model_file_from_json(parse_json_text(text, source), source));
       },
       py::arg("text"), py::arg("source") = "<input>", "load() of JSON text.");
   module.def(

@@ -17,6 +17,12 @@ dds_entity_t check(dds_entity_t result, const char* call);
 /// The same for calls that return a dds_return_t status.
 void check_status(dds_return_t status, const char* call);
 
+/// Waits up to `wait_s` seconds until `writer` has matched `readers` readers, then half a second
+/// longer: discovery is not symmetric, and a reader that the writer has matched may not have
+/// matched the writer yet, so it would drop the first samples. Returns whether they matched.
+/// What the CLI's publish-tracks and replay, and the Python client's publish_tracks, wait with.
+bool wait_for_readers(dds_entity_t writer, double wait_s, std::uint32_t readers);
+
 /// The config that a participant is created with: the embedded loopback-only XML unless a
 /// file is named. A file's contents are used as they are (it may open DDS to a network).
 /// @throws augur::Error [augur.dds.102] when the file cannot be read.
