@@ -1,6 +1,7 @@
 """test_errors.py: bad input raises Python exceptions; the core's carry its error id and the JSON
 pointer of what is wrong."""
 import json
+import re
 
 import numpy as np
 import pytest
@@ -70,6 +71,21 @@ def test_symbols_outside_the_alphabet_and_of_the_wrong_type():
         hmm.score_many(np.array([0, 1]))  # one sequence where many are expected
     with pytest.raises(ValueError):
         hmm.score_many([0, 1, 1], lengths=[2, 2])
+
+
+
+def test_a_batch_symbol_outside_the_alphabet_names_its_sequence_in_every_layout():
+    hmm = augur.HMM([1.0], [[1.0]], [[0.5, 0.5]])
+    message = "sequence 1, position 1: symbol 3 is out of range, expected 0..1 (M = 2)"
+    rows = np.array([[0, 1], [1, 3]], dtype=np.intc)
+    for sequences, lengths in [(rows, None), (rows.astype(np.int64), None),
+                               (rows.reshape(-1), [2, 2]), ([[0, 1], [1, 3]], None)]:
+        with pytest.raises(IndexError, match=re.escape(message)):
+            hmm.score_many(sequences, lengths, threads=2)
+    with pytest.raises(IndexError, match=re.escape("sequence 0, position 0: symbol -1")):
+        hmm.score_many(np.array([[-1]], dtype=np.intc))
+    with pytest.raises(ValueError):
+        hmm.score_many(np.array([[2**40]], dtype=np.int64))
 
 
 def test_bad_training_options_carry_the_cores_id():

@@ -40,6 +40,36 @@ def test_batch_forms_and_threads_agree_bit_for_bit(reference_case):
     assert np.array_equal(hmm.score_many(X.reshape(-1, 1), lengths, threads=3), one_by_one)
 
 
+def test_every_batch_layout_scores_as_score_does_and_int32_is_read_in_place():
+    hmm = augur.random_hmm(5, 7, seed=3)
+    rows = hmm.sample(40, 25, seed=4)[0]  # 2-D int32 (np.intc), C-contiguous
+    one_by_one = np.array([hmm.score(row) for row in rows])
+    lengths = [25] * 40
+    X = rows.reshape(-1)
+    in_place = [(rows, None), (X, lengths), (X.reshape(-1, 1), lengths),
+                (X, np.array(lengths, dtype=np.int32))]
+    copied = [(rows.astype(np.int64), None), (np.asfortranarray(rows), None),
+              (np.repeat(rows, 2, axis=1)[:, ::2], None), (X.astype(np.uint8), lengths),
+              (np.repeat(X, 2)[::2], lengths), (list(rows), None), (rows.tolist(), None)]
+    for sequences, given_lengths in in_place + copied:
+        expected_view = any(sequences is form for form, _ in in_place)
+        assert augur._augur._batch_is_view(sequences, given_lengths) == expected_view
+        for threads in (1, 3):
+            assert np.array_equal(hmm.score_many(sequences, given_lengths, threads), one_by_one)
+    # Sequences of other lengths, empty ones among them, in place and from a list.
+    sequences = [row[:k % 9] for k, row in enumerate(rows)]
+    expected = np.array([hmm.score(s) for s in sequences])
+    concatenated = np.concatenate(sequences)
+    assert augur._augur._batch_is_view(concatenated, [len(s) for s in sequences])
+    assert np.array_equal(hmm.score_many(concatenated, [len(s) for s in sequences]), expected)
+    assert np.array_equal(hmm.score_many(sequences), expected)
+    assert expected[0] == 0.0
+    # Empty batches.
+    assert hmm.score_many(np.zeros((0, 5), dtype=np.intc)).shape == (0,)
+    assert hmm.score_many([]).shape == (0,)
+    assert hmm.score_many(np.zeros(0, dtype=np.intc), []).shape == (0,)
+
+
 def test_viterbi_matches(reference_case):
     hmm = augur.load(reference_case["model_path"])
     for sequence, expected in zip(reference_case["sequences"],

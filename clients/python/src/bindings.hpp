@@ -5,6 +5,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include <cstddef>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -34,9 +35,44 @@ py::object json_to_python(const nlohmann::json& json);
 /// @throws py::type_error for non-integer data, py::value_error for another shape or a value
 ///         outside the range of int.
 Sequence sequence_from_python(py::handle symbols);
-/// Many sequences: a 2-D integer array (one sequence per row), or an iterable of 1-D ones; with
-/// `lengths` (not None), `sequences` is the 1-D (or n×1) concatenation that hmmlearn takes and
-/// lengths says where each sequence ends.
+
+/// Many sequences as the core's flat SequenceBatch, read without a copy where a view will do:
+/// the symbols are the NumPy array's own memory when it is a C-contiguous array of int (int32),
+/// the 2-D array of a sequence per row or hmmlearn's concatenated X; other integer types and
+/// strided arrays are converted once into one buffer held here, and so is a list of sequences.
+/// It holds a reference to the array it views, so the view stays valid while it lives (the
+/// core reads it without the GIL: the array must not be written meanwhile, as with any NumPy
+/// function that releases the GIL).
+class SymbolBatch {
+ public:
+  /// From a 2-D integer array (one sequence per row), or an iterable of 1-D ones; with
+  /// `lengths` (not None), `sequences` is the 1-D (or n×1) concatenation that hmmlearn takes and
+  /// lengths says where each sequence ends.
+  /// @throws py::type_error for non-integer data, py::value_error for another shape, lengths
+  ///         that do not add up, or a value outside the range of int.
+  SymbolBatch(py::handle sequences, py::handle lengths);
+  SymbolBatch(const SymbolBatch&) = delete;
+  SymbolBatch& operator=(const SymbolBatch&) = delete;
+
+  /// The sequences, for augur::log_likelihoods.
+  SequenceBatch view() const { return {symbols_, offsets_.data(), offsets_.size() - 1}; }
+  /// Whether the symbols are the array's own memory (no copy was made).
+  bool borrowed() const { return owner_.ptr() != nullptr; }
+  /// Each sequence copied into a std::vector, for the core functions that take them.
+  std::vector<Sequence> to_sequences() const;
+
+ private:
+  /// Points symbols_ at a 1-D or 2-D integer array's elements in C order: the array itself
+  /// when it holds contiguous ints, else a converted copy.
+  void borrow_or_convert(const py::array& array);
+
+  py::object owner_;            ///< the array whose memory symbols_ points into, when borrowed
+  std::vector<int> converted_;  ///< the symbols, when they had to be converted
+  std::vector<std::size_t> offsets_{0};
+  const int* symbols_ = nullptr;
+};
+
+/// Many sequences, each copied (SymbolBatch(sequences, lengths).to_sequences()).
 std::vector<Sequence> sequences_from_python(py::handle sequences, py::handle lengths);
 
 /// A vector handed to NumPy without a copy: the array owns it.

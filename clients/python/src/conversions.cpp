@@ -1,9 +1,11 @@
 // conversions.cpp: Python objects to and from the core's types: JSON documents and symbol
-// sequences (NumPy integer arrays of any width, or lists).
+// sequences (NumPy integer arrays of any width, or lists; batches viewed in place when they are
+// contiguous int32).
 #include <climits>
 #include <cstdint>
 #include <string>
 #include <type_traits>
+#include <vector>
 
 #include "augur/core/model.hpp"
 #include "bindings.hpp"
@@ -37,16 +39,16 @@ bool is_contiguous(const py::array& array) {
   return (array.flags() & py::array::c_style) != 0;
 }
 
-/// Appends symbols [begin, end) of a contiguous array to `sequence`: a plain copy for int, a
+/// Appends symbols [begin, end) of a contiguous array to `symbols`: a plain copy for int, a
 /// checked narrowing for wider types.
 template <class T>
-void append_symbols(const T* begin, const T* end, Sequence& sequence) {
+void append_symbols(const T* begin, const T* end, std::vector<int>& symbols) {
   if constexpr (std::is_same_v<T, int>) {
-    sequence.assign(begin, end);
+    symbols.insert(symbols.end(), begin, end);
   } else {
-    sequence.reserve(static_cast<std::size_t>(end - begin));
+    symbols.reserve(symbols.size() + static_cast<std::size_t>(end - begin));
     for (const T* symbol = begin; symbol != end; ++symbol)
-      sequence.push_back(checked_symbol(*symbol));
+      symbols.push_back(checked_symbol(*symbol));
   }
 }
 
@@ -94,8 +96,10 @@ bool visit_integer_array(const py::array& array, Visitor&& visit) {
 py::array integer_array(py::handle object) {
   py::array array = py::array::ensure(object);
   if (!array) throw py::type_error("expected an array of integer symbols");
-  if (array.size() == 0 && array.dtype().kind() == 'f')
-    return py::array_t<std::int32_t>(array.shape(0));
+  if (array.size() == 0 && array.dtype().kind() == 'f') {
+    return py::array_t<std::int32_t>(
+        std::vector<py::ssize_t>(array.shape(), array.shape() + array.ndim()));
+  }
   const char kind = array.dtype().kind();
   if (kind != 'i' && kind != 'u') {
     throw py::type_error("expected integer symbols, found an array of dtype " +
@@ -104,53 +108,41 @@ py::array integer_array(py::handle object) {
   return array;
 }
 
-Sequence read_sequence(const py::array& array) {
+void require_one_dimension(const py::array& array) {
   if (array.ndim() != 1) {
     throw py::value_error("expected a 1-D array of symbols, found " + std::to_string(array.ndim()) +
                           " dimensions");
   }
-  Sequence sequence;
-  const bool native = visit_integer_array(array, [&](auto tag) {
-    using T = typename decltype(tag)::type;
-    if (is_contiguous(array)) {
-      const T* symbols = static_cast<const T*>(array.data());
-      append_symbols(symbols, symbols + array.shape(0), sequence);
-      return;
-    }
-    const auto view = array.unchecked<T, 1>();
-    sequence.resize(static_cast<std::size_t>(view.shape(0)));
-    for (py::ssize_t t = 0; t < view.shape(0); ++t) {
-      sequence[static_cast<std::size_t>(t)] = checked_symbol(view(t));
-    }
-  });
-  if (!native) return read_sequence(py::array_t<std::int64_t, py::array::forcecast>::ensure(array));
-  return sequence;
 }
 
-std::vector<Sequence> read_rows(const py::array& array) {
-  std::vector<Sequence> sequences;
+/// Appends the elements of a 1-D or 2-D integer array, in C order, to `symbols`.
+void append_array(const py::array& array, std::vector<int>& symbols) {
   const bool native = visit_integer_array(array, [&](auto tag) {
     using T = typename decltype(tag)::type;
-    sequences.resize(static_cast<std::size_t>(array.shape(0)));
     if (is_contiguous(array)) {
-      const T* row = static_cast<const T*>(array.data());
-      for (Sequence& sequence : sequences) {
-        append_symbols(row, row + array.shape(1), sequence);
-        row += array.shape(1);
-      }
-      return;
-    }
-    const auto view = array.unchecked<T, 2>();
-    for (py::ssize_t s = 0; s < view.shape(0); ++s) {
-      Sequence& sequence = sequences[static_cast<std::size_t>(s)];
-      sequence.resize(static_cast<std::size_t>(view.shape(1)));
-      for (py::ssize_t t = 0; t < view.shape(1); ++t) {
-        sequence[static_cast<std::size_t>(t)] = checked_symbol(view(s, t));
+      const T* first = static_cast<const T*>(array.data());
+      append_symbols(first, first + array.size(), symbols);
+    } else if (array.ndim() == 1) {
+      const auto view = array.unchecked<T, 1>();
+      for (py::ssize_t t = 0; t < view.shape(0); ++t) symbols.push_back(checked_symbol(view(t)));
+    } else {
+      const auto view = array.unchecked<T, 2>();
+      for (py::ssize_t s = 0; s < view.shape(0); ++s) {
+        for (py::ssize_t t = 0; t < view.shape(1); ++t) {
+          symbols.push_back(checked_symbol(view(s, t)));
+        }
       }
     }
   });
-  if (!native) return read_rows(py::array_t<std::int64_t, py::array::forcecast>::ensure(array));
-  return sequences;
+  if (!native)
+    append_array(py::array_t<std::int64_t, py::array::forcecast>::ensure(array), symbols);
+}
+
+Sequence read_sequence(const py::array& array) {
+  require_one_dimension(array);
+  Sequence sequence;
+  append_array(array, sequence);
+  return sequence;
 }
 
 }  // namespace
@@ -176,42 +168,82 @@ Sequence sequence_from_python(py::handle symbols) {
   return read_sequence(integer_array(symbols));
 }
 
-std::vector<Sequence> sequences_from_python(py::handle sequences, py::handle lengths) {
+void SymbolBatch::borrow_or_convert(const py::array& array) {
+  static_assert(sizeof(int) == sizeof(std::int32_t), "int32 arrays are viewed as int");
+  if (py::isinstance<py::array_t<int>>(array) && is_contiguous(array)) {
+    owner_ = array;
+    symbols_ = static_cast<const int*>(array.data());
+    return;
+  }
+  converted_.clear();
+  append_array(array, converted_);
+  symbols_ = converted_.data();
+}
+
+SymbolBatch::SymbolBatch(py::handle sequences, py::handle lengths) {
   if (!lengths.is_none()) {
     py::array concatenated = integer_array(sequences);
     if (concatenated.ndim() == 2 && concatenated.shape(1) == 1) {
       concatenated = concatenated.attr("reshape")(-1);
     }
-    const Sequence all = read_sequence(concatenated);
-    std::vector<Sequence> split;
+    require_one_dimension(concatenated);
+    const auto total = static_cast<std::size_t>(concatenated.shape(0));
     std::size_t start = 0;
     for (const int length : read_sequence(integer_array(lengths))) {
-      if (length < 0 || start + static_cast<std::size_t>(length) > all.size()) {
-        throw py::value_error("lengths add up to more than the " + std::to_string(all.size()) +
+      if (length < 0 || start + static_cast<std::size_t>(length) > total) {
+        throw py::value_error("lengths add up to more than the " + std::to_string(total) +
                               " samples given");
       }
-      split.emplace_back(all.begin() + static_cast<std::ptrdiff_t>(start),
-                         all.begin() + static_cast<std::ptrdiff_t>(start + length));
       start += static_cast<std::size_t>(length);
+      offsets_.push_back(start);
     }
-    if (start != all.size()) {
+    if (start != total) {
       throw py::value_error("lengths add up to " + std::to_string(start) + ", but " +
-                            std::to_string(all.size()) + " samples were given");
+                            std::to_string(total) + " samples were given");
     }
-    return split;
+    borrow_or_convert(concatenated);
+    return;
   }
   if (py::isinstance<py::array>(sequences)) {
     const auto array = py::reinterpret_borrow<py::array>(sequences);
-    if (array.ndim() == 2) return read_rows(integer_array(array));
+    if (array.ndim() == 2) {
+      const py::array rows = integer_array(array);
+      const auto row_length = static_cast<std::size_t>(rows.shape(1));
+      offsets_.reserve(static_cast<std::size_t>(rows.shape(0)) + 1);
+      for (py::ssize_t s = 1; s <= rows.shape(0); ++s) {
+        offsets_.push_back(static_cast<std::size_t>(s) * row_length);
+      }
+      borrow_or_convert(rows);
+      return;
+    }
     if (array.dtype().kind() != 'O') {
       throw py::value_error(
           "expected several sequences (a 2-D array, or a list of 1-D arrays); for one sequence "
           "pass [symbols], or give lengths");
     }
   }
-  std::vector<Sequence> result;
-  for (py::handle sequence : py::iter(sequences)) result.push_back(sequence_from_python(sequence));
-  return result;
+  // An iterable of sequences: one buffer for them all.
+  for (py::handle sequence : py::iter(sequences)) {
+    const py::array array = integer_array(sequence);
+    require_one_dimension(array);
+    append_array(array, converted_);
+    offsets_.push_back(converted_.size());
+  }
+  symbols_ = converted_.data();
+}
+
+std::vector<Sequence> SymbolBatch::to_sequences() const {
+  const SequenceBatch batch = view();
+  std::vector<Sequence> sequences;
+  sequences.reserve(batch.size());
+  for (std::size_t s = 0; s < batch.size(); ++s) {
+    sequences.emplace_back(batch.symbols(s), batch.symbols(s) + batch.length(s));
+  }
+  return sequences;
+}
+
+std::vector<Sequence> sequences_from_python(py::handle sequences, py::handle lengths) {
+  return SymbolBatch(sequences, lengths).to_sequences();
 }
 
 }  // namespace augur::python

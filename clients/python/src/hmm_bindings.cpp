@@ -59,19 +59,20 @@ void add_sequence_methods(py::class_<Model, Options...>& cls) {
       .def(
           "score_many",
           [](const Model& model, py::handle sequences, py::handle lengths, int threads) {
-            const std::vector<Sequence> batch = sequences_from_python(sequences, lengths);
+            const SymbolBatch batch(sequences, lengths);  // a view of int32 arrays, no copy
             std::vector<double> log_p;
             {
               py::gil_scoped_release release;
-              log_p = log_likelihoods(hmm_of(model), batch, threads);
+              log_p = log_likelihoods(hmm_of(model), batch.view(), threads);
             }
             return array_from_vector(std::move(log_p));
           },
           py::arg("sequences"), py::arg("lengths") = py::none(), py::arg("threads") = 1,
           "log P(O | λ) of many sequences, as a float array: `sequences` is a 2-D integer array\n"
           "(a sequence per row) or a list of 1-D ones, or with `lengths` the concatenation of\n"
-          "them (hmmlearn's X, lengths). Runs on `threads` threads without the GIL; the results\n"
-          "do not depend on the thread count and equal score() bit for bit.")
+          "them (hmmlearn's X, lengths). Contiguous int32 (np.intc) arrays are read in place;\n"
+          "other integer types are converted once. Runs on `threads` threads without the GIL;\n"
+          "the results do not depend on the thread count and equal score() bit for bit.")
       .def(
           "posteriors",
           [](const Model& model, py::handle symbols) {
@@ -210,6 +211,13 @@ void register_hmm(py::module_& module) {
                ", symbols=" + std::to_string(self.num_symbols()) + ")";
       });
   add_sequence_methods(hmm);
+  module.def(
+      "_batch_is_view",
+      [](py::handle sequences, py::handle lengths) {
+        return SymbolBatch(sequences, lengths).borrowed();
+      },
+      py::arg("sequences"), py::arg("lengths") = py::none(),
+      "Whether score_many reads this batch in place, without a copy (for the tests).");
   module.def(
       "random_hmm",
       [](int states, int symbols, std::uint64_t seed) {
