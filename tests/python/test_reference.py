@@ -50,7 +50,8 @@ def test_every_batch_layout_scores_as_score_does_and_int32_is_read_in_place():
                 (X, np.array(lengths, dtype=np.int32))]
     copied = [(rows.astype(np.int64), None), (np.asfortranarray(rows), None),
               (np.repeat(rows, 2, axis=1)[:, ::2], None), (X.astype(np.uint8), lengths),
-              (np.repeat(X, 2)[::2], lengths), (list(rows), None), (rows.tolist(), None)]
+              (np.repeat(X, 2)[::2], lengths), (list(rows), None), (rows.tolist(), None),
+              (np.frombuffer(b"\0" + X.tobytes(), dtype=np.intc, offset=1), lengths)]
     for sequences, given_lengths in in_place + copied:
         expected_view = any(sequences is form for form, _ in in_place)
         assert augur._augur._batch_is_view(sequences, given_lengths) == expected_view

@@ -170,7 +170,8 @@ Sequence sequence_from_python(py::handle symbols) {
 
 void SymbolBatch::borrow_or_convert(const py::array& array) {
   static_assert(sizeof(int) == sizeof(std::int32_t), "int32 arrays are viewed as int");
-  if (py::isinstance<py::array_t<int>>(array) && is_contiguous(array)) {
+  const bool aligned = (array.flags() & py::detail::npy_api::NPY_ARRAY_ALIGNED_) != 0;
+  if (py::isinstance<py::array_t<int>>(array) && is_contiguous(array) && aligned) {
     owner_ = array;
     symbols_ = static_cast<const int*>(array.data());
     return;
