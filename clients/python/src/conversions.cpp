@@ -40,15 +40,24 @@ bool is_contiguous(const py::array& array) {
 }
 
 /// Appends symbols [begin, end) of a contiguous array to `symbols`: a plain copy for int, a
-/// checked narrowing for wider types.
+/// checked narrowing for wider types (one pass that the compiler vectorises, then a second one
+/// for the message only when a value does not fit).
 template <class T>
 void append_symbols(const T* begin, const T* end, std::vector<int>& symbols) {
   if constexpr (std::is_same_v<T, int>) {
     symbols.insert(symbols.end(), begin, end);
   } else {
-    symbols.reserve(symbols.size() + static_cast<std::size_t>(end - begin));
-    for (const T* symbol = begin; symbol != end; ++symbol)
-      symbols.push_back(checked_symbol(*symbol));
+    const std::size_t start = symbols.size();
+    symbols.resize(start + static_cast<std::size_t>(end - begin));
+    int* out = symbols.data() + start;
+    bool all_fit = true;
+    for (const T* symbol = begin; symbol != end; ++symbol, ++out) {
+      all_fit &= fits_int(*symbol);
+      *out = static_cast<int>(*symbol);
+    }
+    if (!all_fit) {
+      for (const T* symbol = begin; symbol != end; ++symbol) checked_symbol(*symbol);
+    }
   }
 }
 
@@ -122,7 +131,10 @@ void append_array(const py::array& array, std::vector<int>& symbols) {
     if (is_contiguous(array)) {
       const T* first = static_cast<const T*>(array.data());
       append_symbols(first, first + array.size(), symbols);
-    } else if (array.ndim() == 1) {
+      return;
+    }
+    symbols.reserve(symbols.size() + static_cast<std::size_t>(array.size()));
+    if (array.ndim() == 1) {
       const auto view = array.unchecked<T, 1>();
       for (py::ssize_t t = 0; t < view.shape(0); ++t) symbols.push_back(checked_symbol(view(t)));
     } else {
@@ -223,10 +235,17 @@ SymbolBatch::SymbolBatch(py::handle sequences, py::handle lengths) {
           "pass [symbols], or give lengths");
     }
   }
-  // An iterable of sequences: one buffer for them all.
+  // An iterable of sequences: one buffer for them all, allocated once.
+  std::vector<py::array> arrays;
+  std::size_t total = 0;
   for (py::handle sequence : py::iter(sequences)) {
-    const py::array array = integer_array(sequence);
-    require_one_dimension(array);
+    arrays.push_back(integer_array(sequence));
+    require_one_dimension(arrays.back());
+    total += static_cast<std::size_t>(arrays.back().shape(0));
+  }
+  converted_.reserve(total);
+  offsets_.reserve(arrays.size() + 1);
+  for (const py::array& array : arrays) {
     append_array(array, converted_);
     offsets_.push_back(converted_.size());
   }
