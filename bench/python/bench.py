@@ -9,9 +9,12 @@ Work (N=8 states, M=16 symbols, as bench/core's BM_ForwardBatch and BM_BaumWelch
     from a list of 1-D arrays; pomegranate: log_probability per sequence);
   - fit: Baum-Welch, exactly 20 iterations on 1,000 sequences of 50, from the same start.
 The C++ side (augur_python_core_timing) times log_likelihoods and baum_welch on the same model
-and sequences; the overhead is (Python time - C++ time) / C++ time. Every time is the best of
+and sequences; the overhead is (Python time - C++ time) / C++ time. For scoring, the C++ time is
+log_likelihoods on a flat SequenceBatch (the entry point score_many hands NumPy memory to); the
+overhead against the std::vector-per-sequence overload is printed too. Every time is the best of
 --repeats runs in each of --rounds turns taken by Python and C++ (as timeit does: on a shared
-machine noise only adds), one thread each. Results are checked to agree (1e-9 on log-likelihoods and parameters).
+machine noise only adds), one thread each, as wall time and as the CPU time of the thread (which
+leaves out the waits for a core when other processes load the machine). Results are checked to agree (1e-9 on log-likelihoods and parameters).
 """
 import argparse
 import json
@@ -31,13 +34,20 @@ SCORE_SEQUENCES, FIT_SEQUENCES, ITERATIONS = 10_000, 1_000, 20
 
 
 def best_seconds(repeats, work):
-    """The shortest wall time of `repeats` runs of work()."""
-    times = []
+    """The shortest wall time and the shortest CPU time of this thread over `repeats` runs of
+    work(). The core scores on the calling thread (threads=1) with the GIL released, so its
+    time is this thread's; CPU time leaves out the waits for a core that other processes hold."""
+    walls, cpus = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, cpu_start = time.perf_counter(), time.thread_time()
         work()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        cpus.append(time.thread_time() - cpu_start)
+        walls.append(time.perf_counter() - start)
+    return min(walls), min(cpus)
+
+
+def overhead(python_s, cpp_s):
+    return 100 * (python_s - cpp_s) / cpp_s
 
 
 def pomegranate_model(hmm):
@@ -87,7 +97,7 @@ def main():
     as_lists = [list(map(int, row)) for row in score_batch]
     theirs_logliks = []
     pomegranate_score = best_seconds(args.pomegranate_repeats, lambda: theirs_logliks.append(
-        [theirs.log_probability(sequence) for sequence in as_lists]))
+        [theirs.log_probability(sequence) for sequence in as_lists]))[0]
     fit_lists = [list(map(int, row)) for row in fit_batch]
     fitted = []
 
@@ -98,7 +108,7 @@ def main():
                   max_iterations=ITERATIONS - 1, stop_threshold=1e-300, verbose=False, n_jobs=1)
         fitted.append(model)
 
-    pomegranate_fit_s = best_seconds(args.pomegranate_repeats, pomegranate_fit)
+    pomegranate_fit_s = best_seconds(args.pomegranate_repeats, pomegranate_fit)[0]
     loglik_difference = float(np.max(np.abs(ours - np.array(theirs_logliks[0]))))
     pi, A, B = pomegranate_parameters(fitted[0], STATES)
     parameter_difference = float(max(np.max(np.abs(trained.pi - pi)),
@@ -107,8 +117,14 @@ def main():
     # Python and C++ take turns, --rounds times, and each keeps its best: a neighbour's build
     # that slows one of them down for a while does not bias the comparison.
     timing = pathlib.Path(args.build) / "bench" / "python" / "augur_python_core_timing"
-    augur_score = augur_score_list = augur_fit = float("inf")
-    core = {"score_s": float("inf"), "fit_s": float("inf")}
+    infinity = (float("inf"), float("inf"))
+    augur_score = augur_score_list = augur_fit = infinity  # (wall, CPU) seconds
+    core = {key: float("inf") for key in ("score_s", "score_vectors_s", "fit_s", "score_cpu_s",
+                                          "score_vectors_cpu_s", "fit_cpu_s")}
+
+    def best(so_far, measured):
+        return tuple(min(a, b) for a, b in zip(so_far, measured))
+
     with tempfile.TemporaryDirectory() as scratch:
         model_path = os.path.join(scratch, "model.json")
         start.save(model_path)
@@ -116,11 +132,11 @@ def main():
             with open(os.path.join(scratch, name), "w") as file:
                 json.dump(batch.tolist(), file)
         for _ in range(args.rounds):
-            augur_score = min(augur_score, best_seconds(
+            augur_score = best(augur_score, best_seconds(
                 args.repeats, lambda: start.score_many(score_batch)))
-            augur_score_list = min(augur_score_list, best_seconds(
+            augur_score_list = best(augur_score_list, best_seconds(
                 args.repeats, lambda: start.score_many(rows)))
-            augur_fit = min(augur_fit, best_seconds(
+            augur_fit = best(augur_fit, best_seconds(
                 args.repeats, lambda: start.fit(fit_batch, max_iterations=ITERATIONS)))
             measured = json.loads(subprocess.run(
                 [str(timing), model_path, os.path.join(scratch, "score.json"),
@@ -128,29 +144,60 @@ def main():
                 capture_output=True, text=True, check=True).stdout)
             core = {key: min(core[key], measured[key]) for key in core}
 
+    # What score_many does in Python before the core runs: turning the batch into the core's
+    # SequenceBatch (SymbolBatch, the same code as score_many's), for the 2-D int32 array (read in
+    # place), an int64 copy of it and the list of rows (each converted once). Microseconds of
+    # work: its minimum stays put however loaded the machine is, unlike the whole call's.
+    as_int64 = score_batch.astype(np.int64)
+    conversion = {name: best_seconds(args.repeats * args.rounds,
+                                     lambda batch=batch: augur._augur._batch_is_view(batch))[1]
+                  for name, batch in (("int32", score_batch), ("int64", as_int64),
+                                      ("list", rows))}
+
     results = {
-        "score_10000x50": {"augur_s": augur_score, "augur_list_s": augur_score_list,
-                           "cpp_s": core["score_s"], "pomegranate_s": pomegranate_score,
-                           "speedup_vs_pomegranate": pomegranate_score / augur_score,
-                           "overhead_percent": 100 * (augur_score - core["score_s"]) / core["score_s"],
-                           "overhead_percent_list": 100 * (augur_score_list - core["score_s"]) /
-                           core["score_s"],
+        "score_10000x50": {"augur_s": augur_score[0], "augur_cpu_s": augur_score[1],
+                           "augur_list_s": augur_score_list[0],
+                           "cpp_s": core["score_s"], "cpp_cpu_s": core["score_cpu_s"],
+                           "cpp_vectors_s": core["score_vectors_s"],
+                           "cpp_vectors_cpu_s": core["score_vectors_cpu_s"],
+                           "pomegranate_s": pomegranate_score,
+                           "speedup_vs_pomegranate": pomegranate_score / augur_score[0],
+                           "overhead_percent": overhead(augur_score[0], core["score_s"]),
+                           "overhead_percent_cpu": overhead(augur_score[1], core["score_cpu_s"]),
+                           "overhead_percent_vs_vectors_cpu": overhead(
+                               augur_score[1], core["score_vectors_cpu_s"]),
+                           "overhead_percent_list": overhead(augur_score_list[0], core["score_s"]),
+                           "conversion_s": conversion,
+                           "conversion_percent_of_cpp_cpu": {
+                               name: 100 * seconds / core["score_cpu_s"]
+                               for name, seconds in conversion.items()},
                            "max_loglik_difference": loglik_difference},
-        "baum_welch_20_on_1000x50": {"augur_s": augur_fit, "cpp_s": core["fit_s"],
+        "baum_welch_20_on_1000x50": {"augur_s": augur_fit[0], "augur_cpu_s": augur_fit[1],
+                                     "cpp_s": core["fit_s"], "cpp_cpu_s": core["fit_cpu_s"],
                                      "pomegranate_s": pomegranate_fit_s,
-                                     "speedup_vs_pomegranate": pomegranate_fit_s / augur_fit,
-                                     "overhead_percent": 100 * (augur_fit - core["fit_s"]) /
-                                     core["fit_s"],
+                                     "speedup_vs_pomegranate": pomegranate_fit_s / augur_fit[0],
+                                     "overhead_percent": overhead(augur_fit[0], core["fit_s"]),
+                                     "overhead_percent_cpu": overhead(augur_fit[1],
+                                                                      core["fit_cpu_s"]),
                                      "max_parameter_difference": parameter_difference},
     }
-    print("| work | augur (Python) | C++ core | overhead | pomegranate 0.14 | augur faster by |")
-    print("|---|---|---|---|---|---|")
+    print("| work | augur (Python) | C++ core | overhead | overhead, CPU time | "
+          "pomegranate 0.14 | augur faster by |")
+    print("|---|---|---|---|---|---|---|")
     for name, r in results.items():
-        print(f"| {name} | {r['augur_s'] * 1e3:.1f} ms | {r['cpp_s'] * 1e3:.1f} ms | "
-              f"{r['overhead_percent']:.1f} % | {r['pomegranate_s'] * 1e3:.0f} ms | "
-              f"{r['speedup_vs_pomegranate']:.0f}x |")
-    print(f"score from a list of 10,000 arrays: {augur_score_list * 1e3:.1f} ms "
-          f"(overhead {results['score_10000x50']['overhead_percent_list']:.1f} %)")
+        print(f"| {name} | {r['augur_s'] * 1e3:.2f} ms | {r['cpp_s'] * 1e3:.2f} ms | "
+              f"{r['overhead_percent']:.1f} % | {r['overhead_percent_cpu']:.1f} % | "
+              f"{r['pomegranate_s'] * 1e3:.0f} ms | {r['speedup_vs_pomegranate']:.0f}x |")
+    score = results["score_10000x50"]
+    print(f"CPU time, score: Python {score['augur_cpu_s'] * 1e3:.2f} ms, C++ on the flat batch "
+          f"{score['cpp_cpu_s'] * 1e3:.2f} ms, C++ on a std::vector per sequence "
+          f"{score['cpp_vectors_cpu_s'] * 1e3:.2f} ms (Python's overhead against it "
+          f"{score['overhead_percent_vs_vectors_cpu']:.1f} %)")
+    print("conversion of the batch before the core runs (CPU time): " + ", ".join(
+        f"{name} {seconds * 1e6:.0f} us ({100 * seconds / core['score_cpu_s']:.2f} % of C++)"
+        for name, seconds in conversion.items()))
+    print(f"score from a list of 10,000 arrays: {augur_score_list[0] * 1e3:.1f} ms "
+          f"(overhead {score['overhead_percent_list']:.1f} %)")
     print(f"agreement: log-likelihoods {loglik_difference:.1e}, parameters after 20 iterations "
           f"{parameter_difference:.1e}")
     print(json.dumps(results))
