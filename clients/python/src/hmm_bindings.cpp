@@ -59,19 +59,20 @@ void add_sequence_methods(py::class_<Model, Options...>& cls) {
       .def(
           "score_many",
           [](const Model& model, py::handle sequences, py::handle lengths, int threads) {
-            const std::vector<Sequence> batch = sequences_from_python(sequences, lengths);
+            const SymbolBatch batch(sequences, lengths);  // a view of int32 arrays, no copy
             std::vector<double> log_p;
             {
               py::gil_scoped_release release;
-              log_p = log_likelihoods(hmm_of(model), batch, threads);
+              log_p = log_likelihoods(hmm_of(model), batch.view(), threads);
             }
             return array_from_vector(std::move(log_p));
           },
           py::arg("sequences"), py::arg("lengths") = py::none(), py::arg("threads") = 1,
           "log P(O | λ) of many sequences, as a float array: `sequences` is a 2-D integer array\n"
           "(a sequence per row) or a list of 1-D ones, or with `lengths` the concatenation of\n"
-          "them (hmmlearn's X, lengths). Runs on `threads` threads without the GIL; the results\n"
-          "do not depend on the thread count and equal score() bit for bit.")
+          "them (hmmlearn's X, lengths). Contiguous int32 (np.intc) arrays are read in place;\n"
+          "other integer types are converted once. Runs on `threads` threads without the GIL;\n"
+          "the results do not depend on the thread count and equal score() bit for bit.")
       .def(
           "posteriors",
           [](const Model& model, py::handle symbols) {
@@ -163,11 +164,10 @@ BehaviorModel behavior_model_from_python(py::handle object, const std::string& s
   return behavior_model_from_json(json_from_python(object, source), source);
 }
 
-py::object load_model_json(const nlohmann::json& json, const std::string& source) {
-  if (json.is_object() && json.contains("format")) {
-    return py::cast(behavior_model_from_json(json, source));
-  }
-  return py::cast(hmm_from_json(json, source));
+/// A model file's model as Python sees it: the BehaviorModel, or the HMM of a bare file.
+py::object model_to_python(ModelFile&& file) {
+  if (file.behavior) return py::cast(std::move(*file.behavior));
+  return py::cast(std::move(file.hmm));
 }
 
 }  // namespace
@@ -211,6 +211,13 @@ void register_hmm(py::module_& module) {
                ", symbols=" + std::to_string(self.num_symbols()) + ")";
       });
   add_sequence_methods(hmm);
+  module.def(
+      "_batch_is_view",
+      [](py::handle sequences, py::handle lengths) {
+        return SymbolBatch(sequences, lengths).borrowed();
+      },
+      py::arg("sequences"), py::arg("lengths") = py::none(),
+      "Whether score_many reads this batch in place, without a copy (for the tests).");
   module.def(
       "random_hmm",
       [](int states, int symbols, std::uint64_t seed) {
@@ -328,14 +335,14 @@ void register_hmm(py::module_& module) {
   add_sequence_methods(behavior);
 
   module.def(
-      "load", [](const std::string& path) { return load_model_json(read_json_file(path), path); },
+      "load", [](const std::string& path) { return model_to_python(read_model_file(path)); },
       py::arg("path"),
       "The model in a model file: a BehaviorModel for an 'augur.behavior/1' file, an HMM for a\n"
       "bare {'pi', 'A', 'B'} file. Raises augur.Error (id, JSON pointer) for a bad file.");
   module.def(
       "loads",
       [](const std::string& text, const std::string& source) {
-        return load_model_json(parse_json_text(text, source), source);
+        return model_to_python(model_file_from_json(parse_json_text(text, source), source));
       },
       py::arg("text"), py::arg("source") = "<input>", "load() of JSON text.");
   module.def(
