@@ -2,7 +2,8 @@
 add_library(augur_registry
   src/registry.cpp
   src/json_model.cpp
-  src/plugin_model.cpp)
+  src/plugin_model.cpp
+  src/plugin_descriptor.cpp)
 add_library(augur::registry ALIAS augur_registry)
 target_include_directories(augur_registry PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -21,6 +21,7 @@
 #include "augur/core/model.hpp"
 #include "augur/plugin.h"
 #include "loaders.hpp"
+#include "plugin_descriptor.hpp"
 
 namespace augur::registry {
 namespace {
@@ -131,90 +132,6 @@ std::string dl_message(const std::string& copy, const std::string& path) {
     text.replace(at, copy.size(), path);
   }
   return text;
-}
-
-std::string number(double v) {
-  char text[64];
-  std::snprintf(text, sizeof text, "%.17g", v);
-  return text;
-}
-
-/// Checks the optional HMM parameters and builds the BehaviorModel the host can score itself.
-std::shared_ptr<const BehaviorModel> hmm_model(const augur_plugin_descriptor& d,
-                                               const std::string& path, const CatalogEntry& entry,
-                                               const EncoderSpec& encoder,
-                                               const RegistryOptions& options) {
-  augur_plugin_hmm h{};
-  const std::uint32_t given = d.hmm->struct_size;
-  const std::size_t min_size =
-      offsetof(augur_plugin_hmm, normalizer_exact) + sizeof(const uint8_t*);
-  if (given < min_size) {
-    fail("augur.plugin.107", path, "descriptor.hmm",
-         "struct_size is " + std::to_string(given) + ", expected at least " +
-             std::to_string(min_size));
-  }
-  std::memcpy(&h, d.hmm, std::min<std::size_t>(given, sizeof h));
-  const int n = static_cast<int>(h.num_states);
-  const int m = static_cast<int>(h.num_symbols);
-  if (h.num_states == 0 || h.num_states > 4096 || h.pi == nullptr || h.a == nullptr ||
-      h.b == nullptr) {
-    fail("augur.plugin.112", path, "descriptor.hmm",
-         "num_states must be in 1..4096 and pi, a, b must not be NULL");
-  }
-  if (h.num_symbols != d.num_symbols) {
-    fail("augur.plugin.112", path, "descriptor.hmm.num_symbols",
-         "HMM has " + std::to_string(h.num_symbols) +
-             " symbols but the descriptor declares num_symbols = " + std::to_string(d.num_symbols));
-  }
-  if (d.num_states != 0 && d.num_states != h.num_states) {
-    fail("augur.plugin.112", path, "descriptor.hmm.num_states",
-         "HMM has " + std::to_string(h.num_states) +
-             " states but the descriptor declares num_states = " + std::to_string(d.num_states));
-  }
-  Eigen::VectorXd pi = Eigen::Map<const Eigen::VectorXd>(h.pi, n);
-  Eigen::MatrixXd A =
-      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          h.a, n, n);
-  Eigen::MatrixXd B =
-      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          h.b, n, m);
-  if (auto error = Hmm::check(pi, A, B)) {
-    throw Error("augur.plugin.112", path, "descriptor.hmm" + error->location(),
-                error->rule() + " (" + error->id() + ")");
-  }
-  BehaviorModel model{entry.name,      entry.version,         entry.description, encoder,
-                      Hmm(pi, A, B),   entry.expected_length, entry.threshold,   {},
-                      nlohmann::json()};
-  if (h.normalizer_length > 0) {
-    if (h.normalizer_log_lower == nullptr || h.normalizer_log_upper == nullptr ||
-        h.normalizer_exact == nullptr) {
-      fail("augur.plugin.113", path, "descriptor.hmm",
-           "normalizer_length is " + std::to_string(h.normalizer_length) +
-               " but a normaliser array is NULL");
-    }
-    if (h.normalizer_length > 1000000)
-      fail("augur.plugin.113", path, "descriptor.hmm", "normalizer_length is too large");
-    for (std::uint32_t t = 0; t < h.normalizer_length; ++t) {
-      const double lo = h.normalizer_log_lower[t];
-      const double hi = h.normalizer_log_upper[t];
-      if (std::isnan(lo) || std::isnan(hi) || lo > hi || hi > 0.0) {
-        fail("augur.plugin.113", path, "descriptor.hmm.normalizer[" + std::to_string(t) + "]",
-             "bounds [" + number(lo) + ", " + number(hi) +
-                 "] are not an interval of log probabilities");
-      }
-      model.normalizer.push_back(NormalizerBound{lo, hi, h.normalizer_exact[t] != 0});
-    }
-  } else {
-    const std::size_t horizon = normalizer_horizon(model);
-    if (horizon > kMaxNormalizerHorizon) {
-      fail("augur.registry.104", path, "descriptor.expected_length",
-           "expected_length " + number(model.expected_length) + " needs a normaliser of " +
-               std::to_string(horizon) + " steps, more than the registry computes (" +
-               std::to_string(kMaxNormalizerHorizon) + ")");
-    }
-    model = with_normalizer(std::move(model), options.normalizer);
-  }
-  return std::make_shared<const BehaviorModel>(std::move(model));
 }
 
 class PluginModel;
@@ -376,98 +293,10 @@ std::shared_ptr<const Model> load_plugin_model(const std::string& path, const st
   static_assert(sizeof entry_fn == sizeof symbol, "function and object pointers differ in size");
   std::memcpy(&entry_fn, &symbol, sizeof entry_fn);
   const augur_plugin_descriptor* given = entry_fn();
-  if (given == nullptr)
-    fail("augur.plugin.105", path, AUGUR_PLUGIN_ENTRY_POINT, "the entry point returned NULL");
-
-  // The three header fields are at fixed offsets in every ABI version.
-  if (given->abi_major != AUGUR_PLUGIN_ABI_MAJOR) {
-    fail("augur.plugin.106", path, "descriptor.abi_major",
-         "plugin ABI " + std::to_string(given->abi_major) + "." + std::to_string(given->abi_minor) +
-             " is not supported; this host supports ABI " + std::to_string(AUGUR_PLUGIN_ABI_MAJOR) +
-             ".x (up to " + std::to_string(AUGUR_PLUGIN_ABI_MAJOR) + "." +
-             std::to_string(AUGUR_PLUGIN_ABI_MINOR) +
-             "); rebuild the plugin against this plugin.h");
-  }
-  if (given->struct_size < AUGUR_PLUGIN_DESCRIPTOR_MIN_SIZE_V1) {
-    fail("augur.plugin.107", path, "descriptor.struct_size",
-         "struct_size is " + std::to_string(given->struct_size) + ", expected at least " +
-             std::to_string(AUGUR_PLUGIN_DESCRIPTOR_MIN_SIZE_V1) + " for ABI 1.x");
-  }
-  augur_plugin_descriptor d;
-  std::memset(&d, 0, sizeof d);
-  std::memcpy(&d, given, std::min<std::size_t>(given->struct_size, sizeof d));
-
-  const char* missing = d.create_session == nullptr    ? "create_session"
-                        : d.destroy_session == nullptr ? "destroy_session"
-                        : d.reset == nullptr           ? "reset"
-                                                       : nullptr;
-  const bool raw = d.encoder != nullptr && std::strcmp(d.encoder, AUGUR_PLUGIN_ENCODER_RAW) == 0;
-  if (missing == nullptr && raw && d.observe_sample == nullptr) missing = "observe_sample";
-  if (missing == nullptr && !raw && d.observe_symbol == nullptr) missing = "observe_symbol";
-  if (missing != nullptr) {
-    fail("augur.plugin.108", path, std::string("descriptor.") + missing,
-         std::string("required callback ") + missing + " is NULL");
-  }
-
-  CatalogEntry entry;
-  entry.source_file = path;
-  entry.kind = ModelKind::plugin;
-  entry.name = d.name != nullptr ? d.name : "";
-  if (!is_valid_model_name(entry.name)) {
-    fail("augur.plugin.109", path, "descriptor.name",
-         "name \"" + entry.name + "\" is not 1-64 characters of [A-Za-z0-9_.-]");
-  }
-  entry.version = d.version != nullptr ? d.version : "";
-  entry.description = d.description != nullptr ? d.description : "";
-  if (!(std::isfinite(d.expected_length) && d.expected_length > 0.0)) {
-    fail("augur.plugin.109", path, "descriptor.expected_length",
-         "expected_length is " + number(d.expected_length) + ", expected > 0");
-  }
-  if (!(d.threshold > 0.0 && d.threshold <= 1.0)) {
-    fail("augur.plugin.109", path, "descriptor.threshold",
-         "threshold is " + number(d.threshold) + ", expected in (0, 1]");
-  }
-  if (d.num_symbols == 0 || d.num_symbols > 65536) {
-    fail("augur.plugin.109", path, "descriptor.num_symbols",
-         "num_symbols is " + std::to_string(d.num_symbols) + ", expected 1..65536");
-  }
-  entry.expected_length = d.expected_length;
-  entry.threshold = d.threshold;
-  entry.num_symbols = static_cast<int>(d.num_symbols);
-  entry.num_states = static_cast<int>(d.num_states);
-
-  std::optional<EncoderSpec> encoder;
-  if (d.encoder == nullptr) fail("augur.plugin.110", path, "descriptor.encoder", "encoder is NULL");
-  if (raw) {
-    entry.encoder = kRawEncoderKey;
-  } else {
-    try {
-      encoder = parse_encoder_spec(parse_json_text(d.encoder, path), "descriptor.encoder");
-    } catch (const Error& e) {
-      throw Error("augur.plugin.110", path,
-                  e.location().empty() ? "descriptor.encoder" : e.location(),
-                  e.rule() + " (" + e.id() + ")");
-    }
-    if (encoder->alphabet_size() != entry.num_symbols) {
-      fail("augur.plugin.111", path, "descriptor.num_symbols",
-           "num_symbols is " + std::to_string(entry.num_symbols) + " but encoder " +
-               encoder->key() + " has " + std::to_string(encoder->alphabet_size()) + " symbols");
-    }
-    entry.encoder = encoder->key();
-  }
-
-  std::shared_ptr<const BehaviorModel> behavior;
-  if (d.hmm != nullptr) {
-    if (raw)
-      fail("augur.plugin.112", path, "descriptor.hmm",
-           "a raw-sample plugin cannot export a discrete HMM");
-    behavior = hmm_model(d, path, entry, *encoder, options);
-    entry.num_states = behavior->hmm.num_states();
-  }
-  entry.status = ModelStatus::loaded;
-  entry.load_time = std::chrono::system_clock::now();
-  return std::make_shared<PluginModel>(std::move(entry), std::move(encoder), std::move(behavior),
-                                       std::move(library), d);
+  CheckedDescriptor checked = check_plugin_descriptor(given, path, options);
+  return std::make_shared<PluginModel>(std::move(checked.entry), std::move(checked.encoder),
+                                       std::move(checked.behavior), std::move(library),
+                                       checked.descriptor);
 }
 
 }  // namespace detail
