@@ -5,13 +5,14 @@
 #include <memory>
 
 #include "augur/core/json_numbers.hpp"
+#include "dds_endpoints.hpp"
 
 namespace augur::server {
 
-ControlService::ControlService(DaemonEndpoints& endpoints, WorkerPool& pool,
+ControlService::ControlService(ReplySink& replies, WorkerPool& pool,
                                std::function<registry::Snapshot()> snapshot,
                                std::function<nlohmann::json()> stats)
-    : endpoints_(endpoints), pool_(pool), snapshot_(std::move(snapshot)), stats_(std::move(stats)) {}
+    : replies_(replies), pool_(pool), snapshot_(std::move(snapshot)), stats_(std::move(stats)) {}
 
 bool ControlService::admit(const Key& key) {
   std::optional<Reply> cached;
@@ -30,7 +31,7 @@ bool ControlService::admit(const Key& key) {
     cached = it->second;
   }
   if (cached.has_value()) {
-    endpoints_.publish_reply(key.first, key.second, cached->status_code, cached->message,
+    replies_.publish_reply(key.first, key.second, cached->status_code, cached->message,
                              cached->payload);
   }
   return false;
@@ -44,7 +45,7 @@ void ControlService::reply(const Key& key, int status_code, const std::string& m
     const auto it = cache_.find(key);
     if (it != cache_.end()) it->second = stored;
   }
-  endpoints_.publish_reply(key.first, key.second, stored.status_code, stored.message,
+  replies_.publish_reply(key.first, key.second, stored.status_code, stored.message,
                            stored.payload);
 }
 

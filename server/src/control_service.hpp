@@ -15,7 +15,7 @@
 
 #include "augur/dds/topics.hpp"
 #include "augur/registry/registry.hpp"
-#include "dds_endpoints.hpp"
+#include "reply_sink.hpp"
 #include "worker_pool.hpp"
 
 namespace augur::server {
@@ -44,7 +44,8 @@ class ControlService {
   /// The topic a request arrived on.
   enum class Channel { request, admin_request };
 
-  ControlService(DaemonEndpoints& endpoints, WorkerPool& pool,
+  /// Replies go to `replies` (augurd: its DaemonEndpoints).
+  ControlService(ReplySink& replies, WorkerPool& pool,
                  std::function<registry::Snapshot()> snapshot,
                  std::function<nlohmann::json()> stats);
 
@@ -68,7 +69,7 @@ class ControlService {
   /// not the admin topic; true when it did.
   bool refuse_unpermitted(const Key& key, const std::string& command, Channel channel);
 
-  DaemonEndpoints& endpoints_;
+  ReplySink& replies_;
   WorkerPool& pool_;
   std::function<registry::Snapshot()> snapshot_;
   std::function<nlohmann::json()> stats_;

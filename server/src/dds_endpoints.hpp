@@ -13,6 +13,7 @@
 #include "augur/dds/participant.hpp"
 #include "augur/registry/registry.hpp"
 #include "estimate.hpp"
+#include "reply_sink.hpp"
 
 namespace augur::server {
 
@@ -39,7 +40,7 @@ struct StatusRecord {
 /// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput);
 /// writers of likelihoods, detections, the catalogue, status and control replies. The writers are thread-safe
 /// (Cyclone serialises dds_write), so workers publish directly.
-class DaemonEndpoints : public EstimateSink {
+class DaemonEndpoints : public EstimateSink, public ReplySink {
  public:
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
   explicit DaemonEndpoints(const dds::Participant& participant);
@@ -61,7 +62,7 @@ class DaemonEndpoints : public EstimateSink {
   /// A reply to a control request; to a request of the ROS 2 service (client_id from
   /// service_client_id()) on its reply topic, with the rmw_cyclonedds header.
   void publish_reply(const std::string& client_id, std::uint64_t sequence_number, int status_code,
-                     const std::string& message, const std::string& payload_json);
+                     const std::string& message, const std::string& payload_json) override;
   /// Waits up to `timeout` until the reply reader of the client whose request writer is
   /// `request_writer` has matched the service's reply writer (rmw_cyclonedds's rule, by the
   /// clientid in USER_DATA; a client without one: until any reply reader has matched).
