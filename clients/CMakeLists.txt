@@ -1,14 +1,15 @@
 # augur: the command-line client (offline tools on core; online tools over DDS).
 find_package(CLI11 REQUIRED)
 
-# The CLI's pure parts (no DDS), unit-tested on their own: track files for publish-tracks and
-# the per-agent view of watch.
+# The CLI's pure parts (no DDS), unit-tested and fuzzed on their own: track files for
+# publish-tracks, the lines of recordings, and the per-agent view of watch.
 add_library(augur_cli_support STATIC
   track_files.cpp
+  recording_lines.cpp
   watch_view.cpp)
 add_library(augur::cli_support ALIAS augur_cli_support)
 target_include_directories(augur_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(augur_cli_support PUBLIC nlohmann_json::nlohmann_json)
+target_link_libraries(augur_cli_support PUBLIC augur::core nlohmann_json::nlohmann_json)
 augur_strict_warnings(augur_cli_support)
 
 add_executable(augur

@@ -10,58 +10,15 @@
 #include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 #include "commands.hpp"
+#include "recording_lines.hpp"
 
 namespace augur::cli {
 namespace {
 
-struct EpisodeTrack {
-  long long episode = 0;
-  std::string behavior;
-  std::vector<TrackSample> samples;
-};
-
-struct Recording {
-  std::map<std::pair<long long, long long>, EpisodeTrack> tracks;  // by (episode, agent id)
-  std::set<long long> completed;                                   // episodes that completed
-};
-
-// Reads "episode" and "track" lines; other line types are skipped.
-Recording read_recording(const std::string& path) {
+SimRecording read_recording(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw Error("augur.cli.605", path, "", "cannot open recording");
-  std::map<long long, std::string> behavior_of_episode;
-  Recording recording;
-  auto& tracks = recording.tracks;
-  std::string line;
-  for (std::size_t number = 1; std::getline(in, line); ++number) {
-    if (line.empty()) continue;
-    const std::string where = "line " + std::to_string(number);
-    nlohmann::json json;
-    try {
-      json = parse_json_text(line, path);
-    } catch (const Error& e) {
-      throw Error("augur.cli.605", path, where, e.rule());
-    }
-    const std::string type = json.value("type", "");
-    try {
-      if (type == "episode") {
-        behavior_of_episode[json.at("episode").get<long long>()] = json.value("behavior", "");
-      } else if (type == "episode_end") {
-        if (json.at("completed").get<bool>()) recording.completed.insert(json.at("episode").get<long long>());
-      } else if (type == "track") {
-        const long long episode = json.at("episode").get<long long>();
-        EpisodeTrack& track = tracks[{episode, json.at("agent_id").get<long long>()}];
-        track.episode = episode;
-        track.behavior = behavior_of_episode[episode];
-        track.samples.push_back({json.at("t").get<double>(), json.at("x").get<double>(),
-                                 json.at("y").get<double>(), json.at("vx").get<double>(),
-                                 json.at("vy").get<double>()});
-      }
-    } catch (const nlohmann::json::exception& e) {
-      throw Error("augur.cli.605", path, where, std::string("bad track line: ") + e.what());
-    }
-  }
-  return recording;
+  return read_sim_recording(in, path);
 }
 
 void run_encode(const std::vector<std::string>& recordings, const std::string& encoder_json,
@@ -79,7 +36,7 @@ void run_encode(const std::vector<std::string>& recordings, const std::string& e
   nlohmann::json sequences = nlohmann::json::array();
   std::size_t incomplete = 0;
   for (const auto& path : recordings) {
-    const Recording recording = read_recording(path);
+    const SimRecording recording = read_recording(path);
     for (const auto& [key, track] : recording.tracks) {
       if (!behavior.empty() && track.behavior != behavior) continue;
       if (recording.completed.count(track.episode) == 0) {

@@ -21,6 +21,7 @@
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/topics.hpp"
 #include "online_common.hpp"
+#include "recording_lines.hpp"
 #include "track_files.hpp"
 
 namespace augur::cli {
@@ -226,36 +227,20 @@ void replay(const ReplayOptions& options, bool only_tracks) {
   std::string text;
   while (std::getline(in, text)) {
     ++line_number;
-    if (text.empty()) continue;
+    std::optional<RecordedLine> line;
+    try {
+      line = parse_recorded_line(text);
+    } catch (const RecordingLineError& e) {
+      std::cerr << "augur " << command << ": " << options.input << ":" << line_number << ": "
+                << e.what() << "\n";
+      exit_with(kExitFailure);
+    }
+    if (!line.has_value()) continue;
+    const std::string& topic = line->topic;
+    const json& sample = line->sample;
+    const double time_s = line->time_s;
     const std::string where =
         "augur " + command + ": " + options.input + ":" + std::to_string(line_number) + ": ";
-    json line;
-    try {
-      line = json::parse(text);
-    } catch (const json::parse_error&) {
-      std::cerr << where << "not JSON\n";
-      exit_with(kExitFailure);
-    }
-    std::string topic;
-    json sample;
-    double time_s = 0;
-    try {
-      if (line.contains("topic")) {
-        topic = line.at("topic").get<std::string>();
-        sample = line.at("sample");
-        time_s = line.value("time_ns", 0.0) * 1e-9;
-      } else {
-        topic = "tracks";  // a bare TrackArray, timed by its stamp
-        sample = line;
-        const json& stamp = line.at("header").at("stamp");
-        time_s = stamp.at("sec").get<double>() + stamp.at("nanosec").get<double>() * 1e-9;
-      }
-    } catch (const json::exception& e) {
-      std::cerr << where
-                << "neither a recorded line {\"topic\", \"time_ns\", \"sample\"} nor a TrackArray ("
-                << e.what() << ")\n";
-      exit_with(kExitFailure);
-    }
     if (only_tracks && topic != "tracks") continue;
     const dds_entity_t writer = writers.writer(topic);
     if (writer == 0) continue;  // status is recorded but never replayed

@@ -109,7 +109,18 @@ class LineReader {
     const double frame = number(field, index, "frame");
     if (frame < 0)
       fail("column " + std::to_string(index + 1) + " (frame): " + field + " is negative");
-    return frame / fps;
+    return checked_time(frame / fps, field, index, "frame");
+  }
+
+  /// A time in seconds, which must fit a DDS stamp (kMaxTrackTimeS).
+  double checked_time(double seconds, const std::string& field, std::size_t index,
+                      const std::string& name) const {
+    if (!(seconds <= kMaxTrackTimeS)) {
+      fail("column " + std::to_string(index + 1) + " (" + name + "): " + field + " is " +
+           format_number(seconds) + " s, later than a DDS stamp holds (" +
+           format_number(kMaxTrackTimeS) + " s)");
+    }
+    return seconds;
   }
 
  private:
@@ -190,6 +201,7 @@ void read_csv(LineReader& reader, std::vector<TrackPoint>& points) {
       reader.fail("column " + std::to_string(t_column + 1) + " (t): " + fields[t_column] +
                   " is negative");
     }
+    reader.checked_time(point.t, fields[t_column], t_column, "t");
     point.agent_id = reader.agent_id(fields[column.at("id")], column.at("id"));
     point.x = reader.number(fields[column.at("x")], column.at("x"), "x");
     point.y = reader.number(fields[column.at("y")], column.at("y"), "y");
@@ -223,9 +235,21 @@ void difference_velocities(const std::vector<double>& times, std::vector<TrackSa
   }
 }
 
+/// Where a piece of track lies on the grid k / hz: the first and last k, as doubles (they are
+/// whole numbers, checked to be exact before they are used as integers).
+struct GridSpan {
+  double first = 0;
+  double last = -1;
+  double count() const { return last >= first ? last - first + 1 : 0; }
+};
+
+GridSpan grid_span(const std::vector<TrackPoint>& piece, double hz) {
+  return {std::ceil(piece.front().t * hz - kTimeSlack), std::floor(piece.back().t * hz + kTimeSlack)};
+}
+
 /// One piece of one agent's track (no gap inside) as samples at `times`: the file's own samples,
-/// or resampled on the grid k / hz.
-void emit_piece(const std::vector<TrackPoint>& piece, double hz,
+/// or resampled on the grid k / hz (`grid`, at most 2^53 from 0, so k is exact).
+void emit_piece(const std::vector<TrackPoint>& piece, double hz, const GridSpan& grid,
                 std::map<double, TrackFrame>& frames) {
   std::vector<double> times;
   std::vector<TrackSample> samples;
@@ -236,8 +260,8 @@ void emit_piece(const std::vector<TrackPoint>& piece, double hz,
       samples.push_back({agent_id, point.x, point.y, point.vx, point.vy});
     }
   } else {
-    const auto first = static_cast<long long>(std::ceil(piece.front().t * hz - kTimeSlack));
-    const auto last = static_cast<long long>(std::floor(piece.back().t * hz + kTimeSlack));
+    const auto first = static_cast<long long>(grid.first);
+    const auto last = static_cast<long long>(grid.last);
     std::size_t i = 0;  // piece[i].t <= t < piece[i + 1].t
     for (long long k = first; k <= last; ++k) {
       const double t = static_cast<double>(k) / hz;
@@ -252,6 +276,17 @@ void emit_piece(const std::vector<TrackPoint>& piece, double hz,
     }
   }
   if (!piece.front().has_velocity) difference_velocities(times, samples);
+  for (const TrackSample& sample : samples) {
+    // Finite inputs can still overflow: a velocity over samples 1e-300 s apart, a position
+    // interpolated between -1e308 and 1e308.
+    if (!(std::isfinite(sample.x) && std::isfinite(sample.y) && std::isfinite(sample.vx) &&
+          std::isfinite(sample.vy))) {
+      throw TrackFileError(std::to_string(piece.front().line) + ": agent " +
+                           std::to_string(agent_id) +
+                           ": a position or velocity of this track is not finite once "
+                           "resampled or differenced (samples too close in time, or too large)");
+    }
+  }
   for (std::size_t k = 0; k < samples.size(); ++k) {
     TrackFrame& frame = frames[times[k]];
     frame.t = times[k];
@@ -314,17 +349,46 @@ double gap_threshold(const std::vector<TrackPoint>& points, const TrackFileOptio
 std::vector<TrackFrame> track_frames(std::vector<TrackPoint> points,
                                      const TrackFileOptions& options) {
   const double max_gap = gap_threshold(points, options) * (1 + kTimeSlack);
-  std::map<double, TrackFrame> frames;
+  // The pieces of every agent's track, split at the gaps.
+  std::vector<std::vector<TrackPoint>> pieces;
   for (const auto& [agent_id, track] : by_agent(points)) {
     std::vector<TrackPoint> piece;
     for (const TrackPoint& point : track) {
       if (!piece.empty() && point.t - piece.back().t > max_gap) {
-        emit_piece(piece, options.hz, frames);
+        pieces.push_back(std::move(piece));
         piece.clear();
       }
       piece.push_back(point);
     }
-    if (!piece.empty()) emit_piece(piece, options.hz, frames);
+    if (!piece.empty()) pieces.push_back(std::move(piece));
+  }
+  // Resampling makes as many samples as the grid has points inside the pieces: counted first,
+  // so that no time and rate can make more than max_samples (or a grid index past 2^53).
+  std::vector<GridSpan> grids(pieces.size());
+  if (options.hz > 0) {
+    constexpr double kLargestExactIndex = 9007199254740992.0;  // 2^53
+    double total = 0;
+    for (std::size_t p = 0; p < pieces.size(); ++p) {
+      grids[p] = grid_span(pieces[p], options.hz);
+      const std::vector<TrackPoint>& piece = pieces[p];
+      if (!(std::fabs(grids[p].first) <= kLargestExactIndex &&
+            std::fabs(grids[p].last) <= kLargestExactIndex)) {
+        throw TrackFileError(std::to_string(piece.back().line) + ": time " +
+                             format_number(piece.back().t) + " s at " +
+                             format_number(options.hz) + " Hz is beyond the resampling grid");
+      }
+      total += grids[p].count();
+      if (options.max_samples > 0 && total > static_cast<double>(options.max_samples)) {
+        throw TrackFileError(std::to_string(piece.back().line) + ": resampling at " +
+                             format_number(options.hz) + " Hz makes more than " +
+                             std::to_string(options.max_samples) +
+                             " samples (the limit); check --hz, --fps and the time column");
+      }
+    }
+  }
+  std::map<double, TrackFrame> frames;
+  for (std::size_t p = 0; p < pieces.size(); ++p) {
+    emit_piece(pieces[p], options.hz, grids[p], frames);
   }
   std::vector<TrackFrame> ordered;
   ordered.reserve(frames.size());
@@ -340,7 +404,19 @@ std::vector<TrackFrame> read_track_file(std::istream& in, const std::string& fil
                                         TrackFileFormat format, const TrackFileOptions& options) {
   std::vector<TrackPoint> points = read_track_points(in, file_name, format, options);
   if (points.empty()) throw TrackFileError(file_name + ": no track samples");
-  return track_frames(std::move(points), options);
+  std::vector<TrackFrame> frames;
+  try {
+    frames = track_frames(std::move(points), options);
+  } catch (const TrackFileError& e) {
+    throw TrackFileError(file_name + ":" + e.what());  // "FILE:LINE: message"
+  }
+  if (frames.empty()) {
+    // Every piece of every track fell between two points of the grid k / hz.
+    throw TrackFileError(file_name + ": resampling at " + format_number(options.hz) +
+                         " Hz leaves no samples: every track is shorter than one interval " +
+                         format_number(1.0 / options.hz) + " s of the grid (a lower --hz?)");
+  }
+  return frames;
 }
 
 }  // namespace augur::cli

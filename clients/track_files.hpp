@@ -41,6 +41,12 @@ struct TrackPoint {
   std::size_t line = 0;  ///< where it was read, for messages
 };
 
+/// The latest time a sample may have, in seconds: a DDS stamp holds int32 seconds.
+inline constexpr double kMaxTrackTimeS = 2147483647.0;
+
+/// The default TrackFileOptions::max_samples: 10^7 samples, about 0.5 GB of frames.
+inline constexpr std::size_t kMaxResampledSamples = 10000000;
+
 struct TrackFileOptions {
   /// Frames per second: t = frame / fps. Required (> 0) for obsmat and trajnet; pass 1 when
   /// the frame column already holds seconds. Not used for csv, whose t column is seconds.
@@ -51,6 +57,9 @@ struct TrackFileOptions {
   /// and starts again at the second; nothing is made up in between. 0: three times the median
   /// interval between consecutive samples of one agent in the file.
   double max_gap_s = 0;
+  /// At most this many samples come out of resampling (all agents together): a file whose times
+  /// and --hz would make more is refused rather than filling memory. 0: no resampling limit.
+  std::size_t max_samples = kMaxResampledSamples;
 };
 
 /// One tracked agent in one output frame.
@@ -79,6 +88,9 @@ std::vector<TrackPoint> read_track_points(std::istream& in, const std::string& f
 /// interpolated from the file when it has one, else from finite differences of the positions:
 /// central inside a piece, one-sided at its ends, 0 for a piece of one sample), then the samples
 /// of every agent that share a time form one frame.
+/// @throws TrackFileError "LINE: message" (the line of the piece at fault) when resampling would
+///         make more than options.max_samples samples, a time is beyond the grid, or a
+///         position or velocity it computes is not finite.
 std::vector<TrackFrame> track_frames(std::vector<TrackPoint> points,
                                      const TrackFileOptions& options);
 
@@ -88,7 +100,8 @@ std::vector<TrackFrame> track_frames(std::vector<TrackPoint> points,
 double gap_threshold(const std::vector<TrackPoint>& points, const TrackFileOptions& options);
 
 /// read_track_points then track_frames; @throws TrackFileError ("FILE: no track samples" for a
-/// file without any).
+/// file without any, "FILE: resampling at H Hz leaves no samples" when every track is shorter
+/// than one interval of the grid).
 std::vector<TrackFrame> read_track_file(std::istream& in, const std::string& file_name,
                                         TrackFileFormat format, const TrackFileOptions& options);
 

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <string>
 
 #include "augur/core/json_numbers.hpp"
@@ -30,7 +31,19 @@ double number(const json& object, const char* key) {
 template <class T>
 T integer(const json& object, const char* key) {
   const auto it = object.find(key);
-  return (it == object.end() || it->is_null()) ? T{0} : it->get<T>();
+  if (it == object.end() || it->is_null()) return T{0};
+  if (it->is_number_float()) {
+    // Converting a double that T cannot hold is undefined: refused like a value of the wrong type.
+    const double value = it->get<double>();
+    const double below = static_cast<double>(std::numeric_limits<T>::min()) - 1.0;
+    const double above = static_cast<double>(std::numeric_limits<T>::max()) + 1.0;
+    if (!(value > below && value < above)) {
+      throw json::out_of_range::create(
+          406, std::string("\"") + key + "\" = " + it->dump() + " does not fit its integer type",
+          &*it);
+    }
+  }
+  return it->get<T>();
 }
 
 bool flag(const json& object, const char* key) {
