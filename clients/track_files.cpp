@@ -290,6 +290,10 @@ void emit_piece(const std::vector<TrackPoint>& piece, double hz, const GridSpan&
   for (std::size_t k = 0; k < samples.size(); ++k) {
     TrackFrame& frame = frames[times[k]];
     frame.t = times[k];
+    // Two pieces of one track can round to the same grid point (the slack is in units of the
+    // grid, so at a very low --hz it spans the gap between them): the earlier piece keeps it.
+    // Pieces are emitted one agent after another, so the agent's own sample would be last.
+    if (!frame.tracks.empty() && frame.tracks.back().agent_id == agent_id) continue;
     frame.tracks.push_back(samples[k]);
   }
 }

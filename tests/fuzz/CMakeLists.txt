@@ -58,7 +58,26 @@ elseif(TARGET augur::sim)
   augur_fuzz_target(sim_world LIBRARIES augur::sim)
   augur_fuzz_target(sim_config LIBRARIES augur::sim)
 endif()
-# augurd's handler of incoming samples and of the control requests that run on a shard.
+# augurd's handler of incoming samples and of the control requests that run on a shard, its
+# request dispatcher, its detections path, and the registry's checks on plugin descriptors.
 if(TARGET augur::server)
   augur_fuzz_target(shard LIBRARIES augur::server)
+  augur_fuzz_target(control_service LIBRARIES augur::server)
+  augur_fuzz_target(spotter LIBRARIES augur::server)
+  augur_fuzz_target(plugin_descriptor LIBRARIES augur::registry
+    INCLUDES ${PROJECT_SOURCE_DIR}/server/registry/src ${PROJECT_SOURCE_DIR}/plugins/include)
+endif()
+# The CLI's readers of track files and JSON Lines recordings (compiled in where the build has no
+# CLI, as the fuzz preset has not).
+set(cli_reader_sources
+  ${PROJECT_SOURCE_DIR}/clients/track_files.cpp
+  ${PROJECT_SOURCE_DIR}/clients/recording_lines.cpp)
+if(TARGET augur::cli_support)
+  augur_fuzz_target(track_file LIBRARIES augur::cli_support)
+  augur_fuzz_target(recording LIBRARIES augur::cli_support augur::dds)
+elseif(TARGET augur::dds)
+  augur_fuzz_target(track_file SOURCES ${cli_reader_sources} LIBRARIES augur::core
+    INCLUDES ${PROJECT_SOURCE_DIR}/clients)
+  augur_fuzz_target(recording SOURCES ${cli_reader_sources} LIBRARIES augur::core augur::dds
+    INCLUDES ${PROJECT_SOURCE_DIR}/clients)
 endif()
