@@ -1,6 +1,8 @@
 // json_reader.cpp: size- and depth-limited JSON parsing with errors that name file, line, column.
 #include <cerrno>
+#include <cstdio>
 #include <cstring>
+#include <optional>
 #include <fstream>
 #include <sstream>
 
@@ -23,9 +25,63 @@ std::string line_and_column(const std::string& text, std::size_t offset) {
   return "line " + std::to_string(line) + ", column " + std::to_string(column);
 }
 
+/// The offset of the first byte that is not part of UTF-8 text: a NUL byte, or a byte that does
+/// not begin or continue a well-formed UTF-8 sequence (RFC 3629: no overlong forms, no
+/// surrogates, nothing above U+10FFFF). Nothing when the whole text is UTF-8.
+std::optional<std::size_t> first_non_text_byte(const std::string& text) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
+  for (std::size_t k = 0; k < text.size();) {
+    const unsigned char lead = byte(k);
+    if (lead == 0x00) return k;
+    if (lead < 0x80) {
+      ++k;
+      continue;
+    }
+    std::size_t length = 0;
+    unsigned char low = 0x80, high = 0xBF;  // the range of the second byte
+    if (lead >= 0xC2 && lead <= 0xDF) {
+      length = 2;
+    } else if (lead >= 0xE0 && lead <= 0xEF) {
+      length = 3;
+      if (lead == 0xE0) low = 0xA0;   // overlong
+      if (lead == 0xED) high = 0x9F;  // surrogates
+    } else if (lead >= 0xF0 && lead <= 0xF4) {
+      length = 4;
+      if (lead == 0xF0) low = 0x90;   // overlong
+      if (lead == 0xF4) high = 0x8F;  // above U+10FFFF
+    } else {
+      return k;
+    }
+    for (std::size_t i = 1; i < length; ++i) {
+      if (k + i >= text.size()) return k + i;
+      const unsigned char next = byte(k + i);
+      if (next < (i == 1 ? low : 0x80) || next > (i == 1 ? high : 0xBF)) return k + i;
+    }
+    k += length;
+  }
+  return std::nullopt;
+}
+
+std::string hex_byte(unsigned char value) {
+  char text[8];
+  std::snprintf(text, sizeof text, "0x%02x", value);
+  return text;
+}
+
 }  // namespace
 
 nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
+  // A binary file (or one in another encoding) is named for what it is, before the JSON parser
+  // calls it truncated or malformed.
+  if (const auto offset = first_non_text_byte(text)) {
+    const std::string what =
+        *offset < text.size()
+            ? "byte " + hex_byte(static_cast<unsigned char>(text[*offset])) + " at offset " +
+                  std::to_string(*offset)
+            : "the text ends at offset " + std::to_string(*offset) + " inside a UTF-8 sequence";
+    throw Error("augur.json.108", source, line_and_column(text, *offset),
+                "not UTF-8 text: " + what + " (a binary file, or text in another encoding?)");
+  }
   if (text.find_first_not_of(" \t\r\n") == std::string::npos) {
     throw Error("augur.json.101", source, "line 1, column 1", "file is empty, expected a JSON object");
   }

@@ -374,6 +374,20 @@ class Validate(unittest.TestCase):
             if name in expected:
                 self.assertIn(expected[name], line)
 
+    def test_binary_file_is_not_utf8_text(self):
+        """A binary model file says what it is, with the file and an error id, not "truncated"."""
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "model.json")
+            with open(path, "wb") as f:
+                f.write(b"\x00\x7fELF\x02\x01\x01" + bytes(range(256)))
+            result = run("validate", path, check=False)
+            self.assertEqual(result.returncode, 1)
+            self.assertEqual(
+                result.stdout,
+                path + ": line 1, column 1: not UTF-8 text: byte 0x00 at offset 0 (a binary file,"
+                " or text in another encoding?) [augur.json.108]\n")
+            self.assertNotIn("truncated", result.stdout + result.stderr)
+
 
 class Normalize(unittest.TestCase):
     def test_equals_brute_force_max(self):
