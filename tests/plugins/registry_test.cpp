@@ -217,12 +217,16 @@ TEST(RegistryCatalog, BadReplacementKeepsTheLoadedVersion) {
   EXPECT_EQ(snapshot->find("versioned")->entry().version, "1");
   EXPECT_THAT(entry_for(*snapshot, "p.so")->last_error, HasSubstr("[augur.plugin.106]"));
   EXPECT_NEAR(session->observe(0).log_p, std::log(0.5), 1e-12);
+  // Both rejected edits are errors, though both files still serve their loaded version.
+  EXPECT_EQ(snapshot->models.size(), 2u);
+  EXPECT_EQ(snapshot->num_errors(), 2u);
 
   // A good file clears the error.
   write_file(dir / "m.json", signature_model("m", 4));
   snapshot = registry.rescan();
   EXPECT_EQ(snapshot->find("m")->entry().version, "4");
   EXPECT_TRUE(entry_for(*snapshot, "m.json")->last_error.empty());
+  EXPECT_EQ(snapshot->num_errors(), 1u);  // p.so's rejected edit
 }
 
 // The catalogue lists name, version, source, kind, N, M, T_i, encoder, status and load time.

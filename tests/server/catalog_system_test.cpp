@@ -155,5 +155,53 @@ TEST(CatalogSystem, RemovedModelStopsBeingScored) {
   EXPECT_EQ(estimates[0].at("t"), 2);
 }
 
+// A bad edit of a loaded model is rejected and the loaded version keeps serving; the rejected
+// file is an error everywhere errors are counted, as in the catalogue: `augur stats`, the stats
+// reply, and the log's "N models loaded, E errors" line. Fixing the file clears it.
+TEST(CatalogSystem, RejectedEditIsCountedAsAnError) {
+  constexpr std::uint32_t kDomain = 150;
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 41});
+  write_model(models.file("beta.json"), {"beta", external_encoder(3), 2, 3, 42});
+  Daemon daemon(kDomain, models.path());
+  TestBus bus(kDomain);
+  bus.wait_for_daemon();
+  ASSERT_EQ(bus.stats().at("model_errors"), 0);
+  const std::string domain = std::to_string(kDomain);
+
+  // The edit: beta.json is replaced (atomically, as an editor saves) by a truncated document.
+  write_file(models.file("beta.json"), R"({"format": "augur.behavior/1", "name": "beta")");
+  // The catalogue lists it twice: the loaded version that serves, and the rejected file.
+  const auto rejected = bus.wait_for_catalog([](const nlohmann::json& catalog) {
+    return find_entry(catalog, "beta", "loaded") != nullptr &&
+           find_entry(catalog, "beta", "error") != nullptr;
+  });
+  ASSERT_TRUE(rejected.has_value()) << daemon.log();
+  EXPECT_THAT(find_entry(*rejected, "beta", "error")->at("error").get<std::string>(),
+              HasSubstr("[augur.json.104]"));
+
+  const nlohmann::json stats = bus.stats();
+  EXPECT_EQ(stats.at("models_loaded"), 2);  // beta's loaded version still serves
+  EXPECT_EQ(stats.at("model_errors"), 1);
+  const CommandResult cli = run_cli({"stats", "--domain", domain, "--json"});
+  ASSERT_EQ(cli.exit_code, 0) << cli.err;
+  EXPECT_EQ(nlohmann::json::parse(cli.out).at("model_errors"), 1);
+  const std::string revision = std::to_string(rejected->at("revision").get<int>());
+  EXPECT_TRUE(eventually([&] {
+    return daemon.log().find("catalogue revision " + revision + ": 2 models loaded, 1 errors") !=
+           std::string::npos;
+  }, 5s)) << daemon.log();
+
+  // Fixed: no error any more.
+  write_model(models.file("beta.json"), {"beta", external_encoder(3), 2, 3, 43, 4.0, 0.5, "2"});
+  ASSERT_TRUE(bus.wait_for_catalog([](const nlohmann::json& catalog) {
+    const auto* beta = find_entry(catalog, "beta", "loaded");
+    return beta != nullptr && beta->at("version") == "2" &&
+           find_entry(catalog, "beta", "error") == nullptr;
+  }));
+  EXPECT_EQ(bus.stats().at("model_errors"), 0);
+  EXPECT_THAT(daemon.log(), HasSubstr("2 models loaded, 0 errors"));
+}
+
 }  // namespace
 }  // namespace augur::test

@@ -170,6 +170,9 @@ struct Catalog {
   std::vector<std::shared_ptr<const Model>> with_encoder(std::string_view encoder_key) const;
   /// The distinct encoder keys of the serving models, sorted.
   std::vector<std::string> encoder_keys() const;
+  /// The entries with a last_error: files that serve nothing, and files whose newest content
+  /// was rejected while their previous version keeps serving (a rejected edit is an error until
+  /// the file is fixed, wherever errors are counted: `augur stats`, rt/augur/status, the log).
   std::size_t num_errors() const;
 };
 using Snapshot = std::shared_ptr<const Catalog>;
