@@ -141,6 +141,21 @@ TEST(PluginLoader, ExposesHmmParametersForTheHostRecognizer) {
   EXPECT_EQ(model->behavior_model()->normalizer.size(), 8u);  // ceil(2 T), T = 4
 }
 
+// A plugin's own normaliser is checked against its HMM, as a model file's is: a true one is
+// kept as given, one that claims more than any sequence reaches is refused.
+TEST(PluginLoader, PluginNormaliserIsCheckedAgainstItsHmm) {
+  auto model = load_model_file(so_path("tp_good_normalizer"));
+  ASSERT_NE(model->behavior_model(), nullptr);
+  ASSERT_EQ(model->behavior_model()->normalizer.size(), 1u);  // the plugin's, not recomputed
+  EXPECT_EQ(model->behavior_model()->normalizer[0].log_upper, -0.7444404749474959);
+
+  TempDir dir;
+  EXPECT_EQ(load_error(staged(dir, "tp_bad_normalizer")),
+            dir / "tp_bad_normalizer.so: descriptor.hmm.normalizer[0]: t = 1: log_lower "
+                  "-0.1053605157 is above what any sequence can reach (-0.7444404749) "
+                  "(augur.model.402) [augur.plugin.113]");
+}
+
 // Every session and every library is released: nothing stays mapped once the last owner goes.
 TEST(PluginLoader, LibraryIsClosedAfterLastSession) {
   const std::size_t before = registry::open_plugin_libraries();

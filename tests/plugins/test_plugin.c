@@ -5,7 +5,9 @@
  * version: after t symbols log_p = -t * TP_VERSION exactly, so a test can tell which version
  * of the library computed a score. Defects: TP_BAD_MAJOR, TP_SMALL_STRUCT, TP_NULL_OBSERVE,
  * TP_NO_ENTRY, TP_BAD_DIMS (HMM with 5 symbols, descriptor says 4), TP_BAD_M (descriptor
- * says 5, the encoder emits 4), TP_WITH_HMM (a valid HMM attached).
+ * says 5, the encoder emits 4), TP_WITH_HMM (a valid HMM attached), TP_GOOD_NORMALIZER and
+ * TP_BAD_NORMALIZER (that HMM with a normaliser of its own for t = 1: the true
+ * max_O P(O_1) = 0.475, or a claimed 0.9 that no sequence reaches).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -61,6 +63,16 @@ __attribute__((unused)) static int32_t observe_symbol(augur_plugin_session* s, i
   return AUGUR_PLUGIN_OK;
 }
 
+#if defined(TP_GOOD_NORMALIZER) || defined(TP_BAD_NORMALIZER)
+#define TP_WITH_HMM
+#ifdef TP_GOOD_NORMALIZER
+static const double kNormalizerLog[1] = {-0.7444404749474959}; /* log 0.475 */
+#else
+static const double kNormalizerLog[1] = {-0.10536051565782628}; /* log 0.9 */
+#endif
+static const uint8_t kNormalizerExact[1] = {1};
+#endif
+
 #if defined(TP_BAD_DIMS) || defined(TP_WITH_HMM)
 #ifdef TP_BAD_DIMS
 #define TP_HMM_M 5u
@@ -71,9 +83,15 @@ static const double kB[2 * 4] = {0.25, 0.25, 0.25, 0.25, 0.7, 0.1, 0.1, 0.1};
 #endif
 static const double kPi[2] = {0.5, 0.5};
 static const double kA[4] = {0.9, 0.1, 0.2, 0.8};
+#if defined(TP_GOOD_NORMALIZER) || defined(TP_BAD_NORMALIZER)
+static const augur_plugin_hmm kHmm = {sizeof(augur_plugin_hmm), 2u, TP_HMM_M, 1u, kPi, kA, kB,
+                                      kNormalizerLog, kNormalizerLog, kNormalizerExact,
+                                      {NULL, NULL, NULL, NULL}};
+#else
 static const augur_plugin_hmm kHmm = {
     sizeof(augur_plugin_hmm), 2u, TP_HMM_M, 0u, kPi, kA, kB, NULL, NULL, NULL,
     {NULL, NULL, NULL, NULL}};
+#endif
 #define TP_HMM_PTR (&kHmm)
 #else
 #define TP_HMM_PTR NULL

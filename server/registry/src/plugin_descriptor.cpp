@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "augur/core/model.hpp"
+#include "augur/core/normalizer.hpp"
 #include "loaders.hpp"
 
 namespace augur::registry::detail {
@@ -92,6 +93,15 @@ std::shared_ptr<const BehaviorModel> hmm_model(const augur_plugin_descriptor& d,
                  "] are not an interval of log probabilities");
       }
       model.normalizer.push_back(NormalizerBound{lo, hi, h.normalizer_exact[t] != 0});
+    }
+    // As for a model file's normaliser: bounds the HMM cannot have are refused.
+    if (auto error = check_normalizer(model.hmm, model.normalizer)) {
+      const std::string prefix = "/normalizer/";
+      const std::string at = error->location().rfind(prefix, 0) == 0
+                                 ? "[" + error->location().substr(prefix.size()) + "]"
+                                 : "";
+      throw Error("augur.plugin.113", path, "descriptor.hmm.normalizer" + at,
+                  error->rule() + " (" + error->id() + ")");
     }
   } else {
     const std::size_t horizon = normalizer_horizon(model);
