@@ -25,9 +25,10 @@ std::string line_and_column(const std::string& text, std::size_t offset) {
   return "line " + std::to_string(line) + ", column " + std::to_string(column);
 }
 
-/// The offset of the first byte that is not part of UTF-8 text: a NUL byte, or a byte that does
-/// not begin or continue a well-formed UTF-8 sequence (RFC 3629: no overlong forms, no
-/// surrogates, nothing above U+10FFFF). Nothing when the whole text is UTF-8.
+/// The offset of the first byte that is not part of UTF-8 text: a NUL byte, or the first byte of
+/// a sequence that is not well-formed UTF-8 (RFC 3629: no overlong forms, no surrogates, nothing
+/// above U+10FFFF); text.size() when the text ends inside a sequence. Nothing when the whole
+/// text is UTF-8.
 std::optional<std::size_t> first_non_text_byte(const std::string& text) {
   const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(text[k]); };
   for (std::size_t k = 0; k < text.size();) {
@@ -53,9 +54,11 @@ std::optional<std::size_t> first_non_text_byte(const std::string& text) {
       return k;
     }
     for (std::size_t i = 1; i < length; ++i) {
-      if (k + i >= text.size()) return k + i;
+      if (k + i >= text.size()) return text.size();  // cut short by the end of the text
       const unsigned char next = byte(k + i);
-      if (next < (i == 1 ? low : 0x80) || next > (i == 1 ? high : 0xBF)) return k + i;
+      // A malformed sequence is named by its first byte (a Latin-1 'é' is 0xe9, not the byte
+      // after it).
+      if (next < (i == 1 ? low : 0x80) || next > (i == 1 ? high : 0xBF)) return k;
     }
     k += length;
   }

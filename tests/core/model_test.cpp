@@ -183,10 +183,13 @@ TEST_F(JsonFiles, BadTextIsRejectedWithLocation) {
 }
 
 // A binary file, or text that is not UTF-8, is named for what it is: not "truncated JSON".
-TEST_F(JsonFiles, BinaryFileIsNotUtf8Text) {
+// (Its own file: ctest runs the tests of one fixture in parallel processes.)
+TEST(JsonText, BinaryFileIsNotUtf8Text) {
+  const std::string path = ::testing::TempDir() + "/augur_binary_model_test.json";
   auto error_of_file = [&](const std::string& text) {
+    std::ofstream(path, std::ios::binary) << text;
     try {
-      load_behavior_model(write(text));
+      load_behavior_model(path);
     } catch (const Error& e) {
       return std::string(e.what());
     }
@@ -194,18 +197,19 @@ TEST_F(JsonFiles, BinaryFileIsNotUtf8Text) {
   };
   const char kSuffix[] = " (a binary file, or text in another encoding?) [augur.json.108]";
   EXPECT_EQ(error_of_file(std::string("\0\x7f" "ELF\x02\x01", 7)),
-            path_ + ": line 1, column 1: not UTF-8 text: byte 0x00 at offset 0" + kSuffix);
+            path + ": line 1, column 1: not UTF-8 text: byte 0x00 at offset 0" + kSuffix);
   // Latin-1 text: the byte is named where it stands.
   EXPECT_EQ(error_of_file("{\"format\": \"augur.behavior/1\",\n \"name\": \"caf\xe9\"}"),
-            path_ + ": line 2, column 14: not UTF-8 text: byte 0xe9 at offset 44" + kSuffix);
+            path + ": line 2, column 14: not UTF-8 text: byte 0xe9 at offset 44" + kSuffix);
   // Overlong forms and surrogates are not UTF-8 either; a sequence cut short at the end is named.
   EXPECT_THAT(error_of_file("{\"a\": \"\xc0\xaf\"}"), HasSubstr("byte 0xc0 at offset 7"));
-  EXPECT_THAT(error_of_file("{\"a\": \"\xed\xa0\x80\"}"), HasSubstr("byte 0xa0 at offset 8"));
+  EXPECT_THAT(error_of_file("{\"a\": \"\xed\xa0\x80\"}"), HasSubstr("byte 0xed at offset 7"));
   EXPECT_THAT(error_of_file("{\"a\": \"\xe2\x82"),
               HasSubstr("not UTF-8 text: the text ends at offset 9 inside a UTF-8 sequence"));
-  // Well-formed UTF-8 (2, 3 and 4 bytes) is text: the file is judged as JSON.
+  // Well-formed UTF-8 (2, 3 and 4 bytes) is text: the file is judged as a model.
   EXPECT_THAT(error_of_file("{\"\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80\": 1}"),
-              HasSubstr("missing required key \"format\""));
+              HasSubstr("unknown key \"\xc3\xa9\xe2\x82\xac\xf0\x9f\x98\x80\""));
+  std::remove(path.c_str());
 }
 
 }  // namespace
