@@ -42,9 +42,10 @@ T integer_at(const json& object, const char* key) {
         return static_cast<T>(number);
     } else {
       const auto number = value.get<std::int64_t>();
-      const bool fits = number < 0 ? number >= static_cast<std::int64_t>(std::numeric_limits<T>::min())
-                                   : static_cast<std::uint64_t>(number) <=
-                                         static_cast<std::uint64_t>(std::numeric_limits<T>::max());
+      const bool fits = number < 0
+                            ? number >= static_cast<std::int64_t>(std::numeric_limits<T>::min())
+                            : static_cast<std::uint64_t>(number) <=
+                                  static_cast<std::uint64_t>(std::numeric_limits<T>::max());
       if (fits) return static_cast<T>(number);
     }
   }

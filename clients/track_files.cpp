@@ -244,7 +244,8 @@ struct GridSpan {
 };
 
 GridSpan grid_span(const std::vector<TrackPoint>& piece, double hz) {
-  return {std::ceil(piece.front().t * hz - kTimeSlack), std::floor(piece.back().t * hz + kTimeSlack)};
+  return {std::ceil(piece.front().t * hz - kTimeSlack),
+          std::floor(piece.back().t * hz + kTimeSlack)};
 }
 
 /// One piece of one agent's track (no gap inside) as samples at `times`: the file's own samples,
@@ -378,8 +379,8 @@ std::vector<TrackFrame> track_frames(std::vector<TrackPoint> points,
       if (!(std::fabs(grids[p].first) <= kLargestExactIndex &&
             std::fabs(grids[p].last) <= kLargestExactIndex)) {
         throw TrackFileError(std::to_string(piece.back().line) + ": time " +
-                             format_number(piece.back().t) + " s at " +
-                             format_number(options.hz) + " Hz is beyond the resampling grid");
+                             format_number(piece.back().t) + " s at " + format_number(options.hz) +
+                             " Hz is beyond the resampling grid");
       }
       total += grids[p].count();
       if (options.max_samples > 0 && total > static_cast<double>(options.max_samples)) {

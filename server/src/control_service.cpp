@@ -32,7 +32,7 @@ bool ControlService::admit(const Key& key) {
   }
   if (cached.has_value()) {
     replies_.publish_reply(key.first, key.second, cached->status_code, cached->message,
-                             cached->payload);
+                           cached->payload);
   }
   return false;
 }
@@ -45,8 +45,7 @@ void ControlService::reply(const Key& key, int status_code, const std::string& m
     const auto it = cache_.find(key);
     if (it != cache_.end()) it->second = stored;
   }
-  replies_.publish_reply(key.first, key.second, stored.status_code, stored.message,
-                           stored.payload);
+  replies_.publish_reply(key.first, key.second, stored.status_code, stored.message, stored.payload);
 }
 
 bool ControlService::refuse_unpermitted(const Key& key, const std::string& command,

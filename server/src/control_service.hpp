@@ -7,11 +7,10 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <utility>
-
-#include <nlohmann/json.hpp>
 
 #include "augur/dds/topics.hpp"
 #include "augur/registry/registry.hpp"
@@ -45,8 +44,7 @@ class ControlService {
   enum class Channel { request, admin_request };
 
   /// Replies go to `replies` (augurd: its DaemonEndpoints).
-  ControlService(ReplySink& replies, WorkerPool& pool,
-                 std::function<registry::Snapshot()> snapshot,
+  ControlService(ReplySink& replies, WorkerPool& pool, std::function<registry::Snapshot()> snapshot,
                  std::function<nlohmann::json()> stats);
 
   void handle(const dds::ControlRequest& request, Channel channel = Channel::request);

@@ -196,7 +196,9 @@ TEST(JsonText, BinaryFileIsNotUtf8Text) {
     return std::string("no error");
   };
   const char kSuffix[] = " (a binary file, or text in another encoding?) [augur.json.108]";
-  EXPECT_EQ(error_of_file(std::string("\0\x7f" "ELF\x02\x01", 7)),
+  EXPECT_EQ(error_of_file(std::string("\0\x7f"
+                                      "ELF\x02\x01",
+                                      7)),
             path + ": line 1, column 1: not UTF-8 text: byte 0x00 at offset 0" + kSuffix);
   // Latin-1 text: the byte is named where it stands.
   EXPECT_EQ(error_of_file("{\"format\": \"augur.behavior/1\",\n \"name\": \"caf\xe9\"}"),

@@ -15,12 +15,11 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "augur/dds/topics.hpp"
 #include "augur/registry/registry.hpp"
@@ -43,16 +42,14 @@ struct SentReply {
   std::string payload;
   bool operator==(const SentReply& other) const {
     return client_id == other.client_id && sequence_number == other.sequence_number &&
-           status_code == other.status_code && message == other.message &&
-           payload == other.payload;
+           status_code == other.status_code && message == other.message && payload == other.payload;
   }
 };
 
 class RecordingReplies : public server::ReplySink {
  public:
-  void publish_reply(const std::string& client_id, std::uint64_t sequence_number,
-                     int status_code, const std::string& message,
-                     const std::string& payload_json) override {
+  void publish_reply(const std::string& client_id, std::uint64_t sequence_number, int status_code,
+                     const std::string& message, const std::string& payload_json) override {
     sent.push_back({client_id, sequence_number, status_code, message, payload_json});
   }
   std::vector<SentReply> sent;
@@ -71,8 +68,8 @@ class CheckingEstimates : public server::EstimateSink {
 
 /// The shard fuzz target's two models: one on the heading-change encoder, one on channel "t".
 augur::registry::Snapshot load_models() {
-  const std::string dir = std::filesystem::temp_directory_path() /
-                          ("augur-control-fuzz-" + std::to_string(getpid()));
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("augur-control-fuzz-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   std::ofstream(dir + "/heading.json") << R"({"format": "augur.behavior/1", "name": "heading",
     "version": "1", "description": "fuzz", "encoder": {"name": "heading_change"},
@@ -151,8 +148,7 @@ void check_payload(const std::string& command, const SentReply& reply) {
     augur::fuzz::require(payload.contains("models") && payload["models"].size() == 2,
                          "list_models lists both models", reply.payload);
   } else if (command == dds::kStats) {
-    augur::fuzz::require(payload.contains("model_errors"), "stats has model_errors",
-                         reply.payload);
+    augur::fuzz::require(payload.contains("model_errors"), "stats has model_errors", reply.payload);
   } else if (command == dds::kGetEstimate) {
     augur::fuzz::require(payload.contains("estimate") && payload["estimates"].is_array() &&
                              !payload["estimates"].empty(),
@@ -182,7 +178,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   RecordingReplies replies;
   server::ControlService control(
       replies, pool, [] { return models; },
-      [] { return nlohmann::json{{"model_errors", 0}, {"agents", 0}}; });
+      [] {
+        return nlohmann::json{{"model_errors", 0}, {"agents", 0}};
+      });
 
   static const char* const kCommands[] = {dds::kListModels, dds::kGetEstimate, dds::kListAgents,
                                           dds::kResetAgent, dds::kStats};

@@ -54,7 +54,9 @@ struct Bytes {
 };
 
 // Callbacks the descriptor points at; the checks never call them.
-augur_plugin_session* create_session() { return nullptr; }
+augur_plugin_session* create_session() {
+  return nullptr;
+}
 void destroy_session(augur_plugin_session*) {}
 void reset(augur_plugin_session*) {}
 std::int32_t observe_symbol(augur_plugin_session*, std::int32_t, augur_plugin_score*, double*,
@@ -234,9 +236,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::string what = error.what();
     augur::fuzz::require(augur::fuzz::names_source_and_id(what, path),
                          "a descriptor error names the file and an error id", what);
-    augur::fuzz::require(error.id().rfind("augur.plugin.", 0) == 0 ||
-                             error.id().rfind("augur.registry.", 0) == 0,
-                         "a descriptor error has a plugin or registry id", what);
+    augur::fuzz::require(
+        error.id().rfind("augur.plugin.", 0) == 0 || error.id().rfind("augur.registry.", 0) == 0,
+        "a descriptor error has a plugin or registry id", what);
     augur::fuzz::require(!error.location().empty(), "a descriptor error names the field", what);
   }
   return 0;

@@ -80,8 +80,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const augur::Error& error) {
     augur::fuzz::require(augur::fuzz::names_source_and_id(error.what(), path),
                          "an encode error names the file and an id", error.what());
-    augur::fuzz::require(!error.location().empty(), "an encode error names the line",
-                         error.what());
+    augur::fuzz::require(!error.location().empty(), "an encode error names the line", error.what());
   }
   return 0;
 }

@@ -31,22 +31,25 @@ constexpr int kStopSymbol = 4;
 /// Three models on one channel: "abc" (left to right), "xx", and "never_b" (b is impossible
 /// under it, so its log P falls to -inf).
 augur::registry::Snapshot load_models() {
-  const std::string dir = std::filesystem::temp_directory_path() /
-                          ("augur-spotter-fuzz-" + std::to_string(getpid()));
+  const std::string dir =
+      std::filesystem::temp_directory_path() / ("augur-spotter-fuzz-" + std::to_string(getpid()));
   std::filesystem::create_directories(dir);
   const std::string encoder =
       R"("encoder": {"name": "external", "channel": "s", "alphabet_size": 5})";
   std::ofstream(dir + "/abc.json") << R"({"format": "augur.behavior/1", "name": "abc",
-    "version": "1", "description": "fuzz", )" + encoder + R"(, "expected_length": 3,
+    "version": "1", "description": "fuzz", )" +
+                                          encoder + R"(, "expected_length": 3,
     "threshold": 0.001, "hmm": {"pi": [1, 0, 0], "A": [[0.05, 0.95, 0], [0, 0.05, 0.95], [0, 0, 1]],
     "B": [[0.9, 0.025, 0.025, 0.025, 0.025], [0.025, 0.9, 0.025, 0.025, 0.025],
           [0.025, 0.025, 0.5, 0.025, 0.425]]}})";
   std::ofstream(dir + "/xx.json") << R"({"format": "augur.behavior/1", "name": "xx",
-    "version": "1", "description": "fuzz", )" + encoder + R"(, "expected_length": 2,
+    "version": "1", "description": "fuzz", )" +
+                                         encoder + R"(, "expected_length": 2,
     "threshold": 0.001, "hmm": {"pi": [1, 0], "A": [[0.1, 0.9], [0, 1]],
     "B": [[0.025, 0.025, 0.025, 0.9, 0.025], [0.025, 0.025, 0.025, 0.5, 0.425]]}})";
   std::ofstream(dir + "/never_b.json") << R"({"format": "augur.behavior/1", "name": "never_b",
-    "version": "1", "description": "fuzz", )" + encoder + R"(, "expected_length": 4,
+    "version": "1", "description": "fuzz", )" +
+                                              encoder + R"(, "expected_length": 4,
     "threshold": 0.5, "hmm": {"pi": [1], "A": [[1]], "B": [[0.3, 0, 0.3, 0.3, 0.1]]}})";
   augur::registry::RegistryOptions options;
   options.watch = false;
@@ -100,8 +103,8 @@ class LifeCycles {
       hypotheses_[model] = d.hypothesis;
       return;
     }
-    augur::fuzz::require(hypotheses_[model] == d.hypothesis,
-                         "an instance keeps its hypothesis id", where);
+    augur::fuzz::require(hypotheses_[model] == d.hypothesis, "an instance keeps its hypothesis id",
+                         where);
     if (d.state == dds::kDetectionConfirmed) {
       augur::fuzz::require(phase == Phase::started, "confirmed only after started", where);
       phase = Phase::confirmed;
@@ -142,8 +145,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const int stop_symbol = in.byte() % 2 == 0 ? kStopSymbol : -1;
   const std::size_t max_length = in.byte() % 16;
   server::Spotter spotter(policy, catalog->models, kSymbols, stop_symbol, max_length);
-  const std::size_t bound =
-      std::max<std::size_t>(policy.max_hypotheses, spotter.models().size());
+  const std::size_t bound = std::max<std::size_t>(policy.max_hypotheses, spotter.models().size());
 
   LifeCycles cycles(spotter.models());
   std::vector<server::DetectionRecord> detections;
@@ -169,8 +171,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     event.is_stop = stop_symbol >= 0 && event.symbol == stop_symbol;
     // Time mostly goes forward, now and then back (a reordered input), or jumps far ahead.
     const std::uint8_t step = in.byte();
-    time = step < 200 ? time + step / 40.0 : step < 240 ? std::max(0.0, time - step / 8.0)
-                                                        : time + 1e5;
+    time = step < 200   ? time + step / 40.0
+           : step < 240 ? std::max(0.0, time - step / 8.0)
+                        : time + 1e5;
     event.leg_start = time;
     event.leg_end = time + in.byte() / 64.0;
     event.ended_before = std::max(0.0, time - in.byte() / 64.0);

@@ -61,8 +61,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       samples += frame.tracks.size();
     }
     augur::fuzz::require(samples <= std::max(kMostSamples, options.max_samples),
-                         "resampling stays within max_samples",
-                         std::to_string(samples));
+                         "resampling stays within max_samples", std::to_string(samples));
   } catch (const cli::TrackFileError& error) {
     augur::fuzz::require(std::string(error.what()).rfind(file_name + ":", 0) == 0,
                          "a track file error names the file", error.what());

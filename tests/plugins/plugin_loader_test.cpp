@@ -151,9 +151,10 @@ TEST(PluginLoader, PluginNormaliserIsCheckedAgainstItsHmm) {
 
   TempDir dir;
   EXPECT_EQ(load_error(staged(dir, "tp_bad_normalizer")),
-            dir / "tp_bad_normalizer.so: descriptor.hmm.normalizer[0]: t = 1: log_lower "
-                  "-0.1053605157 is above what any sequence can reach (-0.7444404749) "
-                  "(augur.model.402) [augur.plugin.113]");
+            dir /
+                "tp_bad_normalizer.so: descriptor.hmm.normalizer[0]: t = 1: log_lower "
+                "-0.1053605157 is above what any sequence can reach (-0.7444404749) "
+                "(augur.model.402) [augur.plugin.113]");
 }
 
 // Every session and every library is released: nothing stays mapped once the last owner goes.

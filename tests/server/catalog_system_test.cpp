@@ -187,10 +187,13 @@ TEST(CatalogSystem, RejectedEditIsCountedAsAnError) {
   ASSERT_EQ(cli.exit_code, 0) << cli.err;
   EXPECT_EQ(nlohmann::json::parse(cli.out).at("model_errors"), 1);
   const std::string revision = std::to_string(rejected->at("revision").get<int>());
-  EXPECT_TRUE(eventually([&] {
-    return daemon.log().find("catalogue revision " + revision + ": 2 models loaded, 1 errors") !=
-           std::string::npos;
-  }, 5s)) << daemon.log();
+  EXPECT_TRUE(eventually(
+      [&] {
+        return daemon.log().find("catalogue revision " + revision +
+                                 ": 2 models loaded, 1 errors") != std::string::npos;
+      },
+      5s))
+      << daemon.log();
 
   // Fixed: no error any more.
   write_model(models.file("beta.json"), {"beta", external_encoder(3), 2, 3, 43, 4.0, 0.5, "2"});

@@ -119,8 +119,7 @@ std::shared_ptr<const BehaviorModel> hmm_model(const augur_plugin_descriptor& d,
 }  // namespace
 
 CheckedDescriptor check_plugin_descriptor(const augur_plugin_descriptor* given,
-                                          const std::string& path,
-                                          const RegistryOptions& options) {
+                                          const std::string& path, const RegistryOptions& options) {
   if (given == nullptr)
     fail("augur.plugin.105", path, AUGUR_PLUGIN_ENTRY_POINT, "the entry point returned NULL");
 

@@ -29,7 +29,6 @@ struct CheckedDescriptor {
 /// @throws augur::Error [augur.plugin.105] to [augur.plugin.113] or [augur.registry.104], naming
 ///         `path`, the descriptor field and the rule.
 CheckedDescriptor check_plugin_descriptor(const augur_plugin_descriptor* given,
-                                          const std::string& path,
-                                          const RegistryOptions& options);
+                                          const std::string& path, const RegistryOptions& options);
 
 }  // namespace augur::registry::detail

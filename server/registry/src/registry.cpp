@@ -53,9 +53,8 @@ std::vector<std::string> Catalog::encoder_keys() const {
 }
 
 std::size_t Catalog::num_errors() const {
-  return static_cast<std::size_t>(
-      std::count_if(entries.begin(), entries.end(),
-                    [](const CatalogEntry& e) { return !e.last_error.empty(); }));
+  return static_cast<std::size_t>(std::count_if(
+      entries.begin(), entries.end(), [](const CatalogEntry& e) { return !e.last_error.empty(); }));
 }
 
 namespace detail {
