@@ -52,12 +52,15 @@ TEST(RenderSystem, AnOutputPathWithAQuoteRunsNoCommand) {
   const std::string dir = ::testing::TempDir() + "/render_quote";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  const std::string png = dir + "/it's;touch " + dir + "/pwned;'.png";
+  // Through a shell, '...' would close the quote and run `touch pwned` in the working directory.
+  const std::string png = dir + "/it's;touch pwned;'.png";
+  std::filesystem::remove("pwned");
   int status = 0;
   const std::string out =
       augur::sim::test::run_program(AUGUR_SIM_EXE, "render --seed 4 -o \"" + png + "\"", &status);
   ASSERT_EQ(status, 0) << out;
   EXPECT_EQ(read_bytes(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  EXPECT_FALSE(std::filesystem::exists("pwned"));
   EXPECT_FALSE(std::filesystem::exists(dir + "/pwned"));
 }
 
