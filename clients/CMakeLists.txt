@@ -6,6 +6,7 @@ find_package(CLI11 REQUIRED)
 add_library(augur_cli_support STATIC
   track_files.cpp
   recording_lines.cpp
+  training_set.cpp
   watch_view.cpp)
 add_library(augur::cli_support ALIAS augur_cli_support)
 target_include_directories(augur_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
@@ -16,6 +17,7 @@ add_executable(augur
   main.cpp
   offline_commands.cpp
   encode_command.cpp
+  train_set_command.cpp
   plugin_commands.cpp
   online_commands.cpp
   online_common.cpp

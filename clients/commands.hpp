@@ -9,6 +9,8 @@ namespace augur::cli {
 void register_offline_commands(CLI::App& app);
 /// encode: recorded tracks to symbol sequences (encode_command.cpp).
 void register_encode_command(CLI::App& app);
+/// train-set: a behavior set to a directory of trained models (train_set_command.cpp).
+void register_train_set_command(CLI::App& app);
 /// export-plugin (plugin_commands.cpp).
 void register_plugin_commands(CLI::App& app);
 /// security init: a DDS Security profile with roles (security_command.cpp).

@@ -3,14 +3,13 @@
 // (timed out, or stopped) are left out: their tracks do not show the whole behavior.
 #include <fstream>
 #include <iostream>
-#include <map>
-#include <set>
 
 #include "augur/core/encoder.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 #include "commands.hpp"
 #include "recording_lines.hpp"
+#include "training_set.hpp"
 
 namespace augur::cli {
 namespace {
@@ -33,27 +32,13 @@ void run_encode(const std::vector<std::string>& recordings, const std::string& e
     throw Error("augur.cli.606", "--encoder", "/encoder/name",
                 "only track encoders can encode recordings (\"heading_change\", \"turn_leg_ratio\")");
   }
-  nlohmann::json sequences = nlohmann::json::array();
-  std::size_t incomplete = 0;
-  for (const auto& path : recordings) {
-    const SimRecording recording = read_recording(path);
-    for (const auto& [key, track] : recording.tracks) {
-      if (!behavior.empty() && track.behavior != behavior) continue;
-      if (recording.completed.count(track.episode) == 0) {
-        ++incomplete;
-        continue;
-      }
-      HeadingChangeEncoder encoder(spec.heading_change);
-      nlohmann::json symbols = nlohmann::json::array();
-      for (const auto& sample : track.samples) {
-        if (auto symbol = encoder.observe(sample)) symbols.push_back(*symbol);
-      }
-      if (!symbols.empty()) sequences.push_back(symbols);
-    }
+  EncodedTracks encoded;
+  for (const auto& path : recordings) encode_recording(read_recording(path), spec.heading_change, behavior, encoded);
+  if (encoded.incomplete > 0) {
+    std::cerr << "augur encode: left out " << encoded.incomplete
+              << " track(s) of episodes that did not complete\n";
   }
-  if (incomplete > 0) {
-    std::cerr << "augur encode: left out " << incomplete << " track(s) of episodes that did not complete\n";
-  }
+  const nlohmann::json sequences = encoded.sequences;
   const std::string text = dump_json(sequences) + "\n";
   if (out_path.empty()) {
     std::cout << text;

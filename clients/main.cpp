@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   augur::cli::register_offline_commands(app);
   augur::cli::register_encode_command(app);
+  augur::cli::register_train_set_command(app);
   augur::cli::register_plugin_commands(app);
   augur::cli::register_online_commands(app);
   augur::cli::register_security_commands(app);

@@ -119,6 +119,12 @@ struct EventTiming {
   double leg_end = 0.0;
 };
 
+/// What the last turn symbol measured, before binning (augur train-set derives bin edges from it).
+struct TurnMeasurement {
+  double turn_deg = 0.0;   ///< the settled heading change, counter-clockwise positive
+  double leg_ratio = 0.0;  ///< the leg the turn ends over the leg before it; 0 on the first turn
+};
+
 /// Online track encoder for one agent: "heading_change" or "turn_leg_ratio" (see
 /// HeadingChangeParams). Feed samples in time order; observe() returns a symbol when an event
 /// completes.
@@ -132,6 +138,8 @@ class HeadingChangeEncoder {
   int alphabet_size() const;
   /// The timing of the symbol observe() returned last (see EventTiming).
   const EventTiming& last_event() const { return last_event_; }
+  /// The measurements behind the last turn symbol observe() returned.
+  const TurnMeasurement& last_turn() const { return last_turn_; }
 
  private:
   void start_candidate(const TrackSample& first);
@@ -165,6 +173,7 @@ class HeadingChangeEncoder {
   double corner_t_ = 0;   // s, when the current leg's heading was first seen
   double leg_end_t_ = 0;  // s, when the agent was at leg_end
   EventTiming last_event_;
+  TurnMeasurement last_turn_;
   double previous_leg_ = 0;
   std::size_t progress_edges_passed_ = 0;  // of leg_progress_edges, on the current leg
   // Standing still: since when, and whether "stopped" was already emitted for this stop.

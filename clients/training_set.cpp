@@ -1,0 +1,238 @@
+// training_set.cpp: the pure parts of `augur train-set` (see training_set.hpp).
+#include "training_set.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "augur/core/error.hpp"
+#include "augur/core/model.hpp"
+
+namespace augur::cli {
+
+TrainingSet parse_training_set(const nlohmann::json& json, const std::string& path,
+                               const std::string& directory) {
+  auto fail = [&](const std::string& where, const std::string& rule) {
+    return Error("augur.cli.610", path, where, rule);
+  };
+  if (!json.is_object() || !json.contains("behaviors") || !json["behaviors"].is_object() ||
+      json["behaviors"].empty()) {
+    throw fail("/behaviors", "expected an object of behaviors, {\"name\": {...}, ...}");
+  }
+  TrainingSet set;
+  if (json.contains("mirror_invariant")) {
+    if (!json["mirror_invariant"].is_boolean()) {
+      throw fail("/mirror_invariant", "expected true or false");
+    }
+    set.mirror_invariant = json["mirror_invariant"].get<bool>();
+  }
+  for (const auto& [name, entry] : json["behaviors"].items()) {
+    const std::string where = "/behaviors/" + name;
+    if (!is_valid_model_name(name)) {
+      throw fail(where, "a behavior name is 1-64 characters of [A-Za-z0-9_.-] (it names a model)");
+    }
+    if (!entry.is_object()) throw fail(where, "expected an object");
+    BehaviorSource source;
+    source.name = name;
+    source.simulated = entry.contains("vertices");
+    if (entry.contains("recordings")) {
+      const auto& files = entry["recordings"];
+      if (!files.is_array() || files.empty()) {
+        throw fail(where + "/recordings", "expected a non-empty array of file names");
+      }
+      for (std::size_t k = 0; k < files.size(); ++k) {
+        if (!files[k].is_string() || files[k].get<std::string>().empty()) {
+          throw fail(where + "/recordings/" + std::to_string(k), "expected a file name");
+        }
+        const std::string file = files[k].get<std::string>();
+        source.recordings.push_back(file.front() == '/' || directory.empty()
+                                        ? file
+                                        : directory + "/" + file);
+      }
+    }
+    if (!source.simulated && source.recordings.empty()) {
+      throw fail(where, "give \"vertices\" (a polygon augur-sim drives) or \"recordings\" "
+                        "(augur-sim JSON Lines of labelled tracks)");
+    }
+    set.behaviors.push_back(std::move(source));
+  }
+  std::sort(set.behaviors.begin(), set.behaviors.end(),
+            [](const BehaviorSource& a, const BehaviorSource& b) { return a.name < b.name; });
+  return set;
+}
+
+void encode_recording(const SimRecording& recording, const HeadingChangeParams& params,
+                      const std::string& behavior, EncodedTracks& out) {
+  for (const auto& [key, track] : recording.tracks) {
+    if (!behavior.empty() && track.behavior != behavior) continue;
+    if (recording.completed.count(track.episode) == 0) {
+      ++out.incomplete;
+      continue;
+    }
+    HeadingChangeEncoder encoder(params);
+    Sequence symbols;
+    std::vector<TurnMeasurement> turns;
+    for (const auto& sample : track.samples) {
+      const auto symbol = encoder.observe(sample);
+      if (!symbol) continue;
+      symbols.push_back(*symbol);
+      if (params.is_turn_symbol(*symbol)) turns.push_back(encoder.last_turn());
+    }
+    if (symbols.empty()) continue;
+    out.sequences.push_back(std::move(symbols));
+    out.turns.insert(out.turns.end(), turns.begin(), turns.end());
+  }
+}
+
+namespace {
+
+// Silverman's rule of thumb: 0.9 · min(σ, IQR / 1.34) · n^(-1/5), on sorted values.
+double silverman_bandwidth(const std::vector<double>& sorted) {
+  const double n = static_cast<double>(sorted.size());
+  double mean = 0.0;
+  for (double v : sorted) mean += v;
+  mean /= n;
+  double variance = 0.0;
+  for (double v : sorted) variance += (v - mean) * (v - mean);
+  const double sigma = std::sqrt(variance / std::max(1.0, n - 1.0));
+  auto quantile = [&](double q) {
+    return sorted[static_cast<std::size_t>(q * (n - 1.0) + 0.5)];
+  };
+  const double iqr = quantile(0.75) - quantile(0.25);
+  double spread = iqr > 0.0 ? std::min(sigma, iqr / 1.34) : sigma;
+  if (!(spread > 0.0)) spread = 1e-3;
+  return 0.9 * spread * std::pow(n, -0.2);
+}
+
+}  // namespace
+
+std::vector<double> density_valley_edges(const std::vector<double>& values, int bins) {
+  std::vector<double> sorted;
+  for (double v : values) {
+    if (std::isfinite(v)) sorted.push_back(v);
+  }
+  if (sorted.size() < 2 || bins < 2) return {};
+  std::sort(sorted.begin(), sorted.end());
+  const double h = silverman_bandwidth(sorted);
+  // The density on a fine grid over the data (with a bandwidth's margin each side).
+  const int points = 1024;
+  const double low = sorted.front() - h;
+  const double step = (sorted.back() + h - low) / (points - 1);
+  std::vector<double> density(points, 0.0);
+  for (int g = 0; g < points; ++g) {
+    const double x = low + step * g;
+    // Only values within 6 bandwidths matter (the rest contribute below 1e-8 each).
+    auto first = std::lower_bound(sorted.begin(), sorted.end(), x - 6.0 * h);
+    auto last = std::upper_bound(sorted.begin(), sorted.end(), x + 6.0 * h);
+    for (auto it = first; it != last; ++it) {
+      const double z = (x - *it) / h;
+      density[g] += std::exp(-0.5 * z * z);
+    }
+  }
+  // Modes (local maxima, plateaus once) and the minimum between each adjacent pair.
+  std::vector<int> modes;
+  for (int g = 0; g < points; ++g) {
+    const double left = g > 0 ? density[g - 1] : -1.0;
+    int plateau_end = g;
+    while (plateau_end + 1 < points && density[plateau_end + 1] == density[g]) ++plateau_end;
+    const double right = plateau_end + 1 < points ? density[plateau_end + 1] : -1.0;
+    if (density[g] > left && density[g] > right) modes.push_back((g + plateau_end) / 2);
+    g = plateau_end;
+  }
+  std::vector<int> valleys;  // valleys[i] lies between modes[i] and modes[i + 1]
+  for (std::size_t i = 0; i + 1 < modes.size(); ++i) {
+    int lowest = modes[i];
+    for (int g = modes[i]; g <= modes[i + 1]; ++g) {
+      if (density[g] < density[lowest]) lowest = g;
+    }
+    valleys.push_back(lowest);
+  }
+  // Merge the least persistent mode (the smallest drop from the lower of two neighbours to their
+  // valley) until `bins` modes remain; the lower mode goes, with the higher of its two valleys.
+  while (static_cast<int>(modes.size()) > bins) {
+    std::size_t weakest = 0;
+    double weakest_drop = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < valleys.size(); ++i) {
+      const double drop = std::min(density[modes[i]], density[modes[i + 1]]) - density[valleys[i]];
+      if (drop < weakest_drop) {
+        weakest_drop = drop;
+        weakest = i;
+      }
+    }
+    const std::size_t lower_mode =
+        density[modes[weakest]] < density[modes[weakest + 1]] ? weakest : weakest + 1;
+    modes.erase(modes.begin() + static_cast<std::ptrdiff_t>(lower_mode));
+    // The valley kept beside the removed mode is the deeper of its two.
+    std::size_t removed_valley = weakest;
+    if (lower_mode == weakest && weakest > 0 &&
+        density[valleys[weakest - 1]] > density[valleys[weakest]]) {
+      removed_valley = weakest - 1;
+    } else if (lower_mode == weakest + 1 && weakest + 1 < valleys.size() &&
+               density[valleys[weakest + 1]] > density[valleys[weakest]]) {
+      removed_valley = weakest + 1;
+    }
+    valleys.erase(valleys.begin() + static_cast<std::ptrdiff_t>(removed_valley));
+  }
+  std::vector<double> edges;
+  for (int g : valleys) edges.push_back(low + step * g);
+  return edges;
+}
+
+std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& turns, int bins) {
+  std::vector<double> logs;
+  for (const TurnMeasurement& turn : turns) {
+    if (turn.leg_ratio > 0.0 && std::isfinite(turn.leg_ratio)) logs.push_back(std::log(turn.leg_ratio));
+  }
+  std::vector<double> edges;
+  for (double edge : density_valley_edges(logs, bins)) {
+    const double ratio = std::exp(edge);
+    const double scale = std::pow(10.0, 3 - static_cast<int>(std::floor(std::log10(ratio))));
+    const double rounded = std::round(ratio * scale) / scale;
+    if (edges.empty() || rounded > edges.back()) edges.push_back(rounded);
+  }
+  return edges;
+}
+
+int state_ceiling(std::size_t observations, int used_symbols, int limit) {
+  const long long available = static_cast<long long>(observations);
+  const long long m = std::max(1, used_symbols);
+  int best = 1;
+  for (long long n = 1; n <= limit; ++n) {
+    const long long parameters = n * (n - 1) + n * (m - 1) + (n - 1);
+    if (parameters > available) break;
+    best = static_cast<int>(n);
+  }
+  return best;
+}
+
+double choose_threshold(const std::vector<double>& own, const std::vector<double>& others) {
+  std::vector<double> values(own);
+  values.insert(values.end(), others.begin(), others.end());
+  std::sort(values.begin(), values.end());
+  values.erase(std::unique(values.begin(), values.end()), values.end());
+  std::vector<double> candidates;
+  for (std::size_t k = 0; k + 1 < values.size(); ++k) {
+    candidates.push_back(std::sqrt(std::max(values[k], 1e-9) * std::max(values[k + 1], 1e-9)));
+  }
+  if (candidates.empty()) candidates.push_back(0.5);
+  auto accuracy = [&](double t) {
+    double hits = 0.0, rejections = 0.0;
+    for (double v : own) hits += v >= t ? 1.0 : 0.0;
+    for (double v : others) rejections += v < t ? 1.0 : 0.0;
+    return hits / std::max<double>(1.0, static_cast<double>(own.size())) +
+           rejections / std::max<double>(1.0, static_cast<double>(others.size()));
+  };
+  double best = candidates.front();
+  double best_accuracy = accuracy(best);
+  for (double t : candidates) {
+    const double a = accuracy(t);
+    if (a > best_accuracy + 1e-9 ||
+        (std::abs(a - best_accuracy) <= 1e-9 && std::abs(std::log(t)) < std::abs(std::log(best)))) {
+      best = t;
+      best_accuracy = a;
+    }
+  }
+  return std::round(std::clamp(best, 0.001, 1.0) * 1e4) / 1e4;
+}
+
+}  // namespace augur::cli

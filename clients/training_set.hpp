@@ -1,0 +1,70 @@
+// training_set.hpp: the pure parts of `augur train-set`: reading a behavior set, encoding its
+// labelled tracks, deriving leg ratio bin edges from the data, the ceiling on the number of
+// states, and the threshold on L. No processes, no files beyond what the caller reads.
+#pragma once
+
+#include <cstddef>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "augur/core/encoder.hpp"
+#include "augur/core/algorithms.hpp"
+#include "recording_lines.hpp"
+
+namespace augur::cli {
+
+/// One behavior of a behavior set (docs/training.md): simulated from its polygon (`vertices`,
+/// recorded with augur-sim), or given as labelled tracks (`recordings`, augur-sim JSON Lines).
+struct BehaviorSource {
+  std::string name;
+  bool simulated = false;               ///< it has "vertices"
+  std::vector<std::string> recordings;  ///< paths, resolved against the set file's directory
+};
+
+/// A behavior set file, as train-set reads it (augur-sim reads the same file for the polygons).
+struct TrainingSet {
+  std::vector<BehaviorSource> behaviors;  ///< sorted by name
+  bool mirror_invariant = true;           ///< "mirror_invariant": a lap and its mirror are one
+};
+
+/// Parses a behavior set; `directory` resolves relative recording paths.
+/// @throws augur::Error [augur.cli.610] naming `path` and the JSON pointer at fault.
+TrainingSet parse_training_set(const nlohmann::json& json, const std::string& path,
+                               const std::string& directory);
+
+/// Symbol sequences of a recording's completed episodes, one per episode and agent, and what the
+/// encoder measured at each turn.
+struct EncodedTracks {
+  std::vector<Sequence> sequences;
+  std::vector<TurnMeasurement> turns;  ///< every turn symbol's measurements, all sequences
+  std::size_t incomplete = 0;          ///< tracks left out: their episode did not complete
+};
+
+/// Encodes the tracks of `recording` labelled `behavior` (every track when empty) with a fresh
+/// encoder per track; tracks that emit nothing are left out.
+void encode_recording(const SimRecording& recording, const HeadingChangeParams& params,
+                      const std::string& behavior, EncodedTracks& out);
+
+/// Bin edges where the data is thinnest: the valleys of a Gaussian kernel density estimate of
+/// `values` (Silverman's bandwidth) that separate its `bins` most persistent modes. The least
+/// prominent mode is merged into its neighbour until `bins` remain; each edge is the density
+/// minimum between two surviving modes. Fewer modes give fewer edges. Deterministic.
+/// @pre bins >= 1
+std::vector<double> density_valley_edges(const std::vector<double>& values, int bins);
+
+/// Leg ratio edges for turn_leg_ratio from measured ratios: density_valley_edges() of the log
+/// ratios (ratios are scale-free, so their logs are what noise spreads evenly), back as ratios,
+/// rounded to 4 significant digits. Ratios <= 0 (first turns) are ignored.
+std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& turns, int bins);
+
+/// The largest N in [1, limit] whose discrete HMM has no more free parameters than there are
+/// observations, counting only the symbols the data uses: N(N-1) + N(used-1) + (N-1) <= observations.
+int state_ceiling(std::size_t observations, int used_symbols, int limit);
+
+/// The threshold on final L with the best balanced accuracy (own >= t, others < t); among equals
+/// the one nearest 1 in log terms, placed at the geometric middle of its gap; kept in [0.001, 1]
+/// and rounded to 4 decimals.
+double choose_threshold(const std::vector<double>& own, const std::vector<double>& others);
+
+}  // namespace augur::cli
