@@ -33,7 +33,7 @@ void run_encode(const std::vector<std::string>& recordings, const std::string& e
                 "only track encoders can encode recordings (\"heading_change\", \"turn_leg_ratio\")");
   }
   EncodedTracks encoded;
-  for (const auto& path : recordings) encode_recording(read_recording(path), spec.heading_change, behavior, encoded);
+  for (const auto& path : recordings) encode_recording(read_recording(path), spec.track, behavior, encoded);
   if (encoded.incomplete > 0) {
     std::cerr << "augur encode: left out " << encoded.incomplete
               << " track(s) of episodes that did not complete\n";

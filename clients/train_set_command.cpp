@@ -125,13 +125,13 @@ std::vector<RecordRun> parse_record_runs(const std::vector<std::string>& texts) 
 // The encoder spec as given, with leg ratio edges (and "auto" progress edges) derived from the
 // measured turns. Returns what was derived, for the provenance.
 nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeasurement>& turns,
-                                int ratio_bins) {
+                                int ratio_bins, bool mirror_invariant) {
   nlohmann::json derived = nlohmann::json::object();
   if (spec.value("name", "") != "turn_leg_ratio") return derived;
   const bool ratio_auto = !spec.contains("leg_ratio_edges") || spec["leg_ratio_edges"] == "auto";
   const bool progress_auto = spec.contains("leg_progress_edges") && spec["leg_progress_edges"] == "auto";
   if (!ratio_auto && !progress_auto) return derived;
-  const std::vector<double> edges = derive_leg_ratio_edges(turns, ratio_bins);
+  const std::vector<double> edges = derive_leg_ratio_edges(turns, ratio_bins, mirror_invariant);
   if (edges.empty()) {
     throw Error("augur.cli.612", "--encoder", "/encoder/leg_ratio_edges",
                 "the training tracks show a single leg ratio (" + std::to_string(turns.size()) +
@@ -140,8 +140,9 @@ nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeas
   std::size_t measured = 0;
   for (const TurnMeasurement& turn : turns) measured += turn.leg_ratio > 0.0 ? 1 : 0;
   const nlohmann::json rule = {
-      {"rule", "valleys of the density of log leg ratios (Gaussian kernel, Silverman bandwidth) "
-               "between its " + std::to_string(ratio_bins) + " most persistent modes"},
+      {"rule", "valleys of the density of log leg ratios (Gaussian kernel, bandwidth by leave-one-out likelihood) "
+               "between its " + std::to_string(ratio_bins) + " most persistent modes" +
+                   (mirror_invariant ? "; each ratio r also counted as 1/r (mirror-invariant set)" : "")},
       {"ratios_measured", measured}};
   if (ratio_auto) {
     spec["leg_ratio_edges"] = edges;
@@ -254,11 +255,20 @@ void run_train_set(const TrainSetArguments& args) {
     plain.erase("leg_progress_edges");
     measuring = parse_encoder_spec(plain, "/encoder");
   }
+  const auto check_enough = [&](const std::string& behavior, std::size_t sequences) {
+    if (sequences < static_cast<std::size_t>(2 * args.heldout_every)) {
+      throw Error("augur.cli.612", behavior, "",
+                  "only " + std::to_string(sequences) + " completed tracks with events; need at least " +
+                      std::to_string(2 * args.heldout_every) + " (more episodes or recordings)");
+    }
+  };
   EncodedTracks measured;
   for (const auto& [behavior, files] : recordings) {
-    for (const std::string& file : files) encode_recording(loaded[file], measuring.heading_change, behavior, measured);
+    const std::size_t before = measured.sequences.size();
+    for (const std::string& file : files) encode_recording(loaded[file], measuring.track, behavior, measured);
+    check_enough(behavior, measured.sequences.size() - before);
   }
-  const nlohmann::json derived = complete_encoder(spec_json, measured.turns, args.ratio_bins);
+  const nlohmann::json derived = complete_encoder(spec_json, measured.turns, args.ratio_bins, set.mirror_invariant);
   EncoderSpec encoder;
   try {
     encoder = parse_encoder_spec(spec_json, "/encoder");
@@ -271,17 +281,12 @@ void run_train_set(const TrainSetArguments& args) {
   }
   if (derived.contains("leg_ratio_edges")) {
     std::cerr << "augur train-set: leg ratio edges derived from " << measured.turns.size()
-              << " turns: " << nlohmann::json(encoder.heading_change.leg_ratio_edges).dump() << "\n";
+              << " turns: " << nlohmann::json(encoder.track.leg_ratio_edges).dump() << "\n";
   }
   std::map<std::string, EncodedTracks> encoded;
   for (const auto& [behavior, files] : recordings) {
-    for (const std::string& file : files) encode_recording(loaded[file], encoder.heading_change, behavior, encoded[behavior]);
-    if (encoded[behavior].sequences.size() < static_cast<std::size_t>(2 * args.heldout_every)) {
-      throw Error("augur.cli.612", behavior, "",
-                  "only " + std::to_string(encoded[behavior].sequences.size()) +
-                      " completed tracks with events; need at least " +
-                      std::to_string(2 * args.heldout_every) + " (more episodes or recordings)");
-    }
+    for (const std::string& file : files) encode_recording(loaded[file], encoder.track, behavior, encoded[behavior]);
+    check_enough(behavior, encoded[behavior].sequences.size());
   }
 
   // 3. Each behavior's model: the states by held-out likelihood (or BIC) under the ceiling.

@@ -61,7 +61,7 @@ TrainingSet parse_training_set(const nlohmann::json& json, const std::string& pa
   return set;
 }
 
-void encode_recording(const SimRecording& recording, const HeadingChangeParams& params,
+void encode_recording(const SimRecording& recording, const TrackEncoderParams& params,
                       const std::string& behavior, EncodedTracks& out) {
   for (const auto& [key, track] : recording.tracks) {
     if (!behavior.empty() && track.behavior != behavior) continue;
@@ -69,7 +69,7 @@ void encode_recording(const SimRecording& recording, const HeadingChangeParams& 
       ++out.incomplete;
       continue;
     }
-    HeadingChangeEncoder encoder(params);
+    TrackEncoder encoder(params);
     Sequence symbols;
     std::vector<TurnMeasurement> turns;
     for (const auto& sample : track.samples) {
@@ -104,6 +104,39 @@ double silverman_bandwidth(const std::vector<double>& sorted) {
   return 0.9 * spread * std::pow(n, -0.2);
 }
 
+// The bandwidth that maximises the leave-one-out log-likelihood of the data, among Silverman's
+// and 24 smaller ones (down to 1/16 of it, in steps of 2^(1/6)). Silverman's rule assumes one
+// mode and oversmooths several; cross-validation follows the spread within each. At most 4,000
+// of the sorted values (evenly strided) are used.
+double cross_validated_bandwidth(const std::vector<double>& sorted) {
+  const double rule_of_thumb = silverman_bandwidth(sorted);
+  const std::size_t stride = (sorted.size() + 3999) / 4000;
+  std::vector<double> sample;
+  for (std::size_t k = 0; k < sorted.size(); k += stride) sample.push_back(sorted[k]);
+  double best_h = rule_of_thumb;
+  double best_score = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= 24; ++k) {
+    const double h = rule_of_thumb * std::pow(2.0, -k / 6.0);
+    double score = 0.0;
+    for (std::size_t i = 0; i < sample.size() && std::isfinite(score); ++i) {
+      double sum = 0.0;
+      const auto first = std::lower_bound(sample.begin(), sample.end(), sample[i] - 8.0 * h);
+      const auto last = std::upper_bound(sample.begin(), sample.end(), sample[i] + 8.0 * h);
+      for (auto it = first; it != last; ++it) {
+        if (it - sample.begin() == static_cast<std::ptrdiff_t>(i)) continue;
+        const double z = (sample[i] - *it) / h;
+        sum += std::exp(-0.5 * z * z);
+      }
+      score += std::log(sum / h);  // -inf once a value has no neighbour: h is too small
+    }
+    if (score > best_score) {
+      best_score = score;
+      best_h = h;
+    }
+  }
+  return best_h;
+}
+
 }  // namespace
 
 std::vector<double> density_valley_edges(const std::vector<double>& values, int bins) {
@@ -113,9 +146,9 @@ std::vector<double> density_valley_edges(const std::vector<double>& values, int 
   }
   if (sorted.size() < 2 || bins < 2) return {};
   std::sort(sorted.begin(), sorted.end());
-  const double h = silverman_bandwidth(sorted);
+  const double h = cross_validated_bandwidth(sorted);
   // The density on a fine grid over the data (with a bandwidth's margin each side).
-  const int points = 1024;
+  const int points = 4096;
   const double low = sorted.front() - h;
   const double step = (sorted.back() + h - low) / (points - 1);
   std::vector<double> density(points, 0.0);
@@ -141,15 +174,23 @@ std::vector<double> density_valley_edges(const std::vector<double>& values, int 
   }
   std::vector<int> valleys;  // valleys[i] lies between modes[i] and modes[i + 1]
   for (std::size_t i = 0; i + 1 < modes.size(); ++i) {
-    int lowest = modes[i];
-    for (int g = modes[i]; g <= modes[i + 1]; ++g) {
-      if (density[g] < density[lowest]) lowest = g;
-    }
-    valleys.push_back(lowest);
+    // Between two adjacent modes the density falls, then rises: its minimum is one run of grid
+    // points (long where no value falls at all), and the valley is that run's middle.
+    double lowest = density[modes[i]];
+    for (int g = modes[i]; g <= modes[i + 1]; ++g) lowest = std::min(lowest, density[g]);
+    const double level = lowest + 1e-9 * density[modes[i]];
+    int first = modes[i];
+    while (density[first] > level) ++first;
+    int last = modes[i + 1];
+    while (density[last] > level) --last;
+    valleys.push_back((first + last) / 2);
   }
   // Merge the least persistent mode (the smallest drop from the lower of two neighbours to their
   // valley) until `bins` modes remain; the lower mode goes, with the higher of its two valleys.
-  while (static_cast<int>(modes.size()) > bins) {
+  // Modes that stand less than 5 % of the highest density above their valley are noise, merged
+  // whatever `bins` allows.
+  const double highest = *std::max_element(density.begin(), density.end());
+  while (!valleys.empty()) {
     std::size_t weakest = 0;
     double weakest_drop = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < valleys.size(); ++i) {
@@ -159,6 +200,7 @@ std::vector<double> density_valley_edges(const std::vector<double>& values, int 
         weakest = i;
       }
     }
+    if (static_cast<int>(modes.size()) <= bins && weakest_drop >= 0.05 * highest) break;
     const std::size_t lower_mode =
         density[modes[weakest]] < density[modes[weakest + 1]] ? weakest : weakest + 1;
     modes.erase(modes.begin() + static_cast<std::ptrdiff_t>(lower_mode));
@@ -178,10 +220,14 @@ std::vector<double> density_valley_edges(const std::vector<double>& values, int 
   return edges;
 }
 
-std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& turns, int bins) {
+std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& turns, int bins,
+                                           bool mirror_invariant) {
   std::vector<double> logs;
   for (const TurnMeasurement& turn : turns) {
-    if (turn.leg_ratio > 0.0 && std::isfinite(turn.leg_ratio)) logs.push_back(std::log(turn.leg_ratio));
+    if (!(turn.leg_ratio > 0.0) || !std::isfinite(turn.leg_ratio)) continue;
+    logs.push_back(std::log(turn.leg_ratio));
+    // Driven the other way round, the same legs come in reverse order: ratio r becomes 1/r.
+    if (mirror_invariant) logs.push_back(-std::log(turn.leg_ratio));
   }
   std::vector<double> edges;
   for (double edge : density_valley_edges(logs, bins)) {

@@ -43,20 +43,25 @@ struct EncodedTracks {
 
 /// Encodes the tracks of `recording` labelled `behavior` (every track when empty) with a fresh
 /// encoder per track; tracks that emit nothing are left out.
-void encode_recording(const SimRecording& recording, const HeadingChangeParams& params,
+void encode_recording(const SimRecording& recording, const TrackEncoderParams& params,
                       const std::string& behavior, EncodedTracks& out);
 
 /// Bin edges where the data is thinnest: the valleys of a Gaussian kernel density estimate of
-/// `values` (Silverman's bandwidth) that separate its `bins` most persistent modes. The least
-/// prominent mode is merged into its neighbour until `bins` remain; each edge is the density
+/// `values` that separate its `bins` most persistent modes. The bandwidth maximises the
+/// leave-one-out likelihood among Silverman's rule of thumb and 24 smaller ones. The least
+/// prominent mode is merged into its neighbour until `bins` remain (and any that stands less
+/// than 5 % of the highest density above its valley); each edge is the density
 /// minimum between two surviving modes. Fewer modes give fewer edges. Deterministic.
 /// @pre bins >= 1
 std::vector<double> density_valley_edges(const std::vector<double>& values, int bins);
 
 /// Leg ratio edges for turn_leg_ratio from measured ratios: density_valley_edges() of the log
 /// ratios (ratios are scale-free, so their logs are what noise spreads evenly), back as ratios,
-/// rounded to 4 significant digits. Ratios <= 0 (first turns) are ignored.
-std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& turns, int bins);
+/// rounded to 4 significant digits. Ratios <= 0 (first turns) are ignored. For a mirror-invariant
+/// set each ratio r also counts as 1/r (a lap driven the other way round meets the same legs in
+/// reverse order), so the edges come in reciprocal pairs.
+std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& turns, int bins,
+                                           bool mirror_invariant);
 
 /// The largest N in [1, limit] whose discrete HMM has no more free parameters than there are
 /// observations, counting only the symbols the data uses: N(N-1) + N(used-1) + (N-1) <= observations.

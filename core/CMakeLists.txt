@@ -13,7 +13,7 @@ set(AUGUR_CORE_SOURCES
   src/recognizer.cpp
   src/encoder.cpp
   src/mirror.cpp
-  src/heading_change_encoder.cpp
+  src/track_encoder.cpp
   src/json_numbers.cpp
   src/json_fields.cpp
   src/json_reader.cpp

@@ -70,6 +70,6 @@ target_link_libraries(augur-sim PRIVATE augur::sim augur::sim_dds augur::sim_exp
 augur_strict_warnings(augur-sim)
 
 install(TARGETS augur-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES data/behaviors.json DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/data)
+install(FILES data/behaviors.json data/yard.json DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/data)
 install(PROGRAMS scripts/plot_experiment.py scripts/plot_render.py scripts/plot_continuous.py scripts/plot_sweep.py DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/scripts)
 install(DIRECTORY worlds/ DESTINATION ${CMAKE_INSTALL_DATADIR}/augur/simulator/worlds FILES_MATCHING PATTERN "*.json")

@@ -257,7 +257,7 @@ class TrackLatencyRun {
  public:
   static constexpr std::uint64_t kPeriod = 6;
   explicit TrackLatencyRun(std::chrono::milliseconds interval)
-      : interval_(interval), encoder_(augur::HeadingChangeParams{}), track_(1) {
+      : interval_(interval), encoder_(augur::TrackEncoderParams{}), track_(1) {
     track_[0] = augur::dds::Track{};
     track_[0].agent_id = 1;
   }
@@ -283,7 +283,7 @@ class TrackLatencyRun {
  private:
   static constexpr std::size_t kWarmUpEvents = 10;
   std::chrono::milliseconds interval_;
-  augur::HeadingChangeEncoder encoder_;
+  augur::TrackEncoder encoder_;
   std::vector<augur::dds::Track> track_;
   std::uint64_t frame_ = 0;
   std::size_t total_events_ = 0;
@@ -396,7 +396,7 @@ struct Throughput {
 
 Throughput measure_throughput(const Endpoints& endpoints, std::size_t agents, std::size_t frames) {
   constexpr std::uint64_t kPeriod = 10;
-  std::vector<augur::HeadingChangeEncoder> encoders(agents, augur::HeadingChangeEncoder(augur::HeadingChangeParams{}));
+  std::vector<augur::TrackEncoder> encoders(agents, augur::TrackEncoder(augur::TrackEncoderParams{}));
   std::size_t expected = 0;
   std::vector<std::vector<augur::dds::Track>> storage(frames, std::vector<augur::dds::Track>(agents));
   for (std::size_t f = 0; f < frames; ++f) {

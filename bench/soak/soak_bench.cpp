@@ -91,8 +91,8 @@ int main(int argc, char** argv) {
         std::chrono::seconds(1));  // the models are loaded, the reader matched
 
     // Each agent drives straight legs of 2 s, turning +-90 deg: an event about every 2.5 s.
-    std::vector<augur::HeadingChangeEncoder> encoders(
-        agents, augur::HeadingChangeEncoder(augur::HeadingChangeParams{}));
+    std::vector<augur::TrackEncoder> encoders(
+        agents, augur::TrackEncoder(augur::TrackEncoderParams{}));
     std::vector<dds::Track> tracks(agents);
     std::size_t expected = 0, received = 0;
     std::ofstream csv(csv_path);

@@ -36,7 +36,7 @@ std::vector<double> parse_edges(const nlohmann::json& encoder, const std::string
 
 }  // namespace
 
-std::optional<std::pair<std::string, std::string>> invalid_parameter(const HeadingChangeParams& p) {
+std::optional<std::pair<std::string, std::string>> invalid_parameter(const TrackEncoderParams& p) {
   const double bins = 360.0 / p.bin_width_deg;
   if (!(p.bin_width_deg > 0.0) || p.bin_width_deg > 180.0 || std::abs(bins - std::round(bins)) > 1e-9) {
     return std::make_pair("bin_width_deg", "bin width must divide 360 and lie in (0, 180]");
@@ -60,7 +60,7 @@ std::optional<std::pair<std::string, std::string>> invalid_parameter(const Headi
 bool EncoderSpec::tracks_based() const { return name == "heading_change" || name == "turn_leg_ratio"; }
 
 int EncoderSpec::alphabet_size() const {
-  return tracks_based() ? heading_change.alphabet_size() : external_alphabet_size;
+  return tracks_based() ? track.alphabet_size() : external_alphabet_size;
 }
 
 std::string EncoderSpec::observation_channel() const { return tracks_based() ? name : channel; }
@@ -68,16 +68,16 @@ std::string EncoderSpec::observation_channel() const { return tracks_based() ? n
 nlohmann::json EncoderSpec::to_json() const {
   if (tracks_based()) {
     nlohmann::json json = {{"name", name},
-                           {"bin_width_deg", heading_change.bin_width_deg},
-                           {"min_speed", heading_change.min_speed},
-                           {"min_turn_deg", heading_change.min_turn_deg},
-                           {"settle_time", heading_change.settle_time},
-                           {"settle_tolerance_deg", heading_change.settle_tolerance_deg}};
+                           {"bin_width_deg", track.bin_width_deg},
+                           {"min_speed", track.min_speed},
+                           {"min_turn_deg", track.min_turn_deg},
+                           {"settle_time", track.settle_time},
+                           {"settle_tolerance_deg", track.settle_tolerance_deg}};
     // Written only when used, so files and keys of encoders without them stay as they were.
-    if (heading_change.stop_time > 0.0) json["stop_time"] = heading_change.stop_time;
-    if (name == "turn_leg_ratio") json["leg_ratio_edges"] = heading_change.leg_ratio_edges;
-    if (!heading_change.leg_progress_edges.empty())
-      json["leg_progress_edges"] = heading_change.leg_progress_edges;
+    if (track.stop_time > 0.0) json["stop_time"] = track.stop_time;
+    if (name == "turn_leg_ratio") json["leg_ratio_edges"] = track.leg_ratio_edges;
+    if (!track.leg_progress_edges.empty())
+      json["leg_progress_edges"] = track.leg_progress_edges;
     return json;
   }
   return {{"name", name}, {"channel", channel}, {"alphabet_size", external_alphabet_size}};
@@ -86,7 +86,7 @@ nlohmann::json EncoderSpec::to_json() const {
 std::vector<int> EncoderSpec::mirror_symbols() const {
   std::vector<int> mirror;
   if (!tracks_based()) return mirror;
-  for (int k = 0; k < alphabet_size(); ++k) mirror.push_back(heading_change.mirror_symbol(k));
+  for (int k = 0; k < alphabet_size(); ++k) mirror.push_back(track.mirror_symbol(k));
   return mirror;
 }
 
@@ -102,7 +102,7 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
     if (spec.name == "turn_leg_ratio")
       keys.insert(keys.end(), {"leg_ratio_edges", "leg_progress_edges"});
     fields.reject_unknown_keys(keys);
-    HeadingChangeParams& p = spec.heading_change;
+    TrackEncoderParams& p = spec.track;
     p.bin_width_deg = fields.number_or("bin_width_deg", p.bin_width_deg);
     p.min_speed = fields.number_or("min_speed", p.min_speed);
     p.min_turn_deg = fields.number_or("min_turn_deg", p.min_turn_deg);

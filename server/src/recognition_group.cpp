@@ -20,7 +20,7 @@ RecognitionGroup::RecognitionGroup(std::string encoder_key, std::optional<Encode
   if (encoder.has_value()) {
     channel_ = encoder->observation_channel();
     num_symbols_ = encoder->alphabet_size();
-    if (encoder->tracks_based()) heading_encoder_.emplace(encoder->heading_change);
+    if (encoder->tracks_based()) heading_encoder_.emplace(encoder->track);
     encoder_spec_ = encoder;
   }
   restart(catalog, true);
@@ -31,7 +31,7 @@ void RecognitionGroup::open_spotter(const registry::Catalog& catalog) {
   double longest = 0.0;
   for (const auto& model : models) longest = std::max(longest, model->entry().expected_length);
   const double factor = max_length_factor_ > 0.0 ? max_length_factor_ : 2.0;
-  const int stop = heading_encoder_.has_value() ? encoder_spec_->heading_change.stop_symbol() : -1;
+  const int stop = heading_encoder_.has_value() ? encoder_spec_->track.stop_symbol() : -1;
   spotter_.emplace(recognition_, std::move(models), num_symbols_, stop,
                    static_cast<std::size_t>(std::ceil(factor * longest)));
 }
@@ -219,7 +219,7 @@ EstimateRecord RecognitionGroup::spot(int symbol, const std::optional<EventTimin
   event.stamp = stamp;
   const double now = stamp.seconds();
   if (encoder_spec_.has_value() && encoder_spec_->tracks_based()) {
-    const HeadingChangeParams& params = encoder_spec_->heading_change;
+    const TrackEncoderParams& params = encoder_spec_->track;
     event.is_stop = symbol == params.stop_symbol();
     event.first_symbol = params.is_turn_symbol(symbol) ? params.as_first_turn(symbol) : -1;
   } else {

@@ -106,7 +106,7 @@ class RecognitionGroup {
   bool raw_ = false;
   int num_symbols_ = 0;
   std::optional<EncoderSpec> encoder_spec_;
-  std::optional<HeadingChangeEncoder> heading_encoder_;
+  std::optional<TrackEncoder> heading_encoder_;
   std::vector<Scored> models_;  // sorted by name
   std::uint64_t revision_ = 0;
   std::uint64_t episode_ = 0;

@@ -319,7 +319,7 @@ void score_encoder(const EpisodeRecord& lap, const std::vector<const EventScores
   figures.spurious += match.spurious;
   figures.missed += match.missed;
   // Turn k is made at waypoint k + 1; leg progress and the stop symbol have no corner.
-  const HeadingChangeParams& params = encoder.heading_change;
+  const TrackEncoderParams& params = encoder.track;
   std::vector<std::size_t> waypoint_of(ideal.symbols.size(), 0);  // 0: not a turn
   for (std::size_t j = 0, turns = 0; j < ideal.symbols.size(); ++j) {
     if (params.is_turn_symbol(ideal.symbols[j])) waypoint_of[j] = ++turns;

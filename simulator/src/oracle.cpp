@@ -11,10 +11,10 @@ constexpr double kPi = 3.14159265358979323846;
 constexpr double kPeriod = 0.1;  // s, the laser's frame period
 
 struct IdealDriver {
-  IdealDriver(const HeadingChangeParams& params, double perimeter, double speed)
+  IdealDriver(const TrackEncoderParams& params, double perimeter, double speed)
       : params(params), encoder(params), perimeter(perimeter), speed(speed) {}
-  HeadingChangeParams params;
-  HeadingChangeEncoder encoder;
+  TrackEncoderParams params;
+  TrackEncoder encoder;
   double perimeter;
   double speed;
   double t = 0.0;
@@ -65,7 +65,7 @@ IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params,
                            const OracleSetup& setup) {
   const Path path = make_path(shape, params, setup.closing_leg);
   const std::size_t n = shape.vertices.size();
-  IdealDriver driver(spec.heading_change, path.perimeter, setup.speed);
+  IdealDriver driver(spec.track, path.perimeter, setup.speed);
   driver.stand(path.waypoints[0], 1.0);
   for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
     driver.leg(path.waypoints[i - 1], path.waypoints[i]);

@@ -23,7 +23,7 @@ namespace fs = std::filesystem;
 /// Keeps what the pictures need of every frame, and scores the agent's track as it goes.
 class SceneRecorder : public FrameSink {
  public:
-  SceneRecorder(const ModelSet& set, std::size_t every) : set_(set), encoder_(set.encoder.heading_change),
+  SceneRecorder(const ModelSet& set, std::size_t every) : set_(set), encoder_(set.encoder.track),
                                                           recognizers_(set.models), every_(every) {}
 
   void frame(const Frame& f) override {
@@ -65,7 +65,7 @@ class SceneRecorder : public FrameSink {
 
  private:
   const ModelSet& set_;
-  HeadingChangeEncoder encoder_;
+  TrackEncoder encoder_;
   RecognizerSet recognizers_;
   std::size_t every_;
   std::size_t count_ = 0;

@@ -7,6 +7,10 @@ set_tests_properties(cli.offline PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME cli.encode
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/encode_cli_test.py $<TARGET_FILE:augur>)
 set_tests_properties(cli.encode PROPERTIES LABELS "cli" TIMEOUT 120)
+add_test(NAME cli.train_set
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/train_set_cli_test.py $<TARGET_FILE:augur>
+                 $<$<TARGET_EXISTS:augur-sim>:$<TARGET_FILE:augur-sim>>)
+set_tests_properties(cli.train_set PROPERTIES LABELS "cli" TIMEOUT 300)
 
 # Unit tests of the CLI's pure parts: track files for publish-tracks and the view of watch.
 # gtest_discover_tests flattens a list given to PROPERTIES, so the area label is set per directory.

@@ -20,25 +20,7 @@ void add_cluster(std::vector<double>& values, double centre, double half_width, 
   for (int k = 0; k < n; ++k) values.push_back(centre - half_width + 2.0 * half_width * k / (n - 1));
 }
 
-// The kernel density (unnormalised) the edges are defined on, with the bandwidth given.
-double density(const std::vector<double>& values, double x, double h) {
-  double sum = 0.0;
-  for (double v : values) sum += std::exp(-0.5 * ((x - v) / h) * ((x - v) / h));
-  return sum;
-}
-
-double silverman(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const double n = static_cast<double>(values.size());
-  double mean = 0.0, variance = 0.0;
-  for (double v : values) mean += v / n;
-  for (double v : values) variance += (v - mean) * (v - mean) / (n - 1.0);
-  const double iqr = values[static_cast<std::size_t>(0.75 * (n - 1) + 0.5)] -
-                     values[static_cast<std::size_t>(0.25 * (n - 1) + 0.5)];
-  return 0.9 * std::min(std::sqrt(variance), iqr / 1.34) * std::pow(n, -0.2);
-}
-
-TEST(DensityValleyEdges, OneEdgeInTheGapBetweenTwoClustersAtTheDensityMinimum) {
+TEST(DensityValleyEdges, OneEdgeInTheGapBetweenTwoUnequalClusters) {
   std::vector<double> values;
   add_cluster(values, -1.0, 0.2, 50);
   add_cluster(values, 0.6, 0.1, 30);
@@ -46,12 +28,16 @@ TEST(DensityValleyEdges, OneEdgeInTheGapBetweenTwoClustersAtTheDensityMinimum) {
   ASSERT_EQ(edges.size(), 1u);
   EXPECT_GT(edges[0], -0.8);
   EXPECT_LT(edges[0], 0.5);
-  // No point of the gap is thinner than the edge, to the grid's resolution (the density is flat
-  // at its minimum, so 1 % covers a grid step).
-  const double h = silverman(values);
-  double thinnest = density(values, -0.8, h);
-  for (double x = -0.8; x <= 0.5; x += 0.001) thinnest = std::min(thinnest, density(values, x, h));
-  EXPECT_LE(density(values, edges[0], h), thinnest * 1.01 + 1e-12);
+}
+
+TEST(DensityValleyEdges, TwoMirroredClustersSplitExactlyInTheMiddle) {
+  // The density is symmetric about 0.25, so its minimum between the clusters is there.
+  std::vector<double> values;
+  add_cluster(values, -0.75, 0.2, 50);
+  add_cluster(values, 1.25, 0.2, 50);
+  const auto edges = density_valley_edges(values, 2);
+  ASSERT_EQ(edges.size(), 1u);
+  EXPECT_NEAR(edges[0], 0.25, 2.5 / 4095);  // one grid step
 }
 
 TEST(DensityValleyEdges, ThreeClustersGiveTheTwoGapsInOrder) {
@@ -95,7 +81,7 @@ TEST(DeriveLegRatioEdges, RatiosOfHalfOneAndTwoGiveEdgesBetweenThem) {
     for (int k = 0; k < 40; ++k) turns.push_back({90.0, ratio * (0.95 + 0.1 * k / 39.0)});
   }
   turns.push_back({90.0, 0.0});  // first turns carry no ratio and are ignored
-  const auto edges = derive_leg_ratio_edges(turns, 5);
+  const auto edges = derive_leg_ratio_edges(turns, 5, false);
   ASSERT_EQ(edges.size(), 2u);
   EXPECT_GT(edges[0], 0.5 * 1.05);
   EXPECT_LT(edges[0], 0.95);
@@ -103,6 +89,20 @@ TEST(DeriveLegRatioEdges, RatiosOfHalfOneAndTwoGiveEdgesBetweenThem) {
   EXPECT_LT(edges[1], 2.0 * 0.95);
   // Clusters spread evenly in log space around 1 give edges whose product is about 1.
   EXPECT_NEAR(std::log(edges[0]) + std::log(edges[1]), 0.0, 0.05);
+}
+
+TEST(DeriveLegRatioEdges, AMirrorInvariantSetCountsEachRatioBothWays) {
+  // Only ratios 0.5 and 1 were measured; driven the other way round, 0.5 is 2.
+  std::vector<TurnMeasurement> turns;
+  for (double ratio : {0.5, 1.0}) {
+    for (int k = 0; k < 40; ++k) turns.push_back({90.0, ratio * (0.95 + 0.1 * k / 39.0)});
+  }
+  EXPECT_EQ(derive_leg_ratio_edges(turns, 5, false).size(), 1u);
+  const auto edges = derive_leg_ratio_edges(turns, 5, true);
+  ASSERT_EQ(edges.size(), 2u);
+  EXPECT_NEAR(edges[0] * edges[1], 1.0, 0.01);  // a reciprocal pair
+  EXPECT_GT(edges[0], 0.5 * 1.05);
+  EXPECT_LT(edges[1], 2.0 * 0.95);
 }
 
 TEST(StateCeiling, TheLargestSizeWithNoMoreParametersThanObservations) {

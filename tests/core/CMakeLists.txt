@@ -13,7 +13,7 @@ set(AUGUR_CORE_TESTS
   json_numbers_test
   normalizer_test
   numerics_test
-  heading_change_encoder_test
+  track_encoder_test
   mirror_test)
 foreach(test_name IN LISTS AUGUR_CORE_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test_name}.cpp)

@@ -46,7 +46,7 @@ augur::Hmm random_hmm(int states, int symbols, std::uint64_t seed) {
 
 TEST(MirrorSymbols, TurnsChangeSignAndEverythingElseIsItsOwnImage) {
   const augur::EncoderSpec spec = turn_leg_ratio();
-  const auto& p = spec.heading_change;
+  const auto& p = spec.track;
   const auto mirror = spec.mirror_symbols();
   ASSERT_EQ(static_cast<int>(mirror.size()), spec.alphabet_size());
   // Written out: a +90° turn (bin 3) with ratio bin 2 is symbol 3*6+2 = 20; at -90° (bin 9) 9*6+2 = 56.
@@ -88,7 +88,7 @@ TEST(MirrorSymbols, AReflectedTrackEmitsTheMirrorSymbols) {
     sample.vy = -sample.vy;
   }
   auto encode = [&](const std::vector<augur::TrackSample>& samples) {
-    augur::HeadingChangeEncoder encoder(spec.heading_change);
+    augur::TrackEncoder encoder(spec.track);
     Sequence symbols;
     for (const auto& sample : samples) {
       if (auto symbol = encoder.observe(sample)) symbols.push_back(*symbol);

@@ -36,14 +36,14 @@ constexpr double kBinWidths[] = {1,  2,  3,  4,  5,  6,  8,  9,  10, 12,  15,  1
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Bytes in{data, size};
-  augur::HeadingChangeParams params;
+  augur::TrackEncoderParams params;
   params.bin_width_deg =
       kBinWidths[static_cast<unsigned>(in.next16()) % (sizeof kBinWidths / sizeof kBinWidths[0])];
   params.min_speed = std::abs(in.next16()) / 1000.0;
   params.min_turn_deg = std::abs(in.next16()) % 181;
   params.settle_time = std::abs(in.next16()) / 1000.0;
   params.settle_tolerance_deg = std::abs(in.next16()) % 90 + 0.5;
-  augur::HeadingChangeEncoder encoder(params);
+  augur::TrackEncoder encoder(params);
   const int alphabet = encoder.alphabet_size();
   augur::fuzz::require(alphabet == static_cast<int>(std::lround(360.0 / params.bin_width_deg)),
                        "M = 360 / bin width");

@@ -21,7 +21,7 @@ class Encoder {
   explicit Encoder(EncoderSpec spec) : spec_(std::move(spec)), encoder_(checked(spec_)) {}
 
   const EncoderSpec& spec() const { return spec_; }
-  HeadingChangeEncoder& encoder() { return encoder_; }
+  TrackEncoder& encoder() { return encoder_; }
 
   /// Feeds every row (t, x, y, vx, vy) of `samples`; the symbols emitted, and for each the
   /// index of the row that emitted it and its event's leg times.
@@ -47,17 +47,17 @@ class Encoder {
   }
 
  private:
-  static const HeadingChangeParams& checked(const EncoderSpec& spec) {
+  static const TrackEncoderParams& checked(const EncoderSpec& spec) {
     if (!spec.tracks_based()) {
       throw py::value_error("the \"" + spec.name +
                             "\" encoder does not encode tracks (its symbols come from outside; "
                             "track encoders: heading_change, turn_leg_ratio)");
     }
-    return spec.heading_change;
+    return spec.track;
   }
 
   EncoderSpec spec_;
-  HeadingChangeEncoder encoder_;
+  TrackEncoder encoder_;
 };
 
 EncoderSpec encoder_spec_from_python(py::handle spec) {

@@ -29,7 +29,7 @@ namespace augur {
 ///    first leg). A leg twice as long as the last is then known half-way along, not at its end.
 /// With stop_time > 0 both add one last symbol, "stopped": the agent stood still (slower than
 /// min_speed) for stop_time after moving, which is how a behavior ends.
-struct HeadingChangeParams {
+struct TrackEncoderParams {
   double bin_width_deg = 30.0;        ///< must divide 360
   double min_speed = 0.08;            ///< m/s; below it the heading is undefined and ignored
   double min_turn_deg = 30.0;         ///< settled turns smaller than this emit nothing
@@ -67,8 +67,8 @@ struct HeadingChangeParams {
 
 /// The first parameter of `params` that is out of range, as {key, rule} (e.g. {"bin_width_deg",
 /// "bin width must divide 360 and lie in (0, 180]"}); nothing when every one is valid. The one
-/// set of rules that parse_encoder_spec() and HeadingChangeEncoder both apply.
-std::optional<std::pair<std::string, std::string>> invalid_parameter(const HeadingChangeParams& params);
+/// set of rules that parse_encoder_spec() and TrackEncoder both apply.
+std::optional<std::pair<std::string, std::string>> invalid_parameter(const TrackEncoderParams& params);
 
 /// An encoder spec as written in a model file, e.g.
 ///   {"name": "heading_change", "bin_width_deg": 30, ...} or
@@ -76,7 +76,7 @@ std::optional<std::pair<std::string, std::string>> invalid_parameter(const Headi
 /// Models that share an encoder spec (same key()) form one recogniser set.
 struct EncoderSpec {
   std::string name;                    ///< "heading_change", "turn_leg_ratio" or "external"
-  HeadingChangeParams heading_change;  ///< used by the track encoders (tracks_based())
+  TrackEncoderParams track;  ///< used by the track encoders (tracks_based())
   std::string channel;                 ///< used when name == "external"
   int external_alphabet_size = 0;      ///< used when name == "external"
 
@@ -88,7 +88,7 @@ struct EncoderSpec {
   /// the track encoder's name, or the external channel.
   std::string observation_channel() const;
   /// mirror_symbols()[k]: the symbol a reflected track emits where the track emits k (see
-  /// HeadingChangeParams::mirror_symbol); empty for "external", whose symbols have no known mirror.
+  /// TrackEncoderParams::mirror_symbol); empty for "external", whose symbols have no known mirror.
   std::vector<int> mirror_symbols() const;
   /// A canonical string; equal keys mean identical encoders.
   std::string key() const;
@@ -126,12 +126,12 @@ struct TurnMeasurement {
 };
 
 /// Online track encoder for one agent: "heading_change" or "turn_leg_ratio" (see
-/// HeadingChangeParams). Feed samples in time order; observe() returns a symbol when an event
+/// TrackEncoderParams). Feed samples in time order; observe() returns a symbol when an event
 /// completes.
 /// @pre samples are finite and t does not decrease (callers reject bad samples first).
-class HeadingChangeEncoder {
+class TrackEncoder {
  public:
-  explicit HeadingChangeEncoder(const HeadingChangeParams& params);
+  explicit TrackEncoder(const TrackEncoderParams& params);
   /// Forgets everything: the next settled heading starts a new episode.
   void reset();
   std::optional<int> observe(const TrackSample& sample);
@@ -149,7 +149,7 @@ class HeadingChangeEncoder {
   std::optional<int> observe_still(double now);
   std::optional<int> leg_progress(const TrackSample& sample);
 
-  HeadingChangeParams params_;
+  TrackEncoderParams params_;
   bool has_reference_ = false;   // a settled heading exists
   double reference_heading_ = 0; // rad, the last settled heading
   bool has_candidate_ = false;

@@ -1,4 +1,4 @@
-// heading_change_encoder.cpp: the event-based track encoders (velocity direction settles -> symbol;
+// track_encoder.cpp: the event-based track encoders (velocity direction settles -> symbol;
 // standing still after moving -> "stopped").
 //
 // The encoder is a small state machine over the direction of the velocity:
@@ -54,41 +54,41 @@ double wrap_angle(double radians) {
 
 }  // namespace
 
-int HeadingChangeParams::turn_bins() const { return static_cast<int>(std::lround(360.0 / bin_width_deg)); }
+int TrackEncoderParams::turn_bins() const { return static_cast<int>(std::lround(360.0 / bin_width_deg)); }
 
-int HeadingChangeParams::ratio_bins() const {
+int TrackEncoderParams::ratio_bins() const {
   return leg_ratio_edges.empty() ? 1 : static_cast<int>(leg_ratio_edges.size()) + 2;
 }
 
-int HeadingChangeParams::alphabet_size() const {
+int TrackEncoderParams::alphabet_size() const {
   return turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size()) +
          (stop_time > 0.0 ? 1 : 0);
 }
 
-int HeadingChangeParams::stop_symbol() const {
+int TrackEncoderParams::stop_symbol() const {
   return stop_time > 0.0 ? turn_bins() * ratio_bins() + static_cast<int>(leg_progress_edges.size())
                          : -1;
 }
 
-bool HeadingChangeParams::is_turn_symbol(int symbol) const {
+bool TrackEncoderParams::is_turn_symbol(int symbol) const {
   return symbol >= 0 && symbol < turn_bins() * ratio_bins();
 }
 
-int HeadingChangeParams::as_first_turn(int symbol) const {
+int TrackEncoderParams::as_first_turn(int symbol) const {
   if (!is_turn_symbol(symbol)) return symbol;
   return symbol - symbol % ratio_bins();
 }
 
-int HeadingChangeParams::progress_symbol(std::size_t k) const {
+int TrackEncoderParams::progress_symbol(std::size_t k) const {
   return turn_bins() * ratio_bins() + static_cast<int>(k);
 }
 
-bool HeadingChangeParams::is_progress_symbol(int symbol) const {
+bool TrackEncoderParams::is_progress_symbol(int symbol) const {
   const int first = turn_bins() * ratio_bins();
   return symbol >= first && symbol < first + static_cast<int>(leg_progress_edges.size());
 }
 
-int HeadingChangeParams::turn_symbol(double turn_deg, double leg, double previous_leg) const {
+int TrackEncoderParams::turn_symbol(double turn_deg, double leg, double previous_leg) const {
   const int bins = turn_bins();
   const long bin = std::lround(turn_deg / bin_width_deg);
   const int turn_bin = static_cast<int>(((bin % bins) + bins) % bins);
@@ -104,21 +104,21 @@ int HeadingChangeParams::turn_symbol(double turn_deg, double leg, double previou
   return turn_bin * ratio_bins() + ratio_bin;
 }
 
-int HeadingChangeParams::mirror_symbol(int symbol) const {
+int TrackEncoderParams::mirror_symbol(int symbol) const {
   if (!is_turn_symbol(symbol)) return symbol;
   const int bins = turn_bins();
   const int turn_bin = symbol / ratio_bins();
   return ((bins - turn_bin) % bins) * ratio_bins() + symbol % ratio_bins();
 }
 
-HeadingChangeEncoder::HeadingChangeEncoder(const HeadingChangeParams& params) : params_(params) {
+TrackEncoder::TrackEncoder(const TrackEncoderParams& params) : params_(params) {
   // parse_encoder_spec() validates model files by the same rules; this guards direct construction.
   if (const auto invalid = invalid_parameter(params)) {
-    throw std::invalid_argument("HeadingChangeEncoder: " + invalid->first + ": " + invalid->second);
+    throw std::invalid_argument("TrackEncoder: " + invalid->first + ": " + invalid->second);
   }
 }
 
-void HeadingChangeEncoder::reset() {
+void TrackEncoder::reset() {
   has_reference_ = false;
   reference_heading_ = 0.0;
   has_candidate_ = false;
@@ -136,9 +136,9 @@ void HeadingChangeEncoder::reset() {
   // still_ is kept: a stop in progress does not emit "stopped" again after a reset.
 }
 
-int HeadingChangeEncoder::alphabet_size() const { return params_.alphabet_size(); }
+int TrackEncoder::alphabet_size() const { return params_.alphabet_size(); }
 
-void HeadingChangeEncoder::end_candidate() {
+void TrackEncoder::end_candidate() {
   if (has_candidate_ && candidate_committed_) {
     leg_end_x_ = candidate_last_x_;  // the settled heading ended here: the next corner, so far
     leg_end_y_ = candidate_last_y_;
@@ -147,7 +147,7 @@ void HeadingChangeEncoder::end_candidate() {
   has_candidate_ = false;
 }
 
-std::optional<int> HeadingChangeEncoder::observe_still(double now) {
+std::optional<int> TrackEncoder::observe_still(double now) {
   end_candidate();  // no heading while (nearly) still: settle afresh once moving
   has_outlier_ = false;
   if (!still_) {
@@ -162,7 +162,7 @@ std::optional<int> HeadingChangeEncoder::observe_still(double now) {
   return std::nullopt;
 }
 
-std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
+std::optional<int> TrackEncoder::observe(const TrackSample& sample) {
   const double speed = std::hypot(sample.vx, sample.vy);
   if (!(speed >= params_.min_speed) || speed == 0.0) return observe_still(sample.t);
   still_ = false;
@@ -198,7 +198,7 @@ std::optional<int> HeadingChangeEncoder::observe(const TrackSample& sample) {
   return settle(sample.t);
 }
 
-void HeadingChangeEncoder::start_candidate(const TrackSample& first) {
+void TrackEncoder::start_candidate(const TrackSample& first) {
   end_candidate();
   has_candidate_ = true;
   candidate_since_ = first.t;
@@ -210,7 +210,7 @@ void HeadingChangeEncoder::start_candidate(const TrackSample& first) {
   add_to_candidate(first);
 }
 
-void HeadingChangeEncoder::add_to_candidate(const TrackSample& sample) {
+void TrackEncoder::add_to_candidate(const TrackSample& sample) {
   const double heading = std::atan2(sample.vy, sample.vx);
   candidate_last_x_ = sample.x;
   candidate_last_y_ = sample.y;
@@ -220,7 +220,7 @@ void HeadingChangeEncoder::add_to_candidate(const TrackSample& sample) {
   candidate_heading_ = std::atan2(candidate_sum_y_, candidate_sum_x_);
 }
 
-std::optional<int> HeadingChangeEncoder::settle(double now) {
+std::optional<int> TrackEncoder::settle(double now) {
   if (candidate_committed_) {
     reference_heading_ = candidate_heading_;  // the reference is the mean of the current leg
     return std::nullopt;
@@ -255,7 +255,7 @@ std::optional<int> HeadingChangeEncoder::settle(double now) {
   return symbol;
 }
 
-std::optional<int> HeadingChangeEncoder::leg_progress(const TrackSample& sample) {
+std::optional<int> TrackEncoder::leg_progress(const TrackSample& sample) {
   const auto& edges = params_.leg_progress_edges;
   if (!candidate_committed_ || !(previous_leg_ > 0.0) || progress_edges_passed_ >= edges.size()) {
     return std::nullopt;

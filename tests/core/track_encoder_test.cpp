@@ -1,4 +1,4 @@
-// heading_change_encoder_test.cpp: the heading-change encoder on synthetic tracks (clean, noisy, stops, drift).
+// track_encoder_test.cpp: the heading-change encoder on synthetic tracks (clean, noisy, stops, drift).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -188,8 +188,8 @@ std::vector<augur::TrackSample> drive_polygon(const Polygon& polygon, double sca
 }
 
 std::vector<int> encode(const std::vector<augur::TrackSample>& samples,
-                        const augur::HeadingChangeParams& params = {}) {
-  augur::HeadingChangeEncoder encoder(params);
+                        const augur::TrackEncoderParams& params = {}) {
+  augur::TrackEncoder encoder(params);
   std::vector<int> symbols;
   for (const auto& sample : samples) {
     if (auto symbol = encoder.observe(sample)) symbols.push_back(*symbol);
@@ -204,7 +204,7 @@ std::vector<int> expected_symbols(const Polygon& polygon, bool clockwise) {
 }
 
 // The geometry copied above agrees with the documented turns (guards the test's own data).
-TEST(HeadingChangeEncoder, PolygonDataMatchesDocumentedTurns) {
+TEST(TrackEncoder, PolygonDataMatchesDocumentedTurns) {
   for (const auto& polygon : paper_polygons()) {
     const std::size_t n = polygon.vertices.size();
     ASSERT_EQ(polygon.turns_deg.size(), n) << polygon.name;
@@ -221,23 +221,23 @@ TEST(HeadingChangeEncoder, PolygonDataMatchesDocumentedTurns) {
 }
 
 // The default parameters give M = 12 symbols; other bin widths give 360 / width.
-TEST(HeadingChangeEncoder, AlphabetSizeIsBinsPerCircle) {
-  EXPECT_EQ(augur::HeadingChangeEncoder(augur::HeadingChangeParams{}).alphabet_size(), 12);
-  augur::HeadingChangeParams params;
+TEST(TrackEncoder, AlphabetSizeIsBinsPerCircle) {
+  EXPECT_EQ(augur::TrackEncoder(augur::TrackEncoderParams{}).alphabet_size(), 12);
+  augur::TrackEncoderParams params;
   params.bin_width_deg = 45.0;
-  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 8);
+  EXPECT_EQ(augur::TrackEncoder(params).alphabet_size(), 8);
 }
 
 // Bin widths that do not divide the circle are rejected at construction.
-TEST(HeadingChangeEncoder, RejectsBinWidthThatDoesNotDivideTheCircle) {
-  augur::HeadingChangeParams params;
+TEST(TrackEncoder, RejectsBinWidthThatDoesNotDivideTheCircle) {
+  augur::TrackEncoderParams params;
   params.bin_width_deg = 35.0;
-  EXPECT_THROW(augur::HeadingChangeEncoder{params}, std::invalid_argument);
+  EXPECT_THROW(augur::TrackEncoder{params}, std::invalid_argument);
 }
 
 // Every clean polygon, at three scales, four headings and both directions, emits exactly one
 // symbol per corner, and each symbol is the documented turn's bin.
-TEST(HeadingChangeEncoder, CleanPolygonsEmitOneSymbolPerCorner) {
+TEST(TrackEncoder, CleanPolygonsEmitOneSymbolPerCorner) {
   const Motion motion;
   for (const auto& polygon : paper_polygons()) {
     for (double scale : {0.5, 1.0, 1.5}) {
@@ -255,7 +255,7 @@ TEST(HeadingChangeEncoder, CleanPolygonsEmitOneSymbolPerCorner) {
 
 // With Kalman-like velocity noise, PID-like overshoot after corners and irregular sampling,
 // random episodes (the paper's randomisation) still give exactly the documented symbols.
-TEST(HeadingChangeEncoder, NoisyPolygonsEmitTheDocumentedSymbols) {
+TEST(TrackEncoder, NoisyPolygonsEmitTheDocumentedSymbols) {
   Motion motion;
   motion.velocity_noise = 0.02;  // ~2.3° of heading noise at 0.5 m/s
   motion.wobble_deg = 6.0;
@@ -278,7 +278,7 @@ TEST(HeadingChangeEncoder, NoisyPolygonsEmitTheDocumentedSymbols) {
 
 // Stopping and restarting in the same direction emits nothing; restarting after a turn in
 // place emits that turn's symbol once the new heading settles.
-TEST(HeadingChangeEncoder, StopsAndStartsEmitOnlyRealTurns) {
+TEST(TrackEncoder, StopsAndStartsEmitOnlyRealTurns) {
   Motion motion;
   motion.velocity_noise = 0.01;
   TrackBuilder same_direction(motion, deg(30), 7);
@@ -299,7 +299,7 @@ TEST(HeadingChangeEncoder, StopsAndStartsEmitOnlyRealTurns) {
 }
 
 // A slow start, in which the heading of a nearly still agent is pure noise, emits nothing.
-TEST(HeadingChangeEncoder, SlowStartEmitsNothing) {
+TEST(TrackEncoder, SlowStartEmitsNothing) {
   Motion motion;
   motion.velocity_noise = 0.03;
   TrackBuilder builder(motion, deg(100), 9);
@@ -310,7 +310,7 @@ TEST(HeadingChangeEncoder, SlowStartEmitsNothing) {
 }
 
 // A slow drift of the heading (5°/s for a minute: 300° in all) never emits.
-TEST(HeadingChangeEncoder, SlowDriftEmitsNothing) {
+TEST(TrackEncoder, SlowDriftEmitsNothing) {
   Motion motion;
   motion.velocity_noise = 0.01;
   for (double rate_deg : {2.0, 5.0, -5.0, 10.0}) {
@@ -322,7 +322,7 @@ TEST(HeadingChangeEncoder, SlowDriftEmitsNothing) {
 }
 
 // PID wobble of ±5° around a straight line, sustained for a minute, emits nothing.
-TEST(HeadingChangeEncoder, SustainedWobbleEmitsNothing) {
+TEST(TrackEncoder, SustainedWobbleEmitsNothing) {
   Motion motion;
   motion.wobble_deg = 5.0;
   motion.wobble_decay_s = 1e9;  // no decay
@@ -335,7 +335,7 @@ TEST(HeadingChangeEncoder, SustainedWobbleEmitsNothing) {
 }
 
 // Turns map to round(turn / 30) mod 12 near the bin edges (within the encoder's ~1° precision); turns below min_turn_deg emit nothing.
-TEST(HeadingChangeEncoder, TurnsMapToNearestBin) {
+TEST(TrackEncoder, TurnsMapToNearestBin) {
   const Motion motion;
   const std::vector<std::pair<double, int>> cases = {
       {40.0, 1}, {50.0, 2}, {-40.0, 11}, {-50.0, 10}, {175.0, 6}, {-170.0, 6}, {33.0, 1}};
@@ -356,13 +356,13 @@ TEST(HeadingChangeEncoder, TurnsMapToNearestBin) {
 }
 
 // reset() forgets the reference heading: the first settled heading after it emits nothing.
-TEST(HeadingChangeEncoder, ResetForgetsTheReferenceHeading) {
+TEST(TrackEncoder, ResetForgetsTheReferenceHeading) {
   const Motion motion;
   TrackBuilder first(motion, deg(0), 23);
   first.straight(1.0);
   TrackBuilder second(motion, deg(90), 29);
   second.straight(1.0);
-  augur::HeadingChangeEncoder encoder(augur::HeadingChangeParams{});
+  augur::TrackEncoder encoder(augur::TrackEncoderParams{});
   for (const auto& sample : first.samples()) EXPECT_FALSE(encoder.observe(sample).has_value());
   encoder.reset();
   for (auto sample : second.samples()) {
@@ -372,8 +372,8 @@ TEST(HeadingChangeEncoder, ResetForgetsTheReferenceHeading) {
 }
 
 // A coarser quantisation (45° bins, M = 8) still separates the behaviors' turns where it can.
-TEST(HeadingChangeEncoder, CoarserBinsQuantiseTurns) {
-  augur::HeadingChangeParams params;
+TEST(TrackEncoder, CoarserBinsQuantiseTurns) {
+  augur::TrackEncoderParams params;
   params.bin_width_deg = 45.0;
   const Motion motion;
   TrackBuilder builder(motion, deg(10), 31);
@@ -388,17 +388,17 @@ TEST(HeadingChangeEncoder, CoarserBinsQuantiseTurns) {
 
 // ---- The end of a behavior: the "stopped" symbol ------------------------------------------
 
-augur::HeadingChangeParams with_stop(double stop_time = 3.0) {
-  augur::HeadingChangeParams params;
+augur::TrackEncoderParams with_stop(double stop_time = 3.0) {
+  augur::TrackEncoderParams params;
   params.stop_time = stop_time;
   return params;
 }
 
 // A lap with its closing turn, then a stand longer than stop_time, ends with "stopped" (the
 // last symbol, 12 with 30° bins), and the alphabet grows by one.
-TEST(HeadingChangeEncoder, StandingStillAfterABehaviorEmitsStopped) {
+TEST(TrackEncoder, StandingStillAfterABehaviorEmitsStopped) {
   const auto params = with_stop();
-  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 13);
+  EXPECT_EQ(augur::TrackEncoder(params).alphabet_size(), 13);
   for (const auto& polygon : paper_polygons()) {
     Motion motion;
     auto samples = drive_polygon(polygon, 1.0, 0.3, false, motion, 5);
@@ -418,7 +418,7 @@ TEST(HeadingChangeEncoder, StandingStillAfterABehaviorEmitsStopped) {
 // Stops shorter than stop_time (a corner turned in place) emit nothing; a stop before any
 // motion emits nothing; after "stopped" the next motion starts afresh (its first settled
 // heading is a reference, not a turn).
-TEST(HeadingChangeEncoder, ShortStopsAndStopsBeforeMotionEmitNothing) {
+TEST(TrackEncoder, ShortStopsAndStopsBeforeMotionEmitNothing) {
   Motion motion;
   TrackBuilder builder(motion, 0.0, 9);
   builder.stand(5.0);         // standing before moving: nothing to end
@@ -439,8 +439,8 @@ TEST(HeadingChangeEncoder, ShortStopsAndStopsBeforeMotionEmitNothing) {
 // reset() also forgets a sample held back as a possible outlier: before the fix it seeded the
 // next episode's first candidate with its old time stamp, so a first leg shorter than
 // settle_time settled at once and the next corner emitted a turn.
-TEST(HeadingChangeEncoder, ResetForgetsAHeldBackOutlier) {
-  augur::HeadingChangeEncoder encoder(augur::HeadingChangeParams{});
+TEST(TrackEncoder, ResetForgetsAHeldBackOutlier) {
+  augur::TrackEncoder encoder(augur::TrackEncoderParams{});
   double t = 0.0;
   auto feed = [&](double heading, double duration) {
     std::vector<int> out;
@@ -468,8 +468,8 @@ int expected_ratio_symbol(double turn_deg, double ratio) {
   return turn_bin * 6 + ratio_bin;
 }
 
-augur::HeadingChangeParams leg_ratio_params() {
-  augur::HeadingChangeParams params = with_stop();
+augur::TrackEncoderParams leg_ratio_params() {
+  augur::TrackEncoderParams params = with_stop();
   params.leg_ratio_edges = {0.56, 0.8, 1.2, 1.83};
   return params;
 }
@@ -485,7 +485,7 @@ double leg_length(const Polygon& polygon, std::size_t i) {
 /// Drives `polygon` at scales 0.5-1.5 and three rotations, turning in place at its corners as
 /// the simulated robot does, and expects the same symbols each time.
 void expect_symbols_at_every_scale_and_rotation(const Polygon& polygon, bool clockwise,
-                                                const augur::HeadingChangeParams& params,
+                                                const augur::TrackEncoderParams& params,
                                                 const std::vector<int>& expected) {
   Motion in_place;
   in_place.corner_speed = 0.0;
@@ -504,7 +504,7 @@ void expect_symbols_at_every_scale_and_rotation(const Polygon& polygon, bool clo
 // turns in place at corners, as the simulated robot does.
 TEST(TurnLegRatioEncoder, SymbolsAreInvariantToHeadingScaleAndDirection) {
   const auto params = leg_ratio_params();
-  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 12 * 6 + 1);
+  EXPECT_EQ(augur::TrackEncoder(params).alphabet_size(), 12 * 6 + 1);
   for (const auto& polygon : paper_polygons()) {
     const std::size_t n = polygon.vertices.size();
     const auto length = [&](std::size_t i) { return leg_length(polygon, i); };
@@ -519,6 +519,32 @@ TEST(TurnLegRatioEncoder, SymbolsAreInvariantToHeadingScaleAndDirection) {
   }
 }
 
+// last_turn() reports what each turn symbol measured before binning: the polygon's own turn and
+// the ratio of the leg it ends to the one before (0 on the first turn), to a few percent.
+TEST(TurnLegRatioEncoder, LastTurnReportsTheMeasuredTurnAndLegRatio) {
+  Motion in_place;
+  in_place.corner_speed = 0.0;
+  for (const auto& polygon : paper_polygons()) {
+    const std::size_t n = polygon.vertices.size();
+    augur::TrackEncoder encoder(leg_ratio_params());
+    std::size_t k = 0;
+    for (const auto& sample : drive_polygon(polygon, 1.2, 0.7, false, in_place, 3)) {
+      const auto symbol = encoder.observe(sample);
+      if (!symbol || !leg_ratio_params().is_turn_symbol(*symbol)) continue;
+      ASSERT_LT(k, n) << polygon.name;
+      EXPECT_NEAR(encoder.last_turn().turn_deg, polygon.turns_deg[k], 3.0) << polygon.name << " turn " << k;
+      if (k == 0) {
+        EXPECT_EQ(encoder.last_turn().leg_ratio, 0.0) << polygon.name;
+      } else {
+        const double ratio = leg_length(polygon, k) / leg_length(polygon, k - 1);
+        EXPECT_NEAR(encoder.last_turn().leg_ratio, ratio, 0.05 * ratio) << polygon.name << " turn " << k;
+      }
+      ++k;
+    }
+    EXPECT_EQ(k, n) << polygon.name;
+  }
+}
+
 // With leg_progress_edges {1.2}, a leg more than 1.2 times as long as the one before is
 // announced while it is driven (symbol 72, before the turn that ends it), in every polygon at
 // every scale, rotation and direction; legs up to 1.2 times the last announce nothing.
@@ -526,7 +552,7 @@ TEST(TurnLegRatioEncoder, LegProgressIsAnnouncedBeforeTheLegEnds) {
   auto params = leg_ratio_params();
   params.leg_progress_edges = {1.2};
   constexpr int kLongerThanTheLast = 12 * 6;
-  EXPECT_EQ(augur::HeadingChangeEncoder(params).alphabet_size(), 12 * 6 + 1 + 1);
+  EXPECT_EQ(augur::TrackEncoder(params).alphabet_size(), 12 * 6 + 1 + 1);
   EXPECT_EQ(params.stop_symbol(), 12 * 6 + 1);
   EXPECT_TRUE(params.is_progress_symbol(kLongerThanTheLast));
   EXPECT_FALSE(params.is_progress_symbol(params.stop_symbol()));
@@ -557,7 +583,7 @@ TEST(TurnLegRatioEncoder, ResetForgetsTheLegBeingMeasured) {
   params.leg_progress_edges = {1.2};
   // A 1 m leg, a 90° turn and 0.5 m of the next leg, then (after a reset or not) 2 m more.
   const auto symbols_of_the_last_2_m = [&](bool reset) {
-    augur::HeadingChangeEncoder encoder(params);
+    augur::TrackEncoder encoder(params);
     double t = 0.0, x = 0.0, y = 0.0;
     std::vector<int> symbols;
     const auto drive = [&](double heading, double seconds) {
@@ -614,7 +640,7 @@ TEST(TurnLegRatioEncoder, SpecParsesAndRejectsBadEdges) {
   const auto with_progress = augur::parse_encoder_spec(nlohmann::json::parse(
       R"({"name": "turn_leg_ratio", "stop_time": 3, "leg_ratio_edges": [0.56, 0.8, 1.2, 1.83], "leg_progress_edges": [1.2]})"));
   EXPECT_EQ(with_progress.alphabet_size(), 74);
-  EXPECT_EQ(with_progress.heading_change.stop_symbol(), 73);
+  EXPECT_EQ(with_progress.track.stop_symbol(), 73);
   EXPECT_EQ(augur::parse_encoder_spec(with_progress.to_json()).key(), with_progress.key());
   EXPECT_NE(with_progress.key(), spec.key()) << "different encoders form different recogniser sets";
 }
