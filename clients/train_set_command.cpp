@@ -257,7 +257,7 @@ void run_train_set(const TrainSetArguments& args) {
   }
   const auto check_enough = [&](const std::string& behavior, std::size_t sequences) {
     if (sequences < static_cast<std::size_t>(2 * args.heldout_every)) {
-      throw Error("augur.cli.612", behavior, "",
+      throw Error("augur.cli.612", args.behaviors, "/behaviors/" + behavior,
                   "only " + std::to_string(sequences) + " completed tracks with events; need at least " +
                       std::to_string(2 * args.heldout_every) + " (more episodes or recordings)");
     }
