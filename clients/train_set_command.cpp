@@ -36,10 +36,10 @@ struct TrainSetArguments {
   std::string behaviors;
   std::string encoder;
   std::string out_dir;
-  std::string simulator;                                 // augur-sim; found when empty
+  std::string simulator;                                          // augur-sim; found when empty
   std::vector<std::string> record = {"paper:9001", "hard:9002"};  // SETTING:SEED
-  int episodes = 30;                                     // per behavior and SETTING:SEED
-  std::string recordings_dir;                            // keep the recordings here
+  int episodes = 30;                                              // per behavior and SETTING:SEED
+  std::string recordings_dir;                                     // keep the recordings here
   int min_states = 2;
   int max_states = 20;
   std::string select = "heldout";
@@ -61,8 +61,9 @@ std::string find_simulator(const std::string& given) {
   std::error_code error;
   const fs::path self = fs::read_symlink("/proc/self/exe", error);
   if (!error) {
-    for (const fs::path& candidate : {self.parent_path() / "augur-sim",
-                                      self.parent_path().parent_path() / "simulator" / "augur-sim"}) {
+    for (const fs::path& candidate :
+         {self.parent_path() / "augur-sim",
+          self.parent_path().parent_path() / "simulator" / "augur-sim"}) {
       if (fs::exists(candidate, error)) return candidate.string();
     }
   }
@@ -73,7 +74,8 @@ std::string find_simulator(const std::string& given) {
 void run_program(const std::vector<std::string>& argv, const std::string& log) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
   std::vector<char*> args;
   for (const std::string& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
@@ -115,7 +117,8 @@ std::vector<RecordRun> parse_record_runs(const std::vector<std::string>& texts) 
       }
     }
     if (run.setting != "paper" && run.setting != "hard") {
-      throw CLI::ValidationError("--record", "\"" + text + "\" is not SETTING:SEED (paper or hard)");
+      throw CLI::ValidationError("--record",
+                                 "\"" + text + "\" is not SETTING:SEED (paper or hard)");
     }
     runs.push_back(run);
   }
@@ -129,7 +132,8 @@ nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeas
   nlohmann::json derived = nlohmann::json::object();
   if (spec.value("name", "") != "turn_leg_ratio") return derived;
   const bool ratio_auto = !spec.contains("leg_ratio_edges") || spec["leg_ratio_edges"] == "auto";
-  const bool progress_auto = spec.contains("leg_progress_edges") && spec["leg_progress_edges"] == "auto";
+  const bool progress_auto =
+      spec.contains("leg_progress_edges") && spec["leg_progress_edges"] == "auto";
   if (!ratio_auto && !progress_auto) return derived;
   const std::vector<double> edges = derive_leg_ratio_edges(turns, ratio_bins, mirror_invariant);
   if (edges.empty()) {
@@ -139,18 +143,20 @@ nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeas
   }
   std::size_t measured = 0;
   for (const TurnMeasurement& turn : turns) measured += turn.leg_ratio > 0.0 ? 1 : 0;
-  const nlohmann::json rule = {
-      {"rule", "valleys of the density of log leg ratios (Gaussian kernel, bandwidth by leave-one-out likelihood) "
-               "between its " + std::to_string(ratio_bins) + " most persistent modes" +
-                   (mirror_invariant ? "; each ratio r also counted as 1/r (mirror-invariant set)" : "")},
-      {"ratios_measured", measured}};
+  std::string rule =
+      "valleys of the density of log leg ratios (Gaussian kernel, bandwidth by "
+      "leave-one-out likelihood) between its " +
+      std::to_string(ratio_bins) + " most persistent modes";
+  if (mirror_invariant) rule += "; each ratio r also counted as 1/r (mirror-invariant set)";
+  const nlohmann::json rule_json = {{"rule", rule}, {"ratios_measured", measured}};
   if (ratio_auto) {
     spec["leg_ratio_edges"] = edges;
-    derived["leg_ratio_edges"] = rule;
+    derived["leg_ratio_edges"] = rule_json;
   }
   if (progress_auto) {
     // A leg is announced once it is longer than the last by the first ratio edge above 1.
-    const auto above_one = std::find_if(edges.begin(), edges.end(), [](double e) { return e > 1.0; });
+    const auto above_one =
+        std::find_if(edges.begin(), edges.end(), [](double e) { return e > 1.0; });
     if (above_one == edges.end()) {
       spec.erase("leg_progress_edges");
     } else {
@@ -162,7 +168,8 @@ nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeas
 }
 
 // L at the last event of each sequence (docs/model-format.md): P / max P · min(t, T) / T.
-std::vector<double> final_likelihoods(const BehaviorModel& model, const std::vector<Sequence>& sequences) {
+std::vector<double> final_likelihoods(const BehaviorModel& model,
+                                      const std::vector<Sequence>& sequences) {
   std::size_t longest = 1;
   for (const Sequence& s : sequences) longest = std::max(longest, s.size());
   const std::vector<NormalizerBound> bounds = compute_normalizer(model.hmm, longest);
@@ -174,101 +181,80 @@ std::vector<double> final_likelihoods(const BehaviorModel& model, const std::vec
       out.push_back(0.0);
       continue;
     }
-    const double length_factor = std::min<double>(static_cast<double>(t), model.expected_length) /
-                                 model.expected_length;
+    const double length_factor =
+        std::min<double>(static_cast<double>(t), model.expected_length) / model.expected_length;
     out.push_back(std::exp(log_p[s] - bounds[t - 1].log_upper) * length_factor);
   }
   return out;
 }
 
-struct BehaviorData {
-  std::vector<Sequence> sequences;
-  std::vector<std::string> sources;  // recordings read, for the provenance
+// What the steps of one train-set run share.
+struct TrainSetRun {
+  explicit TrainSetRun(const TrainSetArguments& arguments) : args(arguments) {}
+  const TrainSetArguments& args;
+  fs::path set_path;
+  TrainingSet set;
+  std::vector<RecordRun> runs;
+  std::map<std::string, std::vector<std::string>> files;  // behavior -> its recordings
+  std::map<std::string, SimRecording> loaded;             // recording file -> its tracks
+  nlohmann::json derived = nlohmann::json::object();      // what the encoder took from the data
 };
 
-void run_train_set(const TrainSetArguments& args) {
-  const fs::path set_path = fs::absolute(args.behaviors);
-  const TrainingSet set =
-      parse_training_set(read_json_file(set_path.string()), args.behaviors, set_path.parent_path().string());
-  const std::vector<RecordRun> runs = parse_record_runs(args.record);
-  nlohmann::json spec_json;
-  try {
-    spec_json = parse_json_text(args.encoder, "--encoder");
-  } catch (const Error& e) {
-    throw Error(e.id(), "--encoder", e.location(), e.rule());
+void check_enough(const TrainSetRun& run, const std::string& behavior, std::size_t sequences) {
+  const std::size_t needed = 2 * static_cast<std::size_t>(run.args.heldout_every);
+  if (sequences < needed) {
+    throw Error("augur.cli.612", run.args.behaviors, "/behaviors/" + behavior,
+                "only " + std::to_string(sequences) +
+                    " completed tracks with events; need at least " + std::to_string(needed) +
+                    " (more episodes or recordings)");
   }
-  if (!spec_json.is_object() || !spec_json.contains("name")) {
-    throw Error("augur.cli.606", "--encoder", "/encoder", "expected {\"name\": \"heading_change\" or \"turn_leg_ratio\", ...}");
-  }
+}
 
-  // 1. The labelled tracks: recorded with augur-sim for polygons, read for recordings.
-  fs::path work = args.recordings_dir;
-  bool temporary = false;
-  if (work.empty()) {
-    std::string pattern = (fs::temp_directory_path() / "augur-train-set-XXXXXX").string();
-    if (mkdtemp(pattern.data()) == nullptr) throw Error("augur.cli.604", pattern, "", "cannot create");
-    work = pattern;
-    temporary = true;
-  }
-  fs::create_directories(work);
-  struct RemoveWork {
-    fs::path path;
-    bool remove;
-    ~RemoveWork() {
-      std::error_code ignored;
-      if (remove) fs::remove_all(path, ignored);
-    }
-  } remove_work{work, temporary};
-  const std::string simulator = find_simulator(args.simulator);
-  std::map<std::string, std::vector<std::string>> recordings;  // behavior -> files
-  for (const BehaviorSource& behavior : set.behaviors) {
-    recordings[behavior.name] = behavior.recordings;
+// Step 1: the labelled tracks, recorded with augur-sim (polygons, into `work`) or given.
+void gather_recordings(TrainSetRun& run, const fs::path& work) {
+  const std::string simulator = find_simulator(run.args.simulator);
+  for (const BehaviorSource& behavior : run.set.behaviors) {
+    run.files[behavior.name] = behavior.recordings;
     if (!behavior.simulated || !behavior.recordings.empty()) continue;
-    for (const RecordRun& run : runs) {
-      const std::string file =
-          (work / (behavior.name + "-" + run.setting + "-" + std::to_string(run.seed) + ".jsonl")).string();
-      std::cerr << "augur train-set: record " << behavior.name << " (" << run.setting << ", seed "
-                << run.seed << ", " << args.episodes << " episodes)\n";
-      run_program({simulator, "record", "-o", file, "--episodes", std::to_string(args.episodes),
-                   "--behaviors", set_path.string(), "--behavior", behavior.name, "--seed",
-                   std::to_string(run.seed), "--setting", run.setting},
+    for (const RecordRun& record : run.runs) {
+      const std::string file = (work / (behavior.name + "-" + record.setting + "-" +
+                                        std::to_string(record.seed) + ".jsonl"))
+                                   .string();
+      std::cerr << "augur train-set: record " << behavior.name << " (" << record.setting
+                << ", seed " << record.seed << ", " << run.args.episodes << " episodes)\n";
+      run_program({simulator, "record", "-o", file, "--episodes", std::to_string(run.args.episodes),
+                   "--behaviors", run.set_path.string(), "--behavior", behavior.name, "--seed",
+                   std::to_string(record.seed), "--setting", record.setting},
                   file + ".log");
-      recordings[behavior.name].push_back(file);
+      run.files[behavior.name].push_back(file);
     }
   }
-  std::map<std::string, SimRecording> loaded;
-  for (const auto& [behavior, files] : recordings) {
+  for (const auto& [behavior, files] : run.files) {
     for (const std::string& file : files) {
-      if (loaded.count(file) > 0) continue;
+      if (run.loaded.count(file) > 0) continue;
       std::ifstream in(file);
       if (!in) throw Error("augur.cli.611", file, "", "cannot open the recording");
-      loaded[file] = read_sim_recording(in, file);
+      run.loaded[file] = read_sim_recording(in, file);
     }
   }
+}
 
-  // 2. The encoder: measure every turn once, derive the edges, then encode.
-  EncoderSpec measuring;
-  {
-    nlohmann::json plain = spec_json;
-    plain["name"] = "heading_change";
-    plain.erase("leg_ratio_edges");
-    plain.erase("leg_progress_edges");
-    measuring = parse_encoder_spec(plain, "/encoder");
-  }
-  const auto check_enough = [&](const std::string& behavior, std::size_t sequences) {
-    if (sequences < static_cast<std::size_t>(2 * args.heldout_every)) {
-      throw Error("augur.cli.612", args.behaviors, "/behaviors/" + behavior,
-                  "only " + std::to_string(sequences) + " completed tracks with events; need at least " +
-                      std::to_string(2 * args.heldout_every) + " (more episodes or recordings)");
-    }
-  };
+// Step 2: the encoder: every turn measured once, the edges derived, the spec checked.
+EncoderSpec choose_encoder(TrainSetRun& run, nlohmann::json spec_json) {
+  nlohmann::json plain = spec_json;  // the same settling and turn rules, no edges
+  plain["name"] = "heading_change";
+  plain.erase("leg_ratio_edges");
+  plain.erase("leg_progress_edges");
+  const EncoderSpec measuring = parse_encoder_spec(plain, "/encoder");
   EncodedTracks measured;
-  for (const auto& [behavior, files] : recordings) {
+  for (const auto& [behavior, files] : run.files) {
     const std::size_t before = measured.sequences.size();
-    for (const std::string& file : files) encode_recording(loaded[file], measuring.track, behavior, measured);
-    check_enough(behavior, measured.sequences.size() - before);
+    for (const std::string& file : files)
+      encode_recording(run.loaded.at(file), measuring.track, behavior, measured);
+    check_enough(run, behavior, measured.sequences.size() - before);
   }
-  const nlohmann::json derived = complete_encoder(spec_json, measured.turns, args.ratio_bins, set.mirror_invariant);
+  run.derived =
+      complete_encoder(spec_json, measured.turns, run.args.ratio_bins, run.set.mirror_invariant);
   EncoderSpec encoder;
   try {
     encoder = parse_encoder_spec(spec_json, "/encoder");
@@ -276,200 +262,299 @@ void run_train_set(const TrainSetArguments& args) {
     throw Error(e.id(), "--encoder", e.location(), e.rule());
   }
   if (!encoder.tracks_based()) {
-    throw Error("augur.cli.606", "--encoder", "/encoder/name",
-                "only track encoders can encode recordings (\"heading_change\", \"turn_leg_ratio\")");
+    throw Error(
+        "augur.cli.606", "--encoder", "/encoder/name",
+        "only track encoders can encode recordings (\"heading_change\", \"turn_leg_ratio\")");
   }
-  if (derived.contains("leg_ratio_edges")) {
+  if (run.derived.contains("leg_ratio_edges")) {
     std::cerr << "augur train-set: leg ratio edges derived from " << measured.turns.size()
               << " turns: " << nlohmann::json(encoder.track.leg_ratio_edges).dump() << "\n";
   }
-  std::map<std::string, EncodedTracks> encoded;
-  for (const auto& [behavior, files] : recordings) {
-    for (const std::string& file : files) encode_recording(loaded[file], encoder.track, behavior, encoded[behavior]);
-    check_enough(behavior, encoded[behavior].sequences.size());
-  }
+  return encoder;
+}
 
-  // 3. Each behavior's model: the states by held-out likelihood (or BIC) under the ceiling.
+nlohmann::json candidates_json(const SelectionResult& selected, bool heldout) {
+  nlohmann::json candidates = nlohmann::json::array();
+  for (const SelectionCandidate& candidate : selected.candidates) {
+    nlohmann::json entry = {{"states", candidate.states},
+                            {"parameters", candidate.parameters},
+                            {"loglik", json_number(candidate.loglik)},
+                            {"bic", json_number(candidate.bic)}};
+    if (heldout) entry["heldout_loglik"] = json_number(candidate.heldout_loglik);
+    candidates.push_back(entry);
+  }
+  return candidates;
+}
+
+// Step 3: one behavior's model, its states chosen under the ceiling the data sets. `held_out`
+// gets the held-out sequences as recorded (not canonicalised), for the thresholds.
+BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behavior,
+                             const EncodedTracks& encoded, const EncoderSpec& encoder,
+                             std::vector<Sequence>& held_out) {
+  const TrainSetArguments& args = run.args;
   const SymbolMirror mirror = encoder.mirror_symbols();
-  fs::create_directories(args.out_dir);
-  std::map<std::string, BehaviorModel> models;
-  std::map<std::string, std::vector<Sequence>> held_out;  // as recorded (not canonicalised)
-  for (const BehaviorSource& behavior : set.behaviors) {
-    std::vector<Sequence> sequences = encoded[behavior.name].sequences;
-    if (set.mirror_invariant) {
-      for (auto& sequence : sequences) sequence = canonical_handedness(sequence, mirror);
-    }
-    std::size_t observations = 0;
-    std::set<int> used;
-    for (std::size_t s = 0; s < sequences.size(); ++s) {
-      if (static_cast<int>(s % static_cast<std::size_t>(args.heldout_every)) == args.heldout_every - 1) continue;
-      observations += sequences[s].size();
-      used.insert(sequences[s].begin(), sequences[s].end());
-    }
-    const int ceiling = state_ceiling(observations, static_cast<int>(used.size()), args.max_states);
-    SelectionOptions selection;
-    selection.min_states = std::min(args.min_states, ceiling);
-    selection.max_states = ceiling;
-    selection.criterion = args.select == "bic" ? SelectionCriterion::bic : SelectionCriterion::heldout;
-    selection.heldout_every = args.heldout_every;
-    selection.training.restarts = args.restarts;
-    selection.training.seed = args.seed;
-    selection.training.baum_welch.max_iterations = args.max_iterations;
-    selection.training.baum_welch.tolerance = args.tolerance;
-    selection.training.baum_welch.pseudocount = args.pseudocount;
-    selection.training.baum_welch.threads = args.threads;
-    std::cerr << "augur train-set: train " << behavior.name << ": " << sequences.size()
-              << " sequences, " << observations << " training symbols, N = "
-              << selection.min_states << ".." << ceiling << "\n";
-    const SelectionResult selected = select_model(encoder.alphabet_size(), sequences, selection);
-    double total_length = 0.0;
-    for (const Sequence& sequence : sequences) total_length += static_cast<double>(sequence.size());
-    BehaviorModel model{behavior.name, args.version, "", encoder, selected.best.best.model,
-                        total_length / static_cast<double>(sequences.size()), 0.5, {}, {}};
-    if (set.mirror_invariant) {
-      model.hmm = mirror_tied(model.hmm, mirror);
-      model.mirror_symmetric = true;
-    }
-    for (std::size_t s : selected.heldout) held_out[behavior.name].push_back(encoded[behavior.name].sequences[s]);
-    nlohmann::json candidates = nlohmann::json::array();
-    for (const SelectionCandidate& candidate : selected.candidates) {
-      nlohmann::json entry = {{"states", candidate.states},
-                              {"parameters", candidate.parameters},
-                              {"loglik", json_number(candidate.loglik)},
-                              {"bic", json_number(candidate.bic)}};
-      if (selection.criterion == SelectionCriterion::heldout) {
-        entry["heldout_loglik"] = json_number(candidate.heldout_loglik);
-      }
-      candidates.push_back(entry);
-    }
-    nlohmann::json sources = nlohmann::json::array();
-    for (const std::string& file : recordings[behavior.name]) {
-      sources.push_back(behavior.recordings.empty() ? fs::path(file).filename().string() : file);
-    }
-    nlohmann::json record_runs = nlohmann::json::array();
-    for (const RecordRun& run : runs) record_runs.push_back({{"setting", run.setting}, {"seed", run.seed}});
-    model.training = {
-        {"algorithm", "baum_welch"},
-        {"tool", "augur train-set"},
-        {"behavior_set", fs::path(args.behaviors).filename().string()},
-        {"data", behavior.recordings.empty()
-                     ? nlohmann::json{{"simulator", "augur-sim record"},
-                                      {"runs", record_runs},
-                                      {"episodes_per_run", args.episodes},
-                                      {"recordings", sources}}
-                     : nlohmann::json{{"recordings", sources}}},
-        {"sequences", sequences.size()},
-        {"left_out_incomplete", encoded[behavior.name].incomplete},
-        {"iterations", selected.best.best.iterations},
-        {"converged", selected.best.best.converged},
-        {"restarts", args.restarts},
-        {"seed", args.seed},
-        {"pseudocount", args.pseudocount},
-        {"selection",
-         {{"criterion", args.select},
-          {"rule", args.select == "bic" ? "lowest BIC" : "best held-out log-likelihood (every " +
-                                              std::to_string(args.heldout_every) + "th sequence held out)"},
-          {"ceiling", {{"states", ceiling},
-                       {"rule", "the most states whose free parameters (counting the " +
-                                    std::to_string(used.size()) + " symbols used) do not exceed the " +
-                                    std::to_string(observations) + " training symbols"}}},
-          {"chosen_states", selected.best_states},
-          {"candidates", candidates}}}};
-    if (!derived.empty()) model.training["encoder_derived"] = derived;
-    if (set.mirror_invariant) {
-      model.training["mirror"] = {
-          {"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
-          {"base_states", selected.best_states}};
-    }
-    models.emplace(behavior.name, std::move(model));
+  std::vector<Sequence> sequences = encoded.sequences;
+  if (run.set.mirror_invariant) {
+    for (auto& sequence : sequences) sequence = canonical_handedness(sequence, mirror);
   }
+  // The training part (select_model holds out s % k == k - 1): its symbols set the ceiling.
+  std::size_t observations = 0;
+  std::set<int> used;
+  const auto every = static_cast<std::size_t>(args.heldout_every);
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    if (s % every == every - 1) continue;
+    observations += sequences[s].size();
+    used.insert(sequences[s].begin(), sequences[s].end());
+  }
+  const int ceiling = state_ceiling(observations, static_cast<int>(used.size()), args.max_states);
+  SelectionOptions selection;
+  selection.min_states = std::min(args.min_states, ceiling);
+  selection.max_states = ceiling;
+  const bool heldout = args.select != "bic";
+  selection.criterion = heldout ? SelectionCriterion::heldout : SelectionCriterion::bic;
+  selection.heldout_every = args.heldout_every;
+  selection.training.restarts = args.restarts;
+  selection.training.seed = args.seed;
+  selection.training.baum_welch.max_iterations = args.max_iterations;
+  selection.training.baum_welch.tolerance = args.tolerance;
+  selection.training.baum_welch.pseudocount = args.pseudocount;
+  selection.training.baum_welch.threads = args.threads;
+  std::cerr << "augur train-set: train " << behavior.name << ": " << sequences.size()
+            << " sequences, " << observations << " training symbols, N = " << selection.min_states
+            << ".." << ceiling << "\n";
+  const SelectionResult selected = select_model(encoder.alphabet_size(), sequences, selection);
+  for (std::size_t s : selected.heldout) held_out.push_back(encoded.sequences[s]);
 
-  // 4. Thresholds: the L at the end of held-out sequences that best separates a behavior's own
-  // from the others', then write and check every model as a loader will.
-  for (auto& [name, model] : models) {
-    const std::vector<double> own = final_likelihoods(model, held_out[name]);
-    std::vector<double> others;
-    for (const auto& [other, sequences] : held_out) {
-      if (other == name) continue;
-      const std::vector<double> theirs = final_likelihoods(model, sequences);
-      others.insert(others.end(), theirs.begin(), theirs.end());
-    }
-    model.threshold = choose_threshold(own, others);
-    model.training["threshold_rule"] =
-        "the L at the end of held-out sequences that best separates this behavior's from the "
-        "others' (balanced accuracy)";
-    std::string description = args.description.empty()
-                                  ? "The {behavior} behavior of " + fs::path(args.behaviors).filename().string() +
-                                        ", " + encoder.name + " encoder, trained by augur train-set."
-                                  : args.description;
-    for (std::size_t at = description.find("{behavior}"); at != std::string::npos;
-         at = description.find("{behavior}")) {
-      std::string spaced = name;
-      std::replace(spaced.begin(), spaced.end(), '_', ' ');
-      description.replace(at, 10, spaced);
-    }
-    model.description = description;
-    const nlohmann::json json = behavior_model_to_json(model);
-    const std::string path = (fs::path(args.out_dir) / (name + ".json")).string();
-    behavior_model_from_json(json, path);  // exactly as a loader will check it
-    std::ofstream out(path, std::ios::binary);
-    out << json.dump(1) << "\n";
-    if (!out) throw Error("augur.cli.604", path, "", "write failed");
-    std::cerr << "augur train-set: " << path << ": N = "
-              << model.training["selection"]["chosen_states"].get<int>() << " of "
-              << model.training["selection"]["ceiling"]["states"].get<int>() << ", threshold "
-              << model.threshold << "\n";
+  double total_length = 0.0;
+  for (const Sequence& sequence : sequences) total_length += static_cast<double>(sequence.size());
+  BehaviorModel model{behavior.name,
+                      args.version,
+                      "",
+                      encoder,
+                      selected.best.best.model,
+                      total_length / static_cast<double>(sequences.size()),
+                      0.5,
+                      {},
+                      {}};
+  if (run.set.mirror_invariant) {
+    model.hmm = mirror_tied(model.hmm, mirror);
+    model.mirror_symmetric = true;
   }
+  nlohmann::json sources = nlohmann::json::array();
+  for (const std::string& file : run.files.at(behavior.name)) {
+    sources.push_back(behavior.recordings.empty() ? fs::path(file).filename().string() : file);
+  }
+  nlohmann::json data = {{"recordings", sources}};
+  if (behavior.recordings.empty()) {
+    nlohmann::json record_runs = nlohmann::json::array();
+    for (const RecordRun& record : run.runs)
+      record_runs.push_back({{"setting", record.setting}, {"seed", record.seed}});
+    data["simulator"] = "augur-sim record";
+    data["runs"] = record_runs;
+    data["episodes_per_run"] = args.episodes;
+  }
+  model.training = {
+      {"algorithm", "baum_welch"},
+      {"tool", "augur train-set"},
+      {"behavior_set", fs::path(args.behaviors).filename().string()},
+      {"data", data},
+      {"sequences", sequences.size()},
+      {"left_out_incomplete", encoded.incomplete},
+      {"iterations", selected.best.best.iterations},
+      {"converged", selected.best.best.converged},
+      {"restarts", args.restarts},
+      {"seed", args.seed},
+      {"pseudocount", args.pseudocount},
+      {"selection",
+       {{"criterion", args.select},
+        {"rule", heldout ? "best held-out log-likelihood (every " +
+                               std::to_string(args.heldout_every) + "th sequence held out)"
+                         : "lowest BIC"},
+        {"ceiling",
+         {{"states", ceiling},
+          {"rule", "the most states whose free parameters (counting the " +
+                       std::to_string(used.size()) + " symbols used) do not exceed the " +
+                       std::to_string(observations) + " training symbols"}}},
+        {"chosen_states", selected.best_states},
+        {"candidates", candidates_json(selected, heldout)}}}};
+  if (!run.derived.empty()) model.training["encoder_derived"] = run.derived;
+  if (run.set.mirror_invariant) {
+    model.training["mirror"] = {
+        {"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
+        {"base_states", selected.best_states}};
+  }
+  return model;
+}
+
+// Step 4: the threshold (the L at the end of held-out sequences that best separates the
+// behavior's own from the others'), the description, and the file, checked as a loader will.
+void finish_and_write(const TrainSetRun& run, BehaviorModel& model,
+                      const std::map<std::string, std::vector<Sequence>>& held_out) {
+  const std::vector<double> own = final_likelihoods(model, held_out.at(model.name));
+  std::vector<double> others;
+  for (const auto& [other, sequences] : held_out) {
+    if (other == model.name) continue;
+    const std::vector<double> theirs = final_likelihoods(model, sequences);
+    others.insert(others.end(), theirs.begin(), theirs.end());
+  }
+  model.threshold = choose_threshold(own, others);
+  model.training["threshold_rule"] =
+      "the L at the end of held-out sequences that best separates this behavior's from the "
+      "others' (balanced accuracy)";
+  std::string description = run.args.description;
+  if (description.empty()) {
+    description = "The {behavior} behavior of " + fs::path(run.args.behaviors).filename().string() +
+                  ", " + model.encoder.name + " encoder, trained by augur train-set.";
+  }
+  std::string spaced = model.name;
+  std::replace(spaced.begin(), spaced.end(), '_', ' ');
+  for (std::size_t at = description.find("{behavior}"); at != std::string::npos;
+       at = description.find("{behavior}", at + spaced.size())) {
+    description.replace(at, 10, spaced);
+  }
+  model.description = description;
+  const nlohmann::json json = behavior_model_to_json(model);
+  const std::string path = (fs::path(run.args.out_dir) / (model.name + ".json")).string();
+  behavior_model_from_json(json, path);  // exactly as a loader will check it
+  std::ofstream out(path, std::ios::binary);
+  out << json.dump(1) << "\n";
+  if (!out) throw Error("augur.cli.604", path, "", "write failed");
+  std::cerr << "augur train-set: " << path
+            << ": N = " << model.training["selection"]["chosen_states"].get<int>() << " of "
+            << model.training["selection"]["ceiling"]["states"].get<int>() << ", threshold "
+            << model.threshold << "\n";
+}
+
+// A temporary directory for the recordings, removed when done (unless --recordings names one).
+class WorkDirectory {
+ public:
+  explicit WorkDirectory(const std::string& keep) : path_(keep), remove_(keep.empty()) {
+    if (remove_) {
+      std::string pattern = (fs::temp_directory_path() / "augur-train-set-XXXXXX").string();
+      if (mkdtemp(pattern.data()) == nullptr)
+        throw Error("augur.cli.604", pattern, "", "cannot create");
+      path_ = pattern;
+    }
+    fs::create_directories(path_);
+  }
+  ~WorkDirectory() {
+    std::error_code ignored;
+    if (remove_) fs::remove_all(path_, ignored);
+  }
+  WorkDirectory(const WorkDirectory&) = delete;
+  WorkDirectory& operator=(const WorkDirectory&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  bool remove_;
+};
+
+void run_train_set(const TrainSetArguments& args) {
+  TrainSetRun run(args);
+  run.set_path = fs::absolute(args.behaviors);
+  run.runs = parse_record_runs(args.record);
+  run.set = parse_training_set(read_json_file(run.set_path.string()), args.behaviors,
+                               run.set_path.parent_path().string());
+  nlohmann::json spec_json;
+  try {
+    spec_json = parse_json_text(args.encoder, "--encoder");
+  } catch (const Error& e) {
+    throw Error(e.id(), "--encoder", e.location(), e.rule());
+  }
+  if (!spec_json.is_object() || !spec_json.contains("name")) {
+    throw Error("augur.cli.606", "--encoder", "/encoder",
+                "expected {\"name\": \"heading_change\" or \"turn_leg_ratio\", ...}");
+  }
+  const WorkDirectory work(args.recordings_dir);
+  gather_recordings(run, work.path());
+  const EncoderSpec encoder = choose_encoder(run, spec_json);
+  std::map<std::string, EncodedTracks> encoded;
+  for (const auto& [behavior, files] : run.files) {
+    for (const std::string& file : files)
+      encode_recording(run.loaded.at(file), encoder.track, behavior, encoded[behavior]);
+    check_enough(run, behavior, encoded[behavior].sequences.size());
+  }
+  fs::create_directories(args.out_dir);
+  std::vector<BehaviorModel> models;
+  std::map<std::string, std::vector<Sequence>> held_out;
+  for (const BehaviorSource& behavior : run.set.behaviors) {
+    models.push_back(
+        train_behavior(run, behavior, encoded.at(behavior.name), encoder, held_out[behavior.name]));
+  }
+  for (BehaviorModel& model : models) finish_and_write(run, model, held_out);
 }
 
 }  // namespace
 
 void register_train_set_command(CLI::App& app) {
-  auto* command = app.add_subcommand(
-      "train-set", "Train a model per behavior of a behavior set (recorded with augur-sim, or labelled tracks).");
+  auto* command = app.add_subcommand("train-set",
+                                     "Train a model per behavior of a behavior set (recorded with "
+                                     "augur-sim, or labelled tracks).");
   auto args = std::make_shared<TrainSetArguments>();
-  command->add_option("--behaviors", args->behaviors, "behavior set file (docs/training.md)")->required();
-  command->add_option("--encoder", args->encoder,
-                      "encoder spec as JSON; turn_leg_ratio edges are derived when left out (or \"auto\")")
+  command->add_option("--behaviors", args->behaviors, "behavior set file (docs/training.md)")
       ->required();
-  command->add_option("-o,--out", args->out_dir, "output directory: OUT/<behavior>.json")->required();
-  command->add_option("--simulator", args->simulator, "augur-sim to record with (default: next to augur)");
-  command->add_option("--record", args->record,
-                      "SETTING:SEED runs recorded per simulated behavior (default paper:9001 hard:9002); "
-                      "training seeds, never evaluation seeds")
+  command
+      ->add_option(
+          "--encoder", args->encoder,
+          "encoder spec as JSON; turn_leg_ratio edges are derived when left out (or \"auto\")")
+      ->required();
+  command->add_option("-o,--out", args->out_dir, "output directory: OUT/<behavior>.json")
+      ->required();
+  command->add_option("--simulator", args->simulator,
+                      "augur-sim to record with (default: next to augur)");
+  command
+      ->add_option(
+          "--record", args->record,
+          "SETTING:SEED runs recorded per simulated behavior (default paper:9001 hard:9002); "
+          "training seeds, never evaluation seeds")
       ->delimiter(',');
   command->add_option("--episodes", args->episodes, "episodes per behavior and --record run")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
-  command->add_option("--recordings", args->recordings_dir, "keep the recordings in this directory");
-  command->add_option("--min-states", args->min_states, "smallest N tried")->check(CLI::Range(1, 1000))->capture_default_str();
-  command->add_option("--max-states", args->max_states, "largest N tried, below the ceiling the data sets")
+  command->add_option("--recordings", args->recordings_dir,
+                      "keep the recordings in this directory");
+  command->add_option("--min-states", args->min_states, "smallest N tried")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
-  command->add_option("--select", args->select, "heldout or bic")->check(CLI::IsMember({"heldout", "bic"}))->capture_default_str();
+  command
+      ->add_option("--max-states", args->max_states,
+                   "largest N tried, below the ceiling the data sets")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  command->add_option("--select", args->select, "heldout or bic")
+      ->check(CLI::IsMember({"heldout", "bic"}))
+      ->capture_default_str();
   command->add_option("--heldout-every", args->heldout_every, "every k-th sequence is held out")
       ->check(CLI::Range(2, 1000))
       ->capture_default_str();
-  command->add_option("--restarts", args->restarts, "seeded restarts per N")->check(CLI::Range(1, 1000))->capture_default_str();
+  command->add_option("--restarts", args->restarts, "seeded restarts per N")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
   command->add_option("--seed", args->seed, "seed of the first restart")->capture_default_str();
   command->add_option("--pseudocount", args->pseudocount, "added to every expected count")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  command->add_option("--tolerance", args->tolerance, "relative log L improvement to stop at")->capture_default_str();
+  command->add_option("--tolerance", args->tolerance, "relative log L improvement to stop at")
+      ->capture_default_str();
   command->add_option("--max-iterations", args->max_iterations, "Baum-Welch iterations per restart")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   command->add_option("--ratio-bins", args->ratio_bins, "leg ratio bins when the edges are derived")
       ->check(CLI::Range(2, 9))
       ->capture_default_str();
-  command->add_option("--threads", args->threads, "worker threads over sequences")->check(CLI::Range(1, 256));
+  command->add_option("--threads", args->threads, "worker threads over sequences")
+      ->check(CLI::Range(1, 256));
   command->add_option("--version", args->version, "the models' version")->capture_default_str();
-  command->add_option("--description", args->description, "the models' description; {behavior} is replaced");
+  command->add_option("--description", args->description,
+                      "the models' description; {behavior} is replaced");
   command->footer(
       "Example (a behavior set of your own, see docs/training.md):\n"
-      "  augur train-set --behaviors yard.json --encoder '{\"name\": \"turn_leg_ratio\", \"stop_time\": 3}' "
+      "  augur train-set --behaviors yard.json --encoder '{\"name\": \"turn_leg_ratio\", "
+      "\"stop_time\": 3}' "
       "-o models/yard\n"
-      "  augur-sim experiment --behaviors yard.json --models models/yard --seeds 1,2,3 -o results/yard");
+      "  augur-sim experiment --behaviors yard.json --models models/yard --seeds 1,2,3 -o "
+      "results/yard");
   command->callback([args] { run_train_set(*args); });
 }
 

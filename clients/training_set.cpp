@@ -45,14 +45,14 @@ TrainingSet parse_training_set(const nlohmann::json& json, const std::string& pa
           throw fail(where + "/recordings/" + std::to_string(k), "expected a file name");
         }
         const std::string file = files[k].get<std::string>();
-        source.recordings.push_back(file.front() == '/' || directory.empty()
-                                        ? file
-                                        : directory + "/" + file);
+        source.recordings.push_back(
+            file.front() == '/' || directory.empty() ? file : directory + "/" + file);
       }
     }
     if (!source.simulated && source.recordings.empty()) {
-      throw fail(where, "give \"vertices\" (a polygon augur-sim drives) or \"recordings\" "
-                        "(augur-sim JSON Lines of labelled tracks)");
+      throw fail(where,
+                 "give \"vertices\" (a polygon augur-sim drives) or \"recordings\" "
+                 "(augur-sim JSON Lines of labelled tracks)");
     }
     set.behaviors.push_back(std::move(source));
   }
@@ -95,9 +95,7 @@ double silverman_bandwidth(const std::vector<double>& sorted) {
   double variance = 0.0;
   for (double v : sorted) variance += (v - mean) * (v - mean);
   const double sigma = std::sqrt(variance / std::max(1.0, n - 1.0));
-  auto quantile = [&](double q) {
-    return sorted[static_cast<std::size_t>(q * (n - 1.0) + 0.5)];
-  };
+  auto quantile = [&](double q) { return sorted[static_cast<std::size_t>(q * (n - 1.0) + 0.5)]; };
   const double iqr = quantile(0.75) - quantile(0.25);
   double spread = iqr > 0.0 ? std::min(sigma, iqr / 1.34) : sigma;
   if (!(spread > 0.0)) spread = 1e-3;

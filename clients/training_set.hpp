@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "augur/core/encoder.hpp"
 #include "augur/core/algorithms.hpp"
+#include "augur/core/encoder.hpp"
 #include "recording_lines.hpp"
 
 namespace augur::cli {
@@ -64,7 +64,8 @@ std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& t
                                            bool mirror_invariant);
 
 /// The largest N in [1, limit] whose discrete HMM has no more free parameters than there are
-/// observations, counting only the symbols the data uses: N(N-1) + N(used-1) + (N-1) <= observations.
+/// observations, counting only the symbols the data uses: N(N-1) + N(used-1) + (N-1) <=
+/// observations.
 int state_ceiling(std::size_t observations, int used_symbols, int limit);
 
 /// The threshold on final L with the best balanced accuracy (own >= t, others < t); among equals

@@ -17,7 +17,8 @@ namespace {
 
 // n evenly spread values in [centre - half_width, centre + half_width] (a deterministic cluster).
 void add_cluster(std::vector<double>& values, double centre, double half_width, int n) {
-  for (int k = 0; k < n; ++k) values.push_back(centre - half_width + 2.0 * half_width * k / (n - 1));
+  for (int k = 0; k < n; ++k)
+    values.push_back(centre - half_width + 2.0 * half_width * k / (n - 1));
 }
 
 TEST(DensityValleyEdges, OneEdgeInTheGapBetweenTwoUnequalClusters) {
@@ -130,18 +131,19 @@ TEST(ChooseThreshold, TheGeometricMiddleOfTheGapThatSeparatesOwnFromOthers) {
 }
 
 TEST(ParseTrainingSet, PolygonsAndRecordingsResolvedAgainstTheSetsDirectory) {
-  const auto set = parse_training_set(
-      nlohmann::json::parse(R"({"mirror_invariant": false, "behaviors": {
+  const auto set =
+      parse_training_set(nlohmann::json::parse(R"({"mirror_invariant": false, "behaviors": {
         "zig": {"recordings": ["zig.jsonl", "/abs/more.jsonl"]},
         "box": {"vertices": [[0,0],[1,0],[1,1]]}}})"),
-      "set.json", "/data");
+                         "set.json", "/data");
   EXPECT_FALSE(set.mirror_invariant);
   ASSERT_EQ(set.behaviors.size(), 2u);
   EXPECT_EQ(set.behaviors[0].name, "box");
   EXPECT_TRUE(set.behaviors[0].simulated);
   EXPECT_EQ(set.behaviors[1].name, "zig");
   EXPECT_FALSE(set.behaviors[1].simulated);
-  EXPECT_EQ(set.behaviors[1].recordings, (std::vector<std::string>{"/data/zig.jsonl", "/abs/more.jsonl"}));
+  EXPECT_EQ(set.behaviors[1].recordings,
+            (std::vector<std::string>{"/data/zig.jsonl", "/abs/more.jsonl"}));
 }
 
 TEST(ParseTrainingSet, ErrorsNameTheEntryAtFault) {
@@ -154,11 +156,15 @@ TEST(ParseTrainingSet, ErrorsNameTheEntryAtFault) {
     return std::string();
   };
   EXPECT_EQ(error_of(R"({"behaviors": {}})"),
-            "set.json: /behaviors: expected an object of behaviors, {\"name\": {...}, ...} [augur.cli.610]");
-  EXPECT_NE(error_of(R"({"behaviors": {"a": {}}})").find("/behaviors/a: give \"vertices\""), std::string::npos);
-  EXPECT_NE(error_of(R"({"behaviors": {"a": {"recordings": [3]}}})").find("/behaviors/a/recordings/0"),
+            "set.json: /behaviors: expected an object of behaviors, {\"name\": {...}, ...} "
+            "[augur.cli.610]");
+  EXPECT_NE(error_of(R"({"behaviors": {"a": {}}})").find("/behaviors/a: give \"vertices\""),
             std::string::npos);
-  EXPECT_NE(error_of(R"({"behaviors": {"a b": {"vertices": []}}})").find("/behaviors/a b: a behavior name"),
+  EXPECT_NE(
+      error_of(R"({"behaviors": {"a": {"recordings": [3]}}})").find("/behaviors/a/recordings/0"),
+      std::string::npos);
+  EXPECT_NE(error_of(R"({"behaviors": {"a b": {"vertices": []}}})")
+                .find("/behaviors/a b: a behavior name"),
             std::string::npos);
   EXPECT_NE(error_of(R"({"mirror_invariant": 1, "behaviors": {"a": {"vertices": []}}})")
                 .find("/mirror_invariant: expected true or false"),
