@@ -16,6 +16,7 @@
 #include "augur/core/model.hpp"
 #include "augur/core/normalizer.hpp"
 #include "commands.hpp"
+#include "training_set.hpp"
 
 namespace augur::cli {
 namespace {
@@ -303,8 +304,9 @@ void run_train_from_init(const TrainArguments& args) {
   const ModelFile model = read_model_file(args.init);
   if (args.mirror || (model.behavior && model.behavior->mirror_symmetric)) {
     // Baum-Welch on the 2N states would untie the twins; the base model is what gets trained.
-    throw CLI::ValidationError("--init", args.init + " is mirror-tied (or --mirror was given): "
-                                         "train it from scratch with --states N --mirror");
+    throw CLI::ValidationError("--init", args.init +
+                                             " is mirror-tied (or --mirror was given): "
+                                             "train it from scratch with --states N --mirror");
   }
   const auto sequences = load_sequences(args.sequence_files[0]);
   check_symbols(sequences, model.hmm.num_symbols(), args.sequence_files[0]);
@@ -428,22 +430,11 @@ void run_train_from_scratch(const TrainArguments& args) {
   if (args.mirror) {
     model.hmm = mirror_tied(model.hmm, mirror);
     model.mirror_symmetric = true;
-    model.training["mirror"] = {
-        {"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
-        {"base_states", selected.best_states}};
+    model.training["mirror"] = mirror_provenance(selected.best_states);
   }
   if (sizes > 1) {
-    nlohmann::json candidates = nlohmann::json::array();
-    for (const SelectionCandidate& candidate : selected.candidates) {
-      nlohmann::json entry = {{"states", candidate.states},
-                              {"parameters", candidate.parameters},
-                              {"loglik", json_number(candidate.loglik)},
-                              {"bic", json_number(candidate.bic)}};
-      if (selection.criterion == SelectionCriterion::heldout) {
-        entry["heldout_loglik"] = json_number(candidate.heldout_loglik);
-      }
-      candidates.push_back(entry);
-    }
+    const nlohmann::json candidates =
+        selection_candidates_json(selected, selection.criterion == SelectionCriterion::heldout);
     model.training["selection"] = {{"criterion", args.select},
                                    {"states", args.states},
                                    {"chosen_states", selected.best_states},

@@ -273,19 +273,6 @@ EncoderSpec choose_encoder(TrainSetRun& run, nlohmann::json spec_json) {
   return encoder;
 }
 
-nlohmann::json candidates_json(const SelectionResult& selected, bool heldout) {
-  nlohmann::json candidates = nlohmann::json::array();
-  for (const SelectionCandidate& candidate : selected.candidates) {
-    nlohmann::json entry = {{"states", candidate.states},
-                            {"parameters", candidate.parameters},
-                            {"loglik", json_number(candidate.loglik)},
-                            {"bic", json_number(candidate.bic)}};
-    if (heldout) entry["heldout_loglik"] = json_number(candidate.heldout_loglik);
-    candidates.push_back(entry);
-  }
-  return candidates;
-}
-
 // Step 3: one behavior's model, its states chosen under the ceiling the data sets. `held_out`
 // gets the held-out sequences as recorded (not canonicalised), for the thresholds.
 BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behavior,
@@ -376,12 +363,10 @@ BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behav
                        std::to_string(used.size()) + " symbols used) do not exceed the " +
                        std::to_string(observations) + " training symbols"}}},
         {"chosen_states", selected.best_states},
-        {"candidates", candidates_json(selected, heldout)}}}};
+        {"candidates", selection_candidates_json(selected, heldout)}}}};
   if (!run.derived.empty()) model.training["encoder_derived"] = run.derived;
   if (run.set.mirror_invariant) {
-    model.training["mirror"] = {
-        {"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
-        {"base_states", selected.best_states}};
+    model.training["mirror"] = mirror_provenance(selected.best_states);
   }
   return model;
 }

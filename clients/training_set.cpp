@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "augur/core/error.hpp"
+#include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 
 namespace augur::cli {
@@ -277,6 +278,24 @@ double choose_threshold(const std::vector<double>& own, const std::vector<double
     }
   }
   return std::round(std::clamp(best, 0.001, 1.0) * 1e4) / 1e4;
+}
+
+nlohmann::json selection_candidates_json(const SelectionResult& selected, bool heldout) {
+  nlohmann::json candidates = nlohmann::json::array();
+  for (const SelectionCandidate& candidate : selected.candidates) {
+    nlohmann::json entry = {{"states", candidate.states},
+                            {"parameters", candidate.parameters},
+                            {"loglik", json_number(candidate.loglik)},
+                            {"bic", json_number(candidate.bic)}};
+    if (heldout) entry["heldout_loglik"] = json_number(candidate.heldout_loglik);
+    candidates.push_back(entry);
+  }
+  return candidates;
+}
+
+nlohmann::json mirror_provenance(int base_states) {
+  return {{"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
+          {"base_states", base_states}};
 }
 
 }  // namespace augur::cli

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "augur/core/algorithms.hpp"
+#include "augur/core/baum_welch.hpp"
 #include "augur/core/encoder.hpp"
 #include "recording_lines.hpp"
 
@@ -72,5 +73,12 @@ int state_ceiling(std::size_t observations, int used_symbols, int limit);
 /// the one nearest 1 in log terms, placed at the geometric middle of its gap; kept in [0.001, 1]
 /// and rounded to 4 decimals.
 double choose_threshold(const std::vector<double>& own, const std::vector<double>& others);
+
+/// The "candidates" of a model's training.selection: states, parameters, log-likelihood, BIC and,
+/// with held-out selection, the held-out log-likelihood of each size tried.
+nlohmann::json selection_candidates_json(const SelectionResult& selected, bool heldout);
+
+/// The "mirror" entry of a mirror-tied model's training section.
+nlohmann::json mirror_provenance(int base_states);
 
 }  // namespace augur::cli
