@@ -17,7 +17,7 @@ namespace {
 
 SimRecording read_recording(const std::string& path) {
   std::ifstream in(path);
-  if (!in) throw Error("augur.cli.605", path, "", "cannot open recording");
+  if (!in) throw Error("augur.cli.607", path, "", "cannot open recording");
   return read_sim_recording(in, path);
 }
 

@@ -98,7 +98,7 @@ SimRecording read_sim_recording(std::istream& in, const std::string& path) {
     try {
       object = parse_json_text(line, path);
     } catch (const Error& e) {
-      throw Error("augur.cli.605", path, where, e.rule());
+      throw Error("augur.cli.607", path, where, e.rule());
     }
     try {
       const std::string type = object.is_object() ? object.value("type", "") : "";
@@ -120,7 +120,7 @@ SimRecording read_sim_recording(std::istream& in, const std::string& path) {
              finite_number(object.at("vy"), "vy")});
       }
     } catch (const std::exception& e) {
-      throw Error("augur.cli.605", path, where, std::string("bad track line: ") + e.what());
+      throw Error("augur.cli.607", path, where, std::string("bad track line: ") + e.what());
     }
   }
   return recording;

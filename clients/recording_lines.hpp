@@ -57,7 +57,7 @@ struct SimRecording {
 
 /// Reads the "episode", "episode_end" and "track" lines of an `augur-sim record` file named
 /// `path` in errors; other line types are skipped.
-/// @throws augur::Error [augur.cli.605] naming the file and line of the first bad line.
+/// @throws augur::Error [augur.cli.607] naming the file and line of the first bad line.
 SimRecording read_sim_recording(std::istream& in, const std::string& path);
 
 }  // namespace augur::cli

@@ -211,6 +211,11 @@ json to_json(const DaemonStatus& status) {
   for (uint32_t i = 0; i < status.rejected._length; ++i) {
     rejected[text(status.rejected._buffer[i].name)] = status.rejected._buffer[i].value;
   }
+  json sessions_ended = json::object();
+  for (uint32_t i = 0; i < status.sessions_ended._length; ++i) {
+    sessions_ended[text(status.sessions_ended._buffer[i].name)] =
+        status.sessions_ended._buffer[i].value;
+  }
   return {{"header", to_json(status.header)},
           {"uptime_s", json_number(status.uptime_s)},
           {"models_loaded", status.models_loaded},
@@ -224,7 +229,8 @@ json to_json(const DaemonStatus& status) {
           {"estimates_published", status.estimates_published},
           {"track_rate_hz", json_number(status.track_rate_hz)},
           {"estimate_rate_hz", json_number(status.estimate_rate_hz)},
-          {"rejected", rejected}};
+          {"rejected", rejected},
+          {"sessions_ended", sessions_ended}};
 }
 
 void from_json(const json& object, OwnedSample<TrackArray>& owned) {

@@ -1,7 +1,10 @@
 // control_service.cpp: dispatching control requests to shards and caching their replies.
 #include "control_service.hpp"
 
+#include <algorithm>
 #include <atomic>
+#include <cstring>
+#include <iterator>
 #include <memory>
 
 #include "augur/core/json_numbers.hpp"
@@ -60,7 +63,47 @@ bool ControlService::refuse_unpermitted(const Key& key, const std::string& comma
   return true;
 }
 
+bool ControlService::take_token(Bucket& bucket, double rate, double burst, Clock::time_point now) {
+  const double elapsed = std::chrono::duration<double>(now - bucket.refilled).count();
+  bucket.tokens = std::min(burst, bucket.tokens + std::max(0.0, elapsed) * rate);
+  bucket.refilled = now;
+  if (bucket.tokens < 1.0) return false;
+  bucket.tokens -= 1.0;
+  return true;
+}
+
+bool ControlService::within_rate(const std::string& client_id, Clock::time_point now) {
+  auto it = clients_.find(client_id);
+  if (it == clients_.end()) {
+    if (clients_.size() >= kMaxClients) {
+      // Forget the clients whose buckets have refilled (they are idle: nothing is lost), and
+      // all of them when that is not enough (a flood of made-up ids).
+      const auto refill_time = std::chrono::duration<double>(kClientBurst / kClientRate);
+      for (auto idle = clients_.begin(); idle != clients_.end();) {
+        idle = now - idle->second.refilled >= refill_time ? clients_.erase(idle) : std::next(idle);
+      }
+      if (clients_.size() >= kMaxClients) clients_.clear();
+    }
+    it = clients_.emplace(client_id, Bucket{kClientBurst, now}).first;
+  }
+  // The client's own limit first, so that one client's flood does not use up the total.
+  return take_token(it->second, kClientRate, kClientBurst, now) &&
+         take_token(total_, kTotalRate, kTotalBurst, now);
+}
+
 void ControlService::handle(const dds::ControlRequest& request, Channel channel) {
+  received_.fetch_add(1, std::memory_order_relaxed);
+  const auto longer_than_allowed = [](const char* value) {
+    return value != nullptr && ::strnlen(value, kMaxRequestStringBytes + 1) > kMaxRequestStringBytes;
+  };
+  if (longer_than_allowed(request.client_id) || longer_than_allowed(request.command)) {
+    too_large_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
+  if (!within_rate(request.client_id != nullptr ? request.client_id : "", Clock::now())) {
+    rate_limited_.fetch_add(1, std::memory_order_relaxed);
+    return;
+  }
   const Key key{request.client_id != nullptr ? request.client_id : "", request.sequence_number};
   const std::string command = request.command != nullptr ? request.command : "";
   if (!admit(key)) return;

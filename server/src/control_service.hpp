@@ -2,6 +2,7 @@
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 #include "augur/dds/topics.hpp"
@@ -35,10 +37,24 @@ namespace augur::server {
 /// (docs/security.md). On rt/augur/control/request it is refused with kReplyNotPermitted and
 /// counted (not_permitted()).
 ///
+/// Floods: each client id may send kClientRate requests a second (bursts of up to
+/// kClientBurst), and all clients together kTotalRate (bursts of kTotalBurst). A request beyond
+/// that is dropped unanswered and counted (rate_limited()); the client's own retry, 300 ms later
+/// with the same sequence number, gets through once the flood stops. The table of clients is
+/// bounded (kMaxClients; beyond it the idle ones go, then all), so a flood of made-up client ids
+/// cannot grow it. A request with a client id or command longer than kMaxRequestStringBytes is
+/// dropped and counted (too_large()).
+///
 /// handle() runs on the ingest thread; replies may be sent from worker threads.
 class ControlService {
  public:
   static constexpr std::size_t kReplyCacheSize = 1024;
+  static constexpr double kClientRate = 200.0;
+  static constexpr double kClientBurst = 400.0;
+  static constexpr double kTotalRate = 2000.0;
+  static constexpr double kTotalBurst = 2000.0;
+  static constexpr std::size_t kMaxClients = 4096;
+  static constexpr std::size_t kMaxRequestStringBytes = 256;
 
   /// The topic a request arrived on.
   enum class Channel { request, admin_request };
@@ -51,9 +67,25 @@ class ControlService {
 
   /// State-changing requests refused because they did not come on the admin topic.
   std::uint64_t not_permitted() const { return not_permitted_.load(std::memory_order_relaxed); }
+  /// Requests dropped because their client, or all clients together, sent too many.
+  std::uint64_t rate_limited() const { return rate_limited_.load(std::memory_order_relaxed); }
+  /// Requests dropped because a string in them was longer than kMaxRequestStringBytes.
+  std::uint64_t too_large() const { return too_large_.load(std::memory_order_relaxed); }
+  /// Every request handed to handle(), dropped ones included.
+  std::uint64_t received() const { return received_.load(std::memory_order_relaxed); }
 
  private:
   using Key = std::pair<std::string, std::uint64_t>;
+  using Clock = std::chrono::steady_clock;
+  /// A token bucket: `tokens` requests may be sent now; it refills at its rate up to its burst.
+  struct Bucket {
+    double tokens = 0;
+    Clock::time_point refilled;
+  };
+  /// Takes one token from `bucket` (refilled first); false when it is empty.
+  static bool take_token(Bucket& bucket, double rate, double burst, Clock::time_point now);
+  /// True when the client may send this request now (the ingest thread only).
+  bool within_rate(const std::string& client_id, Clock::time_point now);
   struct Reply {
     int status_code = 0;
     std::string message;
@@ -75,6 +107,11 @@ class ControlService {
   std::map<Key, std::optional<Reply>> cache_;
   std::deque<Key> order_;
   std::atomic<std::uint64_t> not_permitted_{0};
+  std::atomic<std::uint64_t> rate_limited_{0};
+  std::atomic<std::uint64_t> too_large_{0};
+  std::atomic<std::uint64_t> received_{0};
+  std::unordered_map<std::string, Bucket> clients_;  // ingest thread only
+  Bucket total_{kTotalBurst, Clock::now()};
 };
 
 }  // namespace augur::server

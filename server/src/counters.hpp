@@ -36,10 +36,17 @@ struct ShardCounters {
   std::atomic<std::uint64_t> agents_expired{0};
   std::atomic<std::uint64_t> episodes_started{0};
   std::atomic<std::uint32_t> agents{0};
+  /// Agents' model sessions ended because their model left the catalogue (file deleted).
+  std::atomic<std::uint64_t> sessions_ended_model_removed{0};
 
   void add(Rejection reason) {
     auto& counter = rejected[static_cast<std::size_t>(reason)];
     counter.store(counter.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+  }
+  void add_sessions_ended(std::uint64_t count) {
+    if (count == 0) return;
+    auto& counter = sessions_ended_model_removed;
+    counter.store(counter.load(std::memory_order_relaxed) + count, std::memory_order_relaxed);
   }
   static void bump(std::atomic<std::uint64_t>& counter) {
     counter.store(counter.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);

@@ -1,12 +1,14 @@
 // daemon.cpp: wiring augurd together and running its main, ingest and status loops.
 #include "daemon.hpp"
 
+#include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
 
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
+#include <cstring>
 
 #include "augur/dds/topics.hpp"
 #include "latency_trace.hpp"
@@ -42,6 +44,20 @@ std::int64_t steady_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
+}
+
+/// The most tracks in one TrackArray, or observations in one ObservationArray, augurd accepts:
+/// a sensor frame holds tens or hundreds. A larger sample is dropped whole before anything is
+/// copied out of it (counted as sample_too_large), so that a hostile or broken writer cannot
+/// make augurd copy and queue millions of entries.
+constexpr std::uint32_t kMaxEntriesPerSample = 65536;
+/// The longest frame_id or observation channel augurd accepts (bytes); longer: string_too_long.
+constexpr std::size_t kMaxInputStringBytes = 256;
+
+/// True when `value` (NUL-terminated, may be null) is longer than kMaxInputStringBytes; reads at
+/// most one byte past the limit.
+bool too_long(const char* value) {
+  return value != nullptr && ::strnlen(value, kMaxInputStringBytes + 1) > kMaxInputStringBytes;
 }
 
 /// How long a thread may go without coming round its loop before the watchdog stops: the
@@ -181,17 +197,42 @@ void Daemon::refresh_best_effort_writers() {
   }
 }
 
+std::uint64_t Daemon::source_of(dds_entity_t reader, dds_instance_handle_t publication) {
+  const auto cached = sources_.find(publication);
+  if (cached != sources_.end()) return cached->second;
+  dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader, publication);
+  if (endpoint == nullptr) return 0;
+  std::uint64_t hash = 14695981039346656037ull;
+  for (const unsigned char byte : endpoint->participant_key.v) {
+    hash = (hash ^ byte) * 1099511628211ull;
+  }
+  dds_builtintopic_free_endpoint(endpoint);
+  // Writers come and go; a table this large has mostly gone ones: start afresh.
+  if (sources_.size() >= 4096) sources_.clear();
+  sources_.emplace(publication, hash);
+  return hash;
+}
+
 void Daemon::take_tracks(dds_entity_t reader) {
   take_into_workers<dds::TrackArray, TrackInput>(
       reader, *pool_,
-      [this](const dds::TrackArray& frame, const dds_sample_info_t& info, std::int64_t taken_ns,
-             auto& buckets) {
+      [this, reader](const dds::TrackArray& frame, const dds_sample_info_t& info,
+                     std::int64_t taken_ns, auto& buckets) {
+        if (frame.tracks._length > kMaxEntriesPerSample) {
+          samples_too_large_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
+        if (too_long(frame.header.frame_id)) {
+          strings_too_long_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
         const std::uint32_t slot =
             frame.tracks._length == 1
                 ? trace_sample(frame.tracks._buffer[0].agent_id, info, woke_ns_, taken_ns)
                 : 0;
         const auto frame_id = shared_frame_id(frame.header);
         const Stamp stamp = stamp_of(frame.header.stamp);
+        const std::uint64_t source = source_of(reader, info.publication_handle);
         // Room for an even share of the frame (and a little more) per worker: no regrowth.
         const std::size_t share =
             frame.tracks._length / buckets.size() + frame.tracks._length / 8 + 1;
@@ -199,7 +240,7 @@ void Daemon::take_tracks(dds_entity_t reader) {
         for (uint32_t k = 0; k < frame.tracks._length; ++k) {
           const dds::Track& track = frame.tracks._buffer[k];
           buckets[pool_->shard_of(track.agent_id)].push_back(TrackInput{
-              track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot});
+              track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot, source});
         }
         tracks_received_.fetch_add(frame.tracks._length, std::memory_order_relaxed);
       });
@@ -208,19 +249,32 @@ void Daemon::take_tracks(dds_entity_t reader) {
 void Daemon::take_observations(dds_entity_t reader) {
   take_into_workers<dds::ObservationArray, ObservationInput>(
       reader, *pool_,
-      [this](const dds::ObservationArray& batch, const dds_sample_info_t& info,
-             std::int64_t taken_ns, auto& buckets) {
+      [this, reader](const dds::ObservationArray& batch, const dds_sample_info_t& info,
+                     std::int64_t taken_ns, auto& buckets) {
+        if (batch.observations._length > kMaxEntriesPerSample) {
+          samples_too_large_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
+        if (too_long(batch.header.frame_id)) {
+          strings_too_long_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
         const std::uint32_t slot =
             batch.observations._length == 1
                 ? trace_sample(batch.observations._buffer[0].agent_id, info, woke_ns_, taken_ns)
                 : 0;
         const auto frame_id = shared_frame_id(batch.header);
+        const std::uint64_t source = source_of(reader, info.publication_handle);
         for (uint32_t k = 0; k < batch.observations._length; ++k) {
           const dds::Observation& observation = batch.observations._buffer[k];
+          if (too_long(observation.encoder)) {
+            strings_too_long_.fetch_add(1, std::memory_order_relaxed);
+            continue;
+          }
           buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
               observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
               observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
-              frame_id, slot});
+              frame_id, slot, source});
         }
         observations_received_.fetch_add(batch.observations._length, std::memory_order_relaxed);
       });
@@ -318,7 +372,19 @@ void Daemon::ingest_loop() {
     take_observations(endpoints_->best_effort_observations().reader());
     take_requests();
     take_service_requests();
+    const std::uint64_t oversized = oversized_inputs();
+    if (oversized != oversized_seen_) {
+      // Cyclone DDS decoded the oversized sample before augurd could drop it; give what that
+      // took back to the system now, instead of leaving it in the allocator's free lists.
+      oversized_seen_ = oversized;
+      malloc_trim(0);
+    }
   }
+}
+
+std::uint64_t Daemon::oversized_inputs() const {
+  return samples_too_large_.load(std::memory_order_relaxed) +
+         strings_too_long_.load(std::memory_order_relaxed) + control_->too_large();
 }
 
 bool Daemon::threads_progressing() {
@@ -362,6 +428,7 @@ StatusRecord Daemon::collect_status() {
   status.tracks_received = tracks_received_.load(std::memory_order_relaxed);
   status.observations_received = observations_received_.load(std::memory_order_relaxed);
   std::array<std::uint64_t, kRejectionCount> rejected{};
+  std::uint64_t sessions_ended = 0;
   for (std::size_t worker = 0; worker < pool_->size(); ++worker) {
     const ShardCounters& counters = pool_->counters(worker);
     status.agents += counters.agents.load(std::memory_order_relaxed);
@@ -369,6 +436,7 @@ StatusRecord Daemon::collect_status() {
     status.agents_expired += counters.agents_expired.load(std::memory_order_relaxed);
     status.estimates_published += counters.estimates.load(std::memory_order_relaxed);
     status.detections_published += counters.detections.load(std::memory_order_relaxed);
+    sessions_ended += counters.sessions_ended_model_removed.load(std::memory_order_relaxed);
     for (std::size_t r = 0; r < kRejectionCount; ++r) {
       rejected[r] += counters.rejected[r].load(std::memory_order_relaxed);
     }
@@ -376,8 +444,17 @@ StatusRecord Daemon::collect_status() {
   for (std::size_t r = 0; r < kRejectionCount; ++r) {
     status.rejected.emplace_back(to_string(static_cast<Rejection>(r)), rejected[r]);
   }
-  if (control_ != nullptr)
+  status.rejected.emplace_back("sample_too_large",
+                               samples_too_large_.load(std::memory_order_relaxed));
+  status.rejected.emplace_back("string_too_long",
+                               strings_too_long_.load(std::memory_order_relaxed));
+  if (control_ != nullptr) {
     status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
+    status.rejected.emplace_back("request_rate_limited", control_->rate_limited());
+    status.rejected.emplace_back("request_too_large", control_->too_large());
+    status.control_requests = control_->received();
+  }
+  status.sessions_ended.emplace_back("model_removed", sessions_ended);
   return status;
 }
 
@@ -385,6 +462,8 @@ nlohmann::json Daemon::status_json() {
   const StatusRecord status = collect_status();
   nlohmann::json rejected = nlohmann::json::object();
   for (const auto& [name, value] : status.rejected) rejected[name] = value;
+  nlohmann::json sessions_ended = nlohmann::json::object();
+  for (const auto& [name, value] : status.sessions_ended) sessions_ended[name] = value;
   return {{"uptime_s", status.uptime_s},
           {"models_loaded", status.models_loaded},
           {"model_errors", status.model_errors},
@@ -396,7 +475,9 @@ nlohmann::json Daemon::status_json() {
           {"observations_received", status.observations_received},
           {"estimates_published", status.estimates_published},
           {"detections_published", status.detections_published},
-          {"rejected", rejected}};
+          {"control_requests", status.control_requests},
+          {"rejected", rejected},
+          {"sessions_ended", sessions_ended}};
 }
 
 int Daemon::run() {

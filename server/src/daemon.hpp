@@ -6,6 +6,7 @@
 #include <memory>
 #include <mutex>
 #include <thread>
+#include <unordered_map>
 
 #include <nlohmann/json.hpp>
 
@@ -47,6 +48,9 @@ class Daemon {
   /// logs which one is stuck (once per stall) and returns false, so that no WATCHDOG=1 is sent
   /// and systemd restarts augurd.
   bool threads_progressing();
+  /// The participant that published a sample (FNV-1a of its GUID), cached by writer handle;
+  /// 0 when the writer is gone. The ingest thread only.
+  std::uint64_t source_of(dds_entity_t reader, dds_instance_handle_t publication);
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
@@ -76,9 +80,15 @@ class Daemon {
   std::atomic<bool> stop_{false};
   std::atomic<std::uint64_t> tracks_received_{0};
   std::atomic<std::uint64_t> observations_received_{0};
+  std::atomic<std::uint64_t> samples_too_large_{0};  // rejected whole at ingest
+  std::atomic<std::uint64_t> strings_too_long_{0};
+  /// Samples and requests dropped for their size, all kinds together.
+  std::uint64_t oversized_inputs() const;
+  std::uint64_t oversized_seen_ = 0;  // ingest thread: oversized_inputs() after the last trim
   std::thread ingest_;
   std::atomic<std::int64_t> ingest_heartbeat_ns_{0};  // steady clock, stamped each ingest round
   bool stall_reported_ = false;
+  std::unordered_map<dds_instance_handle_t, std::uint64_t> sources_;  // see source_of()
 
   // Rates, computed by the status publisher between two status samples.
   std::chrono::steady_clock::time_point last_status_time_ = started_;

@@ -224,6 +224,13 @@ void DaemonEndpoints::publish_status(const StatusRecord& status) {
   message.rejected._length = static_cast<uint32_t>(rejected.size());
   message.rejected._maximum = message.rejected._length;
   message.rejected._release = false;
+  std::vector<dds::Counter> sessions_ended;
+  for (const auto& [name, value] : status.sessions_ended)
+    sessions_ended.push_back(dds::Counter{text(name), value});
+  message.sessions_ended._buffer = sessions_ended.data();
+  message.sessions_ended._length = static_cast<uint32_t>(sessions_ended.size());
+  message.sessions_ended._maximum = message.sessions_ended._length;
+  message.sessions_ended._release = false;
   const dds_return_t result = dds_write(status_writer_, &message);
   if (result < 0) log(LogLevel::warning, "dds_write(status) failed: {}", dds_strretcode(result));
 }

@@ -30,9 +30,11 @@ struct StatusRecord {
   std::uint64_t observations_received = 0;
   std::uint64_t estimates_published = 0;
   std::uint64_t detections_published = 0;  ///< in `augur stats` (not in DaemonStatus_)
+  std::uint64_t control_requests = 0;      ///< received, in `augur stats` (not in DaemonStatus_)
   double track_rate_hz = 0;
   double estimate_rate_hz = 0;
   std::vector<std::pair<std::string, std::uint64_t>> rejected;
+  std::vector<std::pair<std::string, std::uint64_t>> sessions_ended;  ///< by reason
 };
 
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and

@@ -1,10 +1,16 @@
 // main.cpp: augurd's command line: `augurd --models DIR --domain N [--config FILE]`, `--check`.
 #include <CLI/CLI.hpp>
+#include <malloc.h>
+#include <sys/resource.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <new>
 #include <optional>
+#include <string>
+#include <system_error>
 
 #include "augur/core/error.hpp"
 #include "augur/registry/registry.hpp"
@@ -30,6 +36,66 @@ int check_models(const augur::server::DaemonConfig& config) {
   }
   std::cout << catalog->models.size() << " models loaded, " << catalog->num_errors() << " errors\n";
   return catalog->num_errors() == 0 ? 0 : 1;
+}
+
+/// The fewest open files augurd runs with: DDS sockets and waitsets, the models directory's
+/// inotify watch, plugin copies while they load, and room for what each of those opens.
+constexpr rlim_t kMinOpenFiles = 64;
+/// What augurd raises a lower soft limit on open files to, within the hard limit.
+constexpr rlim_t kWantedOpenFiles = 1024;
+/// The least address space (virtual memory) augurd starts with: thread stacks and malloc
+/// arenas reserve far more than they use, and Cyclone DDS maps its buffers at start.
+constexpr rlim_t kMinAddressSpace = rlim_t{512} * 1024 * 1024;
+
+std::string limit_text(rlim_t value, rlim_t unit, const char* unit_name) {
+  if (value == RLIM_INFINITY) return "unlimited";
+  return std::to_string(value / unit) + unit_name;
+}
+
+/// Raises the soft open-file limit towards kWantedOpenFiles and refuses to start, naming the
+/// limit, when the open files or the address space are too few to run at all.
+/// @throws augur::Error [augur.server.106] (open files) or [augur.server.107] (address space).
+void check_resource_limits() {
+  rlimit files{};
+  if (getrlimit(RLIMIT_NOFILE, &files) == 0 && files.rlim_cur != RLIM_INFINITY &&
+      files.rlim_cur < kWantedOpenFiles) {
+    rlimit raised = files;
+    raised.rlim_cur = files.rlim_max == RLIM_INFINITY ? kWantedOpenFiles
+                                                      : std::min(kWantedOpenFiles, files.rlim_max);
+    if (raised.rlim_cur > files.rlim_cur && setrlimit(RLIMIT_NOFILE, &raised) == 0) files = raised;
+    if (files.rlim_cur < kMinOpenFiles) {
+      throw augur::Error(
+          "augur.server.106", "RLIMIT_NOFILE", "open files",
+          "the open-file limit (RLIMIT_NOFILE, `ulimit -n`) is " + std::to_string(files.rlim_cur) +
+              " (hard limit " + limit_text(files.rlim_max, 1, "") + "); augurd needs at least " +
+              std::to_string(kMinOpenFiles) +
+              " for its DDS sockets, the models directory watch and plugin copies: raise it "
+              "(LimitNOFILE= in the systemd unit, or ulimit -n)");
+    }
+  }
+  rlimit memory{};
+  if (getrlimit(RLIMIT_AS, &memory) == 0 && memory.rlim_cur != RLIM_INFINITY &&
+      memory.rlim_cur < kMinAddressSpace) {
+    throw augur::Error(
+        "augur.server.107", "RLIMIT_AS", "address space",
+        "the address-space limit (RLIMIT_AS, `ulimit -v`) is " +
+            limit_text(memory.rlim_cur, 1024 * 1024, " MiB") + "; augurd needs at least " +
+            limit_text(kMinAddressSpace, 1024 * 1024, " MiB") +
+            " of address space to start (thread stacks, malloc arenas, DDS buffers): raise it, "
+            "or bound augurd's memory with MemoryMax= in the systemd unit instead, which counts "
+            "only memory in use");
+  }
+}
+
+/// What to add to an out-of-memory or out-of-resources message: the limits in force.
+std::string limits_in_force() {
+  rlimit files{};
+  rlimit memory{};
+  getrlimit(RLIMIT_NOFILE, &files);
+  getrlimit(RLIMIT_AS, &memory);
+  return " (open-file limit RLIMIT_NOFILE " + limit_text(files.rlim_cur, 1, "") +
+         ", address-space limit RLIMIT_AS " + limit_text(memory.rlim_cur, 1024 * 1024, " MiB") +
+         ") [augur.server.108]";
 }
 
 }  // namespace
@@ -92,10 +158,26 @@ int main(int argc, char** argv) {
     augur::server::set_log_level(augur::server::parse_log_level(config.log_level));
     if (check) return check_models(config);
 
+    check_resource_limits();
+    // A fixed threshold (glibc otherwise raises it to 32 MiB after the first large free): every
+    // block of 256 KiB or more is its own mapping, returned to the system when freed, so a huge
+    // sample's memory does not stay with augurd after it is dropped.
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024);
     augur::server::block_service_signals();  // before DDS starts its threads
     augur::server::Daemon daemon(config);
     return daemon.run();
   } catch (const augur::Error& e) {
+    augur::server::log_line(augur::server::LogLevel::error, std::string("augurd: ") + e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    augur::server::log_line(augur::server::LogLevel::error,
+                            "augurd: out of memory" + limits_in_force());
+    return 1;
+  } catch (const std::system_error& e) {
+    // e.g. a thread that cannot be started (EAGAIN): a resource limit, most likely.
+    augur::server::log_line(augur::server::LogLevel::error,
+                            std::string("augurd: ") + e.what() + limits_in_force());
+    return 1;
     augur::server::log_line(augur::server::LogLevel::error, std::string("augurd: ") + e.what());
     return 1;
   } catch (const std::exception& e) {

@@ -79,24 +79,28 @@ void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_enco
   if (reset_encoder && heading_encoder_.has_value()) heading_encoder_->reset();
 }
 
-void RecognitionGroup::reconcile(const registry::Catalog& catalog) {
-  if (catalog.revision == revision_) return;
+std::size_t RecognitionGroup::reconcile(const registry::Catalog& catalog) {
+  if (catalog.revision == revision_) return 0;
   revision_ = catalog.revision;
   if (spotter_.has_value()) {
     // A changed model set closes what is under way; the stream goes on under the new set.
     const auto models = catalog.with_encoder(encoder_key_);
-    if (models != spotter_->models()) {
-      close();
-      open_spotter(catalog);
-    }
-    return;
+    if (models == spotter_->models()) return 0;
+    const auto removed = static_cast<std::size_t>(
+        std::count_if(spotter_->models().begin(), spotter_->models().end(),
+                      [&](const auto& model) { return catalog.find(model->name()) == nullptr; }));
+    close();
+    open_spotter(catalog);
+    return removed;
   }
   // Removed models stop being scored now.
+  const std::size_t before = models_.size();
   models_.erase(std::remove_if(models_.begin(), models_.end(),
                                [&](const Scored& scored) {
                                  return catalog.find(scored.model->name()) == nullptr;
                                }),
                 models_.end());
+  const std::size_t removed = before - models_.size();
   // Added models join now (catching up on this episode) when the history allows it.
   std::vector<std::shared_ptr<const registry::Model>> added;
   for (const auto& model : catalog.with_encoder(encoder_key_)) {
@@ -106,6 +110,7 @@ void RecognitionGroup::reconcile(const registry::Catalog& catalog) {
     if (!present) added.push_back(model);
   }
   if (!added.empty() && history_complete_) open_sessions(added, true);
+  return removed;
 }
 
 double RecognitionGroup::longest_expected_length() const {

@@ -65,7 +65,9 @@ class RecognitionGroup {
   const std::optional<EstimateRecord>& latest() const { return latest_; }
 
   /// Applies a new catalogue (see the class comment). Cheap when the revision is unchanged.
-  void reconcile(const registry::Catalog& catalog);
+  /// Returns how many of the agent's model sessions ended because their model is no longer in
+  /// the catalogue (deleted from the models directory).
+  std::size_t reconcile(const registry::Catalog& catalog);
   /// Starts a new episode now: fresh sessions from `catalog`, t = 0, the estimate cleared.
   /// `reset_encoder` also forgets the track encoder's heading (a new track, lost, standstill).
   void restart(const registry::Catalog& catalog, bool reset_encoder);

@@ -54,25 +54,55 @@ void Shard::apply_catalog(registry::Snapshot snapshot) {
         key == registry::kRawEncoderKey || (info.spec.has_value() && info.spec->tracks_based());
     encoders_.push_back(std::move(info));
   }
-  // Agents catch up lazily (sync_groups) on their next input; removed models stop at once
-  // because nothing is scored before sync_groups runs.
+  // Every agent catches up now, so that a model deleted from the directory ends its sessions
+  // at once (counted in sessions_ended, "model_removed") and what it had under way is published
+  // as ended, also for agents that send nothing more.
+  for (auto& [agent_id, agent] : agents_) {
+    sync_groups(agent);
+    publish_detections(agent, agent_id);
+  }
 }
 
-Shard::Agent& Shard::touch(std::uint64_t agent_id, SteadyTime now) {
+std::uint64_t Shard::eviction_victim(std::uint64_t source) const {
+  const auto own = sources_.find(source);
+  const std::list<std::uint64_t>* largest = own != sources_.end() ? &own->second : nullptr;
+  for (const auto& [other, agents] : sources_) {
+    if (largest == nullptr || agents.size() > largest->size()) largest = &agents;
+  }
+  return largest->back();
+}
+
+Shard::Agent& Shard::touch(std::uint64_t agent_id, SteadyTime now, std::uint64_t source) {
   auto it = agents_.find(agent_id);
   if (it != agents_.end()) {
-    lru_.splice(lru_.begin(), lru_, it->second.lru);
-    it->second.last_seen = now;
-    return it->second;
+    Agent& agent = it->second;
+    lru_.splice(lru_.begin(), lru_, agent.lru);
+    if (agent.source == source) {
+      auto& list = sources_.at(source);
+      list.splice(list.begin(), list, agent.source_lru);
+    } else {
+      auto& old_list = sources_.at(agent.source);
+      old_list.erase(agent.source_lru);
+      if (old_list.empty()) sources_.erase(agent.source);
+      auto& list = sources_[source];
+      list.push_front(agent_id);
+      agent.source = source;
+      agent.source_lru = list.begin();
+    }
+    agent.last_seen = now;
+    return agent;
   }
-  while (agents_.size() >= max_agents_ && !lru_.empty()) {
-    drop_agent(lru_.back());
-    lru_.pop_back();
+  while (agents_.size() >= max_agents_ && !agents_.empty()) {
+    drop_agent(eviction_victim(source));
     ShardCounters::bump(counters_.agents_evicted);
   }
   lru_.push_front(agent_id);
+  auto& list = sources_[source];
+  list.push_front(agent_id);
   Agent& agent = agents_[agent_id];
   agent.lru = lru_.begin();
+  agent.source = source;
+  agent.source_lru = list.begin();
   agent.last_seen = now;
   agent.revision = catalog_->revision;
   return agent;
@@ -92,13 +122,21 @@ void Shard::sync_groups(Agent& agent) {
   if (agent.revision == catalog_->revision) return;
   agent.revision = catalog_->revision;
   const auto keys = catalog_->encoder_keys();
-  agent.groups.erase(std::remove_if(agent.groups.begin(), agent.groups.end(),
-                                    [&](const RecognitionGroup& group) {
-                                      return std::find(keys.begin(), keys.end(),
-                                                       group.encoder_key()) == keys.end();
-                                    }),
-                     agent.groups.end());
-  for (auto& group : agent.groups) group.reconcile(*catalog_);
+  std::uint64_t ended = 0;
+  for (auto it = agent.groups.begin(); it != agent.groups.end();) {
+    if (std::find(keys.begin(), keys.end(), it->encoder_key()) != keys.end()) {
+      ended += it->reconcile(*catalog_);
+      ++it;
+      continue;
+    }
+    // Every model of this encoder is gone: its sessions end, and so does what was under way
+    // (the detections wait in the group; keep them for the caller to publish).
+    it->close();
+    ended += it->num_models();
+    for (auto& detection : it->take_detections()) agent.ended_detections.push_back(detection);
+    it = agent.groups.erase(it);
+  }
+  counters_.add_sessions_ended(ended);
 }
 
 void Shard::restart_all(Agent& agent, bool reset_encoders) {
@@ -117,6 +155,12 @@ void Shard::publish_detections(RecognitionGroup& group, std::uint64_t agent_id) 
 }
 
 void Shard::publish_detections(Agent& agent, std::uint64_t agent_id) {
+  for (auto& detection : agent.ended_detections) {
+    detection.agent_id = agent_id;
+    sink_.publish(detection);
+    ShardCounters::bump(counters_.detections);
+  }
+  agent.ended_detections.clear();
   for (auto& group : agent.groups) publish_detections(group, agent_id);
 }
 
@@ -125,6 +169,10 @@ void Shard::drop_agent(std::uint64_t agent_id) {
   if (it == agents_.end()) return;
   for (auto& group : it->second.groups) group.close();  // what is under way ends, and says so
   publish_detections(it->second, agent_id);
+  lru_.erase(it->second.lru);
+  auto& list = sources_.at(it->second.source);
+  list.erase(it->second.source_lru);
+  if (list.empty()) sources_.erase(it->second.source);
   agents_.erase(it);
 }
 
@@ -158,7 +206,7 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
       return;
     }
   }
-  Agent& agent = touch(track.agent_id, now);
+  Agent& agent = touch(track.agent_id, now, track.source);
   sync_groups(agent);
   for (const auto& info : encoders_) {
     if (info.track_fed) group_for(agent, info);
@@ -240,7 +288,7 @@ void Shard::handle_observation(const ObservationInput& observation, SteadyTime n
       }
     }
   }
-  Agent& agent = touch(observation.agent_id, now);
+  Agent& agent = touch(observation.agent_id, now, observation.source);
   sync_groups(agent);
   ChannelState* state = nullptr;
   for (auto& candidate : agent.channels) {
@@ -276,7 +324,6 @@ void Shard::expire_idle(SteadyTime now) {
     const auto it = agents_.find(lru_.back());
     if (it == agents_.end() || now - it->second.last_seen <= idle_timeout_) break;
     drop_agent(lru_.back());
-    lru_.pop_back();
     ShardCounters::bump(counters_.agents_expired);
   }
   counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);

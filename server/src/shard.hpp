@@ -30,6 +30,7 @@ struct TrackInput {
   Stamp stamp;
   std::shared_ptr<const std::string> frame_id;
   std::uint32_t trace_slot = 0;  ///< latency trace record of its frame (0: not traced)
+  std::uint64_t source = 0;      ///< the publishing participant (see Shard, "Limits")
 };
 
 /// One pre-encoded observation.
@@ -41,6 +42,7 @@ struct ObservationInput {
   Stamp stamp;
   std::shared_ptr<const std::string> frame_id;
   std::uint32_t trace_slot = 0;  ///< latency trace record of its batch (0: not traced)
+  std::uint64_t source = 0;      ///< the publishing participant (see Shard, "Limits")
 };
 
 class Shard;
@@ -65,8 +67,13 @@ using ShardMessage = std::variant<std::monostate, std::vector<TrackInput>,
 /// the spotter finds behaviors in the stream instead (docs/recognition.md); a dropped agent's
 /// instances under way end, and are published, first.
 ///
-/// Limits: at most `max_agents` agents (the least recently seen is evicted first) and none idle
-/// for longer than idle_timeout_s (wall clock).
+/// Limits: at most `max_agents` agents and none idle for longer than idle_timeout_s (wall
+/// clock). When a new agent needs room, the least recently seen agent *of the source with the
+/// most agents* is evicted (a source is the DDS participant that published the agent's latest
+/// input; ties go against the new agent's own source). One tracker that floods new agent ids
+/// thus evicts its own agents, never those of other trackers; with a single source this is
+/// plain least-recently-seen eviction. With DDS Security a source is an authenticated
+/// participant, so a tracker cannot pass itself off as another.
 ///
 /// Bad input is counted in ShardCounters and dropped (Rejection); nothing here throws on input.
 /// Not thread-safe: everything runs on the owning worker thread.
@@ -100,6 +107,8 @@ class Shard {
   };
   struct Agent {
     std::list<std::uint64_t>::iterator lru;
+    std::uint64_t source = 0;
+    std::list<std::uint64_t>::iterator source_lru;  // in sources_[source]
     SteadyTime last_seen;
     std::vector<RecognitionGroup> groups;
     std::uint64_t revision = 0;
@@ -109,6 +118,8 @@ class Shard {
     double standing_since = 0.0;
     bool standstill_ended = false;
     std::vector<ChannelState> channels;
+    /// Detections of groups removed with their models, waiting to be published.
+    std::vector<DetectionRecord> ended_detections;
   };
   struct EncoderInfo {
     std::string key;
@@ -120,7 +131,10 @@ class Shard {
   void apply_catalog(registry::Snapshot snapshot);
   void handle_track(const TrackInput& track, SteadyTime now);
   void handle_observation(const ObservationInput& observation, SteadyTime now);
-  Agent& touch(std::uint64_t agent_id, SteadyTime now);
+  Agent& touch(std::uint64_t agent_id, SteadyTime now, std::uint64_t source);
+  /// The agent to evict for a new one from `source`: the least recently seen of the source with
+  /// the most agents.
+  std::uint64_t eviction_victim(std::uint64_t source) const;
   void sync_groups(Agent& agent);
   RecognitionGroup& group_for(Agent& agent, const EncoderInfo& info);
   void restart_all(Agent& agent, bool reset_encoders);
@@ -141,6 +155,8 @@ class Shard {
   std::vector<EncoderInfo> encoders_;
   std::unordered_map<std::uint64_t, Agent> agents_;
   std::list<std::uint64_t> lru_;  // front = most recently seen
+  /// Each source's agents, front = most recently seen; no empty lists.
+  std::unordered_map<std::uint64_t, std::list<std::uint64_t>> sources_;
 };
 
 }  // namespace augur::server

@@ -72,6 +72,28 @@ class Encode(unittest.TestCase):
         # symbol = turn_bin * 6 + ratio_bin, stop = 12 * 6.
         self.assertEqual(sequences, [[3 * 6 + 0, 3 * 6 + 3, 72]])
 
+    def test_errors_have_their_own_ids(self):
+        # A bad recording is augur.cli.607 (augur.cli.605 is the --weights file of `train`); an
+        # encoder that does not read tracks is augur.cli.606.
+        with tempfile.TemporaryDirectory() as tmp:
+            path = os.path.join(tmp, "run.jsonl")
+            with open(path, "w") as f:
+                f.write('{"type": "track", "t": 0.0}\n{"broken\n')
+            for args, expected in [
+                ([path, "--encoder", '{"name": "heading_change"}'], "run.jsonl: line 1: "),
+                ([os.path.join(tmp, "missing.jsonl"), "--encoder", '{"name": "heading_change"}'],
+                 "missing.jsonl"),
+            ]:
+                result = subprocess.run([AUGUR, "encode"] + args, capture_output=True, text=True,
+                                        timeout=60)
+                self.assertNotEqual(result.returncode, 0)
+                self.assertIn(expected, result.stderr)
+                self.assertIn("[augur.cli.607]", result.stderr)
+            external = '{"name": "external", "channel": "x", "alphabet_size": 3}'
+            result = subprocess.run([AUGUR, "encode", path, "--encoder", external],
+                                    capture_output=True, text=True, timeout=60)
+            self.assertIn("[augur.cli.606]", result.stderr)
+
 
 if __name__ == "__main__":
     unittest.main(argv=[sys.argv[0]])

@@ -24,6 +24,7 @@
 #include "augur/dds/topics.hpp"
 #include "augur/registry/registry.hpp"
 #include "control_service.hpp"
+#include "fuzz_models.hpp"
 #include "fuzz_support.hpp"
 #include "reply_sink.hpp"
 #include "worker_pool.hpp"
@@ -32,6 +33,7 @@ namespace {
 
 namespace server = augur::server;
 namespace dds = augur::dds;
+using augur::fuzz::Bytes;
 constexpr std::uint32_t kMaxAgents = 6;
 
 struct SentReply {
@@ -66,47 +68,6 @@ class CheckingEstimates : public server::EstimateSink {
   void publish(const server::DetectionRecord&) override {}
 };
 
-/// The shard fuzz target's two models: one on the heading-change encoder, one on channel "t".
-augur::registry::Snapshot load_models() {
-  const std::string dir =
-      std::filesystem::temp_directory_path() / ("augur-control-fuzz-" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/heading.json") << R"({"format": "augur.behavior/1", "name": "heading",
-    "version": "1", "description": "fuzz", "encoder": {"name": "heading_change"},
-    "expected_length": 3, "threshold": 0.5,
-    "hmm": {"pi": [0.5, 0.5], "A": [[0.9, 0.1], [0.2, 0.8]],
-            "B": [[0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.05,0.05,0.05,0.05],
-                  [0.05,0.05,0.05,0.05,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1]]}})";
-  std::ofstream(dir + "/external.json") << R"({"format": "augur.behavior/1", "name": "external",
-    "version": "1", "description": "fuzz",
-    "encoder": {"name": "external", "channel": "t", "alphabet_size": 3},
-    "expected_length": 2, "threshold": 0.5,
-    "hmm": {"pi": [1.0, 0.0], "A": [[0.5, 0.5], [0.0, 1.0]], "B": [[1.0, 0.0, 0.0], [0.0, 0.5, 0.5]]}})";
-  augur::registry::RegistryOptions options;
-  options.watch = false;
-  augur::registry::ModelRegistry registry(dir, options);
-  registry.start();
-  augur::registry::Snapshot snapshot = registry.snapshot();
-  std::filesystem::remove_all(dir);
-  augur::fuzz::require(snapshot->models.size() == 2, "both fuzz models load");
-  return snapshot;
-}
-
-struct Bytes {
-  const std::uint8_t* data;
-  std::size_t size;
-  std::size_t at = 0;
-  bool empty() const { return at >= size; }
-  std::uint8_t byte() { return at < size ? data[at++] : 0; }
-  /// Up to `most` bytes of the input as a string (may hold NUL bytes and invalid UTF-8).
-  std::string text(std::size_t most) {
-    const std::size_t wanted = byte() % (most + 1);
-    const std::size_t length = std::min<std::size_t>(wanted, at < size ? size - at : 0);
-    std::string value(reinterpret_cast<const char*>(data) + at, length);
-    at += length;
-    return value;
-  }
-};
 
 /// The reply cache of ControlService as the fuzzer expects it to behave: the last
 /// kReplyCacheSize keys, oldest evicted first, each with the reply it was given.
@@ -167,7 +128,7 @@ void check_payload(const std::string& command, const SentReply& reply) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const augur::registry::Snapshot models = load_models();
+  static const augur::registry::Snapshot models = augur::fuzz::load_two_models("control");
   server::DaemonConfig config;
   config.models_dir = "fuzz";
   config.workers = 0;  // inline: the pool handles each message before post() returns

@@ -20,38 +20,20 @@
 
 namespace {
 
-struct Bytes {
-  const std::uint8_t* data;
-  std::size_t size;
-  std::size_t at = 0;
-  std::uint8_t byte() { return at < size ? data[at++] : 0; }
-  std::uint32_t u32() {
-    std::uint32_t value = 0;
-    for (int i = 0; i < 4; ++i) value = value << 8 | byte();
-    return value;
-  }
-  /// Mostly ordinary numbers, sometimes the raw bits of a double (NaN, Inf, huge).
-  double number() {
-    const std::uint8_t kind = byte();
-    if (kind < 220) return static_cast<double>(byte()) / 32.0;
-    std::uint64_t bits = static_cast<std::uint64_t>(u32()) << 32 | u32();
-    double value = 0;
-    std::memcpy(&value, &bits, sizeof value);
-    return value;
-  }
-  /// A probability-like number: mostly in [0, 1], sometimes anything number() gives.
-  double probability() {
-    const std::uint8_t kind = byte();
-    return kind < 240 ? static_cast<double>(byte()) / 255.0 : number();
-  }
-  std::string text(std::size_t most) {
-    const std::size_t wanted = byte() % (most + 1);
-    const std::size_t length = std::min<std::size_t>(wanted, at < size ? size - at : 0);
-    std::string value(reinterpret_cast<const char*>(data) + at, length);
-    at += length;
-    return value;
-  }
-};
+using augur::fuzz::Bytes;
+
+/// Mostly ordinary numbers, sometimes the raw bits of a double (NaN, Inf, huge).
+double number(Bytes& in) {
+  const std::uint8_t kind = in.byte();
+  if (kind < 220) return static_cast<double>(in.byte()) / 32.0;
+  return in.raw_double();
+}
+/// A probability-like number: mostly in [0, 1], sometimes anything number() gives.
+double probability(Bytes& in) {
+  const std::uint8_t kind = in.byte();
+  return kind < 240 ? static_cast<double>(in.byte()) / 255.0 : number(in);
+}
+
 
 // Callbacks the descriptor points at; the checks never call them.
 augur_plugin_session* create_session() {
@@ -131,7 +113,7 @@ const augur_plugin_hmm* hmm_arrays(Bytes& in, Storage& storage, std::uint32_t sy
   storage.a.resize(n * n);
   storage.b.resize(n * m);
   for (auto* values : {&storage.pi, &storage.a, &storage.b}) {
-    for (double& v : *values) v = in.probability();
+    for (double& v : *values) v = probability(in);
   }
   const bool null_arrays = in.byte() % 8 == 0;
   h.pi = null_arrays ? nullptr : storage.pi.data();
@@ -151,8 +133,8 @@ const augur_plugin_hmm* hmm_arrays(Bytes& in, Storage& storage, std::uint32_t sy
     storage.upper.resize(h.normalizer_length);
     storage.exact.resize(h.normalizer_length);
     for (std::uint32_t t = 0; t < h.normalizer_length; ++t) {
-      storage.lower[t] = -in.number();
-      storage.upper[t] = -in.number();
+      storage.lower[t] = -number(in);
+      storage.upper[t] = -number(in);
       storage.exact[t] = in.byte() % 2;
     }
     h.normalizer_log_lower = storage.lower.data();
@@ -186,8 +168,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   d.num_symbols = in.byte() < 230 ? 1 + in.byte() % 12 : in.u32();
   d.num_states = in.byte() < 200 ? 0 : in.byte() % 8;
   d.encoder = encoder_text(in, storage, d.num_symbols);
-  d.expected_length = in.number();
-  d.threshold = in.probability();
+  d.expected_length = number(in);
+  d.threshold = probability(in);
   const std::uint8_t callbacks = in.byte();
   d.create_session = callbacks & 1 ? nullptr : &create_session;
   d.destroy_session = callbacks & 2 ? nullptr : &destroy_session;

@@ -16,12 +16,14 @@
 #include <string>
 
 #include "augur/registry/registry.hpp"
+#include "fuzz_models.hpp"
 #include "fuzz_support.hpp"
 #include "shard.hpp"
 
 namespace {
 
 namespace server = augur::server;
+using augur::fuzz::Bytes;
 constexpr std::uint32_t kMaxAgents = 8;
 
 /// Checks each estimate's and detection's invariants.
@@ -41,55 +43,18 @@ class CheckingSink : public server::EstimateSink {
   }
 };
 
-/// Two models from the project's formats: one on the heading-change encoder, one on channel "t".
-augur::registry::Snapshot load_models() {
-  const std::string dir = std::filesystem::temp_directory_path() / ("augur-shard-fuzz-" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
-  std::ofstream(dir + "/heading.json") << R"({"format": "augur.behavior/1", "name": "heading", "version": "1",
-    "description": "fuzz", "encoder": {"name": "heading_change"}, "expected_length": 3, "threshold": 0.5,
-    "hmm": {"pi": [0.5, 0.5], "A": [[0.9, 0.1], [0.2, 0.8]],
-            "B": [[0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.05,0.05,0.05,0.05],
-                  [0.05,0.05,0.05,0.05,0.1,0.1,0.1,0.1,0.1,0.1,0.1,0.1]]}})";
-  std::ofstream(dir + "/external.json") << R"({"format": "augur.behavior/1", "name": "external", "version": "1",
-    "description": "fuzz", "encoder": {"name": "external", "channel": "t", "alphabet_size": 3},
-    "expected_length": 2, "threshold": 0.5,
-    "hmm": {"pi": [1.0, 0.0], "A": [[0.5, 0.5], [0.0, 1.0]], "B": [[1.0, 0.0, 0.0], [0.0, 0.5, 0.5]]}})";
-  augur::registry::RegistryOptions options;
-  options.watch = false;
-  augur::registry::ModelRegistry registry(dir, options);
-  registry.start();
-  augur::registry::Snapshot snapshot = registry.snapshot();
-  std::filesystem::remove_all(dir);
-  augur::fuzz::require(snapshot->models.size() == 2, "both fuzz models load");
-  return snapshot;
-}
 
-struct Bytes {
-  const std::uint8_t* data;
-  std::size_t size;
-  std::size_t at = 0;
-  bool empty() const { return at >= size; }
-  std::uint8_t byte() { return at < size ? data[at++] : 0; }
-  std::uint32_t u32() {
-    std::uint32_t value = 0;
-    for (int i = 0; i < 4; ++i) value = value << 8 | byte();
-    return value;
-  }
-  /// Mostly ordinary numbers, sometimes the raw bits of a double (NaN, Inf, huge).
-  double number() {
-    const std::uint8_t kind = byte();
-    if (kind < 200) return (static_cast<int>(byte()) - 128) / 16.0;
-    std::uint64_t bits = static_cast<std::uint64_t>(u32()) << 32 | u32();
-    double value = 0;
-    std::memcpy(&value, &bits, sizeof value);
-    return value;
-  }
-};
+/// Mostly ordinary numbers, sometimes the raw bits of a double (NaN, Inf, huge).
+double number(Bytes& in) {
+  const std::uint8_t kind = in.byte();
+  if (kind < 200) return (static_cast<int>(in.byte()) - 128) / 16.0;
+  return in.raw_double();
+}
 
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const augur::registry::Snapshot models = load_models();
+  static const augur::registry::Snapshot models = augur::fuzz::load_two_models("shard");
   server::DaemonConfig config;
   config.models_dir = "fuzz";
   config.idle_timeout_s = 5.0;
@@ -109,7 +74,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (op <= 2) {
       std::vector<server::TrackInput> tracks(1 + in.byte() % 4);
       for (auto& track : tracks) {
-        track = server::TrackInput{agent, in.number(), in.number(), in.number(), in.number(), stamp, frame_id};
+        track = server::TrackInput{agent, number(in), number(in), number(in), number(in), stamp, frame_id};
       }
       server::ShardMessage message = std::move(tracks);
       shard.handle(message, now);

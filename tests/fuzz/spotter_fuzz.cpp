@@ -18,6 +18,7 @@
 
 #include "augur/dds/topics.hpp"
 #include "augur/registry/registry.hpp"
+#include "fuzz_models.hpp"
 #include "fuzz_support.hpp"
 #include "spotter.hpp"
 
@@ -25,49 +26,31 @@ namespace {
 
 namespace server = augur::server;
 namespace dds = augur::dds;
+using augur::fuzz::Bytes;
 constexpr int kSymbols = 5;  // a b c x stop: 0 1 2 3 4
 constexpr int kStopSymbol = 4;
 
 /// Three models on one channel: "abc" (left to right), "xx", and "never_b" (b is impossible
 /// under it, so its log P falls to -inf).
 augur::registry::Snapshot load_models() {
-  const std::string dir =
-      std::filesystem::temp_directory_path() / ("augur-spotter-fuzz-" + std::to_string(getpid()));
-  std::filesystem::create_directories(dir);
   const std::string encoder =
       R"("encoder": {"name": "external", "channel": "s", "alphabet_size": 5})";
-  std::ofstream(dir + "/abc.json") << R"({"format": "augur.behavior/1", "name": "abc",
-    "version": "1", "description": "fuzz", )" +
-                                          encoder + R"(, "expected_length": 3,
+  return augur::fuzz::load_models(
+      "spotter",
+      {{"abc.json", R"({"format": "augur.behavior/1", "name": "abc", "version": "1",
+    "description": "fuzz", )" + encoder + R"(, "expected_length": 3,
     "threshold": 0.001, "hmm": {"pi": [1, 0, 0], "A": [[0.05, 0.95, 0], [0, 0.05, 0.95], [0, 0, 1]],
     "B": [[0.9, 0.025, 0.025, 0.025, 0.025], [0.025, 0.9, 0.025, 0.025, 0.025],
-          [0.025, 0.025, 0.5, 0.025, 0.425]]}})";
-  std::ofstream(dir + "/xx.json") << R"({"format": "augur.behavior/1", "name": "xx",
-    "version": "1", "description": "fuzz", )" +
-                                         encoder + R"(, "expected_length": 2,
+          [0.025, 0.025, 0.5, 0.025, 0.425]]}})"},
+       {"xx.json", R"({"format": "augur.behavior/1", "name": "xx", "version": "1",
+    "description": "fuzz", )" + encoder + R"(, "expected_length": 2,
     "threshold": 0.001, "hmm": {"pi": [1, 0], "A": [[0.1, 0.9], [0, 1]],
-    "B": [[0.025, 0.025, 0.025, 0.9, 0.025], [0.025, 0.025, 0.025, 0.5, 0.425]]}})";
-  std::ofstream(dir + "/never_b.json") << R"({"format": "augur.behavior/1", "name": "never_b",
-    "version": "1", "description": "fuzz", )" +
-                                              encoder + R"(, "expected_length": 4,
-    "threshold": 0.5, "hmm": {"pi": [1], "A": [[1]], "B": [[0.3, 0, 0.3, 0.3, 0.1]]}})";
-  augur::registry::RegistryOptions options;
-  options.watch = false;
-  augur::registry::ModelRegistry registry(dir, options);
-  registry.start();
-  augur::registry::Snapshot snapshot = registry.snapshot();
-  std::filesystem::remove_all(dir);
-  augur::fuzz::require(snapshot->models.size() == 3, "the three fuzz models load");
-  return snapshot;
+    "B": [[0.025, 0.025, 0.025, 0.9, 0.025], [0.025, 0.025, 0.025, 0.5, 0.425]]}})"},
+       {"never_b.json", R"({"format": "augur.behavior/1", "name": "never_b", "version": "1",
+    "description": "fuzz", )" + encoder + R"(, "expected_length": 4,
+    "threshold": 0.5, "hmm": {"pi": [1], "A": [[1]], "B": [[0.3, 0, 0.3, 0.3, 0.1]]}})"}});
 }
 
-struct Bytes {
-  const std::uint8_t* data;
-  std::size_t size;
-  std::size_t at = 0;
-  bool empty() const { return at >= size; }
-  std::uint8_t byte() { return at < size ? data[at++] : 0; }
-};
 
 /// Each model's instance as its detections tell it: nothing under way, started or confirmed.
 enum class Phase { idle, started, confirmed };

@@ -45,14 +45,17 @@ if(TARGET augur)
     DISCOVERY_TIMEOUT 30)
 endif()
 
-# Security and faults (domains 130-159): augurd, augur-sim and augur as real processes with
+# Security and faults (domains 130-179): augurd, augur-sim and augur as real processes with
 # profiles from `augur security init`; the loopback capture test needs root (and tcpdump) and is
-# skipped otherwise.
+# skipped otherwise, as is the network isolation test (it makes network namespaces).
 if(TARGET augur AND TARGET augur-sim)
   add_executable(augur_reliability_system_test
     system_support.cpp
     security_system_test.cpp
     fault_system_test.cpp
+    fault_models_system_test.cpp
+    fault_clients_system_test.cpp
+    network_isolation_system_test.cpp
     participant_system_test.cpp)
   target_link_libraries(augur_reliability_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_reliability_system_test PRIVATE

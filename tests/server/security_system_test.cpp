@@ -21,21 +21,7 @@ namespace {
 namespace fs = std::filesystem;
 using ::testing::HasSubstr;
 
-/// A profile made by the real `augur security init`, in its own temporary directory.
-class Profile {
- public:
-  Profile() {
-    const CommandResult init = run_cli({"security", "init", dir_.file("dds")}, 60s);
-    if (init.exit_code != 0) throw std::runtime_error("augur security init failed: " + init.err);
-  }
-  /// The --dds-config of `role`.
-  std::string config(const std::string& role) const {
-    return dir_.file("dds/" + role + "/cyclonedds.xml");
-  }
-
- private:
-  TempDir dir_;
-};
+using Profile = SecurityProfile;
 
 std::vector<std::string> online(const std::string& command, std::uint32_t domain,
                                 const std::string& config, std::vector<std::string> more = {}) {

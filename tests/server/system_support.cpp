@@ -227,8 +227,8 @@ Daemon::Daemon(std::uint32_t domain, const std::string& models_dir,
   process_ = std::make_unique<Process>(argv, log_dir_.file("augurd.log"));
 }
 
-TestBus::TestBus(std::uint32_t domain) {
-  participant_ = std::make_unique<dds::Participant>(domain, "");
+TestBus::TestBus(std::uint32_t domain, const std::string& dds_config) {
+  participant_ = std::make_unique<dds::Participant>(domain, dds_config);
   const dds_entity_t p = participant_->handle();
   const dds::Qos input = dds::input_stream_qos();
   const dds::Qos lossless = dds::lossless_reader_qos();
@@ -280,7 +280,7 @@ void TestBus::publish_observation(std::uint64_t agent_id, const std::string& cha
 }
 
 void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
-                                 std::uint32_t nanosec) {
+                                 std::uint32_t nanosec, const std::string& frame_id) {
   std::vector<dds::Track> wire(tracks.size());
   for (std::size_t i = 0; i < tracks.size(); ++i) {
     wire[i] = dds::Track{};
@@ -293,7 +293,7 @@ void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int
   dds::TrackArray frame{};
   frame.header.stamp.sec = sec;
   frame.header.stamp.nanosec = nanosec;
-  frame.header.frame_id = const_cast<char*>("map");
+  frame.header.frame_id = const_cast<char*>(frame_id.c_str());
   frame.tracks._buffer = wire.data();
   frame.tracks._length = static_cast<uint32_t>(wire.size());
   frame.tracks._maximum = frame.tracks._length;
@@ -347,6 +347,11 @@ dds::ControlResult TestBus::control(const std::string& command, std::uint64_t ag
 }
 
 nlohmann::json TestBus::stats() { return nlohmann::json::parse(control(dds::kStats).payload_json); }
+
+SecurityProfile::SecurityProfile() {
+  const CommandResult init = run_cli({"security", "init", dir_.file("dds")}, 60s);
+  if (init.exit_code != 0) throw std::runtime_error("augur security init failed: " + init.err);
+}
 
 bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;

@@ -114,7 +114,9 @@ class Daemon {
 /// catalogue, and sends control requests.
 class TestBus {
  public:
-  explicit TestBus(std::uint32_t domain);
+  /// `dds_config`: a Cyclone DDS config file for the bus's participant ("" = Augur's loopback
+  /// config); every participant of this process on `domain` must then use the same one.
+  explicit TestBus(std::uint32_t domain, const std::string& dds_config = "");
   ~TestBus();
 
   /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours.
@@ -127,8 +129,9 @@ class TestBus {
     double x, y, vx, vy;
   };
   void publish_tracks(const std::vector<TrackState>& tracks, double stamp_s);
-  /// A frame with raw stamp fields (for bad-stamp tests).
-  void publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec, std::uint32_t nanosec);
+  /// A frame with raw stamp fields (for bad-stamp tests) and any frame id (oversized ones too).
+  void publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
+                          std::uint32_t nanosec, const std::string& frame_id = "map");
 
   /// Collects estimates (JSON, as augur query prints) until `count` arrived or `timeout`.
   std::vector<nlohmann::json> take_estimates(std::size_t count, std::chrono::milliseconds timeout = 10s);
@@ -150,6 +153,20 @@ class TestBus {
   int estimates_reader_ = 0;
   int catalog_reader_ = 0;
   std::optional<nlohmann::json> latest_catalog_;
+};
+
+/// A DDS Security profile made by the real `augur security init`, in its own temporary
+/// directory (roles augurd, tracker, viewer, admin; docs/security.md).
+class SecurityProfile {
+ public:
+  SecurityProfile();
+  /// The --dds-config of `role`.
+  std::string config(const std::string& role) const {
+    return dir_.file("dds/" + role + "/cyclonedds.xml");
+  }
+
+ private:
+  TempDir dir_;
 };
 
 /// Polls `condition` every 20 ms until it holds or `timeout` passes.

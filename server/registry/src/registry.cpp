@@ -157,6 +157,7 @@ struct RegistryState {
   std::string copy_dir;
   bool owns_copy_dir = false;
   int inotify_fd = -1;
+  int watch_descriptor = -1;  // the models directory's, in inotify_fd
   int wake_fd = -1;
   std::vector<std::string> log_lines;  // collected under load_mutex, emitted after it
 
@@ -372,6 +373,24 @@ Snapshot build_snapshot(const RegistryState& s) {
 
 }  // namespace
 
+namespace {
+
+/// The inotify events the watcher asks for on the models directory.
+constexpr std::uint32_t kWatchMask = IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | IN_MOVED_FROM |
+                                     IN_DELETE | IN_MODIFY | IN_ATTRIB | IN_DELETE_SELF |
+                                     IN_MOVE_SELF | IN_ONLYDIR;
+
+/// A file that is still open for writing (IN_CREATE or IN_MODIFY without IN_CLOSE_WRITE yet) is
+/// loaded once its writer closes it; a writer that keeps it open and quiet this long is taken
+/// to be done (e.g. one that never closes).
+constexpr auto kOpenWriterQuiet = std::chrono::seconds(10);
+
+/// While the models directory is gone (deleted, or moved away before a new one is moved in),
+/// the watcher looks for it again this often.
+constexpr auto kDirectoryRetry = std::chrono::milliseconds(100);
+
+}  // namespace
+
 void ModelRegistry::reload(const std::vector<std::string>* paths) {
   Snapshot published;
   std::vector<std::string> lines;
@@ -424,10 +443,9 @@ void ModelRegistry::start() {
     if (state_->inotify_fd < 0) {
       throw Error("augur.registry.102", directory_, "inotify_init1", std::strerror(errno));
     }
-    const std::uint32_t mask = IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | IN_MOVED_FROM |
-                               IN_DELETE | IN_MODIFY | IN_ATTRIB | IN_DELETE_SELF | IN_MOVE_SELF |
-                               IN_ONLYDIR;
-    if (::inotify_add_watch(state_->inotify_fd, directory_.c_str(), mask) < 0) {
+    state_->watch_descriptor =
+        ::inotify_add_watch(state_->inotify_fd, directory_.c_str(), kWatchMask);
+    if (state_->watch_descriptor < 0) {
       const std::string why = std::strerror(errno);
       ::close(state_->inotify_fd);
       state_->inotify_fd = -1;
@@ -456,6 +474,7 @@ void ModelRegistry::stop() {
   if (state_->inotify_fd >= 0) ::close(state_->inotify_fd);
   if (state_->wake_fd >= 0) ::close(state_->wake_fd);
   state_->inotify_fd = -1;
+  state_->watch_descriptor = -1;
   state_->wake_fd = -1;
   std::lock_guard<std::mutex> lock(state_->load_mutex);
   state_->started = false;
@@ -463,17 +482,37 @@ void ModelRegistry::stop() {
 
 void ModelRegistry::watch_loop() {
   using Clock = std::chrono::steady_clock;
-  std::map<std::string, Clock::time_point>
-      pending;  // path -> when it will have been quiet long enough
+  struct Pending {
+    Clock::time_point due;  // when it will have been quiet long enough
+    bool writing = false;   // still open for writing: wait for IN_CLOSE_WRITE
+  };
+  std::map<std::string, Pending> pending;  // by path
   bool full_rescan = false;
+  int watch = -2;  // the directory's watch descriptor; -1 while the directory is not watched
+  {
+    std::lock_guard<std::mutex> lock(state_->load_mutex);
+    watch = state_->watch_descriptor;
+  }
+  // Re-arms the watch on the directory's path (a new directory may have been renamed over it);
+  // true when it is watched again, then everything is rescanned.
+  auto rewatch = [&]() {
+    if (watch >= 0) ::inotify_rm_watch(state_->inotify_fd, watch);
+    watch = ::inotify_add_watch(state_->inotify_fd, directory_.c_str(), kWatchMask);
+    if (watch < 0) return false;
+    if (options_.log) options_.log("watching " + directory_ + " again; rescanning it");
+    full_rescan = true;
+    return true;
+  };
   alignas(inotify_event) char buffer[64 * 1024];
   for (;;) {
     int timeout_ms = -1;
     if (full_rescan) {
       timeout_ms = 0;
+    } else if (watch < 0) {
+      timeout_ms = static_cast<int>(kDirectoryRetry.count());
     } else if (!pending.empty()) {
       Clock::time_point earliest = Clock::time_point::max();
-      for (const auto& [path, due] : pending) earliest = std::min(earliest, due);
+      for (const auto& [path, item] : pending) earliest = std::min(earliest, item.due);
       const auto wait =
           std::chrono::ceil<std::chrono::milliseconds>(earliest - Clock::now()).count();
       timeout_ms = static_cast<int>(std::max<long long>(0, wait));
@@ -485,6 +524,7 @@ void ModelRegistry::watch_loop() {
       return;
     }
     if (fds[1].revents != 0) return;  // stop()
+    bool directory_replaced = false;
     if (ready > 0 && (fds[0].revents & POLLIN) != 0) {
       for (;;) {
         const ssize_t n = ::read(state_->inotify_fd, buffer, sizeof buffer);
@@ -496,10 +536,9 @@ void ModelRegistry::watch_loop() {
             full_rescan = true;
             continue;
           }
-          if ((event->mask & (IN_DELETE_SELF | IN_MOVE_SELF)) != 0) {
-            if (options_.log)
-              options_.log("the models directory " + directory_ +
-                           " was removed or moved; models stay loaded");
+          if (event->wd != watch) continue;  // an old directory's watch, being removed
+          if ((event->mask & (IN_DELETE_SELF | IN_MOVE_SELF | IN_IGNORED)) != 0) {
+            directory_replaced = true;
             continue;
           }
           if (event->len == 0) continue;
@@ -507,18 +546,36 @@ void ModelRegistry::watch_loop() {
           if (name.compare(0, 2, "..") == 0 && (event->mask & IN_MOVED_TO) != 0) {
             // An atomic swap of a "..data" symlink (Kubernetes ConfigMap/Secret volumes, and
             // other deployers): the model files are symlinks through it, so re-read them all.
-            pending[kRescanEverything] = Clock::now() + options_.debounce;
+            pending[kRescanEverything] = Pending{Clock::now() + options_.debounce, false};
             continue;
           }
           if ((event->mask & IN_ISDIR) != 0 || file_type(name) == FileType::none) continue;
-          pending[directory_ + "/" + name] = Clock::now() + options_.debounce;
+          Pending& item = pending[directory_ + "/" + name];
+          if ((event->mask & (IN_CREATE | IN_MODIFY)) != 0) {
+            item.writing = true;
+          } else if ((event->mask & (IN_CLOSE_WRITE | IN_MOVED_TO | IN_MOVED_FROM | IN_DELETE)) !=
+                     0) {
+            item.writing = false;
+          }
+          item.due = Clock::now() + (item.writing ? kOpenWriterQuiet : options_.debounce);
         }
       }
+    }
+    if (directory_replaced) {
+      // The watched directory was deleted or moved (e.g. a new one renamed over its path, or
+      // swapped with renameat2(RENAME_EXCHANGE)): what is at the path now is what counts.
+      if (options_.log)
+        options_.log("the models directory " + directory_ +
+                     " was removed, moved or replaced; models stay loaded until it is back");
+      pending.clear();
+      if (!rewatch()) watch = -1;
+    } else if (watch < 0) {
+      rewatch();
     }
     const auto now = Clock::now();
     std::vector<std::string> due;
     for (auto it = pending.begin(); it != pending.end();) {
-      if (full_rescan || it->second <= now) {
+      if (full_rescan || it->second.due <= now) {
         due.push_back(it->first);
         it = pending.erase(it);
       } else {

@@ -13,3 +13,4 @@ uint64 estimates_published
 float64 track_rate_hz
 float64 estimate_rate_hz
 Counter[] rejected       # rejected input, by reason
+Counter[] sessions_ended # agents' model sessions the daemon ended, by reason ("model_removed")

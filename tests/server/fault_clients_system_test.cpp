@@ -1,0 +1,469 @@
+// fault_clients_system_test.cpp: clients that misbehave and resources that run short, with a real
+// augurd: a request flood, clients killed mid-request, samples far larger than any real one, and
+// too small fd and memory limits, and a flood of agent ids with DDS Security on (domains 163-167
+// and 170).
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+#include "system_support.hpp"
+
+namespace augur::test {
+namespace {
+
+using ::testing::HasSubstr;
+
+/// A raw writer of control requests, as a hostile or broken client would have (no retries, no
+/// waiting for replies), and a reader that counts the replies meant for it.
+class RawControlClient {
+ public:
+  RawControlClient(const dds::Participant& participant, std::string client_id)
+      : client_id_(std::move(client_id)) {
+    const dds::Qos qos = dds::control_qos();
+    writer_ = dds::check(
+        dds_create_writer(participant.handle(),
+                          participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlRequestTopic),
+                          qos.get(), nullptr),
+        "dds_create_writer(control/request)");
+    reader_ = dds::check(
+        dds_create_reader(participant.handle(),
+                          participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic),
+                          qos.get(), nullptr),
+        "dds_create_reader(control/reply)");
+  }
+  ~RawControlClient() {
+    dds_delete(reader_);
+    dds_delete(writer_);
+  }
+  bool wait_for_daemon() const {
+    return eventually([&] {
+      dds_publication_matched_status_t matched{};
+      dds_get_publication_matched_status(writer_, &matched);
+      return matched.current_count > 0;
+    });
+  }
+  void send(const std::string& command, std::uint64_t sequence_number, const std::string& client_id) {
+    dds::ControlRequest request{};
+    request.client_id = const_cast<char*>(client_id.c_str());
+    request.sequence_number = sequence_number;
+    request.command = const_cast<char*>(command.c_str());
+    dds::check_status(dds_write(writer_, &request), "dds_write(control/request)");
+  }
+  void send(const std::string& command, std::uint64_t sequence_number) {
+    send(command, sequence_number, client_id_);
+  }
+  /// Replies carrying this client's id received so far.
+  std::size_t replies() {
+    while (true) {
+      void* samples[64] = {};
+      dds_sample_info_t infos[64];
+      const int taken = dds_take(reader_, samples, infos, 64, 64);
+      if (taken <= 0) break;
+      for (int i = 0; i < taken; ++i) {
+        const auto* reply = static_cast<const dds::ControlReply*>(samples[i]);
+        if (infos[i].valid_data && reply->client_id != nullptr && client_id_ == reply->client_id) ++replies_;
+      }
+      dds_return_loan(reader_, samples, taken);
+    }
+    return replies_;
+  }
+
+ private:
+  std::string client_id_;
+  dds_entity_t writer_ = 0;
+  dds_entity_t reader_ = 0;
+  std::size_t replies_ = 0;
+};
+
+// 10,000 requests in one second from one client: augurd answers at most its per-client rate
+// (the rest is dropped and counted as request_rate_limited), goes on scoring the other agents
+// without losing an estimate, its memory does not grow with the flood, and the flooding client
+// is answered again once it stops.
+TEST(FaultClientsSystem, RequestFloodIsCountedAndBounded) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 191});
+  Daemon daemon(163, models.path(), kEpisodeMode);
+  TestBus bus(163);
+  bus.wait_for_daemon();
+  dds::Participant flooder_participant(163, "");
+  RawControlClient flooder(flooder_participant, "flooder/1");
+  ASSERT_TRUE(flooder.wait_for_daemon());
+  bus.publish_observation(1, "test", 0, 1, 1.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+  const long rss_before = daemon.process().rss_kib();
+
+  std::atomic<bool> flooding{true};
+  const auto flood_start = std::chrono::steady_clock::now();
+  std::thread flood([&] {
+    for (std::uint64_t i = 1; i <= 10000; ++i) {
+      flooder.send(i % 2 == 0 ? dds::kStats : dds::kListAgents, i);
+      if (i % 100 == 0) std::this_thread::sleep_for(10ms);  // 10,000 in about a second
+    }
+    flooding = false;
+  });
+  // Meanwhile 5 other agents (ids 2-6) stream 40 observations each.
+  std::size_t sent = 0;
+  std::thread stream([&] {
+    for (int i = 2; i <= 41; ++i) {
+      for (std::uint64_t agent = 2; agent <= 6; ++agent) {
+        bus.publish_observation(agent, "test", i % 3, i, static_cast<double>(i));
+        ++sent;
+      }
+      std::this_thread::sleep_for(25ms);
+    }
+  });
+  stream.join();
+  flood.join();
+  const double flood_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - flood_start).count();
+  const auto estimates = bus.take_estimates(sent, 20s);
+  EXPECT_EQ(estimates.size(), sent) << "scoring stalled or lost input during the flood";
+
+  const nlohmann::json stats = bus.stats();
+  const auto limited = stats.at("rejected").at("request_rate_limited").get<std::uint64_t>();
+  const auto received = stats.at("control_requests").get<std::uint64_t>();
+  std::printf("flood: %.2f s, %llu requests reached augurd, %llu rate-limited, %zu answered\n",
+              flood_s, static_cast<unsigned long long>(received),
+              static_cast<unsigned long long>(limited), flooder.replies());
+  EXPECT_GT(limited, 1000u);
+  EXPECT_LE(limited, received);
+  // Answered: at most the burst plus the rate for the time the flood lasted (and a margin).
+  EXPECT_LE(static_cast<double>(flooder.replies()), 400 + 200 * (flood_s + 2.0));
+  const long rss_after = daemon.process().rss_kib();
+  std::printf("augurd RSS %ld KiB before the flood, %ld KiB after\n", rss_before, rss_after);
+  EXPECT_LT(rss_after - rss_before, 64 * 1024) << "augurd's memory grew with the flood";
+
+  // Once the flood stops the same client is answered again (its bucket refills).
+  std::this_thread::sleep_for(2500ms);
+  const std::size_t answered = flooder.replies();
+  flooder.send(dds::kStats, 20001);
+  EXPECT_TRUE(eventually([&] { return flooder.replies() > answered; }, 5s));
+  EXPECT_TRUE(daemon.process().running());
+}
+
+// Clients killed with SIGKILL while their request is in flight (augurd has received it: its
+// control_requests counter moved) leave augurd serving: it answers, scores and exits cleanly.
+TEST(FaultClientsSystem, ClientKilledMidRequestLeavesTheDaemonServing) {
+  TempDir models;
+  TempDir logs;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 192});
+  Daemon daemon(164, models.path(), kEpisodeMode);
+  TestBus bus(164);
+  bus.wait_for_daemon();
+  // 2,000 agents, so that list_agents has a large reply to build and send.
+  for (std::uint64_t agent = 1; agent <= 2000; ++agent) bus.publish_observation(agent, "test", 0, 1, 1.0);
+  ASSERT_EQ(bus.take_estimates(2000, 30s).size(), 2000u);
+
+  int killed_in_flight = 0;
+  int index = 0;
+  for (const char* command : {"agents", "query", "reset", "stats", "agents", "reset"}) {
+    std::vector<std::string> argv{AUGUR_CLI_PATH, command};
+    if (std::string(command) == "query" || std::string(command) == "reset") argv.push_back("7");
+    argv.insert(argv.end(), {"--domain", "164"});
+    std::uint64_t seen = bus.stats().at("control_requests");
+    Process client(argv, logs.file("client" + std::to_string(index++)));
+    // Our own stats request counts one; more than that is the client's request arriving.
+    const bool arrived = eventually([&] {
+      const std::uint64_t now = bus.stats().at("control_requests");
+      const bool other = now > seen + 1;
+      seen = now;
+      return other;
+    }, 20s);
+    client.send(SIGKILL);
+    client.wait(5s);
+    killed_in_flight += arrived ? 1 : 0;
+    ASSERT_TRUE(daemon.process().running()) << daemon.log();
+  }
+  EXPECT_EQ(killed_in_flight, 6);
+  bus.publish_observation(7, "test", 1, 2, 2.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+  const CommandResult agents = run_cli({"agents", "--domain", "164", "--json"});
+  ASSERT_EQ(agents.exit_code, 0) << agents.err;
+  EXPECT_EQ(nlohmann::json::parse(agents.out).at("agents").size(), 2000u);
+  daemon.process().send(SIGTERM);
+  EXPECT_EQ(daemon.process().wait(20s), 0) << daemon.log();
+}
+
+/// Writers of tracks and observations that wait up to a minute for room in their history, so
+/// that samples of hundreds of megabytes go out one after another (the test bus's writers give
+/// up after 1 s, as a sensor should).
+class BulkWriters {
+ public:
+  explicit BulkWriters(const dds::Participant& participant) {
+    dds::Qos qos(dds_create_qos());
+    dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(60));
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_ALL, 0);
+    tracks_ = dds::check(
+        dds_create_writer(participant.handle(),
+                          participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
+                          qos.get(), nullptr),
+        "dds_create_writer(tracks)");
+    observations_ = dds::check(
+        dds_create_writer(participant.handle(),
+                          participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
+                          qos.get(), nullptr),
+        "dds_create_writer(observations)");
+  }
+  bool wait_for_daemon() const {
+    return eventually([&] {
+      dds_publication_matched_status_t tracks{}, observations{};
+      dds_get_publication_matched_status(tracks_, &tracks);
+      dds_get_publication_matched_status(observations_, &observations);
+      return tracks.current_count > 0 && observations.current_count > 0;
+    });
+  }
+  void tracks(std::vector<dds::Track>& tracks, std::int32_t sec, const std::string& frame_id) {
+    dds::TrackArray frame{};
+    frame.header.stamp.sec = sec;
+    frame.header.frame_id = const_cast<char*>(frame_id.c_str());
+    frame.tracks._buffer = tracks.data();
+    frame.tracks._length = frame.tracks._maximum = static_cast<std::uint32_t>(tracks.size());
+    dds::check_status(dds_write(tracks_, &frame), "dds_write(tracks)");
+  }
+  void observation(std::uint64_t agent_id, const std::string& channel, std::int32_t sec) {
+    dds::Observation observation{};
+    observation.agent_id = agent_id;
+    observation.encoder = const_cast<char*>(channel.c_str());
+    observation.sequence_number = 1;
+    observation.stamp.sec = sec;
+    dds::ObservationArray batch{};
+    batch.header.stamp = observation.stamp;
+    batch.header.frame_id = const_cast<char*>("test");
+    batch.observations._buffer = &observation;
+    batch.observations._length = batch.observations._maximum = 1;
+    dds::check_status(dds_write(observations_, &batch), "dds_write(observations)");
+  }
+
+ private:
+  dds_entity_t tracks_ = 0;
+  dds_entity_t observations_ = 0;
+};
+
+// A TrackArray of 10^6 tracks and 100 MB strings (a frame_id, an observation channel, a control
+// request's client id) are rejected whole and counted (sample_too_large, string_too_long,
+// request_too_large); augurd's resident memory returns to what it was (it kept 230 MB of freed
+// sample memory before augurd trimmed its allocator), and it goes on scoring ordinary input.
+TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 193});
+  std::vector<std::string> options = kEpisodeMode;
+  options.insert(options.end(), {"--idle-timeout", "600"});
+  Daemon daemon(165, models.path(), options);
+  // This process's participants send in fragments of 60 kB instead of Cyclone's 1344 bytes (on
+  // loopback, as ever): the oversized samples then take seconds to send rather than a minute.
+  const std::string big_fragments = models.file("big-fragments.xml");
+  std::ofstream(big_fragments) << R"(<?xml version="1.0" encoding="UTF-8"?>
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain Id="any">
+    <General>
+      <Interfaces><NetworkInterface name="lo"/></Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+      <MaxMessageSize>65000B</MaxMessageSize>
+      <FragmentSize>60000B</FragmentSize>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
+      <Peers><Peer address="127.0.0.1"/></Peers>
+    </Discovery>
+  </Domain>
+</CycloneDDS>
+)";
+  TestBus bus(165, big_fragments);
+  bus.wait_for_daemon();
+  bus.publish_observation(1, "test", 0, 1, 1.0);
+  bus.publish_tracks({{1, 0, 0, 1, 0}}, 1.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+  ASSERT_TRUE(eventually([&] { return bus.stats().at("tracks_received") == 1; }));
+  const long rss_before = daemon.process().rss_kib();
+
+  dds::Participant hostile(165, big_fragments);
+  BulkWriters bulk(hostile);
+  RawControlClient raw(hostile, "raw/1");
+  ASSERT_TRUE(bulk.wait_for_daemon());
+  ASSERT_TRUE(raw.wait_for_daemon());
+  {
+    std::vector<dds::Track> million(1000000);
+    for (std::size_t i = 0; i < million.size(); ++i) {
+      million[i] = dds::Track{};
+      million[i].agent_id = i + 10;
+      million[i].vx = 0.5;
+    }
+    const auto start = std::chrono::steady_clock::now();
+    bulk.tracks(million, 2, "map");
+    std::printf("10^6 tracks written in %.1f s\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  {
+    const auto start = std::chrono::steady_clock::now();
+    const std::string huge(100u * 1024 * 1024, 'x');
+    std::vector<dds::Track> one(1, dds::Track{});
+    one[0].agent_id = 2;
+    one[0].vx = 1.0;
+    bulk.tracks(one, 4, huge);
+    bulk.observation(3, huge, 5);
+    raw.send(dds::kStats, 1, huge);
+    std::printf("strings written in %.1f s\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  ASSERT_TRUE(eventually([&] {
+    const nlohmann::json rejected = bus.stats().at("rejected");
+    return rejected.at("sample_too_large") == 1 && rejected.at("string_too_long") == 2 &&
+           rejected.at("request_too_large") == 1;
+  }, 60s)) << bus.stats().dump() << "\n" << daemon.log();
+
+  const nlohmann::json stats = bus.stats();
+  EXPECT_EQ(stats.at("tracks_received"), 1) << "tracks of a rejected frame were taken in";
+  EXPECT_EQ(stats.at("agents"), 1);
+  const long rss_after = daemon.process().rss_kib();
+  std::printf("augurd RSS %ld KiB before, %ld KiB after 10^6 tracks and three 100 MB strings\n",
+              rss_before, rss_after);
+  EXPECT_LT(rss_after - rss_before, 64 * 1024) << "augurd kept the oversized samples' memory";
+  bus.publish_observation(1, "test", 1, 2, 2.0);
+  const auto next = bus.take_estimates(1);
+  ASSERT_EQ(next.size(), 1u);
+  EXPECT_EQ(next[0].at("t"), 2);
+  EXPECT_TRUE(daemon.process().running());
+}
+
+/// A JSONL file of TrackArray frames for `augur publish-tracks`: `frames` frames at 10 Hz, frame k
+/// holding agents first_id + k * per_frame_new ... (each frame new ids when per_frame_new > 0,
+/// else the same `count` agents every frame).
+std::string frames_file(const TempDir& dir, const std::string& name, std::uint64_t first_id,
+                        int count, int frames, bool new_ids_each_frame) {
+  const std::string path = dir.file(name);
+  std::ofstream out(path);
+  for (int i = 0; i < frames; ++i) {
+    nlohmann::json tracks = nlohmann::json::array();
+    for (int k = 0; k < count; ++k) {
+      const std::uint64_t id = first_id + static_cast<std::uint64_t>(k) +
+                               (new_ids_each_frame ? static_cast<std::uint64_t>(i) * count : 0);
+      tracks.push_back({{"agent_id", id}, {"x", 0.1 * i}, {"y", 0.0}, {"vx", 1.0}, {"vy", 0.0}});
+    }
+    const nlohmann::json frame = {
+        {"header",
+         {{"stamp", {{"sec", 1 + i / 10}, {"nanosec", (i % 10) * 100000000}}}, {"frame_id", "map"}}},
+        {"tracks", tracks}};
+    out << frame.dump() << "\n";
+  }
+  return path;
+}
+
+/// The agent ids `augur agents --json` lists.
+std::set<std::uint64_t> listed_agents(const CommandResult& agents) {
+  std::set<std::uint64_t> ids;
+  const nlohmann::json listed = nlohmann::json::parse(agents.out);
+  for (const auto& agent : listed.at("agents")) ids.insert(agent.at("agent_id").get<std::uint64_t>());
+  return ids;
+}
+
+// With DDS Security on, one authenticated tracker that floods new agent ids (5,000 of them, with
+// max_agents 100) evicts its own agents, never those of another authenticated tracker: eviction
+// takes the least recently seen agent of the source with the most agents.
+TEST(FaultClientsSystem, AgentIdFloodDoesNotEvictOtherTrackersAgents) {
+  const SecurityProfile profile;
+  TempDir files;
+  Daemon daemon(170, std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio",
+                {"--dds-config", profile.config("augurd"), "--max-agents", "100", "--workers", "2"});
+  const auto publish = [&](const std::string& file) {
+    return run_cli({"publish-tracks", file, "--rate", "0", "--wait", "10", "--domain", "170",
+                    "--dds-config", profile.config("tracker")},
+                   60s);
+  };
+  const auto agents = [&] {
+    return run_cli({"agents", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
+  };
+  std::set<std::uint64_t> own;
+  for (std::uint64_t id = 1; id <= 20; ++id) own.insert(id);
+
+  const CommandResult tracker = publish(frames_file(files, "tracker.jsonl", 1, 20, 5, false));
+  ASSERT_EQ(tracker.exit_code, 0) << tracker.err;
+  CommandResult first;
+  ASSERT_TRUE(eventually([&] {
+    first = agents();
+    return first.exit_code == 0 && listed_agents(first) == own;
+  }, 30s)) << "exit " << first.exit_code << first.out << first.err << tracker.out << tracker.err << daemon.log();
+
+  const CommandResult flood = publish(frames_file(files, "flood.jsonl", 100000, 50, 100, true));
+  ASSERT_EQ(flood.exit_code, 0) << flood.err;
+  ASSERT_TRUE(eventually([&] {
+    const CommandResult stats = run_cli(
+        {"stats", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
+    return stats.exit_code == 0 && nlohmann::json::parse(stats.out).at("tracks_received") == 5100;
+  }, 60s)) << daemon.log();
+  const CommandResult listed = agents();
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  const std::set<std::uint64_t> ids = listed_agents(listed);
+  for (const std::uint64_t id : own) EXPECT_EQ(ids.count(id), 1u) << "agent " << id << " was evicted";
+  EXPECT_LE(ids.size(), 100u);
+  const CommandResult stats =
+      run_cli({"stats", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  EXPECT_GE(nlohmann::json::parse(stats.out).at("agents_evicted").get<std::uint64_t>(), 4900u);
+}
+
+/// augurd started through prlimit(1) with `limit` (e.g. "--nofile=32:32"), run to its exit.
+CommandResult run_daemon_with_limit(const std::string& limit, const std::string& models,
+                                    std::uint32_t domain) {
+  return run_program("/usr/bin/prlimit", {limit, AUGURD_PATH, "--models", models, "--domain",
+                                          std::to_string(domain)},
+                     30s);
+}
+
+// Too few open files (ulimit -n 32, soft and hard): augurd refuses to start with a message that
+// names the limit and its id. With a soft limit of 32 under a higher hard limit, augurd raises
+// the soft limit itself and serves.
+TEST(FaultClientsSystem, TooFewOpenFilesFailAtStartNamingTheLimit) {
+  if (!std::filesystem::exists("/usr/bin/prlimit")) GTEST_SKIP() << "no /usr/bin/prlimit (util-linux)";
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 194});
+  const CommandResult refused = run_daemon_with_limit("--nofile=32:32", models.path(), 166);
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_THAT(refused.err, HasSubstr("the open-file limit (RLIMIT_NOFILE, `ulimit -n`) is 32"));
+  EXPECT_THAT(refused.err, HasSubstr("augurd needs at least 64"));
+  EXPECT_THAT(refused.err, HasSubstr("[augur.server.106]"));
+
+  TempDir logs;
+  Process raised({"/usr/bin/prlimit", "--nofile=32:4096", AUGURD_PATH, "--models", models.path(),
+                  "--domain", "166"},
+                 logs.file("augurd.log"));
+  TestBus bus(166);
+  bus.wait_for_daemon(30s);
+  bus.publish_observation(1, "test", 0, 1, 1.0);
+  EXPECT_EQ(bus.take_estimates(1).size(), 1u) << raised.log();
+  std::ifstream limits("/proc/" + std::to_string(raised.pid()) + "/limits");
+  std::string line;
+  std::string open_files;
+  while (std::getline(limits, line)) {
+    if (line.rfind("Max open files", 0) == 0) open_files = line;
+  }
+  EXPECT_THAT(open_files, HasSubstr("1024")) << "augurd did not raise its soft limit";
+}
+
+// Too little address space (ulimit -v 256 MiB): augurd refuses to start with a message that names
+// the limit and its id, instead of failing somewhere inside DDS or a thread start.
+TEST(FaultClientsSystem, TooLittleMemoryFailsAtStartNamingTheLimit) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves terabytes of address space: no RLIMIT_AS under ASan";
+#endif
+  if (!std::filesystem::exists("/usr/bin/prlimit")) GTEST_SKIP() << "no /usr/bin/prlimit (util-linux)";
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 195});
+  const std::string limit = std::to_string(256u * 1024 * 1024);
+  const CommandResult refused = run_daemon_with_limit("--as=" + limit + ":" + limit, models.path(), 167);
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_THAT(refused.err, HasSubstr("the address-space limit (RLIMIT_AS, `ulimit -v`) is 256 MiB"));
+  EXPECT_THAT(refused.err, HasSubstr("[augur.server.107]"));
+}
+
+}  // namespace
+}  // namespace augur::test
