@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
@@ -13,7 +14,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -220,14 +223,49 @@ void write_model(const std::string& path, const ModelSpec& spec) {
   write_file(path, model_json(spec).dump(2));
 }
 
+void claim_domain(std::uint32_t domain) {
+  static std::mutex mutex;
+  static std::set<std::uint32_t> claimed;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (claimed.count(domain) > 0) return;
+  const std::string path = "/tmp/augur-test-dds-domain-" + std::to_string(domain) + ".lock";
+  // O_CLOEXEC: augurd and the CLIs started later must not inherit (and so hold) the claim.
+  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  if (fd < 0) throw std::runtime_error("cannot open " + path);
+  const auto deadline = std::chrono::steady_clock::now() + 10min;
+  bool reported = false;
+  while (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::close(fd);
+      throw std::runtime_error("DDS domain " + std::to_string(domain) +
+                               " stayed claimed by another test process for 10 minutes (" + path + ")");
+    }
+    if (!reported) {
+      std::fprintf(stderr, "DDS domain %u is in use by another test run; waiting for it\n", domain);
+      reported = true;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  claimed.insert(domain);  // the descriptor stays open until the process exits
+}
+
 Daemon::Daemon(std::uint32_t domain, const std::string& models_dir,
                const std::vector<std::string>& extra_args) {
+  claim_domain(domain);
   std::vector<std::string> argv{AUGURD_PATH, "--models", models_dir, "--domain", std::to_string(domain)};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   process_ = std::make_unique<Process>(argv, log_dir_.file("augurd.log"));
 }
 
+Daemon::~Daemon() {
+  if (process_->running()) {
+    process_->send(SIGTERM);
+    process_->wait(10s);
+  }
+}
+
 TestBus::TestBus(std::uint32_t domain, const std::string& dds_config) {
+  claim_domain(domain);
   participant_ = std::make_unique<dds::Participant>(domain, dds_config);
   const dds_entity_t p = participant_->handle();
   const dds::Qos input = dds::input_stream_qos();

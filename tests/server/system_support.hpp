@@ -97,11 +97,25 @@ nlohmann::json external_encoder(int symbols, const std::string& channel = "test"
 /// no spotting): what the tests of episode rules and of whole-sequence scoring run under.
 inline const std::vector<std::string> kEpisodeMode = {"--recognition", "episodes"};
 
-/// A running augurd on `domain`, with its own log file.
+/// Claims DDS domain `domain` for this test process among every process on the machine that
+/// runs Augur's system tests (an exclusive flock on /tmp/augur-test-dds-domain-N.lock, held until
+/// the process exits, kill -9 included). A second test run on the machine at the same time (a
+/// second worktree, or the release and asan suites side by side) uses the same domain ids: its
+/// augurd would answer this test's requests and score its agents. The second claimant waits
+/// for the first to finish instead (up to 10 minutes, then throws). Daemon and TestBus claim
+/// their domain; claiming again in the same process is free.
+void claim_domain(std::uint32_t domain);
+
+/// A running augurd on `domain`, with its own log file. At destruction it is stopped with
+/// SIGTERM (then SIGKILL after 10 s), so that its DDS participant leaves cleanly and no stale
+/// endpoint of it is left for the next test on the domain to match.
 class Daemon {
  public:
   Daemon(std::uint32_t domain, const std::string& models_dir,
          const std::vector<std::string>& extra_args = {});
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
   Process& process() { return *process_; }
   std::string log() const { return process_->log(); }
 
