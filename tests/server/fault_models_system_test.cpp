@@ -163,6 +163,7 @@ TEST(FaultModelsSystem, ModelsDirectoryReplacedByRenameWhileAgentsStream) {
 // A model file rewritten in place, slowly (ten pieces over two seconds, one open file): augurd
 // waits until the writer closes it, so the half-written file is never loaded (no error, no
 // flapping), the old version serves throughout, and the complete file is loaded at the end.
+// Files linked in (complete at once) load without that wait.
 TEST(FaultModelsSystem, FileWrittenSlowlyIsLoadedOnlyWhenComplete) {
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 171, 4.0, 0.5, "1.0"});
@@ -210,6 +211,20 @@ TEST(FaultModelsSystem, FileWrittenSlowlyIsLoadedOnlyWhenComplete) {
   for (const auto& estimate : estimates) EXPECT_EQ(scored_models(estimate), std::set<std::string>{"alpha"});
   EXPECT_THAT(daemon.log(), Not(HasSubstr("rejected")));
   EXPECT_EQ(bus.stats().at("model_errors"), 0);
+
+  // A file that arrives complete (a hard link, a symbolic link) is not waited for: there is no
+  // writer to close it.
+  TempDir elsewhere;
+  write_model(elsewhere.file("beta.json"), {"beta", external_encoder(3), 2, 3, 173});
+  write_model(elsewhere.file("gamma.json"), {"gamma", external_encoder(3), 2, 3, 174});
+  fs::create_hard_link(elsewhere.file("beta.json"), models.file("beta.json"));
+  fs::create_symlink(elsewhere.file("gamma.json"), models.file("gamma.json"));
+  const auto linked_at = std::chrono::steady_clock::now();
+  ASSERT_TRUE(bus.wait_for_catalog(
+      [](const nlohmann::json& c) { return loaded_versions(c).size() == 3; }, 10s))
+      << daemon.log();
+  EXPECT_LT(std::chrono::steady_clock::now() - linked_at, 5s)
+      << "linked files waited for a writer that does not exist";
 }
 
 /// The newest rt/augur/status sample (JSON) that satisfies `accept`, waiting up to `timeout`.

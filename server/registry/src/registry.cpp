@@ -385,6 +385,12 @@ constexpr std::uint32_t kWatchMask = IN_CREATE | IN_CLOSE_WRITE | IN_MOVED_TO | 
 /// to be done (e.g. one that never closes).
 constexpr auto kOpenWriterQuiet = std::chrono::seconds(10);
 
+/// True when `path` is a regular file (not a symbolic link) of size 0.
+bool is_empty_file(const std::string& path) {
+  struct stat st {};
+  return ::lstat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && st.st_size == 0;
+}
+
 /// While the models directory is gone (deleted, or moved away before a new one is moved in),
 /// the watcher looks for it again this often.
 constexpr auto kDirectoryRetry = std::chrono::milliseconds(100);
@@ -550,9 +556,14 @@ void ModelRegistry::watch_loop() {
             continue;
           }
           if ((event->mask & IN_ISDIR) != 0 || file_type(name) == FileType::none) continue;
-          Pending& item = pending[directory_ + "/" + name];
-          if ((event->mask & (IN_CREATE | IN_MODIFY)) != 0) {
+          const std::string path = directory_ + "/" + name;
+          Pending& item = pending[path];
+          if ((event->mask & IN_MODIFY) != 0) {
             item.writing = true;
+          } else if ((event->mask & IN_CREATE) != 0) {
+            // A file just made by open(O_CREAT) is empty and open for writing; a link (hard or
+            // symbolic) arrives complete and is never "closed after writing".
+            item.writing = is_empty_file(path);
           } else if ((event->mask & (IN_CLOSE_WRITE | IN_MOVED_TO | IN_MOVED_FROM | IN_DELETE)) !=
                      0) {
             item.writing = false;
