@@ -1,5 +1,7 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
-# on loopback (each test its own domain id, 60-99 and 100-129); unit tests cover the config and the contract files.
+# on loopback (each test its own domain id, 60-99 and 100-129, claimed machine-wide for the test's
+# life so that two test runs side by side never share one: system_support.hpp, claim_domain);
+# unit tests cover the config and the contract files.
 include(GoogleTest)
 # Every test here carries the "server" label; a list in gtest_discover_tests PROPERTIES would be
 # split into separate property names, so the second label comes from the directory.

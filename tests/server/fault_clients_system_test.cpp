@@ -292,15 +292,23 @@ TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
   ASSERT_TRUE(bulk.wait_for_daemon());
   ASSERT_TRUE(raw.wait_for_daemon());
   {
-    std::vector<dds::Track> million(1000000);
-    for (std::size_t i = 0; i < million.size(); ++i) {
-      million[i] = dds::Track{};
-      million[i].agent_id = i + 10;
-      million[i].vx = 0.5;
+#if defined(__SANITIZE_ADDRESS__)
+    // Cyclone grows its serialisation buffer a step at a time, and ASan's realloc copies on
+    // every step: 10^6 tracks (168 MB) would take the test's own writer many minutes to
+    // serialise. Just over the limit exercises the same check in augurd.
+    constexpr std::size_t kTracks = 65537;
+#else
+    constexpr std::size_t kTracks = 1000000;
+#endif
+    std::vector<dds::Track> oversized(kTracks);
+    for (std::size_t i = 0; i < oversized.size(); ++i) {
+      oversized[i] = dds::Track{};
+      oversized[i].agent_id = i + 10;
+      oversized[i].vx = 0.5;
     }
     const auto start = std::chrono::steady_clock::now();
-    bulk.tracks(million, 2, "map");
-    std::printf("10^6 tracks written in %.1f s\n",
+    bulk.tracks(oversized, 2, "map");
+    std::printf("%zu tracks written in %.1f s\n", kTracks,
                 std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   {
@@ -325,7 +333,7 @@ TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
   EXPECT_EQ(stats.at("tracks_received"), 1) << "tracks of a rejected frame were taken in";
   EXPECT_EQ(stats.at("agents"), 1);
   const long rss_after = daemon.process().rss_kib();
-  std::printf("augurd RSS %ld KiB before, %ld KiB after 10^6 tracks and three 100 MB strings\n",
+  std::printf("augurd RSS %ld KiB before, %ld KiB after the oversized samples\n",
               rss_before, rss_after);
   EXPECT_LT(rss_after - rss_before, 64 * 1024) << "augurd kept the oversized samples' memory";
   bus.publish_observation(1, "test", 1, 2, 2.0);

@@ -230,7 +230,8 @@ void claim_domain(std::uint32_t domain) {
   if (claimed.count(domain) > 0) return;
   const std::string path = "/tmp/augur-test-dds-domain-" + std::to_string(domain) + ".lock";
   // O_CLOEXEC: augurd and the CLIs started later must not inherit (and so hold) the claim.
-  const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+  // Read-only is enough for flock, and works on a lock file another user made.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0666);
   if (fd < 0) throw std::runtime_error("cannot open " + path);
   const auto deadline = std::chrono::steady_clock::now() + 10min;
   bool reported = false;

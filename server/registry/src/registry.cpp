@@ -494,7 +494,7 @@ void ModelRegistry::watch_loop() {
   };
   std::map<std::string, Pending> pending;  // by path
   bool full_rescan = false;
-  int watch = -2;  // the directory's watch descriptor; -1 while the directory is not watched
+  int watch = -1;  // the directory's watch descriptor; -1 while the directory is not watched
   {
     std::lock_guard<std::mutex> lock(state_->load_mutex);
     watch = state_->watch_descriptor;
