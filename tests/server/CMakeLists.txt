@@ -1,5 +1,7 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
-# on loopback (each test its own domain id, 60-99 and 100-129); unit tests cover the config and the contract files.
+# on loopback (each test its own domain id, 60-99 and 100-129, claimed machine-wide for the test's
+# life so that two test runs side by side never share one: system_support.hpp, claim_domain);
+# unit tests cover the config and the contract files.
 include(GoogleTest)
 # Every test here carries the "server" label; a list in gtest_discover_tests PROPERTIES would be
 # split into separate property names, so the second label comes from the directory.
@@ -45,14 +47,17 @@ if(TARGET augur)
     DISCOVERY_TIMEOUT 30)
 endif()
 
-# Security and faults (domains 130-159): augurd, augur-sim and augur as real processes with
+# Security and faults (domains 130-179): augurd, augur-sim and augur as real processes with
 # profiles from `augur security init`; the loopback capture test needs root (and tcpdump) and is
-# skipped otherwise.
+# skipped otherwise, as is the network isolation test (it makes network namespaces).
 if(TARGET augur AND TARGET augur-sim)
   add_executable(augur_reliability_system_test
     system_support.cpp
     security_system_test.cpp
     fault_system_test.cpp
+    fault_models_system_test.cpp
+    fault_clients_system_test.cpp
+    network_isolation_system_test.cpp
     participant_system_test.cpp)
   target_link_libraries(augur_reliability_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_reliability_system_test PRIVATE

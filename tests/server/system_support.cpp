@@ -4,6 +4,7 @@
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/socket.h>
 #include <sys/un.h>
 #include <sys/wait.h>
@@ -13,7 +14,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <random>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
@@ -220,15 +223,51 @@ void write_model(const std::string& path, const ModelSpec& spec) {
   write_file(path, model_json(spec).dump(2));
 }
 
+void claim_domain(std::uint32_t domain) {
+  static std::mutex mutex;
+  static std::set<std::uint32_t> claimed;
+  std::lock_guard<std::mutex> lock(mutex);
+  if (claimed.count(domain) > 0) return;
+  const std::string path = "/tmp/augur-test-dds-domain-" + std::to_string(domain) + ".lock";
+  // O_CLOEXEC: augurd and the CLIs started later must not inherit (and so hold) the claim.
+  // Read-only is enough for flock, and works on a lock file another user made.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CREAT | O_CLOEXEC, 0666);
+  if (fd < 0) throw std::runtime_error("cannot open " + path);
+  const auto deadline = std::chrono::steady_clock::now() + 10min;
+  bool reported = false;
+  while (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    if (std::chrono::steady_clock::now() >= deadline) {
+      ::close(fd);
+      throw std::runtime_error("DDS domain " + std::to_string(domain) +
+                               " stayed claimed by another test process for 10 minutes (" + path + ")");
+    }
+    if (!reported) {
+      std::fprintf(stderr, "DDS domain %u is in use by another test run; waiting for it\n", domain);
+      reported = true;
+    }
+    std::this_thread::sleep_for(100ms);
+  }
+  claimed.insert(domain);  // the descriptor stays open until the process exits
+}
+
 Daemon::Daemon(std::uint32_t domain, const std::string& models_dir,
                const std::vector<std::string>& extra_args) {
+  claim_domain(domain);
   std::vector<std::string> argv{AUGURD_PATH, "--models", models_dir, "--domain", std::to_string(domain)};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   process_ = std::make_unique<Process>(argv, log_dir_.file("augurd.log"));
 }
 
-TestBus::TestBus(std::uint32_t domain) {
-  participant_ = std::make_unique<dds::Participant>(domain, "");
+Daemon::~Daemon() {
+  if (process_->running()) {
+    process_->send(SIGTERM);
+    process_->wait(10s);
+  }
+}
+
+TestBus::TestBus(std::uint32_t domain, const std::string& dds_config) {
+  claim_domain(domain);
+  participant_ = std::make_unique<dds::Participant>(domain, dds_config);
   const dds_entity_t p = participant_->handle();
   const dds::Qos input = dds::input_stream_qos();
   const dds::Qos lossless = dds::lossless_reader_qos();
@@ -280,7 +319,7 @@ void TestBus::publish_observation(std::uint64_t agent_id, const std::string& cha
 }
 
 void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
-                                 std::uint32_t nanosec) {
+                                 std::uint32_t nanosec, const std::string& frame_id) {
   std::vector<dds::Track> wire(tracks.size());
   for (std::size_t i = 0; i < tracks.size(); ++i) {
     wire[i] = dds::Track{};
@@ -293,7 +332,7 @@ void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int
   dds::TrackArray frame{};
   frame.header.stamp.sec = sec;
   frame.header.stamp.nanosec = nanosec;
-  frame.header.frame_id = const_cast<char*>("map");
+  frame.header.frame_id = const_cast<char*>(frame_id.c_str());
   frame.tracks._buffer = wire.data();
   frame.tracks._length = static_cast<uint32_t>(wire.size());
   frame.tracks._maximum = frame.tracks._length;
@@ -347,6 +386,11 @@ dds::ControlResult TestBus::control(const std::string& command, std::uint64_t ag
 }
 
 nlohmann::json TestBus::stats() { return nlohmann::json::parse(control(dds::kStats).payload_json); }
+
+SecurityProfile::SecurityProfile() {
+  const CommandResult init = run_cli({"security", "init", dir_.file("dds")}, 60s);
+  if (init.exit_code != 0) throw std::runtime_error("augur security init failed: " + init.err);
+}
 
 bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;

@@ -97,11 +97,25 @@ nlohmann::json external_encoder(int symbols, const std::string& channel = "test"
 /// no spotting): what the tests of episode rules and of whole-sequence scoring run under.
 inline const std::vector<std::string> kEpisodeMode = {"--recognition", "episodes"};
 
-/// A running augurd on `domain`, with its own log file.
+/// Claims DDS domain `domain` for this test process among every process on the machine that
+/// runs Augur's system tests (an exclusive flock on /tmp/augur-test-dds-domain-N.lock, held until
+/// the process exits, kill -9 included). A second test run on the machine at the same time (a
+/// second worktree, or the release and asan suites side by side) uses the same domain ids: its
+/// augurd would answer this test's requests and score its agents. The second claimant waits
+/// for the first to finish instead (up to 10 minutes, then throws). Daemon and TestBus claim
+/// their domain; claiming again in the same process is free.
+void claim_domain(std::uint32_t domain);
+
+/// A running augurd on `domain`, with its own log file. At destruction it is stopped with
+/// SIGTERM (then SIGKILL after 10 s), so that its DDS participant leaves cleanly and no stale
+/// endpoint of it is left for the next test on the domain to match.
 class Daemon {
  public:
   Daemon(std::uint32_t domain, const std::string& models_dir,
          const std::vector<std::string>& extra_args = {});
+  ~Daemon();
+  Daemon(const Daemon&) = delete;
+  Daemon& operator=(const Daemon&) = delete;
   Process& process() { return *process_; }
   std::string log() const { return process_->log(); }
 
@@ -114,7 +128,9 @@ class Daemon {
 /// catalogue, and sends control requests.
 class TestBus {
  public:
-  explicit TestBus(std::uint32_t domain);
+  /// `dds_config`: a Cyclone DDS config file for the bus's participant ("" = Augur's loopback
+  /// config); every participant of this process on `domain` must then use the same one.
+  explicit TestBus(std::uint32_t domain, const std::string& dds_config = "");
   ~TestBus();
 
   /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours.
@@ -127,8 +143,9 @@ class TestBus {
     double x, y, vx, vy;
   };
   void publish_tracks(const std::vector<TrackState>& tracks, double stamp_s);
-  /// A frame with raw stamp fields (for bad-stamp tests).
-  void publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec, std::uint32_t nanosec);
+  /// A frame with raw stamp fields (for bad-stamp tests) and any frame id (oversized ones too).
+  void publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
+                          std::uint32_t nanosec, const std::string& frame_id = "map");
 
   /// Collects estimates (JSON, as augur query prints) until `count` arrived or `timeout`.
   std::vector<nlohmann::json> take_estimates(std::size_t count, std::chrono::milliseconds timeout = 10s);
@@ -150,6 +167,20 @@ class TestBus {
   int estimates_reader_ = 0;
   int catalog_reader_ = 0;
   std::optional<nlohmann::json> latest_catalog_;
+};
+
+/// A DDS Security profile made by the real `augur security init`, in its own temporary
+/// directory (roles augurd, tracker, viewer, admin; docs/security.md).
+class SecurityProfile {
+ public:
+  SecurityProfile();
+  /// The --dds-config of `role`.
+  std::string config(const std::string& role) const {
+    return dir_.file("dds/" + role + "/cyclonedds.xml");
+  }
+
+ private:
+  TempDir dir_;
 };
 
 /// Polls `condition` every 20 ms until it holds or `timeout` passes.
