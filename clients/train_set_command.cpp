@@ -22,6 +22,7 @@
 #include "augur/core/mirror.hpp"
 #include "augur/core/model.hpp"
 #include "augur/core/normalizer.hpp"
+#include "augur/core/recognizer.hpp"
 #include "commands.hpp"
 #include "training_set.hpp"
 
@@ -167,7 +168,7 @@ nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeas
   return derived;
 }
 
-// L at the last event of each sequence (docs/model-format.md): P / max P · min(t, T) / T.
+// L at the last event of each sequence (docs/model-format.md), as a recogniser computes it.
 std::vector<double> final_likelihoods(const BehaviorModel& model,
                                       const std::vector<Sequence>& sequences) {
   std::size_t longest = 1;
@@ -176,14 +177,9 @@ std::vector<double> final_likelihoods(const BehaviorModel& model,
   const std::vector<double> log_p = log_likelihoods(model.hmm, sequences);
   std::vector<double> out;
   for (std::size_t s = 0; s < sequences.size(); ++s) {
-    const std::size_t t = sequences[s].size();
-    if (t == 0 || std::isinf(log_p[s])) {
-      out.push_back(0.0);
-      continue;
-    }
-    const double length_factor =
-        std::min<double>(static_cast<double>(t), model.expected_length) / model.expected_length;
-    out.push_back(std::exp(log_p[s] - bounds[t - 1].log_upper) * length_factor);
+    out.push_back(
+        nonexclusive_likelihood(log_p[s], sequences[s].size(), model.expected_length, bounds)
+            .value);
   }
   return out;
 }

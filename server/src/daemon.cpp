@@ -213,19 +213,24 @@ std::uint64_t Daemon::source_of(dds_entity_t reader, dds_instance_handle_t publi
   return hash;
 }
 
+bool Daemon::admit_sample(std::uint32_t entries, const dds::Header& header) {
+  if (entries > kMaxEntriesPerSample) {
+    samples_too_large_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  if (too_long(header.frame_id)) {
+    strings_too_long_.fetch_add(1, std::memory_order_relaxed);
+    return false;
+  }
+  return true;
+}
+
 void Daemon::take_tracks(dds_entity_t reader) {
   take_into_workers<dds::TrackArray, TrackInput>(
       reader, *pool_,
       [this, reader](const dds::TrackArray& frame, const dds_sample_info_t& info,
                      std::int64_t taken_ns, auto& buckets) {
-        if (frame.tracks._length > kMaxEntriesPerSample) {
-          samples_too_large_.fetch_add(1, std::memory_order_relaxed);
-          return;
-        }
-        if (too_long(frame.header.frame_id)) {
-          strings_too_long_.fetch_add(1, std::memory_order_relaxed);
-          return;
-        }
+        if (!admit_sample(frame.tracks._length, frame.header)) return;
         const std::uint32_t slot =
             frame.tracks._length == 1
                 ? trace_sample(frame.tracks._buffer[0].agent_id, info, woke_ns_, taken_ns)
@@ -251,14 +256,7 @@ void Daemon::take_observations(dds_entity_t reader) {
       reader, *pool_,
       [this, reader](const dds::ObservationArray& batch, const dds_sample_info_t& info,
                      std::int64_t taken_ns, auto& buckets) {
-        if (batch.observations._length > kMaxEntriesPerSample) {
-          samples_too_large_.fetch_add(1, std::memory_order_relaxed);
-          return;
-        }
-        if (too_long(batch.header.frame_id)) {
-          strings_too_long_.fetch_add(1, std::memory_order_relaxed);
-          return;
-        }
+        if (!admit_sample(batch.observations._length, batch.header)) return;
         const std::uint32_t slot =
             batch.observations._length == 1
                 ? trace_sample(batch.observations._buffer[0].agent_id, info, woke_ns_, taken_ns)

@@ -51,6 +51,9 @@ class Daemon {
   /// The participant that published a sample (FNV-1a of its GUID), cached by writer handle;
   /// 0 when the writer is gone. The ingest thread only.
   std::uint64_t source_of(dds_entity_t reader, dds_instance_handle_t publication);
+  /// False (and counted as sample_too_large or string_too_long) for an input sample with more
+  /// than kMaxEntriesPerSample entries or an over-long frame_id: it is dropped whole.
+  bool admit_sample(std::uint32_t entries, const dds::Header& header);
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
