@@ -4,6 +4,8 @@
 set(AUGUR_CORE_SOURCES
   src/error.cpp
   src/hmm.cpp
+  src/density_hmm.cpp
+  src/density_algorithms.cpp
   src/forward_step.cpp
   src/forward_filter.cpp
   src/forward_lanes.cpp

@@ -14,6 +14,7 @@
 #include "augur/core/forward_filter.hpp"
 #include "forward_lanes.hpp"
 #include "forward_step.hpp"
+#include "random_draws.hpp"
 
 namespace augur {
 namespace {
@@ -74,26 +75,6 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
   worker();
   for (auto& thread : pool) thread.join();
   return results;
-}
-
-// A uniform double in [0, 1) from 53 random bits: the same on every platform.
-double uniform01(std::mt19937_64& rng) {
-  return static_cast<double>(rng() >> 11) * 0x1.0p-53;
-}
-
-// Index k drawn with probability weights[k] (weights sum to 1).
-template <typename Weights>
-int draw(const Weights& weights, int size, std::mt19937_64& rng) {
-  const double u = uniform01(rng);
-  double cumulative = 0.0;
-  int last_positive = 0;
-  for (int k = 0; k < size; ++k) {
-    if (weights(k) <= 0.0) continue;
-    last_positive = k;
-    cumulative += weights(k);
-    if (u < cumulative) return k;
-  }
-  return last_positive;  // rounding left u above the total
 }
 
 }  // namespace
@@ -236,10 +217,10 @@ std::vector<SampledSequence> sample(const Hmm& hmm, int count, int length, std::
     sampled.symbols.reserve(static_cast<std::size_t>(std::max(length, 0)));
     int state = -1;
     for (int t = 0; t < length; ++t) {
-      state = t == 0 ? draw(hmm.pi(), hmm.num_states(), rng)
-                     : draw(hmm.A().row(state), hmm.num_states(), rng);
+      state = t == 0 ? detail::draw(hmm.pi(), hmm.num_states(), rng)
+                     : detail::draw(hmm.A().row(state), hmm.num_states(), rng);
       sampled.states.push_back(state);
-      sampled.symbols.push_back(draw(hmm.B().row(state), hmm.num_symbols(), rng));
+      sampled.symbols.push_back(detail::draw(hmm.B().row(state), hmm.num_symbols(), rng));
     }
   }
   return result;

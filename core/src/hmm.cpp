@@ -7,9 +7,10 @@
 #include <utility>
 
 #include "forward_step.hpp"
+#include "hmm_checks.hpp"
 
 namespace augur {
-namespace {
+namespace detail {
 
 std::string format_number(double value) {
   std::ostringstream out;
@@ -22,8 +23,6 @@ Error hmm_error(const char* id, const std::string& location, const std::string& 
   return Error(id, "<input>", location, rule);
 }
 
-// Checks one probability vector: finite, non-negative, summing to 1 within kRowSumTolerance.
-// `label` names the row in messages ("pi", "A row 3"); `element` names one entry ("A[3][1]").
 std::optional<Error> check_row(const Eigen::Ref<const Eigen::RowVectorXd>& row,
                                const std::string& location, const std::string& label,
                                const std::string& element) {
@@ -49,10 +48,7 @@ std::optional<Error> check_row(const Eigen::Ref<const Eigen::RowVectorXd>& row,
   return std::nullopt;
 }
 
-}  // namespace
-
-std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd& A,
-                                const Eigen::MatrixXd& B) {
+std::optional<Error> check_pi_and_A(const Eigen::VectorXd& pi, const Eigen::MatrixXd& A) {
   const Eigen::Index n = pi.size();
   if (n < 1) return hmm_error("augur.model.201", "/pi", "pi is empty, expected at least 1 state");
   if (A.rows() != n || A.cols() != n) {
@@ -61,13 +57,6 @@ std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd
                          ", expected " + std::to_string(n) + "x" + std::to_string(n) +
                          " (N = size of pi)");
   }
-  if (B.rows() != n) {
-    return hmm_error("augur.model.201", "/B",
-                     "B has " + std::to_string(B.rows()) + " rows, expected " + std::to_string(n) +
-                         " (N = size of pi)");
-  }
-  if (B.cols() < 1)
-    return hmm_error("augur.model.201", "/B/0", "B rows are empty, expected M >= 1");
   if (auto error = check_row(pi.transpose(), "/pi", "pi", "pi")) return error;
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::string index = std::to_string(i);
@@ -75,6 +64,24 @@ std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd
       return error;
     }
   }
+  return std::nullopt;
+}
+
+}  // namespace detail
+
+std::optional<Error> Hmm::check(const Eigen::VectorXd& pi, const Eigen::MatrixXd& A,
+                                const Eigen::MatrixXd& B) {
+  using detail::check_row;
+  using detail::hmm_error;
+  const Eigen::Index n = pi.size();
+  if (auto error = detail::check_pi_and_A(pi, A)) return error;
+  if (B.rows() != n) {
+    return hmm_error("augur.model.201", "/B",
+                     "B has " + std::to_string(B.rows()) + " rows, expected " + std::to_string(n) +
+                         " (N = size of pi)");
+  }
+  if (B.cols() < 1)
+    return hmm_error("augur.model.201", "/B/0", "B rows are empty, expected M >= 1");
   for (Eigen::Index i = 0; i < n; ++i) {
     const std::string index = std::to_string(i);
     if (auto error = check_row(B.row(i), "/B/" + index, "B row " + index, "B[" + index + "]")) {
@@ -90,10 +97,7 @@ Hmm::Hmm(Eigen::VectorXd pi, Eigen::MatrixXd A, Eigen::MatrixXd B)
   // Rows within the tolerance are made to sum to 1 (to rounding), so that every bound derived
   // from "a row sums to 1" (the normaliser's, the forward scales' c_t <= 1) holds. A row whose
   // sum is 1 but for the rounding of the sum itself is left exactly as written.
-  auto renormalise = [](auto&& row) {
-    const double sum = row.sum();
-    if (std::abs(sum - 1.0) > static_cast<double>(row.size()) * DBL_EPSILON) row /= sum;
-  };
+  using detail::renormalise;
   renormalise(pi_);
   for (Eigen::Index i = 0; i < A_.rows(); ++i) renormalise(A_.row(i));
   for (Eigen::Index i = 0; i < B_.rows(); ++i) renormalise(B_.row(i));

@@ -1,0 +1,119 @@
+// density_algorithms.hpp: the algorithms of a DensityHmm: likelihood (batch and online), Viterbi,
+// posteriors, k-step prediction and sampling.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "augur/core/algorithms.hpp"
+#include "augur/core/density_hmm.hpp"
+
+namespace augur {
+
+/// Throws std::invalid_argument unless `observations` has D columns and every value is finite;
+/// the message names the step and the feature ("step 7, feature 1 is NaN"), after `prefix`
+/// (e.g. "sequence 3: ").
+void check_features(const DensityHmm& hmm, const FeatureSequence& observations,
+                    const std::string& prefix = "");
+
+/// Online forward filter over feature vectors (Rabiner 1989, eqs. 19-21 with the scaling of
+/// section V.A, densities in place of b_j(O_t)).
+///
+/// Each step factors the largest log-density out (b̃_j = exp(log b_j(o) − max_i log b_i(o)), so
+/// the linear arithmetic never sees a density above 1) and runs in linear scaled arithmetic when
+/// that is exact to rounding: every positive product α̂(i)·a_ij·b̃_j at or above 1e-280, checked
+/// from the smallest positive α̂, a_ij and b̃_j. Otherwise (a state whose density is some e^-640
+/// below the best one's) the step runs in log space, exactly. So log p(O) is finite for every
+/// observation a state's density does not underflow on, and a result never depends on how the
+/// sequence was cut: batch scoring runs these very steps.
+///
+/// log p(O) is -inf (never NaN) only when every state's log-density is -inf (an observation some
+/// 1e150 standard deviations away from every mean); the filter then stays at -inf until reset().
+///
+/// Example:
+///   augur::DensityForwardFilter filter(hmm);
+///   filter.observe(Eigen::Vector3d(90.0, 0.2, 1.0));
+///   double lp = filter.log_likelihood();
+class DensityForwardFilter {
+ public:
+  explicit DensityForwardFilter(const DensityHmm& hmm);
+
+  /// Forgets every observation.
+  void reset();
+  /// Adds one observation (D finite values); returns log p(O_1..t).
+  /// @throws std::invalid_argument when the size is not D or a value is not finite.
+  double observe(const Eigen::Ref<const Eigen::VectorXd>& observation);
+  /// The same without the checks, for callers that checked already (batch scoring).
+  /// @pre observation points at D finite values.
+  void add(const double* observation);
+
+  /// log p(O_1..t | λ); 0 before any observation, -inf once impossible.
+  double log_likelihood() const {
+    return impossible_ ? -std::numeric_limits<double>::infinity() : log_scale_;
+  }
+  std::size_t length() const { return length_; }
+  bool impossible() const { return impossible_; }
+  /// P(q_t = i | O_1..t); π before any observation; all zeros once impossible.
+  const Eigen::VectorXd& state_probabilities() const { return alpha_; }
+
+ private:
+  std::shared_ptr<const detail::DensityTables> tables_;
+  Eigen::VectorXd alpha_;      // α̂_t, summing to 1 (valid unless in_log_)
+  Eigen::VectorXd log_alpha_;  // log α̂_t, while in log space
+  Eigen::VectorXd log_b_;      // scratch: log b_j(o_t)
+  Eigen::VectorXd scratch_;
+  double alpha_min_ = 0.0;     // smallest positive α̂_t(i)
+  bool in_log_ = false;
+  bool impossible_ = false;
+  std::size_t length_ = 0;
+  double log_scale_ = 0.0;
+};
+
+/// log p(O | λ); 0 for an empty sequence. The same bits as DensityForwardFilter.
+/// @throws std::invalid_argument on a wrong width or a value that is not finite (check_features).
+double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations);
+
+/// log p of many sequences on `threads` worker threads (>= 1); the results do not depend on the
+/// thread count, bit for bit.
+/// @throws std::invalid_argument when threads < 1, or naming the sequence of a bad value.
+std::vector<double> log_likelihoods(const DensityHmm& hmm,
+                                    const std::vector<FeatureSequence>& sequences,
+                                    int threads = 1);
+
+/// Most likely state path, in log space (Rabiner 1989, eq. 105). Ties go to the lowest state.
+ViterbiResult viterbi(const DensityHmm& hmm, const FeatureSequence& observations);
+
+/// γ_t(i) = P(q_t = i | O, λ), T×N, from the forward-backward recursion in log space; rows of an
+/// impossible sequence are 0. Finite on every valid model and finite sequence.
+Eigen::MatrixXd posterior_states(const DensityHmm& hmm, const FeatureSequence& observations);
+
+/// What the model expects k = 1..steps observations after the sequence (row k-1 each):
+/// the state distribution P(q_{t+k} | O_1..t) and the mean and per-feature variance of the
+/// predictive density p(O_{t+k} | O_1..t) (a mixture over states and components; its moments).
+/// All zeros for an impossible sequence.
+struct FeaturePrediction {
+  Eigen::MatrixXd states;    ///< steps × N
+  Eigen::MatrixXd mean;      ///< steps × D
+  Eigen::MatrixXd variance;  ///< steps × D
+};
+/// @throws std::invalid_argument when steps < 0 or on a bad observation.
+FeaturePrediction predict_features(const DensityHmm& hmm, const FeatureSequence& observations,
+                                   int steps);
+
+struct SampledFeatures {
+  std::vector<int> states;
+  FeatureSequence observations;  ///< length × D
+};
+
+/// Draws `count` sequences of `length` observations; the same seed gives the same sequences on
+/// every platform (std::mt19937_64 with hand-written draws: a state, a component, then D
+/// Box-Muller normals).
+std::vector<SampledFeatures> sample(const DensityHmm& hmm, int count, int length,
+                                    std::uint64_t seed);
+
+}  // namespace augur

@@ -1,0 +1,366 @@
+// density_algorithms.cpp: forward filter, batch likelihood, Viterbi, forward-backward, posteriors,
+// prediction and sampling for a DensityHmm.
+#include "augur/core/density_algorithms.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <thread>
+
+#include "density_steps.hpp"
+#include "forward_step.hpp"
+#include "random_draws.hpp"
+
+namespace augur {
+namespace {
+
+constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
+
+std::size_t cell(int t, int n, int j) {
+  return static_cast<std::size_t>(t) * static_cast<std::size_t>(n) + static_cast<std::size_t>(j);
+}
+
+}  // namespace
+
+void check_features(const DensityHmm& hmm, const FeatureSequence& observations,
+                    const std::string& prefix) {
+  if (observations.cols() != hmm.num_dimensions() && observations.rows() > 0) {
+    throw std::invalid_argument(prefix + "observations have " +
+                                std::to_string(observations.cols()) + " features, expected " +
+                                std::to_string(hmm.num_dimensions()));
+  }
+  for (Eigen::Index t = 0; t < observations.rows(); ++t) {
+    for (Eigen::Index d = 0; d < observations.cols(); ++d) {
+      if (!std::isfinite(observations(t, d))) {
+        throw std::invalid_argument(prefix + "step " + std::to_string(t) + ", feature " +
+                                    std::to_string(d) + " is " +
+                                    (std::isnan(observations(t, d)) ? "NaN" : "infinite") +
+                                    ", expected a finite number");
+      }
+    }
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Online forward filter
+
+DensityForwardFilter::DensityForwardFilter(const DensityHmm& hmm)
+    : tables_(hmm.tables()),
+      alpha_(hmm.pi()),
+      log_alpha_(hmm.num_states()),
+      log_b_(hmm.num_states()),
+      scratch_(std::max(hmm.num_states(), hmm.num_components())) {}
+
+void DensityForwardFilter::reset() {
+  alpha_ = Eigen::Map<const Eigen::VectorXd>(tables_->pi.data(), tables_->states);
+  in_log_ = false;
+  impossible_ = false;
+  length_ = 0;
+  log_scale_ = 0.0;
+}
+
+double DensityForwardFilter::observe(const Eigen::Ref<const Eigen::VectorXd>& observation) {
+  if (observation.size() != tables_->dimensions) {
+    throw std::invalid_argument("observation has " + std::to_string(observation.size()) +
+                                " features, expected " + std::to_string(tables_->dimensions));
+  }
+  for (Eigen::Index d = 0; d < observation.size(); ++d) {
+    if (!std::isfinite(observation(d))) {
+      throw std::invalid_argument("feature " + std::to_string(d) + " is " +
+                                  (std::isnan(observation(d)) ? "NaN" : "infinite") +
+                                  ", expected a finite number");
+    }
+  }
+  const Eigen::VectorXd copy = observation;  // contiguous, whatever the stride of the input
+  add(copy.data());
+  return log_likelihood();
+}
+
+void DensityForwardFilter::add(const double* observation) {
+  const detail::DensityTables& tables = *tables_;
+  const int n = tables.states;
+  const bool first = length_ == 0;
+  ++length_;
+  if (impossible_) return;
+  double* log_b = log_b_.data();
+  tables.log_densities(observation, log_b, scratch_.data());
+  double best = kNegativeInfinity;
+  double worst = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < n; ++j) {
+    best = std::max(best, log_b[j]);
+    if (log_b[j] > kNegativeInfinity) worst = std::min(worst, log_b[j]);
+  }
+  if (best == kNegativeInfinity) {
+    impossible_ = true;
+    alpha_.setZero();
+    return;
+  }
+  // Linear when every positive product α̂(i)·a_ij·b̃_j (or π_j·b̃_j) stays above the safe floor.
+  const double smallest_emission = std::exp(worst - best);
+  const bool linear =
+      !in_log_ && (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
+                         : alpha_min_ * tables.a_min * smallest_emission >=
+                               detail::kSafeDensityProduct);
+  if (linear) {
+    double* predicted = scratch_.data();
+    if (first) {
+      for (int j = 0; j < n; ++j) predicted[j] = tables.pi[static_cast<std::size_t>(j)];
+    } else {
+      for (int j = 0; j < n; ++j) predicted[j] = 0.0;
+      for (int i = 0; i < n; ++i) {
+        const double from = alpha_(i);
+        const double* row = tables.A.data() + cell(i, n, 0);
+        for (int j = 0; j < n; ++j) predicted[j] += from * row[j];
+      }
+    }
+    for (int j = 0; j < n; ++j) alpha_(j) = predicted[j] * std::exp(log_b[j] - best);
+    const double scale = detail::normalize(alpha_.data(), n, alpha_min_);
+    if (scale == 0.0) {
+      impossible_ = true;
+      return;
+    }
+    log_scale_ += best + std::log(scale);
+    return;
+  }
+  // Log space, exact whatever the range.
+  double* terms = scratch_.data();
+  Eigen::VectorXd previous = in_log_ ? log_alpha_ : alpha_.array().log().matrix();
+  for (int j = 0; j < n; ++j) {
+    if (first) {
+      log_alpha_(j) = tables.log_pi[static_cast<std::size_t>(j)] + log_b[j];
+      continue;
+    }
+    for (int i = 0; i < n; ++i) terms[i] = previous(i) + tables.log_A[cell(i, n, j)];
+    log_alpha_(j) = detail::log_sum_exp(terms, n) + log_b[j];
+  }
+  const double log_scale = detail::log_normalize(log_alpha_.data(), n);
+  if (log_scale == kNegativeInfinity) {
+    impossible_ = true;
+    alpha_.setZero();
+    return;
+  }
+  log_scale_ += log_scale;
+  alpha_ = log_alpha_.array().exp().matrix();
+  // Back to linear steps once every positive α̂(i) is a normal double again.
+  double smallest_log = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < n; ++j) {
+    if (log_alpha_(j) > kNegativeInfinity) smallest_log = std::min(smallest_log, log_alpha_(j));
+  }
+  in_log_ = smallest_log < std::log(detail::kSafeDensityProduct);
+  alpha_min_ = std::exp(smallest_log);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Batch likelihood
+
+namespace {
+
+double score_one(const DensityHmm& hmm, const FeatureSequence& observations) {
+  DensityForwardFilter filter(hmm);
+  for (Eigen::Index t = 0; t < observations.rows(); ++t) {
+    filter.add(observations.row(t).data());
+    if (filter.impossible()) return kNegativeInfinity;
+  }
+  return filter.log_likelihood();
+}
+
+}  // namespace
+
+double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations) {
+  check_features(hmm, observations);
+  return score_one(hmm, observations);
+}
+
+std::vector<double> log_likelihoods(const DensityHmm& hmm,
+                                    const std::vector<FeatureSequence>& sequences, int threads) {
+  if (threads < 1) {
+    throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
+  }
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    check_features(hmm, sequences[s], "sequence " + std::to_string(s) + ": ");
+  }
+  std::vector<double> results(sequences.size());
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t s = next++; s < sequences.size(); s = next++) {
+      results[s] = score_one(hmm, sequences[s]);
+    }
+  };
+  const std::size_t workers =
+      std::min<std::size_t>(static_cast<std::size_t>(threads), sequences.size());
+  std::vector<std::thread> pool;
+  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (auto& thread : pool) thread.join();
+  return results;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Viterbi
+
+ViterbiResult viterbi(const DensityHmm& hmm, const FeatureSequence& observations) {
+  check_features(hmm, observations);
+  const detail::DensityTables& tables = *hmm.tables();
+  const int n = tables.states;
+  const int length = static_cast<int>(observations.rows());
+  if (length == 0) return {{}, 0.0};
+  std::vector<double> log_b(static_cast<std::size_t>(n));
+  std::vector<double> scratch(static_cast<std::size_t>(tables.components));
+  std::vector<double> delta(static_cast<std::size_t>(n));
+  std::vector<double> next(static_cast<std::size_t>(n));
+  std::vector<int> back(static_cast<std::size_t>(length) * static_cast<std::size_t>(n), 0);
+  tables.log_densities(observations.row(0).data(), log_b.data(), scratch.data());
+  for (int j = 0; j < n; ++j) delta[j] = tables.log_pi[j] + log_b[j];
+  for (int t = 1; t < length; ++t) {
+    tables.log_densities(observations.row(t).data(), log_b.data(), scratch.data());
+    for (int j = 0; j < n; ++j) {
+      double best = kNegativeInfinity;
+      int argbest = 0;
+      for (int i = 0; i < n; ++i) {
+        const double value = delta[i] + tables.log_A[cell(i, n, j)];
+        if (value > best) {
+          best = value;
+          argbest = i;
+        }
+      }
+      next[j] = best + log_b[j];
+      back[cell(t, n, j)] = argbest;
+    }
+    delta.swap(next);
+  }
+  const auto last = std::max_element(delta.begin(), delta.end());  // first of ties
+  if (*last == kNegativeInfinity) return {{}, kNegativeInfinity};
+  ViterbiResult result{std::vector<int>(static_cast<std::size_t>(length)), *last};
+  result.path.back() = static_cast<int>(last - delta.begin());
+  for (int t = length - 1; t > 0; --t) {
+    result.path[static_cast<std::size_t>(t - 1)] =
+        back[cell(t, n, result.path[static_cast<std::size_t>(t)])];
+  }
+  return result;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Forward-backward and posteriors
+
+void detail::density_forward_backward(const DensityTables& tables,
+                                      const FeatureSequence& observations,
+                                      DensityForwardBackward& work) {
+  const int n = tables.states;
+  const int length = static_cast<int>(observations.rows());
+  const std::size_t size = static_cast<std::size_t>(length) * static_cast<std::size_t>(n);
+  work.length = length;
+  work.states = n;
+  work.log_b.resize(size);
+  work.log_alpha.resize(size);
+  work.log_beta.resize(size);
+  work.terms.resize(static_cast<std::size_t>(std::max(n, tables.components)));
+  double* terms = work.terms.data();
+  for (int t = 0; t < length; ++t) {
+    tables.log_densities(observations.row(t).data(), work.log_b.data() + cell(t, n, 0), terms);
+  }
+  if (length == 0) {
+    work.log_p = 0.0;
+    return;
+  }
+  for (int j = 0; j < n; ++j) work.log_alpha[cell(0, n, j)] = tables.log_pi[j] + work.log_b[cell(0, n, j)];
+  for (int t = 1; t < length; ++t) {
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) terms[i] = work.log_alpha[cell(t - 1, n, i)] + tables.log_A[cell(i, n, j)];
+      work.log_alpha[cell(t, n, j)] = log_sum_exp(terms, n) + work.log_b[cell(t, n, j)];
+    }
+  }
+  for (int i = 0; i < n; ++i) work.log_beta[cell(length - 1, n, i)] = 0.0;
+  for (int t = length - 2; t >= 0; --t) {
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        terms[j] = tables.log_A[cell(i, n, j)] + work.log_b[cell(t + 1, n, j)] +
+                   work.log_beta[cell(t + 1, n, j)];
+      }
+      work.log_beta[cell(t, n, i)] = log_sum_exp(terms, n);
+    }
+  }
+  work.log_p = log_sum_exp(work.log_alpha.data() + cell(length - 1, n, 0), n);
+}
+
+Eigen::MatrixXd posterior_states(const DensityHmm& hmm, const FeatureSequence& observations) {
+  check_features(hmm, observations);
+  detail::DensityForwardBackward work;
+  detail::density_forward_backward(*hmm.tables(), observations, work);
+  const int n = hmm.num_states();
+  Eigen::MatrixXd gamma = Eigen::MatrixXd::Zero(work.length, n);
+  if (work.log_p == kNegativeInfinity) return gamma;
+  for (int t = 0; t < work.length; ++t) {
+    for (int j = 0; j < n; ++j) gamma(t, j) = std::exp(work.log_gamma(t, j));
+    const double sum = gamma.row(t).sum();  // 1 to rounding; divided so that rows sum to 1
+    if (sum > 0.0) gamma.row(t) /= sum;
+  }
+  return gamma;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Prediction and sampling
+
+FeaturePrediction predict_features(const DensityHmm& hmm, const FeatureSequence& observations,
+                                   int steps) {
+  if (steps < 0) {
+    throw std::invalid_argument("steps = " + std::to_string(steps) + ", expected >= 0");
+  }
+  check_features(hmm, observations);
+  const int n = hmm.num_states();
+  const int dimensions = hmm.num_dimensions();
+  FeaturePrediction result{Eigen::MatrixXd::Zero(steps, n), Eigen::MatrixXd::Zero(steps, dimensions),
+                           Eigen::MatrixXd::Zero(steps, dimensions)};
+  DensityForwardFilter filter(hmm);
+  for (Eigen::Index t = 0; t < observations.rows(); ++t) filter.add(observations.row(t).data());
+  if (filter.impossible()) return result;
+  // Each state's own moments: E[o] = Σ_k w_k μ_k, E[o²] = Σ_k w_k (σ²_k + μ_k²).
+  Eigen::MatrixXd state_mean(n, dimensions);
+  Eigen::MatrixXd state_second(n, dimensions);
+  for (int j = 0; j < n; ++j) {
+    const GaussianMixture& mixture = hmm.emissions()[static_cast<std::size_t>(j)];
+    state_mean.row(j) = mixture.weights.transpose() * mixture.means;
+    state_second.row(j) =
+        mixture.weights.transpose() * (mixture.variances.array() + mixture.means.array().square()).matrix();
+  }
+  Eigen::RowVectorXd state = filter.state_probabilities().transpose();
+  for (int k = 0; k < steps; ++k) {
+    if (k > 0 || observations.rows() > 0) state = state * hmm.A();
+    result.states.row(k) = state;
+    result.mean.row(k) = state * state_mean;
+    result.variance.row(k) =
+        (state * state_second).array() - result.mean.row(k).array().square();
+    result.variance.row(k) = result.variance.row(k).cwiseMax(0.0);  // rounding
+  }
+  return result;
+}
+
+std::vector<SampledFeatures> sample(const DensityHmm& hmm, int count, int length,
+                                    std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const int dimensions = hmm.num_dimensions();
+  std::vector<SampledFeatures> result(static_cast<std::size_t>(std::max(count, 0)));
+  for (auto& sampled : result) {
+    sampled.states.reserve(static_cast<std::size_t>(std::max(length, 0)));
+    sampled.observations.resize(std::max(length, 0), dimensions);
+    int state = -1;
+    for (int t = 0; t < length; ++t) {
+      state = t == 0 ? detail::draw(hmm.pi(), hmm.num_states(), rng)
+                     : detail::draw(hmm.A().row(state), hmm.num_states(), rng);
+      sampled.states.push_back(state);
+      const GaussianMixture& mixture = hmm.emissions()[static_cast<std::size_t>(state)];
+      const int component = detail::draw(mixture.weights, hmm.num_components(), rng);
+      for (int d = 0; d < dimensions; ++d) {
+        sampled.observations(t, d) =
+            mixture.means(component, d) +
+            std::sqrt(mixture.variances(component, d)) * detail::standard_normal(rng);
+      }
+    }
+  }
+  return result;
+}
+
+}  // namespace augur
