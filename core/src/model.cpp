@@ -68,6 +68,17 @@ Eigen::MatrixXd number_matrix(const nlohmann::json& json, const std::string& pat
   return matrix;
 }
 
+nlohmann::json vector_to_json(const Eigen::VectorXd& vector) {
+  return std::vector<double>(vector.begin(), vector.end());
+}
+
+// A matrix as a JSON array of its rows.
+nlohmann::json rows_to_json(const Eigen::MatrixXd& matrix) {
+  nlohmann::json json = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < matrix.rows(); ++i) json.push_back(vector_to_json(matrix.row(i)));
+  return json;
+}
+
 std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json,
                                                   const std::string& source) {
   if (!json.is_array()) {
@@ -123,6 +134,50 @@ Hmm hmm_from_json(const nlohmann::json& json, const std::string& source, const s
       pi_values.data(), static_cast<Eigen::Index>(pi_values.size()));
   if (auto error = Hmm::check(pi, A, B)) throw error->relocated(source, path);
   return Hmm(pi, A, B);
+}
+
+DensityHmm density_hmm_from_json(const nlohmann::json& json, const std::string& source,
+                                 const std::string& path,
+                                 const std::vector<std::string>& allowed_extra_keys) {
+  const detail::JsonFields fields(json, path, source);
+  std::vector<std::string> allowed = {"pi", "A", "emissions"};
+  allowed.insert(allowed.end(), allowed_extra_keys.begin(), allowed_extra_keys.end());
+  fields.reject_unknown_keys(allowed);
+  const std::vector<double> pi_values = number_array(fields.at("pi"), path + "/pi", source);
+  const Eigen::MatrixXd A = number_matrix(fields.at("A"), path + "/A", source, "A");
+  const nlohmann::json& states = fields.at("emissions");
+  const std::string states_path = path + "/emissions";
+  if (!states.is_array() || states.empty()) {
+    throw Error("augur.model.201", source, states_path,
+                "emissions must be a non-empty array with one mixture per state, found " +
+                    (states.is_array() ? std::string("an empty array")
+                                       : detail::json_type_name(states)));
+  }
+  std::vector<GaussianMixture> emissions;
+  for (std::size_t j = 0; j < states.size(); ++j) {
+    const std::string state_path = states_path + "/" + std::to_string(j);
+    const detail::JsonFields state(states[j], state_path, source);
+    state.reject_unknown_keys({"weights", "means", "variances"});
+    const std::vector<double> weights = number_array(state.at("weights"), state_path + "/weights", source);
+    emissions.push_back(GaussianMixture{
+        Eigen::Map<const Eigen::VectorXd>(weights.data(), static_cast<Eigen::Index>(weights.size())),
+        number_matrix(state.at("means"), state_path + "/means", source, "means"),
+        number_matrix(state.at("variances"), state_path + "/variances", source, "variances")});
+  }
+  const Eigen::VectorXd pi = Eigen::Map<const Eigen::VectorXd>(
+      pi_values.data(), static_cast<Eigen::Index>(pi_values.size()));
+  if (auto error = DensityHmm::check(pi, A, emissions)) throw error->relocated(source, path);
+  return DensityHmm(pi, A, std::move(emissions));
+}
+
+nlohmann::json density_hmm_to_json(const DensityHmm& hmm) {
+  nlohmann::json emissions = nlohmann::json::array();
+  for (const GaussianMixture& b : hmm.emissions()) {
+    emissions.push_back({{"weights", vector_to_json(b.weights)},
+                         {"means", rows_to_json(b.means)},
+                         {"variances", rows_to_json(b.variances)}});
+  }
+  return {{"pi", vector_to_json(hmm.pi())}, {"A", rows_to_json(hmm.A())}, {"emissions", emissions}};
 }
 
 BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::string& source) {
@@ -216,18 +271,7 @@ ModelFile read_model_file(const std::string& path) {
 }
 
 nlohmann::json hmm_to_json(const Hmm& hmm) {
-  auto rows = [](const Eigen::MatrixXd& matrix) {
-    nlohmann::json json = nlohmann::json::array();
-    for (Eigen::Index i = 0; i < matrix.rows(); ++i) {
-      nlohmann::json row = nlohmann::json::array();
-      for (Eigen::Index k = 0; k < matrix.cols(); ++k) row.push_back(matrix(i, k));
-      json.push_back(row);
-    }
-    return json;
-  };
-  nlohmann::json pi = nlohmann::json::array();
-  for (Eigen::Index i = 0; i < hmm.pi().size(); ++i) pi.push_back(hmm.pi()(i));
-  return {{"pi", pi}, {"A", rows(hmm.A())}, {"B", rows(hmm.B())}};
+  return {{"pi", vector_to_json(hmm.pi())}, {"A", rows_to_json(hmm.A())}, {"B", rows_to_json(hmm.B())}};
 }
 
 nlohmann::json behavior_model_to_json(const BehaviorModel& model) {

@@ -7,6 +7,7 @@
 
 #include "augur/core/density_algorithms.hpp"
 #include "augur/core/density_hmm.hpp"
+#include "augur/core/model.hpp"
 #include "density_test_support.hpp"
 #include "test_support.hpp"
 
@@ -224,6 +225,45 @@ TEST(DensitySample, SeededAndDistributedAsTheModel) {
     const double standard_error = std::sqrt(prior.variance(0, d) / 20000.0);
     EXPECT_NEAR(mean(d), prior.mean(0, d), 5 * standard_error);
   }
+}
+
+TEST(DensityHmmJson, RoundTripsExactly) {
+  const DensityHmm hmm = random_density_hmm(3, 2, 2, 31);
+  const DensityHmm again = density_hmm_from_json(
+      nlohmann::json::parse(density_hmm_to_json(hmm).dump()), "<test>");
+  EXPECT_EQ(again.pi(), hmm.pi());
+  EXPECT_EQ(again.A(), hmm.A());
+  for (std::size_t j = 0; j < 3; ++j) {
+    EXPECT_EQ(again.emissions()[j].weights, hmm.emissions()[j].weights);
+    EXPECT_EQ(again.emissions()[j].means, hmm.emissions()[j].means);
+    EXPECT_EQ(again.emissions()[j].variances, hmm.emissions()[j].variances);
+  }
+}
+
+TEST(DensityHmmJson, ErrorsNameTheFileAndPointer) {
+  auto error_of = [](const std::string& text) {
+    try {
+      density_hmm_from_json(nlohmann::json::parse(text), "m.json", "/hmm");
+    } catch (const Error& error) {
+      return std::string(error.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string pi_a = R"("pi": [1], "A": [[1]], )";
+  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0, 1]], "variances": [[1, -2]]}]})"),
+            "m.json: /hmm/emissions/0/variances/0/1: variance -2 is below 1e-300, expected > 0 "
+            "[augur.model.205]");
+  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0, "x"]], "variances": [[1, 2]]}]})"),
+            "m.json: /hmm/emissions/0/means/0/1: expected a number, found a string (\"x\") "
+            "[augur.model.202]");
+  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0]], "variances": [[1]], "cov": 1}]})"),
+            "m.json: /hmm/emissions/0/cov: unknown key \"cov\", expected one of: weights, means, "
+            "variances [augur.model.103]");
+  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": []})"),
+            "m.json: /hmm/emissions: emissions must be a non-empty array with one mixture per "
+            "state, found an empty array [augur.model.201]");
+  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0]]}]})"),
+            "m.json: /hmm/emissions/0: missing required key \"variances\" [augur.model.101]");
 }
 
 }  // namespace

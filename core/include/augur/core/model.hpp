@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "augur/core/density_hmm.hpp"
 #include "augur/core/encoder.hpp"
 #include "augur/core/error.hpp"
 #include "augur/core/hmm.hpp"
@@ -57,6 +58,16 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
 /// @throws augur::Error
 Hmm hmm_from_json(const nlohmann::json& json, const std::string& source,
                   const std::string& path = "", const std::vector<std::string>& allowed_extra_keys = {});
+
+/// Parses a density HMM object {"pi": [N], "A": [[N]*N], "emissions": [{"weights": [K],
+/// "means": [[D]*K], "variances": [[D]*K]}*N]} (see docs/model-format.md); extra keys rejected
+/// unless listed in `allowed_extra_keys`.
+/// @throws augur::Error naming `source` and the JSON pointer under `path`, e.g.
+///         "/hmm/emissions/2/variances/0/1".
+DensityHmm density_hmm_from_json(const nlohmann::json& json, const std::string& source,
+                                 const std::string& path = "",
+                                 const std::vector<std::string>& allowed_extra_keys = {});
+nlohmann::json density_hmm_to_json(const DensityHmm& hmm);
 
 /// Loads a behavior model file.
 /// @throws augur::Error
