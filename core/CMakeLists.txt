@@ -16,6 +16,7 @@ set(AUGUR_CORE_SOURCES
   src/encoder.cpp
   src/mirror.cpp
   src/track_encoder.cpp
+  src/feature_encoder.cpp
   src/json_numbers.cpp
   src/json_fields.cpp
   src/json_reader.cpp

@@ -1,4 +1,5 @@
 // encoder.cpp: encoder specs as written in model files: parsing, validation, canonical form.
+#include <algorithm>
 #include <cmath>
 
 #include "augur/core/encoder.hpp"
@@ -34,6 +35,30 @@ std::vector<double> parse_edges(const nlohmann::json& encoder, const std::string
   return edges;
 }
 
+// "features": 1 to 4 distinct names from kTrackFeatures.
+std::vector<std::string> parse_features(const nlohmann::json& json, const std::string& where) {
+  if (!json.is_array() || json.empty() || json.size() > kTrackFeatures.size()) {
+    throw Error("augur.model.301", "<input>", where,
+                "must be an array of 1 to 4 distinct feature names (turn_deg, log_leg_ratio, "
+                "leg_length_m, leg_duration_s)");
+  }
+  std::vector<std::string> features;
+  for (std::size_t i = 0; i < json.size(); ++i) {
+    const std::string at = where + "/" + std::to_string(i);
+    const std::string name = json[i].is_string() ? json[i].get<std::string>() : json[i].dump();
+    if (std::find(kTrackFeatures.begin(), kTrackFeatures.end(), name) == kTrackFeatures.end()) {
+      throw Error("augur.model.301", "<input>", at,
+                  "unknown feature " + json[i].dump() +
+                      ", expected turn_deg, log_leg_ratio, leg_length_m or leg_duration_s");
+    }
+    if (std::find(features.begin(), features.end(), name) != features.end()) {
+      throw Error("augur.model.301", "<input>", at, "feature \"" + name + "\" is listed twice");
+    }
+    features.push_back(name);
+  }
+  return features;
+}
+
 }  // namespace
 
 std::optional<std::pair<std::string, std::string>> invalid_parameter(const TrackEncoderParams& p) {
@@ -60,10 +85,19 @@ std::optional<std::pair<std::string, std::string>> invalid_parameter(const Track
 bool EncoderSpec::tracks_based() const { return name == "heading_change" || name == "turn_leg_ratio"; }
 
 int EncoderSpec::alphabet_size() const {
+  if (feature_based()) return 0;
   return tracks_based() ? track.alphabet_size() : external_alphabet_size;
 }
 
-std::string EncoderSpec::observation_channel() const { return tracks_based() ? name : channel; }
+std::string EncoderSpec::observation_channel() const {
+  return tracks_based() || feature_based() ? name : channel;
+}
+
+std::vector<double> EncoderSpec::mirror_feature_signs() const {
+  std::vector<double> signs;
+  for (const std::string& feature : features) signs.push_back(feature == "turn_deg" ? -1.0 : 1.0);
+  return signs;
+}
 
 nlohmann::json EncoderSpec::to_json() const {
   if (tracks_based()) {
@@ -79,6 +113,14 @@ nlohmann::json EncoderSpec::to_json() const {
     if (!track.leg_progress_edges.empty())
       json["leg_progress_edges"] = track.leg_progress_edges;
     return json;
+  }
+  if (feature_based()) {
+    return {{"name", name},
+            {"min_speed", track.min_speed},
+            {"min_turn_deg", track.min_turn_deg},
+            {"settle_time", track.settle_time},
+            {"settle_tolerance_deg", track.settle_tolerance_deg},
+            {"features", features}};
   }
   return {{"name", name}, {"channel", channel}, {"alphabet_size", external_alphabet_size}};
 }
@@ -96,11 +138,13 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
   const detail::JsonFields fields(json, path, "<input>");
   EncoderSpec spec;
   spec.name = fields.string("name");
-  if (spec.tracks_based()) {
-    std::vector<std::string> keys{"name",        "bin_width_deg",        "min_speed", "min_turn_deg",
-                                  "settle_time", "settle_tolerance_deg", "stop_time"};
+  if (spec.tracks_based() || spec.feature_based()) {
+    std::vector<std::string> keys{"name", "min_speed", "min_turn_deg", "settle_time",
+                                  "settle_tolerance_deg"};
+    if (spec.tracks_based()) keys.insert(keys.end(), {"bin_width_deg", "stop_time"});
     if (spec.name == "turn_leg_ratio")
       keys.insert(keys.end(), {"leg_ratio_edges", "leg_progress_edges"});
+    if (spec.feature_based()) keys.push_back("features");
     fields.reject_unknown_keys(keys);
     TrackEncoderParams& p = spec.track;
     p.bin_width_deg = fields.number_or("bin_width_deg", p.bin_width_deg);
@@ -117,13 +161,15 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
       if (json.contains("leg_progress_edges"))
         p.leg_progress_edges = parse_edges(json, path, "leg_progress_edges");
     }
+    if (spec.feature_based()) spec.features = parse_features(fields.at("features"), path + "/features");
   } else if (spec.name == "external") {
     fields.reject_unknown_keys({"name", "channel", "alphabet_size"});
     spec.channel = fields.string("channel");
-    if (spec.channel.empty() || spec.channel == "heading_change" || spec.channel == "turn_leg_ratio") {
+    if (spec.channel.empty() || spec.channel == "heading_change" ||
+        spec.channel == "turn_leg_ratio" || spec.channel == "track_features") {
       throw fields.error("augur.model.301", "channel",
                          "channel must be a non-empty name other than a track encoder's "
-                         "(\"heading_change\", \"turn_leg_ratio\")");
+                         "(\"heading_change\", \"turn_leg_ratio\", \"track_features\")");
     }
     spec.external_alphabet_size = fields.integer("alphabet_size");
     if (spec.external_alphabet_size < 1) {
@@ -132,7 +178,8 @@ EncoderSpec parse_encoder_spec(const nlohmann::json& json, const std::string& pa
   } else {
     throw fields.error("augur.model.302", "name",
                        "unknown encoder \"" + spec.name +
-                           "\", expected \"heading_change\", \"turn_leg_ratio\" or \"external\"");
+                           "\", expected \"heading_change\", \"turn_leg_ratio\", \"track_features\" or "
+                           "\"external\"");
   }
   return spec;
 }

@@ -245,7 +245,7 @@ std::optional<int> TrackEncoder::settle(double now) {
   // corner along its leg, so this is steadier than where the new heading began to settle.
   const double leg = std::hypot(leg_end_x_ - corner_x_, leg_end_y_ - corner_y_);
   const int symbol = params_.turn_symbol(turn_deg, leg, previous_leg_);
-  last_turn_ = {turn_deg, previous_leg_ > 0.0 ? leg / previous_leg_ : 0.0};
+  last_turn_ = {turn_deg, previous_leg_ > 0.0 ? leg / previous_leg_ : 0.0, leg};
   previous_leg_ = leg;
   progress_edges_passed_ = 0;
   last_event_ = {corner_t_, leg_end_t_};

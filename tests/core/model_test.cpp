@@ -94,7 +94,8 @@ TEST(ModelCodec, ErrorsNameFilePathAndRule) {
             "emits 12 [augur.model.303]");
   EXPECT_EQ(error_of(with("/encoder/name", "sonar")),
             "models/square.json: /encoder/name: unknown encoder \"sonar\", expected "
-            "\"heading_change\", \"turn_leg_ratio\" or \"external\" [augur.model.302]");
+            "\"heading_change\", \"turn_leg_ratio\", \"track_features\" or \"external\" "
+            "[augur.model.302]");
   EXPECT_EQ(error_of(with("/encoder/bin_width_deg", 7)),
             "models/square.json: /encoder/bin_width_deg: bin width must divide 360 and lie in (0, "
             "180] [augur.model.301]");

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "augur/core/encoder.hpp"
+#include "augur/core/feature_encoder.hpp"
 
 namespace {
 
@@ -643,6 +644,78 @@ TEST(TurnLegRatioEncoder, SpecParsesAndRejectsBadEdges) {
   EXPECT_EQ(with_progress.track.stop_symbol(), 73);
   EXPECT_EQ(augur::parse_encoder_spec(with_progress.to_json()).key(), with_progress.key());
   EXPECT_NE(with_progress.key(), spec.key()) << "different encoders form different recogniser sets";
+}
+
+}  // namespace
+
+namespace {
+
+augur::EncoderSpec feature_spec(const std::vector<std::string>& features) {
+  return augur::parse_encoder_spec({{"name", "track_features"}, {"features", features}});
+}
+
+// The feature encoder emits one vector per corner, at the same events as the symbol encoders,
+// holding each corner's unbinned turn, log leg ratio (0 first), leg length and duration, in the
+// order the spec lists them; mirrored, every turn changes sign and nothing else does.
+TEST(FeatureEncoder, MeasuresEveryCornerOfEveryPolygon) {
+  Motion in_place;
+  in_place.corner_speed = 0.0;
+  const auto spec = feature_spec({"leg_length_m", "turn_deg", "log_leg_ratio", "leg_duration_s"});
+  for (const auto& polygon : paper_polygons()) {
+    for (bool clockwise : {false, true}) {
+      const std::size_t n = polygon.vertices.size();
+      augur::FeatureEncoder encoder(spec);
+      std::size_t k = 0;
+      for (const auto& sample : drive_polygon(polygon, 1.2, 0.7, clockwise, in_place, 3)) {
+        const auto features = encoder.observe(sample);
+        if (!features) continue;
+        ASSERT_LT(k, n) << polygon.name;
+        ASSERT_EQ(features->size(), 4);
+        const double leg = 1.2 * leg_length(polygon, k);
+        const double sign = clockwise ? -1.0 : 1.0;
+        EXPECT_NEAR((*features)(0), leg, 0.05 * leg) << polygon.name << " turn " << k;
+        EXPECT_NEAR((*features)(1), sign * polygon.turns_deg[k], 3.0) << polygon.name << " turn " << k;
+        const double log_ratio = k == 0 ? 0.0 : std::log(leg_length(polygon, k) / leg_length(polygon, k - 1));
+        EXPECT_NEAR((*features)(2), log_ratio, 0.05) << polygon.name << " turn " << k;
+        EXPECT_NEAR((*features)(3), leg / in_place.speed, 0.1 * leg / in_place.speed + 0.6)
+            << polygon.name << " turn " << k;
+        ++k;
+      }
+      EXPECT_EQ(k, n) << polygon.name;
+    }
+  }
+  EXPECT_EQ(spec.mirror_feature_signs(), (std::vector<double>{1.0, -1.0, 1.0, 1.0}));
+  EXPECT_EQ(spec.alphabet_size(), 0);
+  EXPECT_EQ(spec.feature_dimensions(), 4);
+}
+
+TEST(FeatureEncoder, SpecRoundTripsAndRejectsBadFeatures) {
+  const auto spec = feature_spec({"turn_deg", "log_leg_ratio"});
+  EXPECT_EQ(augur::parse_encoder_spec(spec.to_json()).key(), spec.key());
+  EXPECT_NE(feature_spec({"log_leg_ratio", "turn_deg"}).key(), spec.key());
+  auto error_of = [](const nlohmann::json& json) {
+    try {
+      augur::parse_encoder_spec(json);
+    } catch (const augur::Error& error) {
+      return error.location() + ": " + error.rule();
+    }
+    return std::string("accepted");
+  };
+  EXPECT_EQ(error_of({{"name", "track_features"}, {"features", {"turn_deg", "speed"}}}),
+            "/encoder/features/1: unknown feature \"speed\", expected turn_deg, log_leg_ratio, "
+            "leg_length_m or leg_duration_s");
+  EXPECT_EQ(error_of({{"name", "track_features"}, {"features", {"turn_deg", "turn_deg"}}}),
+            "/encoder/features/1: feature \"turn_deg\" is listed twice");
+  EXPECT_EQ(error_of({{"name", "track_features"}, {"features", nlohmann::json::array()}}),
+            "/encoder/features: must be an array of 1 to 4 distinct feature names (turn_deg, "
+            "log_leg_ratio, leg_length_m, leg_duration_s)");
+  EXPECT_EQ(error_of({{"name", "track_features"}, {"features", {"turn_deg"}}, {"bin_width_deg", 30}})
+                .substr(0, 40),
+            "/encoder/bin_width_deg: unknown key \"bin");
+  EXPECT_THROW(augur::FeatureEncoder(augur::parse_encoder_spec({{"name", "heading_change"}})),
+               std::invalid_argument);
+  Eigen::VectorXd first = augur::as_first_turn(spec, Eigen::Vector2d(90.0, 0.4));
+  EXPECT_EQ(first, Eigen::Vector2d(90.0, 0.0));
 }
 
 }  // namespace

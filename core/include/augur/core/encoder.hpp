@@ -75,15 +75,27 @@ std::optional<std::pair<std::string, std::string>> invalid_parameter(const Track
 ///   {"name": "external", "channel": "gestures", "alphabet_size": 8}.
 /// Models that share an encoder spec (same key()) form one recogniser set.
 struct EncoderSpec {
-  std::string name;                    ///< "heading_change", "turn_leg_ratio" or "external"
-  TrackEncoderParams track;  ///< used by the track encoders (tracks_based())
+  std::string name;  ///< "heading_change", "turn_leg_ratio", "track_features" or "external"
+  /// Used by the track encoders (tracks_based()) and by "track_features" (its settling
+  /// parameters; the bins, edges and stop_time do not apply to it).
+  TrackEncoderParams track;
   std::string channel;                 ///< used when name == "external"
   int external_alphabet_size = 0;      ///< used when name == "external"
+  /// "track_features" only: what each feature vector holds, in order (see kTrackFeatures).
+  std::vector<std::string> features;
 
-  /// Number of symbols M this encoder emits.
+  /// Number of symbols M this encoder emits; 0 for "track_features" (it emits feature vectors).
   int alphabet_size() const;
   /// True for the encoders that turn tracks into symbols ("heading_change", "turn_leg_ratio").
   bool tracks_based() const;
+  /// True for "track_features", which turns tracks into feature vectors (feature_encoder.hpp).
+  bool feature_based() const { return name == "track_features"; }
+  /// D, the length of the feature vectors; 0 for the symbol encoders.
+  int feature_dimensions() const { return static_cast<int>(features.size()); }
+  /// Per feature, +1 or -1: how the feature changes when the track is mirrored (a reflected
+  /// track turns the other way, so turn_deg changes sign; lengths and ratios do not). Empty for
+  /// the symbol encoders.
+  std::vector<double> mirror_feature_signs() const;
   /// The name observations carry on rt/augur/observations to feed models with this encoder:
   /// the track encoder's name, or the external channel.
   std::string observation_channel() const;
@@ -94,6 +106,15 @@ struct EncoderSpec {
   std::string key() const;
   nlohmann::json to_json() const;
 };
+
+/// The features a "track_features" encoder can measure at each settled turn:
+///  - "turn_deg": the signed heading change, counter-clockwise positive, in (-180, 180];
+///  - "log_leg_ratio": ln(leg the turn ends / leg before it); 0 on the first turn of an episode
+///    (no earlier leg: as if the two were equal);
+///  - "leg_length_m": the length of the leg the turn ends, corner to corner;
+///  - "leg_duration_s": how long that leg took.
+inline const std::vector<std::string> kTrackFeatures = {"turn_deg", "log_leg_ratio", "leg_length_m",
+                                                        "leg_duration_s"};
 
 /// Parses and validates an encoder spec; unknown names, unknown keys and bad values throw
 /// augur::Error with the location under `path` (e.g. "/encoder/bin_width_deg").
@@ -123,6 +144,7 @@ struct EventTiming {
 struct TurnMeasurement {
   double turn_deg = 0.0;   ///< the settled heading change, counter-clockwise positive
   double leg_ratio = 0.0;  ///< the leg the turn ends over the leg before it; 0 on the first turn
+  double leg_m = 0.0;      ///< the length of the leg the turn ends, corner to corner (m)
 };
 
 /// Online track encoder for one agent: "heading_change" or "turn_leg_ratio" (see
