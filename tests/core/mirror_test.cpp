@@ -8,9 +8,11 @@
 #include <random>
 
 #include "augur/core/algorithms.hpp"
+#include "augur/core/density_algorithms.hpp"
 #include "augur/core/encoder.hpp"
 #include "augur/core/mirror.hpp"
 #include "augur/core/model.hpp"
+#include "density_test_support.hpp"
 
 namespace {
 
@@ -173,6 +175,36 @@ TEST(MirrorTied, EveryShippedModelScoresALapAndItsMirrorTheSame) {
     }
   }
   EXPECT_GE(models, 12);
+}
+
+// A mirror-tied density model: p(O | λ') = (p(O | λ) + p(mirror(O) | λ)) / 2 against the base
+// model's own likelihoods, so a sequence and its mirror image score the same; the check finds a
+// twin that was changed, at its cell.
+TEST(MirrorTiedDensity, ScoresAsTheMeanOfTheBaseOverBothHandednesses) {
+  const augur::DensityHmm base = augur::test::random_density_hmm(3, 2, 3, 8);
+  const augur::FeatureMirror signs = {-1.0, 1.0, 1.0};
+  const augur::DensityHmm tied = augur::mirror_tied(base, signs);
+  EXPECT_EQ(tied.num_states(), 6);
+  EXPECT_FALSE(augur::check_mirror_tied(tied, signs).has_value());
+  for (const auto& sampled : augur::sample(base, 20, 7, 3)) {
+    augur::FeatureSequence image = sampled.observations;
+    image.col(0) *= -1.0;
+    const double lp = augur::log_likelihood(base, sampled.observations);
+    const double lp_image = augur::log_likelihood(base, image);
+    const double expected = std::log((std::exp(lp) + std::exp(lp_image)) / 2.0);
+    EXPECT_NEAR(augur::log_likelihood(tied, sampled.observations), expected, 1e-11);
+    EXPECT_NEAR(augur::log_likelihood(tied, image), expected, 1e-11);
+    const augur::FeatureSequence canonical = augur::canonical_handedness(sampled.observations, signs);
+    EXPECT_EQ(augur::canonical_handedness(image, signs), canonical);
+    EXPECT_GT(canonical(0, 0), 0.0);
+  }
+  std::vector<augur::GaussianMixture> emissions = tied.emissions();
+  emissions[4].means(1, 2) += 0.01;
+  const auto error = augur::check_mirror_tied(augur::DensityHmm(tied.pi(), tied.A(), emissions), signs);
+  ASSERT_TRUE(error.has_value());
+  EXPECT_EQ(error->id(), "augur.model.304");
+  EXPECT_EQ(error->location(), "/emissions/4/means/1/2");
+  EXPECT_THROW(augur::mirror_tied(base, {1.0, 1.0}), std::invalid_argument);
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "augur/core/algorithms.hpp"
+#include "augur/core/density_hmm.hpp"
 #include "augur/core/error.hpp"
 #include "augur/core/hmm.hpp"
 
@@ -35,6 +36,26 @@ Hmm mirror_tied(const Hmm& base, const SymbolMirror& mirror);
 /// allowed when they are symmetric), to `tolerance` absolutely; nothing when the model is tied.
 /// The location is a JSON pointer into the HMM ("/B/7/3"); the id is augur.model.304.
 std::optional<Error> check_mirror_tied(const Hmm& hmm, const SymbolMirror& mirror,
+                                       double tolerance = 1e-12);
+
+/// A feature mirror: per feature, +1 or -1, how a reflected track changes it
+/// (EncoderSpec::mirror_feature_signs(): turn_deg changes sign, lengths and ratios do not).
+using FeatureMirror = std::vector<double>;
+
+/// The feature sequence or its mirror image, whichever is "left-handed": the first nonzero value
+/// of a feature whose sign is -1 is positive (a counter-clockwise turn).
+/// @throws std::invalid_argument when the signs do not have one entry per feature.
+FeatureSequence canonical_handedness(const FeatureSequence& sequence, const FeatureMirror& signs);
+
+/// The mirror-tied density model of `base`: π and A as for the discrete mirror_tied(), and twin
+/// N + i emitting state i's mixture with every mean multiplied by its feature's sign, so that
+/// p(O | λ') = (p(O | λ) + p(mirror(O) | λ)) / 2.
+/// @throws std::invalid_argument when there is not one sign (+1 or -1) per feature.
+DensityHmm mirror_tied(const DensityHmm& base, const FeatureMirror& signs);
+
+/// The first parameter that breaks mirror tying of a density model (as check_mirror_tied for
+/// discrete models; the location is e.g. "/emissions/5/means/0/1"), augur.model.304.
+std::optional<Error> check_mirror_tied(const DensityHmm& hmm, const FeatureMirror& signs,
                                        double tolerance = 1e-12);
 
 }  // namespace augur
