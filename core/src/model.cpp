@@ -79,8 +79,9 @@ nlohmann::json rows_to_json(const Eigen::MatrixXd& matrix) {
   return json;
 }
 
+// `densities`: the bounds are of a density, which may exceed 1 (log_upper > 0 allowed).
 std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json,
-                                                  const std::string& source) {
+                                                  const std::string& source, bool densities) {
   if (!json.is_array()) {
     throw Error("augur.model.401", source, "/normalizer",
                 "expected an array of {log_lower, log_upper, exact}, found " +
@@ -100,9 +101,10 @@ std::vector<NormalizerBound> normalizer_from_json(const nlohmann::json& json,
       throw fields.error("augur.model.102", "exact", "expected a boolean");
     }
     bound.exact = fields.at("exact").get<bool>();
-    if (bound.log_lower > bound.log_upper || bound.log_upper > 0.0) {
+    if (bound.log_lower > bound.log_upper || (!densities && bound.log_upper > 0.0)) {
       throw Error("augur.model.401", source, path,
-                  "bounds must satisfy log_lower <= log_upper <= 0");
+                  densities ? "bounds must satisfy log_lower <= log_upper"
+                            : "bounds must satisfy log_lower <= log_upper <= 0");
     }
     bounds.push_back(bound);
   }
@@ -180,7 +182,78 @@ nlohmann::json density_hmm_to_json(const DensityHmm& hmm) {
   return {{"pi", vector_to_json(hmm.pi())}, {"A", rows_to_json(hmm.A())}, {"emissions", emissions}};
 }
 
-BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::string& source) {
+namespace {
+
+// What differs between the two kinds of behavior model: how the HMM is read and matched to the
+// encoder, and which normaliser and mirror checks apply.
+template <class HmmType>
+struct HmmKind;
+
+template <>
+struct HmmKind<Hmm> {
+  // Densities: no. A discrete normaliser bounds a probability, so log_upper <= 0.
+  static constexpr bool kDensities = false;
+  static Hmm read(const nlohmann::json& json, const EncoderSpec& encoder,
+                  const std::string& source) {
+    if (json.is_object() && json.contains("emissions")) {
+      throw Error("augur.model.303", source, "/hmm/emissions",
+                  "a density HMM (\"emissions\") is fed feature vectors, but encoder \"" +
+                      encoder.name + "\" emits symbols; use \"track_features\"");
+    }
+    if (encoder.feature_based()) {
+      throw Error("augur.model.303", source, "/hmm",
+                  "encoder \"" + encoder.name +
+                      "\" emits feature vectors: the HMM needs \"emissions\" (a density HMM), "
+                      "not \"B\"");
+    }
+    Hmm hmm = hmm_from_json(json, source, "/hmm");
+    if (hmm.num_symbols() != encoder.alphabet_size()) {
+      throw Error("augur.model.303", source, "/hmm/B/0",
+                  "B has M = " + std::to_string(hmm.num_symbols()) + " symbols, but encoder \"" +
+                      encoder.name + "\" emits " + std::to_string(encoder.alphabet_size()));
+    }
+    return hmm;
+  }
+  static std::optional<Error> check_bounds(const Hmm& hmm, const std::vector<NormalizerBound>& bounds) {
+    return check_normalizer(hmm, bounds);
+  }
+  static std::optional<Error> check_mirror(const Hmm& hmm, const EncoderSpec& encoder) {
+    return check_mirror_tied(hmm, encoder.mirror_symbols());
+  }
+  static nlohmann::json to_json(const Hmm& hmm) { return hmm_to_json(hmm); }
+};
+
+template <>
+struct HmmKind<DensityHmm> {
+  static constexpr bool kDensities = true;
+  static DensityHmm read(const nlohmann::json& json, const EncoderSpec& encoder,
+                         const std::string& source) {
+    if (!encoder.feature_based()) {
+      throw Error("augur.model.303", source, "/hmm",
+                  "encoder \"" + encoder.name +
+                      "\" emits symbols: a density HMM needs a feature encoder (\"track_features\")");
+    }
+    DensityHmm hmm = density_hmm_from_json(json, source, "/hmm");
+    if (hmm.num_dimensions() != encoder.feature_dimensions()) {
+      throw Error("augur.model.303", source, "/hmm/emissions/0/means/0",
+                  "the means have D = " + std::to_string(hmm.num_dimensions()) +
+                      " features, but encoder \"" + encoder.name + "\" lists " +
+                      std::to_string(encoder.feature_dimensions()));
+    }
+    return hmm;
+  }
+  static std::optional<Error> check_bounds(const DensityHmm&, const std::vector<NormalizerBound>&) {
+    return std::nullopt;
+  }
+  static std::optional<Error> check_mirror(const DensityHmm& hmm, const EncoderSpec& encoder) {
+    return check_mirror_tied(hmm, encoder.mirror_feature_signs());
+  }
+  static nlohmann::json to_json(const DensityHmm& hmm) { return density_hmm_to_json(hmm); }
+};
+
+template <class HmmType>
+BehaviorModelOf<HmmType> behavior_from_json(const nlohmann::json& json, const std::string& source) {
+  using Kind = HmmKind<HmmType>;
   const detail::JsonFields fields(json, "", source);
   fields.reject_unknown_keys(kModelKeys);
   const std::string format = fields.string("format");
@@ -200,12 +273,7 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
   } catch (const Error& error) {
     throw located(error, source);
   }
-  Hmm hmm = hmm_from_json(fields.at("hmm"), source, "/hmm");
-  if (hmm.num_symbols() != encoder.alphabet_size()) {
-    throw Error("augur.model.303", source, "/hmm/B/0",
-                "B has M = " + std::to_string(hmm.num_symbols()) + " symbols, but encoder \"" +
-                    encoder.name + "\" emits " + std::to_string(encoder.alphabet_size()));
-  }
+  HmmType hmm = Kind::read(fields.at("hmm"), encoder, source);
   const double expected_length = fields.number("expected_length");
   if (!(expected_length > 0.0)) {
     throw fields.error("augur.model.107", "expected_length", "expected_length (T_i) must be > 0");
@@ -214,18 +282,18 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
   if (!(threshold > 0.0 && threshold <= 1.0)) {
     throw fields.error("augur.model.108", "threshold", "threshold must lie in (0, 1]");
   }
-  BehaviorModel model{name,
-                      fields.string("version"),
-                      fields.string_or("description", ""),
-                      encoder,
-                      std::move(hmm),
-                      expected_length,
-                      threshold,
-                      {},
-                      nullptr};
+  BehaviorModelOf<HmmType> model{name,
+                                 fields.string("version"),
+                                 fields.string_or("description", ""),
+                                 encoder,
+                                 std::move(hmm),
+                                 expected_length,
+                                 threshold,
+                                 {},
+                                 nullptr};
   if (fields.has("normalizer")) {
-    model.normalizer = normalizer_from_json(fields.at("normalizer"), source);
-    if (auto error = check_normalizer(model.hmm, model.normalizer)) throw located(*error, source);
+    model.normalizer = normalizer_from_json(fields.at("normalizer"), source, Kind::kDensities);
+    if (auto error = Kind::check_bounds(model.hmm, model.normalizer)) throw located(*error, source);
   }
   if (fields.has("symmetry")) {
     const std::string symmetry = fields.string("symmetry");
@@ -236,11 +304,11 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
     model.mirror_symmetric = symmetry == "mirror";
   }
   if (model.mirror_symmetric) {
-    if (!model.encoder.tracks_based()) {
+    if (!model.encoder.tracks_based() && !model.encoder.feature_based()) {
       throw fields.error("augur.model.304", "symmetry",
                          "\"mirror\" needs a track encoder; an external encoder's symbols have no mirror");
     }
-    if (auto error = check_mirror_tied(model.hmm, model.encoder.mirror_symbols())) {
+    if (auto error = Kind::check_mirror(model.hmm, model.encoder)) {
       throw error->relocated(source, "/hmm");
     }
   }
@@ -251,6 +319,50 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
     model.training = fields.at("training");
   }
   return model;
+}
+
+template <class HmmType>
+nlohmann::json behavior_to_json(const BehaviorModelOf<HmmType>& model) {
+  nlohmann::json json = {{"format", kBehaviorFormat},
+                         {"name", model.name},
+                         {"version", model.version},
+                         {"description", model.description},
+                         {"encoder", model.encoder.to_json()},
+                         {"hmm", HmmKind<HmmType>::to_json(model.hmm)},
+                         {"expected_length", model.expected_length},
+                         {"threshold", model.threshold}};
+  if (!model.normalizer.empty()) {
+    nlohmann::json bounds = nlohmann::json::array();
+    for (const auto& bound : model.normalizer) {
+      bounds.push_back({{"log_lower", json_number(bound.log_lower)},
+                        {"log_upper", json_number(bound.log_upper)},
+                        {"exact", bound.exact}});
+    }
+    json["normalizer"] = bounds;
+  }
+  if (model.mirror_symmetric) json["symmetry"] = "mirror";
+  if (model.training.is_object()) json["training"] = model.training;
+  return json;
+}
+
+}  // namespace
+
+BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::string& source) {
+  return behavior_from_json<Hmm>(json, source);
+}
+
+bool is_density_model_json(const nlohmann::json& json) {
+  return json.is_object() && json.contains("hmm") && json["hmm"].is_object() &&
+         json["hmm"].contains("emissions");
+}
+
+DensityBehaviorModel density_behavior_model_from_json(const nlohmann::json& json,
+                                                      const std::string& source) {
+  return behavior_from_json<DensityHmm>(json, source);
+}
+
+DensityBehaviorModel load_density_behavior_model(const std::string& path) {
+  return density_behavior_model_from_json(read_json_file(path), path);
 }
 
 BehaviorModel load_behavior_model(const std::string& path) {
@@ -275,30 +387,11 @@ nlohmann::json hmm_to_json(const Hmm& hmm) {
 }
 
 nlohmann::json behavior_model_to_json(const BehaviorModel& model) {
-  nlohmann::json json = {{"format", kBehaviorFormat},
-                         {"name", model.name},
-                         {"version", model.version},
-                         {"description", model.description},
-                         {"encoder", model.encoder.to_json()},
-                         {"hmm", hmm_to_json(model.hmm)},
-                         {"expected_length", model.expected_length},
-                         {"threshold", model.threshold}};
-  if (!model.normalizer.empty()) {
-    nlohmann::json bounds = nlohmann::json::array();
-    for (const auto& bound : model.normalizer) {
-      bounds.push_back({{"log_lower", json_number(bound.log_lower)},
-                        {"log_upper", json_number(bound.log_upper)},
-                        {"exact", bound.exact}});
-    }
-    json["normalizer"] = bounds;
-  }
-  if (model.mirror_symmetric) json["symmetry"] = "mirror";
-  if (model.training.is_object()) json["training"] = model.training;
-  return json;
+  return behavior_to_json(model);
 }
 
-std::size_t normalizer_horizon(const BehaviorModel& model) {
-  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(2.0 * model.expected_length)));
+nlohmann::json behavior_model_to_json(const DensityBehaviorModel& model) {
+  return behavior_to_json(model);
 }
 
 BehaviorModel with_normalizer(BehaviorModel model, const NormalizerOptions& options) {

@@ -215,5 +215,56 @@ TEST(JsonText, BinaryFileIsNotUtf8Text) {
   std::remove(path.c_str());
 }
 
+// A density behavior model: loads from its file, round-trips, and every rule that ties the HMM to
+// its encoder (kind, D, mirror twins) is checked at the cell, as are the schema's rules.
+TEST(DensityModelCodec, LoadsRoundTripsAndChecksTheEncoderAndTwins) {
+  const std::string dir = std::string(AUGUR_TEST_DATA_DIR) + "/models/";
+  const nlohmann::json json = read_json_file(dir + "valid/square_corners.json");
+  ASSERT_TRUE(is_density_model_json(json));
+  EXPECT_FALSE(is_density_model_json(valid_model()));
+  const DensityBehaviorModel model = load_density_behavior_model(dir + "valid/square_corners.json");
+  EXPECT_EQ(model.hmm.num_dimensions(), 2);
+  EXPECT_EQ(model.hmm.num_components(), 2);
+  EXPECT_TRUE(model.mirror_symmetric);
+  const nlohmann::json written = behavior_model_to_json(model);
+  EXPECT_EQ(written["hmm"], json["hmm"]);
+  EXPECT_EQ(behavior_model_to_json(density_behavior_model_from_json(written, "w.json")), written);
+  auto density_error = [&](const nlohmann::json& changed) {
+    try {
+      density_behavior_model_from_json(changed, "c.json");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  nlohmann::json changed = json;
+  changed["encoder"]["features"] = {"turn_deg"};
+  EXPECT_EQ(density_error(changed),
+            "c.json: /hmm/emissions/0/means/0: the means have D = 2 features, but encoder "
+            "\"track_features\" lists 1 [augur.model.303]");
+  changed = json;
+  changed["encoder"] = {{"name", "heading_change"}};
+  EXPECT_EQ(density_error(changed),
+            "c.json: /hmm: encoder \"heading_change\" emits symbols: a density HMM needs a "
+            "feature encoder (\"track_features\") [augur.model.303]");
+  EXPECT_THAT(error_of(json), HasSubstr("/hmm/emissions: a density HMM"));
+  changed = valid_model();
+  changed["encoder"] = json["encoder"];
+  EXPECT_THAT(error_of(changed), HasSubstr("/hmm: encoder \"track_features\" emits feature vectors"));
+  changed = json;
+  changed["hmm"]["emissions"][1]["means"][1][0] = 80.0;  // the twin no longer mirrors state 0
+  EXPECT_EQ(density_error(changed),
+            "c.json: /hmm/emissions/1/means/1/0: the mean differs from its twin's mirror image, "
+            "state 0 (\"symmetry\": \"mirror\" needs mirror-tied states: docs/model-format.md) "
+            "[augur.model.304]");
+  for (const char* file : {"density_negative_variance", "density_unknown_feature", "density_unknown_key"}) {
+    EXPECT_THROW(load_density_behavior_model(dir + "invalid/" + file + ".json"), Error) << file;
+  }
+  // A density's normaliser may exceed 1 (log_upper > 0); a probability's may not.
+  changed = json;
+  changed["normalizer"] = {{{"log_lower", 1.5}, {"log_upper", 2.0}, {"exact", false}}};
+  EXPECT_EQ(density_behavior_model_from_json(changed, "c.json").normalizer.size(), 1u);
+}
+
 }  // namespace
 }  // namespace augur

@@ -143,5 +143,75 @@ TEST(RecognizerSet, RejectsMixedEncoders) {
   EXPECT_THROW(RecognizerSet({a, std::make_shared<const BehaviorModel>(other)}), Error);
 }
 
+// One-state density models whose normaliser is known in closed form: max_O p(O_1..t) =
+// (max_o b(o))^t, so L_i(t) = Π_t b(o_t) / peak^t · min(t, T)/T exactly, within the table and
+// past it (where the growth bound, log peak, is exact too).
+std::shared_ptr<const DensityBehaviorModel> one_state_model(const std::string& name, double mean,
+                                                            double variance, std::size_t table) {
+  EncoderSpec encoder = parse_encoder_spec({{"name", "track_features"}, {"features", {"turn_deg", "log_leg_ratio"}}});
+  GaussianMixture b{Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Constant(1, 2, mean),
+                    Eigen::MatrixXd::Constant(1, 2, variance)};
+  DensityHmm hmm(Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Ones(1, 1), {b});
+  const double log_peak = -std::log(2.0 * M_PI * variance);  // two features
+  std::vector<NormalizerBound> normalizer;
+  for (std::size_t t = 1; t <= table; ++t) {
+    normalizer.push_back({static_cast<double>(t) * log_peak, static_cast<double>(t) * log_peak, true});
+  }
+  DensityBehaviorModel model{name, "1", "", encoder, hmm, 3.0, 0.05, normalizer, nullptr};
+  return std::make_shared<const DensityBehaviorModel>(model);
+}
+
+TEST(DensityRecognizerSet, ScoresMatchTheClosedForm) {
+  const auto near = one_state_model("near", 0.0, 0.5, 4);
+  const auto far = one_state_model("far", 1.0, 2.0, 4);
+  DensityRecognizerSet set({near, far});
+  EXPECT_EQ(set.most_likely(), -1);
+  EXPECT_DOUBLE_EQ(density_log_growth(near->hmm), -std::log(2.0 * M_PI * 0.5));
+  double log_p[2] = {0.0, 0.0};
+  for (int t = 1; t <= 6; ++t) {  // past the 4-entry table from t = 5
+    const Eigen::Vector2d o(0.1 * t, -0.2);
+    set.observe(o);
+    for (int i = 0; i < 2; ++i) {
+      const auto& model = i == 0 ? near : far;
+      log_p[i] += model->hmm.log_density(0, o.data());
+      const double log_peak = density_log_growth(model->hmm);
+      const double expected_l = std::exp(log_p[i] - t * log_peak) * std::min(t, 3) / 3.0;
+      const ModelScore& score = set.scores()[static_cast<std::size_t>(i)];
+      EXPECT_TRUE(test::near_relative(score.log_p, log_p[i], 1e-13));
+      EXPECT_TRUE(test::near_relative(score.likelihood, expected_l, 1e-12)) << "t " << t;
+      EXPECT_EQ(score.normalizer_exact, t <= 4);
+      EXPECT_EQ(score.occurring, expected_l >= 0.05);
+    }
+    const double p_near = 1.0 / (1.0 + std::exp(log_p[1] - log_p[0]));
+    EXPECT_NEAR(set.scores()[0].posterior, p_near, 1e-13);
+    EXPECT_EQ(set.most_likely(), p_near > 0.5 ? 0 : 1);
+  }
+  EXPECT_THROW(set.observe(Eigen::Vector2d(NAN, 0.0)), std::invalid_argument);
+  EXPECT_THROW(set.observe(Eigen::Vector3d(0.0, 0.0, 0.0)), std::invalid_argument);
+  EXPECT_EQ(set.length(), 6u);
+  set.reset();
+  EXPECT_EQ(set.length(), 0u);
+  EXPECT_EQ(set.scores()[0].likelihood, 0.0);
+}
+
+TEST(DensityRecognizerSet, RefusesMixedEncodersAndMissingNormalizers) {
+  auto other = std::make_shared<DensityBehaviorModel>(*one_state_model("b", 0.0, 1.0, 2));
+  other->encoder = parse_encoder_spec({{"name", "track_features"}, {"features", {"log_leg_ratio", "turn_deg"}}});
+  try {
+    DensityRecognizerSet set({one_state_model("a", 0.0, 1.0, 2), other});
+    FAIL() << "mixed encoders accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.id(), "augur.recognizer.501");
+  }
+  auto bare = std::make_shared<DensityBehaviorModel>(*one_state_model("c", 0.0, 1.0, 2));
+  bare->normalizer.clear();
+  try {
+    DensityRecognizerSet set({bare});
+    FAIL() << "model without a normaliser accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.id(), "augur.recognizer.502");
+  }
+}
+
 }  // namespace
 }  // namespace augur

@@ -1,6 +1,8 @@
 // model.hpp: behavior models ("augur.behavior/1" files) and their JSON codec.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -21,13 +23,15 @@ inline constexpr std::size_t kMaxModelFileBytes = 8u * 1024u * 1024u;
 inline constexpr std::size_t kMaxJsonDepth = 64;
 
 /// One behavior: an HMM, the encoder that feeds it, and what the recogniser needs.
-/// See docs/model-format.md and schemas/behavior-model.schema.json.
-struct BehaviorModel {
+/// See docs/model-format.md and schemas/behavior-model.schema.json. HmmType is Hmm (symbols from
+/// a symbol encoder) or DensityHmm (feature vectors from a feature encoder).
+template <class HmmType>
+struct BehaviorModelOf {
   std::string name;
   std::string version;
   std::string description;
   EncoderSpec encoder;
-  Hmm hmm;
+  HmmType hmm;
   double expected_length;  ///< T_i, in events (> 0)
   double threshold;        ///< L_i at or above which the behavior is "occurring", in (0, 1]
   /// Bounds for t = 1..normalizer.size(); empty until computed (see with_normalizer()).
@@ -37,6 +41,11 @@ struct BehaviorModel {
   /// HMM's states are mirror-tied (mirror.hpp); checked when the file is loaded.
   bool mirror_symmetric = false;
 };
+
+/// A behavior over symbols (the paper's discrete HMM).
+using BehaviorModel = BehaviorModelOf<Hmm>;
+/// A behavior over feature vectors: a DensityHmm fed by the "track_features" encoder.
+using DensityBehaviorModel = BehaviorModelOf<DensityHmm>;
 
 /// True for a valid model name: 1-64 characters of [A-Za-z0-9_.-] (file names and topics stay safe).
 bool is_valid_model_name(const std::string& name);
@@ -69,9 +78,22 @@ DensityHmm density_hmm_from_json(const nlohmann::json& json, const std::string& 
                                  const std::vector<std::string>& allowed_extra_keys = {});
 nlohmann::json density_hmm_to_json(const DensityHmm& hmm);
 
+/// True when a behavior-model JSON object holds a density HMM (its "hmm" has "emissions").
+bool is_density_model_json(const nlohmann::json& json);
+
+/// Validates a behavior-model JSON object whose HMM is a density HMM and builds the model: the
+/// same keys and rules as behavior_model_from_json(), with "hmm" a density HMM
+/// (density_hmm_from_json) and "encoder" a feature encoder with one feature per dimension.
+/// @throws augur::Error naming `source`, the JSON pointer and the rule.
+DensityBehaviorModel density_behavior_model_from_json(const nlohmann::json& json,
+                                                      const std::string& source);
+
 /// Loads a behavior model file.
 /// @throws augur::Error
 BehaviorModel load_behavior_model(const std::string& path);
+/// Loads a density behavior model file.
+/// @throws augur::Error
+DensityBehaviorModel load_density_behavior_model(const std::string& path);
 
 /// What a model file holds: a behavior model ('augur.behavior/1', recognised by its "format"
 /// key) or a bare HMM {"pi", "A", "B"}. `hmm` is the model's HMM either way.
@@ -90,9 +112,13 @@ ModelFile read_model_file(const std::string& path);
 
 nlohmann::json hmm_to_json(const Hmm& hmm);
 nlohmann::json behavior_model_to_json(const BehaviorModel& model);
+nlohmann::json behavior_model_to_json(const DensityBehaviorModel& model);
 
 /// The normaliser horizon used for a model: ceil(2 * T_i), at least 1.
-std::size_t normalizer_horizon(const BehaviorModel& model);
+template <class HmmType>
+std::size_t normalizer_horizon(const BehaviorModelOf<HmmType>& model) {
+  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(2.0 * model.expected_length)));
+}
 
 /// Returns `model` with its normaliser computed up to normalizer_horizon(), unless present.
 BehaviorModel with_normalizer(BehaviorModel model, const NormalizerOptions& options = {});

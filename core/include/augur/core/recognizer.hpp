@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "augur/core/density_algorithms.hpp"
 #include "augur/core/forward_filter.hpp"
 #include "augur/core/model.hpp"
 
@@ -22,8 +23,9 @@ int most_likely(const std::vector<double>& posterior);
 ///   L_i(t) = P(O_1..t | λ_i) / max_O' P(O'_1..t | λ_i) · min(t, T_i) / T_i.
 /// Past T_i the fraction factor saturates at 1: the behavior should be complete, and L then
 /// measures how typical the sequence is. For t beyond the normaliser table the last entry is
-/// used (max P(O_1..t) never increases with t, so this overestimates the normaliser and L is a
-/// lower bound; it is reported as not exact). L always uses the certified upper bound of the
+/// extended by `log_growth` per step (below; for a discrete model it is used as it is, since
+/// max P(O_1..t) never increases with t), which overestimates the normaliser, so L is a lower
+/// bound; it is reported as not exact. L always uses the certified upper bound of the
 /// normaliser, so L is never overestimated. A ratio above 1 by more than rounding (1e-9) means
 /// the normaliser is not an upper bound: it is returned as it is, with exact = false, not clamped.
 /// @throws std::invalid_argument when `normalizer` is empty (the precondition).
@@ -31,8 +33,19 @@ struct Likelihood {
   double value;
   bool exact;
 };
+///
+/// `log_growth` bounds how much the normaliser can grow per step past the table:
+/// max_O p(O_1..t+1) ≤ e^log_growth · max_O p(O_1..t). For a discrete model it is 0 (a
+/// probability never grows); for a density model it is log max_j max_o b_j(o), which may be
+/// positive (density_log_growth()). Past the table, log_upper(T) + (t − T)·log_growth is used.
 Likelihood nonexclusive_likelihood(double log_p, std::size_t t, double expected_length,
-                                   const std::vector<NormalizerBound>& normalizer);
+                                   const std::vector<NormalizerBound>& normalizer,
+                                   double log_growth = 0.0);
+
+/// An upper bound on log max_j max_o b_j(o), the most a density model's normaliser can grow by
+/// per step: log Σ_k w_jk Π_d (2π σ²_jkd)^(-1/2), the most over states (each component at its
+/// mean). See docs/recognition.md.
+double density_log_growth(const DensityHmm& hmm);
 
 /// What one model says after t observations.
 struct ModelScore {
@@ -83,6 +96,39 @@ class RecognizerSet {
   std::vector<ForwardFilter> filters_;
   std::vector<ModelScore> scores_;
   int num_symbols_ = 0;
+  std::size_t length_ = 0;
+  int most_likely_ = -1;
+};
+
+/// Online recognition over a set of density models that share a feature encoder: the same scores
+/// as RecognizerSet (posterior, L_i, fraction, occurring), fed feature vectors.
+/// @pre every model has the same encoder key and a computed normaliser.
+/// @throws augur::Error from the constructor as RecognizerSet's; std::invalid_argument from
+///         observe() on a vector of the wrong size or with a value that is not finite.
+class DensityRecognizerSet {
+ public:
+  explicit DensityRecognizerSet(std::vector<std::shared_ptr<const DensityBehaviorModel>> models);
+
+  void reset();
+  void observe(const Eigen::Ref<const Eigen::VectorXd>& features);
+
+  std::size_t length() const { return length_; }
+  int num_dimensions() const { return dimensions_; }
+  const std::vector<std::shared_ptr<const DensityBehaviorModel>>& models() const { return models_; }
+  const std::vector<ModelScore>& scores() const { return scores_; }
+  int most_likely() const { return most_likely_; }
+  std::vector<int> occurring() const;
+  /// P(q_t = i | O_1..t) under model i.
+  const Eigen::VectorXd& state_probabilities(int model_index) const;
+
+ private:
+  void update_scores();
+
+  std::vector<std::shared_ptr<const DensityBehaviorModel>> models_;
+  std::vector<DensityForwardFilter> filters_;
+  std::vector<double> log_growth_;
+  std::vector<ModelScore> scores_;
+  int dimensions_ = 0;
   std::size_t length_ = 0;
   int most_likely_ = -1;
 };
