@@ -11,6 +11,7 @@ set(AUGUR_CORE_SOURCES
   src/forward_lanes.cpp
   src/algorithms.cpp
   src/baum_welch.cpp
+  src/density_training.cpp
   src/normalizer.cpp
   src/recognizer.cpp
   src/encoder.cpp

@@ -28,10 +28,15 @@ std::size_t cell(int t, int n, int j) {
 
 void check_features(const DensityHmm& hmm, const FeatureSequence& observations,
                     const std::string& prefix) {
-  if (observations.cols() != hmm.num_dimensions() && observations.rows() > 0) {
+  check_features(hmm.num_dimensions(), observations, prefix);
+}
+
+void check_features(int dimensions, const FeatureSequence& observations,
+                    const std::string& prefix) {
+  if (observations.cols() != dimensions && observations.rows() > 0) {
     throw std::invalid_argument(prefix + "observations have " +
                                 std::to_string(observations.cols()) + " features, expected " +
-                                std::to_string(hmm.num_dimensions()));
+                                std::to_string(dimensions));
   }
   for (Eigen::Index t = 0; t < observations.rows(); ++t) {
     for (Eigen::Index d = 0; d < observations.cols(); ++d) {

@@ -20,6 +20,10 @@ namespace augur {
 /// (e.g. "sequence 3: ").
 void check_features(const DensityHmm& hmm, const FeatureSequence& observations,
                     const std::string& prefix = "");
+/// The same checks against a width of `dimensions` features, for callers without a model yet
+/// (the initialisers of density_training.hpp).
+void check_features(int dimensions, const FeatureSequence& observations,
+                    const std::string& prefix = "");
 
 /// Online forward filter over feature vectors (Rabiner 1989, eqs. 19-21 with the scaling of
 /// section V.A, densities in place of b_j(O_t)).

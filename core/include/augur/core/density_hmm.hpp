@@ -20,7 +20,8 @@ struct DensityTables;  // kernel layout of (π, A, {b_j}); see core/src/density_
 using FeatureSequence = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 /// Variances below this are rejected: 1 / variance must stay finite, so that a density is never
-/// NaN (0 · ∞) at its own mean. Trainers floor variances far above it (see DensityTrainingOptions).
+/// NaN (0 · ∞) at its own mean. Trainers floor variances far above it (VarianceFloor in
+/// density_training.hpp).
 inline constexpr double kMinVariance = 1e-300;
 
 /// The emission density of one state, a mixture of K diagonal Gaussians over D features:
