@@ -866,9 +866,14 @@ DensitySelectionResult select_density_model(const std::vector<FeatureSequence>& 
                                             ", expected >= 2");
   }
   const std::vector<double>& weights = options.training.baum_welch.weights;
-  if (auto error = check_options(options.training.baum_welch, sequences.size(),
-                                 std::max(first_width(sequences), 1))) {
+  const int dimensions = first_width(sequences);
+  if (auto error =
+          check_options(options.training.baum_welch, sequences.size(), std::max(dimensions, 1))) {
     throw *error;
+  }
+  // Here, so that a message names the sequence by its index in `sequences`, not in the split.
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    check_features(dimensions, sequences[s], "sequence " + std::to_string(s) + ": ");
   }
   std::vector<std::size_t> heldout_indices;
   std::vector<FeatureSequence> training, scoring;

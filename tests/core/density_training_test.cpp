@@ -395,6 +395,10 @@ TEST(DensityBaumWelch, RejectsNaNNamingTheSequence) {
   DensityTrainingOptions training;
   training.states = 2;
   expect_message([&] { train_density(data, training); });
+  DensitySelectionOptions selection;  // named by its index before the held-out split
+  selection.criterion = SelectionCriterion::heldout;
+  selection.heldout_every = 2;
+  expect_message([&] { select_density_model(data, selection); });
   data[1] = FeatureSequence::Zero(4, 3);
   try {
     density_baum_welch(truth, data);
