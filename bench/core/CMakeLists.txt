@@ -3,6 +3,11 @@ add_executable(augur_core_bench core_bench.cpp)
 target_link_libraries(augur_core_bench PRIVATE augur::core benchmark::benchmark)
 augur_strict_warnings(augur_core_bench)
 
+# Density HMMs (Gaussian emissions): the online step and batch scoring.
+add_executable(augur_density_bench density_bench.cpp)
+target_link_libraries(augur_density_bench PRIVATE augur::core benchmark::benchmark)
+augur_strict_warnings(augur_density_bench)
+
 # How often the normaliser search stays inexact on random models (a table for the docs).
 add_executable(augur_normalizer_exactness normalizer_exactness.cpp)
 target_link_libraries(augur_normalizer_exactness PRIVATE augur::core)

@@ -14,6 +14,7 @@
 #include "density_steps.hpp"
 #include "forward_step.hpp"
 #include "random_draws.hpp"
+#include "vector_exp.hpp"
 
 namespace augur {
 namespace {
@@ -57,8 +58,9 @@ DensityForwardFilter::DensityForwardFilter(const DensityHmm& hmm)
     : tables_(hmm.tables()),
       alpha_(hmm.pi()),
       log_alpha_(hmm.num_states()),
-      log_b_(hmm.num_states()),
-      scratch_(std::max(hmm.num_states(), hmm.num_components())) {}
+      log_b_(Eigen::VectorXd::Constant(hmm.tables()->padded_states, kNegativeInfinity)),
+      emission_(hmm.tables()->padded_states),
+      scratch_(std::max(hmm.tables()->padded_states, hmm.tables()->padded_components)) {}
 
 void DensityForwardFilter::reset() {
   alpha_ = Eigen::Map<const Eigen::VectorXd>(tables_->pi.data(), tables_->states);
@@ -68,62 +70,59 @@ void DensityForwardFilter::reset() {
   log_scale_ = 0.0;
 }
 
-double DensityForwardFilter::observe(const Eigen::Ref<const Eigen::VectorXd>& observation) {
-  if (observation.size() != tables_->dimensions) {
-    throw std::invalid_argument("observation has " + std::to_string(observation.size()) +
-                                " features, expected " + std::to_string(tables_->dimensions));
-  }
-  for (Eigen::Index d = 0; d < observation.size(); ++d) {
-    if (!std::isfinite(observation(d))) {
-      throw std::invalid_argument("feature " + std::to_string(d) + " is " +
-                                  (std::isnan(observation(d)) ? "NaN" : "infinite") +
-                                  ", expected a finite number");
-    }
-  }
-  const Eigen::VectorXd copy = observation;  // contiguous, whatever the stride of the input
-  add(copy.data());
-  return log_likelihood();
-}
-
-void DensityForwardFilter::add(const double* observation) {
+// Compiled for AVX2 and for the baseline, chosen at run time; both run the same element-wise
+// arithmetic, so the results are the same bits.
+__attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add(
+    const double* observation) {
   const detail::DensityTables& tables = *tables_;
   const int n = tables.states;
   const bool first = length_ == 0;
   ++length_;
   if (impossible_) return;
-  double* log_b = log_b_.data();
+  double* log_b = log_b_.data();  // padded to a whole block with -inf
   tables.log_densities(observation, log_b, scratch_.data());
   double best = kNegativeInfinity;
-  double worst = std::numeric_limits<double>::infinity();
-  for (int j = 0; j < n; ++j) {
-    best = std::max(best, log_b[j]);
-    if (log_b[j] > kNegativeInfinity) worst = std::min(worst, log_b[j]);
-  }
+  for (int j = 0; j < n; ++j) best = std::max(best, log_b[j]);
   if (best == kNegativeInfinity) {
     impossible_ = true;
     alpha_.setZero();
     return;
   }
+  // b̃_j = exp(log b_j − best) in [0, 1], and the smallest of them where b_j > 0 (0 when one
+  // underflowed: then the step cannot be linear).
+  double* emission = emission_.data();
+  const int padded = tables.padded_states;
+  for (int j = 0; j < padded; ++j) log_b[j] -= best;  // -inf padding stays -inf
+  for (int block = 0; block < padded; block += detail::kBlock) {
+    detail::exp_nonpositive(log_b + block, emission + block);
+  }
+  double smallest_emission = 1.0;
+  for (int j = 0; j < n; ++j) {
+    if (log_b[j] > kNegativeInfinity) smallest_emission = std::min(smallest_emission, emission[j]);
+  }
   // Linear when every positive product α̂(i)·a_ij·b̃_j (or π_j·b̃_j) stays above the safe floor.
-  const double smallest_emission = std::exp(worst - best);
   const bool linear =
       !in_log_ && (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
                          : alpha_min_ * tables.a_min * smallest_emission >=
                                detail::kSafeDensityProduct);
   if (linear) {
-    double* predicted = scratch_.data();
+    double* alpha = alpha_.data();
     if (first) {
-      for (int j = 0; j < n; ++j) predicted[j] = tables.pi[static_cast<std::size_t>(j)];
+      for (int j = 0; j < n; ++j) alpha[j] = tables.pi[static_cast<std::size_t>(j)] * emission[j];
     } else {
-      for (int j = 0; j < n; ++j) predicted[j] = 0.0;
-      for (int i = 0; i < n; ++i) {
-        const double from = alpha_(i);
-        const double* row = tables.A.data() + cell(i, n, 0);
-        for (int j = 0; j < n; ++j) predicted[j] += from * row[j];
+      // [Σ_i α̂(i) a_ij] b̃_j for four j at a time, the sum over i in ascending order.
+      double* next = scratch_.data();
+      const double* a = tables.A_padded.data();
+      for (int block = 0; block < padded; block += detail::kBlock) {
+        detail::Block sum = {0.0, 0.0, 0.0, 0.0};
+        for (int i = 0; i < n; ++i) sum += alpha[i] * detail::block_at(a + i * padded + block);
+        detail::block_at(next + block) = sum * detail::block_at(emission + block);
       }
+      for (int j = 0; j < n; ++j) alpha[j] = next[j];
     }
-    for (int j = 0; j < n; ++j) alpha_(j) = predicted[j] * std::exp(log_b[j] - best);
-    const double scale = detail::normalize(alpha_.data(), n, alpha_min_);
+    double smallest = 0.0;  // a local: a member would be stored and reloaded every iteration
+    const double scale = detail::normalize(alpha, n, smallest);
+    alpha_min_ = smallest;
     if (scale == 0.0) {
       impossible_ = true;
       return;
@@ -131,7 +130,7 @@ void DensityForwardFilter::add(const double* observation) {
     log_scale_ += best + std::log(scale);
     return;
   }
-  // Log space, exact whatever the range.
+  // Log space, exact whatever the range (log_b holds log b_j − best: best is added to the scale).
   double* terms = scratch_.data();
   Eigen::VectorXd previous = in_log_ ? log_alpha_ : alpha_.array().log().matrix();
   for (int j = 0; j < n; ++j) {
@@ -148,7 +147,7 @@ void DensityForwardFilter::add(const double* observation) {
     alpha_.setZero();
     return;
   }
-  log_scale_ += log_scale;
+  log_scale_ += best + log_scale;
   alpha_ = log_alpha_.array().exp().matrix();
   // Back to linear steps once every positive α̂(i) is a normal double again.
   double smallest_log = std::numeric_limits<double>::infinity();
@@ -157,6 +156,24 @@ void DensityForwardFilter::add(const double* observation) {
   }
   in_log_ = smallest_log < std::log(detail::kSafeDensityProduct);
   alpha_min_ = std::exp(smallest_log);
+}
+
+// Defined after add(): clang refuses a call before a target_clones definition.
+double DensityForwardFilter::observe(const Eigen::Ref<const Eigen::VectorXd>& observation) {
+  if (observation.size() != tables_->dimensions) {
+    throw std::invalid_argument("observation has " + std::to_string(observation.size()) +
+                                " features, expected " + std::to_string(tables_->dimensions));
+  }
+  for (Eigen::Index d = 0; d < observation.size(); ++d) {
+    if (!std::isfinite(observation(d))) {
+      throw std::invalid_argument("feature " + std::to_string(d) + " is " +
+                                  (std::isnan(observation(d)) ? "NaN" : "infinite") +
+                                  ", expected a finite number");
+    }
+  }
+  const Eigen::VectorXd copy = observation;  // contiguous, whatever the stride of the input
+  add(copy.data());
+  return log_likelihood();
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -214,7 +231,7 @@ ViterbiResult viterbi(const DensityHmm& hmm, const FeatureSequence& observations
   const int length = static_cast<int>(observations.rows());
   if (length == 0) return {{}, 0.0};
   std::vector<double> log_b(static_cast<std::size_t>(n));
-  std::vector<double> scratch(static_cast<std::size_t>(tables.components));
+  std::vector<double> scratch(static_cast<std::size_t>(tables.padded_components));
   std::vector<double> delta(static_cast<std::size_t>(n));
   std::vector<double> next(static_cast<std::size_t>(n));
   std::vector<int> back(static_cast<std::size_t>(length) * static_cast<std::size_t>(n), 0);
@@ -262,7 +279,7 @@ void detail::density_forward_backward(const DensityTables& tables,
   work.log_b.resize(size);
   work.log_alpha.resize(size);
   work.log_beta.resize(size);
-  work.terms.resize(static_cast<std::size_t>(std::max(n, tables.components)));
+  work.terms.resize(static_cast<std::size_t>(std::max(n, tables.padded_components)));
   double* terms = work.terms.data();
   for (int t = 0; t < length; ++t) {
     tables.log_densities(observations.row(t).data(), work.log_b.data() + cell(t, n, 0), terms);

@@ -118,7 +118,7 @@ double DensityHmm::log_density(int state, const double* observation) const {
 }
 
 void DensityHmm::log_densities(const double* observation, double* out) const {
-  std::vector<double> scratch(static_cast<std::size_t>(components_));
+  std::vector<double> scratch(static_cast<std::size_t>(tables_->padded_components));
   tables_->log_densities(observation, out, scratch.data());
 }
 
@@ -135,9 +135,12 @@ DensityTables::DensityTables(const DensityHmm& hmm)
     log_pi.push_back(std::log(hmm.pi()(j)));
     if (hmm.pi()(j) > 0.0) pi_min = std::min(pi_min, hmm.pi()(j));
   }
+  padded_states = (states + kBlock - 1) / kBlock * kBlock;
+  A_padded.assign(static_cast<std::size_t>(states) * static_cast<std::size_t>(padded_states), 0.0);
   for (int i = 0; i < states; ++i) {
     for (int j = 0; j < states; ++j) {
       const double a = hmm.A()(i, j);
+      A_padded[static_cast<std::size_t>(i * padded_states + j)] = a;
       A.push_back(a);
       log_A.push_back(std::log(a));
       if (a > 0.0) a_min = std::min(a_min, a);
@@ -156,16 +159,18 @@ DensityTables::DensityTables(const DensityHmm& hmm)
       log_norm.push_back(norm);
     }
   }
-}
-
-void DensityTables::log_densities(const double* observation, double* out, double* scratch) const {
-  if (components == 1) {
-    for (int j = 0; j < states; ++j) log_component_densities(j, observation, out + j);
-    return;
-  }
-  for (int j = 0; j < states; ++j) {
-    log_component_densities(j, observation, scratch);
-    out[j] = log_sum_exp(scratch, components);
+  const int used = states * components;
+  padded_components = (used + kBlock - 1) / kBlock * kBlock;
+  const auto size = static_cast<std::size_t>(padded_components);
+  log_norm_padded.assign(size, -std::numeric_limits<double>::infinity());
+  means_by_feature.assign(size * static_cast<std::size_t>(dimensions), 0.0);
+  precisions_by_feature.assign(size * static_cast<std::size_t>(dimensions), 0.0);
+  for (std::size_t c = 0; c < static_cast<std::size_t>(used); ++c) {
+    log_norm_padded[c] = log_norm[c];
+    for (std::size_t d = 0; d < static_cast<std::size_t>(dimensions); ++d) {
+      means_by_feature[d * size + c] = means[c * static_cast<std::size_t>(dimensions) + d];
+      precisions_by_feature[d * size + c] = precisions[c * static_cast<std::size_t>(dimensions) + d];
+    }
   }
 }
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "augur/core/density_hmm.hpp"
+#include "forward_step.hpp"
 
 namespace augur::detail {
 
@@ -22,6 +23,8 @@ struct DensityTables {
   std::vector<double> pi;
   std::vector<double> log_pi;
   std::vector<double> A;      // row-major, A[i*N + j] = a_ij
+  int padded_states;          // N rounded up to a multiple of kBlock
+  std::vector<double> A_padded;  // A with rows padded by zeros: A_padded[i*P + j] = a_ij
   std::vector<double> log_A;  // log a_ij, -inf for a structural zero
   double pi_min;              // smallest positive π_j
   double a_min;               // smallest positive a_ij
@@ -30,6 +33,13 @@ struct DensityTables {
   std::vector<double> log_norm;
   std::vector<double> means;
   std::vector<double> precisions;
+  // The same, feature-major and padded for log_densities(), which runs four components at a
+  // time: entry d*C + c for C = padded_components (N·K rounded up to a multiple of kBlock); the
+  // padding has log_norm -inf, mean 0 and precision 0.
+  int padded_components;
+  std::vector<double> log_norm_padded;
+  std::vector<double> means_by_feature;
+  std::vector<double> precisions_by_feature;
 
   /// log w_jk + log N(o; μ_jk, σ²_jk) for k = 0..K-1 into out[0..K): the Mahalanobis distance
   /// may overflow to +inf, making a term -inf, never NaN (every precision is finite).
@@ -49,8 +59,28 @@ struct DensityTables {
     }
   }
 
-  /// log b_j(o) for every state into out[0..N); `scratch` holds K doubles.
-  void log_densities(const double* observation, double* out, double* scratch) const;
+  /// log b_j(o) for every state into out[0..N); `scratch` holds padded_components doubles. The
+  /// same values, bit for bit, as log-sum-exp over log_component_densities().
+  /// Inline, so that it is compiled into each instruction-set clone of its callers.
+  void log_densities(const double* observation, double* out, double* scratch) const {
+    // Every component's log-density, four at a time, in the arithmetic of
+    // log_component_densities() (the same operations in the same order per component).
+    const std::size_t size = static_cast<std::size_t>(padded_components);
+    for (std::size_t block = 0; block < size; block += kBlock) {
+      Block squared = {0.0, 0.0, 0.0, 0.0};
+      for (int d = 0; d < dimensions; ++d) {
+        const std::size_t at = static_cast<std::size_t>(d) * size + block;
+        const Block difference = observation[d] - block_at(means_by_feature.data() + at);
+        squared += difference * difference * block_at(precisions_by_feature.data() + at);
+      }
+      block_at(scratch + block) = block_at(log_norm_padded.data() + block) - 0.5 * squared;
+    }
+    if (components == 1) {
+      for (int j = 0; j < states; ++j) out[j] = scratch[j];
+      return;
+    }
+    for (int j = 0; j < states; ++j) out[j] = log_sum_exp(scratch + j * components, components);
+  }
 };
 
 /// The log-space forward-backward tables of one sequence (row-major, T × N each):

@@ -36,6 +36,9 @@ foreach(test_name IN LISTS AUGUR_CORE_TESTS)
   endif()
 endforeach()
 
+# A white-box test of the density forward step's private exponential.
+target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+
 target_compile_definitions(mirror_test PRIVATE AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
 
 # The shipped JSON Schema stays true: it accepts the valid models and rejects the invalid ones.

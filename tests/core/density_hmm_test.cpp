@@ -9,6 +9,7 @@
 #include "augur/core/density_hmm.hpp"
 #include "augur/core/model.hpp"
 #include "density_test_support.hpp"
+#include "vector_exp.hpp"  // private (core/src): the forward step's exponential
 #include "test_support.hpp"
 
 namespace augur {
@@ -225,6 +226,30 @@ TEST(DensitySample, SeededAndDistributedAsTheModel) {
     const double standard_error = std::sqrt(prior.variance(0, d) / 20000.0);
     EXPECT_NEAR(mean(d), prior.mean(0, d), 5 * standard_error);
   }
+}
+
+// The forward step's exponential (core/src/vector_exp.hpp) against libm: within 2 ulp over the
+// normal range, exactly 1 at 0, and 0 (not NaN) below it and at -inf.
+TEST(DensityNumerics, VectorExpIsWithinTwoUlpOfLibm) {
+  double worst_ulps = 0.0;
+  for (int i = 0; i <= 400000; i += 4) {
+    double in[4], out[4];
+    for (int k = 0; k < 4; ++k) in[k] = -708.0 * (i + k) / 400000.0 - 1e-9 * k;
+    detail::exp_nonpositive(in, out);
+    for (int k = 0; k < 4; ++k) {
+      const double expected = std::exp(in[k]);
+      const double ulp = std::nextafter(expected, INFINITY) - expected;
+      worst_ulps = std::max(worst_ulps, std::abs(out[k] - expected) / ulp);
+    }
+  }
+  EXPECT_LE(worst_ulps, 2.0);
+  double in[4] = {0.0, -INFINITY, -800.0, -745.0};
+  double out[4];
+  detail::exp_nonpositive(in, out);
+  EXPECT_EQ(out[0], 1.0);
+  EXPECT_EQ(out[1], 0.0);
+  EXPECT_EQ(out[2], 0.0);
+  EXPECT_EQ(out[3], 0.0);  // below the normal range: flushed
 }
 
 TEST(DensityHmmJson, RoundTripsExactly) {

@@ -69,7 +69,8 @@ class DensityForwardFilter {
   std::shared_ptr<const detail::DensityTables> tables_;
   Eigen::VectorXd alpha_;      // α̂_t, summing to 1 (valid unless in_log_)
   Eigen::VectorXd log_alpha_;  // log α̂_t, while in log space
-  Eigen::VectorXd log_b_;      // scratch: log b_j(o_t)
+  Eigen::VectorXd log_b_;      // scratch: log b_j(o_t), padded with -inf to whole blocks
+  Eigen::VectorXd emission_;   // scratch: b̃_j = exp(log b_j − max_i log b_i), padded
   Eigen::VectorXd scratch_;
   double alpha_min_ = 0.0;     // smallest positive α̂_t(i)
   bool in_log_ = false;

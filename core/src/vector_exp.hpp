@@ -1,0 +1,60 @@
+// vector_exp.hpp (private): e^x for x <= 0, four doubles at a time, for the density forward step
+// (the 8 exponentials of an N = 8 step cost more than the rest of it through libm).
+//
+// x = k·ln 2 + r with k = round(x / ln 2) and |r| <= ln 2 / 2 (Cody-Waite: ln 2 split in two so
+// that k·ln2_hi is exact), e^r by its Taylor series to degree 13 (truncation below 5e-18
+// relative), and 2^k written into the exponent bits. Measured against libm over [-708, 0]: within
+// 2 ulp (tests/core/density_hmm_test.cpp). Results below the smallest normal double (x < -708.4)
+// are flushed to 0, and x = -inf gives 0.
+//
+// Only element-wise IEEE operations, no FMA contraction (the core builds with -ffp-contract=off),
+// so every element sees the same arithmetic whichever instruction set runs it: online and batch
+// scoring, which both call this, stay bit-identical.
+#pragma once
+
+#include <cstdint>
+#include <cstring>
+
+#include "forward_step.hpp"
+
+namespace augur::detail {
+
+typedef std::int64_t Lanes __attribute__((vector_size(4 * sizeof(std::int64_t))));
+
+/// out[0..4) = e^x[0..4) for x <= 0 (pointers, not vectors by value: that would change the ABI
+/// between the baseline and AVX2 builds of a caller).
+inline void exp_nonpositive(const double* in, double* out) {
+  const Block lowest = {-746.0, -746.0, -746.0, -746.0};
+  Block x = block_at(in);
+  x = x < lowest ? lowest : x;  // also maps -inf, so that nothing below overflows the integer k
+  const Block shifter = {0x1.8p52, 0x1.8p52, 0x1.8p52, 0x1.8p52};  // + it rounds to an integer
+  const Block log2e = {1.4426950408889634, 1.4426950408889634, 1.4426950408889634,
+                       1.4426950408889634};
+  const Block shifted = x * log2e + shifter;  // the integer k sits in the low mantissa bits
+  const Block k = shifted - shifter;
+  const Block ln2_hi = {0x1.62e42fee00000p-1, 0x1.62e42fee00000p-1, 0x1.62e42fee00000p-1,
+                        0x1.62e42fee00000p-1};
+  const Block ln2_lo = {0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33,
+                        0x1.a39ef35793c76p-33};
+  const Block r = (x - k * ln2_hi) - k * ln2_lo;
+  // Horner: 1 + r(1 + r(1/2 + r(1/6 + ... + r/13!))).
+  constexpr double kInverseFactorials[] = {
+      1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
+      1.0 / 40320.0,      1.0 / 5040.0,      1.0 / 720.0,      1.0 / 120.0,     1.0 / 24.0,
+      1.0 / 6.0,          1.0 / 2.0,         1.0,              1.0};
+  Block p = {kInverseFactorials[0], kInverseFactorials[0], kInverseFactorials[0],
+             kInverseFactorials[0]};
+  for (int i = 1; i < 14; ++i) p = p * r + kInverseFactorials[i];
+  Lanes shifted_bits;
+  Lanes shifter_bits;
+  std::memcpy(&shifted_bits, &shifted, sizeof shifted_bits);
+  std::memcpy(&shifter_bits, &shifter, sizeof shifter_bits);
+  const Lanes k_int = shifted_bits - shifter_bits;  // k, in [-1077, 0]
+  const Lanes normal = k_int >= -1022;               // all ones where 2^k is a normal double
+  const Lanes exponent = ((k_int + 1023) & normal) << 52;  // the bits of 2^k (of 0.0 elsewhere)
+  Block scale;
+  std::memcpy(&scale, &exponent, sizeof scale);
+  block_at(out) = p * scale;
+}
+
+}  // namespace augur::detail
