@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "forward_step.hpp"
+#include "reestimation.hpp"
 
 namespace augur {
 namespace {
@@ -112,31 +113,6 @@ ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequence
   return total;
 }
 
-// Re-estimates one probability row: numerator + pseudocount where the initial parameter is not
-// a structural zero, divided by the row total, then renormalised. A row with a zero total is
-// left unchanged.
-void reestimate_row(const double* numerator, double denominator, const double* initial,
-                    const double* current, int size, double pseudocount, double* out) {
-  double total = denominator;
-  if (pseudocount > 0.0) {
-    for (int k = 0; k < size; ++k) total += initial[k] > 0.0 ? pseudocount : 0.0;
-  }
-  if (!(total > 0.0)) {
-    std::copy(current, current + size, out);
-    return;
-  }
-  double sum = 0.0;
-  for (int k = 0; k < size; ++k) {
-    out[k] = initial[k] == 0.0 ? 0.0 : (numerator[k] + pseudocount) / total;
-    sum += out[k];
-  }
-  if (!(sum > 0.0)) {  // every count underflowed: keep the row rather than divide by zero
-    std::copy(current, current + size, out);
-    return;
-  }
-  for (int k = 0; k < size; ++k) out[k] /= sum;
-}
-
 Hmm maximization(const Hmm& initial, const Hmm& current, const ExpectedCounts& counts,
                  const BaumWelchOptions& options) {
   const int n = current.num_states();
@@ -148,17 +124,17 @@ Hmm maximization(const Hmm& initial, const Hmm& current, const ExpectedCounts& c
   RowMajor A = current_A, B = current_B;
   Eigen::VectorXd pi = current.pi();
   if (!options.freeze_pi) {
-    reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
+    detail::reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
                    n, options.pi_pseudocount.value_or(options.pseudocount), pi.data());
   }
   for (int i = 0; i < n; ++i) {
     if (!options.freeze_A) {
-      reestimate_row(counts.A_numerator.data() + i * n, counts.A_denominator[i],
+      detail::reestimate_row(counts.A_numerator.data() + i * n, counts.A_denominator[i],
                      initial_A.row(i).data(), current_A.row(i).data(), n,
                      options.A_pseudocount.value_or(options.pseudocount), A.row(i).data());
     }
     if (!options.freeze_B) {
-      reestimate_row(counts.B_numerator.data() + i * m, counts.B_denominator[i],
+      detail::reestimate_row(counts.B_numerator.data() + i * m, counts.B_denominator[i],
                      initial_B.row(i).data(), current_B.row(i).data(), m,
                      options.B_pseudocount.value_or(options.pseudocount), B.row(i).data());
     }

@@ -17,6 +17,7 @@
 #include "augur/core/density_algorithms.hpp"
 #include "density_steps.hpp"
 #include "random_draws.hpp"
+#include "reestimation.hpp"
 
 namespace augur {
 namespace {
@@ -236,31 +237,6 @@ double total_log_likelihood(const DensityHmm& hmm, const std::vector<FeatureSequ
 // ---------------------------------------------------------------------------------------------
 // M-step
 
-// Re-estimates one probability row as baum_welch.cpp does: numerator + pseudocount where the
-// initial parameter is not a structural zero, divided by the row total, then renormalised. A row
-// with a zero total (or whose every count underflowed) is left unchanged.
-void reestimate_row(const double* numerator, double denominator, const double* initial,
-                    const double* current, int size, double pseudocount, double* out) {
-  double total = denominator;
-  if (pseudocount > 0.0) {
-    for (int k = 0; k < size; ++k) total += initial[k] > 0.0 ? pseudocount : 0.0;
-  }
-  if (!(total > 0.0)) {
-    std::copy(current, current + size, out);
-    return;
-  }
-  double sum = 0.0;
-  for (int k = 0; k < size; ++k) {
-    out[k] = initial[k] == 0.0 ? 0.0 : (numerator[k] + pseudocount) / total;
-    sum += out[k];
-  }
-  if (!(sum > 0.0)) {
-    std::copy(current, current + size, out);
-    return;
-  }
-  for (int k = 0; k < size; ++k) out[k] /= sum;
-}
-
 using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // The re-estimated mixture of state j (eqs. 52-54), its variances floored.
@@ -272,7 +248,7 @@ GaussianMixture reestimate_mixture(const GaussianMixture& initial, const Gaussia
   GaussianMixture mixture = current;
   const std::size_t first_component =
       static_cast<std::size_t>(j) * static_cast<std::size_t>(components);
-  reestimate_row(counts.component.data() + first_component,
+  detail::reestimate_row(counts.component.data() + first_component,
                  counts.state[static_cast<std::size_t>(j)], initial.weights.data(),
                  current.weights.data(), components, pseudocount, mixture.weights.data());
   Eigen::RowVectorXd mean(dimensions), variance(dimensions);
@@ -305,12 +281,12 @@ DensityHmm maximization(const DensityHmm& initial, const DensityHmm& current,
   RowMajor A = current_A;
   Eigen::VectorXd pi = current.pi();
   if (!options.freeze_pi) {
-    reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
+    detail::reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
                    n, options.pi_pseudocount.value_or(options.pseudocount), pi.data());
   }
   if (!options.freeze_A) {
     for (int i = 0; i < n; ++i) {
-      reestimate_row(counts.A_numerator.data() +
+      detail::reestimate_row(counts.A_numerator.data() +
                          index(static_cast<std::size_t>(i), static_cast<std::size_t>(n), 0),
                      counts.A_denominator[static_cast<std::size_t>(i)], initial_A.row(i).data(),
                      current_A.row(i).data(), n,
