@@ -144,7 +144,9 @@ void DensityForwardFilter::add(const double* observation) {
     return;
   }
   log_scale_ += log_scale;
-  alpha_ = log_alpha_.array().exp().matrix();
+  // std::exp, not Eigen's vectorised exp: that one returns ~5.6e-309 for exp(-inf), which would
+  // give a state ruled out by π or A a weight, and a density e^1000 above the others a say.
+  for (int j = 0; j < n; ++j) alpha_(j) = std::exp(log_alpha_(j));
   // Back to linear steps once every positive α̂(i) is a normal double again.
   double smallest_log = std::numeric_limits<double>::infinity();
   for (int j = 0; j < n; ++j) {

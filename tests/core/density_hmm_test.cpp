@@ -132,6 +132,31 @@ TEST(DensityForward, FarOutliersStepInLogSpaceExactly) {
   EXPECT_GT(filter.state_probabilities()(1), 0.0 - 1e-300);
 }
 
+// A state that π and A rule out adds nothing, even where its density is e^1077 above the one
+// allowed: the log-space steps give it weight exactly 0 (a subnormal weight from exp(-inf) would
+// make it count by hundreds of nats).
+TEST(DensityForward, ImpossibleStatesWeighNothingWhateverTheirDensity) {
+  Eigen::VectorXd pi(2);
+  pi << 1.0, 0.0;
+  Eigen::MatrixXd A(2, 2);
+  A << 0, 1,  //
+      1, 0;
+  std::vector<GaussianMixture> emissions;
+  for (double variance : {1e-300, 1e12}) {
+    emissions.push_back(GaussianMixture{Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Zero(1, 3),
+                                        Eigen::MatrixXd::Constant(1, 3, variance)});
+  }
+  const DensityHmm hmm(pi, A, emissions);
+  const FeatureSequence observations = FeatureSequence::Zero(3, 3);
+  const double zero[3] = {0.0, 0.0, 0.0};
+  // The one possible path alternates 0, 1, 0.
+  const double expected = 2.0 * hmm.log_density(0, zero) + hmm.log_density(1, zero);
+  EXPECT_TRUE(near_relative(log_likelihood(hmm, observations), expected, 1e-13));
+  DensityForwardFilter filter(hmm);
+  filter.observe(observations.row(0).transpose());
+  EXPECT_EQ(filter.state_probabilities()(1), 0.0);
+}
+
 TEST(DensityForward, NonFiniteOrWrongWidthObservationsAreNamed) {
   const DensityHmm hmm = random_density_hmm(2, 1, 3, 5);
   FeatureSequence observations = FeatureSequence::Zero(4, 3);
@@ -184,7 +209,8 @@ TEST(DensityPredict, StateDistributionAndMomentsMatchTheFilter) {
   const FeatureSequence observations = sample(hmm, 1, 6, 12)[0].observations;
   const FeaturePrediction prediction = predict_features(hmm, observations, 3);
   DensityForwardFilter filter(hmm);
-  for (Eigen::Index t = 0; t < observations.rows(); ++t) filter.observe(observations.row(t).transpose());
+  for (Eigen::Index t = 0; t < observations.rows(); ++t)
+    filter.observe(observations.row(t).transpose());
   Eigen::RowVectorXd state = filter.state_probabilities().transpose();
   for (int k = 0; k < 3; ++k) {
     state = state * hmm.A();
