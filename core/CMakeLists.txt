@@ -12,6 +12,7 @@ set(AUGUR_CORE_SOURCES
   src/algorithms.cpp
   src/baum_welch.cpp
   src/normalizer.cpp
+  src/density_normalizer.cpp
   src/recognizer.cpp
   src/encoder.cpp
   src/mirror.cpp

@@ -103,7 +103,8 @@ Eigen::VectorXd predicted_state(const WeightedHmm& hmm, const Prefix& prefix, st
 /// block chosen for the whole sum is one of the blocks each state may choose), so their minimum is.
 /// A longer block is tighter, because one block must serve every path through it. Nothing here
 /// needs the rows of E to sum to 1.
-ContinuationBound continuation_bound(const WeightedHmm& hmm, std::size_t max_r, int max_lookahead) {
+ContinuationBound continuation_bound(const WeightedHmm& hmm, std::size_t max_r, int max_lookahead,
+                                     bool record_symbols) {
   const Eigen::Index n = hmm.states();
   int lookahead = 1;
   while (lookahead < max_lookahead &&
@@ -115,12 +116,29 @@ ContinuationBound continuation_bound(const WeightedHmm& hmm, std::size_t max_r, 
   u.log_scale.reserve(max_r + 1);
   u.scaled.push_back(Eigen::VectorXd::Ones(n));
   u.log_scale.push_back(0.0);
+  record_symbols = record_symbols && max_lookahead == 1;
+  if (record_symbols) u.best_symbol.resize(max_r + 1);
   for (std::size_t r = 1; r <= max_r; ++r) {
     const double reference = u.log_scale[r - 1];  // candidates are expressed relative to u_{r-1}
     Eigen::VectorXd next = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
     if (reference == kNegInf) next.setZero();
-    for (int level = 1;
-         level <= lookahead && static_cast<std::size_t>(level) <= r && reference > kNegInf;
+    if (record_symbols) {
+      // The one-symbol bound itself, keeping where each state's maximum is attained.
+      next.setZero();
+      std::vector<int>& best = u.best_symbol[r];
+      best.assign(static_cast<std::size_t>(n), 0);
+      if (reference > kNegInf) {
+        // through(s, o) = Σ_j a_sj E_j(o) u_{r-1}(j), one matrix product for every symbol.
+        const Eigen::MatrixXd through = hmm.A * (u.scaled[r - 1].asDiagonal() * hmm.E);
+        for (Eigen::Index s = 0; s < n; ++s) {
+          Eigen::Index o = 0;
+          next(s) = through.row(s).maxCoeff(&o);
+          best[static_cast<std::size_t>(s)] = static_cast<int>(o);
+        }
+      }
+    }
+    for (int level = 1; !record_symbols && level <= lookahead &&
+                        static_cast<std::size_t>(level) <= r && reference > kNegInf;
          ++level) {
       Eigen::VectorXd candidate = Eigen::VectorXd::Zero(n);
       block_maximum(hmm, u.scaled[r - level], level, candidate);
@@ -159,6 +177,7 @@ std::vector<Prefix> beam_search(const WeightedHmm& hmm, std::size_t max_length, 
   };
   std::vector<Candidate> candidates;
   std::vector<Eigen::VectorXd> predicted;
+  std::vector<int> symbols;
   // history[k][b] = (parent in beam k-1, symbol) of entry b of the beam after k symbols.
   std::vector<std::vector<std::pair<std::size_t, int>>> history(1);
   for (std::size_t length = 0; length < max_length; ++length) {
@@ -167,10 +186,19 @@ std::vector<Prefix> beam_search(const WeightedHmm& hmm, std::size_t max_length, 
     for (std::size_t b = 0; b < beam.size(); ++b) {
       predicted[b] = predicted_state(hmm, beam[b], length);
       const Eigen::VectorXd scale = hmm.E.transpose() * predicted[b];  // V(o | prefix)
+      symbols.clear();
       for (int o = 0; o < m; ++o) {
-        if (scale(o) > 0.0) {
-          candidates.push_back({beam[b].log_probability + std::log(scale(o)), b, o});
-        }
+        if (scale(o) > 0.0) symbols.push_back(o);
+      }
+      // Only a parent's `width` best children can be among the `width` best of all.
+      if (symbols.size() > width) {
+        std::nth_element(
+            symbols.begin(), symbols.begin() + static_cast<std::ptrdiff_t>(width), symbols.end(),
+            [&scale](int x, int y) { return scale(x) != scale(y) ? scale(x) > scale(y) : x < y; });
+        symbols.resize(width);
+      }
+      for (int o : symbols) {
+        candidates.push_back({beam[b].log_probability + std::log(scale(o)), b, o});
       }
     }
     // A valid HMM always has a possible next symbol (each row of B sums to 1).

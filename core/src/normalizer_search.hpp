@@ -41,13 +41,18 @@ struct Prefix {
 struct ContinuationBound {
   std::vector<Eigen::VectorXd> scaled;
   std::vector<double> log_scale;
+  /// When asked for (one-symbol lookahead only): best_symbol[r][s] is the symbol o at which
+  /// u_r(s) = Σ_j a_sj E_j(o) u_{r-1}(j) is attained (lowest on ties); best_symbol[0] is empty.
+  std::vector<std::vector<int>> best_symbol;
 };
 
 /// Lookahead blocks are enumerated while M^L stays within this many blocks per step, L ≤ this.
 inline constexpr int kMaxLookahead = 4;
 
+/// `record_symbols` fills best_symbol and needs max_lookahead == 1.
 ContinuationBound continuation_bound(const WeightedHmm& hmm, std::size_t max_r,
-                                     int max_lookahead = kMaxLookahead);
+                                     int max_lookahead = kMaxLookahead,
+                                     bool record_symbols = false);
 
 /// Best prefix of every length 1..max_length (index = length) found by a beam of `width`.
 std::vector<Prefix> beam_search(const WeightedHmm& hmm, std::size_t max_length, std::size_t width,

@@ -15,7 +15,8 @@ set(AUGUR_CORE_TESTS
   numerics_test
   track_encoder_test
   mirror_test
-  density_hmm_test)
+  density_hmm_test
+  density_normalizer_test)
 foreach(test_name IN LISTS AUGUR_CORE_TESTS)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test_name}.cpp)
     add_executable(${test_name} ${test_name}.cpp)
