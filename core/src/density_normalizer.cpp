@@ -1,29 +1,34 @@
 // density_normalizer.cpp: certified bounds on max_O p(O_1..t | λ) of a DensityHmm, t = 1..T: box
 // surrogates searched by the discrete branch-and-bound above, real sequences improved by EM below.
 //
+// docs/density-normalizer.md states and proves what follows.
+//
 // Upper bound. Partition R^D into closed boxes C_1..C_M that cover it. For every state j and box
 // m let E_j(m) = Σ_k w_jk sup_{o∈C_m} N(o; μ_jk, σ²_jk) ≥ sup_{o∈C_m} b_j(o); the sup of a
 // diagonal Gaussian over a box is at its mean clamped into the box. Any O has each o_s in some
 // box m_s, and p(O) is a sum of products of non-negative factors, each b_j(o_s) ≤ E_j(m_s); so
 // p(O) ≤ V(m_1..m_t), the value of the weighted HMM (π, A, E) on that box sequence, and
-// max_O p(O) ≤ max_m V(m). The discrete branch-and-bound (normalizer_search.hpp) bounds the
-// right-hand side from above, certified, whether or not it finishes.
+// max_O p(O) ≤ max_m V(m) ≤ the one-box-lookahead bound max_m Σ_j π_j E_j(m) u_{t-1}(j)
+// (u as in the discrete normaliser). Where that is already close to the best real sequence,
+// the discrete branch-and-bound (normalizer_search.hpp) tightens it, pruning against the real
+// sequence's value; its result is an upper bound whether or not it finishes.
 //
 // Refinement. The bound is loose where one box holds the high parts of several components (a
-// box next to one mean that reaches towards another). After each round, the boxes of the best box
-// sequence of every length not yet exact are split, each where it lowers the surrogate most:
-// among cuts between the clamped means of the components that carry its bound, the one that
-// minimises the larger half's Σ_j γ_j E_j(half) / Σ_j γ_j E_j(box), with γ the surrogate's
-// posterior over states at the steps the box occupies (the exact change of V when the box occurs
-// once). Splitting never raises any E, so bounds only tighten.
+// box next to one mean that reaches towards another). Each round gives every box a weight per
+// state: its share of the bound, from the "flow" of the one-box-lookahead bound (add_flow())
+// and the surrogate posteriors along the branch-and-bound's best box sequence; then the heaviest
+// boxes are split, each where it lowers the bound most: among cuts between the clamped means of
+// the components that carry its bound, the one that minimises the larger half's
+// Σ_j g_j E_j(half) / Σ_j g_j E_j(box). Splitting never raises any E, so bounds only tighten.
+// Refinement stops when every length is exact, at max_rounds or max_boxes, or on a plateau.
 //
 // Lower bound. Real sequences: a beam search over sequences of component means, the best
 // sequence of length t-1 extended by one mean, the length-t prefix of the best length-(t+1)
-// sequence, and the real sequence inside each surrogate witness (every box's dominant mean clamped
-// into it); each improved by EM ascent (mean-shift for the Gaussian mixture p(O) over the t·D
-// vector O):  o_s ← (Σ_jk r_sjk Λ_jk)^-1 Σ_jk r_sjk Λ_jk μ_jk,  r_sjk = γ_s(j) w_jk N_jk(o_s) /
-// b_j(o_s), which never decreases p(O). The value reported is augur::log_likelihood of the
-// sequence, so it is achieved up to rounding.
+// sequence, and (in a few rounds) the real sequence inside the best box sequence (every box's
+// dominant mean clamped into it); each improved by EM ascent (mean-shift for the Gaussian
+// mixture p(O) over the t·D vector O):  o_s ← (Σ_jk r_sjk Λ_jk)^-1 Σ_jk r_sjk Λ_jk μ_jk,
+// r_sjk = γ_s(j) w_jk N_jk(o_s) / b_j(o_s), which never decreases p(O). The value reported is
+// augur::log_likelihood of the sequence, so it is achieved up to rounding.
 //
 // Across lengths only max_{t+1} ≤ max_t · β, β = max_j sup_o b_j(o) ≤ max E, carries (p(O, o) =
 // Σ_ij α_t(i) a_ij b_j(o) ≤ β p(O)); max_{t+1} ≤ max_t does not hold for densities.
@@ -312,9 +317,9 @@ class Ascent {
 
  private:
   /// Fills the within-state component posteriors, the scaled densities, α̂ and β̂ for `o`;
-  /// returns log p(o). Each step's densities are divided by the largest among the states the
-  /// step can reach (predicted weight > 0); unreachable states get 0, which changes nothing
-  /// (they have no weight in α̂, and β̂ matters only where α̂ > 0).
+  /// returns log p(o). Each step's component densities are divided by the largest among the
+  /// states the step can reach (predicted weight > 0); unreachable states get 0, which changes
+  /// nothing (they have no weight in α̂, and β̂ matters only where α̂ > 0).
   double forward_backward(const FeatureSequence& o) {
     const int n = tables_.states;
     const int k = tables_.components;
@@ -326,7 +331,6 @@ class Ascent {
     alpha_.resize(length * un);
     beta_.resize(length * un);
     scale_.resize(length);
-    log_b_.resize(un);
     predicted_.resize(un);
     double log_p = 0.0;
     for (std::size_t s = 0; s < length; ++s) {
@@ -343,17 +347,28 @@ class Ascent {
           }
         }
         predicted_[j] = predicted;
+        if (!(predicted > 0.0)) continue;
         double* own = component + static_cast<std::size_t>(j) * k;
         tables_.log_component_densities(j, o.row(static_cast<Eigen::Index>(s)).data(), own);
-        log_b_[j] = log_sum_exp(own, k);
-        // w_jk N_jk(o) / b_j(o): the posterior of component k within state j.
-        for (int c = 0; c < k; ++c) own[c] = k == 1 ? 1.0 : std::exp(own[c] - log_b_[j]);
-        if (predicted > 0.0) largest = std::max(largest, log_b_[j]);
+        for (int c = 0; c < k; ++c) largest = std::max(largest, own[c]);
       }
       if (largest == kNegInf) return kNegInf;
       double sum = 0.0;
       for (int j = 0; j < n; ++j) {
-        const double b = predicted_[j] > 0.0 ? std::exp(log_b_[j] - largest) : 0.0;
+        double* own = component + static_cast<std::size_t>(j) * k;
+        double b = 0.0;
+        if (predicted_[j] > 0.0) {
+          for (int c = 0; c < k; ++c) {
+            own[c] = std::exp(own[c] - largest);
+            b += own[c];
+          }
+          // w_jk N_jk(o) / b_j(o): the posterior of component k within state j.
+          if (b > 0.0) {
+            for (int c = 0; c < k; ++c) own[c] /= b;
+          }
+        } else {
+          std::fill(own, own + k, 0.0);
+        }
         b_[s * un + j] = b;
         alpha_[s * un + j] = predicted_[j] * b;
         sum += alpha_[s * un + j];
@@ -421,8 +436,7 @@ class Ascent {
   const DensityTables& tables_;
   std::vector<double> scaled_precision_;  // precision / the largest precision of its feature
   std::vector<double> component_;         // w_jk N_jk(o_s) / b_j(o_s), T × N·K
-  std::vector<double> b_;                 // b_j(o_s) / the step's largest reachable, T × N
-  std::vector<double> log_b_;             // scratch: log b_j(o_s)
+  std::vector<double> b_;                 // b_j(o_s) / the step's largest, T × N
   std::vector<double> predicted_;         // scratch: P(q_s = j | o_1..s-1)
   std::vector<double> alpha_;
   std::vector<double> beta_;
@@ -858,6 +872,7 @@ class DensityNormalizer {
     return value(b) > value(a) ? b : a;
   }
 
+  /// A box is cut at most this many times per round (each time the half keeping more).
   static constexpr int kSplitsPerBox = 4;
   /// Refinement stops once kPlateauRounds rounds in a row have closed less than kPlateauGain of
   /// the summed gap.
@@ -880,11 +895,10 @@ class DensityNormalizer {
   const double tolerance_;
   Ascent ascent_;
   std::vector<FeatureSequence> best_;  // the best real sequence of each length
-  std::vector<bool> polished_;
-  std::size_t round_ = 0;  // the refinement round under way
-  // whether its ascent ran to convergence
-  std::vector<double> lower_;  // its log p (log_likelihood)
-  std::vector<double> upper_;  // the certified upper bound so far
+  std::vector<bool> polished_;         // whether its ascent ran to convergence
+  std::vector<double> lower_;          // its log p (log_likelihood)
+  std::vector<double> upper_;          // the certified upper bound so far
+  std::size_t round_ = 0;              // the refinement round under way
 };
 
 std::string format_number(double x) {
