@@ -13,6 +13,7 @@ set(AUGUR_CORE_SOURCES
   src/baum_welch.cpp
   src/density_training.cpp
   src/normalizer.cpp
+  src/density_normalizer.cpp
   src/recognizer.cpp
   src/encoder.cpp
   src/mirror.cpp
