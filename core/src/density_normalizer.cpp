@@ -467,7 +467,7 @@ struct MeansProblem {
     const int n = tables.states;
     const int points = tables.states * tables.components;
     Eigen::MatrixXd log_e(n, points);
-    std::vector<double> scratch(static_cast<std::size_t>(tables.components));
+    std::vector<double> scratch(static_cast<std::size_t>(tables.padded_components));
     std::vector<double> out(static_cast<std::size_t>(n));
     for (int p = 0; p < points; ++p) {
       tables.log_densities(tables.means.data() + static_cast<std::size_t>(p) *
@@ -676,7 +676,7 @@ class DensityNormalizer {
     const std::size_t width = static_cast<std::size_t>(tables_.dimensions);
     const std::size_t points = tables_.means.size() / width;
     std::vector<double> log_b(static_cast<std::size_t>(tables_.states));
-    std::vector<double> scratch(static_cast<std::size_t>(tables_.components));
+    std::vector<double> scratch(static_cast<std::size_t>(tables_.padded_components));
     double best = kNegInf;
     std::size_t chosen = 0;
     std::vector<double> terms(static_cast<std::size_t>(tables_.states));

@@ -242,8 +242,9 @@ struct HmmKind<DensityHmm> {
     }
     return hmm;
   }
-  static std::optional<Error> check_bounds(const DensityHmm&, const std::vector<NormalizerBound>&) {
-    return std::nullopt;
+  static std::optional<Error> check_bounds(const DensityHmm& hmm,
+                                           const std::vector<NormalizerBound>& bounds) {
+    return check_density_normalizer(hmm, bounds);
   }
   static std::optional<Error> check_mirror(const DensityHmm& hmm, const EncoderSpec& encoder) {
     return check_mirror_tied(hmm, encoder.mirror_feature_signs());
@@ -397,6 +398,14 @@ nlohmann::json behavior_model_to_json(const DensityBehaviorModel& model) {
 BehaviorModel with_normalizer(BehaviorModel model, const NormalizerOptions& options) {
   if (model.normalizer.empty()) {
     model.normalizer = compute_normalizer(model.hmm, normalizer_horizon(model), options);
+  }
+  return model;
+}
+
+DensityBehaviorModel with_normalizer(DensityBehaviorModel model,
+                                     const DensityNormalizerOptions& options) {
+  if (model.normalizer.empty()) {
+    model.normalizer = compute_density_normalizer(model.hmm, normalizer_horizon(model), options);
   }
   return model;
 }

@@ -27,6 +27,9 @@ struct ModelScoreRecord {
 };
 
 /// The C++ side of augur_msgs::msg::BehaviorEstimate (field for field).
+/// EstimateRecord::symbol of an event that has no symbol (a feature vector, for density models).
+inline constexpr std::uint32_t kNoSymbol = 0xFFFFFFFFu;
+
 struct EstimateRecord {
   Stamp stamp;
   std::string frame_id;
@@ -34,6 +37,7 @@ struct EstimateRecord {
   std::string encoder;
   std::uint64_t episode = 0;
   std::uint32_t t = 0;
+  /// The event's symbol; kNoSymbol for an event of a feature encoder (density models).
   std::uint32_t symbol = 0;
   std::vector<ModelScoreRecord> scores;
   std::string most_likely;

@@ -21,6 +21,7 @@ RecognitionGroup::RecognitionGroup(std::string encoder_key, std::optional<Encode
     channel_ = encoder->observation_channel();
     num_symbols_ = encoder->alphabet_size();
     if (encoder->tracks_based()) heading_encoder_.emplace(encoder->track);
+    if (encoder->feature_based()) feature_encoder_.emplace(*encoder);
     encoder_spec_ = encoder;
   }
   restart(catalog, true);
@@ -58,7 +59,7 @@ void RecognitionGroup::open_sessions(
 }
 
 void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_encoder) {
-  if (recognition_.continuous() && !raw_) {
+  if (recognition_.continuous() && !raw_ && !feature_encoder_.has_value()) {
     close();
     ++episode_;
     length_ = 0;
@@ -77,6 +78,9 @@ void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_enco
   revision_ = catalog.revision;
   open_sessions(catalog.with_encoder(encoder_key_), false);
   if (reset_encoder && heading_encoder_.has_value()) heading_encoder_->reset();
+  if (reset_encoder && feature_encoder_.has_value()) feature_encoder_->reset();
+  // Feature vectors are not kept, so a density model added mid-episode joins at the next one.
+  history_complete_ = !feature_encoder_.has_value();
 }
 
 std::size_t RecognitionGroup::reconcile(const registry::Catalog& catalog) {
@@ -139,6 +143,17 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
     }
     return estimates;
   }
+  if (feature_encoder_.has_value()) {
+    if (const auto features = feature_encoder_->observe(sample)) {
+      trace::mark(trace::kEncoded);
+      const auto feed = [&](registry::ScoringSession& session) {
+        session.observe_features(features->data(), static_cast<std::size_t>(features->size()));
+      };
+      estimates.push_back(score_event(feed, -1, stamp, frame_id, agent_id, policy, catalog,
+                                      scoring_failures));
+    }
+    return estimates;
+  }
   if (!raw_) return estimates;
   // Raw-sample plugins decide their own events; each one that fires gets its own estimate.
   for (auto& scored : models_) {
@@ -167,6 +182,16 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
   if (spotter_.has_value()) {
     return spot(symbol, std::nullopt, stamp, frame_id, agent_id, scoring_failures);
   }
+  const auto feed = [symbol](registry::ScoringSession& session) { session.observe(symbol); };
+  return score_event(feed, symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures);
+}
+
+template <class Feed>
+EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const Stamp& stamp,
+                                             const std::string& frame_id, std::uint64_t agent_id,
+                                             const EpisodePolicy& policy,
+                                             const registry::Catalog& catalog,
+                                             std::uint64_t& scoring_failures) {
   const double longest = longest_expected_length();
   if (policy.max_length_factor > 0.0 && longest > 0.0 &&
       static_cast<double>(length_) >= std::ceil(policy.max_length_factor * longest)) {
@@ -177,7 +202,7 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
     // A session that throws (a failing plugin) is dropped for the rest of this episode.
     for (std::size_t i = models_.size(); i-- > 0;) {
       try {
-        models_[i].session->observe(symbol);
+        feed(*models_[i].session);
       } catch (const std::exception&) {
         ++scoring_failures;
         models_.erase(models_.begin() + static_cast<std::ptrdiff_t>(i));
@@ -201,7 +226,7 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
   }
   trace::mark(trace::kScored);
   ++length_;
-  if (history_.size() < kMaxHistory) {
+  if (symbol >= 0 && history_.size() < kMaxHistory) {
     history_.push_back(symbol);
   } else {
     history_complete_ = false;
@@ -280,7 +305,7 @@ EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry:
   estimate.encoder = encoder_name();
   estimate.episode = episode_;
   estimate.t = static_cast<std::uint32_t>(length_);
-  estimate.symbol = static_cast<std::uint32_t>(symbol);
+  estimate.symbol = symbol >= 0 ? static_cast<std::uint32_t>(symbol) : kNoSymbol;
 
   std::vector<double> log_p;
   log_p.reserve(scores.size());

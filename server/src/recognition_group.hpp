@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "augur/core/encoder.hpp"
+#include "augur/core/feature_encoder.hpp"
 #include "augur/registry/registry.hpp"
 #include "config.hpp"
 #include "estimate.hpp"
@@ -46,7 +47,12 @@ class RecognitionGroup {
   /// The channel name observations carry for this group ("" for raw-sample plugins).
   const std::string& channel() const { return channel_; }
   bool consumes_raw_samples() const { return raw_; }
-  bool track_fed() const { return heading_encoder_.has_value() || raw_; }
+  bool track_fed() const {
+    return heading_encoder_.has_value() || feature_encoder_.has_value() || raw_;
+  }
+  /// True for the groups of density models, fed feature vectors by a feature encoder. They are
+  /// scored in episodes whatever the recognition mode (the spotter works on symbols).
+  bool feature_fed() const { return feature_encoder_.has_value(); }
   int num_symbols() const { return num_symbols_; }
   std::uint64_t episode() const { return episode_; }
   std::size_t length() const { return length_; }
@@ -72,8 +78,8 @@ class RecognitionGroup {
   /// `reset_encoder` also forgets the track encoder's heading (a new track, lost, standstill).
   void restart(const registry::Catalog& catalog, bool reset_encoder);
 
-  /// Encodes one track sample (heading-change groups) or hands it to raw-sample plugins, and
-  /// returns the estimates of the events it completed (usually none).
+  /// Encodes one track sample (symbol or feature encoder groups) or hands it to raw-sample
+  /// plugins, and returns the estimates of the events it completed (usually none).
   std::vector<EstimateRecord> observe_sample(const TrackSample& sample, const Stamp& stamp,
                                              const std::string& frame_id, std::uint64_t agent_id,
                                              const EpisodePolicy& policy,
@@ -89,6 +95,13 @@ class RecognitionGroup {
     std::shared_ptr<const registry::Model> model;
     std::unique_ptr<registry::ScoringSession> session;
   };
+  /// One event in the episodes mode: `feed` adds it to a session (a symbol, or a feature vector
+  /// with symbol -1); the episode rules, the history and the estimate are the same for both.
+  template <class Feed>
+  EstimateRecord score_event(const Feed& feed, int symbol, const Stamp& stamp,
+                             const std::string& frame_id, std::uint64_t agent_id,
+                             const EpisodePolicy& policy, const registry::Catalog& catalog,
+                             std::uint64_t& scoring_failures);
   /// Sessions for `models`, dropping (and counting) any that fails to create.
   void open_sessions(const std::vector<std::shared_ptr<const registry::Model>>& models,
                      bool replay_history);
@@ -109,6 +122,7 @@ class RecognitionGroup {
   int num_symbols_ = 0;
   std::optional<EncoderSpec> encoder_spec_;
   std::optional<TrackEncoder> heading_encoder_;
+  std::optional<FeatureEncoder> feature_encoder_;
   std::vector<Scored> models_;  // sorted by name
   std::uint64_t revision_ = 0;
   std::uint64_t episode_ = 0;

@@ -51,7 +51,8 @@ void Shard::apply_catalog(registry::Snapshot snapshot) {
     if (!models.empty()) info.spec = models.front()->encoder();
     if (info.spec.has_value()) info.channel = info.spec->observation_channel();
     info.track_fed =
-        key == registry::kRawEncoderKey || (info.spec.has_value() && info.spec->tracks_based());
+        key == registry::kRawEncoderKey ||
+        (info.spec.has_value() && (info.spec->tracks_based() || info.spec->feature_based()));
     encoders_.push_back(std::move(info));
   }
   // Every agent catches up now, so that a model deleted from the directory ends its sessions

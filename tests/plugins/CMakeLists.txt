@@ -53,7 +53,8 @@ function(augur_plugin_test name label)
     AUGUR_TEST_SO_DIR="${AUGUR_TEST_SO_DIR}"
     AUGUR_EXAMPLE_SO_DIR="$<TARGET_FILE_DIR:square_cdhmm>"
     AUGUR_EXAMPLE_JSON_DIR="${PROJECT_SOURCE_DIR}/plugins/examples/exported"
-    AUGUR_PLUGIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+    AUGUR_PLUGIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+    AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}")
   add_dependencies(${name} ${AUGUR_TEST_PLUGINS} zigzag_demo square_cdhmm)
   augur_strict_warnings(${name})
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)

@@ -2,6 +2,7 @@
 // dlopen, no inotify).
 #include <fstream>
 
+#include "augur/core/density_algorithms.hpp"
 #include "plugin_test_support.hpp"
 
 namespace augur::test {
@@ -262,6 +263,48 @@ TEST(RegistryCatalog, EntriesDescribeEachModel) {
   EXPECT_GE(m.load_time, before);
   EXPECT_EQ(snapshot->encoder_keys().size(), 2u);
   EXPECT_EQ(snapshot->with_encoder("raw").size(), 1u);
+}
+
+// A density model file (tests/data/models/valid/square_corners.json) loads with its normaliser
+// computed; its sessions take feature vectors only, score them as core's DensityForwardFilter
+// does, and a bad vector changes nothing.
+TEST(RegistryCatalog, DensityModelsAreServedAndTakeFeatureVectorsOnly) {
+  TempDir dir;
+  copy_file(std::string(AUGUR_TEST_DATA_DIR) + "/models/valid/square_corners.json",
+            dir / "corners.json");
+  ModelRegistry registry(dir.path(), no_watch());
+  registry.start();
+  const auto snapshot = registry.snapshot();
+  ASSERT_EQ(snapshot->models.size(), 1u) << snapshot->entries.front().last_error;
+  const auto& model = snapshot->models.front();
+  EXPECT_TRUE(model->consumes_features());
+  EXPECT_FALSE(model->consumes_raw_samples());
+  EXPECT_EQ(model->behavior_model(), nullptr);
+  ASSERT_NE(model->density_model(), nullptr);
+  EXPECT_FALSE(model->density_model()->normalizer.empty());
+  EXPECT_EQ(model->entry().num_states, 2);
+  EXPECT_EQ(model->entry().num_symbols, 0);
+  EXPECT_EQ(model->entry().encoder, model->density_model()->encoder.key());
+
+  auto session = model->create_session();
+  EXPECT_THROW(session->observe(0), std::logic_error);
+  const double bad[2] = {90.0, NAN};
+  EXPECT_THROW(session->observe_features(bad, 2), std::invalid_argument);
+  EXPECT_THROW(session->observe_features(bad, 1), std::invalid_argument);
+  EXPECT_EQ(session->current().length, 0u);
+  DensityForwardFilter filter(model->density_model()->hmm);
+  for (const Eigen::Vector2d& f : {Eigen::Vector2d(88.0, 0.0), Eigen::Vector2d(-91.0, 0.05)}) {
+    const registry::Score& score = session->observe_features(f.data(), 2);
+    EXPECT_EQ(score.log_p, filter.observe(f));
+    EXPECT_EQ(score.symbol, -1);
+    EXPECT_GT(score.likelihood, 0.0);
+    EXPECT_LE(score.likelihood, 1.0);
+  }
+  // A symbol model's session refuses feature vectors.
+  write_file(dir / "m.json", signature_model("m", 1));
+  const auto both = registry.rescan();
+  ASSERT_EQ(both->models.size(), 2u);
+  EXPECT_THROW(both->find("m")->create_session()->observe_features(bad, 2), std::logic_error);
 }
 
 // A missing models directory is reported, not crashed on.

@@ -5,6 +5,9 @@
 #include <filesystem>
 
 #include "augur/core/algorithms.hpp"
+#include "augur/core/density_algorithms.hpp"
+#include "augur/core/feature_encoder.hpp"
+#include "augur/core/model.hpp"
 #include "system_support.hpp"
 
 namespace augur::test {
@@ -132,6 +135,71 @@ TEST(ScoringSystem, AgentsInterleavedInFramesAreIndependent) {
     std::vector<int> symbols;
     for (int step = 0; step < kSteps; ++step) symbols.push_back((agent + step) % 3);
     EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(hmm, symbols), 1e-9);
+  }
+}
+
+// A density model (Gaussian emissions over turn_deg and log_leg_ratio) is fed the feature vector
+// of each corner of a track: one estimate per corner, with no symbol, scored in episodes even
+// in the continuous mode, its log p that of the features the track encoder measures (a turn
+// within a degree of 90°, a leg ratio of 1 after the first) under the model's density.
+TEST(ScoringSystem, DensityModelsScoreTheFeaturesOfTracks) {
+  TempDir models;
+  const nlohmann::json model = {
+      {"format", "augur.behavior/1"},
+      {"name", "corners"},
+      {"version", "1"},
+      {"encoder", {{"name", "track_features"}, {"features", {"turn_deg", "log_leg_ratio"}}}},
+      {"hmm",
+       {{"pi", {1.0}},
+        {"A", {{1.0}}},
+        {"emissions", {{{"weights", {1.0}}, {"means", {{90.0, 0.0}}}, {"variances", {{25.0, 0.01}}}}}}}},
+      {"expected_length", 4},
+      {"threshold", 0.01}};
+  write_file(models.file("corners.json"), model.dump());
+  Daemon daemon(171, models.path(), {"--workers", "0"});
+  TestBus bus(171);
+  bus.wait_for_daemon();
+
+  // A 2 m square at 0.5 m/s, 20 Hz, positions integrated from the velocity.
+  std::vector<std::pair<double, TestBus::TrackState>> samples;
+  std::vector<TrackSample> track;
+  double x = 0.0, y = 0.0, t = 500.0;
+  for (int leg = 0; leg < 5; ++leg) {
+    const double heading = leg * M_PI / 2;
+    for (int i = 0; i < 80; ++i, t += 0.05) {
+      const double vx = 0.5 * std::cos(heading), vy = 0.5 * std::sin(heading);
+      samples.push_back({t, {9, x, y, vx, vy}});
+      track.push_back({t, x, y, vx, vy});
+      x += vx * 0.05;
+      y += vy * 0.05;
+    }
+  }
+  for (const auto& [when, state] : samples) bus.publish_tracks({state}, when);
+  const auto estimates = bus.take_estimates(4);
+  ASSERT_EQ(estimates.size(), 4u) << daemon.log();
+
+  const DensityBehaviorModel density = density_behavior_model_from_json(model, "corners.json");
+  FeatureEncoder encoder(density.encoder);
+  std::vector<Eigen::VectorXd> features;
+  for (const TrackSample& sample : track) {
+    if (auto f = encoder.observe(sample)) features.push_back(*f);
+  }
+  ASSERT_EQ(features.size(), 4u);
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_NEAR(features[i](0), 90.0, 1.0);
+    EXPECT_NEAR(features[i](1), 0.0, 0.05);
+    FeatureSequence prefix(static_cast<Eigen::Index>(i + 1), 2);
+    for (std::size_t k = 0; k <= i; ++k) prefix.row(static_cast<Eigen::Index>(k)) = features[k].transpose();
+    const auto& estimate = estimates[i];
+    EXPECT_EQ(estimate.at("encoder"), "track_features");
+    EXPECT_EQ(estimate.at("symbol"), 4294967295u);
+    EXPECT_EQ(estimate.at("t"), i + 1);
+    EXPECT_EQ(estimate.at("scores")[0].at("model"), "corners");
+    EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(density.hmm, prefix),
+                1e-9);
+    EXPECT_GT(estimate.at("scores")[0].at("likelihood").get<double>(), 0.0);
+    EXPECT_LE(estimate.at("scores")[0].at("likelihood").get<double>(), 1.0 + 1e-12);
+    EXPECT_TRUE(estimate.at("next_symbol_probabilities").empty());
   }
 }
 

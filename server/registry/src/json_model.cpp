@@ -1,9 +1,11 @@
-// json_model.cpp: JSON behavior models in the registry, scored with core's ForwardFilter.
+// json_model.cpp: JSON behavior models in the registry, scored with core's ForwardFilter (symbols)
+// or DensityForwardFilter (feature vectors).
 #include <chrono>
 #include <cmath>
 #include <stdexcept>
 #include <utility>
 
+#include "augur/core/density_algorithms.hpp"
 #include "augur/core/forward_filter.hpp"
 #include "augur/core/model.hpp"
 #include "augur/core/recognizer.hpp"
@@ -71,12 +73,74 @@ class JsonModel final : public Model {
   }
 };
 
-}  // namespace
+/// One agent under one density model: core's DensityForwardFilter plus the paper's L_i, with
+/// the normaliser extended past its table by the model's growth bound.
+class DensitySession final : public ScoringSession {
+ public:
+  explicit DensitySession(std::shared_ptr<const Model> model)
+      : model_(std::move(model)),
+        density_(model_->density_model()),
+        filter_(density_->hmm),
+        log_growth_(density_log_growth(density_->hmm)) {
+    reset();
+  }
 
-std::shared_ptr<const Model> load_json_model(const std::string& path,
-                                             const RegistryOptions& options) {
-  BehaviorModel parsed =
-      behavior_model_from_json(read_json_file(path, options.max_json_bytes), path);
+  const Score& observe(int) override {
+    throw std::logic_error("model \"" + model_->name() +
+                           "\" consumes feature vectors, not observation symbols");
+  }
+
+  std::optional<Score> observe_sample(const TrackSample&) override {
+    throw std::logic_error("model \"" + model_->name() +
+                           "\" consumes feature vectors, not raw track samples");
+  }
+
+  const Score& observe_features(const double* features, std::size_t size) override {
+    // observe() checks the size and the values before it changes anything.
+    const double log_p = filter_.observe(
+        Eigen::Map<const Eigen::VectorXd>(features, static_cast<Eigen::Index>(size)));
+    const std::size_t t = filter_.length();
+    const Likelihood l = nonexclusive_likelihood(log_p, t, density_->expected_length,
+                                                 density_->normalizer, log_growth_);
+    score_.log_p = log_p;
+    score_.likelihood = l.value;
+    score_.likelihood_exact = l.exact;
+    score_.fraction = static_cast<double>(t) / density_->expected_length;
+    score_.occurring = l.value >= density_->threshold;
+    score_.length = t;
+    score_.symbol = -1;
+    return score_;
+  }
+
+  void reset() override {
+    filter_.reset();
+    score_ = Score{};
+  }
+
+  const Score& current() const override { return score_; }
+
+ private:
+  std::shared_ptr<const Model> model_;  // keeps density_ alive
+  std::shared_ptr<const DensityBehaviorModel> density_;
+  DensityForwardFilter filter_;
+  double log_growth_;
+  Score score_;
+};
+
+class DensityJsonModel final : public Model {
+ public:
+  DensityJsonModel(CatalogEntry entry, EncoderSpec encoder,
+                   std::shared_ptr<const DensityBehaviorModel> density)
+      : Model(std::move(entry), std::move(encoder), nullptr, std::move(density)) {}
+
+  std::unique_ptr<ScoringSession> create_session() const override {
+    return std::make_unique<DensitySession>(shared_from_this());
+  }
+};
+
+// A file whose normaliser would take more than the registry computes is refused.
+template <class Parsed>
+void check_horizon(const Parsed& parsed, const std::string& path) {
   const std::size_t horizon = normalizer_horizon(parsed);
   if (parsed.normalizer.empty() && horizon > kMaxNormalizerHorizon) {
     throw Error("augur.registry.104", path, "/expected_length",
@@ -86,22 +150,47 @@ std::shared_ptr<const Model> load_json_model(const std::string& path,
                     std::to_string(kMaxNormalizerHorizon) +
                     "); precompute \"normalizer\" with `augur normalize`");
   }
-  auto behavior =
-      std::make_shared<const BehaviorModel>(with_normalizer(std::move(parsed), options.normalizer));
+}
 
+// The catalogue entry of a loaded model of either kind.
+template <class Behavior>
+CatalogEntry loaded_entry(const Behavior& behavior, const std::string& path) {
   CatalogEntry entry;
-  entry.name = behavior->name;
-  entry.version = behavior->version;
-  entry.description = behavior->description;
+  entry.name = behavior.name;
+  entry.version = behavior.version;
+  entry.description = behavior.description;
   entry.source_file = path;
   entry.kind = ModelKind::json;
-  entry.num_states = behavior->hmm.num_states();
-  entry.num_symbols = behavior->hmm.num_symbols();
-  entry.expected_length = behavior->expected_length;
-  entry.threshold = behavior->threshold;
-  entry.encoder = behavior->encoder.key();
+  entry.num_states = behavior.hmm.num_states();
+  entry.expected_length = behavior.expected_length;
+  entry.threshold = behavior.threshold;
+  entry.encoder = behavior.encoder.key();
   entry.status = ModelStatus::loaded;
   entry.load_time = std::chrono::system_clock::now();
+  return entry;
+}
+
+}  // namespace
+
+std::shared_ptr<const Model> load_json_model(const std::string& path,
+                                             const RegistryOptions& options) {
+  const nlohmann::json json = read_json_file(path, options.max_json_bytes);
+  if (is_density_model_json(json)) {
+    DensityBehaviorModel parsed = density_behavior_model_from_json(json, path);
+    check_horizon(parsed, path);
+    auto density = std::make_shared<const DensityBehaviorModel>(
+        with_normalizer(std::move(parsed), options.density_normalizer));
+    CatalogEntry entry = loaded_entry(*density, path);
+    EncoderSpec encoder = density->encoder;
+    return std::make_shared<DensityJsonModel>(std::move(entry), std::move(encoder),
+                                              std::move(density));
+  }
+  BehaviorModel parsed = behavior_model_from_json(json, path);
+  check_horizon(parsed, path);
+  auto behavior =
+      std::make_shared<const BehaviorModel>(with_normalizer(std::move(parsed), options.normalizer));
+  CatalogEntry entry = loaded_entry(*behavior, path);
+  entry.num_symbols = behavior->hmm.num_symbols();
   EncoderSpec encoder = behavior->encoder;
   return std::make_shared<JsonModel>(std::move(entry), std::move(encoder), std::move(behavior));
 }

@@ -17,6 +17,7 @@
 #include <map>
 #include <mutex>
 #include <set>
+#include <stdexcept>
 #include <utility>
 
 #include "loaders.hpp"
@@ -28,6 +29,11 @@ const char* to_string(ModelKind kind) {
 }
 const char* to_string(ModelStatus status) {
   return status == ModelStatus::loaded ? "loaded" : "error";
+}
+
+const Score& ScoringSession::observe_features(const double*, std::size_t) {
+  throw std::logic_error("this model consumes observation symbols or raw samples, not feature "
+                         "vectors");
 }
 
 std::shared_ptr<const Model> Catalog::find(std::string_view name) const {

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "augur/core/density_hmm.hpp"
+#include "augur/core/density_normalizer.hpp"
 #include "augur/core/encoder.hpp"
 #include "augur/core/error.hpp"
 #include "augur/core/hmm.hpp"
@@ -122,5 +123,8 @@ std::size_t normalizer_horizon(const BehaviorModelOf<HmmType>& model) {
 
 /// Returns `model` with its normaliser computed up to normalizer_horizon(), unless present.
 BehaviorModel with_normalizer(BehaviorModel model, const NormalizerOptions& options = {});
+/// The same for a density model (compute_density_normalizer, docs/density-normalizer.md).
+DensityBehaviorModel with_normalizer(DensityBehaviorModel model,
+                                     const DensityNormalizerOptions& options = {});
 
 }  // namespace augur

@@ -16,6 +16,7 @@
 
 #include "augur/core/encoder.hpp"
 #include "augur/core/model.hpp"
+#include "augur/core/density_normalizer.hpp"
 #include "augur/core/normalizer.hpp"
 
 namespace augur::registry {
@@ -56,7 +57,7 @@ struct CatalogEntry {
   std::string source_file;  ///< absolute path of the file in the models directory
   ModelKind kind = ModelKind::json;
   int num_states = 0;            ///< N; 0 when unknown (e.g. a plugin without HMM parameters)
-  int num_symbols = 0;           ///< M
+  int num_symbols = 0;           ///< M; 0 for a density model (it takes feature vectors)
   double expected_length = 0.0;  ///< T_i, in events
   double threshold = 0.0;        ///< L_i at or above which the behavior is "occurring"
   std::string encoder;           ///< EncoderSpec::key(), or kRawEncoderKey for raw-sample plugins
@@ -104,6 +105,12 @@ class ScoringSession {
   ///         plugin rejects the sample (not finite, time going backwards).
   virtual std::optional<Score> observe_sample(const TrackSample& sample) = 0;
 
+  /// Adds one feature vector (D values, the encoder's features) and returns the updated score;
+  /// only density models consume them (consumes_features()).
+  /// @throws std::logic_error for every other model; std::invalid_argument when the size is not
+  ///         D or a value is not finite (nothing is changed then).
+  virtual const Score& observe_features(const double* features, std::size_t size);
+
   /// Forgets every observation (a new episode).
   virtual void reset() = 0;
 
@@ -130,6 +137,8 @@ class Model : public std::enable_shared_from_this<Model> {
 
   /// True for plugins that take raw track samples (entry().encoder == kRawEncoderKey).
   bool consumes_raw_samples() const { return entry_.encoder == kRawEncoderKey; }
+  /// True for density models, fed feature vectors by a feature encoder ("track_features").
+  bool consumes_features() const { return density_model_ != nullptr; }
 
   /// The encoder that feeds this model; nothing for raw-sample plugins.
   const std::optional<EncoderSpec>& encoder() const { return encoder_; }
@@ -139,6 +148,11 @@ class Model : public std::enable_shared_from_this<Model> {
   /// augur::RecognizerSet instead of through create_session(); both give the same log P and L.
   /// nullptr for plugins without HMM parameters.
   const std::shared_ptr<const BehaviorModel>& behavior_model() const { return behavior_model_; }
+  /// The density model (with its normaliser computed) of a JSON density model; nullptr for
+  /// every other model.
+  const std::shared_ptr<const DensityBehaviorModel>& density_model() const {
+    return density_model_;
+  }
 
   /// A fresh session for one agent. The session holds this model (shared_from_this()).
   /// @throws augur::Error [augur.plugin.301] when a plugin fails to create a session.
@@ -146,15 +160,18 @@ class Model : public std::enable_shared_from_this<Model> {
 
  protected:
   Model(CatalogEntry entry, std::optional<EncoderSpec> encoder,
-        std::shared_ptr<const BehaviorModel> behavior_model)
+        std::shared_ptr<const BehaviorModel> behavior_model,
+        std::shared_ptr<const DensityBehaviorModel> density_model = nullptr)
       : entry_(std::move(entry)),
         encoder_(std::move(encoder)),
-        behavior_model_(std::move(behavior_model)) {}
+        behavior_model_(std::move(behavior_model)),
+        density_model_(std::move(density_model)) {}
 
  private:
   CatalogEntry entry_;
   std::optional<EncoderSpec> encoder_;
   std::shared_ptr<const BehaviorModel> behavior_model_;
+  std::shared_ptr<const DensityBehaviorModel> density_model_;
 };
 
 /// An immutable snapshot of the registry: every file's entry and every serving model.
@@ -189,6 +206,8 @@ struct RegistryOptions {
   std::string plugin_copy_dir;
   /// Used to compute the normaliser of models that do not carry one.
   NormalizerOptions normalizer;
+  /// The same for density models.
+  DensityNormalizerOptions density_normalizer;
   /// Files larger than this are rejected before they are read (JSON) or copied (.so).
   std::size_t max_json_bytes = kMaxModelFileBytes;
   std::size_t max_plugin_bytes = 256u * 1024u * 1024u;
@@ -199,7 +218,8 @@ struct RegistryOptions {
 
 /// Watches a models directory and keeps an atomically swapped catalogue of its models.
 ///
-/// - Files named *.json are behavior models (augur::load_behavior_model, then with_normalizer);
+/// - Files named *.json are behavior models (augur::load_behavior_model, then with_normalizer),
+///   discrete or density models (a density HMM, fed feature vectors; docs/model-format.md);
 ///   files named *.so are plugins (plugins/include/augur/plugin.h). Hidden files (".x") and
 ///   other names are ignored.
 /// - Every file is validated fully before anything is swapped in. A bad file never replaces a
