@@ -2,10 +2,12 @@
 find_package(CLI11 REQUIRED)
 
 # The CLI's pure parts (no DDS), unit-tested and fuzzed on their own: track files for
-# publish-tracks, the lines of recordings, and the per-agent view of watch.
+# publish-tracks, the lines of recordings, the offline commands' model and sequence files, and
+# the per-agent view of watch.
 add_library(augur_cli_support STATIC
   track_files.cpp
   recording_lines.cpp
+  offline_io.cpp
   training_set.cpp
   watch_view.cpp)
 add_library(augur::cli_support ALIAS augur_cli_support)
@@ -16,6 +18,7 @@ augur_strict_warnings(augur_cli_support)
 add_executable(augur
   main.cpp
   offline_commands.cpp
+  train_command.cpp
   encode_command.cpp
   train_set_command.cpp
   plugin_commands.cpp

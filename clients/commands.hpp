@@ -5,8 +5,12 @@
 
 namespace augur::cli {
 
-/// validate, score, decode, train, normalize, sample (offline_commands.cpp).
+/// validate, score, posterior, predict, decode, train, normalize, sample (offline_commands.cpp),
+/// for discrete and density models.
 void register_offline_commands(CLI::App& app);
+/// train: Baum-Welch from a model or from scratch (train_command.cpp); registered by
+/// register_offline_commands().
+void register_train_command(CLI::App& app);
 /// encode: recorded tracks to symbol sequences (encode_command.cpp).
 void register_encode_command(CLI::App& app);
 /// train-set: a behavior set to a directory of trained models (train_set_command.cpp).

@@ -293,6 +293,20 @@ nlohmann::json selection_candidates_json(const SelectionResult& selected, bool h
   return candidates;
 }
 
+nlohmann::json selection_candidates_json(const DensitySelectionResult& selected, bool heldout) {
+  nlohmann::json candidates = nlohmann::json::array();
+  for (const DensitySelectionCandidate& candidate : selected.candidates) {
+    nlohmann::json entry = {{"states", candidate.states},
+                            {"components", candidate.components},
+                            {"parameters", candidate.parameters},
+                            {"loglik", json_number(candidate.loglik)},
+                            {"bic", json_number(candidate.bic)}};
+    if (heldout) entry["heldout_loglik"] = json_number(candidate.heldout_loglik);
+    candidates.push_back(entry);
+  }
+  return candidates;
+}
+
 nlohmann::json mirror_provenance(int base_states) {
   return {{"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
           {"base_states", base_states}};

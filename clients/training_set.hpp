@@ -10,6 +10,7 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
+#include "augur/core/density_training.hpp"
 #include "augur/core/encoder.hpp"
 #include "recording_lines.hpp"
 
@@ -77,6 +78,8 @@ double choose_threshold(const std::vector<double>& own, const std::vector<double
 /// The "candidates" of a model's training.selection: states, parameters, log-likelihood, BIC and,
 /// with held-out selection, the held-out log-likelihood of each size tried.
 nlohmann::json selection_candidates_json(const SelectionResult& selected, bool heldout);
+/// The same for a density model, with each candidate's components K.
+nlohmann::json selection_candidates_json(const DensitySelectionResult& selected, bool heldout);
 
 /// The "mirror" entry of a mirror-tied model's training section.
 nlohmann::json mirror_provenance(int base_states);
