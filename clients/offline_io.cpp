@@ -107,13 +107,13 @@ void check_symbols(const std::vector<Sequence>& sequences, int num_symbols,
 }
 
 std::vector<FeatureSequence> feature_sequences_from_json(const nlohmann::json& json,
-                                                         const std::string& path, int dimensions) {
+                                                         const std::string& path, int dimensions,
+                                                         const std::string& dimensions_source) {
   if (!json.is_array()) {
     throw Error("augur.cli.601", path, "/",
                 "expected an array of sequences (arrays of feature vectors)");
   }
-  const bool from_model = dimensions > 0;
-  std::string first_row;  // where D was taken from, without a model
+  std::string source = dimensions_source;  // where D comes from
   std::vector<FeatureSequence> sequences;
   sequences.reserve(json.size());
   for (std::size_t s = 0; s < json.size(); ++s) {
@@ -135,14 +135,12 @@ std::vector<FeatureSequence> feature_sequences_from_json(const nlohmann::json& j
       }
       if (dimensions == 0) {
         dimensions = static_cast<int>(row.size());
-        first_row = pointer(s, t);
+        source = "as the file's first, " + pointer(s, t);
       }
       if (row.size() != static_cast<std::size_t>(dimensions)) {
-        throw Error(
-            "augur.cli.609", path, pointer(s, t),
-            "a feature vector of " + std::to_string(row.size()) +
-                " values, expected D = " + std::to_string(dimensions) +
-                (from_model ? " (the model's)" : " (as the file's first, " + first_row + ")"));
+        throw Error("augur.cli.609", path, pointer(s, t),
+                    "a feature vector of " + std::to_string(row.size()) + " values, expected D = " +
+                        std::to_string(dimensions) + " (" + source + ")");
       }
     }
     FeatureSequence sequence(static_cast<Eigen::Index>(rows.size()), std::max(dimensions, 0));

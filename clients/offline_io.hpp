@@ -50,13 +50,14 @@ void check_symbols(const std::vector<Sequence>& sequences, int num_symbols,
                    const std::string& path);
 
 /// A feature sequence file: a JSON array of sequences, each an array of T rows of D finite
-/// numbers (T may be 0). `dimensions` > 0 is the D every row must have (the model's); 0 takes D
-/// from the first row of the file.
+/// numbers (T may be 0). `dimensions` > 0 is the D every row must have, and `dimensions_source`
+/// says where it comes from in messages ("the model's"); 0 takes D from the file's first row.
 /// @throws augur::Error [augur.cli.601] (not an array of arrays), [augur.cli.608] (a row that is
 ///         not an array of numbers, or a value that is not a finite number), [augur.cli.609] (a row
 ///         of another length than D), naming `path` and the pointer /sequence/step(/feature).
-std::vector<FeatureSequence> feature_sequences_from_json(const nlohmann::json& json,
-                                                         const std::string& path, int dimensions);
+std::vector<FeatureSequence> feature_sequences_from_json(
+    const nlohmann::json& json, const std::string& path, int dimensions,
+    const std::string& dimensions_source = "the model's");
 /// The feature sequence file format: rows of full-precision numbers.
 nlohmann::json feature_sequences_to_json(const std::vector<FeatureSequence>& sequences);
 

@@ -48,7 +48,7 @@ struct TrainArguments {
   double weights_pseudocount = std::nan("");
   double variance_floor = std::nan("");  // NaN: VarianceFloor's default
   double variance_floor_relative = std::nan("");
-  std::vector<double> variance_floor_per_feature;
+  std::string variance_floor_per_feature;  // comma-separated numbers
   std::string restart_init = "kmeans";
   int kmeans_iterations = 50;
   std::vector<std::string> sequence_files;
@@ -139,6 +139,31 @@ void check_given_options(const TrainArguments& args, bool density, bool from_scr
   }
 }
 
+// --variance-floor-per-feature: "0.5,1e-4,...".
+std::vector<double> per_feature_floors(const std::string& text) {
+  std::vector<double> floors;
+  for (std::size_t start = 0; !text.empty() && start <= text.size();) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string part = text.substr(start, comma - start);
+    std::size_t used = 0;
+    double value = 0.0;
+    try {
+      value = std::stod(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (part.empty() || used != part.size()) {
+      throw CLI::ValidationError("--variance-floor-per-feature",
+                                 "\"" + part +
+                                     "\" is not a number (give one per feature, "
+                                     "comma-separated)");
+    }
+    floors.push_back(value);
+    start = comma + 1;
+  }
+  return floors;
+}
+
 // The Baum-Welch options shared by both modes: pseudocounts per parameter group, freezing,
 // weights, threads, and a density model's variance floor.
 template <class HmmType>
@@ -176,7 +201,7 @@ void apply_common_options(const TrainArguments& args, std::size_t sequence_count
     if (!std::isnan(args.variance_floor_relative)) {
       options.variance_floor.relative = args.variance_floor_relative;
     }
-    options.variance_floor.per_feature = args.variance_floor_per_feature;
+    options.variance_floor.per_feature = per_feature_floors(args.variance_floor_per_feature);
   }
   if (args.weights.empty()) return;
   const nlohmann::json json = read_json_file(args.weights);
@@ -232,13 +257,12 @@ nlohmann::json training_section(const Result& result, std::size_t sequences,
 }
 
 // The variance floor as asked for, beside the floor it came to (training_section()).
-void describe_variance_floor(const TrainArguments& args, const DensityBaumWelchOptions& options,
-                             nlohmann::json& training) {
+void describe_variance_floor(const DensityBaumWelchOptions& options, nlohmann::json& training) {
   nlohmann::json& floor = training["variance_floor"];
   floor["absolute"] = options.variance_floor.absolute;
   floor["relative"] = options.variance_floor.relative;
-  if (!args.variance_floor_per_feature.empty()) {
-    floor["per_feature"] = args.variance_floor_per_feature;
+  if (!options.variance_floor.per_feature.empty()) {
+    floor["per_feature"] = options.variance_floor.per_feature;
   }
 }
 
@@ -280,7 +304,7 @@ void run_train_from_init(const TrainArguments& args, const File& model) {
   trained.normalizer.clear();  // it belonged to the old parameters
   trained.training = training_section(result, sequences.size(), args.sequence_files);
   describe_common_options<HmmType>(args, options, trained.training);
-  if constexpr (K::kDensity) describe_variance_floor(args, options, trained.training);
+  if constexpr (K::kDensity) describe_variance_floor(options, trained.training);
   write_output(behavior_model_to_json(trained), args.out);
 }
 
@@ -332,11 +356,14 @@ std::vector<FeatureSequence> training_sequences(const TrainArguments& args, cons
                                                 const std::optional<EncoderSpec>& encoder) {
   std::vector<FeatureSequence> sequences;
   int dimensions = encoder ? encoder->feature_dimensions() : 0;
+  std::string source = "the --encoder's features";
   for (const auto& file : args.sequence_files) {
-    auto more =
-        feature_sequences_from_json(read_json_file(file, kMaxSequenceFileBytes), file, dimensions);
+    auto more = feature_sequences_from_json(read_json_file(file, kMaxSequenceFileBytes), file,
+                                            dimensions, source);
     for (const auto& sequence : more) {
-      if (sequence.rows() > 0) dimensions = static_cast<int>(sequence.cols());
+      if (sequence.rows() == 0 || dimensions > 0) continue;
+      dimensions = static_cast<int>(sequence.cols());
+      source = "as in " + file;
     }
     sequences.insert(sequences.end(), more.begin(), more.end());
   }
@@ -417,7 +444,7 @@ void train_from_scratch(const TrainArguments& args, const std::optional<EncoderS
   training["best_restart"] = result.best_restart;
   describe_common_options<HmmType>(args, options.baum_welch, training);
   if constexpr (K::kDensity) {
-    describe_variance_floor(args, options.baum_welch, training);
+    describe_variance_floor(options.baum_welch, training);
     training["restart_init"] = args.restart_init;
   }
   HmmType hmm = result.best.model;
@@ -544,11 +571,9 @@ void register_train_command(CLI::App& app) {
   command->add_option("--variance-floor-relative", args->variance_floor_relative,
                       "density: floor as a fraction of each feature's pooled data variance "
                       "(default 1e-3; the larger floor wins)");
-  command
-      ->add_option("--variance-floor-per-feature", args->variance_floor_per_feature,
-                   "density: absolute floors, one per feature, comma-separated (in place of "
-                   "--variance-floor)")
-      ->delimiter(',');
+  command->add_option("--variance-floor-per-feature", args->variance_floor_per_feature,
+                      "density: absolute floors, one per feature, comma-separated (in place of "
+                      "--variance-floor)");
   command->add_option("--restart-init", args->restart_init,
                       "density, from scratch: restarts after the first start from kmeans "
                       "(default) or random models");
