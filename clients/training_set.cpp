@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "augur/core/error.hpp"
+#include "augur/core/feature_encoder.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 
@@ -62,14 +63,28 @@ TrainingSet parse_training_set(const nlohmann::json& json, const std::string& pa
   return set;
 }
 
-void encode_recording(const SimRecording& recording, const TrackEncoderParams& params,
-                      const std::string& behavior, EncodedTracks& out) {
+namespace {
+
+// Calls encode(track) for each track of `recording` labelled `behavior` (every track when
+// empty) whose episode completed, and counts the others in `incomplete`.
+template <class Encode>
+void for_each_completed_track(const SimRecording& recording, const std::string& behavior,
+                              std::size_t& incomplete, Encode&& encode) {
   for (const auto& [key, track] : recording.tracks) {
     if (!behavior.empty() && track.behavior != behavior) continue;
     if (recording.completed.count(track.episode) == 0) {
-      ++out.incomplete;
+      ++incomplete;
       continue;
     }
+    encode(track);
+  }
+}
+
+}  // namespace
+
+void encode_recording(const SimRecording& recording, const TrackEncoderParams& params,
+                      const std::string& behavior, EncodedTracks& out) {
+  for_each_completed_track(recording, behavior, out.incomplete, [&](const EpisodeTrack& track) {
     TrackEncoder encoder(params);
     Sequence symbols;
     std::vector<TurnMeasurement> turns;
@@ -79,10 +94,27 @@ void encode_recording(const SimRecording& recording, const TrackEncoderParams& p
       symbols.push_back(*symbol);
       if (params.is_turn_symbol(*symbol)) turns.push_back(encoder.last_turn());
     }
-    if (symbols.empty()) continue;
+    if (symbols.empty()) return;
     out.sequences.push_back(std::move(symbols));
     out.turns.insert(out.turns.end(), turns.begin(), turns.end());
-  }
+  });
+}
+
+void encode_recording(const SimRecording& recording, const EncoderSpec& spec,
+                      const std::string& behavior, EncodedFeatures& out) {
+  for_each_completed_track(recording, behavior, out.incomplete, [&](const EpisodeTrack& track) {
+    FeatureEncoder encoder(spec);
+    std::vector<Eigen::VectorXd> rows;
+    for (const auto& sample : track.samples) {
+      if (auto features = encoder.observe(sample)) rows.push_back(std::move(*features));
+    }
+    if (rows.empty()) return;
+    FeatureSequence sequence(static_cast<Eigen::Index>(rows.size()), encoder.dimensions());
+    for (std::size_t t = 0; t < rows.size(); ++t) {
+      sequence.row(static_cast<Eigen::Index>(t)) = rows[t].transpose();
+    }
+    out.sequences.push_back(std::move(sequence));
+  });
 }
 
 namespace {

@@ -10,6 +10,7 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
+#include "augur/core/density_hmm.hpp"
 #include "augur/core/density_training.hpp"
 #include "augur/core/encoder.hpp"
 #include "recording_lines.hpp"
@@ -47,6 +48,17 @@ struct EncodedTracks {
 /// encoder per track; tracks that emit nothing are left out.
 void encode_recording(const SimRecording& recording, const TrackEncoderParams& params,
                       const std::string& behavior, EncodedTracks& out);
+
+/// Feature sequences of a recording's completed episodes, one per episode and agent.
+struct EncodedFeatures {
+  std::vector<FeatureSequence> sequences;  ///< T × D each
+  std::size_t incomplete = 0;              ///< tracks left out: their episode did not complete
+};
+
+/// The same with a feature encoder (`spec.feature_based()`, FeatureEncoder): a feature vector at
+/// each settled turn.
+void encode_recording(const SimRecording& recording, const EncoderSpec& spec,
+                      const std::string& behavior, EncodedFeatures& out);
 
 /// Bin edges where the data is thinnest: the valleys of a Gaussian kernel density estimate of
 /// `values` that separate its `bins` most persistent modes. The bandwidth maximises the
