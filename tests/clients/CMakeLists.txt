@@ -4,6 +4,10 @@ add_test(NAME cli.offline
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/offline_cli_test.py
                  $<TARGET_FILE:augur> ${AUGUR_TEST_DATA_DIR})
 set_tests_properties(cli.offline PROPERTIES LABELS "cli" TIMEOUT 300)
+add_test(NAME cli.density
+         COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/density_cli_test.py
+                 $<TARGET_FILE:augur> ${AUGUR_TEST_DATA_DIR})
+set_tests_properties(cli.density PROPERTIES LABELS "cli" TIMEOUT 300)
 add_test(NAME cli.encode
          COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/encode_cli_test.py $<TARGET_FILE:augur>)
 set_tests_properties(cli.encode PROPERTIES LABELS "cli" TIMEOUT 120)

@@ -313,6 +313,15 @@ class Train(unittest.TestCase):
                     for a, e in zip(out["loglik_history"], expected["loglik_history"]):
                         self.assertTrue(close(a, e))
 
+    def test_init_output_is_read_back(self):
+        """A bare model written by --init (with its loglik_history) is a model file for augur too."""
+        with tempfile.TemporaryDirectory() as tmp:
+            out_path = os.path.join(tmp, "two.json")
+            run("train", "--init", case("tiny_n2_m3", "model.json"), "--iterations", "2", case("tiny_n2_m3", "seqs.json"), "-o", out_path)
+            self.assertEqual(run("validate", out_path).stdout, "")
+            scored = json.loads(run("score", "--summary", out_path, case("tiny_n2_m3", "seqs.json")).stdout)
+            self.assertTrue(close(scored["summary"]["loglik"], load(out_path)["loglik_history"][-1]))
+
     def test_init_on_behavior_model_writes_training_section(self):
         with tempfile.TemporaryDirectory() as tmp:
             seqs = os.path.join(tmp, "s.json")
