@@ -237,8 +237,8 @@ void register_offline_commands(CLI::App& app) {
   {
     auto* command = app.add_subcommand(
         "predict",
-        "What the model expects k steps after each sequence: the next symbols' distribution, or "
-        "(density) the states' distribution and each feature's predictive mean and variance.");
+        "What the model expects k steps after each sequence: the symbols' distribution (density: "
+        "the states', and each feature's predictive mean and variance).");
     auto model = std::make_shared<std::string>();
     auto seqs = std::make_shared<std::string>();
     auto steps = std::make_shared<int>(1);

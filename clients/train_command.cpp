@@ -384,14 +384,14 @@ void train_from_scratch(const TrainArguments& args, const std::optional<EncoderS
   }
   const bool bare = !encoder.has_value();  // only a density model is trained without one
   if (bare) {
-    for (const char* option : {"--name", "--threshold", "--expected-length", "--mirror"}) {
+    for (const std::string option : {"--name", "--threshold", "--expected-length", "--mirror"}) {
       if (args.given.count(option) == 0) continue;
+      const std::string why = option == "--mirror"
+                                  ? "needs to know which features change sign under reflection"
+                                  : "makes a behavior model";
       throw CLI::ValidationError(
           option,
-          std::string(option == std::string("--mirror")
-                          ? "needs to know which features change sign under "
-                            "reflection"
-                          : "makes a behavior model") +
+          why +
               ", so it needs --encoder: a feature encoder, e.g. "
               "'{\"name\":\"track_features\",\"features\":[\"turn_deg\",\"log_leg_ratio\"]}'");
     }
@@ -477,16 +477,16 @@ void train_from_scratch(const TrainArguments& args, const std::optional<EncoderS
   }
   const double mean_length =
       sequences.empty() ? 1.0 : total_length / static_cast<double>(sequences.size());
+  const double expected_length = args.expected_length > 0.0 ? args.expected_length : mean_length;
   std::string name = args.name;
   if (name.empty()) {
     name = args.out.substr(args.out.find_last_of('/') + 1);
     name = name.substr(0, name.find('.'));
   }
-  BehaviorModelOf<HmmType> model{
-      name,           "1.0.0", "trained by augur train",
-      *encoder,       hmm,     args.expected_length > 0.0 ? args.expected_length : mean_length,
-      args.threshold, {},      training,
-      args.mirror};
+  const BehaviorModelOf<HmmType> model{name,           "1.0.0", "trained by augur train",
+                                       *encoder,       hmm,     expected_length,
+                                       args.threshold, {},      training,
+                                       args.mirror};
   const nlohmann::json json = behavior_model_to_json(model);
   // Validate what we are about to write exactly as a loader will.
   any_model_file_from_json(json, args.out);
