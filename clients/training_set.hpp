@@ -10,6 +10,8 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
+#include "augur/core/density_hmm.hpp"
+#include "augur/core/density_training.hpp"
 #include "augur/core/encoder.hpp"
 #include "recording_lines.hpp"
 
@@ -47,6 +49,17 @@ struct EncodedTracks {
 void encode_recording(const SimRecording& recording, const TrackEncoderParams& params,
                       const std::string& behavior, EncodedTracks& out);
 
+/// Feature sequences of a recording's completed episodes, one per episode and agent.
+struct EncodedFeatures {
+  std::vector<FeatureSequence> sequences;  ///< T × D each
+  std::size_t incomplete = 0;              ///< tracks left out: their episode did not complete
+};
+
+/// The same with a feature encoder (`spec.feature_based()`, FeatureEncoder): a feature vector at
+/// each settled turn.
+void encode_recording(const SimRecording& recording, const EncoderSpec& spec,
+                      const std::string& behavior, EncodedFeatures& out);
+
 /// Bin edges where the data is thinnest: the valleys of a Gaussian kernel density estimate of
 /// `values` that separate its `bins` most persistent modes. The bandwidth maximises the
 /// leave-one-out likelihood among Silverman's rule of thumb and 24 smaller ones. The least
@@ -77,6 +90,8 @@ double choose_threshold(const std::vector<double>& own, const std::vector<double
 /// The "candidates" of a model's training.selection: states, parameters, log-likelihood, BIC and,
 /// with held-out selection, the held-out log-likelihood of each size tried.
 nlohmann::json selection_candidates_json(const SelectionResult& selected, bool heldout);
+/// The same for a density model, with each candidate's components K.
+nlohmann::json selection_candidates_json(const DensitySelectionResult& selected, bool heldout);
 
 /// The "mirror" entry of a mirror-tied model's training section.
 nlohmann::json mirror_provenance(int base_states);
