@@ -10,6 +10,7 @@
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/density_algorithms.hpp"
 #include "augur/core/density_training.hpp"
+#include "augur/core/density_normalizer.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 #include "augur/core/normalizer.hpp"
@@ -138,15 +139,15 @@ void run_decode(const std::string& model_path, const std::string& sequences_path
 
 void run_normalize(const std::string& model_path, int length, std::size_t node_budget) {
   const AnyModelFile any = read_any_model_file(model_path);
-  if (std::holds_alternative<DensityModelFile>(any)) {
-    throw Error("augur.cli.613", model_path, "",
-                "a density model: augur normalize computes the normaliser of discrete models "
-                "only (normalising density models is not supported by this command yet)");
+  std::vector<NormalizerBound> bounds;
+  if (const auto* density = std::get_if<DensityModelFile>(&any)) {
+    bounds = compute_density_normalizer(density->hmm, static_cast<std::size_t>(length));
+  } else {
+    NormalizerOptions options;
+    options.node_budget = node_budget;
+    bounds =
+        compute_normalizer(std::get<ModelFile>(any).hmm, static_cast<std::size_t>(length), options);
   }
-  NormalizerOptions options;
-  options.node_budget = node_budget;
-  const auto bounds =
-      compute_normalizer(std::get<ModelFile>(any).hmm, static_cast<std::size_t>(length), options);
   nlohmann::json rows = nlohmann::json::array();
   for (std::size_t t = 0; t < bounds.size(); ++t) {
     rows.push_back(
@@ -269,19 +270,21 @@ void register_offline_commands(CLI::App& app) {
   register_train_command(app);
   {
     auto* command = app.add_subcommand(
-        "normalize", "max_O P(O_1..t) for t = 1..T, exact or bounded (discrete models).");
+        "normalize",
+        "max_O P(O_1..t) (of a density model: max_O p(O_1..t)) for t = 1..T, exact or bounded.");
     auto model = std::make_shared<std::string>();
     auto length = std::make_shared<int>(0);
     auto budget = std::make_shared<std::size_t>(NormalizerOptions{}.node_budget);
-    command->add_option("MODEL", *model, "discrete behavior model or bare HMM JSON")->required();
+    command->add_option("MODEL", *model, kModelHelp)->required();
     command->add_option("--length", *length, "T")->required()->check(CLI::Range(1, 100000));
-    command->add_option("--node-budget", *budget, "search nodes per t before returning bounds");
+    command->add_option("--node-budget", *budget,
+                        "search nodes per t before returning bounds (discrete models)");
     command->footer(
         "Example:\n  augur normalize model.json --length 3\n"
         "  "
         "{\"normalizer\":[{\"t\":1,\"log_max\":-0.51,\"log_lower\":-0.51,\"log_upper\":-0.51,"
         "\"exact\":true},...]}\n"
-        "A density model is refused [augur.cli.613].");
+        "A density model's bounds are of its density (docs/density-normalizer.md); they may be > 0.");
     command->callback([model, length, budget] { run_normalize(*model, *length, *budget); });
   }
   {

@@ -334,13 +334,26 @@ class MismatchedInput(unittest.TestCase):
                     self.assertEqual(result.returncode, 1)
                     self.assertEqual(result.stderr, f"augur: {path}: {message}\n")
 
-    def test_normalize_refuses_density_models(self):
-        result = run("normalize", CORNERS, "--length", "3", check=False)
-        self.assertEqual(result.returncode, 1)
-        self.assertEqual(result.stderr,
-                         f"augur: {CORNERS}: a density model: augur normalize computes the normaliser "
-                         "of discrete models only (normalising density models is not supported by "
-                         "this command yet) [augur.cli.613]\n")
+    def test_normalize_brackets_the_grid_maximum(self):
+        """The density normaliser's bounds hold the largest density found on a fine grid around
+        state 0's mode (t = 1, 2; for t = 2 the best sequence repeats the mode, and the other
+        state, 180 degrees away, adds nothing a double can hold)."""
+        model = load(CORNERS)["hmm"]
+        rows = json.loads(run("normalize", CORNERS, "--length", "2").stdout)["normalizer"]
+
+        def density(state, o):
+            b = model["emissions"][state]
+            return sum(w * math.prod(math.exp(-(x - m) ** 2 / (2 * v)) / math.sqrt(2 * math.pi * v)
+                                     for x, m, v in zip(o, mean, var))
+                       for w, mean, var in zip(b["weights"], b["means"], b["variances"]))
+
+        best = max(density(0, (88.0 + 0.02 * i, -0.05 + 0.001 * j))
+                   for i in range(201) for j in range(151))
+        for t, row in zip((1, 2), rows):
+            grid = math.log(model["pi"][0]) + t * math.log(best)
+            self.assertLessEqual(row["log_lower"], row["log_upper"])
+            self.assertLessEqual(grid, row["log_upper"] + 1e-9)
+            self.assertGreaterEqual(row["log_lower"], grid - 1e-4)
 
 
 def sampled(tmp, model, count, length, seed):
