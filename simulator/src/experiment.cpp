@@ -314,7 +314,12 @@ void score_encoder(const EpisodeRecord& lap, const std::vector<const EventScores
                    SeedFigures& figures) {
   std::vector<int> observed;
   for (const EventScores* e : events) observed.push_back(e->symbol);
-  const IdealSymbols ideal = ideal_symbols(shape, lap.spec.params, encoder, setup);
+  IdealSymbols ideal = ideal_symbols(shape, lap.spec.params, encoder, setup);
+  if (encoder.feature_based()) {
+    // Feature events carry no symbol: they are matched as events, in order.
+    std::fill(ideal.symbols.begin(), ideal.symbols.end(), 0);
+    std::fill(observed.begin(), observed.end(), 0);
+  }
   const SymbolMatch match = match_symbols(ideal.symbols, observed);
   figures.spurious += match.spurious;
   figures.missed += match.missed;
@@ -322,7 +327,7 @@ void score_encoder(const EpisodeRecord& lap, const std::vector<const EventScores
   const TrackEncoderParams& params = encoder.track;
   std::vector<std::size_t> waypoint_of(ideal.symbols.size(), 0);  // 0: not a turn
   for (std::size_t j = 0, turns = 0; j < ideal.symbols.size(); ++j) {
-    if (params.is_turn_symbol(ideal.symbols[j])) waypoint_of[j] = ++turns;
+    if (encoder.feature_based() || params.is_turn_symbol(ideal.symbols[j])) waypoint_of[j] = ++turns;
   }
   for (const auto& [ideal_index, observed_index] : match.pairs) {
     for (const auto& arrival : lap.result.arrivals) {

@@ -10,10 +10,36 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kPeriod = 0.1;  // s, the laser's frame period
 
+// A feature encoder's event as a token the prefix comparison can use: its turn to 0.1° and log
+// leg ratio to 0.001 (the events of the ideal laps of two behaviors are equal exactly when their
+// measurements are).
+int feature_token(const TurnMeasurement& turn) {
+  const double log_ratio = turn.leg_ratio > 0.0 ? std::log(turn.leg_ratio) : 0.0;
+  return static_cast<int>(std::lround(turn.turn_deg * 10.0) * 100003 +
+                          std::lround(log_ratio * 1000.0));
+}
+
+// The symbol encoder that finds a spec's events: its own, or for a feature encoder the turn
+// finder the feature encoder runs (no leg progress, no stop).
+TrackEncoderParams event_params(const EncoderSpec& spec) {
+  TrackEncoderParams params = spec.track;
+  if (spec.feature_based()) {
+    params.leg_ratio_edges.clear();
+    params.leg_progress_edges.clear();
+    params.stop_time = 0.0;
+  }
+  return params;
+}
+
 struct IdealDriver {
-  IdealDriver(const TrackEncoderParams& params, double perimeter, double speed)
-      : params(params), encoder(params), perimeter(perimeter), speed(speed) {}
+  IdealDriver(const EncoderSpec& spec, double perimeter, double speed)
+      : params(event_params(spec)),
+        features(spec.feature_based()),
+        encoder(params),
+        perimeter(perimeter),
+        speed(speed) {}
   TrackEncoderParams params;
+  bool features;  // a feature encoder: record its events as feature tokens, not symbols
   TrackEncoder encoder;
   double perimeter;
   double speed;
@@ -25,7 +51,7 @@ struct IdealDriver {
 
   void sample(Vec2 p, Vec2 v) {
     if (auto s = encoder.observe({t, p.x, p.y, v.x, v.y})) {
-      symbols.push_back(*s);
+      symbols.push_back(features ? feature_token(encoder.last_turn()) : *s);
       symbol_percent.push_back(params.is_progress_symbol(*s)
                                    ? std::min(100.0, 100.0 * driven / perimeter)
                                    : corner_percent);
@@ -65,7 +91,7 @@ IdealSymbols ideal_symbols(const BehaviorShape& shape, const PathParams& params,
                            const OracleSetup& setup) {
   const Path path = make_path(shape, params, setup.closing_leg);
   const std::size_t n = shape.vertices.size();
-  IdealDriver driver(spec.track, path.perimeter, setup.speed);
+  IdealDriver driver(spec, path.perimeter, setup.speed);
   driver.stand(path.waypoints[0], 1.0);
   for (std::size_t i = 1; i < path.waypoints.size(); ++i) {
     driver.leg(path.waypoints[i - 1], path.waypoints[i]);

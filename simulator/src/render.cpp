@@ -89,6 +89,9 @@ int run_render(const RenderOptions& o) {
   const SimConfig config = experiment_setting(SimConfig{}, o.setting, o.noise_scale);
   const ModelSet set = load_model_set(o.models_dir.empty() ? default_models_dir(o.encoder.empty() ? kDefaultEncoder : o.encoder)
                                                            : o.models_dir);
+  if (set.models.empty()) {
+    throw SimError(162, set.dir, "render draws the likelihoods of discrete model sets only");
+  }
   Simulation sim(world, config);
   EpisodeGenerator generator(world, library, config.experiment, o.seed);
   const EpisodeSpec spec = generator.next(o.behavior);

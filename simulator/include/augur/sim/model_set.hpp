@@ -1,4 +1,5 @@
-// model_set.hpp: a directory of behavior models that share one track encoder (a shipped model set).
+// model_set.hpp: a directory of behavior models that share one track encoder (a shipped model set):
+// discrete models (symbol encoders) or density models (the feature encoder).
 #pragma once
 
 #include <memory>
@@ -13,7 +14,9 @@ namespace augur::sim {
 struct ModelSet {
   std::string dir;
   std::vector<std::string> names;
-  std::vector<std::shared_ptr<const BehaviorModel>> models;  ///< same order as names
+  std::vector<std::shared_ptr<const BehaviorModel>> models;  ///< same order as names; empty
+                                                             ///< for a density set
+  std::vector<std::shared_ptr<const DensityBehaviorModel>> density_models;  ///< or these
   EncoderSpec encoder;
 };
 
@@ -23,7 +26,7 @@ std::string default_models_dir(const std::string& encoder);
 
 /// Loads every *.json model of `dir`.
 /// @throws SimError 162 when the directory is missing or empty, a model is invalid, or the
-///         models do not share one track encoder.
+///         models do not share one track encoder (symbol or feature encoder).
 ModelSet load_model_set(const std::string& dir);
 
 }  // namespace augur::sim
