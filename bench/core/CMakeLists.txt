@@ -7,6 +7,10 @@ augur_strict_warnings(augur_core_bench)
 add_executable(augur_density_bench density_bench.cpp)
 target_link_libraries(augur_density_bench PRIVATE augur::core benchmark::benchmark)
 augur_strict_warnings(augur_density_bench)
+# The same on a model and sequences read from files, for bench/core/density_vs_pomegranate.py.
+add_executable(augur_density_timing density_timing.cpp)
+target_link_libraries(augur_density_timing PRIVATE augur::core)
+augur_strict_warnings(augur_density_timing)
 
 # How often the normaliser search stays inexact on random models (a table for the docs).
 add_executable(augur_normalizer_exactness normalizer_exactness.cpp)
