@@ -19,37 +19,21 @@ namespace {
 // result is the same whatever the number of threads.
 constexpr std::size_t kChunkSize = 32;
 
-// Expected counts of one E-step (Rabiner 1989, eqs. 37-40 summed over sequences, eq. 109).
-struct ExpectedCounts {
+// Expected counts of one E-step: the chain's, and the symbols' (Rabiner 1989, eq. 40c).
+struct ExpectedCounts : detail::ChainCounts {
   explicit ExpectedCounts(int n = 0, int m = 0)
-      : pi(n, 0.0),
-        A_numerator(n * n, 0.0),
-        A_denominator(n, 0.0),
-        B_numerator(n * m, 0.0),
-        B_denominator(n, 0.0) {}
+      : ChainCounts(static_cast<std::size_t>(n)),
+        B_numerator(static_cast<std::size_t>(n) * static_cast<std::size_t>(m), 0.0),
+        B_denominator(static_cast<std::size_t>(n), 0.0) {}
 
   void add(const ExpectedCounts& other) {
-    auto add_vector = [](std::vector<double>& into, const std::vector<double>& from) {
-      for (std::size_t k = 0; k < into.size(); ++k) into[k] += from[k];
-    };
-    add_vector(pi, other.pi);
-    add_vector(A_numerator, other.A_numerator);
-    add_vector(A_denominator, other.A_denominator);
-    add_vector(B_numerator, other.B_numerator);
-    add_vector(B_denominator, other.B_denominator);
-    log_likelihood += other.log_likelihood;
-    weight_used += other.weight_used;
-    impossible.insert(impossible.end(), other.impossible.begin(), other.impossible.end());
+    add_chain(other);
+    detail::add_to(B_numerator, other.B_numerator);
+    detail::add_to(B_denominator, other.B_denominator);
   }
 
-  std::vector<double> pi;             // Σ w γ_1(i)
-  std::vector<double> A_numerator;    // Σ_t<T ξ_t(i, j)
-  std::vector<double> A_denominator;  // Σ_t<T γ_t(i)
   std::vector<double> B_numerator;    // Σ_{t: O_t = k} γ_t(j), at [j * M + k]
   std::vector<double> B_denominator;  // Σ_t γ_t(j)
-  double log_likelihood = 0.0;        // Σ w log P
-  double weight_used = 0.0;           // Σ w over the sequences that were possible
-  std::vector<std::size_t> impossible;
 };
 
 struct Workspace {

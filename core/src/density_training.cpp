@@ -73,44 +73,28 @@ void run_chunks(std::size_t chunks, int threads, Work work) {
 // ---------------------------------------------------------------------------------------------
 // E-step
 
-// Expected statistics of one E-step (Rabiner 1989, eqs. 37-40 and 52-54, summed over sequences).
-// The first and second moments are taken around the current means μ_jk.
-struct DensityCounts {
+// Expected statistics of one E-step: the chain's, and the mixtures' (Rabiner 1989, eqs. 52-54,
+// summed over sequences). The first and second moments are taken around the current means μ_jk.
+struct DensityCounts : detail::ChainCounts {
   DensityCounts(int n, int k, int d)
-      : pi(static_cast<std::size_t>(n), 0.0),
-        A_numerator(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), 0.0),
-        A_denominator(static_cast<std::size_t>(n), 0.0),
+      : ChainCounts(static_cast<std::size_t>(n)),
         state(static_cast<std::size_t>(n), 0.0),
         component(static_cast<std::size_t>(n) * static_cast<std::size_t>(k), 0.0),
         first(component.size() * static_cast<std::size_t>(d), 0.0),
         second(component.size() * static_cast<std::size_t>(d), 0.0) {}
 
   void add(const DensityCounts& other) {
-    auto add_vector = [](std::vector<double>& into, const std::vector<double>& from) {
-      for (std::size_t k = 0; k < into.size(); ++k) into[k] += from[k];
-    };
-    add_vector(pi, other.pi);
-    add_vector(A_numerator, other.A_numerator);
-    add_vector(A_denominator, other.A_denominator);
-    add_vector(state, other.state);
-    add_vector(component, other.component);
-    add_vector(first, other.first);
-    add_vector(second, other.second);
-    log_likelihood += other.log_likelihood;
-    weight_used += other.weight_used;
-    impossible.insert(impossible.end(), other.impossible.begin(), other.impossible.end());
+    add_chain(other);
+    detail::add_to(state, other.state);
+    detail::add_to(component, other.component);
+    detail::add_to(first, other.first);
+    detail::add_to(second, other.second);
   }
 
-  std::vector<double> pi;             // Σ w γ_1(i)
-  std::vector<double> A_numerator;    // Σ w Σ_t<T ξ_t(i, j), at [i * N + j]
-  std::vector<double> A_denominator;  // Σ w Σ_t<T γ_t(i)
-  std::vector<double> state;          // Σ w Σ_t γ_t(j)
-  std::vector<double> component;      // Σ w Σ_t γ_t(j, k), at [j * K + k]
-  std::vector<double> first;    // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd), at [(j * K + k) * D + d]
-  std::vector<double> second;   // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd)²
-  double log_likelihood = 0.0;  // Σ w log p(O)
-  double weight_used = 0.0;     // Σ w over the sequences that were possible
-  std::vector<std::size_t> impossible;
+  std::vector<double> state;      // Σ w Σ_t γ_t(j)
+  std::vector<double> component;  // Σ w Σ_t γ_t(j, k), at [j * K + k]
+  std::vector<double> first;      // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd), at [(j * K + k) * D + d]
+  std::vector<double> second;     // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd)²
 };
 
 struct Workspace {

@@ -32,6 +32,20 @@ std::string cell(const char* matrix, Eigen::Index i, Eigen::Index j) {
   return std::string("/") + matrix + "/" + std::to_string(i) + "/" + std::to_string(j);
 }
 
+// π' and A' of the mirror-tied model of (π, A): π / 2 twice, and A on both diagonal blocks.
+struct TiedChain {
+  Eigen::VectorXd pi;
+  Eigen::MatrixXd A;
+};
+TiedChain tied_chain(const Eigen::VectorXd& pi, const Eigen::MatrixXd& A) {
+  const Eigen::Index n = pi.size();
+  TiedChain chain{Eigen::VectorXd(2 * n), Eigen::MatrixXd::Zero(2 * n, 2 * n)};
+  chain.pi << pi / 2.0, pi / 2.0;
+  chain.A.topLeftCorner(n, n) = A;
+  chain.A.bottomRightCorner(n, n) = A;
+  return chain;
+}
+
 // π and A of a mirror-tied model (either kind): an even number of states, each twin's π equal to
 // its original's, and the transitions of the twins those of the originals, whichever half they
 // lead to.
@@ -102,17 +116,13 @@ Sequence canonical_handedness(const Sequence& sequence, const SymbolMirror& mirr
 Hmm mirror_tied(const Hmm& base, const SymbolMirror& mirror) {
   check_map(mirror, base.num_symbols());
   const Eigen::Index n = base.num_states();
-  Eigen::VectorXd pi(2 * n);
-  pi << base.pi() / 2.0, base.pi() / 2.0;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  A.topLeftCorner(n, n) = base.A();
-  A.bottomRightCorner(n, n) = base.A();
+  const TiedChain chain = tied_chain(base.pi(), base.A());
   Eigen::MatrixXd B(2 * n, base.num_symbols());
   B.topRows(n) = base.B();
   for (Eigen::Index k = 0; k < base.num_symbols(); ++k) {
     B.bottomRows(n).col(k) = base.B().col(mirror[static_cast<std::size_t>(k)]);
   }
-  return Hmm(pi, A, B);
+  return Hmm(chain.pi, chain.A, B);
 }
 
 std::optional<Error> check_mirror_tied(const Hmm& hmm, const SymbolMirror& mirror,
@@ -156,15 +166,10 @@ FeatureSequence canonical_handedness(const FeatureSequence& sequence, const Feat
 
 DensityHmm mirror_tied(const DensityHmm& base, const FeatureMirror& signs) {
   check_signs(signs, base.num_dimensions());
-  const Eigen::Index n = base.num_states();
-  Eigen::VectorXd pi(2 * n);
-  pi << base.pi() / 2.0, base.pi() / 2.0;
-  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(2 * n, 2 * n);
-  A.topLeftCorner(n, n) = base.A();
-  A.bottomRightCorner(n, n) = base.A();
+  const TiedChain chain = tied_chain(base.pi(), base.A());
   std::vector<GaussianMixture> emissions = base.emissions();
   for (const GaussianMixture& b : base.emissions()) emissions.push_back(mirrored(b, signs));
-  return DensityHmm(pi, A, emissions);
+  return DensityHmm(chain.pi, chain.A, emissions);
 }
 
 std::optional<Error> check_mirror_tied(const DensityHmm& hmm, const FeatureMirror& signs,

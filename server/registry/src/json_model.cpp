@@ -14,6 +14,22 @@
 namespace augur::registry::detail {
 namespace {
 
+/// The score after t events with log P `log_p` under `behavior` (either kind of model): the
+/// paper's L_i with the normaliser's growth past its table, t / T_i and the threshold.
+template <class Behavior>
+void fill_score(Score& score, const Behavior& behavior, double log_p, std::size_t t, int symbol,
+                double log_growth) {
+  const Likelihood l = nonexclusive_likelihood(log_p, t, behavior.expected_length,
+                                               behavior.normalizer, log_growth);
+  score.log_p = log_p;
+  score.likelihood = l.value;
+  score.likelihood_exact = l.exact;
+  score.fraction = static_cast<double>(t) / behavior.expected_length;
+  score.occurring = l.value >= behavior.threshold;
+  score.length = t;
+  score.symbol = symbol;
+}
+
 /// One agent under one JSON model: core's online forward filter plus the paper's L_i.
 class JsonSession final : public ScoringSession {
  public:
@@ -24,16 +40,7 @@ class JsonSession final : public ScoringSession {
 
   const Score& observe(int symbol) override {
     const double log_p = filter_.observe(symbol);  // throws std::out_of_range
-    const std::size_t t = filter_.length();
-    const Likelihood l =
-        nonexclusive_likelihood(log_p, t, behavior_->expected_length, behavior_->normalizer);
-    score_.log_p = log_p;
-    score_.likelihood = l.value;
-    score_.likelihood_exact = l.exact;
-    score_.fraction = static_cast<double>(t) / behavior_->expected_length;
-    score_.occurring = l.value >= behavior_->threshold;
-    score_.length = t;
-    score_.symbol = symbol;
+    fill_score(score_, *behavior_, log_p, filter_.length(), symbol, 0.0);
     fill_prediction();
     return score_;
   }
@@ -99,16 +106,7 @@ class DensitySession final : public ScoringSession {
     // observe() checks the size and the values before it changes anything.
     const double log_p = filter_.observe(
         Eigen::Map<const Eigen::VectorXd>(features, static_cast<Eigen::Index>(size)));
-    const std::size_t t = filter_.length();
-    const Likelihood l = nonexclusive_likelihood(log_p, t, density_->expected_length,
-                                                 density_->normalizer, log_growth_);
-    score_.log_p = log_p;
-    score_.likelihood = l.value;
-    score_.likelihood_exact = l.exact;
-    score_.fraction = static_cast<double>(t) / density_->expected_length;
-    score_.occurring = l.value >= density_->threshold;
-    score_.length = t;
-    score_.symbol = -1;
+    fill_score(score_, *density_, log_p, filter_.length(), -1, log_growth_);
     return score_;
   }
 
