@@ -2,6 +2,8 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <string>
+#include <utility>
 
 namespace augur::cli {
 
@@ -22,5 +24,9 @@ void register_security_commands(CLI::App& app);
 /// models, watch, detections, query, agents, reset, stats, record, replay, publish-tracks
 /// (online_commands.cpp).
 void register_online_commands(CLI::App& app);
+
+/// "N" or "MIN:MAX" (sizes >= 1, MIN <= MAX) for --states and --components, as {MIN, MAX}.
+/// @throws CLI::ValidationError naming `option`.
+std::pair<int, int> parse_range(const std::string& text, const std::string& option);
 
 }  // namespace augur::cli

@@ -256,16 +256,6 @@ nlohmann::json training_section(const Result& result, std::size_t sequences,
   return training;
 }
 
-// The variance floor as asked for, beside the floor it came to (training_section()).
-void describe_variance_floor(const DensityBaumWelchOptions& options, nlohmann::json& training) {
-  nlohmann::json& floor = training["variance_floor"];
-  floor["absolute"] = options.variance_floor.absolute;
-  floor["relative"] = options.variance_floor.relative;
-  if (!options.variance_floor.per_feature.empty()) {
-    floor["per_feature"] = options.variance_floor.per_feature;
-  }
-}
-
 // --init: exactly n iterations from a given model, no restarts.
 template <class File>
 void run_train_from_init(const TrainArguments& args, const File& model) {
@@ -306,29 +296,6 @@ void run_train_from_init(const TrainArguments& args, const File& model) {
   describe_common_options<HmmType>(args, options, trained.training);
   if constexpr (K::kDensity) describe_variance_floor(options, trained.training);
   write_output(behavior_model_to_json(trained), args.out);
-}
-
-// "N" or "MIN:MAX" for --states and --components.
-std::pair<int, int> parse_range(const std::string& text, const std::string& option) {
-  const std::size_t colon = text.find(':');
-  auto number = [&](const std::string& part) {
-    std::size_t used = 0;
-    int value = 0;
-    try {
-      value = std::stoi(part, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != part.size() || part.empty() || value < 1) {
-      throw CLI::ValidationError(option, "\"" + text + "\" is not N or MIN:MAX with sizes >= 1");
-    }
-    return value;
-  };
-  if (colon == std::string::npos) return {number(text), number(text)};
-  const int low = number(text.substr(0, colon));
-  const int high = number(text.substr(colon + 1));
-  if (high < low) throw CLI::ValidationError(option, "\"" + text + "\": MAX is below MIN");
-  return {low, high};
 }
 
 EncoderSpec parse_encoder_option(const std::string& text) {
@@ -511,6 +478,28 @@ void run_train_from_scratch(const TrainArguments& args) {
 }
 
 }  // namespace
+
+std::pair<int, int> parse_range(const std::string& text, const std::string& option) {
+  const std::size_t colon = text.find(':');
+  auto number = [&](const std::string& part) {
+    std::size_t used = 0;
+    int value = 0;
+    try {
+      value = std::stoi(part, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != part.size() || part.empty() || value < 1) {
+      throw CLI::ValidationError(option, "\"" + text + "\" is not N or MIN:MAX with sizes >= 1");
+    }
+    return value;
+  };
+  if (colon == std::string::npos) return {number(text), number(text)};
+  const int low = number(text.substr(0, colon));
+  const int high = number(text.substr(colon + 1));
+  if (high < low) throw CLI::ValidationError(option, "\"" + text + "\": MAX is below MIN");
+  return {low, high};
+}
 
 void register_train_command(CLI::App& app) {
   auto* command = app.add_subcommand(

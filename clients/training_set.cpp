@@ -282,6 +282,19 @@ int state_ceiling(std::size_t observations, int used_symbols, int limit) {
   return best;
 }
 
+int density_state_ceiling(std::size_t observations, int components, int dimensions, int limit) {
+  const long long available = static_cast<long long>(observations);
+  const long long k = std::max(1, components);
+  const long long per_state = k - 1 + 2 * k * std::max(0, dimensions);
+  int best = 1;
+  for (long long n = 1; n <= limit; ++n) {
+    const long long parameters = n * (n - 1) + (n - 1) + n * per_state;
+    if (parameters > available) break;
+    best = static_cast<int>(n);
+  }
+  return best;
+}
+
 double choose_threshold(const std::vector<double>& own, const std::vector<double>& others) {
   std::vector<double> values(own);
   values.insert(values.end(), others.begin(), others.end());
@@ -337,6 +350,15 @@ nlohmann::json selection_candidates_json(const DensitySelectionResult& selected,
     candidates.push_back(entry);
   }
   return candidates;
+}
+
+void describe_variance_floor(const DensityBaumWelchOptions& options, nlohmann::json& training) {
+  nlohmann::json& floor = training["variance_floor"];
+  floor["absolute"] = options.variance_floor.absolute;
+  floor["relative"] = options.variance_floor.relative;
+  if (!options.variance_floor.per_feature.empty()) {
+    floor["per_feature"] = options.variance_floor.per_feature;
+  }
 }
 
 nlohmann::json mirror_provenance(int base_states) {

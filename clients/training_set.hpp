@@ -82,6 +82,11 @@ std::vector<double> derive_leg_ratio_edges(const std::vector<TurnMeasurement>& t
 /// observations.
 int state_ceiling(std::size_t observations, int used_symbols, int limit);
 
+/// The same for a density model of `components` Gaussians per state over `dimensions` features:
+/// the largest N in [1, limit] with N(N-1) + (N-1) + N(K-1 + 2KD) <= observations (feature
+/// vectors), the free parameters of free_parameters() with every weight positive.
+int density_state_ceiling(std::size_t observations, int components, int dimensions, int limit);
+
 /// The threshold on final L with the best balanced accuracy (own >= t, others < t); among equals
 /// the one nearest 1 in log terms, placed at the geometric middle of its gap; kept in [0.001, 1]
 /// and rounded to 4 decimals.
@@ -92,6 +97,10 @@ double choose_threshold(const std::vector<double>& own, const std::vector<double
 nlohmann::json selection_candidates_json(const SelectionResult& selected, bool heldout);
 /// The same for a density model, with each candidate's components K.
 nlohmann::json selection_candidates_json(const DensitySelectionResult& selected, bool heldout);
+
+/// The variance floor asked for (absolute, relative, per_feature) into training["variance_floor"],
+/// beside any "applied" floor already there.
+void describe_variance_floor(const DensityBaumWelchOptions& options, nlohmann::json& training);
 
 /// The "mirror" entry of a mirror-tied model's training section.
 nlohmann::json mirror_provenance(int base_states);

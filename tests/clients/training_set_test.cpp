@@ -120,6 +120,27 @@ TEST(StateCeiling, TheLargestSizeWithNoMoreParametersThanObservations) {
   EXPECT_EQ(state_ceiling(1000000, 20, 12), 12);
 }
 
+TEST(DensityStateCeiling, TheLargestSizeWithNoMoreParametersThanFeatureVectors) {
+  // N(N-1) + (N-1) + N(K-1 + 2KD), recomputed here for every size.
+  for (int k : {1, 2, 3}) {
+    for (int d : {1, 2, 4}) {
+      for (std::size_t observations : {0u, 5u, 24u, 64u, 300u, 5000u}) {
+        int expected = 1;
+        for (int n = 1; n <= 30; ++n) {
+          if (n * (n - 1) + (n - 1) + n * (k - 1 + 2 * k * d) <= static_cast<int>(observations))
+            expected = n;
+        }
+        EXPECT_EQ(density_state_ceiling(observations, k, d, 30), expected)
+            << observations << " K=" << k << " D=" << d;
+      }
+    }
+  }
+  EXPECT_EQ(density_state_ceiling(32, 2, 2, 30), 2);  // N = 2: 2 + 1 + 18 = 21; N = 3: 35
+  EXPECT_EQ(density_state_ceiling(35, 2, 2, 30), 3);
+  EXPECT_EQ(density_state_ceiling(1000000, 2, 2, 12), 12);  // --max-states caps it
+  EXPECT_EQ(density_state_ceiling(3, 2, 2, 12), 1);         // never below one state
+}
+
 TEST(ChooseThreshold, TheGeometricMiddleOfTheGapThatSeparatesOwnFromOthers) {
   EXPECT_DOUBLE_EQ(choose_threshold({0.5, 0.6}, {0.01, 0.02}), 0.1);  // sqrt(0.02 · 0.5)
   // Overlap: the threshold with the best balanced accuracy (one miss of four on each side is
