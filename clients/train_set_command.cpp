@@ -1,7 +1,8 @@
 // train_set_command.cpp: `augur train-set`: a behavior set in, a directory of trained behavior
-// models out. Records the polygons with augur-sim on training seeds (or reads labelled tracks),
-// derives leg ratio edges from the data, picks each model's number of states by held-out
-// likelihood under a ceiling tied to the data, sets each threshold, and writes the provenance.
+// models out (discrete ones for a track encoder, density ones for track_features). Records the
+// polygons with augur-sim on training seeds (or reads labelled tracks), derives leg ratio edges
+// from the data, picks each model's size by held-out likelihood under a ceiling tied to the
+// data, sets each threshold, and writes the provenance.
 // docs/training.md describes every rule.
 #include <fcntl.h>
 #include <spawn.h>
@@ -18,12 +19,15 @@
 #include <set>
 
 #include "augur/core/baum_welch.hpp"
+#include "augur/core/density_normalizer.hpp"
+#include "augur/core/density_training.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/core/mirror.hpp"
 #include "augur/core/model.hpp"
 #include "augur/core/normalizer.hpp"
 #include "augur/core/recognizer.hpp"
 #include "commands.hpp"
+#include "offline_io.hpp"
 #include "training_set.hpp"
 
 extern char** environ;
@@ -43,6 +47,9 @@ struct TrainSetArguments {
   std::string recordings_dir;                                     // keep the recordings here
   int min_states = 2;
   int max_states = 20;
+  std::string components = "1:2";  // density models: K or MIN:MAX
+  std::pair<int, int> components_range = {1, 2};
+  bool components_given = false;
   std::string select = "heldout";
   int heldout_every = 5;
   int restarts = 6;
@@ -168,22 +175,6 @@ nlohmann::json complete_encoder(nlohmann::json& spec, const std::vector<TurnMeas
   return derived;
 }
 
-// L at the last event of each sequence (docs/model-format.md), as a recogniser computes it.
-std::vector<double> final_likelihoods(const BehaviorModel& model,
-                                      const std::vector<Sequence>& sequences) {
-  std::size_t longest = 1;
-  for (const Sequence& s : sequences) longest = std::max(longest, s.size());
-  const std::vector<NormalizerBound> bounds = compute_normalizer(model.hmm, longest);
-  const std::vector<double> log_p = log_likelihoods(model.hmm, sequences);
-  std::vector<double> out;
-  for (std::size_t s = 0; s < sequences.size(); ++s) {
-    out.push_back(
-        nonexclusive_likelihood(log_p[s], sequences[s].size(), model.expected_length, bounds)
-            .value);
-  }
-  return out;
-}
-
 // What the steps of one train-set run share.
 struct TrainSetRun {
   explicit TrainSetRun(const TrainSetArguments& arguments) : args(arguments) {}
@@ -235,8 +226,18 @@ void gather_recordings(TrainSetRun& run, const fs::path& work) {
   }
 }
 
-// Step 2: the encoder: every turn measured once, the edges derived, the spec checked.
+EncoderSpec parse_encoder_argument(const nlohmann::json& spec_json) {
+  try {
+    return parse_encoder_spec(spec_json, "/encoder");
+  } catch (const Error& e) {
+    throw Error(e.id(), "--encoder", e.location(), e.rule());
+  }
+}
+
+// Step 2: the encoder: every turn measured once, the edges derived, the spec checked. A feature
+// encoder (track_features, for density models) has no edges: it is used as given.
 EncoderSpec choose_encoder(TrainSetRun& run, nlohmann::json spec_json) {
+  if (spec_json.value("name", "") == "track_features") return parse_encoder_argument(spec_json);
   nlohmann::json plain = spec_json;  // the same settling and turn rules, no edges
   plain["name"] = "heading_change";
   plain.erase("leg_ratio_edges");
@@ -251,16 +252,11 @@ EncoderSpec choose_encoder(TrainSetRun& run, nlohmann::json spec_json) {
   }
   run.derived =
       complete_encoder(spec_json, measured.turns, run.args.ratio_bins, run.set.mirror_invariant);
-  EncoderSpec encoder;
-  try {
-    encoder = parse_encoder_spec(spec_json, "/encoder");
-  } catch (const Error& e) {
-    throw Error(e.id(), "--encoder", e.location(), e.rule());
-  }
+  const EncoderSpec encoder = parse_encoder_argument(spec_json);
   if (!encoder.tracks_based()) {
-    throw Error(
-        "augur.cli.606", "--encoder", "/encoder/name",
-        "only track encoders can encode recordings (\"heading_change\", \"turn_leg_ratio\")");
+    throw Error("augur.cli.606", "--encoder", "/encoder/name",
+                "only track encoders can encode recordings (\"heading_change\", "
+                "\"turn_leg_ratio\", \"track_features\")");
   }
   if (run.derived.contains("leg_ratio_edges")) {
     std::cerr << "augur train-set: leg ratio edges derived from " << measured.turns.size()
@@ -269,28 +265,136 @@ EncoderSpec choose_encoder(TrainSetRun& run, nlohmann::json spec_json) {
   return encoder;
 }
 
-// Step 3: one behavior's model, its states chosen under the ceiling the data sets. `held_out`
+// What differs between the two kinds of model train-set makes, by HMM type: the discrete
+// model of a track encoder's symbols, the density model of track_features' feature vectors.
+template <class HmmType>
+struct SetKind;
+
+template <>
+struct SetKind<Hmm> {
+  static constexpr bool kDensity = false;
+  using Encoded = EncodedTracks;
+  using Observations = Sequence;
+  using Selection = SelectionOptions;
+  static void encode(const SimRecording& recording, const EncoderSpec& encoder,
+                     const std::string& behavior, Encoded& out) {
+    encode_recording(recording, encoder.track, behavior, out);
+  }
+  static SymbolMirror mirror(const EncoderSpec& encoder) { return encoder.mirror_symbols(); }
+  static SelectionResult select(const EncoderSpec& encoder, const std::vector<Sequence>& sequences,
+                                const Selection& options) {
+    return select_model(encoder.alphabet_size(), sequences, options);
+  }
+  // The ceiling on N for the training part, and its provenance.
+  static int ceiling(const std::vector<Sequence>& training, const TrainSetArguments& args,
+                     const EncoderSpec&, nlohmann::json& provenance) {
+    std::size_t observations = 0;
+    std::set<int> used;
+    for (const Sequence& sequence : training) {
+      observations += sequence.size();
+      used.insert(sequence.begin(), sequence.end());
+    }
+    const int states = state_ceiling(observations, static_cast<int>(used.size()), args.max_states);
+    provenance = {{"states", states},
+                  {"rule", "the most states whose free parameters (counting the " +
+                               std::to_string(used.size()) + " symbols used) do not exceed the " +
+                               std::to_string(observations) + " training symbols"}};
+    return states;
+  }
+};
+
+template <>
+struct SetKind<DensityHmm> {
+  static constexpr bool kDensity = true;
+  using Encoded = EncodedFeatures;
+  using Observations = FeatureSequence;
+  using Selection = DensitySelectionOptions;
+  static void encode(const SimRecording& recording, const EncoderSpec& encoder,
+                     const std::string& behavior, Encoded& out) {
+    encode_recording(recording, encoder, behavior, out);
+  }
+  static FeatureMirror mirror(const EncoderSpec& encoder) { return encoder.mirror_feature_signs(); }
+  static DensitySelectionResult select(const EncoderSpec&,
+                                       const std::vector<FeatureSequence>& sequences,
+                                       const Selection& options) {
+    return select_density_model(sequences, options);
+  }
+  // Counted with the most components tried, so that every candidate stays under it.
+  static int ceiling(const std::vector<FeatureSequence>& training, const TrainSetArguments& args,
+                     const EncoderSpec& encoder, nlohmann::json& provenance) {
+    std::size_t observations = 0;
+    for (const FeatureSequence& sequence : training) observations += observation_count(sequence);
+    const int components = args.components_range.second;
+    const int dimensions = encoder.feature_dimensions();
+    const int states = density_state_ceiling(observations, components, dimensions, args.max_states);
+    provenance = {
+        {"states", states},
+        {"components", components},
+        {"dimensions", dimensions},
+        {"observations", observations},
+        {"rule",
+         "the most states N whose free parameters N(N-1) + (N-1) + "
+         "N(K-1 + 2KD), with the most components tried (K = " +
+             std::to_string(components) + ", D = " + std::to_string(dimensions) +
+             "), do not exceed the " + std::to_string(observations) + " training feature vectors"}};
+    return states;
+  }
+};
+
+// L at the last event of each sequence (docs/model-format.md), as a recogniser computes it.
+std::vector<double> final_likelihoods(const BehaviorModel& model,
+                                      const std::vector<Sequence>& sequences) {
+  std::size_t longest = 1;
+  for (const Sequence& s : sequences) longest = std::max(longest, s.size());
+  const std::vector<NormalizerBound> bounds = compute_normalizer(model.hmm, longest);
+  const std::vector<double> log_p = log_likelihoods(model.hmm, sequences);
+  std::vector<double> out;
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    out.push_back(
+        nonexclusive_likelihood(log_p[s], sequences[s].size(), model.expected_length, bounds)
+            .value);
+  }
+  return out;
+}
+
+// The same for a density model: its own normaliser (with_normalizer()), and past it the growth
+// bound, exactly as DensityRecognizerSet computes L.
+std::vector<double> final_likelihoods(const DensityBehaviorModel& model,
+                                      const std::vector<FeatureSequence>& sequences) {
+  const double growth = density_log_growth(model.hmm);
+  const std::vector<double> log_p = log_likelihoods(model.hmm, sequences);
+  std::vector<double> out;
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    out.push_back(nonexclusive_likelihood(log_p[s], observation_count(sequences[s]),
+                                          model.expected_length, model.normalizer, growth)
+                      .value);
+  }
+  return out;
+}
+
+// Step 3: one behavior's model, its size chosen under the ceiling the data sets. `held_out`
 // gets the held-out sequences as recorded (not canonicalised), for the thresholds.
-BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behavior,
-                             const EncodedTracks& encoded, const EncoderSpec& encoder,
-                             std::vector<Sequence>& held_out) {
+template <class HmmType>
+BehaviorModelOf<HmmType> train_behavior(
+    const TrainSetRun& run, const BehaviorSource& behavior,
+    const typename SetKind<HmmType>::Encoded& encoded, const EncoderSpec& encoder,
+    std::vector<typename SetKind<HmmType>::Observations>& held_out) {
+  using K = SetKind<HmmType>;
   const TrainSetArguments& args = run.args;
-  const SymbolMirror mirror = encoder.mirror_symbols();
-  std::vector<Sequence> sequences = encoded.sequences;
+  const auto mirror = K::mirror(encoder);
+  auto sequences = encoded.sequences;
   if (run.set.mirror_invariant) {
     for (auto& sequence : sequences) sequence = canonical_handedness(sequence, mirror);
   }
-  // The training part (select_model holds out s % k == k - 1): its symbols set the ceiling.
-  std::size_t observations = 0;
-  std::set<int> used;
+  // The training part (selection holds out s % k == k - 1) sets the ceiling.
+  std::vector<typename K::Observations> training_part;
   const auto every = static_cast<std::size_t>(args.heldout_every);
   for (std::size_t s = 0; s < sequences.size(); ++s) {
-    if (s % every == every - 1) continue;
-    observations += sequences[s].size();
-    used.insert(sequences[s].begin(), sequences[s].end());
+    if (s % every != every - 1) training_part.push_back(sequences[s]);
   }
-  const int ceiling = state_ceiling(observations, static_cast<int>(used.size()), args.max_states);
-  SelectionOptions selection;
+  nlohmann::json ceiling_json;
+  const int ceiling = K::ceiling(training_part, args, encoder, ceiling_json);
+  typename K::Selection selection;
   selection.min_states = std::min(args.min_states, ceiling);
   selection.max_states = ceiling;
   const bool heldout = args.select != "bic";
@@ -302,23 +406,31 @@ BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behav
   selection.training.baum_welch.tolerance = args.tolerance;
   selection.training.baum_welch.pseudocount = args.pseudocount;
   selection.training.baum_welch.threads = args.threads;
+  std::string sizes =
+      "N = " + std::to_string(selection.min_states) + ".." + std::to_string(ceiling);
+  if constexpr (K::kDensity) {
+    selection.min_components = args.components_range.first;
+    selection.max_components = args.components_range.second;
+    sizes += ", K = " + args.components;
+  }
   std::cerr << "augur train-set: train " << behavior.name << ": " << sequences.size()
-            << " sequences, " << observations << " training symbols, N = " << selection.min_states
-            << ".." << ceiling << "\n";
-  const SelectionResult selected = select_model(encoder.alphabet_size(), sequences, selection);
+            << " sequences, " << sizes << " (ceiling " << ceiling << ")\n";
+  const auto selected = K::select(encoder, sequences, selection);
   for (std::size_t s : selected.heldout) held_out.push_back(encoded.sequences[s]);
 
   double total_length = 0.0;
-  for (const Sequence& sequence : sequences) total_length += static_cast<double>(sequence.size());
-  BehaviorModel model{behavior.name,
-                      args.version,
-                      "",
-                      encoder,
-                      selected.best.best.model,
-                      total_length / static_cast<double>(sequences.size()),
-                      0.5,
-                      {},
-                      {}};
+  for (const auto& sequence : sequences) {
+    total_length += static_cast<double>(observation_count(sequence));
+  }
+  BehaviorModelOf<HmmType> model{behavior.name,
+                                 args.version,
+                                 "",
+                                 encoder,
+                                 selected.best.best.model,
+                                 total_length / static_cast<double>(sequences.size()),
+                                 0.5,
+                                 {},
+                                 {}};
   if (run.set.mirror_invariant) {
     model.hmm = mirror_tied(model.hmm, mirror);
     model.mirror_symmetric = true;
@@ -353,13 +465,17 @@ BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behav
         {"rule", heldout ? "best held-out log-likelihood (every " +
                                std::to_string(args.heldout_every) + "th sequence held out)"
                          : "lowest BIC"},
-        {"ceiling",
-         {{"states", ceiling},
-          {"rule", "the most states whose free parameters (counting the " +
-                       std::to_string(used.size()) + " symbols used) do not exceed the " +
-                       std::to_string(observations) + " training symbols"}}},
+        {"ceiling", ceiling_json},
         {"chosen_states", selected.best_states},
         {"candidates", selection_candidates_json(selected, heldout)}}}};
+  if constexpr (K::kDensity) {
+    model.training["selection"]["components"] = args.components;
+    model.training["selection"]["chosen_components"] = selected.best_components;
+    const Eigen::VectorXd& applied = selected.best.best.variance_floor;
+    model.training["variance_floor"]["applied"] =
+        json_numbers(std::vector<double>(applied.data(), applied.data() + applied.size()));
+    describe_variance_floor(selection.training.baum_welch, model.training);
+  }
   if (!run.derived.empty()) model.training["encoder_derived"] = run.derived;
   if (run.set.mirror_invariant) {
     model.training["mirror"] = mirror_provenance(selected.best_states);
@@ -369,8 +485,12 @@ BehaviorModel train_behavior(const TrainSetRun& run, const BehaviorSource& behav
 
 // Step 4: the threshold (the L at the end of held-out sequences that best separates the
 // behavior's own from the others'), the description, and the file, checked as a loader will.
-void finish_and_write(const TrainSetRun& run, BehaviorModel& model,
-                      const std::map<std::string, std::vector<Sequence>>& held_out) {
+// A density model's normaliser is computed here and written with it: L needs it.
+template <class HmmType>
+void finish_and_write(
+    const TrainSetRun& run, BehaviorModelOf<HmmType>& model,
+    const std::map<std::string, std::vector<typename SetKind<HmmType>::Observations>>& held_out) {
+  if constexpr (SetKind<HmmType>::kDensity) model = with_normalizer(std::move(model));
   const std::vector<double> own = final_likelihoods(model, held_out.at(model.name));
   std::vector<double> others;
   for (const auto& [other, sequences] : held_out) {
@@ -396,14 +516,37 @@ void finish_and_write(const TrainSetRun& run, BehaviorModel& model,
   model.description = description;
   const nlohmann::json json = behavior_model_to_json(model);
   const std::string path = (fs::path(run.args.out_dir) / (model.name + ".json")).string();
-  behavior_model_from_json(json, path);  // exactly as a loader will check it
+  any_model_file_from_json(json, path);  // exactly as a loader will check it
   std::ofstream out(path, std::ios::binary);
   out << json.dump(1) << "\n";
   if (!out) throw Error("augur.cli.604", path, "", "write failed");
-  std::cerr << "augur train-set: " << path
-            << ": N = " << model.training["selection"]["chosen_states"].get<int>() << " of "
-            << model.training["selection"]["ceiling"]["states"].get<int>() << ", threshold "
-            << model.threshold << "\n";
+  const nlohmann::json& selection = model.training["selection"];
+  std::cerr << "augur train-set: " << path << ": N = " << selection["chosen_states"].get<int>()
+            << " of " << selection["ceiling"]["states"].get<int>();
+  if (selection.contains("chosen_components")) {
+    std::cerr << ", K = " << selection["chosen_components"].get<int>();
+  }
+  std::cerr << ", threshold " << model.threshold << "\n";
+}
+
+// Steps 3 and 4 for every behavior, with the encoder's kind of model.
+template <class HmmType>
+void train_and_write(const TrainSetRun& run, const EncoderSpec& encoder) {
+  using K = SetKind<HmmType>;
+  std::map<std::string, typename K::Encoded> encoded;
+  for (const auto& [behavior, files] : run.files) {
+    for (const std::string& file : files)
+      K::encode(run.loaded.at(file), encoder, behavior, encoded[behavior]);
+    check_enough(run, behavior, encoded[behavior].sequences.size());
+  }
+  fs::create_directories(run.args.out_dir);
+  std::vector<BehaviorModelOf<HmmType>> models;
+  std::map<std::string, std::vector<typename K::Observations>> held_out;
+  for (const BehaviorSource& behavior : run.set.behaviors) {
+    models.push_back(train_behavior<HmmType>(run, behavior, encoded.at(behavior.name), encoder,
+                                             held_out[behavior.name]));
+  }
+  for (auto& model : models) finish_and_write<HmmType>(run, model, held_out);
 }
 
 // A temporary directory for the recordings, removed when done (unless --recordings names one).
@@ -445,25 +588,23 @@ void run_train_set(const TrainSetArguments& args) {
   }
   if (!spec_json.is_object() || !spec_json.contains("name")) {
     throw Error("augur.cli.606", "--encoder", "/encoder",
-                "expected {\"name\": \"heading_change\" or \"turn_leg_ratio\", ...}");
+                "expected {\"name\": \"heading_change\", \"turn_leg_ratio\" or "
+                "\"track_features\", ...}");
   }
   const WorkDirectory work(args.recordings_dir);
   gather_recordings(run, work.path());
   const EncoderSpec encoder = choose_encoder(run, spec_json);
-  std::map<std::string, EncodedTracks> encoded;
-  for (const auto& [behavior, files] : run.files) {
-    for (const std::string& file : files)
-      encode_recording(run.loaded.at(file), encoder.track, behavior, encoded[behavior]);
-    check_enough(run, behavior, encoded[behavior].sequences.size());
+  if (encoder.feature_based()) {
+    train_and_write<DensityHmm>(run, encoder);
+  } else {
+    if (args.components_given) {
+      throw CLI::ValidationError("--components",
+                                 "is for density models (a track_features "
+                                 "encoder); \"" +
+                                     encoder.name + "\" trains discrete models");
+    }
+    train_and_write<Hmm>(run, encoder);
   }
-  fs::create_directories(args.out_dir);
-  std::vector<BehaviorModel> models;
-  std::map<std::string, std::vector<Sequence>> held_out;
-  for (const BehaviorSource& behavior : run.set.behaviors) {
-    models.push_back(
-        train_behavior(run, behavior, encoded.at(behavior.name), encoder, held_out[behavior.name]));
-  }
-  for (BehaviorModel& model : models) finish_and_write(run, model, held_out);
 }
 
 }  // namespace
@@ -503,6 +644,11 @@ void register_train_set_command(CLI::App& app) {
                    "largest N tried, below the ceiling the data sets")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();
+  command
+      ->add_option("--components", args->components,
+                   "density models (track_features): Gaussians per state K, or MIN:MAX to "
+                   "select from with N")
+      ->capture_default_str();
   command->add_option("--select", args->select, "heldout or bic")
       ->check(CLI::IsMember({"heldout", "bic"}))
       ->capture_default_str();
@@ -536,7 +682,11 @@ void register_train_set_command(CLI::App& app) {
       "-o models/yard\n"
       "  augur-sim experiment --behaviors yard.json --models models/yard --seeds 1,2,3 -o "
       "results/yard");
-  command->callback([args] { run_train_set(*args); });
+  command->callback([command, args] {
+    args->components_given = command->count("--components") > 0;
+    args->components_range = parse_range(args->components, "--components");
+    run_train_set(*args);
+  });
 }
 
 }  // namespace augur::cli

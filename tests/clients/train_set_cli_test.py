@@ -19,6 +19,7 @@ import unittest
 AUGUR = sys.argv[1]
 SIMULATOR = (sys.argv[2] if len(sys.argv) > 2 else "") or None
 ENCODER = {"name": "turn_leg_ratio", "stop_time": 3.0}
+DENSITY_ENCODER = {"name": "track_features", "features": ["turn_deg", "log_leg_ratio"]}
 
 
 def lap_lines(episode, behavior, legs, turn_deg, rng, t0):
@@ -158,6 +159,99 @@ class TrainSet(unittest.TestCase):
         self.assertEqual(out.returncode, 1)
         self.assertIn("only 0 completed tracks", out.stderr)
         self.assertIn("[augur.cli.612]", out.stderr)
+
+
+class TrainSetDensity(unittest.TestCase):
+    """track_features: density models through the same pipeline, N and K selected."""
+
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.TemporaryDirectory()
+        d = cls.tmp.name
+        write_recording(os.path.join(d, "square.jsonl"), "square", [1.5, 1.5], 15, seed=21)
+        write_recording(os.path.join(d, "oblong.jsonl"), "oblong", [2.0, 1.0], 15, seed=22)
+        cls.set_path = os.path.join(d, "set.json")
+        with open(cls.set_path, "w") as f:
+            json.dump({"mirror_invariant": True, "behaviors": {
+                "square": {"recordings": ["square.jsonl"]},
+                "oblong": {"recordings": ["oblong.jsonl"]}}}, f)
+        cls.out = os.path.join(d, "models")
+        cls.result = run("train-set", "--behaviors", cls.set_path, "--encoder",
+                         json.dumps(DENSITY_ENCODER), "-o", cls.out, "--restarts", "2",
+                         "--max-states", "3")
+        cls.models = {}
+        if cls.result.returncode == 0:
+            for name in ("square", "oblong"):
+                with open(os.path.join(cls.out, name + ".json")) as f:
+                    cls.models[name] = json.load(f)
+
+    @classmethod
+    def tearDownClass(cls):
+        cls.tmp.cleanup()
+
+    def test_writes_valid_mirror_tied_density_models(self):
+        self.assertEqual(self.result.returncode, 0, self.result.stderr)
+        paths = [os.path.join(self.out, n + ".json") for n in ("square", "oblong")]
+        out = run("validate", *paths)
+        self.assertEqual(out.returncode, 0, out.stdout + out.stderr)
+        for name, model in self.models.items():
+            self.assertEqual(model["name"], name)
+            self.assertIn("emissions", model["hmm"])
+            self.assertEqual(model["encoder"]["name"], "track_features")
+            self.assertEqual(model["symmetry"], "mirror")
+            training = model["training"]
+            self.assertEqual(training["tool"], "augur train-set")
+            self.assertEqual(training["behavior_set"], "set.json")
+            self.assertIn("mirror", training)
+            self.assertIn("threshold_rule", training)
+            self.assertNotIn("encoder_derived", training)  # no edges for a feature encoder
+            self.assertEqual(len(training["variance_floor"]["applied"]), 2)
+            self.assertGreater(model["threshold"], 0.0)
+            self.assertLessEqual(model["threshold"], 1.0)
+
+    def test_selection_lists_states_and_components_under_the_ceiling(self):
+        self.assertEqual(self.result.returncode, 0, self.result.stderr)
+        for model in self.models.values():
+            selection = model["training"]["selection"]
+            ceiling = selection["ceiling"]
+            n_max, k, d = ceiling["states"], ceiling["components"], ceiling["dimensions"]
+            self.assertEqual((k, d), (2, 2))  # --components 1:2 (the default), two features
+            params = lambda n: n * (n - 1) + (n - 1) + n * (k - 1 + 2 * k * d)
+            self.assertLessEqual(params(n_max), ceiling["observations"])
+            if n_max < 3:
+                self.assertGreater(params(n_max + 1), ceiling["observations"])
+            pairs = [(c["states"], c["components"]) for c in selection["candidates"]]
+            self.assertEqual(pairs, [(n, kk) for n in range(2, n_max + 1) for kk in (1, 2)])
+            self.assertIn((selection["chosen_states"], selection["chosen_components"]), pairs)
+            # Mirror-tied: twice the base states, each with the chosen number of components.
+            self.assertEqual(len(model["hmm"]["A"]), 2 * selection["chosen_states"])
+            for emission in model["hmm"]["emissions"]:
+                self.assertEqual(len(emission["weights"]), selection["chosen_components"])
+
+    def test_each_model_scores_its_own_fresh_laps_higher_on_average(self):
+        self.assertEqual(self.result.returncode, 0, self.result.stderr)
+        d = self.tmp.name
+        for behavior, sides in (("square", [1.5, 1.5]), ("oblong", [2.0, 1.0])):
+            fresh = os.path.join(d, f"fresh-{behavior}.jsonl")
+            write_recording(fresh, behavior, sides, 6, seed=98)
+            seqs = os.path.join(d, f"fresh-{behavior}.json")
+            encoder = json.dumps(self.models[behavior]["encoder"])
+            out = run("encode", fresh, "--encoder", encoder, "-o", seqs)
+            self.assertEqual(out.returncode, 0, out.stderr)
+            mean = {}
+            for name in ("square", "oblong"):
+                out = run("score", os.path.join(self.out, name + ".json"), seqs)
+                self.assertEqual(out.returncode, 0, out.stderr)
+                scores = [s if s is not None else -1e300 for s in json.loads(out.stdout)["loglik"]]
+                mean[name] = sum(scores) / len(scores)
+            other = "oblong" if behavior == "square" else "square"
+            self.assertGreater(mean[behavior], mean[other], mean)
+
+    def test_components_are_refused_for_a_discrete_encoder(self):
+        out = run("train-set", "--behaviors", self.set_path, "--encoder", json.dumps(ENCODER),
+                  "-o", os.path.join(self.tmp.name, "x"), "--components", "2")
+        self.assertNotEqual(out.returncode, 0)
+        self.assertIn("--components", out.stderr)
 
 
 @unittest.skipIf(SIMULATOR is None, "needs the augur-sim binary")
