@@ -498,7 +498,8 @@ void finish_and_write(
     const std::vector<double> theirs = final_likelihoods(model, sequences);
     others.insert(others.end(), theirs.begin(), theirs.end());
   }
-  model.threshold = choose_threshold(own, others);
+  model.threshold = choose_threshold(
+      own, others, SetKind<HmmType>::kDensity ? kDensityThresholdFloor : kThresholdFloor);
   model.training["threshold_rule"] =
       "the L at the end of held-out sequences that best separates this behavior's from the "
       "others' (balanced accuracy)";

@@ -295,14 +295,15 @@ int density_state_ceiling(std::size_t observations, int components, int dimensio
   return best;
 }
 
-double choose_threshold(const std::vector<double>& own, const std::vector<double>& others) {
+double choose_threshold(const std::vector<double>& own, const std::vector<double>& others,
+                        double floor) {
   std::vector<double> values(own);
   values.insert(values.end(), others.begin(), others.end());
   std::sort(values.begin(), values.end());
   values.erase(std::unique(values.begin(), values.end()), values.end());
   std::vector<double> candidates;
   for (std::size_t k = 0; k + 1 < values.size(); ++k) {
-    candidates.push_back(std::sqrt(std::max(values[k], 1e-9) * std::max(values[k + 1], 1e-9)));
+    candidates.push_back(std::sqrt(std::max(values[k], floor) * std::max(values[k + 1], floor)));
   }
   if (candidates.empty()) candidates.push_back(0.5);
   auto accuracy = [&](double t) {
@@ -322,7 +323,10 @@ double choose_threshold(const std::vector<double>& own, const std::vector<double
       best_accuracy = a;
     }
   }
-  return std::round(std::clamp(best, 0.001, 1.0) * 1e4) / 1e4;
+  // Four significant digits.
+  const double kept = std::clamp(best, floor, 1.0);
+  const double unit = std::pow(10.0, std::floor(std::log10(kept)) - 3.0);
+  return std::clamp(std::round(kept / unit) * unit, floor, 1.0);
 }
 
 nlohmann::json selection_candidates_json(const SelectionResult& selected, bool heldout) {

@@ -88,9 +88,14 @@ int state_ceiling(std::size_t observations, int used_symbols, int limit);
 int density_state_ceiling(std::size_t observations, int components, int dimensions, int limit);
 
 /// The threshold on final L with the best balanced accuracy (own >= t, others < t); among equals
-/// the one nearest 1 in log terms, placed at the geometric middle of its gap; kept in [0.001, 1]
-/// and rounded to 4 decimals.
-double choose_threshold(const std::vector<double>& own, const std::vector<double>& others);
+/// the one nearest 1 in log terms, placed at the geometric middle of its gap; kept in [floor, 1]
+/// and rounded to 4 significant digits. A density model's L is far smaller than a discrete
+/// one's (its normaliser is the peak density of every step), so it takes a lower floor
+/// (kDensityThresholdFloor).
+inline constexpr double kThresholdFloor = 0.001;
+inline constexpr double kDensityThresholdFloor = 1e-12;
+double choose_threshold(const std::vector<double>& own, const std::vector<double>& others,
+                        double floor = kThresholdFloor);
 
 /// The "candidates" of a model's training.selection: states, parameters, log-likelihood, BIC and,
 /// with held-out selection, the held-out log-likelihood of each size tried.

@@ -149,6 +149,11 @@ TEST(ChooseThreshold, TheGeometricMiddleOfTheGapThatSeparatesOwnFromOthers) {
   EXPECT_GT(t, 0.3);
   EXPECT_LT(t, 0.5);
   EXPECT_DOUBLE_EQ(choose_threshold({}, {}), 0.5);
+  // A density model's L is tiny: below the discrete floor, its own floor applies, and the
+  // threshold keeps four significant digits.
+  EXPECT_DOUBLE_EQ(choose_threshold({2e-6, 3e-6}, {1e-9, 2e-8}), 0.001);
+  EXPECT_NEAR(choose_threshold({2e-6, 3e-6}, {1e-9, 2e-8}, kDensityThresholdFloor), 2.0e-7,
+              1e-10);  // sqrt(2e-8 · 2e-6)
 }
 
 TEST(ParseTrainingSet, PolygonsAndRecordingsResolvedAgainstTheSetsDirectory) {
