@@ -48,6 +48,7 @@ if(DEBIAN_PYTHON3)
   add_test(NAME schema.AcceptsValidRejectsInvalid
            COMMAND ${DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/schema_test.py
                    ${PROJECT_SOURCE_DIR}/schemas/behavior-model.schema.json ${AUGUR_TEST_DATA_DIR}/models
-                   ${PROJECT_SOURCE_DIR}/plugins/models/heading_change ${PROJECT_SOURCE_DIR}/plugins/models/turn_leg_ratio)
+                   ${PROJECT_SOURCE_DIR}/plugins/models/heading_change ${PROJECT_SOURCE_DIR}/plugins/models/turn_leg_ratio
+                   ${PROJECT_SOURCE_DIR}/plugins/models/track_features)
   set_tests_properties(schema.AcceptsValidRejectsInvalid PROPERTIES LABELS "unit;core")
 endif()

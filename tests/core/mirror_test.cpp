@@ -158,13 +158,28 @@ TEST(MirrorTied, TheModelFileCheckNamesTheUntiedCell) {
 }
 
 // Every shipped model is mirror-tied, and scores sequences sampled from it and their mirror
-// images the same to 1e-9.
+// images the same to 1e-9 (symbol models and density models alike).
 TEST(MirrorTied, EveryShippedModelScoresALapAndItsMirrorTheSame) {
   int models = 0;
   for (const auto& set : std::filesystem::directory_iterator(AUGUR_SHIPPED_MODELS_DIR)) {
     for (const auto& file : std::filesystem::directory_iterator(set.path())) {
-      const augur::BehaviorModel model = augur::load_behavior_model(file.path().string());
+      const nlohmann::json json = augur::read_json_file(file.path().string());
       ++models;
+      if (augur::is_density_model_json(json)) {
+        const augur::DensityBehaviorModel model =
+            augur::density_behavior_model_from_json(json, file.path().string());
+        EXPECT_TRUE(model.mirror_symmetric) << file.path();
+        const auto signs = model.encoder.mirror_feature_signs();
+        for (const auto& sampled : augur::sample(model.hmm, 50, 8, 1)) {
+          augur::FeatureSequence image = sampled.observations;
+          for (Eigen::Index d = 0; d < image.cols(); ++d) image.col(d) *= signs[static_cast<std::size_t>(d)];
+          EXPECT_NEAR(augur::log_likelihood(model.hmm, sampled.observations),
+                      augur::log_likelihood(model.hmm, image), 1e-9)
+              << file.path();
+        }
+        continue;
+      }
+      const augur::BehaviorModel model = augur::behavior_model_from_json(json, file.path().string());
       EXPECT_TRUE(model.mirror_symmetric) << file.path();
       const auto mirror = model.encoder.mirror_symbols();
       for (const auto& sampled : augur::sample(model.hmm, 50, 8, 1)) {
@@ -174,7 +189,7 @@ TEST(MirrorTied, EveryShippedModelScoresALapAndItsMirrorTheSame) {
       }
     }
   }
-  EXPECT_GE(models, 12);
+  EXPECT_GE(models, 18);
 }
 
 // A mirror-tied density model: p(O | λ') = (p(O | λ) + p(mirror(O) | λ)) / 2 against the base
