@@ -260,10 +260,33 @@ TEST(DensityModelCodec, LoadsRoundTripsAndChecksTheEncoderAndTwins) {
   for (const char* file : {"density_negative_variance", "density_unknown_feature", "density_unknown_key"}) {
     EXPECT_THROW(load_density_behavior_model(dir + "invalid/" + file + ".json"), Error) << file;
   }
-  // A density's normaliser may exceed 1 (log_upper > 0); a probability's may not.
+  // A density's normaliser may exceed 1 (log_upper > 0), a probability's may not; a table in
+  // the file is checked against the HMM (augur.model.402) as a discrete one is.
   changed = json;
-  changed["normalizer"] = {{{"log_lower", 1.5}, {"log_upper", 2.0}, {"exact", false}}};
-  EXPECT_EQ(density_behavior_model_from_json(changed, "c.json").normalizer.size(), 1u);
+  for (auto& state : changed["hmm"]["emissions"]) {
+    for (auto& row : state["variances"]) {
+      for (auto& variance : row) variance = variance.get<double>() * 1e-4;
+    }
+  }
+  const DensityBehaviorModel sharp = density_behavior_model_from_json(changed, "c.json");
+  const auto bounds = compute_density_normalizer(sharp.hmm, 2);
+  ASSERT_GT(bounds[0].log_upper, 0.0);
+  changed["normalizer"] = nlohmann::json::array();
+  for (const auto& bound : bounds) {
+    changed["normalizer"].push_back(
+        {{"log_lower", bound.log_lower}, {"log_upper", bound.log_upper}, {"exact", bound.exact}});
+  }
+  EXPECT_EQ(density_behavior_model_from_json(changed, "c.json").normalizer.size(), 2u);
+  changed["normalizer"][1]["log_upper"] = bounds[1].log_upper - 5.0;  // below a real sequence
+  changed["normalizer"][1]["log_lower"] = bounds[1].log_upper - 6.0;
+  changed["normalizer"][1]["exact"] = false;
+  try {
+    density_behavior_model_from_json(changed, "c.json");
+    FAIL() << "an upper bound below a real sequence was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.id(), "augur.model.402");
+    EXPECT_EQ(e.location(), "/normalizer/1");
+  }
 }
 
 }  // namespace
