@@ -26,7 +26,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: augur_density_timing MODEL.json SEQUENCES.json\n");
     return 2;
   }
-  const augur::DensityHmm hmm = augur::density_hmm_from_json(augur::read_json_file(argv[1]), argv[1]);
+  const augur::DensityHmm hmm =
+      augur::density_hmm_from_json(augur::read_json_file(argv[1]), argv[1]);
   const nlohmann::json data = augur::read_json_file(argv[2], 1u << 30);
   std::vector<augur::FeatureSequence> sequences;
   std::size_t observations = 0;

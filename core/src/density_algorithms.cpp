@@ -42,10 +42,9 @@ void check_features(int dimensions, const FeatureSequence& observations,
   for (Eigen::Index t = 0; t < observations.rows(); ++t) {
     for (Eigen::Index d = 0; d < observations.cols(); ++d) {
       if (!std::isfinite(observations(t, d))) {
-        throw std::invalid_argument(prefix + "step " + std::to_string(t) + ", feature " +
-                                    std::to_string(d) + " is " +
-                                    (std::isnan(observations(t, d)) ? "NaN" : "infinite") +
-                                    ", expected a finite number");
+        throw std::invalid_argument(
+            prefix + "step " + std::to_string(t) + ", feature " + std::to_string(d) + " is " +
+            (std::isnan(observations(t, d)) ? "NaN" : "infinite") + ", expected a finite number");
       }
     }
   }
@@ -102,9 +101,9 @@ __attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add
   }
   // Linear when every positive product α̂(i)·a_ij·b̃_j (or π_j·b̃_j) stays above the safe floor.
   const bool linear =
-      !in_log_ && (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
-                         : alpha_min_ * tables.a_min * smallest_emission >=
-                               detail::kSafeDensityProduct);
+      !in_log_ &&
+      (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
+             : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
   if (linear) {
     double* alpha = alpha_.data();
     if (first) {
@@ -290,10 +289,12 @@ void detail::density_forward_backward(const DensityTables& tables,
     work.log_p = 0.0;
     return;
   }
-  for (int j = 0; j < n; ++j) work.log_alpha[cell(0, n, j)] = tables.log_pi[j] + work.log_b[cell(0, n, j)];
+  for (int j = 0; j < n; ++j)
+    work.log_alpha[cell(0, n, j)] = tables.log_pi[j] + work.log_b[cell(0, n, j)];
   for (int t = 1; t < length; ++t) {
     for (int j = 0; j < n; ++j) {
-      for (int i = 0; i < n; ++i) terms[i] = work.log_alpha[cell(t - 1, n, i)] + tables.log_A[cell(i, n, j)];
+      for (int i = 0; i < n; ++i)
+        terms[i] = work.log_alpha[cell(t - 1, n, i)] + tables.log_A[cell(i, n, j)];
       work.log_alpha[cell(t, n, j)] = log_sum_exp(terms, n) + work.log_b[cell(t, n, j)];
     }
   }
@@ -336,7 +337,8 @@ FeaturePrediction predict_features(const DensityHmm& hmm, const FeatureSequence&
   check_features(hmm, observations);
   const int n = hmm.num_states();
   const int dimensions = hmm.num_dimensions();
-  FeaturePrediction result{Eigen::MatrixXd::Zero(steps, n), Eigen::MatrixXd::Zero(steps, dimensions),
+  FeaturePrediction result{Eigen::MatrixXd::Zero(steps, n),
+                           Eigen::MatrixXd::Zero(steps, dimensions),
                            Eigen::MatrixXd::Zero(steps, dimensions)};
   DensityForwardFilter filter(hmm);
   for (Eigen::Index t = 0; t < observations.rows(); ++t) filter.add(observations.row(t).data());
@@ -347,16 +349,15 @@ FeaturePrediction predict_features(const DensityHmm& hmm, const FeatureSequence&
   for (int j = 0; j < n; ++j) {
     const GaussianMixture& mixture = hmm.emissions()[static_cast<std::size_t>(j)];
     state_mean.row(j) = mixture.weights.transpose() * mixture.means;
-    state_second.row(j) =
-        mixture.weights.transpose() * (mixture.variances.array() + mixture.means.array().square()).matrix();
+    state_second.row(j) = mixture.weights.transpose() *
+                          (mixture.variances.array() + mixture.means.array().square()).matrix();
   }
   Eigen::RowVectorXd state = filter.state_probabilities().transpose();
   for (int k = 0; k < steps; ++k) {
     if (k > 0 || observations.rows() > 0) state = state * hmm.A();
     result.states.row(k) = state;
     result.mean.row(k) = state * state_mean;
-    result.variance.row(k) =
-        (state * state_second).array() - result.mean.row(k).array().square();
+    result.variance.row(k) = (state * state_second).array() - result.mean.row(k).array().square();
     result.variance.row(k) = result.variance.row(k).cwiseMax(0.0);  // rounding
   }
   return result;

@@ -48,8 +48,8 @@ std::optional<Error> DensityHmm::check(const Eigen::VectorXd& pi, const Eigen::M
   const auto n = static_cast<std::size_t>(pi.size());
   if (emissions.size() != n) {
     return hmm_error("augur.model.201", "/emissions",
-                     "emissions has " + std::to_string(emissions.size()) +
-                         " states, expected " + std::to_string(n) + " (N = size of pi)");
+                     "emissions has " + std::to_string(emissions.size()) + " states, expected " +
+                         std::to_string(n) + " (N = size of pi)");
   }
   const Eigen::Index components = emissions[0].weights.size();
   const Eigen::Index dimensions = emissions[0].means.cols();
@@ -64,14 +64,15 @@ std::optional<Error> DensityHmm::check(const Eigen::VectorXd& pi, const Eigen::M
       return hmm_error("augur.model.201", location + "/weights",
                        "state " + std::to_string(j) + " has " +
                            std::to_string(mixture.weights.size()) + " components, expected " +
-                           std::to_string(components) + " (K of state 0; every state has the same K)");
+                           std::to_string(components) +
+                           " (K of state 0; every state has the same K)");
     }
     if (dimensions < 1) {
       return hmm_error("augur.model.201", "/emissions/0/means/0",
                        "means are empty, expected D >= 1 features");
     }
-    for (const auto& [matrix, key] : {std::pair{&mixture.means, "means"},
-                                      std::pair{&mixture.variances, "variances"}}) {
+    for (const auto& [matrix, key] :
+         {std::pair{&mixture.means, "means"}, std::pair{&mixture.variances, "variances"}}) {
       if (matrix->rows() != components || matrix->cols() != dimensions) {
         return hmm_error("augur.model.201", location + "/" + key,
                          std::string(key) + " is " + shape(matrix->rows(), matrix->cols()) +
@@ -87,8 +88,8 @@ std::optional<Error> DensityHmm::check(const Eigen::VectorXd& pi, const Eigen::M
     if (auto error = check_parameters(mixture.means, location + "/means", "mean", false)) {
       return error;
     }
-    if (auto error = check_parameters(mixture.variances, location + "/variances", "variance",
-                                      true)) {
+    if (auto error =
+            check_parameters(mixture.variances, location + "/variances", "variance", true)) {
       return error;
     }
   }
@@ -169,7 +170,8 @@ DensityTables::DensityTables(const DensityHmm& hmm)
     log_norm_padded[c] = log_norm[c];
     for (std::size_t d = 0; d < static_cast<std::size_t>(dimensions); ++d) {
       means_by_feature[d * size + c] = means[c * static_cast<std::size_t>(dimensions) + d];
-      precisions_by_feature[d * size + c] = precisions[c * static_cast<std::size_t>(dimensions) + d];
+      precisions_by_feature[d * size + c] =
+          precisions[c * static_cast<std::size_t>(dimensions) + d];
     }
   }
 }

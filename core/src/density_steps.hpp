@@ -22,12 +22,12 @@ struct DensityTables {
   int dimensions;
   std::vector<double> pi;
   std::vector<double> log_pi;
-  std::vector<double> A;      // row-major, A[i*N + j] = a_ij
-  int padded_states;          // N rounded up to a multiple of kBlock
+  std::vector<double> A;         // row-major, A[i*N + j] = a_ij
+  int padded_states;             // N rounded up to a multiple of kBlock
   std::vector<double> A_padded;  // A with rows padded by zeros: A_padded[i*P + j] = a_ij
-  std::vector<double> log_A;  // log a_ij, -inf for a structural zero
-  double pi_min;              // smallest positive π_j
-  double a_min;               // smallest positive a_ij
+  std::vector<double> log_A;     // log a_ij, -inf for a structural zero
+  double pi_min;                 // smallest positive π_j
+  double a_min;                  // smallest positive a_ij
   // Per component c = j*K + k: log w_jk − ½ Σ_d log(2π σ²_jkd), and row c of the means and of
   // the precisions 1/σ² (row-major N·K × D).
   std::vector<double> log_norm;
@@ -44,7 +44,8 @@ struct DensityTables {
   /// log w_jk + log N(o; μ_jk, σ²_jk) for k = 0..K-1 into out[0..K): the Mahalanobis distance
   /// may overflow to +inf, making a term -inf, never NaN (every precision is finite).
   void log_component_densities(int state, const double* observation, double* out) const {
-    const std::size_t first = static_cast<std::size_t>(state) * static_cast<std::size_t>(components);
+    const std::size_t first =
+        static_cast<std::size_t>(state) * static_cast<std::size_t>(components);
     const std::size_t width = static_cast<std::size_t>(dimensions);
     for (int k = 0; k < components; ++k) {
       const std::size_t c = first + static_cast<std::size_t>(k);

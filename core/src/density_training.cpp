@@ -93,8 +93,8 @@ struct DensityCounts : detail::ChainCounts {
 
   std::vector<double> state;      // Σ w Σ_t γ_t(j)
   std::vector<double> component;  // Σ w Σ_t γ_t(j, k), at [j * K + k]
-  std::vector<double> first;      // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd), at [(j * K + k) * D + d]
-  std::vector<double> second;     // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd)²
+  std::vector<double> first;   // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd), at [(j * K + k) * D + d]
+  std::vector<double> second;  // Σ w Σ_t γ_t(j, k) (O_td − μ_jkd)²
 };
 
 struct Workspace {
@@ -233,8 +233,8 @@ GaussianMixture reestimate_mixture(const GaussianMixture& initial, const Gaussia
   const std::size_t first_component =
       static_cast<std::size_t>(j) * static_cast<std::size_t>(components);
   detail::reestimate_row(counts.component.data() + first_component,
-                 counts.state[static_cast<std::size_t>(j)], initial.weights.data(),
-                 current.weights.data(), components, pseudocount, mixture.weights.data());
+                         counts.state[static_cast<std::size_t>(j)], initial.weights.data(),
+                         current.weights.data(), components, pseudocount, mixture.weights.data());
   Eigen::RowVectorXd mean(dimensions), variance(dimensions);
   for (int k = 0; k < components; ++k) {
     const std::size_t c = first_component + static_cast<std::size_t>(k);
@@ -265,16 +265,17 @@ DensityHmm maximization(const DensityHmm& initial, const DensityHmm& current,
   RowMajor A = current_A;
   Eigen::VectorXd pi = current.pi();
   if (!options.freeze_pi) {
-    detail::reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
-                   n, options.pi_pseudocount.value_or(options.pseudocount), pi.data());
+    detail::reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(),
+                           current.pi().data(), n,
+                           options.pi_pseudocount.value_or(options.pseudocount), pi.data());
   }
   if (!options.freeze_A) {
     for (int i = 0; i < n; ++i) {
       detail::reestimate_row(counts.A_numerator.data() +
-                         index(static_cast<std::size_t>(i), static_cast<std::size_t>(n), 0),
-                     counts.A_denominator[static_cast<std::size_t>(i)], initial_A.row(i).data(),
-                     current_A.row(i).data(), n,
-                     options.A_pseudocount.value_or(options.pseudocount), A.row(i).data());
+                                 index(static_cast<std::size_t>(i), static_cast<std::size_t>(n), 0),
+                             counts.A_denominator[static_cast<std::size_t>(i)],
+                             initial_A.row(i).data(), current_A.row(i).data(), n,
+                             options.A_pseudocount.value_or(options.pseudocount), A.row(i).data());
     }
   }
   std::vector<GaussianMixture> emissions = current.emissions();

@@ -41,7 +41,9 @@ FeatureEncoder::FeatureEncoder(const EncoderSpec& spec) : turns_(turn_finder(spe
   if (features_.empty()) throw std::invalid_argument("FeatureEncoder: no features");
 }
 
-void FeatureEncoder::reset() { turns_.reset(); }
+void FeatureEncoder::reset() {
+  turns_.reset();
+}
 
 std::optional<Eigen::VectorXd> FeatureEncoder::observe(const TrackSample& sample) {
   if (!turns_.observe(sample)) return std::nullopt;

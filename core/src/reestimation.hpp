@@ -15,7 +15,8 @@ inline void add_to(std::vector<double>& into, const std::vector<double>& from) {
 /// The expected counts of the hidden chain in one E-step (Rabiner 1989, eqs. 37-40 summed over
 /// sequences, eq. 109), which each trainer extends with its emissions' counts.
 struct ChainCounts {
-  explicit ChainCounts(std::size_t n = 0) : pi(n, 0.0), A_numerator(n * n, 0.0), A_denominator(n, 0.0) {}
+  explicit ChainCounts(std::size_t n = 0)
+      : pi(n, 0.0), A_numerator(n * n, 0.0), A_denominator(n, 0.0) {}
 
   void add_chain(const ChainCounts& other) {
     add_to(pi, other.pi);

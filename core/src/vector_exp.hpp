@@ -38,10 +38,20 @@ inline void exp_nonpositive(const double* in, double* out) {
                         0x1.a39ef35793c76p-33};
   const Block r = (x - k * ln2_hi) - k * ln2_lo;
   // Horner: 1 + r(1 + r(1/2 + r(1/6 + ... + r/13!))).
-  constexpr double kInverseFactorials[] = {
-      1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
-      1.0 / 40320.0,      1.0 / 5040.0,      1.0 / 720.0,      1.0 / 120.0,     1.0 / 24.0,
-      1.0 / 6.0,          1.0 / 2.0,         1.0,              1.0};
+  constexpr double kInverseFactorials[] = {1.0 / 6227020800.0,
+                                           1.0 / 479001600.0,
+                                           1.0 / 39916800.0,
+                                           1.0 / 3628800.0,
+                                           1.0 / 362880.0,
+                                           1.0 / 40320.0,
+                                           1.0 / 5040.0,
+                                           1.0 / 720.0,
+                                           1.0 / 120.0,
+                                           1.0 / 24.0,
+                                           1.0 / 6.0,
+                                           1.0 / 2.0,
+                                           1.0,
+                                           1.0};
   Block p = {kInverseFactorials[0], kInverseFactorials[0], kInverseFactorials[0],
              kInverseFactorials[0]};
   for (int i = 1; i < 14; ++i) p = p * r + kInverseFactorials[i];
@@ -49,8 +59,8 @@ inline void exp_nonpositive(const double* in, double* out) {
   Lanes shifter_bits;
   std::memcpy(&shifted_bits, &shifted, sizeof shifted_bits);
   std::memcpy(&shifter_bits, &shifter, sizeof shifter_bits);
-  const Lanes k_int = shifted_bits - shifter_bits;  // k, in [-1077, 0]
-  const Lanes normal = k_int >= -1022;               // all ones where 2^k is a normal double
+  const Lanes k_int = shifted_bits - shifter_bits;         // k, in [-1077, 0]
+  const Lanes normal = k_int >= -1022;                     // all ones where 2^k is a normal double
   const Lanes exponent = ((k_int + 1023) & normal) << 52;  // the bits of 2^k (of 0.0 elsewhere)
   Block scale;
   std::memcpy(&scale, &exponent, sizeof scale);

@@ -1,16 +1,17 @@
 // density_hmm_test.cpp: the DensityHmm (Gaussian-mixture emissions) and its algorithms, checked
 // against closed forms and brute force over state paths.
+#include "augur/core/density_hmm.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <random>
 
 #include "augur/core/density_algorithms.hpp"
-#include "augur/core/density_hmm.hpp"
 #include "augur/core/model.hpp"
 #include "density_test_support.hpp"
-#include "vector_exp.hpp"  // private (core/src): the forward step's exponential
 #include "test_support.hpp"
+#include "vector_exp.hpp"  // private (core/src): the forward step's exponential
 
 namespace augur {
 namespace {
@@ -280,8 +281,8 @@ TEST(DensityNumerics, VectorExpIsWithinTwoUlpOfLibm) {
 
 TEST(DensityHmmJson, RoundTripsExactly) {
   const DensityHmm hmm = random_density_hmm(3, 2, 2, 31);
-  const DensityHmm again = density_hmm_from_json(
-      nlohmann::json::parse(density_hmm_to_json(hmm).dump()), "<test>");
+  const DensityHmm again =
+      density_hmm_from_json(nlohmann::json::parse(density_hmm_to_json(hmm).dump()), "<test>");
   EXPECT_EQ(again.pi(), hmm.pi());
   EXPECT_EQ(again.A(), hmm.A());
   for (std::size_t j = 0; j < 3; ++j) {
@@ -301,15 +302,21 @@ TEST(DensityHmmJson, ErrorsNameTheFileAndPointer) {
     return std::string("accepted");
   };
   const std::string pi_a = R"("pi": [1], "A": [[1]], )";
-  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0, 1]], "variances": [[1, -2]]}]})"),
-            "m.json: /hmm/emissions/0/variances/0/1: variance -2 is below 1e-300, expected > 0 "
-            "[augur.model.205]");
-  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0, "x"]], "variances": [[1, 2]]}]})"),
-            "m.json: /hmm/emissions/0/means/0/1: expected a number, found a string (\"x\") "
-            "[augur.model.202]");
-  EXPECT_EQ(error_of("{" + pi_a + R"("emissions": [{"weights": [1], "means": [[0]], "variances": [[1]], "cov": 1}]})"),
-            "m.json: /hmm/emissions/0/cov: unknown key \"cov\", expected one of: weights, means, "
-            "variances [augur.model.103]");
+  EXPECT_EQ(
+      error_of("{" + pi_a +
+               R"("emissions": [{"weights": [1], "means": [[0, 1]], "variances": [[1, -2]]}]})"),
+      "m.json: /hmm/emissions/0/variances/0/1: variance -2 is below 1e-300, expected > 0 "
+      "[augur.model.205]");
+  EXPECT_EQ(
+      error_of("{" + pi_a +
+               R"("emissions": [{"weights": [1], "means": [[0, "x"]], "variances": [[1, 2]]}]})"),
+      "m.json: /hmm/emissions/0/means/0/1: expected a number, found a string (\"x\") "
+      "[augur.model.202]");
+  EXPECT_EQ(
+      error_of("{" + pi_a +
+               R"("emissions": [{"weights": [1], "means": [[0]], "variances": [[1]], "cov": 1}]})"),
+      "m.json: /hmm/emissions/0/cov: unknown key \"cov\", expected one of: weights, means, "
+      "variances [augur.model.103]");
   EXPECT_EQ(error_of("{" + pi_a + R"("emissions": []})"),
             "m.json: /hmm/emissions: emissions must be a non-empty array with one mixture per "
             "state, found an empty array [augur.model.201]");

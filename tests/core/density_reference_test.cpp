@@ -47,8 +47,8 @@ TEST_P(DensityReference, ViterbiPathsAndLogProbabilitiesAgree) {
     const ViterbiResult result = viterbi(*hmm_, sequences_[s]);
     EXPECT_EQ(result.path, expected_["viterbi"][s]["path"].get<std::vector<int>>())
         << "sequence " << s;
-    EXPECT_TRUE(near_relative(result.log_probability,
-                              expected_["viterbi"][s]["logp"].get<double>(), 1e-12));
+    EXPECT_TRUE(near_relative(result.log_probability, expected_["viterbi"][s]["logp"].get<double>(),
+                              1e-12));
   }
 }
 
@@ -58,7 +58,8 @@ TEST_P(DensityReference, PosteriorsAgreeTo1e10) {
     const auto& rows = expected_["posteriors"][s];
     for (Eigen::Index t = 0; t < gamma.rows(); ++t) {
       for (Eigen::Index j = 0; j < gamma.cols(); ++j) {
-        EXPECT_NEAR(gamma(t, j), rows[static_cast<std::size_t>(t)][static_cast<std::size_t>(j)].get<double>(),
+        EXPECT_NEAR(gamma(t, j),
+                    rows[static_cast<std::size_t>(t)][static_cast<std::size_t>(j)].get<double>(),
                     1e-10)
             << "sequence " << s << " step " << t << " state " << j;
       }

@@ -72,7 +72,7 @@ class DensityForwardFilter {
   Eigen::VectorXd log_b_;      // scratch: log b_j(o_t), padded with -inf to whole blocks
   Eigen::VectorXd emission_;   // scratch: b̃_j = exp(log b_j − max_i log b_i), padded
   Eigen::VectorXd scratch_;
-  double alpha_min_ = 0.0;     // smallest positive α̂_t(i)
+  double alpha_min_ = 0.0;  // smallest positive α̂_t(i)
   bool in_log_ = false;
   bool impossible_ = false;
   std::size_t length_ = 0;
@@ -87,8 +87,7 @@ double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations
 /// thread count, bit for bit.
 /// @throws std::invalid_argument when threads < 1, or naming the sequence of a bad value.
 std::vector<double> log_likelihoods(const DensityHmm& hmm,
-                                    const std::vector<FeatureSequence>& sequences,
-                                    int threads = 1);
+                                    const std::vector<FeatureSequence>& sequences, int threads = 1);
 
 /// Most likely state path, in log space (Rabiner 1989, eq. 105). Ties go to the lowest state.
 ViterbiResult viterbi(const DensityHmm& hmm, const FeatureSequence& observations);
