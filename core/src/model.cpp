@@ -196,6 +196,11 @@ struct HmmKind<Hmm> {
   static Hmm read(const nlohmann::json& json, const EncoderSpec& encoder,
                   const std::string& source) {
     if (json.is_object() && json.contains("emissions")) {
+      if (encoder.feature_based()) {
+        throw Error("augur.model.303", source, "/hmm/emissions",
+                    "a density model (its HMM has \"emissions\") where a discrete one is "
+                    "expected: this reads models over symbols only");
+      }
       throw Error("augur.model.303", source, "/hmm/emissions",
                   "a density HMM (\"emissions\") is fed feature vectors, but encoder \"" +
                       encoder.name + "\" emits symbols; use \"track_features\"");

@@ -247,7 +247,13 @@ TEST(DensityModelCodec, LoadsRoundTripsAndChecksTheEncoderAndTwins) {
   EXPECT_EQ(density_error(changed),
             "c.json: /hmm: encoder \"heading_change\" emits symbols: a density HMM needs a "
             "feature encoder (\"track_features\") [augur.model.303]");
-  EXPECT_THAT(error_of(json), HasSubstr("/hmm/emissions: a density HMM"));
+  EXPECT_EQ(error_of(json),
+            "models/square.json: /hmm/emissions: a density model (its HMM has \"emissions\") "
+            "where a discrete one is expected: this reads models over symbols only "
+            "[augur.model.303]");
+  changed = json;
+  changed["encoder"] = {{"name", "heading_change"}};
+  EXPECT_THAT(error_of(changed), HasSubstr("/hmm/emissions: a density HMM"));
   changed = valid_model();
   changed["encoder"] = json["encoder"];
   EXPECT_THAT(error_of(changed), HasSubstr("/hmm: encoder \"track_features\" emits feature vectors"));
