@@ -139,17 +139,7 @@ TEST(DensityForward, FarOutliersStepInLogSpaceExactly) {
 // allowed: the log-space steps give it weight exactly 0 (a subnormal weight from exp(-inf) would
 // make it count by hundreds of nats).
 TEST(DensityForward, ImpossibleStatesWeighNothingWhateverTheirDensity) {
-  Eigen::VectorXd pi(2);
-  pi << 1.0, 0.0;
-  Eigen::MatrixXd A(2, 2);
-  A << 0, 1,  //
-      1, 0;
-  std::vector<GaussianMixture> emissions;
-  for (double variance : {1e-300, 1e12}) {
-    emissions.push_back(GaussianMixture{Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Zero(1, 3),
-                                        Eigen::MatrixXd::Constant(1, 3, variance)});
-  }
-  const DensityHmm hmm(pi, A, emissions);
+  const DensityHmm hmm = test::alternating_extreme_hmm();
   const FeatureSequence observations = FeatureSequence::Zero(3, 3);
   const double zero[3] = {0.0, 0.0, 0.0};
   // The one possible path alternates 0, 1, 0.

@@ -392,21 +392,11 @@ TEST(DensityNormalizer, ExtremeVariancesStayFinite) {
 // closed form (the sum of the peaks); the upper bound stays finite and certified, if loose (the
 // wide state's surrogate entries are raised to 1e-300 of the narrow one's).
 TEST(DensityNormalizer, DensitiesBeyondOneDoubleRangeStayCertified) {
-  Eigen::VectorXd pi(2);
-  pi << 1.0, 0.0;
-  Eigen::MatrixXd A(2, 2);
-  A << 0, 1,  //
-      1, 0;
-  std::vector<GaussianMixture> emissions;
-  for (double variance : {1e-300, 1e12}) {
-    emissions.push_back(GaussianMixture{Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Zero(1, 3),
-                                        Eigen::MatrixXd::Constant(1, 3, variance)});
-  }
-  const DensityHmm hmm(pi, A, emissions);
+  const DensityHmm hmm = test::alternating_extreme_hmm();
   const std::vector<NormalizerBound> bounds = compute_density_normalizer(hmm, 6);
   double expected = 0.0;
   for (std::size_t t = 1; t <= 6; ++t) {
-    expected += log_peak(emissions[(t - 1) % 2], 0);
+    expected += log_peak(hmm.emissions()[(t - 1) % 2], 0);
     EXPECT_NEAR(bounds[t - 1].log_lower, expected, 1e-12 * std::abs(expected)) << "t=" << t;
     EXPECT_TRUE(std::isfinite(bounds[t - 1].log_upper)) << "t=" << t;
     EXPECT_GE(bounds[t - 1].log_upper, bounds[t - 1].log_lower) << "t=" << t;

@@ -39,6 +39,22 @@ inline DensityHmm random_density_hmm(int n, int k, int d, std::uint64_t seed) {
   return DensityHmm(pi, A, emissions);
 }
 
+/// Two states forced to alternate (π = e_1, A swaps them), both centred at 0 in three features,
+/// with variances 1e-300 and 1e12: densities some e^1080 apart, beyond one double's range.
+inline DensityHmm alternating_extreme_hmm() {
+  Eigen::VectorXd pi(2);
+  pi << 1.0, 0.0;
+  Eigen::MatrixXd A(2, 2);
+  A << 0, 1,  //
+      1, 0;
+  std::vector<GaussianMixture> emissions;
+  for (double variance : {1e-300, 1e12}) {
+    emissions.push_back(GaussianMixture{Eigen::VectorXd::Ones(1), Eigen::MatrixXd::Zero(1, 3),
+                                        Eigen::MatrixXd::Constant(1, 3, variance)});
+  }
+  return DensityHmm(pi, A, emissions);
+}
+
 /// b_j(o) computed directly from the formula (linear, not log space).
 inline double direct_density(const DensityHmm& hmm, int state, const double* observation) {
   const GaussianMixture& b = hmm.emissions()[static_cast<std::size_t>(state)];
