@@ -49,6 +49,7 @@ struct TrainArguments {
   double variance_floor = std::nan("");  // NaN: VarianceFloor's default
   double variance_floor_relative = std::nan("");
   std::string variance_floor_per_feature;  // comma-separated numbers
+  HeavyTails tails;  // none unless asked for
   std::string restart_init = "kmeans";
   int kmeans_iterations = 50;
   std::vector<std::string> sequence_files;
@@ -63,6 +64,8 @@ const std::vector<std::string> kDensityOnly = {"--components",
                                                "--variance-floor",
                                                "--variance-floor-relative",
                                                "--variance-floor-per-feature",
+                                               "--tail-weight",
+                                               "--tail-scale",
                                                "--restart-init",
                                                "--kmeans-iterations"};
 
@@ -127,7 +130,8 @@ void check_given_options(const TrainArguments& args, bool density, bool from_scr
                           "model (symbols)");
   }
   const std::vector<std::string> scratch_only = {"--components", "--restart-init",
-                                                 "--kmeans-iterations"};
+                                                 "--kmeans-iterations", "--tail-weight",
+                                                 "--tail-scale"};
   for (const std::string& option : scratch_only) {
     if (!from_scratch && args.given.count(option) > 0) {
       throw CLI::ValidationError(option, "is for training from scratch (--states), not --init");
@@ -419,6 +423,7 @@ void train_from_scratch(const TrainArguments& args, const std::optional<EncoderS
     hmm = mirror_tied(hmm, mirror);
     training["mirror"] = mirror_provenance(selected.best_states);
   }
+  if constexpr (K::kDensity) hmm = apply_heavy_tails(hmm, args.tails, training);
   if (sizes > 1) {
     const bool heldout = selection.criterion == SelectionCriterion::heldout;
     training["selection"] = {{"criterion", args.select},
@@ -563,6 +568,12 @@ void register_train_command(CLI::App& app) {
   command->add_option("--variance-floor-per-feature", args->variance_floor_per_feature,
                       "density: absolute floors, one per feature, comma-separated (in place of "
                       "--variance-floor)");
+  command->add_option("--tail-weight", args->tails.weight,
+                      "density, from scratch: weight of heavy tails added to every Gaussian after "
+                      "training, in [0, 1) (default 0: none; docs/training.md)");
+  command->add_option("--tail-scale", args->tails.scale,
+                      "density, from scratch: the tails' standard deviation over the Gaussian's, "
+                      ">= 1 (default 1)");
   command->add_option("--restart-init", args->restart_init,
                       "density, from scratch: restarts after the first start from kmeans "
                       "(default) or random models");
@@ -590,6 +601,7 @@ void register_train_command(CLI::App& app) {
     for (const CLI::Option* option : command->get_options()) {
       if (option->count() > 0) args->given.insert(option->get_name());
     }
+    check_heavy_tails_options(args->tails);
     if (!args->init.empty() && !args->states.empty()) {
       throw CLI::ValidationError("--init and --states", "choose one");
     }

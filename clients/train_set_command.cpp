@@ -50,6 +50,9 @@ struct TrainSetArguments {
   std::string components = "1:2";  // density models: K or MIN:MAX
   std::pair<int, int> components_range = {1, 2};
   bool components_given = false;
+  // Density models: heavy tails chosen on tuning seeds 77 and 78 (docs/training.md).
+  HeavyTails tails{0.1, 10.0};
+  bool tails_given = false;
   std::string select = "heldout";
   int heldout_every = 5;
   int restarts = 6;
@@ -475,6 +478,7 @@ BehaviorModelOf<HmmType> train_behavior(
     model.training["variance_floor"]["applied"] =
         json_numbers(std::vector<double>(applied.data(), applied.data() + applied.size()));
     describe_variance_floor(selection.training.baum_welch, model.training);
+    model.hmm = apply_heavy_tails(model.hmm, args.tails, model.training);
   }
   if (!run.derived.empty()) model.training["encoder_derived"] = run.derived;
   if (run.set.mirror_invariant) {
@@ -598,8 +602,8 @@ void run_train_set(const TrainSetArguments& args) {
   if (encoder.feature_based()) {
     train_and_write<DensityHmm>(run, encoder);
   } else {
-    if (args.components_given) {
-      throw CLI::ValidationError("--components",
+    if (args.components_given || args.tails_given) {
+      throw CLI::ValidationError(args.components_given ? "--components" : "--tail-weight/--tail-scale",
                                  "is for density models (a track_features "
                                  "encoder); \"" +
                                      encoder.name + "\" trains discrete models");
@@ -650,6 +654,15 @@ void register_train_set_command(CLI::App& app) {
                    "density models (track_features): Gaussians per state K, or MIN:MAX to "
                    "select from with N")
       ->capture_default_str();
+  command
+      ->add_option("--tail-weight", args->tails.weight,
+                   "density models: weight of the heavy tails added to every Gaussian, in [0, 1) "
+                   "(0: none)")
+      ->capture_default_str();
+  command
+      ->add_option("--tail-scale", args->tails.scale,
+                   "density models: the tails' standard deviation over the Gaussian's, >= 1")
+      ->capture_default_str();
   command->add_option("--select", args->select, "heldout or bic")
       ->check(CLI::IsMember({"heldout", "bic"}))
       ->capture_default_str();
@@ -686,6 +699,8 @@ void register_train_set_command(CLI::App& app) {
   command->callback([command, args] {
     args->components_given = command->count("--components") > 0;
     args->components_range = parse_range(args->components, "--components");
+    args->tails_given = command->count("--tail-weight") + command->count("--tail-scale") > 0;
+    check_heavy_tails_options(args->tails);
     run_train_set(*args);
   });
 }

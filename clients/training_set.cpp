@@ -365,6 +365,24 @@ void describe_variance_floor(const DensityBaumWelchOptions& options, nlohmann::j
   }
 }
 
+DensityHmm apply_heavy_tails(const DensityHmm& hmm, const HeavyTails& tails,
+                             nlohmann::json& training) {
+  if (tails.weight == 0.0) return hmm;
+  training["heavy_tails"] = {
+      {"weight", tails.weight},
+      {"scale", tails.scale},
+      {"rule", "after Baum-Welch, every component (w, mean, var) split into (1 - weight) w at "
+               "var and weight w at scale^2 var"}};
+  return with_heavy_tails(hmm, tails);
+}
+
+void check_heavy_tails_options(const HeavyTails& tails) {
+  if (auto error = check_heavy_tails(tails)) {
+    const bool weight = error->location() == "tail_weight";
+    throw Error(error->id(), weight ? "--tail-weight" : "--tail-scale", "", error->rule());
+  }
+}
+
 nlohmann::json mirror_provenance(int base_states) {
   return {{"rule", "trained on sequences of canonical handedness, then mirror-tied states"},
           {"base_states", base_states}};

@@ -107,6 +107,14 @@ nlohmann::json selection_candidates_json(const DensitySelectionResult& selected,
 /// beside any "applied" floor already there.
 void describe_variance_floor(const DensityBaumWelchOptions& options, nlohmann::json& training);
 
+/// `hmm` with heavy tails (with_heavy_tails(), docs/training.md "Heavy tails"), recorded in
+/// training["heavy_tails"]; `hmm` itself when tails.weight is 0.
+DensityHmm apply_heavy_tails(const DensityHmm& hmm, const HeavyTails& tails,
+                             nlohmann::json& training);
+
+/// --tail-weight and --tail-scale, checked: an Error [augur.train.302] naming the option.
+void check_heavy_tails_options(const HeavyTails& tails);
+
 /// The "mirror" entry of a mirror-tied model's training section.
 nlohmann::json mirror_provenance(int base_states);
 

@@ -809,6 +809,42 @@ int free_parameters(const DensityHmm& hmm) {
   return count;
 }
 
+std::optional<Error> check_heavy_tails(const HeavyTails& tails) {
+  if (!(tails.weight >= 0.0 && tails.weight < 1.0)) {
+    return option_error("tail_weight",
+                        "tail weight " + format_value(tails.weight) + " is not in [0, 1)");
+  }
+  if (!(tails.scale >= 1.0 && tails.scale < kInfinity)) {
+    return option_error("tail_scale",
+                        "tail scale " + format_value(tails.scale) + " is not finite and >= 1");
+  }
+  return std::nullopt;
+}
+
+DensityHmm with_heavy_tails(const DensityHmm& hmm, const HeavyTails& tails) {
+  if (auto error = check_heavy_tails(tails)) throw *error;
+  if (tails.weight == 0.0 || tails.scale == 1.0) return hmm;
+  const Eigen::Index components = hmm.num_components();
+  const Eigen::Index dimensions = hmm.num_dimensions();
+  const double variance_factor = tails.scale * tails.scale;
+  std::vector<GaussianMixture> emissions;
+  emissions.reserve(hmm.emissions().size());
+  for (const GaussianMixture& mixture : hmm.emissions()) {
+    GaussianMixture heavy{Eigen::VectorXd(2 * components),
+                          Eigen::MatrixXd(2 * components, dimensions),
+                          Eigen::MatrixXd(2 * components, dimensions)};
+    heavy.weights << (1.0 - tails.weight) * mixture.weights, tails.weight * mixture.weights;
+    heavy.means << mixture.means, mixture.means;
+    heavy.variances << mixture.variances, variance_factor * mixture.variances;
+    if (!heavy.variances.allFinite()) {
+      throw option_error("tail_scale", "tail scale " + format_value(tails.scale) +
+                                           " makes a variance overflow");
+    }
+    emissions.push_back(std::move(heavy));
+  }
+  return DensityHmm(hmm.pi(), hmm.A(), std::move(emissions));
+}
+
 DensitySelectionResult select_density_model(const std::vector<FeatureSequence>& sequences,
                                             const DensitySelectionOptions& options) {
   if (options.min_states < 1 || options.max_states < options.min_states) {

@@ -14,6 +14,7 @@
 #include <string>
 
 #include "augur/core/density_algorithms.hpp"
+#include "augur/core/mirror.hpp"
 #include "density_test_support.hpp"
 
 namespace augur {
@@ -677,6 +678,97 @@ TEST(DensityTraining, SelectionPicksTheTrueNumberOfStates) {
   EXPECT_EQ(bic.candidates[1].states, 1);
   EXPECT_EQ(bic.candidates[1].components, 2);
   EXPECT_TRUE(bic.heldout.empty());
+}
+
+}  // namespace
+}  // namespace augur
+
+namespace augur {
+namespace {
+
+// Heavy tails: b'(o) = (1 − ε) b(o) + ε b_c(o), where b_c is b with every standard deviation
+// times c, computed from the formula at points near and far (40 σ) from the means.
+TEST(HeavyTails, DensityIsTheContaminatedMixture) {
+  const DensityHmm hmm = test::random_density_hmm(3, 2, 2, 151);
+  const HeavyTails tails{0.1, 10.0};
+  const DensityHmm heavy = with_heavy_tails(hmm, tails);
+  ASSERT_EQ(heavy.num_components(), 4);
+  EXPECT_EQ(heavy.pi(), hmm.pi());
+  EXPECT_EQ(heavy.A(), hmm.A());
+  std::vector<GaussianMixture> inflated = hmm.emissions();
+  for (GaussianMixture& mixture : inflated) mixture.variances *= 100.0;
+  const DensityHmm broad(hmm.pi(), hmm.A(), inflated);
+  for (int state = 0; state < 3; ++state) {
+    const GaussianMixture& b = hmm.emissions()[static_cast<std::size_t>(state)];
+    for (double distance : {0.0, 0.7, 3.0, 40.0}) {
+      const Eigen::RowVectorXd o =
+          b.means.row(0) + distance * b.variances.row(0).cwiseSqrt();
+      const double expected = 0.9 * test::direct_density(hmm, state, o.data()) +
+                              0.1 * test::direct_density(broad, state, o.data());
+      ASSERT_GT(expected, 0.0);
+      EXPECT_NEAR(heavy.log_density(state, o.data()), std::log(expected), 1e-12)
+          << "state " << state << ", " << distance << " sigma";
+    }
+  }
+}
+
+// Far from every mean the tails bound the cost. 40 σ out in both of D = 2 features costs the plain
+// Gaussian 2 · 40²/2 = 1600 nats against its mean; with tails (ε = 0.1, c = 10, so the tail is
+// 4 σ_c out) log(0.9 + 0.1/c²) − log(0.1/c²) + 2 · 4²/2 = 22.9 nats.
+TEST(HeavyTails, BoundThePenaltyOfAnOutlier) {
+  const DensityHmm hmm = test::random_density_hmm(1, 1, 2, 152);
+  const DensityHmm heavy = with_heavy_tails(hmm, {0.1, 10.0});
+  const GaussianMixture& b = hmm.emissions()[0];
+  const Eigen::RowVectorXd at_mean = b.means.row(0);
+  const Eigen::RowVectorXd outlier = at_mean + 40.0 * b.variances.row(0).cwiseSqrt();
+  const auto cost = [&](const DensityHmm& model) {
+    return model.log_density(0, at_mean.data()) - model.log_density(0, outlier.data());
+  };
+  EXPECT_NEAR(cost(hmm), 1600.0, 1e-9);
+  EXPECT_NEAR(cost(heavy), std::log(0.901) - std::log(0.001) + 16.0, 1e-9);
+}
+
+TEST(HeavyTails, WeightZeroOrScaleOneLeaveTheModel) {
+  const DensityHmm hmm = test::random_density_hmm(2, 2, 3, 153);
+  EXPECT_TRUE(identical(with_heavy_tails(hmm, {0.0, 10.0}), hmm));
+  EXPECT_TRUE(identical(with_heavy_tails(hmm, {0.3, 1.0}), hmm));
+}
+
+TEST(HeavyTails, MirrorTiedModelsStayTied) {
+  const FeatureMirror signs = {-1.0, 1.0};
+  const DensityHmm tied = mirror_tied(test::random_density_hmm(2, 2, 2, 154), signs);
+  ASSERT_FALSE(check_mirror_tied(tied, signs).has_value());
+  const auto error = check_mirror_tied(with_heavy_tails(tied, {0.1, 10.0}), signs);
+  EXPECT_FALSE(error.has_value()) << error->what();
+}
+
+TEST(HeavyTails, RejectsInvalidTailsNamingThem) {
+  const DensityHmm hmm = test::random_density_hmm(2, 1, 1, 155);
+  const auto rejects = [&](HeavyTails tails, const std::string& option) {
+    ASSERT_TRUE(check_heavy_tails(tails).has_value());
+    try {
+      with_heavy_tails(hmm, tails);
+      ADD_FAILURE() << "accepted weight " << tails.weight << ", scale " << tails.scale;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.id(), "augur.train.302");
+      EXPECT_EQ(e.location(), option);
+    }
+  };
+  rejects({1.0, 10.0}, "tail_weight");
+  rejects({-0.1, 10.0}, "tail_weight");
+  rejects({std::nan(""), 10.0}, "tail_weight");
+  rejects({0.1, 0.5}, "tail_scale");
+  rejects({0.1, std::numeric_limits<double>::infinity()}, "tail_scale");
+  EXPECT_FALSE(check_heavy_tails({0.0, 1.0}).has_value());
+  // Variances near the largest double overflow when inflated.
+  std::vector<GaussianMixture> huge = hmm.emissions();
+  for (GaussianMixture& mixture : huge) mixture.variances.setConstant(1e300);
+  try {
+    with_heavy_tails(DensityHmm(hmm.pi(), hmm.A(), huge), {0.1, 1e10});
+    ADD_FAILURE() << "an overflowing tail variance was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.location(), "tail_scale");
+  }
 }
 
 }  // namespace

@@ -193,6 +193,26 @@ DensityTrainingResult train_density(const std::vector<FeatureSequence>& sequence
 /// and variances). With every weight positive: K − 1 + 2·K·D per state.
 int free_parameters(const DensityHmm& hmm);
 
+/// Heavy tails for noise beyond what the training data had (a contaminated Gaussian, Tukey 1960):
+/// every component (w, μ, σ²) of every state becomes two, (1 − weight)·w at (μ, σ²) and weight·w
+/// at (μ, scale²·σ²). An event measured with more noise than training saw then costs each model a
+/// bounded penalty, about −log(weight / scale^D), instead of one that grows with the square of the
+/// error and lets whichever model has the widest variances win. docs/training.md, "Heavy tails".
+struct HeavyTails {
+  double weight = 0.0;  ///< in [0, 1): 0 leaves the model unchanged
+  double scale = 1.0;   ///< the tails' standard deviation over the component's, finite, >= 1
+};
+
+/// Why `tails` is invalid [augur.train.302], or nothing.
+std::optional<Error> check_heavy_tails(const HeavyTails& tails);
+
+/// `hmm` with heavy tails: K becomes 2K (component k's tail is component K + k), π and A are
+/// unchanged, and mirror-tied states stay tied. weight 0 or scale 1 returns `hmm` as it is (the
+/// density would be the same).
+/// @throws augur::Error [augur.train.302] when check_heavy_tails() fails or a tail's variance
+///         is not finite.
+DensityHmm with_heavy_tails(const DensityHmm& hmm, const HeavyTails& tails);
+
 struct DensitySelectionOptions {
   int min_states = 2;
   int max_states = 8;
