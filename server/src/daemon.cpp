@@ -238,10 +238,15 @@ void Daemon::take_tracks(dds_entity_t reader) {
         const auto frame_id = shared_frame_id(frame.header);
         const Stamp stamp = stamp_of(frame.header.stamp);
         const std::uint64_t source = source_of(reader, info.publication_handle);
-        // Room for an even share of the frame (and a little more) per worker: no regrowth.
+        // Room for an even share of the frame (and a little more) per worker, growing
+        // geometrically: reserving just the share on every frame of a long take would copy the
+        // bucket once per frame.
         const std::size_t share =
             frame.tracks._length / buckets.size() + frame.tracks._length / 8 + 1;
-        for (auto& bucket : buckets) bucket.reserve(bucket.size() + share);
+        for (auto& bucket : buckets) {
+          const std::size_t needed = bucket.size() + share;
+          if (needed > bucket.capacity()) bucket.reserve(std::max(needed, 2 * bucket.capacity()));
+        }
         for (uint32_t k = 0; k < frame.tracks._length; ++k) {
           const dds::Track& track = frame.tracks._buffer[k];
           buckets[pool_->shard_of(track.agent_id)].push_back(TrackInput{
