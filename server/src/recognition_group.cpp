@@ -1,4 +1,5 @@
-// recognition_group.cpp: scoring one agent's symbols under one encoder's models, with episodes.
+// recognition_group.cpp: scoring one agent's events (symbols or feature vectors) under one
+// encoder's models, in episodes or spotted in a continuous stream.
 #include "recognition_group.hpp"
 
 #include <algorithm>
@@ -59,7 +60,7 @@ void RecognitionGroup::open_sessions(
 }
 
 void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_encoder) {
-  if (recognition_.continuous() && !raw_ && !feature_encoder_.has_value()) {
+  if (recognition_.continuous() && !raw_) {
     close();
     ++episode_;
     length_ = 0;
@@ -67,6 +68,7 @@ void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_enco
     revision_ = catalog.revision;
     open_spotter(catalog);
     if (reset_encoder && heading_encoder_.has_value()) heading_encoder_->reset();
+    if (reset_encoder && feature_encoder_.has_value()) feature_encoder_->reset();
     return;
   }
   models_.clear();
@@ -134,8 +136,8 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
     if (const auto symbol = heading_encoder_->observe(sample)) {
       trace::mark(trace::kEncoded);
       if (spotter_.has_value()) {
-        estimates.push_back(spot(*symbol, heading_encoder_->last_event(), stamp, frame_id, agent_id,
-                                 scoring_failures));
+        estimates.push_back(spot(*symbol, nullptr, heading_encoder_->last_event(), stamp, frame_id,
+                               agent_id, scoring_failures));
       } else {
         estimates.push_back(
             observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures));
@@ -146,6 +148,11 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
   if (feature_encoder_.has_value()) {
     if (const auto features = feature_encoder_->observe(sample)) {
       trace::mark(trace::kEncoded);
+      if (spotter_.has_value()) {
+        estimates.push_back(spot(-1, &*features, feature_encoder_->last_event(), stamp, frame_id,
+                                 agent_id, scoring_failures));
+        return estimates;
+      }
       const auto feed = [&](registry::ScoringSession& session) {
         session.observe_features(features->data(), static_cast<std::size_t>(features->size()));
       };
@@ -180,7 +187,7 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
                                                 const registry::Catalog& catalog,
                                                 std::uint64_t& scoring_failures) {
   if (spotter_.has_value()) {
-    return spot(symbol, std::nullopt, stamp, frame_id, agent_id, scoring_failures);
+    return spot(symbol, nullptr, std::nullopt, stamp, frame_id, agent_id, scoring_failures);
   }
   const auto feed = [symbol](registry::ScoringSession& session) { session.observe(symbol); };
   return score_event(feed, symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures);
@@ -241,14 +248,20 @@ EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const
   return *latest_;
 }
 
-EstimateRecord RecognitionGroup::spot(int symbol, const std::optional<EventTiming>& timing,
+EstimateRecord RecognitionGroup::spot(int symbol, const Eigen::VectorXd* features,
+                                      const std::optional<EventTiming>& timing,
                                       const Stamp& stamp, const std::string& frame_id,
                                       std::uint64_t agent_id, std::uint64_t& scoring_failures) {
   SpotEvent event;
   event.symbol = symbol;
   event.stamp = stamp;
   const double now = stamp.seconds();
-  if (encoder_spec_.has_value() && encoder_spec_->tracks_based()) {
+  if (features != nullptr) {
+    // A feature vector is a settled turn: a behavior may begin at it, as its first turn.
+    event.features = *features;
+    event.first_features = as_first_turn(*encoder_spec_, *features);
+    event.first_symbol = -1;
+  } else if (encoder_spec_.has_value() && encoder_spec_->tracks_based()) {
     const TrackEncoderParams& params = encoder_spec_->track;
     event.is_stop = symbol == params.stop_symbol();
     event.first_symbol = params.is_turn_symbol(symbol) ? params.as_first_turn(symbol) : -1;
@@ -258,7 +271,8 @@ EstimateRecord RecognitionGroup::spot(int symbol, const std::optional<EventTimin
   if (timing.has_value()) {
     event.leg_start = timing->leg_start;
     event.leg_end = timing->leg_end;
-    event.ended_before = event.first_symbol >= 0 ? timing->leg_end : timing->leg_start;
+    const bool turn = event.first_symbol >= 0 || features != nullptr;
+    event.ended_before = turn ? timing->leg_end : timing->leg_start;
   } else {
     event.leg_start = event.leg_end = now;  // symbols without legs: the event is its stamp
     event.ended_before = length_ > 0 ? last_event_time_ : now;

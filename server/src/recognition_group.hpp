@@ -50,8 +50,7 @@ class RecognitionGroup {
   bool track_fed() const {
     return heading_encoder_.has_value() || feature_encoder_.has_value() || raw_;
   }
-  /// True for the groups of density models, fed feature vectors by a feature encoder. They are
-  /// scored in episodes whatever the recognition mode (the spotter works on symbols).
+  /// True for the groups of density models, fed feature vectors by a feature encoder.
   bool feature_fed() const { return feature_encoder_.has_value(); }
   int num_symbols() const { return num_symbols_; }
   std::uint64_t episode() const { return episode_; }
@@ -109,8 +108,10 @@ class RecognitionGroup {
                                const std::vector<const std::string*>& names, int symbol,
                                const Stamp& stamp, const std::string& frame_id,
                                std::uint64_t agent_id) const;
-  /// One event in the continuous mode: the spotter's detections and the leading estimate.
-  EstimateRecord spot(int symbol, const std::optional<EventTiming>& timing, const Stamp& stamp,
+  /// One event in the continuous mode: the spotter's detections and the leading estimate. A
+  /// feature encoder's event has `features` (and symbol -1); a symbol event has nullptr.
+  EstimateRecord spot(int symbol, const Eigen::VectorXd* features,
+                      const std::optional<EventTiming>& timing, const Stamp& stamp,
                       const std::string& frame_id, std::uint64_t agent_id,
                       std::uint64_t& scoring_failures);
   void open_spotter(const registry::Catalog& catalog);

@@ -6,6 +6,7 @@
 #include <exception>
 #include <limits>
 
+#include "augur/core/density_algorithms.hpp"
 #include "augur/core/recognizer.hpp"
 #include "augur/dds/topics.hpp"
 
@@ -47,6 +48,24 @@ std::vector<double> filler_log_distribution(
   return log_f;
 }
 
+/// The density models among `models` (those that take feature vectors).
+std::vector<std::shared_ptr<const DensityBehaviorModel>> density_models(
+    const std::vector<std::shared_ptr<const registry::Model>>& models) {
+  std::vector<std::shared_ptr<const DensityBehaviorModel>> densities;
+  for (const auto& model : models) {
+    if (model->density_model() != nullptr) densities.push_back(model->density_model());
+  }
+  return densities;
+}
+
+double log_sum_exp(const std::vector<double>& values) {
+  const double top = *std::max_element(values.begin(), values.end());
+  if (std::isinf(top)) return top;
+  double sum = 0.0;
+  for (double value : values) sum += std::exp(value - top);
+  return top + std::log(sum);
+}
+
 }  // namespace
 
 Spotter::Spotter(const RecognitionPolicy& policy,
@@ -58,7 +77,32 @@ Spotter::Spotter(const RecognitionPolicy& policy,
       stop_symbol_(stop_symbol),
       max_length_(std::max<std::size_t>(max_length, 2)),
       filler_log_f_(filler_log_distribution(models_, num_symbols)),
-      instances_(models_.size()) {}
+      filler_densities_(density_models(models_)),
+      instances_(models_.size()) {
+  double states = 0.0;
+  for (const auto& model : filler_densities_) states += model->hmm.num_states();
+  filler_log_states_ = std::log(std::max(states, 1.0));
+}
+
+double Spotter::filler_log_density(const Eigen::VectorXd& features) {
+  filler_scratch_.clear();  // log b_j(o) of every state of every model, one after another
+  for (const auto& model : filler_densities_) {
+    const DensityHmm& hmm = model->hmm;
+    if (hmm.num_dimensions() != features.size()) continue;
+    const std::size_t offset = filler_scratch_.size();
+    filler_scratch_.resize(offset + static_cast<std::size_t>(hmm.num_states()));
+    hmm.log_densities(features.data(), filler_scratch_.data() + offset);
+  }
+  if (filler_scratch_.empty()) return 0.0;  // no density model: every LLR is log p itself
+  return log_sum_exp(filler_scratch_) - filler_log_states_;
+}
+
+double Spotter::filler_log(const SpotEvent& event, bool as_first) {
+  if (event.has_features()) {
+    return filler_log_density(as_first ? event.first_features : event.features);
+  }
+  return filler_log_f_[static_cast<std::size_t>(as_first ? event.first_symbol : event.symbol)];
+}
 
 Spotter::Hypothesis* Spotter::find(std::uint64_t id) {
   for (auto& h : hypotheses_) {
@@ -80,7 +124,10 @@ const registry::Score* Spotter::score(const Hypothesis& h, std::size_t model) co
 
 double Spotter::llr(const Hypothesis& h, std::size_t model) const {
   const registry::Score* s = score(h, model);
-  return s != nullptr ? s->log_p - h.filler_log_p : kNegInf;
+  // An impossible instance stays -inf even where the filler is -inf too (a feature vector some
+  // 1e150 standard deviations from every mean), never NaN.
+  if (s == nullptr || s->log_p == kNegInf) return kNegInf;
+  return s->log_p - h.filler_log_p;
 }
 
 std::vector<double> Spotter::posteriors(const Hypothesis& h) const {
@@ -172,14 +219,19 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
   h.id = next_id_++;
   h.start_time = event.leg_start;
   h.length = 1;
-  h.filler_log_p = filler_log_f_[static_cast<std::size_t>(event.first_symbol)];
+  h.filler_log_p = filler_log(event, true);
   h.sessions.reserve(models_.size());
   h.hosted.assign(models_.size(), 0);
   for (const auto& model : models_) {
     std::unique_ptr<registry::ScoringSession> session;
     try {
       session = model->create_session();
-      session->observe(event.first_symbol);
+      if (event.has_features()) {
+        session->observe_features(event.first_features.data(),
+                                  static_cast<std::size_t>(event.first_features.size()));
+      } else {
+        session->observe(event.first_symbol);
+      }
     } catch (const std::exception&) {
       session.reset();  // a plugin that cannot score is left out of this hypothesis
       ++failures;
@@ -192,7 +244,8 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
 void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& detections,
                       std::uint64_t& failures) {
   last_stamp_ = event.stamp;
-  if (event.symbol < 0 || event.symbol >= num_symbols_) return;  // callers check; never scored
+  const bool valid_symbol = event.symbol >= 0 && event.symbol < num_symbols_;
+  if (!event.has_features() && !valid_symbol) return;  // callers check; never scored
   if (after_stop_) {
     hypotheses_.clear();  // kept until now only so that the stop's estimate had scores
     after_stop_ = false;
@@ -227,22 +280,28 @@ void Spotter::note_end_points(const SpotEvent& event) {
 }
 
 void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
-  // Every live hypothesis takes the event; then a new one may open at it.
-  const auto symbol = static_cast<std::size_t>(event.symbol);
+  // Every live hypothesis takes the event; then a new one may open at it (at every feature
+  // vector: each is a turn).
+  const double filler = hypotheses_.empty() ? 0.0 : filler_log(event, false);
   for (auto& h : hypotheses_) {
     for (auto& session : h.sessions) {
       if (session == nullptr) continue;
       try {
-        session->observe(event.symbol);
+        if (event.has_features()) {
+          session->observe_features(event.features.data(),
+                                    static_cast<std::size_t>(event.features.size()));
+        } else {
+          session->observe(event.symbol);
+        }
       } catch (const std::exception&) {
         session.reset();
         ++failures;
       }
     }
-    h.filler_log_p += filler_log_f_[symbol];
+    h.filler_log_p += filler;
     ++h.length;
   }
-  if (event.first_symbol >= 0 && event.first_symbol < num_symbols_)
+  if (event.has_features() || (event.first_symbol >= 0 && event.first_symbol < num_symbols_))
     open_hypothesis(event, failures);
 }
 

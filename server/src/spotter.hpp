@@ -1,7 +1,8 @@
-// spotter.hpp: finds behavior instances in one agent's continuous symbol stream
-// (docs/recognition.md).
+// spotter.hpp: finds behavior instances in one agent's continuous stream of symbols or feature
+// vectors (docs/recognition.md).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -26,6 +27,11 @@ struct SpotEvent {
       0.0;      ///< s: when a behavior that ended before this event ended (a turn:
                 ///< its corner; a progress symbol: its leg's corner; else the last event)
   Stamp stamp;  ///< sensor time of the input that completed the event
+  /// A feature encoder's event (density models): its feature vector, and the same vector as a
+  /// behavior's first event (augur::as_first_turn). Both empty for a symbol event.
+  Eigen::VectorXd features;
+  Eigen::VectorXd first_features;
+  bool has_features() const { return features.size() > 0; }
 };
 
 /// Spotting over a stream with no episode boundaries, for one agent and the models of one
@@ -36,7 +42,8 @@ struct SpotEvent {
 ///    most policy.max_hypotheses live at once, none longer than `max_length` events.
 ///  - A *filler* model scores the same events: an i.i.d. model whose symbol distribution is the
 ///    mean of the emission rows of every state of every model (the ergodic threshold model of
-///    Lee and Kim, with uniform transitions). Its log-likelihood is a running sum.
+///    Lee and Kim, with uniform transitions); for feature vectors, the mean of every state's
+///    density. Its log-likelihood is a running sum.
 ///  - For each model the best hypothesis is the one with the highest log-likelihood ratio (LLR)
 ///    over the filler on the same events: the best start, as in segmental Viterbi. A start
 ///    inside an instance already confirmed (of any model, when exclusive) is not a candidate.
@@ -151,6 +158,14 @@ class Spotter {
   int stop_symbol_ = -1;
   std::size_t max_length_ = 0;
   std::vector<double> filler_log_f_;    ///< log f(o), per symbol
+  /// The density models whose states make the filler of feature vectors.
+  std::vector<std::shared_ptr<const DensityBehaviorModel>> filler_densities_;
+  double filler_log_states_ = 0.0;  ///< log of their states in all
+  std::vector<double> filler_scratch_;
+  /// log f(o) of a feature vector: log of the mean density of every state of filler_densities_.
+  double filler_log_density(const Eigen::VectorXd& features);
+  /// log f of the event as it comes (`as_first`: as a behavior's first event).
+  double filler_log(const SpotEvent& event, bool as_first);
   std::vector<Hypothesis> hypotheses_;  ///< oldest first
   std::vector<Instance> instances_;     ///< per model
   std::uint64_t next_id_ = 1;

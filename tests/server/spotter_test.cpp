@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "augur/core/algorithms.hpp"
+#include "augur/core/density_algorithms.hpp"
 #include "augur/core/model.hpp"
 #include "augur/registry/registry.hpp"
 #include "recognition_group.hpp"
@@ -238,20 +240,21 @@ TEST(Spotter, ADayOfStreamKeepsTheHypothesesBounded) {
 namespace {
 
 // A day of one agent wandering (10 Hz track samples: straight legs of 2-12 s at 0.5 m/s, turns
-// of any size taken in 1 s, now and then a stop of up to 6 s) through the shipped
-// turn_leg_ratio models: the hypotheses stay bounded however long the agent is watched, and the
-// wandering, which is none of the behaviors, is rarely taken for one.
-TEST(Spotter, ADayOfWanderingTracksStaysBoundedAndMostlyQuiet) {
+// of any size taken in 1 s, now and then a stop of up to 6 s) through a shipped model set: the
+// hypotheses stay bounded however long the agent is watched, and the wandering, which is none of
+// the behaviors, is rarely taken for one.
+void expect_a_quiet_bounded_day(const std::string& model_set) {
   augur::registry::RegistryOptions options;
   options.watch = false;
   augur::registry::ModelRegistry registry(
-      std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio", options);
+      std::string(AUGUR_SOURCE_DIR) + "/plugins/models/" + model_set, options);
   registry.start();
   const auto catalog = registry.snapshot();
   ASSERT_EQ(catalog->models.size(), 6u);
   const auto spec = catalog->models.front()->encoder();
   const RecognitionPolicy policy;  // the defaults augurd runs with
   RecognitionGroup group(spec->key(), spec, *catalog, policy, 2.0);
+  ASSERT_TRUE(group.spotting());
   const augur::server::EpisodePolicy episode;
 
   std::mt19937 rng(2024);
@@ -291,11 +294,191 @@ TEST(Spotter, ADayOfWanderingTracksStaysBoundedAndMostlyQuiet) {
     most_hypotheses = std::max(most_hypotheses, group.live_hypotheses());
   }
   EXPECT_EQ(failures, 0u);
-  EXPECT_GT(events, 10000u);  // a real day of events went through
+  EXPECT_GT(events, 5000u);  // a real day of events went through (about 8,400 turns)
   EXPECT_LE(most_hypotheses, static_cast<std::size_t>(policy.max_hypotheses));
   // The false-detection target: at most 0.5 per agent per 10 minutes, 72 in a day (15 when this
   // test was written).
   EXPECT_LE(confirmed, 72u) << confirmed << " detections in a day of wandering";
+  std::cout << model_set << ": " << confirmed << " detections in a day of wandering, " << events
+            << " events, at most " << most_hypotheses << " hypotheses\n";
+}
+
+TEST(Spotter, ADayOfWanderingTracksStaysBoundedAndMostlyQuiet) {
+  expect_a_quiet_bounded_day("turn_leg_ratio");
+}
+
+// The same for the density models, spotted over feature vectors.
+TEST(DensitySpotter, ADayOfWanderingTracksStaysBoundedAndMostlyQuiet) {
+  expect_a_quiet_bounded_day("track_features");
+}
+
+}  // namespace
+
+namespace {
+
+// Density models (feature vectors) are spotted the same way, with a density filler: the mean of
+// every state's density.
+using augur::server::SpotEvent;
+using augur::server::Spotter;
+
+const nlohmann::json kTurnEncoder = {{"name", "track_features"}, {"features", {"turn_deg"}}};
+
+/// A left-to-right density model of `turns` (each N(turn, 4²) in degrees).
+nlohmann::json turns_model(const std::string& name, const std::vector<double>& turns) {
+  const std::size_t n = turns.size();
+  nlohmann::json pi = nlohmann::json::array(), A = nlohmann::json::array(),
+                 emissions = nlohmann::json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    pi.push_back(i == 0 ? 1.0 : 0.0);
+    nlohmann::json row = nlohmann::json::array();
+    for (std::size_t j = 0; j < n; ++j) {
+      row.push_back(i + 1 == n ? (j == i ? 1.0 : 0.0)
+                               : (j == i ? 0.05 : (j == i + 1 ? 0.95 : 0.0)));
+    }
+    A.push_back(row);
+    emissions.push_back({{"weights", {1.0}}, {"means", {{turns[i]}}}, {"variances", {{16.0}}}});
+  }
+  return {{"format", "augur.behavior/1"},
+          {"name", name},
+          {"version", "1"},
+          {"description", "test"},
+          {"encoder", kTurnEncoder},
+          {"expected_length", static_cast<double>(n)},
+          {"threshold", 1e-12},
+          {"hmm", {{"pi", pi}, {"A", A}, {"emissions", emissions}}}};
+}
+
+const std::vector<double> kSquare = {90.0, 90.0, 90.0};
+// Three more behaviors, so that the filler is not mostly the square's own states.
+const std::map<std::string, std::vector<double>> kDensityModels = {
+    {"square", kSquare}, {"sharp", {150.0, 150.0}}, {"uturn", {180.0, 180.0}}, {"gentle", {10.0, 10.0}}};
+
+augur::registry::Snapshot load_density_models() {
+  const fs::path dir =
+      fs::temp_directory_path() / ("augur-density-spotter-test-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  for (const auto& [name, turns] : kDensityModels) {
+    std::ofstream(dir / (name + ".json")) << turns_model(name, turns).dump();
+  }
+  augur::registry::RegistryOptions options;
+  options.watch = false;
+  augur::registry::ModelRegistry registry(dir.string(), options);
+  registry.start();
+  auto snapshot = registry.snapshot();
+  fs::remove_all(dir);
+  EXPECT_EQ(snapshot->models.size(), kDensityModels.size());
+  return snapshot;
+}
+
+/// log f(o) computed here: the mean of the nine states' N(μ, 16) densities.
+double density_filler_log(double turn) {
+  double sum = 0.0;
+  int states = 0;
+  for (const auto& [name, turns] : kDensityModels) {
+    for (double mean : turns) {
+      sum += std::exp(-(turn - mean) * (turn - mean) / 32.0) / std::sqrt(2.0 * M_PI * 16.0);
+      ++states;
+    }
+  }
+  return std::log(sum / states);
+}
+
+/// Feeds one turn a second (from t = 1 s) to a Spotter over the two density models.
+std::vector<DetectionRecord> spot_turns(const std::vector<double>& turns,
+                                        const RecognitionPolicy& policy) {
+  const auto catalog = load_density_models();
+  Spotter spotter(policy, catalog->models, 0, -1, 8);
+  std::vector<DetectionRecord> detections;
+  std::uint64_t failures = 0;
+  for (std::size_t i = 0; i < turns.size(); ++i) {
+    SpotEvent event;
+    event.symbol = -1;
+    event.features = Eigen::VectorXd::Constant(1, turns[i]);
+    event.first_features = event.features;  // no log_leg_ratio to clear
+    event.leg_start = static_cast<double>(i) + 0.5;
+    event.leg_end = event.ended_before = static_cast<double>(i) + 1.0;
+    event.stamp = Stamp::from_seconds(1.0 + static_cast<double>(i));
+    spotter.observe(event, detections, failures);
+    EXPECT_LE(spotter.num_hypotheses(), policy.max_hypotheses);
+  }
+  spotter.close(detections);
+  EXPECT_EQ(failures, 0u);
+  return detections;
+}
+
+// Three corners of 4° noise against nine filler states are about 3 log 3 = 3.3 nats.
+RecognitionPolicy density_policy() {
+  RecognitionPolicy policy;
+  policy.start_llr = 0.5;
+  policy.confirm_llr = 2.0;
+  return policy;
+}
+
+std::vector<double> turn_noise(std::size_t n) {
+  const double pattern[] = {35.0, -60.0, 40.0, -120.0, 45.0, -30.0, -90.0};  // no two 90s in a row
+  std::vector<double> turns;
+  for (std::size_t i = 0; i < n; ++i) turns.push_back(pattern[i % 7]);
+  return turns;
+}
+
+TEST(DensitySpotter, FindsTheInstanceWithItsStartEndAndConfidence) {
+  std::vector<double> turns = turn_noise(10);                // 1..10 s
+  for (double turn : {91.0, 87.0, 93.0}) turns.push_back(turn);  // 11, 12, 13 s
+  for (double turn : turn_noise(10)) turns.push_back(turn);
+  const auto detections = spot_turns(turns, density_policy());
+
+  // The LLR of the square over the filler on its first k corners, computed here.
+  const auto hmm = augur::density_hmm_from_json(turns_model("square", kSquare)["hmm"], "square");
+  const std::vector<double> corners = {91.0, 87.0, 93.0};
+  const auto llr = [&](int k) {
+    augur::FeatureSequence first(k, 1);
+    double filler = 0.0;
+    for (int i = 0; i < k; ++i) {
+      first(i, 0) = corners[static_cast<std::size_t>(i)];
+      filler += density_filler_log(first(i, 0));
+    }
+    return augur::log_likelihood(hmm, first) - filler;
+  };
+  const auto logistic = [](double x) { return 1.0 / (1.0 + std::exp(-x)); };
+
+  std::vector<const DetectionRecord*> confirmed, ended;
+  for (const auto& d : detections) {
+    if (d.state == "confirmed") confirmed.push_back(&d);
+    if (d.state == "ended") ended.push_back(&d);
+  }
+  ASSERT_EQ(confirmed.size(), 1u);
+  EXPECT_EQ(confirmed[0]->behavior, "square");
+  EXPECT_DOUBLE_EQ(confirmed[0]->start.seconds(), 10.5);  // the leg before the first corner
+  // Confirmed as soon as it is complete (2 of T_i = 3 corners, min_fraction 0.5) and strong.
+  EXPECT_EQ(confirmed[0]->t, 2u);
+  EXPECT_NEAR(confirmed[0]->confidence, logistic(llr(2)), 1e-12);
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0]->hypothesis, confirmed[0]->hypothesis);
+  // It ends after the third corner (where the next leg ends), with all three corners' LLR.
+  EXPECT_EQ(ended[0]->t, 3u);
+  EXPECT_DOUBLE_EQ(ended[0]->end.seconds(), 14.0);
+  EXPECT_NEAR(ended[0]->confidence, logistic(llr(3)), 1e-12);
+}
+
+TEST(DensitySpotter, NoiseAloneConfirmsNothing) {
+  for (const auto& d : spot_turns(turn_noise(2000), density_policy())) {
+    EXPECT_NE(d.state, "confirmed");
+  }
+}
+
+// A turn astronomically far from every mean makes every density and the filler -inf: the
+// hypotheses become impossible, nothing is NaN, and spotting goes on after it.
+TEST(DensitySpotter, AnImpossibleTurnGivesNoNaN) {
+  std::vector<double> turns = {90.0, 1e200, 90.0, 90.0, 90.0};
+  for (double turn : turn_noise(5)) turns.push_back(turn);
+  const auto detections = spot_turns(turns, density_policy());
+  int confirmed = 0;
+  for (const auto& d : detections) {
+    EXPECT_FALSE(std::isnan(d.confidence)) << d.state;
+    EXPECT_FALSE(std::isnan(d.likelihood)) << d.state;
+    confirmed += d.state == "confirmed" ? 1 : 0;
+  }
+  EXPECT_EQ(confirmed, 1);  // the three corners after the impossible one
 }
 
 }  // namespace
