@@ -80,13 +80,14 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   if (recognition != root.end()) {
     if (!recognition->is_object()) bad_value(source, "/recognition", "must be an object");
     reject_unknown_keys(*recognition, source, "/recognition",
-                        {"mode", "start_llr", "confirm_llr", "min_fraction", "end_llr_drop",
-                         "max_hypotheses", "exclusive"});
+                        {"mode", "start_llr", "confirm_llr", "density_confirm_llr", "min_fraction",
+                         "end_llr_drop", "max_hypotheses", "exclusive"});
     RecognitionPolicy& policy = config.recognition;
     const std::string path = "/recognition";
     read(*recognition, "mode", policy.mode, source, path);
     read(*recognition, "start_llr", policy.start_llr, source, path);
     read(*recognition, "confirm_llr", policy.confirm_llr, source, path);
+    read(*recognition, "density_confirm_llr", policy.density_confirm_llr, source, path);
     read(*recognition, "min_fraction", policy.min_fraction, source, path);
     read(*recognition, "end_llr_drop", policy.end_llr_drop, source, path);
     read(*recognition, "max_hypotheses", policy.max_hypotheses, source, path);
@@ -140,6 +141,9 @@ void validate(const DaemonConfig& config, const std::string& source) {
   if (!std::isfinite(recognition.confirm_llr)) {
     bad_value(source, "/recognition/confirm_llr", "must be a finite number (nats)");
   }
+  if (!std::isfinite(recognition.density_confirm_llr)) {
+    bad_value(source, "/recognition/density_confirm_llr", "must be a finite number (nats)");
+  }
   if (!(recognition.min_fraction >= 0.0 && recognition.min_fraction <= 1.0)) {
     bad_value(source, "/recognition/min_fraction", "must be in [0, 1]");
   }
@@ -175,6 +179,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
            {{"mode", config.recognition.mode},
             {"start_llr", config.recognition.start_llr},
             {"confirm_llr", config.recognition.confirm_llr},
+            {"density_confirm_llr", config.recognition.density_confirm_llr},
             {"min_fraction", config.recognition.min_fraction},
             {"end_llr_drop", config.recognition.end_llr_drop},
             {"max_hypotheses", config.recognition.max_hypotheses},

@@ -37,6 +37,10 @@ struct RecognitionPolicy {
   /// Log-likelihood ratio (nats) over the filler model a complete instance needs to be
   /// `confirmed`, scored as if it stopped now (docs/recognition.md).
   double confirm_llr = 10.0;
+  /// The same for density models (feature vectors). Their encoder has no "stopped" event, so a
+  /// complete instance is scored as it stands, without the evidence a stop adds; 7 was chosen on
+  /// the tuning seeds (docs/recognition.md).
+  double density_confirm_llr = 7.0;
   /// An instance is complete once t / T_i (the paper's fraction) has reached this.
   double min_fraction = 0.5;
   /// A confirmed instance ends once its LLR has fallen this far (nats) below the best point to

@@ -79,6 +79,8 @@ Spotter::Spotter(const RecognitionPolicy& policy,
       filler_log_f_(filler_log_distribution(models_, num_symbols)),
       filler_densities_(density_models(models_)),
       instances_(models_.size()) {
+  // Density models' encoder reports no stop, so their instances are confirmed as they stand.
+  confirm_llr_ = filler_densities_.empty() ? policy_.confirm_llr : policy_.density_confirm_llr;
   double states = 0.0;
   for (const auto& model : filler_densities_) states += model->hmm.num_states();
   filler_log_states_ = std::log(std::max(states, 1.0));
@@ -373,7 +375,7 @@ void Spotter::confirm_instances(const SpotEvent& event, std::vector<DetectionRec
     if (!instance.active || instance.confirmed) continue;
     const Hypothesis* h = find(instance.hypothesis);
     const Completion c = completion(*h, i, event.is_stop);
-    if (c.complete && c.llr >= policy_.confirm_llr && most_likely_on(*h, i)) {
+    if (c.complete && c.llr >= confirm_llr_ && most_likely_on(*h, i)) {
       candidates.emplace_back(c.llr, i);
     }
   }

@@ -157,6 +157,7 @@ class Spotter {
   int num_symbols_ = 0;
   int stop_symbol_ = -1;
   std::size_t max_length_ = 0;
+  double confirm_llr_ = 0.0;  ///< policy_.confirm_llr, or density_confirm_llr for density models
   std::vector<double> filler_log_f_;    ///< log f(o), per symbol
   /// The density models whose states make the filler of feature vectors.
   std::vector<std::shared_ptr<const DensityBehaviorModel>> filler_densities_;

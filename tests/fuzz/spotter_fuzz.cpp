@@ -121,6 +121,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   server::RecognitionPolicy policy;
   policy.start_llr = static_cast<double>(in.byte()) / 16.0 - 4.0;
   policy.confirm_llr = static_cast<double>(in.byte()) / 8.0 - 8.0;
+  policy.density_confirm_llr = policy.confirm_llr;
   policy.min_fraction = static_cast<double>(in.byte() % 101) / 100.0;
   policy.end_llr_drop = static_cast<double>(in.byte()) / 16.0;
   policy.max_hypotheses = 1 + in.byte() % 8;

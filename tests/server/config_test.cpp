@@ -67,6 +67,9 @@ TEST(Config, ErrorsNameTheSettingAndTheRule) {
             "augurd.json: /recognition/mode: must be \"continuous\" or \"episodes\" [augur.server.104]");
   EXPECT_EQ(error_of({{"recognition", {{"min_fraction", 1.5}}}}),
             "augurd.json: /recognition/min_fraction: must be in [0, 1] [augur.server.104]");
+  EXPECT_EQ(error_of({{"recognition", {{"density_confirm_llr", "high"}}}}),
+            "augurd.json: /recognition/density_confirm_llr: has the wrong type (string) "
+            "[augur.server.104]");
   EXPECT_EQ(error_of({{"recognition", {{"max_hypotheses", 0}}}}),
             "augurd.json: /recognition/max_hypotheses: must be in 1..1024 [augur.server.104]");
   EXPECT_EQ(error_of({{"recognition", {{"threshold", 1}}}}),

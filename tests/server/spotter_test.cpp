@@ -406,11 +406,13 @@ std::vector<DetectionRecord> spot_turns(const std::vector<double>& turns,
   return detections;
 }
 
-// Three corners of 4° noise against nine filler states are about 3 log 3 = 3.3 nats.
+// Three corners of 4° noise against nine filler states are about 3 log 3 = 3.3 nats. The symbol
+// models' confirm_llr does not apply to density models.
 RecognitionPolicy density_policy() {
   RecognitionPolicy policy;
   policy.start_llr = 0.5;
-  policy.confirm_llr = 2.0;
+  policy.confirm_llr = 1000.0;
+  policy.density_confirm_llr = 2.0;
   return policy;
 }
 
@@ -458,6 +460,26 @@ TEST(DensitySpotter, FindsTheInstanceWithItsStartEndAndConfidence) {
   EXPECT_EQ(ended[0]->t, 3u);
   EXPECT_DOUBLE_EQ(ended[0]->end.seconds(), 14.0);
   EXPECT_NEAR(ended[0]->confidence, logistic(llr(3)), 1e-12);
+}
+
+TEST(DensitySpotter, ConfirmsOnlyAboveItsConfirmThreshold) {
+  std::vector<double> turns = turn_noise(5);
+  for (double turn : {91.0, 87.0, 93.0}) turns.push_back(turn);
+  for (double turn : turn_noise(5)) turns.push_back(turn);
+  const auto hmm = augur::density_hmm_from_json(turns_model("square", kSquare)["hmm"], "square");
+  augur::FeatureSequence corners(3, 1);
+  corners << 91.0, 87.0, 93.0;
+  const double llr = augur::log_likelihood(hmm, corners) - density_filler_log(91.0) -
+                     density_filler_log(87.0) - density_filler_log(93.0);
+  const auto confirmations = [&](double threshold) {
+    RecognitionPolicy policy = density_policy();
+    policy.density_confirm_llr = threshold;
+    int count = 0;
+    for (const auto& d : spot_turns(turns, policy)) count += d.state == "confirmed" ? 1 : 0;
+    return count;
+  };
+  EXPECT_EQ(confirmations(llr + 0.01), 0);  // just out of reach, even with all three corners
+  EXPECT_EQ(confirmations(llr - 0.01), 1);  // just within
 }
 
 TEST(DensitySpotter, NoiseAloneConfirmsNothing) {

@@ -83,7 +83,7 @@ if(TARGET augurd)
   add_executable(sim_continuous_experiment_system_test continuous_experiment_system_test.cpp)
   target_link_libraries(sim_continuous_experiment_system_test PRIVATE nlohmann_json::nlohmann_json GTest::gtest_main)
   target_compile_definitions(sim_continuous_experiment_system_test PRIVATE AUGUR_SIM_EXE="$<TARGET_FILE:augur-sim>"
-    AUGURD_EXE="$<TARGET_FILE:augurd>" AUGUR_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models/turn_leg_ratio")
+    AUGURD_EXE="$<TARGET_FILE:augurd>" AUGUR_MODEL_SETS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
   add_dependencies(sim_continuous_experiment_system_test augur-sim augurd)
   augur_strict_warnings(sim_continuous_experiment_system_test)
   gtest_discover_tests(sim_continuous_experiment_system_test PROPERTIES LABELS system TIMEOUT 300 DISCOVERY_TIMEOUT 30)

@@ -28,17 +28,19 @@ std::vector<nlohmann::json> read_lines(const std::string& path) {
   return lines;
 }
 
-// Two simulated minutes of two agents through augurd (domain 46): every documented file and key
-// is there, truth.jsonl (received over DDS) is the simulator's own truth (the segments of a
-// recording with the same seed), every detected instance over DDS has a life cycle that begins
-// with `started`, and augurd found a behavior that was driven (IoU >= 0.5, computed here).
-TEST(ContinuousExperimentSystem, WritesTheDocumentedOutputs) {
-  const std::string dir = ::testing::TempDir() + "/continuous_experiment_system";
+// Two simulated minutes of two agents through augurd, with a shipped model set: every documented
+// file and key is there, truth.jsonl (received over DDS) is the simulator's own truth (the
+// segments of a recording with the same seed), every detected instance over DDS has a life cycle
+// that begins with `started`, and augurd found a behavior that was driven (IoU >= 0.5, computed
+// here).
+void expect_the_documented_outputs(const std::string& model_set, int domain) {
+  const std::string dir = ::testing::TempDir() + "/continuous_experiment_system_" + model_set;
   std::filesystem::remove_all(dir);
   int status = 0;
   const std::string out =
-      run("experiment --setting continuous --agents 2 --minutes 2 --seed 3 --domain 46 -o " + dir +
-              " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+      run("experiment --setting continuous --agents 2 --minutes 2 --seed 3 --domain " +
+              std::to_string(domain) + " -o " + dir + " --augurd " AUGURD_EXE " --models " +
+              AUGUR_MODEL_SETS_DIR + "/" + model_set,
           &status);
   ASSERT_EQ(status, 0) << out;
   for (const char* file : {"truth.jsonl", "detections.jsonl", "continuous.json", "summary.md",
@@ -113,6 +115,15 @@ TEST(ContinuousExperimentSystem, WritesTheDocumentedOutputs) {
     }
   }
   EXPECT_TRUE(found) << "no detection matches a driven behavior";
+}
+
+TEST(ContinuousExperimentSystem, WritesTheDocumentedOutputs) {
+  expect_the_documented_outputs("turn_leg_ratio", 46);
+}
+
+// The density models, spotted over feature vectors (domain 174).
+TEST(ContinuousExperimentSystem, SpotsTheDensityModels) {
+  expect_the_documented_outputs("track_features", 174);
 }
 
 }  // namespace
