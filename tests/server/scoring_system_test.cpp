@@ -139,9 +139,10 @@ TEST(ScoringSystem, AgentsInterleavedInFramesAreIndependent) {
 }
 
 // A density model (Gaussian emissions over turn_deg and log_leg_ratio) is fed the feature vector
-// of each corner of a track: one estimate per corner, with no symbol, scored in episodes even
-// in the continuous mode, its log p that of the features the track encoder measures (a turn
-// within a degree of 90°, a leg ratio of 1 after the first) under the model's density.
+// of each corner of a track: one estimate per corner, with no symbol, in the episodes mode, its
+// log p that of the features the track encoder measures (a turn within a degree of 90°, a leg
+// ratio of 1 after the first) under the model's density. (Spotted in the continuous mode:
+// ContinuousExperimentSystem.SpotsTheDensityModels.)
 TEST(ScoringSystem, DensityModelsScoreTheFeaturesOfTracks) {
   TempDir models;
   const nlohmann::json model = {
@@ -156,7 +157,7 @@ TEST(ScoringSystem, DensityModelsScoreTheFeaturesOfTracks) {
       {"expected_length", 4},
       {"threshold", 0.01}};
   write_file(models.file("corners.json"), model.dump());
-  Daemon daemon(171, models.path(), {"--workers", "0"});
+  Daemon daemon(171, models.path(), {"--workers", "0", "--recognition", "episodes"});
   TestBus bus(171);
   bus.wait_for_daemon();
 
