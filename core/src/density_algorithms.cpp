@@ -131,7 +131,11 @@ __attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add
   }
   // Log space, exact whatever the range (log_b holds log b_j − best: best is added to the scale).
   double* terms = scratch_.data();
-  Eigen::VectorXd previous = in_log_ ? log_alpha_ : alpha_.array().log().matrix();
+  // std::log, not Eigen's vectorised log (Eigen 3.4 has its own log for pairs of doubles, which
+  // is not libm's): exported density plugins (plugins/export) replay this step with C's log(),
+  // bit for bit.
+  Eigen::VectorXd previous(n);
+  for (int i = 0; i < n; ++i) previous(i) = in_log_ ? log_alpha_(i) : std::log(alpha_(i));
   for (int j = 0; j < n; ++j) {
     if (first) {
       log_alpha_(j) = tables.log_pi[static_cast<std::size_t>(j)] + log_b[j];
