@@ -18,16 +18,15 @@ struct ExportArgs {
 };
 
 void run_export(const ExportArgs& args) {
-  // The normaliser is computed once here (unless the file carries one) and embedded in the source.
-  const BehaviorModel model = with_normalizer(load_behavior_model(args.model));
-  const auto project = plugin_export::generate_plugin_project(model);
-  for (const auto& path : plugin_export::write_plugin_project(project, args.output))
+  // Discrete or density model, told apart by the file's content; the normaliser is computed once
+  // here (unless the file carries one) and embedded in the source.
+  const auto exported = plugin_export::export_model_file(args.model);
+  for (const auto& path : plugin_export::write_plugin_project(exported.project, args.output))
     std::cout << path << "\n";
-  std::cerr << "augur: exported \"" << model.name << "\" (N = " << model.hmm.num_states()
-            << ", M = " << model.hmm.num_symbols() << ", normaliser t = 1.."
-            << model.normalizer.size() << "); build it with:\n  cmake -S " << args.output << " -B "
-            << args.output << "/build -DCMAKE_PREFIX_PATH=<augur prefix> && cmake --build "
-            << args.output << "/build\n";
+  std::cerr << "augur: exported " << exported.summary << "; build it with:\n  cmake -S "
+            << args.output << " -B " << args.output
+            << "/build -DCMAKE_PREFIX_PATH=<augur prefix> && cmake --build " << args.output
+            << "/build\n";
 }
 
 }  // namespace
@@ -37,7 +36,9 @@ void register_plugin_commands(CLI::App& app) {
       "export-plugin",
       "Write a behavior model as a self-contained C plugin source and its CMake project.");
   auto args = std::make_shared<ExportArgs>();
-  command->add_option("MODEL", args->model, "behavior model file (augur.behavior/1 JSON)")
+  command
+      ->add_option("MODEL", args->model,
+                   "behavior model file (augur.behavior/1 JSON, discrete or density)")
       ->required()
       ->check(CLI::ExistingFile);
   command
@@ -46,7 +47,7 @@ void register_plugin_commands(CLI::App& app) {
       ->required();
   command->footer(
       "The .so scores exactly like the JSON model (bit-identical log P and L) and exports its "
-      "HMM.\n"
+      "HMM.\nA density model (feature vectors) becomes a plugin of plugin ABI 1.1.\n"
       "Example:\n"
       "  augur export-plugin plugins/models/turn_leg_ratio/triangle.json -o /tmp/triangle-plugin\n"
       "  cmake -S /tmp/triangle-plugin -B /tmp/triangle-plugin/build "

@@ -27,6 +27,21 @@ augur_test_plugin(tp_null_observe TP_NULL_OBSERVE)
 augur_test_plugin(tp_no_entry TP_NO_ENTRY)
 augur_test_plugin(tp_bad_dims TP_BAD_DIMS)
 augur_test_plugin(tp_bad_m TP_BAD_M)
+# ABI 1.1: plugins of feature vectors, good and defective.
+augur_test_plugin(tp_features TP_NAME="features" TP_FEATURES)
+augur_test_plugin(tp_density TP_NAME="density_plugin" TP_DENSITY)
+augur_test_plugin(tp_density_good_normalizer TP_NAME="density_normalized" TP_DENSITY_GOOD_NORMALIZER)
+augur_test_plugin(tp_density_bad_normalizer TP_NAME="density_normalized" TP_DENSITY_BAD_NORMALIZER)
+augur_test_plugin(tp_features_null_observe TP_FEATURES_NULL_OBSERVE)
+augur_test_plugin(tp_features_bad_dim TP_FEATURES_BAD_DIM)
+augur_test_plugin(tp_features_with_m TP_FEATURES_WITH_M)
+augur_test_plugin(tp_features_with_hmm TP_FEATURES_WITH_HMM)
+augur_test_plugin(tp_observe_features_only TP_OBSERVE_FEATURES_ONLY)
+augur_test_plugin(tp_density_bad_dims TP_DENSITY_BAD_DIMS)
+augur_test_plugin(tp_density_bad_weights TP_DENSITY_BAD_WEIGHTS)
+# An old plugin: built against ABI 1.0's plugin.h, frozen in abi_1_0/, ahead of the current one.
+augur_test_plugin(tp_abi_1_0 TP_NAME="old_abi" TP_ABI_1_0)
+target_include_directories(tp_abi_1_0 BEFORE PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/abi_1_0)
 
 # Exported plugins of two reference HMMs (one with structural zeros, one scored past its normaliser table).
 foreach(model sparse_export rand_export)
@@ -41,6 +56,28 @@ foreach(model sparse_export rand_export)
   list(APPEND AUGUR_TEST_PLUGINS ${model})
 endforeach()
 
+# Exported density plugins (ABI 1.1): a shipped track_features model, and three test models (log-space
+# steps of densities e^1080 apart, a left-right chain with structural zeros, three components).
+set(AUGUR_DENSITY_EXPORTS rectangle density_extreme density_sparse density_mix)
+foreach(model IN LISTS AUGUR_DENSITY_EXPORTS)
+  if(model STREQUAL "rectangle")
+    set(_json ${PROJECT_SOURCE_DIR}/plugins/models/track_features/rectangle.json)
+    set(_target density_export_rectangle)
+  else()
+    set(_json ${CMAKE_CURRENT_SOURCE_DIR}/data/${model}.json)
+    set(_target ${model}_export)
+  endif()
+  set(_src ${CMAKE_CURRENT_BINARY_DIR}/exported/${_target})
+  add_custom_command(
+    OUTPUT ${_src}/${model}_plugin.c
+    COMMAND augur_export_plugin_tool ${_json} ${_src}
+    DEPENDS augur_export_plugin_tool ${_json}
+    VERBATIM)
+  augur_add_behavior_plugin(${_target} SOURCES ${_src}/${model}_plugin.c OUTPUT_DIRECTORY ${AUGUR_TEST_SO_DIR})
+  augur_strict_warnings(${_target})
+  list(APPEND AUGUR_TEST_PLUGINS ${_target})
+endforeach()
+
 # Every test here carries "plugins" through the directory (gtest_discover_tests would split a
 # "unit;plugins" list into two property arguments); each test adds "unit" or "system".
 set_property(DIRECTORY APPEND PROPERTY LABELS plugins)
@@ -48,13 +85,14 @@ set_property(DIRECTORY APPEND PROPERTY LABELS plugins)
 function(augur_plugin_test name label)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE augur::registry augur::plugin_api augur::plugin_export GTest::gtest_main
-                                        GTest::gmock)
+                                        GTest::gmock ${CMAKE_DL_LIBS})
   target_compile_definitions(${name} PRIVATE
     AUGUR_TEST_SO_DIR="${AUGUR_TEST_SO_DIR}"
     AUGUR_EXAMPLE_SO_DIR="$<TARGET_FILE_DIR:square_cdhmm>"
     AUGUR_EXAMPLE_JSON_DIR="${PROJECT_SOURCE_DIR}/plugins/examples/exported"
     AUGUR_PLUGIN_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
-    AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}")
+    AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}"
+    AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(${name} ${AUGUR_TEST_PLUGINS} zigzag_demo square_cdhmm)
   augur_strict_warnings(${name})
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)

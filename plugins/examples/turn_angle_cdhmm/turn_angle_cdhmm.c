@@ -258,6 +258,10 @@ static const augur_plugin_descriptor kDescriptor = {
     observe_sample,
     predict_first,
     NULL,
+    NULL, /* ABI 1.1: observe_features, density_hmm, feature_dimension: no feature vectors */
+    NULL,
+    0u,
+    0u,
     {NULL}};
 
 AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behavior_plugin(void) {

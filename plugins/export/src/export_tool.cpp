@@ -12,9 +12,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const auto model = augur::with_normalizer(augur::load_behavior_model(argv[1]));
-    augur::plugin_export::write_plugin_project(augur::plugin_export::generate_plugin_project(model),
-                                               argv[2]);
+    // Discrete and density models alike, as `augur export-plugin` does.
+    augur::plugin_export::write_plugin_project(
+        augur::plugin_export::export_model_file(argv[1]).project, argv[2]);
   } catch (const std::exception& e) {
     std::cerr << "augur-export-plugin-tool: " << e.what() << "\n";
     return 1;

@@ -23,6 +23,9 @@
  *  - Sessions may outlive the file: the host keeps the library mapped until the last session
  *    has been destroyed.
  *  - Symbols are 0-based integers in [0, num_symbols). t counts events, not seconds.
+ *  - Feature vectors (ABI 1.1): a plugin whose feature_dimension D is not 0 takes D doubles per
+ *    event through observe_features (a density model fed by a feature encoder such as
+ *    "track_features"); its num_symbols is 0 and its scores carry AUGUR_PLUGIN_NO_SYMBOL.
  *
  * Versioning: abi_major changes only on an incompatible change; the host rejects a plugin
  * whose abi_major differs from its own. abi_minor grows when fields are appended at the end
@@ -39,7 +42,7 @@ extern "C" {
 #endif
 
 #define AUGUR_PLUGIN_ABI_MAJOR 1u
-#define AUGUR_PLUGIN_ABI_MINOR 0u
+#define AUGUR_PLUGIN_ABI_MINOR 1u
 
 /* The name of the entry point, for dlsym. */
 #define AUGUR_PLUGIN_ENTRY_POINT "augur_behavior_plugin"
@@ -51,9 +54,13 @@ extern "C" {
 #define AUGUR_PLUGIN_OK 0            /* an event was scored; *out is filled */
 #define AUGUR_PLUGIN_NO_EVENT 1      /* observe_sample only: the sample completed no event */
 #define AUGUR_PLUGIN_E_SYMBOL (-1)   /* symbol outside [0, num_symbols) */
-#define AUGUR_PLUGIN_E_SAMPLE (-2)   /* sample not finite, or its time goes backwards */
-#define AUGUR_PLUGIN_E_ARGUMENT (-3) /* a NULL pointer or too small a buffer */
+#define AUGUR_PLUGIN_E_SAMPLE (-2)   /* sample or feature not finite, or time goes backwards */
+#define AUGUR_PLUGIN_E_ARGUMENT (-3) /* a NULL pointer, too small a buffer, a wrong dimension */
 #define AUGUR_PLUGIN_E_INTERNAL (-4) /* anything else (e.g. out of memory) */
+
+/* The symbol of a score that has none (ABI 1.1): the events of observe_features. augurd
+ * publishes it as 4294967295 (the estimate's "no symbol"), as for its own density models. */
+#define AUGUR_PLUGIN_NO_SYMBOL (-1)
 
 /* Opaque per-agent scoring state, owned by the plugin. */
 typedef struct augur_plugin_session augur_plugin_session;
@@ -73,7 +80,8 @@ typedef struct augur_plugin_score {
   double likelihood;         /* the non-exclusive likelihood L(t) (docs/model-format.md) */
   double fraction;           /* t / T_i, not capped */
   uint64_t length;           /* t: events since creation or reset */
-  int32_t symbol;            /* the event's symbol (raw plugins: their own bin in [0, M)) */
+  int32_t symbol;            /* the event's symbol (raw plugins: their own bin in [0, M));
+                                AUGUR_PLUGIN_NO_SYMBOL for a feature vector */
   uint32_t likelihood_exact; /* 1 when L used an exact normaliser, 0 when only bounded */
   double reserved[4];        /* zero; for future minor versions */
 } augur_plugin_score;
@@ -95,6 +103,32 @@ typedef struct augur_plugin_hmm {
   const uint8_t* normalizer_exact;
   const void* reserved[4];
 } augur_plugin_hmm;
+
+/* Optional (ABI 1.1) parameters of a continuous-density HMM over feature_dimension features,
+ * so that the host can score the model itself, like a density model file (docs/model-format.md,
+ * "Density models"): N states, each a mixture of K diagonal Gaussians over D features,
+ *   b_j(o) = sum_k weights[j*K + k] * prod_d N(o_d; means[(j*K + k)*D + d],
+ *                                              variances[(j*K + k)*D + d]).
+ * All arrays are row-major and live as long as the library is loaded. */
+typedef struct augur_plugin_density_hmm {
+  uint32_t struct_size;       /* sizeof(augur_plugin_density_hmm) as the plugin was built */
+  uint32_t num_states;        /* N */
+  uint32_t num_components;    /* K >= 1, the same for every state */
+  uint32_t num_dimensions;    /* D; must equal the descriptor's feature_dimension */
+  const double* pi;           /* [N]        pi_i = P(q_1 = i) */
+  const double* a;            /* [N * N]    a[i*N + j] = P(q_{t+1} = j | q_t = i) */
+  const double* weights;      /* [N * K]    the mixture weights of each state, summing to 1 */
+  const double* means;        /* [N * K * D] */
+  const double* variances;    /* [N * K * D] each >= 1e-300 */
+  uint32_t normalizer_length; /* entries in the normaliser arrays; 0 = host computes it */
+  uint32_t reserved_u32;      /* zero */
+  /* For t = 1..normalizer_length: bounds on log max_O p(O_1..t | model), the largest density of
+   * a length-t feature sequence (may be positive; docs/density-normalizer.md). */
+  const double* normalizer_log_lower;
+  const double* normalizer_log_upper;
+  const uint8_t* normalizer_exact;
+  const void* reserved[4];
+} augur_plugin_density_hmm;
 
 /* The descriptor. Fields are only ever appended (taken from reserved[]) within a major. */
 typedef struct augur_plugin_descriptor {
@@ -141,13 +175,40 @@ typedef struct augur_plugin_descriptor {
   /* --- optional HMM parameters (NULL when absent) --- */
   const augur_plugin_hmm* hmm;
 
-  /* --- reserved: zero; later minor versions append fields here --- */
-  const void* reserved[16];
+  /* --- ABI 1.1: feature vectors. Taken from the front of ABI 1.0's reserved[16]: a 1.0 plugin
+   *     has zeros here, which mean "absent". (A pointer comes first, so that a 1.0 source whose
+   *     initializer ends in {NULL} still compiles.) --- */
+  /* Adds one feature vector features[0..dimension). Writes *out (symbol =
+   * AUGUR_PLUGIN_NO_SYMBOL) and, when next != NULL, the filtered state distribution
+   * P(q_t = i | O_1..t) into next[0..num_states) (capacity >= num_states; there is no symbol
+   * to predict). Returns AUGUR_PLUGIN_OK; AUGUR_PLUGIN_E_ARGUMENT for a NULL pointer, too small
+   * a buffer or dimension != feature_dimension; AUGUR_PLUGIN_E_SAMPLE for a value that is not
+   * finite (NaN, +-inf). On an error the session is unchanged.
+   * Required when feature_dimension != 0. */
+  int32_t (*observe_features)(augur_plugin_session* session, const double* features,
+                              uint32_t dimension, augur_plugin_score* out, double* next,
+                              uint32_t capacity);
+  /* Optional (NULL when absent): the density HMM behind observe_features. */
+  const augur_plugin_density_hmm* density_hmm;
+  /* D, the length of the feature vectors observe_features takes; 0 for a plugin of symbols or
+   * raw samples. When not 0, encoder is a feature encoder with D features ("track_features")
+   * and num_symbols is 0. */
+  uint32_t feature_dimension;
+  uint32_t reserved_u32; /* zero */
+
+  /* --- reserved: zero; later minor versions take fields from the front. 16 slots in ABI 1.0,
+   *     of which 1.1 took the size of two uint32_t and two pointers. --- */
+  const void* reserved[14 - 8 / sizeof(const void*)];
 } augur_plugin_descriptor;
 
 /* The smallest struct_size a host accepts for ABI 1.x: everything up to and including hmm. */
 #define AUGUR_PLUGIN_DESCRIPTOR_MIN_SIZE_V1 \
   (offsetof(augur_plugin_descriptor, hmm) + sizeof(const augur_plugin_hmm*))
+
+/* The size of an ABI 1.0 descriptor: ABI 1.1 took its fields from reserved[], so it is also
+ * sizeof(augur_plugin_descriptor) in every 1.x. */
+#define AUGUR_PLUGIN_DESCRIPTOR_SIZE_V1 \
+  (AUGUR_PLUGIN_DESCRIPTOR_MIN_SIZE_V1 + 16 * sizeof(const void*))
 
 /* The entry point's type. A plugin defines it with AUGUR_PLUGIN_EXPORT. */
 typedef const augur_plugin_descriptor* (*augur_plugin_entry_fn)(void);

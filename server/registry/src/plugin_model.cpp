@@ -143,6 +143,7 @@ class PluginSession final : public ScoringSession {
   ~PluginSession() override;
   const Score& observe(int symbol) override;
   std::optional<Score> observe_sample(const TrackSample& sample) override;
+  const Score& observe_features(const double* features, std::size_t size) override;
   void reset() override;
   const Score& current() const override { return score_; }
 
@@ -159,9 +160,10 @@ class PluginSession final : public ScoringSession {
 class PluginModel final : public Model {
  public:
   PluginModel(CatalogEntry entry, std::optional<EncoderSpec> encoder,
-              std::shared_ptr<const BehaviorModel> behavior, std::shared_ptr<PluginLibrary> library,
-              const augur_plugin_descriptor& descriptor)
-      : Model(std::move(entry), std::move(encoder), std::move(behavior)),
+              std::shared_ptr<const BehaviorModel> behavior,
+              std::shared_ptr<const DensityBehaviorModel> density,
+              std::shared_ptr<PluginLibrary> library, const augur_plugin_descriptor& descriptor)
+      : Model(std::move(entry), std::move(encoder), std::move(behavior), std::move(density)),
         library_(std::move(library)),
         descriptor_(descriptor) {}
 
@@ -229,6 +231,10 @@ const Score& PluginSession::observe(int symbol) {
     throw std::logic_error("model \"" + model_->name() +
                            "\" consumes raw track samples, not symbols");
   }
+  if (model_->consumes_features()) {
+    throw std::logic_error("model \"" + model_->name() +
+                           "\" consumes feature vectors, not observation symbols");
+  }
   if (symbol < 0 || symbol >= model_->num_symbols()) {
     throw std::out_of_range("symbol " + std::to_string(symbol) + " is out of range, expected 0.." +
                             std::to_string(model_->num_symbols() - 1) +
@@ -247,8 +253,10 @@ const Score& PluginSession::observe(int symbol) {
 std::optional<Score> PluginSession::observe_sample(const TrackSample& sample) {
   const auto& d = model_->descriptor();
   if (d.observe_sample == nullptr) {
-    throw std::logic_error("model \"" + model_->name() +
-                           "\" consumes observation symbols, not raw track samples");
+    throw std::logic_error(
+        "model \"" + model_->name() + "\" consumes " +
+        (model_->consumes_features() ? "feature vectors" : "observation symbols") +
+        ", not raw track samples");
   }
   const augur_track_sample in{sample.t, sample.x, sample.y, sample.vx, sample.vy};
   augur_plugin_score out{};
@@ -258,6 +266,36 @@ std::optional<Score> PluginSession::observe_sample(const TrackSample& sample) {
   if (rc == AUGUR_PLUGIN_E_SAMPLE)
     throw std::invalid_argument("track sample rejected by plugin \"" + model_->name() + "\"");
   if (rc != AUGUR_PLUGIN_OK) plugin_error(*model_, "observe_sample", rc);
+  take(out);
+  return score_;
+}
+
+const Score& PluginSession::observe_features(const double* features, std::size_t size) {
+  const auto& d = model_->descriptor();
+  if (d.observe_features == nullptr) return ScoringSession::observe_features(features, size);
+  // The same checks, before anything changes, as a density model file's session
+  // (DensityForwardFilter::observe); the plugin checks again (AUGUR_PLUGIN_E_ARGUMENT/_SAMPLE).
+  if (size != d.feature_dimension) {
+    throw std::invalid_argument("observation has " + std::to_string(size) + " features, expected " +
+                                std::to_string(d.feature_dimension));
+  }
+  for (std::size_t f = 0; f < size; ++f) {
+    if (!std::isfinite(features[f])) {
+      throw std::invalid_argument("feature " + std::to_string(f) + " is " +
+                                  (std::isnan(features[f]) ? "NaN" : "infinite") +
+                                  ", expected a finite number");
+    }
+  }
+  augur_plugin_score out{};
+  // No symbol to predict: the host asks for no state distribution (Score::next_symbol stays
+  // empty, as for a density model file).
+  const std::int32_t rc =
+      d.observe_features(session_, features, static_cast<std::uint32_t>(size), &out, nullptr, 0);
+  if (rc == AUGUR_PLUGIN_E_SAMPLE || rc == AUGUR_PLUGIN_E_ARGUMENT) {
+    throw std::invalid_argument("feature vector rejected by plugin \"" + model_->name() +
+                                "\" (code " + std::to_string(rc) + ")");
+  }
+  if (rc != AUGUR_PLUGIN_OK) plugin_error(*model_, "observe_features", rc);
   take(out);
   return score_;
 }
@@ -295,8 +333,8 @@ std::shared_ptr<const Model> load_plugin_model(const std::string& path, const st
   const augur_plugin_descriptor* given = entry_fn();
   CheckedDescriptor checked = check_plugin_descriptor(given, path, options);
   return std::make_shared<PluginModel>(std::move(checked.entry), std::move(checked.encoder),
-                                       std::move(checked.behavior), std::move(library),
-                                       checked.descriptor);
+                                       std::move(checked.behavior), std::move(checked.density),
+                                       std::move(library), checked.descriptor);
 }
 
 }  // namespace detail

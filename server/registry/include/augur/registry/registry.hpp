@@ -137,8 +137,9 @@ class Model : public std::enable_shared_from_this<Model> {
 
   /// True for plugins that take raw track samples (entry().encoder == kRawEncoderKey).
   bool consumes_raw_samples() const { return entry_.encoder == kRawEncoderKey; }
-  /// True for density models, fed feature vectors by a feature encoder ("track_features").
-  bool consumes_features() const { return density_model_ != nullptr; }
+  /// True for density models, fed feature vectors by a feature encoder ("track_features"):
+  /// density model files and plugins of feature vectors (ABI 1.1, feature_dimension != 0).
+  bool consumes_features() const { return encoder_.has_value() && encoder_->feature_based(); }
 
   /// The encoder that feeds this model; nothing for raw-sample plugins.
   const std::optional<EncoderSpec>& encoder() const { return encoder_; }
@@ -148,8 +149,10 @@ class Model : public std::enable_shared_from_this<Model> {
   /// augur::RecognizerSet instead of through create_session(); both give the same log P and L.
   /// nullptr for plugins without HMM parameters.
   const std::shared_ptr<const BehaviorModel>& behavior_model() const { return behavior_model_; }
-  /// The density model (with its normaliser computed) of a JSON density model; nullptr for
-  /// every other model.
+  /// The density model (with its normaliser computed) of a JSON density model, and of a plugin
+  /// of feature vectors that exports its density HMM (ABI 1.1 density_hmm); such models may be
+  /// scored by the host's own augur::DensityRecognizerSet, with the same log P and L as their
+  /// sessions. nullptr for every other model.
   const std::shared_ptr<const DensityBehaviorModel>& density_model() const {
     return density_model_;
   }
