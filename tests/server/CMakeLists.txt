@@ -41,6 +41,13 @@ if(TARGET augur)
       AUGUR_SYMBOL_PLUGIN_PATH="$<TARGET_FILE:zigzag_demo>")
     add_dependencies(augur_server_system_test square_cdhmm zigzag_demo)
   endif()
+  # An exported density plugin (plugin ABI 1.1, tests/plugins) and the model file it came from.
+  if(TARGET density_export_rectangle)
+    target_compile_definitions(augur_server_system_test PRIVATE
+      AUGUR_DENSITY_PLUGIN_PATH="$<TARGET_FILE:density_export_rectangle>"
+      AUGUR_DENSITY_PLUGIN_JSON="${PROJECT_SOURCE_DIR}/plugins/models/track_features/rectangle.json")
+    add_dependencies(augur_server_system_test density_export_rectangle)
+  endif()
   augur_strict_warnings(augur_server_system_test)
   target_precompile_headers(augur_server_system_test PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
   gtest_discover_tests(augur_server_system_test PROPERTIES LABELS system TIMEOUT 120

@@ -203,6 +203,84 @@ TEST(ScoringSystem, DensityModelsScoreTheFeaturesOfTracks) {
   }
 }
 
+#if defined(AUGUR_DENSITY_PLUGIN_PATH) && defined(AUGUR_DENSITY_PLUGIN_JSON)
+// An exported density plugin (plugin ABI 1.1, feature vectors) is served like the density model
+// file it came from: augurd feeds it the track_features encoder's vectors, and each estimate gives
+// it the JSON model's log p, L, posterior and flags, bit for bit (the JSON model is served beside
+// it under another name, so both are scored on the same vectors in the same estimate).
+TEST(ScoringSystem, ExportedDensityPluginScoresLikeItsJsonModel) {
+  TempDir models;
+  std::filesystem::copy_file(AUGUR_DENSITY_PLUGIN_PATH, models.file("rectangle.so"));
+  nlohmann::json twin = read_json_file(AUGUR_DENSITY_PLUGIN_JSON);
+  twin["name"] = "rectangle_json";
+  write_file(models.file("rectangle_json.json"), twin.dump());
+  Daemon daemon(172, models.path(), {"--workers", "0"});
+  TestBus bus(172);
+  bus.wait_for_daemon();
+  const auto catalog =
+      bus.wait_for_catalog([](const nlohmann::json& c) { return c.at("models").size() == 2; });
+  ASSERT_TRUE(catalog.has_value()) << daemon.log();
+  for (const auto& model : catalog->at("models")) {
+    EXPECT_EQ(model.at("status"), "loaded") << model.dump();
+    EXPECT_EQ(model.at("kind"), model.at("name") == "rectangle" ? "so" : "json") << model.dump();
+  }
+  EXPECT_EQ(catalog->at("models")[0].at("encoder"), catalog->at("models")[1].at("encoder"));
+
+  // Two laps of a 3 x 1.5 m rectangle at 0.5 m/s, 20 Hz, with a 100° corner in the second lap,
+  // positions integrated from the velocity.
+  std::vector<std::pair<double, TestBus::TrackState>> samples;
+  std::vector<TrackSample> track;
+  double x = 0.0, y = 0.0, t = 500.0, heading = 0.0;
+  const double legs[9] = {3.0, 1.5, 3.0, 1.5, 3.0, 1.5, 3.0, 1.5, 3.0};
+  for (int leg = 0; leg < 9; ++leg) {
+    for (int i = 0; i < static_cast<int>(legs[leg] / 0.025); ++i, t += 0.05) {
+      const double vx = 0.5 * std::cos(heading), vy = 0.5 * std::sin(heading);
+      samples.push_back({t, {11, x, y, vx, vy}});
+      track.push_back({t, x, y, vx, vy});
+      x += vx * 0.05;
+      y += vy * 0.05;
+    }
+    heading += (leg == 5 ? 100.0 : 90.0) * M_PI / 180.0;
+  }
+  for (const auto& [when, state] : samples) bus.publish_tracks({state}, when);
+
+  const DensityBehaviorModel density = load_density_behavior_model(AUGUR_DENSITY_PLUGIN_JSON);
+  FeatureEncoder encoder(density.encoder);
+  std::vector<Eigen::VectorXd> features;
+  for (const TrackSample& sample : track) {
+    if (auto f = encoder.observe(sample)) features.push_back(*f);
+  }
+  ASSERT_EQ(features.size(), 8u);
+  const auto estimates = bus.take_estimates(features.size());
+  ASSERT_EQ(estimates.size(), features.size()) << daemon.log();
+  std::size_t first_episode = 0;
+  for (std::size_t i = 0; i < estimates.size(); ++i) {
+    const auto& estimate = estimates[i];
+    EXPECT_EQ(estimate.at("encoder"), "track_features");
+    EXPECT_EQ(estimate.at("symbol"), 4294967295u);
+    ASSERT_EQ(estimate.at("scores").size(), 2u) << estimate.dump();
+    const auto& plugin = estimate.at("scores")[0];
+    const auto& json = estimate.at("scores")[1];
+    ASSERT_EQ(plugin.at("model"), "rectangle");
+    ASSERT_EQ(json.at("model"), "rectangle_json");
+    for (const char* field :
+         {"log_p", "likelihood", "posterior", "fraction", "occurring", "normalizer_exact"}) {
+      EXPECT_EQ(plugin.at(field), json.at(field)) << field << " at t = " << estimate.at("t");
+    }
+    // And both are what core computes for the vectors the encoder measures (first episode).
+    if (estimate.at("episode") != estimates[0].at("episode")) continue;
+    ASSERT_EQ(estimate.at("t"), i + 1);
+    ++first_episode;
+    FeatureSequence prefix(static_cast<Eigen::Index>(i + 1), 2);
+    for (std::size_t k = 0; k <= i; ++k) {
+      prefix.row(static_cast<Eigen::Index>(k)) = features[k].transpose();
+    }
+    EXPECT_NEAR(plugin.at("log_p").get<double>(), log_likelihood(density.hmm, prefix), 1e-9);
+  }
+  EXPECT_GE(first_episode, 4u);  // a whole lap in one episode
+}
+#endif
+
 #if defined(AUGUR_RAW_PLUGIN_PATH) && defined(AUGUR_SYMBOL_PLUGIN_PATH)
 // Compiled .so models are served like JSON ones: listed with kind "so"; a plugin that consumes
 // raw track samples gets the agent's track and publishes one estimate per event it detects.
