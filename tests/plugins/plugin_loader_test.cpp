@@ -90,10 +90,10 @@ TEST(PluginLoader, RejectsMissingEntryPoint) {
 TEST(PluginLoader, RejectsWrongMajorAbi) {
   TempDir dir;
   EXPECT_EQ(load_error(staged(dir, "tp_bad_major")),
-            dir / ("tp_bad_major.so: descriptor.abi_major: plugin ABI 2." +
-                   std::to_string(AUGUR_PLUGIN_ABI_MINOR) +
-                   " is not supported; this host supports ABI 1.x (up to 1.1); rebuild the plugin "
-                   "against this plugin.h [augur.plugin.106]"));
+            dir /
+                "tp_bad_major.so: descriptor.abi_major: plugin ABI 2.0 is not supported; this host "
+                "supports ABI "
+                "1.x (up to 1.1); rebuild the plugin against this plugin.h [augur.plugin.106]");
 }
 
 // A descriptor shorter than ABI 1.0's required fields is rejected.

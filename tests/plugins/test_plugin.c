@@ -222,10 +222,11 @@ static const augur_plugin_descriptor kDescriptor = {
 #endif
 #ifdef TP_BAD_MAJOR
     AUGUR_PLUGIN_ABI_MAJOR + 1u,
+    0u, /* a plugin of ABI 2.0 */
 #else
     AUGUR_PLUGIN_ABI_MAJOR,
-#endif
     AUGUR_PLUGIN_ABI_MINOR,
+#endif
     0u,
     TP_NAME,
     STR(TP_VERSION),
