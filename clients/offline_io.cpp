@@ -30,19 +30,7 @@ std::string pointer(std::size_t s, std::size_t t) {
 
 AnyModelFile any_model_file_from_json(const nlohmann::json& json, const std::string& source) {
   // `augur train --init` writes a bare model's log-likelihoods beside it; read it back.
-  const std::vector<std::string> bare_extra = {"loglik_history"};
-  if (json.is_object() && json.contains("format")) {
-    if (is_density_model_json(json)) {
-      DensityBehaviorModel model = density_behavior_model_from_json(json, source);
-      DensityHmm hmm = model.hmm;
-      return DensityModelFile{std::move(model), std::move(hmm)};
-    }
-    return model_file_from_json(json, source);
-  }
-  if (json.is_object() && json.contains("emissions")) {
-    return DensityModelFile{std::nullopt, density_hmm_from_json(json, source, "", bare_extra)};
-  }
-  return ModelFile{std::nullopt, hmm_from_json(json, source, "", bare_extra)};
+  return augur::any_model_file_from_json(json, source, {"loglik_history"});
 }
 
 AnyModelFile read_any_model_file(const std::string& path) {

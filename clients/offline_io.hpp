@@ -15,18 +15,13 @@
 
 namespace augur::cli {
 
-/// What a density model file holds: a density behavior model, or a bare density HMM
-/// {"pi", "A", "emissions"}. `hmm` is the model's HMM either way (as ModelFile for discrete ones).
-struct DensityModelFile {
-  std::optional<DensityBehaviorModel> behavior;  ///< empty for a bare HMM
-  DensityHmm hmm;
-};
+/// A MODEL argument: a discrete model (ModelFile) or a density one (DensityModelFile), told
+/// apart by content (core's augur::AnyModelFile).
+using augur::AnyModelFile;
+using augur::DensityModelFile;
 
-/// A MODEL argument: a discrete model (ModelFile) or a density one, told apart by content: a
-/// behavior model whose "hmm" has "emissions", or a bare object with "emissions", is a density
-/// model. A bare HMM may carry the "loglik_history" that `augur train --init` writes beside it.
-using AnyModelFile = std::variant<ModelFile, DensityModelFile>;
-
+/// augur::any_model_file_from_json, where a bare HMM may carry the "loglik_history" that
+/// `augur train --init` writes beside it.
 /// @throws augur::Error naming `source`, the JSON pointer and the rule.
 AnyModelFile any_model_file_from_json(const nlohmann::json& json, const std::string& source);
 /// Reads and validates a model file of either kind.

@@ -24,6 +24,7 @@ pybind11_add_module(augur_python MODULE NO_EXTRAS
   src/hmm_bindings.cpp
   src/training_bindings.cpp
   src/recognition_bindings.cpp
+  src/density_bindings.cpp
   src/encoder_bindings.cpp
   src/client_bindings.cpp)
 target_link_libraries(augur_python PRIVATE augur::core augur::dds augur::cli_support)

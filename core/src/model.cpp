@@ -388,6 +388,27 @@ ModelFile read_model_file(const std::string& path) {
   return model_file_from_json(read_json_file(path), path);
 }
 
+AnyModelFile any_model_file_from_json(const nlohmann::json& json, const std::string& source,
+                                      const std::vector<std::string>& bare_extra_keys) {
+  if (json.is_object() && json.contains("format")) {
+    if (is_density_model_json(json)) {
+      DensityBehaviorModel model = density_behavior_model_from_json(json, source);
+      DensityHmm hmm = model.hmm;
+      return DensityModelFile{std::move(model), std::move(hmm)};
+    }
+    return model_file_from_json(json, source);
+  }
+  if (json.is_object() && json.contains("emissions")) {
+    return DensityModelFile{std::nullopt, density_hmm_from_json(json, source, "", bare_extra_keys)};
+  }
+  return ModelFile{std::nullopt, hmm_from_json(json, source, "", bare_extra_keys)};
+}
+
+AnyModelFile read_any_model_file(const std::string& path,
+                                 const std::vector<std::string>& bare_extra_keys) {
+  return any_model_file_from_json(read_json_file(path), path, bare_extra_keys);
+}
+
 nlohmann::json hmm_to_json(const Hmm& hmm) {
   return {{"pi", vector_to_json(hmm.pi())}, {"A", rows_to_json(hmm.A())}, {"B", rows_to_json(hmm.B())}};
 }

@@ -1,7 +1,7 @@
 # tests/python: pytest of the Python package (clients/python) with Debian's /usr/bin/python3,
 # importing the extension from the build tree. python.offline checks values against
-# tests/data/hmm, pomegranate 0.14 and brute force; python.online runs a real augurd on loopback
-# (DDS domains 144 and 145).
+# tests/data/hmm, tests/data/density, pomegranate 0.14, brute force and the CLI (the C++ core);
+# python.online runs a real augurd on loopback (DDS domains 144 and 145).
 set(python_test_environment
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
   "PYTHONDONTWRITEBYTECODE=1"
@@ -11,6 +11,10 @@ add_test(NAME python.offline
                  --ignore=${CMAKE_CURRENT_SOURCE_DIR}/test_online.py ${CMAKE_CURRENT_SOURCE_DIR})
 set_tests_properties(python.offline PROPERTIES LABELS "python;unit" TIMEOUT 300
                      ENVIRONMENT "${python_test_environment};AUGUR_BUILD_DIR=${CMAKE_BINARY_DIR};AUGUR_INSTALL_PREFIX=${CMAKE_INSTALL_PREFIX};AUGUR_PYTHON_INSTALL_DIR=${AUGUR_PYTHON_INSTALL_DIR}")
+# test_density.py checks the package against the C++ core behind the CLI (sample, score, train).
+if(TARGET augur)
+  set_property(TEST python.offline APPEND PROPERTY ENVIRONMENT "AUGUR_CLI=$<TARGET_FILE:augur>")
+endif()
 if(TARGET augurd)
   add_test(NAME python.online
            COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider

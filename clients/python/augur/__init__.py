@@ -3,6 +3,8 @@
 Offline, over libaugur-core (the same code augurd and the `augur` CLI run):
     model = augur.load("square.json")            # a BehaviorModel, or an HMM for a bare file
     model.score(symbols)                         # log P(O | λ) of one 1-D integer array
+    density = augur.load("plugins/models/track_features/rectangle.json")  # a DensityBehaviorModel
+    density.score(features)                      # log p(O | λ) of one (T, D) float array
     augur.CategoricalHMM(n_components=3).fit(X, lengths)   # hmmlearn's shape
 
 Online, over the DDS binding:
@@ -18,6 +20,13 @@ from ._augur import (
     BehaviorModel,
     Client,
     ControlError,
+    DensityBaumWelchResult,
+    DensityBehaviorModel,
+    DensityForwardFilter,
+    DensityHMM,
+    DensitySelectionCandidate,
+    DensitySelectionResult,
+    DensityTrainingResult,
     Encoder,
     Error,
     HMM,
@@ -29,6 +38,7 @@ from ._augur import (
     TrainingResult,
     Watch,
     baum_welch,
+    density_baum_welch,
     encode,
     load,
     loads,
@@ -36,8 +46,10 @@ from ._augur import (
     normalizer,
     random_hmm,
     read_track_file,
+    select_density_model,
     select_model,
     train,
+    train_density,
 )
 from .hmmlearn_compat import CategoricalHMM
 from .recordings import episodes, read_recording, track_samples, write_recording
@@ -48,6 +60,13 @@ __all__ = [
     "CategoricalHMM",
     "Client",
     "ControlError",
+    "DensityBaumWelchResult",
+    "DensityBehaviorModel",
+    "DensityForwardFilter",
+    "DensityHMM",
+    "DensitySelectionCandidate",
+    "DensitySelectionResult",
+    "DensityTrainingResult",
     "Encoder",
     "Error",
     "HMM",
@@ -59,6 +78,7 @@ __all__ = [
     "TrainingResult",
     "Watch",
     "baum_welch",
+    "density_baum_welch",
     "encode",
     "episodes",
     "load",
@@ -68,8 +88,10 @@ __all__ = [
     "random_hmm",
     "read_recording",
     "read_track_file",
+    "select_density_model",
     "select_model",
     "track_samples",
     "train",
+    "train_density",
     "write_recording",
 ]

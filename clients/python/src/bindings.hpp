@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "augur/core/algorithms.hpp"
+#include "augur/core/density_hmm.hpp"
 
 namespace augur::python {
 
@@ -21,6 +22,7 @@ void register_errors(py::module_& module);
 void register_hmm(py::module_& module);
 void register_training(py::module_& module);
 void register_recognition(py::module_& module);
+void register_density(py::module_& module);
 void register_encoders(py::module_& module);
 void register_client(py::module_& module);
 
@@ -74,6 +76,18 @@ class SymbolBatch {
 
 /// Many sequences, each copied (SymbolBatch(sequences, lengths).to_sequences()).
 std::vector<Sequence> sequences_from_python(py::handle sequences, py::handle lengths);
+
+/// One feature sequence from a (T, D) array-like of numbers (any float or integer dtype, a list
+/// of lists), copied into the core's row-major FeatureSequence; an empty 1-D input is 0 vectors.
+/// @throws py::type_error for non-numbers, py::value_error for another number of dimensions.
+FeatureSequence feature_sequence_from_python(py::handle features);
+
+/// Many feature sequences: a list of (T, D) arrays, an (S, T, D) array, or with `lengths` (not
+/// None) their row-wise concatenation, split where lengths says (hmmlearn's X, lengths).
+/// @throws py::type_error, py::value_error as feature_sequence_from_python(), and for lengths
+///         that do not add up to the rows given.
+std::vector<FeatureSequence> feature_sequences_from_python(py::handle sequences,
+                                                           py::handle lengths);
 
 /// A vector handed to NumPy without a copy: the array owns it.
 template <class T>

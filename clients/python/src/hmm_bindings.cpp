@@ -5,9 +5,11 @@
 
 #include <fstream>
 #include <limits>
+#include <variant>
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
+#include "augur/core/density_normalizer.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 #include "bindings.hpp"
@@ -164,8 +166,14 @@ BehaviorModel behavior_model_from_python(py::handle object, const std::string& s
   return behavior_model_from_json(json_from_python(object, source), source);
 }
 
-/// A model file's model as Python sees it: the BehaviorModel, or the HMM of a bare file.
-py::object model_to_python(ModelFile&& file) {
+/// A model file's model as Python sees it: the BehaviorModel or DensityBehaviorModel, or the
+/// HMM or DensityHMM of a bare file.
+py::object model_to_python(AnyModelFile&& any) {
+  if (auto* density = std::get_if<DensityModelFile>(&any)) {
+    if (density->behavior) return py::cast(std::move(*density->behavior));
+    return py::cast(std::move(density->hmm));
+  }
+  ModelFile& file = std::get<ModelFile>(any);
   if (file.behavior) return py::cast(std::move(*file.behavior));
   return py::cast(std::move(file.hmm));
 }
@@ -334,36 +342,62 @@ void register_hmm(py::module_& module) {
       });
   add_sequence_methods(behavior);
 
+  // Either kind of model file (core's read_model_file stays discrete; see model.hpp).
   module.def(
-      "load", [](const std::string& path) { return model_to_python(read_model_file(path)); },
+      "load",
+      [](const std::string& path) {
+        // As the CLI reads them: a bare HMM may carry the "loglik_history" `augur train` writes.
+        return model_to_python(read_any_model_file(path, {"loglik_history"}));
+      },
       py::arg("path"),
       "The model in a model file: a BehaviorModel for an 'augur.behavior/1' file, an HMM for a\n"
-      "bare {'pi', 'A', 'B'} file. Raises augur.Error (id, JSON pointer) for a bad file.");
+      "bare {'pi', 'A', 'B'} file; for a density model (an HMM with 'emissions', over feature\n"
+      "vectors) a DensityBehaviorModel, or a DensityHMM for a bare {'pi', 'A', 'emissions'}\n"
+      "file (a bare file may carry the loglik_history `augur train` writes). Raises\n"
+      "augur.Error (id, JSON pointer) for a bad file.");
   module.def(
       "loads",
       [](const std::string& text, const std::string& source) {
-        return model_to_python(model_file_from_json(parse_json_text(text, source), source));
+        return model_to_python(
+            any_model_file_from_json(parse_json_text(text, source), source, {"loglik_history"}));
       },
       py::arg("text"), py::arg("source") = "<input>", "load() of JSON text.");
   module.def(
       "normalizer",
-      [](py::handle model, std::size_t length, std::size_t node_budget, std::size_t beam_width,
-         double relative_tolerance) {
+      [](py::handle model, std::size_t length, py::handle node_budget, py::handle beam_width,
+         py::handle relative_tolerance) {
+        // Each kind's own defaults, unless given.
+        const auto option = [](py::handle given, auto fallback) {
+          return given.is_none() ? fallback : given.cast<decltype(fallback)>();
+        };
+        if (py::isinstance<DensityBehaviorModel>(model) || py::isinstance<DensityHmm>(model)) {
+          const DensityHmm& hmm = py::isinstance<DensityBehaviorModel>(model)
+                                      ? model.cast<const DensityBehaviorModel&>().hmm
+                                      : model.cast<const DensityHmm&>();
+          DensityNormalizerOptions options;
+          options.node_budget = option(node_budget, options.node_budget);
+          options.beam_width = option(beam_width, options.beam_width);
+          options.relative_tolerance = option(relative_tolerance, options.relative_tolerance);
+          py::gil_scoped_release release;
+          return compute_density_normalizer(hmm, length, options);
+        }
         const Hmm& hmm = py::isinstance<BehaviorModel>(model)
                              ? model.cast<const BehaviorModel&>().hmm
                              : model.cast<const Hmm&>();
         NormalizerOptions options;
-        options.node_budget = node_budget;
-        options.beam_width = beam_width;
-        options.relative_tolerance = relative_tolerance;
+        options.node_budget = option(node_budget, options.node_budget);
+        options.beam_width = option(beam_width, options.beam_width);
+        options.relative_tolerance = option(relative_tolerance, options.relative_tolerance);
         py::gil_scoped_release release;
         return compute_normalizer(hmm, length, options);
       },
-      py::arg("model"), py::arg("length"), py::arg("node_budget") = NormalizerOptions{}.node_budget,
-      py::arg("beam_width") = NormalizerOptions{}.beam_width,
-      py::arg("relative_tolerance") = NormalizerOptions{}.relative_tolerance,
+      py::arg("model"), py::arg("length"), py::arg("node_budget") = py::none(),
+      py::arg("beam_width") = py::none(), py::arg("relative_tolerance") = py::none(),
       "Bounds on log max_O P(O_1..t | λ) for t = 1..length (a list of NormalizerBound): exact\n"
-      "within the node budget per t, a certified [log_lower, log_upper] otherwise.");
+      "within the node budget per t, a certified [log_lower, log_upper] otherwise. For a\n"
+      "density model (DensityHMM, DensityBehaviorModel) the bounds are on log max_O p(O_1..t),\n"
+      "a density (docs/density-normalizer.md). Options default to each kind's own\n"
+      "(NormalizerOptions, DensityNormalizerOptions).");
 }
 
 }  // namespace augur::python

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "augur/core/density_hmm.hpp"
@@ -96,20 +97,48 @@ BehaviorModel load_behavior_model(const std::string& path);
 /// @throws augur::Error
 DensityBehaviorModel load_density_behavior_model(const std::string& path);
 
-/// What a model file holds: a behavior model ('augur.behavior/1', recognised by its "format"
-/// key) or a bare HMM {"pi", "A", "B"}. `hmm` is the model's HMM either way.
+/// What a discrete model file holds: a behavior model ('augur.behavior/1', recognised by its
+/// "format" key) or a bare HMM {"pi", "A", "B"}. `hmm` is the model's HMM either way.
 struct ModelFile {
   std::optional<BehaviorModel> behavior;  ///< empty for a bare HMM
   Hmm hmm;
 };
 
-/// The model of a model file's JSON, of either kind, validated.
+/// The model of a discrete model file's JSON, of either form, validated.
 /// @throws augur::Error naming `source`, the JSON pointer and the rule.
 ModelFile model_file_from_json(const nlohmann::json& json, const std::string& source);
 
-/// Reads and validates a model file of either kind (what `augur score` and augur.load() take).
+/// Reads and validates a discrete model file of either form (behavior model or bare HMM).
+/// It stays discrete: a ModelFile holds an Hmm, which a density HMM is not, and its callers that
+/// take symbols rely on that. A density file is refused with augur.model.303 ("a density model
+/// ... where a discrete one is expected"); read_any_model_file() reads files of either kind.
 /// @throws augur::Error naming the file.
 ModelFile read_model_file(const std::string& path);
+
+/// What a density model file holds: a density behavior model, or a bare density HMM
+/// {"pi", "A", "emissions"}. `hmm` is the model's HMM either way (as ModelFile's).
+struct DensityModelFile {
+  std::optional<DensityBehaviorModel> behavior;  ///< empty for a bare HMM
+  DensityHmm hmm;
+};
+
+/// A model file of either kind, told apart by its content: a behavior model whose "hmm" has
+/// "emissions" (is_density_model_json), or a bare object with "emissions", is a density model;
+/// anything else is read as a discrete one. What `augur score` and augur.load() take.
+using AnyModelFile = std::variant<ModelFile, DensityModelFile>;
+
+/// The model of a model file's JSON, of either kind and either form, validated: a density
+/// behavior model as density_behavior_model_from_json() (load_density_behavior_model) reads it,
+/// a discrete one as model_file_from_json(). A bare HMM may carry `bare_extra_keys` besides its
+/// matrices (`augur train --init` writes "loglik_history" beside one).
+/// @throws augur::Error naming `source`, the JSON pointer and the rule.
+AnyModelFile any_model_file_from_json(const nlohmann::json& json, const std::string& source,
+                                      const std::vector<std::string>& bare_extra_keys = {});
+
+/// Reads and validates a model file of either kind.
+/// @throws augur::Error naming the file.
+AnyModelFile read_any_model_file(const std::string& path,
+                                 const std::vector<std::string>& bare_extra_keys = {});
 
 nlohmann::json hmm_to_json(const Hmm& hmm);
 nlohmann::json behavior_model_to_json(const BehaviorModel& model);
