@@ -215,6 +215,38 @@ TEST(JsonText, BinaryFileIsNotUtf8Text) {
   std::remove(path.c_str());
 }
 
+// read_model_file stays discrete; any_model_file_from_json tells the two kinds (and the two forms,
+// behavior model and bare HMM) apart by their content, and takes the extra keys it is given.
+TEST(DensityModelCodec, AnyModelFileTellsDiscreteAndDensityFilesApart) {
+  const std::string dir = std::string(AUGUR_TEST_DATA_DIR) + "/models/";
+  const nlohmann::json density = read_json_file(dir + "valid/square_corners.json");
+  const AnyModelFile behavior = any_model_file_from_json(density, "d.json");
+  ASSERT_TRUE(std::holds_alternative<DensityModelFile>(behavior));
+  ASSERT_TRUE(std::get<DensityModelFile>(behavior).behavior.has_value());
+  EXPECT_EQ(std::get<DensityModelFile>(behavior).behavior->name, density["name"]);
+  EXPECT_EQ(std::get<DensityModelFile>(behavior).hmm.num_dimensions(), 2);
+  const AnyModelFile bare = any_model_file_from_json(density["hmm"], "bare.json");
+  ASSERT_TRUE(std::holds_alternative<DensityModelFile>(bare));
+  EXPECT_FALSE(std::get<DensityModelFile>(bare).behavior.has_value());
+  EXPECT_EQ(std::get<DensityModelFile>(bare).hmm.A(), std::get<DensityModelFile>(behavior).hmm.A());
+  const AnyModelFile discrete = any_model_file_from_json(valid_model(), "m.json");
+  ASSERT_TRUE(std::holds_alternative<ModelFile>(discrete));
+  EXPECT_EQ(std::get<ModelFile>(discrete).hmm.num_symbols(), 12);
+  nlohmann::json with_history = valid_model()["hmm"];
+  with_history["loglik_history"] = {-3.0, -2.0};
+  EXPECT_THROW(any_model_file_from_json(with_history, "h.json"), Error);
+  EXPECT_TRUE(std::holds_alternative<ModelFile>(
+      any_model_file_from_json(with_history, "h.json", {"loglik_history"})));
+  try {
+    read_model_file(dir + "valid/square_corners.json");
+    FAIL() << "a density file read as a discrete one";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.id(), "augur.model.303");
+  }
+  EXPECT_TRUE(std::holds_alternative<DensityModelFile>(
+      read_any_model_file(dir + "valid/square_corners.json")));
+}
+
 // A density behavior model: loads from its file, round-trips, and every rule that ties the HMM to
 // its encoder (kind, D, mirror twins) is checked at the cell, as are the schema's rules.
 TEST(DensityModelCodec, LoadsRoundTripsAndChecksTheEncoderAndTwins) {
