@@ -463,7 +463,9 @@ static void forward_step(augur_plugin_session* s, const double* o) {
   for (j = 0; j < N_STATES; ++j) s->alpha[j] = exp(s->log_alpha[j]);
   smallest_log = INFINITY;
   for (j = 0; j < N_STATES; ++j) {
-    if (s->log_alpha[j] > -INFINITY && s->log_alpha[j] < smallest_log) smallest_log = s->log_alpha[j];
+    if (s->log_alpha[j] > -INFINITY && s->log_alpha[j] < smallest_log) {
+      smallest_log = s->log_alpha[j];
+    }
   }
   s->in_log = smallest_log < log(SAFE_DENSITY_PRODUCT);
   s->alpha_min = exp(smallest_log);

@@ -1,5 +1,5 @@
-/* abi_1_0/augur/plugin.h: ABI 1.0's plugin.h, frozen as it was released, so that a test plugin is built
- * exactly as an old plugin was and must still load on the current host (tests/plugins). */
+/* abi_1_0/augur/plugin.h: ABI 1.0's plugin.h, frozen as it was released, so that a test plugin
+ * is built exactly as an old plugin was and must still load on the current host. */
 #ifndef AUGUR_PLUGIN_H
 #define AUGUR_PLUGIN_H
 
