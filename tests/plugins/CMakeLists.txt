@@ -116,5 +116,6 @@ add_test(NAME plugins_out_of_tree
     -DLOAD_CHECK=$<TARGET_FILE:plugins_load_check>
     -DEXPORT_TOOL=$<TARGET_FILE:augur_export_plugin_tool>
     -DMODEL_JSON=${CMAKE_CURRENT_SOURCE_DIR}/data/rand_export.json
+    -DDENSITY_JSON=${PROJECT_SOURCE_DIR}/plugins/models/track_features/triangle.json
     -P ${CMAKE_CURRENT_SOURCE_DIR}/out_of_tree.cmake)
 set_tests_properties(plugins_out_of_tree PROPERTIES LABELS "system;plugins" TIMEOUT 300)
