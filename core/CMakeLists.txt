@@ -6,6 +6,7 @@ set(AUGUR_CORE_SOURCES
   src/hmm.cpp
   src/density_hmm.cpp
   src/density_algorithms.cpp
+  src/density_lanes.cpp
   src/forward_step.cpp
   src/forward_filter.cpp
   src/forward_lanes.cpp

@@ -11,6 +11,7 @@
 #include <string>
 #include <thread>
 
+#include "density_lanes.hpp"
 #include "density_steps.hpp"
 #include "forward_step.hpp"
 #include "random_draws.hpp"
@@ -69,15 +70,142 @@ void DensityForwardFilter::reset() {
   log_scale_ = 0.0;
 }
 
-// Compiled for AVX2 and for the baseline, chosen at run time; both run the same element-wise
-// arithmetic, so the results are the same bits.
-__attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add(
-    const double* observation) {
+// add() below, for N <= 16: α̂, log b and b̃ of one step held in kBlocks vectors of four states
+// (P = 4·kBlocks, the padding states at -inf / 0), the loops unrolled. Per element it runs the
+// operations of add_any_size() in the same order, so both give the same bits (tests/core compare
+// both with the filter as it was, tests/core/density_filter_reference.hpp). What differs is only
+// scheduling: Σ_i α̂(i) a_ij, which does not depend on the observation, is formed first so that
+// it overlaps the densities and their exponentials; the largest log-density and the smallest
+// b̃_j and α̂(j) are reduced four at a time (max and min are exact in any order: no value here is
+// NaN or -0.0); nothing goes through memory but the result.
+template <int kBlocks>
+__attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
+    const double* observation, bool first) {
+  using detail::Block;
+  using detail::block_at;
+  constexpr int kPadded = kBlocks * detail::kBlock;
   const detail::DensityTables& tables = *tables_;
   const int n = tables.states;
-  const bool first = length_ == 0;
-  ++length_;
-  if (impossible_) return;
+  const Block minus_infinity = {kNegativeInfinity, kNegativeInfinity, kNegativeInfinity,
+                                kNegativeInfinity};
+  // log b_j(o), -inf on the padding.
+  Block log_b[kBlocks];
+  if (tables.components == 1) {  // padded_components == P: the log-densities of log_densities()
+    const double* means = tables.means_by_feature.data();
+    const double* precisions = tables.precisions_by_feature.data();
+    for (int b = 0; b < kBlocks; ++b) {
+      Block squared = {0.0, 0.0, 0.0, 0.0};
+      for (int d = 0; d < tables.dimensions; ++d) {
+        const int at = d * kPadded + b * detail::kBlock;
+        const Block difference = observation[d] - block_at(means + at);
+        squared += difference * difference * block_at(precisions + at);
+      }
+      log_b[b] = block_at(tables.log_norm_padded.data() + b * detail::kBlock) - 0.5 * squared;
+    }
+    if (n != kPadded) {  // the padding's log-density: -inf (its computed one may be NaN)
+      const Block index = {0.0, 1.0, 2.0, 3.0};
+      const Block last = index + static_cast<double>(kPadded - detail::kBlock);
+      log_b[kBlocks - 1] = last < static_cast<double>(n) ? log_b[kBlocks - 1] : minus_infinity;
+    }
+  } else {
+    double* buffer = log_b_.data();  // padded with -inf, which log_densities() leaves alone
+    tables.log_densities(observation, buffer, scratch_.data());
+    for (int b = 0; b < kBlocks; ++b) log_b[b] = block_at(buffer + b * detail::kBlock);
+  }
+  Block largest = log_b[0];
+  for (int b = 1; b < kBlocks; ++b) largest = largest < log_b[b] ? log_b[b] : largest;
+  double best = largest[0];
+  for (int k = 1; k < detail::kBlock; ++k) best = std::max(best, largest[k]);
+  if (best == kNegativeInfinity) {
+    impossible_ = true;
+    alpha_.setZero();
+    return;
+  }
+  // b̃_j = exp(log b_j − best), and the smallest of them where b_j > 0.
+  Block emission[kBlocks];
+  Block smallest_emissions = {1.0, 1.0, 1.0, 1.0};
+  for (int b = 0; b < kBlocks; ++b) {
+    log_b[b] -= best;
+    detail::exp_nonpositive(reinterpret_cast<const double*>(&log_b[b]),
+                            reinterpret_cast<double*>(&emission[b]));
+    const Block smaller = emission[b] < smallest_emissions ? emission[b] : smallest_emissions;
+    smallest_emissions = log_b[b] > minus_infinity ? smaller : smallest_emissions;
+  }
+  // Σ_i α̂(i) a_ij, the sum over i ascending from 0.0: used only if the step is linear;
+  // formed after the exponentials are issued, so that it runs while they are in flight.
+  Block sum[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) sum[b] = Block{0.0, 0.0, 0.0, 0.0};
+  if (!first && !in_log_) {
+    const double* a = tables.A_padded.data();
+    const double* alpha = alpha_.data();
+    for (int i = 0; i < kPadded && i < n; ++i) {
+      const double from = alpha[i];
+      for (int b = 0; b < kBlocks; ++b) {
+        sum[b] += from * block_at(a + i * kPadded + b * detail::kBlock);
+      }
+    }
+  }
+  double smallest_emission = smallest_emissions[0];
+  for (int k = 1; k < detail::kBlock; ++k) {
+    smallest_emission = std::min(smallest_emission, smallest_emissions[k]);
+  }
+  const bool linear =
+      !in_log_ &&
+      (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
+             : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
+  if (!linear) {
+    for (int b = 0; b < kBlocks; ++b) block_at(log_b_.data() + b * detail::kBlock) = log_b[b];
+    log_space_step(first, best);
+    return;
+  }
+  // Loops over j run to the constant P and stop at N (N > P - 4), so that they unroll.
+  Block next[kBlocks];
+  if (first) {
+    for (int b = 0; b < kBlocks; ++b) next[b] = Block{0.0, 0.0, 0.0, 0.0};
+    for (int j = 0; j < kPadded && j < n; ++j) {
+      next[j / detail::kBlock][j % detail::kBlock] =
+          tables.pi[static_cast<std::size_t>(j)] * emission[j / detail::kBlock][j % detail::kBlock];
+    }
+  } else {
+    for (int b = 0; b < kBlocks; ++b) next[b] = sum[b] * emission[b];
+  }
+  // normalize(): the scale summed over j ascending, α̂ divided by it, its smallest positive entry.
+  double scale = 0.0;
+  for (int j = 0; j < kPadded && j < n; ++j) scale += next[j / detail::kBlock][j % detail::kBlock];
+  double smallest = std::numeric_limits<double>::infinity();
+  if (scale > 0.0) {
+    const double inverse = 1.0 / scale;
+    const Block infinity = -minus_infinity;
+    Block smallest_alphas = infinity;
+    for (int b = 0; b < kBlocks; ++b) {
+      next[b] *= inverse;
+      const Block positive = next[b] > 0.0 ? next[b] : infinity;  // the padding is 0
+      smallest_alphas = positive < smallest_alphas ? positive : smallest_alphas;
+    }
+    for (int k = 0; k < detail::kBlock; ++k) {
+      smallest = smallest_alphas[k] < smallest ? smallest_alphas[k] : smallest;
+    }
+  }
+  double* alpha = alpha_.data();
+  if (n == kPadded) {
+    for (int b = 0; b < kBlocks; ++b) block_at(alpha + b * detail::kBlock) = next[b];
+  } else {
+    for (int j = 0; j < kPadded && j < n; ++j)
+      alpha[j] = next[j / detail::kBlock][j % detail::kBlock];
+  }
+  alpha_min_ = smallest;
+  if (scale == 0.0) {
+    impossible_ = true;
+    return;
+  }
+  log_scale_ += best + std::log(scale);
+}
+
+// add() for any N.
+__attribute__((always_inline)) inline void DensityForwardFilter::add_any_size(
+    const double* observation, bool first) {
+  const detail::DensityTables& tables = *tables_;
+  const int n = tables.states;
   double* log_b = log_b_.data();  // padded to a whole block with -inf
   tables.log_densities(observation, log_b, scratch_.data());
   double best = kNegativeInfinity;
@@ -104,32 +232,40 @@ __attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add
       !in_log_ &&
       (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
              : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
-  if (linear) {
-    double* alpha = alpha_.data();
-    if (first) {
-      for (int j = 0; j < n; ++j) alpha[j] = tables.pi[static_cast<std::size_t>(j)] * emission[j];
-    } else {
-      // [Σ_i α̂(i) a_ij] b̃_j for four j at a time, the sum over i in ascending order.
-      double* next = scratch_.data();
-      const double* a = tables.A_padded.data();
-      for (int block = 0; block < padded; block += detail::kBlock) {
-        detail::Block sum = {0.0, 0.0, 0.0, 0.0};
-        for (int i = 0; i < n; ++i) sum += alpha[i] * detail::block_at(a + i * padded + block);
-        detail::block_at(next + block) = sum * detail::block_at(emission + block);
-      }
-      for (int j = 0; j < n; ++j) alpha[j] = next[j];
-    }
-    double smallest = 0.0;  // a local: a member would be stored and reloaded every iteration
-    const double scale = detail::normalize(alpha, n, smallest);
-    alpha_min_ = smallest;
-    if (scale == 0.0) {
-      impossible_ = true;
-      return;
-    }
-    log_scale_ += best + std::log(scale);
+  if (!linear) {
+    log_space_step(first, best);
     return;
   }
-  // Log space, exact whatever the range (log_b holds log b_j − best: best is added to the scale).
+  double* alpha = alpha_.data();
+  if (first) {
+    for (int j = 0; j < n; ++j) alpha[j] = tables.pi[static_cast<std::size_t>(j)] * emission[j];
+  } else {
+    // [Σ_i α̂(i) a_ij] b̃_j for four j at a time, the sum over i in ascending order.
+    double* next = scratch_.data();
+    const double* a = tables.A_padded.data();
+    for (int block = 0; block < padded; block += detail::kBlock) {
+      detail::Block sum = {0.0, 0.0, 0.0, 0.0};
+      for (int i = 0; i < n; ++i) sum += alpha[i] * detail::block_at(a + i * padded + block);
+      detail::block_at(next + block) = sum * detail::block_at(emission + block);
+    }
+    for (int j = 0; j < n; ++j) alpha[j] = next[j];
+  }
+  double smallest = 0.0;  // a local: a member would be stored and reloaded every iteration
+  const double scale = detail::normalize(alpha, n, smallest);
+  alpha_min_ = smallest;
+  if (scale == 0.0) {
+    impossible_ = true;
+    return;
+  }
+  log_scale_ += best + std::log(scale);
+}
+
+// Log space, exact whatever the range (log_b_ holds log b_j − best: best is added to the scale).
+// Not cloned: it is rare, and runs the same scalar operations on every instruction set.
+void DensityForwardFilter::log_space_step(bool first, double best) {
+  const detail::DensityTables& tables = *tables_;
+  const int n = tables.states;
+  const double* log_b = log_b_.data();
   double* terms = scratch_.data();
   Eigen::VectorXd previous = in_log_ ? log_alpha_ : alpha_.array().log().matrix();
   for (int j = 0; j < n; ++j) {
@@ -157,6 +293,31 @@ __attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add
   }
   in_log_ = smallest_log < std::log(detail::kSafeDensityProduct);
   alpha_min_ = std::exp(smallest_log);
+}
+
+// Compiled for AVX2 and for the baseline, chosen at run time; both run the same element-wise
+// arithmetic, so the results are the same bits.
+__attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add(
+    const double* observation) {
+  const bool first = length_ == 0;
+  ++length_;
+  if (impossible_) return;
+  switch (tables_->padded_states) {
+    case 4:
+      add_blocks<1>(observation, first);
+      return;
+    case 8:
+      add_blocks<2>(observation, first);
+      return;
+    case 12:
+      add_blocks<3>(observation, first);
+      return;
+    case 16:
+      add_blocks<4>(observation, first);
+      return;
+    default:
+      add_any_size(observation, first);
+  }
 }
 
 // Defined after add(): clang refuses a call before a target_clones definition.
@@ -206,15 +367,15 @@ std::vector<double> log_likelihoods(const DensityHmm& hmm,
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     check_features(hmm, sequences[s], "sequence " + std::to_string(s) + ": ");
   }
+  // Every worker runs the lane kernel, its lanes taking sequences from one counter as they
+  // finish: each result is the filter's, whichever worker and lane scores it.
   std::vector<double> results(sequences.size());
   std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t s = next++; s < sequences.size(); s = next++) {
-      results[s] = score_one(hmm, sequences[s]);
-    }
-  };
+  auto work = [&] { detail::density_lanes(hmm, sequences, next, results.data()); };
+  const std::size_t lanes = static_cast<std::size_t>(detail::kDensityLanes);
   const std::size_t workers =
-      std::min<std::size_t>(static_cast<std::size_t>(threads), sequences.size());
+      std::min<std::size_t>(static_cast<std::size_t>(threads),
+                            std::max<std::size_t>((sequences.size() + lanes - 1) / lanes, 1));
   std::vector<std::thread> pool;
   for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
   work();

@@ -16,6 +16,7 @@ set(AUGUR_CORE_TESTS
   track_encoder_test
   mirror_test
   density_hmm_test
+  density_lanes_test
   density_reference_test
   density_training_test
   density_normalizer_test)
@@ -39,6 +40,10 @@ endforeach()
 
 # A white-box test of the density forward step's private exponential.
 target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+# Bit-identity of the density step and lane kernel against a frozen copy of the step (private
+# headers; built like core, without FMA contraction).
+target_include_directories(density_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+target_compile_options(density_lanes_test PRIVATE -ffp-contract=off)
 
 target_compile_definitions(mirror_test PRIVATE AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
 

@@ -15,6 +15,10 @@
 
 namespace augur {
 
+namespace detail {
+struct DensityLaneResume;  // core/src/density_lanes.hpp
+}
+
 /// Throws std::invalid_argument unless `observations` has D columns and every value is finite;
 /// the message names the step and the feature ("step 7, feature 1 is NaN"), after `prefix`
 /// (e.g. "sequence 3: ").
@@ -66,6 +70,15 @@ class DensityForwardFilter {
   const Eigen::VectorXd& state_probabilities() const { return alpha_; }
 
  private:
+  friend struct detail::DensityLaneResume;  // the batch lane kernel hands a lane over mid-sequence
+  // add() for N <= 16 (P = 4·kBlocks padded states, held in registers), and for any N; both run
+  // the same operations, in the same order, per element.
+  template <int kBlocks>
+  void add_blocks(const double* observation, bool first);
+  void add_any_size(const double* observation, bool first);
+  // The log-space step from log_b_ (log b_j − best).
+  void log_space_step(bool first, double best);
+
   std::shared_ptr<const detail::DensityTables> tables_;
   Eigen::VectorXd alpha_;      // α̂_t, summing to 1 (valid unless in_log_)
   Eigen::VectorXd log_alpha_;  // log α̂_t, while in log space
