@@ -63,6 +63,38 @@ double finish_with_filter(const DensityHmm& hmm, const FeatureSequence& observat
   return filter.log_likelihood();
 }
 
+// States j..j+kStates-1 of α̂_t before scaling, for both groups of lanes: π_j b̃_j where a lane is
+// on its first step, [Σ_i α̂_{t-1}(i) a_ij] b̃_j otherwise (i ascending from 0.0); each added to
+// its lanes' scale in ascending j. Several states at once give independent sums to overlap.
+template <int kStates>
+__attribute__((always_inline)) inline void forward_states(int j, int n, const double* a,
+                                                          const double* pi, const double* alpha,
+                                                          const double* emission,
+                                                          const Lanes* is_first, double* fresh,
+                                                          Block* scale) {
+  Block sum[kStates][kGroups];
+  for (int s = 0; s < kStates; ++s) {
+    for (int g = 0; g < kGroups; ++g) sum[s][g] = Block{0.0, 0.0, 0.0, 0.0};
+  }
+  for (int i = 0; i < n; ++i) {
+    Block from[kGroups];
+    for (int g = 0; g < kGroups; ++g) from[g] = block_at(alpha + i * kLanes + g * kBlock);
+    for (int s = 0; s < kStates; ++s) {
+      const double weight = a[i * n + j + s];
+      for (int g = 0; g < kGroups; ++g) sum[s][g] += from[g] * weight;
+    }
+  }
+  for (int s = 0; s < kStates; ++s) {
+    for (int g = 0; g < kGroups; ++g) {
+      const int at = (j + s) * kLanes + g * kBlock;
+      const Block b = block_at(emission + at);
+      const Block value = is_first[g] ? pi[j + s] * b : sum[s][g] * b;
+      block_at(fresh + at) = value;
+      scale[g] += value;
+    }
+  }
+}
+
 }  // namespace
 
 // Compiled for AVX2 and for the baseline, chosen at run time; both run the same element-wise
@@ -87,7 +119,6 @@ __attribute__((target_clones("avx2", "default"))) void density_lanes(
   double* emission = log_b + per_state;  // b̃_j
   double* parts = emission + per_state;  // log w_jk + log N_jk(O_t), K > 1
   double* observed = parts + static_cast<std::size_t>(cells) * kLanes;  // O_t, feature-major
-  std::vector<double> terms(static_cast<std::size_t>(components));
   const std::vector<double> idle_row(static_cast<std::size_t>(dimensions), 0.0);
   const double* a = tables.A.data();  // a_ij at [i * N + j]
   const Block zero = {0.0, 0.0, 0.0, 0.0};
@@ -150,27 +181,46 @@ __attribute__((target_clones("avx2", "default"))) void density_lanes(
     for (int c = 0; c < cells; ++c) {
       const double* mean = tables.means.data() + static_cast<std::size_t>(c) * dimensions;
       const double* precision = tables.precisions.data() + static_cast<std::size_t>(c) * dimensions;
+      Block squared[kGroups];
+      for (int g = 0; g < kGroups; ++g) squared[g] = zero;
+      for (int d = 0; d < dimensions; ++d) {
+        for (int g = 0; g < kGroups; ++g) {
+          const Block difference = block_at(observed + d * kLanes + g * kBlock) - mean[d];
+          squared[g] += difference * difference * precision[d];
+        }
+      }
       const double norm = tables.log_norm[static_cast<std::size_t>(c)];
       for (int g = 0; g < kGroups; ++g) {
-        Block squared = zero;
-        for (int d = 0; d < dimensions; ++d) {
-          const Block difference = block_at(observed + d * kLanes + g * kBlock) - mean[d];
-          squared += difference * difference * precision[d];
-        }
-        block_at(out + c * kLanes + g * kBlock) = norm - 0.5 * squared;
+        block_at(out + c * kLanes + g * kBlock) = norm - 0.5 * squared[g];
       }
     }
-    if (components > 1) {  // log b_j = log-sum-exp over the components (libm, lane by lane)
-      for (int l = 0; l < kLanes; ++l) {
-        for (int j = 0; j < n; ++j) {
-          if (!lanes[l].active) {
-            log_b[j * kLanes + l] = 0.0;
-            continue;
-          }
+    if (components > 1) {
+      // log b_j = log-sum-exp over the components (log_sum_exp() in forward_step.hpp): the
+      // largest term, then Σ_k exp(x_k − largest) from 0.0 in k order and largest + log(sum),
+      // exp and log by libm lane by lane (idle lanes skip them).
+      for (int j = 0; j < n; ++j) {
+        const double* x = parts + j * components * kLanes;
+        for (int g = 0; g < kGroups; ++g) {
+          Block largest = minus_infinity;
           for (int k = 0; k < components; ++k) {
-            terms[static_cast<std::size_t>(k)] = parts[(j * components + k) * kLanes + l];
+            const Block value = block_at(x + k * kLanes + g * kBlock);
+            largest = largest < value ? value : largest;
           }
-          log_b[j * kLanes + l] = log_sum_exp(terms.data(), components);
+          Block sum = zero;
+          for (int k = 0; k < components; ++k) {
+            const Block shifted = block_at(x + k * kLanes + g * kBlock) - largest;
+            Block term = zero;
+            for (int e = 0; e < kBlock; ++e) {
+              if (lanes[g * kBlock + e].active) term[e] = std::exp(shifted[e]);
+            }
+            sum += term;
+          }
+          Block log_sum = zero;
+          for (int e = 0; e < kBlock; ++e) {
+            if (lanes[g * kBlock + e].active) log_sum[e] = std::log(sum[e]);
+          }
+          block_at(log_b + j * kLanes + g * kBlock) =
+              largest == minus_infinity ? minus_infinity : largest + log_sum;
         }
       }
     }
@@ -207,16 +257,15 @@ __attribute__((target_clones("avx2", "default"))) void density_lanes(
       scale[g] = zero;
       is_first[g] = block_at(first + g * kBlock) > zero;
     }
-    for (int j = 0; j < n; ++j) {
-      const double pi = tables.pi[static_cast<std::size_t>(j)];
-      for (int g = 0; g < kGroups; ++g) {
-        Block sum = zero;
-        for (int i = 0; i < n; ++i) sum += block_at(alpha + i * kLanes + g * kBlock) * a[i * n + j];
-        const Block b = block_at(emission + j * kLanes + g * kBlock);
-        const Block value = is_first[g] ? pi * b : sum * b;
-        block_at(fresh + j * kLanes + g * kBlock) = value;
-        scale[g] += value;
-      }
+    int j = 0;
+    for (; j + 3 < n; j += 4) {
+      forward_states<4>(j, n, a, tables.pi.data(), alpha, emission, is_first, fresh, scale);
+    }
+    for (; j + 1 < n; j += 2) {
+      forward_states<2>(j, n, a, tables.pi.data(), alpha, emission, is_first, fresh, scale);
+    }
+    for (; j < n; ++j) {
+      forward_states<1>(j, n, a, tables.pi.data(), alpha, emission, is_first, fresh, scale);
     }
     // α̂_t = α_t / c_t and its smallest positive entry (normalize() in forward_step.hpp).
     Block inverse[kGroups];
