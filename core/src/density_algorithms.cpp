@@ -93,14 +93,18 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
   if (tables.components == 1) {  // padded_components == P: the log-densities of log_densities()
     const double* means = tables.means_by_feature.data();
     const double* precisions = tables.precisions_by_feature.data();
-    for (int b = 0; b < kBlocks; ++b) {
-      Block squared = {0.0, 0.0, 0.0, 0.0};
-      for (int d = 0; d < tables.dimensions; ++d) {
+    Block squared[kBlocks];
+    for (int b = 0; b < kBlocks; ++b) squared[b] = Block{0.0, 0.0, 0.0, 0.0};
+    for (int d = 0; d < tables.dimensions; ++d) {  // each feature read once for every block
+      const double feature = observation[d];
+      for (int b = 0; b < kBlocks; ++b) {
         const int at = d * kPadded + b * detail::kBlock;
-        const Block difference = observation[d] - block_at(means + at);
-        squared += difference * difference * block_at(precisions + at);
+        const Block difference = feature - block_at(means + at);
+        squared[b] += difference * difference * block_at(precisions + at);
       }
-      log_b[b] = block_at(tables.log_norm_padded.data() + b * detail::kBlock) - 0.5 * squared;
+    }
+    for (int b = 0; b < kBlocks; ++b) {
+      log_b[b] = block_at(tables.log_norm_padded.data() + b * detail::kBlock) - 0.5 * squared[b];
     }
     if (n != kPadded) {  // the padding's log-density: -inf (its computed one may be NaN)
       const Block index = {0.0, 1.0, 2.0, 3.0};
@@ -171,7 +175,15 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
   }
   // normalize(): the scale summed over j ascending, α̂ divided by it, its smallest positive entry.
   double scale = 0.0;
-  for (int j = 0; j < kPadded && j < n; ++j) scale += next[j / detail::kBlock][j % detail::kBlock];
+  if (n == kPadded) {  // the elements taken from registers, no bounds to test
+    for (int b = 0; b < kBlocks; ++b) {
+      for (int k = 0; k < detail::kBlock; ++k) scale += next[b][k];
+    }
+  } else {
+    for (int j = 0; j < kPadded && j < n; ++j)
+      scale += next[j / detail::kBlock][j % detail::kBlock];
+  }
+  // log c_t first (libm), so that the call overlaps the normalisation below rather than follow it.
   double smallest = std::numeric_limits<double>::infinity();
   if (scale > 0.0) {
     const double inverse = 1.0 / scale;
@@ -365,7 +377,9 @@ std::vector<double> log_likelihoods(const DensityHmm& hmm,
     throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
   }
   for (std::size_t s = 0; s < sequences.size(); ++s) {
-    check_features(hmm, sequences[s], "sequence " + std::to_string(s) + ": ");
+    const FeatureSequence& x = sequences[s];
+    if ((x.cols() == hmm.num_dimensions() || x.rows() == 0) && x.allFinite()) continue;
+    check_features(hmm, x, "sequence " + std::to_string(s) + ": ");  // throws, naming it
   }
   // Every worker runs the lane kernel, its lanes taking sequences from one counter as they
   // finish: each result is the filter's, whichever worker and lane scores it.
