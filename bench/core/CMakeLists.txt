@@ -7,6 +7,11 @@ augur_strict_warnings(augur_core_bench)
 add_executable(augur_density_bench density_bench.cpp)
 target_link_libraries(augur_density_bench PRIVATE augur::core benchmark::benchmark)
 augur_strict_warnings(augur_density_bench)
+# BM_DensityOnlineStepFrozen times the step as it was (tests/core/density_filter_reference.hpp,
+# which reads core's private tables), built like core: no FMA contraction.
+target_include_directories(augur_density_bench PRIVATE ${PROJECT_SOURCE_DIR}/tests/core
+                                                       ${PROJECT_SOURCE_DIR}/core/src)
+target_compile_options(augur_density_bench PRIVATE -ffp-contract=off)
 # The same on a model and sequences read from files, for bench/core/density_vs_pomegranate.py.
 add_executable(augur_density_timing density_timing.cpp)
 target_link_libraries(augur_density_timing PRIVATE augur::core)

@@ -1,7 +1,8 @@
 // density_bench.cpp: Google Benchmark cases for density HMMs (diagonal Gaussian emissions): the
-// online step, batch scoring in lanes (log_likelihoods) and, for comparison in the same run, batch
-// scoring by the filter one sequence at a time and the discrete HMM's online step and batch
-// kernel of the same N. Every case reports `time_per_obs` like core_bench.
+// online step, batch scoring in lanes (log_likelihoods) and, for comparison in the same run, the
+// online step as it was before it was made faster, batch scoring by the filter one sequence at a
+// time and the discrete HMM's online step and batch kernel of the same N. Every case reports
+// `time_per_obs` like core_bench.
 //
 // The model: N = 8 states, D = 3 features, K = 1 (or 2) components, means uniform in [-3, 3),
 // variances uniform in [0.2, 2.2), π and A rows uniform in [0.05, 1.05) normalised; observations
@@ -17,6 +18,7 @@
 #include "augur/core/density_algorithms.hpp"
 #include "augur/core/density_hmm.hpp"
 #include "augur/core/forward_filter.hpp"
+#include "density_filter_reference.hpp"  // tests/core: the step before it was made faster
 
 namespace {
 
@@ -70,6 +72,30 @@ void BM_DensityOnlineStep(benchmark::State& state) {
   state.counters["time_per_obs"] = per_observation(100000.0);
 }
 BENCHMARK(BM_DensityOnlineStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// The same stream through the step as it was before it was made faster (frozen, with the same
+// operations, in tests/core/density_filter_reference.hpp), built for AVX2 and the baseline like
+// the filter: the speed-up measured in the same run.
+__attribute__((target_clones("avx2", "default"), flatten)) void frozen_add(
+    augur::test::ReferenceDensityFilter& filter, const double* observation) {
+  filter.add(observation);
+}
+
+void BM_DensityOnlineStepFrozen(benchmark::State& state) {
+  const augur::DensityHmm hmm = bench_model(8, static_cast<int>(state.range(0)), 3, 1);
+  const augur::FeatureSequence events = augur::sample(hmm, 1, 100000, 2).front().observations;
+  for (auto _ : state) {
+    augur::test::ReferenceDensityFilter filter(hmm);
+    double log_p = 0.0;
+    for (Eigen::Index t = 0; t < events.rows(); ++t) {
+      frozen_add(filter, events.row(t).data());
+      log_p = filter.log_likelihood();
+    }
+    benchmark::DoNotOptimize(log_p);
+  }
+  state.counters["time_per_obs"] = per_observation(100000.0);
+}
+BENCHMARK(BM_DensityOnlineStepFrozen)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 std::vector<augur::FeatureSequence> bench_sequences(const augur::DensityHmm& hmm, int count,
                                                     int length) {

@@ -96,8 +96,17 @@ class DensityForwardFilter {
 /// @throws std::invalid_argument on a wrong width or a value that is not finite (check_features).
 double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations);
 
-/// log p of many sequences on `threads` worker threads (>= 1); the results do not depend on the
-/// thread count, bit for bit.
+/// log p of many sequences on `threads` worker threads (>= 1): each result has the bits
+/// DensityForwardFilter (and log_likelihood) gives that sequence alone, whatever the thread count
+/// and the other sequences of the batch.
+///
+/// Every worker runs the lane kernel (core/src/density_lanes.hpp): eight sequences at once, one
+/// per SIMD lane, each lane running the filter's linear steps operation for operation and taking
+/// the next sequence when its own ends, so sequences of different lengths share the lanes. A
+/// sequence that needs a log-space step, and the last two or fewer still running, are finished by
+/// the filter from the exact state their lane reached. With K = 1 this scores a batch faster than
+/// the filter one sequence at a time (bench/README.md, "Density HMMs"); with K > 1 the libm exp
+/// and log calls of the mixtures' log-sum-exp, the same in both, take most of the time.
 /// @throws std::invalid_argument when threads < 1, or naming the sequence of a bad value.
 std::vector<double> log_likelihoods(const DensityHmm& hmm,
                                     const std::vector<FeatureSequence>& sequences, int threads = 1);
