@@ -127,11 +127,11 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
   }
   // b̃_j = exp(log b_j − best), and the smallest of them where b_j > 0.
   Block emission[kBlocks];
+  for (int b = 0; b < kBlocks; ++b) log_b[b] -= best;
+  detail::exp_nonpositive_blocks<kBlocks>(reinterpret_cast<const double*>(log_b),
+                                          reinterpret_cast<double*>(emission));
   Block smallest_emissions = {1.0, 1.0, 1.0, 1.0};
   for (int b = 0; b < kBlocks; ++b) {
-    log_b[b] -= best;
-    detail::exp_nonpositive(reinterpret_cast<const double*>(&log_b[b]),
-                            reinterpret_cast<double*>(&emission[b]));
     const Block smaller = emission[b] < smallest_emissions ? emission[b] : smallest_emissions;
     smallest_emissions = log_b[b] > minus_infinity ? smaller : smallest_emissions;
   }

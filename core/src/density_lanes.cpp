@@ -35,6 +35,7 @@ constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
 constexpr int kLanes = kDensityLanes;
 constexpr int kGroups = kLanes / kBlock;  // vectors of four lanes per state
 static_assert(kGroups * kBlock == kLanes, "lanes come in whole blocks");
+constexpr int kExpStates = 4;  // states whose exponentials run interleaved
 
 // The sequence a lane is running, and its part of the filter's state.
 struct Lane {
@@ -239,14 +240,23 @@ __attribute__((target_clones("avx2", "default"))) void density_lanes(
       }
     }
     for (int j = 0; j < n; ++j) {
+      for (int g = 0; g < kGroups; ++g) block_at(log_b + j * kLanes + g * kBlock) -= best[g];
+    }
+    int state = 0;  // the exponentials of kExpStates states' lanes interleaved
+    for (; state + kExpStates <= n; state += kExpStates) {
+      exp_nonpositive_blocks<kExpStates * kGroups>(log_b + state * kLanes,
+                                                   emission + state * kLanes);
+    }
+    for (; state < n; ++state) {
+      exp_nonpositive_blocks<kGroups>(log_b + state * kLanes, emission + state * kLanes);
+    }
+    for (int j = 0; j < n; ++j) {
       for (int g = 0; g < kGroups; ++g) {
-        double* shifted = log_b + j * kLanes + g * kBlock;
-        block_at(shifted) -= best[g];
-        double* b = emission + j * kLanes + g * kBlock;
-        exp_nonpositive(shifted, b);
-        const Block smaller =
-            block_at(b) < smallest_emission[g] ? block_at(b) : smallest_emission[g];
-        smallest_emission[g] = block_at(shifted) > minus_infinity ? smaller : smallest_emission[g];
+        const Block b = block_at(emission + j * kLanes + g * kBlock);
+        const Block smaller = b < smallest_emission[g] ? b : smallest_emission[g];
+        smallest_emission[g] = block_at(log_b + j * kLanes + g * kBlock) > minus_infinity
+                                   ? smaller
+                                   : smallest_emission[g];
       }
     }
     // α̂_t(j) before scaling: π_j b̃_j on a first step, [Σ_i α̂_{t-1}(i) a_ij] b̃_j (i ascending

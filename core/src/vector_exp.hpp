@@ -67,4 +67,61 @@ inline void exp_nonpositive(const double* in, double* out) {
   block_at(out) = p * scale;
 }
 
+/// exp_nonpositive() for kCount blocks at once: out[4b..4b+4) = e^in[4b..4b+4) for b < kCount,
+/// every element through exactly the operations of exp_nonpositive(), in the same order; only the
+/// blocks are interleaved, step by step, so that kCount independent Horner chains are in flight
+/// together rather than one after another.
+template <int kCount>
+inline void exp_nonpositive_blocks(const double* in, double* out) {
+  const Block lowest = {-746.0, -746.0, -746.0, -746.0};
+  const Block shifter = {0x1.8p52, 0x1.8p52, 0x1.8p52, 0x1.8p52};
+  const Block log2e = {1.4426950408889634, 1.4426950408889634, 1.4426950408889634,
+                       1.4426950408889634};
+  const Block ln2_hi = {0x1.62e42fee00000p-1, 0x1.62e42fee00000p-1, 0x1.62e42fee00000p-1,
+                        0x1.62e42fee00000p-1};
+  const Block ln2_lo = {0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33,
+                        0x1.a39ef35793c76p-33};
+  constexpr double kInverseFactorials[] = {1.0 / 6227020800.0,
+                                           1.0 / 479001600.0,
+                                           1.0 / 39916800.0,
+                                           1.0 / 3628800.0,
+                                           1.0 / 362880.0,
+                                           1.0 / 40320.0,
+                                           1.0 / 5040.0,
+                                           1.0 / 720.0,
+                                           1.0 / 120.0,
+                                           1.0 / 24.0,
+                                           1.0 / 6.0,
+                                           1.0 / 2.0,
+                                           1.0,
+                                           1.0};
+  Block shifted[kCount];
+  Block r[kCount];
+  Block p[kCount];
+  for (int b = 0; b < kCount; ++b) {
+    Block x = block_at(in + b * kBlock);
+    x = x < lowest ? lowest : x;
+    shifted[b] = x * log2e + shifter;
+    const Block k = shifted[b] - shifter;
+    r[b] = (x - k * ln2_hi) - k * ln2_lo;
+    p[b] = Block{kInverseFactorials[0], kInverseFactorials[0], kInverseFactorials[0],
+                 kInverseFactorials[0]};
+  }
+  for (int i = 1; i < 14; ++i) {
+    for (int b = 0; b < kCount; ++b) p[b] = p[b] * r[b] + kInverseFactorials[i];
+  }
+  Lanes shifter_bits;
+  std::memcpy(&shifter_bits, &shifter, sizeof shifter_bits);
+  for (int b = 0; b < kCount; ++b) {
+    Lanes shifted_bits;
+    std::memcpy(&shifted_bits, &shifted[b], sizeof shifted_bits);
+    const Lanes k_int = shifted_bits - shifter_bits;
+    const Lanes normal = k_int >= -1022;
+    const Lanes exponent = ((k_int + 1023) & normal) << 52;
+    Block scale;
+    std::memcpy(&scale, &exponent, sizeof scale);
+    block_at(out + b * kBlock) = p[b] * scale;
+  }
+}
+
 }  // namespace augur::detail

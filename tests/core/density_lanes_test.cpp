@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -19,6 +20,7 @@
 #include "augur/core/density_hmm.hpp"
 #include "density_filter_reference.hpp"
 #include "density_test_support.hpp"
+#include "vector_exp.hpp"  // private (core/src): the step's exponential
 
 namespace augur {
 namespace {
@@ -138,6 +140,31 @@ void expect_batch_matches_filter(const DensityHmm& hmm, const std::vector<Featur
       for (Eigen::Index t = 0; t < xs[s].rows(); ++t) reference.add(xs[s].row(t).data());
       if (reference.log_steps() > 0) ++*log_space;
     }
+  }
+}
+
+// The interleaved exponential of the step and the lanes against the block one, bit for bit, on
+// the whole domain: 0, -0, tiny, normal and subnormal results, below the flush, -inf.
+TEST(DensityNumerics, InterleavedExpHasTheBitsOfTheBlockExp) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> uniform(-760.0, 0.0);
+  std::vector<double> in(32 * 1000);
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    in[i] = i % 7 == 0 ? -std::ldexp(1.0, -static_cast<int>(rng() % 1074)) : uniform(rng);
+  }
+  const double special[] = {0.0, -0.0, -INFINITY, -745.13, -708.4, -1e-300, -746.0, -800.0};
+  std::copy(std::begin(special), std::end(special), in.begin());
+  std::vector<double> one(in.size()), two(in.size()), eight(in.size());
+  for (std::size_t i = 0; i < in.size(); i += 4) detail::exp_nonpositive(&in[i], &one[i]);
+  for (std::size_t i = 0; i < in.size(); i += 8) {
+    detail::exp_nonpositive_blocks<2>(&in[i], &two[i]);
+  }
+  for (std::size_t i = 0; i < in.size(); i += 32) {
+    detail::exp_nonpositive_blocks<8>(&in[i], &eight[i]);
+  }
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    ASSERT_TRUE(same_bits(two[i], one[i])) << "exp(" << bits(in[i]) << ")";
+    ASSERT_TRUE(same_bits(eight[i], one[i])) << "exp(" << bits(in[i]) << ")";
   }
 }
 
