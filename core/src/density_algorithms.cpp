@@ -183,7 +183,6 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
     for (int j = 0; j < kPadded && j < n; ++j)
       scale += next[j / detail::kBlock][j % detail::kBlock];
   }
-  // log c_t first (libm), so that the call overlaps the normalisation below rather than follow it.
   double smallest = std::numeric_limits<double>::infinity();
   if (scale > 0.0) {
     const double inverse = 1.0 / scale;
