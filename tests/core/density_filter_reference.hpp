@@ -202,7 +202,9 @@ class ReferenceDensityFilter {
     }
     ++log_steps_;
     double* terms = scratch_.data();
-    Eigen::VectorXd previous = in_log_ ? log_alpha_ : alpha_.array().log().matrix();
+    // std::log, as the filter takes it since exported plugins replay it (not Eigen's own log).
+    Eigen::VectorXd previous(n);
+    for (int i = 0; i < n; ++i) previous(i) = in_log_ ? log_alpha_(i) : std::log(alpha_(i));
     for (int j = 0; j < n; ++j) {
       if (first) {
         log_alpha_(j) = tables.log_pi[static_cast<std::size_t>(j)] + log_b[j];
