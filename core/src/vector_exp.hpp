@@ -21,56 +21,10 @@ namespace augur::detail {
 
 typedef std::int64_t Lanes __attribute__((vector_size(4 * sizeof(std::int64_t))));
 
-/// out[0..4) = e^x[0..4) for x <= 0 (pointers, not vectors by value: that would change the ABI
-/// between the baseline and AVX2 builds of a caller).
-inline void exp_nonpositive(const double* in, double* out) {
-  const Block lowest = {-746.0, -746.0, -746.0, -746.0};
-  Block x = block_at(in);
-  x = x < lowest ? lowest : x;  // also maps -inf, so that nothing below overflows the integer k
-  const Block shifter = {0x1.8p52, 0x1.8p52, 0x1.8p52, 0x1.8p52};  // + it rounds to an integer
-  const Block log2e = {1.4426950408889634, 1.4426950408889634, 1.4426950408889634,
-                       1.4426950408889634};
-  const Block shifted = x * log2e + shifter;  // the integer k sits in the low mantissa bits
-  const Block k = shifted - shifter;
-  const Block ln2_hi = {0x1.62e42fee00000p-1, 0x1.62e42fee00000p-1, 0x1.62e42fee00000p-1,
-                        0x1.62e42fee00000p-1};
-  const Block ln2_lo = {0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33,
-                        0x1.a39ef35793c76p-33};
-  const Block r = (x - k * ln2_hi) - k * ln2_lo;
-  // Horner: 1 + r(1 + r(1/2 + r(1/6 + ... + r/13!))).
-  constexpr double kInverseFactorials[] = {1.0 / 6227020800.0,
-                                           1.0 / 479001600.0,
-                                           1.0 / 39916800.0,
-                                           1.0 / 3628800.0,
-                                           1.0 / 362880.0,
-                                           1.0 / 40320.0,
-                                           1.0 / 5040.0,
-                                           1.0 / 720.0,
-                                           1.0 / 120.0,
-                                           1.0 / 24.0,
-                                           1.0 / 6.0,
-                                           1.0 / 2.0,
-                                           1.0,
-                                           1.0};
-  Block p = {kInverseFactorials[0], kInverseFactorials[0], kInverseFactorials[0],
-             kInverseFactorials[0]};
-  for (int i = 1; i < 14; ++i) p = p * r + kInverseFactorials[i];
-  Lanes shifted_bits;
-  Lanes shifter_bits;
-  std::memcpy(&shifted_bits, &shifted, sizeof shifted_bits);
-  std::memcpy(&shifter_bits, &shifter, sizeof shifter_bits);
-  const Lanes k_int = shifted_bits - shifter_bits;         // k, in [-1077, 0]
-  const Lanes normal = k_int >= -1022;                     // all ones where 2^k is a normal double
-  const Lanes exponent = ((k_int + 1023) & normal) << 52;  // the bits of 2^k (of 0.0 elsewhere)
-  Block scale;
-  std::memcpy(&scale, &exponent, sizeof scale);
-  block_at(out) = p * scale;
-}
-
-/// exp_nonpositive() for kCount blocks at once: out[4b..4b+4) = e^in[4b..4b+4) for b < kCount,
-/// every element through exactly the operations of exp_nonpositive(), in the same order; only the
-/// blocks are interleaved, step by step, so that kCount independent Horner chains are in flight
-/// together rather than one after another.
+/// out[4b..4b+4) = e^in[4b..4b+4) for x <= 0 and b < kCount (pointers, not vectors by value: that
+/// would change the ABI between the baseline and AVX2 builds of a caller). Every element goes
+/// through the same operations in the same order whatever kCount; only the blocks are
+/// interleaved, step by step, so that kCount independent Horner chains are in flight together.
 template <int kCount>
 inline void exp_nonpositive_blocks(const double* in, double* out) {
   const Block lowest = {-746.0, -746.0, -746.0, -746.0};
@@ -100,13 +54,14 @@ inline void exp_nonpositive_blocks(const double* in, double* out) {
   Block p[kCount];
   for (int b = 0; b < kCount; ++b) {
     Block x = block_at(in + b * kBlock);
-    x = x < lowest ? lowest : x;
-    shifted[b] = x * log2e + shifter;
+    x = x < lowest ? lowest : x;  // also maps -inf, so that nothing below overflows the integer k
+    shifted[b] = x * log2e + shifter;  // + shifter rounds: the integer k sits in the low bits
     const Block k = shifted[b] - shifter;
     r[b] = (x - k * ln2_hi) - k * ln2_lo;
     p[b] = Block{kInverseFactorials[0], kInverseFactorials[0], kInverseFactorials[0],
                  kInverseFactorials[0]};
   }
+  // Horner: 1 + r(1 + r(1/2 + r(1/6 + ... + r/13!))).
   for (int i = 1; i < 14; ++i) {
     for (int b = 0; b < kCount; ++b) p[b] = p[b] * r[b] + kInverseFactorials[i];
   }
@@ -115,13 +70,16 @@ inline void exp_nonpositive_blocks(const double* in, double* out) {
   for (int b = 0; b < kCount; ++b) {
     Lanes shifted_bits;
     std::memcpy(&shifted_bits, &shifted[b], sizeof shifted_bits);
-    const Lanes k_int = shifted_bits - shifter_bits;
-    const Lanes normal = k_int >= -1022;
-    const Lanes exponent = ((k_int + 1023) & normal) << 52;
+    const Lanes k_int = shifted_bits - shifter_bits;         // k, in [-1077, 0]
+    const Lanes normal = k_int >= -1022;                     // where 2^k is a normal double
+    const Lanes exponent = ((k_int + 1023) & normal) << 52;  // the bits of 2^k (of 0.0 elsewhere)
     Block scale;
     std::memcpy(&scale, &exponent, sizeof scale);
     block_at(out + b * kBlock) = p[b] * scale;
   }
 }
+
+/// out[0..4) = e^x[0..4) for x <= 0: one block.
+inline void exp_nonpositive(const double* in, double* out) { exp_nonpositive_blocks<1>(in, out); }
 
 }  // namespace augur::detail
