@@ -223,10 +223,20 @@ class TrainSetDensity(unittest.TestCase):
             pairs = [(c["states"], c["components"]) for c in selection["candidates"]]
             self.assertEqual(pairs, [(n, kk) for n in range(2, n_max + 1) for kk in (1, 2)])
             self.assertIn((selection["chosen_states"], selection["chosen_components"]), pairs)
-            # Mirror-tied: twice the base states, each with the chosen number of components.
+            # Mirror-tied: twice the base states; each state has the chosen K Gaussians and,
+            # with the default heavy tails (weight 0.1, scale 10), their K tails after them.
             self.assertEqual(len(model["hmm"]["A"]), 2 * selection["chosen_states"])
+            tails = model["training"]["heavy_tails"]
+            self.assertEqual((tails["weight"], tails["scale"]), (0.1, 10.0))
+            k = selection["chosen_components"]
             for emission in model["hmm"]["emissions"]:
-                self.assertEqual(len(emission["weights"]), selection["chosen_components"])
+                self.assertEqual(len(emission["weights"]), 2 * k)
+                for c in range(k):
+                    w, w_tail = emission["weights"][c], emission["weights"][k + c]
+                    self.assertAlmostEqual(w_tail * 0.9, w * 0.1, delta=1e-12)
+                    self.assertEqual(emission["means"][k + c], emission["means"][c])
+                    for v, v_tail in zip(emission["variances"][c], emission["variances"][k + c]):
+                        self.assertAlmostEqual(v_tail / v, 100.0, delta=1e-9)
 
     def test_each_model_scores_its_own_fresh_laps_higher_on_average(self):
         self.assertEqual(self.result.returncode, 0, self.result.stderr)
@@ -252,6 +262,14 @@ class TrainSetDensity(unittest.TestCase):
                   "-o", os.path.join(self.tmp.name, "x"), "--components", "2")
         self.assertNotEqual(out.returncode, 0)
         self.assertIn("--components", out.stderr)
+        out = run("train-set", "--behaviors", self.set_path, "--encoder", json.dumps(ENCODER),
+                  "-o", os.path.join(self.tmp.name, "x"), "--tail-weight", "0.2")
+        self.assertNotEqual(out.returncode, 0)
+        self.assertIn("--tail-weight", out.stderr)
+        out = run("train-set", "--behaviors", self.set_path, "--encoder", json.dumps(ENCODER),
+                  "-o", os.path.join(self.tmp.name, "x"), "--tail-weight", "1")
+        self.assertNotEqual(out.returncode, 0)
+        self.assertIn("tail weight 1 is not in [0, 1)", out.stderr)
 
 
 @unittest.skipIf(SIMULATOR is None, "needs the augur-sim binary")
