@@ -554,6 +554,21 @@ AUGUR_PLUGIN_EXPORT const augur_plugin_descriptor* augur_behavior_plugin(void) {
 }
 )C";
 
+// The C tables of a normaliser: NORMALIZER_LOG_LOWER, _UPPER and _EXACT, one entry per t.
+std::string normalizer_tables(const std::vector<NormalizerBound>& normalizer) {
+  const std::size_t len = normalizer.size();
+  std::ostringstream c;
+  c << "static const double NORMALIZER_LOG_LOWER[NORMALIZER_LENGTH] = {"
+    << table(len, [&](std::size_t t) { return c_double(normalizer[t].log_lower); }) << "};\n"
+    << "static const double NORMALIZER_LOG_UPPER[NORMALIZER_LENGTH] = {"
+    << table(len, [&](std::size_t t) { return c_double(normalizer[t].log_upper); }) << "};\n"
+    << "static const uint8_t NORMALIZER_EXACT[NORMALIZER_LENGTH] = {"
+    << table(
+           len, [&](std::size_t t) { return std::string(normalizer[t].exact ? "1" : "0"); }, 16)
+    << "};\n";
+  return c.str();
+}
+
 }  // namespace
 
 PluginProject generate_plugin_project(const BehaviorModel& model) {
@@ -606,15 +621,7 @@ PluginProject generate_plugin_project(const BehaviorModel& model) {
              })
     << "};\n\n"
     << "/* Bounds on log max_O P(O_1..t) for t = 1..NORMALIZER_LENGTH, computed by augur core. */\n"
-    << "static const double NORMALIZER_LOG_LOWER[NORMALIZER_LENGTH] = {"
-    << table(len, [&](std::size_t t) { return c_double(model.normalizer[t].log_lower); }) << "};\n"
-    << "static const double NORMALIZER_LOG_UPPER[NORMALIZER_LENGTH] = {"
-    << table(len, [&](std::size_t t) { return c_double(model.normalizer[t].log_upper); }) << "};\n"
-    << "static const uint8_t NORMALIZER_EXACT[NORMALIZER_LENGTH] = {"
-    << table(
-           len, [&](std::size_t t) { return std::string(model.normalizer[t].exact ? "1" : "0"); },
-           16)
-    << "};\n"
+    << normalizer_tables(model.normalizer)
     << kBody;
   project.source = c.str();
 
@@ -695,15 +702,7 @@ PluginProject generate_plugin_project(const DensityBehaviorModel& model) {
     << "/* Bounds on log max_O p(O_1..t) (a density: may be positive) for t = "
        "1..NORMALIZER_LENGTH,\n"
     << " * computed by augur core. */\n"
-    << "static const double NORMALIZER_LOG_LOWER[NORMALIZER_LENGTH] = {"
-    << table(len, [&](std::size_t t) { return c_double(model.normalizer[t].log_lower); }) << "};\n"
-    << "static const double NORMALIZER_LOG_UPPER[NORMALIZER_LENGTH] = {"
-    << table(len, [&](std::size_t t) { return c_double(model.normalizer[t].log_upper); }) << "};\n"
-    << "static const uint8_t NORMALIZER_EXACT[NORMALIZER_LENGTH] = {"
-    << table(
-           len, [&](std::size_t t) { return std::string(model.normalizer[t].exact ? "1" : "0"); },
-           16)
-    << "};\n"
+    << normalizer_tables(model.normalizer)
     << kDensityBody;
   project.source = c.str();
   project.cmake_lists = cmake_lists(model.name, project.source_name);

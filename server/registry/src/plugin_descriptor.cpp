@@ -35,6 +35,29 @@ std::string number(double v) {
   return text;
 }
 
+/// A supplied normaliser that its HMM cannot have (check_normalizer, check_density_normalizer),
+/// reported at the descriptor's field (e.g. "descriptor.hmm.normalizer[3]").
+[[noreturn]] void refuse_normalizer(const std::string& path, const std::string& field,
+                                    const Error& error) {
+  const std::string prefix = "/normalizer/";
+  const std::string at = error.location().rfind(prefix, 0) == 0
+                             ? "[" + error.location().substr(prefix.size()) + "]"
+                             : "";
+  throw Error("augur.plugin.113", path, field + at, error.rule() + " (" + error.id() + ")");
+}
+
+/// A normaliser the host is to compute must stay within what the registry computes.
+template <class Model>
+void check_normalizer_horizon(const std::string& path, const Model& model) {
+  const std::size_t horizon = normalizer_horizon(model);
+  if (horizon > kMaxNormalizerHorizon) {
+    fail("augur.registry.104", path, "descriptor.expected_length",
+         "expected_length " + number(model.expected_length) + " needs a normaliser of " +
+             std::to_string(horizon) + " steps, more than the registry computes (" +
+             std::to_string(kMaxNormalizerHorizon) + ")");
+  }
+}
+
 /// Checks the optional HMM parameters and builds the BehaviorModel the host can score itself.
 std::shared_ptr<const BehaviorModel> hmm_model(const augur_plugin_descriptor& d,
                                                const std::string& path, const CatalogEntry& entry,
@@ -102,21 +125,10 @@ std::shared_ptr<const BehaviorModel> hmm_model(const augur_plugin_descriptor& d,
     }
     // As for a model file's normaliser: bounds the HMM cannot have are refused.
     if (auto error = check_normalizer(model.hmm, model.normalizer)) {
-      const std::string prefix = "/normalizer/";
-      const std::string at = error->location().rfind(prefix, 0) == 0
-                                 ? "[" + error->location().substr(prefix.size()) + "]"
-                                 : "";
-      throw Error("augur.plugin.113", path, "descriptor.hmm.normalizer" + at,
-                  error->rule() + " (" + error->id() + ")");
+      refuse_normalizer(path, "descriptor.hmm.normalizer", *error);
     }
   } else {
-    const std::size_t horizon = normalizer_horizon(model);
-    if (horizon > kMaxNormalizerHorizon) {
-      fail("augur.registry.104", path, "descriptor.expected_length",
-           "expected_length " + number(model.expected_length) + " needs a normaliser of " +
-               std::to_string(horizon) + " steps, more than the registry computes (" +
-               std::to_string(kMaxNormalizerHorizon) + ")");
-    }
+    check_normalizer_horizon(path, model);
     model = with_normalizer(std::move(model), options.normalizer);
   }
   return std::make_shared<const BehaviorModel>(std::move(model));
@@ -209,21 +221,10 @@ std::shared_ptr<const DensityBehaviorModel> density_model(const augur_plugin_des
     }
     // As for a density model file's normaliser: bounds the HMM cannot have are refused.
     if (auto error = check_density_normalizer(model.hmm, model.normalizer)) {
-      const std::string prefix = "/normalizer/";
-      const std::string at = error->location().rfind(prefix, 0) == 0
-                                 ? "[" + error->location().substr(prefix.size()) + "]"
-                                 : "";
-      throw Error("augur.plugin.113", path, "descriptor.density_hmm.normalizer" + at,
-                  error->rule() + " (" + error->id() + ")");
+      refuse_normalizer(path, "descriptor.density_hmm.normalizer", *error);
     }
   } else {
-    const std::size_t horizon = normalizer_horizon(model);
-    if (horizon > kMaxNormalizerHorizon) {
-      fail("augur.registry.104", path, "descriptor.expected_length",
-           "expected_length " + number(model.expected_length) + " needs a normaliser of " +
-               std::to_string(horizon) + " steps, more than the registry computes (" +
-               std::to_string(kMaxNormalizerHorizon) + ")");
-    }
+    check_normalizer_horizon(path, model);
     model = with_normalizer(std::move(model), options.density_normalizer);
   }
   return std::make_shared<const DensityBehaviorModel>(std::move(model));
