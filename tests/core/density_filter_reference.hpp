@@ -2,7 +2,7 @@
 // (commit 32916e8), frozen with the helpers it called (log_densities, exp_nonpositive, normalize,
 // log_sum_exp), so that tests can check the current filter and the batch lane kernel against it
 // bit for bit. Its floating-point operations are the ones the filter must keep; do not edit it to
-// follow the filter. It reads the model's precomputed tables (core/src/density_steps.hpp).
+// follow the filter (the exponential's series is the one deliberate exception, marked below). It reads the model's precomputed tables (core/src/density_steps.hpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -46,23 +46,23 @@ inline void exp_nonpositive(const double* in, double* out) {
   const Block ln2_lo = {0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33, 0x1.a39ef35793c76p-33,
                         0x1.a39ef35793c76p-33};
   const Block r = (x - k * ln2_hi) - k * ln2_lo;
-  constexpr double kInverseFactorials[] = {1.0 / 6227020800.0,
-                                           1.0 / 479001600.0,
-                                           1.0 / 39916800.0,
-                                           1.0 / 3628800.0,
-                                           1.0 / 362880.0,
-                                           1.0 / 40320.0,
-                                           1.0 / 5040.0,
-                                           1.0 / 720.0,
-                                           1.0 / 120.0,
-                                           1.0 / 24.0,
-                                           1.0 / 6.0,
-                                           1.0 / 2.0,
-                                           1.0,
-                                           1.0};
-  Block p = {kInverseFactorials[0], kInverseFactorials[0], kInverseFactorials[0],
-             kInverseFactorials[0]};
-  for (int i = 1; i < 14; ++i) p = p * r + kInverseFactorials[i];
+  // The series by Estrin's scheme, as core/src/vector_exp.hpp has evaluated it since 2026-12-21
+  // (Horner's rule before): the one deliberate change to this file (docs/plugin-abi.md, "What
+  // bit-identity holds").
+  const Block r2 = r * r;
+  const Block r4 = r2 * r2;
+  const Block r8 = r4 * r4;
+  const Block q0 = (1.0 / 2.0) + r * (1.0 / 6.0);
+  const Block q1 = (1.0 / 24.0) + r * (1.0 / 120.0);
+  const Block q2 = (1.0 / 720.0) + r * (1.0 / 5040.0);
+  const Block q3 = (1.0 / 40320.0) + r * (1.0 / 362880.0);
+  const Block q4 = (1.0 / 3628800.0) + r * (1.0 / 39916800.0);
+  const Block q5 = (1.0 / 479001600.0) + r * (1.0 / 6227020800.0);
+  const Block s0 = q0 + q1 * r2;
+  const Block s1 = q2 + q3 * r2;
+  const Block s2 = q4 + q5 * r2;
+  const Block q = (s0 + s1 * r4) + s2 * r8;
+  const Block p = 1.0 + (r + r2 * q);
   Lanes shifted_bits;
   Lanes shifter_bits;
   std::memcpy(&shifted_bits, &shifted, sizeof shifted_bits);

@@ -323,25 +323,32 @@ static void session_reset(augur_plugin_session* s) {
   s->log_scale = 0.0;
 }
 
-/* e^x for x <= 0: core/src/vector_exp.hpp (Cody-Waite reduction, Taylor series to degree 13,
- * 2^k written into the exponent bits; below the smallest normal double the result is 0). */
-static const double INVERSE_FACTORIALS[14] = {
-    1.0 / 6227020800.0, 1.0 / 479001600.0, 1.0 / 39916800.0, 1.0 / 3628800.0, 1.0 / 362880.0,
-    1.0 / 40320.0,      1.0 / 5040.0,      1.0 / 720.0,      1.0 / 120.0,     1.0 / 24.0,
-    1.0 / 6.0,          1.0 / 2.0,         1.0,              1.0};
-
+/* e^x for x <= 0: core/src/vector_exp.hpp (Cody-Waite reduction, Taylor series to degree 13 by
+ * Estrin's scheme, 2^k written into the exponent bits; below the smallest normal double the
+ * result is 0). The same operations in the same order, one double at a time. */
 static double exp_nonpositive(double x) {
   const double shifter = 0x1.8p52; /* + it rounds to an integer */
-  double shifted, k, r, p, scale;
+  double shifted, k, r, r2, r4, r8, q0, q1, q2, q3, q4, q5, s0, s1, s2, q, p, scale;
   int64_t shifted_bits, shifter_bits, k_int;
   uint64_t exponent;
-  int i;
   x = x < -746.0 ? -746.0 : x; /* also maps -inf */
   shifted = x * 1.4426950408889634 + shifter;
   k = shifted - shifter;
   r = (x - k * 0x1.62e42fee00000p-1) - k * 0x1.a39ef35793c76p-33;
-  p = INVERSE_FACTORIALS[0];
-  for (i = 1; i < 14; ++i) p = p * r + INVERSE_FACTORIALS[i];
+  r2 = r * r;
+  r4 = r2 * r2;
+  r8 = r4 * r4;
+  q0 = (1.0 / 2.0) + r * (1.0 / 6.0);
+  q1 = (1.0 / 24.0) + r * (1.0 / 120.0);
+  q2 = (1.0 / 720.0) + r * (1.0 / 5040.0);
+  q3 = (1.0 / 40320.0) + r * (1.0 / 362880.0);
+  q4 = (1.0 / 3628800.0) + r * (1.0 / 39916800.0);
+  q5 = (1.0 / 479001600.0) + r * (1.0 / 6227020800.0);
+  s0 = q0 + q1 * r2;
+  s1 = q2 + q3 * r2;
+  s2 = q4 + q5 * r2;
+  q = (s0 + s1 * r4) + s2 * r8;
+  p = 1.0 + (r + r2 * q);
   memcpy(&shifted_bits, &shifted, sizeof shifted_bits);
   memcpy(&shifter_bits, &shifter, sizeof shifter_bits);
   k_int = shifted_bits - shifter_bits; /* k, in [-1077, 0] */
