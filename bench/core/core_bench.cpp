@@ -12,6 +12,7 @@
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/forward_filter.hpp"
 #include "augur/core/normalizer.hpp"
+#include "forward_lanes.hpp"  // core/src (private): the lane kernel's builds
 
 namespace {
 
@@ -84,6 +85,40 @@ void BM_ForwardBatchLarge(benchmark::State& state) {
   state.counters["time_per_obs"] = per_observation(2000.0 * 50.0);
 }
 BENCHMARK(BM_ForwardBatchLarge)->Unit(benchmark::kMillisecond);
+
+// The lane kernel alone, each instruction-set build (Arg: 0 baseline, 1 AVX2, 2 AVX-512; a build
+// this CPU cannot run is skipped): BM_ForwardBatch's 10,000 sequences of 50, in blocks of 16.
+void BM_ForwardLanesKernel(benchmark::State& state) {
+  const augur::detail::LaneKernel builds[] = {augur::detail::forward_lanes_baseline,
+                                              augur::detail::forward_lanes_avx2,
+                                              augur::detail::forward_lanes_avx512};
+  const auto build = static_cast<std::size_t>(state.range(0));
+  __builtin_cpu_init();
+  const bool runs[] = {true, __builtin_cpu_supports("avx2") != 0,
+                       __builtin_cpu_supports("avx512f") != 0};
+  if (!runs[build]) {
+    state.SkipWithError("this CPU lacks the build's instruction set");
+    return;
+  }
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 10000, 50, 2);
+  constexpr int kLanes = augur::detail::kForwardLanes;
+  std::vector<double> results(sequences.size());
+  for (auto _ : state) {
+    for (std::size_t start = 0; start < sequences.size(); start += kLanes) {
+      augur::detail::SymbolSpan lanes[kLanes];
+      bool out_of_range[kLanes];
+      const int used = static_cast<int>(std::min<std::size_t>(kLanes, sequences.size() - start));
+      for (int l = 0; l < used; ++l) {
+        lanes[l] = {sequences[start + l].data(), sequences[start + l].size()};
+      }
+      builds[build](*hmm.tables(), lanes, used, results.data() + start, out_of_range);
+    }
+    benchmark::DoNotOptimize(results.data());
+  }
+  state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
+}
+BENCHMARK(BM_ForwardLanesKernel)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // log P(O | λ) of one sequence of length 1,000,000 (latency-bound: one step depends on the last).
 void BM_ForwardLongSequence(benchmark::State& state) {

@@ -31,7 +31,7 @@ double score_one(const Hmm& hmm, const int* symbols, std::size_t length) {
   return filter.log_likelihood();
 }
 
-// log P of every sequence, eight at a time on the lane kernel: the one implementation behind
+// log P of every sequence, sixteen at a time on the lane kernel: the one implementation behind
 // every form of batch (std::vector per sequence, flat buffer with offsets).
 std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::SymbolSpan>& sequences,
                                 int threads) {

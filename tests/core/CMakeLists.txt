@@ -6,6 +6,7 @@ set(AUGUR_CORE_TESTS
   hmm_test
   forward_filter_test
   algorithms_test
+  forward_lanes_test
   baum_welch_test
   reference_test
   recognizer_test
@@ -38,6 +39,8 @@ foreach(test_name IN LISTS AUGUR_CORE_TESTS)
   endif()
 endforeach()
 
+# The discrete lane kernel's builds against the filter (private header).
+target_include_directories(forward_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # A white-box test of the density forward step's private exponential.
 target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # Bit-identity of the density step and lane kernel against a frozen copy of the step (private

@@ -18,7 +18,7 @@ using Sequence = std::vector<int>;
 /// @throws std::out_of_range when a symbol is outside [0, M).
 double log_likelihood(const Hmm& hmm, const Sequence& sequence);
 
-/// log P(O | λ) of many sequences. Sequences are interleaved eight at a time across SIMD lanes;
+/// log P(O | λ) of many sequences. Sequences are interleaved sixteen at a time across SIMD lanes;
 /// each result is bit-identical to log_likelihood() and to ForwardFilter (a sequence whose
 /// forward vector leaves the linear kernels' range is scored again by the filter's steps).
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences);

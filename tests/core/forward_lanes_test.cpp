@@ -1,0 +1,174 @@
+// forward_lanes_test.cpp: the discrete lane kernel (core/src/forward_lanes.cpp) in every build
+// this CPU can run (baseline, AVX2, AVX-512) against the scalar filter, bit for bit: lanes of
+// every length from 0 up, impossible sequences, scales small enough to close the log-scale
+// product early, and models whose forward vector leaves the linear range (those lanes must be
+// flagged, and only those may differ).
+#include "forward_lanes.hpp"  // private (core/src)
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "augur/core/algorithms.hpp"
+#include "augur/core/baum_welch.hpp"
+#include "augur/core/hmm.hpp"
+#include "test_support.hpp"
+
+namespace augur {
+namespace {
+
+bool same_bits(double x, double y) {
+  std::uint64_t a = 0;
+  std::uint64_t b = 0;
+  std::memcpy(&a, &x, sizeof a);
+  std::memcpy(&b, &y, sizeof b);
+  return a == b;
+}
+
+struct Build {
+  std::string name;
+  detail::LaneKernel kernel;
+};
+
+std::vector<Build> builds_this_cpu_runs() {
+  std::vector<Build> builds = {{"baseline", detail::forward_lanes_baseline}};
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx2")) builds.push_back({"avx2", detail::forward_lanes_avx2});
+  if (__builtin_cpu_supports("avx512f")) builds.push_back({"avx512", detail::forward_lanes_avx512});
+  return builds;
+}
+
+// Sequences of lengths 0..90: half drawn from the model, half uniform symbols (which make some
+// sequences impossible under a sparse model, and use its rare symbols often).
+std::vector<Sequence> test_sequences(const Hmm& hmm, std::mt19937_64& rng, int count) {
+  std::vector<Sequence> sequences;
+  for (int s = 0; s < count; ++s) {
+    const int length = s == 0 ? 0 : 1 + static_cast<int>(rng() % 90);
+    if (s % 2 == 0 && length > 0) {
+      sequences.push_back(sample(hmm, 1, length, rng())[0].symbols);
+    } else {
+      Sequence uniform(static_cast<std::size_t>(length));
+      for (int& symbol : uniform) symbol = static_cast<int>(rng() % hmm.num_symbols());
+      sequences.push_back(uniform);
+    }
+  }
+  return sequences;
+}
+
+struct LaneCounts {
+  int compared = 0;
+  int flagged = 0;
+  int impossible = 0;
+};
+
+// Runs every build over `sequences` in blocks of up to kForwardLanes (the last one partly used)
+// and checks each unflagged lane against log_likelihood(), and every build against the first.
+LaneCounts check_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) {
+  LaneCounts counts;
+  constexpr int kLanes = detail::kForwardLanes;
+  for (std::size_t start = 0; start < sequences.size(); start += kLanes) {
+    const int used = static_cast<int>(std::min<std::size_t>(kLanes, sequences.size() - start));
+    detail::SymbolSpan lanes[kLanes];
+    for (int l = 0; l < used; ++l) {
+      lanes[l] = {sequences[start + l].data(), sequences[start + l].size()};
+    }
+    std::vector<double> first_results;
+    std::vector<bool> first_flags;
+    for (const Build& build : builds_this_cpu_runs()) {
+      double results[kLanes];
+      bool flagged[kLanes];
+      build.kernel(*hmm.tables(), lanes, used, results, flagged);
+      for (int l = 0; l < used; ++l) {
+        const Sequence& sequence = sequences[start + l];
+        if (first_results.size() < static_cast<std::size_t>(used)) {
+          first_results.push_back(results[l]);
+          first_flags.push_back(flagged[l]);
+          if (flagged[l]) {
+            ++counts.flagged;
+            continue;
+          }
+          ++counts.compared;
+          const double expected = log_likelihood(hmm, sequence);
+          if (expected == -INFINITY) ++counts.impossible;
+          EXPECT_TRUE(same_bits(results[l], expected))
+              << build.name << ", sequence " << start + l << " of length " << sequence.size()
+              << ": " << results[l] << " vs " << expected;
+        } else {
+          EXPECT_EQ(flagged[l], first_flags[l]) << build.name << ", sequence " << start + l;
+          if (!flagged[l]) {
+            EXPECT_TRUE(same_bits(results[l], first_results[l]))
+                << build.name << ", sequence " << start + l;
+          }
+        }
+      }
+    }
+  }
+  return counts;
+}
+
+TEST(ForwardLanes, EveryBuildMatchesTheFilterOnSparseModels) {
+  std::mt19937_64 rng(11);
+  for (int model = 0; model < 4; ++model) {
+    const Hmm hmm = test::random_sparse_hmm(3 + 2 * model, 4 + model, rng, 0.25);
+    const LaneCounts counts = check_builds(hmm, test_sequences(hmm, rng, 53));
+    EXPECT_EQ(counts.flagged, 0) << "model " << model;
+    EXPECT_GT(counts.compared, 50);
+  }
+}
+
+TEST(ForwardLanes, EveryBuildMatchesTheFilterOnDenseModels) {
+  const Hmm hmm = random_hmm(8, 16, 5);
+  std::mt19937_64 rng(12);
+  const LaneCounts counts = check_builds(hmm, test_sequences(hmm, rng, 70));
+  EXPECT_EQ(counts.flagged, 0);
+  EXPECT_EQ(counts.compared, 70);
+}
+
+// Symbols of probability about 1e-200 in every state make scales far below
+// ScaleAccumulator::kFlushBelow (1e-150), so each lane closes its product early, at steps of its
+// own, while α̂ (the ratios between states) stays in the linear range.
+TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
+  Eigen::VectorXd pi = Eigen::VectorXd::Constant(3, 1.0 / 3.0);
+  Eigen::MatrixXd A(3, 3);
+  A << 0.8, 0.1, 0.1, 0.2, 0.6, 0.2, 0.3, 0.3, 0.4;
+  Eigen::MatrixXd B(3, 4);
+  B << 0.5, 0.5, 1e-200, 3e-190, 0.3, 0.7, 2e-200, 1e-190, 0.6, 0.4, 5e-201, 2e-190;
+  const Hmm hmm(pi, A, B);
+  std::mt19937_64 rng(13);
+  const LaneCounts counts = check_builds(hmm, test_sequences(hmm, rng, 64));
+  EXPECT_EQ(counts.flagged, 0);
+  EXPECT_EQ(counts.compared, 64);
+  // The check can fail: a product that is not closed underflows, and log P is then wrong.
+  const Sequence rare(60, 2);
+  EXPECT_LT(log_likelihood(hmm, rare), -20000.0);
+}
+
+// Transitions of 1e-250 put the linear floor at about 1e-30: many lanes leave the range and must
+// be flagged (the caller rescores them); the others still match the filter.
+TEST(ForwardLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
+  Eigen::VectorXd pi(3);
+  pi << 0.5, 0.5, 0.0;
+  Eigen::MatrixXd A(3, 3);
+  A << 1.0 - 1e-250, 1e-250, 0.0, 0.0, 0.9, 0.1, 0.1, 0.0, 0.9;
+  Eigen::MatrixXd B(3, 3);
+  B << 0.6, 0.3, 0.1, 0.1, 0.3, 0.6, 0.3, 0.4, 0.3;
+  const Hmm hmm(pi, A, B);
+  std::mt19937_64 rng(14);
+  const std::vector<Sequence> sequences = test_sequences(hmm, rng, 80);
+  const LaneCounts counts = check_builds(hmm, sequences);
+  EXPECT_GE(counts.flagged, 5);
+  EXPECT_GT(counts.compared, 0);
+  // Whatever the lanes flag, batch scoring as a whole still has the filter's bits.
+  const std::vector<double> batch = log_likelihoods(hmm, sequences);
+  for (std::size_t s = 0; s < sequences.size(); ++s) {
+    EXPECT_TRUE(same_bits(batch[s], log_likelihood(hmm, sequences[s]))) << "sequence " << s;
+  }
+}
+
+}  // namespace
+}  // namespace augur
