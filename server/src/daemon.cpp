@@ -17,7 +17,9 @@
 namespace augur::server {
 namespace {
 
-Stamp stamp_of(const dds::Time& time) { return Stamp{time.sec, time.nanosec}; }
+Stamp stamp_of(const dds::Time& time) {
+  return Stamp{time.sec, time.nanosec};
+}
 
 void on_data_available(dds_entity_t, void*) {
   trace::note_delivery(dds_time());
@@ -122,16 +124,18 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
 
   waitset_ = dds::check(dds_create_waitset(participant_->handle()), "dds_create_waitset");
-  wakeup_ = dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
+  wakeup_ =
+      dds::check(dds_create_guardcondition(participant_->handle()), "dds_create_guardcondition");
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(guard)");
-  for (dds_entity_t reader : {endpoints_->tracks_reader(), endpoints_->observations_reader(),
-                              endpoints_->request_reader(), endpoints_->service_request_reader(),
-                              endpoints_->admin_request_reader(),
-                              endpoints_->best_effort_tracks().reader(),
-                              endpoints_->best_effort_observations().reader()}) {
+  for (dds_entity_t reader :
+       {endpoints_->tracks_reader(), endpoints_->observations_reader(),
+        endpoints_->request_reader(), endpoints_->service_request_reader(),
+        endpoints_->admin_request_reader(), endpoints_->best_effort_tracks().reader(),
+        endpoints_->best_effort_observations().reader()}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
-    dds::check_status(dds_waitset_attach(waitset_, condition, reader), "dds_waitset_attach(reader)");
+    dds::check_status(dds_waitset_attach(waitset_, condition, reader),
+                      "dds_waitset_attach(reader)");
   }
   // The best-effort readers themselves trigger on SUBSCRIPTION_MATCHED (their status mask).
   for (dds::BestEffortInput* input :
@@ -310,6 +314,7 @@ void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel cha
 
 void Daemon::take_service_requests() {
   constexpr int kBatch = 16;
+  const auto now = std::chrono::steady_clock::now();
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
@@ -319,25 +324,53 @@ void Daemon::take_service_requests() {
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data) continue;
       const auto& call = *static_cast<const dds::ControlServiceRequest*>(samples[i]);
-      // rmw_cyclonedds's rule: reply only once the client's reply reader can receive it.
-      endpoints_->wait_for_service_client(infos[i].publication_handle,
-                                          std::chrono::milliseconds(100));
-      std::string client_id = service_client_id(call.client_guid);
-      dds::ControlRequest request{};
-      request.client_id = client_id.data();
-      request.sequence_number = static_cast<std::uint64_t>(call.sequence_number);
-      request.command = call.command;
-      request.agent_id = call.agent_id;
-      try {
-        // The ROS 2 service may change state (reset): with DDS Security only the admin role
-        // may write its request topic (docs/security.md), as for rt/augur/control/admin_request.
-        control_->handle(request, ControlService::Channel::admin_request);
-      } catch (const std::exception& e) {
-        log(LogLevel::error, "control service request failed: {}", e.what());
+      PendingServiceCall pending;
+      pending.reply_to = endpoints_->service_client_of(infos[i].publication_handle);
+      pending.client_id = service_client_id(call.client_guid);
+      pending.sequence_number = static_cast<std::uint64_t>(call.sequence_number);
+      pending.command = call.command != nullptr ? call.command : "";
+      pending.agent_id = call.agent_id;
+      pending.deadline = now + kServiceReplyWait;
+      if (pending_service_calls_.size() >= kMaxPendingServiceCalls) {
+        // A flood of calls whose clients never match: serve the oldest now, unmatched or not.
+        serve_service_call(pending_service_calls_.front());
+        pending_service_calls_.pop_front();
       }
+      pending_service_calls_.push_back(std::move(pending));
     }
     dds_return_loan(endpoints_->service_request_reader(), samples, count);
     if (count < kBatch) break;
+  }
+  serve_ready_service_calls();
+}
+
+void Daemon::serve_ready_service_calls() {
+  if (pending_service_calls_.empty()) return;
+  const auto now = std::chrono::steady_clock::now();
+  // rmw_cyclonedds's rule: reply only once the client's reply reader can receive it; a call
+  // waits for that (without holding up ingest) until its deadline, then is served anyway.
+  for (auto call = pending_service_calls_.begin(); call != pending_service_calls_.end();) {
+    if (now >= call->deadline || endpoints_->service_client_ready(call->reply_to)) {
+      serve_service_call(*call);
+      call = pending_service_calls_.erase(call);
+    } else {
+      ++call;
+    }
+  }
+}
+
+void Daemon::serve_service_call(const PendingServiceCall& call) {
+  dds::ControlRequest request{};
+  request.client_id = const_cast<char*>(call.client_id.c_str());
+  request.sequence_number = call.sequence_number;
+  request.command = const_cast<char*>(call.command.c_str());
+  request.agent_id = call.agent_id;
+  try {
+    // The ROS 2 service may change state (reset): with DDS Security only the admin role
+    // may write its request topic (docs/security.md), as for rt/augur/control/admin_request.
+    control_->handle(request, ControlService::Channel::admin_request);
+  } catch (const std::exception& e) {
+    log(LogLevel::error, "control service request failed: {}", e.what());
   }
 }
 
@@ -351,7 +384,9 @@ void Daemon::wait_for_input() {
       if (dds_waitset_wait(waitset_, triggered, 8, 0) > 0) return;
     } while (std::chrono::steady_clock::now() < until);
   }
-  dds_waitset_wait(waitset_, triggered, 8, DDS_MSECS(250));
+  // Service calls waiting for their client's reply reader are looked at again soon.
+  dds_waitset_wait(waitset_, triggered, 8,
+                   pending_service_calls_.empty() ? DDS_MSECS(250) : DDS_MSECS(5));
 }
 
 void Daemon::ingest_loop() {
@@ -523,15 +558,16 @@ int Daemon::run() {
       last_tracks_ = status.tracks_received;
       last_estimates_ = status.estimates_published;
       endpoints_->publish_status(status);
-      systemd_.status(fmt::format("{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
-                                  status.models_loaded, status.model_errors, status.agents,
-                                  status.track_rate_hz, status.estimate_rate_hz));
+      systemd_.status(
+          fmt::format("{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
+                      status.models_loaded, status.model_errors, status.agents,
+                      status.track_rate_hz, status.estimate_rate_hz));
       if (threads_progressing()) systemd_.watchdog();
       next_status = now + std::chrono::duration_cast<std::chrono::steady_clock::duration>(period);
     }
-    const auto wait = std::max(std::chrono::nanoseconds(0),
-                               std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                   next_status - std::chrono::steady_clock::now()));
+    const auto wait =
+        std::max(std::chrono::nanoseconds(0), std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                  next_status - std::chrono::steady_clock::now()));
     timespec timeout{static_cast<time_t>(wait.count() / 1000000000),
                      static_cast<long>(wait.count() % 1000000000)};
     const int signal = sigtimedwait(&signals, nullptr, &timeout);

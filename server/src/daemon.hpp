@@ -3,12 +3,13 @@
 
 #include <atomic>
 #include <chrono>
+#include <deque>
 #include <memory>
 #include <mutex>
+#include <nlohmann/json.hpp>
+#include <string>
 #include <thread>
 #include <unordered_map>
-
-#include <nlohmann/json.hpp>
 
 #include "augur/dds/participant.hpp"
 #include "augur/registry/registry.hpp"
@@ -59,7 +60,19 @@ class Daemon {
   void refresh_best_effort_writers();
   void take_requests();
   void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
+  /// Takes ROS 2 service calls into pending_service_calls_, then serves those that are ready.
   void take_service_requests();
+  void serve_ready_service_calls();
+  /// A call of the ROS 2 service, copied out of its sample, until its client can get the reply.
+  struct PendingServiceCall {
+    std::string reply_to;   // the clientid in the client's USER_DATA (see service_client_ready)
+    std::string client_id;  // service_client_id() of its header's client guid
+    std::uint64_t sequence_number = 0;
+    std::string command;
+    std::uint64_t agent_id = 0;
+    std::chrono::steady_clock::time_point deadline;  // served then, whether the client is ready
+  };
+  void serve_service_call(const PendingServiceCall& call);
   void distribute_catalog();
   StatusRecord collect_status();
   nlohmann::json status_json();
@@ -74,7 +87,7 @@ class Daemon {
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<ControlService> control_;
   dds_entity_t waitset_ = 0;
-  dds_entity_t wakeup_ = 0;  // guard condition: catalogue changed or stop requested
+  dds_entity_t wakeup_ = 0;   // guard condition: catalogue changed or stop requested
   std::int64_t woke_ns_ = 0;  // latency trace: when the ingest thread's waitset last returned
 
   mutable std::mutex snapshot_mutex_;  // catalogue hand-over from the registry thread
@@ -92,6 +105,11 @@ class Daemon {
   std::atomic<std::int64_t> ingest_heartbeat_ns_{0};  // steady clock, stamped each ingest round
   bool stall_reported_ = false;
   std::unordered_map<dds_instance_handle_t, std::uint64_t> sources_;  // see source_of()
+  std::deque<PendingServiceCall> pending_service_calls_;              // ingest thread only
+  /// How long a service call waits for its client's reply reader to match.
+  static constexpr std::chrono::milliseconds kServiceReplyWait{1000};
+  /// Calls held at most; beyond it the oldest is served at once (memory stays bounded).
+  static constexpr std::size_t kMaxPendingServiceCalls = 1024;
 
   // Rates, computed by the status publisher between two status samples.
   std::chrono::steady_clock::time_point last_status_time_ = started_;

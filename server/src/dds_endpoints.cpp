@@ -4,7 +4,7 @@
 #include <chrono>
 #include <cstdio>
 #include <optional>
-#include <thread>
+#include <vector>
 
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/qos.hpp"
@@ -17,14 +17,19 @@
 namespace augur::server {
 namespace {
 
-char* text(const std::string& value) { return const_cast<char*>(value.c_str()); }
+char* text(const std::string& value) {
+  return const_cast<char*>(value.c_str());
+}
 
 dds::Time wall_time(std::chrono::system_clock::time_point when) {
-  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
+  const auto ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
   return dds::Time{static_cast<int32_t>(ns / 1000000000), static_cast<uint32_t>(ns % 1000000000)};
 }
 
-dds::Time now() { return wall_time(std::chrono::system_clock::now()); }
+dds::Time now() {
+  return wall_time(std::chrono::system_clock::now());
+}
 
 constexpr const char* kServiceClientPrefix = "rmw_cyclonedds/";
 
@@ -37,13 +42,17 @@ std::optional<std::uint64_t> service_client_guid(const std::string& client_id) {
   return std::stoull(client_id.substr(prefix.size()), nullptr, 16);
 }
 
-/// The clientid in the USER_DATA of each reply reader matched with `writer` holds `client`.
+/// The clientid in the USER_DATA of each reply reader matched with `writer` holds `client`
+/// (any matched reply reader will do when `client` is empty).
 bool reply_reader_matched(dds_entity_t writer, const std::string& client) {
-  dds_instance_handle_t readers[64];
-  const dds_return_t count = dds_get_matched_subscriptions(writer, readers, 64);
-  for (dds_return_t i = 0; i < count && i < 64; ++i) {
-    if (client.empty()) return true;
-    dds_builtintopic_endpoint_t* endpoint = dds_get_matched_subscription_data(writer, readers[i]);
+  const dds_return_t total = dds_get_matched_subscriptions(writer, nullptr, 0);
+  if (total <= 0) return false;
+  if (client.empty()) return true;
+  std::vector<dds_instance_handle_t> readers(static_cast<std::size_t>(total));
+  const dds_return_t count = dds_get_matched_subscriptions(writer, readers.data(), readers.size());
+  for (dds_return_t i = 0; i < count && i < total; ++i) {
+    dds_builtintopic_endpoint_t* endpoint =
+        dds_get_matched_subscription_data(writer, readers[static_cast<std::size_t>(i)]);
     if (endpoint == nullptr) continue;
     const bool same = dds::user_data_value(endpoint->qos, dds::kClientIdKey) == client;
     dds_builtintopic_free_endpoint(endpoint);
@@ -116,13 +125,15 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   const auto status = participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic);
   const auto request =
       participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlRequestTopic);
-  const auto reply = participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic);
+  const auto reply =
+      participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic);
 
   const dds::Qos input = dds::input_stream_qos();
   const dds::Qos estimates = dds::estimate_writer_qos();
   const dds::Qos latest = dds::latest_state_qos();
   const dds::Qos control = dds::control_qos();
-  tracks_reader_ = dds::check(dds_create_reader(p, tracks, input.get(), nullptr), "dds_create_reader(tracks)");
+  tracks_reader_ =
+      dds::check(dds_create_reader(p, tracks, input.get(), nullptr), "dds_create_reader(tracks)");
   observations_reader_ = dds::check(dds_create_reader(p, observations, input.get(), nullptr),
                                     "dds_create_reader(observations)");
   best_effort_tracks_ = std::make_unique<dds::BestEffortInput>(
@@ -137,8 +148,10 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   const dds::Qos events = dds::event_writer_qos();
   detection_writer_ = dds::check(dds_create_writer(p, detections, events.get(), nullptr),
                                  "dds_create_writer(detections)");
-  catalog_writer_ = dds::check(dds_create_writer(p, models, latest.get(), nullptr), "dds_create_writer(models)");
-  status_writer_ = dds::check(dds_create_writer(p, status, latest.get(), nullptr), "dds_create_writer(status)");
+  catalog_writer_ =
+      dds::check(dds_create_writer(p, models, latest.get(), nullptr), "dds_create_writer(models)");
+  status_writer_ =
+      dds::check(dds_create_writer(p, status, latest.get(), nullptr), "dds_create_writer(status)");
   reply_writer_ = dds::check(dds_create_writer(p, reply, control.get(), nullptr),
                              "dds_create_writer(control/reply)");
   create_service_endpoints(participant);
@@ -161,19 +174,18 @@ void DaemonEndpoints::create_service_endpoints(const dds::Participant& participa
                  "dds_create_writer(rr/augur/controlReply)");
 }
 
-void DaemonEndpoints::wait_for_service_client(dds_instance_handle_t request_writer,
-                                              std::chrono::milliseconds timeout) const {
+std::string DaemonEndpoints::service_client_of(dds_instance_handle_t request_writer) const {
   std::string client;
   if (dds_builtintopic_endpoint_t* endpoint =
           dds_get_matched_publication_data(service_request_reader_, request_writer)) {
     client = dds::user_data_value(endpoint->qos, dds::kClientIdKey);
     dds_builtintopic_free_endpoint(endpoint);
   }
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (!reply_reader_matched(service_reply_writer_, client) &&
-         std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(2));
-  }
+  return client;
+}
+
+bool DaemonEndpoints::service_client_ready(const std::string& client) const {
+  return reply_reader_matched(service_reply_writer_, client);
 }
 
 std::string service_client_id(std::uint64_t client_guid) {
@@ -187,13 +199,15 @@ void DaemonEndpoints::publish(const EstimateRecord& estimate) {
   trace::mark(trace::kBuilt);
   const dds_return_t result = dds_write(estimate_writer_, &message.get());
   trace::mark(trace::kWritten);
-  if (result < 0) log(LogLevel::warning, "dds_write(likelihoods) failed: {}", dds_strretcode(result));
+  if (result < 0)
+    log(LogLevel::warning, "dds_write(likelihoods) failed: {}", dds_strretcode(result));
 }
 
 void DaemonEndpoints::publish(const DetectionRecord& detection) {
   const DetectionMessage message(detection);
   const dds_return_t result = dds_write(detection_writer_, &message.get());
-  if (result < 0) log(LogLevel::warning, "dds_write(detections) failed: {}", dds_strretcode(result));
+  if (result < 0)
+    log(LogLevel::warning, "dds_write(detections) failed: {}", dds_strretcode(result));
 }
 
 void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {
@@ -204,7 +218,8 @@ void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {
 
 void DaemonEndpoints::publish_status(const StatusRecord& status) {
   std::vector<dds::Counter> rejected;
-  for (const auto& [name, value] : status.rejected) rejected.push_back(dds::Counter{text(name), value});
+  for (const auto& [name, value] : status.rejected)
+    rejected.push_back(dds::Counter{text(name), value});
   dds::DaemonStatus message{};
   message.header.stamp = now();
   message.header.frame_id = const_cast<char*>("");
@@ -249,7 +264,8 @@ void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t 
   reply.message = text(message);
   reply.payload_json = text(payload_json);
   const dds_return_t result = dds_write(reply_writer_, &reply);
-  if (result < 0) log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
+  if (result < 0)
+    log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
 }
 
 void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid,

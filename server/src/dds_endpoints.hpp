@@ -40,8 +40,8 @@ struct StatusRecord {
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and
 /// control requests (tracks and observations each twice: a reliable reader for reliable
 /// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput);
-/// writers of likelihoods, detections, the catalogue, status and control replies. The writers are thread-safe
-/// (Cyclone serialises dds_write), so workers publish directly.
+/// writers of likelihoods, detections, the catalogue, status and control replies. The writers are
+/// thread-safe (Cyclone serialises dds_write), so workers publish directly.
 class DaemonEndpoints : public EstimateSink, public ReplySink {
  public:
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
@@ -65,11 +65,12 @@ class DaemonEndpoints : public EstimateSink, public ReplySink {
   /// service_client_id()) on its reply topic, with the rmw_cyclonedds header.
   void publish_reply(const std::string& client_id, std::uint64_t sequence_number, int status_code,
                      const std::string& message, const std::string& payload_json) override;
-  /// Waits up to `timeout` until the reply reader of the client whose request writer is
-  /// `request_writer` has matched the service's reply writer (rmw_cyclonedds's rule, by the
-  /// clientid in USER_DATA; a client without one: until any reply reader has matched).
-  void wait_for_service_client(dds_instance_handle_t request_writer,
-                               std::chrono::milliseconds timeout) const;
+  /// The clientid in the USER_DATA of the service client whose request writer is
+  /// `request_writer` ("" when it has none, or is gone).
+  std::string service_client_of(dds_instance_handle_t request_writer) const;
+  /// Whether that client's reply reader has matched the service's reply writer, so that a reply
+  /// reaches it (rmw_cyclonedds's rule; a client without a clientid: any reply reader).
+  bool service_client_ready(const std::string& client) const;
 
  private:
   void create_service_endpoints(const dds::Participant& participant);

@@ -27,24 +27,36 @@ struct Response {
 /// "clientid=...;", and the header (client id, sequence number) as the first two fields.
 class IdlServiceClient {
  public:
+  /// With `reply_reader` false the client has only its request writer until add_reply_reader()
+  /// (a client whose reply reader the service has not discovered yet).
   IdlServiceClient(const dds::Participant& participant, std::uint64_t client_guid,
-                   const std::string& client_name)
-      : client_guid_(client_guid) {
-    const dds::Qos qos = dds::ros2_service_qos(dds::ros2_user_data(dds::kClientIdKey, client_name));
+                   const std::string& client_name, bool reply_reader = true)
+      : participant_(participant),
+        client_guid_(client_guid),
+        qos_(dds::ros2_service_qos(dds::ros2_user_data(dds::kClientIdKey, client_name))) {
     // "rq/" + "augur/control" + "Request" and "rr/" + "augur/control" + "Reply", as rmw_cyclonedds
     // names them.
     request_writer_ =
         dds::check(dds_create_writer(participant.handle(),
                                      participant.topic(&augur_msgs_srv_dds__Control_Request__desc,
                                                        "rq/augur/controlRequest"),
-                                     qos.get(), nullptr),
+                                     qos_.get(), nullptr),
                    "writer(rq)");
-    response_reader_ = dds::check(
-        dds_create_reader(
-            participant.handle(),
-            participant.topic(&augur_msgs_srv_dds__Control_Response__desc, "rr/augur/controlReply"),
-            qos.get(), nullptr),
-        "reader(rr)");
+    if (reply_reader) add_reply_reader();
+  }
+  void add_reply_reader() {
+    response_reader_ =
+        dds::check(dds_create_reader(participant_.handle(),
+                                     participant_.topic(&augur_msgs_srv_dds__Control_Response__desc,
+                                                        "rr/augur/controlReply"),
+                                     qos_.get(), nullptr),
+                   "reader(rr)");
+  }
+  /// The service's request reader has matched this client's request writer.
+  bool request_matched() const {
+    dds_publication_matched_status_t requests{};
+    dds_get_publication_matched_status(request_writer_, &requests);
+    return requests.current_count > 0;
   }
   /// rmw_service_server_is_available: the request writer and the response reader both matched.
   bool server_available() const {
@@ -92,7 +104,9 @@ class IdlServiceClient {
   }
 
  private:
+  const dds::Participant& participant_;
   std::uint64_t client_guid_;
+  dds::Qos qos_;
   dds_entity_t request_writer_ = 0;
   dds_entity_t response_reader_ = 0;
 };
@@ -172,6 +186,50 @@ TEST(Ros2ServiceSystem, RepeatedRequestIsExecutedOnce) {
   const auto next = bus.take_estimates(1);
   ASSERT_EQ(next.size(), 1u);
   EXPECT_EQ(next[0].at("episode"), 2);
+}
+
+// Calls whose client's reply reader has not matched yet wait without holding up ingest: 16 of
+// them (which used to stall the ingest thread 100 ms each) leave an observation's estimate on
+// time; a client whose reply reader appears 300 ms after its call still gets its reply; and a
+// call whose client never gets one is served at its deadline (its reset takes effect).
+TEST(Ros2ServiceSystem, CallsWaitingForTheirClientDoNotHoldUpIngest) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 175});
+  Daemon daemon(175, models.path(), {"--workers", "0"});
+  TestBus bus(175);
+  bus.wait_for_daemon();
+  bus.publish_observation(9, "test", 1, 1, 1.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u) << daemon.log();
+
+  const IdlServiceClient silent(bus.participant(), 0xdead, "de.ad", false);
+  ASSERT_TRUE(eventually([&] { return silent.request_matched(); })) << daemon.log();
+  for (int call = 1; call <= 16; ++call) silent.send(call, dds::kListModels, 0);
+  silent.send(17, dds::kResetAgent, 9);
+  std::this_thread::sleep_for(300ms);  // the calls have arrived and wait for their client
+  const auto published = std::chrono::steady_clock::now();
+  bus.publish_observation(9, "test", 2, 2, 2.0);
+  const auto estimates = bus.take_estimates(1);
+  ASSERT_EQ(estimates.size(), 1u) << daemon.log();
+  EXPECT_EQ(estimates[0].at("episode"), 1);
+  const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::chrono::steady_clock::now() - published);
+  EXPECT_LT(waited.count(), 700) << "ms: ingest waited for the service calls";
+
+  IdlServiceClient late(bus.participant(), 0x1a7e, "1a.7e", false);
+  ASSERT_TRUE(eventually([&] { return late.request_matched(); })) << daemon.log();
+  late.send(1, dds::kListAgents, 0);
+  std::this_thread::sleep_for(300ms);
+  late.add_reply_reader();
+  const auto replies = late.own(late.collect(1500ms));
+  ASSERT_EQ(replies.count(1), 1u) << daemon.log();
+  EXPECT_EQ(replies.at(1).size(), 1u);
+  EXPECT_EQ(replies.at(1)[0].status_code, dds::kReplyOk);
+
+  // By now the silent client's calls are past their deadline: served, the reset included.
+  bus.publish_observation(9, "test", 0, 3, 3.0);
+  const auto after = bus.take_estimates(1);
+  ASSERT_EQ(after.size(), 1u) << daemon.log();
+  EXPECT_EQ(after[0].at("episode"), 2) << daemon.log();
 }
 
 /// Little-endian CDR as rmw_cyclonedds writes a request, by hand: the 4-byte encapsulation
