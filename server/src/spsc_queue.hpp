@@ -5,8 +5,8 @@
 
 #include <cerrno>
 #include <chrono>
-#include <ctime>
 #include <cstddef>
+#include <ctime>
 #include <vector>
 
 namespace augur::server {
@@ -40,16 +40,18 @@ class SpscQueue {
     sem_post(&filled_);
   }
 
-  /// Consumer side. Waits up to `timeout` for an item; false when none came.
+  /// Consumer side. Waits up to `timeout` for an item; false when none came. The deadline is on
+  /// the monotonic clock: a step of the wall clock (NTP, an operator) neither stretches the wait
+  /// (which would look like a hung worker to the watchdog) nor cuts it short.
   bool pop(T& out, std::chrono::nanoseconds timeout) {
     timespec deadline{};
-    clock_gettime(CLOCK_REALTIME, &deadline);  // sem_timedwait measures CLOCK_REALTIME
+    clock_gettime(CLOCK_MONOTONIC, &deadline);
     const auto total = deadline.tv_nsec + timeout.count();
     deadline.tv_sec += static_cast<time_t>(total / 1000000000);
     deadline.tv_nsec = static_cast<long>(total % 1000000000);
     while (true) {
       if (sem_trywait(&filled_) == 0) break;
-      if (sem_timedwait(&filled_, &deadline) == 0) break;
+      if (sem_clockwait(&filled_, CLOCK_MONOTONIC, &deadline) == 0) break;
       if (errno == ETIMEDOUT) return false;
     }
     out = std::move(slots_[tail_]);

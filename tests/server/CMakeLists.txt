@@ -17,6 +17,13 @@ target_compile_definitions(augur_server_unit_test PRIVATE
 augur_strict_warnings(augur_server_unit_test)
 gtest_discover_tests(augur_server_unit_test PROPERTIES LABELS unit)
 
+# SpscQueue's timed wait, in a binary of its own: it interposes clock_gettime.
+add_executable(augur_spsc_queue_test spsc_queue_test.cpp)
+target_link_libraries(augur_spsc_queue_test PRIVATE GTest::gtest_main Threads::Threads ${CMAKE_DL_LIBS})
+target_include_directories(augur_spsc_queue_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
+augur_strict_warnings(augur_spsc_queue_test)
+gtest_discover_tests(augur_spsc_queue_test PROPERTIES LABELS unit)
+
 if(TARGET augur)
   add_executable(augur_server_system_test
     system_support.cpp
