@@ -75,13 +75,11 @@ sigset_t service_signals() {
   return set;
 }
 
-/// Takes every sample of `reader` in batches of 64. `sort(sample, info, taken_ns, buckets)`
-/// appends a valid sample's inputs to its workers' buckets, and each batch's buckets are posted
-/// to their workers before the next batch is taken.
-template <class Sample, class Input, class Sort>
-void take_into_workers(dds_entity_t reader, WorkerPool& pool, Sort sort) {
+/// Takes every sample `reader` holds, 64 at a time: `use(sample, info, taken_ns)` for each valid
+/// one while the batch is on loan, then `after_batch()` once its loan is returned.
+template <class Sample, class Use, class AfterBatch>
+void take_all(dds_entity_t reader, const Use& use, const AfterBatch& after_batch) {
   constexpr int kBatch = 64;
-  std::vector<std::vector<Input>> buckets(pool.size());
   while (true) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
@@ -89,17 +87,32 @@ void take_into_workers(dds_entity_t reader, WorkerPool& pool, Sort sort) {
     if (count <= 0) break;
     const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
-      if (infos[i].valid_data)
-        sort(*static_cast<const Sample*>(samples[i]), infos[i], taken_ns, buckets);
+      if (infos[i].valid_data) use(*static_cast<const Sample*>(samples[i]), infos[i], taken_ns);
     }
     dds_return_loan(reader, samples, count);
-    for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
-      if (buckets[worker].empty()) continue;
-      pool.post(worker, std::move(buckets[worker]));
-      buckets[worker] = {};
-    }
+    after_batch();
     if (count < kBatch) break;
   }
+}
+
+/// take_all() for input samples: `sort(sample, info, taken_ns, buckets)` appends a valid
+/// sample's inputs to its workers' buckets, and each batch's buckets are posted to their workers
+/// before the next batch is taken.
+template <class Sample, class Input, class Sort>
+void take_into_workers(dds_entity_t reader, WorkerPool& pool, const Sort& sort) {
+  std::vector<std::vector<Input>> buckets(pool.size());
+  take_all<Sample>(
+      reader,
+      [&](const Sample& sample, const dds_sample_info_t& info, std::int64_t taken_ns) {
+        sort(sample, info, taken_ns, buckets);
+      },
+      [&] {
+        for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
+          if (buckets[worker].empty()) continue;
+          pool.post(worker, std::move(buckets[worker]));
+          buckets[worker] = {};
+        }
+      });
 }
 
 }  // namespace
@@ -287,61 +300,39 @@ void Daemon::take_observations(dds_entity_t reader) {
       });
 }
 
-void Daemon::take_requests() {
-  take_requests_from(endpoints_->request_reader(), ControlService::Channel::request);
-  take_requests_from(endpoints_->admin_request_reader(), ControlService::Channel::admin_request);
-}
-
 void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
-  constexpr int kBatch = 16;
-  while (true) {
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
-    if (count <= 0) break;
-    for (int i = 0; i < count; ++i) {
-      if (!infos[i].valid_data) continue;
-      try {
-        control_->handle(*static_cast<const dds::ControlRequest*>(samples[i]), channel);
-      } catch (const std::exception& e) {
-        log(LogLevel::error, "control request failed: {}", e.what());
-      }
-    }
-    dds_return_loan(reader, samples, count);
-    if (count < kBatch) break;
-  }
+  take_all<dds::ControlRequest>(
+      reader,
+      [&](const dds::ControlRequest& request, const dds_sample_info_t&, std::int64_t) {
+        try {
+          control_->handle(request, channel);
+        } catch (const std::exception& e) {
+          log(LogLevel::error, "control request failed: {}", e.what());
+        }
+      },
+      [] {});
 }
 
 void Daemon::take_service_requests() {
-  constexpr int kBatch = 16;
   const auto now = std::chrono::steady_clock::now();
-  while (true) {
-    void* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    const int count =
-        dds_take(endpoints_->service_request_reader(), samples, infos, kBatch, kBatch);
-    if (count <= 0) break;
-    for (int i = 0; i < count; ++i) {
-      if (!infos[i].valid_data) continue;
-      const auto& call = *static_cast<const dds::ControlServiceRequest*>(samples[i]);
-      PendingServiceCall pending;
-      pending.reply_to = endpoints_->service_client_of(infos[i].publication_handle);
-      pending.client_id = service_client_id(call.client_guid);
-      pending.sequence_number = static_cast<std::uint64_t>(call.sequence_number);
-      pending.command = call.command != nullptr ? call.command : "";
-      pending.agent_id = call.agent_id;
-      pending.deadline = now + kServiceReplyWait;
-      if (pending_service_calls_.size() >= kMaxPendingServiceCalls) {
-        // A flood of calls whose clients never match: serve the oldest now, unmatched or not.
-        serve_service_call(pending_service_calls_.front());
-        pending_service_calls_.pop_front();
-      }
-      pending_service_calls_.push_back(std::move(pending));
-    }
-    dds_return_loan(endpoints_->service_request_reader(), samples, count);
-    if (count < kBatch) break;
-  }
-  serve_ready_service_calls();
+  take_all<dds::ControlServiceRequest>(
+      endpoints_->service_request_reader(),
+      [&](const dds::ControlServiceRequest& call, const dds_sample_info_t& info, std::int64_t) {
+        PendingServiceCall pending;
+        pending.reply_to = endpoints_->service_client_of(info.publication_handle);
+        pending.client_id = service_client_id(call.client_guid);
+        pending.sequence_number = static_cast<std::uint64_t>(call.sequence_number);
+        pending.command = call.command != nullptr ? call.command : "";
+        pending.agent_id = call.agent_id;
+        pending.deadline = now + kServiceReplyWait;
+        if (pending_service_calls_.size() >= kMaxPendingServiceCalls) {
+          // A flood of calls whose clients never match: serve the oldest now, matched or not.
+          serve_service_call(pending_service_calls_.front());
+          pending_service_calls_.pop_front();
+        }
+        pending_service_calls_.push_back(std::move(pending));
+      },
+      [] {});
 }
 
 void Daemon::serve_ready_service_calls() {
@@ -374,26 +365,32 @@ void Daemon::serve_service_call(const PendingServiceCall& call) {
   }
 }
 
-void Daemon::wait_for_input() {
-  dds_attach_t triggered[8];
+Daemon::Triggered Daemon::wait_for_input() {
+  Triggered triggered;
+  const auto wait = [&](dds_duration_t timeout) {
+    const dds_return_t count =
+        dds_waitset_wait(waitset_, triggered.attached.data(), triggered.attached.size(), timeout);
+    triggered.count = std::clamp<int>(count, 0, static_cast<int>(triggered.attached.size()));
+    return triggered.count > 0;
+  };
   if (config_.spin_us > 0) {
     // Poll (zero timeout) for a while: input that comes this soon needs no thread wake-up.
     const auto until =
         std::chrono::steady_clock::now() + std::chrono::microseconds(config_.spin_us);
     do {
-      if (dds_waitset_wait(waitset_, triggered, 8, 0) > 0) return;
+      if (wait(0)) return triggered;
     } while (std::chrono::steady_clock::now() < until);
   }
   // Service calls waiting for their client's reply reader are looked at again soon.
-  dds_waitset_wait(waitset_, triggered, 8,
-                   pending_service_calls_.empty() ? DDS_MSECS(250) : DDS_MSECS(5));
+  wait(pending_service_calls_.empty() ? DDS_MSECS(250) : DDS_MSECS(5));
+  return triggered;
 }
 
 void Daemon::ingest_loop() {
   auto next_sweep = std::chrono::steady_clock::now();
   while (!stop_) {
     ingest_heartbeat_ns_.store(steady_now_ns(), std::memory_order_relaxed);
-    wait_for_input();
+    const Triggered triggered = wait_for_input();
     if (trace::enabled()) woke_ns_ = dds_time();
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
@@ -404,12 +401,25 @@ void Daemon::ingest_loop() {
     if (stop_) break;
     if (catalog_changed_.exchange(false)) distribute_catalog();
     refresh_best_effort_writers();
-    take_tracks(endpoints_->tracks_reader());
-    take_tracks(endpoints_->best_effort_tracks().reader());
-    take_observations(endpoints_->observations_reader());
-    take_observations(endpoints_->best_effort_observations().reader());
-    take_requests();
-    take_service_requests();
+    // Only the readers whose read conditions fired hold samples (the conditions stay triggered
+    // while any sample is there, so none is missed).
+    for (dds_entity_t reader :
+         {endpoints_->tracks_reader(), endpoints_->best_effort_tracks().reader()}) {
+      if (triggered.has(reader)) take_tracks(reader);
+    }
+    for (dds_entity_t reader :
+         {endpoints_->observations_reader(), endpoints_->best_effort_observations().reader()}) {
+      if (triggered.has(reader)) take_observations(reader);
+    }
+    if (triggered.has(endpoints_->request_reader())) {
+      take_requests_from(endpoints_->request_reader(), ControlService::Channel::request);
+    }
+    if (triggered.has(endpoints_->admin_request_reader())) {
+      take_requests_from(endpoints_->admin_request_reader(),
+                         ControlService::Channel::admin_request);
+    }
+    if (triggered.has(endpoints_->service_request_reader())) take_service_requests();
+    serve_ready_service_calls();
     const std::uint64_t oversized = oversized_inputs();
     if (oversized != oversized_seen_) {
       // Cyclone DDS decoded the oversized sample before augurd could drop it; give what that

@@ -1,6 +1,8 @@
 // daemon.hpp: augurd's life cycle: registry, DDS endpoints, workers, ingest, status and signals.
 #pragma once
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <deque>
@@ -42,8 +44,18 @@ class Daemon {
   int run();
 
  private:
+  /// What a wait of the ingest thread's waitset returned: the attach arguments of the triggered
+  /// conditions (each reader's read condition carries the reader). Room for every attachment.
+  struct Triggered {
+    std::array<dds_attach_t, 16> attached{};
+    int count = 0;
+    bool has(dds_entity_t reader) const {
+      return std::find(attached.begin(), attached.begin() + count,
+                       static_cast<dds_attach_t>(reader)) != attached.begin() + count;
+    }
+  };
   void ingest_loop();
-  void wait_for_input();
+  Triggered wait_for_input();
   void enable_latency_trace();
   /// True when the ingest thread and every worker have come round their loops recently; else
   /// logs which one is stuck (once per stall) and returns false, so that no WATCHDOG=1 is sent
@@ -58,10 +70,10 @@ class Daemon {
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
-  void take_requests();
   void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
-  /// Takes ROS 2 service calls into pending_service_calls_, then serves those that are ready.
+  /// Takes ROS 2 service calls into pending_service_calls_.
   void take_service_requests();
+  /// Serves the pending calls whose client can get the reply now, or whose deadline has passed.
   void serve_ready_service_calls();
   /// A call of the ROS 2 service, copied out of its sample, until its client can get the reply.
   struct PendingServiceCall {

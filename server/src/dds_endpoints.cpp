@@ -17,10 +17,6 @@
 namespace augur::server {
 namespace {
 
-char* text(const std::string& value) {
-  return const_cast<char*>(value.c_str());
-}
-
 dds::Time wall_time(std::chrono::system_clock::time_point when) {
   const auto ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
@@ -82,18 +78,18 @@ struct CatalogMessage {
   }
   static dds::ModelInfo info_of(const registry::CatalogEntry& entry, bool serving) {
     dds::ModelInfo info{};
-    info.name = text(entry.name);
-    info.version = text(entry.version);
-    info.description = text(entry.description);
-    info.source = text(entry.source_file);
+    info.name = c_text(entry.name);
+    info.version = c_text(entry.version);
+    info.description = c_text(entry.description);
+    info.source = c_text(entry.source_file);
     info.kind = const_cast<char*>(registry::to_string(entry.kind));
     info.n_states = static_cast<uint32_t>(entry.num_states);
     info.n_symbols = static_cast<uint32_t>(entry.num_symbols);
     info.expected_length = entry.expected_length;
     info.threshold = entry.threshold;
-    info.encoder = text(entry.encoder);
+    info.encoder = c_text(entry.encoder);
     info.status = const_cast<char*>(serving ? "loaded" : "error");
-    info.error = serving ? const_cast<char*>("") : text(entry.last_error);
+    info.error = serving ? const_cast<char*>("") : c_text(entry.last_error);
     info.load_time = wall_time(entry.load_time);
     return info;
   }
@@ -219,7 +215,7 @@ void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {
 void DaemonEndpoints::publish_status(const StatusRecord& status) {
   std::vector<dds::Counter> rejected;
   for (const auto& [name, value] : status.rejected)
-    rejected.push_back(dds::Counter{text(name), value});
+    rejected.push_back(dds::Counter{c_text(name), value});
   dds::DaemonStatus message{};
   message.header.stamp = now();
   message.header.frame_id = const_cast<char*>("");
@@ -241,7 +237,7 @@ void DaemonEndpoints::publish_status(const StatusRecord& status) {
   message.rejected._release = false;
   std::vector<dds::Counter> sessions_ended;
   for (const auto& [name, value] : status.sessions_ended)
-    sessions_ended.push_back(dds::Counter{text(name), value});
+    sessions_ended.push_back(dds::Counter{c_text(name), value});
   message.sessions_ended._buffer = sessions_ended.data();
   message.sessions_ended._length = static_cast<uint32_t>(sessions_ended.size());
   message.sessions_ended._maximum = message.sessions_ended._length;
@@ -258,11 +254,11 @@ void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t 
     return;
   }
   dds::ControlReply reply{};
-  reply.client_id = text(client_id);
+  reply.client_id = c_text(client_id);
   reply.sequence_number = sequence_number;
   reply.status_code = status_code;
-  reply.message = text(message);
-  reply.payload_json = text(payload_json);
+  reply.message = c_text(message);
+  reply.payload_json = c_text(payload_json);
   const dds_return_t result = dds_write(reply_writer_, &reply);
   if (result < 0)
     log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
@@ -276,8 +272,8 @@ void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid,
   response.client_guid = client_guid;
   response.sequence_number = static_cast<std::int64_t>(sequence_number);
   response.status_code = status_code;
-  response.message = text(message);
-  response.payload_json = text(payload_json);
+  response.message = c_text(message);
+  response.payload_json = c_text(payload_json);
   const dds_return_t result = dds_write(service_reply_writer_, &response);
   if (result < 0)
     log(LogLevel::warning, "dds_write(rr/augur/controlReply) failed: {}", dds_strretcode(result));

@@ -1,14 +1,15 @@
 // estimate_message.cpp: zero-copy C views of estimates and detections, and their JSON.
 #include "estimate_message.hpp"
 
-#include "augur/dds/json_views.hpp"
-
 #include <cmath>
+
+#include "augur/dds/json_views.hpp"
 
 namespace augur::server {
 namespace {
-char* text(const std::string& value) { return const_cast<char*>(value.c_str()); }
-dds::Time to_time(const Stamp& stamp) { return dds::Time{stamp.sec, stamp.nanosec}; }
+dds::Time to_time(const Stamp& stamp) {
+  return dds::Time{stamp.sec, stamp.nanosec};
+}
 }  // namespace
 
 Stamp Stamp::from_seconds(double seconds) {
@@ -26,24 +27,24 @@ Stamp Stamp::from_seconds(double seconds) {
 EstimateMessage::EstimateMessage(const EstimateRecord& record) {
   message_.header.stamp.sec = record.stamp.sec;
   message_.header.stamp.nanosec = record.stamp.nanosec;
-  message_.header.frame_id = text(record.frame_id);
+  message_.header.frame_id = c_text(record.frame_id);
   message_.agent_id = record.agent_id;
-  message_.encoder = text(record.encoder);
+  message_.encoder = c_text(record.encoder);
   message_.episode = record.episode;
   message_.t = record.t;
   message_.symbol = record.symbol;
   scores_.resize(record.scores.size());
   for (std::size_t i = 0; i < record.scores.size(); ++i) {
     const ModelScoreRecord& score = record.scores[i];
-    scores_[i] = dds::ModelScore{text(score.model), score.log_p,    score.posterior,
-                                 score.likelihood,  score.fraction, score.occurring,
+    scores_[i] = dds::ModelScore{c_text(score.model),   score.log_p,    score.posterior,
+                                 score.likelihood,      score.fraction, score.occurring,
                                  score.normalizer_exact};
   }
   message_.scores._buffer = scores_.data();
   message_.scores._length = static_cast<uint32_t>(scores_.size());
   message_.scores._maximum = message_.scores._length;
   message_.scores._release = false;
-  message_.most_likely = text(record.most_likely);
+  message_.most_likely = c_text(record.most_likely);
   message_.most_likely_fraction = record.most_likely_fraction;
   message_.next_symbol_probabilities._buffer =
       const_cast<double*>(record.next_symbol_probabilities.data());
@@ -56,12 +57,12 @@ EstimateMessage::EstimateMessage(const EstimateRecord& record) {
 
 DetectionMessage::DetectionMessage(const DetectionRecord& record) {
   message_.header.stamp = to_time(record.stamp);
-  message_.header.frame_id = text(record.frame_id);
+  message_.header.frame_id = c_text(record.frame_id);
   message_.agent_id = record.agent_id;
-  message_.encoder = text(record.encoder);
-  message_.behavior = text(record.behavior);
+  message_.encoder = c_text(record.encoder);
+  message_.behavior = c_text(record.behavior);
   message_.hypothesis = record.hypothesis;
-  message_.state = text(record.state);
+  message_.state = c_text(record.state);
   message_.start = to_time(record.start);
   message_.end = to_time(record.end);
   message_.t = record.t;

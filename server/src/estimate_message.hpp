@@ -2,12 +2,19 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "augur/dds/topics.hpp"
 #include "estimate.hpp"
 
 namespace augur::server {
+
+/// `value` as the char* the generated C types hold (DDS only reads through it): valid while
+/// `value` lives unchanged.
+inline char* c_text(const std::string& value) {
+  return const_cast<char*>(value.c_str());
+}
 
 /// A BehaviorEstimate_ whose strings and sequences point into `record` (no copies): valid while
 /// both live, for one dds_write or one to_json.
