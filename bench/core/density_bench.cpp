@@ -4,7 +4,7 @@
 // time and the discrete HMM's online step and batch kernel of the same N. Every case reports
 // `time_per_obs` like core_bench.
 //
-// The model: N = 8 states, D = 3 features, K = 1 (or 2) components, means uniform in [-3, 3),
+// The model: N = 8 states, D = 3 features, K = 1, 2 or 4 components, means uniform in [-3, 3),
 // variances uniform in [0.2, 2.2), π and A rows uniform in [0.05, 1.05) normalised; observations
 // sampled from it (seeded). The discrete cases: augur::random_hmm(8, 16, 1), as in core_bench.
 #include <benchmark/benchmark.h>
@@ -71,11 +71,12 @@ void BM_DensityOnlineStep(benchmark::State& state) {
   }
   state.counters["time_per_obs"] = per_observation(100000.0);
 }
-BENCHMARK(BM_DensityOnlineStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DensityOnlineStep)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
 
 // The same stream through the step as it was before it was made faster (frozen, with the same
-// operations, in tests/core/density_filter_reference.hpp), built for AVX2 and the baseline like
-// the filter: the speed-up measured in the same run.
+// operations, in tests/core/density_filter_reference.hpp; for K > 1 its log-sum-exp step, the one
+// before the mixture step), built for AVX2 and the baseline like the filter: the speed-up
+// measured in the same run.
 __attribute__((target_clones("avx2", "default"), flatten)) void frozen_add(
     augur::test::ReferenceDensityFilter& filter, const double* observation) {
   filter.add(observation);
@@ -85,7 +86,7 @@ void BM_DensityOnlineStepFrozen(benchmark::State& state) {
   const augur::DensityHmm hmm = bench_model(8, static_cast<int>(state.range(0)), 3, 1);
   const augur::FeatureSequence events = augur::sample(hmm, 1, 100000, 2).front().observations;
   for (auto _ : state) {
-    augur::test::ReferenceDensityFilter filter(hmm);
+    augur::test::ReferenceDensityFilter filter(hmm, augur::test::MixtureStep::kLogSumExp);
     double log_p = 0.0;
     for (Eigen::Index t = 0; t < events.rows(); ++t) {
       frozen_add(filter, events.row(t).data());
@@ -95,7 +96,7 @@ void BM_DensityOnlineStepFrozen(benchmark::State& state) {
   }
   state.counters["time_per_obs"] = per_observation(100000.0);
 }
-BENCHMARK(BM_DensityOnlineStepFrozen)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DensityOnlineStepFrozen)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
 
 std::vector<augur::FeatureSequence> bench_sequences(const augur::DensityHmm& hmm, int count,
                                                     int length) {
@@ -114,7 +115,7 @@ void BM_DensityForwardBatch(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(augur::log_likelihoods(hmm, sequences));
   state.counters["time_per_obs"] = per_observation(2000.0 * 50.0);
 }
-BENCHMARK(BM_DensityForwardBatch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DensityForwardBatch)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
 
 // The same batch of 2,000 sequences, but lengths drawn from 1..99 (mean 50): lanes of different
 // lengths, each taking the next sequence as its own ends; K = 1.
@@ -150,7 +151,7 @@ void BM_DensityScalarBatch(benchmark::State& state) {
   }
   state.counters["time_per_obs"] = per_observation(2000.0 * 50.0);
 }
-BENCHMARK(BM_DensityScalarBatch)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_DensityScalarBatch)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMillisecond);
 
 // The discrete HMM of the same N (M = 16 symbols), for ratios measured in the same run: the online
 // step (ForwardFilter::observe over 100,000 events, core_bench's BM_OnlineStep) and batch scoring

@@ -60,7 +60,8 @@ DensityForwardFilter::DensityForwardFilter(const DensityHmm& hmm)
       log_alpha_(hmm.num_states()),
       log_b_(Eigen::VectorXd::Constant(hmm.tables()->padded_states, kNegativeInfinity)),
       emission_(hmm.tables()->padded_states),
-      scratch_(std::max(hmm.tables()->padded_states, hmm.tables()->padded_components)) {}
+      scratch_(std::max({hmm.tables()->padded_states, hmm.tables()->padded_components,
+                         hmm.tables()->components * hmm.tables()->padded_states})) {}
 
 void DensityForwardFilter::reset() {
   alpha_ = Eigen::Map<const Eigen::VectorXd>(tables_->pi.data(), tables_->states);
@@ -88,8 +89,12 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
   const int n = tables.states;
   const Block minus_infinity = {kNegativeInfinity, kNegativeInfinity, kNegativeInfinity,
                                 kNegativeInfinity};
-  // log b_j(o), -inf on the padding.
-  Block log_b[kBlocks];
+  // b̃_j and the smallest of them where b_j > 0 (K = 1); for K > 1 the mixture's b̃_j and the
+  // smallest of its states' largest components (DensityTables::mixture_emissions).
+  Block log_b[kBlocks];  // K = 1: log b_j(o) − best, -inf on the padding
+  Block emission[kBlocks];
+  double best = kNegativeInfinity;
+  Block smallest_emissions = {1.0, 1.0, 1.0, 1.0};
   if (tables.components == 1) {  // padded_components == P: the log-densities of log_densities()
     const double* means = tables.means_by_feature.data();
     const double* precisions = tables.precisions_by_feature.data();
@@ -111,29 +116,37 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
       const Block last = index + static_cast<double>(kPadded - detail::kBlock);
       log_b[kBlocks - 1] = last < static_cast<double>(n) ? log_b[kBlocks - 1] : minus_infinity;
     }
+    Block largest = log_b[0];
+    for (int b = 1; b < kBlocks; ++b) largest = largest < log_b[b] ? log_b[b] : largest;
+    best = largest[0];
+    for (int k = 1; k < detail::kBlock; ++k) best = std::max(best, largest[k]);
+    if (best == kNegativeInfinity) {
+      impossible_ = true;
+      alpha_.setZero();
+      return;
+    }
+    // b̃_j = exp(log b_j − best), and the smallest of them where b_j > 0.
+    for (int b = 0; b < kBlocks; ++b) log_b[b] -= best;
+    detail::exp_nonpositive_blocks<kBlocks>(reinterpret_cast<const double*>(log_b),
+                                            reinterpret_cast<double*>(emission));
+    for (int b = 0; b < kBlocks; ++b) {
+      const Block smaller = emission[b] < smallest_emissions ? emission[b] : smallest_emissions;
+      smallest_emissions = log_b[b] > minus_infinity ? smaller : smallest_emissions;
+    }
   } else {
-    double* buffer = log_b_.data();  // padded with -inf, which log_densities() leaves alone
-    tables.log_densities(observation, buffer, scratch_.data());
-    for (int b = 0; b < kBlocks; ++b) log_b[b] = block_at(buffer + b * detail::kBlock);
-  }
-  Block largest = log_b[0];
-  for (int b = 1; b < kBlocks; ++b) largest = largest < log_b[b] ? log_b[b] : largest;
-  double best = largest[0];
-  for (int k = 1; k < detail::kBlock; ++k) best = std::max(best, largest[k]);
-  if (best == kNegativeInfinity) {
-    impossible_ = true;
-    alpha_.setZero();
-    return;
-  }
-  // b̃_j = exp(log b_j − best), and the smallest of them where b_j > 0.
-  Block emission[kBlocks];
-  for (int b = 0; b < kBlocks; ++b) log_b[b] -= best;
-  detail::exp_nonpositive_blocks<kBlocks>(reinterpret_cast<const double*>(log_b),
-                                          reinterpret_cast<double*>(emission));
-  Block smallest_emissions = {1.0, 1.0, 1.0, 1.0};
-  for (int b = 0; b < kBlocks; ++b) {
-    const Block smaller = emission[b] < smallest_emissions ? emission[b] : smallest_emissions;
-    smallest_emissions = log_b[b] > minus_infinity ? smaller : smallest_emissions;
+    double smallest_mixture = 1.0;
+    best = tables.mixture_emissions(observation, kPadded, emission_.data(), smallest_mixture,
+                                    scratch_.data());
+    if (best == kNegativeInfinity) {
+      impossible_ = true;
+      alpha_.setZero();
+      return;
+    }
+    for (int b = 0; b < kBlocks; ++b) {
+      emission[b] = block_at(emission_.data() + b * detail::kBlock);
+      log_b[b] = minus_infinity;  // unused: the log-space step takes its own (log-sum-exp)
+    }
+    smallest_emissions = Block{0.0, 0.0, 0.0, 0.0} + smallest_mixture;
   }
   // Σ_i α̂(i) a_ij, the sum over i ascending from 0.0: used only if the step is linear;
   // formed after the exponentials are issued, so that it runs while they are in flight.
@@ -158,6 +171,10 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
       (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
              : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
   if (!linear) {
+    if (tables.components > 1) {
+      mixture_log_space_step(observation, first);
+      return;
+    }
     for (int b = 0; b < kBlocks; ++b) block_at(log_b_.data() + b * detail::kBlock) = log_b[b];
     log_space_step(first, best);
     return;
@@ -217,26 +234,37 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_any_size(
     const double* observation, bool first) {
   const detail::DensityTables& tables = *tables_;
   const int n = tables.states;
-  double* log_b = log_b_.data();  // padded to a whole block with -inf
-  tables.log_densities(observation, log_b, scratch_.data());
-  double best = kNegativeInfinity;
-  for (int j = 0; j < n; ++j) best = std::max(best, log_b[j]);
-  if (best == kNegativeInfinity) {
-    impossible_ = true;
-    alpha_.setZero();
-    return;
-  }
-  // b̃_j = exp(log b_j − best) in [0, 1], and the smallest of them where b_j > 0 (0 when one
-  // underflowed: then the step cannot be linear).
-  double* emission = emission_.data();
   const int padded = tables.padded_states;
-  for (int j = 0; j < padded; ++j) log_b[j] -= best;  // -inf padding stays -inf
-  for (int block = 0; block < padded; block += detail::kBlock) {
-    detail::exp_nonpositive(log_b + block, emission + block);
-  }
+  double* emission = emission_.data();
+  double best = kNegativeInfinity;
   double smallest_emission = 1.0;
-  for (int j = 0; j < n; ++j) {
-    if (log_b[j] > kNegativeInfinity) smallest_emission = std::min(smallest_emission, emission[j]);
+  if (tables.components > 1) {  // b̃_j of the mixtures, no logarithm per state
+    best =
+        tables.mixture_emissions(observation, padded, emission, smallest_emission, scratch_.data());
+    if (best == kNegativeInfinity) {
+      impossible_ = true;
+      alpha_.setZero();
+      return;
+    }
+  } else {
+    double* log_b = log_b_.data();  // padded to a whole block with -inf
+    tables.log_densities(observation, log_b, scratch_.data());
+    for (int j = 0; j < n; ++j) best = std::max(best, log_b[j]);
+    if (best == kNegativeInfinity) {
+      impossible_ = true;
+      alpha_.setZero();
+      return;
+    }
+    // b̃_j = exp(log b_j − best) in [0, 1], and the smallest of them where b_j > 0 (0 when one
+    // underflowed: then the step cannot be linear).
+    for (int j = 0; j < padded; ++j) log_b[j] -= best;  // -inf padding stays -inf
+    for (int block = 0; block < padded; block += detail::kBlock) {
+      detail::exp_nonpositive(log_b + block, emission + block);
+    }
+    for (int j = 0; j < n; ++j) {
+      if (log_b[j] > kNegativeInfinity)
+        smallest_emission = std::min(smallest_emission, emission[j]);
+    }
   }
   // Linear when every positive product α̂(i)·a_ij·b̃_j (or π_j·b̃_j) stays above the safe floor.
   const bool linear =
@@ -244,7 +272,11 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_any_size(
       (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
              : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
   if (!linear) {
-    log_space_step(first, best);
+    if (tables.components > 1) {
+      mixture_log_space_step(observation, first);
+    } else {
+      log_space_step(first, best);
+    }
     return;
   }
   double* alpha = alpha_.data();
@@ -269,6 +301,20 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_any_size(
     return;
   }
   log_scale_ += best + std::log(scale);
+}
+
+// The log-space step of a mixture (K > 1) from the log-sum-exp over its components
+// (log_densities(), libm exp and log): the step as it was before mixture_emissions(), so that the
+// rare exact path keeps its numbers. Not cloned, like log_space_step().
+void DensityForwardFilter::mixture_log_space_step(const double* observation, bool first) {
+  const detail::DensityTables& tables = *tables_;
+  const int n = tables.states;
+  double* log_b = log_b_.data();
+  tables.log_densities(observation, log_b, scratch_.data());
+  double best = kNegativeInfinity;  // finite: some component is (mixture_emissions())
+  for (int j = 0; j < n; ++j) best = std::max(best, log_b[j]);
+  for (int j = 0; j < n; ++j) log_b[j] -= best;
+  log_space_step(first, best);
 }
 
 // Log space, exact whatever the range (log_b_ holds log b_j − best: best is added to the scale).

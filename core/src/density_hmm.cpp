@@ -174,6 +174,22 @@ DensityTables::DensityTables(const DensityHmm& hmm)
           precisions[c * static_cast<std::size_t>(dimensions) + d];
     }
   }
+  const auto width = static_cast<std::size_t>(padded_states);
+  const auto count = static_cast<std::size_t>(components);
+  mixture_log_norm.assign(count * width, -std::numeric_limits<double>::infinity());
+  mixture_means.assign(static_cast<std::size_t>(dimensions) * count * width, 0.0);
+  mixture_precisions.assign(static_cast<std::size_t>(dimensions) * count * width, 0.0);
+  for (std::size_t j = 0; j < static_cast<std::size_t>(states); ++j) {
+    for (std::size_t k = 0; k < count; ++k) {
+      const std::size_t c = j * count + k;
+      mixture_log_norm[k * width + j] = log_norm[c];
+      for (std::size_t d = 0; d < static_cast<std::size_t>(dimensions); ++d) {
+        const std::size_t at = (d * count + k) * width + j;
+        mixture_means[at] = means[c * static_cast<std::size_t>(dimensions) + d];
+        mixture_precisions[at] = precisions[c * static_cast<std::size_t>(dimensions) + d];
+      }
+    }
+  }
 }
 
 }  // namespace detail

@@ -116,9 +116,9 @@ __attribute__((target_clones("avx2", "default"))) void density_lanes(
                               0.0);
   double* alpha = storage.data();        // α̂_{t-1}
   double* fresh = alpha + per_state;     // α̂_t
-  double* log_b = fresh + per_state;     // log b_j(O_t), then log b_j − best
+  double* log_b = fresh + per_state;     // log b_j(O_t), then log b_j − best (K > 1: max_k c_jk)
   double* emission = log_b + per_state;  // b̃_j
-  double* parts = emission + per_state;  // log w_jk + log N_jk(O_t), K > 1
+  double* parts = emission + per_state;  // c_jk = log w_jk + log N_jk(O_t), then e_jk; K > 1
   double* observed = parts + static_cast<std::size_t>(cells) * kLanes;  // O_t, feature-major
   const std::vector<double> idle_row(static_cast<std::size_t>(dimensions), 0.0);
   const double* a = tables.A.data();  // a_ij at [i * N + j]
@@ -195,68 +195,81 @@ __attribute__((target_clones("avx2", "default"))) void density_lanes(
         block_at(out + c * kLanes + g * kBlock) = norm - 0.5 * squared[g];
       }
     }
-    if (components > 1) {
-      // log b_j = log-sum-exp over the components (log_sum_exp() in forward_step.hpp): the
-      // largest term, then Σ_k exp(x_k − largest) from 0.0 in k order and largest + log(sum),
-      // exp and log by libm lane by lane (idle lanes skip them).
-      for (int j = 0; j < n; ++j) {
-        const double* x = parts + j * components * kLanes;
-        for (int g = 0; g < kGroups; ++g) {
-          Block largest = minus_infinity;
-          for (int k = 0; k < components; ++k) {
-            const Block value = block_at(x + k * kLanes + g * kBlock);
-            largest = largest < value ? value : largest;
-          }
-          Block sum = zero;
-          for (int k = 0; k < components; ++k) {
-            const Block shifted = block_at(x + k * kLanes + g * kBlock) - largest;
-            Block term = zero;
-            for (int e = 0; e < kBlock; ++e) {
-              if (lanes[g * kBlock + e].active) term[e] = std::exp(shifted[e]);
-            }
-            sum += term;
-          }
-          Block log_sum = zero;
-          for (int e = 0; e < kBlock; ++e) {
-            if (lanes[g * kBlock + e].active) log_sum[e] = std::log(sum[e]);
-          }
-          block_at(log_b + j * kLanes + g * kBlock) =
-              largest == minus_infinity ? minus_infinity : largest + log_sum;
-        }
-      }
-    }
-    // The largest log-density of each lane; b̃_j = exp(log b_j − best) and the smallest b̃_j
-    // where b_j > 0 (from 1.0).
+    // The largest log-density of each lane, b̃_j and the smallest b̃_j that the step's floor test
+    // takes (from 1.0).
     Block best[kGroups];
     Block smallest_emission[kGroups];
-    for (int g = 0; g < kGroups; ++g) {
-      best[g] = block_at(log_b + g * kBlock);
-      smallest_emission[g] = zero + 1.0;
-    }
-    for (int j = 1; j < n; ++j) {
-      for (int g = 0; g < kGroups; ++g) {
-        const Block value = block_at(log_b + j * kLanes + g * kBlock);
-        best[g] = best[g] < value ? value : best[g];
+    for (int g = 0; g < kGroups; ++g) smallest_emission[g] = zero + 1.0;
+    if (components == 1) {
+      // b̃_j = exp(log b_j − best), the smallest b̃_j where b_j > 0.
+      for (int g = 0; g < kGroups; ++g) best[g] = block_at(log_b + g * kBlock);
+      for (int j = 1; j < n; ++j) {
+        for (int g = 0; g < kGroups; ++g) {
+          const Block value = block_at(log_b + j * kLanes + g * kBlock);
+          best[g] = best[g] < value ? value : best[g];
+        }
       }
-    }
-    for (int j = 0; j < n; ++j) {
-      for (int g = 0; g < kGroups; ++g) block_at(log_b + j * kLanes + g * kBlock) -= best[g];
-    }
-    int state = 0;  // the exponentials of kExpStates states' lanes interleaved
-    for (; state + kExpStates <= n; state += kExpStates) {
-      exp_nonpositive_blocks<kExpStates * kGroups>(log_b + state * kLanes,
-                                                   emission + state * kLanes);
-    }
-    for (; state < n; ++state) {
-      exp_nonpositive_blocks<kGroups>(log_b + state * kLanes, emission + state * kLanes);
-    }
-    for (int j = 0; j < n; ++j) {
-      for (int g = 0; g < kGroups; ++g) {
-        const Block b = block_at(emission + j * kLanes + g * kBlock);
-        const Block smaller = b < smallest_emission[g] ? b : smallest_emission[g];
-        smallest_emission[g] = block_at(log_b + j * kLanes + g * kBlock) > minus_infinity
-                                   ? smaller
-                                   : smallest_emission[g];
+      for (int j = 0; j < n; ++j) {
+        for (int g = 0; g < kGroups; ++g) block_at(log_b + j * kLanes + g * kBlock) -= best[g];
+      }
+      int state = 0;  // the exponentials of kExpStates states' lanes interleaved
+      for (; state + kExpStates <= n; state += kExpStates) {
+        exp_nonpositive_blocks<kExpStates * kGroups>(log_b + state * kLanes,
+                                                     emission + state * kLanes);
+      }
+      for (; state < n; ++state) {
+        exp_nonpositive_blocks<kGroups>(log_b + state * kLanes, emission + state * kLanes);
+      }
+      for (int j = 0; j < n; ++j) {
+        for (int g = 0; g < kGroups; ++g) {
+          const Block b = block_at(emission + j * kLanes + g * kBlock);
+          const Block smaller = b < smallest_emission[g] ? b : smallest_emission[g];
+          smallest_emission[g] = block_at(log_b + j * kLanes + g * kBlock) > minus_infinity
+                                     ? smaller
+                                     : smallest_emission[g];
+        }
+      }
+    } else {
+      // The mixture's linear step (DensityTables::mixture_emissions), no logarithm per state:
+      // best = max_jk c_jk, e_jk = exp(c_jk − best), b̃_j = Σ_k e_jk from 0.0 in k order, and
+      // the smallest max_k e_jk over the states with a finite c_jk. log_b holds max_k c_jk.
+      for (int g = 0; g < kGroups; ++g) best[g] = minus_infinity;
+      for (int j = 0; j < n; ++j) {
+        for (int g = 0; g < kGroups; ++g) {
+          Block top = minus_infinity;
+          for (int k = 0; k < components; ++k) {
+            const Block value = block_at(parts + (j * components + k) * kLanes + g * kBlock);
+            top = top < value ? value : top;
+          }
+          block_at(log_b + j * kLanes + g * kBlock) = top;
+          best[g] = best[g] < top ? top : best[g];
+        }
+      }
+      for (int c = 0; c < cells; ++c) {
+        for (int g = 0; g < kGroups; ++g) block_at(parts + c * kLanes + g * kBlock) -= best[g];
+      }
+      int cell = 0;  // the exponentials of kExpStates components' lanes interleaved
+      for (; cell + kExpStates <= cells; cell += kExpStates) {
+        exp_nonpositive_blocks<kExpStates * kGroups>(parts + cell * kLanes, parts + cell * kLanes);
+      }
+      for (; cell < cells; ++cell) {
+        exp_nonpositive_blocks<kGroups>(parts + cell * kLanes, parts + cell * kLanes);
+      }
+      for (int j = 0; j < n; ++j) {
+        for (int g = 0; g < kGroups; ++g) {
+          Block sum = zero;
+          Block peak = zero;
+          for (int k = 0; k < components; ++k) {
+            const Block term = block_at(parts + (j * components + k) * kLanes + g * kBlock);
+            sum += term;
+            peak = peak < term ? term : peak;
+          }
+          block_at(emission + j * kLanes + g * kBlock) = sum;
+          const Block smaller = peak < smallest_emission[g] ? peak : smallest_emission[g];
+          smallest_emission[g] = block_at(log_b + j * kLanes + g * kBlock) > minus_infinity
+                                     ? smaller
+                                     : smallest_emission[g];
+        }
       }
     }
     // α̂_t(j) before scaling: π_j b̃_j on a first step, [Σ_i α̂_{t-1}(i) a_ij] b̃_j (i ascending

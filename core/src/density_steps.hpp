@@ -4,10 +4,12 @@
 #pragma once
 
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "augur/core/density_hmm.hpp"
 #include "forward_step.hpp"
+#include "vector_exp.hpp"
 
 namespace augur::detail {
 
@@ -40,6 +42,12 @@ struct DensityTables {
   std::vector<double> log_norm_padded;
   std::vector<double> means_by_feature;
   std::vector<double> precisions_by_feature;
+  // The same once more, component-major over padded states for mixture_emissions() (K > 1):
+  // entry k*P + j of the log norms, (d*K + k)*P + j of the means and precisions, for
+  // P = padded_states; the padding states have log_norm -inf, mean 0 and precision 0.
+  std::vector<double> mixture_log_norm;
+  std::vector<double> mixture_means;
+  std::vector<double> mixture_precisions;
 
   /// log w_jk + log N(o; μ_jk, σ²_jk) for k = 0..K-1 into out[0..K): the Mahalanobis distance
   /// may overflow to +inf, making a term -inf, never NaN (every precision is finite).
@@ -81,6 +89,80 @@ struct DensityTables {
       return;
     }
     for (int j = 0; j < states; ++j) out[j] = log_sum_exp(scratch + j * components, components);
+  }
+
+  /// The linear step's emissions for K > 1, with no logarithm per state. With
+  /// c_jk = log w_jk + log N(o; μ_jk, σ²_jk) (the arithmetic of log_component_densities()) and
+  /// best = max_jk c_jk, writes b̃_j = Σ_k exp_nonpositive(c_jk − best) (summed over k ascending
+  /// from 0.0; in [0, K], 0 on the padding) into emission[0..P) and sets smallest_emission to the
+  /// smallest max_k exp_nonpositive(c_jk − best) over the states with a finite c_jk (from 1.0);
+  /// returns best (-inf when every c_jk is: o is impossible; then the outputs are unset).
+  /// b_j = e^best · b̃_j. A component that underflowed to 0 beside one of at least 1e-280 in the
+  /// same state changes b̃_j by less than 1e-28 relative, and b̃_j >= max_k, so the linear step's
+  /// floor test on smallest_emission stays conservative. `padded` is padded_states (a constant
+  /// where the caller inlines it), `scratch` holds K·P doubles. Inline, like log_densities().
+  __attribute__((always_inline)) inline double mixture_emissions(const double* observation,
+                                                                 int padded, double* emission,
+                                                                 double& smallest_emission,
+                                                                 double* scratch) const {
+    constexpr double infinity = std::numeric_limits<double>::infinity();
+    const Block minus_infinity = {-infinity, -infinity, -infinity, -infinity};
+    const std::size_t width = static_cast<std::size_t>(padded);
+    const std::size_t cells = static_cast<std::size_t>(components) * width;
+    const Block index = {0.0, 1.0, 2.0, 3.0};
+    Block largest = minus_infinity;
+    for (std::size_t k = 0; k < static_cast<std::size_t>(components); ++k) {
+      for (std::size_t block = 0; block < width; block += kBlock) {
+        Block squared = {0.0, 0.0, 0.0, 0.0};
+        for (int d = 0; d < dimensions; ++d) {
+          const std::size_t at = (static_cast<std::size_t>(d) * components + k) * width + block;
+          const Block difference = observation[d] - block_at(mixture_means.data() + at);
+          squared += difference * difference * block_at(mixture_precisions.data() + at);
+        }
+        Block value = block_at(mixture_log_norm.data() + k * width + block) - 0.5 * squared;
+        // The padding: -inf (its computed value is NaN where (o − 0)² overflows).
+        value = index + static_cast<double>(block) < static_cast<double>(states) ? value
+                                                                                 : minus_infinity;
+        block_at(scratch + k * width + block) = value;
+        largest = largest < value ? value : largest;
+      }
+    }
+    double best = largest[0];
+    for (int e = 1; e < kBlock; ++e) best = best < largest[e] ? largest[e] : best;
+    if (best == -infinity) return best;
+    // Per state, whether a component is finite: the largest c_jk before scaling.
+    for (std::size_t block = 0; block < width; block += kBlock) {
+      Block top = minus_infinity;
+      for (std::size_t k = 0; k < static_cast<std::size_t>(components); ++k) {
+        const Block value = block_at(scratch + k * width + block);
+        top = top < value ? value : top;
+      }
+      block_at(emission + block) = top;
+    }
+    for (std::size_t c = 0; c < cells; c += kBlock) block_at(scratch + c) -= best;
+    std::size_t c = 0;
+    for (; c + 4 * kBlock <= cells; c += 4 * kBlock) {
+      exp_nonpositive_blocks<4>(scratch + c, scratch + c);
+    }
+    for (; c < cells; c += kBlock) exp_nonpositive(scratch + c, scratch + c);
+    Block smallest = {1.0, 1.0, 1.0, 1.0};
+    for (std::size_t block = 0; block < width; block += kBlock) {
+      Block sum = {0.0, 0.0, 0.0, 0.0};
+      Block peak = {0.0, 0.0, 0.0, 0.0};
+      for (std::size_t k = 0; k < static_cast<std::size_t>(components); ++k) {
+        const Block term = block_at(scratch + k * width + block);
+        sum += term;
+        peak = peak < term ? term : peak;
+      }
+      const Block smaller = peak < smallest ? peak : smallest;
+      smallest = block_at(emission + block) > minus_infinity ? smaller : smallest;
+      block_at(emission + block) = sum;
+    }
+    smallest_emission = smallest[0];
+    for (int e = 1; e < kBlock; ++e) {
+      smallest_emission = smallest[e] < smallest_emission ? smallest[e] : smallest_emission;
+    }
+    return best;
   }
 };
 

@@ -17,6 +17,7 @@ set(AUGUR_CORE_TESTS
   mirror_test
   density_hmm_test
   density_lanes_test
+  density_mixture_test
   density_reference_test
   density_training_test
   density_normalizer_test)
@@ -44,6 +45,9 @@ target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/s
 # headers; built like core, without FMA contraction).
 target_include_directories(density_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 target_compile_options(density_lanes_test PRIVATE -ffp-contract=off)
+# The mixture step against long double log space (reads the frozen reference's step count).
+target_include_directories(density_mixture_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+target_compile_options(density_mixture_test PRIVATE -ffp-contract=off)
 
 target_compile_definitions(mirror_test PRIVATE AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
 

@@ -2,7 +2,10 @@
 // (commit 32916e8), frozen with the helpers it called (log_densities, exp_nonpositive, normalize,
 // log_sum_exp), so that tests can check the current filter and the batch lane kernel against it
 // bit for bit. Its floating-point operations are the ones the filter must keep; do not edit it to
-// follow the filter (the exponential's series is the one deliberate exception, marked below). It reads the model's precomputed tables (core/src/density_steps.hpp).
+// follow the filter. Two deliberate exceptions, marked below: the exponential's series, and for
+// K > 1 the mixture's linear step (MixtureStep::kComponentSum, the default; kLogSumExp keeps the
+// step before it, for comparisons to rounding). It reads the model's precomputed tables
+// (core/src/density_steps.hpp).
 #pragma once
 
 #include <Eigen/Core>
@@ -129,15 +132,31 @@ inline void log_densities(const detail::DensityTables& tables, const double* obs
 
 }  // namespace reference
 
+/// How a step of a mixture (K > 1) forms its emissions; K = 1 has one step, the frozen one.
+enum class MixtureStep {
+  /// Since 2026-12 (docs/plugin-abi.md, "What bit-identity holds"): the linear step takes
+  /// b̃_j = Σ_k exp(c_jk − best) with best = max_jk c_jk, c_jk = log w_jk + log N_jk(o), no
+  /// logarithm per state, and is linear when α̂_min · a_min · min_j max_k exp(c_jk − best) stays
+  /// at or above 1e-280 (j over the states with a finite c_jk); otherwise the log-space step of
+  /// kLogSumExp, from the log-sum-exp over the components.
+  kComponentSum,
+  /// Before it: log b_j = log-sum-exp over the components (libm exp and log), then the step of
+  /// K = 1 from log b.
+  kLogSumExp,
+};
+
 class ReferenceDensityFilter {
  public:
-  explicit ReferenceDensityFilter(const DensityHmm& hmm)
-      : tables_(hmm.tables()),
+  explicit ReferenceDensityFilter(const DensityHmm& hmm,
+                                  MixtureStep mixture = MixtureStep::kComponentSum)
+      : mixture_(mixture),
+        tables_(hmm.tables()),
         alpha_(hmm.pi()),
         log_alpha_(hmm.num_states()),
         log_b_(Eigen::VectorXd::Constant(hmm.tables()->padded_states, kNegativeInfinity)),
         emission_(hmm.tables()->padded_states),
-        scratch_(std::max(hmm.tables()->padded_states, hmm.tables()->padded_components)) {}
+        scratch_(std::max(hmm.tables()->padded_states, hmm.tables()->padded_components)),
+        components_(hmm.tables()->padded_components) {}
 
   double log_likelihood() const { return impossible_ ? kNegativeInfinity : log_scale_; }
   bool impossible() const { return impossible_; }
@@ -152,6 +171,10 @@ class ReferenceDensityFilter {
     const bool first = length_ == 0;
     ++length_;
     if (impossible_) return;
+    if (tables.components > 1 && mixture_ == MixtureStep::kComponentSum) {
+      add_mixture(observation, first);
+      return;
+    }
     double* log_b = log_b_.data();
     reference::log_densities(tables, observation, log_b, scratch_.data());
     double best = kNegativeInfinity;
@@ -177,6 +200,75 @@ class ReferenceDensityFilter {
         (first ? tables.pi_min * smallest_emission >= reference::kSafeDensityProduct
                : alpha_min_ * tables.a_min * smallest_emission >= reference::kSafeDensityProduct);
     if (linear) {
+      linear_step(first, best);
+      return;
+    }
+    log_space_step(first, best);
+  }
+
+ private:
+  static constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
+
+  // The deliberate change for K > 1 (MixtureStep::kComponentSum), scalar: every c_jk, their
+  // largest, e_jk = exp(c_jk − best) four at a time, b̃_j = Σ_k e_jk from 0.0 in k order, the
+  // floor test on min_j max_k e_jk over the states with a finite c_jk; the log-space step from
+  // the log-sum-exp over the components when the step is not linear.
+  void add_mixture(const double* observation, bool first) {
+    const detail::DensityTables& tables = *tables_;
+    const int n = tables.states;
+    const int k_count = tables.components;
+    double* parts = scratch_.data();
+    reference::log_densities(tables, observation, log_b_.data(), parts);  // parts: every c_jk
+    const int cells = n * k_count;
+    double best = kNegativeInfinity;
+    for (int c = 0; c < cells; ++c) best = std::max(best, parts[c]);
+    if (best == kNegativeInfinity) {
+      impossible_ = true;
+      alpha_.setZero();
+      return;
+    }
+    for (int c = 0; c < cells; ++c) components_[c] = parts[c] - best;
+    for (int c = cells; c < components_.size(); ++c) components_[c] = kNegativeInfinity;
+    for (int c = 0; c < cells; c += reference::kBlock) {
+      reference::exp_nonpositive(components_.data() + c, components_.data() + c);
+    }
+    double smallest_emission = 1.0;
+    for (int j = 0; j < n; ++j) {
+      double sum = 0.0;
+      double largest = 0.0;
+      bool finite = false;
+      for (int k = 0; k < k_count; ++k) {
+        sum += components_[j * k_count + k];
+        largest = std::max(largest, components_[j * k_count + k]);
+        finite = finite || parts[j * k_count + k] > kNegativeInfinity;
+      }
+      emission_[j] = sum;
+      if (finite) smallest_emission = std::min(smallest_emission, largest);
+    }
+    for (int j = n; j < tables.padded_states; ++j) emission_[j] = 0.0;
+    const bool linear =
+        !in_log_ &&
+        (first ? tables.pi_min * smallest_emission >= reference::kSafeDensityProduct
+               : alpha_min_ * tables.a_min * smallest_emission >= reference::kSafeDensityProduct);
+    if (linear) {
+      linear_step(first, best);
+      return;
+    }
+    double* log_b = log_b_.data();
+    reference::log_densities(tables, observation, log_b, scratch_.data());
+    best = kNegativeInfinity;
+    for (int j = 0; j < n; ++j) best = std::max(best, log_b[j]);
+    for (int j = 0; j < n; ++j) log_b[j] -= best;
+    log_space_step(first, best);
+  }
+
+  // The frozen linear step from emission_ (b̃_j).
+  void linear_step(bool first, double best) {
+    const detail::DensityTables& tables = *tables_;
+    const int n = tables.states;
+    const int padded = tables.padded_states;
+    double* emission = emission_.data();
+    {
       double* alpha = alpha_.data();
       if (first) {
         for (int j = 0; j < n; ++j) alpha[j] = tables.pi[static_cast<std::size_t>(j)] * emission[j];
@@ -198,8 +290,14 @@ class ReferenceDensityFilter {
         return;
       }
       log_scale_ += best + std::log(scale);
-      return;
     }
+  }
+
+  // The frozen log-space step from log_b_ (log b_j − best).
+  void log_space_step(bool first, double best) {
+    const detail::DensityTables& tables = *tables_;
+    const int n = tables.states;
+    const double* log_b = log_b_.data();
     ++log_steps_;
     double* terms = scratch_.data();
     // std::log, as the filter takes it since exported plugins replay it (not Eigen's own log).
@@ -233,14 +331,14 @@ class ReferenceDensityFilter {
     alpha_min_ = std::exp(smallest_log);
   }
 
- private:
-  static constexpr double kNegativeInfinity = -std::numeric_limits<double>::infinity();
+  MixtureStep mixture_;
   std::shared_ptr<const detail::DensityTables> tables_;
   Eigen::VectorXd alpha_;
   Eigen::VectorXd log_alpha_;
   Eigen::VectorXd log_b_;
   Eigen::VectorXd emission_;
   Eigen::VectorXd scratch_;
+  Eigen::VectorXd components_;  // K > 1: e_jk, padded to whole blocks
   double alpha_min_ = 0.0;
   bool in_log_ = false;
   bool impossible_ = false;

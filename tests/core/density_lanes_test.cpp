@@ -1,5 +1,6 @@
 // density_lanes_test.cpp: bit-identity of the density forward step: DensityForwardFilter against
-// its frozen earlier version (density_filter_reference.hpp), and batch scoring (the lane kernel,
+// its frozen earlier version (density_filter_reference.hpp; for K > 1 its mixture step), and
+// batch scoring (the lane kernel,
 // core/src/density_lanes.cpp) against the filter, on random models and sequences of every
 // length, with outliers that force log-space steps and observations that make a sequence
 // impossible.
@@ -170,10 +171,10 @@ TEST(DensityNumerics, InterleavedExpHasTheBitsOfTheBlockExp) {
 
 TEST(DensityFilter, StepsHaveTheBitsOfTheFrozenStep) {
   // N = 1..20 covers every register layout of the step (4, 8, 12 and 16 padded states) and the
-  // general one; K = 1..3, D = 1..5.
+  // general one; K = 1..4 (K > 1: the mixture step), D = 1..5.
   int sequences = 0;
   for (int n = 1; n <= 20; ++n) {
-    for (int k = 1; k <= 3; ++k) {
+    for (int k = 1; k <= 4; ++k) {
       const std::uint64_t seed = static_cast<std::uint64_t>(100 * n + k);
       const int d = 1 + static_cast<int>(seed % 5);
       const DensityHmm hmm = (n + k) % 3 == 0 ? sparse_density_hmm(n, k, d, seed, 0.3)
@@ -184,7 +185,7 @@ TEST(DensityFilter, StepsHaveTheBitsOfTheFrozenStep) {
       }
     }
   }
-  EXPECT_EQ(sequences, 720);
+  EXPECT_EQ(sequences, 960);
 }
 
 TEST(DensityFilter, ExtremeModelsHaveTheBitsOfTheFrozenStep) {
@@ -196,12 +197,12 @@ TEST(DensityFilter, ExtremeModelsHaveTheBitsOfTheFrozenStep) {
 }
 
 TEST(DensityLanes, BatchHasTheFilterBitsOnRandomModelsAndLengths) {
-  // 3,600 sequences of lengths 0..200 over 72 models: N = 1..16, K = 1..3, D = 1..5.
+  // 4,800 sequences of lengths 0..200 over 96 models: N = 1..16, K = 1..4, D = 1..5.
   int impossible = 0;
   int log_space = 0;
   int count = 0;
   for (int n = 1; n <= 16; n += (n < 4 ? 1 : 3)) {
-    for (int k = 1; k <= 3; ++k) {
+    for (int k = 1; k <= 4; ++k) {
       for (int variant = 0; variant < 3; ++variant) {
         const std::uint64_t seed = static_cast<std::uint64_t>(1000 * n + 10 * k + variant);
         const int d = 1 + static_cast<int>((seed / 10 + variant) % 5);
@@ -217,11 +218,47 @@ TEST(DensityLanes, BatchHasTheFilterBitsOnRandomModelsAndLengths) {
       }
     }
   }
-  EXPECT_EQ(count, 3600);
+  EXPECT_EQ(count, 4800);
   // The mix exercised every way out of a lane.
   EXPECT_GT(impossible, 20);
   EXPECT_GT(log_space, 200);
   std::printf("%d impossible, %d with a log-space step\n", impossible, log_space);
+}
+
+// Mixtures whose components are e^700 and more apart, by weight (1 beside 1e-305), by spread
+// (variance 1e-300 beside 1) or by place (means 150 apart: one component underflows while another
+// carries the state), with structural zeros in A: the filter has the frozen mixture step's bits
+// after every observation, and batches of mixed lengths have the filter's.
+TEST(DensityLanes, ExtremeMixturesHaveTheFilterBits) {
+  int log_space = 0;
+  for (int n : {2, 7, 8, 18}) {
+    for (int k : {2, 3, 4}) {
+      for (int kind = 1; kind <= 3; ++kind) {
+        const auto seed = static_cast<std::uint64_t>(500 * n + 50 * k + kind);
+        const DensityHmm base = sparse_density_hmm(n, k, 1 + kind, seed, 0.3);
+        std::vector<GaussianMixture> emissions = base.emissions();
+        for (GaussianMixture& mixture : emissions) {
+          for (int c = 1; c < k; c += 2) {
+            if (kind == 1) mixture.weights(c) = 1e-305;
+            if (kind == 2) mixture.variances.row(c).setConstant(1e-300);
+          }
+          if (kind == 3) {
+            for (int c = 0; c < k; ++c) mixture.means.row(c).array() += 150.0 * (c % 3);
+          }
+          mixture.weights /= mixture.weights.sum();
+        }
+        const DensityHmm hmm(base.pi(), base.A(), emissions);
+        const std::vector<FeatureSequence> xs = random_sequences(hmm, 40, 150, seed + 1, 0.02);
+        const std::string label =
+            "N=" + std::to_string(n) + " K=" + std::to_string(k) + " kind " + std::to_string(kind);
+        expect_batch_matches_filter(hmm, xs, label, nullptr, &log_space);
+        for (std::size_t s = 0; s < 10; ++s) {
+          EXPECT_TRUE(filter_matches_reference(hmm, xs[s])) << label << ", sequence " << s;
+        }
+      }
+    }
+  }
+  EXPECT_GT(log_space, 100);
 }
 
 // States e^1080 apart: every sequence longer than one step leaves the lanes for the filter.

@@ -368,21 +368,59 @@ static double log_sum_exp(const double* x, int n) {
   return largest + log(sum);
 }
 
-/* log b_j(o) for every state (DensityTables::log_densities). */
-static void log_densities(const double* o, double* out) {
-  double scratch[N_CELLS];
-  int c, d, j;
+/* c_jk = log w_jk + log N(o; mu_jk, var_jk) for every component c = j*K + k. */
+static void component_log_densities(const double* o, double* out) {
+  int c, d;
   for (c = 0; c < N_CELLS; ++c) {
     double squared = 0.0;
     for (d = 0; d < N_DIMENSIONS; ++d) {
       const double difference = o[d] - MEANS[c * N_DIMENSIONS + d];
       squared += difference * difference * PRECISIONS[c * N_DIMENSIONS + d];
     }
-    scratch[c] = LOG_NORM[c] - 0.5 * squared;
+    out[c] = LOG_NORM[c] - 0.5 * squared;
   }
+}
+
+/* log b_j(o) for every state (DensityTables::log_densities). */
+static void log_densities(const double* o, double* out) {
+  double scratch[N_CELLS];
+  int j;
+  component_log_densities(o, scratch);
   for (j = 0; j < N_STATES; ++j) {
     out[j] = N_COMPONENTS == 1 ? scratch[j] : log_sum_exp(scratch + j * N_COMPONENTS, N_COMPONENTS);
   }
+}
+
+/* The linear step's emissions of a mixture, K > 1 (DensityTables::mixture_emissions): with
+ * best = max_jk c_jk, emission[j] = sum_k exp_nonpositive(c_jk - best) over k ascending from 0.0,
+ * and *smallest_emission the smallest max_k exp_nonpositive(c_jk - best) over the states with a
+ * finite c_jk (from 1.0). Returns best (-inf: o is impossible). */
+static double mixture_emissions(const double* o, double* emission, double* smallest_emission) {
+  double parts[N_CELLS], top[N_STATES];
+  double best = -INFINITY;
+  int j, k;
+  component_log_densities(o, parts);
+  for (j = 0; j < N_STATES; ++j) {
+    top[j] = -INFINITY;
+    for (k = 0; k < N_COMPONENTS; ++k) {
+      const double value = parts[j * N_COMPONENTS + k];
+      top[j] = top[j] < value ? value : top[j];
+    }
+    best = best < top[j] ? top[j] : best;
+  }
+  if (best == -INFINITY) return best;
+  *smallest_emission = 1.0;
+  for (j = 0; j < N_STATES; ++j) {
+    double sum = 0.0, peak = 0.0;
+    for (k = 0; k < N_COMPONENTS; ++k) {
+      const double term = exp_nonpositive(parts[j * N_COMPONENTS + k] - best);
+      sum += term;
+      peak = peak < term ? term : peak;
+    }
+    emission[j] = sum;
+    if (top[j] > -INFINITY && peak < *smallest_emission) *smallest_emission = peak;
+  }
+  return best;
 }
 
 /* Divides alpha by its sum and returns the sum (detail::normalize); *smallest is the smallest
@@ -414,17 +452,23 @@ static void forward_step(augur_plugin_session* s, const double* o) {
   int i, j, linear;
   ++s->length;
   if (s->impossible) return;
-  log_densities(o, log_b);
-  for (j = 0; j < N_STATES; ++j) best = best < log_b[j] ? log_b[j] : best;
+  if (N_COMPONENTS == 1) {
+    log_densities(o, log_b);
+    for (j = 0; j < N_STATES; ++j) best = best < log_b[j] ? log_b[j] : best;
+  } else {
+    best = mixture_emissions(o, emission, &smallest_emission);
+  }
   if (best == -INFINITY) {
     s->impossible = 1;
     for (j = 0; j < N_STATES; ++j) s->alpha[j] = 0.0;
     return;
   }
-  for (j = 0; j < N_STATES; ++j) log_b[j] -= best;
-  for (j = 0; j < N_STATES; ++j) emission[j] = exp_nonpositive(log_b[j]);
-  for (j = 0; j < N_STATES; ++j) {
-    if (log_b[j] > -INFINITY && emission[j] < smallest_emission) smallest_emission = emission[j];
+  if (N_COMPONENTS == 1) {
+    for (j = 0; j < N_STATES; ++j) log_b[j] -= best;
+    for (j = 0; j < N_STATES; ++j) emission[j] = exp_nonpositive(log_b[j]);
+    for (j = 0; j < N_STATES; ++j) {
+      if (log_b[j] > -INFINITY && emission[j] < smallest_emission) smallest_emission = emission[j];
+    }
   }
   linear = !s->in_log && (first ? PI_MIN * smallest_emission >= SAFE_DENSITY_PRODUCT
                                 : s->alpha_min * A_MIN * smallest_emission >= SAFE_DENSITY_PRODUCT);
@@ -449,7 +493,14 @@ static void forward_step(augur_plugin_session* s, const double* o) {
     s->log_scale += best + log(scale);
     return;
   }
-  /* Log space, exact whatever the range (log_b holds log b_j - best). */
+  /* Log space, exact whatever the range (log_b holds log b_j - best). For K > 1, log b_j by
+   * log-sum-exp over the components (DensityForwardFilter::mixture_log_space_step). */
+  if (N_COMPONENTS > 1) {
+    log_densities(o, log_b);
+    best = -INFINITY;
+    for (j = 0; j < N_STATES; ++j) best = best < log_b[j] ? log_b[j] : best;
+    for (j = 0; j < N_STATES; ++j) log_b[j] -= best;
+  }
   for (i = 0; i < N_STATES; ++i) previous[i] = s->in_log ? s->log_alpha[i] : log(s->alpha[i]);
   for (j = 0; j < N_STATES; ++j) {
     if (first) {
@@ -628,8 +679,7 @@ PluginProject generate_plugin_project(const BehaviorModel& model) {
              })
     << "};\n\n"
     << "/* Bounds on log max_O P(O_1..t) for t = 1..NORMALIZER_LENGTH, computed by augur core. */\n"
-    << normalizer_tables(model.normalizer)
-    << kBody;
+    << normalizer_tables(model.normalizer) << kBody;
   project.source = c.str();
 
   project.cmake_lists = cmake_lists(model.name, project.source_name);
@@ -709,8 +759,7 @@ PluginProject generate_plugin_project(const DensityBehaviorModel& model) {
     << "/* Bounds on log max_O p(O_1..t) (a density: may be positive) for t = "
        "1..NORMALIZER_LENGTH,\n"
     << " * computed by augur core. */\n"
-    << normalizer_tables(model.normalizer)
-    << kDensityBody;
+    << normalizer_tables(model.normalizer) << kDensityBody;
   project.source = c.str();
   project.cmake_lists = cmake_lists(model.name, project.source_name);
   return project;

@@ -78,12 +78,15 @@ class DensityForwardFilter {
   void add_any_size(const double* observation, bool first);
   // The log-space step from log_b_ (log b_j − best).
   void log_space_step(bool first, double best);
+  // For K > 1: log_b_ by log-sum-exp over the components, then log_space_step().
+  void mixture_log_space_step(const double* observation, bool first);
 
   std::shared_ptr<const detail::DensityTables> tables_;
   Eigen::VectorXd alpha_;      // α̂_t, summing to 1 (valid unless in_log_)
   Eigen::VectorXd log_alpha_;  // log α̂_t, while in log space
   Eigen::VectorXd log_b_;      // scratch: log b_j(o_t), padded with -inf to whole blocks
-  Eigen::VectorXd emission_;   // scratch: b̃_j = exp(log b_j − max_i log b_i), padded
+  Eigen::VectorXd emission_;   // scratch: b̃_j = exp(log b_j − max_i log b_i), padded (K > 1:
+                               // Σ_k exp(c_jk − max c), DensityTables::mixture_emissions)
   Eigen::VectorXd scratch_;
   double alpha_min_ = 0.0;  // smallest positive α̂_t(i)
   bool in_log_ = false;
