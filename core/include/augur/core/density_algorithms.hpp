@@ -35,8 +35,11 @@ void check_features(int dimensions, const FeatureSequence& observations,
 /// Each step factors the largest log-density out (b̃_j = exp(log b_j(o) − max_i log b_i(o)), so
 /// the linear arithmetic never sees a density above 1) and runs in linear scaled arithmetic when
 /// that is exact to rounding: every positive product α̂(i)·a_ij·b̃_j at or above 1e-280, checked
-/// from the smallest positive α̂, a_ij and b̃_j. Otherwise (a state whose density is some e^-640
-/// below the best one's) the step runs in log space, exactly. So log p(O) is finite for every
+/// from the smallest positive α̂, a_ij and b̃_j. For a mixture (K > 1) the largest term is the
+/// largest component's, c = max_jk log w_jk N_jk(o), and b̃_j = Σ_k exp(log w_jk N_jk(o) − c)
+/// (no logarithm per state; b̃_j in [0, K]), checked from the smallest max_k of those terms.
+/// Otherwise (a state whose density is some e^-640 below the best one's) the step runs in log
+/// space, exactly, from log b_j by log-sum-exp over the components. So log p(O) is finite for every
 /// observation a state's density does not underflow on, and a result never depends on how the
 /// sequence was cut: batch scoring runs these very steps.
 ///
@@ -108,8 +111,8 @@ double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations
 /// the next sequence when its own ends, so sequences of different lengths share the lanes. A
 /// sequence that needs a log-space step, and the last two or fewer still running, are finished by
 /// the filter from the exact state their lane reached. With K = 1 this scores a batch faster than
-/// the filter one sequence at a time (bench/README.md, "Density HMMs"); with K > 1 the libm exp
-/// and log calls of the mixtures' log-sum-exp, the same in both, take most of the time.
+/// the filter one sequence at a time (bench/README.md, "Density HMMs"), and with K > 1 too (the
+/// components' exponentials eight lanes at a time).
 /// @throws std::invalid_argument when threads < 1, or naming the sequence of a bad value.
 std::vector<double> log_likelihoods(const DensityHmm& hmm,
                                     const std::vector<FeatureSequence>& sequences, int threads = 1);
