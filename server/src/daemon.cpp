@@ -441,8 +441,12 @@ bool Daemon::threads_progressing() {
     limit = std::max(limit, std::chrono::duration_cast<std::chrono::steady_clock::duration>(
                                 *systemd_.watchdog_interval() / 2));
   }
+  // The ingest thread progresses while it comes round its loop, takes batch after batch of a
+  // long drain, or waits on a full worker queue that its (slow but working) worker empties: an
+  // overloaded augurd slows its senders down through reliable QoS, it is not hung.
   const std::int64_t since_ingest_ns =
-      steady_now_ns() - ingest_heartbeat_ns_.load(std::memory_order_relaxed);
+      steady_now_ns() -
+      std::max(ingest_heartbeat_ns_.load(std::memory_order_relaxed), pool_->producer_progress_ns());
   std::string stuck;
   if (since_ingest_ns > std::chrono::duration_cast<std::chrono::nanoseconds>(limit).count()) {
     stuck = "the ingest thread (augur-ingest)";

@@ -27,7 +27,8 @@ std::uint64_t mix(std::uint64_t x) {
 }
 }  // namespace
 
-WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink) : inline_(config.workers == 0) {
+WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink)
+    : inline_(config.workers == 0) {
   const auto count = static_cast<std::uint32_t>(std::max(1, config.workers));
   const std::uint32_t per_shard = (config.max_agents + count - 1) / count;
   for (std::uint32_t i = 0; i < count; ++i) {
@@ -41,13 +42,15 @@ WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink) : inline_
   for (std::size_t i = 0; i < workers_.size(); ++i) {
     Worker* raw = workers_[i].get();
     raw->heartbeat_ns = steady_ns(std::chrono::steady_clock::now());
-    raw->thread = std::thread([raw] { run(*raw); });
+    raw->thread = std::thread([this, raw, i] { run(*raw, i); });
     // Named so that `top -H`, gdb and the watchdog's log line can tell the workers apart.
     pthread_setname_np(raw->thread.native_handle(), ("augur-worker-" + std::to_string(i)).c_str());
   }
 }
 
-WorkerPool::~WorkerPool() { stop(); }
+WorkerPool::~WorkerPool() {
+  stop();
+}
 
 std::size_t WorkerPool::shard_of(std::uint64_t agent_id) const {
   return static_cast<std::size_t>(mix(agent_id) % workers_.size());
@@ -58,7 +61,11 @@ void WorkerPool::post(std::size_t worker, ShardMessage message) {
     if (!stopped_) workers_[worker]->shard->handle(message, std::chrono::steady_clock::now());
     return;
   }
+  producer_waits_on_.store(static_cast<int>(worker), std::memory_order_relaxed);
   workers_[worker]->queue->push(std::move(message));
+  producer_waits_on_.store(-1, std::memory_order_relaxed);
+  producer_progress_ns_.store(steady_ns(std::chrono::steady_clock::now()),
+                              std::memory_order_relaxed);
 }
 
 std::optional<std::size_t> WorkerPool::stalled_worker(
@@ -85,13 +92,17 @@ void WorkerPool::stop() {
   }
 }
 
-void WorkerPool::run(Worker& worker) {
+void WorkerPool::run(Worker& worker, std::size_t index) {
   auto next_sweep = std::chrono::steady_clock::now() + kIdleSweepPeriod;
   ShardMessage message;
   while (true) {
     const bool got = worker.queue->pop(message, kIdleSweepPeriod);
     const auto now = std::chrono::steady_clock::now();
     worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);
+    if (got && producer_waits_on_.load(std::memory_order_relaxed) == static_cast<int>(index)) {
+      // The slot just freed lets the waiting producer on: that is its progress too.
+      producer_progress_ns_.store(steady_ns(now), std::memory_order_relaxed);
+    }
     if (got) {
       if (std::holds_alternative<std::monostate>(message)) return;
       worker.shard->handle(message, now);

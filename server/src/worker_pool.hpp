@@ -48,6 +48,13 @@ class WorkerPool {
   /// when idle) for longer than `limit`: a hung model or plugin. Nothing in inline mode, where
   /// the ingest thread's own heartbeat covers the shard.
   std::optional<std::size_t> stalled_worker(std::chrono::steady_clock::duration limit) const;
+  /// When the producer (the ingest thread) last made progress posting: a post() returned, or,
+  /// while post() waits on a full queue, that queue's worker took a message from it (so a slow
+  /// but working worker keeps a waiting producer alive; a producer stuck elsewhere does not
+  /// count). Steady clock, ns; 0 before the first post.
+  std::int64_t producer_progress_ns() const {
+    return producer_progress_ns_.load(std::memory_order_relaxed);
+  }
 
  private:
   struct Worker {
@@ -57,9 +64,11 @@ class WorkerPool {
     std::thread thread;
     std::atomic<std::int64_t> heartbeat_ns{0};  // steady clock, stamped by the worker each round
   };
-  static void run(Worker& worker);
+  void run(Worker& worker, std::size_t index);
 
   std::vector<std::unique_ptr<Worker>> workers_;
+  std::atomic<int> producer_waits_on_{-1};  // the worker whose queue post() is pushing to
+  std::atomic<std::int64_t> producer_progress_ns_{0};
   bool inline_ = false;
   bool stopped_ = false;
 };

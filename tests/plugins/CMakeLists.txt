@@ -41,6 +41,8 @@ augur_test_plugin(tp_density_bad_dims TP_DENSITY_BAD_DIMS)
 augur_test_plugin(tp_density_bad_weights TP_DENSITY_BAD_WEIGHTS)
 # An old plugin: built against ABI 1.0's plugin.h, frozen in abi_1_0/, ahead of the current one.
 augur_test_plugin(tp_abi_1_0 TP_NAME="old_abi" TP_ABI_1_0)
+# A slow but working model (500 µs per symbol), for augurd's overload test (tests/server).
+augur_test_plugin(tp_slow TP_NAME="slow" TP_SLOW_US=500)
 target_include_directories(tp_abi_1_0 BEFORE PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/abi_1_0)
 
 # Exported plugins of two reference HMMs (one with structural zeros, one scored past its normaliser table).

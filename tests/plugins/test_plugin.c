@@ -21,10 +21,14 @@
  * TP_OBSERVE_FEATURES_ONLY (observe_features on a plugin of symbols, feature_dimension 0),
  * TP_DENSITY_BAD_DIMS (density HMM with D = 3), TP_DENSITY_BAD_WEIGHTS (weights summing to 0.5).
  * TP_ABI_1_0 changes nothing here: it is built against the frozen ABI 1.0 header
- * (tests/plugins/abi_1_0), as an old plugin was.
+ * (tests/plugins/abi_1_0), as an old plugin was. TP_SLOW_US=N makes every observe_symbol take
+ * N microseconds (a slow model that still works, for augurd's overload tests).
  */
 #include <math.h>
 #include <stdlib.h>
+#ifdef TP_SLOW_US
+#include <time.h>
+#endif
 
 #include "augur/plugin.h"
 
@@ -77,6 +81,10 @@ __attribute__((unused)) static int32_t observe_symbol(augur_plugin_session* s, i
                                                       augur_plugin_score* out, double* next,
                                                       uint32_t capacity) {
   uint32_t k;
+#ifdef TP_SLOW_US
+  const struct timespec pause = {0, (long)(TP_SLOW_US) * 1000L};
+  nanosleep(&pause, NULL);
+#endif
   if (symbol < 0 || symbol >= (int32_t)TP_M) return AUGUR_PLUGIN_E_SYMBOL;
   ++s->length;
   out->log_p = -(double)s->length * (double)TP_VERSION;

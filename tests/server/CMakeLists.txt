@@ -80,6 +80,11 @@ if(TARGET augur AND TARGET augur-sim)
     AUGUR_SIM_PATH="$<TARGET_FILE:augur-sim>"
     AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(augur_reliability_system_test augurd augur augur-sim)
+  if(TARGET tp_slow)  # a slow model (tests/plugins), for the overload test
+    target_compile_definitions(augur_reliability_system_test PRIVATE
+      AUGUR_SLOW_PLUGIN_PATH="$<TARGET_FILE:tp_slow>")
+    add_dependencies(augur_reliability_system_test tp_slow)
+  endif()
   augur_strict_warnings(augur_reliability_system_test)
   gtest_discover_tests(augur_reliability_system_test PROPERTIES LABELS "system" TIMEOUT 120
     DISCOVERY_TIMEOUT 30)

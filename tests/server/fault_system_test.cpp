@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -101,6 +102,54 @@ TEST(FaultSystem, HungThreadStopsTheWatchdog) {
   EXPECT_EQ(count_of(log, "watchdog pings resume"), 2u);
   EXPECT_TRUE(daemon.process().running());
 }
+
+#ifdef AUGUR_SLOW_PLUGIN_PATH
+// An overloaded augurd is slow, not hung: with a model that takes 0.5 ms per symbol and a
+// sender that keeps its reader full for 6 s, the ingest thread spends seconds in one drain,
+// waiting on the worker's full queue, while the worker works through it. The watchdog pings
+// must go on (they used to stop after 2 s, and systemd would restart augurd).
+TEST(FaultSystem, OverloadedDaemonKeepsTheWatchdogFed) {
+  TempDir models;
+  TempDir run_dir;
+  fs::copy_file(AUGUR_SLOW_PLUGIN_PATH, models.file("slow.so"));
+  NotifySocket notify(run_dir.file("notify"));
+  setenv("NOTIFY_SOCKET", run_dir.file("notify").c_str(), 1);
+  setenv("WATCHDOG_USEC", "1000000", 1);  // pings every 0.5 s; a thread is hung after 2 s
+  Daemon daemon(142, models.path(), {"--workers", "1"});
+  unsetenv("NOTIFY_SOCKET");
+  unsetenv("WATCHDOG_USEC");
+  ASSERT_THAT(notify.collect(2s), HasSubstr("WATCHDOG=1")) << daemon.log();
+  TestBus bus(142);
+  bus.wait_for_daemon();
+
+  std::atomic<bool> flooding{true};
+  std::thread sender([&] {
+    std::uint64_t sequence = 0;
+    while (flooding) {
+      ++sequence;
+      try {
+        bus.publish_observation(1 + sequence % 8, "test", static_cast<std::uint32_t>(sequence % 4),
+                                sequence, 1.0 + 1e-3 * static_cast<double>(sequence));
+      } catch (const std::exception&) {
+        // A write that timed out on the full reader: the back-pressure this test wants.
+      }
+    }
+  });
+  std::string pings;
+  for (int second = 0; second < 6; ++second) {
+    const std::string window = notify.collect(1000ms);
+    pings += window;
+    EXPECT_THAT(window, HasSubstr("WATCHDOG=1")) << "no ping in second " << second;
+  }
+  flooding = false;
+  sender.join();
+  const std::string log = daemon.log();
+  EXPECT_THAT(log, Not(HasSubstr("withholding the watchdog ping"))) << log;
+  EXPECT_TRUE(daemon.process().running());
+  // The model did run: the daemon received far more than the worker could score meanwhile.
+  EXPECT_GT(bus.stats().at("observations_received").get<std::uint64_t>(), 4000u);
+}
+#endif
 
 // augurd killed with SIGKILL while the simulator streams and `augur watch` runs: a new augurd
 // is back with its catalogue within 2 s, and the same simulator and watch processes carry on
