@@ -75,12 +75,14 @@ sigset_t service_signals() {
   return set;
 }
 
-/// Takes every sample `reader` holds, 64 at a time: `use(sample, info, taken_ns)` for each valid
-/// one while the batch is on loan, then `after_batch()` once its loan is returned.
+/// Takes every sample `reader` holds, 64 at a time, until it is empty or `stop` is set:
+/// `use(sample, info, taken_ns)` for each valid one while the batch is on loan, then
+/// `after_batch()` once its loan is returned.
 template <class Sample, class Use, class AfterBatch>
-void take_all(dds_entity_t reader, const Use& use, const AfterBatch& after_batch) {
+void take_all(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use,
+              const AfterBatch& after_batch) {
   constexpr int kBatch = 64;
-  while (true) {
+  while (!stop.load(std::memory_order_relaxed)) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
     const int count = dds_take(reader, samples, infos, kBatch, kBatch);
@@ -99,10 +101,11 @@ void take_all(dds_entity_t reader, const Use& use, const AfterBatch& after_batch
 /// sample's inputs to its workers' buckets, and each batch's buckets are posted to their workers
 /// before the next batch is taken.
 template <class Sample, class Input, class Sort>
-void take_into_workers(dds_entity_t reader, WorkerPool& pool, const Sort& sort) {
+void take_into_workers(dds_entity_t reader, const std::atomic<bool>& stop, WorkerPool& pool,
+                       const Sort& sort) {
   std::vector<std::vector<Input>> buckets(pool.size());
   take_all<Sample>(
-      reader,
+      reader, stop,
       [&](const Sample& sample, const dds_sample_info_t& info, std::int64_t taken_ns) {
         sort(sample, info, taken_ns, buckets);
       },
@@ -244,7 +247,7 @@ bool Daemon::admit_sample(std::uint32_t entries, const dds::Header& header) {
 
 void Daemon::take_tracks(dds_entity_t reader) {
   take_into_workers<dds::TrackArray, TrackInput>(
-      reader, *pool_,
+      reader, stop_, *pool_,
       [this, reader](const dds::TrackArray& frame, const dds_sample_info_t& info,
                      std::int64_t taken_ns, auto& buckets) {
         if (!admit_sample(frame.tracks._length, frame.header)) return;
@@ -275,7 +278,7 @@ void Daemon::take_tracks(dds_entity_t reader) {
 
 void Daemon::take_observations(dds_entity_t reader) {
   take_into_workers<dds::ObservationArray, ObservationInput>(
-      reader, *pool_,
+      reader, stop_, *pool_,
       [this, reader](const dds::ObservationArray& batch, const dds_sample_info_t& info,
                      std::int64_t taken_ns, auto& buckets) {
         if (!admit_sample(batch.observations._length, batch.header)) return;
@@ -302,7 +305,7 @@ void Daemon::take_observations(dds_entity_t reader) {
 
 void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
   take_all<dds::ControlRequest>(
-      reader,
+      reader, stop_,
       [&](const dds::ControlRequest& request, const dds_sample_info_t&, std::int64_t) {
         try {
           control_->handle(request, channel);
@@ -316,7 +319,7 @@ void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel cha
 void Daemon::take_service_requests() {
   const auto now = std::chrono::steady_clock::now();
   take_all<dds::ControlServiceRequest>(
-      endpoints_->service_request_reader(),
+      endpoints_->service_request_reader(), stop_,
       [&](const dds::ControlServiceRequest& call, const dds_sample_info_t& info, std::int64_t) {
         PendingServiceCall pending;
         pending.reply_to = endpoints_->service_client_of(info.publication_handle);

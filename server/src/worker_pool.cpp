@@ -86,6 +86,9 @@ void WorkerPool::stop() {
   if (stopped_) return;
   stopped_ = true;
   if (inline_) return;
+  // What is still queued is dropped, not scored: an overloaded augurd stops at once instead of
+  // working through thousands of queued frames first.
+  discarding_.store(true, std::memory_order_relaxed);
   for (auto& worker : workers_) worker->queue->push(std::monostate{});
   for (auto& worker : workers_) {
     if (worker->thread.joinable()) worker->thread.join();
@@ -105,7 +108,7 @@ void WorkerPool::run(Worker& worker, std::size_t index) {
     }
     if (got) {
       if (std::holds_alternative<std::monostate>(message)) return;
-      worker.shard->handle(message, now);
+      if (!discarding_.load(std::memory_order_relaxed)) worker.shard->handle(message, now);
     }
     if (now >= next_sweep) {
       worker.shard->expire_idle(now);

@@ -37,7 +37,7 @@ class WorkerPool {
   std::size_t shard_of(std::uint64_t agent_id) const;
   /// Queues a message for one worker (blocks while its queue is full). Single producer only.
   void post(std::size_t worker, ShardMessage message);
-  /// Stops every worker after it has handled what was queued before. Idempotent.
+  /// Stops every worker, dropping what was queued and not yet handled. Idempotent.
   void stop();
   /// Inline mode only (workers = 0): drops idle agents; a no-op with worker threads.
   void expire_idle();
@@ -67,6 +67,7 @@ class WorkerPool {
   void run(Worker& worker, std::size_t index);
 
   std::vector<std::unique_ptr<Worker>> workers_;
+  std::atomic<bool> discarding_{false};     // set by stop(): workers drop what is queued
   std::atomic<int> producer_waits_on_{-1};  // the worker whose queue post() is pushing to
   std::atomic<std::int64_t> producer_progress_ns_{0};
   bool inline_ = false;

@@ -107,7 +107,8 @@ TEST(FaultSystem, HungThreadStopsTheWatchdog) {
 // An overloaded augurd is slow, not hung: with a model that takes 0.5 ms per symbol and a
 // sender that keeps its reader full for 6 s, the ingest thread spends seconds in one drain,
 // waiting on the worker's full queue, while the worker works through it. The watchdog pings
-// must go on (they used to stop after 2 s, and systemd would restart augurd).
+// must go on (they used to stop after 2 s, and systemd would restart augurd), and SIGTERM must
+// stop it within 3 s (it used to score everything queued first: minutes of work).
 TEST(FaultSystem, OverloadedDaemonKeepsTheWatchdogFed) {
   TempDir models;
   TempDir run_dir;
@@ -148,6 +149,11 @@ TEST(FaultSystem, OverloadedDaemonKeepsTheWatchdogFed) {
   EXPECT_TRUE(daemon.process().running());
   // The model did run: the daemon received far more than the worker could score meanwhile.
   EXPECT_GT(bus.stats().at("observations_received").get<std::uint64_t>(), 4000u);
+  // And it stops at once, dropping the queued input instead of scoring seconds of it first.
+  // (The notify socket is read first: sd_notify blocks once a reader lets its queue fill.)
+  notify.collect(100ms);
+  daemon.process().send(SIGTERM);
+  EXPECT_EQ(daemon.process().wait(3s), std::optional<int>(0)) << daemon.log();
 }
 #endif
 
