@@ -41,6 +41,12 @@ augur_test_plugin(tp_density_bad_dims TP_DENSITY_BAD_DIMS)
 augur_test_plugin(tp_density_bad_weights TP_DENSITY_BAD_WEIGHTS)
 # An old plugin: built against ABI 1.0's plugin.h, frozen in abi_1_0/, ahead of the current one.
 augur_test_plugin(tp_abi_1_0 TP_NAME="old_abi" TP_ABI_1_0)
+# A twin of the raw-sample example plugin under another name: two raw models at once (tests/server).
+augur_add_behavior_plugin(square_cdhmm_twin
+  SOURCES ${PROJECT_SOURCE_DIR}/plugins/examples/turn_angle_cdhmm/turn_angle_cdhmm.c
+  OUTPUT_DIRECTORY ${AUGUR_TEST_SO_DIR})
+target_compile_definitions(square_cdhmm_twin PRIVATE CDHMM_MODEL_NAME="square_cdhmm_twin")
+augur_strict_warnings(square_cdhmm_twin)
 # A slow but working model (500 µs per symbol), for augurd's overload test (tests/server).
 augur_test_plugin(tp_slow TP_NAME="slow" TP_SLOW_US=500)
 target_include_directories(tp_abi_1_0 BEFORE PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/abi_1_0)

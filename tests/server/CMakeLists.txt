@@ -48,6 +48,11 @@ if(TARGET augur)
       AUGUR_SYMBOL_PLUGIN_PATH="$<TARGET_FILE:zigzag_demo>")
     add_dependencies(augur_server_system_test square_cdhmm zigzag_demo)
   endif()
+  if(TARGET square_cdhmm_twin)  # the raw example under another name (tests/plugins)
+    target_compile_definitions(augur_server_system_test PRIVATE
+      AUGUR_RAW_TWIN_PLUGIN_PATH="$<TARGET_FILE:square_cdhmm_twin>")
+    add_dependencies(augur_server_system_test square_cdhmm_twin)
+  endif()
   # An exported density plugin (plugin ABI 1.1, tests/plugins) and the model file it came from.
   if(TARGET density_export_rectangle)
     target_compile_definitions(augur_server_system_test PRIVATE

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/density_algorithms.hpp"
@@ -39,7 +40,8 @@ TEST(ScoringSystem, ObservationEstimatesMatchBatchScoring) {
   bus.wait_for_daemon();
 
   const std::vector<int> symbols{3, 0, 0, 2, 1, 3, 3, 0};
-  for (std::size_t i = 0; i < symbols.size(); ++i) bus.publish_observation(12345, "test", symbols[i], i + 1, 100.0 + i);
+  for (std::size_t i = 0; i < symbols.size(); ++i)
+    bus.publish_observation(12345, "test", symbols[i], i + 1, 100.0 + i);
   const auto estimates = bus.take_estimates(symbols.size());
   ASSERT_EQ(estimates.size(), symbols.size()) << daemon.log();
 
@@ -67,13 +69,15 @@ TEST(ScoringSystem, ObservationEstimatesMatchBatchScoring) {
     EXPECT_EQ(estimate.at("most_likely"), best == 0 ? "alpha" : "beta");
     const auto expected_next = next_symbol_by_enumeration(hmms[best], prefix);
     for (std::size_t k = 0; k < expected_next.size(); ++k) {
-      EXPECT_NEAR(estimate.at("next_symbol_probabilities")[k].get<double>(), expected_next[k], 1e-9);
+      EXPECT_NEAR(estimate.at("next_symbol_probabilities")[k].get<double>(), expected_next[k],
+                  1e-9);
     }
   }
 }
 
 /// Drives a square of 2 m sides at 0.5 m/s, 20 Hz, counter-clockwise from heading 0.
-std::vector<std::pair<double, TestBus::TrackState>> square_track(std::uint64_t agent, double start) {
+std::vector<std::pair<double, TestBus::TrackState>> square_track(std::uint64_t agent,
+                                                                 double start) {
   std::vector<std::pair<double, TestBus::TrackState>> samples;
   double t = start;
   const double speed = 0.5;
@@ -122,7 +126,8 @@ TEST(ScoringSystem, AgentsInterleavedInFramesAreIndependent) {
   constexpr int kSteps = 5;
   for (int step = 0; step < kSteps; ++step) {
     for (int agent = 0; agent < kAgents; ++agent) {
-      bus.publish_observation(static_cast<std::uint64_t>(agent), "test", static_cast<std::uint32_t>((agent + step) % 3),
+      bus.publish_observation(static_cast<std::uint64_t>(agent), "test",
+                              static_cast<std::uint32_t>((agent + step) % 3),
                               static_cast<std::uint64_t>(step + 1), 1.0 + step);
     }
   }
@@ -134,7 +139,8 @@ TEST(ScoringSystem, AgentsInterleavedInFramesAreIndependent) {
     const int agent = estimate.at("agent_id").get<int>();
     std::vector<int> symbols;
     for (int step = 0; step < kSteps; ++step) symbols.push_back((agent + step) % 3);
-    EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(hmm, symbols), 1e-9);
+    EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(hmm, symbols),
+                1e-9);
   }
 }
 
@@ -153,7 +159,8 @@ TEST(ScoringSystem, DensityModelsScoreTheFeaturesOfTracks) {
       {"hmm",
        {{"pi", {1.0}},
         {"A", {{1.0}}},
-        {"emissions", {{{"weights", {1.0}}, {"means", {{90.0, 0.0}}}, {"variances", {{25.0, 0.01}}}}}}}},
+        {"emissions",
+         {{{"weights", {1.0}}, {"means", {{90.0, 0.0}}}, {"variances", {{25.0, 0.01}}}}}}}},
       {"expected_length", 4},
       {"threshold", 0.01}};
   write_file(models.file("corners.json"), model.dump());
@@ -190,14 +197,15 @@ TEST(ScoringSystem, DensityModelsScoreTheFeaturesOfTracks) {
     EXPECT_NEAR(features[i](0), 90.0, 1.0);
     EXPECT_NEAR(features[i](1), 0.0, 0.05);
     FeatureSequence prefix(static_cast<Eigen::Index>(i + 1), 2);
-    for (std::size_t k = 0; k <= i; ++k) prefix.row(static_cast<Eigen::Index>(k)) = features[k].transpose();
+    for (std::size_t k = 0; k <= i; ++k)
+      prefix.row(static_cast<Eigen::Index>(k)) = features[k].transpose();
     const auto& estimate = estimates[i];
     EXPECT_EQ(estimate.at("encoder"), "track_features");
     EXPECT_EQ(estimate.at("symbol"), 4294967295u);
     EXPECT_EQ(estimate.at("t"), i + 1);
     EXPECT_EQ(estimate.at("scores")[0].at("model"), "corners");
-    EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(), log_likelihood(density.hmm, prefix),
-                1e-9);
+    EXPECT_NEAR(estimate.at("scores")[0].at("log_p").get<double>(),
+                log_likelihood(density.hmm, prefix), 1e-9);
     EXPECT_GT(estimate.at("scores")[0].at("likelihood").get<double>(), 0.0);
     EXPECT_LE(estimate.at("scores")[0].at("likelihood").get<double>(), 1.0 + 1e-12);
     EXPECT_TRUE(estimate.at("next_symbol_probabilities").empty());
@@ -292,7 +300,8 @@ TEST(ScoringSystem, PluginModelsAreServed) {
   Daemon daemon(68, models.path());
   TestBus bus(68);
   bus.wait_for_daemon();
-  const auto catalog = bus.wait_for_catalog([](const nlohmann::json& c) { return c.at("models").size() == 2; });
+  const auto catalog =
+      bus.wait_for_catalog([](const nlohmann::json& c) { return c.at("models").size() == 2; });
   ASSERT_TRUE(catalog.has_value()) << daemon.log();
   std::string raw_model;
   for (const auto& model : catalog->at("models")) {
@@ -315,6 +324,33 @@ TEST(ScoringSystem, PluginModelsAreServed) {
     EXPECT_EQ(raw[i].at("most_likely"), raw_model);
     EXPECT_EQ(raw[i].at("next_symbol_probabilities").size(), 12u);
   }
+}
+#endif
+
+#if defined(AUGUR_RAW_PLUGIN_PATH) && defined(AUGUR_RAW_TWIN_PLUGIN_PATH)
+// Two raw-sample plugins at once: each publishes its own estimates, and each estimate names its
+// own model as the most likely (it used to name the first model's for both).
+TEST(ScoringSystem, TwoRawPluginsEachNameTheirOwnModel) {
+  TempDir models;
+  std::filesystem::copy_file(AUGUR_RAW_PLUGIN_PATH, models.file("square_cdhmm.so"));
+  std::filesystem::copy_file(AUGUR_RAW_TWIN_PLUGIN_PATH, models.file("square_cdhmm_twin.so"));
+  Daemon daemon(69, models.path());
+  TestBus bus(69);
+  bus.wait_for_daemon();
+  ASSERT_TRUE(
+      bus.wait_for_catalog([](const nlohmann::json& c) { return c.at("models").size() == 2; })
+          .has_value())
+      << daemon.log();
+  for (const auto& [t, track] : square_track(5, 10.0)) bus.publish_tracks({track}, t);
+  std::map<std::string, int> by_model;
+  for (const auto& estimate : bus.take_estimates(8, 5s)) {
+    ASSERT_EQ(estimate.at("scores").size(), 1u);
+    const std::string model = estimate.at("scores")[0].at("model");
+    EXPECT_EQ(estimate.at("most_likely"), model);
+    ++by_model[model];
+  }
+  EXPECT_EQ(by_model["square_cdhmm"], 4) << daemon.log();
+  EXPECT_EQ(by_model["square_cdhmm_twin"], 4) << daemon.log();
 }
 #endif
 

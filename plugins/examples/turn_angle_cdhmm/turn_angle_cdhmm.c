@@ -23,6 +23,10 @@
 
 #include "augur/plugin.h"
 
+/* The model's name; tests build a twin under another name (tests/plugins/CMakeLists.txt). */
+#ifndef CDHMM_MODEL_NAME
+#define CDHMM_MODEL_NAME "square_cdhmm"
+#endif
 #define N_STATES 2
 #define N_BINS 12
 #define BIN_WIDTH_DEG 30.0
@@ -243,7 +247,7 @@ static const augur_plugin_descriptor kDescriptor = {
     AUGUR_PLUGIN_ABI_MAJOR,
     AUGUR_PLUGIN_ABI_MINOR,
     0u,
-    "square_cdhmm",
+    CDHMM_MODEL_NAME,
     "1.0.0",
     "Counter-clockwise square as a continuous-density HMM over turn angles (raw track samples)",
     AUGUR_PLUGIN_ENCODER_RAW,
