@@ -10,6 +10,7 @@ set(AUGUR_CORE_SOURCES
   src/forward_step.cpp
   src/forward_filter.cpp
   src/forward_lanes.cpp
+  src/posterior_lanes.cpp
   src/algorithms.cpp
   src/baum_welch.cpp
   src/density_training.cpp

@@ -9,15 +9,18 @@
 #include <sstream>
 #include <thread>
 
+#include "baum_welch_e_step.hpp"
 #include "forward_step.hpp"
+#include "posterior_lanes.hpp"
 #include "reestimation.hpp"
 
 namespace augur {
 namespace {
 
-// Sequences are accumulated in fixed chunks and the chunk totals summed in chunk order, so the
-// result is the same whatever the number of threads.
-constexpr std::size_t kChunkSize = 32;
+// Sequences are accumulated in fixed chunks (of whole lane blocks) and the chunk totals summed in
+// chunk order, so the result is the same whatever the number of threads.
+constexpr std::size_t kLanes = detail::kForwardLanes;
+constexpr std::size_t kChunkSize = 2 * kLanes;
 
 // Expected counts of one E-step: the chain's, and the symbols' (Rabiner 1989, eq. 40c).
 struct ExpectedCounts : detail::ChainCounts {
@@ -39,6 +42,8 @@ struct ExpectedCounts : detail::ChainCounts {
 struct Workspace {
   detail::PosteriorWork posterior;
   std::vector<double> gamma;
+  detail::LaneWork lane_work;
+  detail::LaneCounts lane_counts;
 };
 
 void accumulate_sequence(const detail::ForwardTables& tables, const Sequence& sequence,
@@ -68,21 +73,85 @@ void accumulate_sequence(const detail::ForwardTables& tables, const Sequence& se
   }
 }
 
+// Up to kLanes sequences (sequences[indices[0..used)]) through the lane E-step; their weighted
+// counts are added lane by lane, in order. A lane that left the linear range is redone by
+// accumulate_sequence (posteriors(), which falls back to log space).
+void accumulate_block(const detail::ForwardTables& tables, const std::vector<Sequence>& sequences,
+                      const std::size_t* indices, int used, const std::vector<double>& weights,
+                      Workspace& work, ExpectedCounts& counts) {
+  const std::size_t n = static_cast<std::size_t>(tables.num_states);
+  const std::size_t m = static_cast<std::size_t>(tables.num_symbols);
+  detail::SymbolSpan spans[kLanes];
+  for (int l = 0; l < used; ++l) {
+    const Sequence& sequence = sequences[indices[l]];
+    spans[l] = {sequence.data(), sequence.size()};
+  }
+  double lane_weights[kLanes];
+  for (int l = 0; l < used; ++l) lane_weights[l] = weights.empty() ? 1.0 : weights[indices[l]];
+  detail::posterior_lanes(tables, spans, used, lane_weights, work.lane_work, work.lane_counts);
+  const detail::LaneCounts& lane = work.lane_counts;
+  for (int l = 0; l < used; ++l) {
+    const std::size_t index = indices[l];
+    const double weight = lane_weights[l];
+    if (lane.out_of_range[l]) {
+      accumulate_sequence(tables, sequences[index], index, weight, work, counts);
+      continue;
+    }
+    if (lane.log_p[l] == -std::numeric_limits<double>::infinity()) {
+      counts.impossible.push_back(index);
+      continue;
+    }
+    counts.log_likelihood += weight * lane.log_p[l];
+    counts.weight_used += weight;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::size_t cell = i * kLanes + static_cast<std::size_t>(l);
+      counts.pi[i] += weight * lane.pi[cell];
+      counts.A_denominator[i] += weight * lane.A_denominator[cell];
+      counts.B_denominator[i] += weight * lane.B_denominator[cell];
+    }
+    for (std::size_t ij = 0; ij < n * n; ++ij) {
+      counts.A_numerator[ij] +=
+          weight * lane.A_numerator[ij * kLanes + static_cast<std::size_t>(l)];
+    }
+  }
+  // The block's B counts, already weighted and summed over its usable lanes.
+  for (std::size_t k = 0; k < m; ++k) {
+    for (std::size_t i = 0; i < n; ++i)
+      counts.B_numerator[i * m + k] += lane.B_numerator[k * n + i];
+  }
+}
+
 ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequences,
                            const std::vector<double>& weights, const std::vector<std::size_t>& used,
-                           int threads) {
+                           int threads, detail::EStepKernel kernel) {
   const detail::ForwardTables& tables = *hmm.tables();
-  const std::size_t chunks = (used.size() + kChunkSize - 1) / kChunkSize;
+  // The lane path takes the sequences longest first, so the lanes of one block have similar
+  // lengths and little idle work; the order is fixed, whatever the number of threads.
+  std::vector<std::size_t> order = used;
+  if (kernel == detail::EStepKernel::lanes) {
+    std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
+      return sequences[x].size() > sequences[y].size();
+    });
+  }
+  const std::size_t chunks = (order.size() + kChunkSize - 1) / kChunkSize;
   std::vector<ExpectedCounts> chunk_counts(chunks,
                                            ExpectedCounts(tables.num_states, tables.num_symbols));
   std::atomic<std::size_t> next_chunk{0};
   auto worker = [&] {
     Workspace work;
     for (std::size_t c = next_chunk++; c < chunks; c = next_chunk++) {
-      const std::size_t end = std::min(used.size(), (c + 1) * kChunkSize);
-      for (std::size_t k = c * kChunkSize; k < end; ++k) {
-        const double weight = weights.empty() ? 1.0 : weights[used[k]];
-        accumulate_sequence(tables, sequences[used[k]], used[k], weight, work, chunk_counts[c]);
+      const std::size_t end = std::min(order.size(), (c + 1) * kChunkSize);
+      for (std::size_t k = c * kChunkSize; k < end;) {
+        if (kernel == detail::EStepKernel::lanes) {
+          const std::size_t block = std::min(kLanes, end - k);
+          accumulate_block(tables, sequences, order.data() + k, static_cast<int>(block), weights,
+                           work, chunk_counts[c]);
+          k += block;
+        } else {
+          const double weight = weights.empty() ? 1.0 : weights[order[k]];
+          accumulate_sequence(tables, sequences[order[k]], order[k], weight, work, chunk_counts[c]);
+          ++k;
+        }
       }
     }
   };
@@ -108,19 +177,20 @@ Hmm maximization(const Hmm& initial, const Hmm& current, const ExpectedCounts& c
   RowMajor A = current_A, B = current_B;
   Eigen::VectorXd pi = current.pi();
   if (!options.freeze_pi) {
-    detail::reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(), current.pi().data(),
-                   n, options.pi_pseudocount.value_or(options.pseudocount), pi.data());
+    detail::reestimate_row(counts.pi.data(), counts.weight_used, initial.pi().data(),
+                           current.pi().data(), n,
+                           options.pi_pseudocount.value_or(options.pseudocount), pi.data());
   }
   for (int i = 0; i < n; ++i) {
     if (!options.freeze_A) {
       detail::reestimate_row(counts.A_numerator.data() + i * n, counts.A_denominator[i],
-                     initial_A.row(i).data(), current_A.row(i).data(), n,
-                     options.A_pseudocount.value_or(options.pseudocount), A.row(i).data());
+                             initial_A.row(i).data(), current_A.row(i).data(), n,
+                             options.A_pseudocount.value_or(options.pseudocount), A.row(i).data());
     }
     if (!options.freeze_B) {
       detail::reestimate_row(counts.B_numerator.data() + i * m, counts.B_denominator[i],
-                     initial_B.row(i).data(), current_B.row(i).data(), m,
-                     options.B_pseudocount.value_or(options.pseudocount), B.row(i).data());
+                             initial_B.row(i).data(), current_B.row(i).data(), m,
+                             options.B_pseudocount.value_or(options.pseudocount), B.row(i).data());
     }
   }
   return Hmm(pi, A, B);
@@ -179,8 +249,11 @@ std::optional<Error> check_options(const BaumWelchOptions& options, std::size_t 
   return std::nullopt;
 }
 
-BaumWelchResult baum_welch(const Hmm& initial, const std::vector<Sequence>& sequences,
-                           const BaumWelchOptions& options) {
+namespace detail {
+
+BaumWelchResult baum_welch_using(EStepKernel kernel, const Hmm& initial,
+                                 const std::vector<Sequence>& sequences,
+                                 const BaumWelchOptions& options) {
   if (auto error = check_options(options, sequences.size())) throw *error;
   detail::check_sequences(sequences, initial.num_symbols());
   std::vector<std::size_t> used;
@@ -205,7 +278,7 @@ BaumWelchResult baum_welch(const Hmm& initial, const std::vector<Sequence>& sequ
       break;
     }
     ExpectedCounts counts =
-        expectation(result.model, sequences, options.weights, used, options.threads);
+        expectation(result.model, sequences, options.weights, used, options.threads, kernel);
     if (!counts.impossible.empty()) {
       // Sequences impossible under the current model carry no information: drop them for good.
       skipped.insert(skipped.end(), counts.impossible.begin(), counts.impossible.end());
@@ -235,6 +308,13 @@ BaumWelchResult baum_welch(const Hmm& initial, const std::vector<Sequence>& sequ
   std::sort(skipped.begin(), skipped.end());
   result.skipped_sequences = skipped;
   return result;
+}
+
+}  // namespace detail
+
+BaumWelchResult baum_welch(const Hmm& initial, const std::vector<Sequence>& sequences,
+                           const BaumWelchOptions& options) {
+  return detail::baum_welch_using(detail::EStepKernel::lanes, initial, sequences, options);
 }
 
 Hmm random_hmm(int num_states, int num_symbols, std::uint64_t seed) {

@@ -7,6 +7,7 @@ set(AUGUR_CORE_TESTS
   forward_filter_test
   algorithms_test
   forward_lanes_test
+  posterior_lanes_test
   baum_welch_test
   reference_test
   recognizer_test
@@ -41,6 +42,8 @@ endforeach()
 
 # The discrete lane kernel's builds against the filter (private header).
 target_include_directories(forward_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+# The lane E-step's builds against posteriors(), and Baum-Welch on both paths (private headers).
+target_include_directories(posterior_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # A white-box test of the density forward step's private exponential.
 target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # Bit-identity of the density step and lane kernel against a frozen copy of the step (private
