@@ -2,7 +2,8 @@
 add_executable(augur_core_bench core_bench.cpp)
 target_link_libraries(augur_core_bench PRIVATE augur::core benchmark::benchmark)
 augur_strict_warnings(augur_core_bench)
-# BM_ForwardLanesKernel calls each build of the lane kernel (core/src/forward_lanes.hpp).
+# BM_ForwardLanesKernel and BM_PosteriorLanesKernel call each build of the lane kernels
+# (core/src/forward_lanes.hpp, posterior_lanes.hpp).
 target_include_directories(augur_core_bench PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 
 # Density HMMs (Gaussian emissions): the online step and batch scoring.

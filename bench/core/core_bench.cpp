@@ -12,7 +12,8 @@
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/forward_filter.hpp"
 #include "augur/core/normalizer.hpp"
-#include "forward_lanes.hpp"  // core/src (private): the lane kernel's builds
+#include "forward_lanes.hpp"  // core/src (private): the lane kernels' builds
+#include "posterior_lanes.hpp"
 
 namespace {
 
@@ -119,6 +120,43 @@ void BM_ForwardLanesKernel(benchmark::State& state) {
   state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
 }
 BENCHMARK(BM_ForwardLanesKernel)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+// Baum-Welch's lane E-step alone, each instruction-set build (Arg as BM_ForwardLanesKernel):
+// BM_BaumWelch20's 1,000 sequences of 50 under its initial model, in blocks of 16, the counts
+// left in the kernel's layout; time_per_obs is per observation of one E-step.
+void BM_PosteriorLanesKernel(benchmark::State& state) {
+  const augur::detail::PosteriorLaneKernel builds[] = {augur::detail::posterior_lanes_baseline,
+                                                       augur::detail::posterior_lanes_avx2,
+                                                       augur::detail::posterior_lanes_avx512};
+  const auto build = static_cast<std::size_t>(state.range(0));
+  __builtin_cpu_init();
+  const bool runs[] = {true, __builtin_cpu_supports("avx2") != 0,
+                       __builtin_cpu_supports("avx512f") != 0};
+  if (!runs[build]) {
+    state.SkipWithError("this CPU lacks the build's instruction set");
+    return;
+  }
+  const augur::Hmm truth = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Hmm initial = augur::random_hmm(kStates, kSymbols, 4);
+  const std::vector<augur::Sequence> sequences = sample_symbols(truth, 1000, 50, 5);
+  constexpr int kLanes = augur::detail::kForwardLanes;
+  const double weights[kLanes] = {1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1};
+  augur::detail::LaneWork work;
+  augur::detail::LaneCounts counts;
+  for (auto _ : state) {
+    for (std::size_t start = 0; start < sequences.size(); start += kLanes) {
+      augur::detail::SymbolSpan lanes[kLanes];
+      const int used = static_cast<int>(std::min<std::size_t>(kLanes, sequences.size() - start));
+      for (int l = 0; l < used; ++l) {
+        lanes[l] = {sequences[start + l].data(), sequences[start + l].size()};
+      }
+      builds[build](*initial.tables(), lanes, used, weights, work, counts);
+      benchmark::DoNotOptimize(counts.A_numerator.data());
+    }
+  }
+  state.counters["time_per_obs"] = per_observation(1000.0 * 50.0);
+}
+BENCHMARK(BM_PosteriorLanesKernel)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 // log P(O | λ) of one sequence of length 1,000,000 (latency-bound: one step depends on the last).
 void BM_ForwardLongSequence(benchmark::State& state) {

@@ -20,17 +20,14 @@ namespace {
 constexpr int kLanes = lane_simd::kLanes;
 static_assert(kLanes == kForwardLanes, "one block of lanes");
 
-/// acc[a][b] = Σ_{t < steps} alpha_t(i0 + a) · w_t(j0 + b) for the lanes of group g: a tile of
+/// acc[a][b] += Σ_{t < steps} alpha_t(i0 + a) · w_t(j0 + b) for the lanes of group g: a tile of
 /// Σ_t α̂_t(i) w_t(j), with its kRows · kColumns accumulators in registers. Each step's α̂ and w
 /// are state-major slabs `slab` doubles apart.
 template <int kWidth, int kRows, int kColumns>
-__attribute__((always_inline)) inline void outer_product_tile(
+__attribute__((always_inline)) inline void add_outer_products(
     const double* alpha, const double* w, std::size_t slab, std::size_t steps, int i0, int j0,
     int g, typename lane_simd::Simd<kWidth>::Doubles (&acc)[kRows][kColumns]) {
   using Doubles = typename lane_simd::Simd<kWidth>::Doubles;
-  for (int a = 0; a < kRows; ++a) {
-    for (int b = 0; b < kColumns; ++b) acc[a][b] = Doubles{};
-  }
   const std::size_t lane_offset = static_cast<std::size_t>(g) * kWidth;
   for (std::size_t t = 0; t < steps; ++t) {
     const double* alpha_t = alpha + t * slab + lane_offset;
@@ -84,7 +81,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   double* closed = inverses + kLanes * longest;
   double* beta_next = closed + kLanes * longest;  // β̂_{t+1}
   double* beta_now = beta_next + slab;            // β̂_t
-  double* gamma = beta_now + slab;                // γ_t
+  double* gamma = beta_now + slab;                // weight · γ_t
   const Doubles zero = {};
   const Doubles one = zero + 1.0;
 
@@ -111,10 +108,18 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
   // The lanes whose counts are used, with their weights: B_numerator sums over them only.
   bool usable[kLanes];
+  double lane_weights[kLanes] = {};  // 0 for a lane that is not usable
   for (int l = 0; l < used; ++l) {
     usable[l] = !counts.out_of_range[l] && lanes[l].length > 0 &&
                 counts.log_p[l] != -std::numeric_limits<double>::infinity() && weights[l] != 0.0;
+    lane_weights[l] = usable[l] ? weights[l] : 0.0;
   }
+  // The counts' storage, named once: a store through a may_alias vector could otherwise be
+  // taken to move it, and its address reloaded at every step.
+  double* pi_counts = counts.pi.data();
+  double* A_denominator = counts.A_denominator.data();
+  double* B_denominator = counts.B_denominator.data();
+  double* B_numerator = counts.B_numerator.data();
   // The padding rows of α̂ and w are read by the ξ tiles: they must be 0 (the rest is written).
   for (std::size_t t = 0; t < longest; ++t) {
     std::fill(alpha + t * slab + cells, alpha + (t + 1) * slab, 0.0);
@@ -165,6 +170,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
     const Doubles step = zero + static_cast<double>(t);
     for (int g = 0; g < kGroups; ++g) {
       const Doubles next_step_length = lane_simd::in_memory<kWidth>(pass.length + g * kWidth);
+      const Doubles lane_weight = lane_simd::in_memory<kWidth>(lane_weights + g * kWidth);
       const Mask has_next = step + 1.0 < next_step_length;
       // (Not `step + 1.0 == length`: GCC 12 fails on that vector == in the AVX-512 build.)
       const Mask last = (step < next_step_length) & ~has_next;
@@ -176,49 +182,71 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
         const Doubles beta = alpha_value > zero ? (last ? one : sum) : zero;
         lane_simd::in_memory<kWidth>(beta_now + at) = beta;
         const Doubles gamma_value = alpha_value * beta;
-        lane_simd::in_memory<kWidth>(gamma + at) = gamma_value;
+        lane_simd::in_memory<kWidth>(gamma + at) = gamma_value * lane_weight;  // for B_numerator
         if (t + 1 == longest) {  // the first step back writes the sums
-          lane_simd::in_memory<kWidth>(counts.B_denominator.data() + at) = gamma_value;
-          lane_simd::in_memory<kWidth>(counts.A_denominator.data() + at) = zero;
+          lane_simd::in_memory<kWidth>(B_denominator + at) = gamma_value;
+          lane_simd::in_memory<kWidth>(A_denominator + at) = zero;
         } else {
-          lane_simd::in_memory<kWidth>(counts.B_denominator.data() + at) += gamma_value;
-          lane_simd::in_memory<kWidth>(counts.A_denominator.data() + at) +=
-              has_next ? gamma_value : zero;
+          lane_simd::in_memory<kWidth>(B_denominator + at) += gamma_value;
+          lane_simd::in_memory<kWidth>(A_denominator + at) += has_next ? gamma_value : zero;
         }
-        if (t == 0) lane_simd::in_memory<kWidth>(counts.pi.data() + at) = gamma_value;
+        if (t == 0) lane_simd::in_memory<kWidth>(pi_counts + at) = gamma_value;
       }
     }
     // Σ_l weight_l Σ_{t: O_t = k} γ_t(i) over the usable lanes (each has its own symbol).
     for (int l = 0; l < used; ++l) {
       if (!usable[l] || t >= lanes[l].length) continue;
-      double* into = counts.B_numerator.data() + static_cast<std::size_t>(lanes[l].symbols[t]) * n;
-      const double weight = weights[l];
-      for (int i = 0; i < n; ++i) {
-        into[i] += weight * gamma[static_cast<std::size_t>(i) * kLanes + l];
-      }
+      double* into = B_numerator + static_cast<std::size_t>(lanes[l].symbols[t]) * n;
+      for (int i = 0; i < n; ++i) into[i] += gamma[static_cast<std::size_t>(i) * kLanes + l];
     }
     std::swap(beta_now, beta_next);
   }
 
   // Σ_t ξ_t(i, j) = a_ij Σ_{t < T-1} α̂_t(i) w_t(j), in tiles of 4 × 2 (P is a multiple of 4;
-  // the padding rows are zero).
+  // the padding rows are zero), kStepsPerPass steps at a time so that the α̂ and w the tiles read
+  // stay in the L1 cache; the sums wait in A_numerator between passes.
   constexpr int kRows = 4;
   constexpr int kColumns = 2;
-  for (int g = 0; g < kGroups; ++g) {
-    for (int i0 = 0; i0 < n; i0 += kRows) {
-      for (int j0 = 0; j0 < n; j0 += kColumns) {
-        Doubles acc[kRows][kColumns];
-        outer_product_tile<kWidth, kRows, kColumns>(alpha, w, slab, longest - 1, i0, j0, g, acc);
-        for (int r = 0; r < kRows && i0 + r < n; ++r) {
-          for (int c = 0; c < kColumns && j0 + c < n; ++c) {
-            const int i = i0 + r;
-            const int j = j0 + c;
-            lane_simd::in_memory<kWidth>(counts.A_numerator.data() +
-                                         static_cast<std::size_t>(i * n + j) * kLanes +
-                                         g * kWidth) = acc[r][c] * tables.A[i * n + j];
+  constexpr std::size_t kStepsPerPass = 8;
+  double* xi = counts.A_numerator.data();
+  const std::size_t steps = longest - 1;
+  if (steps == 0) std::fill(counts.A_numerator.begin(), counts.A_numerator.end(), 0.0);
+  for (std::size_t t0 = 0; t0 < steps; t0 += kStepsPerPass) {
+    const std::size_t pass_steps = std::min(kStepsPerPass, steps - t0);
+    for (int g = 0; g < kGroups; ++g) {
+      for (int i0 = 0; i0 < n; i0 += kRows) {
+        for (int j0 = 0; j0 < n; j0 += kColumns) {
+          Doubles acc[kRows][kColumns];
+          for (int r = 0; r < kRows; ++r) {
+            for (int c = 0; c < kColumns; ++c) {
+              const std::size_t cell = static_cast<std::size_t>((i0 + r) * n + j0 + c) * kLanes;
+              // (An if, not `?:`: a conditional between the Stored lvalue and a Doubles loses
+              // aligned(8), and the load then assumes 32-byte alignment.)
+              if (t0 > 0 && i0 + r < n && j0 + c < n) {
+                acc[r][c] = lane_simd::in_memory<kWidth>(xi + cell + g * kWidth);
+              } else {
+                acc[r][c] = zero;
+              }
+            }
+          }
+          add_outer_products<kWidth, kRows, kColumns>(alpha + t0 * slab, w + t0 * slab, slab,
+                                                      pass_steps, i0, j0, g, acc);
+          for (int r = 0; r < kRows && i0 + r < n; ++r) {
+            for (int c = 0; c < kColumns && j0 + c < n; ++c) {
+              const std::size_t cell = static_cast<std::size_t>((i0 + r) * n + j0 + c) * kLanes;
+              lane_simd::in_memory<kWidth>(xi + cell + g * kWidth) = acc[r][c];
+            }
           }
         }
       }
+    }
+  }
+  for (int ij = 0; ij < n * n; ++ij) {
+    const double a_ij = tables.A[ij];
+    for (int g = 0; g < kGroups; ++g) {
+      double* cell = xi + static_cast<std::size_t>(ij) * kLanes + g * kWidth;
+      const Doubles sum = lane_simd::in_memory<kWidth>(cell);
+      lane_simd::in_memory<kWidth>(cell) = sum * a_ij;
     }
   }
 }
