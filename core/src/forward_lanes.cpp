@@ -33,7 +33,7 @@ __attribute__((always_inline)) inline void run_lanes(const ForwardTables& tables
   double* next = alpha + cells;
   pass.start(next + cells);
   for (std::size_t t = 0; t < pass.longest; ++t) {
-    pass.step(tables, lanes, used, t, alpha, next, nullptr);
+    pass.step(tables, lanes, used, t, alpha, next, nullptr, nullptr);
     std::swap(alpha, next);
   }
   pass.finish(tables, lanes, used, results, out_of_range);

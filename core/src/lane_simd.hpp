@@ -109,11 +109,12 @@ __attribute__((always_inline)) inline void matrix_sums(
 
 /// Eq. 20 for kStates consecutive states j0.. of all lanes: next[j] = [Σ_i α̂(i) a_ij] b_j, the
 /// sum over i ascending from 0.0, and scale += next[j] for j ascending. α̂, b and next are
-/// state-major; the emission is gathered from each lane's column of B.
+/// state-major; the emission is gathered from each lane's column of B (and kept in `emissions`,
+/// state-major, unless it is null).
 template <int kWidth, int kStates>
 __attribute__((always_inline)) inline void next_states(
     const double* alpha, const double* at, int stride, int n, int j0, const double* const* columns,
-    double* next, typename Simd<kWidth>::Doubles (&scale)[kLanes / kWidth]) {
+    double* next, double* emissions, typename Simd<kWidth>::Doubles (&scale)[kLanes / kWidth]) {
   using Doubles = typename Simd<kWidth>::Doubles;
   constexpr int kGroups = kLanes / kWidth;
   Doubles sum[kStates][kGroups];
@@ -123,6 +124,7 @@ __attribute__((always_inline)) inline void next_states(
     for (int g = 0; g < kGroups; ++g) {
       Doubles b;
       gather<kWidth>(columns + g * kWidth, j0 + s, b);
+      if (emissions != nullptr) in_memory<kWidth>(emissions + cell + g * kWidth) = b;
       const Doubles value = sum[s][g] * b;
       scale[g] += value;
       in_memory<kWidth>(next + cell + g * kWidth) = value;
@@ -178,11 +180,12 @@ struct ForwardLanes {
 
   /// Step t: α̂_t into `next` (state-major, N · kLanes doubles) from α̂_{t-1} in `alpha` (unread
   /// at t = 0). A lane past its end (or unused) reads symbol 0, harmlessly. When `inverses` is
-  /// not null, it receives each lane's 1 / c_t (1 where c_t = 0).
+  /// not null, it receives each lane's 1 / c_t (1 where c_t = 0); when `emissions` is not null,
+  /// b_j(O_t) of each lane, state-major.
   __attribute__((always_inline)) inline void step(const ForwardTables& tables,
                                                   const SymbolSpan* lanes, int used, std::size_t t,
                                                   const double* alpha, double* next,
-                                                  double* inverses) {
+                                                  double* inverses, double* emissions) {
     const int n = tables.num_states;
     const Doubles zero = {};
     const Doubles one = zero + 1.0;
@@ -203,6 +206,7 @@ struct ForwardLanes {
         for (int g = 0; g < kGroups; ++g) {
           Doubles b;
           gather<kWidth>(column + g * kWidth, j, b);
+          if (emissions != nullptr) in_memory<kWidth>(emissions + cell + g * kWidth) = b;
           const Doubles value = tables.pi[j] * b;
           scale[g] += value;
           in_memory<kWidth>(next + cell + g * kWidth) = value;
@@ -213,9 +217,9 @@ struct ForwardLanes {
       const int stride = tables.padded_states;
       int j = 0;
       for (; j + 2 <= n; j += 2) {
-        next_states<kWidth, 2>(alpha, at, stride, n, j, column, next, scale);
+        next_states<kWidth, 2>(alpha, at, stride, n, j, column, next, emissions, scale);
       }
-      if (j < n) next_states<kWidth, 1>(alpha, at, stride, n, j, column, next, scale);
+      if (j < n) next_states<kWidth, 1>(alpha, at, stride, n, j, column, next, emissions, scale);
     }
     const Doubles step = zero + static_cast<double>(t);
     for (int g = 0; g < kGroups; ++g) {

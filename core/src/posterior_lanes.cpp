@@ -89,7 +89,9 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   for (std::size_t t = 0; t < longest; ++t) {
     double* alpha_t = alpha + t * slab;
     double* inverse_t = inverses + t * kLanes;
-    pass.step(tables, lanes, used, t, t == 0 ? alpha_t : alpha_t - slab, alpha_t, inverse_t);
+    // b_j(O_t) waits in w_{t-1}, where the backward pass needs it.
+    pass.step(tables, lanes, used, t, t == 0 ? alpha_t : alpha_t - slab, alpha_t, inverse_t,
+              t == 0 ? nullptr : w + (t - 1) * slab);
     // A lane past its end gets α̂ = 0 and c = 1: nothing of it reaches the backward pass.
     const Doubles step = zero + static_cast<double>(t);
     for (int g = 0; g < kGroups; ++g) {
@@ -132,18 +134,12 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   for (std::size_t t = longest; t-- > 0;) {
     const double* alpha_t = alpha + t * slab;
     if (t + 1 < longest) {
-      double* w_t = w + t * slab;
-      const double* column[kLanes];
-      for (int l = 0; l < kLanes; ++l) {
-        column[l] =
-            tables.emission(l < used && t + 1 < lanes[l].length ? lanes[l].symbols[t + 1] : 0);
-      }
+      double* w_t = w + t * slab;  // b_j(O_{t+1}) from the forward pass, then w_t(j)
       const double* inverse_next = inverses + (t + 1) * kLanes;
       for (int j = 0; j < n; ++j) {
         const std::size_t cell = static_cast<std::size_t>(j) * kLanes;
         for (int g = 0; g < kGroups; ++g) {
-          Doubles b;
-          lane_simd::gather<kWidth>(column + g * kWidth, j, b);
+          const Doubles b = lane_simd::in_memory<kWidth>(w_t + cell + g * kWidth);
           lane_simd::in_memory<kWidth>(w_t + cell + g * kWidth) =
               b * lane_simd::in_memory<kWidth>(beta_next + cell + g * kWidth) *
               lane_simd::in_memory<kWidth>(inverse_next + g * kWidth);
