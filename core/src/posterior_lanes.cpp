@@ -68,7 +68,8 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   lane_simd::ForwardLanes<kWidth> pass;
   pass.measure(lanes, used);
   const std::size_t longest = pass.longest;
-  if (!tables.first_step_safe || longest == 0) {  // every lane of some length is flagged
+  // A model whose first step is not safe flags every lane of some length; no lane may have any.
+  if (!tables.first_step_safe || longest == 0) {
     pass.start(nullptr);
     pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
     return;
@@ -76,7 +77,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   const std::size_t slab = static_cast<std::size_t>(stride) * kLanes;
   work.storage.resize(2 * slab * longest + 2 * kLanes * longest + 3 * slab);
   double* alpha = work.storage.data();    // α̂_t at alpha[t * slab], 0 past a lane's end
-  double* w = alpha + slab * longest;     // w_t at w[t * slab], t < longest - 1
+  double* w = alpha + slab * longest;     // b_j(O_{t+1}), then w_t, at w[t * slab] (t < T - 1)
   double* inverses = w + slab * longest;  // 1 / c_t at inverses[t * kLanes], 1 past the end
   double* closed = inverses + kLanes * longest;
   double* beta_next = closed + kLanes * longest;  // β̂_{t+1}
