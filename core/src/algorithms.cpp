@@ -1,4 +1,4 @@
-// algorithms.cpp: batch likelihood (scalar and 8-lane interleaved), Viterbi, posteriors, sampling.
+// algorithms.cpp: batch likelihood (scalar and 16-lane interleaved), Viterbi, posteriors, sampling.
 #include "augur/core/algorithms.hpp"
 
 #include <algorithm>

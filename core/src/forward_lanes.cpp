@@ -28,7 +28,7 @@ __attribute__((always_inline)) inline void run_lanes(const ForwardTables& tables
   lane_simd::ForwardLanes<kWidth> pass;
   pass.measure(lanes, used);
   const std::size_t cells = static_cast<std::size_t>(tables.num_states) * kLanes;
-  std::vector<double> storage(2 * cells + kLanes * pass.longest, 0.0);
+  lane_simd::LaneBuffer storage(2 * cells + kLanes * pass.longest, 0.0);
   double* alpha = storage.data();
   double* next = alpha + cells;
   pass.start(next + cells);

@@ -1,6 +1,6 @@
 // forward_step.hpp (private): the one scaled forward step shared by online and batch scoring.
 //
-// Online filtering, batch scoring of one sequence and batch scoring of eight interleaved
+// Online filtering, batch scoring of one sequence and batch scoring of sixteen interleaved
 // sequences all run exactly the arithmetic below, in the same order, so their results are
 // bit-identical (no FMA contraction, no reassociation: the build never uses -ffast-math).
 #pragma once

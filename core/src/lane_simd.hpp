@@ -14,6 +14,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <new>
+#include <vector>
 
 #include "augur/core/forward_filter.hpp"
 #include "forward_step.hpp"
@@ -49,6 +51,32 @@ struct Simd<8> {
   typedef std::int64_t Mask __attribute__((vector_size(8 * sizeof(std::int64_t))));
   typedef double Stored __attribute__((vector_size(8 * sizeof(double)), aligned(8), may_alias));
 };
+
+/// Allocates on 64-byte boundaries. Lane storage is laid out in whole vectors from its start,
+/// so in a LaneBuffer every vector of every width is aligned to its own size: a build in which
+/// the compiler picks aligned moves anyway (GCC 12 does where an alias loses Stored's
+/// aligned(8): see posterior_lanes.cpp) still finds its data aligned.
+template <class T>
+struct VectorAlignedAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  VectorAlignedAllocator() = default;
+  template <class U>
+  VectorAlignedAllocator(const VectorAlignedAllocator<U>&) {}
+  T* allocate(std::size_t count) {
+    return static_cast<T*>(::operator new(count * sizeof(T), kAlignment));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlignment); }
+  template <class U>
+  bool operator==(const VectorAlignedAllocator<U>&) const {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const VectorAlignedAllocator<U>&) const {
+    return false;
+  }
+};
+using LaneBuffer = std::vector<double, VectorAlignedAllocator<double>>;
 
 template <int kWidth>
 __attribute__((always_inline)) inline typename Simd<kWidth>::Stored& in_memory(double* p) {

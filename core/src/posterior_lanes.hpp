@@ -6,27 +6,28 @@
 
 #include "forward_lanes.hpp"
 #include "forward_step.hpp"
+#include "lane_simd.hpp"
 
 namespace augur::detail {
 
 /// One block's expected counts. Lane by lane, unweighted, state-major with the kForwardLanes
 /// lanes of one cell side by side (cell c of lane l at [c * kForwardLanes + l]), for the caller to
-/// weight and sum over the lanes it keeps:
+/// weight and sum over the lanes it keeps (64-byte aligned, like all lane storage):
 struct LaneCounts {
-  std::vector<double> pi;             // γ_1(i), cell i
-  std::vector<double> A_numerator;    // Σ_{t<T} ξ_t(i, j), cell i*N + j
-  std::vector<double> A_denominator;  // Σ_{t<T} γ_t(i), cell i
-  std::vector<double> B_denominator;  // Σ_t γ_t(i), cell i
+  lane_simd::LaneBuffer pi;             // γ_1(i), cell i
+  lane_simd::LaneBuffer A_numerator;    // Σ_{t<T} ξ_t(i, j), cell i*N + j
+  lane_simd::LaneBuffer A_denominator;  // Σ_{t<T} γ_t(i), cell i
+  lane_simd::LaneBuffer B_denominator;  // Σ_t γ_t(i), cell i
   /// Already summed over the usable lanes (neither flagged, impossible, empty nor of weight 0),
   /// weighted: Σ_l weight_l Σ_{t: O_t = k} γ_t(i) at [k * N + i].
-  std::vector<double> B_numerator;
+  lane_simd::LaneBuffer B_numerator;
   double log_p[kForwardLanes];       // log P(O | λ): −inf impossible, 0 empty
   bool out_of_range[kForwardLanes];  // the lane left the linear range: its counts are unusable
 };
 
 /// Scratch space of posterior_lanes(), reused across blocks.
 struct LaneWork {
-  std::vector<double> storage;
+  lane_simd::LaneBuffer storage;
 };
 
 /// Forward-backward over up to kForwardLanes sequences (`lanes[0..used)`, of any lengths, with
