@@ -63,7 +63,8 @@ double median(std::vector<double> values) {
 double percentile(std::vector<double> values, double p) {
   if (values.empty()) return NAN;
   std::sort(values.begin(), values.end());
-  const auto index = static_cast<std::size_t>(std::min<double>(values.size() - 1, std::floor(p * values.size())));
+  const auto index =
+      static_cast<std::size_t>(std::min<double>(values.size() - 1, std::floor(p * values.size())));
   return values[index];
 }
 
@@ -100,16 +101,20 @@ void ddsperf_rtt(int domain, const std::string& dir, int seconds, const std::str
   finish(ping, false);
   finish(pong, true);
   const std::string text = read_text(dir + "/ping.txt");
-  const std::regex line(R"(mean ([0-9.]+)us min [0-9.]+us 50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
+  const std::regex line(
+      R"(mean ([0-9.]+)us min [0-9.]+us 50% ([0-9.]+)us 90% [0-9.]+us 99% ([0-9.]+)us)");
   bool first = true;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator();
+       ++it) {
     if (first) {  // the first second holds discovery and warm-up
       first = false;
       continue;
     }
-    rtt.mean_us.push_back(std::stod((*it)[1]));
-    rtt.p50_us.push_back(std::stod((*it)[2]));
-    rtt.p99_us.push_back(std::stod((*it)[3]));
+    // ddsperf prints half the round trip ((now - ping stamp) / 2, in update_roundtrip): the
+    // true round trip is twice its figure.
+    rtt.mean_us.push_back(2.0 * std::stod((*it)[1]));
+    rtt.p50_us.push_back(2.0 * std::stod((*it)[2]));
+    rtt.p99_us.push_back(2.0 * std::stod((*it)[3]));
   }
 }
 
@@ -126,7 +131,8 @@ double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) 
   const std::string text = read_text(dir + "/sub.txt");
   const std::regex line(R"(lost (\d+) rate ([0-9.]+) kS/s)");
   std::vector<double> rates;
-  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator(); ++it) {
+  for (auto it = std::sregex_iterator(text.begin(), text.end(), line); it != std::sregex_iterator();
+       ++it) {
     rates.push_back(std::stod((*it)[2]));
   }
   if (rates.size() > 2) rates.erase(rates.begin());  // warm-up second
@@ -136,14 +142,16 @@ double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) 
 /// Agent `agent`'s velocity in frame `frame`: straight legs of `period` frames, turning ±90°.
 std::pair<double, double> velocity(std::uint64_t agent, std::uint64_t frame, std::uint64_t period) {
   const std::uint64_t leg = frame / period;
-  const double heading = static_cast<double>(agent % 36) * 10.0 * kPi / 180.0 + (leg % 2 == 0 ? 0.0 : kPi / 2);
+  const double heading =
+      static_cast<double>(agent % 36) * 10.0 * kPi / 180.0 + (leg % 2 == 0 ? 0.0 : kPi / 2);
   return {0.5 * std::cos(heading), 0.5 * std::sin(heading)};
 }
 
 dds::TrackArray frame_of(std::vector<dds::Track>& storage, double stamp) {
   dds::TrackArray frame{};
   frame.header.stamp.sec = static_cast<int32_t>(std::floor(stamp));
-  frame.header.stamp.nanosec = static_cast<uint32_t>(std::lround((stamp - std::floor(stamp)) * 1e9)) % 1000000000u;
+  frame.header.stamp.nanosec =
+      static_cast<uint32_t>(std::lround((stamp - std::floor(stamp)) * 1e9)) % 1000000000u;
   frame.header.frame_id = const_cast<char*>("map");
   frame.tracks._buffer = storage.data();
   frame.tracks._length = static_cast<uint32_t>(storage.size());
@@ -162,14 +170,19 @@ Endpoints connect(const augur::dds::Participant& participant) {
   const dds::Qos lossless = dds::lossless_reader_qos();
   Endpoints endpoints{};
   endpoints.tracks_writer = dds::check(
-      dds_create_writer(participant.handle(), participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
-                        input.get(), nullptr), "writer");
+      dds_create_writer(participant.handle(),
+                        participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
+                        input.get(), nullptr),
+      "writer");
   endpoints.estimates_reader = dds::check(
-      dds_create_reader(participant.handle(),
-                        participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
-                        lossless.get(), nullptr), "reader");
+      dds_create_reader(
+          participant.handle(),
+          participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
+          lossless.get(), nullptr),
+      "reader");
   endpoints.waitset = dds_create_waitset(participant.handle());
-  dds_waitset_attach(endpoints.waitset, dds_create_readcondition(endpoints.estimates_reader, DDS_ANY_STATE), 0);
+  dds_waitset_attach(endpoints.waitset,
+                     dds_create_readcondition(endpoints.estimates_reader, DDS_ANY_STATE), 0);
   const auto deadline = Clock::now() + 15s;
   while (Clock::now() < deadline) {
     dds_publication_matched_status_t pub{};
@@ -271,6 +284,9 @@ class TrackLatencyRun {
       const auto message = frame_of(track_, stamp);
       std::this_thread::sleep_until(next_frame_);
       next_frame_ = Clock::now() + interval_;
+      // The null echo answers every frame: its replies to the frames before are dropped here, so
+      // that the reply timed is this frame's (augurd answers event frames only: nothing to drop).
+      if (triggers) take_all(endpoints.estimates_reader);
       const std::int64_t sent = dds_time();
       dds_write(endpoints.tracks_writer, &message);
       if (!triggers) continue;
@@ -396,9 +412,11 @@ struct Throughput {
 
 Throughput measure_throughput(const Endpoints& endpoints, std::size_t agents, std::size_t frames) {
   constexpr std::uint64_t kPeriod = 10;
-  std::vector<augur::TrackEncoder> encoders(agents, augur::TrackEncoder(augur::TrackEncoderParams{}));
+  std::vector<augur::TrackEncoder> encoders(agents,
+                                            augur::TrackEncoder(augur::TrackEncoderParams{}));
   std::size_t expected = 0;
-  std::vector<std::vector<augur::dds::Track>> storage(frames, std::vector<augur::dds::Track>(agents));
+  std::vector<std::vector<augur::dds::Track>> storage(frames,
+                                                      std::vector<augur::dds::Track>(agents));
   for (std::size_t f = 0; f < frames; ++f) {
     const double stamp = 5000.0 + f * kFrameStep;
     for (std::size_t a = 0; a < agents; ++a) {
@@ -429,7 +447,8 @@ Throughput measure_throughput(const Endpoints& endpoints, std::size_t agents, st
   }
   publisher.join();
   const double seconds = std::chrono::duration<double>(last - start).count();
-  return {static_cast<double>(agents * frames) / seconds, agents * frames, expected, received, seconds};
+  return {static_cast<double>(agents * frames) / seconds, agents * frames, expected, received,
+          seconds};
 }
 
 }  // namespace
@@ -464,13 +483,23 @@ int main(int argc, char** argv) {
 
   struct Run {
     int workers;
-    Latency latency;
+    Latency latency;        // track -> estimate at the frame interval (10 Hz by default)
+    Latency latency_100hz;  // the same with frames 10 ms apart
     Latency observation_latency;
     Throughput throughput;
     std::vector<StageRow> track_stages, observation_stages;
   };
   DdsperfRtt rtt, rtt_10hz;
   std::vector<Run> runs;
+  // The null echo (null_echo.cpp): augurd's topics, types and QoS and nothing else, on its own
+  // domain, timed like augurd in every round of every configuration, at both pacings.
+  const int echo_domain = domain + 5;
+  const auto echo =
+      spawn_loopback({AUGUR_NULL_ECHO_PATH, std::to_string(echo_domain)}, dir + "/null_echo.log");
+  augur::dds::Participant echo_participant(static_cast<std::uint32_t>(echo_domain), "");
+  const Endpoints echo_endpoints = connect(echo_participant);
+  Latency echo_latency, echo_latency_100hz;
+  TrackLatencyRun echo_tracks(frame_interval), echo_tracks_100hz(10ms);
   for (int workers : {2, 0}) {
     const int run_domain = domain + 10 + workers;
     const std::string trace_path = dir + "/trace" + std::to_string(workers) + ".csv";
@@ -489,22 +518,28 @@ int main(int argc, char** argv) {
                                          trace_path};
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon = spawn_loopback(daemon_argv, dir + "/augurd.log");
-    Run run{workers, {}, {}, {}, {}, {}};
+    Run run{workers, {}, {}, {}, {}, {}, {}};
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
       const Endpoints endpoints = connect(participant);
       const dds::Qos input = dds::input_stream_qos();
       const dds_entity_t observations_writer = dds::check(
           dds_create_writer(participant.handle(),
-                            participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
-                            input.get(), nullptr), "writer");
+                            participant.topic(&augur_msgs_msg_dds__ObservationArray__desc,
+                                              dds::kObservationsTopic),
+                            input.get(), nullptr),
+          "writer");
       std::this_thread::sleep_for(500ms);
-      TrackLatencyRun tracks(frame_interval);
+      TrackLatencyRun tracks(frame_interval), tracks_100hz(10ms);
       ObservationLatencyRun observations;
+      const std::size_t events_per_round = (latency_events + rounds - 1) / rounds;
       for (std::size_t round = 0; round < rounds; ++round) {
         ddsperf_rtt(domain + 1, dir, 3, "", rtt);
         ddsperf_rtt(domain + 1, dir, 3, "10Hz", rtt_10hz);
-        tracks.run(endpoints, (latency_events + rounds - 1) / rounds, run.latency);
+        echo_tracks.run(echo_endpoints, events_per_round, echo_latency);
+        echo_tracks_100hz.run(echo_endpoints, events_per_round, echo_latency_100hz);
+        tracks.run(endpoints, events_per_round, run.latency);
+        tracks_100hz.run(endpoints, events_per_round, run.latency_100hz);
         observations.run(endpoints, observations_writer, kObservationEventsPerRound,
                          run.observation_latency);
       }
@@ -515,6 +550,11 @@ int main(int argc, char** argv) {
           workers, kModels, run.latency.end_to_end_us.size(), run.latency.p50(), run.latency.p99(),
           run.latency.mean(), run.latency.max(), run.latency.missing);
       std::printf(
+          "augurd --workers %d: track->estimate latency at 100 Hz (%zu events): p50 %.1f us, p99 "
+          "%.1f us, missing %zu\n",
+          workers, run.latency_100hz.end_to_end_us.size(), run.latency_100hz.p50(),
+          run.latency_100hz.p99(), run.latency_100hz.missing);
+      std::printf(
           "augurd --workers %d: observation->estimate latency (back to back, %zu events): p50 %.1f "
           "us, "
           "p99 %.1f us, mean %.1f us, missing %zu\n",
@@ -523,12 +563,14 @@ int main(int argc, char** argv) {
           run.observation_latency.missing);
       run.throughput = measure_throughput(endpoints, kAgents, frames);
       const Throughput& throughput = run.throughput;
-      std::printf("augurd --workers %d: throughput (%zu agents/frame, %d models, reliable): %.0f track updates/s "
-                  "(%zu tracks in %.2f s), estimates %zu of %zu expected (lost %zd)\n",
-                  workers, kAgents, kModels, throughput.tracks_per_s, throughput.tracks, throughput.seconds,
-                  throughput.received_estimates, throughput.expected_estimates,
-                  static_cast<std::ptrdiff_t>(throughput.expected_estimates) -
-                      static_cast<std::ptrdiff_t>(throughput.received_estimates));
+      std::printf(
+          "augurd --workers %d: throughput (%zu agents/frame, %d models, reliable): %.0f track "
+          "updates/s "
+          "(%zu tracks in %.2f s), estimates %zu of %zu expected (lost %zd)\n",
+          workers, kAgents, kModels, throughput.tracks_per_s, throughput.tracks, throughput.seconds,
+          throughput.received_estimates, throughput.expected_estimates,
+          static_cast<std::ptrdiff_t>(throughput.expected_estimates) -
+              static_cast<std::ptrdiff_t>(throughput.received_estimates));
     }
     finish(daemon, true);
     const StageTable track_trace = read_trace(trace_path, 1, 10);
@@ -543,19 +585,32 @@ int main(int argc, char** argv) {
         run.observation_stages, observation_trace.rows.size());
     runs.push_back(std::move(run));
   }
+  finish(echo, true);
   std::printf(
-      "\nddsperf ping/pong RTT over %zu interleaved seconds: p50 %.1f us, p99 %.1f us, mean %.1f "
-      "us\n",
+      "\nnull echo, track->estimate at the frame interval (%zu events, interleaved with augurd's "
+      "runs): p50 %.1f us, p99 %.1f us, missing %zu\n",
+      echo_latency.end_to_end_us.size(), echo_latency.p50(), echo_latency.p99(),
+      echo_latency.missing);
+  std::printf(
+      "null echo, track->estimate at 100 Hz (%zu events): p50 %.1f us, p99 %.1f us, missing %zu\n",
+      echo_latency_100hz.end_to_end_us.size(), echo_latency_100hz.p50(), echo_latency_100hz.p99(),
+      echo_latency_100hz.missing);
+  std::printf(
+      "ddsperf ping/pong RTT (twice ddsperf's printed figure) over %zu interleaved seconds: p50 "
+      "%.1f us, p99 %.1f us, mean %.1f us\n",
       rtt.p50_us.size(), rtt.p50(), rtt.p99(), rtt.mean());
   std::printf(
       "ddsperf ping/pong RTT at 10 Hz over %zu interleaved seconds: p50 %.1f us, p99 %.1f us\n",
       rtt_10hz.p50_us.size(), rtt_10hz.p50(), rtt_10hz.p99());
   for (const Run& run : runs) {
     std::printf(
-        "augurd --workers %d: p50 / ddsperf RTT p50: track %.2f (%.2f of the 10 Hz RTT), "
-        "observation %.2f\n",
-        run.workers, run.latency.p50() / rtt.p50(), run.latency.p50() / rtt_10hz.p50(),
-        run.observation_latency.p50() / rtt.p50());
+        "augurd --workers %d: track p50 / null echo p50: %.2f at the frame interval, %.2f at "
+        "100 Hz; p99 / null echo p99: %.2f, %.2f; track p50 / ddsperf RTT p50: %.2f (%.2f of "
+        "the 10 Hz RTT)\n",
+        run.workers, run.latency.p50() / echo_latency.p50(),
+        run.latency_100hz.p50() / echo_latency_100hz.p50(), run.latency.p99() / echo_latency.p99(),
+        run.latency_100hz.p99() / echo_latency_100hz.p99(), run.latency.p50() / rtt.p50(),
+        run.latency.p50() / rtt_10hz.p50());
   }
 
   if (realtime) {  // the throughput runs saturate the cores: not at real-time priority
@@ -565,10 +620,12 @@ int main(int argc, char** argv) {
   const std::size_t frame_bytes = 4 + 4 + 4 + 4 + kAgents * sizeof(augur::dds::Track);
   const double ddsperf_frames_k = ddsperf_throughput(domain + 2, dir, frame_bytes);
   const double ddsperf_small_k = ddsperf_throughput(domain + 3, dir, sizeof(augur::dds::Track));
-  std::printf("ddsperf pub/sub, %zu-byte samples (one frame of %zu tracks): %.2f kS/s = %.0f track updates/s\n",
-              frame_bytes, kAgents, ddsperf_frames_k, ddsperf_frames_k * 1000 * kAgents);
-  std::printf("ddsperf pub/sub, %zu-byte samples (one track each): %.1f kS/s\n", sizeof(augur::dds::Track),
-              ddsperf_small_k);
+  std::printf(
+      "ddsperf pub/sub, %zu-byte samples (one frame of %zu tracks): %.2f kS/s = %.0f track "
+      "updates/s\n",
+      frame_bytes, kAgents, ddsperf_frames_k, ddsperf_frames_k * 1000 * kAgents);
+  std::printf("ddsperf pub/sub, %zu-byte samples (one track each): %.1f kS/s\n",
+              sizeof(augur::dds::Track), ddsperf_small_k);
   std::cout << "load average after: " << load_average() << "\n";
 
   nlohmann::json report = {{"ddsperf_rtt_p50_us", rtt.p50()},
@@ -578,10 +635,23 @@ int main(int argc, char** argv) {
                            {"frame_interval_ms", frame_interval.count()},
                            {"realtime", realtime},
                            {"ddsperf_frame_kSps", ddsperf_frames_k},
-                           {"ddsperf_track_sized_kSps", ddsperf_small_k}};
+                           {"ddsperf_track_sized_kSps", ddsperf_small_k},
+                           {"null_echo_10hz_p50_us", echo_latency.p50()},
+                           {"null_echo_10hz_p99_us", echo_latency.p99()},
+                           {"null_echo_100hz_p50_us", echo_latency_100hz.p50()},
+                           {"null_echo_100hz_p99_us", echo_latency_100hz.p99()}};
   bool all_delivered = true;
   for (const Run& run : runs) {
     const std::string prefix = "workers" + std::to_string(run.workers) + "_";
+    // "10hz": at the frame interval, 100 ms unless INTERVAL_MS says otherwise.
+    report[prefix + "track_10hz_p50_us"] = run.latency.p50();
+    report[prefix + "track_10hz_p99_us"] = run.latency.p99();
+    report[prefix + "track_100hz_p50_us"] = run.latency_100hz.p50();
+    report[prefix + "track_100hz_p99_us"] = run.latency_100hz.p99();
+    report[prefix + "track_10hz_p50_over_null_echo"] = run.latency.p50() / echo_latency.p50();
+    report[prefix + "track_100hz_p50_over_null_echo"] =
+        run.latency_100hz.p50() / echo_latency_100hz.p50();
+    report[prefix + "track_10hz_p99_over_null_echo"] = run.latency.p99() / echo_latency.p99();
     report[prefix + "latency_p50_us"] = run.latency.p50();
     report[prefix + "latency_p99_us"] = run.latency.p99();
     report[prefix + "latency_ratio_p50"] = run.latency.p50() / rtt.p50();
@@ -595,9 +665,11 @@ int main(int argc, char** argv) {
     nlohmann::json stages = nlohmann::json::object();
     for (const StageRow& row : run.track_stages) stages[row.name] = row.p50_us;
     report[prefix + "track_stage_p50_us"] = stages;
-    all_delivered = all_delivered && run.latency.missing == 0 && run.observation_latency.missing == 0 &&
+    all_delivered = all_delivered && run.latency.missing == 0 && run.latency_100hz.missing == 0 &&
+                    run.observation_latency.missing == 0 &&
                     run.throughput.received_estimates == run.throughput.expected_estimates;
   }
+  all_delivered = all_delivered && echo_latency.missing == 0 && echo_latency_100hz.missing == 0;
   std::cout << report.dump() << "\n";
   std::filesystem::remove_all(dir);
   return all_delivered ? 0 : 1;
