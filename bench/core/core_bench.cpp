@@ -90,17 +90,12 @@ BENCHMARK(BM_ForwardBatchLarge)->Unit(benchmark::kMillisecond);
 // The lane kernel alone, each instruction-set build (Arg: 0 baseline, 1 AVX2, 2 AVX-512; a build
 // this CPU cannot run is skipped): BM_ForwardBatch's 10,000 sequences of 50, in blocks of 16.
 void BM_ForwardLanesKernel(benchmark::State& state) {
-  const augur::detail::LaneKernel builds[] = {augur::detail::forward_lanes_baseline,
-                                              augur::detail::forward_lanes_avx2,
-                                              augur::detail::forward_lanes_avx512};
-  const auto build = static_cast<std::size_t>(state.range(0));
-  __builtin_cpu_init();
-  const bool runs[] = {true, __builtin_cpu_supports("avx2") != 0,
-                       __builtin_cpu_supports("avx512f") != 0};
-  if (!runs[build]) {
+  const auto build = static_cast<augur::detail::LaneBuild>(state.range(0));
+  if (!augur::detail::cpu_runs(build)) {
     state.SkipWithError("this CPU lacks the build's instruction set");
     return;
   }
+  const augur::detail::LaneKernel kernel = augur::detail::forward_lanes_build(build);
   const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
   const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 10000, 50, 2);
   constexpr int kLanes = augur::detail::kForwardLanes;
@@ -113,7 +108,7 @@ void BM_ForwardLanesKernel(benchmark::State& state) {
       for (int l = 0; l < used; ++l) {
         lanes[l] = {sequences[start + l].data(), sequences[start + l].size()};
       }
-      builds[build](*hmm.tables(), lanes, used, results.data() + start, out_of_range);
+      kernel(*hmm.tables(), lanes, used, results.data() + start, out_of_range);
     }
     benchmark::DoNotOptimize(results.data());
   }
@@ -125,17 +120,12 @@ BENCHMARK(BM_ForwardLanesKernel)->Arg(0)->Arg(1)->Arg(2)->Unit(benchmark::kMilli
 // BM_BaumWelch20's 1,000 sequences of 50 under its initial model, in blocks of 16, the counts
 // left in the kernel's layout; time_per_obs is per observation of one E-step.
 void BM_PosteriorLanesKernel(benchmark::State& state) {
-  const augur::detail::PosteriorLaneKernel builds[] = {augur::detail::posterior_lanes_baseline,
-                                                       augur::detail::posterior_lanes_avx2,
-                                                       augur::detail::posterior_lanes_avx512};
-  const auto build = static_cast<std::size_t>(state.range(0));
-  __builtin_cpu_init();
-  const bool runs[] = {true, __builtin_cpu_supports("avx2") != 0,
-                       __builtin_cpu_supports("avx512f") != 0};
-  if (!runs[build]) {
+  const auto build = static_cast<augur::detail::LaneBuild>(state.range(0));
+  if (!augur::detail::cpu_runs(build)) {
     state.SkipWithError("this CPU lacks the build's instruction set");
     return;
   }
+  const augur::detail::PosteriorLaneKernel kernel = augur::detail::posterior_lanes_build(build);
   const augur::Hmm truth = augur::random_hmm(kStates, kSymbols, 1);
   const augur::Hmm initial = augur::random_hmm(kStates, kSymbols, 4);
   const std::vector<augur::Sequence> sequences = sample_symbols(truth, 1000, 50, 5);
@@ -150,7 +140,7 @@ void BM_PosteriorLanesKernel(benchmark::State& state) {
       for (int l = 0; l < used; ++l) {
         lanes[l] = {sequences[start + l].data(), sequences[start + l].size()};
       }
-      builds[build](*initial.tables(), lanes, used, weights, work, counts);
+      kernel(*initial.tables(), lanes, used, weights, work, counts);
       benchmark::DoNotOptimize(counts.A_numerator.data());
     }
   }

@@ -39,8 +39,6 @@ __attribute__((always_inline)) inline void run_lanes(const ForwardTables& tables
   pass.finish(tables, lanes, used, results, out_of_range);
 }
 
-}  // namespace
-
 // One build per instruction set, each at its register width, chosen once at run time (every
 // build gives the same bits: element-wise IEEE operations in the same order).
 __attribute__((target("avx512f"))) void forward_lanes_avx512(const ForwardTables& tables,
@@ -60,16 +58,22 @@ void forward_lanes_baseline(const ForwardTables& tables, const SymbolSpan* lanes
   run_lanes<2>(tables, lanes, used, results, out_of_range);
 }
 
-LaneKernel best_lane_kernel() {
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return forward_lanes_avx512;
-  if (__builtin_cpu_supports("avx2")) return forward_lanes_avx2;
-  return forward_lanes_baseline;
+}  // namespace
+
+LaneKernel forward_lanes_build(LaneBuild build) {
+  switch (build) {
+    case LaneBuild::avx512:
+      return forward_lanes_avx512;
+    case LaneBuild::avx2:
+      return forward_lanes_avx2;
+    default:
+      return forward_lanes_baseline;
+  }
 }
 
 void forward_lanes(const ForwardTables& tables, const SymbolSpan* lanes, int used, double* results,
                    bool* out_of_range) {
-  static const LaneKernel kernel = best_lane_kernel();
+  static const LaneKernel kernel = forward_lanes_build(best_lane_build());
   kernel(tables, lanes, used, results, out_of_range);
 }
 

@@ -3,6 +3,7 @@
 #pragma once
 
 #include "forward_step.hpp"
+#include "lane_builds.hpp"
 
 namespace augur::detail {
 
@@ -27,14 +28,9 @@ inline constexpr int kForwardLanes = 16;
 void forward_lanes(const ForwardTables& tables, const SymbolSpan* lanes, int used, double* results,
                    bool* out_of_range);
 
-/// The builds themselves, for tests and benchmarks (each needs its instruction set: check with
-/// __builtin_cpu_supports first). They give the same bits.
+/// One build of the kernel, for tests and benchmarks (run it only where cpu_runs(build)). Every
+/// build gives the same bits.
 using LaneKernel = void (*)(const ForwardTables&, const SymbolSpan*, int, double*, bool*);
-void forward_lanes_avx512(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                          double* results, bool* out_of_range);
-void forward_lanes_avx2(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                        double* results, bool* out_of_range);
-void forward_lanes_baseline(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                            double* results, bool* out_of_range);
+LaneKernel forward_lanes_build(LaneBuild build);
 
 }  // namespace augur::detail

@@ -248,8 +248,6 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   }
 }
 
-}  // namespace
-
 // One build per instruction set, each at its register width, chosen once at run time.
 __attribute__((target("avx512f"))) void posterior_lanes_avx512(const ForwardTables& tables,
                                                                const SymbolSpan* lanes, int used,
@@ -270,18 +268,22 @@ void posterior_lanes_baseline(const ForwardTables& tables, const SymbolSpan* lan
   run_posterior_lanes<2>(tables, lanes, used, weights, work, counts);
 }
 
-namespace {
-PosteriorLaneKernel best_posterior_kernel() {
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f")) return posterior_lanes_avx512;
-  if (__builtin_cpu_supports("avx2")) return posterior_lanes_avx2;
-  return posterior_lanes_baseline;
-}
 }  // namespace
+
+PosteriorLaneKernel posterior_lanes_build(LaneBuild build) {
+  switch (build) {
+    case LaneBuild::avx512:
+      return posterior_lanes_avx512;
+    case LaneBuild::avx2:
+      return posterior_lanes_avx2;
+    default:
+      return posterior_lanes_baseline;
+  }
+}
 
 void posterior_lanes(const ForwardTables& tables, const SymbolSpan* lanes, int used,
                      const double* weights, LaneWork& work, LaneCounts& counts) {
-  static const PosteriorLaneKernel kernel = best_posterior_kernel();
+  static const PosteriorLaneKernel kernel = posterior_lanes_build(best_lane_build());
   kernel(tables, lanes, used, weights, work, counts);
 }
 

@@ -45,15 +45,10 @@ struct LaneWork {
 void posterior_lanes(const ForwardTables& tables, const SymbolSpan* lanes, int used,
                      const double* weights, LaneWork& work, LaneCounts& counts);
 
-/// The builds themselves, for tests and benchmarks (each needs its instruction set: check with
-/// __builtin_cpu_supports first). They give the same bits.
+/// One build of the kernel, for tests and benchmarks (run it only where cpu_runs(build)). Every
+/// build gives the same bits.
 using PosteriorLaneKernel = void (*)(const ForwardTables&, const SymbolSpan*, int, const double*,
                                      LaneWork&, LaneCounts&);
-void posterior_lanes_avx512(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                            const double* weights, LaneWork& work, LaneCounts& counts);
-void posterior_lanes_avx2(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                          const double* weights, LaneWork& work, LaneCounts& counts);
-void posterior_lanes_baseline(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                              const double* weights, LaneWork& work, LaneCounts& counts);
+PosteriorLaneKernel posterior_lanes_build(LaneBuild build);
 
 }  // namespace augur::detail

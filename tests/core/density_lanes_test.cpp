@@ -21,6 +21,7 @@
 #include "augur/core/density_hmm.hpp"
 #include "density_filter_reference.hpp"
 #include "density_test_support.hpp"
+#include "test_support.hpp"
 #include "vector_exp.hpp"  // private (core/src): the step's exponential
 
 namespace augur {
@@ -28,13 +29,7 @@ namespace {
 
 using test::random_density_hmm;
 
-bool same_bits(double x, double y) {
-  std::uint64_t a = 0;
-  std::uint64_t b = 0;
-  std::memcpy(&a, &x, sizeof a);
-  std::memcpy(&b, &y, sizeof b);
-  return a == b;
-}
+using test::same_bits;
 
 std::string bits(double x) {
   char text[64];

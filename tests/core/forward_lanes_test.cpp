@@ -22,43 +22,7 @@
 namespace augur {
 namespace {
 
-bool same_bits(double x, double y) {
-  std::uint64_t a = 0;
-  std::uint64_t b = 0;
-  std::memcpy(&a, &x, sizeof a);
-  std::memcpy(&b, &y, sizeof b);
-  return a == b;
-}
-
-struct Build {
-  std::string name;
-  detail::LaneKernel kernel;
-};
-
-std::vector<Build> builds_this_cpu_runs() {
-  std::vector<Build> builds = {{"baseline", detail::forward_lanes_baseline}};
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) builds.push_back({"avx2", detail::forward_lanes_avx2});
-  if (__builtin_cpu_supports("avx512f")) builds.push_back({"avx512", detail::forward_lanes_avx512});
-  return builds;
-}
-
-// Sequences of lengths 0..90: half drawn from the model, half uniform symbols (which make some
-// sequences impossible under a sparse model, and use its rare symbols often).
-std::vector<Sequence> test_sequences(const Hmm& hmm, std::mt19937_64& rng, int count) {
-  std::vector<Sequence> sequences;
-  for (int s = 0; s < count; ++s) {
-    const int length = s == 0 ? 0 : 1 + static_cast<int>(rng() % 90);
-    if (s % 2 == 0 && length > 0) {
-      sequences.push_back(sample(hmm, 1, length, rng())[0].symbols);
-    } else {
-      Sequence uniform(static_cast<std::size_t>(length));
-      for (int& symbol : uniform) symbol = static_cast<int>(rng() % hmm.num_symbols());
-      sequences.push_back(uniform);
-    }
-  }
-  return sequences;
-}
+using test::same_bits;
 
 struct LaneCounts {
   int compared = 0;
@@ -79,10 +43,10 @@ LaneCounts check_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) 
     }
     std::vector<double> first_results;
     std::vector<bool> first_flags;
-    for (const Build& build : builds_this_cpu_runs()) {
+    for (const auto& [build, kernel] : detail::runnable_builds(detail::forward_lanes_build)) {
       double results[kLanes];
       bool flagged[kLanes];
-      build.kernel(*hmm.tables(), lanes, used, results, flagged);
+      kernel(*hmm.tables(), lanes, used, results, flagged);
       for (int l = 0; l < used; ++l) {
         const Sequence& sequence = sequences[start + l];
         if (first_results.size() < static_cast<std::size_t>(used)) {
@@ -96,13 +60,13 @@ LaneCounts check_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) 
           const double expected = log_likelihood(hmm, sequence);
           if (expected == -INFINITY) ++counts.impossible;
           EXPECT_TRUE(same_bits(results[l], expected))
-              << build.name << ", sequence " << start + l << " of length " << sequence.size()
-              << ": " << results[l] << " vs " << expected;
+              << build << ", sequence " << start + l << " of length " << sequence.size() << ": "
+              << results[l] << " vs " << expected;
         } else {
-          EXPECT_EQ(flagged[l], first_flags[l]) << build.name << ", sequence " << start + l;
+          EXPECT_EQ(flagged[l], first_flags[l]) << build << ", sequence " << start + l;
           if (!flagged[l]) {
             EXPECT_TRUE(same_bits(results[l], first_results[l]))
-                << build.name << ", sequence " << start + l;
+                << build << ", sequence " << start + l;
           }
         }
       }
@@ -115,7 +79,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterOnSparseModels) {
   std::mt19937_64 rng(11);
   for (int model = 0; model < 4; ++model) {
     const Hmm hmm = test::random_sparse_hmm(3 + 2 * model, 4 + model, rng, 0.25);
-    const LaneCounts counts = check_builds(hmm, test_sequences(hmm, rng, 53));
+    const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 53));
     EXPECT_EQ(counts.flagged, 0) << "model " << model;
     EXPECT_GT(counts.compared, 50);
   }
@@ -124,7 +88,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterOnSparseModels) {
 TEST(ForwardLanes, EveryBuildMatchesTheFilterOnDenseModels) {
   const Hmm hmm = random_hmm(8, 16, 5);
   std::mt19937_64 rng(12);
-  const LaneCounts counts = check_builds(hmm, test_sequences(hmm, rng, 70));
+  const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 70));
   EXPECT_EQ(counts.flagged, 0);
   EXPECT_EQ(counts.compared, 70);
 }
@@ -140,7 +104,7 @@ TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
   B << 0.5, 0.5, 1e-200, 3e-190, 0.3, 0.7, 2e-200, 1e-190, 0.6, 0.4, 5e-201, 2e-190;
   const Hmm hmm(pi, A, B);
   std::mt19937_64 rng(13);
-  const LaneCounts counts = check_builds(hmm, test_sequences(hmm, rng, 64));
+  const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 64));
   EXPECT_EQ(counts.flagged, 0);
   EXPECT_EQ(counts.compared, 64);
   // The check can fail: a product that is not closed underflows, and log P is then wrong.
@@ -159,7 +123,7 @@ TEST(ForwardLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   B << 0.6, 0.3, 0.1, 0.1, 0.3, 0.6, 0.3, 0.4, 0.3;
   const Hmm hmm(pi, A, B);
   std::mt19937_64 rng(14);
-  const std::vector<Sequence> sequences = test_sequences(hmm, rng, 80);
+  const std::vector<Sequence> sequences = test::lane_test_sequences(hmm, rng, 120);
   const LaneCounts counts = check_builds(hmm, sequences);
   EXPECT_GE(counts.flagged, 5);
   EXPECT_GT(counts.compared, 0);

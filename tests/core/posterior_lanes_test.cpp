@@ -28,33 +28,12 @@ namespace {
 constexpr int kLanes = detail::kForwardLanes;
 constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
 
-bool same_bits(double x, double y) {
-  std::uint64_t a = 0;
-  std::uint64_t b = 0;
-  std::memcpy(&a, &x, sizeof a);
-  std::memcpy(&b, &y, sizeof b);
-  return a == b;
-}
+using test::same_bits;
 
 /// |actual - expected| <= 1e-12 |expected| (no absolute slack: the counts are sums of positive
 /// terms, accurate relative to themselves however small).
 ::testing::AssertionResult agrees(double actual, double expected) {
   return test::near_relative(actual, expected, 1e-12, 0.0);
-}
-
-struct Build {
-  std::string name;
-  detail::PosteriorLaneKernel kernel;
-};
-
-std::vector<Build> builds_this_cpu_runs() {
-  std::vector<Build> builds = {{"baseline", detail::posterior_lanes_baseline}};
-  __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) builds.push_back({"avx2", detail::posterior_lanes_avx2});
-  if (__builtin_cpu_supports("avx512f")) {
-    builds.push_back({"avx512", detail::posterior_lanes_avx512});
-  }
-  return builds;
 }
 
 /// One sequence's unweighted counts, laid out as Baum-Welch's: B_numerator at [i*M + k].
@@ -131,24 +110,6 @@ void expect_counts(const SequenceCounts& actual, const SequenceCounts& expected,
   }
 }
 
-// Lengths 0, 1 and then 1..max_length: half drawn from the model, half uniform symbols (which
-// make some sequences impossible under a sparse model, and use its rare symbols often).
-std::vector<Sequence> test_sequences(const Hmm& hmm, std::mt19937_64& rng, int count,
-                                     int max_length = 90) {
-  std::vector<Sequence> sequences;
-  for (int s = 0; s < count; ++s) {
-    const int length = s == 0 ? 0 : s == 1 ? 1 : 1 + static_cast<int>(rng() % max_length);
-    if (s % 2 == 0 && length > 0) {
-      sequences.push_back(sample(hmm, 1, length, rng())[0].symbols);
-    } else {
-      Sequence uniform(static_cast<std::size_t>(length));
-      for (int& symbol : uniform) symbol = static_cast<int>(rng() % hmm.num_symbols());
-      sequences.push_back(uniform);
-    }
-  }
-  return sequences;
-}
-
 struct Tally {
   int compared = 0;
   int flagged = 0;
@@ -170,15 +131,15 @@ Tally check_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) {
     }
     std::vector<SequenceCounts> first;
     std::vector<bool> first_flags;
-    for (const Build& build : builds_this_cpu_runs()) {
+    for (const auto& [build, kernel] : detail::runnable_builds(detail::posterior_lanes_build)) {
       detail::LaneWork work;
       detail::LaneCounts counts;
       for (int l = 0; l < used; ++l) {
         double weights[kLanes] = {};
         weights[l] = 1.0;  // lane l's symbol counts alone
-        build.kernel(*hmm.tables(), lanes, used, weights, work, counts);
+        kernel(*hmm.tables(), lanes, used, weights, work, counts);
         const Sequence& sequence = sequences[start + l];
-        const std::string where = build.name + ", sequence " + std::to_string(start + l) +
+        const std::string where = std::string(build) + ", sequence " + std::to_string(start + l) +
                                   " of length " + std::to_string(sequence.size());
         const SequenceCounts got = lane_counts(counts, l, n, m);
         if (first.size() < static_cast<std::size_t>(used)) {
@@ -215,7 +176,7 @@ TEST(PosteriorLanes, EveryBuildMatchesTheScalarPathOnSparseModels) {
   for (int model = 0; model < 5; ++model) {
     const int n = 2 + 3 * model;  // 2, 5, 8, 11, 14
     const Hmm hmm = test::random_sparse_hmm(n, 3 + 4 * model, rng, 0.3);
-    const Tally tally = check_builds(hmm, test_sequences(hmm, rng, 37));
+    const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 37));
     EXPECT_EQ(tally.flagged, 0) << "model " << model;
     EXPECT_EQ(tally.compared, 37) << "model " << model;
     impossible += tally.impossible;
@@ -228,7 +189,7 @@ TEST(PosteriorLanes, EveryBuildMatchesTheScalarPathOnDenseModels) {
   const int sizes[][2] = {{1, 3}, {3, 2}, {8, 16}, {13, 64}, {32, 64}};
   for (const auto& [n, m] : sizes) {
     const Hmm hmm = test::random_sparse_hmm(n, m, rng, 0.0);
-    const Tally tally = check_builds(hmm, test_sequences(hmm, rng, 40, 60));
+    const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 40, 60));
     EXPECT_EQ(tally.flagged, 0) << n << " states";
     EXPECT_EQ(tally.compared, 40) << n << " states";
     EXPECT_EQ(tally.impossible, 0) << n << " states";
@@ -245,7 +206,7 @@ TEST(PosteriorLanes, RareSymbolsKeepTheScalarLogLikelihoodAndCounts) {
   B << 0.5, 0.5, 1e-200, 3e-190, 0.3, 0.7, 2e-200, 1e-190, 0.6, 0.4, 5e-201, 2e-190;
   const Hmm hmm(pi, A, B);
   std::mt19937_64 rng(23);
-  const Tally tally = check_builds(hmm, test_sequences(hmm, rng, 48));
+  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 48));
   EXPECT_EQ(tally.flagged, 0);
   EXPECT_EQ(tally.compared, 48);
 }
@@ -265,7 +226,7 @@ Hmm model_leaving_the_linear_range() {
 TEST(PosteriorLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   const Hmm hmm = model_leaving_the_linear_range();
   std::mt19937_64 rng(24);
-  const Tally tally = check_builds(hmm, test_sequences(hmm, rng, 80));
+  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
   EXPECT_GE(tally.flagged, 5);
   EXPECT_GT(tally.compared, 5);
 }
@@ -285,7 +246,7 @@ TEST(PosteriorLanes, AnUnsafeFirstStepFlagsEveryLane) {
   const Hmm hmm = model_with_an_unsafe_first_step();
   ASSERT_FALSE(hmm.tables()->first_step_safe);
   std::mt19937_64 rng(25);
-  const Tally tally = check_builds(hmm, test_sequences(hmm, rng, 20));
+  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 20));
   EXPECT_EQ(tally.flagged, 19);  // all but the empty sequence
 }
 
@@ -325,7 +286,7 @@ TEST(PosteriorLanesBaumWelch, AgreesWithTheScalarPathOnRandomModels) {
     for (const double zeros : {0.0, 0.35}) {
       const Hmm truth = test::random_sparse_hmm(n, m, rng, zeros);
       const Hmm initial = test::random_sparse_hmm(n, m, rng, zeros);
-      const std::vector<Sequence> data = test_sequences(truth, rng, 45, 50);
+      const std::vector<Sequence> data = test::lane_test_sequences(truth, rng, 45, 50);
       BaumWelchOptions options;
       options.max_iterations = 6;
       options.pseudocount = zeros > 0.0 ? 0.0 : 0.01;
@@ -339,7 +300,7 @@ TEST(PosteriorLanesBaumWelch, AgreesWithTheScalarPathOnRandomModels) {
 TEST(PosteriorLanesBaumWelch, WeightsAndImpossibleSequencesAgreeWithTheScalarPath) {
   std::mt19937_64 rng(32);
   const Hmm initial = test::random_sparse_hmm(6, 8, rng, 0.6);
-  const std::vector<Sequence> data = test_sequences(initial, rng, 70, 40);
+  const std::vector<Sequence> data = test::lane_test_sequences(initial, rng, 70, 40);
   BaumWelchOptions options;
   options.max_iterations = 5;
   options.weights.resize(data.size());
@@ -357,10 +318,10 @@ TEST(PosteriorLanesBaumWelch, WeightsAndImpossibleSequencesAgreeWithTheScalarPat
 TEST(PosteriorLanesBaumWelch, FlaggedLanesAgreeWithTheScalarPath) {
   std::mt19937_64 rng(33);
   const Hmm leaving = model_leaving_the_linear_range();
-  expect_paths_agree(leaving, test_sequences(leaving, rng, 60, 80), BaumWelchOptions{},
+  expect_paths_agree(leaving, test::lane_test_sequences(leaving, rng, 60, 80), BaumWelchOptions{},
                      "leaving the range");
   const Hmm unsafe = model_with_an_unsafe_first_step();
-  expect_paths_agree(unsafe, test_sequences(unsafe, rng, 40, 30), BaumWelchOptions{},
+  expect_paths_agree(unsafe, test::lane_test_sequences(unsafe, rng, 40, 30), BaumWelchOptions{},
                      "unsafe first step");
 }
 
@@ -368,7 +329,7 @@ TEST(PosteriorLanesBaumWelch, FlaggedLanesAgreeWithTheScalarPath) {
 TEST(PosteriorLanesBaumWelch, ThreadCountDoesNotChangeResult) {
   std::mt19937_64 rng(34);
   const Hmm initial = test::random_sparse_hmm(7, 10, rng, 0.2);
-  const std::vector<Sequence> data = test_sequences(initial, rng, 230, 70);  // 8 chunks
+  const std::vector<Sequence> data = test::lane_test_sequences(initial, rng, 230, 70);  // 8 chunks
   BaumWelchOptions options;
   options.max_iterations = 4;
   options.pseudocount = 0.01;

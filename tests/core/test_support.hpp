@@ -1,10 +1,13 @@
-// test_support.hpp: shared helpers for the core tests (reading tests/data, random models, brute force).
+// test_support.hpp: shared helpers for the core tests (reading tests/data, random models, brute
+// force).
 #pragma once
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
 #include <fstream>
 #include <random>
 #include <string>
@@ -15,6 +18,35 @@
 #include "augur/core/model.hpp"
 
 namespace augur::test {
+
+/// x and y are the same double, bit for bit (unlike ==, which takes -0.0 for 0.0 and never
+/// matches NaN).
+inline bool same_bits(double x, double y) {
+  std::uint64_t a = 0;
+  std::uint64_t b = 0;
+  std::memcpy(&a, &x, sizeof a);
+  std::memcpy(&b, &y, sizeof b);
+  return a == b;
+}
+
+/// `count` sequences for the lane kernels' tests: lengths 0, 1, then 1..max_length; half drawn
+/// from the model, half uniform symbols (which make some sequences impossible under a sparse
+/// model, and use its rare symbols often).
+inline std::vector<Sequence> lane_test_sequences(const Hmm& hmm, std::mt19937_64& rng, int count,
+                                                 int max_length = 90) {
+  std::vector<Sequence> sequences;
+  for (int s = 0; s < count; ++s) {
+    const int length = s == 0 ? 0 : s == 1 ? 1 : 1 + static_cast<int>(rng() % max_length);
+    if (s % 2 == 0 && length > 0) {
+      sequences.push_back(sample(hmm, 1, length, rng())[0].symbols);
+    } else {
+      Sequence uniform(static_cast<std::size_t>(length));
+      for (int& symbol : uniform) symbol = static_cast<int>(rng() % hmm.num_symbols());
+      sequences.push_back(uniform);
+    }
+  }
+  return sequences;
+}
 
 inline std::string data_path(const std::string& relative) {
   return std::string(AUGUR_TEST_DATA_DIR) + "/" + relative;
@@ -62,7 +94,8 @@ inline Hmm random_sparse_hmm(int n, int m, std::mt19937_64& rng, double zero_fra
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   auto row = [&](int size) {
     Eigen::VectorXd values(size);
-    for (int k = 0; k < size; ++k) values(k) = uniform(rng) < zero_fraction ? 0.0 : uniform(rng) + 0.05;
+    for (int k = 0; k < size; ++k)
+      values(k) = uniform(rng) < zero_fraction ? 0.0 : uniform(rng) + 0.05;
     if (values.sum() == 0.0) values(static_cast<int>(rng() % size)) = 1.0;
     return Eigen::VectorXd(values / values.sum());
   };
