@@ -269,15 +269,17 @@ struct Latency {
 class TrackLatencyRun {
  public:
   static constexpr std::uint64_t kPeriod = 6;
-  explicit TrackLatencyRun(std::chrono::milliseconds interval)
+  /// `agent`: its own agent id, so that two runs against one augurd (10 Hz and 100 Hz) do not
+  /// interleave their sensor stamps (augurd drops an agent's frame that goes back in time).
+  TrackLatencyRun(std::chrono::milliseconds interval, std::uint64_t agent)
       : interval_(interval), encoder_(augur::TrackEncoderParams{}), track_(1) {
     track_[0] = augur::dds::Track{};
-    track_[0].agent_id = 1;
+    track_[0].agent_id = agent;
   }
   void run(const Endpoints& endpoints, std::size_t events_wanted, Latency& latency) {
     for (std::size_t events = 0; events < events_wanted; ++frame_) {
       const double stamp = 1000.0 + frame_ * kFrameStep;
-      const auto [vx, vy] = velocity(1, frame_, kPeriod);
+      const auto [vx, vy] = velocity(track_[0].agent_id, frame_, kPeriod);
       track_[0].vx = vx;
       track_[0].vy = vy;
       const bool triggers = encoder_.observe({stamp, 0, 0, vx, vy}).has_value();
@@ -499,7 +501,7 @@ int main(int argc, char** argv) {
   augur::dds::Participant echo_participant(static_cast<std::uint32_t>(echo_domain), "");
   const Endpoints echo_endpoints = connect(echo_participant);
   Latency echo_latency, echo_latency_100hz;
-  TrackLatencyRun echo_tracks(frame_interval), echo_tracks_100hz(10ms);
+  TrackLatencyRun echo_tracks(frame_interval, 1), echo_tracks_100hz(10ms, 3);
   for (int workers : {2, 0}) {
     const int run_domain = domain + 10 + workers;
     const std::string trace_path = dir + "/trace" + std::to_string(workers) + ".csv";
@@ -530,7 +532,7 @@ int main(int argc, char** argv) {
                             input.get(), nullptr),
           "writer");
       std::this_thread::sleep_for(500ms);
-      TrackLatencyRun tracks(frame_interval), tracks_100hz(10ms);
+      TrackLatencyRun tracks(frame_interval, 1), tracks_100hz(10ms, 3);
       ObservationLatencyRun observations;
       const std::size_t events_per_round = (latency_events + rounds - 1) / rounds;
       for (std::size_t round = 0; round < rounds; ++round) {
