@@ -484,7 +484,8 @@ int main(int argc, char** argv) {
       static_cast<long long>(frame_interval.count()), rounds);
 
   struct Run {
-    int workers;
+    std::string name;       // how augurd ran, e.g. "--workers 2"
+    std::string prefix;     // its keys in the JSON line, e.g. "workers2_"
     Latency latency;        // track -> estimate at the frame interval (10 Hz by default)
     Latency latency_100hz;  // the same with frames 10 ms apart
     Latency observation_latency;
@@ -502,9 +503,18 @@ int main(int argc, char** argv) {
   const Endpoints echo_endpoints = connect(echo_participant);
   Latency echo_latency, echo_latency_100hz;
   TrackLatencyRun echo_tracks(frame_interval, 1), echo_tracks_100hz(10ms, 3);
-  for (int workers : {2, 0}) {
-    const int run_domain = domain + 10 + workers;
-    const std::string trace_path = dir + "/trace" + std::to_string(workers) + ".csv";
+  // Two workers and inline in the default (continuous spotting) mode, and inline in episodic
+  // mode, which scores 6 models per event instead of every live hypothesis under each.
+  struct Configuration {
+    int workers;
+    bool episodes;
+  };
+  for (const Configuration configuration :
+       {Configuration{2, false}, Configuration{0, false}, Configuration{0, true}}) {
+    const int workers = configuration.workers;
+    const std::string mode = configuration.episodes ? "episodes" : "continuous";
+    const int run_domain = domain + 10 + workers + (configuration.episodes ? 5 : 0);
+    const std::string trace_path = dir + "/trace" + std::to_string(run_domain) + ".csv";
     std::vector<std::string> daemon_argv{AUGURD_PATH,
                                          "--models",
                                          dir + "/models",
@@ -517,10 +527,20 @@ int main(int argc, char** argv) {
                                          "--log-level",
                                          "warning",
                                          "--latency-trace",
-                                         trace_path};
+                                         trace_path,
+                                         "--recognition",
+                                         mode};
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon = spawn_loopback(daemon_argv, dir + "/augurd.log");
-    Run run{workers, {}, {}, {}, {}, {}, {}};
+    Run run{"--workers " + std::to_string(workers) +
+                (configuration.episodes ? " --recognition episodes" : ""),
+            "workers" + std::to_string(workers) + (configuration.episodes ? "_episodes_" : "_"),
+            {},
+            {},
+            {},
+            {},
+            {},
+            {}};
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
       const Endpoints endpoints = connect(participant);
@@ -546,31 +566,31 @@ int main(int argc, char** argv) {
                          run.observation_latency);
       }
       std::printf(
-          "augurd --workers %d: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f "
+          "augurd %s: track->estimate latency (1 agent, %d models, %zu events): p50 %.1f "
           "us, "
           "p99 %.1f us, mean %.1f us, max %.1f us, missing %zu\n",
-          workers, kModels, run.latency.end_to_end_us.size(), run.latency.p50(), run.latency.p99(),
-          run.latency.mean(), run.latency.max(), run.latency.missing);
+          run.name.c_str(), kModels, run.latency.end_to_end_us.size(), run.latency.p50(),
+          run.latency.p99(), run.latency.mean(), run.latency.max(), run.latency.missing);
       std::printf(
-          "augurd --workers %d: track->estimate latency at 100 Hz (%zu events): p50 %.1f us, p99 "
+          "augurd %s: track->estimate latency at 100 Hz (%zu events): p50 %.1f us, p99 "
           "%.1f us, missing %zu\n",
-          workers, run.latency_100hz.end_to_end_us.size(), run.latency_100hz.p50(),
+          run.name.c_str(), run.latency_100hz.end_to_end_us.size(), run.latency_100hz.p50(),
           run.latency_100hz.p99(), run.latency_100hz.missing);
       std::printf(
-          "augurd --workers %d: observation->estimate latency (back to back, %zu events): p50 %.1f "
+          "augurd %s: observation->estimate latency (back to back, %zu events): p50 %.1f "
           "us, "
           "p99 %.1f us, mean %.1f us, missing %zu\n",
-          workers, run.observation_latency.end_to_end_us.size(), run.observation_latency.p50(),
-          run.observation_latency.p99(), run.observation_latency.mean(),
-          run.observation_latency.missing);
+          run.name.c_str(), run.observation_latency.end_to_end_us.size(),
+          run.observation_latency.p50(), run.observation_latency.p99(),
+          run.observation_latency.mean(), run.observation_latency.missing);
       run.throughput = measure_throughput(endpoints, kAgents, frames);
       const Throughput& throughput = run.throughput;
       std::printf(
-          "augurd --workers %d: throughput (%zu agents/frame, %d models, reliable): %.0f track "
+          "augurd %s: throughput (%zu agents/frame, %d models, reliable): %.0f track "
           "updates/s "
           "(%zu tracks in %.2f s), estimates %zu of %zu expected (lost %zd)\n",
-          workers, kAgents, kModels, throughput.tracks_per_s, throughput.tracks, throughput.seconds,
-          throughput.received_estimates, throughput.expected_estimates,
+          run.name.c_str(), kAgents, kModels, throughput.tracks_per_s, throughput.tracks,
+          throughput.seconds, throughput.received_estimates, throughput.expected_estimates,
           static_cast<std::ptrdiff_t>(throughput.expected_estimates) -
               static_cast<std::ptrdiff_t>(throughput.received_estimates));
     }
@@ -579,12 +599,10 @@ int main(int argc, char** argv) {
     const StageTable observation_trace = read_trace(trace_path, 2, 50);
     run.track_stages = stage_rows(track_trace, run.latency);
     run.observation_stages = stage_rows(observation_trace, run.observation_latency);
-    print_stage_table(
-        "augurd --workers " + std::to_string(workers) + ": track -> estimate, per stage",
-        run.track_stages, track_trace.rows.size());
-    print_stage_table(
-        "augurd --workers " + std::to_string(workers) + ": observation -> estimate, per stage",
-        run.observation_stages, observation_trace.rows.size());
+    print_stage_table("augurd " + run.name + ": track -> estimate, per stage", run.track_stages,
+                      track_trace.rows.size());
+    print_stage_table("augurd " + run.name + ": observation -> estimate, per stage",
+                      run.observation_stages, observation_trace.rows.size());
     runs.push_back(std::move(run));
   }
   finish(echo, true);
@@ -606,10 +624,10 @@ int main(int argc, char** argv) {
       rtt_10hz.p50_us.size(), rtt_10hz.p50(), rtt_10hz.p99());
   for (const Run& run : runs) {
     std::printf(
-        "augurd --workers %d: track p50 / null echo p50: %.2f at the frame interval, %.2f at "
+        "augurd %s: track p50 / null echo p50: %.2f at the frame interval, %.2f at "
         "100 Hz; p99 / null echo p99: %.2f, %.2f; track p50 / ddsperf RTT p50: %.2f (%.2f of "
         "the 10 Hz RTT)\n",
-        run.workers, run.latency.p50() / echo_latency.p50(),
+        run.name.c_str(), run.latency.p50() / echo_latency.p50(),
         run.latency_100hz.p50() / echo_latency_100hz.p50(), run.latency.p99() / echo_latency.p99(),
         run.latency_100hz.p99() / echo_latency_100hz.p99(), run.latency.p50() / rtt.p50(),
         run.latency.p50() / rtt_10hz.p50());
@@ -644,7 +662,7 @@ int main(int argc, char** argv) {
                            {"null_echo_100hz_p99_us", echo_latency_100hz.p99()}};
   bool all_delivered = true;
   for (const Run& run : runs) {
-    const std::string prefix = "workers" + std::to_string(run.workers) + "_";
+    const std::string& prefix = run.prefix;
     // "10hz": at the frame interval, 100 ms unless INTERVAL_MS says otherwise.
     report[prefix + "track_10hz_p50_us"] = run.latency.p50();
     report[prefix + "track_10hz_p99_us"] = run.latency.p99();
