@@ -63,6 +63,42 @@ void BM_OnlineStep(benchmark::State& state) {
 }
 BENCHMARK(BM_OnlineStep)->Unit(benchmark::kMillisecond);
 
+// The log-space cliff: BM_OnlineStep's model with one transition, a_01, set to 1e-300 (its mass
+// moved to a_00). The linear steps' floor comes from the global minima (1e-280 / (min a · min b)),
+// so every step of every sequence now runs in log space, although one transition of one state
+// is all that changed: what per-row floors (or at least a warning) would save.
+augur::Hmm log_space_model() {
+  const augur::Hmm base = augur::random_hmm(kStates, kSymbols, 1);
+  Eigen::MatrixXd A = base.A();
+  A(0, 0) += A(0, 1) - 1e-300;
+  A(0, 1) = 1e-300;
+  return augur::Hmm(base.pi(), A, base.B());
+}
+
+void BM_OnlineStepLogSpace(benchmark::State& state) {
+  const augur::Hmm hmm = log_space_model();
+  const augur::Sequence events = sample_symbols(hmm, 1, 100000, 3).front();
+  augur::ForwardFilter filter(hmm);
+  for (auto _ : state) {
+    filter.reset();
+    double log_p = 0.0;
+    for (int symbol : events) log_p = filter.observe(symbol);
+    benchmark::DoNotOptimize(log_p);
+  }
+  state.counters["time_per_obs"] = per_observation(1e5);
+}
+BENCHMARK(BM_OnlineStepLogSpace)->Unit(benchmark::kMillisecond);
+
+// The same model's batch scoring (BM_ForwardBatch's shape, 2,000 sequences of 50): every lane is
+// flagged and rescored in log space.
+void BM_ForwardBatchLogSpace(benchmark::State& state) {
+  const augur::Hmm hmm = log_space_model();
+  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 2000, 50, 2);
+  for (auto _ : state) benchmark::DoNotOptimize(augur::log_likelihoods(hmm, sequences));
+  state.counters["time_per_obs"] = per_observation(2000.0 * 50.0);
+}
+BENCHMARK(BM_ForwardBatchLogSpace)->Unit(benchmark::kMillisecond);
+
 // Batch scoring on 1 and 2 worker threads (the argument), N = 8, M = 16, 10,000 × 50. Timed in
 // wall time: the point is how much sooner the answer comes.
 void BM_ForwardBatchThreads(benchmark::State& state) {
