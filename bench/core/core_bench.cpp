@@ -49,9 +49,9 @@ BENCHMARK(BM_ForwardBatch)->Unit(benchmark::kMillisecond);
 
 // The online step: ForwardFilter::observe, one event at a time (log P formed after every event),
 // N = 8, M = 16, over a stream of 1,000,000 events.
-void BM_OnlineStep(benchmark::State& state) {
-  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
-  const augur::Sequence events = sample_symbols(hmm, 1, 1000000, 3).front();
+// ForwardFilter::observe over `count` events sampled from `hmm`, log P formed after every one.
+void time_online_steps(benchmark::State& state, const augur::Hmm& hmm, int count) {
+  const augur::Sequence events = sample_symbols(hmm, 1, count, 3).front();
   augur::ForwardFilter filter(hmm);
   for (auto _ : state) {
     filter.reset();
@@ -59,7 +59,11 @@ void BM_OnlineStep(benchmark::State& state) {
     for (int symbol : events) log_p = filter.observe(symbol);
     benchmark::DoNotOptimize(log_p);
   }
-  state.counters["time_per_obs"] = per_observation(1e6);
+  state.counters["time_per_obs"] = per_observation(count);
+}
+
+void BM_OnlineStep(benchmark::State& state) {
+  time_online_steps(state, augur::random_hmm(kStates, kSymbols, 1), 1000000);
 }
 BENCHMARK(BM_OnlineStep)->Unit(benchmark::kMillisecond);
 
@@ -76,16 +80,7 @@ augur::Hmm log_space_model() {
 }
 
 void BM_OnlineStepLogSpace(benchmark::State& state) {
-  const augur::Hmm hmm = log_space_model();
-  const augur::Sequence events = sample_symbols(hmm, 1, 100000, 3).front();
-  augur::ForwardFilter filter(hmm);
-  for (auto _ : state) {
-    filter.reset();
-    double log_p = 0.0;
-    for (int symbol : events) log_p = filter.observe(symbol);
-    benchmark::DoNotOptimize(log_p);
-  }
-  state.counters["time_per_obs"] = per_observation(1e5);
+  time_online_steps(state, log_space_model(), 100000);
 }
 BENCHMARK(BM_OnlineStepLogSpace)->Unit(benchmark::kMillisecond);
 

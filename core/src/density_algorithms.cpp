@@ -71,6 +71,14 @@ void DensityForwardFilter::reset() {
   log_scale_ = 0.0;
 }
 
+__attribute__((always_inline)) inline bool DensityForwardFilter::linear_step_allowed(
+    bool first, double smallest_emission) const {
+  const detail::DensityTables& tables = *tables_;
+  return !in_log_ &&
+         (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
+                : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
+}
+
 // add() below, for N <= 16: α̂, log b and b̃ of one step held in kBlocks vectors of four states
 // (P = 4·kBlocks, the padding states at -inf / 0), the loops unrolled. Per element it runs the
 // operations of add_any_size() in the same order, so both give the same bits (tests/core compare
@@ -166,10 +174,7 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_blocks(
   for (int k = 1; k < detail::kBlock; ++k) {
     smallest_emission = std::min(smallest_emission, smallest_emissions[k]);
   }
-  const bool linear =
-      !in_log_ &&
-      (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
-             : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
+  const bool linear = linear_step_allowed(first, smallest_emission);
   if (!linear) {
     if (tables.components > 1) {
       mixture_log_space_step(observation, first);
@@ -266,11 +271,7 @@ __attribute__((always_inline)) inline void DensityForwardFilter::add_any_size(
         smallest_emission = std::min(smallest_emission, emission[j]);
     }
   }
-  // Linear when every positive product α̂(i)·a_ij·b̃_j (or π_j·b̃_j) stays above the safe floor.
-  const bool linear =
-      !in_log_ &&
-      (first ? tables.pi_min * smallest_emission >= detail::kSafeDensityProduct
-             : alpha_min_ * tables.a_min * smallest_emission >= detail::kSafeDensityProduct);
+  const bool linear = linear_step_allowed(first, smallest_emission);
   if (!linear) {
     if (tables.components > 1) {
       mixture_log_space_step(observation, first);

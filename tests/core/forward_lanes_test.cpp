@@ -97,12 +97,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterOnDenseModels) {
 // ScaleAccumulator::kFlushBelow (1e-150), so each lane closes its product early, at steps of its
 // own, while α̂ (the ratios between states) stays in the linear range.
 TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
-  Eigen::VectorXd pi = Eigen::VectorXd::Constant(3, 1.0 / 3.0);
-  Eigen::MatrixXd A(3, 3);
-  A << 0.8, 0.1, 0.1, 0.2, 0.6, 0.2, 0.3, 0.3, 0.4;
-  Eigen::MatrixXd B(3, 4);
-  B << 0.5, 0.5, 1e-200, 3e-190, 0.3, 0.7, 2e-200, 1e-190, 0.6, 0.4, 5e-201, 2e-190;
-  const Hmm hmm(pi, A, B);
+  const Hmm hmm = test::rare_symbol_hmm();
   std::mt19937_64 rng(13);
   const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 64));
   EXPECT_EQ(counts.flagged, 0);
@@ -115,13 +110,7 @@ TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
 // Transitions of 1e-250 put the linear floor at about 1e-30: many lanes leave the range and must
 // be flagged (the caller rescores them); the others still match the filter.
 TEST(ForwardLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
-  Eigen::VectorXd pi(3);
-  pi << 0.5, 0.5, 0.0;
-  Eigen::MatrixXd A(3, 3);
-  A << 1.0 - 1e-250, 1e-250, 0.0, 0.0, 0.9, 0.1, 0.1, 0.0, 0.9;
-  Eigen::MatrixXd B(3, 3);
-  B << 0.6, 0.3, 0.1, 0.1, 0.3, 0.6, 0.3, 0.4, 0.3;
-  const Hmm hmm(pi, A, B);
+  const Hmm hmm = test::hmm_leaving_the_linear_range();
   std::mt19937_64 rng(14);
   const std::vector<Sequence> sequences = test::lane_test_sequences(hmm, rng, 120);
   const LaneCounts counts = check_builds(hmm, sequences);

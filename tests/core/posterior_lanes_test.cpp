@@ -199,12 +199,7 @@ TEST(PosteriorLanes, EveryBuildMatchesTheScalarPathOnDenseModels) {
 // Symbols of probability about 1e-200 make scales far below ScaleAccumulator::kFlushBelow, so
 // each lane closes its log-scale product early, while α̂ stays in the linear range.
 TEST(PosteriorLanes, RareSymbolsKeepTheScalarLogLikelihoodAndCounts) {
-  Eigen::VectorXd pi = Eigen::VectorXd::Constant(3, 1.0 / 3.0);
-  Eigen::MatrixXd A(3, 3);
-  A << 0.8, 0.1, 0.1, 0.2, 0.6, 0.2, 0.3, 0.3, 0.4;
-  Eigen::MatrixXd B(3, 4);
-  B << 0.5, 0.5, 1e-200, 3e-190, 0.3, 0.7, 2e-200, 1e-190, 0.6, 0.4, 5e-201, 2e-190;
-  const Hmm hmm(pi, A, B);
+  const Hmm hmm = test::rare_symbol_hmm();
   std::mt19937_64 rng(23);
   const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 48));
   EXPECT_EQ(tally.flagged, 0);
@@ -213,18 +208,9 @@ TEST(PosteriorLanes, RareSymbolsKeepTheScalarLogLikelihoodAndCounts) {
 
 // Transitions of 1e-250 put the linear floor at about 1e-30: many lanes leave the range and must
 // be flagged; the others still match the scalar path.
-Hmm model_leaving_the_linear_range() {
-  Eigen::VectorXd pi(3);
-  pi << 0.5, 0.5, 0.0;
-  Eigen::MatrixXd A(3, 3);
-  A << 1.0 - 1e-250, 1e-250, 0.0, 0.0, 0.9, 0.1, 0.1, 0.0, 0.9;
-  Eigen::MatrixXd B(3, 3);
-  B << 0.6, 0.3, 0.1, 0.1, 0.3, 0.6, 0.3, 0.4, 0.3;
-  return Hmm(pi, A, B);
-}
 
 TEST(PosteriorLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
-  const Hmm hmm = model_leaving_the_linear_range();
+  const Hmm hmm = test::hmm_leaving_the_linear_range();
   std::mt19937_64 rng(24);
   const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
   EXPECT_GE(tally.flagged, 5);
@@ -317,7 +303,7 @@ TEST(PosteriorLanesBaumWelch, WeightsAndImpossibleSequencesAgreeWithTheScalarPat
 
 TEST(PosteriorLanesBaumWelch, FlaggedLanesAgreeWithTheScalarPath) {
   std::mt19937_64 rng(33);
-  const Hmm leaving = model_leaving_the_linear_range();
+  const Hmm leaving = test::hmm_leaving_the_linear_range();
   expect_paths_agree(leaving, test::lane_test_sequences(leaving, rng, 60, 80), BaumWelchOptions{},
                      "leaving the range");
   const Hmm unsafe = model_with_an_unsafe_first_step();

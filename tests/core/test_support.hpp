@@ -48,6 +48,30 @@ inline std::vector<Sequence> lane_test_sequences(const Hmm& hmm, std::mt19937_64
   return sequences;
 }
 
+/// Symbols of probability about 1e-200 in every state: scales far below
+/// ScaleAccumulator::kFlushBelow (1e-150), while α̂ (the ratios between states) stays in the
+/// linear range. For the lane kernels' product-closing.
+inline Hmm rare_symbol_hmm() {
+  Eigen::VectorXd pi = Eigen::VectorXd::Constant(3, 1.0 / 3.0);
+  Eigen::MatrixXd A(3, 3);
+  A << 0.8, 0.1, 0.1, 0.2, 0.6, 0.2, 0.3, 0.3, 0.4;
+  Eigen::MatrixXd B(3, 4);
+  B << 0.5, 0.5, 1e-200, 3e-190, 0.3, 0.7, 2e-200, 1e-190, 0.6, 0.4, 5e-201, 2e-190;
+  return Hmm(pi, A, B);
+}
+
+/// A transition of 1e-250 puts the linear floor at about 1e-30: many sequences leave the linear
+/// range, and the lane kernels must flag them.
+inline Hmm hmm_leaving_the_linear_range() {
+  Eigen::VectorXd pi(3);
+  pi << 0.5, 0.5, 0.0;
+  Eigen::MatrixXd A(3, 3);
+  A << 1.0 - 1e-250, 1e-250, 0.0, 0.0, 0.9, 0.1, 0.1, 0.0, 0.9;
+  Eigen::MatrixXd B(3, 3);
+  B << 0.6, 0.3, 0.1, 0.1, 0.3, 0.6, 0.3, 0.4, 0.3;
+  return Hmm(pi, A, B);
+}
+
 inline std::string data_path(const std::string& relative) {
   return std::string(AUGUR_TEST_DATA_DIR) + "/" + relative;
 }

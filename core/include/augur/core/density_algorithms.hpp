@@ -79,6 +79,9 @@ class DensityForwardFilter {
   template <int kBlocks>
   void add_blocks(const double* observation, bool first);
   void add_any_size(const double* observation, bool first);
+  // Whether this step can be linear: every positive product α̂(i)·a_ij·b̃_j (or π_j·b̃_j on the
+  // first step) stays at or above the safe floor, given the smallest positive b̃_j.
+  bool linear_step_allowed(bool first, double smallest_emission) const;
   // The log-space step from log_b_ (log b_j − best).
   void log_space_step(bool first, double best);
   // For K > 1: log_b_ by log-sum-exp over the components, then log_space_step().
