@@ -148,7 +148,20 @@ TEST(FaultSystem, OverloadedDaemonKeepsTheWatchdogFed) {
   EXPECT_THAT(log, Not(HasSubstr("withholding the watchdog ping"))) << log;
   EXPECT_TRUE(daemon.process().running());
   // The model did run: the daemon received far more than the worker could score meanwhile.
-  EXPECT_GT(bus.stats().at("observations_received").get<std::uint64_t>(), 4000u);
+  // (A control request waits behind the queued input of an overloaded daemon: ask until it is
+  // answered, which is also when the reader has been drained.)
+  std::uint64_t received = 0;
+  EXPECT_TRUE(eventually(
+      [&] {
+        try {
+          received = bus.stats().at("observations_received").get<std::uint64_t>();
+          return true;
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      90s));
+  EXPECT_GT(received, 4000u);
   // And it stops at once, dropping the queued input instead of scoring seconds of it first.
   // (The notify socket is read first: sd_notify blocks once a reader lets its queue fill.)
   notify.collect(100ms);
