@@ -35,19 +35,25 @@
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
 #include "bench_support.hpp"
+#include "track_traffic.hpp"
 
 namespace {
 
 namespace dds = augur::dds;
 using Clock = std::chrono::steady_clock;
 using namespace std::chrono_literals;
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kFrameStep = 0.1;  // s of sensor time between frames
 constexpr int kModels = 6;
 
 using augur::bench::ChildProcess;
 using augur::bench::finish;
 using augur::bench::read_text;
+using augur::bench::connect;
+using augur::bench::Endpoints;
+using augur::bench::frame_of;
+using augur::bench::kFrameStep;
+using augur::bench::take_all;
+using augur::bench::Taken;
+using augur::bench::velocity;
 
 /// Every child of this benchmark uses the loopback-only DDS configuration.
 ChildProcess spawn_loopback(const std::vector<std::string>& argv, const std::string& output_path) {
@@ -137,91 +143,6 @@ double ddsperf_throughput(int domain, const std::string& dir, std::size_t size) 
   }
   if (rates.size() > 2) rates.erase(rates.begin());  // warm-up second
   return median(rates);
-}
-
-/// Agent `agent`'s velocity in frame `frame`: straight legs of `period` frames, turning ±90°.
-std::pair<double, double> velocity(std::uint64_t agent, std::uint64_t frame, std::uint64_t period) {
-  const std::uint64_t leg = frame / period;
-  const double heading =
-      static_cast<double>(agent % 36) * 10.0 * kPi / 180.0 + (leg % 2 == 0 ? 0.0 : kPi / 2);
-  return {0.5 * std::cos(heading), 0.5 * std::sin(heading)};
-}
-
-dds::TrackArray frame_of(std::vector<dds::Track>& storage, double stamp) {
-  dds::TrackArray frame{};
-  frame.header.stamp.sec = static_cast<int32_t>(std::floor(stamp));
-  frame.header.stamp.nanosec =
-      static_cast<uint32_t>(std::lround((stamp - std::floor(stamp)) * 1e9)) % 1000000000u;
-  frame.header.frame_id = const_cast<char*>("map");
-  frame.tracks._buffer = storage.data();
-  frame.tracks._length = static_cast<uint32_t>(storage.size());
-  frame.tracks._maximum = frame.tracks._length;
-  return frame;
-}
-
-struct Endpoints {
-  dds_entity_t tracks_writer;
-  dds_entity_t estimates_reader;
-  dds_entity_t waitset;
-};
-
-Endpoints connect(const augur::dds::Participant& participant) {
-  const dds::Qos input = dds::input_stream_qos();
-  const dds::Qos lossless = dds::lossless_reader_qos();
-  Endpoints endpoints{};
-  endpoints.tracks_writer = dds::check(
-      dds_create_writer(participant.handle(),
-                        participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
-                        input.get(), nullptr),
-      "writer");
-  endpoints.estimates_reader = dds::check(
-      dds_create_reader(
-          participant.handle(),
-          participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
-          lossless.get(), nullptr),
-      "reader");
-  endpoints.waitset = dds_create_waitset(participant.handle());
-  dds_waitset_attach(endpoints.waitset,
-                     dds_create_readcondition(endpoints.estimates_reader, DDS_ANY_STATE), 0);
-  const auto deadline = Clock::now() + 15s;
-  while (Clock::now() < deadline) {
-    dds_publication_matched_status_t pub{};
-    dds_subscription_matched_status_t sub{};
-    dds_get_publication_matched_status(endpoints.tracks_writer, &pub);
-    dds_get_subscription_matched_status(endpoints.estimates_reader, &sub);
-    if (pub.current_count > 0 && sub.current_count > 0) break;
-    std::this_thread::sleep_for(10ms);
-  }
-  std::this_thread::sleep_for(500ms);  // let augurd finish loading and publish its catalogue
-  return endpoints;
-}
-
-/// What take_all found: how many estimates, and for the last one its writer's source
-/// timestamp and the time it was taken here (dds_time(), ns).
-struct Taken {
-  std::size_t count = 0;
-  std::int64_t source_ns = 0;
-  std::int64_t received_ns = 0;
-};
-
-Taken take_all(dds_entity_t reader) {
-  Taken taken_all;
-  while (true) {
-    void* samples[256] = {};
-    dds_sample_info_t infos[256];
-    const int taken = dds_take(reader, samples, infos, 256, 256);
-    if (taken <= 0) break;
-    const std::int64_t now = dds_time();
-    for (int i = 0; i < taken; ++i) {
-      if (!infos[i].valid_data) continue;
-      ++taken_all.count;
-      taken_all.source_ns = infos[i].source_timestamp;
-      taken_all.received_ns = now;
-    }
-    dds_return_loan(reader, samples, taken);
-    if (taken < 256) break;
-  }
-  return taken_all;
 }
 
 /// Waits up to 1 s for the estimate of one event; nothing when none came.

@@ -99,10 +99,10 @@ void take_all(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use
 
 /// take_all() for input samples: `sort(sample, info, taken_ns, buckets)` appends a valid
 /// sample's inputs to its workers' buckets, and each batch's buckets are posted to their workers
-/// before the next batch is taken.
-template <class Sample, class Input, class Sort>
+/// before `between_batches()` runs and the next batch is taken.
+template <class Sample, class Input, class Sort, class BetweenBatches>
 void take_into_workers(dds_entity_t reader, const std::atomic<bool>& stop, WorkerPool& pool,
-                       const Sort& sort) {
+                       const Sort& sort, const BetweenBatches& between_batches) {
   std::vector<std::vector<Input>> buckets(pool.size());
   take_all<Sample>(
       reader, stop,
@@ -115,6 +115,7 @@ void take_into_workers(dds_entity_t reader, const std::atomic<bool>& stop, Worke
           pool.post(worker, std::move(buckets[worker]));
           buckets[worker] = {};
         }
+        between_batches();
       });
 }
 
@@ -273,7 +274,8 @@ void Daemon::take_tracks(dds_entity_t reader) {
               track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot, source});
         }
         tracks_received_.fetch_add(frame.tracks._length, std::memory_order_relaxed);
-      });
+      },
+      [this] { take_control_requests(); });
 }
 
 void Daemon::take_observations(dds_entity_t reader) {
@@ -300,7 +302,8 @@ void Daemon::take_observations(dds_entity_t reader) {
               frame_id, slot, source});
         }
         observations_received_.fetch_add(batch.observations._length, std::memory_order_relaxed);
-      });
+      },
+      [this] { take_control_requests(); });
 }
 
 void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
@@ -314,6 +317,13 @@ void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel cha
         }
       },
       [] {});
+}
+
+void Daemon::take_control_requests() {
+  take_requests_from(endpoints_->request_reader(), ControlService::Channel::request);
+  take_requests_from(endpoints_->admin_request_reader(), ControlService::Channel::admin_request);
+  take_service_requests();
+  serve_ready_service_calls();
 }
 
 void Daemon::take_service_requests() {
@@ -404,6 +414,13 @@ void Daemon::ingest_loop() {
     if (stop_) break;
     if (catalog_changed_.exchange(false)) distribute_catalog();
     refresh_best_effort_writers();
+    // Control requests first, and again between input batches (take_control_requests in
+    // take_tracks and take_observations): a request never waits behind a long drain of input.
+    if (triggered.has(endpoints_->request_reader()) ||
+        triggered.has(endpoints_->admin_request_reader()) ||
+        triggered.has(endpoints_->service_request_reader())) {
+      take_control_requests();
+    }
     // Only the readers whose read conditions fired hold samples (the conditions stay triggered
     // while any sample is there, so none is missed).
     for (dds_entity_t reader :
@@ -414,14 +431,6 @@ void Daemon::ingest_loop() {
          {endpoints_->observations_reader(), endpoints_->best_effort_observations().reader()}) {
       if (triggered.has(reader)) take_observations(reader);
     }
-    if (triggered.has(endpoints_->request_reader())) {
-      take_requests_from(endpoints_->request_reader(), ControlService::Channel::request);
-    }
-    if (triggered.has(endpoints_->admin_request_reader())) {
-      take_requests_from(endpoints_->admin_request_reader(),
-                         ControlService::Channel::admin_request);
-    }
-    if (triggered.has(endpoints_->service_request_reader())) take_service_requests();
     serve_ready_service_calls();
     const std::uint64_t oversized = oversized_inputs();
     if (oversized != oversized_seen_) {

@@ -71,6 +71,8 @@ class Daemon {
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
   void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
+  /// Takes every control request and ROS 2 service call waiting, and serves the ready calls.
+  void take_control_requests();
   /// Takes ROS 2 service calls into pending_service_calls_.
   void take_service_requests();
   /// Serves the pending calls whose client can get the reply now, or whose deadline has passed.

@@ -137,31 +137,32 @@ TEST(FaultSystem, OverloadedDaemonKeepsTheWatchdogFed) {
     }
   });
   std::string pings;
+  std::uint64_t received_during_flood = 0;
   for (int second = 0; second < 6; ++second) {
+    if (second == 1) {
+      // A second into the flood, with the ingest thread in one long drain of the reader, a
+      // control request is answered within its 3 s timeout: requests are taken between input
+      // batches (they used to wait until the reader was empty, which a flood never lets it be).
+      // Later, once the worker's queue and the reader are full, a request can still wait
+      // longer (docs/protocol.md, "When augurd is overloaded"); that is not what this checks.
+      try {
+        received_during_flood = bus.stats(3s).at("observations_received").get<std::uint64_t>();
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << "stats during the flood: " << e.what();
+      }
+    }
     const std::string window = notify.collect(1000ms);
     pings += window;
     EXPECT_THAT(window, HasSubstr("WATCHDOG=1")) << "no ping in second " << second;
   }
   flooding = false;
   sender.join();
+  EXPECT_GT(received_during_flood, 0u);
   const std::string log = daemon.log();
   EXPECT_THAT(log, Not(HasSubstr("withholding the watchdog ping"))) << log;
   EXPECT_TRUE(daemon.process().running());
   // The model did run: the daemon received far more than the worker could score meanwhile.
-  // (A control request waits behind the queued input of an overloaded daemon: ask until it is
-  // answered, which is also when the reader has been drained.)
-  std::uint64_t received = 0;
-  EXPECT_TRUE(eventually(
-      [&] {
-        try {
-          received = bus.stats().at("observations_received").get<std::uint64_t>();
-          return true;
-        } catch (const std::exception&) {
-          return false;
-        }
-      },
-      90s));
-  EXPECT_GT(received, 4000u);
+  EXPECT_GT(bus.stats(3s).at("observations_received").get<std::uint64_t>(), 4000u);
   // And it stops at once, dropping the queued input instead of scoring seconds of it first.
   // (The notify socket is read first: sd_notify blocks once a reader lets its queue fill.)
   notify.collect(100ms);

@@ -379,13 +379,16 @@ std::optional<nlohmann::json> TestBus::wait_for_catalog(
   }
 }
 
-dds::ControlResult TestBus::control(const std::string& command, std::uint64_t agent_id) {
-  const auto reply = control_->request(command, agent_id, 10s);
+dds::ControlResult TestBus::control(const std::string& command, std::uint64_t agent_id,
+                                    std::chrono::milliseconds timeout) {
+  const auto reply = control_->request(command, agent_id, timeout);
   if (!reply.has_value()) throw std::runtime_error("no reply to " + command);
   return *reply;
 }
 
-nlohmann::json TestBus::stats() { return nlohmann::json::parse(control(dds::kStats).payload_json); }
+nlohmann::json TestBus::stats(std::chrono::milliseconds timeout) {
+  return nlohmann::json::parse(control(dds::kStats, 0, timeout).payload_json);
+}
 
 SecurityProfile::SecurityProfile() {
   const CommandResult init = run_cli({"security", "init", dir_.file("dds")}, 60s);

@@ -152,10 +152,12 @@ class TestBus {
   /// The newest catalogue that satisfies `accept`, waiting up to `timeout`.
   std::optional<nlohmann::json> wait_for_catalog(const std::function<bool(const nlohmann::json&)>& accept,
                                                  std::chrono::milliseconds timeout = 10s);
-  /// One control request; throws on timeout.
-  dds::ControlResult control(const std::string& command, std::uint64_t agent_id = 0);
+  /// One control request; throws when no reply comes within `timeout`.
+  dds::ControlResult control(const std::string& command, std::uint64_t agent_id = 0,
+                             std::chrono::milliseconds timeout = 10s);
   /// The daemon's stats (control "stats").
-  nlohmann::json stats();
+  /// The daemon's stats reply; throws when none comes within `timeout`.
+  nlohmann::json stats(std::chrono::milliseconds timeout = 10s);
 
   const dds::Participant& participant() const { return *participant_; }
 
