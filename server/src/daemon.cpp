@@ -118,6 +118,39 @@ void take_into_workers(dds_entity_t reader, const std::atomic<bool>& stop, Worke
       });
 }
 
+/// True when `participant` runs with DDS Security. Cyclone DDS 0.10 keeps the security settings
+/// (from the config's <Security> or the QoS) as dds.sec.* properties in the participant's own
+/// DCPSParticipant sample, not in dds_get_qos(); an identity certificate there means security.
+bool participant_is_secured(dds_entity_t participant) {
+  dds_guid_t own{};
+  if (dds_get_guid(participant, &own) != DDS_RETCODE_OK) return false;
+  const dds_entity_t reader =
+      dds_create_reader(participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT, nullptr, nullptr);
+  if (reader < 0) return false;
+  bool secured = false;
+  bool found = false;
+  while (!found) {
+    constexpr int kBatch = 16;
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      const auto* sample = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+      if (!infos[i].valid_data || std::memcmp(sample->key.v, own.v, sizeof(own.v)) != 0) continue;
+      found = true;
+      char* certificate = nullptr;
+      if (dds_qget_prop(sample->qos, "dds.sec.auth.identity_certificate", &certificate)) {
+        secured = certificate != nullptr && certificate[0] != '\0';
+        dds_free(certificate);
+      }
+    }
+    dds_return_loan(reader, samples, count);
+  }
+  dds_delete(reader);
+  return secured;
+}
+
 }  // namespace
 
 void block_service_signals() {
@@ -134,6 +167,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
   participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
   endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
+  secured_ = participant_is_secured(participant_->handle());
   if (!config_.latency_trace.empty()) enable_latency_trace();
   pool_ = std::make_unique<WorkerPool>(config_, *endpoints_);
   control_ = std::make_unique<ControlService>(
@@ -222,9 +256,13 @@ std::uint64_t Daemon::source_of(dds_entity_t reader, dds_instance_handle_t publi
   if (cached != sources_.end()) return cached->second;
   dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader, publication);
   if (endpoint == nullptr) return 0;
+  // With DDS Security the first 6 bytes of the participant's GUID are its identity (see
+  // kIdentityPrefixBytes); without it the whole GUID is the source.
+  const std::size_t key_bytes =
+      secured_ ? kIdentityPrefixBytes : sizeof(endpoint->participant_key.v);
   std::uint64_t hash = 14695981039346656037ull;
-  for (const unsigned char byte : endpoint->participant_key.v) {
-    hash = (hash ^ byte) * 1099511628211ull;
+  for (std::size_t i = 0; i < key_bytes; ++i) {
+    hash = (hash ^ endpoint->participant_key.v[i]) * 1099511628211ull;
   }
   dds_builtintopic_free_endpoint(endpoint);
   // Writers come and go; a table this large has mostly gone ones: start afresh.
@@ -550,10 +588,11 @@ int Daemon::run() {
   pthread_setname_np(ingest_.native_handle(), "augur-ingest");
   dds_set_guardcondition(wakeup_, true);
   systemd_.ready();
-  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}",
+  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}{}",
       config_.domain, config_.models_dir, config_.workers, config_.max_agents,
       config_.dds_config.empty() ? ", DDS on loopback only (built-in config)"
-                                 : ", DDS config " + config_.dds_config);
+                                 : ", DDS config " + config_.dds_config,
+      secured_ ? ", DDS Security on (evictions per authenticated identity)" : "");
 
   const sigset_t signals = service_signals();
   auto period = std::chrono::duration<double>(config_.status_period_s);

@@ -61,9 +61,18 @@ class Daemon {
   /// logs which one is stuck (once per stall) and returns false, so that no WATCHDOG=1 is sent
   /// and systemd restarts augurd.
   bool threads_progressing();
-  /// The participant that published a sample (FNV-1a of its GUID), cached by writer handle;
-  /// 0 when the writer is gone. The ingest thread only.
+  /// Where a sample came from, for fair eviction (Shard, "Limits"): without DDS Security the
+  /// publishing participant (FNV-1a of its GUID), with it the participant's authenticated
+  /// identity (FNV-1a of the GUID's first kIdentityPrefixBytes bytes), so that one identity's
+  /// participants are one source. Cached by writer handle; 0 when the writer is gone. The
+  /// ingest thread only.
   std::uint64_t source_of(dds_entity_t reader, dds_instance_handle_t publication);
+  /// With DDS Security, Cyclone's authentication plugin (DDS Security 1.1, 9.3.3) sets the first
+  /// 6 bytes of a participant's GUID prefix to 0x80 | the first 47 bits of SHA-256 of its
+  /// identity certificate's subject name, and checks them against the certificate a remote
+  /// participant authenticates with ("c.pdata contains incorrect participant guid"). Cyclone
+  /// 0.10 exposes no other authenticated identity of a remote participant (docs/security.md).
+  static constexpr std::size_t kIdentityPrefixBytes = 6;
   /// False (and counted as sample_too_large or string_too_long) for an input sample with more
   /// than kMaxEntriesPerSample entries or an over-long frame_id: it is dropped whole.
   bool admit_sample(std::uint32_t entries, const dds::Header& header);
@@ -117,7 +126,8 @@ class Daemon {
   std::atomic<std::int64_t> ingest_heartbeat_ns_{0};  // steady clock, stamped each ingest round
   bool stall_reported_ = false;
   std::unordered_map<dds_instance_handle_t, std::uint64_t> sources_;  // see source_of()
-  std::deque<PendingServiceCall> pending_service_calls_;              // ingest thread only
+  bool secured_ = false;  // augurd's participant runs with DDS Security (set once, at start)
+  std::deque<PendingServiceCall> pending_service_calls_;  // ingest thread only
   /// How long a service call waits for its client's reply reader to match.
   static constexpr std::chrono::milliseconds kServiceReplyWait{1000};
   /// Calls held at most; beyond it the oldest is served at once (memory stays bounded).

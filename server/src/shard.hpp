@@ -30,7 +30,7 @@ struct TrackInput {
   Stamp stamp;
   std::shared_ptr<const std::string> frame_id;
   std::uint32_t trace_slot = 0;  ///< latency trace record of its frame (0: not traced)
-  std::uint64_t source = 0;      ///< the publishing participant (see Shard, "Limits")
+  std::uint64_t source = 0;      ///< the publishing participant or identity (Shard, "Limits")
 };
 
 /// One pre-encoded observation.
@@ -42,7 +42,7 @@ struct ObservationInput {
   Stamp stamp;
   std::shared_ptr<const std::string> frame_id;
   std::uint32_t trace_slot = 0;  ///< latency trace record of its batch (0: not traced)
-  std::uint64_t source = 0;      ///< the publishing participant (see Shard, "Limits")
+  std::uint64_t source = 0;      ///< the publishing participant or identity (Shard, "Limits")
 };
 
 class Shard;
@@ -69,11 +69,12 @@ using ShardMessage = std::variant<std::monostate, std::vector<TrackInput>,
 ///
 /// Limits: at most `max_agents` agents and none idle for longer than idle_timeout_s (wall
 /// clock). When a new agent needs room, the least recently seen agent *of the source with the
-/// most agents* is evicted (a source is the DDS participant that published the agent's latest
-/// input; ties go against the new agent's own source). One tracker that floods new agent ids
-/// thus evicts its own agents, never those of other trackers; with a single source this is
-/// plain least-recently-seen eviction. With DDS Security a source is an authenticated
-/// participant, so a tracker cannot pass itself off as another.
+/// most agents* is evicted (a source is what published the agent's latest input: the DDS
+/// participant, or with DDS Security its authenticated identity, see Daemon::source_of; ties go
+/// against the new agent's own source). One tracker that floods new agent ids thus evicts its
+/// own agents, never those of other trackers, also when it spreads the flood over several
+/// participants of one identity; with a single source this is plain least-recently-seen
+/// eviction.
 ///
 /// Bad input is counted in ShardCounters and dropped (Rejection); nothing here throws on input.
 /// Not thread-safe: everything runs on the owning worker thread.

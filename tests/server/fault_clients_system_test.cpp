@@ -1,7 +1,7 @@
 // fault_clients_system_test.cpp: clients that misbehave and resources that run short, with a real
 // augurd: a request flood, clients killed mid-request, samples far larger than any real one, and
-// too small fd and memory limits, and a flood of agent ids with DDS Security on (domains 163-167
-// and 170).
+// too small fd and memory limits, and a flood of agent ids with DDS Security on, from one
+// participant and from several of one identity (domains 163-167, 170 and 176).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -375,8 +375,9 @@ std::set<std::uint64_t> listed_agents(const CommandResult& agents) {
 }
 
 // With DDS Security on, one authenticated tracker that floods new agent ids (5,000 of them, with
-// max_agents 100) evicts its own agents, never those of another authenticated tracker: eviction
-// takes the least recently seen agent of the source with the most agents.
+// max_agents 100) evicts its own agents, never those of another authenticated identity (here the
+// admin role, which may publish tracks too): eviction takes the least recently seen agent of the
+// source with the most agents.
 TEST(FaultClientsSystem, AgentIdFloodDoesNotEvictOtherTrackersAgents) {
   const SecurityProfile profile;
   TempDir files;
@@ -393,7 +394,10 @@ TEST(FaultClientsSystem, AgentIdFloodDoesNotEvictOtherTrackersAgents) {
   std::set<std::uint64_t> own;
   for (std::uint64_t id = 1; id <= 20; ++id) own.insert(id);
 
-  const CommandResult tracker = publish(frames_file(files, "tracker.jsonl", 1, 20, 5, false));
+  const CommandResult tracker =
+      run_cli({"publish-tracks", frames_file(files, "tracker.jsonl", 1, 20, 5, false), "--rate",
+               "0", "--wait", "10", "--domain", "170", "--dds-config", profile.config("admin")},
+              60s);
   ASSERT_EQ(tracker.exit_code, 0) << tracker.err;
   CommandResult first;
   ASSERT_TRUE(eventually([&] {
@@ -417,6 +421,69 @@ TEST(FaultClientsSystem, AgentIdFloodDoesNotEvictOtherTrackersAgents) {
       run_cli({"stats", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
   ASSERT_EQ(stats.exit_code, 0) << stats.err;
   EXPECT_GE(nlohmann::json::parse(stats.out).at("agents_evicted").get<std::uint64_t>(), 4900u);
+}
+
+// With DDS Security on, one identity (the tracker role) that spreads a flood of new agent ids
+// over several participants (7 runs of `augur publish-tracks`, 15 new ids each, each run its
+// own participant, with max_agents 100) evicts only its own agents: the source of an agent is
+// the authenticated identity, not the participant. Keyed per participant, each flooding
+// participant holds fewer agents than the other identity's 20, so those would be evicted.
+TEST(FaultClientsSystem, AgentIdFloodOverManyParticipantsOfOneIdentityEvictsOnlyItsOwn) {
+  const SecurityProfile profile;
+  TempDir files;
+  Daemon daemon(176, std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio",
+                {"--dds-config", profile.config("augurd"), "--max-agents", "100", "--workers", "1",
+                 "--idle-timeout", "600"});
+  const auto publish = [&](const std::string& file, const std::string& role) {
+    return run_cli({"publish-tracks", file, "--rate", "0", "--wait", "10", "--domain", "176",
+                    "--dds-config", profile.config(role)},
+                   60s);
+  };
+  const auto admin = [&](const std::string& verb) {
+    return run_cli({verb, "--domain", "176", "--dds-config", profile.config("admin"), "--json"},
+                   30s);
+  };
+  std::set<std::uint64_t> own;
+  for (std::uint64_t id = 1; id <= 20; ++id) own.insert(id);
+  const CommandResult other = publish(frames_file(files, "other.jsonl", 1, 20, 3, false), "admin");
+  ASSERT_EQ(other.exit_code, 0) << other.err;
+  CommandResult first;
+  ASSERT_TRUE(eventually(
+      [&] {
+        first = admin("agents");
+        return first.exit_code == 0 && listed_agents(first) == own;
+      },
+      30s))
+      << first.out << first.err << daemon.log();
+
+  constexpr int kRuns = 7;
+  constexpr int kPerRun = 15;
+  for (int run = 0; run < kRuns; ++run) {
+    const std::uint64_t first_id = 1000 + static_cast<std::uint64_t>(run) * 100;
+    const CommandResult flood = publish(
+        frames_file(files, "flood" + std::to_string(run) + ".jsonl", first_id, kPerRun, 3, false),
+        "tracker");
+    ASSERT_EQ(flood.exit_code, 0) << flood.err;
+  }
+  const std::uint64_t expected_tracks = 20 * 3 + kRuns * kPerRun * 3;
+  ASSERT_TRUE(eventually(
+      [&] {
+        const CommandResult stats = admin("stats");
+        return stats.exit_code == 0 &&
+               nlohmann::json::parse(stats.out).at("tracks_received") == expected_tracks;
+      },
+      60s))
+      << daemon.log();
+  const CommandResult listed = admin("agents");
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  const std::set<std::uint64_t> ids = listed_agents(listed);
+  for (const std::uint64_t id : own)
+    EXPECT_EQ(ids.count(id), 1u) << "agent " << id << " was evicted";
+  EXPECT_EQ(ids.size(), 100u);
+  const CommandResult stats = admin("stats");
+  ASSERT_EQ(stats.exit_code, 0) << stats.err;
+  EXPECT_EQ(nlohmann::json::parse(stats.out).at("agents_evicted"), 20 + kRuns * kPerRun - 100);
+  EXPECT_THAT(daemon.log(), HasSubstr("DDS Security on (evictions per authenticated identity)"));
 }
 
 /// augurd started through prlimit(1) with `limit` (e.g. "--nofile=32:32"), run to its exit.
