@@ -1,6 +1,7 @@
 # augur::registry: the hot-reloading model registry (inotify watcher, JSON and .so loaders, catalogue).
 add_library(augur_registry
   src/registry.cpp
+  src/resource_limits.cpp
   src/json_model.cpp
   src/plugin_model.cpp
   src/plugin_descriptor.cpp)

@@ -85,6 +85,11 @@ if(TARGET augur AND TARGET augur-sim)
     AUGUR_SIM_PATH="$<TARGET_FILE:augur-sim>"
     AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_dependencies(augur_reliability_system_test augurd augur augur-sim)
+  if(TARGET zigzag_demo)  # an example .so model, for the resource tests
+    target_compile_definitions(augur_reliability_system_test PRIVATE
+      AUGUR_SYMBOL_PLUGIN_PATH="$<TARGET_FILE:zigzag_demo>")
+    add_dependencies(augur_reliability_system_test zigzag_demo)
+  endif()
   if(TARGET tp_slow)  # a slow model (tests/plugins), for the overload test
     target_compile_definitions(augur_reliability_system_test PRIVATE
       AUGUR_SLOW_PLUGIN_PATH="$<TARGET_FILE:tp_slow>")

@@ -1,10 +1,12 @@
 // fault_clients_system_test.cpp: clients that misbehave and resources that run short, with a real
 // augurd: a request flood, clients killed mid-request, samples far larger than any real one, and
-// too small fd and memory limits, and a flood of agent ids with DDS Security on, from one
-// participant and from several of one identity (domains 163-167, 170 and 176).
+// too small fd and memory limits (at start, and tightened while augurd runs), and a flood of agent
+// ids with DDS Security on, from one participant and from several of one identity (domains
+// 163-167, 170 and 176-178).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -538,6 +540,178 @@ TEST(FaultClientsSystem, TooLittleMemoryFailsAtStartNamingTheLimit) {
   EXPECT_EQ(refused.exit_code, 1) << refused.err;
   EXPECT_THAT(refused.err, HasSubstr("the address-space limit (RLIMIT_AS, `ulimit -v`) is 256 MiB"));
   EXPECT_THAT(refused.err, HasSubstr("[augur.server.107]"));
+}
+
+/// Sets the soft limit of `resource` of process `pid` (prlimit(2), as `prlimit --pid` does);
+/// returns the limits it had.
+rlimit set_soft_limit(pid_t pid, __rlimit_resource resource, rlim_t soft) {
+  rlimit old{};
+  if (::prlimit(pid, resource, nullptr, &old) != 0) throw std::runtime_error("prlimit(get) failed");
+  const rlimit lowered{soft, old.rlim_max};
+  if (::prlimit(pid, resource, &lowered, nullptr) != 0)
+    throw std::runtime_error("prlimit(set) failed");
+  return old;
+}
+
+/// The lowest file descriptor number `pid` has free: with RLIMIT_NOFILE at this value, the
+/// process cannot open one more file.
+rlim_t lowest_free_fd(pid_t pid) {
+  std::set<long> open;
+  for (const auto& entry :
+       std::filesystem::directory_iterator("/proc/" + std::to_string(pid) + "/fd")) {
+    open.insert(std::stol(entry.path().filename().string()));
+  }
+  rlim_t fd = 0;
+  while (open.count(static_cast<long>(fd)) > 0) ++fd;
+  return fd;
+}
+
+/// The catalogue entry of `name`, or null.
+nlohmann::json catalog_entry(const nlohmann::json& catalog, const std::string& name) {
+  for (const auto& entry : catalog.at("models")) {
+    if (entry.at("name") == name) return entry;
+  }
+  return nullptr;
+}
+
+// The open-file limit lowered while augurd runs (prlimit on its pid, soft limit at its lowest
+// free descriptor): a new model file and a new plugin .so in the models directory are rejected
+// with a message that names the file, the limit and its id; augurd keeps running and keeps
+// scoring with the model it had; once the limit is raised again both load, with no further
+// change to the directory.
+TEST(FaultClientsSystem, OpenFileLimitLoweredWhileRunningRejectsNewModelsUntilRaised) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 196});
+  Daemon daemon(177, models.path(), kEpisodeMode);
+  TestBus bus(177);
+  bus.wait_for_daemon();
+  bus.publish_observation(1, "test", 0, 1, 1.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+
+  const pid_t pid = daemon.process().pid();
+  const rlim_t limit = lowest_free_fd(pid);
+  const rlimit old = set_soft_limit(pid, RLIMIT_NOFILE, limit);
+  std::printf("augurd's RLIMIT_NOFILE lowered from %llu to %llu\n",
+              static_cast<unsigned long long>(old.rlim_cur),
+              static_cast<unsigned long long>(limit));
+  write_model(models.file("beta.json"), {"beta", external_encoder(3), 2, 3, 197});
+#if defined(AUGUR_SYMBOL_PLUGIN_PATH)
+  std::filesystem::copy_file(AUGUR_SYMBOL_PLUGIN_PATH, models.file(".zigzag_demo.so.part"));
+  std::filesystem::rename(models.file(".zigzag_demo.so.part"), models.file("zigzag_demo.so"));
+#endif
+  const std::string files_limit =
+      "too many open files (RLIMIT_NOFILE " + std::to_string(limit) + ")";
+  ASSERT_TRUE(eventually(
+      [&] {
+        const std::string log = daemon.log();
+        return log.find(models.file("beta.json") + ": ") != std::string::npos &&
+               log.find(files_limit) != std::string::npos;
+      },
+      10s))
+      << daemon.log();
+  EXPECT_THAT(daemon.log(), HasSubstr("[augur.registry.106]"));
+  const auto rejected = bus.wait_for_catalog([](const nlohmann::json& catalog) {
+    const nlohmann::json beta = catalog_entry(catalog, "beta");
+    return !beta.is_null() && beta.at("status") == "error";
+  });
+  ASSERT_TRUE(rejected.has_value());
+  EXPECT_THAT(catalog_entry(*rejected, "beta").at("error").get<std::string>(),
+              HasSubstr(files_limit));
+#if defined(AUGUR_SYMBOL_PLUGIN_PATH)
+  ASSERT_TRUE(eventually(
+      [&] {
+        const std::string log = daemon.log();
+        return log.find(models.file("zigzag_demo.so") + ": ") != std::string::npos;
+      },
+      10s))
+      << daemon.log();
+  EXPECT_THAT(daemon.log(),
+              HasSubstr("rejected " + models.file("zigzag_demo.so") + ": " +
+                        models.file("zigzag_demo.so") + ": cannot open: " + files_limit));
+#endif
+  // Still serving with what it had.
+  bus.publish_observation(1, "test", 1, 2, 2.0);
+  const auto next = bus.take_estimates(1);
+  ASSERT_EQ(next.size(), 1u);
+  EXPECT_EQ(next[0].at("t"), 2);
+  EXPECT_TRUE(daemon.process().running());
+
+  set_soft_limit(pid, RLIMIT_NOFILE, old.rlim_cur);
+  const auto loaded = bus.wait_for_catalog(
+      [](const nlohmann::json& catalog) {
+        const nlohmann::json beta = catalog_entry(catalog, "beta");
+        bool all = !beta.is_null() && beta.at("status") == "loaded";
+#if defined(AUGUR_SYMBOL_PLUGIN_PATH)
+        const nlohmann::json plugin = catalog_entry(catalog, "zigzag_demo");
+        all = all && !plugin.is_null() && plugin.at("status") == "loaded";
+#endif
+        return all;
+      },
+      20s);
+  EXPECT_TRUE(loaded.has_value()) << "the new models did not load once the limit was raised\n"
+                                  << daemon.log();
+  EXPECT_TRUE(daemon.process().running());
+}
+
+// The address-space limit tightened while augurd runs (prlimit on its pid: what it has mapped
+// plus 4 MiB) so that a large new model file (7 MB, its description) cannot be read: the file is
+// rejected with a message that names it, the limit and its id; augurd keeps running and scoring
+// with the model it had; once the limit is raised again the file loads. Cyclone DDS aborts on
+// an allocation that fails (ddsrt_malloc); this passes because its own allocations still fit.
+TEST(FaultClientsSystem, AddressSpaceLimitTightenedWhileRunningRejectsALargeModel) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves terabytes of address space: no RLIMIT_AS under ASan";
+#endif
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 198});
+  Daemon daemon(178, models.path(), kEpisodeMode);
+  TestBus bus(178);
+  bus.wait_for_daemon();
+  bus.publish_observation(1, "test", 0, 1, 1.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+
+  const pid_t pid = daemon.process().pid();
+  long mapped_kib = 0;
+  {
+    std::ifstream status("/proc/" + std::to_string(pid) + "/status");
+    std::string line;
+    while (std::getline(status, line)) {
+      if (line.rfind("VmSize:", 0) == 0) mapped_kib = std::stol(line.substr(7));
+    }
+  }
+  ASSERT_GT(mapped_kib, 0);
+  const rlim_t limit = (static_cast<rlim_t>(mapped_kib) / 1024 + 4) * 1024 * 1024;
+  const rlimit old = set_soft_limit(pid, RLIMIT_AS, limit);
+  nlohmann::json large = model_json({"large", external_encoder(3), 2, 3, 199});
+  large["description"] = std::string(7u * 1024 * 1024, 'x');
+  write_file(models.file("large.json"), large.dump());
+  const std::string memory_limit =
+      "out of memory (RLIMIT_AS " + std::to_string(limit / (1024 * 1024)) + " MiB)";
+  ASSERT_TRUE(eventually(
+      [&] {
+        const std::string log = daemon.log();
+        return log.find(models.file("large.json") + ": ") != std::string::npos &&
+               log.find(memory_limit) != std::string::npos;
+      },
+      10s))
+      << daemon.log();
+  EXPECT_THAT(daemon.log(), HasSubstr("[augur.registry.107]"));
+  bus.publish_observation(1, "test", 1, 2, 2.0);
+  const auto next = bus.take_estimates(1);
+  ASSERT_EQ(next.size(), 1u) << daemon.log();
+  EXPECT_EQ(next[0].at("t"), 2);
+  EXPECT_TRUE(daemon.process().running());
+
+  set_soft_limit(pid, RLIMIT_AS, old.rlim_cur);
+  const auto loaded = bus.wait_for_catalog(
+      [](const nlohmann::json& catalog) {
+        const nlohmann::json entry = catalog_entry(catalog, "large");
+        return !entry.is_null() && entry.at("status") == "loaded";
+      },
+      20s);
+  EXPECT_TRUE(loaded.has_value()) << "the large model did not load once the limit was raised\n"
+                                  << daemon.log();
+  EXPECT_TRUE(daemon.process().running());
 }
 
 }  // namespace

@@ -1,7 +1,13 @@
 // json_model.cpp: JSON behavior models in the registry, scored with core's ForwardFilter (symbols)
 // or DensityForwardFilter (feature vectors).
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <utility>
 
@@ -19,8 +25,8 @@ namespace {
 template <class Behavior>
 void fill_score(Score& score, const Behavior& behavior, double log_p, std::size_t t, int symbol,
                 double log_growth) {
-  const Likelihood l = nonexclusive_likelihood(log_p, t, behavior.expected_length,
-                                               behavior.normalizer, log_growth);
+  const Likelihood l =
+      nonexclusive_likelihood(log_p, t, behavior.expected_length, behavior.normalizer, log_growth);
   score.log_p = log_p;
   score.likelihood = l.value;
   score.likelihood_exact = l.exact;
@@ -168,11 +174,49 @@ CatalogEntry loaded_entry(const Behavior& behavior, const std::string& path) {
   return entry;
 }
 
+/// The text of `path`, as core's read_json_file reads it (augur.json.105 and 106, the same
+/// messages), except that running out of open files is reported as such (augur.registry.106).
+std::string read_model_text(const std::string& path, std::size_t max_bytes) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0 && is_out_of_files(errno)) throw out_of_files_error(path, "cannot open", errno);
+  if (fd < 0)
+    throw Error("augur.json.105", path, "", std::string("cannot open: ") + std::strerror(errno));
+  std::string text;
+  struct stat st {};
+  const bool sized = ::fstat(fd, &st) == 0;
+  if (sized && static_cast<std::uint64_t>(st.st_size) > max_bytes) {
+    ::close(fd);
+    throw Error("augur.json.106", path, "",
+                "file is " + std::to_string(st.st_size) + " bytes, larger than the limit of " +
+                    std::to_string(max_bytes) + " bytes");
+  }
+  if (sized) text.reserve(static_cast<std::size_t>(st.st_size));
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n == 0) break;
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      throw Error("augur.json.105", path, "", "cannot read: " + why);
+    }
+    text.append(buffer, static_cast<std::size_t>(n));
+    if (text.size() > max_bytes) {
+      ::close(fd);
+      throw Error("augur.json.106", path, "",
+                  "file grew past the limit of " + std::to_string(max_bytes) + " bytes");
+    }
+  }
+  ::close(fd);
+  return text;
+}
+
 }  // namespace
 
 std::shared_ptr<const Model> load_json_model(const std::string& path,
                                              const RegistryOptions& options) {
-  const nlohmann::json json = read_json_file(path, options.max_json_bytes);
+  const nlohmann::json json = parse_json_text(read_model_text(path, options.max_json_bytes), path);
   if (is_density_model_json(json)) {
     DensityBehaviorModel parsed = density_behavior_model_from_json(json, path);
     check_horizon(parsed, path);

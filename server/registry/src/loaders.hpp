@@ -1,9 +1,11 @@
 // loaders.hpp (private): turn one model file (JSON or .so) into a validated, immutable Model.
 #pragma once
 
+#include <chrono>
 #include <memory>
 #include <string>
 
+#include "augur/core/error.hpp"
 #include "augur/registry/registry.hpp"
 
 namespace augur::registry::detail {
@@ -32,5 +34,19 @@ void remove_private_copy_dir(const std::string& dir);
 
 /// The file name without directory and extension ("models/square.json" -> "square").
 std::string file_stem(const std::string& path);
+
+/// A file that failed with one of these ids is loaded again every kResourceRetry, changed or not
+/// (while the watcher runs), so that it loads once the limit is raised: augurd was out of open
+/// files or memory, the file is not at fault.
+inline constexpr auto kResourceRetry = std::chrono::seconds(2);
+inline constexpr const char* kOutOfFilesId = "augur.registry.106";
+inline constexpr const char* kOutOfMemoryId = "augur.registry.107";
+
+/// True for EMFILE (this process's RLIMIT_NOFILE) and ENFILE (the system's file table).
+bool is_out_of_files(int error_number);
+/// [augur.registry.106] "`action`: too many open files (RLIMIT_NOFILE N)" (or ENFILE's reason).
+Error out_of_files_error(const std::string& path, const std::string& action, int error_number);
+/// [augur.registry.107] "out of memory (RLIMIT_AS N MiB)", for std::bad_alloc or ENOMEM.
+Error out_of_memory_error(const std::string& path);
 
 }  // namespace augur::registry::detail

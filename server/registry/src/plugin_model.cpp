@@ -76,6 +76,7 @@ struct Fd {
 std::string private_copy(const std::string& path, const std::string& copy_dir,
                          std::size_t max_bytes) {
   Fd in(::open(path.c_str(), O_RDONLY | O_CLOEXEC));
+  if (in.fd < 0 && is_out_of_files(errno)) throw out_of_files_error(path, "cannot open", errno);
   if (in.fd < 0) fail("augur.plugin.102", path, "file", "cannot open: " + errno_text());
   struct stat st {};
   if (::fstat(in.fd, &st) != 0)
@@ -89,6 +90,8 @@ std::string private_copy(const std::string& path, const std::string& copy_dir,
   const std::string copy = copy_dir + "/" + std::to_string(::getpid()) + "-" +
                            std::to_string(++g_copy_counter) + "-" + file_stem(path) + ".so";
   Fd out(::open(copy.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0700));
+  if (out.fd < 0 && is_out_of_files(errno))
+    throw out_of_files_error(path, "cannot create private copy " + copy, errno);
   if (out.fd < 0)
     fail("augur.plugin.102", path, "file",
          "cannot create private copy " + copy + ": " + errno_text());
@@ -311,11 +314,17 @@ std::shared_ptr<const Model> load_plugin_model(const std::string& path, const st
                                                const RegistryOptions& options) {
   const std::string copy = private_copy(path, copy_dir, options.max_plugin_bytes);
   dlerror();
+  errno = 0;
   void* handle = dlopen(copy.c_str(), RTLD_NOW | RTLD_LOCAL);
+  // glibc's dlopen leaves the errno of the open or mmap that failed (dlerror quotes its text).
+  const int open_errno = errno;
   const std::string open_error = handle == nullptr ? dl_message(copy, path) : std::string();
   // The mapping keeps the inode alive; nothing is left in copy_dir, and the original file can be
   // overwritten, replaced or deleted without affecting this process.
   ::unlink(copy.c_str());
+  if (handle == nullptr && is_out_of_files(open_errno))
+    throw out_of_files_error(path, "dlopen", open_errno);
+  if (handle == nullptr && open_errno == ENOMEM) throw out_of_memory_error(path);
   if (handle == nullptr)
     fail("augur.plugin.103", path, "dlopen", "not a loadable shared library: " + open_error);
   auto library = std::make_shared<PluginLibrary>(handle);

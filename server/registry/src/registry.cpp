@@ -16,6 +16,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <new>
 #include <set>
 #include <stdexcept>
 #include <utility>
@@ -32,8 +33,9 @@ const char* to_string(ModelStatus status) {
 }
 
 const Score& ScoringSession::observe_features(const double*, std::size_t) {
-  throw std::logic_error("this model consumes observation symbols or raw samples, not feature "
-                         "vectors");
+  throw std::logic_error(
+      "this model consumes observation symbols or raw samples, not feature "
+      "vectors");
 }
 
 std::shared_ptr<const Model> Catalog::find(std::string_view name) const {
@@ -137,6 +139,11 @@ struct FileRecord {
 };
 
 constexpr const char* kDuplicateId = "augur.registry.201";
+
+/// True for a failure for want of open files or memory (retried, see detail::kResourceRetry).
+bool is_resource_failure(const std::string& id) {
+  return id == detail::kOutOfFilesId || id == detail::kOutOfMemoryId;
+}
 /// A pending-change key (never a file path) that stands for "rescan the whole directory".
 const std::string kRescanEverything = "*";
 
@@ -295,13 +302,32 @@ class Loader {
   void load(const std::string& path, const Stamp& stamp) {
     FileRecord& record = s_.files[path];
     const bool is_new = record.entry.source_file.empty();
+    const std::string previous_error = record.entry.last_error;
+    const bool changed_before = s_.changed;
     record.stamp = stamp;
     s_.changed = true;
+    // A retry (detail::kResourceRetry) that fails as before changes nothing: no new revision, no
+    // log.
+    const auto reject_resource = [&](const Error& e) {
+      if (e.what() == previous_error) {
+        s_.changed = changed_before;
+        return;
+      }
+      reject(record, path, e.id(), e.what());
+    };
     std::shared_ptr<const Model> model;
     try {
       model = load_file(path, s_.copy_dir, options_);
     } catch (const Error& e) {
-      reject(record, path, e.id(), e.what());
+      if (is_resource_failure(e.id())) {
+        reject_resource(e);
+      } else {
+        reject(record, path, e.id(), e.what());
+      }
+      return;
+    } catch (const std::bad_alloc&) {
+      // Out of memory (RLIMIT_AS, or the system): retried, as a file at fault is not.
+      reject_resource(detail::out_of_memory_error(path));
       return;
     } catch (const std::exception& e) {
       // Not an augur::Error (e.g. std::bad_alloc from a hostile size): still never fatal.
@@ -515,9 +541,20 @@ void ModelRegistry::watch_loop() {
     full_rescan = true;
     return true;
   };
+  // Files that failed for want of open files or memory, and when they are tried again.
+  const auto resource_failures = [&] {
+    std::vector<std::string> paths;
+    std::lock_guard<std::mutex> lock(state_->load_mutex);
+    for (const auto& [path, record] : state_->files) {
+      if (is_resource_failure(record.entry.last_error_id)) paths.push_back(path);
+    }
+    return paths;
+  };
+  auto next_resource_retry = Clock::now() + detail::kResourceRetry;
   alignas(inotify_event) char buffer[64 * 1024];
   for (;;) {
     int timeout_ms = -1;
+    const bool retrying = !resource_failures().empty();
     if (full_rescan) {
       timeout_ms = 0;
     } else if (watch < 0) {
@@ -528,6 +565,12 @@ void ModelRegistry::watch_loop() {
       const auto wait =
           std::chrono::ceil<std::chrono::milliseconds>(earliest - Clock::now()).count();
       timeout_ms = static_cast<int>(std::max<long long>(0, wait));
+    }
+    if (retrying) {
+      const auto wait =
+          std::chrono::ceil<std::chrono::milliseconds>(next_resource_retry - Clock::now()).count();
+      const int retry_ms = static_cast<int>(std::max<long long>(0, wait));
+      timeout_ms = timeout_ms < 0 ? retry_ms : std::min(timeout_ms, retry_ms);
     }
     pollfd fds[2] = {{state_->inotify_fd, POLLIN, 0}, {state_->wake_fd, POLLIN, 0}};
     const int ready = ::poll(fds, 2, timeout_ms);
@@ -604,6 +647,12 @@ void ModelRegistry::watch_loop() {
       reload(nullptr);
       continue;
     }
+    if (retrying && now >= next_resource_retry) {
+      for (const auto& path : resource_failures()) {
+        if (std::find(due.begin(), due.end(), path) == due.end()) due.push_back(path);
+      }
+    }
+    if (now >= next_resource_retry) next_resource_retry = now + detail::kResourceRetry;
     if (!due.empty()) reload(&due);
   }
 }
