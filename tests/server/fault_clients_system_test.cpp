@@ -580,6 +580,12 @@ nlohmann::json catalog_entry(const nlohmann::json& catalog, const std::string& n
 // scoring with the model it had; once the limit is raised again both load, with no further
 // change to the directory.
 TEST(FaultClientsSystem, OpenFileLimitLoweredWhileRunningRejectsNewModelsUntilRaised) {
+#if defined(__SANITIZE_ADDRESS__)
+  // Seen: "registry.cpp:322: runtime error: member call ... object has invalid vptr" with augurd
+  // at its limit. UBSan's vptr check probes memory through a pipe, which needs a descriptor.
+  GTEST_SKIP() << "the sanitizers' vptr check needs a free file descriptor: no RLIMIT_NOFILE at "
+                  "the edge under ASan + UBSan";
+#endif
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 196});
   Daemon daemon(177, models.path(), kEpisodeMode);
