@@ -5,12 +5,6 @@ add_executable(augur_null_echo null_echo.cpp)
 target_link_libraries(augur_null_echo PRIVATE augur::dds)
 augur_strict_warnings(augur_null_echo)
 
-# The bench side of augurd's topics, shared by the benchmarks below (track_traffic.hpp).
-add_library(augur_bench_traffic STATIC track_traffic.cpp)
-target_include_directories(augur_bench_traffic PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(augur_bench_traffic PUBLIC augur::dds)
-augur_strict_warnings(augur_bench_traffic)
-
 add_executable(augurd_bench augurd_bench.cpp)
 target_link_libraries(augurd_bench PRIVATE augur_bench_traffic augur_bench_support augur::dds augur::core Threads::Threads)
 target_compile_definitions(augurd_bench PRIVATE

@@ -2,7 +2,7 @@
 # agents at RATE Hz through augurd; RSS must stay flat and no estimate may be lost.
 # Run: build/<dir>/bench/soak/soak_bench [SECONDS] [AGENTS] [RATE] [CSV] [DOMAIN]  (bench/soak/README.md)
 add_executable(soak_bench soak_bench.cpp)
-target_link_libraries(soak_bench PRIVATE augur_bench_support augur::dds augur::core)
+target_link_libraries(soak_bench PRIVATE augur_bench_traffic augur_bench_support augur::dds augur::core)
 target_compile_definitions(soak_bench PRIVATE AUGURD_PATH="$<TARGET_FILE:augurd>")
 add_dependencies(soak_bench augurd)
 augur_strict_warnings(soak_bench)

@@ -18,6 +18,7 @@
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
 #include "bench_support.hpp"
+#include "track_traffic.hpp"
 
 namespace {
 
@@ -116,14 +117,7 @@ int main(int argc, char** argv) {
         tracks[a].vy = 0.5 * std::sin(heading);
         if (encoders[a].observe({stamp, 0, 0, tracks[a].vx, tracks[a].vy}).has_value()) ++expected;
       }
-      dds::TrackArray message{};
-      message.header.stamp.sec = static_cast<int32_t>(std::floor(stamp));
-      message.header.stamp.nanosec =
-          static_cast<uint32_t>(std::lround((stamp - std::floor(stamp)) * 1e9)) % 1000000000u;
-      message.header.frame_id = const_cast<char*>("map");
-      message.tracks._buffer = tracks.data();
-      message.tracks._length = static_cast<uint32_t>(agents);
-      message.tracks._maximum = message.tracks._length;
+      const dds::TrackArray message = augur::bench::frame_of(tracks, stamp);
       dds::check_status(dds_write(writer, &message), "dds_write(tracks)");
       received += take_all(reader);
       if (Clock::now() >= next_sample) {
