@@ -21,7 +21,8 @@ add_library(augur_server STATIC
   src/control_service.cpp
   src/systemd_notifier.cpp
   src/daemon.cpp
-  src/latency_trace.cpp)
+  src/latency_trace.cpp
+  src/track_frame_cdr.cpp)
 add_library(augur::server ALIAS augur_server)
 target_include_directories(augur_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(augur_server

@@ -1,6 +1,7 @@
 // daemon.cpp: wiring augurd together and running its main, ingest and status loops.
 #include "daemon.hpp"
 
+#include <dds/ddsi/ddsi_serdata.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
@@ -9,10 +10,12 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <optional>
 
 #include "augur/dds/topics.hpp"
 #include "latency_trace.hpp"
 #include "log.hpp"
+#include "track_frame_cdr.hpp"
 
 namespace augur::server {
 namespace {
@@ -38,8 +41,8 @@ std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info
 }
 
 /// The frame id every input taken from one sample shares.
-std::shared_ptr<const std::string> shared_frame_id(const dds::Header& header) {
-  return std::make_shared<const std::string>(header.frame_id != nullptr ? header.frame_id : "");
+std::shared_ptr<const std::string> shared_frame_id(const char* frame_id) {
+  return std::make_shared<const std::string>(frame_id != nullptr ? frame_id : "");
 }
 
 std::int64_t steady_now_ns() {
@@ -97,27 +100,71 @@ void take_all(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use
   }
 }
 
-/// take_all() for input samples: `sort(sample, info, taken_ns, buckets)` appends a valid
-/// sample's inputs to its workers' buckets, and each batch's buckets are posted to their workers
-/// before `between_batches()` runs and the next batch is taken.
-template <class Sample, class Input, class Sort, class BetweenBatches>
-void take_into_workers(dds_entity_t reader, const std::atomic<bool>& stop, WorkerPool& pool,
-                       const Sort& sort, const BetweenBatches& between_batches) {
-  std::vector<std::vector<Input>> buckets(pool.size());
-  take_all<Sample>(
-      reader, stop,
-      [&](const Sample& sample, const dds_sample_info_t& info, std::int64_t taken_ns) {
-        sort(sample, info, taken_ns, buckets);
-      },
-      [&] {
-        for (std::size_t worker = 0; worker < buckets.size(); ++worker) {
-          if (buckets[worker].empty()) continue;
-          pool.post(worker, std::move(buckets[worker]));
-          buckets[worker] = {};
+/// Takes every sample `reader` holds in its serialized form (dds_takecdr), 64 at a time, until
+/// it is empty or `stop` is set: `use(bytes, size, info, taken_ns)` for each valid one (the bytes
+/// include the encapsulation header and live until `use` returns), then `after_batch()`.
+template <class Use, class AfterBatch>
+void take_all_serialized(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use,
+                         const AfterBatch& after_batch) {
+  constexpr int kBatch = 64;
+  std::vector<unsigned char> scratch;  // for a sample whose bytes are not in one piece
+  while (!stop.load(std::memory_order_relaxed)) {
+    ddsi_serdata* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_takecdr(reader, samples, kBatch, infos, DDS_ANY_STATE);
+    if (count <= 0) break;
+    const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
+    for (int i = 0; i < count; ++i) {
+      if (infos[i].valid_data) {
+        const std::size_t size = ddsi_serdata_size(samples[i]);
+        ddsrt_iovec_t ref{};
+        ddsi_serdata* referenced = ddsi_serdata_to_ser_ref(samples[i], 0, size, &ref);
+        if (referenced != nullptr && ref.iov_len == size) {
+          use(static_cast<const unsigned char*>(ref.iov_base), size, infos[i], taken_ns);
+        } else {
+          scratch.resize(size);
+          ddsi_serdata_to_ser(samples[i], 0, size, scratch.data());
+          use(scratch.data(), size, infos[i], taken_ns);
         }
-        between_batches();
-      });
+        if (referenced != nullptr) ddsi_serdata_to_ser_unref(referenced, &ref);
+      }
+      ddsi_serdata_unref(samples[i]);
+    }
+    after_batch();
+    if (count < kBatch) break;
+  }
 }
+
+/// One batch's inputs per worker, posted to the workers together.
+template <class Input>
+class WorkerBuckets {
+ public:
+  explicit WorkerBuckets(WorkerPool& pool) : pool_(pool), buckets_(pool.size()) {}
+  std::vector<Input>& for_agent(std::uint64_t agent_id) {
+    return buckets_[pool_.shard_of(agent_id)];
+  }
+  /// Room for `inputs` more, shared evenly (and a little more) per worker, growing
+  /// geometrically: reserving just the share on every frame of a long take would copy the
+  /// buckets once per frame.
+  void reserve_more(std::size_t inputs) {
+    const std::size_t share = inputs / buckets_.size() + inputs / 8 + 1;
+    for (auto& bucket : buckets_) {
+      const std::size_t needed = bucket.size() + share;
+      if (needed > bucket.capacity()) bucket.reserve(std::max(needed, 2 * bucket.capacity()));
+    }
+  }
+  void post() {
+    for (std::size_t worker = 0; worker < buckets_.size(); ++worker) {
+      if (buckets_[worker].empty()) continue;
+      pool_.post(worker, std::move(buckets_[worker]));
+      buckets_[worker] = {};
+    }
+  }
+
+ private:
+  WorkerPool& pool_;
+  std::vector<std::vector<Input>> buckets_;
+};
 
 /// True when `participant` runs with DDS Security. Cyclone DDS 0.10 keeps the security settings
 /// (from the config's <Security> or the QoS) as dds.sec.* properties in the participant's own
@@ -272,12 +319,12 @@ std::uint64_t Daemon::source_of(dds_entity_t reader, dds_instance_handle_t publi
   return hash;
 }
 
-bool Daemon::admit_sample(std::uint32_t entries, const dds::Header& header) {
+bool Daemon::admit_sample(std::uint32_t entries, const char* frame_id) {
   if (entries > kMaxEntriesPerSample) {
     samples_too_large_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
-  if (too_long(header.frame_id)) {
+  if (too_long(frame_id)) {
     strings_too_long_.fetch_add(1, std::memory_order_relaxed);
     return false;
   }
@@ -285,48 +332,52 @@ bool Daemon::admit_sample(std::uint32_t entries, const dds::Header& header) {
 }
 
 void Daemon::take_tracks(dds_entity_t reader) {
-  take_into_workers<dds::TrackArray, TrackInput>(
-      reader, stop_, *pool_,
-      [this, reader](const dds::TrackArray& frame, const dds_sample_info_t& info,
-                     std::int64_t taken_ns, auto& buckets) {
-        if (!admit_sample(frame.tracks._length, frame.header)) return;
+  // Serialized (dds_takecdr), read in place: only the five fields augurd scores are read, and
+  // nothing is copied before the frame is admitted.
+  WorkerBuckets<TrackInput> buckets(*pool_);
+  take_all_serialized(
+      reader, stop_,
+      [&](const unsigned char* bytes, std::size_t size, const dds_sample_info_t& info,
+          std::int64_t taken_ns) {
+        const std::optional<TrackFrameCdr> frame = TrackFrameCdr::parse(bytes, size);
+        if (!frame.has_value()) {
+          // Cyclone checks a sample's CDR on receipt: this is not expected to happen.
+          samples_unreadable_.fetch_add(1, std::memory_order_relaxed);
+          return;
+        }
+        if (!admit_sample(frame->size(), frame->frame_id())) return;
         const std::uint32_t slot =
-            frame.tracks._length == 1
-                ? trace_sample(frame.tracks._buffer[0].agent_id, info, woke_ns_, taken_ns)
-                : 0;
-        const auto frame_id = shared_frame_id(frame.header);
-        const Stamp stamp = stamp_of(frame.header.stamp);
+            frame->size() == 1 ? trace_sample(frame->agent_id(0), info, woke_ns_, taken_ns) : 0;
+        const auto frame_id = shared_frame_id(frame->frame_id());
+        const Stamp stamp{frame->stamp_sec(), frame->stamp_nanosec()};
         const std::uint64_t source = source_of(reader, info.publication_handle);
-        // Room for an even share of the frame (and a little more) per worker, growing
-        // geometrically: reserving just the share on every frame of a long take would copy the
-        // bucket once per frame.
-        const std::size_t share =
-            frame.tracks._length / buckets.size() + frame.tracks._length / 8 + 1;
-        for (auto& bucket : buckets) {
-          const std::size_t needed = bucket.size() + share;
-          if (needed > bucket.capacity()) bucket.reserve(std::max(needed, 2 * bucket.capacity()));
+        buckets.reserve_more(frame->size());
+        for (std::uint32_t k = 0; k < frame->size(); ++k) {
+          const std::uint64_t agent_id = frame->agent_id(k);
+          buckets.for_agent(agent_id).push_back(TrackInput{agent_id, frame->x(k), frame->y(k),
+                                                           frame->vx(k), frame->vy(k), stamp,
+                                                           frame_id, slot, source});
         }
-        for (uint32_t k = 0; k < frame.tracks._length; ++k) {
-          const dds::Track& track = frame.tracks._buffer[k];
-          buckets[pool_->shard_of(track.agent_id)].push_back(TrackInput{
-              track.agent_id, track.x, track.y, track.vx, track.vy, stamp, frame_id, slot, source});
-        }
-        tracks_received_.fetch_add(frame.tracks._length, std::memory_order_relaxed);
+        tracks_received_.fetch_add(frame->size(), std::memory_order_relaxed);
       },
-      [this] { take_control_requests(); });
+      [&] {
+        buckets.post();
+        take_control_requests();
+      });
 }
 
 void Daemon::take_observations(dds_entity_t reader) {
-  take_into_workers<dds::ObservationArray, ObservationInput>(
-      reader, stop_, *pool_,
-      [this, reader](const dds::ObservationArray& batch, const dds_sample_info_t& info,
-                     std::int64_t taken_ns, auto& buckets) {
-        if (!admit_sample(batch.observations._length, batch.header)) return;
+  WorkerBuckets<ObservationInput> buckets(*pool_);
+  take_all<dds::ObservationArray>(
+      reader, stop_,
+      [&](const dds::ObservationArray& batch, const dds_sample_info_t& info,
+          std::int64_t taken_ns) {
+        if (!admit_sample(batch.observations._length, batch.header.frame_id)) return;
         const std::uint32_t slot =
             batch.observations._length == 1
                 ? trace_sample(batch.observations._buffer[0].agent_id, info, woke_ns_, taken_ns)
                 : 0;
-        const auto frame_id = shared_frame_id(batch.header);
+        const auto frame_id = shared_frame_id(batch.header.frame_id);
         const std::uint64_t source = source_of(reader, info.publication_handle);
         for (uint32_t k = 0; k < batch.observations._length; ++k) {
           const dds::Observation& observation = batch.observations._buffer[k];
@@ -334,14 +385,18 @@ void Daemon::take_observations(dds_entity_t reader) {
             strings_too_long_.fetch_add(1, std::memory_order_relaxed);
             continue;
           }
-          buckets[pool_->shard_of(observation.agent_id)].push_back(ObservationInput{
-              observation.agent_id, observation.encoder != nullptr ? observation.encoder : "",
-              observation.symbol, observation.sequence_number, stamp_of(observation.stamp),
-              frame_id, slot, source});
+          buckets.for_agent(observation.agent_id)
+              .push_back(ObservationInput{observation.agent_id,
+                                          observation.encoder != nullptr ? observation.encoder : "",
+                                          observation.symbol, observation.sequence_number,
+                                          stamp_of(observation.stamp), frame_id, slot, source});
         }
         observations_received_.fetch_add(batch.observations._length, std::memory_order_relaxed);
       },
-      [this] { take_control_requests(); });
+      [&] {
+        buckets.post();
+        take_control_requests();
+      });
 }
 
 void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
@@ -550,6 +605,8 @@ StatusRecord Daemon::collect_status() {
                                samples_too_large_.load(std::memory_order_relaxed));
   status.rejected.emplace_back("string_too_long",
                                strings_too_long_.load(std::memory_order_relaxed));
+  status.rejected.emplace_back("sample_unreadable",
+                               samples_unreadable_.load(std::memory_order_relaxed));
   if (control_ != nullptr) {
     status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
     status.rejected.emplace_back("request_rate_limited", control_->rate_limited());

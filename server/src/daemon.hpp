@@ -75,7 +75,7 @@ class Daemon {
   static constexpr std::size_t kIdentityPrefixBytes = 6;
   /// False (and counted as sample_too_large or string_too_long) for an input sample with more
   /// than kMaxEntriesPerSample entries or an over-long frame_id: it is dropped whole.
-  bool admit_sample(std::uint32_t entries, const dds::Header& header);
+  bool admit_sample(std::uint32_t entries, const char* frame_id);
   void take_tracks(dds_entity_t reader);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
@@ -121,6 +121,7 @@ class Daemon {
   std::atomic<std::uint64_t> observations_received_{0};
   std::atomic<std::uint64_t> samples_too_large_{0};  // rejected whole at ingest
   std::atomic<std::uint64_t> strings_too_long_{0};
+  std::atomic<std::uint64_t> samples_unreadable_{0};  // serialized tracks TrackFrameCdr rejected
   /// Samples and requests dropped for their size, all kinds together.
   std::uint64_t oversized_inputs() const;
   std::uint64_t oversized_seen_ = 0;  // ingest thread: oversized_inputs() after the last trim

@@ -162,7 +162,20 @@ TEST(FaultSystem, OverloadedDaemonKeepsTheWatchdogFed) {
   EXPECT_THAT(log, Not(HasSubstr("withholding the watchdog ping"))) << log;
   EXPECT_TRUE(daemon.process().running());
   // The model did run: the daemon received far more than the worker could score meanwhile.
-  EXPECT_GT(bus.stats(3s).at("observations_received").get<std::uint64_t>(), 4000u);
+  // (Asked until answered: with the worker's queue and the reader still full from the flood, a
+  // request can wait in the transport, docs/protocol.md "When augurd is overloaded".)
+  std::uint64_t received = 0;
+  EXPECT_TRUE(eventually(
+      [&] {
+        try {
+          received = bus.stats().at("observations_received").get<std::uint64_t>();
+          return true;
+        } catch (const std::exception&) {
+          return false;
+        }
+      },
+      90s));
+  EXPECT_GT(received, 4000u);
   // And it stops at once, dropping the queued input instead of scoring seconds of it first.
   // (The notify socket is read first: sd_notify blocks once a reader lets its queue fill.)
   notify.collect(100ms);
