@@ -191,6 +191,9 @@ int main(int argc, char** argv) {
   const std::size_t agents = argc > 3 ? std::stoul(argv[3]) : 1000;
   const std::vector<std::string> extra_daemon_args(argv + std::min(argc, 4), argv + argc);
 
+  // AUGURD=PATH runs another build of augurd (to compare two builds in one session).
+  const char* augurd_override = std::getenv("AUGURD");
+  const std::string augurd_path = augurd_override != nullptr ? augurd_override : AUGURD_PATH;
   char dir_template[] = "/tmp/augurd-ingest-bench-XXXXXX";
   const std::string dir = mkdtemp(dir_template);
   std::filesystem::create_directories(dir + "/models");
@@ -218,7 +221,7 @@ int main(int argc, char** argv) {
     const Configuration& configuration = configurations[c];
     const int run_domain = domain + static_cast<int>(c);
     std::vector<std::string> daemon_argv{
-        AUGURD_PATH,    "--models", dir + "/models", "--domain", std::to_string(run_domain),
+        augurd_path,    "--models", dir + "/models", "--domain", std::to_string(run_domain),
         "--max-agents", "20000",    "--log-level",   "warning"};
     daemon_argv.insert(daemon_argv.end(), configuration.args.begin(), configuration.args.end());
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
