@@ -59,11 +59,13 @@ elseif(TARGET augur::sim)
   augur_fuzz_target(sim_config LIBRARIES augur::sim)
 endif()
 # augurd's handler of incoming samples and of the control requests that run on a shard, its
-# request dispatcher, its detections path, and the registry's checks on plugin descriptors.
+# request dispatcher, its detections path, its reader of serialized track frames, and the
+# registry's checks on plugin descriptors.
 if(TARGET augur::server)
   augur_fuzz_target(shard LIBRARIES augur::server)
   augur_fuzz_target(control_service LIBRARIES augur::server)
   augur_fuzz_target(spotter LIBRARIES augur::server)
+  augur_fuzz_target(track_frame_cdr LIBRARIES augur::server)
   augur_fuzz_target(plugin_descriptor LIBRARIES augur::registry
     INCLUDES ${PROJECT_SOURCE_DIR}/server/registry/src ${PROJECT_SOURCE_DIR}/plugins/include)
 endif()
