@@ -3,11 +3,12 @@
 //
 // Per configuration (--workers 2, --workers 0, --workers 0 --recognition episodes), one augurd
 // with 6 heading-change models on its own loopback domain. A publisher thread writes frames of
-// AGENTS tracks (reliable, augurd's input QoS) as fast as flow control allows for WARM-UP +
-// SECONDS. The rate is augurd's own: it is read from the sensor stamps of the estimates it
-// publishes (frame f is stamped 5000 + f / 10 s), so a backlog in augurd's reader does not count.
-// After the publisher stops, the estimates still in flight are taken; every one is checked
-// against the number this program predicts by running the same encoder over the frames sent.
+// AGENTS tracks (reliable, augurd's input QoS) as fast as flow control allows, never more than
+// 200 frames ahead of augurd's estimates, for WARM-UP + SECONDS. The rate is augurd's own: it is
+// read from the sensor stamps of the estimates it publishes (frame f is stamped 5000 + f / 10 s),
+// so a backlog in augurd's reader does not count. After the publisher stops, the estimates still in
+// flight are taken; every one is checked against the number this program predicts by running the
+// same encoder over the frames sent.
 #include <dirent.h>
 #include <pthread.h>
 #include <unistd.h>
@@ -41,6 +42,7 @@ constexpr int kModels = 6;
 constexpr std::uint64_t kPeriod = 10;  // frames per straight leg
 constexpr double kFirstStamp = 5000.0;
 constexpr auto kWarmUp = 2s;
+constexpr long kMaxLead = 200;  // frames the publisher may run ahead of augurd's estimates
 
 /// CPU time (user + system, in clock ticks) of each thread of `pid`, summed by thread name.
 std::map<std::string, long> thread_ticks(pid_t pid) {
@@ -118,10 +120,17 @@ Result measure(const bench::Endpoints& endpoints, pid_t daemon, std::size_t agen
   Result result;
   std::atomic<bool> stop{false};
   std::atomic<std::size_t> frames_sent{0};
+  // The frame of the latest estimate: the publisher keeps at most kMaxLead frames ahead of it,
+  // enough to keep augurd busy without filling its reader (and this process's CPU) for nothing.
+  std::atomic<long> processed_frame{-1};
   std::thread publisher([&] {
     pthread_setname_np(pthread_self(), "publisher");
     std::vector<augur::dds::Track> tracks(agents);
     for (std::uint64_t frame = 0; !stop.load(std::memory_order_relaxed); ++frame) {
+      while (static_cast<long>(frame) > processed_frame.load() + kMaxLead) {
+        if (stop.load(std::memory_order_relaxed)) return;
+        std::this_thread::sleep_for(1ms);
+      }
       for (std::size_t a = 0; a < agents; ++a) {
         tracks[a] = augur::dds::Track{};
         tracks[a].agent_id = 100000 + a;
@@ -140,6 +149,7 @@ Result measure(const bench::Endpoints& endpoints, pid_t daemon, std::size_t agen
     const bench::Taken taken = bench::take_all(endpoints.estimates_reader);
     result.received += taken.count;
     latest_frame = std::max(latest_frame, frame_at(taken.latest_stamp_s));
+    processed_frame.store(std::lround(latest_frame));
     return taken.count;
   };
   const auto start = Clock::now();
