@@ -21,8 +21,8 @@ void ForwardFilter::reset() {
   for (int i = 0; i < tables_->num_states; ++i) alpha_(i) = tables_->pi[i];
   length_ = 0;
   impossible_ = false;
-  log_steps_ = !tables_->first_step_safe;
-  linear_safe_ = tables_->first_step_safe;
+  log_steps_ = false;
+  log_space_steps_ = 0;
   log_scale_ = detail::ScaleAccumulator();
 }
 
@@ -33,30 +33,36 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
   ++length_;
   if (impossible_) return;
   const int n = tables_->num_states;
-  if (!log_steps_ && !linear_safe_) {
-    // α̂_t left the safe range: continue in log space from it (still exact: this step is not taken).
-    for (int i = 0; i < n; ++i) {
-      log_alpha_(i) =
-          alpha_(i) > 0.0 ? std::log(alpha_(i)) : -std::numeric_limits<double>::infinity();
+  if (!log_steps_) {
+    // The linear step, kept when its result is in the linear range (forward_step.hpp).
+    bool in_range = false;
+    double scale = 0.0;
+    if (length_ > 1) {
+      scale = detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data(), in_range);
+    } else if (tables_->first_step_linear[symbol]) {
+      scale = detail::forward_first(*tables_, symbol, scratch_.data(), in_range);
+    }
+    if (in_range) {
+      alpha_.swap(scratch_);
+      if (!(scale > 0.0)) {  // in the linear range a zero scale is a real zero
+        impossible_ = true;
+        alpha_.setZero();
+        return;
+      }
+      log_scale_.add(scale);
+      return;
+    }
+    // Not in range: this step runs in log space, from α̂_{t-1} (exact: it came from a step in
+    // range, or is π).
+    if (length_ > 1) {
+      for (int i = 0; i < n; ++i) {
+        log_alpha_(i) =
+            alpha_(i) > 0.0 ? std::log(alpha_(i)) : -std::numeric_limits<double>::infinity();
+      }
     }
     log_steps_ = true;
   }
-  if (!log_steps_) {
-    double smallest = 0.0;
-    const double scale =
-        length_ == 1
-            ? detail::forward_first(*tables_, symbol, scratch_.data(), smallest)
-            : detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data(), smallest);
-    alpha_.swap(scratch_);
-    if (!(scale > 0.0)) {  // in the safe range a zero scale is a real zero
-      impossible_ = true;
-      alpha_.setZero();
-      return;
-    }
-    log_scale_.add(scale);
-    linear_safe_ = smallest >= tables_->alpha_floor;
-    return;
-  }
+  ++log_space_steps_;
   const double log_scale = length_ == 1
                                ? detail::log_forward_first(*tables_, symbol, scratch_.data())
                                : detail::log_forward_next(*tables_, log_alpha_.data(), symbol,
@@ -68,18 +74,21 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
   }
   log_alpha_.swap(scratch_);
   log_scale_.add_log(log_scale);
-  double smallest = std::numeric_limits<double>::infinity();
+  // Back to linear steps once α̂ meets the state floors (condition (a)) and every positive α̂(i)
+  // is clearly above the linear range's bound, both with a margin of e (the next step's check
+  // still decides; the margin only keeps the filter from trying every step).
+  constexpr double kReturnMargin = 1.0;
+  const double log_least = std::log(2.0 * detail::kSafeProduct) + kReturnMargin;
+  bool linear_next = true;
   for (int i = 0; i < n; ++i) {
     alpha_(i) = std::exp(log_alpha_(i));
-    if (log_alpha_(i) > -std::numeric_limits<double>::infinity())
-      smallest = std::min(smallest, log_alpha_(i));
+    if (log_alpha_(i) > -std::numeric_limits<double>::infinity() &&
+        (log_alpha_(i) < log_least ||
+         log_alpha_(i) < tables_->log_state_floor[i] + kReturnMargin)) {
+      linear_next = false;
+    }
   }
-  // Back to linear steps once every positive α̂(i) is clearly inside the safe range again.
-  constexpr double kReturnMargin = 1.0;
-  if (smallest >= tables_->log_alpha_floor + kReturnMargin) {
-    log_steps_ = false;
-    linear_safe_ = true;
-  }
+  if (linear_next) log_steps_ = false;
 }
 
 // Defined after add(): clang refuses a call before a target_clones definition.

@@ -41,13 +41,38 @@ ForwardTables::ForwardTables(const Hmm& hmm)
   log_pi = logs(pi);
   log_A = logs(A);
   log_BT = logs(BT);
-  const double smallest_a = min_positive(A.data(), static_cast<int>(A.size()));
-  const double smallest_b = min_positive(BT.data(), static_cast<int>(BT.size()));
-  const double smallest_pi = min_positive(pi.data(), num_states);
   // Computed in log space: the product of two tiny probabilities may itself underflow.
-  log_alpha_floor = std::log(kSafeProduct) - std::log(smallest_a) - std::log(smallest_b);
-  alpha_floor = std::exp(log_alpha_floor);  // +inf when no linear step is safe
-  first_step_safe = std::log(smallest_pi) + std::log(smallest_b) >= std::log(kSafeProduct);
+  const double minus_infinity = -std::numeric_limits<double>::infinity();
+  std::vector<double> log_smallest_b(num_states, std::numeric_limits<double>::infinity());
+  for (int j = 0; j < num_states; ++j) {
+    for (int o = 0; o < num_symbols; ++o) {
+      const double log_b = log_BT[o * num_states + j];
+      if (log_b > minus_infinity) log_smallest_b[j] = std::min(log_smallest_b[j], log_b);
+    }
+  }
+  state_floor.resize(num_states);
+  log_state_floor.resize(num_states);
+  for (int i = 0; i < num_states; ++i) {
+    double log_smallest_term = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < num_states; ++j) {
+      const double log_a = log_A[i * num_states + j];
+      if (log_a > minus_infinity) {
+        log_smallest_term = std::min(log_smallest_term, log_a + log_smallest_b[j]);
+      }
+    }
+    log_state_floor[i] = std::log(kPositiveTerm) - log_smallest_term;
+    state_floor[i] = std::exp(log_state_floor[i]);
+  }
+  first_step_linear.resize(num_symbols);
+  const double log_least_first = std::log(4.0 * kSafeProduct);
+  for (int o = 0; o < num_symbols; ++o) {
+    bool linear = true;
+    for (int j = 0; j < num_states; ++j) {
+      const double log_term = log_pi[j] + log_BT[o * num_states + j];
+      if (log_term > minus_infinity && log_term < log_least_first) linear = false;
+    }
+    first_step_linear[o] = linear;
+  }
 }
 
 void check_symbol(int symbol, int num_symbols) {
@@ -80,16 +105,16 @@ __attribute__((always_inline)) inline bool linear_posteriors(
     std::vector<double>& gamma, double* xi_sum, double weight, double& log_p) {
   const int n = tables.num_states;
   const std::size_t length = sequence.size();
-  if (!tables.first_step_safe) return false;
+  if (!tables.first_step_linear[sequence[0]]) return false;
   double* alpha = work.alpha.data();
   double* scale = work.scale.data();
   ScaleAccumulator log_scale;
-  double smallest = 0.0;  // of α̂_{t-1}
   for (std::size_t t = 0; t < length; ++t) {
-    if (t > 0 && smallest < tables.alpha_floor) return false;
+    bool in_range = false;
     scale[t] =
-        t == 0 ? forward_first(tables, sequence[0], alpha, smallest)
-               : forward_next(tables, alpha + (t - 1) * n, sequence[t], alpha + t * n, smallest);
+        t == 0 ? forward_first(tables, sequence[0], alpha, in_range)
+               : forward_next(tables, alpha + (t - 1) * n, sequence[t], alpha + t * n, in_range);
+    if (!in_range) return false;
     if (scale[t] <= 0.0) {
       log_p = kMinusInfinity;
       return true;  // in the safe range, a zero scale is a real zero

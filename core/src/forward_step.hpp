@@ -29,9 +29,37 @@ inline Block& block_at(double* p) {
   return *reinterpret_cast<Block*>(p);
 }
 
-/// Below this, a product of probabilities may leave the normal range of doubles (DBL_MIN is
-/// 2.2e-308), where rounding is no longer relative; the linear kernels stay above it.
+/// The linear steps' range (docs/model-format.md, "Probabilities"). A linear step (forward_first,
+/// forward_next) is used only where its result is exact to rounding, as if no value had left the
+/// normal range of doubles (DBL_MIN is 2.2e-308). Two conditions make it so:
+///
+///  (a) the step starts from an α̂ in which every positive α̂(i) >= state_floor[i], so every
+///      positive term α̂(i)·a_ij·b_j(o) is at least kPositiveTerm: no term that is positive in exact
+///      arithmetic is computed as 0 (a term in the subnormal range rounds by at most 2^-1075,
+///      a 32nd of it), so a zero scale or state is a real zero;
+///  (b) the step's scale c >= 2·kSafeProduct and every positive α̂'(j) it gives is at least
+///      2·kSafeProduct / c (a check on the result), so every positive unnormalised α'(j) =
+///      [Σ_i α̂(i) a_ij] b_j(o) is at least kSafeProduct.
+///
+/// Under (a) and (b), a term that fell into the subnormal range (a transition of 1e-300, say)
+/// errs by at most 2^-1075 absolute, and N of them err by N·2^-1075 / kSafeProduct ≈ N·2.5e-44
+/// relative to the sum α'(j) they go into: far below the rounding of the step itself (1.1e-16);
+/// every other operation is in the normal range. So the results are those of the exact-range
+/// (log-space) step to rounding, and every positive α̂ a linear step gives is at least
+/// 2·kSafeProduct (c <= 1): what posteriors() needs to bound β̂. The floors are per state (row i of
+/// A with the emissions of the states it reaches), so one tiny transition only matters where it
+/// carries the probability: the global minima (kSafeProduct / (min a · min b)) made any model with
+/// min a · min b below about 1e-277 run every step in log space.
+///
+/// Every implementation of the step takes the same decision: a step is linear when it starts from
+/// a linear step's α̂ (or, in the filter, from a log-space α̂ that meets (a) with margin) and its
+/// result passes in_linear_range(); the first step when first_step_linear[O_1] (every positive
+/// π_j b_j(O_1) at least 4·kSafeProduct, so (b) holds) and its result passes too. The check
+/// costs one comparison per state, like the global floor's.
 inline constexpr double kSafeProduct = 1e-280;
+/// 16 · 2^-1074: the smallest a positive term of a linear step may be (the margin covers the
+/// rounding of the floors themselves, computed through log and exp).
+inline constexpr double kPositiveTerm = 0x1p-1070;
 
 /// The HMM in the layouts the kernels read: A row-major (A[i*N + j] = a_ij) and B transposed so
 /// that the emission column of one symbol is contiguous (BT[o*N + j] = b_j(o)); the same in log
@@ -52,25 +80,16 @@ struct ForwardTables {
   std::vector<double> log_pi;
   std::vector<double> log_A;
   std::vector<double> log_BT;
-  /// A linear step from α̂ is exact to rounding when every positive α̂(i) is at least this:
-  /// then every positive product α̂(i)·a_ij·b_j(o), each sum of them and the scale stay at or
-  /// above kSafeProduct. It is kSafeProduct / (min positive a_ij · min positive b_j(o)).
-  double alpha_floor;
-  double log_alpha_floor;
-  /// Whether the first step π_j b_j(O_1) stays above kSafeProduct for every positive term.
-  bool first_step_safe;
+  /// Condition (a) above: state_floor[i] = kPositiveTerm / min over j with a_ij > 0 of
+  /// (a_ij · min positive b_j(o)). Above 1 (never met) where a transition is so small that
+  /// α̂(i)·a_ij·b_j(o) may round to 0 whatever α̂(i).
+  std::vector<double> state_floor;
+  std::vector<double> log_state_floor;
+  /// Whether the first step on symbol o may be linear: every positive π_j b_j(o) >= 4·kSafeProduct.
+  std::vector<char> first_step_linear;
   const double* emission(int symbol) const { return BT.data() + symbol * num_states; }
   const double* log_emission(int symbol) const { return log_BT.data() + symbol * num_states; }
 };
-
-/// The smallest positive entry of alpha[0..n), or +inf when none is positive.
-inline double min_positive(const double* alpha, int n) {
-  double smallest = std::numeric_limits<double>::infinity();
-  for (int j = 0; j < n; ++j) {
-    if (alpha[j] > 0.0 && alpha[j] < smallest) smallest = alpha[j];
-  }
-  return smallest;
-}
 
 /// log Σ_j exp(x_j), exact in range (the largest term factored out); -inf when all are -inf.
 inline double log_sum_exp(const double* x, int n) {
@@ -113,9 +132,9 @@ inline double log_forward_next(const ForwardTables& tables, const double* log_al
 }
 
 /// Divides α by its sum c (Rabiner eq. 91) and returns c; leaves an all-zero α as it is.
-/// The sum runs over j in ascending order: the order of the lane kernel and of exported
-/// plugins (plugins/export), which reproduce these results bit for bit. Sets `smallest` to the
-/// smallest positive normalised α(j) (+inf when none), for the range check of the next step.
+/// The sum runs over j in ascending order (the density step's, which its lanes and exported
+/// plugins reproduce bit for bit). Sets `smallest` to the smallest positive normalised α(j)
+/// (+inf when none), for the density step's range check of the next step.
 inline double normalize(double* alpha, int n, double& smallest) {
   double scale = 0.0;
   for (int j = 0; j < n; ++j) scale += alpha[j];
@@ -131,22 +150,48 @@ inline double normalize(double* alpha, int n, double& smallest) {
   return scale;
 }
 
+/// Divides α by its sum c (Rabiner eq. 91) and returns c; leaves an all-zero α as it is.
+/// The sum runs over j in ascending order: the order of the lane kernel and of exported
+/// plugins (plugins/export), which reproduce these results bit for bit. Sets `in_range` to
+/// whether the result passes the linear range's check, condition (b) with (a) for the next step:
+/// c == 0 (a real zero, given (a)), or c >= 2·kSafeProduct and every positive α̂(j) at least
+/// max(floor[j], 2·kSafeProduct / c). α is left unnormalised when c is in (0, 2·kSafeProduct).
+inline double normalize(double* alpha, int n, const double* floor, bool& in_range) {
+  double scale = 0.0;
+  for (int j = 0; j < n; ++j) scale += alpha[j];
+  if (!(scale >= 2.0 * kSafeProduct)) {
+    in_range = scale == 0.0;
+    return scale;
+  }
+  const double inverse = 1.0 / scale;
+  const double least = 2.0 * kSafeProduct * inverse;
+  bool below = false;
+  for (int j = 0; j < n; ++j) {
+    alpha[j] *= inverse;
+    const double bound = floor[j] > least ? floor[j] : least;
+    below = below | (alpha[j] > 0.0 && alpha[j] < bound);
+  }
+  in_range = !below;
+  return scale;
+}
+
 /// α_1(j) = π_j b_j(O_1) (Rabiner eq. 19), normalised in place; returns the scale c_1 = Σ_j α_1(j)
-/// and sets `smallest` as normalize() does.
+/// and sets `in_range` as normalize() does (call only where first_step_linear[symbol]).
 /// When c_1 == 0 the output is left all zero.
 inline double forward_first(const ForwardTables& tables, int symbol, double* alpha_out,
-                            double& smallest) {
+                            bool& in_range) {
   const int n = tables.num_states;
   const double* b = tables.emission(symbol);
   for (int j = 0; j < n; ++j) alpha_out[j] = tables.pi[j] * b[j];
-  return normalize(alpha_out, n, smallest);
+  return normalize(alpha_out, n, tables.state_floor.data(), in_range);
 }
 
-/// α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}) (Rabiner eq. 20), normalised; returns the scale.
-/// Every sum runs over i in ascending order from 0.0 (the order of the lane kernel and of
-/// exported plugins), for four j at a time held in one register block.
+/// α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}) (Rabiner eq. 20), normalised; returns the scale
+/// and sets `in_range` as normalize() does. Every sum runs over i in ascending order from 0.0
+/// (the order of the lane kernel and of exported plugins), for four j at a time held in one
+/// register block.
 inline double forward_next(const ForwardTables& tables, const double* alpha, int symbol,
-                           double* alpha_out, double& smallest) {
+                           double* alpha_out, bool& in_range) {
   const int n = tables.num_states;
   const int stride = tables.padded_states;
   const double* a = tables.A_padded.data();
@@ -156,7 +201,7 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
     for (int i = 0; i < n; ++i) sum += alpha[i] * block_at(a + i * stride + block);
     for (int k = 0; k < kBlock && block + k < n; ++k) alpha_out[block + k] = sum[k] * b[block + k];
   }
-  return normalize(alpha_out, n, smallest);
+  return normalize(alpha_out, n, tables.state_floor.data(), in_range);
 }
 
 /// Throws std::out_of_range naming the symbol and M when symbol is outside [0, M).
@@ -177,11 +222,12 @@ struct PosteriorWork {
 /// adds weight · Σ_{t<T} ξ_t(i, j) into xi_sum[i*N + j]. Returns log P(O | λ); -inf for an
 /// impossible sequence (gamma is then unspecified and xi_sum untouched); 0 for an empty one.
 ///
-/// Where every forward step is in the linear kernels' safe range (ForwardTables::alpha_floor) it
-/// runs the scaled recursion, with β̂_t(i) set to 0 where α̂_t(i) = 0: β̂ only matters where α̂
-/// does not vanish (every ξ term through such a state is 0), and Σ_i α̂_t(i) β̂_t(i) = 1 then
-/// bounds every β̂_t(i) by 1 / α̂_t(i) ≤ 1 / alpha_floor, so nothing overflows and 0·∞ never
-/// occurs. Otherwise the whole sequence runs in log space. Both are NaN-free on every valid input.
+/// Where every forward step is in the linear range (kSafeProduct) it runs the scaled recursion,
+/// with β̂_t(i) set to 0 where α̂_t(i) = 0: β̂ only matters where α̂ does not vanish (every ξ
+/// term through such a state is 0), and Σ_i α̂_t(i) β̂_t(i) = 1 then bounds every β̂_t(i) by
+/// 1 / α̂_t(i) ≤ 1 / (2·kSafeProduct), and 1 / c_t by the same, so nothing overflows and 0·∞
+/// never occurs. Otherwise the whole sequence runs in log space. Both are NaN-free on every valid
+/// input.
 double posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
                   PosteriorWork& work, std::vector<double>& gamma, double* xi_sum, double weight);
 

@@ -104,4 +104,12 @@ Hmm::Hmm(Eigen::VectorXd pi, Eigen::MatrixXd A, Eigen::MatrixXd B)
   tables_ = std::make_shared<const detail::ForwardTables>(*this);
 }
 
+std::vector<int> Hmm::log_space_states() const {
+  std::vector<int> states;
+  for (int i = 0; i < num_states(); ++i) {
+    if (tables_->state_floor[i] > 1.0) states.push_back(i);
+  }
+  return states;
+}
+
 }  // namespace augur

@@ -217,8 +217,7 @@ struct ForwardLanes {
     const int n = tables.num_states;
     const Doubles zero = {};
     const Doubles one = zero + 1.0;
-    const Doubles infinity = zero + std::numeric_limits<double>::infinity();
-    const Doubles alpha_floor = zero + tables.alpha_floor;
+    const Doubles least_product = zero + 2.0 * kSafeProduct;
     const Doubles flush_below = zero + ScaleAccumulator::kFlushBelow;
     const Doubles log_every = zero + static_cast<double>(ScaleAccumulator::kLogEvery);
     // b_j(O_t) of each lane, transposed to state-major.
@@ -253,20 +252,23 @@ struct ForwardLanes {
     for (int g = 0; g < kGroups; ++g) {
       const Doubles inverse = scale[g] > zero ? one / scale[g] : one;
       if (inverses != nullptr) in_memory<kWidth>(inverses + g * kWidth) = inverse;
-      Doubles smallest = infinity;  // the smallest positive α̂_t(j) of each lane
+      // normalize()'s range check: every positive α̂_t(j) at least max(state floor, 2K / c).
+      const Doubles least = least_product * inverse;
+      Mask below = Mask{};
       for (int j = 0; j < n; ++j) {
         double* to = next + static_cast<std::size_t>(j) * kLanes + g * kWidth;
         const Doubles value = in_memory<kWidth>(to) * inverse;
         in_memory<kWidth>(to) = value;
-        const Doubles positive = value > zero ? value : infinity;
-        smallest = positive < smallest ? positive : smallest;
+        const Doubles floor = zero + tables.state_floor[j];
+        const Doubles bound = floor > least ? floor : least;
+        below |= (value > zero) & (value < bound);
       }
       const Doubles lane_length = in_memory<kWidth>(length + g * kWidth);
       const Mask live = (step < lane_length) & ~impossible[g];
       const Mask scaled = live & (scale[g] > zero);
       impossible[g] |= live & ~scaled;
-      // The next step needs α̂_t in the safe range (as in ForwardFilter::observe).
-      needs_log_space[g] |= scaled & (step + 1.0 < lane_length) & (smallest < alpha_floor);
+      // The step is linear only where its result is in range (as in ForwardFilter::add).
+      needs_log_space[g] |= scaled & (below | (scale[g] < least_product));
       // ScaleAccumulator::add: the product is closed first when it is full or would leave the
       // range (rare: every kLogEvery steps, or near the edge of the range).
       const Mask close = scaled & ((count[g] == log_every) | (product[g] < flush_below) |
@@ -292,7 +294,8 @@ struct ForwardLanes {
     for (int l = 0; l < used; ++l) {
       const int g = l / kWidth;
       const int w = l % kWidth;
-      out_of_range[l] = lanes[l].length > 0 && (!tables.first_step_safe || needs_log_space[g][w]);
+      out_of_range[l] = lanes[l].length > 0 &&
+                        (!tables.first_step_linear[lanes[l].symbols[0]] || needs_log_space[g][w]);
       if (lanes[l].length == 0) {
         results[l] = 0.0;
       } else if (impossible[g][w]) {

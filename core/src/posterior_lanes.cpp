@@ -68,8 +68,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   lane_simd::ForwardLanes<kWidth> pass;
   pass.measure(lanes, used);
   const std::size_t longest = pass.longest;
-  // A model whose first step is not safe flags every lane of some length; no lane may have any.
-  if (!tables.first_step_safe || longest == 0) {
+  if (longest == 0) {
     pass.start(nullptr);
     pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
     return;

@@ -1,9 +1,13 @@
 // forward_filter_test.cpp: the online filter equals batch scoring and behaves at the edges.
+#include "augur/core/forward_filter.hpp"
+
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
 
-#include "augur/core/forward_filter.hpp"
+#include "augur/core/algorithms.hpp"
+#include "augur/core/baum_welch.hpp"
 #include "test_support.hpp"
 
 namespace augur {
@@ -94,6 +98,74 @@ TEST(ForwardFilter, OutlivesTheHmmObject) {
   hmm.reset();
   filter.observe(2);
   EXPECT_EQ(filter.log_likelihood(), log_likelihood(copy, {2}));
+}
+
+// log P(O | λ) by the unscaled forward recursion in long double (range to 1e-4951: nothing of
+// these models or lengths leaves it), written out independently of the core.
+double long_double_log_likelihood(const Hmm& hmm, const Sequence& sequence) {
+  const int n = hmm.num_states();
+  std::vector<long double> alpha(n), next(n);
+  for (int j = 0; j < n; ++j) {
+    alpha[j] = static_cast<long double>(hmm.pi()(j)) * hmm.B()(j, sequence[0]);
+  }
+  for (std::size_t t = 1; t < sequence.size(); ++t) {
+    for (int j = 0; j < n; ++j) {
+      long double sum = 0.0L;
+      for (int i = 0; i < n; ++i) sum += alpha[i] * static_cast<long double>(hmm.A()(i, j));
+      next[j] = sum * static_cast<long double>(hmm.B()(j, sequence[t]));
+    }
+    alpha.swap(next);
+  }
+  long double total = 0.0L;
+  for (long double value : alpha) total += value;
+  return static_cast<double>(std::log(total));
+}
+
+// The benchmark's cliff model (bench/core: random 8 × 16 with a_01 = 1e-300): the global floor
+// put every step in log space; the per-state floors keep every step linear, and log P agrees
+// with long double arithmetic.
+TEST(LinearRange, OneTinyTransitionStaysLinear) {
+  const Hmm base = random_hmm(8, 16, 1);
+  Eigen::MatrixXd A = base.A();
+  A(0, 0) += A(0, 1) - 1e-300;
+  A(0, 1) = 1e-300;
+  const Hmm hmm(base.pi(), A, base.B());
+  int steps = 0;
+  for (const SampledSequence& sampled : sample(hmm, 200, 50, 7)) {
+    ForwardFilter filter(hmm);
+    for (int symbol : sampled.symbols) filter.add(symbol);
+    EXPECT_EQ(filter.log_space_steps(), 0u);
+    const double expected = long_double_log_likelihood(hmm, sampled.symbols);
+    EXPECT_NEAR(filter.log_likelihood(), expected, 1e-12 * std::abs(expected));
+    steps += static_cast<int>(filter.length());
+  }
+  EXPECT_EQ(steps, 200 * 50);
+}
+
+// State 1 is entered only at the second step, through a_01 = 1e-300, and emits symbol 1 at 1e-20:
+// after 0, 1 its probability is 1e-320, a subnormal in linear arithmetic (rounded by 1.1e-5
+// relative), and after a second 1 it is 1e-340, below every double. The last symbol, which only
+// state 1 emits, makes log P depend on it: those steps must run in log space, and long double
+// arithmetic (where both are normal numbers) checks that nothing was rounded away.
+TEST(LinearRange, AModelThatNeedsLogSpaceStillGetsIt) {
+  Eigen::VectorXd pi(3);
+  pi << 1.0, 0.0, 0.0;
+  Eigen::MatrixXd A(3, 3);
+  A << 0.0, 1e-300, 1.0 - 1e-300, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0;
+  Eigen::MatrixXd B(3, 3);
+  B << 1.0, 0.0, 0.0, 0.0, 1e-20, 1.0 - 1e-20, 0.0, 1.0, 0.0;
+  const Hmm hmm(pi, A, B);
+  for (const Sequence& sequence : {Sequence{0, 1, 2}, Sequence{0, 1, 1, 2}, Sequence{0, 1, 1}}) {
+    ForwardFilter filter(hmm);
+    for (int symbol : sequence) filter.add(symbol);
+    EXPECT_EQ(filter.log_space_steps(), sequence.size() - 1);
+    const double expected = long_double_log_likelihood(hmm, sequence);
+    EXPECT_NEAR(filter.log_likelihood(), expected, 1e-12 * std::abs(expected));
+    // Batch scoring (the lane flagged, rescored by the filter's steps) gives the same bits.
+    EXPECT_EQ(log_likelihoods(hmm, {sequence})[0], filter.log_likelihood());
+    filter.reset();
+    EXPECT_EQ(filter.log_space_steps(), 0u);
+  }
 }
 
 }  // namespace

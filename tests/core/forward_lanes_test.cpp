@@ -107,8 +107,17 @@ TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
   EXPECT_LT(log_likelihood(hmm, rare), -20000.0);
 }
 
-// Transitions of 1e-250 put the linear floor at about 1e-30: many lanes leave the range and must
-// be flagged (the caller rescores them); the others still match the filter.
+// A state whose probability falls to about 1e-296: many lanes leave the range and must be flagged
+// (the caller rescores them); the others still match the filter.
+// One transition of 1e-250 no longer takes any lane out of the linear range (per-state floors).
+TEST(ForwardLanes, ATinyTransitionFlagsNoLane) {
+  const Hmm hmm = test::hmm_with_a_tiny_transition();
+  std::mt19937_64 rng(15);
+  const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 120));
+  EXPECT_EQ(counts.flagged, 0);
+  EXPECT_EQ(counts.compared, 120);
+}
+
 TEST(ForwardLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   const Hmm hmm = test::hmm_leaving_the_linear_range();
   std::mt19937_64 rng(14);

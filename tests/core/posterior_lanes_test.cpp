@@ -206,9 +206,8 @@ TEST(PosteriorLanes, RareSymbolsKeepTheScalarLogLikelihoodAndCounts) {
   EXPECT_EQ(tally.compared, 48);
 }
 
-// Transitions of 1e-250 put the linear floor at about 1e-30: many lanes leave the range and must
-// be flagged; the others still match the scalar path.
-
+// A state whose probability falls to about 1e-296: many lanes leave the range and must be
+// flagged; the others still match the scalar path. One tiny transition alone flags none.
 TEST(PosteriorLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   const Hmm hmm = test::hmm_leaving_the_linear_range();
   std::mt19937_64 rng(24);
@@ -217,7 +216,16 @@ TEST(PosteriorLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   EXPECT_GT(tally.compared, 5);
 }
 
-// π_j b_j(O_1) can fall below the safe range: every lane of some length is flagged.
+TEST(PosteriorLanes, ATinyTransitionFlagsNoLane) {
+  const Hmm hmm = test::hmm_with_a_tiny_transition();
+  std::mt19937_64 rng(26);
+  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
+  EXPECT_EQ(tally.flagged, 0);
+  EXPECT_EQ(tally.compared, 80);
+}
+
+// π_j b_j(O_1) falls below the linear range for O_1 = 0 (1e-200 · 1e-100), not for O_1 = 1: the
+// lanes that start with 0 are flagged, the others are not.
 Hmm model_with_an_unsafe_first_step() {
   Eigen::VectorXd pi(2);
   pi << 1e-200, 1.0;
@@ -228,12 +236,20 @@ Hmm model_with_an_unsafe_first_step() {
   return Hmm(pi, A, B);
 }
 
-TEST(PosteriorLanes, AnUnsafeFirstStepFlagsEveryLane) {
+TEST(PosteriorLanes, AnUnsafeFirstStepFlagsTheLanesStartingWithIt) {
   const Hmm hmm = model_with_an_unsafe_first_step();
-  ASSERT_FALSE(hmm.tables()->first_step_safe);
+  ASSERT_FALSE(hmm.tables()->first_step_linear[0]);
+  ASSERT_TRUE(hmm.tables()->first_step_linear[1]);
   std::mt19937_64 rng(25);
-  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 20));
-  EXPECT_EQ(tally.flagged, 19);  // all but the empty sequence
+  const std::vector<Sequence> sequences = test::lane_test_sequences(hmm, rng, 20);
+  int starting_with_zero = 0;
+  for (const Sequence& sequence : sequences) {
+    if (!sequence.empty() && sequence[0] == 0) ++starting_with_zero;
+  }
+  ASSERT_GT(starting_with_zero, 0);
+  ASSERT_LT(starting_with_zero, 19);
+  const Tally tally = check_builds(hmm, sequences);
+  EXPECT_EQ(tally.flagged, starting_with_zero);
 }
 
 // Baum-Welch on both paths: the log-likelihoods, parameters and skipped sequences agree.

@@ -60,15 +60,28 @@ inline Hmm rare_symbol_hmm() {
   return Hmm(pi, A, B);
 }
 
-/// A transition of 1e-250 puts the linear floor at about 1e-30: many sequences leave the linear
-/// range, and the lane kernels must flag them.
-inline Hmm hmm_leaving_the_linear_range() {
+/// One transition of 1e-250 (a_01): under the old global floor (1e-280 / (min a · min b)) every
+/// α̂ below about 1e-30 left the linear range; under the per-state floors the model stays linear.
+inline Hmm hmm_with_a_tiny_transition() {
   Eigen::VectorXd pi(3);
   pi << 0.5, 0.5, 0.0;
   Eigen::MatrixXd A(3, 3);
   A << 1.0 - 1e-250, 1e-250, 0.0, 0.0, 0.9, 0.1, 0.1, 0.0, 0.9;
   Eigen::MatrixXd B(3, 3);
   B << 0.6, 0.3, 0.1, 0.1, 0.3, 0.6, 0.3, 0.4, 0.3;
+  return Hmm(pi, A, B);
+}
+
+/// State 1 is entered from state 0 at 1e-290 and emits symbol 0 at 1e-6, so after a run of 0s its
+/// probability is about 1e-296, below the linear range (1e-280) for real: many sequences leave
+/// the linear range, and the lane kernels must flag them.
+inline Hmm hmm_leaving_the_linear_range() {
+  Eigen::VectorXd pi(3);
+  pi << 0.5, 0.5, 0.0;
+  Eigen::MatrixXd A(3, 3);
+  A << 1.0 - 1e-290, 1e-290, 0.0, 0.0, 0.9, 0.1, 0.1, 0.0, 0.9;
+  Eigen::MatrixXd B(3, 3);
+  B << 0.999, 0.0005, 0.0005, 1e-6, 0.5, 0.5 - 1e-6, 0.3, 0.4, 0.3;
   return Hmm(pi, A, B);
 }
 

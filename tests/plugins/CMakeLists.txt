@@ -51,8 +51,9 @@ augur_strict_warnings(square_cdhmm_twin)
 augur_test_plugin(tp_slow TP_NAME="slow" TP_SLOW_US=500)
 target_include_directories(tp_abi_1_0 BEFORE PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/abi_1_0)
 
-# Exported plugins of two reference HMMs (one with structural zeros, one scored past its normaliser table).
-foreach(model sparse_export rand_export)
+# Exported plugins of three HMMs (one with structural zeros, one scored past its normaliser table, one
+# with a transition of 1e-300 that core steps over linearly, as the plugin does).
+foreach(model sparse_export rand_export tiny_transition_export)
   set(_src ${CMAKE_CURRENT_BINARY_DIR}/exported/${model})
   add_custom_command(
     OUTPUT ${_src}/${model}_plugin.c

@@ -231,7 +231,9 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(std::make_pair(std::string(AUGUR_EXAMPLE_JSON_DIR) + "/zigzag_demo.json",
                                      example_so("zigzag_demo")),
                       std::make_pair(plugin_data("sparse_export.json"), so_path("sparse_export")),
-                      std::make_pair(plugin_data("rand_export.json"), so_path("rand_export"))),
+                      std::make_pair(plugin_data("rand_export.json"), so_path("rand_export")),
+                      std::make_pair(plugin_data("tiny_transition_export.json"),
+                                     so_path("tiny_transition_export"))),
     [](const auto& info) { return std::filesystem::path(info.param.second).stem().string(); });
 
 // A plugin that exports its HMM can be scored by the host's own RecognizerSet, with the same

@@ -1,5 +1,6 @@
 // registry_test.cpp: the registry's catalogue rules and the bad-input corpus (real files, real
 // dlopen, no inotify).
+#include <algorithm>
 #include <fstream>
 
 #include "augur/core/density_algorithms.hpp"
@@ -194,6 +195,39 @@ TEST(RegistryCatalog, DuplicateNameIsAnErrorOnTheNewerFile) {
   ASSERT_NE(snapshot->find("twin"), nullptr);
   EXPECT_EQ(snapshot->find("twin")->entry().version, "2");
   EXPECT_EQ(snapshot->num_errors(), 0u);
+}
+
+// A model with a transition too small for the linear forward step (a_01 = 1e-323, subnormal)
+// loads and serves; the load logs a warning naming the state.
+TEST(RegistryCatalog, ModelThatStepsInLogSpaceLoadsWithAWarning) {
+  TempDir dir;
+  write_file(dir / "slow.json",
+             edited(
+                 [](auto& m) {
+                   m["hmm"] = {{"pi", {1.0, 0.0}},
+                               {"A", {{1.0, 1e-323}, {0.5, 0.5}}},
+                               {"B", {{0.25, 0.25, 0.25, 0.25}, {0.25, 0.25, 0.25, 0.25}}}};
+                 },
+                 "slow"));
+  write_file(dir / "fast.json", signature_model("fast", 1));
+  std::vector<std::string> lines;
+  RegistryOptions options = no_watch();
+  options.log = [&lines](std::string_view line) { lines.emplace_back(line); };
+  ModelRegistry registry(dir.path(), options);
+  registry.start();
+  ASSERT_NE(registry.snapshot()->find("slow"), nullptr);
+  ASSERT_NE(registry.snapshot()->find("fast"), nullptr);
+  const std::string warning =
+      dir /
+      "slow.json: /hmm/A: state 0 has a transition too small for linear forward steps; "
+      "every step from a distribution in which it has positive probability runs in log "
+      "space (about 20x slower) [augur.registry.301]";
+  EXPECT_THAT(lines, ::testing::Contains(warning));
+  EXPECT_EQ(std::count_if(lines.begin(), lines.end(),
+                          [](const std::string& line) {
+                            return line.find("augur.registry.301") != std::string::npos;
+                          }),
+            1);
 }
 
 // A bad file never replaces a good model: the old version keeps serving and the entry says why.

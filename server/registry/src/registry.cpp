@@ -32,8 +32,9 @@ const char* to_string(ModelStatus status) {
 }
 
 const Score& ScoringSession::observe_features(const double*, std::size_t) {
-  throw std::logic_error("this model consumes observation symbols or raw samples, not feature "
-                         "vectors");
+  throw std::logic_error(
+      "this model consumes observation symbols or raw samples, not feature "
+      "vectors");
 }
 
 std::shared_ptr<const Model> Catalog::find(std::string_view name) const {
@@ -137,6 +138,18 @@ struct FileRecord {
 };
 
 constexpr const char* kDuplicateId = "augur.registry.201";
+
+/// The warning for a model some of whose states always send the forward step into log space
+/// (Hmm::log_space_states): it loads and scores correctly, only slower.
+std::string log_space_warning(const std::string& path, const std::vector<int>& states) {
+  std::string list;
+  for (const int state : states) list += (list.empty() ? "" : ", ") + std::to_string(state);
+  return path + ": /hmm/A: " + (states.size() == 1 ? "state " : "states ") + list +
+         (states.size() == 1 ? " has" : " have") +
+         " a transition too small for linear forward steps; every step from a distribution in "
+         "which it has positive probability runs in log space (about 20x slower) "
+         "[augur.registry.301]";
+}
 /// A pending-change key (never a file path) that stands for "rescan the whole directory".
 const std::string kRescanEverything = "*";
 
@@ -323,6 +336,10 @@ class Loader {
     record.entry = model->entry();
     s_.log(std::string(is_new || previous.empty() ? "loaded " : "replaced ") + path + " (model \"" +
            name + "\", " + to_string(model->kind()) + ")");
+    if (model->behavior_model() != nullptr) {
+      const std::vector<int> states = model->behavior_model()->hmm.log_space_states();
+      if (!states.empty()) s_.log(log_space_warning(path, states));
+    }
     if (!previous.empty() && previous != name) retry_waiting();
   }
 

@@ -47,11 +47,13 @@ class ScaleAccumulator {
 /// Batch scoring (log_likelihood) runs the very same arithmetic, so scoring a sequence here one
 /// symbol at a time gives bit-identical results.
 ///
-/// Steps run in the linear scaled arithmetic while it is exact to rounding (every positive α̂(i)
-/// far enough above the smallest normal double); where a state's probability falls out of that
-/// range (a decaying state of a left-right chain, probabilities near 1e-300) the filter steps in
-/// log space until the range allows linear steps again. So log P is finite for every possible
-/// sequence, whatever the model. Batch scoring makes the same choices at the same steps.
+/// Steps run in the linear scaled arithmetic while it is exact to rounding (every positive
+/// forward probability far enough above the smallest normal double, checked per state: see
+/// core/src/forward_step.hpp); where a state's probability falls out of that range (a decaying
+/// state of a left-right chain, probabilities near 1e-300) the filter steps in log space until
+/// the range allows linear steps again. So log P is finite for every possible sequence, whatever
+/// the model. Batch scoring makes the same choices at the same steps. A log-space step costs
+/// some twenty times a linear one: log_space_steps() counts them, for callers that report it.
 ///
 /// An impossible observation makes log P = -inf (never NaN); the filter then stays at -inf until
 /// reset(). The filter shares the Hmm's immutable parameter tables, so it does not depend on the
@@ -86,6 +88,9 @@ class ForwardFilter {
   /// Number of observations since construction or reset().
   std::size_t length() const { return length_; }
 
+  /// Steps since construction or reset() that ran in log space (the linear range did not hold).
+  std::size_t log_space_steps() const { return log_space_steps_; }
+
   /// True once an observation had probability 0.
   bool impossible() const { return impossible_; }
 
@@ -102,7 +107,7 @@ class ForwardFilter {
   Eigen::VectorXd log_alpha_;  ///< log α̂_t, while stepping in log space
   Eigen::VectorXd log_terms_;  ///< scratch of the log-space step
   bool log_steps_ = false;     ///< the next step runs in log space
-  bool linear_safe_ = false;   ///< α̂_t is in the linear steps' safe range
+  std::size_t log_space_steps_ = 0;
   std::size_t length_ = 0;
   bool impossible_ = false;
   detail::ScaleAccumulator log_scale_;

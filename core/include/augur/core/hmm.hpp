@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "augur/core/error.hpp"
 
@@ -28,8 +29,9 @@ inline constexpr double kRowSumTolerance = 1e-6;
 /// The constructor validates everything; a constructed Hmm is always valid and immutable. Rows
 /// that pass (sum to 1 within kRowSumTolerance) are divided by their sum, so pi(), A() and B()
 /// sum to 1 to rounding; a row whose sum differs from 1 by no more than the rounding of the sum
-/// itself (size · DBL_EPSILON) is kept exactly as given. Any non-negative finite value is accepted, subnormal ones included:
-/// the algorithms step in log space wherever the linear range does not suffice.
+/// itself (size · DBL_EPSILON) is kept exactly as given. Any non-negative finite value is accepted,
+/// subnormal ones included: the algorithms step in log space wherever the linear range does not
+/// suffice.
 /// @throws augur::Error when a shape is wrong, a value is not finite or negative, or a row
 ///         does not sum to 1 within kRowSumTolerance. The location is a JSON pointer relative
 ///         to the HMM object, e.g. "/A/3", and the rule says what was found ("row sums to 1.2").
@@ -50,6 +52,12 @@ class Hmm {
   /// Returns the first broken rule, or nothing when (pi, A, B) form a valid HMM.
   static std::optional<Error> check(const Eigen::VectorXd& pi, const Eigen::MatrixXd& A,
                                     const Eigen::MatrixXd& B);
+
+  /// The states from which no forward step can be linear (docs/model-format.md, "Probabilities"):
+  /// a transition out of them is so small (subnormal, say) that the linear step could round it to
+  /// 0, so every step from a distribution in which such a state has positive probability runs in
+  /// log space, some twenty times slower. Empty for almost every model; model loaders report it.
+  std::vector<int> log_space_states() const;
 
   /// The parameters in the layout the forward kernels read; shared by copies of this Hmm and by
   /// every ForwardFilter made from it (immutable, so sharing is safe across threads).
