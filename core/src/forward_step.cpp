@@ -63,6 +63,8 @@ ForwardTables::ForwardTables(const Hmm& hmm)
     log_state_floor[i] = std::log(kPositiveTerm) - log_smallest_term;
     state_floor[i] = std::exp(log_state_floor[i]);
   }
+  floors_apply = false;
+  for (int i = 0; i < num_states; ++i) floors_apply = floors_apply || state_floor[i] > kSafeProduct;
   first_step_linear.resize(num_symbols);
   const double log_least_first = std::log(4.0 * kSafeProduct);
   for (int o = 0; o < num_symbols; ++o) {

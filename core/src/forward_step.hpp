@@ -85,6 +85,10 @@ struct ForwardTables {
   /// α̂(i)·a_ij·b_j(o) may round to 0 whatever α̂(i).
   std::vector<double> state_floor;
   std::vector<double> log_state_floor;
+  /// Whether some state_floor[i] exceeds kSafeProduct. Where none does (almost every model),
+  /// (b)'s bound 2·kSafeProduct / c >= kSafeProduct·(2 − ε) is the larger for every state, and the
+  /// check is that of the smallest positive α̂(j) alone: the same decision, one comparison fewer.
+  bool floors_apply;
   /// Whether the first step on symbol o may be linear: every positive π_j b_j(o) >= 4·kSafeProduct.
   std::vector<char> first_step_linear;
   const double* emission(int symbol) const { return BT.data() + symbol * num_states; }
@@ -155,8 +159,10 @@ inline double normalize(double* alpha, int n, double& smallest) {
 /// plugins (plugins/export), which reproduce these results bit for bit. Sets `in_range` to
 /// whether the result passes the linear range's check, condition (b) with (a) for the next step:
 /// c == 0 (a real zero, given (a)), or c >= 2·kSafeProduct and every positive α̂(j) at least
-/// max(floor[j], 2·kSafeProduct / c). α is left unnormalised when c is in (0, 2·kSafeProduct).
-inline double normalize(double* alpha, int n, const double* floor, bool& in_range) {
+/// max(floor[j], 2·kSafeProduct / c) (2·kSafeProduct / c alone unless floors_apply). α is left
+/// unnormalised when c is in (0, 2·kSafeProduct).
+inline double normalize(double* alpha, int n, const double* floor, bool floors_apply,
+                        bool& in_range) {
   double scale = 0.0;
   for (int j = 0; j < n; ++j) scale += alpha[j];
   if (!(scale >= 2.0 * kSafeProduct)) {
@@ -165,13 +171,23 @@ inline double normalize(double* alpha, int n, const double* floor, bool& in_rang
   }
   const double inverse = 1.0 / scale;
   const double least = 2.0 * kSafeProduct * inverse;
-  bool below = false;
+  if (floors_apply) {
+    bool below = false;
+    for (int j = 0; j < n; ++j) {
+      alpha[j] *= inverse;
+      const double bound = floor[j] > least ? floor[j] : least;
+      below = below | (alpha[j] > 0.0 && alpha[j] < bound);
+    }
+    in_range = !below;
+    return scale;
+  }
+  double smallest = std::numeric_limits<double>::infinity();
   for (int j = 0; j < n; ++j) {
     alpha[j] *= inverse;
-    const double bound = floor[j] > least ? floor[j] : least;
-    below = below | (alpha[j] > 0.0 && alpha[j] < bound);
+    const double positive = alpha[j] > 0.0 ? alpha[j] : std::numeric_limits<double>::infinity();
+    smallest = positive < smallest ? positive : smallest;
   }
-  in_range = !below;
+  in_range = smallest >= least;
   return scale;
 }
 
@@ -183,7 +199,7 @@ inline double forward_first(const ForwardTables& tables, int symbol, double* alp
   const int n = tables.num_states;
   const double* b = tables.emission(symbol);
   for (int j = 0; j < n; ++j) alpha_out[j] = tables.pi[j] * b[j];
-  return normalize(alpha_out, n, tables.state_floor.data(), in_range);
+  return normalize(alpha_out, n, tables.state_floor.data(), tables.floors_apply, in_range);
 }
 
 /// α_{t+1}(j) = [Σ_i α̂_t(i) a_ij] b_j(O_{t+1}) (Rabiner eq. 20), normalised; returns the scale
@@ -201,7 +217,7 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
     for (int i = 0; i < n; ++i) sum += alpha[i] * block_at(a + i * stride + block);
     for (int k = 0; k < kBlock && block + k < n; ++k) alpha_out[block + k] = sum[k] * b[block + k];
   }
-  return normalize(alpha_out, n, tables.state_floor.data(), in_range);
+  return normalize(alpha_out, n, tables.state_floor.data(), tables.floors_apply, in_range);
 }
 
 /// Throws std::out_of_range naming the symbol and M when symbol is outside [0, M).

@@ -218,6 +218,7 @@ struct ForwardLanes {
     const Doubles zero = {};
     const Doubles one = zero + 1.0;
     const Doubles least_product = zero + 2.0 * kSafeProduct;
+    const Doubles infinity = zero + std::numeric_limits<double>::infinity();
     const Doubles flush_below = zero + ScaleAccumulator::kFlushBelow;
     const Doubles log_every = zero + static_cast<double>(ScaleAccumulator::kLogEvery);
     // b_j(O_t) of each lane, transposed to state-major.
@@ -253,15 +254,28 @@ struct ForwardLanes {
       const Doubles inverse = scale[g] > zero ? one / scale[g] : one;
       if (inverses != nullptr) in_memory<kWidth>(inverses + g * kWidth) = inverse;
       // normalize()'s range check: every positive α̂_t(j) at least max(state floor, 2K / c).
+      // (Without floors_apply, the smallest positive α̂_t(j) against 2K / c: the same decision.)
       const Doubles least = least_product * inverse;
       Mask below = Mask{};
-      for (int j = 0; j < n; ++j) {
-        double* to = next + static_cast<std::size_t>(j) * kLanes + g * kWidth;
-        const Doubles value = in_memory<kWidth>(to) * inverse;
-        in_memory<kWidth>(to) = value;
-        const Doubles floor = zero + tables.state_floor[j];
-        const Doubles bound = floor > least ? floor : least;
-        below |= (value > zero) & (value < bound);
+      if (tables.floors_apply) {
+        for (int j = 0; j < n; ++j) {
+          double* to = next + static_cast<std::size_t>(j) * kLanes + g * kWidth;
+          const Doubles value = in_memory<kWidth>(to) * inverse;
+          in_memory<kWidth>(to) = value;
+          const Doubles floor = zero + tables.state_floor[j];
+          const Doubles bound = floor > least ? floor : least;
+          below |= (value > zero) & (value < bound);
+        }
+      } else {
+        Doubles smallest = infinity;
+        for (int j = 0; j < n; ++j) {
+          double* to = next + static_cast<std::size_t>(j) * kLanes + g * kWidth;
+          const Doubles value = in_memory<kWidth>(to) * inverse;
+          in_memory<kWidth>(to) = value;
+          const Doubles positive = value > zero ? value : infinity;
+          smallest = positive < smallest ? positive : smallest;
+        }
+        below = smallest < least;
       }
       const Doubles lane_length = in_memory<kWidth>(length + g * kWidth);
       const Mask live = (step < lane_length) & ~impossible[g];
