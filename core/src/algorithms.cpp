@@ -5,13 +5,13 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <thread>
 
 #include "augur/core/forward_filter.hpp"
+#include "batch_work.hpp"
 #include "forward_lanes.hpp"
 #include "forward_step.hpp"
 #include "random_draws.hpp"
@@ -38,19 +38,18 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
   if (threads < 1) {
     throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
   }
-  detail::check_sequences(sequences, hmm.num_symbols());
+  const int num_symbols = hmm.num_symbols();
   // Longest first, so the lanes of one block have similar lengths and little idle work.
-  std::vector<std::size_t> order(sequences.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-    return sequences[x].length > sequences[y].length;
-  });
+  const std::vector<std::size_t> order =
+      detail::longest_first(sequences.size(), [&](std::size_t s) { return sequences[s].length; });
   std::vector<double> results(sequences.size());
   constexpr int kLanes = detail::kForwardLanes;
   const std::size_t blocks = (order.size() + kLanes - 1) / kLanes;
-  // Blocks of kLanes sequences are taken in turn by the workers; each is scored the same way
-  // whoever takes it.
+  // Blocks of kLanes sequences are taken in turn by the workers, which check their symbols and
+  // score them; each is scored the same way whoever takes it. A block with a symbol out of range
+  // is not scored: check_sequences then throws, naming the first such symbol, as before.
   std::atomic<std::size_t> next_block{0};
+  std::atomic<bool> symbol_out_of_range{false};
   auto worker = [&] {
     detail::SymbolSpan lanes[kLanes];
     double lane_results[kLanes];
@@ -58,7 +57,16 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
     for (std::size_t block = next_block++; block < blocks; block = next_block++) {
       const std::size_t start = block * kLanes;
       const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
-      for (int l = 0; l < used; ++l) lanes[l] = sequences[order[start + l]];
+      bool in_range = true;
+      for (int l = 0; l < used; ++l) {
+        lanes[l] = sequences[order[start + l]];
+        in_range =
+            in_range & detail::symbols_in_range(lanes[l].symbols, lanes[l].length, num_symbols);
+      }
+      if (!in_range) {
+        symbol_out_of_range = true;
+        continue;
+      }
       detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
       for (int l = 0; l < used; ++l) {
         // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
@@ -74,6 +82,7 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
   for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
   worker();
   for (auto& thread : pool) thread.join();
+  if (symbol_out_of_range) detail::check_sequences(sequences, num_symbols);  // throws
   return results;
 }
 

@@ -9,6 +9,7 @@
 #include <sstream>
 #include <thread>
 
+#include "batch_work.hpp"
 #include "baum_welch_e_step.hpp"
 #include "forward_step.hpp"
 #include "posterior_lanes.hpp"
@@ -121,18 +122,26 @@ void accumulate_block(const detail::ForwardTables& tables, const std::vector<Seq
   }
 }
 
+// The order in which the E-step takes the used sequences: the lane path takes them longest first,
+// so the lanes of one block have similar lengths and little idle work. Fixed whatever the number
+// of threads, and made once per training run (again when sequences are dropped), not per
+// iteration.
+std::vector<std::size_t> e_step_order(const std::vector<Sequence>& sequences,
+                                      const std::vector<std::size_t>& used,
+                                      detail::EStepKernel kernel) {
+  if (kernel != detail::EStepKernel::lanes) return used;
+  const std::vector<std::size_t> by_length =
+      detail::longest_first(used.size(), [&](std::size_t k) { return sequences[used[k]].size(); });
+  std::vector<std::size_t> order(used.size());
+  for (std::size_t k = 0; k < used.size(); ++k) order[k] = used[by_length[k]];
+  return order;
+}
+
 ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequences,
-                           const std::vector<double>& weights, const std::vector<std::size_t>& used,
-                           int threads, detail::EStepKernel kernel) {
+                           const std::vector<double>& weights,
+                           const std::vector<std::size_t>& order, int threads,
+                           detail::EStepKernel kernel) {
   const detail::ForwardTables& tables = *hmm.tables();
-  // The lane path takes the sequences longest first, so the lanes of one block have similar
-  // lengths and little idle work; the order is fixed, whatever the number of threads.
-  std::vector<std::size_t> order = used;
-  if (kernel == detail::EStepKernel::lanes) {
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-      return sequences[x].size() > sequences[y].size();
-    });
-  }
   const std::size_t chunks = (order.size() + kChunkSize - 1) / kChunkSize;
   std::vector<ExpectedCounts> chunk_counts(chunks,
                                            ExpectedCounts(tables.num_states, tables.num_symbols));
@@ -262,6 +271,7 @@ BaumWelchResult baum_welch_using(EStepKernel kernel, const Hmm& initial,
     const bool weightless = !options.weights.empty() && options.weights[s] == 0.0;
     (sequences[s].empty() || weightless ? skipped : used).push_back(s);
   }
+  std::vector<std::size_t> order = e_step_order(sequences, used, kernel);
   BaumWelchResult result{initial, {}, {}, 0, false};
   for (int k = 0;; ++k) {
     if (k == options.max_iterations) {
@@ -278,7 +288,7 @@ BaumWelchResult baum_welch_using(EStepKernel kernel, const Hmm& initial,
       break;
     }
     ExpectedCounts counts =
-        expectation(result.model, sequences, options.weights, used, options.threads, kernel);
+        expectation(result.model, sequences, options.weights, order, options.threads, kernel);
     if (!counts.impossible.empty()) {
       // Sequences impossible under the current model carry no information: drop them for good.
       skipped.insert(skipped.end(), counts.impossible.begin(), counts.impossible.end());
@@ -286,6 +296,7 @@ BaumWelchResult baum_welch_using(EStepKernel kernel, const Hmm& initial,
       std::set_difference(used.begin(), used.end(), counts.impossible.begin(),
                           counts.impossible.end(), std::back_inserter(still_used));
       used.swap(still_used);
+      order = e_step_order(sequences, used, kernel);
     }
     if (used.empty()) {
       throw Error("augur.train.301", "<training data>", "",

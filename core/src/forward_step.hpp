@@ -254,6 +254,16 @@ struct SymbolSpan {
   std::size_t length;
 };
 
+/// Whether every one of symbols[0..length) is in [0, M): one pass, no branch per symbol.
+inline bool symbols_in_range(const int* symbols, std::size_t length, int num_symbols) {
+  unsigned outside = 0;
+  for (std::size_t t = 0; t < length; ++t) {
+    outside |=
+        static_cast<unsigned>(symbols[t] < 0) | static_cast<unsigned>(symbols[t] >= num_symbols);
+  }
+  return outside == 0;
+}
+
 /// Throws std::out_of_range naming the sequence, position and symbol when any symbol is outside
 /// [0, M).
 void check_sequences(const std::vector<std::vector<int>>& sequences, int num_symbols);
