@@ -1,6 +1,6 @@
 # libaugur-core: HMM math, recognisers, encoders and the model JSON codec.
-# Depends on Eigen and nlohmann-json only: no DDS, no threads beyond std::thread in Baum-Welch,
-# no filesystem watching.
+# Depends on Eigen and nlohmann-json only: no DDS, no filesystem watching, and no threads of its
+# own beyond a batch call's (ThreadPool: the caller's, or one made for that call and joined).
 set(AUGUR_CORE_SOURCES
   src/error.cpp
   src/hmm.cpp
@@ -13,6 +13,7 @@ set(AUGUR_CORE_SOURCES
   src/posterior_lanes.cpp
   src/algorithms.cpp
   src/baum_welch.cpp
+  src/thread_pool.cpp
   src/density_training.cpp
   src/normalizer.cpp
   src/density_normalizer.cpp

@@ -12,6 +12,7 @@
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/forward_filter.hpp"
 #include "augur/core/normalizer.hpp"
+#include "augur/core/thread_pool.hpp"
 #include "forward_lanes.hpp"  // core/src (private): the lane kernels' builds
 #include "posterior_lanes.hpp"
 
@@ -106,6 +107,16 @@ void BM_ForwardBatchThreads(benchmark::State& state) {
   state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
 }
 BENCHMARK(BM_ForwardBatchThreads)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The same on a ThreadPool of T threads made once, outside the timed loop.
+void BM_ForwardBatchPool(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const std::vector<augur::Sequence> sequences = sample_symbols(hmm, 10000, 50, 2);
+  augur::ThreadPool pool(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(augur::log_likelihoods(hmm, sequences, pool));
+  state.counters["time_per_obs"] = per_observation(10000.0 * 50.0);
+}
+BENCHMARK(BM_ForwardBatchPool)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The large case: N = 32, M = 64, batch forward over 2,000 sequences of length 50.
 void BM_ForwardBatchLarge(benchmark::State& state) {
@@ -219,6 +230,23 @@ void BM_BaumWelchThreads(benchmark::State& state) {
   state.counters["time_per_obs_iter"] = per_observation(1000.0 * 50.0 * 5.0);
 }
 BENCHMARK(BM_BaumWelchThreads)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The same on a ThreadPool of T threads made once, outside the timed loop (no thread started per
+// E-step).
+void BM_BaumWelchPool(benchmark::State& state) {
+  const augur::Hmm truth = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Hmm initial = augur::random_hmm(kStates, kSymbols, 4);
+  const std::vector<augur::Sequence> sequences = sample_symbols(truth, 1000, 50, 5);
+  augur::ThreadPool pool(static_cast<int>(state.range(0)));
+  augur::BaumWelchOptions options;
+  options.max_iterations = 5;
+  options.pool = &pool;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(augur::baum_welch(initial, sequences, options));
+  }
+  state.counters["time_per_obs_iter"] = per_observation(1000.0 * 50.0 * 5.0);
+}
+BENCHMARK(BM_BaumWelchPool)->Arg(1)->Arg(2)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The large case: 5 Baum-Welch iterations, N = 32, M = 64, 500 sequences of length 50.
 void BM_BaumWelchLarge(benchmark::State& state) {

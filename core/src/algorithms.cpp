@@ -8,7 +8,6 @@
 #include <random>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include "augur/core/forward_filter.hpp"
 #include "batch_work.hpp"
@@ -34,8 +33,8 @@ double score_one(const Hmm& hmm, const int* symbols, std::size_t length) {
 // log P of every sequence, sixteen at a time on the lane kernel: the one implementation behind
 // every form of batch (std::vector per sequence, flat buffer with offsets).
 std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::SymbolSpan>& sequences,
-                                int threads) {
-  if (threads < 1) {
+                                int threads, ThreadPool* pool) {
+  if (pool == nullptr && threads < 1) {
     throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
   }
   const int num_symbols = hmm.num_symbols();
@@ -76,12 +75,7 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
       }
     }
   };
-  const int workers = static_cast<int>(
-      std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(blocks, 1)));
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
+  detail::run_workers(pool, threads, blocks, worker);
   if (symbol_out_of_range) detail::check_sequences(sequences, num_symbols);  // throws
   return results;
 }
@@ -97,15 +91,15 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
   return log_likelihoods(hmm, sequences, 1);
 }
 
-std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
-                                    int threads) {
+namespace {
+std::vector<detail::SymbolSpan> spans_of(const std::vector<Sequence>& sequences) {
   std::vector<detail::SymbolSpan> spans;
   spans.reserve(sequences.size());
   for (const Sequence& sequence : sequences) spans.push_back({sequence.data(), sequence.size()});
-  return score_spans(hmm, spans, threads);
+  return spans;
 }
 
-std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences, int threads) {
+std::vector<detail::SymbolSpan> spans_of(const SequenceBatch& sequences) {
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     if (sequences.offset(s + 1) < sequences.offset(s)) {
       throw std::invalid_argument("batch offsets: sequence " + std::to_string(s) + " ends at " +
@@ -118,7 +112,27 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequenc
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     spans.push_back({sequences.symbols(s), sequences.length(s)});
   }
-  return score_spans(hmm, spans, threads);
+  return spans;
+}
+}  // namespace
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    int threads) {
+  return score_spans(hmm, spans_of(sequences), threads, nullptr);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    ThreadPool& pool) {
+  return score_spans(hmm, spans_of(sequences), 1, &pool);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences, int threads) {
+  return score_spans(hmm, spans_of(sequences), threads, nullptr);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences,
+                                    ThreadPool& pool) {
+  return score_spans(hmm, spans_of(sequences), 1, &pool);
 }
 
 ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {

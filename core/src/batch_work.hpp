@@ -1,11 +1,14 @@
 // batch_work.hpp (private): what core's batch functions share: the order they take sequences in
-// (longest first).
+// (longest first) and running their worker loop on the caller's pool or on threads of its own.
 #pragma once
 
 #include <algorithm>
 #include <cstddef>
+#include <functional>
 #include <numeric>
 #include <vector>
+
+#include "augur/core/thread_pool.hpp"
 
 namespace augur::detail {
 
@@ -39,6 +42,28 @@ std::vector<std::size_t> longest_first(std::size_t count, const Length& length) 
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t x, std::size_t y) { return length(x) > length(y); });
   return order;
+}
+
+/// Runs work() on the threads that serve a batch: the caller's pool when it gives one (on up to
+/// its size), or else on `threads` threads made for this call and joined before it returns (the
+/// calling thread is one of them; 1 runs on it alone). Never more threads than `useful`.
+template <class Work>
+void run_workers(ThreadPool* pool, int threads, std::size_t useful, const Work& work) {
+  const std::size_t most = std::max<std::size_t>(useful, 1);
+  const std::function<void()> task = [&work] { work(); };
+  if (pool != nullptr) {
+    pool->run(static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(pool->size()), most)),
+              task);
+    return;
+  }
+  const int count =
+      static_cast<int>(std::min<std::size_t>(static_cast<std::size_t>(std::max(threads, 1)), most));
+  if (count == 1) {
+    work();
+    return;
+  }
+  ThreadPool call_pool(count);
+  call_pool.run(count, task);
 }
 
 }  // namespace augur::detail

@@ -7,7 +7,6 @@
 #include <limits>
 #include <random>
 #include <sstream>
-#include <thread>
 
 #include "batch_work.hpp"
 #include "baum_welch_e_step.hpp"
@@ -139,7 +138,7 @@ std::vector<std::size_t> e_step_order(const std::vector<Sequence>& sequences,
 
 ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequences,
                            const std::vector<double>& weights,
-                           const std::vector<std::size_t>& order, int threads,
+                           const std::vector<std::size_t>& order, int threads, ThreadPool* pool,
                            detail::EStepKernel kernel) {
   const detail::ForwardTables& tables = *hmm.tables();
   const std::size_t chunks = (order.size() + kChunkSize - 1) / kChunkSize;
@@ -164,11 +163,7 @@ ExpectedCounts expectation(const Hmm& hmm, const std::vector<Sequence>& sequence
       }
     }
   };
-  const int workers = std::max(1, std::min<int>(threads, static_cast<int>(chunks)));
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
+  detail::run_workers(pool, threads, chunks, worker);
   ExpectedCounts total(tables.num_states, tables.num_symbols);
   for (const auto& counts : chunk_counts) total.add(counts);
   std::sort(total.impossible.begin(), total.impossible.end());
@@ -279,7 +274,9 @@ BaumWelchResult baum_welch_using(EStepKernel kernel, const Hmm& initial,
       std::vector<Sequence> kept;
       kept.reserve(used.size());
       for (std::size_t s : used) kept.push_back(sequences[s]);
-      const std::vector<double> final_log_p = log_likelihoods(result.model, kept);
+      const std::vector<double> final_log_p =
+          options.pool != nullptr ? log_likelihoods(result.model, kept, *options.pool)
+                                  : log_likelihoods(result.model, kept, options.threads);
       double total = 0.0;
       for (std::size_t u = 0; u < used.size(); ++u) {
         total += (options.weights.empty() ? 1.0 : options.weights[used[u]]) * final_log_p[u];
@@ -287,8 +284,8 @@ BaumWelchResult baum_welch_using(EStepKernel kernel, const Hmm& initial,
       result.loglik_history.push_back(total);
       break;
     }
-    ExpectedCounts counts =
-        expectation(result.model, sequences, options.weights, order, options.threads, kernel);
+    ExpectedCounts counts = expectation(result.model, sequences, options.weights, order,
+                                        options.threads, options.pool, kernel);
     if (!counts.impossible.empty()) {
       // Sequences impossible under the current model carry no information: drop them for good.
       skipped.insert(skipped.end(), counts.impossible.begin(), counts.impossible.end());

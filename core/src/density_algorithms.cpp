@@ -9,8 +9,8 @@
 #include <random>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
+#include "batch_work.hpp"
 #include "density_lanes.hpp"
 #include "density_steps.hpp"
 #include "forward_step.hpp"
@@ -421,9 +421,11 @@ double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations
   return score_one(hmm, observations);
 }
 
-std::vector<double> log_likelihoods(const DensityHmm& hmm,
-                                    const std::vector<FeatureSequence>& sequences, int threads) {
-  if (threads < 1) {
+namespace {
+std::vector<double> score_batch(const DensityHmm& hmm,
+                                const std::vector<FeatureSequence>& sequences, int threads,
+                                ThreadPool* pool) {
+  if (pool == nullptr && threads < 1) {
     throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
   }
   for (std::size_t s = 0; s < sequences.size(); ++s) {
@@ -437,14 +439,20 @@ std::vector<double> log_likelihoods(const DensityHmm& hmm,
   std::atomic<std::size_t> next{0};
   auto work = [&] { detail::density_lanes(hmm, sequences, next, results.data()); };
   const std::size_t lanes = static_cast<std::size_t>(detail::kDensityLanes);
-  const std::size_t workers =
-      std::min<std::size_t>(static_cast<std::size_t>(threads),
-                            std::max<std::size_t>((sequences.size() + lanes - 1) / lanes, 1));
-  std::vector<std::thread> pool;
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(work);
-  work();
-  for (auto& thread : pool) thread.join();
+  detail::run_workers(pool, threads, (sequences.size() + lanes - 1) / lanes, work);
   return results;
+}
+}  // namespace
+
+std::vector<double> log_likelihoods(const DensityHmm& hmm,
+                                    const std::vector<FeatureSequence>& sequences, int threads) {
+  return score_batch(hmm, sequences, threads, nullptr);
+}
+
+std::vector<double> log_likelihoods(const DensityHmm& hmm,
+                                    const std::vector<FeatureSequence>& sequences,
+                                    ThreadPool& pool) {
+  return score_batch(hmm, sequences, 1, &pool);
 }
 
 // ---------------------------------------------------------------------------------------------

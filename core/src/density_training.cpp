@@ -11,10 +11,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
-#include <thread>
 #include <utility>
 
 #include "augur/core/density_algorithms.hpp"
+#include "batch_work.hpp"
 #include "density_steps.hpp"
 #include "random_draws.hpp"
 #include "reestimation.hpp"
@@ -53,21 +53,16 @@ double weight_of(const std::vector<double>& weights, std::size_t s) {
   return weights.empty() ? 1.0 : weights[s];
 }
 
-// Runs work(chunk, state) for chunk = 0..chunks-1 on up to `threads` threads, each with its own
-// default-constructed State.
+// Runs work(chunk, state) for chunk = 0..chunks-1 on the caller's pool, or on up to `threads`
+// threads of this call (batch_work.hpp), each thread with its own default-constructed State.
 template <typename State, typename Work>
-void run_chunks(std::size_t chunks, int threads, Work work) {
+void run_chunks(std::size_t chunks, int threads, ThreadPool* pool, Work work) {
   std::atomic<std::size_t> next{0};
   auto worker = [&] {
     State state;
     for (std::size_t c = next++; c < chunks; c = next++) work(c, state);
   };
-  const std::size_t workers =
-      std::max<std::size_t>(1, std::min<std::size_t>(static_cast<std::size_t>(threads), chunks));
-  std::vector<std::thread> pool;
-  for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
+  detail::run_workers(pool, threads, chunks, worker);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -176,12 +171,12 @@ void accumulate_sequence(const detail::DensityTables& model, const FeatureSequen
 
 DensityCounts expectation(const DensityHmm& hmm, const std::vector<FeatureSequence>& sequences,
                           const std::vector<double>& weights, const std::vector<std::size_t>& used,
-                          int threads) {
+                          int threads, ThreadPool* pool) {
   const detail::DensityTables& tables = *hmm.tables();
   const std::size_t chunks = (used.size() + kChunkSize - 1) / kChunkSize;
   const DensityCounts zero(tables.states, tables.components, tables.dimensions);
   std::vector<DensityCounts> chunk_counts(chunks, zero);
-  run_chunks<Workspace>(chunks, threads, [&](std::size_t c, Workspace& work) {
+  run_chunks<Workspace>(chunks, threads, pool, [&](std::size_t c, Workspace& work) {
     const std::size_t end = std::min(used.size(), (c + 1) * kChunkSize);
     for (std::size_t u = c * kChunkSize; u < end; ++u) {
       accumulate_sequence(tables, sequences[used[u]], used[u], weight_of(weights, used[u]), work,
@@ -197,11 +192,11 @@ DensityCounts expectation(const DensityHmm& hmm, const std::vector<FeatureSequen
 // Σ w log p(O) of the used sequences by the forward filter (their L under the final model).
 double total_log_likelihood(const DensityHmm& hmm, const std::vector<FeatureSequence>& sequences,
                             const std::vector<double>& weights,
-                            const std::vector<std::size_t>& used, int threads) {
+                            const std::vector<std::size_t>& used, int threads, ThreadPool* pool) {
   std::vector<double> log_p(used.size());
   const std::size_t chunks = (used.size() + kChunkSize - 1) / kChunkSize;
   struct NoState {};
-  run_chunks<NoState>(chunks, threads, [&](std::size_t c, NoState&) {
+  run_chunks<NoState>(chunks, threads, pool, [&](std::size_t c, NoState&) {
     DensityForwardFilter filter(hmm);
     const std::size_t end = std::min(used.size(), (c + 1) * kChunkSize);
     for (std::size_t u = c * kChunkSize; u < end; ++u) {
@@ -599,12 +594,12 @@ DensityBaumWelchResult density_baum_welch(const DensityHmm& initial,
     if (used.empty()) throw no_usable_sequence(sequences.size());
     if (k == options.max_iterations) {
       // L_n only needs the forward pass.
-      result.loglik_history.push_back(
-          total_log_likelihood(result.model, sequences, options.weights, used, options.threads));
+      result.loglik_history.push_back(total_log_likelihood(result.model, sequences, options.weights,
+                                                           used, options.threads, options.pool));
       break;
     }
     DensityCounts counts =
-        expectation(result.model, sequences, options.weights, used, options.threads);
+        expectation(result.model, sequences, options.weights, used, options.threads, options.pool);
     if (!counts.impossible.empty()) {
       // Sequences impossible under the current model carry no information: dropped for good.
       skipped.insert(skipped.end(), counts.impossible.begin(), counts.impossible.end());
@@ -837,8 +832,8 @@ DensityHmm with_heavy_tails(const DensityHmm& hmm, const HeavyTails& tails) {
     heavy.means << mixture.means, mixture.means;
     heavy.variances << mixture.variances, variance_factor * mixture.variances;
     if (!heavy.variances.allFinite()) {
-      throw option_error("tail_scale", "tail scale " + format_value(tails.scale) +
-                                           " makes a variance overflow");
+      throw option_error("tail_scale",
+                         "tail scale " + format_value(tails.scale) + " makes a variance overflow");
     }
     emissions.push_back(std::move(heavy));
   }

@@ -9,6 +9,7 @@ set(AUGUR_CORE_TESTS
   forward_lanes_test
   posterior_lanes_test
   baum_welch_test
+  thread_pool_test
   reference_test
   recognizer_test
   model_test
@@ -45,6 +46,8 @@ endforeach()
 target_include_directories(forward_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # The lane E-step's builds against posteriors(), and Baum-Welch on both paths (private headers).
 target_include_directories(posterior_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+# The pool against the batch functions, and their private order of sequences (batch_work.hpp).
+target_include_directories(thread_pool_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # A white-box test of the density forward step's private exponential.
 target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # Bit-identity of the density step and lane kernel against a frozen copy of the step (private

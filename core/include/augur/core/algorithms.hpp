@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "augur/core/hmm.hpp"
+#include "augur/core/thread_pool.hpp"
 
 namespace augur {
 
@@ -28,6 +29,11 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
 /// @throws std::invalid_argument when threads < 1.
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
                                     int threads);
+
+/// The same on the threads of a pool the caller owns (all of them, the calling thread among
+/// them): no thread is started or stopped. The results are those of one thread, bit for bit.
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    ThreadPool& pool);
 
 /// Many sequences stored one after another in one buffer, seen without a copy (NumPy's
 /// concatenated X with its lengths, a 2-D array's rows, a file read in one piece): sequence s is
@@ -65,6 +71,9 @@ class SequenceBatch {
 ///         std::out_of_range when a symbol is outside [0, M).
 std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences,
                                     int threads = 1);
+/// The same on a pool the caller owns.
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences,
+                                    ThreadPool& pool);
 
 struct ViterbiResult {
   std::vector<int> path;   ///< most likely state sequence q_1..q_T; empty when impossible

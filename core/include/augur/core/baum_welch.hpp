@@ -33,8 +33,11 @@ struct BaumWelchOptions {
   /// expected counts are multiplied by its weight, and L is the weighted sum of log P.
   std::vector<double> weights;
   /// Worker threads over sequences, >= 1; 1 runs on the calling thread. Results do not depend on
-  /// it.
+  /// it. Made for each E-step and joined after it, unless `pool` is set.
   int threads = 1;
+  /// Threads the caller owns, to run every E-step on instead (then `threads` is not used); must
+  /// outlive the call. Saves starting threads every iteration (about 26 µs each).
+  ThreadPool* pool = nullptr;
   /// Called after each iteration with (iteration, log-likelihood before it); may be empty.
   std::function<void(int, double)> on_iteration;
 };

@@ -12,6 +12,7 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/density_hmm.hpp"
+#include "augur/core/thread_pool.hpp"
 
 namespace augur {
 
@@ -119,6 +120,10 @@ double log_likelihood(const DensityHmm& hmm, const FeatureSequence& observations
 /// @throws std::invalid_argument when threads < 1, or naming the sequence of a bad value.
 std::vector<double> log_likelihoods(const DensityHmm& hmm,
                                     const std::vector<FeatureSequence>& sequences, int threads = 1);
+/// The same on the threads of a pool the caller owns (no thread started or stopped).
+std::vector<double> log_likelihoods(const DensityHmm& hmm,
+                                    const std::vector<FeatureSequence>& sequences,
+                                    ThreadPool& pool);
 
 /// Most likely state path, in log space (Rabiner 1989, eq. 105). Ties go to the lowest state.
 ViterbiResult viterbi(const DensityHmm& hmm, const FeatureSequence& observations);

@@ -48,8 +48,12 @@ struct DensityBaumWelchOptions {
   bool freeze_emissions = false;
   /// Per-sequence weights (finite, >= 0), one per sequence; empty means all 1.
   std::vector<double> weights;
-  /// Worker threads over sequences, >= 1. Results do not depend on it, bit for bit.
+  /// Worker threads over sequences, >= 1. Results do not depend on it, bit for bit. Made for each
+  /// E-step and joined after it, unless `pool` is set.
   int threads = 1;
+  /// Threads the caller owns, to run every E-step on instead (then `threads` is not used); must
+  /// outlive the call.
+  ThreadPool* pool = nullptr;
   /// Applied to every re-estimated variance (not to the initial model's).
   VarianceFloor variance_floor;
   /// Called after each iteration with (iteration, log-likelihood before it); may be empty.
