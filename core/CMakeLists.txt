@@ -7,7 +7,9 @@ set(AUGUR_CORE_SOURCES
   src/density_hmm.cpp
   src/density_algorithms.cpp
   src/density_lanes.cpp
+  src/symbol_checks.cpp
   src/forward_step.cpp
+  src/posteriors.cpp
   src/forward_filter.cpp
   src/forward_lanes.cpp
   src/posterior_lanes.cpp
@@ -41,5 +43,7 @@ target_link_libraries(augur_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_js
 set_target_properties(augur_core PROPERTIES OUTPUT_NAME augur-core EXPORT_NAME core)
 augur_strict_warnings(augur_core)
 # Online, batch and lane-interleaved scoring must stay bit-identical: never fuse a*b+c into an
-# FMA (GCC's default -ffp-contract=fast would, in the AVX-512 clone of the lane kernel).
+# FMA (GCC's default -ffp-contract=fast would, in the AVX-512 clone of the lane kernel). This flag,
+# for every core source, is the only place that says so (no #pragma GCC optimize, which clang
+# ignores).
 target_compile_options(augur_core PRIVATE -ffp-contract=off)

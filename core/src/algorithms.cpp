@@ -13,6 +13,7 @@
 #include "batch_work.hpp"
 #include "forward_lanes.hpp"
 #include "forward_step.hpp"
+#include "posteriors.hpp"
 #include "random_draws.hpp"
 
 namespace augur {
@@ -140,26 +141,29 @@ ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
   const int n = hmm.num_states();
   const std::size_t length = sequence.size();
   if (length == 0) return {{}, 0.0};
-  const Eigen::VectorXd log_pi = hmm.pi().array().log();
-  const Eigen::MatrixXd log_A = hmm.A().array().log();
-  const Eigen::MatrixXd log_B = hmm.B().array().log();
+  // The log tables of the forward filter's log-space steps (libm's log, -inf for 0).
+  const detail::ForwardTables& tables = *hmm.tables();
+  const double* log_pi = tables.log_pi.data();
+  const double* log_A = tables.log_A.data();  // log a_ij at [i*N + j]
   // δ_t(j) = max_i [δ_{t-1}(i) + log a_ij] + log b_j(O_t); ψ_t(j) = the argmax (Rabiner eqs.
   // 32-35).
   std::vector<double> delta(n), next(n);
   std::vector<int> backpointer(length * n, 0);
-  for (int j = 0; j < n; ++j) delta[j] = log_pi(j) + log_B(j, sequence[0]);
+  const double* log_b = tables.log_emission(sequence[0]);
+  for (int j = 0; j < n; ++j) delta[j] = log_pi[j] + log_b[j];
   for (std::size_t t = 1; t < length; ++t) {
+    log_b = tables.log_emission(sequence[t]);
     for (int j = 0; j < n; ++j) {
       double best = kNegativeInfinity;
       int best_state = 0;
       for (int i = 0; i < n; ++i) {
-        const double candidate = delta[i] + log_A(i, j);
+        const double candidate = delta[i] + log_A[i * n + j];
         if (candidate > best) {  // strict: ties keep the lowest state index
           best = candidate;
           best_state = i;
         }
       }
-      next[j] = best + log_B(j, sequence[t]);
+      next[j] = best + log_b[j];
       backpointer[t * n + j] = best_state;
     }
     delta.swap(next);

@@ -12,6 +12,7 @@
 #include "baum_welch_e_step.hpp"
 #include "forward_step.hpp"
 #include "posterior_lanes.hpp"
+#include "posteriors.hpp"
 #include "reestimation.hpp"
 
 namespace augur {

@@ -2,9 +2,8 @@
 // linear steps for kDensityLanes feature sequences at once, one sequence per SIMD lane.
 #include "density_lanes.hpp"
 
-// Bit-identity with the filter forbids fusing a*b+c into one FMA; core/CMakeLists.txt passes
-// -ffp-contract=off as well.
-#pragma GCC optimize("fp-contract=off")
+// Bit-identity with the filter forbids fusing a*b+c into one FMA: core/CMakeLists.txt builds core
+// with -ffp-contract=off.
 
 #include <algorithm>
 #include <cmath>

@@ -4,8 +4,7 @@
 #include "forward_lanes.hpp"
 
 // Bit-identity with the scalar kernel forbids fusing a*b+c into one FMA (the AVX2 and AVX-512
-// builds would otherwise be allowed to). core/CMakeLists.txt also passes -ffp-contract=off.
-#pragma GCC optimize("fp-contract=off")
+// builds would otherwise be allowed to): core/CMakeLists.txt builds core with -ffp-contract=off.
 
 #include <cstddef>
 #include <utility>

@@ -13,6 +13,7 @@
 
 #include "augur/core/forward_filter.hpp"
 #include "augur/core/hmm.hpp"
+#include "symbol_checks.hpp"
 
 namespace augur::detail {
 
@@ -219,57 +220,5 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
   }
   return normalize(alpha_out, n, tables.state_floor.data(), tables.floors_apply, in_range);
 }
-
-/// Throws std::out_of_range naming the symbol and M when symbol is outside [0, M).
-void check_symbol(int symbol, int num_symbols);
-
-}  // namespace augur::detail
-
-namespace augur::detail {
-
-/// Scratch space of posteriors(), reused across sequences.
-struct PosteriorWork {
-  std::vector<double> alpha, beta, scale, terms, xi_transposed;
-};
-
-/// Forward-backward over one sequence (Rabiner 1989, eqs. 18-27 and 37, scaled as in section V.A).
-///
-/// Fills gamma (T×N, row-major) with γ_t(i) = P(q_t = i | O, λ) and, when xi_sum is not null,
-/// adds weight · Σ_{t<T} ξ_t(i, j) into xi_sum[i*N + j]. Returns log P(O | λ); -inf for an
-/// impossible sequence (gamma is then unspecified and xi_sum untouched); 0 for an empty one.
-///
-/// Where every forward step is in the linear range (kSafeProduct) it runs the scaled recursion,
-/// with β̂_t(i) set to 0 where α̂_t(i) = 0: β̂ only matters where α̂ does not vanish (every ξ
-/// term through such a state is 0), and Σ_i α̂_t(i) β̂_t(i) = 1 then bounds every β̂_t(i) by
-/// 1 / α̂_t(i) ≤ 1 / (2·kSafeProduct), and 1 / c_t by the same, so nothing overflows and 0·∞
-/// never occurs. Otherwise the whole sequence runs in log space. Both are NaN-free on every valid
-/// input.
-double posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
-                  PosteriorWork& work, std::vector<double>& gamma, double* xi_sum, double weight);
-
-/// One sequence's symbols wherever they are stored (a std::vector, a flat batch, NumPy memory):
-/// symbols[0..length). What batch scoring works on, whatever form the batch came in.
-struct SymbolSpan {
-  const int* symbols;
-  std::size_t length;
-};
-
-/// Whether every one of symbols[0..length) is in [0, M): one pass, no branch per symbol.
-inline bool symbols_in_range(const int* symbols, std::size_t length, int num_symbols) {
-  unsigned outside = 0;
-  for (std::size_t t = 0; t < length; ++t) {
-    outside |=
-        static_cast<unsigned>(symbols[t] < 0) | static_cast<unsigned>(symbols[t] >= num_symbols);
-  }
-  return outside == 0;
-}
-
-/// Throws std::out_of_range naming the sequence, position and symbol when any symbol is outside
-/// [0, M).
-void check_sequences(const std::vector<std::vector<int>>& sequences, int num_symbols);
-/// The same for sequences given as spans (the same message: sequence s is spans[s]).
-void check_sequences(const std::vector<SymbolSpan>& sequences, int num_symbols);
-/// The same for one sequence (no copy); the message names the position and symbol.
-void check_sequence(const std::vector<int>& sequence, int num_symbols);
 
 }  // namespace augur::detail

@@ -3,7 +3,7 @@
 // width, and the scaled forward step of 16 sequences at once, state-major (state j's 16 lanes
 // side by side), with ScaleAccumulator's bookkeeping per lane.
 //
-// Include only from a file built with -ffp-contract=off (and `#pragma GCC optimize`): per lane,
+// Include only from a file built with -ffp-contract=off (as core is, core/CMakeLists.txt): per lane,
 // the step performs exactly the operations of forward_first / forward_next and ScaleAccumulator,
 // in the same order. Every helper is always_inline with vectors passed by reference: a vector
 // passed or returned by value across a real call changes ABI with the target (-Wpsabi).

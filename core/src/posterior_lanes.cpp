@@ -3,8 +3,8 @@
 #include "posterior_lanes.hpp"
 
 // Every build gives the same bits (element-wise IEEE operations in the same order), and the
-// forward pass the bits of the scalar filter: no a*b+c fused into one FMA.
-#pragma GCC optimize("fp-contract=off")
+// forward pass the bits of the scalar filter: no a*b+c fused into one FMA (core/CMakeLists.txt
+// builds core with -ffp-contract=off).
 
 #include <algorithm>
 #include <cstddef>

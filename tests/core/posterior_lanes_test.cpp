@@ -4,7 +4,7 @@
 // and discrete Baum-Welch on the lane path against the scalar path on many random models
 // (sparse and dense, N from 2 to 32, M up to 64, mixed lengths, weights, impossible sequences,
 // lanes that leave the linear range), and its independence of the thread count.
-#include "posterior_lanes.hpp"  // private (core/src)
+#include "posterior_lanes.hpp"
 
 #include <gtest/gtest.h>
 
@@ -20,6 +20,7 @@
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/hmm.hpp"
 #include "baum_welch_e_step.hpp"  // private (core/src)
+#include "posteriors.hpp"         // private (core/src)
 #include "test_support.hpp"
 
 namespace augur {
