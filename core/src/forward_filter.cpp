@@ -52,7 +52,8 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
       log_scale_.add(scale);
       return;
     }
-    // Not in range: this step runs in log space, from α̂_{t-1} (exact: it came from a step in
+    // Not in range: this step runs in log space, from α̂_{t-1} (normal numbers, so their logs are
+    // exact to rounding: it came from a step in range, from exp of a log-space α̂ clearly in
     // range, or is π).
     if (length_ > 1) {
       for (int i = 0; i < n; ++i) {

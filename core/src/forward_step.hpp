@@ -54,9 +54,9 @@ inline Block& block_at(double* p) {
 ///
 /// Every implementation of the step takes the same decision: a step is linear when it starts from
 /// a linear step's α̂ (or, in the filter, from a log-space α̂ that meets (a) with margin) and its
-/// result passes in_linear_range(); the first step when first_step_linear[O_1] (every positive
-/// π_j b_j(O_1) at least 4·kSafeProduct, so (b) holds) and its result passes too. The check
-/// costs one comparison per state, like the global floor's.
+/// result passes normalize()'s check of (b), and of (a) for the step after it; the first step when
+/// first_step_linear[O_1] (every positive π_j b_j(O_1) at least 4·kSafeProduct, so (b) holds) and
+/// its result passes too. The check costs a comparison or two per state, like the global floor's.
 inline constexpr double kSafeProduct = 1e-280;
 /// 16 · 2^-1074: the smallest a positive term of a linear step may be (the margin covers the
 /// rounding of the floors themselves, computed through log and exp).
