@@ -1,18 +1,21 @@
 # libaugur-core: HMM math, recognisers, encoders and the model JSON codec.
-# Depends on Eigen and nlohmann-json only: no DDS, no threads beyond std::thread in Baum-Welch,
-# no filesystem watching.
+# Depends on Eigen and nlohmann-json only: no DDS, no filesystem watching, and no threads of its
+# own beyond a batch call's (ThreadPool: the caller's, or one made for that call and joined).
 set(AUGUR_CORE_SOURCES
   src/error.cpp
   src/hmm.cpp
   src/density_hmm.cpp
   src/density_algorithms.cpp
   src/density_lanes.cpp
+  src/symbol_checks.cpp
   src/forward_step.cpp
+  src/posteriors.cpp
   src/forward_filter.cpp
   src/forward_lanes.cpp
   src/posterior_lanes.cpp
   src/algorithms.cpp
   src/baum_welch.cpp
+  src/thread_pool.cpp
   src/density_training.cpp
   src/normalizer.cpp
   src/density_normalizer.cpp
@@ -40,5 +43,7 @@ target_link_libraries(augur_core PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_js
 set_target_properties(augur_core PROPERTIES OUTPUT_NAME augur-core EXPORT_NAME core)
 augur_strict_warnings(augur_core)
 # Online, batch and lane-interleaved scoring must stay bit-identical: never fuse a*b+c into an
-# FMA (GCC's default -ffp-contract=fast would, in the AVX-512 clone of the lane kernel).
+# FMA (GCC's default -ffp-contract=fast would, in the AVX-512 clone of the lane kernel). This flag,
+# for every core source, is the only place that says so (no #pragma GCC optimize, which clang
+# ignores).
 target_compile_options(augur_core PRIVATE -ffp-contract=off)

@@ -5,15 +5,15 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <numeric>
 #include <random>
 #include <stdexcept>
 #include <string>
-#include <thread>
 
 #include "augur/core/forward_filter.hpp"
+#include "batch_work.hpp"
 #include "forward_lanes.hpp"
 #include "forward_step.hpp"
+#include "posteriors.hpp"
 #include "random_draws.hpp"
 
 namespace augur {
@@ -34,23 +34,22 @@ double score_one(const Hmm& hmm, const int* symbols, std::size_t length) {
 // log P of every sequence, sixteen at a time on the lane kernel: the one implementation behind
 // every form of batch (std::vector per sequence, flat buffer with offsets).
 std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::SymbolSpan>& sequences,
-                                int threads) {
-  if (threads < 1) {
+                                int threads, ThreadPool* pool) {
+  if (pool == nullptr && threads < 1) {
     throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
   }
-  detail::check_sequences(sequences, hmm.num_symbols());
+  const int num_symbols = hmm.num_symbols();
   // Longest first, so the lanes of one block have similar lengths and little idle work.
-  std::vector<std::size_t> order(sequences.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t x, std::size_t y) {
-    return sequences[x].length > sequences[y].length;
-  });
+  const std::vector<std::size_t> order =
+      detail::longest_first(sequences.size(), [&](std::size_t s) { return sequences[s].length; });
   std::vector<double> results(sequences.size());
   constexpr int kLanes = detail::kForwardLanes;
   const std::size_t blocks = (order.size() + kLanes - 1) / kLanes;
-  // Blocks of kLanes sequences are taken in turn by the workers; each is scored the same way
-  // whoever takes it.
+  // Blocks of kLanes sequences are taken in turn by the workers, which check their symbols and
+  // score them; each is scored the same way whoever takes it. A block with a symbol out of range
+  // is not scored: check_sequences then throws, naming the first such symbol, as before.
   std::atomic<std::size_t> next_block{0};
+  std::atomic<bool> symbol_out_of_range{false};
   auto worker = [&] {
     detail::SymbolSpan lanes[kLanes];
     double lane_results[kLanes];
@@ -58,7 +57,16 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
     for (std::size_t block = next_block++; block < blocks; block = next_block++) {
       const std::size_t start = block * kLanes;
       const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
-      for (int l = 0; l < used; ++l) lanes[l] = sequences[order[start + l]];
+      bool in_range = true;
+      for (int l = 0; l < used; ++l) {
+        lanes[l] = sequences[order[start + l]];
+        in_range =
+            in_range & detail::symbols_in_range(lanes[l].symbols, lanes[l].length, num_symbols);
+      }
+      if (!in_range) {
+        symbol_out_of_range = true;
+        continue;
+      }
       detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
       for (int l = 0; l < used; ++l) {
         // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
@@ -68,12 +76,8 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
       }
     }
   };
-  const int workers = static_cast<int>(
-      std::min<std::size_t>(static_cast<std::size_t>(threads), std::max<std::size_t>(blocks, 1)));
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
+  detail::run_workers(pool, threads, blocks, worker);
+  if (symbol_out_of_range) detail::check_sequences(sequences, num_symbols);  // throws
   return results;
 }
 
@@ -88,15 +92,15 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
   return log_likelihoods(hmm, sequences, 1);
 }
 
-std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
-                                    int threads) {
+namespace {
+std::vector<detail::SymbolSpan> spans_of(const std::vector<Sequence>& sequences) {
   std::vector<detail::SymbolSpan> spans;
   spans.reserve(sequences.size());
   for (const Sequence& sequence : sequences) spans.push_back({sequence.data(), sequence.size()});
-  return score_spans(hmm, spans, threads);
+  return spans;
 }
 
-std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences, int threads) {
+std::vector<detail::SymbolSpan> spans_of(const SequenceBatch& sequences) {
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     if (sequences.offset(s + 1) < sequences.offset(s)) {
       throw std::invalid_argument("batch offsets: sequence " + std::to_string(s) + " ends at " +
@@ -109,7 +113,27 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequenc
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     spans.push_back({sequences.symbols(s), sequences.length(s)});
   }
-  return score_spans(hmm, spans, threads);
+  return spans;
+}
+}  // namespace
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    int threads) {
+  return score_spans(hmm, spans_of(sequences), threads, nullptr);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
+                                    ThreadPool& pool) {
+  return score_spans(hmm, spans_of(sequences), 1, &pool);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences, int threads) {
+  return score_spans(hmm, spans_of(sequences), threads, nullptr);
+}
+
+std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences,
+                                    ThreadPool& pool) {
+  return score_spans(hmm, spans_of(sequences), 1, &pool);
 }
 
 ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
@@ -117,26 +141,29 @@ ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {
   const int n = hmm.num_states();
   const std::size_t length = sequence.size();
   if (length == 0) return {{}, 0.0};
-  const Eigen::VectorXd log_pi = hmm.pi().array().log();
-  const Eigen::MatrixXd log_A = hmm.A().array().log();
-  const Eigen::MatrixXd log_B = hmm.B().array().log();
+  // The log tables of the forward filter's log-space steps (libm's log, -inf for 0).
+  const detail::ForwardTables& tables = *hmm.tables();
+  const double* log_pi = tables.log_pi.data();
+  const double* log_A = tables.log_A.data();  // log a_ij at [i*N + j]
   // δ_t(j) = max_i [δ_{t-1}(i) + log a_ij] + log b_j(O_t); ψ_t(j) = the argmax (Rabiner eqs.
   // 32-35).
   std::vector<double> delta(n), next(n);
   std::vector<int> backpointer(length * n, 0);
-  for (int j = 0; j < n; ++j) delta[j] = log_pi(j) + log_B(j, sequence[0]);
+  const double* log_b = tables.log_emission(sequence[0]);
+  for (int j = 0; j < n; ++j) delta[j] = log_pi[j] + log_b[j];
   for (std::size_t t = 1; t < length; ++t) {
+    log_b = tables.log_emission(sequence[t]);
     for (int j = 0; j < n; ++j) {
       double best = kNegativeInfinity;
       int best_state = 0;
       for (int i = 0; i < n; ++i) {
-        const double candidate = delta[i] + log_A(i, j);
+        const double candidate = delta[i] + log_A[i * n + j];
         if (candidate > best) {  // strict: ties keep the lowest state index
           best = candidate;
           best_state = i;
         }
       }
-      next[j] = best + log_B(j, sequence[t]);
+      next[j] = best + log_b[j];
       backpointer[t * n + j] = best_state;
     }
     delta.swap(next);
