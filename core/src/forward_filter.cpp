@@ -2,6 +2,7 @@
 // them.
 #include "augur/core/forward_filter.hpp"
 
+#include <algorithm>
 #include <limits>
 
 #include "forward_step.hpp"
@@ -93,29 +94,41 @@ double ForwardFilter::log_likelihood() const {
   return length_ == 0 ? 0.0 : log_scale_.total();
 }
 
+double ForwardFilter::next_state_probability(int j) const {
+  const int n = tables_->num_states;
+  if (length_ == 0) return alpha_(j);  // α̂_0 = π
+  double sum = 0.0;
+  for (int i = 0; i < n; ++i) sum += alpha_(i) * tables_->A[i * n + j];
+  return sum;
+}
+
 Eigen::VectorXd ForwardFilter::predict_next_symbol() const {
+  Eigen::VectorXd next_symbol(tables_->num_symbols);
+  predict_next_symbol(next_symbol.data());
+  return next_symbol;
+}
+
+void ForwardFilter::predict_next_symbol(double* next_symbol) const {
   const int n = tables_->num_states;
   const int m = tables_->num_symbols;
-  Eigen::VectorXd next_symbol = Eigen::VectorXd::Zero(m);
-  if (impossible_) return next_symbol;
-  // P(q_{t+1} = j | O_1..t) = Σ_i α̂_t(i) a_ij; before any observation it is π.
-  Eigen::VectorXd next_state(n);
+  std::fill(next_symbol, next_symbol + m, 0.0);
+  if (impossible_) return;
+  // P(O_{t+1} = o) = Σ_j P(q_{t+1} = j) b_j(o), each sum taken in order of j (as predict_symbol
+  // does), so that every P(q_{t+1} = j) is formed once.
   for (int j = 0; j < n; ++j) {
-    if (length_ == 0) {
-      next_state(j) = alpha_(j);
-      continue;
-    }
-    double sum = 0.0;
-    for (int i = 0; i < n; ++i) sum += alpha_(i) * tables_->A[i * n + j];
-    next_state(j) = sum;
+    const double next_state = next_state_probability(j);
+    for (int o = 0; o < m; ++o) next_symbol[o] += next_state * tables_->emission(o)[j];
   }
-  for (int o = 0; o < m; ++o) {
-    const double* b = tables_->emission(o);
-    double sum = 0.0;
-    for (int j = 0; j < n; ++j) sum += next_state(j) * b[j];
-    next_symbol(o) = sum;
-  }
-  return next_symbol;
+}
+
+double ForwardFilter::predict_symbol(int symbol) const {
+  if (symbol < 0 || symbol >= tables_->num_symbols)
+    detail::check_symbol(symbol, tables_->num_symbols);  // throws std::out_of_range
+  if (impossible_) return 0.0;
+  const double* b = tables_->emission(symbol);
+  double sum = 0.0;
+  for (int j = 0; j < tables_->num_states; ++j) sum += next_state_probability(j) * b[j];
+  return sum;
 }
 
 }  // namespace augur

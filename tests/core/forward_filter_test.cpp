@@ -1,9 +1,10 @@
 // forward_filter_test.cpp: the online filter equals batch scoring and behaves at the edges.
+#include "augur/core/forward_filter.hpp"
+
 #include <gtest/gtest.h>
 
 #include <limits>
 
-#include "augur/core/forward_filter.hpp"
 #include "test_support.hpp"
 
 namespace augur {
@@ -45,6 +46,75 @@ TEST(ForwardFilter, PredictionMatchesRatioOfJointProbabilities) {
     total += next(k);
   }
   EXPECT_NEAR(total, 1.0, 1e-12);
+}
+
+/// The prediction as the textbook writes it (Rabiner 1989, eq. 19 and the emission sum), summed in
+/// the order the filter documents: for each k, Σ_j (Σ_i α̂(i) a_ij) b_j(k), j and i ascending;
+/// π·B before any observation. In `Real` arithmetic.
+template <class Real>
+std::vector<Real> textbook_prediction(const Hmm& hmm, const Eigen::VectorXd& alpha,
+                                      std::size_t length) {
+  const int n = hmm.num_states();
+  std::vector<Real> next_state(static_cast<std::size_t>(n), Real(0));
+  for (int j = 0; j < n; ++j) {
+    if (length == 0) {
+      next_state[static_cast<std::size_t>(j)] = alpha(j);
+      continue;
+    }
+    Real sum = 0;
+    for (int i = 0; i < n; ++i) sum += Real(alpha(i)) * Real(hmm.A()(i, j));
+    next_state[static_cast<std::size_t>(j)] = sum;
+  }
+  std::vector<Real> next(static_cast<std::size_t>(hmm.num_symbols()), Real(0));
+  for (int k = 0; k < hmm.num_symbols(); ++k) {
+    Real sum = 0;
+    for (int j = 0; j < n; ++j)
+      sum += next_state[static_cast<std::size_t>(j)] * Real(hmm.B()(j, k));
+    next[static_cast<std::size_t>(k)] = sum;
+  }
+  return next;
+}
+
+// Every form of the prediction (a new vector, a caller's buffer, one entry) is bit for bit the
+// textbook sum in double at every step, and within 1e-12 of it in long double: on random sparse
+// models, and on a chain whose decaying state sends the filter into its log-space steps.
+TEST(ForwardFilter, PredictionFormsAreExactlyTheTextbookSum) {
+  std::mt19937_64 rng(35);
+  std::vector<std::pair<Hmm, Sequence>> cases;
+  for (int trial = 0; trial < 8; ++trial) {
+    const Hmm hmm = test::random_sparse_hmm(2 + trial % 6, 2 + trial % 7, rng, 0.3);
+    cases.emplace_back(hmm, sample(hmm, 1, 80, rng())[0].symbols);
+  }
+  const Hmm decaying(
+      Eigen::Vector3d(1.0, 0.0, 0.0),
+      (Eigen::Matrix3d() << 0.5, 0.5, 0.0, 0.0, 0.5, 0.5, 0.0, 0.0, 1.0).finished(),
+      (Eigen::Matrix3d() << 0.98, 0.01, 0.01, 0.01, 0.98, 0.01, 0.01, 0.01, 0.98).finished());
+  cases.emplace_back(decaying, Sequence(400, 2));
+  for (const auto& [hmm, sequence] : cases) {
+    ForwardFilter filter(hmm);
+    std::vector<double> buffer(static_cast<std::size_t>(hmm.num_symbols()), -1.0);
+    for (std::size_t t = 0; t <= sequence.size(); ++t) {
+      const auto exact =
+          textbook_prediction<double>(hmm, filter.state_probabilities(), filter.length());
+      const auto precise =
+          textbook_prediction<long double>(hmm, filter.state_probabilities(), filter.length());
+      const Eigen::VectorXd vector = filter.predict_next_symbol();
+      filter.predict_next_symbol(buffer.data());
+      for (int k = 0; k < hmm.num_symbols(); ++k) {
+        const auto ku = static_cast<std::size_t>(k);
+        const double expected = filter.impossible() ? 0.0 : exact[ku];
+        ASSERT_EQ(vector(k), expected) << "t " << t << " k " << k;
+        ASSERT_EQ(buffer[ku], expected) << "t " << t << " k " << k;
+        ASSERT_EQ(filter.predict_symbol(k), expected) << "t " << t << " k " << k;
+        if (!filter.impossible()) {
+          ASSERT_NEAR(buffer[ku], static_cast<double>(precise[ku]), 1e-12) << "t " << t;
+        }
+      }
+      if (t < sequence.size()) filter.add(sequence[t]);
+    }
+  }
+  EXPECT_THROW(ForwardFilter(decaying).predict_symbol(3), std::out_of_range);
+  EXPECT_THROW(ForwardFilter(decaying).predict_symbol(-1), std::out_of_range);
 }
 
 // An impossible observation gives -inf (never NaN), stays -inf, and reset() makes it usable again.

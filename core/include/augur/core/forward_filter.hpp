@@ -94,8 +94,18 @@ class ForwardFilter {
 
   /// P(O_{t+1} = k | O_1..t), size M, summing to 1; all zeros once impossible.
   Eigen::VectorXd predict_next_symbol() const;
+  /// The same prediction written into next_symbol[0..M), without allocating; bit for bit the
+  /// values of predict_next_symbol().
+  void predict_next_symbol(double* next_symbol) const;
+  /// P(O_{t+1} = symbol | O_1..t) alone, bit for bit that entry of predict_next_symbol(), in
+  /// O(N²) (no O(N·M) part); 0 once impossible.
+  /// @throws std::out_of_range when symbol is outside [0, M).
+  double predict_symbol(int symbol) const;
 
  private:
+  /// P(q_{t+1} = j | O_1..t) = Σ_i α̂_t(i) a_ij (π before any observation), summed in order of i.
+  double next_state_probability(int j) const;
+
   std::shared_ptr<const detail::ForwardTables> tables_;
   Eigen::VectorXd alpha_;
   Eigen::VectorXd scratch_;
