@@ -47,6 +47,7 @@ void RecognitionGroup::open_sessions(
   for (const auto& model : models) {
     try {
       Scored scored{model, model->create_session()};
+      scored.session->set_prediction(registry::Prediction::on_demand);  // read for one model
       if (replay_history) {
         for (int symbol : history_) scored.session->observe(symbol);
       }
@@ -137,7 +138,7 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
       trace::mark(trace::kEncoded);
       if (spotter_.has_value()) {
         estimates.push_back(spot(*symbol, nullptr, heading_encoder_->last_event(), stamp, frame_id,
-                               agent_id, scoring_failures));
+                                 agent_id, scoring_failures));
       } else {
         estimates.push_back(
             observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures));
@@ -156,8 +157,8 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
       const auto feed = [&](registry::ScoringSession& session) {
         session.observe_features(features->data(), static_cast<std::size_t>(features->size()));
       };
-      estimates.push_back(score_event(feed, -1, stamp, frame_id, agent_id, policy, catalog,
-                                      scoring_failures));
+      estimates.push_back(
+          score_event(feed, -1, stamp, frame_id, agent_id, policy, catalog, scoring_failures));
     }
     return estimates;
   }
@@ -166,10 +167,11 @@ std::vector<EstimateRecord> RecognitionGroup::observe_sample(
   for (auto& scored : models_) {
     try {
       if (const auto score = scored.session->observe_sample(sample)) {
-        const std::vector<const registry::Score*> scores{&*score};
+        // The session's current() is this score.
+        const std::vector<const registry::ScoringSession*> sessions{scored.session.get()};
         const std::vector<const std::string*> names{&scored.model->name()};
         EstimateRecord estimate =
-            make_estimate(scores, names, score->symbol, stamp, frame_id, agent_id);
+            make_estimate(sessions, names, score->symbol, stamp, frame_id, agent_id);
         estimate.t = static_cast<std::uint32_t>(score->length);
         estimates.push_back(std::move(estimate));
       }
@@ -215,21 +217,22 @@ EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const
         models_.erase(models_.begin() + static_cast<std::ptrdiff_t>(i));
       }
     }
-    std::vector<const registry::Score*> scores;
-    scores.reserve(models_.size());
-    for (const auto& scored : models_) scores.push_back(&scored.session->current());
-    return scores;
+    std::vector<const registry::ScoringSession*> sessions;
+    sessions.reserve(models_.size());
+    for (const auto& scored : models_) sessions.push_back(scored.session.get());
+    return sessions;
   };
 
-  std::vector<const registry::Score*> scores = score_all();
-  const bool none_fits =
-      !scores.empty() && std::all_of(scores.begin(), scores.end(), [](const registry::Score* s) {
-        return std::isinf(s->log_p) && s->log_p < 0;
-      });
+  std::vector<const registry::ScoringSession*> sessions = score_all();
+  const bool none_fits = !sessions.empty() && std::all_of(sessions.begin(), sessions.end(),
+                                                          [](const registry::ScoringSession* s) {
+                                                            const double log_p = s->current().log_p;
+                                                            return std::isinf(log_p) && log_p < 0;
+                                                          });
   if (none_fits && policy.restart_when_no_model_fits && length_ > 0) {
     // The behavior being scored has ended: this symbol opens the next episode.
     restart(catalog, false);
-    scores = score_all();
+    sessions = score_all();
   }
   trace::mark(trace::kScored);
   ++length_;
@@ -243,15 +246,15 @@ EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const
   std::vector<const std::string*> names;
   names.reserve(models_.size());
   for (const auto& scored : models_) names.push_back(&scored.model->name());
-  latest_ = make_estimate(scores, names, symbol, stamp, frame_id, agent_id);
+  latest_ = make_estimate(sessions, names, symbol, stamp, frame_id, agent_id);
   latest_->hypothesis = episode_;
   return *latest_;
 }
 
 EstimateRecord RecognitionGroup::spot(int symbol, const Eigen::VectorXd* features,
-                                      const std::optional<EventTiming>& timing,
-                                      const Stamp& stamp, const std::string& frame_id,
-                                      std::uint64_t agent_id, std::uint64_t& scoring_failures) {
+                                      const std::optional<EventTiming>& timing, const Stamp& stamp,
+                                      const std::string& frame_id, std::uint64_t agent_id,
+                                      std::uint64_t& scoring_failures) {
   SpotEvent event;
   event.symbol = symbol;
   event.stamp = stamp;
@@ -289,17 +292,17 @@ EstimateRecord RecognitionGroup::spot(int symbol, const Eigen::VectorXd* feature
   trace::mark(trace::kScored);
   ++length_;
 
-  std::vector<const registry::Score*> scores;
+  std::vector<const registry::ScoringSession*> sessions;
   std::vector<const std::string*> names;
   const auto view = spotter_->leading();
   if (view.has_value()) {
-    for (std::size_t i = 0; i < view->scores.size(); ++i) {
-      if (view->scores[i] == nullptr) continue;
-      scores.push_back(view->scores[i]);
+    for (std::size_t i = 0; i < view->sessions.size(); ++i) {
+      if (view->sessions[i] == nullptr) continue;
+      sessions.push_back(view->sessions[i]);
       names.push_back(&spotter_->models()[i]->name());
     }
   }
-  latest_ = make_estimate(scores, names, symbol, stamp, frame_id, agent_id);
+  latest_ = make_estimate(sessions, names, symbol, stamp, frame_id, agent_id);
   if (view.has_value()) {
     latest_->t = static_cast<std::uint32_t>(view->length);
     latest_->hypothesis = view->id;
@@ -307,11 +310,10 @@ EstimateRecord RecognitionGroup::spot(int symbol, const Eigen::VectorXd* feature
   return *latest_;
 }
 
-EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry::Score*>& scores,
-                                               const std::vector<const std::string*>& names,
-                                               int symbol, const Stamp& stamp,
-                                               const std::string& frame_id,
-                                               std::uint64_t agent_id) const {
+EstimateRecord RecognitionGroup::make_estimate(
+    const std::vector<const registry::ScoringSession*>& sessions,
+    const std::vector<const std::string*>& names, int symbol, const Stamp& stamp,
+    const std::string& frame_id, std::uint64_t agent_id) const {
   EstimateRecord estimate;
   estimate.stamp = stamp;
   estimate.frame_id = frame_id;
@@ -321,6 +323,9 @@ EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry:
   estimate.t = static_cast<std::uint32_t>(length_);
   estimate.symbol = symbol >= 0 ? static_cast<std::uint32_t>(symbol) : kNoSymbol;
 
+  std::vector<const registry::Score*> scores;
+  scores.reserve(sessions.size());
+  for (const auto* session : sessions) scores.push_back(&session->current());
   std::vector<double> log_p;
   log_p.reserve(scores.size());
   for (const auto* score : scores) log_p.push_back(score->log_p);
@@ -343,7 +348,8 @@ EstimateRecord RecognitionGroup::make_estimate(const std::vector<const registry:
   if (best >= 0) {
     estimate.most_likely = estimate.scores[static_cast<std::size_t>(best)].model;
     estimate.most_likely_fraction = scores[static_cast<std::size_t>(best)]->fraction;
-    estimate.next_symbol_probabilities = scores[static_cast<std::size_t>(best)]->next_symbol;
+    sessions[static_cast<std::size_t>(best)]->predict_next_symbol(
+        estimate.next_symbol_probabilities);
   } else {
     estimate.next_symbol_probabilities.assign(static_cast<std::size_t>(std::max(num_symbols_, 0)),
                                               0.0);

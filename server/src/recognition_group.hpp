@@ -104,7 +104,8 @@ class RecognitionGroup {
   /// Sessions for `models`, dropping (and counting) any that fails to create.
   void open_sessions(const std::vector<std::shared_ptr<const registry::Model>>& models,
                      bool replay_history);
-  EstimateRecord make_estimate(const std::vector<const registry::Score*>& scores,
+  /// The estimate of `sessions`' current scores (and the prediction of the most likely).
+  EstimateRecord make_estimate(const std::vector<const registry::ScoringSession*>& sessions,
                                const std::vector<const std::string*>& names, int symbol,
                                const Stamp& stamp, const std::string& frame_id,
                                std::uint64_t agent_id) const;

@@ -157,13 +157,13 @@ Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
                            policy_.min_fraction * models_[model]->entry().expected_length;
   // Without a stop symbol, or at the stop itself, the instance is scored as it stands.
   if (at_stop || stop_symbol_ < 0) return {long_enough, llr(h, model)};
-  const auto stop = static_cast<std::size_t>(stop_symbol_);
-  const double p_stop = stop < s->next_symbol.size() ? s->next_symbol[stop] : 0.0;
+  const double p_stop = h.sessions[model]->next_symbol_probability(stop_symbol_);
   if (!(p_stop > 0.0)) return {false, kNegInf};
   // As if the stop came now: the instance O_s..t followed by "stopped", against the filler. A
   // model that expects more of the behavior gives the stop little probability, and so the
   // instance little strength.
-  return {long_enough, llr(h, model) + std::log(p_stop) - filler_log_f_[stop]};
+  return {long_enough,
+          llr(h, model) + std::log(p_stop) - filler_log_f_[static_cast<std::size_t>(stop_symbol_)]};
 }
 
 const Spotter::Hypothesis* Spotter::best_for(std::size_t model) const {
@@ -228,6 +228,7 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
     std::unique_ptr<registry::ScoringSession> session;
     try {
       session = model->create_session();
+      session->set_prediction(registry::Prediction::on_demand);  // read for few hypotheses
       if (event.has_features()) {
         session->observe_features(event.first_features.data(),
                                   static_cast<std::size_t>(event.first_features.size()));
@@ -490,7 +491,10 @@ std::optional<Spotter::View> Spotter::leading() const {
   View view;
   view.id = lead->id;
   view.length = lead->length;
-  for (std::size_t i = 0; i < models_.size(); ++i) view.scores.push_back(score(*lead, i));
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    view.scores.push_back(score(*lead, i));
+    view.sessions.push_back(lead->sessions[i].get());
+  }
   return view;
 }
 

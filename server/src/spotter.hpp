@@ -77,11 +77,14 @@ class Spotter {
   const std::vector<std::shared_ptr<const registry::Model>>& models() const { return models_; }
   /// The hypothesis the estimates report: the one behind the strongest instance under way, or
   /// else the one that explains the stream best (highest LLR of any model); nullptr before the
-  /// first. Its scores are in models() order (nullptr for a dropped session).
+  /// first. Its scores and sessions are in models() order (nullptr for a dropped session); the
+  /// sessions form their prediction on demand (registry::Prediction::on_demand), so read it from
+  /// them, not from the scores.
   struct View {
     std::uint64_t id = 0;
     std::size_t length = 0;
     std::vector<const registry::Score*> scores;
+    std::vector<const registry::ScoringSession*> sessions;
   };
   std::optional<View> leading() const;
   std::size_t num_hypotheses() const { return hypotheses_.size(); }
@@ -158,7 +161,7 @@ class Spotter {
   int stop_symbol_ = -1;
   std::size_t max_length_ = 0;
   double confirm_llr_ = 0.0;  ///< policy_.confirm_llr, or density_confirm_llr for density models
-  std::vector<double> filler_log_f_;    ///< log f(o), per symbol
+  std::vector<double> filler_log_f_;  ///< log f(o), per symbol
   /// The density models whose states make the filler of feature vectors.
   std::vector<std::shared_ptr<const DensityBehaviorModel>> filler_densities_;
   double filler_log_states_ = 0.0;  ///< log of their states in all

@@ -1,6 +1,7 @@
 // registry_test.cpp: the registry's catalogue rules and the bad-input corpus (real files, real
 // dlopen, no inotify).
 #include <fstream>
+#include <limits>
 
 #include "augur/core/density_algorithms.hpp"
 #include "plugin_test_support.hpp"
@@ -336,6 +337,74 @@ TEST(RegistryCatalog, SubscribersSeeEachChange) {
   registry.rescan();
   EXPECT_THAT(revisions, ::testing::ElementsAre(1u, 2u));
   EXPECT_EQ(registry.snapshot()->revision, 3u);
+}
+
+/// A 3-state model over 4 symbols with zeros in A and B: only state 1 emits 3, and it never
+/// leaves state 1, which cannot emit 2; so a 2 after a 3 is impossible.
+std::string sparse_model(const std::string& name) {
+  nlohmann::json model = {
+      {"format", "augur.behavior/1"},
+      {"name", name},
+      {"version", "1"},
+      {"description", "sparse model"},
+      {"encoder", {{"name", "external"}, {"channel", "test"}, {"alphabet_size", 4}}},
+      {"hmm",
+       {{"pi", {0.5, 0.3, 0.2}},
+        {"A", {{0.7, 0.3, 0.0}, {0.0, 1.0, 0.0}, {0.2, 0.0, 0.8}}},
+        {"B", {{0.5, 0.3, 0.2, 0.0}, {0.1, 0.6, 0.0, 0.3}, {0.4, 0.3, 0.3, 0.0}}}}},
+      {"expected_length", 5},
+      {"threshold", 0.5}};
+  return model.dump(1);
+}
+
+// A session that forms its prediction on demand gives, entry by entry and whole, bit for bit
+// the prediction an every-event session puts in its score, at every step, through an impossible
+// symbol and a reset, and leaves the score's own copy empty; a plugin keeps forming it.
+TEST(RegistrySession, OnDemandPredictionIsTheEveryEventPredictionBitForBit) {
+  TempDir dir;
+  write_file(dir / "m.json", sparse_model("m"));
+  copy_file(so_path("tp_versioned_v1"), dir / "p.so");
+  ModelRegistry registry(dir.path(), no_watch());
+  registry.start();
+  for (const char* name : {"m", "versioned"}) {
+    const auto model = registry.snapshot()->find(name);
+    ASSERT_NE(model, nullptr) << name;
+    auto every_event = model->create_session();
+    auto on_demand = model->create_session();
+    on_demand->set_prediction(registry::Prediction::on_demand);
+    const bool plugin = model->kind() == registry::ModelKind::plugin;
+    std::vector<double> whole;
+    const auto expect_same = [&](const std::string& when) {
+      const std::vector<double>& expected = every_event->current().next_symbol;
+      ASSERT_EQ(expected.size(), 4u) << name << " " << when;
+      EXPECT_EQ(on_demand->current().next_symbol.empty(), !plugin) << name << " " << when;
+      on_demand->predict_next_symbol(whole);
+      EXPECT_EQ(whole, expected) << name << " " << when;  // exact, element by element
+      every_event->predict_next_symbol(whole);
+      EXPECT_EQ(whole, expected) << name << " " << when;
+      for (int k = 0; k < 4; ++k) {
+        EXPECT_EQ(on_demand->next_symbol_probability(k), expected[static_cast<std::size_t>(k)])
+            << name << " " << when << " k " << k;
+      }
+      EXPECT_EQ(on_demand->next_symbol_probability(-1), 0.0);
+      EXPECT_EQ(on_demand->next_symbol_probability(4), 0.0);
+    };
+    expect_same("before any symbol");
+    // Under "m" the 2 at t = 9 is impossible (after the 3 at t = 6): steps past log P = -inf.
+    const std::vector<int> symbols = {0, 1, 0, 2, 1, 3, 1, 0, 2, 2, 1};
+    for (std::size_t t = 0; t < symbols.size(); ++t) {
+      EXPECT_EQ(on_demand->observe(symbols[t]).log_p, every_event->observe(symbols[t]).log_p);
+      expect_same("t " + std::to_string(t + 1));
+    }
+    if (!plugin) {
+      EXPECT_EQ(every_event->current().log_p, -std::numeric_limits<double>::infinity());
+    }
+    every_event->reset();
+    on_demand->reset();
+    expect_same("after reset");
+    EXPECT_EQ(on_demand->observe(1).log_p, every_event->observe(1).log_p);
+    expect_same("after reset and one symbol");
+  }
 }
 
 }  // namespace

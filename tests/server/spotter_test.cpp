@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <random>
@@ -16,6 +17,7 @@
 #include "augur/core/algorithms.hpp"
 #include "augur/core/density_algorithms.hpp"
 #include "augur/core/model.hpp"
+#include "augur/core/recognizer.hpp"
 #include "augur/registry/registry.hpp"
 #include "recognition_group.hpp"
 
@@ -312,6 +314,211 @@ TEST(DensitySpotter, ADayOfWanderingTracksStaysBoundedAndMostlyQuiet) {
   expect_a_quiet_bounded_day("track_features");
 }
 
+/// log P(O | λ) and P(O_{t+1} = k | O) by the scaled forward recursion written out in long
+/// double (Rabiner 1989, eqs. 19-21), independent of core's filter; -inf and zeros once
+/// impossible.
+struct ReferenceScore {
+  long double log_p = 0;
+  std::vector<long double> next;
+};
+ReferenceScore reference_forward(const augur::Hmm& hmm, const std::vector<int>& symbols) {
+  const int n = hmm.num_states(), m = hmm.num_symbols();
+  ReferenceScore score;
+  score.next.assign(static_cast<std::size_t>(m), 0.0L);
+  std::vector<long double> alpha(static_cast<std::size_t>(n)), next(alpha.size());
+  for (int j = 0; j < n; ++j) alpha[static_cast<std::size_t>(j)] = hmm.pi()(j);
+  for (std::size_t t = 0; t < symbols.size(); ++t) {
+    long double total = 0;
+    for (int j = 0; j < n; ++j) {
+      long double into = 0;
+      for (int i = 0; i < n; ++i) {
+        into += t == 0 ? (i == j ? alpha[static_cast<std::size_t>(i)] : 0.0L)
+                       : alpha[static_cast<std::size_t>(i)] * hmm.A()(i, j);
+      }
+      next[static_cast<std::size_t>(j)] = into * hmm.B()(j, symbols[t]);
+      total += next[static_cast<std::size_t>(j)];
+    }
+    if (!(total > 0)) {
+      score.log_p = -std::numeric_limits<long double>::infinity();
+      return score;
+    }
+    for (int j = 0; j < n; ++j)
+      alpha[static_cast<std::size_t>(j)] = next[static_cast<std::size_t>(j)] / total;
+    score.log_p += std::log(total);
+  }
+  for (int k = 0; k < m; ++k) {
+    for (int j = 0; j < n; ++j) {
+      long double state = 0;
+      for (int i = 0; i < n; ++i) state += alpha[static_cast<std::size_t>(i)] * hmm.A()(i, j);
+      score.next[static_cast<std::size_t>(k)] += state * hmm.B()(j, k);
+    }
+  }
+  return score;
+}
+
+/// The exclusive posterior P(λ_i | O) of equally likely models, in long double.
+std::vector<long double> reference_posterior(const std::vector<long double>& log_p) {
+  long double top = -std::numeric_limits<long double>::infinity();
+  for (long double value : log_p) top = std::max(top, value);
+  std::vector<long double> posterior(log_p.size(), 0.0L);
+  if (std::isinf(top)) return posterior;
+  long double sum = 0;
+  for (long double value : log_p) sum += std::exp(value - top);
+  for (std::size_t i = 0; i < log_p.size(); ++i) posterior[i] = std::exp(log_p[i] - top) / sum;
+  return posterior;
+}
+
+// Two hours of an agent that wanders and drives boxes, spotted under the shipped heading-change
+// models: every estimate's log P, posterior and next-symbol prediction, and every detection's
+// posterior and L, equal a long-double forward recursion over the events of their hypothesis
+// (the last t events for an estimate; t events from the k-th turn for hypothesis k).
+TEST(Spotter, EstimatesAndDetectionsMatchABruteForceForwardOfTheirHypothesis) {
+  augur::registry::RegistryOptions options;
+  options.watch = false;
+  augur::registry::ModelRegistry registry(
+      std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio", options);
+  registry.start();
+  const auto catalog = registry.snapshot();
+  const auto spec = catalog->models.front()->encoder();
+  const augur::TrackEncoderParams& params = spec->track;
+  const RecognitionPolicy policy;
+  RecognitionGroup group(spec->key(), spec, *catalog, policy, 2.0);
+  ASSERT_TRUE(group.spotting());
+  const augur::server::EpisodePolicy episode;
+
+  std::vector<int> symbols;        // every event, as it came
+  std::vector<std::size_t> turns;  // the event at which hypothesis k + 1 opened
+  std::vector<DetectionRecord> detections;
+  // The reference scores of events [first, first + t) under every model, in catalogue order.
+  const auto reference = [&](std::size_t first, std::size_t t) {
+    std::vector<int> events(symbols.begin() + static_cast<long>(first),
+                            symbols.begin() + static_cast<long>(first + t));
+    events.front() = params.as_first_turn(events.front());
+    std::vector<ReferenceScore> scores;
+    for (const auto& model : catalog->models)
+      scores.push_back(reference_forward(model->behavior_model()->hmm, events));
+    return scores;
+  };
+  const auto log_ps = [](const std::vector<ReferenceScore>& scores) {
+    std::vector<long double> log_p;
+    for (const auto& score : scores) log_p.push_back(score.log_p);
+    return log_p;
+  };
+  const auto expect_log_p = [](double actual, long double expected, const std::string& where) {
+    if (std::isinf(expected)) {
+      EXPECT_EQ(actual, -std::numeric_limits<double>::infinity()) << where;
+    } else {
+      EXPECT_NEAR(actual, static_cast<double>(expected), 1e-9 * (1.0 + std::fabs(actual))) << where;
+    }
+  };
+
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr double kDt = 0.1;
+  // What the agent does next: legs (s) each followed by a turn (rad) taken in 1 s, then a stop
+  // (s, maybe 0). Half the time a 6 x 3 m rectangle that ends standing still; else a random
+  // leg and turn.
+  struct Plan {
+    std::vector<std::pair<double, double>> legs;
+    double stop = 0.0;
+  };
+  Plan plan;
+  std::size_t leg = 0;
+  double t = 0.0, heading = 0.0, leg_left = 0.0, turn_left = 0.0, turn_rate = 0.0;
+  double stop_left = 0.0, x = 0.0, y = 0.0;
+  std::uint64_t failures = 0;
+  std::size_t checked = 0;
+  for (long step = 0; step < 2L * 3600 * 10; ++step) {
+    double speed = 0.5;
+    if (stop_left > 0.0) {
+      speed = 0.0;
+      stop_left -= kDt;
+    } else if (turn_left > 0.0) {
+      heading += turn_rate * kDt;
+      turn_left -= kDt;
+      speed = 0.3;
+    } else if ((leg_left -= kDt) <= 0.0) {
+      if (leg < plan.legs.size()) {  // the turn that ends this leg
+        turn_rate = plan.legs[leg].second;
+        turn_left = turn_rate != 0.0 ? 1.0 : 0.0;
+        if (++leg == plan.legs.size()) stop_left = plan.stop;
+      }
+      if (leg == plan.legs.size()) {
+        leg = 0;
+        if (unit(rng) < 0.5) {
+          plan = {{{12.0, kPi / 2}, {6.0, kPi / 2}, {12.0, kPi / 2}, {6.0, 0.0}}, 4.0};
+        } else {
+          plan = {{{2.0 + 10.0 * unit(rng), (2.0 * unit(rng) - 1.0) * kPi}},
+                  unit(rng) < 0.1 ? 6.0 * unit(rng) : 0.0};
+        }
+      }
+      leg_left = plan.legs[leg].first;
+    }
+    t += kDt;
+    x += speed * std::cos(heading) * kDt;
+    y += speed * std::sin(heading) * kDt;
+    const augur::TrackSample sample{t, x, y, speed * std::cos(heading), speed * std::sin(heading)};
+    for (const auto& estimate : group.observe_sample(sample, Stamp::from_seconds(t), "map", 1,
+                                                     episode, *catalog, failures)) {
+      const int symbol = static_cast<int>(estimate.symbol);
+      if (params.is_turn_symbol(symbol)) turns.push_back(symbols.size());
+      symbols.push_back(symbol);
+      if (estimate.scores.empty()) continue;
+      const std::string where = "event " + std::to_string(symbols.size());
+      ASSERT_EQ(estimate.scores.size(), catalog->models.size()) << where;
+      ASSERT_LE(estimate.t, symbols.size()) << where;
+      const auto scores = reference(symbols.size() - estimate.t, estimate.t);
+      const auto posterior = reference_posterior(log_ps(scores));
+      for (std::size_t i = 0; i < scores.size(); ++i) {
+        ASSERT_EQ(estimate.scores[i].model, catalog->models[i]->name());
+        expect_log_p(estimate.scores[i].log_p, scores[i].log_p, where);
+        EXPECT_NEAR(estimate.scores[i].posterior, static_cast<double>(posterior[i]), 1e-9) << where;
+        if (estimate.scores[i].model != estimate.most_likely) continue;
+        ASSERT_EQ(estimate.next_symbol_probabilities.size(), scores[i].next.size()) << where;
+        for (std::size_t k = 0; k < scores[i].next.size(); ++k) {
+          EXPECT_NEAR(estimate.next_symbol_probabilities[k], static_cast<double>(scores[i].next[k]),
+                      1e-12)
+              << where << " k " << k;
+        }
+        ++checked;
+      }
+    }
+    for (auto& d : group.take_detections()) detections.push_back(std::move(d));
+  }
+  group.close();
+  for (auto& d : group.take_detections()) detections.push_back(std::move(d));
+  EXPECT_EQ(failures, 0u);
+  EXPECT_GT(checked, 500u);
+
+  std::map<std::string, std::size_t> states;
+  for (const auto& d : detections) {
+    ++states[d.state];
+    ASSERT_GE(d.hypothesis, 1u);
+    ASSERT_LE(d.hypothesis, turns.size());
+    const std::size_t first = turns[d.hypothesis - 1];
+    ASSERT_LE(first + d.t, symbols.size());
+    const auto scores = reference(first, d.t);
+    const auto posterior = reference_posterior(log_ps(scores));
+    std::size_t i = 0;
+    while (catalog->models[i]->name() != d.behavior) ++i;
+    const auto& behavior = *catalog->models[i]->behavior_model();
+    const double likelihood =
+        augur::nonexclusive_likelihood(static_cast<double>(scores[i].log_p), d.t,
+                                       behavior.expected_length, behavior.normalizer)
+            .value;
+    const std::string where = d.behavior + " " + d.state + " hypothesis " +
+                              std::to_string(d.hypothesis) + " t " + std::to_string(d.t);
+    EXPECT_NEAR(d.posterior, static_cast<double>(posterior[i]), 1e-9) << where;
+    EXPECT_NEAR(d.likelihood, likelihood, 1e-9) << where;
+  }
+  // Enough of the life cycle to mean something: instances confirmed, and each started one ended.
+  EXPECT_GT(states["confirmed"], 5u);
+  EXPECT_EQ(states["started"], states["ended"] + states["abandoned"]);
+  std::cout << "checked " << checked << " estimates and " << detections.size() << " detections ("
+            << states["confirmed"] << " confirmed)\n";
+}
+
 }  // namespace
 
 namespace {
@@ -350,8 +557,10 @@ nlohmann::json turns_model(const std::string& name, const std::vector<double>& t
 
 const std::vector<double> kSquare = {90.0, 90.0, 90.0};
 // Three more behaviors, so that the filler is not mostly the square's own states.
-const std::map<std::string, std::vector<double>> kDensityModels = {
-    {"square", kSquare}, {"sharp", {150.0, 150.0}}, {"uturn", {180.0, 180.0}}, {"gentle", {10.0, 10.0}}};
+const std::map<std::string, std::vector<double>> kDensityModels = {{"square", kSquare},
+                                                                   {"sharp", {150.0, 150.0}},
+                                                                   {"uturn", {180.0, 180.0}},
+                                                                   {"gentle", {10.0, 10.0}}};
 
 augur::registry::Snapshot load_density_models() {
   const fs::path dir =
@@ -424,7 +633,7 @@ std::vector<double> turn_noise(std::size_t n) {
 }
 
 TEST(DensitySpotter, FindsTheInstanceWithItsStartEndAndConfidence) {
-  std::vector<double> turns = turn_noise(10);                // 1..10 s
+  std::vector<double> turns = turn_noise(10);                    // 1..10 s
   for (double turn : {91.0, 87.0, 93.0}) turns.push_back(turn);  // 11, 12, 13 s
   for (double turn : turn_noise(10)) turns.push_back(turn);
   const auto detections = spot_turns(turns, density_policy());

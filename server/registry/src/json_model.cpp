@@ -58,21 +58,42 @@ class JsonSession final : public ScoringSession {
 
   void reset() override {
     filter_.reset();
+    std::vector<double> next = std::move(score_.next_symbol);  // keeps its storage
     score_ = Score{};
+    score_.next_symbol = std::move(next);
     fill_prediction();
   }
 
   const Score& current() const override { return score_; }
 
+  void set_prediction(Prediction prediction) override {
+    prediction_ = prediction;
+    fill_prediction();
+  }
+
+  double next_symbol_probability(int symbol) const override {
+    if (symbol < 0 || symbol >= behavior_->hmm.num_symbols()) return 0.0;
+    return filter_.predict_symbol(symbol);
+  }
+
+  void predict_next_symbol(std::vector<double>& next_symbol) const override {
+    next_symbol.resize(static_cast<std::size_t>(behavior_->hmm.num_symbols()));
+    filter_.predict_next_symbol(next_symbol.data());
+  }
+
  private:
   void fill_prediction() {
-    const Eigen::VectorXd next = filter_.predict_next_symbol();
-    score_.next_symbol.assign(next.data(), next.data() + next.size());
+    if (prediction_ == Prediction::on_demand) {
+      score_.next_symbol.clear();
+      return;
+    }
+    predict_next_symbol(score_.next_symbol);
   }
 
   std::shared_ptr<const Model> model_;  // keeps behavior_ alive
   std::shared_ptr<const BehaviorModel> behavior_;
   ForwardFilter filter_;
+  Prediction prediction_ = Prediction::every_event;
   Score score_;
 };
 

@@ -38,6 +38,17 @@ const Score& ScoringSession::observe_features(const double*, std::size_t) {
       "vectors");
 }
 
+double ScoringSession::next_symbol_probability(int symbol) const {
+  const std::vector<double>& next = current().next_symbol;
+  return symbol >= 0 && static_cast<std::size_t>(symbol) < next.size()
+             ? next[static_cast<std::size_t>(symbol)]
+             : 0.0;
+}
+
+void ScoringSession::predict_next_symbol(std::vector<double>& next_symbol) const {
+  next_symbol = current().next_symbol;
+}
+
 std::shared_ptr<const Model> Catalog::find(std::string_view name) const {
   auto it = std::lower_bound(
       models.begin(), models.end(), name,

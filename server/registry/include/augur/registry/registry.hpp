@@ -14,9 +14,9 @@
 #include <utility>
 #include <vector>
 
+#include "augur/core/density_normalizer.hpp"
 #include "augur/core/encoder.hpp"
 #include "augur/core/model.hpp"
-#include "augur/core/density_normalizer.hpp"
 #include "augur/core/normalizer.hpp"
 
 namespace augur::registry {
@@ -78,7 +78,15 @@ struct Score {
   bool occurring = false;        ///< likelihood >= threshold
   std::size_t length = 0;        ///< t, events since creation or reset()
   int symbol = -1;  ///< the symbol of this event (for raw-sample plugins, the plugin's own bin)
-  std::vector<double> next_symbol;  ///< P(O_{t+1} = k | O_1..t), size M; all zeros once impossible
+  /// P(O_{t+1} = k | O_1..t), size M; all zeros once impossible; empty where the session forms
+  /// it on demand (Prediction::on_demand) and for density models (no symbols to predict).
+  std::vector<double> next_symbol;
+};
+
+/// When a session forms Score::next_symbol (ScoringSession::set_prediction).
+enum class Prediction {
+  every_event,  ///< observe() and reset() form it (the default)
+  on_demand,    ///< left empty; next_symbol_probability() and predict_next_symbol() give it
 };
 
 /// The scoring state of one agent under one model. Not thread-safe: one thread at a time
@@ -116,6 +124,19 @@ class ScoringSession {
 
   /// The score after the last event; length == 0 and next_symbol = prediction before any event.
   virtual const Score& current() const = 0;
+
+  /// Chooses when next_symbol is formed. Prediction::on_demand saves its cost on every event
+  /// where few sessions' predictions are read (the spotter reads one entry of some, the whole
+  /// prediction of one). Sessions that get the prediction with each event anyway (plugins) keep
+  /// forming it. Default: Prediction::every_event.
+  virtual void set_prediction(Prediction) {}
+  /// P(O_{t+1} = symbol | O_1..t) after the last event, in either mode: bit for bit the
+  /// current().next_symbol[symbol] that Prediction::every_event forms; 0 for a symbol outside
+  /// it (a density model has none).
+  virtual double next_symbol_probability(int symbol) const;
+  /// Writes the whole prediction (what every_event puts in current().next_symbol, bit for bit)
+  /// into `next_symbol`, in either mode, reusing its storage.
+  virtual void predict_next_symbol(std::vector<double>& next_symbol) const;
 
  protected:
   ScoringSession() = default;
