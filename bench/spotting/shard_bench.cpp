@@ -6,7 +6,8 @@
 //                    [--frames 600] [--models DIR] [--dump FILE]
 // Without --models: the 6 random heading-change models of augurd_ingest_bench (seed 1000).
 // "ingest" traffic is augurd_ingest_bench's (straight legs of 10 frames, turning ±90°); "wander"
-// gives each agent legs of 2-12 s, turns of any size and now and then a stop (seeded).
+// gives each agent legs of 2-12 s, turns of any size, now and then a stop, and rectangles
+// (seeded).
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -62,9 +63,11 @@ class DumpingSink : public augur::server::EstimateSink {
 };
 
 /// One wandering agent: legs of 2-12 s at 0.5 m/s, turns of up to 180° in 1 s, stops of up to
-/// 6 s after one leg in five.
+/// 6 s after one leg in ten; half the time instead a 6 x 3 m rectangle (+90° turns) that ends
+/// standing still for 4 s.
 struct Wanderer {
   explicit Wanderer(unsigned seed) : rng(seed) {}
+  /// The velocity of the next frame; moves x, y.
   std::pair<double, double> step() {
     std::uniform_real_distribution<double> unit(0.0, 1.0);
     double speed = 0.5;
@@ -76,15 +79,29 @@ struct Wanderer {
       turn_left -= kFrameStep;
       speed = 0.3;
     } else if ((leg_left -= kFrameStep) <= 0.0) {
-      leg_left = 2.0 + 10.0 * unit(rng);
-      turn_left = 1.0;
-      turn_rate = (2.0 * unit(rng) - 1.0) * kPi;
-      if (unit(rng) < 0.2) stop_left = 6.0 * unit(rng);
+      if (box_legs > 0) --box_legs;
+      if (box_legs == 0 && unit(rng) < 0.5) box_legs = 4;
+      if (box_legs > 0) {
+        leg_left = box_legs % 2 == 0 ? 12.0 : 6.0;
+        turn_left = 1.0;
+        turn_rate = kPi / 2;
+        if (box_legs == 1) stop_left = 4.0;
+      } else {
+        leg_left = 2.0 + 10.0 * unit(rng);
+        turn_left = 1.0;
+        turn_rate = (2.0 * unit(rng) - 1.0) * kPi;
+        if (unit(rng) < 0.1) stop_left = 6.0 * unit(rng);
+      }
     }
-    return {speed * std::cos(heading), speed * std::sin(heading)};
+    const double vx = speed * std::cos(heading), vy = speed * std::sin(heading);
+    x += vx * kFrameStep;
+    y += vy * kFrameStep;
+    return {vx, vy};
   }
   std::mt19937 rng;
+  int box_legs = 0;
   double heading = 0.0, leg_left = 5.0, turn_left = 0.0, turn_rate = 0.0, stop_left = 0.0;
+  double x = 0.0, y = 0.0;
 };
 
 /// augurd_ingest_bench's traffic (bench/server/track_traffic.cpp, velocity()).
@@ -147,8 +164,13 @@ int main(int argc, char** argv) {
       augur::server::TrackInput& track = frame[a];
       track = augur::server::TrackInput{};
       track.agent_id = 100000 + a;
-      std::tie(track.vx, track.vy) =
-          traffic == "wander" ? wanderers[a].step() : ingest_velocity(a, f);
+      if (traffic == "wander") {
+        std::tie(track.vx, track.vy) = wanderers[a].step();
+        track.x = wanderers[a].x;
+        track.y = wanderers[a].y;
+      } else {
+        std::tie(track.vx, track.vy) = ingest_velocity(a, f);  // at x = y = 0, as that bench
+      }
       track.stamp = augur::server::Stamp::from_seconds(5000.0 + f * kFrameStep);
       track.frame_id = frame_id;
     }

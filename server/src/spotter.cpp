@@ -218,17 +218,25 @@ bool Spotter::attached(std::uint64_t id) const {
 
 void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
   Hypothesis h;
+  if (!spare_.empty()) {
+    h = std::move(spare_.back());
+    spare_.pop_back();
+  }
   h.id = next_id_++;
   h.start_time = event.leg_start;
   h.length = 1;
   h.filler_log_p = filler_log(event, true);
-  h.sessions.reserve(models_.size());
+  h.sessions.resize(models_.size());
   h.hosted.assign(models_.size(), 0);
-  for (const auto& model : models_) {
-    std::unique_ptr<registry::ScoringSession> session;
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    std::unique_ptr<registry::ScoringSession>& session = h.sessions[i];
     try {
-      session = model->create_session();
-      session->set_prediction(registry::Prediction::on_demand);  // read for few hypotheses
+      if (session != nullptr) {
+        session->reset();  // a retired JSON session: the same as a new one (see retire())
+      } else {
+        session = models_[i]->create_session();
+        session->set_prediction(registry::Prediction::on_demand);  // read for few hypotheses
+      }
       if (event.has_features()) {
         session->observe_features(event.first_features.data(),
                                   static_cast<std::size_t>(event.first_features.size()));
@@ -239,9 +247,26 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
       session.reset();  // a plugin that cannot score is left out of this hypothesis
       ++failures;
     }
-    h.sessions.push_back(std::move(session));
   }
   hypotheses_.push_back(std::move(h));
+}
+
+void Spotter::retire(Hypothesis&& h) {
+  if (spare_.size() >= policy_.max_hypotheses) return;  // h's sessions end with it
+  // Only a symbol model file's session is reused: its reset() restores every bit of its state
+  // (ForwardFilter::reset). A plugin's reset is the plugin's own, and creating its session may
+  // fail (and be counted); a density session keeps padded scratch it never resets.
+  for (std::size_t i = 0; i < h.sessions.size(); ++i) {
+    const auto& model = *models_[i];
+    if (model.kind() != registry::ModelKind::json || model.behavior_model() == nullptr)
+      h.sessions[i].reset();
+  }
+  spare_.push_back(std::move(h));
+}
+
+void Spotter::retire_all() {
+  for (auto& h : hypotheses_) retire(std::move(h));
+  hypotheses_.clear();
 }
 
 void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& detections,
@@ -250,7 +275,7 @@ void Spotter::observe(const SpotEvent& event, std::vector<DetectionRecord>& dete
   const bool valid_symbol = event.symbol >= 0 && event.symbol < num_symbols_;
   if (!event.has_features() && !valid_symbol) return;  // callers check; never scored
   if (after_stop_) {
-    hypotheses_.clear();  // kept until now only so that the stop's estimate had scores
+    retire_all();  // kept until now only so that the stop's estimate had scores
     after_stop_ = false;
   }
   note_end_points(event);
@@ -405,12 +430,22 @@ void Spotter::prune() {
       return session != nullptr && !std::isinf(session->current().log_p);
     });
   };
-  hypotheses_.erase(std::remove_if(hypotheses_.begin(), hypotheses_.end(), removable),
-                    hypotheses_.end());
+  // Keeps the order of those that stay (oldest first), as std::remove_if would.
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < hypotheses_.size(); ++i) {
+    if (removable(hypotheses_[i])) {
+      retire(std::move(hypotheses_[i]));
+    } else {
+      if (kept != i) hypotheses_[kept] = std::move(hypotheses_[i]);
+      ++kept;
+    }
+  }
+  hypotheses_.erase(hypotheses_.begin() + static_cast<std::ptrdiff_t>(kept), hypotheses_.end());
   while (hypotheses_.size() > policy_.max_hypotheses) {
     const auto oldest = std::find_if(hypotheses_.begin(), hypotheses_.end(),
                                      [&](const Hypothesis& h) { return !attached(h.id); });
     if (oldest == hypotheses_.end()) break;
+    retire(std::move(*oldest));
     hypotheses_.erase(oldest);
   }
 }
@@ -457,7 +492,7 @@ void Spotter::finish(std::size_t model, Instance& instance, const SpotEvent& eve
 
 void Spotter::close(std::vector<DetectionRecord>& detections) {
   end_instances(detections);
-  hypotheses_.clear();
+  retire_all();
   after_stop_ = false;
 }
 

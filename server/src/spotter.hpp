@@ -151,6 +151,11 @@ class Spotter {
   void emit(std::size_t model, const Instance& instance, const char* state, const Stamp& stamp,
             std::vector<DetectionRecord>& detections) const;
   void open_hypothesis(const SpotEvent& event, std::uint64_t& failures);
+  /// Keeps a hypothesis that goes, so that the next one to open reuses its sessions (see
+  /// open_hypothesis) and storage.
+  void retire(Hypothesis&& h);
+  /// Retires every hypothesis.
+  void retire_all();
   void prune();
   void end_instances(std::vector<DetectionRecord>& detections);
   bool attached(std::uint64_t id) const;
@@ -171,6 +176,7 @@ class Spotter {
   /// log f of the event as it comes (`as_first`: as a behavior's first event).
   double filler_log(const SpotEvent& event, bool as_first);
   std::vector<Hypothesis> hypotheses_;  ///< oldest first
+  std::vector<Hypothesis> spare_;       ///< retired, their storage and reusable sessions kept
   std::vector<Instance> instances_;     ///< per model
   std::uint64_t next_id_ = 1;
   Stamp last_stamp_;
