@@ -67,6 +67,32 @@ void BM_OnlineStep(benchmark::State& state) {
 }
 BENCHMARK(BM_OnlineStep)->Unit(benchmark::kMillisecond);
 
+// The online step with the next-symbol prediction after every event, N = 8, M = 16, 100,000
+// events: Arg 0 forms no prediction, 1 the whole one as a new vector (predict_next_symbol()),
+// 2 the whole one into a buffer, 3 one entry (predict_symbol, as the spotter's P(stop)).
+void BM_OnlineStepWithPrediction(benchmark::State& state) {
+  const augur::Hmm hmm = augur::random_hmm(kStates, kSymbols, 1);
+  const augur::Sequence events = sample_symbols(hmm, 1, 100000, 3).front();
+  augur::ForwardFilter filter(hmm);
+  std::vector<double> buffer(kSymbols);
+  for (auto _ : state) {
+    filter.reset();
+    double sum = 0.0;
+    for (int symbol : events) {
+      filter.add(symbol);
+      if (state.range(0) == 1) sum += filter.predict_next_symbol()(0);
+      if (state.range(0) == 2) {
+        filter.predict_next_symbol(buffer.data());
+        sum += buffer[0];
+      }
+      if (state.range(0) == 3) sum += filter.predict_symbol(0);
+    }
+    benchmark::DoNotOptimize(sum);
+  }
+  state.counters["time_per_obs"] = per_observation(100000);
+}
+BENCHMARK(BM_OnlineStepWithPrediction)->DenseRange(0, 3)->Unit(benchmark::kMillisecond);
+
 // The log-space cliff: BM_OnlineStep's model with one transition, a_01, set to 1e-300 (its mass
 // moved to a_00). The linear steps' floor comes from the global minima (1e-280 / (min a · min b)),
 // so every step of every sequence now runs in log space, although one transition of one state
