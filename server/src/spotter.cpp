@@ -252,7 +252,10 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
 }
 
 void Spotter::retire(Hypothesis&& h) {
-  if (spare_.size() >= policy_.max_hypotheses) return;  // h's sessions end with it
+  // At most one hypothesis opens per event, so a few spares serve the steady state; a stop
+  // retires every hypothesis at once, and keeping them all would hold each agent's peak memory.
+  constexpr std::size_t kMaxSpare = 4;
+  if (spare_.size() >= kMaxSpare) return;  // h's sessions end with it
   // Only a symbol model file's session is reused: its reset() restores every bit of its state
   // (ForwardFilter::reset). A plugin's reset is the plugin's own, and creating its session may
   // fail (and be counted); a density session keeps padded scratch it never resets.
