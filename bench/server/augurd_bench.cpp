@@ -45,12 +45,13 @@ using namespace std::chrono_literals;
 constexpr int kModels = 6;
 
 using augur::bench::ChildProcess;
-using augur::bench::finish;
-using augur::bench::read_text;
 using augur::bench::connect;
 using augur::bench::Endpoints;
+using augur::bench::finish;
 using augur::bench::frame_of;
 using augur::bench::kFrameStep;
+using augur::bench::load_average;
+using augur::bench::read_text;
 using augur::bench::take_all;
 using augur::bench::Taken;
 using augur::bench::velocity;
@@ -72,13 +73,6 @@ double percentile(std::vector<double> values, double p) {
   const auto index =
       static_cast<std::size_t>(std::min<double>(values.size() - 1, std::floor(p * values.size())));
   return values[index];
-}
-
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string one, five;
-  in >> one >> five;
-  return one + " " + five;
 }
 
 /// The per-second p50 and p99 RTT lines of `ddsperf ping` ("50% 27.3us 90% ... 99% 74.1us"),

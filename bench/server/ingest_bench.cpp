@@ -94,13 +94,6 @@ double total(const std::map<std::string, double>& percent) {
   return sum;
 }
 
-std::string load_average() {
-  std::ifstream in("/proc/loadavg");
-  std::string one, five;
-  in >> one >> five;
-  return one + " " + five;
-}
-
 struct Result {
   double tracks_per_s = 0;     // augurd's processing rate over the steady-state window
   double published_per_s = 0;  // the publisher's rate over the same window
@@ -208,7 +201,7 @@ int main(int argc, char** argv) {
   const std::string dir = mkdtemp(dir_template);
   std::filesystem::create_directories(dir + "/models");
   bench::write_random_models(dir + "/models", "behavior", kModels, 1000);
-  std::cout << "load average before: " << load_average() << "\n";
+  std::cout << "load average before: " << bench::load_average() << "\n";
   std::printf("%zu agents per frame, %d models, %lld s steady state after %lld s warm-up\n", agents,
               kModels, static_cast<long long>(seconds.count()),
               static_cast<long long>(std::chrono::seconds(kWarmUp).count()));
@@ -263,8 +256,8 @@ int main(int argc, char** argv) {
     report[prefix + "publisher_cpu_percent"] = result.publisher_cpu;
     none_lost = none_lost && lost == 0;
   }
-  report["load_average_after"] = load_average();
-  std::cout << "load average after: " << load_average() << "\n" << report.dump() << "\n";
+  report["load_average_after"] = bench::load_average();
+  std::cout << "load average after: " << bench::load_average() << "\n" << report.dump() << "\n";
   std::filesystem::remove_all(dir);
   return none_lost ? 0 : 1;
 }

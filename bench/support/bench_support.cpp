@@ -81,4 +81,11 @@ void write_random_models(const std::string& dir, const std::string& prefix, int 
   }
 }
 
+std::string load_average() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five;
+  in >> one >> five;
+  return one + " " + five;
+}
+
 }  // namespace augur::bench

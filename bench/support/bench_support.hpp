@@ -26,6 +26,9 @@ int finish(const ChildProcess& child, bool terminate);
 /// spawn() then finish(): runs a command to its end.
 int run_to_exit(const std::vector<std::string>& argv, const std::string& output_path);
 
+/// The 1- and 5-minute load averages ("1.04 1.59"), to print beside a benchmark's figures.
+std::string load_average();
+
 /// A whole file, "" when it cannot be read.
 std::string read_text(const std::string& path);
 
