@@ -21,14 +21,24 @@ ForwardTables::ForwardTables(const Hmm& hmm)
       padded_states((num_states + kBlock - 1) / kBlock * kBlock),
       A_padded(static_cast<std::size_t>(num_states) * padded_states, 0.0),
       AT_padded(static_cast<std::size_t>(num_states) * padded_states, 0.0),
-      BT(static_cast<std::size_t>(num_symbols) * num_states) {
+      BT(static_cast<std::size_t>(num_symbols) * num_states),
+      BT_padded(static_cast<std::size_t>(num_symbols) * padded_states, 0.0) {
   for (int i = 0; i < num_states; ++i) {
     for (int j = 0; j < num_states; ++j) {
       A[i * num_states + j] = hmm.A()(i, j);
       A_padded[i * padded_states + j] = hmm.A()(i, j);
       AT_padded[j * padded_states + i] = hmm.A()(i, j);
     }
-    for (int o = 0; o < num_symbols; ++o) BT[o * num_states + i] = hmm.B()(i, o);
+    for (int o = 0; o < num_symbols; ++o) {
+      BT[o * num_states + i] = hmm.B()(i, o);
+      BT_padded[o * padded_states + i] = hmm.B()(i, o);
+    }
+  }
+  if (num_states <= kMaxBroadcastStates) {
+    A_broadcast.resize(static_cast<std::size_t>(num_states) * num_states * kBroadcastWidth);
+    for (std::size_t ij = 0; ij < A.size(); ++ij) {
+      for (int k = 0; k < kBroadcastWidth; ++k) A_broadcast[ij * kBroadcastWidth + k] = A[ij];
+    }
   }
   auto logs = [](const std::vector<double>& values) {
     std::vector<double> result(values.size());

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <new>
 #include <vector>
 
 #include "augur/core/forward_filter.hpp"
@@ -22,6 +23,11 @@ namespace augur::detail {
 typedef double Block __attribute__((vector_size(4 * sizeof(double)), aligned(8), may_alias));
 inline constexpr int kBlock = 4;
 
+/// The widest lane vector that reads ForwardTables::A_broadcast (four doubles: AVX2), and the
+/// largest N for which the table is made.
+inline constexpr int kBroadcastWidth = 4;
+inline constexpr int kMaxBroadcastStates = 16;
+
 /// The block of four doubles at p (p need not be 32-byte aligned).
 inline const Block& block_at(const double* p) {
   return *reinterpret_cast<const Block*>(p);
@@ -30,6 +36,30 @@ inline Block& block_at(double* p) {
   return *reinterpret_cast<Block*>(p);
 }
 
+/// Allocates on 64-byte boundaries. Lane storage is laid out in whole vectors from its start,
+/// so in a LaneBuffer every vector of every width is aligned to its own size: a build in which
+/// the compiler picks aligned moves anyway (GCC 12 does where an alias loses Stored's
+/// aligned(8): see posterior_lanes.cpp) still finds its data aligned.
+template <class T>
+struct VectorAlignedAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  VectorAlignedAllocator() = default;
+  template <class U>
+  VectorAlignedAllocator(const VectorAlignedAllocator<U>&) {}
+  T* allocate(std::size_t count) {
+    return static_cast<T*>(::operator new(count * sizeof(T), kAlignment));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlignment); }
+  template <class U>
+  bool operator==(const VectorAlignedAllocator<U>&) const {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const VectorAlignedAllocator<U>&) const {
+    return false;
+  }
+};
 /// The linear steps' range (docs/model-format.md, "Probabilities"). A linear step (forward_first,
 /// forward_next) is used only where its result is exact to rounding, as if no value had left the
 /// normal range of doubles (DBL_MIN is 2.2e-308). Two conditions make it so:
@@ -77,7 +107,15 @@ struct ForwardTables {
   std::vector<double> A_padded;
   /// A transposed, rows padded by zeros: AT_padded[j*P + i] = a_ij.
   std::vector<double> AT_padded;
+  /// Each a_ij repeated kBroadcastWidth times, for the lane kernels of N up to
+  /// kMaxBroadcastStates (empty for larger N): A_broadcast[(i*N + j) * kBroadcastWidth + k] = a_ij,
+  /// so that a kernel multiplies by a_ij from memory without a broadcast instruction. On 64-byte
+  /// boundaries.
+  std::vector<double, VectorAlignedAllocator<double>> A_broadcast;
   std::vector<double> BT;
+  /// BT with columns padded by zeros to padded_states: BT_padded[o*P + j] = b_j(o), so that a
+  /// lane kernel loads a column in whole blocks (lane_simd::transposed_emissions).
+  std::vector<double> BT_padded;
   std::vector<double> log_pi;
   std::vector<double> log_A;
   std::vector<double> log_BT;
@@ -93,6 +131,9 @@ struct ForwardTables {
   /// Whether the first step on symbol o may be linear: every positive π_j b_j(o) >= 4·kSafeProduct.
   std::vector<char> first_step_linear;
   const double* emission(int symbol) const { return BT.data() + symbol * num_states; }
+  const double* padded_emission(int symbol) const {
+    return BT_padded.data() + symbol * padded_states;
+  }
   const double* log_emission(int symbol) const { return log_BT.data() + symbol * num_states; }
 };
 

@@ -3,10 +3,11 @@
 // width, and the scaled forward step of 16 sequences at once, state-major (state j's 16 lanes
 // side by side), with ScaleAccumulator's bookkeeping per lane.
 //
-// Include only from a file built with -ffp-contract=off (as core is, core/CMakeLists.txt): per lane,
-// the step performs exactly the operations of forward_first / forward_next and ScaleAccumulator,
-// in the same order. Every helper is always_inline with vectors passed by reference: a vector
-// passed or returned by value across a real call changes ABI with the target (-Wpsabi).
+// Include only from a file built with -ffp-contract=off (as core is, core/CMakeLists.txt): per
+// lane, the step performs exactly the operations of forward_first / forward_next and
+// ScaleAccumulator, in the same order. Every helper is always_inline with vectors passed by
+// reference: a vector passed or returned by value across a real call changes ABI with the target
+// (-Wpsabi).
 #pragma once
 
 #include <algorithm>
@@ -52,30 +53,8 @@ struct Simd<8> {
   typedef double Stored __attribute__((vector_size(8 * sizeof(double)), aligned(8), may_alias));
 };
 
-/// Allocates on 64-byte boundaries. Lane storage is laid out in whole vectors from its start,
-/// so in a LaneBuffer every vector of every width is aligned to its own size: a build in which
-/// the compiler picks aligned moves anyway (GCC 12 does where an alias loses Stored's
-/// aligned(8): see posterior_lanes.cpp) still finds its data aligned.
-template <class T>
-struct VectorAlignedAllocator {
-  using value_type = T;
-  static constexpr std::align_val_t kAlignment{64};
-  VectorAlignedAllocator() = default;
-  template <class U>
-  VectorAlignedAllocator(const VectorAlignedAllocator<U>&) {}
-  T* allocate(std::size_t count) {
-    return static_cast<T*>(::operator new(count * sizeof(T), kAlignment));
-  }
-  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlignment); }
-  template <class U>
-  bool operator==(const VectorAlignedAllocator<U>&) const {
-    return true;
-  }
-  template <class U>
-  bool operator!=(const VectorAlignedAllocator<U>&) const {
-    return false;
-  }
-};
+/// Lane storage on 64-byte boundaries (forward_step.hpp).
+using detail::VectorAlignedAllocator;
 using LaneBuffer = std::vector<double, VectorAlignedAllocator<double>>;
 
 template <int kWidth>
@@ -112,6 +91,40 @@ __attribute__((always_inline)) inline void gather(const double* const* columns, 
   }
 }
 #pragma GCC diagnostic pop
+
+/// Whether transposed_emissions() has a transpose at width kWidth (the AVX-512 build gathers).
+template <int kWidth>
+inline constexpr bool kHasTranspose = kWidth == 2 || kWidth == 4;
+
+/// out[s] = {columns[0][j0 + s], ..., columns[kWidth-1][j0 + s]} for s in [0, kWidth): states
+/// j0..j0+kWidth-1 of kWidth lanes' emission columns, state-major, as one transpose of kWidth
+/// whole blocks (two shuffles per vector, not kWidth scalar loads). The columns must hold at least
+/// j0 + kWidth doubles (ForwardTables::padded_emission).
+template <int kWidth>
+__attribute__((always_inline)) inline void transposed_emissions(
+    const double* const* columns, int j0, typename Simd<kWidth>::Doubles (&out)[kWidth]) {
+  using Doubles = typename Simd<kWidth>::Doubles;
+  static_assert(kHasTranspose<kWidth>, "a transpose of this width");
+  if constexpr (kWidth == 2) {
+    const Doubles row0 = in_memory<2>(columns[0] + j0);
+    const Doubles row1 = in_memory<2>(columns[1] + j0);
+    out[0] = __builtin_shufflevector(row0, row1, 0, 2);
+    out[1] = __builtin_shufflevector(row0, row1, 1, 3);
+  } else {
+    const Doubles row0 = in_memory<4>(columns[0] + j0);
+    const Doubles row1 = in_memory<4>(columns[1] + j0);
+    const Doubles row2 = in_memory<4>(columns[2] + j0);
+    const Doubles row3 = in_memory<4>(columns[3] + j0);
+    const Doubles even01 = __builtin_shufflevector(row0, row1, 0, 4, 2, 6);
+    const Doubles odd01 = __builtin_shufflevector(row0, row1, 1, 5, 3, 7);
+    const Doubles even23 = __builtin_shufflevector(row2, row3, 0, 4, 2, 6);
+    const Doubles odd23 = __builtin_shufflevector(row2, row3, 1, 5, 3, 7);
+    out[0] = __builtin_shufflevector(even01, even23, 0, 1, 4, 5);
+    out[1] = __builtin_shufflevector(odd01, odd23, 0, 1, 4, 5);
+    out[2] = __builtin_shufflevector(even01, even23, 2, 3, 6, 7);
+    out[3] = __builtin_shufflevector(odd01, odd23, 2, 3, 6, 7);
+  }
+}
 
 /// sum[s] = Σ_i in(i) · matrix[(j0 + s) * stride + i] for kStates consecutive outputs j0.., all
 /// lanes, the sum over i ascending from 0.0. `in` is state-major (kLanes doubles per state).

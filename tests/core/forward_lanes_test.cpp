@@ -93,6 +93,20 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterOnDenseModels) {
   EXPECT_EQ(counts.compared, 70);
 }
 
+// Every N from 1 to 18: the builds have a kernel of their own for each N up to 16 (and the
+// general one above), dense and sparse, over as many symbols as states and a few more.
+TEST(ForwardLanes, EveryBuildMatchesTheFilterForEveryStateCount) {
+  std::mt19937_64 rng(16);
+  for (int n = 1; n <= 18; ++n) {
+    for (const double zero_fraction : {0.0, 0.3}) {
+      const Hmm hmm = test::random_sparse_hmm(n, n + 3, rng, zero_fraction);
+      const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 37));
+      EXPECT_EQ(counts.flagged, 0) << "N = " << n;
+      EXPECT_GT(counts.compared, 30) << "N = " << n;
+    }
+  }
+}
+
 // Symbols of probability about 1e-200 in every state make scales far below
 // ScaleAccumulator::kFlushBelow (1e-150), so each lane closes its product early, at steps of its
 // own, while α̂ (the ratios between states) stays in the linear range.
