@@ -27,6 +27,24 @@ void ForwardFilter::reset() {
   log_scale_ = detail::ScaleAccumulator();
 }
 
+namespace {
+/// The linear step for N = 1..kMaxBroadcastStates, one template each (forward_next_fixed), and
+/// forward_next for larger N: the same bits.
+template <int kStates = 1>
+__attribute__((always_inline)) inline double linear_next_for(const detail::ForwardTables& tables,
+                                                             const double* alpha, int symbol,
+                                                             double* alpha_out, bool& in_range) {
+  if constexpr (kStates <= detail::kMaxBroadcastStates) {
+    if (tables.num_states == kStates) {
+      return detail::forward_next_fixed<kStates>(tables, alpha, symbol, alpha_out, in_range);
+    }
+    return linear_next_for<kStates + 1>(tables, alpha, symbol, alpha_out, in_range);
+  } else {
+    return detail::forward_next(tables, alpha, symbol, alpha_out, in_range);
+  }
+}
+}  // namespace
+
 // Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
 __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
   if (symbol < 0 || symbol >= tables_->num_symbols)
@@ -39,7 +57,7 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
     bool in_range = false;
     double scale = 0.0;
     if (length_ > 1) {
-      scale = detail::forward_next(*tables_, alpha_.data(), symbol, scratch_.data(), in_range);
+      scale = linear_next_for(*tables_, alpha_.data(), symbol, scratch_.data(), in_range);
     } else if (tables_->first_step_linear[symbol]) {
       scale = detail::forward_first(*tables_, symbol, scratch_.data(), in_range);
     }

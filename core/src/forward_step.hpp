@@ -262,4 +262,62 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
   return normalize(alpha_out, n, tables.state_floor.data(), tables.floors_apply, in_range);
 }
 
+/// forward_next for N = kStates (up to kMaxBroadcastStates), bit for bit: the same sums over i in
+/// ascending order from 0.0 (0.0 + x is x for x >= +0, so the first term starts each), four j
+/// per block, the same products by b_j and by the inverse, the scale over j ascending and the
+/// same range check (the smallest positive α̂(j) is a minimum, whatever order it is taken in), with
+/// every value in registers instead of the output array between the passes. The online step's
+/// chain from one α̂ to the next is all latency (two serial sums of N, a division): what is
+/// saved is the stores and reloads between them. Writes alpha_out[0..N) only.
+template <int kStates>
+__attribute__((always_inline)) inline double forward_next_fixed(const ForwardTables& tables,
+                                                                const double* alpha, int symbol,
+                                                                double* alpha_out, bool& in_range) {
+  typedef double Doubles __attribute__((vector_size(kBlock * sizeof(double))));
+  constexpr int kBlocks = (kStates + kBlock - 1) / kBlock;
+  constexpr int kPadded = kBlocks * kBlock;  // ForwardTables::padded_states
+  const double* a = tables.A_padded.data();
+  const double* b = tables.BT_padded.data() + symbol * kPadded;
+  Doubles value[kBlocks];
+  for (int block = 0; block < kBlocks; ++block) {
+    Doubles sum = alpha[0] * Doubles(block_at(a + block * kBlock));
+    for (int i = 1; i < kStates; ++i)
+      sum += alpha[i] * Doubles(block_at(a + i * kPadded + block * kBlock));
+    value[block] = sum * Doubles(block_at(b + block * kBlock));
+  }
+  double scale = value[0][0];
+  for (int j = 1; j < kStates; ++j) scale += value[j / kBlock][j % kBlock];
+  if (!(scale >= 2.0 * kSafeProduct)) {
+    in_range = scale == 0.0;
+    return scale;
+  }
+  const double inverse = 1.0 / scale;
+  const double least = 2.0 * kSafeProduct * inverse;
+  const Doubles zero = {};
+  const Doubles infinity = zero + std::numeric_limits<double>::infinity();
+  Doubles normalized[kBlocks];
+  for (int block = 0; block < kBlocks; ++block) normalized[block] = value[block] * inverse;
+  for (int j = 0; j < kStates; ++j) alpha_out[j] = normalized[j / kBlock][j % kBlock];
+  if (tables.floors_apply) {
+    bool below = false;
+    for (int j = 0; j < kStates; ++j) {
+      const double floor = tables.state_floor[j];
+      const double bound = floor > least ? floor : least;
+      below = below | (alpha_out[j] > 0.0 && alpha_out[j] < bound);
+    }
+    in_range = !below;
+    return scale;
+  }
+  // The padding lanes are 0 (b is padded by zeros), so they count as +inf, as no state does.
+  Doubles smallest = infinity;
+  for (int block = 0; block < kBlocks; ++block) {
+    const Doubles positive = normalized[block] > zero ? normalized[block] : infinity;
+    smallest = positive < smallest ? positive : smallest;
+  }
+  double least_positive = smallest[0];
+  for (int k = 1; k < kBlock; ++k) least_positive = std::min(least_positive, smallest[k]);
+  in_range = least_positive >= least;
+  return scale;
+}
+
 }  // namespace augur::detail
