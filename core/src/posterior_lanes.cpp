@@ -189,11 +189,37 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
         if (t == 0) lane_simd::in_memory<kWidth>(pi_counts + at) = gamma_value;
       }
     }
-    // Σ_l weight_l Σ_{t: O_t = k} γ_t(i) over the usable lanes (each has its own symbol).
-    for (int l = 0; l < used; ++l) {
-      if (!usable[l] || t >= lanes[l].length) continue;
-      double* into = B_numerator + static_cast<std::size_t>(lanes[l].symbols[t]) * n;
-      for (int i = 0; i < n; ++i) into[i] += gamma[static_cast<std::size_t>(i) * kLanes + l];
+    // Σ_l weight_l Σ_{t: O_t = k} γ_t(i) over the usable lanes (each has its own symbol), lane by
+    // lane in ascending order, each lane's γ_t read kWidth states at a time by a transpose of its
+    // group's rows (where the width has one), and added kWidth states at a time: every element
+    // gets the same additions in the same order either way.
+    if constexpr (lane_simd::kHasTranspose<kWidth>) {
+      for (int g = 0; g < kGroups; ++g) {
+        for (int i0 = 0; i0 < n; i0 += kWidth) {
+          const double* rows[kWidth];
+          for (int s = 0; s < kWidth; ++s) {
+            rows[s] = gamma + static_cast<std::size_t>(i0 + s) * kLanes + g * kWidth;
+          }
+          Doubles lane_gamma[kWidth];  // lane_gamma[w]: γ_t(i0..) of lane g·kWidth + w
+          lane_simd::transposed_emissions<kWidth>(rows, 0, lane_gamma);
+          for (int w = 0; w < kWidth; ++w) {
+            const int l = g * kWidth + w;
+            if (l >= used || !usable[l] || t >= lanes[l].length) continue;
+            double* into = B_numerator + static_cast<std::size_t>(lanes[l].symbols[t]) * n;
+            if (i0 + kWidth <= n) {
+              lane_simd::in_memory<kWidth>(into + i0) += lane_gamma[w];
+            } else {
+              for (int s = 0; i0 + s < n; ++s) into[i0 + s] += lane_gamma[w][s];
+            }
+          }
+        }
+      }
+    } else {
+      for (int l = 0; l < used; ++l) {
+        if (!usable[l] || t >= lanes[l].length) continue;
+        double* into = B_numerator + static_cast<std::size_t>(lanes[l].symbols[t]) * n;
+        for (int i = 0; i < n; ++i) into[i] += gamma[static_cast<std::size_t>(i) * kLanes + l];
+      }
     }
     std::swap(beta_now, beta_next);
   }
