@@ -194,13 +194,21 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
           below |= (alpha[j][g] > zero) & (alpha[j][g] < bound);
         }
       } else {
+        // The smallest α̂(j), zeros included, is not below the bound in almost every step; only
+        // where it is does the check look for the smallest positive one (the same decision).
         Doubles smallest = infinity;
         for (int j = 0; j < kStates; ++j) {
           alpha[j][g] = value[j][g] * inverse[g];
-          const Doubles positive = alpha[j][g] > zero ? alpha[j][g] : infinity;
-          smallest = positive < smallest ? positive : smallest;
+          smallest = alpha[j][g] < smallest ? alpha[j][g] : smallest;
         }
-        below = smallest < least;
+        if (lane_simd::any<kWidth>(smallest < least)) {
+          Doubles smallest_positive = infinity;
+          for (int j = 0; j < kStates; ++j) {
+            const Doubles positive = alpha[j][g] > zero ? alpha[j][g] : infinity;
+            smallest_positive = positive < smallest_positive ? positive : smallest_positive;
+          }
+          below = smallest_positive < least;
+        }
       }
       // The bookkeeping of ForwardLanes::step, lane by lane the same decisions.
       const Doubles lane_length = lane_simd::in_memory<kWidth>(length_as_double + g * kWidth);
