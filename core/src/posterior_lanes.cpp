@@ -7,11 +7,13 @@
 // builds core with -ffp-contract=off).
 
 #include <algorithm>
+#include <array>
 #include <cstddef>
 #include <limits>
 #include <utility>
 #include <vector>
 
+#include "fixed_lanes.hpp"
 #include "lane_simd.hpp"
 
 namespace augur::detail {
@@ -42,6 +44,55 @@ __attribute__((always_inline)) inline void add_outer_products(
     for (int a = 0; a < kRows; ++a) {
       for (int b = 0; b < kColumns; ++b) acc[a][b] += x[a] * y[b];
     }
+  }
+}
+
+/// The forward pass for one N (fixed_lanes.hpp), keeping what the backward pass reads; one
+/// instantiation per N up to kMaxFixedStates in the AVX2 and baseline builds.
+using FixedForwardPass = void (*)(const ForwardTables&, const SymbolSpan*, int, double*, bool*,
+                                  const lane_simd::ForwardRecord*);
+
+template <int kStates>
+__attribute__((target("avx2"))) void fixed_pass_avx2(const ForwardTables& tables,
+                                                     const SymbolSpan* lanes, int used,
+                                                     double* log_p, bool* out_of_range,
+                                                     const lane_simd::ForwardRecord* record) {
+  lane_simd::run_fixed_lanes<4, kStates>(tables, lanes, used, log_p, out_of_range, record);
+}
+
+template <int kStates>
+void fixed_pass_baseline(const ForwardTables& tables, const SymbolSpan* lanes, int used,
+                         double* log_p, bool* out_of_range,
+                         const lane_simd::ForwardRecord* record) {
+  lane_simd::run_fixed_lanes<2, kStates>(tables, lanes, used, log_p, out_of_range, record);
+}
+
+template <int... kStates>
+constexpr std::array<FixedForwardPass, sizeof...(kStates)> fixed_avx2_passes(
+    std::integer_sequence<int, kStates...>) {
+  return {fixed_pass_avx2<kStates + 1>...};
+}
+template <int... kStates>
+constexpr std::array<FixedForwardPass, sizeof...(kStates)> fixed_baseline_passes(
+    std::integer_sequence<int, kStates...>) {
+  return {fixed_pass_baseline<kStates + 1>...};
+}
+constexpr auto kFixedAvx2Passes =
+    fixed_avx2_passes(std::make_integer_sequence<int, lane_simd::kMaxFixedStates>{});
+constexpr auto kFixedBaselinePasses =
+    fixed_baseline_passes(std::make_integer_sequence<int, lane_simd::kMaxFixedStates>{});
+
+/// The fixed forward pass of the build at width kWidth for N = n, or null (the AVX-512 build, and
+/// N above kMaxFixedStates, run lane_simd::ForwardLanes).
+template <int kWidth>
+FixedForwardPass fixed_forward_pass(int n) {
+  if (n > lane_simd::kMaxFixedStates) return nullptr;
+  if constexpr (kWidth == 4) {
+    return kFixedAvx2Passes[n - 1];
+  } else if constexpr (kWidth == 2) {
+    return kFixedBaselinePasses[n - 1];
+  } else {
+    return nullptr;
   }
 }
 
@@ -85,29 +136,35 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   const Doubles zero = {};
   const Doubles one = zero + 1.0;
 
-  pass.start(closed);
-  for (std::size_t t = 0; t < longest; ++t) {
-    double* alpha_t = alpha + t * slab;
-    double* inverse_t = inverses + t * kLanes;
-    // b_j(O_t) waits in w_{t-1}, where the backward pass needs it.
-    pass.step(tables, lanes, used, t, t == 0 ? alpha_t : alpha_t - slab, alpha_t, inverse_t,
-              t == 0 ? nullptr : w + (t - 1) * slab);
-    // A lane past its end gets α̂ = 0 and c = 1: nothing of it reaches the backward pass.
-    const Doubles step = zero + static_cast<double>(t);
-    for (int g = 0; g < kGroups; ++g) {
-      const Mask live = step < lane_simd::in_memory<kWidth>(pass.length + g * kWidth);
-      if (!lane_simd::any<kWidth>(~live)) continue;
-      // (Not `auto&`: it drops the Stored type's aligned(8), and the stores then assume 32.)
-      for (int j = 0; j < n; ++j) {
-        double* cell = alpha_t + static_cast<std::size_t>(j) * kLanes + g * kWidth;
-        const Doubles value = lane_simd::in_memory<kWidth>(cell);
-        lane_simd::in_memory<kWidth>(cell) = live ? value : zero;
+  const FixedForwardPass fixed_pass = fixed_forward_pass<kWidth>(n);
+  if (fixed_pass != nullptr) {  // N up to 16 in the AVX2 and baseline builds: fixed_lanes.hpp
+    const lane_simd::ForwardRecord record{alpha, w, inverses, slab};
+    fixed_pass(tables, lanes, used, counts.log_p, counts.out_of_range, &record);
+  } else {
+    pass.start(closed);
+    for (std::size_t t = 0; t < longest; ++t) {
+      double* alpha_t = alpha + t * slab;
+      double* inverse_t = inverses + t * kLanes;
+      // b_j(O_t) waits in w_{t-1}, where the backward pass needs it.
+      pass.step(tables, lanes, used, t, t == 0 ? alpha_t : alpha_t - slab, alpha_t, inverse_t,
+                t == 0 ? nullptr : w + (t - 1) * slab);
+      // A lane past its end gets α̂ = 0 and c = 1: nothing of it reaches the backward pass.
+      const Doubles step = zero + static_cast<double>(t);
+      for (int g = 0; g < kGroups; ++g) {
+        const Mask live = step < lane_simd::in_memory<kWidth>(pass.length + g * kWidth);
+        if (!lane_simd::any<kWidth>(~live)) continue;
+        // (Not `auto&`: it drops the Stored type's aligned(8), and the stores then assume 32.)
+        for (int j = 0; j < n; ++j) {
+          double* cell = alpha_t + static_cast<std::size_t>(j) * kLanes + g * kWidth;
+          const Doubles value = lane_simd::in_memory<kWidth>(cell);
+          lane_simd::in_memory<kWidth>(cell) = live ? value : zero;
+        }
+        const Doubles inverse = lane_simd::in_memory<kWidth>(inverse_t + g * kWidth);
+        lane_simd::in_memory<kWidth>(inverse_t + g * kWidth) = live ? inverse : one;
       }
-      const Doubles inverse = lane_simd::in_memory<kWidth>(inverse_t + g * kWidth);
-      lane_simd::in_memory<kWidth>(inverse_t + g * kWidth) = live ? inverse : one;
     }
+    pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
   }
-  pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
   // The lanes whose counts are used, with their weights: B_numerator sums over them only.
   bool usable[kLanes];
   double lane_weights[kLanes] = {};  // 0 for a lane that is not usable
