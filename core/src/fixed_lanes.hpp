@@ -154,7 +154,7 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
         // × b_j(O_t), the lanes' columns transposed kWidth states at a time.
         for (int block = j0; block < j1; block += kWidth) {
           Doubles emission[kWidth];
-          lane_simd::transposed_emissions<kWidth>(group_columns, block, emission);
+          lane_simd::transposed_rows<kWidth>(group_columns, block, emission);
           for (int s = 0; s < kWidth && block + s < j1; ++s) {
             value[block + s][g] = sum[block + s - j0] * emission[s];  // (π_j b: × commutes)
           }

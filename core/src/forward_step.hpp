@@ -114,7 +114,7 @@ struct ForwardTables {
   std::vector<double, VectorAlignedAllocator<double>> A_broadcast;
   std::vector<double> BT;
   /// BT with columns padded by zeros to padded_states: BT_padded[o*P + j] = b_j(o), so that a
-  /// lane kernel loads a column in whole blocks (lane_simd::transposed_emissions).
+  /// lane kernel loads a column in whole blocks (lane_simd::transposed_rows).
   std::vector<double> BT_padded;
   std::vector<double> log_pi;
   std::vector<double> log_A;

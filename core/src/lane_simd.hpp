@@ -92,29 +92,30 @@ __attribute__((always_inline)) inline void gather(const double* const* columns, 
 }
 #pragma GCC diagnostic pop
 
-/// Whether transposed_emissions() has a transpose at width kWidth (the AVX-512 build gathers).
+/// Whether transposed_rows() has a transpose at width kWidth (the AVX-512 build gathers).
 template <int kWidth>
 inline constexpr bool kHasTranspose = kWidth == 2 || kWidth == 4;
 
-/// out[s] = {columns[0][j0 + s], ..., columns[kWidth-1][j0 + s]} for s in [0, kWidth): states
-/// j0..j0+kWidth-1 of kWidth lanes' emission columns, state-major, as one transpose of kWidth
-/// whole blocks (two shuffles per vector, not kWidth scalar loads). The columns must hold at least
-/// j0 + kWidth doubles (ForwardTables::padded_emission).
+/// out[s] = {rows[0][j0 + s], ..., rows[kWidth-1][j0 + s]} for s in [0, kWidth): a kWidth × kWidth
+/// transpose of whole blocks (two shuffles per vector, not kWidth scalar loads). With the lanes'
+/// emission columns as rows (ForwardTables::padded_emission), states j0.. of kWidth lanes,
+/// state-major; with kWidth states' rows of state-major lane storage, kWidth states of each lane.
+/// Every row must hold at least j0 + kWidth doubles.
 template <int kWidth>
-__attribute__((always_inline)) inline void transposed_emissions(
-    const double* const* columns, int j0, typename Simd<kWidth>::Doubles (&out)[kWidth]) {
+__attribute__((always_inline)) inline void transposed_rows(
+    const double* const* rows, int j0, typename Simd<kWidth>::Doubles (&out)[kWidth]) {
   using Doubles = typename Simd<kWidth>::Doubles;
   static_assert(kHasTranspose<kWidth>, "a transpose of this width");
   if constexpr (kWidth == 2) {
-    const Doubles row0 = in_memory<2>(columns[0] + j0);
-    const Doubles row1 = in_memory<2>(columns[1] + j0);
+    const Doubles row0 = in_memory<2>(rows[0] + j0);
+    const Doubles row1 = in_memory<2>(rows[1] + j0);
     out[0] = __builtin_shufflevector(row0, row1, 0, 2);
     out[1] = __builtin_shufflevector(row0, row1, 1, 3);
   } else {
-    const Doubles row0 = in_memory<4>(columns[0] + j0);
-    const Doubles row1 = in_memory<4>(columns[1] + j0);
-    const Doubles row2 = in_memory<4>(columns[2] + j0);
-    const Doubles row3 = in_memory<4>(columns[3] + j0);
+    const Doubles row0 = in_memory<4>(rows[0] + j0);
+    const Doubles row1 = in_memory<4>(rows[1] + j0);
+    const Doubles row2 = in_memory<4>(rows[2] + j0);
+    const Doubles row3 = in_memory<4>(rows[3] + j0);
     const Doubles even01 = __builtin_shufflevector(row0, row1, 0, 4, 2, 6);
     const Doubles odd01 = __builtin_shufflevector(row0, row1, 1, 5, 3, 7);
     const Doubles even23 = __builtin_shufflevector(row2, row3, 0, 4, 2, 6);

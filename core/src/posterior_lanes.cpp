@@ -258,7 +258,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
             rows[s] = gamma + static_cast<std::size_t>(i0 + s) * kLanes + g * kWidth;
           }
           Doubles lane_gamma[kWidth];  // lane_gamma[w]: γ_t(i0..) of lane g·kWidth + w
-          lane_simd::transposed_emissions<kWidth>(rows, 0, lane_gamma);
+          lane_simd::transposed_rows<kWidth>(rows, 0, lane_gamma);
           for (int w = 0; w < kWidth; ++w) {
             const int l = g * kWidth + w;
             if (l >= used || !usable[l] || t >= lanes[l].length) continue;
