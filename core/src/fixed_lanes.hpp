@@ -98,6 +98,8 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
     length_as_double[l] = static_cast<double>(length[l]);
     longest = std::max(longest, length[l]);
   }
+  std::size_t shortest_last = last[0];
+  for (int l = 1; l < kLanes; ++l) shortest_last = std::min(shortest_last, last[l]);
 
   const Doubles zero = {};
   const Doubles one = zero + 1.0;
@@ -119,10 +121,15 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
   logs.start();
 
   for (std::size_t t = 0; t < longest; ++t) {
-    // Each lane's emission column (past its end a lane rereads its last symbol: harmless).
+    // Each lane's emission column (past its end a lane rereads its last symbol: harmless). Up to
+    // the shortest lane's last step (an unused lane's is 0) no lane needs the clamp.
     const double* column[kLanes];
-    for (int l = 0; l < kLanes; ++l) {
-      column[l] = emissions + symbols[l][std::min(t, last[l])] * kPaddedStates;
+    if (t <= shortest_last) {
+      for (int l = 0; l < kLanes; ++l) column[l] = emissions + symbols[l][t] * kPaddedStates;
+    } else {
+      for (int l = 0; l < kLanes; ++l) {
+        column[l] = emissions + symbols[l][std::min(t, last[l])] * kPaddedStates;
+      }
     }
     const Doubles step = zero + static_cast<double>(t);
     // Two passes over the groups: first every group's products, scale and its inverse, then
