@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <limits>
+#include <new>
 #include <vector>
 
 #include "augur/core/forward_filter.hpp"
@@ -22,6 +23,11 @@ namespace augur::detail {
 typedef double Block __attribute__((vector_size(4 * sizeof(double)), aligned(8), may_alias));
 inline constexpr int kBlock = 4;
 
+/// The widest lane vector that reads ForwardTables::A_broadcast (four doubles: AVX2), and the
+/// largest N for which the table is made.
+inline constexpr int kBroadcastWidth = 4;
+inline constexpr int kMaxBroadcastStates = 16;
+
 /// The block of four doubles at p (p need not be 32-byte aligned).
 inline const Block& block_at(const double* p) {
   return *reinterpret_cast<const Block*>(p);
@@ -30,6 +36,30 @@ inline Block& block_at(double* p) {
   return *reinterpret_cast<Block*>(p);
 }
 
+/// Allocates on 64-byte boundaries. Lane storage is laid out in whole vectors from its start,
+/// so in a LaneBuffer every vector of every width is aligned to its own size: a build in which
+/// the compiler picks aligned moves anyway (GCC 12 does where an alias loses Stored's
+/// aligned(8): see posterior_lanes.cpp) still finds its data aligned.
+template <class T>
+struct VectorAlignedAllocator {
+  using value_type = T;
+  static constexpr std::align_val_t kAlignment{64};
+  VectorAlignedAllocator() = default;
+  template <class U>
+  VectorAlignedAllocator(const VectorAlignedAllocator<U>&) {}
+  T* allocate(std::size_t count) {
+    return static_cast<T*>(::operator new(count * sizeof(T), kAlignment));
+  }
+  void deallocate(T* p, std::size_t) { ::operator delete(p, kAlignment); }
+  template <class U>
+  bool operator==(const VectorAlignedAllocator<U>&) const {
+    return true;
+  }
+  template <class U>
+  bool operator!=(const VectorAlignedAllocator<U>&) const {
+    return false;
+  }
+};
 /// The linear steps' range (docs/model-format.md, "Probabilities"). A linear step (forward_first,
 /// forward_next) is used only where its result is exact to rounding, as if no value had left the
 /// normal range of doubles (DBL_MIN is 2.2e-308). Two conditions make it so:
@@ -77,7 +107,15 @@ struct ForwardTables {
   std::vector<double> A_padded;
   /// A transposed, rows padded by zeros: AT_padded[j*P + i] = a_ij.
   std::vector<double> AT_padded;
+  /// Each a_ij repeated kBroadcastWidth times, for the lane kernels of N up to
+  /// kMaxBroadcastStates (empty for larger N): A_broadcast[(i*N + j) * kBroadcastWidth + k] = a_ij,
+  /// so that a kernel multiplies by a_ij from memory without a broadcast instruction. On 64-byte
+  /// boundaries.
+  std::vector<double, VectorAlignedAllocator<double>> A_broadcast;
   std::vector<double> BT;
+  /// BT with columns padded by zeros to padded_states: BT_padded[o*P + j] = b_j(o), so that a
+  /// lane kernel loads a column in whole blocks (lane_simd::transposed_rows).
+  std::vector<double> BT_padded;
   std::vector<double> log_pi;
   std::vector<double> log_A;
   std::vector<double> log_BT;
@@ -93,6 +131,9 @@ struct ForwardTables {
   /// Whether the first step on symbol o may be linear: every positive π_j b_j(o) >= 4·kSafeProduct.
   std::vector<char> first_step_linear;
   const double* emission(int symbol) const { return BT.data() + symbol * num_states; }
+  const double* padded_emission(int symbol) const {
+    return BT_padded.data() + symbol * padded_states;
+  }
   const double* log_emission(int symbol) const { return log_BT.data() + symbol * num_states; }
 };
 
@@ -219,6 +260,64 @@ inline double forward_next(const ForwardTables& tables, const double* alpha, int
     for (int k = 0; k < kBlock && block + k < n; ++k) alpha_out[block + k] = sum[k] * b[block + k];
   }
   return normalize(alpha_out, n, tables.state_floor.data(), tables.floors_apply, in_range);
+}
+
+/// forward_next for N = kStates (up to kMaxBroadcastStates), bit for bit: the same sums over i in
+/// ascending order from 0.0 (0.0 + x is x for x >= +0, so the first term starts each), four j
+/// per block, the same products by b_j and by the inverse, the scale over j ascending and the
+/// same range check (the smallest positive α̂(j) is a minimum, whatever order it is taken in), with
+/// every value in registers instead of the output array between the passes. The online step's
+/// chain from one α̂ to the next is all latency (two serial sums of N, a division): what is
+/// saved is the stores and reloads between them. Writes alpha_out[0..N) only.
+template <int kStates>
+__attribute__((always_inline)) inline double forward_next_fixed(const ForwardTables& tables,
+                                                                const double* alpha, int symbol,
+                                                                double* alpha_out, bool& in_range) {
+  typedef double Doubles __attribute__((vector_size(kBlock * sizeof(double))));
+  constexpr int kBlocks = (kStates + kBlock - 1) / kBlock;
+  constexpr int kPadded = kBlocks * kBlock;  // ForwardTables::padded_states
+  const double* a = tables.A_padded.data();
+  const double* b = tables.BT_padded.data() + symbol * kPadded;
+  Doubles value[kBlocks];
+  for (int block = 0; block < kBlocks; ++block) {
+    Doubles sum = alpha[0] * Doubles(block_at(a + block * kBlock));
+    for (int i = 1; i < kStates; ++i)
+      sum += alpha[i] * Doubles(block_at(a + i * kPadded + block * kBlock));
+    value[block] = sum * Doubles(block_at(b + block * kBlock));
+  }
+  double scale = value[0][0];
+  for (int j = 1; j < kStates; ++j) scale += value[j / kBlock][j % kBlock];
+  if (!(scale >= 2.0 * kSafeProduct)) {
+    in_range = scale == 0.0;
+    return scale;
+  }
+  const double inverse = 1.0 / scale;
+  const double least = 2.0 * kSafeProduct * inverse;
+  const Doubles zero = {};
+  const Doubles infinity = zero + std::numeric_limits<double>::infinity();
+  Doubles normalized[kBlocks];
+  for (int block = 0; block < kBlocks; ++block) normalized[block] = value[block] * inverse;
+  for (int j = 0; j < kStates; ++j) alpha_out[j] = normalized[j / kBlock][j % kBlock];
+  if (tables.floors_apply) {
+    bool below = false;
+    for (int j = 0; j < kStates; ++j) {
+      const double floor = tables.state_floor[j];
+      const double bound = floor > least ? floor : least;
+      below = below | (alpha_out[j] > 0.0 && alpha_out[j] < bound);
+    }
+    in_range = !below;
+    return scale;
+  }
+  // The padding lanes are 0 (b is padded by zeros), so they count as +inf, as no state does.
+  Doubles smallest = infinity;
+  for (int block = 0; block < kBlocks; ++block) {
+    const Doubles positive = normalized[block] > zero ? normalized[block] : infinity;
+    smallest = positive < smallest ? positive : smallest;
+  }
+  double least_positive = smallest[0];
+  for (int k = 1; k < kBlock; ++k) least_positive = std::min(least_positive, smallest[k]);
+  in_range = least_positive >= least;
+  return scale;
 }
 
 }  // namespace augur::detail
