@@ -10,21 +10,30 @@ namespace augur {
 
 std::vector<double> exclusive_posterior(const std::vector<double>& log_p) {
   std::vector<double> posterior(log_p.size(), 0.0);
-  double largest = -std::numeric_limits<double>::infinity();
-  for (double value : log_p) largest = std::max(largest, value);
-  if (!std::isfinite(largest)) return posterior;
-  // log Σ_j P_j = m + log Σ_j exp(log P_j - m), with m the largest term.
-  double sum = 0.0;
-  for (double value : log_p) sum += std::exp(value - largest);
-  const double log_total = largest + std::log(sum);
-  for (std::size_t i = 0; i < log_p.size(); ++i) posterior[i] = std::exp(log_p[i] - log_total);
+  exclusive_posterior(log_p.data(), log_p.size(), posterior.data());
   return posterior;
 }
 
+void exclusive_posterior(const double* log_p, std::size_t n, double* posterior) {
+  std::fill(posterior, posterior + n, 0.0);
+  double largest = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) largest = std::max(largest, log_p[i]);
+  if (!std::isfinite(largest)) return;
+  // log Σ_j P_j = m + log Σ_j exp(log P_j - m), with m the largest term.
+  double sum = 0.0;
+  for (std::size_t i = 0; i < n; ++i) sum += std::exp(log_p[i] - largest);
+  const double log_total = largest + std::log(sum);
+  for (std::size_t i = 0; i < n; ++i) posterior[i] = std::exp(log_p[i] - log_total);
+}
+
 int most_likely(const std::vector<double>& posterior) {
+  return most_likely(posterior.data(), posterior.size());
+}
+
+int most_likely(const double* posterior, std::size_t n) {
   int best = -1;
   double best_value = 0.0;
-  for (std::size_t i = 0; i < posterior.size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     if (posterior[i] > best_value) {
       best_value = posterior[i];
       best = static_cast<int>(i);

@@ -65,7 +65,7 @@ void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_enco
     close();
     ++episode_;
     length_ = 0;
-    latest_.reset();
+    has_latest_ = false;
     revision_ = catalog.revision;
     open_spotter(catalog);
     if (reset_encoder && heading_encoder_.has_value()) heading_encoder_->reset();
@@ -76,7 +76,7 @@ void RecognitionGroup::restart(const registry::Catalog& catalog, bool reset_enco
   history_.clear();
   history_complete_ = true;
   length_ = 0;
-  latest_.reset();
+  has_latest_ = false;
   ++episode_;
   revision_ = catalog.revision;
   open_sessions(catalog.with_encoder(encoder_key_), false);
@@ -128,66 +128,73 @@ double RecognitionGroup::longest_expected_length() const {
   return longest;
 }
 
-std::vector<EstimateRecord> RecognitionGroup::observe_sample(
-    const TrackSample& sample, const Stamp& stamp, const std::string& frame_id,
-    std::uint64_t agent_id, const EpisodePolicy& policy, const registry::Catalog& catalog,
-    std::uint64_t& scoring_failures) {
-  std::vector<EstimateRecord> estimates;
+EstimateSpan RecognitionGroup::observe_sample(const TrackSample& sample, const Stamp& stamp,
+                                              const std::string& frame_id, std::uint64_t agent_id,
+                                              const EpisodePolicy& policy,
+                                              const registry::Catalog& catalog,
+                                              std::uint64_t& scoring_failures) {
   if (heading_encoder_.has_value()) {
     if (const auto symbol = heading_encoder_->observe(sample)) {
       trace::mark(trace::kEncoded);
       if (spotter_.has_value()) {
-        estimates.push_back(spot(*symbol, nullptr, heading_encoder_->last_event(), stamp, frame_id,
-                                 agent_id, scoring_failures));
-      } else {
-        estimates.push_back(
-            observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures));
+        return {&spot(*symbol, nullptr, heading_encoder_->last_event(), stamp, frame_id, agent_id,
+                      scoring_failures),
+                1};
       }
+      return {
+          &observe_symbol(*symbol, stamp, frame_id, agent_id, policy, catalog, scoring_failures),
+          1};
     }
-    return estimates;
+    return {};
   }
   if (feature_encoder_.has_value()) {
     if (const auto features = feature_encoder_->observe(sample)) {
       trace::mark(trace::kEncoded);
       if (spotter_.has_value()) {
-        estimates.push_back(spot(-1, &*features, feature_encoder_->last_event(), stamp, frame_id,
-                                 agent_id, scoring_failures));
-        return estimates;
+        return {&spot(-1, &*features, feature_encoder_->last_event(), stamp, frame_id, agent_id,
+                      scoring_failures),
+                1};
       }
       const auto feed = [&](registry::ScoringSession& session) {
         session.observe_features(features->data(), static_cast<std::size_t>(features->size()));
       };
-      estimates.push_back(
-          score_event(feed, -1, stamp, frame_id, agent_id, policy, catalog, scoring_failures));
+      return {&score_event(feed, -1, stamp, frame_id, agent_id, policy, catalog, scoring_failures),
+              1};
     }
-    return estimates;
+    return {};
   }
-  if (!raw_) return estimates;
+  if (!raw_) return {};
   // Raw-sample plugins decide their own events; each one that fires gets its own estimate.
+  std::size_t fired = 0;
   for (auto& scored : models_) {
     try {
       if (const auto score = scored.session->observe_sample(sample)) {
         // The session's current() is this score.
-        const std::vector<const registry::ScoringSession*> sessions{scored.session.get()};
-        const std::vector<const std::string*> names{&scored.model->name()};
-        EstimateRecord estimate =
-            make_estimate(sessions, names, score->symbol, stamp, frame_id, agent_id);
+        estimate_sessions_.assign(1, scored.session.get());
+        estimate_names_.assign(1, &scored.model->name());
+        if (raw_estimates_.size() <= fired) raw_estimates_.resize(fired + 1);
+        EstimateRecord& estimate = raw_estimates_[fired];
+        fill_estimate(estimate, score->symbol, stamp, frame_id, agent_id);
         estimate.t = static_cast<std::uint32_t>(score->length);
-        estimates.push_back(std::move(estimate));
+        ++fired;
       }
     } catch (const std::exception&) {
       ++scoring_failures;
     }
   }
-  if (!estimates.empty()) latest_ = estimates.back();
-  return estimates;
+  if (fired > 0) {
+    latest_ = raw_estimates_[fired - 1];
+    has_latest_ = true;
+  }
+  return {raw_estimates_.data(), fired};
 }
 
-EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
-                                                const std::string& frame_id, std::uint64_t agent_id,
-                                                const EpisodePolicy& policy,
-                                                const registry::Catalog& catalog,
-                                                std::uint64_t& scoring_failures) {
+const EstimateRecord& RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
+                                                       const std::string& frame_id,
+                                                       std::uint64_t agent_id,
+                                                       const EpisodePolicy& policy,
+                                                       const registry::Catalog& catalog,
+                                                       std::uint64_t& scoring_failures) {
   if (spotter_.has_value()) {
     return spot(symbol, nullptr, std::nullopt, stamp, frame_id, agent_id, scoring_failures);
   }
@@ -196,11 +203,12 @@ EstimateRecord RecognitionGroup::observe_symbol(int symbol, const Stamp& stamp,
 }
 
 template <class Feed>
-EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const Stamp& stamp,
-                                             const std::string& frame_id, std::uint64_t agent_id,
-                                             const EpisodePolicy& policy,
-                                             const registry::Catalog& catalog,
-                                             std::uint64_t& scoring_failures) {
+const EstimateRecord& RecognitionGroup::score_event(const Feed& feed, int symbol,
+                                                    const Stamp& stamp, const std::string& frame_id,
+                                                    std::uint64_t agent_id,
+                                                    const EpisodePolicy& policy,
+                                                    const registry::Catalog& catalog,
+                                                    std::uint64_t& scoring_failures) {
   const double longest = longest_expected_length();
   if (policy.max_length_factor > 0.0 && longest > 0.0 &&
       static_cast<double>(length_) >= std::ceil(policy.max_length_factor * longest)) {
@@ -217,13 +225,12 @@ EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const
         models_.erase(models_.begin() + static_cast<std::ptrdiff_t>(i));
       }
     }
-    std::vector<const registry::ScoringSession*> sessions;
-    sessions.reserve(models_.size());
-    for (const auto& scored : models_) sessions.push_back(scored.session.get());
-    return sessions;
+    estimate_sessions_.clear();
+    for (const auto& scored : models_) estimate_sessions_.push_back(scored.session.get());
   };
 
-  std::vector<const registry::ScoringSession*> sessions = score_all();
+  score_all();
+  const std::vector<const registry::ScoringSession*>& sessions = estimate_sessions_;
   const bool none_fits = !sessions.empty() && std::all_of(sessions.begin(), sessions.end(),
                                                           [](const registry::ScoringSession* s) {
                                                             const double log_p = s->current().log_p;
@@ -232,7 +239,7 @@ EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const
   if (none_fits && policy.restart_when_no_model_fits && length_ > 0) {
     // The behavior being scored has ended: this symbol opens the next episode.
     restart(catalog, false);
-    sessions = score_all();
+    score_all();
   }
   trace::mark(trace::kScored);
   ++length_;
@@ -243,20 +250,23 @@ EstimateRecord RecognitionGroup::score_event(const Feed& feed, int symbol, const
   }
   scoring_failures += pending_failures_;
   pending_failures_ = 0;
-  std::vector<const std::string*> names;
-  names.reserve(models_.size());
-  for (const auto& scored : models_) names.push_back(&scored.model->name());
-  latest_ = make_estimate(sessions, names, symbol, stamp, frame_id, agent_id);
-  latest_->hypothesis = episode_;
-  return *latest_;
+  estimate_names_.clear();
+  for (const auto& scored : models_) estimate_names_.push_back(&scored.model->name());
+  fill_estimate(latest_, symbol, stamp, frame_id, agent_id);
+  has_latest_ = true;
+  latest_.hypothesis = episode_;
+  return latest_;
 }
 
-EstimateRecord RecognitionGroup::spot(int symbol, const Eigen::VectorXd* features,
-                                      const std::optional<EventTiming>& timing, const Stamp& stamp,
-                                      const std::string& frame_id, std::uint64_t agent_id,
-                                      std::uint64_t& scoring_failures) {
-  SpotEvent event;
+const EstimateRecord& RecognitionGroup::spot(int symbol, const Eigen::VectorXd* features,
+                                             const std::optional<EventTiming>& timing,
+                                             const Stamp& stamp, const std::string& frame_id,
+                                             std::uint64_t agent_id,
+                                             std::uint64_t& scoring_failures) {
+  SpotEvent& event = spot_event_;  // its feature vectors' storage is reused
   event.symbol = symbol;
+  event.first_symbol = -1;
+  event.is_stop = false;
   event.stamp = stamp;
   const double now = stamp.seconds();
   if (features != nullptr) {
@@ -292,29 +302,28 @@ EstimateRecord RecognitionGroup::spot(int symbol, const Eigen::VectorXd* feature
   trace::mark(trace::kScored);
   ++length_;
 
-  std::vector<const registry::ScoringSession*> sessions;
-  std::vector<const std::string*> names;
-  const auto view = spotter_->leading();
-  if (view.has_value()) {
+  estimate_sessions_.clear();
+  estimate_names_.clear();
+  const Spotter::View* view = spotter_->leading();
+  if (view != nullptr) {
     for (std::size_t i = 0; i < view->sessions.size(); ++i) {
       if (view->sessions[i] == nullptr) continue;
-      sessions.push_back(view->sessions[i]);
-      names.push_back(&spotter_->models()[i]->name());
+      estimate_sessions_.push_back(view->sessions[i]);
+      estimate_names_.push_back(&spotter_->models()[i]->name());
     }
   }
-  latest_ = make_estimate(sessions, names, symbol, stamp, frame_id, agent_id);
-  if (view.has_value()) {
-    latest_->t = static_cast<std::uint32_t>(view->length);
-    latest_->hypothesis = view->id;
+  fill_estimate(latest_, symbol, stamp, frame_id, agent_id);
+  has_latest_ = true;
+  if (view != nullptr) {
+    latest_.t = static_cast<std::uint32_t>(view->length);
+    latest_.hypothesis = view->id;
   }
-  return *latest_;
+  return latest_;
 }
 
-EstimateRecord RecognitionGroup::make_estimate(
-    const std::vector<const registry::ScoringSession*>& sessions,
-    const std::vector<const std::string*>& names, int symbol, const Stamp& stamp,
-    const std::string& frame_id, std::uint64_t agent_id) const {
-  EstimateRecord estimate;
+void RecognitionGroup::fill_estimate(EstimateRecord& estimate, int symbol, const Stamp& stamp,
+                                     const std::string& frame_id, std::uint64_t agent_id) {
+  const std::vector<const registry::ScoringSession*>& sessions = estimate_sessions_;
   estimate.stamp = stamp;
   estimate.frame_id = frame_id;
   estimate.agent_id = agent_id;
@@ -322,39 +331,38 @@ EstimateRecord RecognitionGroup::make_estimate(
   estimate.episode = episode_;
   estimate.t = static_cast<std::uint32_t>(length_);
   estimate.symbol = symbol >= 0 ? static_cast<std::uint32_t>(symbol) : kNoSymbol;
+  estimate.hypothesis = 0;
 
-  std::vector<const registry::Score*> scores;
-  scores.reserve(sessions.size());
-  for (const auto* session : sessions) scores.push_back(&session->current());
-  std::vector<double> log_p;
-  log_p.reserve(scores.size());
-  for (const auto* score : scores) log_p.push_back(score->log_p);
-  const std::vector<double> posterior = exclusive_posterior(log_p);
-  const int best = most_likely(posterior);
+  const std::size_t n = sessions.size();
+  log_p_scratch_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) log_p_scratch_[i] = sessions[i]->current().log_p;
+  posterior_scratch_.resize(n);
+  exclusive_posterior(log_p_scratch_.data(), n, posterior_scratch_.data());
+  const int best = most_likely(posterior_scratch_.data(), n);
 
-  estimate.scores.reserve(scores.size());
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    const registry::Score& score = *scores[i];
-    ModelScoreRecord record;
-    record.model = *names[i];
+  estimate.scores.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const registry::Score& score = sessions[i]->current();
+    ModelScoreRecord& record = estimate.scores[i];
+    record.model = *estimate_names_[i];
     record.log_p = score.log_p;
-    record.posterior = posterior[i];
+    record.posterior = posterior_scratch_[i];
     record.likelihood = score.likelihood;
     record.fraction = score.fraction;
     record.occurring = score.occurring;
     record.normalizer_exact = score.likelihood_exact;
-    estimate.scores.push_back(std::move(record));
   }
   if (best >= 0) {
-    estimate.most_likely = estimate.scores[static_cast<std::size_t>(best)].model;
-    estimate.most_likely_fraction = scores[static_cast<std::size_t>(best)]->fraction;
-    sessions[static_cast<std::size_t>(best)]->predict_next_symbol(
-        estimate.next_symbol_probabilities);
+    const auto b = static_cast<std::size_t>(best);
+    estimate.most_likely = estimate.scores[b].model;
+    estimate.most_likely_fraction = sessions[b]->current().fraction;
+    sessions[b]->predict_next_symbol(estimate.next_symbol_probabilities);
   } else {
+    estimate.most_likely.clear();
+    estimate.most_likely_fraction = 0.0;
     estimate.next_symbol_probabilities.assign(static_cast<std::size_t>(std::max(num_symbols_, 0)),
                                               0.0);
   }
-  return estimate;
 }
 
 }  // namespace augur::server

@@ -16,6 +16,16 @@
 
 namespace augur::server {
 
+/// A run of estimates held by their producer (std::span's role; the project is C++17).
+struct EstimateSpan {
+  const EstimateRecord* first = nullptr;
+  std::size_t count = 0;
+  const EstimateRecord* begin() const { return first; }
+  const EstimateRecord* end() const { return first + count; }
+  std::size_t size() const { return count; }
+  bool empty() const { return count == 0; }
+};
+
 /// The recognisers of one agent for one encoder key: a scoring session per model, the episode
 /// they belong to, and (for track-fed encoders) the agent's encoder state.
 ///
@@ -67,7 +77,8 @@ class RecognitionGroup {
   std::vector<DetectionRecord> take_detections() { return std::move(detections_); }
   /// Ends the instances under way (the agent is dropped); they wait in take_detections().
   void close();
-  const std::optional<EstimateRecord>& latest() const { return latest_; }
+  /// The estimate of the last event, or nullptr before the first event of this episode.
+  const EstimateRecord* latest() const { return has_latest_ ? &latest_ : nullptr; }
 
   /// Applies a new catalogue (see the class comment). Cheap when the revision is unchanged.
   /// Returns how many of the agent's model sessions ended because their model is no longer in
@@ -78,16 +89,18 @@ class RecognitionGroup {
   void restart(const registry::Catalog& catalog, bool reset_encoder);
 
   /// Encodes one track sample (symbol or feature encoder groups) or hands it to raw-sample
-  /// plugins, and returns the estimates of the events it completed (usually none).
-  std::vector<EstimateRecord> observe_sample(const TrackSample& sample, const Stamp& stamp,
-                                             const std::string& frame_id, std::uint64_t agent_id,
-                                             const EpisodePolicy& policy,
-                                             const registry::Catalog& catalog,
-                                             std::uint64_t& scoring_failures);
-  /// Scores one symbol. @pre 0 <= symbol < num_symbols().
-  EstimateRecord observe_symbol(int symbol, const Stamp& stamp, const std::string& frame_id,
-                                std::uint64_t agent_id, const EpisodePolicy& policy,
-                                const registry::Catalog& catalog, std::uint64_t& scoring_failures);
+  /// plugins, and returns the estimates of the events it completed (usually none). They are the
+  /// group's own buffers, valid until its next call.
+  EstimateSpan observe_sample(const TrackSample& sample, const Stamp& stamp,
+                              const std::string& frame_id, std::uint64_t agent_id,
+                              const EpisodePolicy& policy, const registry::Catalog& catalog,
+                              std::uint64_t& scoring_failures);
+  /// Scores one symbol and returns its estimate (latest(), valid until the group's next call).
+  /// @pre 0 <= symbol < num_symbols().
+  const EstimateRecord& observe_symbol(int symbol, const Stamp& stamp, const std::string& frame_id,
+                                       std::uint64_t agent_id, const EpisodePolicy& policy,
+                                       const registry::Catalog& catalog,
+                                       std::uint64_t& scoring_failures);
 
  private:
   struct Scored {
@@ -97,24 +110,23 @@ class RecognitionGroup {
   /// One event in the episodes mode: `feed` adds it to a session (a symbol, or a feature vector
   /// with symbol -1); the episode rules, the history and the estimate are the same for both.
   template <class Feed>
-  EstimateRecord score_event(const Feed& feed, int symbol, const Stamp& stamp,
-                             const std::string& frame_id, std::uint64_t agent_id,
-                             const EpisodePolicy& policy, const registry::Catalog& catalog,
-                             std::uint64_t& scoring_failures);
+  const EstimateRecord& score_event(const Feed& feed, int symbol, const Stamp& stamp,
+                                    const std::string& frame_id, std::uint64_t agent_id,
+                                    const EpisodePolicy& policy, const registry::Catalog& catalog,
+                                    std::uint64_t& scoring_failures);
   /// Sessions for `models`, dropping (and counting) any that fails to create.
   void open_sessions(const std::vector<std::shared_ptr<const registry::Model>>& models,
                      bool replay_history);
-  /// The estimate of `sessions`' current scores (and the prediction of the most likely).
-  EstimateRecord make_estimate(const std::vector<const registry::ScoringSession*>& sessions,
-                               const std::vector<const std::string*>& names, int symbol,
-                               const Stamp& stamp, const std::string& frame_id,
-                               std::uint64_t agent_id) const;
+  /// Writes into `estimate` (every field, reusing its storage) the current scores of
+  /// estimate_sessions_, named by estimate_names_, and the prediction of the most likely.
+  void fill_estimate(EstimateRecord& estimate, int symbol, const Stamp& stamp,
+                     const std::string& frame_id, std::uint64_t agent_id);
   /// One event in the continuous mode: the spotter's detections and the leading estimate. A
   /// feature encoder's event has `features` (and symbol -1); a symbol event has nullptr.
-  EstimateRecord spot(int symbol, const Eigen::VectorXd* features,
-                      const std::optional<EventTiming>& timing, const Stamp& stamp,
-                      const std::string& frame_id, std::uint64_t agent_id,
-                      std::uint64_t& scoring_failures);
+  const EstimateRecord& spot(int symbol, const Eigen::VectorXd* features,
+                             const std::optional<EventTiming>& timing, const Stamp& stamp,
+                             const std::string& frame_id, std::uint64_t agent_id,
+                             std::uint64_t& scoring_failures);
   void open_spotter(const registry::Catalog& catalog);
   double longest_expected_length() const;
 
@@ -132,7 +144,15 @@ class RecognitionGroup {
   std::vector<int> history_;
   bool history_complete_ = true;
   std::uint64_t pending_failures_ = 0;
-  std::optional<EstimateRecord> latest_;
+  EstimateRecord latest_;  ///< valid while has_latest_; its storage is reused by every event
+  bool has_latest_ = false;
+  // Buffers of the estimates, reused from event to event so that an event allocates nothing.
+  std::vector<const registry::ScoringSession*> estimate_sessions_;
+  std::vector<const std::string*> estimate_names_;
+  std::vector<double> log_p_scratch_;
+  std::vector<double> posterior_scratch_;
+  std::vector<EstimateRecord> raw_estimates_;  ///< raw-sample plugins: the last sample's events
+  SpotEvent spot_event_;
   // Continuous mode (recognition_.continuous() and not raw).
   RecognitionPolicy recognition_;
   double max_length_factor_ = 0.0;

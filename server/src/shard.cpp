@@ -335,7 +335,7 @@ std::optional<nlohmann::json> Shard::latest_estimates(std::uint64_t agent_id) co
   if (it == agents_.end()) return std::nullopt;
   nlohmann::json estimates = nlohmann::json::array();
   for (const auto& group : it->second.groups) {
-    if (group.latest().has_value()) estimates.push_back(to_json(*group.latest()));
+    if (const EstimateRecord* latest = group.latest()) estimates.push_back(to_json(*latest));
   }
   return estimates;
 }
@@ -362,7 +362,7 @@ nlohmann::json Shard::list_agents() const {
           {{"encoder", group.encoder_name()},
            {"episode", group.episode()},
            {"t", group.length()},
-           {"most_likely", group.latest().has_value() ? group.latest()->most_likely : ""}});
+           {"most_likely", group.latest() != nullptr ? group.latest()->most_likely : ""}});
     }
     agents.push_back({{"agent_id", agent_id}, {"encoders", encoders}});
   }

@@ -132,12 +132,14 @@ double Spotter::llr(const Hypothesis& h, std::size_t model) const {
   return s->log_p - h.filler_log_p;
 }
 
-std::vector<double> Spotter::posteriors(const Hypothesis& h) const {
-  std::vector<double> log_p(models_.size(), kNegInf);
+const double* Spotter::posteriors(const Hypothesis& h) const {
+  log_p_scratch_.assign(models_.size(), kNegInf);
   for (std::size_t i = 0; i < models_.size(); ++i) {
-    if (const registry::Score* s = score(h, i)) log_p[i] = s->log_p;
+    if (const registry::Score* s = score(h, i)) log_p_scratch_[i] = s->log_p;
   }
-  return exclusive_posterior(log_p);
+  posterior_scratch_.resize(models_.size());
+  exclusive_posterior(log_p_scratch_.data(), models_.size(), posterior_scratch_.data());
+  return posterior_scratch_.data();
 }
 
 double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
@@ -145,7 +147,7 @@ double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
 }
 
 bool Spotter::most_likely_on(const Hypothesis& h, std::size_t model) const {
-  return most_likely(posteriors(h)) == static_cast<int>(model);
+  return most_likely(posteriors(h), models_.size()) == static_cast<int>(model);
 }
 
 Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
@@ -398,7 +400,8 @@ void Spotter::start_instances(const SpotEvent& event, std::vector<DetectionRecor
 
 void Spotter::confirm_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections) {
   // Started instances that are complete and strong enough are confirmed, the strongest first.
-  std::vector<std::pair<double, std::size_t>> candidates;
+  std::vector<std::pair<double, std::size_t>>& candidates = candidates_;
+  candidates.clear();
   for (std::size_t i = 0; i < models_.size(); ++i) {
     const Instance& instance = instances_[i];
     if (!instance.active || instance.confirmed) continue;
@@ -499,7 +502,7 @@ void Spotter::close(std::vector<DetectionRecord>& detections) {
   after_stop_ = false;
 }
 
-std::optional<Spotter::View> Spotter::leading() const {
+const Spotter::View* Spotter::leading() {
   const Hypothesis* lead = nullptr;
   double lead_llr = kNegInf;
   bool lead_confirmed = false;
@@ -525,15 +528,17 @@ std::optional<Spotter::View> Spotter::leading() const {
       }
     }
   }
-  if (lead == nullptr) return std::nullopt;
-  View view;
+  if (lead == nullptr) return nullptr;
+  View& view = lead_view_;  // its storage is reused from event to event
   view.id = lead->id;
   view.length = lead->length;
+  view.scores.clear();
+  view.sessions.clear();
   for (std::size_t i = 0; i < models_.size(); ++i) {
     view.scores.push_back(score(*lead, i));
     view.sessions.push_back(lead->sessions[i].get());
   }
-  return view;
+  return &view;
 }
 
 }  // namespace augur::server

@@ -7,7 +7,7 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
-#include <optional>
+#include <utility>
 #include <vector>
 
 #include "augur/registry/registry.hpp"
@@ -79,14 +79,14 @@ class Spotter {
   /// else the one that explains the stream best (highest LLR of any model); nullptr before the
   /// first. Its scores and sessions are in models() order (nullptr for a dropped session); the
   /// sessions form their prediction on demand (registry::Prediction::on_demand), so read it from
-  /// them, not from the scores.
+  /// them, not from the scores. The view is the spotter's own, valid until its next call.
   struct View {
     std::uint64_t id = 0;
     std::size_t length = 0;
     std::vector<const registry::Score*> scores;
     std::vector<const registry::ScoringSession*> sessions;
   };
-  std::optional<View> leading() const;
+  const View* leading();
   std::size_t num_hypotheses() const { return hypotheses_.size(); }
 
  private:
@@ -129,7 +129,9 @@ class Spotter {
   Hypothesis* find(std::uint64_t id);
   const Hypothesis* find(std::uint64_t id) const;
   double llr(const Hypothesis& h, std::size_t model) const;
-  std::vector<double> posteriors(const Hypothesis& h) const;
+  /// The exclusive posterior of every model on the hypothesis, in models() order: a view of
+  /// posterior_scratch_, valid until the next call.
+  const double* posteriors(const Hypothesis& h) const;
   double posterior(const Hypothesis& h, std::size_t model) const;
   /// True when the model has the highest exclusive posterior on the hypothesis.
   bool most_likely_on(const Hypothesis& h, std::size_t model) const;
@@ -178,6 +180,11 @@ class Spotter {
   std::vector<Hypothesis> hypotheses_;  ///< oldest first
   std::vector<Hypothesis> spare_;       ///< retired, their storage and reusable sessions kept
   std::vector<Instance> instances_;     ///< per model
+  // Buffers reused from event to event, so that scoring an event allocates nothing.
+  mutable std::vector<double> log_p_scratch_;               ///< posteriors(): log P per model
+  mutable std::vector<double> posterior_scratch_;           ///< posteriors(): the result
+  std::vector<std::pair<double, std::size_t>> candidates_;  ///< confirm_instances()
+  View lead_view_;                                          ///< leading()
   std::uint64_t next_id_ = 1;
   Stamp last_stamp_;
   bool after_stop_ = false;

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <memory>
 #include <string>
 #include <vector>
@@ -15,9 +16,14 @@ namespace augur {
 /// Exclusive posterior P(λ_i | O) = P(O|λ_i) / Σ_j P(O|λ_j), computed in log space (log-sum-exp).
 /// Entries with log P = -inf get 0; when every entry is -inf all posteriors are 0.
 std::vector<double> exclusive_posterior(const std::vector<double>& log_p);
+/// The same posteriors, bit for bit, written into posterior[0..n) without allocating (the
+/// per-event form for callers that keep their own buffers).
+void exclusive_posterior(const double* log_p, std::size_t n, double* posterior);
 
 /// Index of the largest posterior (lowest index on ties), or -1 when all are 0.
 int most_likely(const std::vector<double>& posterior);
+/// The same for posterior[0..n).
+int most_likely(const double* posterior, std::size_t n);
 
 /// The paper's non-exclusive likelihood
 ///   L_i(t) = P(O_1..t | λ_i) / max_O' P(O'_1..t | λ_i) · min(t, T_i) / T_i.
