@@ -43,6 +43,7 @@ void Shard::handle(ShardMessage& message, SteadyTime now) {
 void Shard::apply_catalog(registry::Snapshot snapshot) {
   if (snapshot == nullptr) return;
   catalog_ = std::move(snapshot);
+  ++catalog_generation_;
   encoders_.clear();
   for (const auto& key : catalog_->encoder_keys()) {
     EncoderInfo info;
@@ -58,52 +59,26 @@ void Shard::apply_catalog(registry::Snapshot snapshot) {
   // Every agent catches up now, so that a model deleted from the directory ends its sessions
   // at once (counted in sessions_ended, "model_removed") and what it had under way is published
   // as ended, also for agents that send nothing more.
-  for (auto& [agent_id, agent] : agents_) {
+  for (AgentSlot slot = agents_.most_recent(); slot != agents_.kNone; slot = agents_.older(slot)) {
+    Agent& agent = agents_.value(slot);
     sync_groups(agent);
-    publish_detections(agent, agent_id);
+    publish_detections(agent, agents_.id(slot));
   }
 }
 
-std::uint64_t Shard::eviction_victim(std::uint64_t source) const {
-  const auto own = sources_.find(source);
-  const std::list<std::uint64_t>* largest = own != sources_.end() ? &own->second : nullptr;
-  for (const auto& [other, agents] : sources_) {
-    if (largest == nullptr || agents.size() > largest->size()) largest = &agents;
-  }
-  return largest->back();
-}
-
-Shard::Agent& Shard::touch(std::uint64_t agent_id, SteadyTime now, std::uint64_t source) {
-  auto it = agents_.find(agent_id);
-  if (it != agents_.end()) {
-    Agent& agent = it->second;
-    lru_.splice(lru_.begin(), lru_, agent.lru);
-    if (agent.source == source) {
-      auto& list = sources_.at(source);
-      list.splice(list.begin(), list, agent.source_lru);
-    } else {
-      auto& old_list = sources_.at(agent.source);
-      old_list.erase(agent.source_lru);
-      if (old_list.empty()) sources_.erase(agent.source);
-      auto& list = sources_[source];
-      list.push_front(agent_id);
-      agent.source = source;
-      agent.source_lru = list.begin();
-    }
+Shard::Agent& Shard::touch(AgentSlot slot, std::uint64_t agent_id, SteadyTime now,
+                           std::uint64_t source) {
+  if (slot != agents_.kNone) {
+    agents_.touch(slot, source);
+    Agent& agent = agents_.value(slot);
     agent.last_seen = now;
     return agent;
   }
   while (agents_.size() >= max_agents_ && !agents_.empty()) {
-    drop_agent(eviction_victim(source));
+    drop_agent(agents_.eviction_victim(source));
     ShardCounters::bump(counters_.agents_evicted);
   }
-  lru_.push_front(agent_id);
-  auto& list = sources_[source];
-  list.push_front(agent_id);
-  Agent& agent = agents_[agent_id];
-  agent.lru = lru_.begin();
-  agent.source = source;
-  agent.source_lru = list.begin();
+  Agent& agent = agents_.value(agents_.insert(agent_id, source));
   agent.last_seen = now;
   agent.revision = catalog_->revision;
   return agent;
@@ -165,16 +140,11 @@ void Shard::publish_detections(Agent& agent, std::uint64_t agent_id) {
   for (auto& group : agent.groups) publish_detections(group, agent_id);
 }
 
-void Shard::drop_agent(std::uint64_t agent_id) {
-  const auto it = agents_.find(agent_id);
-  if (it == agents_.end()) return;
-  for (auto& group : it->second.groups) group.close();  // what is under way ends, and says so
-  publish_detections(it->second, agent_id);
-  lru_.erase(it->second.lru);
-  auto& list = sources_.at(it->second.source);
-  list.erase(it->second.source_lru);
-  if (list.empty()) sources_.erase(it->second.source);
-  agents_.erase(it);
+void Shard::drop_agent(AgentSlot slot) {
+  Agent& agent = agents_.value(slot);
+  for (auto& group : agent.groups) group.close();  // what is under way ends, and says so
+  publish_detections(agent, agents_.id(slot));
+  agents_.erase(slot);
 }
 
 void Shard::publish(const EstimateRecord& estimate) {
@@ -199,18 +169,22 @@ void Shard::handle_track(const TrackInput& track, SteadyTime now) {
     return;
   }
   const double t = track.stamp.seconds();
-  const bool known = agents_.count(track.agent_id) > 0;
-  if (known) {
-    const Agent& existing = agents_.at(track.agent_id);
+  const AgentSlot slot = agents_.find(track.agent_id);  // the one lookup of this track
+  if (slot != agents_.kNone) {
+    const Agent& existing = agents_.value(slot);
     if (existing.has_track_stamp && t < existing.last_track_stamp) {
       counters_.add(Rejection::timestamp_backwards);
       return;
     }
   }
-  Agent& agent = touch(track.agent_id, now, track.source);
+  Agent& agent = touch(slot, track.agent_id, now, track.source);
   sync_groups(agent);
-  for (const auto& info : encoders_) {
-    if (info.track_fed) group_for(agent, info);
+  if (agent.track_groups_generation != catalog_generation_) {
+    // Groups go only when the catalogue changes (sync_groups), so once per catalogue is enough.
+    for (const auto& info : encoders_) {
+      if (info.track_fed) group_for(agent, info);
+    }
+    agent.track_groups_generation = catalog_generation_;
   }
   if (agent.has_track_stamp && t - agent.last_track_stamp > policy_.track_lost_timeout_s) {
     restart_all(agent, true);  // the track was lost and found again
@@ -275,9 +249,9 @@ void Shard::handle_observation(const ObservationInput& observation, SteadyTime n
     return;
   }
   const double t = observation.stamp.seconds();
-  const auto existing = agents_.find(observation.agent_id);
-  if (existing != agents_.end()) {
-    for (const auto& state : existing->second.channels) {
+  const AgentSlot slot = agents_.find(observation.agent_id);
+  if (slot != agents_.kNone) {
+    for (const auto& state : agents_.value(slot).channels) {
       if (state.channel != observation.channel) continue;
       if (state.has_stamp && t < state.last_stamp) {
         counters_.add(Rejection::timestamp_backwards);
@@ -289,7 +263,7 @@ void Shard::handle_observation(const ObservationInput& observation, SteadyTime n
       }
     }
   }
-  Agent& agent = touch(observation.agent_id, now, observation.source);
+  Agent& agent = touch(slot, observation.agent_id, now, observation.source);
   sync_groups(agent);
   ChannelState* state = nullptr;
   for (auto& candidate : agent.channels) {
@@ -321,29 +295,29 @@ void Shard::handle_observation(const ObservationInput& observation, SteadyTime n
 }
 
 void Shard::expire_idle(SteadyTime now) {
-  while (!lru_.empty()) {
-    const auto it = agents_.find(lru_.back());
-    if (it == agents_.end() || now - it->second.last_seen <= idle_timeout_) break;
-    drop_agent(lru_.back());
+  while (!agents_.empty()) {
+    const AgentSlot oldest = agents_.least_recent();
+    if (now - agents_.value(oldest).last_seen <= idle_timeout_) break;
+    drop_agent(oldest);
     ShardCounters::bump(counters_.agents_expired);
   }
   counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
 }
 
 std::optional<nlohmann::json> Shard::latest_estimates(std::uint64_t agent_id) const {
-  const auto it = agents_.find(agent_id);
-  if (it == agents_.end()) return std::nullopt;
+  const AgentSlot slot = agents_.find(agent_id);
+  if (slot == agents_.kNone) return std::nullopt;
   nlohmann::json estimates = nlohmann::json::array();
-  for (const auto& group : it->second.groups) {
+  for (const auto& group : agents_.value(slot).groups) {
     if (const EstimateRecord* latest = group.latest()) estimates.push_back(to_json(*latest));
   }
   return estimates;
 }
 
 std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
-  const auto it = agents_.find(agent_id);
-  if (it == agents_.end()) return std::nullopt;
-  Agent& agent = it->second;
+  const AgentSlot slot = agents_.find(agent_id);
+  if (slot == agents_.kNone) return std::nullopt;
+  Agent& agent = agents_.value(slot);
   sync_groups(agent);
   restart_all(agent, true);
   publish_detections(agent, agent_id);
@@ -355,7 +329,10 @@ std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
 
 nlohmann::json Shard::list_agents() const {
   nlohmann::json agents = nlohmann::json::array();
-  for (const auto& [agent_id, agent] : agents_) {
+  // Most recently seen first.
+  for (AgentSlot slot = agents_.most_recent(); slot != agents_.kNone; slot = agents_.older(slot)) {
+    const Agent& agent = agents_.value(slot);
+    const std::uint64_t agent_id = agents_.id(slot);
     nlohmann::json encoders = nlohmann::json::array();
     for (const auto& group : agent.groups) {
       encoders.push_back(

@@ -4,15 +4,14 @@
 #include <chrono>
 #include <cstdint>
 #include <functional>
-#include <list>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <variant>
 #include <vector>
 
+#include "agent_table.hpp"
 #include "augur/registry/registry.hpp"
 #include "config.hpp"
 #include "counters.hpp"
@@ -107,12 +106,11 @@ class Shard {
     double last_stamp = 0.0;
   };
   struct Agent {
-    std::list<std::uint64_t>::iterator lru;
-    std::uint64_t source = 0;
-    std::list<std::uint64_t>::iterator source_lru;  // in sources_[source]
     SteadyTime last_seen;
     std::vector<RecognitionGroup> groups;
     std::uint64_t revision = 0;
+    /// catalog_generation_ when the agent last got a group for every track-fed encoder.
+    std::uint64_t track_groups_generation = 0;
     bool has_track_stamp = false;
     double last_track_stamp = 0.0;
     bool standing = false;
@@ -132,17 +130,18 @@ class Shard {
   void apply_catalog(registry::Snapshot snapshot);
   void handle_track(const TrackInput& track, SteadyTime now);
   void handle_observation(const ObservationInput& observation, SteadyTime now);
-  Agent& touch(std::uint64_t agent_id, SteadyTime now, std::uint64_t source);
-  /// The agent to evict for a new one from `source`: the least recently seen of the source with
-  /// the most agents.
-  std::uint64_t eviction_victim(std::uint64_t source) const;
+  using AgentSlot = AgentTable<Agent>::Slot;
+  /// The agent in `slot` (found by the caller's one lookup), seen now from `source`; for
+  /// AgentTable::kNone a new agent `agent_id`, made room for by eviction (the least recently
+  /// seen agent of the source with the most agents, AgentTable::eviction_victim).
+  Agent& touch(AgentSlot slot, std::uint64_t agent_id, SteadyTime now, std::uint64_t source);
   void sync_groups(Agent& agent);
   RecognitionGroup& group_for(Agent& agent, const EncoderInfo& info);
   void restart_all(Agent& agent, bool reset_encoders);
   void publish_detections(RecognitionGroup& group, std::uint64_t agent_id);
   void publish_detections(Agent& agent, std::uint64_t agent_id);
   /// Forgets the agent, first ending (and publishing) the instances under way.
-  void drop_agent(std::uint64_t agent_id);
+  void drop_agent(AgentSlot slot);
   void publish(const EstimateRecord& estimate);
   void count_failures(std::uint64_t failures);
 
@@ -154,10 +153,9 @@ class Shard {
   ShardCounters& counters_;
   registry::Snapshot catalog_;
   std::vector<EncoderInfo> encoders_;
-  std::unordered_map<std::uint64_t, Agent> agents_;
-  std::list<std::uint64_t> lru_;  // front = most recently seen
-  /// Each source's agents, front = most recently seen; no empty lists.
-  std::unordered_map<std::uint64_t, std::list<std::uint64_t>> sources_;
+  std::uint64_t catalog_generation_ = 1;  ///< counts apply_catalog() calls (Agent's groups)
+  /// The agents, least recently seen overall and per source (eviction and idle expiry).
+  AgentTable<Agent> agents_;
 };
 
 }  // namespace augur::server

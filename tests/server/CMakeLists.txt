@@ -8,6 +8,7 @@ include(GoogleTest)
 set_property(DIRECTORY APPEND PROPERTY LABELS server)
 
 add_executable(augur_server_unit_test
+  agent_table_test.cpp
   config_test.cpp
   ros2_msgs_match_idl_test.cpp
   spotter_test.cpp
