@@ -124,19 +124,22 @@ const registry::Score* Spotter::score(const Hypothesis& h, std::size_t model) co
   return h.sessions[model] != nullptr ? &h.sessions[model]->current() : nullptr;
 }
 
+double Spotter::log_p(const Hypothesis& h, std::size_t model) const {
+  return h.sessions[model] != nullptr ? h.sessions[model]->current_log_p() : kNegInf;
+}
+
 double Spotter::llr(const Hypothesis& h, std::size_t model) const {
-  const registry::Score* s = score(h, model);
+  // log P alone: most hypotheses' L_i is never read, so it is not formed (add_symbol()).
+  const double value = log_p(h, model);
   // An impossible instance stays -inf even where the filler is -inf too (a feature vector some
   // 1e150 standard deviations from every mean), never NaN.
-  if (s == nullptr || s->log_p == kNegInf) return kNegInf;
-  return s->log_p - h.filler_log_p;
+  if (value == kNegInf) return kNegInf;
+  return value - h.filler_log_p;
 }
 
 const double* Spotter::posteriors(const Hypothesis& h) const {
-  log_p_scratch_.assign(models_.size(), kNegInf);
-  for (std::size_t i = 0; i < models_.size(); ++i) {
-    if (const registry::Score* s = score(h, i)) log_p_scratch_[i] = s->log_p;
-  }
+  log_p_scratch_.resize(models_.size());
+  for (std::size_t i = 0; i < models_.size(); ++i) log_p_scratch_[i] = log_p(h, i);
   posterior_scratch_.resize(models_.size());
   exclusive_posterior(log_p_scratch_.data(), models_.size(), posterior_scratch_.data());
   return posterior_scratch_.data();
@@ -243,7 +246,7 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
         session->observe_features(event.first_features.data(),
                                   static_cast<std::size_t>(event.first_features.size()));
       } else {
-        session->observe(event.first_symbol);
+        session->add_symbol(event.first_symbol);  // its score is formed where it is read
       }
     } catch (const std::exception&) {
       session.reset();  // a plugin that cannot score is left out of this hypothesis
@@ -324,7 +327,7 @@ void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
           session->observe_features(event.features.data(),
                                     static_cast<std::size_t>(event.features.size()));
         } else {
-          session->observe(event.symbol);
+          session->add_symbol(event.symbol);  // its score is formed where it is read
         }
       } catch (const std::exception&) {
         session.reset();
@@ -433,7 +436,7 @@ void Spotter::prune() {
     if (attached(h.id)) return false;
     if (h.length > max_length_) return true;
     return std::none_of(h.sessions.begin(), h.sessions.end(), [](const auto& session) {
-      return session != nullptr && !std::isinf(session->current().log_p);
+      return session != nullptr && !std::isinf(session->current_log_p());
     });
   };
   // Keeps the order of those that stay (oldest first), as std::remove_if would.

@@ -128,6 +128,8 @@ class Spotter {
 
   Hypothesis* find(std::uint64_t id);
   const Hypothesis* find(std::uint64_t id) const;
+  /// log P of the model's session on the hypothesis; -inf without a session.
+  double log_p(const Hypothesis& h, std::size_t model) const;
   double llr(const Hypothesis& h, std::size_t model) const;
   /// The exclusive posterior of every model on the hypothesis, in models() order: a view of
   /// posterior_scratch_, valid until the next call.

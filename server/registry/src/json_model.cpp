@@ -47,8 +47,29 @@ class JsonSession final : public ScoringSession {
   const Score& observe(int symbol) override {
     const double log_p = filter_.observe(symbol);  // throws std::out_of_range
     fill_score(score_, *behavior_, log_p, filter_.length(), symbol, 0.0);
+    log_p_due_ = score_due_ = false;
     fill_prediction();
     return score_;
+  }
+
+  void add_symbol(int symbol) override {
+    if (prediction_ != Prediction::on_demand) {
+      observe(symbol);  // the prediction is formed with every event anyway
+      return;
+    }
+    // observe()'s step without its log P and L_i, which wait until they are read: the filter's
+    // state is the same then, so are they.
+    filter_.add(symbol);  // throws std::out_of_range, changing nothing
+    due_symbol_ = symbol;
+    log_p_due_ = score_due_ = true;
+  }
+
+  double current_log_p() const override {
+    if (log_p_due_) {
+      score_.log_p = filter_.log_likelihood();
+      log_p_due_ = false;
+    }
+    return score_.log_p;
   }
 
   std::optional<Score> observe_sample(const TrackSample&) override {
@@ -61,12 +82,20 @@ class JsonSession final : public ScoringSession {
     std::vector<double> next = std::move(score_.next_symbol);  // keeps its storage
     score_ = Score{};
     score_.next_symbol = std::move(next);
+    log_p_due_ = score_due_ = false;
     fill_prediction();
   }
 
-  const Score& current() const override { return score_; }
+  const Score& current() const override {
+    if (score_due_) {
+      fill_score(score_, *behavior_, current_log_p(), filter_.length(), due_symbol_, 0.0);
+      score_due_ = false;
+    }
+    return score_;
+  }
 
   void set_prediction(Prediction prediction) override {
+    current();  // what add_symbol() left to form
     prediction_ = prediction;
     fill_prediction();
   }
@@ -94,7 +123,12 @@ class JsonSession final : public ScoringSession {
   std::shared_ptr<const BehaviorModel> behavior_;
   ForwardFilter filter_;
   Prediction prediction_ = Prediction::every_event;
-  Score score_;
+  // The score, formed when read after add_symbol() (current(), current_log_p()): one thread
+  // uses a session at a time, so the const readers may fill it in.
+  mutable Score score_;
+  mutable bool log_p_due_ = false;  ///< score_.log_p is not yet formed
+  mutable bool score_due_ = false;  ///< nor the rest of score_ (but next_symbol)
+  int due_symbol_ = -1;             ///< the symbol add_symbol() added
 };
 
 class JsonModel final : public Model {

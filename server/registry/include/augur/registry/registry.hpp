@@ -106,6 +106,10 @@ class ScoringSession {
   /// @throws std::logic_error when the model consumes raw samples (consumes_raw_samples());
   /// @throws augur::Error [augur.plugin.302] when a plugin reports an internal failure.
   virtual const Score& observe(int symbol) = 0;
+  /// Adds one observation symbol as observe() does, where the score may be formed only when it
+  /// is read (current(), current_log_p()), with the same values bit for bit: for callers that
+  /// read few of their sessions' scores (the spotter). Same exceptions as observe().
+  virtual void add_symbol(int symbol) { observe(symbol); }
 
   /// Adds one raw track sample (t in seconds, position in m, velocity in m/s). Returns the new
   /// score when the sample completed an event, nothing otherwise.
@@ -124,6 +128,8 @@ class ScoringSession {
 
   /// The score after the last event; length == 0 and next_symbol = prediction before any event.
   virtual const Score& current() const = 0;
+  /// current().log_p, which a session may give without forming the rest of the score.
+  virtual double current_log_p() const { return current().log_p; }
 
   /// Chooses when next_symbol is formed. Prediction::on_demand saves its cost on every event
   /// where few sessions' predictions are read (the spotter reads one entry of some, the whole
