@@ -155,13 +155,15 @@ int main(int argc, char** argv) {
   std::vector<Wanderer> wanderers;
   for (std::size_t a = 0; a < agents; ++a) wanderers.emplace_back(static_cast<unsigned>(a + 1));
   const auto frame_id = std::make_shared<const std::string>("map");
-  std::vector<augur::server::TrackInput> frame(agents);
+  augur::server::TrackBatch frame;
+  frame.tracks.resize(agents);
+  frame.frame_ids.push_back(frame_id);
   std::chrono::steady_clock::duration timed{};
   std::uint64_t events_before = 0;
   for (std::size_t f = 0; f < warm_up + frames; ++f) {
     if (f == warm_up) events_before = sink.estimates;
     for (std::size_t a = 0; a < agents; ++a) {
-      augur::server::TrackInput& track = frame[a];
+      augur::server::TrackInput& track = frame.tracks[a];
       track = augur::server::TrackInput{};
       track.agent_id = 100000 + a;
       if (traffic == "wander") {
@@ -172,7 +174,7 @@ int main(int argc, char** argv) {
         std::tie(track.vx, track.vy) = ingest_velocity(a, f);  // at x = y = 0, as that bench
       }
       track.stamp = augur::server::Stamp::from_seconds(5000.0 + f * kFrameStep);
-      track.frame_id = frame_id;
+      track.frame_id = frame_id.get();
     }
     augur::server::ShardMessage message = frame;
     const auto start = std::chrono::steady_clock::now();

@@ -79,13 +79,13 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::string text;
-  std::vector<augur::server::TrackInput> frame;
+  augur::server::TrackBatch frame;
   double frame_time = -1.0;
   const auto flush = [&] {
-    if (frame.empty()) return;
+    if (frame.tracks.empty()) return;
     augur::server::ShardMessage message = std::move(frame);
     shard.handle(message, now);
-    frame.clear();
+    frame = {};
   };
   while (std::getline(in, text)) {
     const auto line = nlohmann::json::parse(text);
@@ -100,7 +100,7 @@ int main(int argc, char** argv) {
     track.vx = line.at("vx").get<double>();
     track.vy = line.at("vy").get<double>();
     track.stamp = augur::server::Stamp::from_seconds(t);
-    frame.push_back(track);
+    frame.tracks.push_back(track);
   }
   flush();
   std::fprintf(stderr, "spot_replay: %llu estimates\n",

@@ -135,27 +135,34 @@ void take_all_serialized(dds_entity_t reader, const std::atomic<bool>& stop, con
   }
 }
 
-/// One batch's inputs per worker, posted to the workers together.
-template <class Input>
+/// The inputs of a batch for one worker: a TrackBatch's tracks, or the observations.
+std::vector<TrackInput>& inputs_of(TrackBatch& batch) {
+  return batch.tracks;
+}
+std::vector<ObservationInput>& inputs_of(std::vector<ObservationInput>& batch) {
+  return batch;
+}
+
+/// One take's inputs per worker, posted to the workers together.
+template <class Batch>
 class WorkerBuckets {
  public:
   explicit WorkerBuckets(WorkerPool& pool) : pool_(pool), buckets_(pool.size()) {}
-  std::vector<Input>& for_agent(std::uint64_t agent_id) {
-    return buckets_[pool_.shard_of(agent_id)];
-  }
+  Batch& for_agent(std::uint64_t agent_id) { return buckets_[pool_.shard_of(agent_id)]; }
   /// Room for `inputs` more, shared evenly (and a little more) per worker, growing
   /// geometrically: reserving just the share on every frame of a long take would copy the
   /// buckets once per frame.
   void reserve_more(std::size_t inputs) {
     const std::size_t share = inputs / buckets_.size() + inputs / 8 + 1;
     for (auto& bucket : buckets_) {
-      const std::size_t needed = bucket.size() + share;
-      if (needed > bucket.capacity()) bucket.reserve(std::max(needed, 2 * bucket.capacity()));
+      auto& inputs = inputs_of(bucket);
+      const std::size_t needed = inputs.size() + share;
+      if (needed > inputs.capacity()) inputs.reserve(std::max(needed, 2 * inputs.capacity()));
     }
   }
   void post() {
     for (std::size_t worker = 0; worker < buckets_.size(); ++worker) {
-      if (buckets_[worker].empty()) continue;
+      if (inputs_of(buckets_[worker]).empty()) continue;
       pool_.post(worker, std::move(buckets_[worker]));
       buckets_[worker] = {};
     }
@@ -163,7 +170,7 @@ class WorkerBuckets {
 
  private:
   WorkerPool& pool_;
-  std::vector<std::vector<Input>> buckets_;
+  std::vector<Batch> buckets_;
 };
 
 /// True when `participant` runs with DDS Security. Cyclone DDS 0.10 keeps the security settings
@@ -334,7 +341,7 @@ bool Daemon::admit_sample(std::uint32_t entries, const char* frame_id) {
 void Daemon::take_tracks(dds_entity_t reader) {
   // Serialized (dds_takecdr), read in place: only the five fields augurd scores are read, and
   // nothing is copied before the frame is admitted.
-  WorkerBuckets<TrackInput> buckets(*pool_);
+  WorkerBuckets<TrackBatch> buckets(*pool_);
   take_all_serialized(
       reader, stop_,
       [&](const unsigned char* bytes, std::size_t size, const dds_sample_info_t& info,
@@ -354,9 +361,10 @@ void Daemon::take_tracks(dds_entity_t reader) {
         buckets.reserve_more(frame->size());
         for (std::uint32_t k = 0; k < frame->size(); ++k) {
           const std::uint64_t agent_id = frame->agent_id(k);
-          buckets.for_agent(agent_id).push_back(TrackInput{agent_id, frame->x(k), frame->y(k),
-                                                           frame->vx(k), frame->vy(k), stamp,
-                                                           frame_id, slot, source});
+          buckets.for_agent(agent_id).add(
+              TrackInput{agent_id, frame->x(k), frame->y(k), frame->vx(k), frame->vy(k), stamp,
+                         nullptr, slot, source},
+              frame_id);
         }
         tracks_received_.fetch_add(frame->size(), std::memory_order_relaxed);
       },
@@ -367,7 +375,7 @@ void Daemon::take_tracks(dds_entity_t reader) {
 }
 
 void Daemon::take_observations(dds_entity_t reader) {
-  WorkerBuckets<ObservationInput> buckets(*pool_);
+  WorkerBuckets<std::vector<ObservationInput>> buckets(*pool_);
   take_all<dds::ObservationArray>(
       reader, stop_,
       [&](const dds::ObservationArray& batch, const dds_sample_info_t& info,

@@ -28,8 +28,8 @@ Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink&
       catalog_(std::make_shared<const registry::Catalog>()) {}
 
 void Shard::handle(ShardMessage& message, SteadyTime now) {
-  if (auto* tracks = std::get_if<std::vector<TrackInput>>(&message)) {
-    for (const auto& track : *tracks) handle_track(track, now);
+  if (auto* batch = std::get_if<TrackBatch>(&message)) {
+    for (const auto& track : batch->tracks) handle_track(track, now);
   } else if (auto* observations = std::get_if<std::vector<ObservationInput>>(&message)) {
     for (const auto& observation : *observations) handle_observation(observation, now);
   } else if (auto* update = std::get_if<CatalogUpdate>(&message)) {

@@ -27,9 +27,25 @@ struct TrackInput {
   std::uint64_t agent_id = 0;
   double x = 0, y = 0, vx = 0, vy = 0;
   Stamp stamp;
-  std::shared_ptr<const std::string> frame_id;
+  /// The frame's id, owned by the TrackBatch that carries the track (nullptr: "").
+  const std::string* frame_id = nullptr;
   std::uint32_t trace_slot = 0;  ///< latency trace record of its frame (0: not traced)
   std::uint64_t source = 0;      ///< the publishing participant or identity (Shard, "Limits")
+};
+
+/// Tracks for one shard and the frame ids they point to. The ids are held once per input
+/// sample and batch, not once per track: a reference count per track would be changed by the
+/// ingest thread and again by the worker, moving its cache line between them for every track.
+struct TrackBatch {
+  std::vector<TrackInput> tracks;
+  std::vector<std::shared_ptr<const std::string>> frame_ids;
+  /// Adds a track of the frame `frame_id` (held here unless it is the last one held).
+  void add(TrackInput track, const std::shared_ptr<const std::string>& frame_id) {
+    if (frame_id != nullptr && (frame_ids.empty() || frame_ids.back() != frame_id))
+      frame_ids.push_back(frame_id);
+    track.frame_id = frame_id.get();
+    tracks.push_back(track);
+  }
 };
 
 /// One pre-encoded observation.
@@ -53,8 +69,8 @@ struct CatalogUpdate {
   registry::Snapshot snapshot;
 };
 /// What a worker receives, in order. std::monostate asks the worker to stop.
-using ShardMessage = std::variant<std::monostate, std::vector<TrackInput>,
-                                  std::vector<ObservationInput>, CatalogUpdate, ShardTask>;
+using ShardMessage = std::variant<std::monostate, TrackBatch, std::vector<ObservationInput>,
+                                  CatalogUpdate, ShardTask>;
 
 /// The agents whose ids hash to this shard, and everything about them.
 ///

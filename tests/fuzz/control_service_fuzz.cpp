@@ -160,8 +160,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       sec += in.byte() % 3;
       const server::Stamp stamp{sec, 0};
       const double step = static_cast<double>(in.byte() % 8) - 3.5;
-      std::vector<server::TrackInput> tracks{
-          {agent, step * sec, -step * sec, step, -step, stamp, frame_id}};
+      server::TrackBatch tracks;
+      tracks.add({agent, step * sec, -step * sec, step, -step, stamp}, frame_id);
       pool.post(pool.shard_of(agent), std::move(tracks));
       std::vector<server::ObservationInput> observations{
           {agent, "t", static_cast<std::uint32_t>(in.byte() % 4), static_cast<std::uint64_t>(sec),

@@ -72,9 +72,10 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const std::uint64_t agent = in.byte() % 16;  // more ids than kMaxAgents: eviction is exercised
     const server::Stamp stamp{static_cast<std::int32_t>(in.u32() % 100), in.u32() % 1100000000u};
     if (op <= 2) {
-      std::vector<server::TrackInput> tracks(1 + in.byte() % 4);
-      for (auto& track : tracks) {
-        track = server::TrackInput{agent, number(in), number(in), number(in), number(in), stamp, frame_id};
+      server::TrackBatch tracks;
+      const std::size_t count = 1 + in.byte() % 4;
+      for (std::size_t k = 0; k < count; ++k) {
+        tracks.add(server::TrackInput{agent, number(in), number(in), number(in), number(in), stamp}, frame_id);
       }
       server::ShardMessage message = std::move(tracks);
       shard.handle(message, now);
