@@ -10,11 +10,7 @@
 namespace augur {
 
 ForwardFilter::ForwardFilter(const Hmm& hmm)
-    : tables_(hmm.tables()),
-      alpha_(hmm.num_states()),
-      scratch_(hmm.num_states()),
-      log_alpha_(hmm.num_states()),
-      log_terms_(hmm.num_states()) {
+    : tables_(hmm.tables()), alpha_(hmm.num_states()), scratch_(hmm.num_states()) {
   reset();
 }
 
@@ -55,7 +51,11 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
     }
     // Not in range: this step runs in log space, from α̂_{t-1} (normal numbers, so their logs are
     // exact to rounding: it came from a step in range, from exp of a log-space α̂ clearly in
-    // range, or is π).
+    // range, or is π). Most filters never get here, so the log-space buffers are made now.
+    if (log_alpha_.size() != n) {
+      log_alpha_.resize(n);
+      log_terms_.resize(n);
+    }
     if (length_ > 1) {
       for (int i = 0; i < n; ++i) {
         log_alpha_(i) =

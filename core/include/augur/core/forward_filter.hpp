@@ -114,8 +114,8 @@ class ForwardFilter {
   std::shared_ptr<const detail::ForwardTables> tables_;
   Eigen::VectorXd alpha_;
   Eigen::VectorXd scratch_;
-  Eigen::VectorXd log_alpha_;  ///< log α̂_t, while stepping in log space
-  Eigen::VectorXd log_terms_;  ///< scratch of the log-space step
+  Eigen::VectorXd log_alpha_;  ///< log α̂_t, while stepping in log space (empty before the first)
+  Eigen::VectorXd log_terms_;  ///< scratch of the log-space step (empty before the first)
   bool log_steps_ = false;     ///< the next step runs in log space
   std::size_t log_space_steps_ = 0;
   std::size_t length_ = 0;
