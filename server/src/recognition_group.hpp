@@ -75,6 +75,9 @@ class RecognitionGroup {
   }
   /// The detections made since the last call (agent_id and frame_id are the caller's to set).
   std::vector<DetectionRecord> take_detections() { return std::move(detections_); }
+  /// The same detections in place, for a caller that clears them when done (the vector keeps
+  /// its storage for the next event's).
+  std::vector<DetectionRecord>& pending_detections() { return detections_; }
   /// Ends the instances under way (the agent is dropped); they wait in take_detections().
   void close();
   /// The estimate of the last event, or nullptr before the first event of this episode.

@@ -123,11 +123,13 @@ void Shard::restart_all(Agent& agent, bool reset_encoders) {
 }
 
 void Shard::publish_detections(RecognitionGroup& group, std::uint64_t agent_id) {
-  for (auto& detection : group.take_detections()) {
+  std::vector<DetectionRecord>& detections = group.pending_detections();
+  for (auto& detection : detections) {
     detection.agent_id = agent_id;
     sink_.publish(detection);
     ShardCounters::bump(counters_.detections);
   }
+  detections.clear();
 }
 
 void Shard::publish_detections(Agent& agent, std::uint64_t agent_id) {
