@@ -124,20 +124,25 @@ const registry::Score* Spotter::score(const Hypothesis& h, std::size_t model) co
   return h.sessions[model] != nullptr ? &h.sessions[model]->current() : nullptr;
 }
 
-double Spotter::llr(const Hypothesis& h, std::size_t model) const {
-  const registry::Score* s = score(h, model);
-  // An impossible instance stays -inf even where the filler is -inf too (a feature vector some
-  // 1e150 standard deviations from every mean), never NaN.
-  if (s == nullptr || s->log_p == kNegInf) return kNegInf;
-  return s->log_p - h.filler_log_p;
+double Spotter::log_p(const Hypothesis& h, std::size_t model) const {
+  return h.sessions[model] != nullptr ? h.sessions[model]->current_log_p() : kNegInf;
 }
 
-std::vector<double> Spotter::posteriors(const Hypothesis& h) const {
-  std::vector<double> log_p(models_.size(), kNegInf);
-  for (std::size_t i = 0; i < models_.size(); ++i) {
-    if (const registry::Score* s = score(h, i)) log_p[i] = s->log_p;
-  }
-  return exclusive_posterior(log_p);
+double Spotter::llr(const Hypothesis& h, std::size_t model) const {
+  // log P alone: most hypotheses' L_i is never read, so it is not formed (add_symbol()).
+  const double value = log_p(h, model);
+  // An impossible instance stays -inf even where the filler is -inf too (a feature vector some
+  // 1e150 standard deviations from every mean), never NaN.
+  if (value == kNegInf) return kNegInf;
+  return value - h.filler_log_p;
+}
+
+const double* Spotter::posteriors(const Hypothesis& h) const {
+  log_p_scratch_.resize(models_.size());
+  for (std::size_t i = 0; i < models_.size(); ++i) log_p_scratch_[i] = log_p(h, i);
+  posterior_scratch_.resize(models_.size());
+  exclusive_posterior(log_p_scratch_.data(), models_.size(), posterior_scratch_.data());
+  return posterior_scratch_.data();
 }
 
 double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
@@ -145,7 +150,7 @@ double Spotter::posterior(const Hypothesis& h, std::size_t model) const {
 }
 
 bool Spotter::most_likely_on(const Hypothesis& h, std::size_t model) const {
-  return most_likely(posteriors(h)) == static_cast<int>(model);
+  return most_likely(posteriors(h), models_.size()) == static_cast<int>(model);
 }
 
 Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
@@ -241,7 +246,7 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
         session->observe_features(event.first_features.data(),
                                   static_cast<std::size_t>(event.first_features.size()));
       } else {
-        session->observe(event.first_symbol);
+        session->add_symbol(event.first_symbol);  // its score is formed where it is read
       }
     } catch (const std::exception&) {
       session.reset();  // a plugin that cannot score is left out of this hypothesis
@@ -322,7 +327,7 @@ void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
           session->observe_features(event.features.data(),
                                     static_cast<std::size_t>(event.features.size()));
         } else {
-          session->observe(event.symbol);
+          session->add_symbol(event.symbol);  // its score is formed where it is read
         }
       } catch (const std::exception&) {
         session.reset();
@@ -398,7 +403,8 @@ void Spotter::start_instances(const SpotEvent& event, std::vector<DetectionRecor
 
 void Spotter::confirm_instances(const SpotEvent& event, std::vector<DetectionRecord>& detections) {
   // Started instances that are complete and strong enough are confirmed, the strongest first.
-  std::vector<std::pair<double, std::size_t>> candidates;
+  std::vector<std::pair<double, std::size_t>>& candidates = candidates_;
+  candidates.clear();
   for (std::size_t i = 0; i < models_.size(); ++i) {
     const Instance& instance = instances_[i];
     if (!instance.active || instance.confirmed) continue;
@@ -430,7 +436,7 @@ void Spotter::prune() {
     if (attached(h.id)) return false;
     if (h.length > max_length_) return true;
     return std::none_of(h.sessions.begin(), h.sessions.end(), [](const auto& session) {
-      return session != nullptr && !std::isinf(session->current().log_p);
+      return session != nullptr && !std::isinf(session->current_log_p());
     });
   };
   // Keeps the order of those that stay (oldest first), as std::remove_if would.
@@ -499,7 +505,7 @@ void Spotter::close(std::vector<DetectionRecord>& detections) {
   after_stop_ = false;
 }
 
-std::optional<Spotter::View> Spotter::leading() const {
+const Spotter::View* Spotter::leading() {
   const Hypothesis* lead = nullptr;
   double lead_llr = kNegInf;
   bool lead_confirmed = false;
@@ -525,15 +531,17 @@ std::optional<Spotter::View> Spotter::leading() const {
       }
     }
   }
-  if (lead == nullptr) return std::nullopt;
-  View view;
+  if (lead == nullptr) return nullptr;
+  View& view = lead_view_;  // its storage is reused from event to event
   view.id = lead->id;
   view.length = lead->length;
+  view.scores.clear();
+  view.sessions.clear();
   for (std::size_t i = 0; i < models_.size(); ++i) {
     view.scores.push_back(score(*lead, i));
     view.sessions.push_back(lead->sessions[i].get());
   }
-  return view;
+  return &view;
 }
 
 }  // namespace augur::server
