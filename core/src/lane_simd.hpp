@@ -75,9 +75,12 @@ __attribute__((always_inline)) inline bool any(const typename Simd<kWidth>::Mask
 
 /// out = {columns[0][j], ..., columns[kWidth-1][j]}: state j's emission in kWidth lanes.
 /// (GCC 12 warns that `out` "may be used uninitialized" when this is inlined into an array
-/// element: a false positive, since the assignment writes every element.)
+/// element: a false positive, since the assignment writes every element. Clang has no such
+/// warning, and -Werror rejects an unknown one: the pragma is GCC's only.)
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 template <int kWidth>
 __attribute__((always_inline)) inline void gather(const double* const* columns, int j,
                                                   typename Simd<kWidth>::Doubles& out) {
@@ -90,7 +93,9 @@ __attribute__((always_inline)) inline void gather(const double* const* columns, 
                                     columns[4][j], columns[5][j], columns[6][j], columns[7][j]};
   }
 }
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif
 
 /// Whether transposed_rows() has a transpose at width kWidth (the AVX-512 build gathers).
 template <int kWidth>
