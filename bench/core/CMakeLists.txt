@@ -36,3 +36,8 @@ if(GHMM_INCLUDE_DIR AND GHMM_LIBRARY)
 else()
   message(STATUS "GHMM (libghmm-dev) not found: bench/compare-ghmm is not built")
 endif()
+
+# Baum-Welch's trained parameters in hex, to diff two builds of core bit for bit.
+add_executable(augur_baum_welch_bits baum_welch_bits.cpp)
+target_link_libraries(augur_baum_welch_bits PRIVATE augur::core)
+augur_strict_warnings(augur_baum_welch_bits)

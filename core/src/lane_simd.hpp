@@ -101,6 +101,29 @@ __attribute__((always_inline)) inline void gather(const double* const* columns, 
 template <int kWidth>
 inline constexpr bool kHasTranspose = kWidth == 2 || kWidth == 4;
 
+/// out[s][r] = in[r][s]: a kWidth × kWidth transpose of values already in registers (two
+/// shuffles per vector).
+template <int kWidth>
+__attribute__((always_inline)) inline void transposed(
+    const typename Simd<kWidth>::Doubles (&in)[kWidth],
+    typename Simd<kWidth>::Doubles (&out)[kWidth]) {
+  using Doubles = typename Simd<kWidth>::Doubles;
+  static_assert(kHasTranspose<kWidth>, "a transpose of this width");
+  if constexpr (kWidth == 2) {
+    out[0] = __builtin_shufflevector(in[0], in[1], 0, 2);
+    out[1] = __builtin_shufflevector(in[0], in[1], 1, 3);
+  } else {
+    const Doubles even01 = __builtin_shufflevector(in[0], in[1], 0, 4, 2, 6);
+    const Doubles odd01 = __builtin_shufflevector(in[0], in[1], 1, 5, 3, 7);
+    const Doubles even23 = __builtin_shufflevector(in[2], in[3], 0, 4, 2, 6);
+    const Doubles odd23 = __builtin_shufflevector(in[2], in[3], 1, 5, 3, 7);
+    out[0] = __builtin_shufflevector(even01, even23, 0, 1, 4, 5);
+    out[1] = __builtin_shufflevector(odd01, odd23, 0, 1, 4, 5);
+    out[2] = __builtin_shufflevector(even01, even23, 2, 3, 6, 7);
+    out[3] = __builtin_shufflevector(odd01, odd23, 2, 3, 6, 7);
+  }
+}
+
 /// out[s] = {rows[0][j0 + s], ..., rows[kWidth-1][j0 + s]} for s in [0, kWidth): a kWidth × kWidth
 /// transpose of whole blocks (two shuffles per vector, not kWidth scalar loads). With the lanes'
 /// emission columns as rows (ForwardTables::padded_emission), states j0.. of kWidth lanes,
@@ -111,25 +134,9 @@ __attribute__((always_inline)) inline void transposed_rows(
     const double* const* rows, int j0, typename Simd<kWidth>::Doubles (&out)[kWidth]) {
   using Doubles = typename Simd<kWidth>::Doubles;
   static_assert(kHasTranspose<kWidth>, "a transpose of this width");
-  if constexpr (kWidth == 2) {
-    const Doubles row0 = in_memory<2>(rows[0] + j0);
-    const Doubles row1 = in_memory<2>(rows[1] + j0);
-    out[0] = __builtin_shufflevector(row0, row1, 0, 2);
-    out[1] = __builtin_shufflevector(row0, row1, 1, 3);
-  } else {
-    const Doubles row0 = in_memory<4>(rows[0] + j0);
-    const Doubles row1 = in_memory<4>(rows[1] + j0);
-    const Doubles row2 = in_memory<4>(rows[2] + j0);
-    const Doubles row3 = in_memory<4>(rows[3] + j0);
-    const Doubles even01 = __builtin_shufflevector(row0, row1, 0, 4, 2, 6);
-    const Doubles odd01 = __builtin_shufflevector(row0, row1, 1, 5, 3, 7);
-    const Doubles even23 = __builtin_shufflevector(row2, row3, 0, 4, 2, 6);
-    const Doubles odd23 = __builtin_shufflevector(row2, row3, 1, 5, 3, 7);
-    out[0] = __builtin_shufflevector(even01, even23, 0, 1, 4, 5);
-    out[1] = __builtin_shufflevector(odd01, odd23, 0, 1, 4, 5);
-    out[2] = __builtin_shufflevector(even01, even23, 2, 3, 6, 7);
-    out[3] = __builtin_shufflevector(odd01, odd23, 2, 3, 6, 7);
-  }
+  Doubles loaded[kWidth];
+  for (int r = 0; r < kWidth; ++r) loaded[r] = in_memory<kWidth>(rows[r] + j0);
+  transposed<kWidth>(loaded, out);
 }
 
 /// sum[s] = Σ_i in(i) · matrix[(j0 + s) * stride + i] for kStates consecutive outputs j0.., all
