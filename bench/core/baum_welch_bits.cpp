@@ -1,6 +1,7 @@
 // baum_welch_bits.cpp: prints Baum-Welch's trained parameters in hex (%a) for N = 3, 5, 8, 11 and
-// sequence lengths 0 to 60, so that two builds of core can be compared bit for bit by diffing
-// their outputs (a change to the lane kernels that claims the same bits must print the same text).
+// 20 over sequence lengths 0 to 60, so that two builds of core can be compared bit for bit by
+// diffing their outputs (a change to the lane kernels that claims the same bits must print the
+// same text).
 #include <cstdint>
 #include <cstdio>
 #include <optional>
@@ -75,7 +76,7 @@ int main() {
   augur::BaumWelchOptions options;
   options.max_iterations = 3;
   options.tolerance = 0.0;
-  for (int states : {3, 5, 8, 11}) {
+  for (int states : {3, 5, 8, 11, 20}) {  // 20: the general kernel (N > 16)
     const augur::Hmm truth = augur::random_hmm(states, kSymbols, 100 + states);
     const augur::Hmm initial = augur::random_hmm(states, kSymbols, 200 + states);
     // Every sequence of one length.

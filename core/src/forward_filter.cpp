@@ -3,14 +3,69 @@
 #include "augur/core/forward_filter.hpp"
 
 #include <algorithm>
+#include <array>
 #include <limits>
+#include <utility>
 
 #include "forward_step.hpp"
+#include "lane_builds.hpp"
 
 namespace augur {
 
+namespace {
+/// The linear step for N = 1..kMaxBroadcastStates, one template each (forward_next_fixed), and
+/// forward_next for larger N: the same bits. Built for AVX2 and the baseline (no FMA either way).
+template <int kStates>
+__attribute__((target("avx2"))) double fixed_linear_step_avx2(const detail::ForwardTables& tables,
+                                                              const double* alpha, int symbol,
+                                                              double* alpha_out, bool& in_range) {
+  return detail::forward_next_fixed<kStates>(tables, alpha, symbol, alpha_out, in_range);
+}
+template <int kStates>
+double fixed_linear_step_baseline(const detail::ForwardTables& tables, const double* alpha,
+                                  int symbol, double* alpha_out, bool& in_range) {
+  return detail::forward_next_fixed<kStates>(tables, alpha, symbol, alpha_out, in_range);
+}
+__attribute__((target("avx2"))) double general_linear_step_avx2(const detail::ForwardTables& tables,
+                                                                const double* alpha, int symbol,
+                                                                double* alpha_out, bool& in_range) {
+  return detail::forward_next(tables, alpha, symbol, alpha_out, in_range);
+}
+double general_linear_step_baseline(const detail::ForwardTables& tables, const double* alpha,
+                                    int symbol, double* alpha_out, bool& in_range) {
+  return detail::forward_next(tables, alpha, symbol, alpha_out, in_range);
+}
+
+template <int... kStates>
+constexpr std::array<detail::LinearStep, sizeof...(kStates)> fixed_avx2_steps(
+    std::integer_sequence<int, kStates...>) {
+  return {fixed_linear_step_avx2<kStates + 1>...};
+}
+template <int... kStates>
+constexpr std::array<detail::LinearStep, sizeof...(kStates)> fixed_baseline_steps(
+    std::integer_sequence<int, kStates...>) {
+  return {fixed_linear_step_baseline<kStates + 1>...};
+}
+constexpr auto kFixedAvx2Steps =
+    fixed_avx2_steps(std::make_integer_sequence<int, detail::kMaxBroadcastStates>{});
+constexpr auto kFixedBaselineSteps =
+    fixed_baseline_steps(std::make_integer_sequence<int, detail::kMaxBroadcastStates>{});
+
+/// The linear step for N states on this CPU, chosen once per filter.
+detail::LinearStep linear_step_for(int num_states) {
+  static const bool has_avx2 = detail::cpu_runs(detail::LaneBuild::avx2);
+  if (num_states <= detail::kMaxBroadcastStates) {
+    return has_avx2 ? kFixedAvx2Steps[num_states - 1] : kFixedBaselineSteps[num_states - 1];
+  }
+  return has_avx2 ? general_linear_step_avx2 : general_linear_step_baseline;
+}
+}  // namespace
+
 ForwardFilter::ForwardFilter(const Hmm& hmm)
-    : tables_(hmm.tables()), alpha_(hmm.num_states()), scratch_(hmm.num_states()) {
+    : tables_(hmm.tables()),
+      linear_step_(linear_step_for(hmm.num_states())),
+      alpha_(hmm.num_states()),
+      scratch_(hmm.num_states()) {
   reset();
 }
 
@@ -22,24 +77,6 @@ void ForwardFilter::reset() {
   log_space_steps_ = 0;
   log_scale_ = detail::ScaleAccumulator();
 }
-
-namespace {
-/// The linear step for N = 1..kMaxBroadcastStates, one template each (forward_next_fixed), and
-/// forward_next for larger N: the same bits.
-template <int kStates = 1>
-__attribute__((always_inline)) inline double linear_next_for(const detail::ForwardTables& tables,
-                                                             const double* alpha, int symbol,
-                                                             double* alpha_out, bool& in_range) {
-  if constexpr (kStates <= detail::kMaxBroadcastStates) {
-    if (tables.num_states == kStates) {
-      return detail::forward_next_fixed<kStates>(tables, alpha, symbol, alpha_out, in_range);
-    }
-    return linear_next_for<kStates + 1>(tables, alpha, symbol, alpha_out, in_range);
-  } else {
-    return detail::forward_next(tables, alpha, symbol, alpha_out, in_range);
-  }
-}
-}  // namespace
 
 // Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
 __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
@@ -53,7 +90,7 @@ __attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int sy
     bool in_range = false;
     double scale = 0.0;
     if (length_ > 1) {
-      scale = linear_next_for(*tables_, alpha_.data(), symbol, scratch_.data(), in_range);
+      scale = linear_step_(*tables_, alpha_.data(), symbol, scratch_.data(), in_range);
     } else if (tables_->first_step_linear[symbol]) {
       scale = detail::forward_first(*tables_, symbol, scratch_.data(), in_range);
     }

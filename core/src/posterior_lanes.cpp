@@ -24,23 +24,26 @@ static_assert(kLanes == kForwardLanes, "one block of lanes");
 
 /// acc[a][b] += Σ_{t < steps} alpha_t(i0 + a) · w_t(j0 + b) for the lanes of group g: a tile of
 /// Σ_t α̂_t(i) w_t(j), with its kRows · kColumns accumulators in registers. Each step's α̂ and w
-/// are state-major slabs `slab` doubles apart.
+/// are state-major slabs `slab` doubles apart (one offset steps every row of the tile).
 template <int kWidth, int kRows, int kColumns>
 __attribute__((always_inline)) inline void add_outer_products(
     const double* alpha, const double* w, std::size_t slab, std::size_t steps, int i0, int j0,
     int g, typename lane_simd::Simd<kWidth>::Doubles (&acc)[kRows][kColumns]) {
   using Doubles = typename lane_simd::Simd<kWidth>::Doubles;
   const std::size_t lane_offset = static_cast<std::size_t>(g) * kWidth;
-  for (std::size_t t = 0; t < steps; ++t) {
-    const double* alpha_t = alpha + t * slab + lane_offset;
-    const double* w_t = w + t * slab + lane_offset;
+  const double* alpha_rows[kRows];
+  const double* w_rows[kColumns];
+  for (int a = 0; a < kRows; ++a) {
+    alpha_rows[a] = alpha + static_cast<std::size_t>(i0 + a) * kLanes + lane_offset;
+  }
+  for (int b = 0; b < kColumns; ++b) {
+    w_rows[b] = w + static_cast<std::size_t>(j0 + b) * kLanes + lane_offset;
+  }
+  const std::size_t end = steps * slab;
+  for (std::size_t at = 0; at < end; at += slab) {
     Doubles x[kRows], y[kColumns];
-    for (int a = 0; a < kRows; ++a) {
-      x[a] = lane_simd::in_memory<kWidth>(alpha_t + static_cast<std::size_t>(i0 + a) * kLanes);
-    }
-    for (int b = 0; b < kColumns; ++b) {
-      y[b] = lane_simd::in_memory<kWidth>(w_t + static_cast<std::size_t>(j0 + b) * kLanes);
-    }
+    for (int a = 0; a < kRows; ++a) x[a] = lane_simd::in_memory<kWidth>(alpha_rows[a] + at);
+    for (int b = 0; b < kColumns; ++b) y[b] = lane_simd::in_memory<kWidth>(w_rows[b] + at);
     for (int a = 0; a < kRows; ++a) {
       for (int b = 0; b < kColumns; ++b) acc[a][b] += x[a] * y[b];
     }
@@ -105,20 +108,21 @@ __attribute__((always_inline)) inline void run_fixed_backward(const ForwardTable
     length[g] = lane_simd::in_memory<kWidth>(storage.length + g * kWidth);
     weight[g] = lane_simd::in_memory<kWidth>(use.weight + g * kWidth);
   }
-  // β̂_{t+1} until it becomes β̂_t; Σ_t γ_t (B_denominator) and Σ_{t<T-1} γ_t (A_denominator),
-  // both from 0.0 (0.0 + γ is γ: γ >= 0).
-  Doubles beta[kStates][kGroups], gamma_sum[kStates][kGroups], gamma_before_end[kStates][kGroups];
-  for (int i = 0; i < kStates; ++i) {
-    for (int g = 0; g < kGroups; ++g) {
-      beta[i][g] = zero;
-      gamma_sum[i][g] = zero;
-      gamma_before_end[i][g] = zero;
+  // Group g's β̂_{t+1} until it becomes β̂_t; Σ_t γ_t (B_denominator) and Σ_{t<T-1} γ_t
+  // (A_denominator), both from 0.0 (0.0 + γ is γ: γ >= 0). Group-major, so that one group's
+  // values are one base address and constant offsets.
+  Doubles beta[kGroups][kStates], gamma_sum[kGroups][kStates], gamma_before_end[kGroups][kStates];
+  for (int g = 0; g < kGroups; ++g) {
+    for (int i = 0; i < kStates; ++i) {
+      beta[g][i] = zero;
+      gamma_sum[g][i] = zero;
+      gamma_before_end[g][i] = zero;
     }
   }
   for (std::size_t t = longest; t-- > 0;) {
     const double* alpha_t = storage.record.alpha + t * slab;
     const Doubles step = zero + static_cast<double>(t);
-    Doubles weighted_gamma[kScatterStates][kGroups];
+    Doubles weighted_gamma[kGroups][kScatterStates];
     for (int g = 0; g < kGroups; ++g) {
       // β̂_t's sums Σ_j a_ij w_t(j), over j ascending, with w_t(j) = b_j(O_{t+1}) β̂_{t+1}(j) /
       // c_{t+1} (kept in place of b_j(O_{t+1}) for the ξ tiles); none at the last step.
@@ -130,7 +134,7 @@ __attribute__((always_inline)) inline void run_fixed_backward(const ForwardTable
         Doubles w[kStates];
         for (int j = 0; j < kStates; ++j) {
           double* cell = w_t + static_cast<std::size_t>(j) * kLanes;
-          w[j] = lane_simd::in_memory<kWidth>(cell) * beta[j][g] * inverse_next;
+          w[j] = lane_simd::in_memory<kWidth>(cell) * beta[g][j] * inverse_next;
           lane_simd::in_memory<kWidth>(cell) = w[j];
         }
         for (int i = 0; i < kStates; ++i) {
@@ -147,23 +151,22 @@ __attribute__((always_inline)) inline void run_fixed_backward(const ForwardTable
       const Mask has_next = step + 1.0 < length[g];
       const Mask last = (step < length[g]) & ~has_next;
       for (int i = 0; i < kStates; ++i) {
-        const std::size_t at = static_cast<std::size_t>(i) * kLanes + g * kWidth;
-        const Doubles alpha_value = lane_simd::in_memory<kWidth>(alpha_t + at);
+        const Doubles alpha_value = lane_simd::in_memory<kWidth>(
+            alpha_t + static_cast<std::size_t>(i) * kLanes + g * kWidth);
         const Doubles next_sum = has_next ? sum[i] : zero;
-        beta[i][g] = alpha_value > zero ? (last ? one : next_sum) : zero;
-        const Doubles gamma = alpha_value * beta[i][g];
-        weighted_gamma[i][g] = gamma * weight[g];
-        gamma_sum[i][g] += gamma;
-        gamma_before_end[i][g] += has_next ? gamma : zero;
-        if (t == 0) lane_simd::in_memory<kWidth>(counts.pi.data() + at) = gamma;
+        beta[g][i] = alpha_value > zero ? (last ? one : next_sum) : zero;
+        const Doubles gamma = alpha_value * beta[g][i];
+        weighted_gamma[g][i] = gamma * weight[g];
+        gamma_sum[g][i] += gamma;
+        gamma_before_end[g][i] += has_next ? gamma : zero;
       }
-      for (int i = kStates; i < kScatterStates; ++i) weighted_gamma[i][g] = zero;
+      for (int i = kStates; i < kScatterStates; ++i) weighted_gamma[g][i] = zero;
     }
     // Σ_l weight_l Σ_{t: O_t = k} γ_t(i): lanes in ascending order, kWidth states at a time.
     for (int g = 0; g < kGroups; ++g) {
       for (int i0 = 0; i0 < kScatterStates; i0 += kWidth) {
         Doubles rows[kWidth], lane_gamma[kWidth];  // lane_gamma[w]: γ_t(i0..) of lane g·kWidth + w
-        for (int r = 0; r < kWidth; ++r) rows[r] = weighted_gamma[i0 + r][g];
+        for (int r = 0; r < kWidth; ++r) rows[r] = weighted_gamma[g][i0 + r];
         lane_simd::transposed<kWidth>(rows, lane_gamma);
         for (int w = 0; w < kWidth; ++w) {
           const int l = g * kWidth + w;
@@ -175,11 +178,14 @@ __attribute__((always_inline)) inline void run_fixed_backward(const ForwardTable
       }
     }
   }
-  for (int i = 0; i < kStates; ++i) {
-    for (int g = 0; g < kGroups; ++g) {
+  // γ_1(i) = α̂_1(i) β̂_1(i) (the product of the last step back, again), and the sums.
+  for (int g = 0; g < kGroups; ++g) {
+    for (int i = 0; i < kStates; ++i) {
       const std::size_t at = static_cast<std::size_t>(i) * kLanes + g * kWidth;
-      lane_simd::in_memory<kWidth>(counts.B_denominator.data() + at) = gamma_sum[i][g];
-      lane_simd::in_memory<kWidth>(counts.A_denominator.data() + at) = gamma_before_end[i][g];
+      const Doubles alpha_value = lane_simd::in_memory<kWidth>(storage.record.alpha + at);
+      lane_simd::in_memory<kWidth>(counts.pi.data() + at) = alpha_value * beta[g][i];
+      lane_simd::in_memory<kWidth>(counts.B_denominator.data() + at) = gamma_sum[g][i];
+      lane_simd::in_memory<kWidth>(counts.A_denominator.data() + at) = gamma_before_end[g][i];
     }
   }
 }
@@ -300,7 +306,7 @@ __attribute__((always_inline)) inline void transition_counts(const ForwardTables
                                                              double* xi) {
   using Doubles = typename lane_simd::Simd<kWidth>::Doubles;
   constexpr int kGroups = kLanes / kWidth;
-  constexpr std::size_t kStepsPerPass = 8;
+  constexpr std::size_t kStepsPerPass = 16;
   const int n = tables.num_states;
   const std::size_t steps = longest - 1;
   if (steps == 0) std::fill(xi, xi + static_cast<std::size_t>(n) * n * kLanes, 0.0);

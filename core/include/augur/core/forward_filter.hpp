@@ -12,6 +12,11 @@
 namespace augur {
 
 namespace detail {
+/// One linear step of the filter from α̂_{t-1} (core/src/forward_step.hpp: forward_next, or
+/// forward_next_fixed for its N), picked once per filter for its N and the CPU.
+using LinearStep = double (*)(const ForwardTables& tables, const double* alpha, int symbol,
+                              double* alpha_out, bool& in_range);
+
 /// Accumulates log Π c_t over the forward scales c_t ∈ (0, 1], taking the logarithm only every
 /// kLogEvery scales (or sooner, before the running product could underflow). Online and batch
 /// scoring both use it, which keeps them bit-identical.
@@ -112,6 +117,7 @@ class ForwardFilter {
   double next_state_probability(int j) const;
 
   std::shared_ptr<const detail::ForwardTables> tables_;
+  detail::LinearStep linear_step_;  ///< the linear step for this N and CPU, chosen at construction
   Eigen::VectorXd alpha_;
   Eigen::VectorXd scratch_;
   Eigen::VectorXd log_alpha_;  ///< log α̂_t, while stepping in log space (empty before the first)
