@@ -191,21 +191,9 @@ __attribute__((always_inline)) inline void run_fixed_backward(const ForwardTable
 }
 
 /// The E-step's forward pass (fixed_lanes.hpp) and backward pass for one N, everything but the ξ
-/// tiles; one instantiation per N up to kMaxFixedStates in the AVX2 and baseline builds.
+/// tiles; one instantiation per N up to kMaxFixedStates in the AVX2 build.
 using FixedPasses = void (*)(const ForwardTables&, const SymbolSpan*, int, const double*,
                              const FixedPassStorage&, LaneCounts&);
-
-template <int kWidth, int kStates>
-__attribute__((always_inline)) inline void run_fixed_passes(const ForwardTables& tables,
-                                                            const SymbolSpan* lanes, int used,
-                                                            const double* weights,
-                                                            const FixedPassStorage& storage,
-                                                            LaneCounts& counts) {
-  lane_simd::run_fixed_lanes<kWidth, kStates>(tables, lanes, used, counts.log_p,
-                                              counts.out_of_range, &storage.record);
-  const LaneUse use = lane_use(counts, lanes, used, weights);
-  run_fixed_backward<kWidth, kStates>(tables, lanes, use, storage, counts);
-}
 
 template <int kStates>
 __attribute__((target("avx2"))) void fixed_passes_avx2(const ForwardTables& tables,
@@ -213,14 +201,23 @@ __attribute__((target("avx2"))) void fixed_passes_avx2(const ForwardTables& tabl
                                                        const double* weights,
                                                        const FixedPassStorage& storage,
                                                        LaneCounts& counts) {
-  run_fixed_passes<4, kStates>(tables, lanes, used, weights, storage, counts);
+  lane_simd::run_fixed_lanes<4, kStates>(tables, lanes, used, counts.log_p, counts.out_of_range,
+                                         &storage.record);
+  const LaneUse use = lane_use(counts, lanes, used, weights);
+  run_fixed_backward<4, kStates>(tables, lanes, use, storage, counts);
 }
 
+/// The forward pass alone for one N, for the baseline build, which runs the general backward
+/// pass (the baseline is for CPUs without AVX2: a backward pass per N there too would add a
+/// third to this file's compile time for little use).
+using FixedForwardPass = void (*)(const ForwardTables&, const SymbolSpan*, int, double*, bool*,
+                                  const lane_simd::ForwardRecord*);
+
 template <int kStates>
-void fixed_passes_baseline(const ForwardTables& tables, const SymbolSpan* lanes, int used,
-                           const double* weights, const FixedPassStorage& storage,
-                           LaneCounts& counts) {
-  run_fixed_passes<2, kStates>(tables, lanes, used, weights, storage, counts);
+void fixed_forward_baseline(const ForwardTables& tables, const SymbolSpan* lanes, int used,
+                            double* log_p, bool* out_of_range,
+                            const lane_simd::ForwardRecord* record) {
+  lane_simd::run_fixed_lanes<2, kStates>(tables, lanes, used, log_p, out_of_range, record);
 }
 
 template <int... kStates>
@@ -229,24 +226,32 @@ constexpr std::array<FixedPasses, sizeof...(kStates)> fixed_avx2_passes(
   return {fixed_passes_avx2<kStates + 1>...};
 }
 template <int... kStates>
-constexpr std::array<FixedPasses, sizeof...(kStates)> fixed_baseline_passes(
+constexpr std::array<FixedForwardPass, sizeof...(kStates)> fixed_baseline_forward_passes(
     std::integer_sequence<int, kStates...>) {
-  return {fixed_passes_baseline<kStates + 1>...};
+  return {fixed_forward_baseline<kStates + 1>...};
 }
 constexpr auto kFixedAvx2Passes =
     fixed_avx2_passes(std::make_integer_sequence<int, lane_simd::kMaxFixedStates>{});
-constexpr auto kFixedBaselinePasses =
-    fixed_baseline_passes(std::make_integer_sequence<int, lane_simd::kMaxFixedStates>{});
+constexpr auto kFixedBaselineForwardPasses =
+    fixed_baseline_forward_passes(std::make_integer_sequence<int, lane_simd::kMaxFixedStates>{});
 
-/// The fixed passes of the build at width kWidth for N = n, or null (the AVX-512 build, and N
-/// above kMaxFixedStates, run lane_simd::ForwardLanes and the general backward pass).
+/// The fixed passes of the build at width kWidth for N = n, or null (the baseline and AVX-512
+/// builds, and N above kMaxFixedStates, run general_passes).
 template <int kWidth>
 FixedPasses fixed_passes(int n) {
-  if (n > lane_simd::kMaxFixedStates) return nullptr;
   if constexpr (kWidth == 4) {
-    return kFixedAvx2Passes[n - 1];
-  } else if constexpr (kWidth == 2) {
-    return kFixedBaselinePasses[n - 1];
+    return n <= lane_simd::kMaxFixedStates ? kFixedAvx2Passes[n - 1] : nullptr;
+  } else {
+    return nullptr;
+  }
+}
+
+/// The fixed forward pass general_passes runs in the build at width kWidth for N = n, or null
+/// (lane_simd::ForwardLanes: the AVX-512 build, and N above kMaxFixedStates).
+template <int kWidth>
+FixedForwardPass fixed_forward_pass(int n) {
+  if constexpr (kWidth == 2) {
+    return n <= lane_simd::kMaxFixedStates ? kFixedBaselineForwardPasses[n - 1] : nullptr;
   } else {
     return nullptr;
   }
@@ -348,13 +353,15 @@ __attribute__((always_inline)) inline void transition_counts(const ForwardTables
   }
 }
 
-/// The E-step's forward and backward passes for any N (the AVX-512 build, and N above
-/// kMaxFixedStates), in the storage of run_posterior_lanes.
+/// The E-step's forward and backward passes for any N (the baseline and AVX-512 builds, and N
+/// above kMaxFixedStates), in the storage of run_posterior_lanes; the forward pass is
+/// `fixed_forward` where that is not null.
 template <int kWidth>
 __attribute__((always_inline)) inline void general_passes(
     const ForwardTables& tables, const SymbolSpan* lanes, int used, const double* weights,
     lane_simd::ForwardLanes<kWidth>& pass, double* alpha, double* w, double* inverses,
-    double* closed, double* beta_next, double* beta_now, double* gamma, LaneCounts& counts) {
+    double* closed, double* beta_next, double* beta_now, double* gamma,
+    FixedForwardPass fixed_forward, LaneCounts& counts) {
   using Doubles = typename lane_simd::Simd<kWidth>::Doubles;
   using Mask = typename lane_simd::Simd<kWidth>::Mask;
   constexpr int kGroups = kLanes / kWidth;
@@ -364,29 +371,34 @@ __attribute__((always_inline)) inline void general_passes(
   const std::size_t longest = pass.longest;
   const Doubles zero = {};
   const Doubles one = zero + 1.0;
-  pass.start(closed);
-  for (std::size_t t = 0; t < longest; ++t) {
-    double* alpha_t = alpha + t * slab;
-    double* inverse_t = inverses + t * kLanes;
-    // b_j(O_t) waits in w_{t-1}, where the backward pass needs it.
-    pass.step(tables, lanes, used, t, t == 0 ? alpha_t : alpha_t - slab, alpha_t, inverse_t,
-              t == 0 ? nullptr : w + (t - 1) * slab);
-    // A lane past its end gets α̂ = 0 and c = 1: nothing of it reaches the backward pass.
-    const Doubles step = zero + static_cast<double>(t);
-    for (int g = 0; g < kGroups; ++g) {
-      const Mask live = step < lane_simd::in_memory<kWidth>(pass.length + g * kWidth);
-      if (!lane_simd::any<kWidth>(~live)) continue;
-      // (Not `auto&`: it drops the Stored type's aligned(8), and the stores then assume 32.)
-      for (int j = 0; j < n; ++j) {
-        double* cell = alpha_t + static_cast<std::size_t>(j) * kLanes + g * kWidth;
-        const Doubles value = lane_simd::in_memory<kWidth>(cell);
-        lane_simd::in_memory<kWidth>(cell) = live ? value : zero;
+  if (fixed_forward != nullptr) {  // N up to 16 in the baseline build: fixed_lanes.hpp
+    const lane_simd::ForwardRecord record{alpha, w, inverses, slab};
+    fixed_forward(tables, lanes, used, counts.log_p, counts.out_of_range, &record);
+  } else {
+    pass.start(closed);
+    for (std::size_t t = 0; t < longest; ++t) {
+      double* alpha_t = alpha + t * slab;
+      double* inverse_t = inverses + t * kLanes;
+      // b_j(O_t) waits in w_{t-1}, where the backward pass needs it.
+      pass.step(tables, lanes, used, t, t == 0 ? alpha_t : alpha_t - slab, alpha_t, inverse_t,
+                t == 0 ? nullptr : w + (t - 1) * slab);
+      // A lane past its end gets α̂ = 0 and c = 1: nothing of it reaches the backward pass.
+      const Doubles step = zero + static_cast<double>(t);
+      for (int g = 0; g < kGroups; ++g) {
+        const Mask live = step < lane_simd::in_memory<kWidth>(pass.length + g * kWidth);
+        if (!lane_simd::any<kWidth>(~live)) continue;
+        // (Not `auto&`: it drops the Stored type's aligned(8), and the stores then assume 32.)
+        for (int j = 0; j < n; ++j) {
+          double* cell = alpha_t + static_cast<std::size_t>(j) * kLanes + g * kWidth;
+          const Doubles value = lane_simd::in_memory<kWidth>(cell);
+          lane_simd::in_memory<kWidth>(cell) = live ? value : zero;
+        }
+        const Doubles inverse = lane_simd::in_memory<kWidth>(inverse_t + g * kWidth);
+        lane_simd::in_memory<kWidth>(inverse_t + g * kWidth) = live ? inverse : one;
       }
-      const Doubles inverse = lane_simd::in_memory<kWidth>(inverse_t + g * kWidth);
-      lane_simd::in_memory<kWidth>(inverse_t + g * kWidth) = live ? inverse : one;
     }
+    pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
   }
-  pass.finish(tables, lanes, used, counts.log_p, counts.out_of_range);
   const LaneUse use = lane_use(counts, lanes, used, weights);
   // The counts' storage, named once: a store through a may_alias vector could otherwise be
   // taken to move it, and its address reloaded at every step.
@@ -529,7 +541,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
   double* B_numerator_padded = gamma + slab;      // B_numerator with rows of P (fixed passes)
 
   const FixedPasses fixed = fixed_passes<kWidth>(n);
-  if (fixed != nullptr) {  // N up to 16 in the AVX2 and baseline builds
+  if (fixed != nullptr) {  // N up to 16 in the AVX2 build
     std::fill(B_numerator_padded, B_numerator_padded + static_cast<std::size_t>(m) * stride, 0.0);
     const FixedPassStorage storage{
         {alpha, w, inverses, slab}, longest, pass.length, B_numerator_padded};
@@ -541,7 +553,7 @@ __attribute__((always_inline)) inline void run_posterior_lanes(const ForwardTabl
     }
   } else {
     general_passes<kWidth>(tables, lanes, used, weights, pass, alpha, w, inverses, closed,
-                           beta_next, beta_now, gamma, counts);
+                           beta_next, beta_now, gamma, fixed_forward_pass<kWidth>(n), counts);
   }
   transition_counts<kWidth>(tables, alpha, w, slab, longest, counts.A_numerator.data());
 }
