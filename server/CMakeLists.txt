@@ -16,6 +16,7 @@ add_library(augur_server STATIC
   src/spotter.cpp
   src/shard.cpp
   src/worker_pool.cpp
+  src/worker_publisher.cpp
   src/estimate_message.cpp
   src/dds_endpoints.cpp
   src/control_service.cpp

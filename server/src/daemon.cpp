@@ -224,7 +224,13 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
   secured_ = participant_is_secured(participant_->handle());
   if (!config_.latency_trace.empty()) enable_latency_trace();
-  pool_ = std::make_unique<WorkerPool>(config_, *endpoints_);
+  // Each worker publishes through writers of its own (no lock shared between workers).
+  std::vector<EstimateSink*> sinks;
+  for (int i = 0; i < std::max(1, config_.workers); ++i) {
+    publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_));
+    sinks.push_back(publishers_.back().get());
+  }
+  pool_ = std::make_unique<WorkerPool>(config_, sinks);
   control_ = std::make_unique<ControlService>(
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
 
@@ -280,6 +286,7 @@ Daemon::~Daemon() {
   if (registry_ != nullptr) registry_->stop();
   control_.reset();
   pool_.reset();
+  publishers_.clear();
   endpoints_.reset();
   participant_.reset();  // deletes every DDS entity
 }

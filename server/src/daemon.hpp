@@ -12,6 +12,7 @@
 #include <string>
 #include <thread>
 #include <unordered_map>
+#include <vector>
 
 #include "augur/dds/participant.hpp"
 #include "augur/registry/registry.hpp"
@@ -20,6 +21,7 @@
 #include "dds_endpoints.hpp"
 #include "systemd_notifier.hpp"
 #include "worker_pool.hpp"
+#include "worker_publisher.hpp"
 
 namespace augur::server {
 
@@ -107,6 +109,7 @@ class Daemon {
   std::unique_ptr<registry::ModelRegistry> registry_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<DaemonEndpoints> endpoints_;
+  std::vector<std::unique_ptr<WorkerPublisher>> publishers_;  ///< one per shard, in shard order
   std::unique_ptr<WorkerPool> pool_;
   std::unique_ptr<ControlService> control_;
   dds_entity_t waitset_ = 0;

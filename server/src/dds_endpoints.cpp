@@ -11,7 +11,6 @@
 #include "augur/dds/ros2_service.hpp"
 #include "augur/dds/topics.hpp"
 #include "estimate_message.hpp"
-#include "latency_trace.hpp"
 #include "log.hpp"
 
 namespace augur::server {
@@ -113,10 +112,6 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   const auto tracks = participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
   const auto observations =
       participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic);
-  const auto likelihoods =
-      participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic);
-  const auto detections =
-      participant.topic(&augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic);
   const auto models = participant.topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic);
   const auto status = participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic);
   const auto request =
@@ -125,7 +120,6 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
       participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic);
 
   const dds::Qos input = dds::input_stream_qos();
-  const dds::Qos estimates = dds::estimate_writer_qos();
   const dds::Qos latest = dds::latest_state_qos();
   const dds::Qos control = dds::control_qos();
   tracks_reader_ =
@@ -139,11 +133,6 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   request_reader_ = dds::check(dds_create_reader(p, request, control.get(), nullptr),
                                "dds_create_reader(control/request)");
   admin_request_reader_ = make_admin_request_reader(participant, control);
-  estimate_writer_ = dds::check(dds_create_writer(p, likelihoods, estimates.get(), nullptr),
-                                "dds_create_writer(likelihoods)");
-  const dds::Qos events = dds::event_writer_qos();
-  detection_writer_ = dds::check(dds_create_writer(p, detections, events.get(), nullptr),
-                                 "dds_create_writer(detections)");
   catalog_writer_ =
       dds::check(dds_create_writer(p, models, latest.get(), nullptr), "dds_create_writer(models)");
   status_writer_ =
@@ -190,25 +179,10 @@ std::string service_client_id(std::uint64_t client_guid) {
   return std::string(kServiceClientPrefix) + hex;
 }
 
-void DaemonEndpoints::publish(const EstimateRecord& estimate) {
-  const EstimateMessage message(estimate);
-  trace::mark(trace::kBuilt);
-  const dds_return_t result = dds_write(estimate_writer_, &message.get());
-  trace::mark(trace::kWritten);
-  if (result < 0)
-    log(LogLevel::warning, "dds_write(likelihoods) failed: {}", dds_strretcode(result));
-}
-
-void DaemonEndpoints::publish(const DetectionRecord& detection) {
-  const DetectionMessage message(detection);
-  const dds_return_t result = dds_write(detection_writer_, &message.get());
-  if (result < 0)
-    log(LogLevel::warning, "dds_write(detections) failed: {}", dds_strretcode(result));
-}
-
 void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {
   const CatalogMessage message(catalog);
   const dds_return_t result = dds_write(catalog_writer_, &message.message);
+  dds_write_flush(catalog_writer_);
   if (result < 0) log(LogLevel::warning, "dds_write(models) failed: {}", dds_strretcode(result));
 }
 
@@ -243,6 +217,7 @@ void DaemonEndpoints::publish_status(const StatusRecord& status) {
   message.sessions_ended._maximum = message.sessions_ended._length;
   message.sessions_ended._release = false;
   const dds_return_t result = dds_write(status_writer_, &message);
+  dds_write_flush(status_writer_);
   if (result < 0) log(LogLevel::warning, "dds_write(status) failed: {}", dds_strretcode(result));
 }
 
@@ -260,6 +235,7 @@ void DaemonEndpoints::publish_reply(const std::string& client_id, std::uint64_t 
   reply.message = c_text(message);
   reply.payload_json = c_text(payload_json);
   const dds_return_t result = dds_write(reply_writer_, &reply);
+  dds_write_flush(reply_writer_);
   if (result < 0)
     log(LogLevel::warning, "dds_write(control/reply) failed: {}", dds_strretcode(result));
 }
@@ -275,6 +251,7 @@ void DaemonEndpoints::publish_service_reply(std::uint64_t client_guid,
   response.message = c_text(message);
   response.payload_json = c_text(payload_json);
   const dds_return_t result = dds_write(service_reply_writer_, &response);
+  dds_write_flush(service_reply_writer_);
   if (result < 0)
     log(LogLevel::warning, "dds_write(rr/augur/controlReply) failed: {}", dds_strretcode(result));
 }

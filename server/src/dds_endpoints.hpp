@@ -12,7 +12,6 @@
 #include "augur/dds/best_effort_input.hpp"
 #include "augur/dds/participant.hpp"
 #include "augur/registry/registry.hpp"
-#include "estimate.hpp"
 #include "reply_sink.hpp"
 
 namespace augur::server {
@@ -40,9 +39,10 @@ struct StatusRecord {
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and
 /// control requests (tracks and observations each twice: a reliable reader for reliable
 /// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput);
-/// writers of likelihoods, detections, the catalogue, status and control replies. The writers are
-/// thread-safe (Cyclone serialises dds_write), so workers publish directly.
-class DaemonEndpoints : public EstimateSink, public ReplySink {
+/// writers of the catalogue, status and control replies. The workers publish estimates and
+/// detections through writers of their own (WorkerPublisher). Every write here is flushed at
+/// once, so these topics are sent without delay also when Internal/WriteBatch is on.
+class DaemonEndpoints : public ReplySink {
  public:
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
   explicit DaemonEndpoints(const dds::Participant& participant);
@@ -57,8 +57,6 @@ class DaemonEndpoints : public EstimateSink, public ReplySink {
   /// rt/augur/control/admin_request: state-changing requests (admin role only, with security).
   dds_entity_t admin_request_reader() const { return admin_request_reader_; }
 
-  void publish(const EstimateRecord& estimate) override;
-  void publish(const DetectionRecord& detection) override;
   void publish_catalog(const registry::Catalog& catalog);
   void publish_status(const StatusRecord& status);
   /// A reply to a control request; to a request of the ROS 2 service (client_id from
@@ -84,8 +82,6 @@ class DaemonEndpoints : public EstimateSink, public ReplySink {
   std::unique_ptr<dds::BestEffortInput> best_effort_tracks_;
   std::unique_ptr<dds::BestEffortInput> best_effort_observations_;
   dds_entity_t admin_request_reader_ = 0;
-  dds_entity_t estimate_writer_ = 0;
-  dds_entity_t detection_writer_ = 0;
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;
   dds_entity_t reply_writer_ = 0;

@@ -69,6 +69,9 @@ class EstimateSink {
   virtual ~EstimateSink() = default;
   virtual void publish(const EstimateRecord& estimate) = 0;
   virtual void publish(const DetectionRecord& detection) = 0;
+  /// The end of one input message (what one take round gave the shard): a sink that batches
+  /// sends what it holds. Called after every message the shard handled.
+  virtual void flush() {}
 };
 
 }  // namespace augur::server

@@ -24,7 +24,7 @@ Stamp Stamp::from_seconds(double seconds) {
   return {sec, nanosec};
 }
 
-EstimateMessage::EstimateMessage(const EstimateRecord& record) {
+void EstimateMessage::assign(const EstimateRecord& record) {
   message_.header.stamp.sec = record.stamp.sec;
   message_.header.stamp.nanosec = record.stamp.nanosec;
   message_.header.frame_id = c_text(record.frame_id);

@@ -17,10 +17,14 @@ inline char* c_text(const std::string& value) {
 }
 
 /// A BehaviorEstimate_ whose strings and sequences point into `record` (no copies): valid while
-/// both live, for one dds_write or one to_json.
+/// both live, for one dds_write or one to_json. One message can be assigned record after record:
+/// its score array keeps its storage, so a writer that reuses it allocates nothing per estimate.
 class EstimateMessage {
  public:
-  explicit EstimateMessage(const EstimateRecord& record);
+  EstimateMessage() = default;
+  explicit EstimateMessage(const EstimateRecord& record) { assign(record); }
+  /// Points the message at `record` (valid while `record` lives unchanged).
+  void assign(const EstimateRecord& record);
   const dds::BehaviorEstimate& get() const { return message_; }
 
  private:

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 #include <string>
 
 namespace augur::server {
@@ -27,14 +28,23 @@ std::uint64_t mix(std::uint64_t x) {
 }
 }  // namespace
 
+std::size_t WorkerPool::shard_count(const DaemonConfig& config) {
+  return static_cast<std::size_t>(std::max(1, config.workers));
+}
+
 WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink)
+    : WorkerPool(config, std::vector<EstimateSink*>(shard_count(config), &sink)) {}
+
+WorkerPool::WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks)
     : inline_(config.workers == 0) {
-  const auto count = static_cast<std::uint32_t>(std::max(1, config.workers));
+  const auto count = static_cast<std::uint32_t>(shard_count(config));
+  if (sinks.size() != count) throw std::invalid_argument("WorkerPool: one sink per shard");
   const std::uint32_t per_shard = (config.max_agents + count - 1) / count;
   for (std::uint32_t i = 0; i < count; ++i) {
     auto worker = std::make_unique<Worker>();
+    worker->sink = sinks[i];
     worker->counters = std::make_unique<ShardCounters>();
-    worker->shard = std::make_unique<Shard>(config, per_shard, sink, *worker->counters);
+    worker->shard = std::make_unique<Shard>(config, per_shard, *sinks[i], *worker->counters);
     if (!inline_) worker->queue = std::make_unique<SpscQueue<ShardMessage>>(kQueueCapacity);
     workers_.push_back(std::move(worker));
   }
@@ -58,7 +68,9 @@ std::size_t WorkerPool::shard_of(std::uint64_t agent_id) const {
 
 void WorkerPool::post(std::size_t worker, ShardMessage message) {
   if (inline_) {
-    if (!stopped_) workers_[worker]->shard->handle(message, std::chrono::steady_clock::now());
+    if (stopped_) return;
+    workers_[worker]->shard->handle(message, std::chrono::steady_clock::now());
+    workers_[worker]->sink->flush();
     return;
   }
   producer_waits_on_.store(static_cast<int>(worker), std::memory_order_relaxed);
@@ -79,7 +91,9 @@ std::optional<std::size_t> WorkerPool::stalled_worker(
 }
 
 void WorkerPool::expire_idle() {
-  if (inline_) workers_.front()->shard->expire_idle(std::chrono::steady_clock::now());
+  if (!inline_) return;
+  workers_.front()->shard->expire_idle(std::chrono::steady_clock::now());
+  workers_.front()->sink->flush();
 }
 
 void WorkerPool::stop() {
@@ -108,10 +122,14 @@ void WorkerPool::run(Worker& worker, std::size_t index) {
     }
     if (got) {
       if (std::holds_alternative<std::monostate>(message)) return;
-      if (!discarding_.load(std::memory_order_relaxed)) worker.shard->handle(message, now);
+      if (!discarding_.load(std::memory_order_relaxed)) {
+        worker.shard->handle(message, now);
+        worker.sink->flush();
+      }
     }
     if (now >= next_sweep) {
       worker.shard->expire_idle(now);
+      worker.sink->flush();  // expiry ends what was under way, and publishes it
       next_sweep = now + kIdleSweepPeriod;
     }
   }

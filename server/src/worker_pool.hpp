@@ -26,8 +26,13 @@ namespace augur::server {
 /// caller must call expire_idle() periodically.
 class WorkerPool {
  public:
-  /// Each shard gets ceil(max_agents / workers) agents.
+  /// Each shard gets ceil(max_agents / workers) agents. Every shard publishes into `sink`,
+  /// which must then be thread-safe.
   WorkerPool(const DaemonConfig& config, EstimateSink& sink);
+  /// The same, shard i publishing into `sinks[i]` alone (one per shard: max(1, workers) of
+  /// them), so that a sink is only ever called from its own worker's thread. After each message
+  /// it handled, the shard's sink is flushed (EstimateSink::flush).
+  WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -58,6 +63,7 @@ class WorkerPool {
 
  private:
   struct Worker {
+    EstimateSink* sink = nullptr;
     std::unique_ptr<ShardCounters> counters;
     std::unique_ptr<Shard> shard;
     std::unique_ptr<SpscQueue<ShardMessage>> queue;
@@ -65,6 +71,7 @@ class WorkerPool {
     std::atomic<std::int64_t> heartbeat_ns{0};  // steady clock, stamped by the worker each round
   };
   void run(Worker& worker, std::size_t index);
+  static std::size_t shard_count(const DaemonConfig& config);
 
   std::vector<std::unique_ptr<Worker>> workers_;
   std::atomic<bool> discarding_{false};     // set by stop(): workers drop what is queued
