@@ -211,12 +211,20 @@ int main(int argc, char** argv) {
     const char* prefix;
     std::vector<std::string> args;
   };
-  const std::vector<Configuration> configurations = {
+  const std::vector<Configuration> all_configurations = {
       {"--workers 2", "workers2_", {"--workers", "2"}},
       {"--workers 0", "workers0_", {"--workers", "0"}},
       {"--workers 0 --recognition episodes",
        "workers0_episodes_",
        {"--workers", "0", "--recognition", "episodes"}}};
+  // CONFIGURATIONS=workers2_,workers0_ runs only those (by JSON prefix), on DOMAIN, DOMAIN+1, ...
+  const char* only = std::getenv("CONFIGURATIONS");
+  std::vector<Configuration> configurations;
+  for (const Configuration& configuration : all_configurations) {
+    if (only == nullptr || ("," + std::string(only) + ",").find(
+                               "," + std::string(configuration.prefix) + ",") != std::string::npos)
+      configurations.push_back(configuration);
+  }
   nlohmann::json report = {
       {"agents_per_frame", agents}, {"models", kModels}, {"steady_state_s", seconds.count()}};
   bool none_lost = true;
