@@ -52,7 +52,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
   reject_unknown_keys(root, source, "",
                       {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
-                       "idle_timeout_s", "status_period_s", "spin_us", "episode", "recognition"});
+                       "idle_timeout_s", "status_period_s", "spin_us", "write_batch", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -62,6 +62,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "idle_timeout_s", config.idle_timeout_s, source, "");
   read(root, "status_period_s", config.status_period_s, source, "");
   read(root, "spin_us", config.spin_us, source, "");
+  read(root, "write_batch", config.write_batch, source, "");
   const auto episode = root.find("episode");
   if (episode != root.end()) {
     if (!episode->is_object()) bad_value(source, "/episode", "must be an object");
@@ -169,6 +170,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"idle_timeout_s", config.idle_timeout_s},
           {"status_period_s", config.status_period_s},
           {"spin_us", config.spin_us},
+          {"write_batch", config.write_batch},
           {"episode",
            {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
             {"standstill_speed", config.episode.standstill_speed},

@@ -71,6 +71,12 @@ struct DaemonConfig {
   /// blocks (no wake-up when the next sample comes that soon; costs that much CPU per input).
   /// 0 = block at once. At most 10000.
   std::uint32_t spin_us = 0;
+  /// Cyclone DDS write batching (Internal/WriteBatch) for augurd's writers: estimates and
+  /// detections are packed into as few datagrams as fit and sent when their worker has handled
+  /// an input message, instead of one datagram per sample (less CPU per estimate in augurd and
+  /// in every reader; bench/server/README.md). augurd flushes every writer of its own, so
+  /// nothing waits longer than the input message that caused it. false: one send per write.
+  bool write_batch = true;
   /// Command line only (--latency-trace FILE): stage timestamps of every input sample that
   /// gave an estimate, written as CSV at exit (bench/server reads them). "" = off.
   std::string latency_trace;

@@ -221,6 +221,11 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   };
   registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
   participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
+  // Cyclone DDS 0.10 batches writes per process (every domain, every writer; there is no
+  // per-writer QoS for it): augurd's process has this one participant, and every writer of
+  // augurd flushes after its writes (DaemonEndpoints at once, WorkerPublisher per message).
+  // Before any writer exists, so that all of them get it.
+  if (config_.write_batch) dds_write_set_batch(true);
   endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
   secured_ = participant_is_secured(participant_->handle());
   if (!config_.latency_trace.empty()) enable_latency_trace();

@@ -113,6 +113,7 @@ int main(int argc, char** argv) {
   std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
+  std::optional<bool> write_batch;
   std::optional<double> idle_timeout;
   bool check = false;
   app.add_option("--config", config_file, "JSON config file (see packaging/augurd.json)")
@@ -128,6 +129,9 @@ int main(int argc, char** argv) {
   app.add_option("--spin-us", spin_us,
                  "poll this many microseconds for more input before blocking (default 0; lower "
                  "latency, more CPU)");
+  app.add_option("--write-batch", write_batch,
+                 "true (default): pack estimates into few datagrams per input message; false: "
+                 "one datagram per estimate");
   app.add_option("--latency-trace", latency_trace,
                  "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
   app.add_option("--recognition", recognition,
@@ -147,6 +151,7 @@ int main(int argc, char** argv) {
     if (max_agents) config.max_agents = *max_agents;
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
     if (spin_us) config.spin_us = *spin_us;
+    if (write_batch) config.write_batch = *write_batch;
     if (recognition) config.recognition.mode = *recognition;
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
