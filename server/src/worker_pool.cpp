@@ -35,10 +35,23 @@ std::size_t WorkerPool::shard_count(const DaemonConfig& config) {
 WorkerPool::WorkerPool(const DaemonConfig& config, EstimateSink& sink)
     : WorkerPool(config, std::vector<EstimateSink*>(shard_count(config), &sink)) {}
 
-WorkerPool::WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks)
+std::size_t WorkerPool::bytes_of(const ShardMessage& message) {
+  if (const auto* batch = std::get_if<TrackBatch>(&message))
+    return batch->tracks.size() * sizeof(TrackInput);
+  if (const auto* observations = std::get_if<std::vector<ObservationInput>>(&message)) {
+    std::size_t bytes = observations->size() * sizeof(ObservationInput);
+    for (const auto& observation : *observations) bytes += observation.channel.capacity();
+    return bytes;
+  }
+  return 0;  // catalogue updates and control tasks: few, and small
+}
+
+WorkerPool::WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks,
+                       std::size_t queue_budget_bytes)
     : inline_(config.workers == 0) {
   const auto count = static_cast<std::uint32_t>(shard_count(config));
   if (sinks.size() != count) throw std::invalid_argument("WorkerPool: one sink per shard");
+  budget_per_worker_ = std::max<std::size_t>(1, queue_budget_bytes / count);
   const std::uint32_t per_shard = (config.max_agents + count - 1) / count;
   for (std::uint32_t i = 0; i < count; ++i) {
     auto worker = std::make_unique<Worker>();
@@ -74,7 +87,20 @@ void WorkerPool::post(std::size_t worker, ShardMessage message) {
     return;
   }
   producer_waits_on_.store(static_cast<int>(worker), std::memory_order_relaxed);
-  workers_[worker]->queue->push(std::move(message));
+  Worker& target = *workers_[worker];
+  const std::size_t bytes = bytes_of(message);
+  if (bytes > 0) {
+    // Room in bytes first (the worker frees it as it handles messages); an empty queue takes
+    // any one message, so a message larger than the budget cannot wait forever.
+    std::unique_lock<std::mutex> lock(target.drained_mutex);
+    target.drained.wait(lock, [&] {
+      const std::size_t queued = target.queued_bytes.load(std::memory_order_relaxed);
+      return queued == 0 || queued + bytes <= budget_per_worker_ ||
+             discarding_.load(std::memory_order_relaxed);
+    });
+  }
+  target.queued_bytes.fetch_add(bytes, std::memory_order_relaxed);
+  target.queue->push(std::move(message));
   producer_waits_on_.store(-1, std::memory_order_relaxed);
   producer_progress_ns_.store(steady_ns(std::chrono::steady_clock::now()),
                               std::memory_order_relaxed);
@@ -103,6 +129,10 @@ void WorkerPool::stop() {
   // What is still queued is dropped, not scored: an overloaded augurd stops at once instead of
   // working through thousands of queued frames first.
   discarding_.store(true, std::memory_order_relaxed);
+  for (auto& worker : workers_) {
+    { std::lock_guard<std::mutex> lock(worker->drained_mutex); }
+    worker->drained.notify_all();
+  }
   for (auto& worker : workers_) worker->queue->push(std::monostate{});
   for (auto& worker : workers_) {
     if (worker->thread.joinable()) worker->thread.join();
@@ -122,9 +152,15 @@ void WorkerPool::run(Worker& worker, std::size_t index) {
     }
     if (got) {
       if (std::holds_alternative<std::monostate>(message)) return;
+      const std::size_t bytes = bytes_of(message);  // before handle() may move from it
       if (!discarding_.load(std::memory_order_relaxed)) {
         worker.shard->handle(message, now);
         worker.sink->flush();
+      }
+      if (bytes > 0) {
+        worker.queued_bytes.fetch_sub(bytes, std::memory_order_relaxed);
+        { std::lock_guard<std::mutex> lock(worker.drained_mutex); }  // no lost wake-up
+        worker.drained.notify_one();
       }
     }
     if (now >= next_sweep) {

@@ -3,8 +3,10 @@
 
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <thread>
 #include <vector>
@@ -31,8 +33,18 @@ class WorkerPool {
   WorkerPool(const DaemonConfig& config, EstimateSink& sink);
   /// The same, shard i publishing into `sinks[i]` alone (one per shard: max(1, workers) of
   /// them), so that a sink is only ever called from its own worker's thread. After each message
-  /// it handled, the shard's sink is flushed (EstimateSink::flush).
-  WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks);
+  /// it handled, the shard's sink is flushed (EstimateSink::flush). Each worker's queue holds at
+  /// most `queue_budget_bytes` of input (queued_bytes()), and at most 4096 messages.
+  WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks,
+             std::size_t queue_budget_bytes = kQueueBudgetBytes);
+
+  /// What all worker queues together may hold, in bytes of queued input (TrackInput and
+  /// ObservationInput records): 128 MiB, about 1.9 million tracks, well below augurd's 1 GiB
+  /// MemoryMax (packaging/augurd.service) beside the input readers' own history. Split evenly
+  /// between the workers.
+  static constexpr std::size_t kQueueBudgetBytes = std::size_t{128} << 20;
+  /// The bytes a message counts against its worker's budget: its inputs' records.
+  static std::size_t bytes_of(const ShardMessage& message);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
@@ -40,8 +52,14 @@ class WorkerPool {
   std::size_t size() const { return workers_.size(); }
   /// The worker that owns `agent_id`.
   std::size_t shard_of(std::uint64_t agent_id) const;
-  /// Queues a message for one worker (blocks while its queue is full). Single producer only.
+  /// Queues a message for one worker. Blocks while the worker's queue is full: while it holds
+  /// 4096 messages, or while the message would take its queued input past the worker's byte
+  /// budget (a message is always let into an empty queue, however large). Single producer only.
   void post(std::size_t worker, ShardMessage message);
+  /// The bytes of input queued for `worker` and not yet handled (bytes_of each message).
+  std::size_t queued_bytes(std::size_t worker) const {
+    return workers_[worker]->queued_bytes.load(std::memory_order_relaxed);
+  }
   /// Stops every worker, dropping what was queued and not yet handled. Idempotent.
   void stop();
   /// Inline mode only (workers = 0): drops idle agents; a no-op with worker threads.
@@ -69,11 +87,15 @@ class WorkerPool {
     std::unique_ptr<SpscQueue<ShardMessage>> queue;
     std::thread thread;
     std::atomic<std::int64_t> heartbeat_ns{0};  // steady clock, stamped by the worker each round
+    std::atomic<std::size_t> queued_bytes{0};    // posted and not yet handled (bytes_of)
+    std::mutex drained_mutex;                    // with `drained`: post() waits for room
+    std::condition_variable drained;             // a message was handled: bytes freed
   };
   void run(Worker& worker, std::size_t index);
   static std::size_t shard_count(const DaemonConfig& config);
 
   std::vector<std::unique_ptr<Worker>> workers_;
+  std::size_t budget_per_worker_ = 0;
   std::atomic<bool> discarding_{false};     // set by stop(): workers drop what is queued
   std::atomic<int> producer_waits_on_{-1};  // the worker whose queue post() is pushing to
   std::atomic<std::int64_t> producer_progress_ns_{0};

@@ -12,7 +12,8 @@ add_executable(augur_server_unit_test
   config_test.cpp
   ros2_msgs_match_idl_test.cpp
   spotter_test.cpp
-  track_frame_cdr_test.cpp)
+  track_frame_cdr_test.cpp
+  worker_pool_test.cpp)
 target_link_libraries(augur_server_unit_test PRIVATE augur::server GTest::gtest_main)
 target_compile_definitions(augur_server_unit_test PRIVATE
   AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,0 +1,123 @@
+// worker_pool_test.cpp: the worker queues' bound in bytes of queued input, and the per-worker sinks.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "worker_pool.hpp"
+
+namespace augur::server {
+namespace {
+
+using namespace std::chrono_literals;
+
+/// Counts flushes; publishes nothing (the tests post no catalogue, so no estimate is made).
+class CountingSink : public EstimateSink {
+ public:
+  void publish(const EstimateRecord&) override {}
+  void publish(const DetectionRecord&) override {}
+  void flush() override { flushes.fetch_add(1); }
+  std::atomic<int> flushes{0};
+};
+
+/// A latch a ShardTask waits on, so that a worker stays busy until the test opens it.
+class Gate {
+ public:
+  void wait() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    opened_.wait(lock, [this] { return open_; });
+  }
+  void open() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      open_ = true;
+    }
+    opened_.notify_all();
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable opened_;
+  bool open_ = false;
+};
+
+TrackBatch batch_of(std::size_t tracks) {
+  TrackBatch batch;
+  batch.tracks.resize(tracks);
+  for (std::size_t i = 0; i < tracks; ++i) batch.tracks[i].agent_id = i + 1;
+  return batch;
+}
+
+DaemonConfig one_worker() {
+  DaemonConfig config;
+  config.models_dir = "unused";
+  config.workers = 1;
+  return config;
+}
+
+TEST(WorkerPool, QueuedTracksAreBoundedInBytesNotMessages) {
+  CountingSink sink;
+  const std::size_t budget = 1000 * sizeof(TrackInput);  // room for 1000 queued tracks
+  WorkerPool pool(one_worker(), std::vector<EstimateSink*>{&sink}, budget);
+  Gate gate;
+  std::atomic<bool> busy{false};
+  pool.post(0, ShardTask{[&](Shard&) {
+              busy = true;
+              gate.wait();
+            }});
+  while (!busy) std::this_thread::sleep_for(1ms);
+
+  // Two messages of 400 tracks fit (800 tracks queued); the third would make 1200.
+  pool.post(0, batch_of(400));
+  pool.post(0, batch_of(400));
+  EXPECT_EQ(pool.queued_bytes(0), 800 * sizeof(TrackInput));
+  std::atomic<bool> third_posted{false};
+  std::thread producer([&] {
+    pool.post(0, batch_of(400));
+    third_posted = true;
+  });
+  std::this_thread::sleep_for(300ms);
+  EXPECT_FALSE(third_posted) << "post() must wait while the queue holds its budget of tracks";
+  EXPECT_EQ(pool.queued_bytes(0), 800 * sizeof(TrackInput));
+
+  gate.open();  // the worker drains: room again
+  producer.join();
+  EXPECT_TRUE(third_posted);
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (pool.queued_bytes(0) != 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(pool.queued_bytes(0), 0u);
+}
+
+TEST(WorkerPool, AMessageLargerThanTheBudgetStillPassesAlone) {
+  CountingSink sink;
+  WorkerPool pool(one_worker(), std::vector<EstimateSink*>{&sink}, 10 * sizeof(TrackInput));
+  pool.post(0, batch_of(5000));  // an empty queue takes any one message: no deadlock
+  pool.post(0, batch_of(5000));  // waits for the first to be handled, then goes in
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (pool.queued_bytes(0) != 0 && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(1ms);
+  EXPECT_EQ(pool.queued_bytes(0), 0u);
+}
+
+TEST(WorkerPool, EachWorkerFlushesItsOwnSinkAfterEveryMessage) {
+  DaemonConfig config = one_worker();
+  config.workers = 2;
+  CountingSink first, second;
+  WorkerPool pool(config, std::vector<EstimateSink*>{&first, &second});
+  for (int i = 0; i < 3; ++i) pool.post(0, batch_of(1));
+  pool.post(1, batch_of(1));
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while ((first.flushes < 3 || second.flushes < 1) && std::chrono::steady_clock::now() < deadline)
+    std::this_thread::sleep_for(1ms);
+  pool.stop();
+  EXPECT_GE(first.flushes.load(), 3);
+  EXPECT_GE(second.flushes.load(), 1);
+}
+
+}  // namespace
+}  // namespace augur::server
