@@ -221,8 +221,9 @@ int main(int argc, char** argv) {
   const char* only = std::getenv("CONFIGURATIONS");
   std::vector<Configuration> configurations;
   for (const Configuration& configuration : all_configurations) {
-    if (only == nullptr || ("," + std::string(only) + ",").find(
-                               "," + std::string(configuration.prefix) + ",") != std::string::npos)
+    if (only == nullptr ||
+        ("," + std::string(only) + ",").find("," + std::string(configuration.prefix) + ",") !=
+            std::string::npos)
       configurations.push_back(configuration);
   }
   nlohmann::json report = {

@@ -50,9 +50,10 @@ void require_positive(double value, const std::string& source, const std::string
 
 DaemonConfig config_from_json(const json& root, const std::string& source, DaemonConfig config) {
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
-  reject_unknown_keys(root, source, "",
-                      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
-                       "idle_timeout_s", "status_period_s", "spin_us", "write_batch", "episode", "recognition"});
+  reject_unknown_keys(
+      root, source, "",
+      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents", "idle_timeout_s",
+       "status_period_s", "spin_us", "write_batch", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");

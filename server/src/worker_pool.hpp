@@ -87,9 +87,9 @@ class WorkerPool {
     std::unique_ptr<SpscQueue<ShardMessage>> queue;
     std::thread thread;
     std::atomic<std::int64_t> heartbeat_ns{0};  // steady clock, stamped by the worker each round
-    std::atomic<std::size_t> queued_bytes{0};    // posted and not yet handled (bytes_of)
-    std::mutex drained_mutex;                    // with `drained`: post() waits for room
-    std::condition_variable drained;             // a message was handled: bytes freed
+    std::atomic<std::size_t> queued_bytes{0};   // posted and not yet handled (bytes_of)
+    std::mutex drained_mutex;                   // with `drained`: post() waits for room
+    std::condition_variable drained;            // a message was handled: bytes freed
   };
   void run(Worker& worker, std::size_t index);
   static std::size_t shard_count(const DaemonConfig& config);

@@ -13,16 +13,14 @@ WorkerPublisher::WorkerPublisher(const dds::Participant& participant) {
   const dds::Qos estimates = dds::estimate_writer_qos();
   const dds::Qos events = dds::event_writer_qos();
   estimate_writer_ = dds::check(
-      dds_create_writer(p,
-                        participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc,
-                                          dds::kLikelihoodsTopic),
-                        estimates.get(), nullptr),
+      dds_create_writer(
+          p, participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
+          estimates.get(), nullptr),
       "dds_create_writer(likelihoods)");
   detection_writer_ = dds::check(
-      dds_create_writer(p,
-                        participant.topic(&augur_msgs_msg_dds__BehaviorDetection__desc,
-                                          dds::kDetectionsTopic),
-                        events.get(), nullptr),
+      dds_create_writer(
+          p, participant.topic(&augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic),
+          events.get(), nullptr),
       "dds_create_writer(detections)");
 }
 

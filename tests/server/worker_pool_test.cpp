@@ -1,4 +1,7 @@
-// worker_pool_test.cpp: the worker queues' bound in bytes of queued input, and the per-worker sinks.
+// worker_pool_test.cpp: the worker queues' bound in bytes of queued input, and the per-worker
+// sinks.
+#include "worker_pool.hpp"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -7,8 +10,6 @@
 #include <mutex>
 #include <thread>
 #include <vector>
-
-#include "worker_pool.hpp"
 
 namespace augur::server {
 namespace {
