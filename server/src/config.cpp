@@ -50,9 +50,10 @@ void require_positive(double value, const std::string& source, const std::string
 
 DaemonConfig config_from_json(const json& root, const std::string& source, DaemonConfig config) {
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
-  reject_unknown_keys(root, source, "",
-                      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
-                       "idle_timeout_s", "status_period_s", "spin_us", "episode", "recognition"});
+  reject_unknown_keys(
+      root, source, "",
+      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents", "idle_timeout_s",
+       "status_period_s", "spin_us", "write_batch", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -62,6 +63,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "idle_timeout_s", config.idle_timeout_s, source, "");
   read(root, "status_period_s", config.status_period_s, source, "");
   read(root, "spin_us", config.spin_us, source, "");
+  read(root, "write_batch", config.write_batch, source, "");
   const auto episode = root.find("episode");
   if (episode != root.end()) {
     if (!episode->is_object()) bad_value(source, "/episode", "must be an object");
@@ -169,6 +171,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"idle_timeout_s", config.idle_timeout_s},
           {"status_period_s", config.status_period_s},
           {"spin_us", config.spin_us},
+          {"write_batch", config.write_batch},
           {"episode",
            {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
             {"standstill_speed", config.episode.standstill_speed},

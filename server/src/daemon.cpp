@@ -221,10 +221,21 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   };
   registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
   participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
+  // Cyclone DDS 0.10 batches writes per process (every domain, every writer; there is no
+  // per-writer QoS for it): augurd's process has this one participant, and every writer of
+  // augurd flushes after its writes (DaemonEndpoints at once, WorkerPublisher per message).
+  // Before any writer exists, so that all of them get it.
+  if (config_.write_batch) dds_write_set_batch(true);
   endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
   secured_ = participant_is_secured(participant_->handle());
   if (!config_.latency_trace.empty()) enable_latency_trace();
-  pool_ = std::make_unique<WorkerPool>(config_, *endpoints_);
+  // Each worker publishes through writers of its own (no lock shared between workers).
+  std::vector<EstimateSink*> sinks;
+  for (int i = 0; i < std::max(1, config_.workers); ++i) {
+    publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_));
+    sinks.push_back(publishers_.back().get());
+  }
+  pool_ = std::make_unique<WorkerPool>(config_, sinks);
   control_ = std::make_unique<ControlService>(
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
 
@@ -280,6 +291,7 @@ Daemon::~Daemon() {
   if (registry_ != nullptr) registry_->stop();
   control_.reset();
   pool_.reset();
+  publishers_.clear();
   endpoints_.reset();
   participant_.reset();  // deletes every DDS entity
 }
