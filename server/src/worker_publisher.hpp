@@ -15,8 +15,9 @@ namespace augur::server {
 /// kept from one estimate to the next (no allocation per estimate once they have grown).
 ///
 /// flush() ends one input message (what one take round handed this worker): it sends what
-/// Cyclone DDS has batched, which it does only when Internal/WriteBatch is on in the DDS config
-/// (without it every dds_write sends at once and flush() does nothing).
+/// Cyclone DDS has batched, which it does only while write batching is on (augurd's
+/// `write_batch`, on by default: Daemon switches it on with dds_write_set_batch before any
+/// writer exists; without it every dds_write sends at once and flush() does nothing).
 ///
 /// Not thread-safe: used by its worker alone.
 class WorkerPublisher : public EstimateSink {
