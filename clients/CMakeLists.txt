@@ -31,8 +31,11 @@ add_executable(augur
 target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI11 augur::dds
   augur::cli_support)
 augur_strict_warnings(augur)
-# CLI11 and nlohmann-json dominate the compile time of every command file: parse them once.
+# CLI11 and nlohmann-json dominate the compile time of every command file: parse them once (the
+# header), and compile what they emit in every file that includes them (CLI11's validators alone
+# cost about 10 CPU-s per file) once per batch of six command files.
 target_precompile_headers(augur PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
+set_target_properties(augur PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
 install(TARGETS augur RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The Python package: a client of the core and of the binding, like this CLI.

@@ -18,8 +18,6 @@ namespace {
 
 using nlohmann::json;
 
-[[noreturn]] void exit_with(int code) { throw CLI::RuntimeError(code); }
-
 /// Waits for the daemon's TRANSIENT_LOCAL catalogue sample (a late joiner gets it at once).
 std::optional<json> fetch_catalog(const OnlineOptions& options) {
   dds::Participant participant(options.domain, options.dds_config);

@@ -1,6 +1,8 @@
 // online_common.cpp: shared DDS options and helpers of the online commands.
 #include "online_common.hpp"
 
+#include <csignal>
+
 namespace augur::cli {
 
 void add_online_options(CLI::App& command, OnlineOptions& options) {
@@ -22,5 +24,19 @@ dds_entity_t make_writer(const dds::Participant& participant, const dds_topic_de
   const dds_entity_t topic = participant.topic(descriptor, topic_name);
   return dds::check(dds_create_writer(participant.handle(), topic, qos.get(), nullptr), "dds_create_writer");
 }
+
+void exit_with(int code) { throw CLI::RuntimeError(code); }
+
+namespace {
+volatile std::sig_atomic_t g_stop_requested = 0;
+extern "C" void request_stop(int) { g_stop_requested = 1; }
+}  // namespace
+
+void install_stop_handlers() {
+  std::signal(SIGINT, request_stop);
+  std::signal(SIGTERM, request_stop);
+}
+
+bool stop_requested() { return g_stop_requested != 0; }
 
 }  // namespace augur::cli

@@ -42,6 +42,14 @@ enum ExitCode : int {
   kExitNoEstimate = 3,  ///< the agent has no estimate in its current episode yet
 };
 
+/// Ends the command with `code`: CLI11's exit path, which main() turns into the exit status.
+[[noreturn]] void exit_with(int code);
+
+/// Makes SIGINT and SIGTERM set the flag that stop_requested() reads, so that a command's loop
+/// ends cleanly (and watch restores the terminal).
+void install_stop_handlers();
+bool stop_requested();
+
 }  // namespace augur::cli
 
 namespace augur::cli {

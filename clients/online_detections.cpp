@@ -1,5 +1,4 @@
 // online_detections.cpp: `augur detections`: the rt/augur/detections stream, a line per update.
-#include <csignal>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -14,12 +13,6 @@
 
 namespace augur::cli {
 namespace {
-
-/// Set by SIGINT/SIGTERM so the loop ends cleanly.
-volatile std::sig_atomic_t g_stop_requested = 0;
-extern "C" void request_detections_stop(int) {
-  g_stop_requested = 1;
-}
 
 struct DetectionsOptions {
   OnlineOptions online;
@@ -57,9 +50,8 @@ void run_detections(const DetectionsOptions& options) {
 
   const auto start = std::chrono::steady_clock::now();
   std::size_t printed = 0;
-  std::signal(SIGINT, request_detections_stop);
-  std::signal(SIGTERM, request_detections_stop);
-  while (g_stop_requested == 0) {
+  install_stop_handlers();
+  while (!stop_requested()) {
     if (options.duration_s > 0 && std::chrono::steady_clock::now() - start >=
                                       std::chrono::duration<double>(options.duration_s)) {
       break;

@@ -30,8 +30,6 @@ namespace {
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-[[noreturn]] void exit_with(int code) { throw CLI::RuntimeError(code); }
-
 struct RecordOptions {
   OnlineOptions online;
   std::string output;

@@ -1,6 +1,5 @@
 // online_watch.cpp: `augur watch`: a live view of several agents (likelihoods, detections and the
 // simulator's truth), redrawn in place with ANSI.
-#include <csignal>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -19,10 +18,6 @@ namespace augur::cli {
 namespace {
 
 using nlohmann::json;
-
-/// Set by SIGINT/SIGTERM so the loop ends and the terminal (cursor) is restored.
-volatile std::sig_atomic_t g_stop_requested = 0;
-extern "C" void request_stop(int) { g_stop_requested = 1; }
 
 struct WatchOptions {
   OnlineOptions online;
@@ -101,9 +96,8 @@ void run_watch(const WatchOptions& options) {
   auto next_draw = start;
   std::size_t received = 0;
   if (live_view) std::cout << "\x1b[?25l";  // hide the cursor while redrawing
-  std::signal(SIGINT, request_stop);
-  std::signal(SIGTERM, request_stop);
-  while (g_stop_requested == 0) {
+  install_stop_handlers();  // the loop ends and the terminal (cursor) is restored
+  while (!stop_requested()) {
     const auto now = std::chrono::steady_clock::now();
     if (options.duration_s > 0 && now - start >= std::chrono::duration<double>(options.duration_s)) break;
     if (options.count > 0 && received >= options.count) break;
