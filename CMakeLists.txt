@@ -44,6 +44,7 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(AugurWarnings)
+include(AugurUnityBuild)
 include(GNUInstallDirs)
 
 if(AUGUR_SANITIZE)

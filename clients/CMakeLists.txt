@@ -14,6 +14,7 @@ add_library(augur::cli_support ALIAS augur_cli_support)
 target_include_directories(augur_cli_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(augur_cli_support PUBLIC augur::core nlohmann_json::nlohmann_json)
 augur_strict_warnings(augur_cli_support)
+augur_unity_build(augur_cli_support)
 
 add_executable(augur
   main.cpp
@@ -32,10 +33,9 @@ target_link_libraries(augur PRIVATE augur::core augur::plugin_export CLI11::CLI1
   augur::cli_support)
 augur_strict_warnings(augur)
 # CLI11 and nlohmann-json dominate the compile time of every command file: parse them once (the
-# header), and compile what they emit in every file that includes them (CLI11's validators alone
-# cost about 10 CPU-s per file) once per batch of six command files.
+# header), and compile what they emit once per batch (cmake/AugurUnityBuild.cmake).
 target_precompile_headers(augur PRIVATE <CLI/CLI.hpp> <nlohmann/json.hpp>)
-set_target_properties(augur PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE 6)
+augur_unity_build(augur)
 install(TARGETS augur RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # The Python package: a client of the core and of the binding, like this CLI.

@@ -30,3 +30,4 @@ target_include_directories(augur_dds
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include $<TARGET_PROPERTY:augur_idl,INTERFACE_INCLUDE_DIRECTORIES>
   PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 augur_strict_warnings(augur_dds)
+augur_unity_build(augur_dds)

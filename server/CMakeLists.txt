@@ -30,6 +30,7 @@ target_link_libraries(augur_server
   PUBLIC augur::registry augur::dds augur::core fmt::fmt Threads::Threads
   PRIVATE PkgConfig::SYSTEMD)
 augur_strict_warnings(augur_server)
+augur_unity_build(augur_server)
 
 add_executable(augurd src/main.cpp)
 target_link_libraries(augurd PRIVATE augur::server CLI11::CLI11)

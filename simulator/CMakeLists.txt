@@ -40,6 +40,7 @@ target_compile_definitions(augur_sim PRIVATE AUGUR_SIM_SOURCE_DATA_DIR="${CMAKE_
 # GCC 12 also reports false -Warray-bounds hits inside SimTK::Row/Rotation under -fsanitize=address.
 set_source_files_properties(src/dynamics.cpp PROPERTIES COMPILE_OPTIONS "-UNDEBUG;-Wno-array-bounds")
 augur_strict_warnings(augur_sim)
+augur_unity_build(augur_sim)
 
 # augur::sim_dds: the DDS publisher, separate so that nothing else needs DDS.
 add_library(augur_sim_dds STATIC src/dds_publisher.cpp)
@@ -64,6 +65,7 @@ add_library(augur_sim_experiment STATIC
 add_library(augur::sim_experiment ALIAS augur_sim_experiment)
 target_link_libraries(augur_sim_experiment PUBLIC augur::sim augur::sim_dds augur::core)
 augur_strict_warnings(augur_sim_experiment)
+augur_unity_build(augur_sim_experiment)
 
 add_executable(augur-sim main.cpp)
 target_link_libraries(augur-sim PRIVATE augur::sim augur::sim_dds augur::sim_experiment CLI11::CLI11)

@@ -6,15 +6,13 @@
 #include <map>
 #include <tuple>
 
+#include "json_optional.hpp"
+
 namespace augur::sim {
 namespace {
 
 constexpr const char* kNone = "none";
 constexpr const char* kConfirmed = "confirmed";
-
-nlohmann::json optional_json(const std::optional<double>& v) {
-  return v ? nlohmann::json(*v) : nlohmann::json();
-}
 
 // The figures of one set (everything, or one behavior).
 nlohmann::json figures(const std::vector<TrueInstance>& truth,

@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "augur/sim/experiment_metrics.hpp"
+#include "json_optional.hpp"
 
 namespace augur::sim {
 namespace {
@@ -26,8 +27,6 @@ double quantile(std::vector<double> values, double q) {
   return values[std::min(values.size() - 1, static_cast<std::size_t>(q * static_cast<double>(values.size())))];
 }
 
-nlohmann::json optional_json(const std::optional<double>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
-nlohmann::json optional_json(const std::optional<int>& v) { return v ? nlohmann::json(*v) : nlohmann::json(); }
 
 std::string format(const char* pattern, double value) {
   char buffer[64];

@@ -18,6 +18,7 @@ target_link_libraries(augur_server_unit_test PRIVATE augur::server GTest::gtest_
 target_compile_definitions(augur_server_unit_test PRIVATE
   AUGUR_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 augur_strict_warnings(augur_server_unit_test)
+augur_unity_build(augur_server_unit_test)
 gtest_discover_tests(augur_server_unit_test PROPERTIES LABELS unit)
 
 # SpscQueue's timed wait, in a binary of its own: it interposes clock_gettime.
@@ -64,6 +65,7 @@ if(TARGET augur)
     add_dependencies(augur_server_system_test density_export_rectangle)
   endif()
   augur_strict_warnings(augur_server_system_test)
+  augur_unity_build(augur_server_system_test)
   target_precompile_headers(augur_server_system_test PRIVATE <gtest/gtest.h> <nlohmann/json.hpp>)
   gtest_discover_tests(augur_server_system_test PROPERTIES LABELS system TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
@@ -99,6 +101,7 @@ if(TARGET augur AND TARGET augur-sim)
     add_dependencies(augur_reliability_system_test tp_slow)
   endif()
   augur_strict_warnings(augur_reliability_system_test)
+  augur_unity_build(augur_reliability_system_test)
   gtest_discover_tests(augur_reliability_system_test PROPERTIES LABELS "system" TIMEOUT 120
     DISCOVERY_TIMEOUT 30)
 endif()

@@ -32,6 +32,12 @@ std::string make_private_copy_dir();
 /// Removes `dir` and whatever is left in it (best effort; never throws).
 void remove_private_copy_dir(const std::string& dir);
 
+/// Throws augur::Error(id, path, location, rule): the loaders' one way to reject a file.
+[[noreturn]] inline void fail(const std::string& id, const std::string& path,
+                              const std::string& location, const std::string& rule) {
+  throw Error(id, path, location, rule);
+}
+
 /// The file name without directory and extension ("models/square.json" -> "square").
 std::string file_stem(const std::string& path);
 

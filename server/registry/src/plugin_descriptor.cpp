@@ -24,11 +24,6 @@ static_assert(sizeof(augur_plugin_descriptor) == AUGUR_PLUGIN_DESCRIPTOR_SIZE_V1
 
 namespace {
 
-[[noreturn]] void fail(const std::string& id, const std::string& path, const std::string& location,
-                       const std::string& rule) {
-  throw Error(id, path, location, rule);
-}
-
 std::string number(double v) {
   char text[64];
   std::snprintf(text, sizeof text, "%.17g", v);

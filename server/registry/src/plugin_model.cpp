@@ -52,11 +52,6 @@ class PluginLibrary {
   void* handle_;
 };
 
-[[noreturn]] void fail(const std::string& id, const std::string& path, const std::string& location,
-                       const std::string& rule) {
-  throw Error(id, path, location, rule);
-}
-
 std::string errno_text() {
   return std::strerror(errno);
 }
