@@ -25,11 +25,15 @@ dds_entity_t make_writer(const dds::Participant& participant, const dds_topic_de
   return dds::check(dds_create_writer(participant.handle(), topic, qos.get(), nullptr), "dds_create_writer");
 }
 
-void exit_with(int code) { throw CLI::RuntimeError(code); }
+void exit_with(int code) {
+  throw CLI::RuntimeError(code);
+}
 
 namespace {
 volatile std::sig_atomic_t g_stop_requested = 0;
-extern "C" void request_stop(int) { g_stop_requested = 1; }
+extern "C" void request_stop(int) {
+  g_stop_requested = 1;
+}
 }  // namespace
 
 void install_stop_handlers() {
@@ -37,6 +41,8 @@ void install_stop_handlers() {
   std::signal(SIGTERM, request_stop);
 }
 
-bool stop_requested() { return g_stop_requested != 0; }
+bool stop_requested() {
+  return g_stop_requested != 0;
+}
 
 }  // namespace augur::cli

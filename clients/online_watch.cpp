@@ -96,7 +96,7 @@ void run_watch(const WatchOptions& options) {
   auto next_draw = start;
   std::size_t received = 0;
   if (live_view) std::cout << "\x1b[?25l";  // hide the cursor while redrawing
-  install_stop_handlers();  // the loop ends and the terminal (cursor) is restored
+  install_stop_handlers();                  // the loop ends and the terminal (cursor) is restored
   while (!stop_requested()) {
     const auto now = std::chrono::steady_clock::now();
     if (options.duration_s > 0 && now - start >= std::chrono::duration<double>(options.duration_s)) break;
