@@ -4,8 +4,11 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <random>
 #include <unordered_map>
 #include <vector>
+
+#include "agent_hash.hpp"
 
 namespace augur::server {
 
@@ -147,16 +150,15 @@ class AgentTable {
     Slot slot = kNone;  ///< kNone: empty
   };
 
-  /// splitmix64's finaliser: consecutive ids spread over the table.
-  static std::uint64_t mix(std::uint64_t x) {
-    x ^= x >> 30;
-    x *= 0xbf58476d1ce4e5b9ULL;
-    x ^= x >> 27;
-    x *= 0x94d049bb133111ebULL;
-    x ^= x >> 31;
-    return x;
+  /// An id's first bucket. The key is drawn per table, so that a tracker cannot choose ids that
+  /// share a home (and make every lookup walk them all) without knowing it.
+  std::size_t home(std::uint64_t id) const {
+    return static_cast<std::size_t>(spread_agent_id(id ^ key_)) & mask_;
   }
-  std::size_t home(std::uint64_t id) const { return static_cast<std::size_t>(mix(id)) & mask_; }
+  static std::uint64_t random_key() {
+    std::random_device device;
+    return (static_cast<std::uint64_t>(device()) << 32) ^ device();
+  }
 
   void place(std::uint64_t id, Slot slot) {
     std::size_t b = home(id);
@@ -229,6 +231,7 @@ class AgentTable {
   std::vector<Entry> slots_;
   std::vector<Slot> free_;
   std::vector<Bucket> buckets_;
+  std::uint64_t key_ = random_key();
   std::size_t mask_ = 0;
   std::size_t size_ = 0;
   List all_;

@@ -8,23 +8,15 @@
 #include <stdexcept>
 #include <string>
 
+#include "agent_hash.hpp"
+
 namespace augur::server {
 namespace {
 constexpr std::size_t kQueueCapacity = 4096;
 constexpr auto kIdleSweepPeriod = std::chrono::milliseconds(250);
 
-/// splitmix64's finaliser: spreads sequential ids evenly over the shards.
 std::int64_t steady_ns(std::chrono::steady_clock::time_point when) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(when.time_since_epoch()).count();
-}
-
-std::uint64_t mix(std::uint64_t x) {
-  x ^= x >> 30;
-  x *= 0xbf58476d1ce4e5b9ULL;
-  x ^= x >> 27;
-  x *= 0x94d049bb133111ebULL;
-  x ^= x >> 31;
-  return x;
 }
 }  // namespace
 
@@ -76,7 +68,7 @@ WorkerPool::~WorkerPool() {
 }
 
 std::size_t WorkerPool::shard_of(std::uint64_t agent_id) const {
-  return static_cast<std::size_t>(mix(agent_id) % workers_.size());
+  return static_cast<std::size_t>(spread_agent_id(agent_id) % workers_.size());
 }
 
 void WorkerPool::post(std::size_t worker, ShardMessage message) {
