@@ -11,6 +11,7 @@
 #include "augur/core/baum_welch.hpp"
 #include "augur/core/error.hpp"
 #include "augur/core/hmm.hpp"
+#include "sampled_symbols.hpp"
 
 namespace {
 
@@ -41,14 +42,7 @@ void print_result(const char* label, int states, int length, const augur::Hmm& i
   }
 }
 
-std::vector<augur::Sequence> sample_symbols(const augur::Hmm& hmm, int count, int length,
-                                            std::uint64_t seed) {
-  std::vector<augur::Sequence> sequences;
-  for (augur::SampledSequence& sampled : augur::sample(hmm, count, length, seed)) {
-    sequences.push_back(std::move(sampled.symbols));
-  }
-  return sequences;
-}
+using augur::bench::sample_symbols;
 
 /// `model` with a_ij = 0 outside j - i in {0, 1, 2} (mod N) and b_j(k) = 0 where j + k is
 /// divisible by 3 (each row renormalised; every row keeps at least one entry).

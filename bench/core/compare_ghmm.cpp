@@ -18,6 +18,7 @@
 
 #include "augur/core/algorithms.hpp"
 #include "augur/core/baum_welch.hpp"
+#include "sampled_symbols.hpp"
 
 extern "C" {
 #include <ghmm/ghmm.h>
@@ -138,14 +139,7 @@ bool close(double x, double y, double relative) {
   return std::abs(x - y) <= relative * std::max(std::abs(x), std::abs(y));
 }
 
-std::vector<augur::Sequence> sample_symbols(const augur::Hmm& hmm, int count, int length,
-                                            std::uint64_t seed) {
-  std::vector<augur::Sequence> sequences;
-  for (augur::SampledSequence& sampled : augur::sample(hmm, count, length, seed)) {
-    sequences.push_back(std::move(sampled.symbols));
-  }
-  return sequences;
-}
+using augur::bench::sample_symbols;
 
 }  // namespace
 

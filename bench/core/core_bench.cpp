@@ -15,20 +15,14 @@
 #include "augur/core/thread_pool.hpp"
 #include "forward_lanes.hpp"  // core/src (private): the lane kernels' builds
 #include "posterior_lanes.hpp"
+#include "sampled_symbols.hpp"
 
 namespace {
 
 constexpr int kStates = 8;
 constexpr int kSymbols = 16;
 
-std::vector<augur::Sequence> sample_symbols(const augur::Hmm& hmm, int count, int length,
-                                            std::uint64_t seed) {
-  std::vector<augur::Sequence> sequences;
-  for (augur::SampledSequence& sampled : augur::sample(hmm, count, length, seed)) {
-    sequences.push_back(std::move(sampled.symbols));
-  }
-  return sequences;
-}
+using augur::bench::sample_symbols;
 
 /// Seconds per unit, shown per observation: rate × invert, scaled by the work of one iteration.
 benchmark::Counter per_observation(double observations_per_iteration) {
