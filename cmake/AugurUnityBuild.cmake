@@ -18,6 +18,6 @@ function(augur_unity_build target)
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     # In a batch every source is an included file, so GCC takes a class of a .cpp with a member
     # of that file's anonymous namespace for a header type that leaks it: not so here.
-    target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
+    target_compile_options(${target} PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wno-subobject-linkage>)
   endif()
 endfunction()

@@ -2,63 +2,43 @@
 include(GoogleTest)
 # gtest_discover_tests flattens a list given to PROPERTIES, so the area label is set per directory.
 set_property(DIRECTORY APPEND PROPERTY LABELS core)
-set(AUGUR_CORE_TESTS
-  hmm_test
-  forward_filter_test
-  algorithms_test
-  forward_lanes_test
-  posterior_lanes_test
-  baum_welch_test
-  thread_pool_test
-  reference_test
-  recognizer_test
-  model_test
-  json_numbers_test
-  normalizer_test
-  numerics_test
-  track_encoder_test
-  mirror_test
-  density_hmm_test
-  density_lanes_test
-  density_mixture_test
-  density_reference_test
-  density_training_test
-  density_normalizer_test)
-foreach(test_name IN LISTS AUGUR_CORE_TESTS)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${test_name}.cpp)
-    add_executable(${test_name} ${test_name}.cpp)
-    target_link_libraries(${test_name} PRIVATE augur::core GTest::gtest_main GTest::gmock)
-    target_compile_definitions(${test_name} PRIVATE AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}")
-    augur_strict_warnings(${test_name})
-    # One precompiled gtest/Eigen/json header serves every core test (same flags throughout).
-    if(NOT DEFINED augur_core_test_pch)
-      set(augur_core_test_pch ${test_name})
-      target_precompile_headers(${test_name} PRIVATE <gtest/gtest.h> <gmock/gmock.h>
-                                <nlohmann/json.hpp> <Eigen/Core>)
-    else()
-      target_precompile_headers(${test_name} REUSE_FROM ${augur_core_test_pch})
-    endif()
-    gtest_discover_tests(${test_name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
-  endif()
-endforeach()
-
-# The discrete lane kernel's builds against the filter (private header).
-target_include_directories(forward_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-# The lane E-step's builds against posteriors(), and Baum-Welch on both paths (private headers).
-target_include_directories(posterior_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-# The pool against the batch functions, and their private order of sequences (batch_work.hpp).
-target_include_directories(thread_pool_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-# A white-box test of the density forward step's private exponential.
-target_include_directories(density_hmm_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-# Bit-identity of the density step and lane kernel against a frozen copy of the step (private
-# headers; built like core, without FMA contraction).
-target_include_directories(density_lanes_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-target_compile_options(density_lanes_test PRIVATE -ffp-contract=off)
-# The mixture step against long double log space (reads the frozen reference's step count).
-target_include_directories(density_mixture_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
-target_compile_options(density_mixture_test PRIVATE -ffp-contract=off)
-
-target_compile_definitions(mirror_test PRIVATE AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
+# One binary, compiled in unity batches: the gtest, Eigen and json templates are compiled once
+# per batch rather than once per file (cmake/AugurUnityBuild.cmake). ctest still runs each test
+# case in its own process.
+add_executable(augur_core_unit_test
+  hmm_test.cpp
+  forward_filter_test.cpp
+  algorithms_test.cpp
+  forward_lanes_test.cpp
+  posterior_lanes_test.cpp
+  baum_welch_test.cpp
+  thread_pool_test.cpp
+  reference_test.cpp
+  recognizer_test.cpp
+  model_test.cpp
+  json_numbers_test.cpp
+  normalizer_test.cpp
+  numerics_test.cpp
+  track_encoder_test.cpp
+  mirror_test.cpp
+  density_hmm_test.cpp
+  density_lanes_test.cpp
+  density_mixture_test.cpp
+  density_reference_test.cpp
+  density_training_test.cpp
+  density_normalizer_test.cpp)
+target_link_libraries(augur_core_unit_test PRIVATE augur::core GTest::gtest_main GTest::gmock)
+target_compile_definitions(augur_core_unit_test PRIVATE AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}"
+  AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")
+# White-box tests reach core's private headers: the lane kernels against the filter and
+# posteriors(), the pool's order of sequences (batch_work.hpp), the density step's exponential.
+target_include_directories(augur_core_unit_test PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
+# Built like core, without FMA contraction: the density tests hold the lane kernel bit-identical
+# to a frozen copy of the step compiled here.
+target_compile_options(augur_core_unit_test PRIVATE -ffp-contract=off)
+augur_strict_warnings(augur_core_unit_test)
+augur_unity_build(augur_core_unit_test)
+gtest_discover_tests(augur_core_unit_test PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 
 # The shipped JSON Schema stays true: it accepts the valid models and rejects the invalid ones.
 find_program(DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)

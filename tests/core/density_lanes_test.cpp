@@ -27,8 +27,6 @@
 namespace augur {
 namespace {
 
-using test::random_density_hmm;
-
 using test::same_bits;
 
 std::string bits(double x) {
@@ -40,7 +38,7 @@ std::string bits(double x) {
 // A random model whose π, A and mixture weights have about `zero_share` of their entries set to
 // 0 (every row keeping a positive one): states a path cannot enter, components that never fire.
 DensityHmm sparse_density_hmm(int n, int k, int d, std::uint64_t seed, double zero_share) {
-  const DensityHmm dense = random_density_hmm(n, k, d, seed);
+  const DensityHmm dense = test::random_density_hmm(n, k, d, seed);
   std::mt19937_64 rng(seed ^ 0x5eedu);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   auto thin = [&](auto row) {
@@ -173,7 +171,7 @@ TEST(DensityFilter, StepsHaveTheBitsOfTheFrozenStep) {
       const std::uint64_t seed = static_cast<std::uint64_t>(100 * n + k);
       const int d = 1 + static_cast<int>(seed % 5);
       const DensityHmm hmm = (n + k) % 3 == 0 ? sparse_density_hmm(n, k, d, seed, 0.3)
-                                              : random_density_hmm(n, k, d, seed);
+                                              : test::random_density_hmm(n, k, d, seed);
       for (const FeatureSequence& x : random_sequences(hmm, 12, 120, seed + 7, 0.03)) {
         EXPECT_TRUE(filter_matches_reference(hmm, x)) << "N=" << n << " K=" << k << " D=" << d;
         ++sequences;
@@ -202,7 +200,7 @@ TEST(DensityLanes, BatchHasTheFilterBitsOnRandomModelsAndLengths) {
         const std::uint64_t seed = static_cast<std::uint64_t>(1000 * n + 10 * k + variant);
         const int d = 1 + static_cast<int>((seed / 10 + variant) % 5);
         const DensityHmm hmm = variant == 1 ? sparse_density_hmm(n, k, d, seed, 0.3)
-                                            : random_density_hmm(n, k, d, seed);
+                                            : test::random_density_hmm(n, k, d, seed);
         const std::vector<FeatureSequence> xs =
             random_sequences(hmm, 50, 200, seed + 11, variant == 2 ? 0.02 : 0.002);
         expect_batch_matches_filter(
@@ -348,7 +346,7 @@ TEST(DensityLanes, ZeroScaleIsImpossibleAsInTheFilter) {
 
 // Fewer sequences than lanes, and a batch whose tail is finished by the filter.
 TEST(DensityLanes, SmallBatchesAndLongTails) {
-  const DensityHmm hmm = random_density_hmm(8, 2, 3, 41);
+  const DensityHmm hmm = test::random_density_hmm(8, 2, 3, 41);
   for (int count :
        {1, 2, 3, detail::kDensityLanes - 1, detail::kDensityLanes, detail::kDensityLanes + 1}) {
     expect_batch_matches_filter(hmm, random_sequences(hmm, count, 60, 43 + count, 0.0),

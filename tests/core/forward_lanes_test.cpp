@@ -32,7 +32,7 @@ struct LaneCounts {
 
 // Runs every build over `sequences` in blocks of up to kForwardLanes (the last one partly used)
 // and checks each unflagged lane against log_likelihood(), and every build against the first.
-LaneCounts check_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) {
+LaneCounts check_forward_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) {
   LaneCounts counts;
   constexpr int kLanes = detail::kForwardLanes;
   for (std::size_t start = 0; start < sequences.size(); start += kLanes) {
@@ -79,7 +79,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterOnSparseModels) {
   std::mt19937_64 rng(11);
   for (int model = 0; model < 4; ++model) {
     const Hmm hmm = test::random_sparse_hmm(3 + 2 * model, 4 + model, rng, 0.25);
-    const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 53));
+    const LaneCounts counts = check_forward_builds(hmm, test::lane_test_sequences(hmm, rng, 53));
     EXPECT_EQ(counts.flagged, 0) << "model " << model;
     EXPECT_GT(counts.compared, 50);
   }
@@ -88,7 +88,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterOnSparseModels) {
 TEST(ForwardLanes, EveryBuildMatchesTheFilterOnDenseModels) {
   const Hmm hmm = random_hmm(8, 16, 5);
   std::mt19937_64 rng(12);
-  const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 70));
+  const LaneCounts counts = check_forward_builds(hmm, test::lane_test_sequences(hmm, rng, 70));
   EXPECT_EQ(counts.flagged, 0);
   EXPECT_EQ(counts.compared, 70);
 }
@@ -100,7 +100,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterForEveryStateCount) {
   for (int n = 1; n <= 18; ++n) {
     for (const double zero_fraction : {0.0, 0.3}) {
       const Hmm hmm = test::random_sparse_hmm(n, n + 3, rng, zero_fraction);
-      const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 37));
+      const LaneCounts counts = check_forward_builds(hmm, test::lane_test_sequences(hmm, rng, 37));
       EXPECT_EQ(counts.flagged, 0) << "N = " << n;
       EXPECT_GT(counts.compared, 30) << "N = " << n;
     }
@@ -113,7 +113,7 @@ TEST(ForwardLanes, EveryBuildMatchesTheFilterForEveryStateCount) {
 TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
   const Hmm hmm = test::rare_symbol_hmm();
   std::mt19937_64 rng(13);
-  const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 64));
+  const LaneCounts counts = check_forward_builds(hmm, test::lane_test_sequences(hmm, rng, 64));
   EXPECT_EQ(counts.flagged, 0);
   EXPECT_EQ(counts.compared, 64);
   // The check can fail: a product that is not closed underflows, and log P is then wrong.
@@ -127,7 +127,7 @@ TEST(ForwardLanes, RareSymbolsCloseTheProductAtTheSameStepsAsTheFilter) {
 TEST(ForwardLanes, ATinyTransitionFlagsNoLane) {
   const Hmm hmm = test::hmm_with_a_tiny_transition();
   std::mt19937_64 rng(15);
-  const LaneCounts counts = check_builds(hmm, test::lane_test_sequences(hmm, rng, 120));
+  const LaneCounts counts = check_forward_builds(hmm, test::lane_test_sequences(hmm, rng, 120));
   EXPECT_EQ(counts.flagged, 0);
   EXPECT_EQ(counts.compared, 120);
 }
@@ -136,7 +136,7 @@ TEST(ForwardLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   const Hmm hmm = test::hmm_leaving_the_linear_range();
   std::mt19937_64 rng(14);
   const std::vector<Sequence> sequences = test::lane_test_sequences(hmm, rng, 120);
-  const LaneCounts counts = check_builds(hmm, sequences);
+  const LaneCounts counts = check_forward_builds(hmm, sequences);
   EXPECT_GE(counts.flagged, 5);
   EXPECT_GT(counts.compared, 0);
   // Whatever the lanes flag, batch scoring as a whole still has the filter's bits.

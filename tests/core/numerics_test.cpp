@@ -16,7 +16,7 @@
 namespace augur {
 namespace {
 
-constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
+using test::kMinusInfinity;
 
 // log Σ exp(x), written out here independently of the core.
 double reference_log_sum(const std::vector<double>& x) {

@@ -27,7 +27,7 @@ namespace augur {
 namespace {
 
 constexpr int kLanes = detail::kForwardLanes;
-constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
+using test::kMinusInfinity;
 
 using test::same_bits;
 
@@ -120,7 +120,7 @@ struct Tally {
 // Runs every build over `sequences` in blocks of up to kLanes (in the order given, so lanes of
 // one block have unrelated lengths; the last block partly used) and checks each unflagged lane
 // against the scalar path, and every build against the first bit for bit.
-Tally check_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) {
+Tally check_posterior_builds(const Hmm& hmm, const std::vector<Sequence>& sequences) {
   Tally tally;
   const int n = hmm.num_states();
   const int m = hmm.num_symbols();
@@ -177,7 +177,7 @@ TEST(PosteriorLanes, EveryBuildMatchesTheScalarPathOnSparseModels) {
   for (int model = 0; model < 5; ++model) {
     const int n = 2 + 3 * model;  // 2, 5, 8, 11, 14
     const Hmm hmm = test::random_sparse_hmm(n, 3 + 4 * model, rng, 0.3);
-    const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 37));
+    const Tally tally = check_posterior_builds(hmm, test::lane_test_sequences(hmm, rng, 37));
     EXPECT_EQ(tally.flagged, 0) << "model " << model;
     EXPECT_EQ(tally.compared, 37) << "model " << model;
     impossible += tally.impossible;
@@ -190,7 +190,7 @@ TEST(PosteriorLanes, EveryBuildMatchesTheScalarPathOnDenseModels) {
   const int sizes[][2] = {{1, 3}, {3, 2}, {8, 16}, {13, 64}, {32, 64}};
   for (const auto& [n, m] : sizes) {
     const Hmm hmm = test::random_sparse_hmm(n, m, rng, 0.0);
-    const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 40, 60));
+    const Tally tally = check_posterior_builds(hmm, test::lane_test_sequences(hmm, rng, 40, 60));
     EXPECT_EQ(tally.flagged, 0) << n << " states";
     EXPECT_EQ(tally.compared, 40) << n << " states";
     EXPECT_EQ(tally.impossible, 0) << n << " states";
@@ -202,7 +202,7 @@ TEST(PosteriorLanes, EveryBuildMatchesTheScalarPathOnDenseModels) {
 TEST(PosteriorLanes, RareSymbolsKeepTheScalarLogLikelihoodAndCounts) {
   const Hmm hmm = test::rare_symbol_hmm();
   std::mt19937_64 rng(23);
-  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 48));
+  const Tally tally = check_posterior_builds(hmm, test::lane_test_sequences(hmm, rng, 48));
   EXPECT_EQ(tally.flagged, 0);
   EXPECT_EQ(tally.compared, 48);
 }
@@ -212,7 +212,7 @@ TEST(PosteriorLanes, RareSymbolsKeepTheScalarLogLikelihoodAndCounts) {
 TEST(PosteriorLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
   const Hmm hmm = test::hmm_leaving_the_linear_range();
   std::mt19937_64 rng(24);
-  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
+  const Tally tally = check_posterior_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
   EXPECT_GE(tally.flagged, 5);
   EXPECT_GT(tally.compared, 5);
 }
@@ -220,7 +220,7 @@ TEST(PosteriorLanes, LanesThatLeaveTheLinearRangeAreFlagged) {
 TEST(PosteriorLanes, ATinyTransitionFlagsNoLane) {
   const Hmm hmm = test::hmm_with_a_tiny_transition();
   std::mt19937_64 rng(26);
-  const Tally tally = check_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
+  const Tally tally = check_posterior_builds(hmm, test::lane_test_sequences(hmm, rng, 80));
   EXPECT_EQ(tally.flagged, 0);
   EXPECT_EQ(tally.compared, 80);
 }
@@ -249,7 +249,7 @@ TEST(PosteriorLanes, AnUnsafeFirstStepFlagsTheLanesStartingWithIt) {
   }
   ASSERT_GT(starting_with_zero, 0);
   ASSERT_LT(starting_with_zero, 19);
-  const Tally tally = check_builds(hmm, sequences);
+  const Tally tally = check_posterior_builds(hmm, sequences);
   EXPECT_EQ(tally.flagged, starting_with_zero);
 }
 

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -18,6 +19,8 @@
 #include "augur/core/model.hpp"
 
 namespace augur::test {
+
+inline constexpr double kMinusInfinity = -std::numeric_limits<double>::infinity();
 
 /// x and y are the same double, bit for bit (unlike ==, which takes -0.0 for 0.0 and never
 /// matches NaN).

@@ -1,18 +1,19 @@
 // behaviors_test.cpp: loading behaviors.json and placing a polygon by heading, scale and direction.
 #include "augur/sim/behaviors.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 #include <fstream>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include "augur/sim/error.hpp"
+#include "constants.hpp"
 
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 // The library holds the six behaviors of the file, each path as long as its perimeter_m.
 TEST(BehaviorLibrary, LoadsSixBehaviorsWithFilePerimeters) {
@@ -23,12 +24,14 @@ TEST(BehaviorLibrary, LoadsSixBehaviorsWithFilePerimeters) {
   for (const auto& shape : lib.shapes()) {
     const double perimeter = j["behaviors"][shape.name]["perimeter_m"].get<double>();
     EXPECT_NEAR(make_path(shape, {}).length(), perimeter, 2e-3) << shape.name;
-    EXPECT_NEAR(make_path(shape, {0.0, 1.5, false, {}}).length(), 1.5 * perimeter, 3e-3) << shape.name;
+    EXPECT_NEAR(make_path(shape, {0.0, 1.5, false, {}}).length(), 1.5 * perimeter, 3e-3)
+        << shape.name;
   }
   EXPECT_THROW(lib.find("circle"), SimError);
 }
 
-// A path starts and ends at the origin; heading rotates it and clockwise mirrors it (negated turns).
+// A path starts and ends at the origin; heading rotates it and clockwise mirrors it (negated
+// turns).
 TEST(MakePath, RotatesScalesAndMirrors) {
   const BehaviorShape rect{"rectangle", {{0, 0}, {3, 0}, {3, 1.5}, {0, 1.5}}};
   const Path p = make_path(rect, {kPi / 2, 2.0, false, {1.0, 1.0}});

@@ -1,26 +1,26 @@
-// cli_test.cpp: the augur-sim binary: `record` writes the documented JSON Lines; bad input fails cleanly.
+// cli_test.cpp: the augur-sim binary: `record` writes the documented JSON Lines; bad input fails
+// cleanly.
+#include <gtest/gtest.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <map>
-#include <string>
-
-#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
+#include <string>
 
 #include "process_support.hpp"
 
 namespace {
 
-std::string run(const std::string& args, int* status) {
-  return augur::sim::test::run_program(AUGUR_SIM_EXE, args, status);
-}
+using augur::sim::test::run_augur_sim;
 
 // `record` writes a header, then per episode an episode line, truth and track lines and an end.
 TEST(AugurSimCli, RecordWritesSelfDescribingLines) {
   const std::string file = ::testing::TempDir() + "/sim_cli_record.jsonl";
   int status = 0;
-  const std::string out = run("record -o " + file + " --episodes 2 --seed 5 --behavior triangle", &status);
+  const std::string out =
+      run_augur_sim("record -o " + file + " --episodes 2 --seed 5 --behavior triangle", &status);
   ASSERT_EQ(status, 0) << out;
   std::ifstream in(file);
   std::string line;
@@ -37,7 +37,8 @@ TEST(AugurSimCli, RecordWritesSelfDescribingLines) {
       first = false;
     }
     if (type == "track") {
-      for (const char* key : {"t", "episode", "agent_id", "x", "y", "vx", "vy"}) EXPECT_TRUE(j.contains(key)) << key;
+      for (const char* key : {"t", "episode", "agent_id", "x", "y", "vx", "vy"})
+        EXPECT_TRUE(j.contains(key)) << key;
       EXPECT_EQ(j.at("cov").size(), 16u);
     }
     if (type == "truth") {
@@ -56,15 +57,19 @@ TEST(AugurSimCli, RecordWritesSelfDescribingLines) {
 // An unknown behavior fails with its error id and the known names, and exit status 1.
 TEST(AugurSimCli, UnknownBehaviorFails) {
   int status = 0;
-  const std::string out = run("record -o /dev/null --episodes 1 --behavior circle", &status);
+  const std::string out =
+      run_augur_sim("record -o /dev/null --episodes 1 --behavior circle", &status);
   EXPECT_NE(status, 0);
-  EXPECT_NE(out.find("[augur.sim.115] --behavior: unknown behavior \"circle\", expected one of: "), std::string::npos) << out;
+  EXPECT_NE(out.find("[augur.sim.115] --behavior: unknown behavior \"circle\", expected one of: "),
+            std::string::npos)
+      << out;
 }
 
 // A live run publishes on its own domain (41) on loopback and ends after --episodes.
 TEST(AugurSimCli, LiveRunEndsAfterEpisodes) {
   int status = 0;
-  const std::string out = run("--domain 41 --episodes 1 --behavior rectangle --seed 2", &status);
+  const std::string out =
+      run_augur_sim("--domain 41 --episodes 1 --behavior rectangle --seed 2", &status);
   EXPECT_EQ(status, 0) << out;
   EXPECT_NE(out.find("episode 0: done"), std::string::npos) << out;
 }
@@ -76,7 +81,7 @@ TEST(AugurSimCli, RecordContinuousWritesSegments) {
   const std::string file = ::testing::TempDir() + "/sim_cli_continuous.jsonl";
   int status = 0;
   const std::string out =
-      run("record -o " + file + " --continuous --agents 3 --minutes 1 --seed 4", &status);
+      run_augur_sim("record -o " + file + " --continuous --agents 3 --minutes 1 --seed 4", &status);
   ASSERT_EQ(status, 0) << out;
   EXPECT_NE(out.find("identity switches"), std::string::npos) << out;
   std::ifstream in(file);
@@ -116,17 +121,17 @@ TEST(AugurSimCli, RecordContinuousWritesSegments) {
 // More than eight agents, or --agents without --continuous, is refused.
 TEST(AugurSimCli, ContinuousAgentsAreChecked) {
   int status = 0;
-  run("record -o /dev/null --continuous --agents 9", &status);
+  run_augur_sim("record -o /dev/null --continuous --agents 9", &status);
   EXPECT_NE(status, 0);
-  run("record -o /dev/null --agents 2", &status);
+  run_augur_sim("record -o /dev/null --agents 2", &status);
   EXPECT_NE(status, 0);
 }
 
 // A live continuous run publishes on its own domain (45) and stops after --minutes.
 TEST(AugurSimCli, LiveContinuousRunEndsAfterMinutes) {
   int status = 0;
-  const std::string out =
-      run("--domain 45 --continuous --agents 2 --minutes 0.5 --seed 3 --no-scan", &status);
+  const std::string out = run_augur_sim(
+      "--domain 45 --continuous --agents 2 --minutes 0.5 --seed 3 --no-scan", &status);
   EXPECT_EQ(status, 0) << out;
   EXPECT_NE(out.find("30 simulated s"), std::string::npos) << out;
 }

@@ -15,9 +15,7 @@
 
 namespace {
 
-std::string run(const std::string& args, int* status) {
-  return augur::sim::test::run_program(AUGUR_SIM_EXE, args, status);
-}
+using augur::sim::test::run_augur_sim;
 
 std::vector<nlohmann::json> read_lines(const std::string& path) {
   std::vector<nlohmann::json> lines;
@@ -37,11 +35,11 @@ void expect_the_documented_outputs(const std::string& model_set, int domain) {
   const std::string dir = ::testing::TempDir() + "/continuous_experiment_system_" + model_set;
   std::filesystem::remove_all(dir);
   int status = 0;
-  const std::string out =
-      run("experiment --setting continuous --agents 2 --minutes 2 --seed 3 --domain " +
-              std::to_string(domain) + " -o " + dir + " --augurd " AUGURD_EXE " --models " +
-              AUGUR_MODEL_SETS_DIR + "/" + model_set,
-          &status);
+  const std::string out = run_augur_sim(
+      "experiment --setting continuous --agents 2 --minutes 2 --seed 3 --domain " +
+          std::to_string(domain) + " -o " + dir + " --augurd " AUGURD_EXE " --models " +
+          AUGUR_MODEL_SETS_DIR + "/" + model_set,
+      &status);
   ASSERT_EQ(status, 0) << out;
   for (const char* file : {"truth.jsonl", "detections.jsonl", "continuous.json", "summary.md",
                            "augurd.log", "timeline-agent-1.png", "timeline-agent-2.png"})
@@ -76,7 +74,8 @@ void expect_the_documented_outputs(const std::string& model_set, int domain) {
 
   // The simulator's own truth: a recording of the same run.
   const std::string recording = dir + "/same_run.jsonl";
-  run("record -o " + recording + " --continuous --agents 2 --minutes 2 --seed 3", &status);
+  run_augur_sim("record -o " + recording + " --continuous --agents 2 --minutes 2 --seed 3",
+                &status);
   ASSERT_EQ(status, 0);
   using Key = std::tuple<std::uint64_t, std::string, double, double>;
   std::vector<Key> expected, received;

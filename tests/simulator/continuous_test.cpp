@@ -9,17 +9,19 @@
 #include <map>
 #include <set>
 
+#include "constants.hpp"
+
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 // Long enough for every behavior, many aimless turns and a dozen complete laps (also under ASan,
 // which instruments only Augur's own code, not Simbody's).
 constexpr double kMinutes = 6.0;
 
 // Everything a run emits.
-struct Recorder : FrameSink {
+struct ContinuousRecorder : FrameSink {
   struct Row {
     double t;
     std::vector<GroundTruthSample> agents;
@@ -45,7 +47,7 @@ struct ContinuousRun {
   BehaviorLibrary library;
   std::size_t agents;
   ContinuousSummary summary;
-  Recorder recorder;
+  ContinuousRecorder recorder;
 };
 
 ContinuousRun simulate(const std::string& world_name, std::size_t agents, double minutes,
@@ -156,7 +158,7 @@ TEST(Continuous, EveryBehaviorAppears) {
 TEST(Continuous, BehaviorSegmentsRunFromTheFirstLegToTheReturnToTheStartVertex) {
   const ContinuousRun& run = office_run();
   const auto position_at = [&](std::uint32_t agent, double t) {
-    const Recorder::Row* best = &run.recorder.rows.front();
+    const ContinuousRecorder::Row* best = &run.recorder.rows.front();
     for (const auto& row : run.recorder.rows)
       if (std::abs(row.t - t) < std::abs(best->t - t)) best = &row;
     const auto& truth = best->agents[agent - 1];

@@ -1,14 +1,16 @@
 // ekf_test.cpp: the odometry EKF on exact encoder and gyro inputs with known motion.
 #include "augur/sim/ekf.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 
-#include <gtest/gtest.h>
+#include "constants.hpp"
 
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 struct Rig {
   RobotParams robot;

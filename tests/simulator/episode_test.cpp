@@ -1,15 +1,18 @@
-// episode_test.cpp: episode randomisation and placement rules, checked with the test's own geometry.
+// episode_test.cpp: episode randomisation and placement rules, checked with the test's own
+// geometry.
 #include "augur/sim/episode.hpp"
+
+#include <gtest/gtest.h>
 
 #include <cmath>
 #include <set>
 
-#include <gtest/gtest.h>
+#include "constants.hpp"
 
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 double point_segment(Vec2 p, Segment s) {
   const double ex = s.b.x - s.a.x, ey = s.b.y - s.a.y;
@@ -32,7 +35,9 @@ void expect_placed_correctly(const World& w, const EpisodeSpec& spec, const Expe
       ASSERT_LE(r, p.max_range + kSampling);
       ASSERT_GE(r, p.min_range - kSampling);
       for (const auto& s : w.segments()) ASSERT_GE(point_segment(q, s), p.clearance - kSampling);
-      for (const auto& c : w.circles()) ASSERT_GE(std::hypot(q.x - c.center.x, q.y - c.center.y), c.radius + p.clearance - kSampling);
+      for (const auto& c : w.circles())
+        ASSERT_GE(std::hypot(q.x - c.center.x, q.y - c.center.y),
+                  c.radius + p.clearance - kSampling);
     }
   }
 }

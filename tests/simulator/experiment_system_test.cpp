@@ -15,9 +15,7 @@
 
 namespace {
 
-std::string run(const std::string& args, int* status) {
-  return augur::sim::test::run_program(AUGUR_SIM_EXE, args, status);
-}
+using augur::sim::test::run_augur_sim;
 
 // One episode of each behavior (domain 42): summary.json has exactly the documented shape, every
 // episode's CSV has the documented columns and ends at 100 % with "stopped", and augurd's
@@ -26,16 +24,18 @@ TEST(ExperimentSystem, WritesTheDocumentedOutputs) {
   const std::string dir = ::testing::TempDir() + "/experiment_system";
   std::filesystem::remove_all(dir);
   int status = 0;
-  const std::string out = run("experiment --episodes 1 --seed 3 --domain 42 --no-figures -o " + dir +
-                                  " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
-                              &status);
+  const std::string out =
+      run_augur_sim("experiment --episodes 1 --seed 3 --domain 42 --no-figures -o " + dir +
+                        " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+                    &status);
   ASSERT_EQ(status, 0) << out;
   nlohmann::json summary;
   std::ifstream(dir + "/summary.json") >> summary;
   std::set<std::string> keys;
   for (const auto& [key, value] : summary.items()) keys.insert(key);
-  EXPECT_EQ(keys, (std::set<std::string>{"setting", "encoder", "noise_scale", "episodes_per_behavior", "seeds",
-                                         "accuracy_100", "behaviors", "claims"}));
+  EXPECT_EQ(keys,
+            (std::set<std::string>{"setting", "encoder", "noise_scale", "episodes_per_behavior",
+                                   "seeds", "accuracy_100", "behaviors", "claims"}));
   EXPECT_EQ(summary["setting"], "paper");
   EXPECT_EQ(summary["noise_scale"], 1.0);
   EXPECT_EQ(summary["episodes_per_behavior"], 1);
@@ -45,15 +45,17 @@ TEST(ExperimentSystem, WritesTheDocumentedOutputs) {
   for (const auto& [name, b] : summary["behaviors"].items()) {
     std::set<std::string> fields;
     for (const auto& [key, value] : b.items()) fields.insert(key);
-    EXPECT_EQ(fields, (std::set<std::string>{"mean_curve_highest_from_percent", "mean_curve_highest_from_first_event",
-                                             "oracle_percent", "leads_before_oracle", "seed_highest_from_percent",
-                                             "seeds_never_highest", "posterior_accuracy", "episodes", "laps_split",
-                                             "episodes_highest_from_first_observation"}))
+    EXPECT_EQ(fields, (std::set<std::string>{
+                          "mean_curve_highest_from_percent", "mean_curve_highest_from_first_event",
+                          "oracle_percent", "leads_before_oracle", "seed_highest_from_percent",
+                          "seeds_never_highest", "posterior_accuracy", "episodes", "laps_split",
+                          "episodes_highest_from_first_observation"}))
         << name;
     EXPECT_GE(b["episodes"].get<int>(), 1) << name;
     for (const char* p : {"25", "40", "100"}) {
       EXPECT_TRUE(b["posterior_accuracy"][p]["mean"].is_number()) << name;
-      EXPECT_TRUE(b["posterior_accuracy"][p]["ci95"].is_null()) << name << ": one seed has no interval";
+      EXPECT_TRUE(b["posterior_accuracy"][p]["ci95"].is_null())
+          << name << ": one seed has no interval";
     }
 
     std::ifstream csv(dir + "/episodes/" + name + "-0.csv");
@@ -97,9 +99,10 @@ TEST(ExperimentSystem, SeveralSeedsGiveMeansWithIntervals) {
   const std::string dir = ::testing::TempDir() + "/experiment_seeds";
   std::filesystem::remove_all(dir);
   int status = 0;
-  const std::string out = run("experiment --episodes 1 --seeds 6,7 --domain 47 --no-figures -o " + dir +
-                                  " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
-                              &status);
+  const std::string out =
+      run_augur_sim("experiment --episodes 1 --seeds 6,7 --domain 47 --no-figures -o " + dir +
+                        " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+                    &status);
   ASSERT_EQ(status, 0) << out;
   const nlohmann::json all = read_json(dir + "/summary.json");
   const nlohmann::json six = read_json(dir + "/seed-6/summary.json");
@@ -108,9 +111,10 @@ TEST(ExperimentSystem, SeveralSeedsGiveMeansWithIntervals) {
   EXPECT_EQ(six["seeds"], (nlohmann::json{6}));
   EXPECT_TRUE(std::filesystem::exists(dir + "/seed-7/episodes/triangle-0.csv"));
   for (const auto& [name, b] : all["behaviors"].items()) {
-    const double mean = (six["behaviors"][name]["posterior_accuracy"]["100"]["mean"].get<double>() +
-                         seven["behaviors"][name]["posterior_accuracy"]["100"]["mean"].get<double>()) /
-                        2.0;
+    const double mean =
+        (six["behaviors"][name]["posterior_accuracy"]["100"]["mean"].get<double>() +
+         seven["behaviors"][name]["posterior_accuracy"]["100"]["mean"].get<double>()) /
+        2.0;
     EXPECT_NEAR(b["posterior_accuracy"]["100"]["mean"].get<double>(), mean, 1e-12) << name;
     EXPECT_EQ(b["posterior_accuracy"]["100"]["seeds"], 2) << name;
     EXPECT_EQ(b["posterior_accuracy"]["100"]["ci95"].size(), 2u) << name;
@@ -123,9 +127,10 @@ TEST(ExperimentSystem, TheSweepRunsOneExperimentPerNoiseScale) {
   const std::string dir = ::testing::TempDir() + "/experiment_sweep";
   std::filesystem::remove_all(dir);
   int status = 0;
-  const std::string out = run("sweep --episodes 1 --seeds 2 --noise 1,3 --setting paper --domain 48 --no-figures -o " +
-                                  dir + " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
-                              &status);
+  const std::string out = run_augur_sim(
+      "sweep --episodes 1 --seeds 2 --noise 1,3 --setting paper --domain 48 --no-figures -o " +
+          dir + " --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+      &status);
   ASSERT_EQ(status, 0) << out;
   const nlohmann::json sweep = read_json(dir + "/sweep.json");
   EXPECT_EQ(sweep["noise"], (nlohmann::json{1.0, 3.0}));
@@ -135,7 +140,8 @@ TEST(ExperimentSystem, TheSweepRunsOneExperimentPerNoiseScale) {
   EXPECT_EQ(sweep["accuracy_100"][1]["mean"], three["accuracy_100"]["mean"]);
   for (const auto& [name, entry] : sweep["behaviors"].items()) {
     EXPECT_EQ(entry["accuracy_100"].size(), 2u) << name;
-    EXPECT_EQ(entry["accuracy_100"][1]["mean"], three["behaviors"][name]["posterior_accuracy"]["100"]["mean"]);
+    EXPECT_EQ(entry["accuracy_100"][1]["mean"],
+              three["behaviors"][name]["posterior_accuracy"]["100"]["mean"]);
   }
   EXPECT_TRUE(std::filesystem::exists(dir + "/sweep.md"));
 }
@@ -143,10 +149,11 @@ TEST(ExperimentSystem, TheSweepRunsOneExperimentPerNoiseScale) {
 // A behaviors file that does not exist is an error, not the default set.
 TEST(ExperimentSystem, AnUnknownBehaviorsFileIsAnError) {
   int status = 0;
-  const std::string out = run("experiment --episodes 1 --no-figures --behaviors /nonexistent/behaviors.json -o " +
-                                  ::testing::TempDir() + "/experiment_no_behaviors --augurd " AUGURD_EXE
-                                  " --models " AUGUR_MODELS_DIR,
-                              &status);
+  const std::string out = run_augur_sim(
+      "experiment --episodes 1 --no-figures --behaviors /nonexistent/behaviors.json -o " +
+          ::testing::TempDir() +
+          "/experiment_no_behaviors --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+      &status);
   EXPECT_NE(status, 0);
   EXPECT_NE(out.find("/nonexistent/behaviors.json"), std::string::npos) << out;
 }
@@ -161,12 +168,12 @@ TEST(ExperimentSystem, ExperimentsSideBySideDoNotMix) {
                            " --models " AUGUR_MODELS_DIR " -o " +
                            base;
   int status = 0;
-  const std::string alone = run(args + "/alone", &status);
+  const std::string alone = run_augur_sim(args + "/alone", &status);
   ASSERT_EQ(status, 0) << alone;
   int status_a = 0, status_b = 0;
   std::string out_a, out_b;
-  std::thread a([&] { out_a = run(args + "/a", &status_a); });
-  std::thread b([&] { out_b = run(args + "/b", &status_b); });
+  std::thread a([&] { out_a = run_augur_sim(args + "/a", &status_a); });
+  std::thread b([&] { out_b = run_augur_sim(args + "/b", &status_b); });
   a.join();
   b.join();
   ASSERT_EQ(status_a, 0) << out_a;
@@ -184,9 +191,9 @@ TEST(ExperimentSystem, ANamedDomainInUseIsAClearError) {
   const augur::dds::Participant other(43, "");
   int status = 0;
   const std::string out =
-      run("experiment --episodes 1 --domain 43 --no-figures -o " + ::testing::TempDir() +
-              "/experiment_busy --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
-          &status);
+      run_augur_sim("experiment --episodes 1 --domain 43 --no-figures -o " + ::testing::TempDir() +
+                        "/experiment_busy --augurd " AUGURD_EXE " --models " AUGUR_MODELS_DIR,
+                    &status);
   EXPECT_NE(status, 0);
   EXPECT_NE(out.find("domain 43"), std::string::npos) << out;
   EXPECT_NE(out.find("165"), std::string::npos) << out;
@@ -197,9 +204,10 @@ TEST(ExperimentSystem, ANamedDomainInUseIsAClearError) {
 // A missing model directory is a clear error naming it, and no augurd is left behind.
 TEST(ExperimentSystem, MissingModelSetIsAClearError) {
   int status = 0;
-  const std::string out = run("experiment --episodes 1 --domain 42 --no-figures -o " + ::testing::TempDir() +
-                                  "/experiment_bad --models /nonexistent/models",
-                              &status);
+  const std::string out =
+      run_augur_sim("experiment --episodes 1 --domain 42 --no-figures -o " + ::testing::TempDir() +
+                        "/experiment_bad --models /nonexistent/models",
+                    &status);
   EXPECT_NE(status, 0);
   EXPECT_NE(out.find("/nonexistent/models"), std::string::npos) << out;
   EXPECT_NE(out.find("162"), std::string::npos) << out;

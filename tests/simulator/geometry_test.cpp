@@ -1,14 +1,16 @@
 // geometry_test.cpp: ray/segment, ray/circle and distance queries against closed forms.
 #include "augur/sim/geometry.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 
-#include <gtest/gtest.h>
+#include "constants.hpp"
 
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 // A ray at angle a toward the wall x = 5 hits at distance 5 / cos(a).
 TEST(RaySegment, HitsWallAtSecant) {
@@ -28,7 +30,8 @@ TEST(RaySegment, MissesBehindBeyondAndParallel) {
   EXPECT_FALSE(ray_segment({0, 0}, {0, 1}, wall).has_value());
 }
 
-// A ray through a circle's centre hits at d - r; an offset ray at d cos(phi) - sqrt(r^2 - (d sin(phi))^2).
+// A ray through a circle's centre hits at d - r; an offset ray at d cos(phi) - sqrt(r^2 - (d
+// sin(phi))^2).
 TEST(RayCircle, MatchesChordGeometry) {
   const Circle c{{4, 0}, 0.5};
   EXPECT_NEAR(*ray_circle({0, 0}, {1, 0}, c), 3.5, 1e-12);

@@ -1,14 +1,16 @@
 // laser_test.cpp: laser ray casting against analytic ranges in a square room with a round agent.
 #include "augur/sim/laser.hpp"
 
+#include <gtest/gtest.h>
+
 #include <cmath>
 
-#include <gtest/gtest.h>
+#include "constants.hpp"
 
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 World square_room() {
   return World::from_json(nlohmann::json::parse(R"({
@@ -67,7 +69,8 @@ TEST(LaserCaster, AgentCircleOccludesWall) {
   const double a = 10.0 * kPi / 180.0;
   EXPECT_NEAR(scan.ranges[190], 4.0 / std::cos(a), 1e-5);
   const double phi = 3.0 * kPi / 180.0;
-  const double chord = 2.0 * std::cos(phi) - std::sqrt(0.175 * 0.175 - std::pow(2.0 * std::sin(phi), 2));
+  const double chord =
+      2.0 * std::cos(phi) - std::sqrt(0.175 * 0.175 - std::pow(2.0 * std::sin(phi), 2));
   EXPECT_NEAR(scan.ranges[183], chord, 1e-6);
 }
 
@@ -96,7 +99,8 @@ TEST(LaserCaster, RangeNoiseHasConfiguredSigma) {
     laser.scan({0, 0, 0}, {}, rng, scan);
     for (size_t i = 0; i < scan.ranges.size(); ++i) {
       const double a = -kPi + i * 2 * kPi / 360;
-      const double e = scan.ranges[i] - 4.0 / std::max(std::abs(std::cos(a)), std::abs(std::sin(a)));
+      const double e =
+          scan.ranges[i] - 4.0 / std::max(std::abs(std::cos(a)), std::abs(std::sin(a)));
       sum += e;
       sum2 += e * e;
       ++n;

@@ -1,4 +1,5 @@
-// process_support.hpp: runs a command line for the simulator's binary tests and captures its output.
+// process_support.hpp: runs a command line for the simulator's binary tests and captures its
+// output.
 #pragma once
 
 #include <cstdio>
@@ -16,6 +17,11 @@ inline std::string run_program(const std::string& program, const std::string& ar
   while ((n = fread(buffer, 1, sizeof buffer, pipe)) > 0) out.append(buffer, n);
   *status = pclose(pipe);
   return out;
+}
+
+/// Runs the augur-sim binary that the including test target names in AUGUR_SIM_EXE.
+inline std::string run_augur_sim(const std::string& args, int* status) {
+  return run_program(AUGUR_SIM_EXE, args, status);
 }
 
 }  // namespace augur::sim::test

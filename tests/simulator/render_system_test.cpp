@@ -11,6 +11,8 @@
 
 namespace {
 
+using augur::sim::test::run_augur_sim;
+
 std::string read_bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -31,15 +33,13 @@ TEST(RenderSystem, WritesAPngOfOneMomentAndAGifOfAWholeEpisode) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   int status = 0;
-  std::string out = augur::sim::test::run_program(
-      AUGUR_SIM_EXE, "render --seed 4 -o " + dir + "/scene.png", &status);
+  std::string out = run_augur_sim("render --seed 4 -o " + dir + "/scene.png", &status);
   ASSERT_EQ(status, 0) << out;
   EXPECT_EQ(read_bytes(dir + "/scene.png").substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_NE(out.find("seed 4"), std::string::npos) << out;
 
-  out = augur::sim::test::run_program(
-      AUGUR_SIM_EXE, "render --episode --behavior triangle --seed 4 -o " + dir + "/episode.gif",
-      &status);
+  out = run_augur_sim("render --episode --behavior triangle --seed 4 -o " + dir + "/episode.gif",
+                      &status);
   ASSERT_EQ(status, 0) << out;
   const std::string gif = read_bytes(dir + "/episode.gif");
   EXPECT_EQ(gif.substr(0, 6), "GIF89a");
@@ -56,8 +56,7 @@ TEST(RenderSystem, AnOutputPathWithAQuoteRunsNoCommand) {
   const std::string png = dir + "/it's;touch pwned;'.png";
   std::filesystem::remove("pwned");
   int status = 0;
-  const std::string out =
-      augur::sim::test::run_program(AUGUR_SIM_EXE, "render --seed 4 -o \"" + png + "\"", &status);
+  const std::string out = run_augur_sim("render --seed 4 -o \"" + png + "\"", &status);
   ASSERT_EQ(status, 0) << out;
   EXPECT_EQ(read_bytes(png).substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
   EXPECT_FALSE(std::filesystem::exists("pwned"));
@@ -71,7 +70,7 @@ TEST(RenderSystem, AnOutputOfTheWrongTypeIsAClearError) {
        {"render --seed 4 -o " + ::testing::TempDir() + "/scene.bmp",
         "render --episode --seed 4 -o " + ::testing::TempDir() + "/episode.png"}) {
     int status = 0;
-    const std::string out = augur::sim::test::run_program(AUGUR_SIM_EXE, args, &status);
+    const std::string out = run_augur_sim(args, &status);
     EXPECT_NE(status, 0) << args;
     EXPECT_NE(out.find(args.substr(args.rfind('/'))), std::string::npos) << out;
     EXPECT_NE(out.find("166"), std::string::npos) << out;

@@ -1,17 +1,20 @@
-// simulation_test.cpp: whole episodes: vertices reached, EKF drift per lap, tracker accuracy, determinism.
+// simulation_test.cpp: whole episodes: vertices reached, EKF drift per lap, tracker accuracy,
+// determinism.
 #include "augur/sim/simulation.hpp"
 
-#include <cmath>
-#include <set>
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
+
+#include "constants.hpp"
 
 namespace augur::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using test::kPi;
 
 #if defined(__SANITIZE_ADDRESS__)
 constexpr int kEpisodes = 2;  // ASan is ~10x slower; two episodes still exercise every path
@@ -19,7 +22,7 @@ constexpr int kEpisodes = 2;  // ASan is ~10x slower; two episodes still exercis
 constexpr int kEpisodes = 6;
 #endif
 
-struct Recorder : FrameSink {
+struct EpisodeRecorder : FrameSink {
   struct Row {
     double t;
     GroundTruthSample truth;
@@ -62,18 +65,24 @@ TEST(Simulation, ReachesEveryVertexWithinTolerance) {
     const auto spec = gen.next(shape.name);
     const auto r = sim.run_episode(spec, nullptr);
     ASSERT_TRUE(r.completed) << shape.name;
-    ASSERT_EQ(r.arrivals.size(), shape.vertices.size() + 1) << shape.name << ": every vertex, then the closing leg";
+    ASSERT_EQ(r.arrivals.size(), shape.vertices.size() + 1)
+        << shape.name << ": every vertex, then the closing leg";
     for (const auto& a : r.arrivals) {
       Vec2 v = expected_vertex(shape.name, spec.params, a.index);
-      if (a.index > shape.vertices.size()) {  // the closing leg ends 0.6 m (at most half the first leg) along it
-        const Vec2 v0 = expected_vertex(shape.name, spec.params, 0), v1 = expected_vertex(shape.name, spec.params, 1);
+      if (a.index >
+          shape.vertices
+              .size()) {  // the closing leg ends 0.6 m (at most half the first leg) along it
+        const Vec2 v0 = expected_vertex(shape.name, spec.params, 0),
+                   v1 = expected_vertex(shape.name, spec.params, 1);
         const double along = std::min(0.6, 0.5 * std::hypot(v1.x - v0.x, v1.y - v0.y));
         const double leg = std::hypot(v1.x - v0.x, v1.y - v0.y);
         v = {v0.x + along / leg * (v1.x - v0.x), v0.y + along / leg * (v1.y - v0.y)};
       }
-      EXPECT_LT(std::hypot(a.truth.x - v.x, a.truth.y - v.y), 0.05) << shape.name << " waypoint " << a.index;
+      EXPECT_LT(std::hypot(a.truth.x - v.x, a.truth.y - v.y), 0.05)
+          << shape.name << " waypoint " << a.index;
     }
-    EXPECT_GE(r.t_end - r.arrivals.back().t, config.experiment.end_pause - 0.05) << "the agent stands at the end";
+    EXPECT_GE(r.t_end - r.arrivals.back().t, config.experiment.end_pause - 0.05)
+        << "the agent stands at the end";
   }
 }
 
@@ -89,9 +98,11 @@ TEST(Simulation, EkfDriftPerLapIsBounded) {
     const auto spec = gen.next();
     const auto r = sim.run_episode(spec, nullptr);
     ASSERT_TRUE(r.completed) << spec.behavior;
-    const double drift = std::hypot(r.final_odometry.x - r.final_truth.x, r.final_odometry.y - r.final_truth.y);
+    const double drift =
+        std::hypot(r.final_odometry.x - r.final_truth.x, r.final_odometry.y - r.final_truth.y);
     EXPECT_LT(drift, 0.02 * r.distance) << spec.behavior << " drove " << r.distance << " m";
-    EXPECT_LT(std::abs(std::remainder(r.final_odometry.theta - r.final_truth.theta, 2 * kPi)), 3.0 * kPi / 180)
+    EXPECT_LT(std::abs(std::remainder(r.final_odometry.theta - r.final_truth.theta, 2 * kPi)),
+              3.0 * kPi / 180)
         << spec.behavior;
     for (const auto& a : r.arrivals) {
       if (a.index > spec.path.waypoints.size() - 2) continue;  // the closing leg's end is no vertex
@@ -114,7 +125,7 @@ TEST(Simulation, TrackerRmseOutToSevenAndAHalfMetres) {
   double se_pos = 0, se_vel = 0;
   long n = 0, frames = 0;
   for (int e = 0; e < kEpisodes; ++e) {
-    Recorder rec;
+    EpisodeRecorder rec;
     sim.run_episode(gen.next(), &rec);
     std::set<std::uint64_t> ids;
     for (const auto& row : rec.rows) {
@@ -124,7 +135,8 @@ TEST(Simulation, TrackerRmseOutToSevenAndAHalfMetres) {
         ids.insert(tr.id);
         EXPECT_EQ(row.truth.agent_id, tr.id) << "truth joins the track by agent id";
         se_pos += std::pow(tr.x - row.truth.pose.x, 2) + std::pow(tr.y - row.truth.pose.y, 2);
-        se_vel += std::pow(tr.vx - row.truth.velocity.x, 2) + std::pow(tr.vy - row.truth.velocity.y, 2);
+        se_vel +=
+            std::pow(tr.vx - row.truth.velocity.x, 2) + std::pow(tr.vy - row.truth.velocity.y, 2);
         ++n;
       }
     }
@@ -144,7 +156,7 @@ TEST(Simulation, ATrackerMatchedToItsLaserKeepsTheAgentAtSixTimesTheNoise) {
   Simulation sim(s.world, config);
   EpisodeGenerator gen(s.world, s.library, config.experiment, 29);
   for (int e = 0; e < 3; ++e) {
-    Recorder rec;
+    EpisodeRecorder rec;
     sim.run_episode(gen.next(), &rec);
     std::set<std::uint64_t> ids;
     double se_pos = 0;
@@ -169,7 +181,7 @@ TEST(Simulation, SameSeedGivesIdenticalTracks) {
   const auto run = [&](std::uint64_t seed) {
     Simulation sim(s.world, config);
     EpisodeGenerator gen(s.world, s.library, config.experiment, seed);
-    Recorder rec;
+    EpisodeRecorder rec;
     sim.run_episode(gen.next("triangle"), &rec);
     return rec.rows;
   };
