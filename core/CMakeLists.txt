@@ -47,3 +47,10 @@ augur_strict_warnings(augur_core)
 # for every core source, is the only place that says so (no #pragma GCC optimize, which clang
 # ignores).
 target_compile_options(augur_core PRIVATE -ffp-contract=off)
+if(AUGUR_FUZZ)
+  # Clang's UBSan takes minutes over the lane kernels' instantiations (posterior_lanes.cpp: 203
+  # CPU-s with it, 41 without), most of the fuzz preset's build. The fuzz preset keeps ASan and
+  # coverage there; the asan preset runs these kernels under GCC's UBSan in every core test.
+  set_source_files_properties(src/posterior_lanes.cpp src/forward_lanes.cpp
+    PROPERTIES COMPILE_OPTIONS -fno-sanitize=undefined)
+endif()

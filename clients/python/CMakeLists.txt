@@ -33,6 +33,7 @@ set_target_properties(augur_python PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${AUGUR_PYTHON_PACKAGE_DIR}
   CXX_VISIBILITY_PRESET hidden)
 augur_strict_warnings(augur_python)
+augur_unity_build(augur_python)
 target_precompile_headers(augur_python PRIVATE <pybind11/pybind11.h> <pybind11/numpy.h>
   <nlohmann/json.hpp>)
 

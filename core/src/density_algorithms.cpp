@@ -11,6 +11,7 @@
 #include <string>
 
 #include "batch_work.hpp"
+#include "cpu_clones.hpp"
 #include "density_lanes.hpp"
 #include "density_steps.hpp"
 #include "forward_step.hpp"
@@ -359,8 +360,7 @@ void DensityForwardFilter::log_space_step(bool first, double best) {
 
 // Compiled for AVX2 and for the baseline, chosen at run time; both run the same element-wise
 // arithmetic, so the results are the same bits.
-__attribute__((target_clones("avx2", "default"))) void DensityForwardFilter::add(
-    const double* observation) {
+AUGUR_AVX2_CLONES void DensityForwardFilter::add(const double* observation) {
   const bool first = length_ == 0;
   ++length_;
   if (impossible_) return;

@@ -2,6 +2,8 @@
 // linear steps for kDensityLanes feature sequences at once, one sequence per SIMD lane.
 #include "density_lanes.hpp"
 
+#include "cpu_clones.hpp"
+
 // Bit-identity with the filter forbids fusing a*b+c into one FMA: core/CMakeLists.txt builds core
 // with -ffp-contract=off.
 
@@ -99,9 +101,9 @@ __attribute__((always_inline)) inline void forward_states(int j, int n, const do
 
 // Compiled for AVX2 and for the baseline, chosen at run time; both run the same element-wise
 // arithmetic, so the results are the same bits.
-__attribute__((target_clones("avx2", "default"))) void density_lanes(
-    const DensityHmm& hmm, const std::vector<FeatureSequence>& sequences,
-    std::atomic<std::size_t>& next, double* results) {
+AUGUR_AVX2_CLONES void density_lanes(const DensityHmm& hmm,
+                                     const std::vector<FeatureSequence>& sequences,
+                                     std::atomic<std::size_t>& next, double* results) {
   const DensityTables& tables = *hmm.tables();
   const int n = tables.states;
   const int components = tables.components;

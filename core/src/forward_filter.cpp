@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "cpu_clones.hpp"
 #include "forward_step.hpp"
 #include "lane_builds.hpp"
 
@@ -79,7 +80,7 @@ void ForwardFilter::reset() {
 }
 
 // Cloned for AVX2 where the CPU has it (FMA stays off, so every clone gives the same bits).
-__attribute__((target_clones("avx2", "default"))) void ForwardFilter::add(int symbol) {
+AUGUR_AVX2_CLONES void ForwardFilter::add(int symbol) {
   if (symbol < 0 || symbol >= tables_->num_symbols)
     detail::check_symbol(symbol, tables_->num_symbols);  // throws std::out_of_range
   ++length_;

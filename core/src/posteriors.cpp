@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "augur/core/forward_filter.hpp"
+#include "cpu_clones.hpp"
 
 namespace augur::detail {
 
@@ -148,9 +149,9 @@ double log_posteriors(const ForwardTables& tables, const std::vector<int>& seque
 }  // namespace
 
 // Cloned for AVX2 where the CPU has it (FMA stays off: see core/CMakeLists.txt).
-__attribute__((target_clones("avx2", "default"))) double posteriors(
-    const ForwardTables& tables, const std::vector<int>& sequence, PosteriorWork& work,
-    std::vector<double>& gamma, double* xi_sum, double weight) {
+AUGUR_AVX2_CLONES double posteriors(const ForwardTables& tables, const std::vector<int>& sequence,
+                                    PosteriorWork& work, std::vector<double>& gamma, double* xi_sum,
+                                    double weight) {
   const int n = tables.num_states;
   const std::size_t length = sequence.size();
   gamma.resize(length * n);

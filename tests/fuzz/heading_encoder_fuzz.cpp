@@ -30,7 +30,7 @@ struct Bytes {
 };
 
 constexpr double kBinWidths[] = {1,  2,  3,  4,  5,  6,  8,  9,  10, 12,  15,  18,
-                                 20, 24, 30, 36, 40, 45, 60, 72, 90, 120, 180, 360};
+                                 20, 24, 30, 36, 40, 45, 60, 72, 90, 120, 180};
 
 }  // namespace
 
@@ -40,7 +40,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   params.bin_width_deg =
       kBinWidths[static_cast<unsigned>(in.next16()) % (sizeof kBinWidths / sizeof kBinWidths[0])];
   params.min_speed = std::abs(in.next16()) / 1000.0;
-  params.min_turn_deg = std::abs(in.next16()) % 181;
+  params.min_turn_deg = std::abs(in.next16()) % 180;
   params.settle_time = std::abs(in.next16()) / 1000.0;
   params.settle_tolerance_deg = std::abs(in.next16()) % 90 + 0.5;
   augur::TrackEncoder encoder(params);

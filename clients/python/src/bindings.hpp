@@ -6,7 +6,9 @@
 #include <pybind11/pybind11.h>
 
 #include <cstddef>
+#include <functional>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,17 @@ void register_client(py::module_& module);
 nlohmann::json json_from_python(py::handle object, const std::string& what);
 /// JSON as Python objects (dict, list, str, float, int, bool, None).
 py::object json_to_python(const nlohmann::json& json);
+
+/// Writes a model's JSON the way `augur train` does (one-space indent, a final newline).
+/// @throws augur::Error [augur.cli.604] when the file cannot be opened or written.
+void write_json_file(const nlohmann::json& json, const std::string& path);
+/// A Python callable as a core callback: it runs with the GIL, from the thread that trains. An
+/// empty function for None.
+std::function<void(int, double)> python_callback(const py::object& callable);
+/// Refuses (py::type_error) a keyword argument that is neither one of the `options` nor in
+/// `also_allowed`.
+void check_keywords(const py::kwargs& kwargs, const std::set<std::string>& options,
+                    const std::set<std::string>& also_allowed);
 
 /// One symbol sequence from a 1-D integer array-like (NumPy array of any integer type, list).
 /// @throws py::type_error for non-integer data, py::value_error for another shape or a value

@@ -3,10 +3,15 @@
 // contiguous int32).
 #include <climits>
 #include <cstdint>
+#include <fstream>
+#include <functional>
+#include <set>
 #include <string>
 #include <type_traits>
 #include <vector>
 
+#include "augur/core/error.hpp"
+#include "augur/core/json_numbers.hpp"
 #include "augur/core/model.hpp"
 #include "bindings.hpp"
 
@@ -264,6 +269,31 @@ std::vector<Sequence> SymbolBatch::to_sequences() const {
 
 std::vector<Sequence> sequences_from_python(py::handle sequences, py::handle lengths) {
   return SymbolBatch(sequences, lengths).to_sequences();
+}
+
+void write_json_file(const nlohmann::json& json, const std::string& path) {
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw Error("augur.cli.604", path, "", "cannot open for writing");
+  out << dump_json(json, 1) << "\n";
+  if (!out) throw Error("augur.cli.604", path, "", "write failed");
+}
+
+std::function<void(int, double)> python_callback(const py::object& callable) {
+  if (callable.is_none()) return {};
+  return [callable](int index, double loglik) {
+    py::gil_scoped_acquire acquire;
+    callable(index, loglik);
+  };
+}
+
+void check_keywords(const py::kwargs& kwargs, const std::set<std::string>& options,
+                    const std::set<std::string>& also_allowed) {
+  for (const auto& item : kwargs) {
+    const std::string name = py::str(item.first);
+    if (options.count(name) == 0 && also_allowed.count(name) == 0) {
+      throw py::type_error("unexpected keyword argument '" + name + "'");
+    }
+  }
 }
 
 }  // namespace augur::python

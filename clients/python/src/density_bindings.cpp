@@ -150,14 +150,6 @@ std::vector<GaussianMixture> mixtures_from_python(py::handle weights, py::handle
   return mixtures;
 }
 
-/// Writes a model's JSON the way `augur train` does (one-space indent, a final newline).
-void write_json_file(const nlohmann::json& json, const std::string& path) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw Error("augur.cli.604", path, "", "cannot open for writing");
-  out << dump_json(json, 1) << "\n";
-  if (!out) throw Error("augur.cli.604", path, "", "write failed");
-}
-
 /// The online forward filter over feature vectors (DensityForwardFilter), owning nothing but
 /// the model's shared tables.
 class PyDensityForwardFilter {
@@ -359,24 +351,6 @@ const char* const kDensityBaumWelchKeywords =
     "'per_feature' (D floors)), on_iteration (called with (iteration, log L before it)). Runs\n"
     "without the GIL.";
 
-/// A Python callable as a core callback: it runs with the GIL, from the thread that trains.
-std::function<void(int, double)> python_callback(const py::object& callable) {
-  if (callable.is_none()) return {};
-  return [callable](int index, double loglik) {
-    py::gil_scoped_acquire acquire;
-    callable(index, loglik);
-  };
-}
-
-void check_keywords(const py::kwargs& kwargs, const std::set<std::string>& also_allowed) {
-  for (const auto& item : kwargs) {
-    const std::string name = py::str(item.first);
-    if (kDensityBaumWelchOptionNames.count(name) == 0 && also_allowed.count(name) == 0) {
-      throw py::type_error("unexpected keyword argument '" + name + "'");
-    }
-  }
-}
-
 VarianceFloor variance_floor_from_python(py::handle floor) {
   VarianceFloor result;
   if (py::isinstance<py::float_>(floor) || py::isinstance<py::int_>(floor)) {
@@ -482,7 +456,7 @@ const std::set<std::string> kDensityTrainingNames = {
 
 DensityBaumWelchResult run_density_baum_welch(const DensityHmm& initial, py::handle sequences,
                                               py::handle lengths, const py::kwargs& kwargs) {
-  check_keywords(kwargs, {});
+  check_keywords(kwargs, kDensityBaumWelchOptionNames, {});
   const DensityBaumWelchOptions options = density_baum_welch_options(kwargs);
   const std::vector<FeatureSequence> batch = feature_sequences_from_python(sequences, lengths);
   py::gil_scoped_release release;
@@ -812,7 +786,7 @@ void register_density(py::module_& module) {
       "train_density",
       [](py::handle sequences, py::handle lengths, int states, int components,
          const py::kwargs& kwargs) {
-        check_keywords(kwargs, kDensityTrainingNames);
+        check_keywords(kwargs, kDensityBaumWelchOptionNames, kDensityTrainingNames);
         DensityTrainingOptions options = density_training_options(kwargs);
         options.states = states;
         options.components = components;
@@ -836,7 +810,7 @@ void register_density(py::module_& module) {
       "select_density_model",
       [](py::handle sequences, py::handle lengths, py::handle states, py::handle components,
          const std::string& criterion, int heldout_every, const py::kwargs& kwargs) {
-        check_keywords(kwargs, kDensityTrainingNames);
+        check_keywords(kwargs, kDensityBaumWelchOptionNames, kDensityTrainingNames);
         DensitySelectionOptions options;
         std::tie(options.min_states, options.max_states) = size_range(states, "states");
         std::tie(options.min_components, options.max_components) =

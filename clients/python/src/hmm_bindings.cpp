@@ -25,14 +25,6 @@ const Hmm& hmm_of(const BehaviorModel& model) {
   return model.hmm;
 }
 
-/// Writes a model's JSON the way `augur train` does (one-space indent, a final newline).
-void write_json_file(const nlohmann::json& json, const std::string& path) {
-  std::ofstream out(path, std::ios::binary);
-  if (!out) throw Error("augur.cli.604", path, "", "cannot open for writing");
-  out << dump_json(json, 1) << "\n";
-  if (!out) throw Error("augur.cli.604", path, "", "write failed");
-}
-
 py::tuple viterbi_tuple(const Hmm& hmm, const Sequence& sequence) {
   ViterbiResult result;
   {

@@ -23,25 +23,6 @@ const std::set<std::string> kBaumWelchOptionNames = {
     "max_iterations", "tolerance", "pseudocount", "pi_pseudocount", "A_pseudocount",
     "B_pseudocount",  "freeze",    "weights",     "threads",        "on_iteration"};
 
-/// A Python callable as a core callback: it runs with the GIL, from the thread that trains.
-std::function<void(int, double)> python_callback(const py::object& callable) {
-  if (callable.is_none()) return {};
-  return [callable](int index, double loglik) {
-    py::gil_scoped_acquire acquire;
-    callable(index, loglik);
-  };
-}
-
-/// Refuses keywords that are neither Baum-Welch options nor in `also_allowed`.
-void check_keywords(const py::kwargs& kwargs, const std::set<std::string>& also_allowed) {
-  for (const auto& item : kwargs) {
-    const std::string name = py::str(item.first);
-    if (kBaumWelchOptionNames.count(name) == 0 && also_allowed.count(name) == 0) {
-      throw py::type_error("unexpected keyword argument '" + name + "'");
-    }
-  }
-}
-
 BaumWelchOptions baum_welch_options(const py::kwargs& kwargs) {
   BaumWelchOptions options;
   if (kwargs.contains("max_iterations"))
@@ -100,7 +81,7 @@ TrainingOptions training_options(const py::kwargs& kwargs) {
 
 BaumWelchResult run_baum_welch(const Hmm& initial, py::handle sequences, py::handle lengths,
                                const py::kwargs& kwargs) {
-  check_keywords(kwargs, {});
+  check_keywords(kwargs, kBaumWelchOptionNames, {});
   const BaumWelchOptions options = baum_welch_options(kwargs);
   const std::vector<Sequence> batch = sequences_from_python(sequences, lengths);
   py::gil_scoped_release release;
@@ -173,7 +154,7 @@ void register_training(py::module_& module) {
       "train",
       [](int num_symbols, py::handle sequences, py::handle lengths, int states,
          const py::kwargs& kwargs) {
-        check_keywords(kwargs, {"restarts", "seed", "on_restart"});
+        check_keywords(kwargs, kBaumWelchOptionNames, {"restarts", "seed", "on_restart"});
         TrainingOptions options = training_options(kwargs);
         options.states = states;
         const std::vector<Sequence> batch = sequences_from_python(sequences, lengths);
@@ -191,7 +172,7 @@ void register_training(py::module_& module) {
       "select_model",
       [](int num_symbols, py::handle sequences, py::handle lengths, py::handle states,
          const std::string& criterion, int heldout_every, const py::kwargs& kwargs) {
-        check_keywords(kwargs, {"restarts", "seed", "on_restart"});
+        check_keywords(kwargs, kBaumWelchOptionNames, {"restarts", "seed", "on_restart"});
         SelectionOptions options;
         const auto sizes = states.cast<std::vector<int>>();
         if (sizes.empty()) throw py::value_error("states: give (min, max) or a range");
