@@ -8,6 +8,7 @@
 #include <sstream>
 #include <thread>
 
+#include "augur/dds/input_limits.hpp"
 #include "loopback_config.hpp"
 
 namespace augur::dds {
@@ -66,14 +67,21 @@ std::map<std::uint32_t, OpenDomain>& open_domains() {
   return domains;
 }
 
+/// What set_config_overlay laid over every new domain's config (guarded by open_domains_mutex).
+std::string& config_overlay() {
+  static std::string overlay;
+  return overlay;
+}
+
 std::string config_name(const std::string& config_file) {
   return config_file.empty() ? "<built-in loopback config>" : config_file;
 }
 
 /// Creates the domain, or joins the one this process already has with the same config.
 void acquire_domain(std::uint32_t domain_id, const std::string& config_file) {
-  const std::string xml = dds_config_xml(config_file);
+  std::string xml = dds_config_xml(config_file);
   std::lock_guard<std::mutex> lock(open_domains_mutex);
+  if (!config_overlay().empty()) xml += "," + config_overlay();
   auto found = open_domains().find(domain_id);
   if (found != open_domains().end()) {
     if (found->second.config_xml != xml) {
@@ -103,6 +111,11 @@ void release_domain(std::uint32_t domain_id) {
 }
 
 }  // namespace
+
+void set_config_overlay(const std::string& overlay_xml) {
+  std::lock_guard<std::mutex> lock(open_domains_mutex);
+  config_overlay() = overlay_xml;
+}
 
 Participant::Participant(std::uint32_t domain_id, const std::string& config_file)
     : domain_id_(domain_id) {

@@ -1,6 +1,8 @@
 // qos.cpp: the QoS of every Augur topic (see docs/protocol.md for why).
 #include "augur/dds/qos.hpp"
 
+#include "augur/dds/input_limits.hpp"
+
 namespace augur::dds {
 namespace {
 
@@ -22,6 +24,12 @@ Qos input_stream_qos() {
   // write blocks up to 1 s) instead of losing frames.
   Qos qos = reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_ALL, 0, DDS_SECS(1));
   dds_qset_resource_limits(qos.get(), 4096, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  return qos;
+}
+Qos input_reader_qos() {
+  Qos qos = input_stream_qos();
+  dds_qset_resource_limits(qos.get(), kInputReaderMaxSamples, DDS_LENGTH_UNLIMITED,
+                           DDS_LENGTH_UNLIMITED);
   return qos;
 }
 Qos estimate_writer_qos() {
@@ -55,8 +63,21 @@ Qos best_effort_input_qos() {
   Qos qos(dds_create_qos());
   dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
   dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
-  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 64);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, kBestEffortInputDepth);
   return qos;
+}
+
+std::string input_limits_config_xml() {
+  // No XML declaration: Participant appends this after another document (CYCLONEDDS_URI's
+  // comma-separated form, which dds_create_domain accepts too).
+  return "<CycloneDDS xmlns=\"https://cdds.io/config\"><Domain Id=\"any\"><Internal>"
+         "<MaxSampleSize>" +
+         std::to_string(kMaxSampleBytes) +
+         "B</MaxSampleSize>"
+         "<DeliveryQueueMaxSamples>" +
+         std::to_string(kDeliveryQueueMaxSamples) +
+         "</DeliveryQueueMaxSamples>"
+         "</Internal></Domain></CycloneDDS>";
 }
 
 }  // namespace augur::dds
