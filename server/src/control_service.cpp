@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "augur/core/json_numbers.hpp"
+#include "augur/dds/input_limits.hpp"
 #include "dds_endpoints.hpp"
 
 namespace augur::server {
@@ -43,6 +44,18 @@ bool ControlService::admit(const Key& key) {
 void ControlService::reply(const Key& key, int status_code, const std::string& message,
                            const nlohmann::json& payload) {
   Reply stored{status_code, message, dump_json(payload)};
+  // Cyclone refuses to write a sample above augurd's sample limit (dds::kMaxSampleBytes, in
+  // both directions): say so instead of leaving the client to time out. Only list_agents with
+  // some 10,000 agent-encoders gets there.
+  constexpr std::size_t kReplyOverhead = 1024;  // the reply's other fields and CDR framing
+  if (stored.payload.size() + key.first.size() + kReplyOverhead > dds::kMaxSampleBytes) {
+    stored = Reply{dds::kReplyInternalError,
+                   "the reply (" + std::to_string(stored.payload.size()) +
+                       " bytes of JSON) exceeds augurd's DDS sample limit of " +
+                       std::to_string(dds::kMaxSampleBytes) +
+                       " bytes (Internal/MaxSampleSize, docs/operations.md)",
+                   "{}"};
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = cache_.find(key);

@@ -12,6 +12,7 @@
 #include <cstring>
 #include <optional>
 
+#include "augur/dds/input_limits.hpp"
 #include "augur/dds/topics.hpp"
 #include "latency_trace.hpp"
 #include "log.hpp"
@@ -54,8 +55,13 @@ std::int64_t steady_now_ns() {
 /// The most tracks in one TrackArray, or observations in one ObservationArray, augurd accepts:
 /// a sensor frame holds tens or hundreds. A larger sample is dropped whole before anything is
 /// copied out of it (counted as sample_too_large), so that a hostile or broken writer cannot
-/// make augurd copy and queue millions of entries.
-constexpr std::uint32_t kMaxEntriesPerSample = 65536;
+/// make augurd copy and queue millions of entries. 4,096 tracks (688 KB) fit in Cyclone's
+/// sample limit (dds::kMaxSampleBytes, 1 MiB), so this check is what a frame of 4,097 to about
+/// 6,000 tracks meets; a larger one never reaches augurd (Cyclone drops it on receipt).
+constexpr std::uint32_t kMaxEntriesPerSample = 4096;
+static_assert(std::uint64_t{kMaxEntriesPerSample} * 168 + 512 < dds::kMaxSampleBytes,
+              "a TrackArray of kMaxEntriesPerSample tracks (168 bytes each, a 256-byte frame id) "
+              "must fit in Cyclone's sample limit, or sample_too_large could never be counted");
 /// The longest frame_id or observation channel augurd accepts (bytes); longer: string_too_long.
 constexpr std::size_t kMaxInputStringBytes = 256;
 
@@ -220,6 +226,9 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     log_line(is_error ? LogLevel::warning : LogLevel::info, line);
   };
   registry_ = std::make_unique<registry::ModelRegistry>(config_.models_dir, options);
+  // Cyclone's sample limit and delivery queue depth laid over the config (built-in or the
+  // user's): with the readers' sample limits they bound what augurd's input holds in bytes.
+  dds::set_config_overlay(dds::input_limits_config_xml());
   participant_ = std::make_unique<dds::Participant>(config_.domain, config_.dds_config);
   // Cyclone DDS 0.10 batches writes per process (every domain, every writer; there is no
   // per-writer QoS for it): augurd's process has this one participant, and every writer of

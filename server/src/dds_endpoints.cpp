@@ -6,6 +6,7 @@
 #include <optional>
 #include <vector>
 
+#include "augur/dds/input_limits.hpp"
 #include "augur/dds/json_views.hpp"
 #include "augur/dds/qos.hpp"
 #include "augur/dds/ros2_service.hpp"
@@ -119,7 +120,7 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   const auto reply =
       participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic);
 
-  const dds::Qos input = dds::input_stream_qos();
+  const dds::Qos input = dds::input_reader_qos();
   const dds::Qos latest = dds::latest_state_qos();
   const dds::Qos control = dds::control_qos();
   tracks_reader_ =
