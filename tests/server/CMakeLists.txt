@@ -71,7 +71,7 @@ if(TARGET augur)
     DISCOVERY_TIMEOUT 30)
 endif()
 
-# Security and faults (domains 130-179): augurd, augur-sim and augur as real processes with
+# Security and faults (domains 130-179 and 196): augurd, augur-sim and augur as real processes with
 # profiles from `augur security init`; the loopback capture test needs root (and tcpdump) and is
 # skipped otherwise, as is the network isolation test (it makes network namespaces).
 if(TARGET augur AND TARGET augur-sim)

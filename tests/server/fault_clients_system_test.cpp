@@ -1,14 +1,15 @@
 // fault_clients_system_test.cpp: clients that misbehave and resources that run short, with a real
 // augurd: a request flood, clients killed mid-request, samples far larger than any real one, and
 // too small fd and memory limits (at start, and tightened while augurd runs), and a flood of agent
-// ids with DDS Security on, from one participant and from several of one identity (domains
-// 163-167, 170 and 176-178).
+// ids with DDS Security on, from one participant and from several of one identity, and samples far
+// above augurd's byte bound (domains 163-167, 170, 176-178 and 196).
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -250,20 +251,12 @@ class BulkWriters {
   dds_entity_t observations_ = 0;
 };
 
-// A TrackArray of 10^6 tracks and 100 MB strings (a frame_id, an observation channel, a control
-// request's client id) are rejected whole and counted (sample_too_large, string_too_long,
-// request_too_large); augurd's resident memory returns to what it was (it kept 230 MB of freed
-// sample memory before augurd trimmed its allocator), and it goes on scoring ordinary input.
-TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
-  TempDir models;
-  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 193});
-  std::vector<std::string> options = kEpisodeMode;
-  options.insert(options.end(), {"--idle-timeout", "600"});
-  Daemon daemon(165, models.path(), options);
-  // This process's participants send in fragments of 60 kB instead of Cyclone's 1344 bytes (on
-  // loopback, as ever): the oversized samples then take seconds to send rather than a minute.
-  const std::string big_fragments = models.file("big-fragments.xml");
-  std::ofstream(big_fragments) << R"(<?xml version="1.0" encoding="UTF-8"?>
+/// A Cyclone config for this process's participants: loopback as ever, but fragments of 60 kB
+/// instead of Cyclone's 1344 bytes, so that samples of many megabytes take seconds to send
+/// rather than a minute.
+std::string big_fragments_config(const TempDir& dir) {
+  const std::string path = dir.file("big-fragments.xml");
+  std::ofstream(path) << R"(<?xml version="1.0" encoding="UTF-8"?>
 <CycloneDDS xmlns="https://cdds.io/config">
   <Domain Id="any">
     <General>
@@ -280,6 +273,21 @@ TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
   </Domain>
 </CycloneDDS>
 )";
+  return path;
+}
+
+// Samples within Cyclone's sample limit (1 MiB in augurd) but beyond augurd's own limits: a
+// TrackArray of 4,097 tracks (688 KB), 64 KiB strings (a frame_id, an observation channel, a
+// control request's client id) are rejected whole and counted (sample_too_large,
+// string_too_long, request_too_large); augurd's resident memory stays where it was, and it goes
+// on scoring ordinary input. (Samples above the sample limit never reach augurd: the next test.)
+TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 193});
+  std::vector<std::string> options = kEpisodeMode;
+  options.insert(options.end(), {"--idle-timeout", "600"});
+  Daemon daemon(165, models.path(), options);
+  const std::string big_fragments = big_fragments_config(models);
   TestBus bus(165, big_fragments);
   bus.wait_for_daemon();
   bus.publish_observation(1, "test", 0, 1, 1.0);
@@ -294,36 +302,23 @@ TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
   ASSERT_TRUE(bulk.wait_for_daemon());
   ASSERT_TRUE(raw.wait_for_daemon());
   {
-#if defined(__SANITIZE_ADDRESS__)
-    // Cyclone grows its serialisation buffer a step at a time, and ASan's realloc copies on
-    // every step: 10^6 tracks (168 MB) would take the test's own writer many minutes to
-    // serialise. Just over the limit exercises the same check in augurd.
-    constexpr std::size_t kTracks = 65537;
-#else
-    constexpr std::size_t kTracks = 1000000;
-#endif
+    constexpr std::size_t kTracks = 4097;  // one more than augurd takes in one frame
     std::vector<dds::Track> oversized(kTracks);
     for (std::size_t i = 0; i < oversized.size(); ++i) {
       oversized[i] = dds::Track{};
       oversized[i].agent_id = i + 10;
       oversized[i].vx = 0.5;
     }
-    const auto start = std::chrono::steady_clock::now();
     bulk.tracks(oversized, 2, "map");
-    std::printf("%zu tracks written in %.1f s\n", kTracks,
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
   {
-    const auto start = std::chrono::steady_clock::now();
-    const std::string huge(100u * 1024 * 1024, 'x');
+    const std::string long_string(64u * 1024, 'x');  // over 256 bytes, under Cyclone's limit
     std::vector<dds::Track> one(1, dds::Track{});
     one[0].agent_id = 2;
     one[0].vx = 1.0;
-    bulk.tracks(one, 4, huge);
-    bulk.observation(3, huge, 5);
-    raw.send(dds::kStats, 1, huge);
-    std::printf("strings written in %.1f s\n",
-                std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    bulk.tracks(one, 4, long_string);
+    bulk.observation(3, long_string, 5);
+    raw.send(dds::kStats, 1, long_string);
   }
   ASSERT_TRUE(eventually([&] {
     const nlohmann::json rejected = bus.stats().at("rejected");
@@ -342,6 +337,100 @@ TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
   const auto next = bus.take_estimates(1);
   ASSERT_EQ(next.size(), 1u);
   EXPECT_EQ(next[0].at("t"), 2);
+  EXPECT_TRUE(daemon.process().running());
+}
+
+// Samples far above augurd's byte bound (TrackArrays of 10^6 tracks, 168 MB each, against
+// Cyclone's sample limit of 1 MiB in augurd), each followed at once by an ordinary frame on the
+// same writer: Cyclone drops each oversized sample in augurd's process as its fragments arrive,
+// before it is reassembled or stored (a warning "dropping oversize" in augurd's log; nothing
+// reaches augurd, so nothing counts it), the writer's stream goes on past the gap, augurd scores
+// every ordinary frame and observation, and its resident memory never grows by more than
+// 64 MiB, polled throughout and by its peak (VmHWM). Before the limit, Cyclone reassembled and
+// stored each 168 MB sample in augurd's reader before augurd rejected it (sample_too_large).
+// augurd runs on a --dds-config file here; the other tests run it on the built-in config.
+TEST(FaultClientsSystem, SamplesAboveTheByteBoundAreDroppedOnReceiptAndMemoryStaysBounded) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 196});
+  TempDir config_dir;
+  const std::string big_fragments = big_fragments_config(config_dir);
+  // augurd on a config file of its own too (an XML declaration, a trailing newline): its limits
+  // are laid over whatever config it is given, not only over the built-in one.
+  std::vector<std::string> options = kEpisodeMode;
+  options.insert(options.end(), {"--idle-timeout", "600", "--dds-config", big_fragments});
+  Daemon daemon(196, models.path(), options);
+  TestBus bus(196, big_fragments);
+  bus.wait_for_daemon();
+  dds::Participant hostile(196, big_fragments);
+  BulkWriters bulk(hostile);
+  ASSERT_TRUE(bulk.wait_for_daemon());
+  std::vector<dds::Track> ordinary(1, dds::Track{});
+  ordinary[0].agent_id = 2;
+  ordinary[0].vx = 1.0;
+  bulk.tracks(ordinary, 1, "map");
+  bus.publish_observation(1, "test", 0, 1, 1.0);
+  ASSERT_EQ(bus.take_estimates(1).size(), 1u);
+  ASSERT_TRUE(eventually([&] { return bus.stats().at("tracks_received") == 1; }));
+  const long rss_before = daemon.process().rss_kib();
+  const long peak_before = daemon.process().peak_rss_kib();
+  ASSERT_GT(rss_before, 0);
+
+  std::atomic<bool> polling{true};
+  std::atomic<long> rss_max{rss_before};
+  std::thread poller([&] {
+    while (polling.load()) {
+      rss_max = std::max(rss_max.load(), daemon.process().rss_kib());
+      std::this_thread::sleep_for(10ms);
+    }
+  });
+#if defined(__SANITIZE_ADDRESS__)
+  // ASan's realloc copies on every step of Cyclone's serialisation buffer: 10^6 tracks would
+  // take the test's writer minutes. 7,000 tracks (1.18 MB) are over the limit all the same.
+  constexpr std::size_t kTracks = 7000;
+#else
+  constexpr std::size_t kTracks = 1000000;
+#endif
+  std::vector<dds::Track> oversized(kTracks);
+  for (std::size_t i = 0; i < oversized.size(); ++i) {
+    oversized[i] = dds::Track{};
+    oversized[i].agent_id = i + 10;
+    oversized[i].vx = 0.5;
+  }
+  constexpr int kRounds = 3;
+  const auto start = std::chrono::steady_clock::now();
+  for (int round = 1; round <= kRounds; ++round) {
+    bulk.tracks(oversized, 2 * round, "map");
+    ordinary[0].x = round;
+    bulk.tracks(ordinary, 2 * round + 1, "map");
+    bus.publish_observation(1, "test", static_cast<std::uint32_t>(round % 3),
+                            static_cast<std::uint64_t>(round + 1), 1.0 + round);
+    const auto estimates = bus.take_estimates(1, 60s);
+    ASSERT_EQ(estimates.size(), 1u) << "no estimate while oversized samples arrived, round "
+                                    << round << "\n" << daemon.log();
+    EXPECT_EQ(estimates[0].at("t"), round + 1);
+  }
+  ASSERT_TRUE(eventually([&] { return bus.stats().at("tracks_received") == 1 + kRounds; }, 60s))
+      << "the ordinary frames behind the oversized ones on the same writer did not all arrive: "
+      << bus.stats().dump() << "\n" << daemon.log();
+  polling = false;
+  poller.join();
+  std::printf("%d samples of %zu tracks and their ordinary frames written in %.1f s\n", kRounds,
+              kTracks,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+
+  const nlohmann::json stats = bus.stats();
+  EXPECT_EQ(stats.at("tracks_received"), 1 + kRounds) << "tracks of an oversized frame were taken in";
+  EXPECT_EQ(stats.at("agents"), 2);
+  EXPECT_EQ(stats.at("rejected").at("sample_too_large"), 0)
+      << "an oversized sample reached augurd: Cyclone's sample limit is not in force";
+  const long peak_after = daemon.process().peak_rss_kib();
+  std::printf("augurd RSS %ld KiB before, at most %ld KiB while the oversized samples arrived; "
+              "peak (VmHWM) %ld KiB before, %ld KiB after\n",
+              rss_before, rss_max.load(), peak_before, peak_after);
+  EXPECT_LT(rss_max.load() - rss_before, 64 * 1024) << "augurd took in oversized samples";
+  EXPECT_LT(peak_after - peak_before, 64 * 1024) << "augurd took in oversized samples";
+  EXPECT_THAT(daemon.log(), HasSubstr("dropping oversize"))
+      << "Cyclone did not log the dropped samples";
   EXPECT_TRUE(daemon.process().running());
 }
 

@@ -92,14 +92,23 @@ std::string Process::log() const {
   return text.str();
 }
 
-long Process::rss_kib() const {
-  std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
+namespace {
+
+/// A "Name:   N kB" field of /proc/PID/status, in KiB; -1 when absent.
+long status_kib(pid_t pid, const std::string& field) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
   std::string line;
   while (std::getline(in, line)) {
-    if (line.rfind("VmRSS:", 0) == 0) return std::stol(line.substr(6));
+    if (line.rfind(field, 0) == 0) return std::stol(line.substr(field.size()));
   }
   return -1;
 }
+
+}  // namespace
+
+long Process::rss_kib() const { return status_kib(pid_, "VmRSS:"); }
+
+long Process::peak_rss_kib() const { return status_kib(pid_, "VmHWM:"); }
 
 namespace {
 
@@ -171,8 +180,13 @@ CommandResult run_cli(const std::vector<std::string>& args, std::chrono::millise
   return run(AUGUR_CLI_PATH, args, timeout);
 }
 
+std::string augurd_path() {
+  const char* other = std::getenv("AUGUR_TEST_AUGURD");
+  return other != nullptr && *other != '\0' ? other : AUGURD_PATH;
+}
+
 CommandResult run_daemon_to_exit(const std::vector<std::string>& args, std::chrono::milliseconds timeout) {
-  return run(AUGURD_PATH, args, timeout);
+  return run(augurd_path(), args, timeout);
 }
 
 nlohmann::json external_encoder(int symbols, const std::string& channel) {
@@ -253,7 +267,7 @@ void claim_domain(std::uint32_t domain) {
 Daemon::Daemon(std::uint32_t domain, const std::string& models_dir,
                const std::vector<std::string>& extra_args) {
   claim_domain(domain);
-  std::vector<std::string> argv{AUGURD_PATH, "--models", models_dir, "--domain", std::to_string(domain)};
+  std::vector<std::string> argv{augurd_path(), "--models", models_dir, "--domain", std::to_string(domain)};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   process_ = std::make_unique<Process>(argv, log_dir_.file("augurd.log"));
 }

@@ -47,8 +47,10 @@ class Process {
   /// Waits for exit; returns the exit code (128 + signal when killed), nothing on timeout.
   std::optional<int> wait(std::chrono::milliseconds timeout);
   std::string log() const;
-  /// Resident set size in KiB, from /proc.
+  /// Resident set size in KiB, from /proc (VmRSS).
   long rss_kib() const;
+  /// The largest resident set size the process has had so far, in KiB (VmHWM).
+  long peak_rss_kib() const;
 
  private:
   pid_t pid_ = -1;
@@ -66,6 +68,9 @@ CommandResult run_program(const std::string& program, const std::vector<std::str
                           std::chrono::milliseconds timeout = 20s);
 /// Runs `augur ARGS...` to completion (killed after `timeout`).
 CommandResult run_cli(const std::vector<std::string>& args, std::chrono::milliseconds timeout = 20s);
+/// The augurd the tests start: this build's, or the one AUGUR_TEST_AUGURD names (to run a test
+/// against another build, e.g. to show that it fails without a fix).
+std::string augurd_path();
 /// Runs `augurd ARGS...` to completion.
 CommandResult run_daemon_to_exit(const std::vector<std::string>& args,
                                  std::chrono::milliseconds timeout = 20s);
