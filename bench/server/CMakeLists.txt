@@ -21,4 +21,11 @@ target_compile_definitions(augurd_ingest_bench PRIVATE
   AUGURD_PATH="$<TARGET_FILE:augurd>"
   AUGUR_LOOPBACK_CONFIG="${PROJECT_SOURCE_DIR}/config/cyclonedds-loopback.xml")
 add_dependencies(augurd_ingest_bench augurd)
+# The secured configuration (secure_workers2_) makes its profile with `augur security init`.
+if(TARGET augur)
+  target_compile_definitions(augurd_ingest_bench PRIVATE AUGUR_CLI_PATH="$<TARGET_FILE:augur>")
+  add_dependencies(augurd_ingest_bench augur)
+else()
+  target_compile_definitions(augurd_ingest_bench PRIVATE AUGUR_CLI_PATH="")
+endif()
 augur_strict_warnings(augurd_ingest_bench)

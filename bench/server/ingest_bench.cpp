@@ -1,10 +1,11 @@
 // ingest_bench.cpp: augurd's sustained ingest throughput in steady state, with the CPU of every
 // thread of augurd and of the publisher, and every estimate counted.
 //
-// Per configuration (--workers 2, --workers 0, --workers 0 --recognition episodes), one augurd
-// with 6 heading-change models on its own loopback domain. A publisher thread writes frames of
-// AGENTS tracks (reliable, augurd's input QoS) as fast as flow control allows, never more than
-// 200 frames ahead of augurd's estimates, for WARM-UP + SECONDS. The rate is augurd's own: it is
+// Per configuration (--workers 2, --workers 0, --workers 0 --recognition episodes, and --workers 2
+// with DDS Security on both sides), one augurd with 6 heading-change models on its own loopback
+// domain. A publisher thread writes frames of AGENTS tracks (reliable, augurd's input QoS) as
+// fast as flow control allows, never more than 200 frames ahead of augurd's estimates, for
+// WARM-UP + SECONDS. The rate is augurd's own: it is
 // read from the sensor stamps of the estimates it publishes (frame f is stamped 5000 + f / 10 s),
 // so a backlog in augurd's reader does not count. After the publisher stops, the estimates still in
 // flight are taken; every one is checked against the number this program predicts by running the
@@ -210,13 +211,15 @@ int main(int argc, char** argv) {
     const char* name;
     const char* prefix;
     std::vector<std::string> args;
+    bool secure = false;  // DDS Security: augurd with the augurd role, the publisher with admin
   };
   const std::vector<Configuration> all_configurations = {
       {"--workers 2", "workers2_", {"--workers", "2"}},
       {"--workers 0", "workers0_", {"--workers", "0"}},
       {"--workers 0 --recognition episodes",
        "workers0_episodes_",
-       {"--workers", "0", "--recognition", "episodes"}}};
+       {"--workers", "0", "--recognition", "episodes"}},
+      {"--workers 2, DDS Security", "secure_workers2_", {"--workers", "2"}, true}};
   // CONFIGURATIONS=workers2_,workers0_ runs only those (by JSON prefix), on DOMAIN, DOMAIN+1, ...
   const char* only = std::getenv("CONFIGURATIONS");
   std::vector<Configuration> configurations;
@@ -225,6 +228,23 @@ int main(int argc, char** argv) {
         ("," + std::string(only) + ",").find("," + std::string(configuration.prefix) + ",") !=
             std::string::npos)
       configurations.push_back(configuration);
+  }
+  // The secured configuration's profile, made by the real `augur security init` (the roles of
+  // docs/security.md: authentication, access control, encryption of discovery, RTPS messages
+  // and data).
+  const std::string profile = dir + "/dds";
+  for (const Configuration& configuration : configurations) {
+    if (!configuration.secure) continue;
+    if (std::string(AUGUR_CLI_PATH).empty() ||
+        bench::run_to_exit({AUGUR_CLI_PATH, "security", "init", profile},
+                           dir + "/security-init.log") != 0) {
+      std::fprintf(stderr, "augurd_ingest_bench: augur security init failed (%s)\n",
+                   std::string(AUGUR_CLI_PATH).empty() ? "no augur CLI in this build"
+                                                       : (dir + "/security-init.log").c_str());
+      std::filesystem::remove_all(dir);
+      return 2;
+    }
+    break;
   }
   nlohmann::json report = {
       {"agents_per_frame", agents}, {"models", kModels}, {"steady_state_s", seconds.count()}};
@@ -236,12 +256,17 @@ int main(int argc, char** argv) {
         augurd_path,    "--models", dir + "/models", "--domain", std::to_string(run_domain),
         "--max-agents", "20000",    "--log-level",   "warning"};
     daemon_argv.insert(daemon_argv.end(), configuration.args.begin(), configuration.args.end());
+    if (configuration.secure) {
+      daemon_argv.insert(daemon_argv.end(), {"--dds-config", profile + "/augurd/cyclonedds.xml"});
+    }
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon =
         bench::spawn(daemon_argv, dir + "/augurd.log", "file://" AUGUR_LOOPBACK_CONFIG);
     Result result;
     {
-      augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
+      augur::dds::Participant participant(
+          static_cast<std::uint32_t>(run_domain),
+          configuration.secure ? profile + "/admin/cyclonedds.xml" : std::string());
       const bench::Endpoints endpoints = bench::connect(participant);
       result = measure(endpoints, daemon.pid, agents, seconds);
     }
@@ -255,7 +280,14 @@ int main(int argc, char** argv) {
         result.received, result.expected, lost);
     print_cpu("augurd", result.augurd_cpu);
     print_cpu("publisher (this process)", result.publisher_cpu);
+    // augurd's CPU per track update: its threads' core-seconds over the window per track.
+    const double cpu_us_per_track = result.tracks_per_s > 0
+                                        ? total(result.augurd_cpu) / 100.0 /
+                                              result.tracks_per_s * 1e6
+                                        : 0.0;
+    std::printf("  augurd CPU per track update: %.2f us\n", cpu_us_per_track);
     const std::string prefix = configuration.prefix;
+    report[prefix + "augurd_cpu_us_per_track"] = cpu_us_per_track;
     report[prefix + "throughput_tracks_per_s"] = result.tracks_per_s;
     report[prefix + "published_tracks_per_s"] = result.published_per_s;
     report[prefix + "estimates_expected"] = result.expected;
@@ -264,6 +296,21 @@ int main(int argc, char** argv) {
     report[prefix + "augurd_cpu_percent"] = result.augurd_cpu;
     report[prefix + "publisher_cpu_percent"] = result.publisher_cpu;
     none_lost = none_lost && lost == 0;
+  }
+  // Security's share: the secured run against the unsecured one with the same workers.
+  if (report.contains("secure_workers2_throughput_tracks_per_s") &&
+      report.contains("workers2_throughput_tracks_per_s") &&
+      report["workers2_throughput_tracks_per_s"].get<double>() > 0 &&
+      report["workers2_augurd_cpu_us_per_track"].get<double>() > 0) {
+    const double ratio = report["secure_workers2_throughput_tracks_per_s"].get<double>() /
+                         report["workers2_throughput_tracks_per_s"].get<double>();
+    const double cpu_ratio = report["secure_workers2_augurd_cpu_us_per_track"].get<double>() /
+                             report["workers2_augurd_cpu_us_per_track"].get<double>();
+    report["secure_over_unsecured_throughput"] = ratio;
+    report["secure_over_unsecured_augurd_cpu_per_track"] = cpu_ratio;
+    std::printf("DDS Security: throughput %.2f of the unsecured run's, augurd CPU per track %.2f "
+                "times it\n",
+                ratio, cpu_ratio);
   }
   report["load_average_after"] = bench::load_average();
   std::cout << "load average after: " << bench::load_average() << "\n" << report.dump() << "\n";
