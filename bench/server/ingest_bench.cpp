@@ -281,10 +281,9 @@ int main(int argc, char** argv) {
     print_cpu("augurd", result.augurd_cpu);
     print_cpu("publisher (this process)", result.publisher_cpu);
     // augurd's CPU per track update: its threads' core-seconds over the window per track.
-    const double cpu_us_per_track = result.tracks_per_s > 0
-                                        ? total(result.augurd_cpu) / 100.0 /
-                                              result.tracks_per_s * 1e6
-                                        : 0.0;
+    const double cpu_us_per_track =
+        result.tracks_per_s > 0 ? total(result.augurd_cpu) / 100.0 / result.tracks_per_s * 1e6
+                                : 0.0;
     std::printf("  augurd CPU per track update: %.2f us\n", cpu_us_per_track);
     const std::string prefix = configuration.prefix;
     report[prefix + "augurd_cpu_us_per_track"] = cpu_us_per_track;
@@ -308,9 +307,10 @@ int main(int argc, char** argv) {
                              report["workers2_augurd_cpu_us_per_track"].get<double>();
     report["secure_over_unsecured_throughput"] = ratio;
     report["secure_over_unsecured_augurd_cpu_per_track"] = cpu_ratio;
-    std::printf("DDS Security: throughput %.2f of the unsecured run's, augurd CPU per track %.2f "
-                "times it\n",
-                ratio, cpu_ratio);
+    std::printf(
+        "DDS Security: throughput %.2f of the unsecured run's, augurd CPU per track %.2f "
+        "times it\n",
+        ratio, cpu_ratio);
   }
   report["load_average_after"] = bench::load_average();
   std::cout << "load average after: " << bench::load_average() << "\n" << report.dump() << "\n";

@@ -15,13 +15,14 @@ namespace augur::dds {
 
 dds_entity_t check(dds_entity_t result, const char* call) {
   if (result < 0) {
-    throw Error("augur.dds.101", "dds", call,
-                std::string("failed: ") + dds_strretcode(result));
+    throw Error("augur.dds.101", "dds", call, std::string("failed: ") + dds_strretcode(result));
   }
   return result;
 }
 
-void check_status(dds_return_t status, const char* call) { check(status, call); }
+void check_status(dds_return_t status, const char* call) {
+  check(status, call);
+}
 
 bool wait_for_readers(dds_entity_t writer, double wait_s, std::uint32_t readers) {
   constexpr auto kReaderSideDiscovery = std::chrono::milliseconds(500);
@@ -135,7 +136,8 @@ Participant::~Participant() {
 }
 
 dds_entity_t Participant::topic(const dds_topic_descriptor_t* descriptor, const char* name) const {
-  return check(dds_create_topic(participant_, descriptor, name, nullptr, nullptr), "dds_create_topic");
+  return check(dds_create_topic(participant_, descriptor, name, nullptr, nullptr),
+               "dds_create_topic");
 }
 
 }  // namespace augur::dds

@@ -107,7 +107,8 @@ bool ControlService::within_rate(const std::string& client_id, Clock::time_point
 void ControlService::handle(const dds::ControlRequest& request, Channel channel) {
   received_.fetch_add(1, std::memory_order_relaxed);
   const auto longer_than_allowed = [](const char* value) {
-    return value != nullptr && ::strnlen(value, kMaxRequestStringBytes + 1) > kMaxRequestStringBytes;
+    return value != nullptr &&
+           ::strnlen(value, kMaxRequestStringBytes + 1) > kMaxRequestStringBytes;
   };
   if (longer_than_allowed(request.client_id) || longer_than_allowed(request.command)) {
     too_large_.fetch_add(1, std::memory_order_relaxed);
@@ -130,30 +131,33 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
   } else if (command == dds::kGetEstimate || command == dds::kResetAgent) {
     const bool reset = command == dds::kResetAgent;
     pool_.post(pool_.shard_of(agent_id), ShardTask{[this, key, agent_id, reset](Shard& shard) {
-      const auto result = reset ? shard.reset_agent(agent_id) : shard.latest_estimates(agent_id);
-      if (!result.has_value()) {
-        reply(key, dds::kReplyUnknownAgent, "unknown agent " + std::to_string(agent_id),
-              nlohmann::json::object());
-      } else if (!reset && result->empty()) {
-        reply(key, dds::kReplyNoEstimateYet,
-              "agent " + std::to_string(agent_id) + " has no estimate in this episode yet",
-              nlohmann::json::object());
-      } else if (reset) {
-        reply(key, dds::kReplyOk, "ok", *result);
-      } else {
-        // "estimate" is the most recent BehaviorEstimate; "estimates" the latest per encoder.
-        const nlohmann::json* newest = &result->front();
-        auto stamp_of = [](const nlohmann::json& e) {
-          const auto& stamp = e.at("header").at("stamp");
-          return std::make_pair(stamp.at("sec").get<std::int64_t>(),
-                                stamp.at("nanosec").get<std::int64_t>());
-        };
-        for (const auto& estimate : *result) {
-          if (stamp_of(estimate) > stamp_of(*newest)) newest = &estimate;
-        }
-        reply(key, dds::kReplyOk, "ok", {{"estimate", *newest}, {"estimates", *result}});
-      }
-    }});
+                 const auto result =
+                     reset ? shard.reset_agent(agent_id) : shard.latest_estimates(agent_id);
+                 if (!result.has_value()) {
+                   reply(key, dds::kReplyUnknownAgent, "unknown agent " + std::to_string(agent_id),
+                         nlohmann::json::object());
+                 } else if (!reset && result->empty()) {
+                   reply(
+                       key, dds::kReplyNoEstimateYet,
+                       "agent " + std::to_string(agent_id) + " has no estimate in this episode yet",
+                       nlohmann::json::object());
+                 } else if (reset) {
+                   reply(key, dds::kReplyOk, "ok", *result);
+                 } else {
+                   // "estimate" is the most recent BehaviorEstimate; "estimates" the latest per
+                   // encoder.
+                   const nlohmann::json* newest = &result->front();
+                   auto stamp_of = [](const nlohmann::json& e) {
+                     const auto& stamp = e.at("header").at("stamp");
+                     return std::make_pair(stamp.at("sec").get<std::int64_t>(),
+                                           stamp.at("nanosec").get<std::int64_t>());
+                   };
+                   for (const auto& estimate : *result) {
+                     if (stamp_of(estimate) > stamp_of(*newest)) newest = &estimate;
+                   }
+                   reply(key, dds::kReplyOk, "ok", {{"estimate", *newest}, {"estimates", *result}});
+                 }
+               }});
   } else if (command == dds::kListAgents) {
     struct Gather {
       std::mutex mutex;
@@ -164,15 +168,15 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
     gather->remaining = pool_.size();
     for (std::size_t worker = 0; worker < pool_.size(); ++worker) {
       pool_.post(worker, ShardTask{[this, key, gather](Shard& shard) {
-        const nlohmann::json part = shard.list_agents();
-        bool last = false;
-        {
-          std::lock_guard<std::mutex> lock(gather->mutex);
-          for (const auto& agent : part) gather->agents.push_back(agent);
-          last = --gather->remaining == 0;
-        }
-        if (last) reply(key, dds::kReplyOk, "ok", {{"agents", gather->agents}});
-      }});
+                   const nlohmann::json part = shard.list_agents();
+                   bool last = false;
+                   {
+                     std::lock_guard<std::mutex> lock(gather->mutex);
+                     for (const auto& agent : part) gather->agents.push_back(agent);
+                     last = --gather->remaining == 0;
+                   }
+                   if (last) reply(key, dds::kReplyOk, "ok", {{"agents", gather->agents}});
+                 }});
     }
   } else {
     reply(key, dds::kReplyUnknownCommand,

@@ -33,14 +33,16 @@ class RawControlClient {
       : client_id_(std::move(client_id)) {
     const dds::Qos qos = dds::control_qos();
     writer_ = dds::check(
-        dds_create_writer(participant.handle(),
-                          participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlRequestTopic),
-                          qos.get(), nullptr),
+        dds_create_writer(
+            participant.handle(),
+            participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlRequestTopic),
+            qos.get(), nullptr),
         "dds_create_writer(control/request)");
     reader_ = dds::check(
-        dds_create_reader(participant.handle(),
-                          participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic),
-                          qos.get(), nullptr),
+        dds_create_reader(
+            participant.handle(),
+            participant.topic(&augur_msgs_msg_dds__ControlReply__desc, dds::kControlReplyTopic),
+            qos.get(), nullptr),
         "dds_create_reader(control/reply)");
   }
   ~RawControlClient() {
@@ -54,7 +56,8 @@ class RawControlClient {
       return matched.current_count > 0;
     });
   }
-  void send(const std::string& command, std::uint64_t sequence_number, const std::string& client_id) {
+  void send(const std::string& command, std::uint64_t sequence_number,
+            const std::string& client_id) {
     dds::ControlRequest request{};
     request.client_id = const_cast<char*>(client_id.c_str());
     request.sequence_number = sequence_number;
@@ -73,7 +76,8 @@ class RawControlClient {
       if (taken <= 0) break;
       for (int i = 0; i < taken; ++i) {
         const auto* reply = static_cast<const dds::ControlReply*>(samples[i]);
-        if (infos[i].valid_data && reply->client_id != nullptr && client_id_ == reply->client_id) ++replies_;
+        if (infos[i].valid_data && reply->client_id != nullptr && client_id_ == reply->client_id)
+          ++replies_;
       }
       dds_return_loan(reader_, samples, taken);
     }
@@ -163,7 +167,8 @@ TEST(FaultClientsSystem, ClientKilledMidRequestLeavesTheDaemonServing) {
   TestBus bus(164);
   bus.wait_for_daemon();
   // 2,000 agents, so that list_agents has a large reply to build and send.
-  for (std::uint64_t agent = 1; agent <= 2000; ++agent) bus.publish_observation(agent, "test", 0, 1, 1.0);
+  for (std::uint64_t agent = 1; agent <= 2000; ++agent)
+    bus.publish_observation(agent, "test", 0, 1, 1.0);
   ASSERT_EQ(bus.take_estimates(2000, 30s).size(), 2000u);
 
   int killed_in_flight = 0;
@@ -175,12 +180,14 @@ TEST(FaultClientsSystem, ClientKilledMidRequestLeavesTheDaemonServing) {
     std::uint64_t seen = bus.stats().at("control_requests");
     Process client(argv, logs.file("client" + std::to_string(index++)));
     // Our own stats request counts one; more than that is the client's request arriving.
-    const bool arrived = eventually([&] {
-      const std::uint64_t now = bus.stats().at("control_requests");
-      const bool other = now > seen + 1;
-      seen = now;
-      return other;
-    }, 20s);
+    const bool arrived = eventually(
+        [&] {
+          const std::uint64_t now = bus.stats().at("control_requests");
+          const bool other = now > seen + 1;
+          seen = now;
+          return other;
+        },
+        20s);
     client.send(SIGKILL);
     client.wait(5s);
     killed_in_flight += arrived ? 1 : 0;
@@ -205,15 +212,16 @@ class BulkWriters {
     dds::Qos qos(dds_create_qos());
     dds_qset_reliability(qos.get(), DDS_RELIABILITY_RELIABLE, DDS_SECS(60));
     dds_qset_history(qos.get(), DDS_HISTORY_KEEP_ALL, 0);
-    tracks_ = dds::check(
-        dds_create_writer(participant.handle(),
-                          participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
-                          qos.get(), nullptr),
-        "dds_create_writer(tracks)");
+    tracks_ = dds::check(dds_create_writer(participant.handle(),
+                                           participant.topic(&augur_msgs_msg_dds__TrackArray__desc,
+                                                             dds::kTracksTopic),
+                                           qos.get(), nullptr),
+                         "dds_create_writer(tracks)");
     observations_ = dds::check(
-        dds_create_writer(participant.handle(),
-                          participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
-                          qos.get(), nullptr),
+        dds_create_writer(
+            participant.handle(),
+            participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
+            qos.get(), nullptr),
         "dds_create_writer(observations)");
   }
   bool wait_for_daemon() const {
@@ -320,18 +328,22 @@ TEST(FaultClientsSystem, OversizedSamplesAreRejectedAndMemoryStaysBounded) {
     bulk.observation(3, long_string, 5);
     raw.send(dds::kStats, 1, long_string);
   }
-  ASSERT_TRUE(eventually([&] {
-    const nlohmann::json rejected = bus.stats().at("rejected");
-    return rejected.at("sample_too_large") == 1 && rejected.at("string_too_long") == 2 &&
-           rejected.at("request_too_large") == 1;
-  }, 60s)) << bus.stats().dump() << "\n" << daemon.log();
+  ASSERT_TRUE(eventually(
+      [&] {
+        const nlohmann::json rejected = bus.stats().at("rejected");
+        return rejected.at("sample_too_large") == 1 && rejected.at("string_too_long") == 2 &&
+               rejected.at("request_too_large") == 1;
+      },
+      60s))
+      << bus.stats().dump() << "\n"
+      << daemon.log();
 
   const nlohmann::json stats = bus.stats();
   EXPECT_EQ(stats.at("tracks_received"), 1) << "tracks of a rejected frame were taken in";
   EXPECT_EQ(stats.at("agents"), 1);
   const long rss_after = daemon.process().rss_kib();
-  std::printf("augurd RSS %ld KiB before, %ld KiB after the oversized samples\n",
-              rss_before, rss_after);
+  std::printf("augurd RSS %ld KiB before, %ld KiB after the oversized samples\n", rss_before,
+              rss_after);
   EXPECT_LT(rss_after - rss_before, 64 * 1024) << "augurd kept the oversized samples' memory";
   bus.publish_observation(1, "test", 1, 2, 2.0);
   const auto next = bus.take_estimates(1);
@@ -405,13 +417,15 @@ TEST(FaultClientsSystem, SamplesAboveTheByteBoundAreDroppedOnReceiptAndMemorySta
     bus.publish_observation(1, "test", static_cast<std::uint32_t>(round % 3),
                             static_cast<std::uint64_t>(round + 1), 1.0 + round);
     const auto estimates = bus.take_estimates(1, 60s);
-    ASSERT_EQ(estimates.size(), 1u) << "no estimate while oversized samples arrived, round "
-                                    << round << "\n" << daemon.log();
+    ASSERT_EQ(estimates.size(), 1u)
+        << "no estimate while oversized samples arrived, round " << round << "\n"
+        << daemon.log();
     EXPECT_EQ(estimates[0].at("t"), round + 1);
   }
   ASSERT_TRUE(eventually([&] { return bus.stats().at("tracks_received") == 1 + kRounds; }, 60s))
       << "the ordinary frames behind the oversized ones on the same writer did not all arrive: "
-      << bus.stats().dump() << "\n" << daemon.log();
+      << bus.stats().dump() << "\n"
+      << daemon.log();
   polling = false;
   poller.join();
   std::printf("%d samples of %zu tracks and their ordinary frames written in %.1f s\n", kRounds,
@@ -419,14 +433,16 @@ TEST(FaultClientsSystem, SamplesAboveTheByteBoundAreDroppedOnReceiptAndMemorySta
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
 
   const nlohmann::json stats = bus.stats();
-  EXPECT_EQ(stats.at("tracks_received"), 1 + kRounds) << "tracks of an oversized frame were taken in";
+  EXPECT_EQ(stats.at("tracks_received"), 1 + kRounds)
+      << "tracks of an oversized frame were taken in";
   EXPECT_EQ(stats.at("agents"), 2);
   EXPECT_EQ(stats.at("rejected").at("sample_too_large"), 0)
       << "an oversized sample reached augurd: Cyclone's sample limit is not in force";
   const long peak_after = daemon.process().peak_rss_kib();
-  std::printf("augurd RSS %ld KiB before, at most %ld KiB while the oversized samples arrived; "
-              "peak (VmHWM) %ld KiB before, %ld KiB after\n",
-              rss_before, rss_max.load(), peak_before, peak_after);
+  std::printf(
+      "augurd RSS %ld KiB before, at most %ld KiB while the oversized samples arrived; "
+      "peak (VmHWM) %ld KiB before, %ld KiB after\n",
+      rss_before, rss_max.load(), peak_before, peak_after);
   EXPECT_LT(rss_max.load() - rss_before, 64 * 1024) << "augurd took in oversized samples";
   EXPECT_LT(peak_after - peak_before, 64 * 1024) << "augurd took in oversized samples";
   EXPECT_THAT(daemon.log(), HasSubstr("dropping oversize"))
@@ -450,7 +466,8 @@ std::string frames_file(const TempDir& dir, const std::string& name, std::uint64
     }
     const nlohmann::json frame = {
         {"header",
-         {{"stamp", {{"sec", 1 + i / 10}, {"nanosec", (i % 10) * 100000000}}}, {"frame_id", "map"}}},
+         {{"stamp", {{"sec", 1 + i / 10}, {"nanosec", (i % 10) * 100000000}}},
+          {"frame_id", "map"}}},
         {"tracks", tracks}};
     out << frame.dump() << "\n";
   }
@@ -461,7 +478,8 @@ std::string frames_file(const TempDir& dir, const std::string& name, std::uint64
 std::set<std::uint64_t> listed_agents(const CommandResult& agents) {
   std::set<std::uint64_t> ids;
   const nlohmann::json listed = nlohmann::json::parse(agents.out);
-  for (const auto& agent : listed.at("agents")) ids.insert(agent.at("agent_id").get<std::uint64_t>());
+  for (const auto& agent : listed.at("agents"))
+    ids.insert(agent.at("agent_id").get<std::uint64_t>());
   return ids;
 }
 
@@ -472,15 +490,17 @@ std::set<std::uint64_t> listed_agents(const CommandResult& agents) {
 TEST(FaultClientsSystem, AgentIdFloodDoesNotEvictOtherTrackersAgents) {
   const SecurityProfile profile;
   TempDir files;
-  Daemon daemon(170, std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio",
-                {"--dds-config", profile.config("augurd"), "--max-agents", "100", "--workers", "2"});
+  Daemon daemon(
+      170, std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio",
+      {"--dds-config", profile.config("augurd"), "--max-agents", "100", "--workers", "2"});
   const auto publish = [&](const std::string& file) {
     return run_cli({"publish-tracks", file, "--rate", "0", "--wait", "10", "--domain", "170",
                     "--dds-config", profile.config("tracker")},
                    60s);
   };
   const auto agents = [&] {
-    return run_cli({"agents", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
+    return run_cli({"agents", "--domain", "170", "--dds-config", profile.config("admin"), "--json"},
+                   30s);
   };
   std::set<std::uint64_t> own;
   for (std::uint64_t id = 1; id <= 20; ++id) own.insert(id);
@@ -491,22 +511,31 @@ TEST(FaultClientsSystem, AgentIdFloodDoesNotEvictOtherTrackersAgents) {
               60s);
   ASSERT_EQ(tracker.exit_code, 0) << tracker.err;
   CommandResult first;
-  ASSERT_TRUE(eventually([&] {
-    first = agents();
-    return first.exit_code == 0 && listed_agents(first) == own;
-  }, 30s)) << "exit " << first.exit_code << first.out << first.err << tracker.out << tracker.err << daemon.log();
+  ASSERT_TRUE(eventually(
+      [&] {
+        first = agents();
+        return first.exit_code == 0 && listed_agents(first) == own;
+      },
+      30s))
+      << "exit " << first.exit_code << first.out << first.err << tracker.out << tracker.err
+      << daemon.log();
 
   const CommandResult flood = publish(frames_file(files, "flood.jsonl", 100000, 50, 100, true));
   ASSERT_EQ(flood.exit_code, 0) << flood.err;
-  ASSERT_TRUE(eventually([&] {
-    const CommandResult stats = run_cli(
-        {"stats", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
-    return stats.exit_code == 0 && nlohmann::json::parse(stats.out).at("tracks_received") == 5100;
-  }, 60s)) << daemon.log();
+  ASSERT_TRUE(eventually(
+      [&] {
+        const CommandResult stats = run_cli(
+            {"stats", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
+        return stats.exit_code == 0 &&
+               nlohmann::json::parse(stats.out).at("tracks_received") == 5100;
+      },
+      60s))
+      << daemon.log();
   const CommandResult listed = agents();
   ASSERT_EQ(listed.exit_code, 0) << listed.err;
   const std::set<std::uint64_t> ids = listed_agents(listed);
-  for (const std::uint64_t id : own) EXPECT_EQ(ids.count(id), 1u) << "agent " << id << " was evicted";
+  for (const std::uint64_t id : own)
+    EXPECT_EQ(ids.count(id), 1u) << "agent " << id << " was evicted";
   EXPECT_LE(ids.size(), 100u);
   const CommandResult stats =
       run_cli({"stats", "--domain", "170", "--dds-config", profile.config("admin"), "--json"}, 30s);
@@ -580,8 +609,8 @@ TEST(FaultClientsSystem, AgentIdFloodOverManyParticipantsOfOneIdentityEvictsOnly
 /// augurd started through prlimit(1) with `limit` (e.g. "--nofile=32:32"), run to its exit.
 CommandResult run_daemon_with_limit(const std::string& limit, const std::string& models,
                                     std::uint32_t domain) {
-  return run_program("/usr/bin/prlimit", {limit, AUGURD_PATH, "--models", models, "--domain",
-                                          std::to_string(domain)},
+  return run_program("/usr/bin/prlimit",
+                     {limit, AUGURD_PATH, "--models", models, "--domain", std::to_string(domain)},
                      30s);
 }
 
@@ -589,7 +618,8 @@ CommandResult run_daemon_with_limit(const std::string& limit, const std::string&
 // names the limit and its id. With a soft limit of 32 under a higher hard limit, augurd raises
 // the soft limit itself and serves.
 TEST(FaultClientsSystem, TooFewOpenFilesFailAtStartNamingTheLimit) {
-  if (!std::filesystem::exists("/usr/bin/prlimit")) GTEST_SKIP() << "no /usr/bin/prlimit (util-linux)";
+  if (!std::filesystem::exists("/usr/bin/prlimit"))
+    GTEST_SKIP() << "no /usr/bin/prlimit (util-linux)";
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 194});
   const CommandResult refused = run_daemon_with_limit("--nofile=32:32", models.path(), 166);
@@ -621,13 +651,16 @@ TEST(FaultClientsSystem, TooLittleMemoryFailsAtStartNamingTheLimit) {
 #if defined(__SANITIZE_ADDRESS__)
   GTEST_SKIP() << "AddressSanitizer reserves terabytes of address space: no RLIMIT_AS under ASan";
 #endif
-  if (!std::filesystem::exists("/usr/bin/prlimit")) GTEST_SKIP() << "no /usr/bin/prlimit (util-linux)";
+  if (!std::filesystem::exists("/usr/bin/prlimit"))
+    GTEST_SKIP() << "no /usr/bin/prlimit (util-linux)";
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 195});
   const std::string limit = std::to_string(256u * 1024 * 1024);
-  const CommandResult refused = run_daemon_with_limit("--as=" + limit + ":" + limit, models.path(), 167);
+  const CommandResult refused =
+      run_daemon_with_limit("--as=" + limit + ":" + limit, models.path(), 167);
   EXPECT_EQ(refused.exit_code, 1) << refused.err;
-  EXPECT_THAT(refused.err, HasSubstr("the address-space limit (RLIMIT_AS, `ulimit -v`) is 256 MiB"));
+  EXPECT_THAT(refused.err,
+              HasSubstr("the address-space limit (RLIMIT_AS, `ulimit -v`) is 256 MiB"));
   EXPECT_THAT(refused.err, HasSubstr("[augur.server.107]"));
 }
 
