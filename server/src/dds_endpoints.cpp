@@ -3,6 +3,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <deque>
 #include <optional>
 #include <vector>
 
@@ -75,6 +77,32 @@ struct CatalogMessage {
     message.models._length = static_cast<uint32_t>(infos.size());
     message.models._maximum = message.models._length;
     message.models._release = false;
+    fit_in_sample_limit();
+  }
+  /// Cyclone writes no sample above augurd's sample limit (dds::kMaxSampleBytes, in both
+  /// directions): when the catalogue would be larger, every description longer than an equal
+  /// share of the room the other fields leave is cut to that share (at a UTF-8 character
+  /// boundary), so that the catalogue is still published. Only descriptions of hundreds of
+  /// kilobytes, or thousands of models, get there.
+  void fit_in_sample_limit() {
+    constexpr std::size_t kPerModel = 128;  // the numbers, string lengths and CDR padding
+    std::size_t fixed = 1024, descriptions = 0;
+    for (const dds::ModelInfo& info : infos) {
+      fixed += kPerModel + std::strlen(info.name) + std::strlen(info.version) +
+               std::strlen(info.source) + std::strlen(info.kind) + std::strlen(info.encoder) +
+               std::strlen(info.status) + std::strlen(info.error);
+      descriptions += std::strlen(info.description);
+    }
+    if (infos.empty() || fixed + descriptions <= dds::kMaxSampleBytes) return;
+    const std::size_t share =
+        (fixed < dds::kMaxSampleBytes ? dds::kMaxSampleBytes - fixed : 0) / infos.size();
+    for (dds::ModelInfo& info : infos) {
+      if (std::strlen(info.description) <= share) continue;
+      std::size_t cut = share;
+      while (cut > 0 && (static_cast<unsigned char>(info.description[cut]) & 0xC0) == 0x80) --cut;
+      storage.emplace_back(info.description, cut);
+      info.description = storage.back().data();
+    }
   }
   static dds::ModelInfo info_of(const registry::CatalogEntry& entry, bool serving) {
     dds::ModelInfo info{};
@@ -94,6 +122,7 @@ struct CatalogMessage {
     return info;
   }
   std::vector<dds::ModelInfo> infos;
+  std::deque<std::string> storage;  // shortened descriptions (a deque: their addresses stay)
   dds::ModelCatalog message{};
 };
 
