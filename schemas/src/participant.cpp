@@ -8,19 +8,21 @@
 #include <sstream>
 #include <thread>
 
+#include "augur/dds/input_limits.hpp"
 #include "loopback_config.hpp"
 
 namespace augur::dds {
 
 dds_entity_t check(dds_entity_t result, const char* call) {
   if (result < 0) {
-    throw Error("augur.dds.101", "dds", call,
-                std::string("failed: ") + dds_strretcode(result));
+    throw Error("augur.dds.101", "dds", call, std::string("failed: ") + dds_strretcode(result));
   }
   return result;
 }
 
-void check_status(dds_return_t status, const char* call) { check(status, call); }
+void check_status(dds_return_t status, const char* call) {
+  check(status, call);
+}
 
 bool wait_for_readers(dds_entity_t writer, double wait_s, std::uint32_t readers) {
   constexpr auto kReaderSideDiscovery = std::chrono::milliseconds(500);
@@ -66,14 +68,21 @@ std::map<std::uint32_t, OpenDomain>& open_domains() {
   return domains;
 }
 
+/// What set_config_overlay laid over every new domain's config (guarded by open_domains_mutex).
+std::string& config_overlay() {
+  static std::string overlay;
+  return overlay;
+}
+
 std::string config_name(const std::string& config_file) {
   return config_file.empty() ? "<built-in loopback config>" : config_file;
 }
 
 /// Creates the domain, or joins the one this process already has with the same config.
 void acquire_domain(std::uint32_t domain_id, const std::string& config_file) {
-  const std::string xml = dds_config_xml(config_file);
+  std::string xml = dds_config_xml(config_file);
   std::lock_guard<std::mutex> lock(open_domains_mutex);
+  if (!config_overlay().empty()) xml += "," + config_overlay();
   auto found = open_domains().find(domain_id);
   if (found != open_domains().end()) {
     if (found->second.config_xml != xml) {
@@ -104,6 +113,11 @@ void release_domain(std::uint32_t domain_id) {
 
 }  // namespace
 
+void set_config_overlay(const std::string& overlay_xml) {
+  std::lock_guard<std::mutex> lock(open_domains_mutex);
+  config_overlay() = overlay_xml;
+}
+
 Participant::Participant(std::uint32_t domain_id, const std::string& config_file)
     : domain_id_(domain_id) {
   acquire_domain(domain_id, config_file);
@@ -122,7 +136,8 @@ Participant::~Participant() {
 }
 
 dds_entity_t Participant::topic(const dds_topic_descriptor_t* descriptor, const char* name) const {
-  return check(dds_create_topic(participant_, descriptor, name, nullptr, nullptr), "dds_create_topic");
+  return check(dds_create_topic(participant_, descriptor, name, nullptr, nullptr),
+               "dds_create_topic");
 }
 
 }  // namespace augur::dds

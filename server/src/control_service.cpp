@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "augur/core/json_numbers.hpp"
+#include "augur/dds/input_limits.hpp"
 #include "dds_endpoints.hpp"
 
 namespace augur::server {
@@ -43,6 +44,18 @@ bool ControlService::admit(const Key& key) {
 void ControlService::reply(const Key& key, int status_code, const std::string& message,
                            const nlohmann::json& payload) {
   Reply stored{status_code, message, dump_json(payload)};
+  // Cyclone refuses to write a sample above augurd's sample limit (dds::kMaxSampleBytes, in
+  // both directions): say so instead of leaving the client to time out. Only list_agents with
+  // some 10,000 agent-encoders gets there.
+  constexpr std::size_t kReplyOverhead = 1024;  // the reply's other fields and CDR framing
+  if (stored.payload.size() + key.first.size() + kReplyOverhead > dds::kMaxSampleBytes) {
+    stored = Reply{dds::kReplyInternalError,
+                   "the reply (" + std::to_string(stored.payload.size()) +
+                       " bytes of JSON) exceeds augurd's DDS sample limit of " +
+                       std::to_string(dds::kMaxSampleBytes) +
+                       " bytes (Internal/MaxSampleSize, docs/operations.md)",
+                   "{}"};
+  }
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = cache_.find(key);
@@ -94,7 +107,8 @@ bool ControlService::within_rate(const std::string& client_id, Clock::time_point
 void ControlService::handle(const dds::ControlRequest& request, Channel channel) {
   received_.fetch_add(1, std::memory_order_relaxed);
   const auto longer_than_allowed = [](const char* value) {
-    return value != nullptr && ::strnlen(value, kMaxRequestStringBytes + 1) > kMaxRequestStringBytes;
+    return value != nullptr &&
+           ::strnlen(value, kMaxRequestStringBytes + 1) > kMaxRequestStringBytes;
   };
   if (longer_than_allowed(request.client_id) || longer_than_allowed(request.command)) {
     too_large_.fetch_add(1, std::memory_order_relaxed);
@@ -117,30 +131,33 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
   } else if (command == dds::kGetEstimate || command == dds::kResetAgent) {
     const bool reset = command == dds::kResetAgent;
     pool_.post(pool_.shard_of(agent_id), ShardTask{[this, key, agent_id, reset](Shard& shard) {
-      const auto result = reset ? shard.reset_agent(agent_id) : shard.latest_estimates(agent_id);
-      if (!result.has_value()) {
-        reply(key, dds::kReplyUnknownAgent, "unknown agent " + std::to_string(agent_id),
-              nlohmann::json::object());
-      } else if (!reset && result->empty()) {
-        reply(key, dds::kReplyNoEstimateYet,
-              "agent " + std::to_string(agent_id) + " has no estimate in this episode yet",
-              nlohmann::json::object());
-      } else if (reset) {
-        reply(key, dds::kReplyOk, "ok", *result);
-      } else {
-        // "estimate" is the most recent BehaviorEstimate; "estimates" the latest per encoder.
-        const nlohmann::json* newest = &result->front();
-        auto stamp_of = [](const nlohmann::json& e) {
-          const auto& stamp = e.at("header").at("stamp");
-          return std::make_pair(stamp.at("sec").get<std::int64_t>(),
-                                stamp.at("nanosec").get<std::int64_t>());
-        };
-        for (const auto& estimate : *result) {
-          if (stamp_of(estimate) > stamp_of(*newest)) newest = &estimate;
-        }
-        reply(key, dds::kReplyOk, "ok", {{"estimate", *newest}, {"estimates", *result}});
-      }
-    }});
+                 const auto result =
+                     reset ? shard.reset_agent(agent_id) : shard.latest_estimates(agent_id);
+                 if (!result.has_value()) {
+                   reply(key, dds::kReplyUnknownAgent, "unknown agent " + std::to_string(agent_id),
+                         nlohmann::json::object());
+                 } else if (!reset && result->empty()) {
+                   reply(
+                       key, dds::kReplyNoEstimateYet,
+                       "agent " + std::to_string(agent_id) + " has no estimate in this episode yet",
+                       nlohmann::json::object());
+                 } else if (reset) {
+                   reply(key, dds::kReplyOk, "ok", *result);
+                 } else {
+                   // "estimate" is the most recent BehaviorEstimate; "estimates" the latest per
+                   // encoder.
+                   const nlohmann::json* newest = &result->front();
+                   auto stamp_of = [](const nlohmann::json& e) {
+                     const auto& stamp = e.at("header").at("stamp");
+                     return std::make_pair(stamp.at("sec").get<std::int64_t>(),
+                                           stamp.at("nanosec").get<std::int64_t>());
+                   };
+                   for (const auto& estimate : *result) {
+                     if (stamp_of(estimate) > stamp_of(*newest)) newest = &estimate;
+                   }
+                   reply(key, dds::kReplyOk, "ok", {{"estimate", *newest}, {"estimates", *result}});
+                 }
+               }});
   } else if (command == dds::kListAgents) {
     struct Gather {
       std::mutex mutex;
@@ -151,15 +168,15 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
     gather->remaining = pool_.size();
     for (std::size_t worker = 0; worker < pool_.size(); ++worker) {
       pool_.post(worker, ShardTask{[this, key, gather](Shard& shard) {
-        const nlohmann::json part = shard.list_agents();
-        bool last = false;
-        {
-          std::lock_guard<std::mutex> lock(gather->mutex);
-          for (const auto& agent : part) gather->agents.push_back(agent);
-          last = --gather->remaining == 0;
-        }
-        if (last) reply(key, dds::kReplyOk, "ok", {{"agents", gather->agents}});
-      }});
+                   const nlohmann::json part = shard.list_agents();
+                   bool last = false;
+                   {
+                     std::lock_guard<std::mutex> lock(gather->mutex);
+                     for (const auto& agent : part) gather->agents.push_back(agent);
+                     last = --gather->remaining == 0;
+                   }
+                   if (last) reply(key, dds::kReplyOk, "ok", {{"agents", gather->agents}});
+                 }});
     }
   } else {
     reply(key, dds::kReplyUnknownCommand,
