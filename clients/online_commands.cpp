@@ -1,10 +1,10 @@
-// online_commands.cpp: `augur models|query|agents|reset|stats`, and registration of every online command.
+// online_commands.cpp: `augur models|query|agents|reset|stats`, and registration of every online
+// command.
 #include <iomanip>
 #include <iostream>
 #include <memory>
-#include <thread>
-
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "augur/core/json_numbers.hpp"
 #include "augur/dds/control_client.hpp"
@@ -30,7 +30,8 @@ std::optional<json> fetch_catalog(const OnlineOptions& options) {
     const int count = dds_take(reader, samples, &info, 1, 1);
     if (count > 0) {
       std::optional<json> catalog;
-      if (info.valid_data) catalog = dds::to_json(*static_cast<const dds::ModelCatalog*>(samples[0]));
+      if (info.valid_data)
+        catalog = dds::to_json(*static_cast<const dds::ModelCatalog*>(samples[0]));
       dds_return_loan(reader, samples, count);
       if (catalog.has_value()) return catalog;
     }
@@ -54,7 +55,8 @@ void run_models(const OnlineOptions& options) {
   }
   std::cout << "catalogue revision " << catalog->at("revision").get<std::uint64_t>() << "\n";
   std::cout << std::left << std::setw(20) << "NAME" << std::setw(10) << "VERSION" << std::setw(6)
-            << "KIND" << std::setw(8) << "STATUS" << "SOURCE\n";
+            << "KIND" << std::setw(8) << "STATUS"
+            << "SOURCE\n";
   for (const auto& model : catalog->at("models")) {
     std::cout << std::left << std::setw(20) << model.at("name").get<std::string>() << std::setw(10)
               << model.at("version").get<std::string>() << std::setw(6)
@@ -102,7 +104,8 @@ void print_estimate(const json& estimate) {
   const std::string best = estimate.at("most_likely").get<std::string>();
   std::cout << "most likely: " << (best.empty() ? "(none fits)" : best) << "\n";
   std::cout << std::left << std::setw(20) << "MODEL" << std::setw(16) << "LOG P" << std::setw(12)
-            << "POSTERIOR" << std::setw(12) << "L" << std::setw(10) << "FRACTION" << "OCCURRING\n";
+            << "POSTERIOR" << std::setw(12) << "L" << std::setw(10) << "FRACTION"
+            << "OCCURRING\n";
   for (const auto& score : estimate.at("scores")) {
     std::ostringstream log_p;
     log_p << (score.at("log_p").is_null() ? std::string("-inf") : score.at("log_p").dump());
@@ -110,8 +113,8 @@ void print_estimate(const json& estimate) {
               << log_p.str().substr(0, 15) << std::setw(12) << std::setprecision(4)
               << score.at("posterior").get<double>() << std::setw(12)
               << score.at("likelihood").get<double>() << std::setw(10)
-              << score.at("fraction").get<double>() << (score.at("occurring").get<bool>() ? "yes" : "no")
-              << "\n";
+              << score.at("fraction").get<double>()
+              << (score.at("occurring").get<bool>() ? "yes" : "no") << "\n";
   }
 }
 
@@ -184,7 +187,8 @@ void register_online_commands(CLI::App& app) {
         "models",
         "List augurd's model catalogue, with load errors.\n"
         "  augur models --domain 0\n"
-        "  augur models --json   # {\"models\":[{\"name\",\"version\",\"source\",\"kind\",\"status\",\"error\"},...]}");
+        "  augur models --json   # "
+        "{\"models\":[{\"name\",\"version\",\"source\",\"kind\",\"status\",\"error\"},...]}");
     add_online_options(*command, *options);
     command->callback([options] { run_models(*options); });
   }
@@ -210,9 +214,10 @@ void register_online_commands(CLI::App& app) {
   {
     auto options = std::make_shared<OnlineOptions>();
     auto agent = std::make_shared<std::uint64_t>(0);
-    CLI::App* command = app.add_subcommand(
-        "reset", "Restart an agent's recognisers (a new episode).\n  augur reset 7\n"
-                 "Exit codes: 0 ok, 1 no reply, 2 unknown agent.");
+    CLI::App* command =
+        app.add_subcommand("reset",
+                           "Restart an agent's recognisers (a new episode).\n  augur reset 7\n"
+                           "Exit codes: 0 ok, 1 no reply, 2 unknown agent.");
     command->add_option("agent", *agent, "agent id")->required();
     add_online_options(*command, *options);
     command->callback([options, agent] { run_reset(*options, *agent); });
@@ -220,7 +225,8 @@ void register_online_commands(CLI::App& app) {
   {
     auto options = std::make_shared<OnlineOptions>();
     CLI::App* command = app.add_subcommand(
-        "stats", "Print augurd's counters: agents, rates, rejected input by reason.\n  augur stats --json");
+        "stats",
+        "Print augurd's counters: agents, rates, rejected input by reason.\n  augur stats --json");
     add_online_options(*command, *options);
     command->callback([options] { run_stats(*options); });
   }

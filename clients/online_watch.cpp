@@ -99,7 +99,8 @@ void run_watch(const WatchOptions& options) {
   install_stop_handlers();                  // the loop ends and the terminal (cursor) is restored
   while (!stop_requested()) {
     const auto now = std::chrono::steady_clock::now();
-    if (options.duration_s > 0 && now - start >= std::chrono::duration<double>(options.duration_s)) break;
+    if (options.duration_s > 0 && now - start >= std::chrono::duration<double>(options.duration_s))
+      break;
     if (options.count > 0 && received >= options.count) break;
     dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(100));
     take_each<dds::BehaviorEstimate>(estimates, [&](const dds::BehaviorEstimate& estimate) {

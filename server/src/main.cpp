@@ -1,8 +1,8 @@
 // main.cpp: augurd's command line: `augurd --models DIR --domain N [--config FILE]`, `--check`.
-#include <CLI/CLI.hpp>
 #include <malloc.h>
 #include <sys/resource.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -123,9 +123,11 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config,
                  "Cyclone DDS XML config file; default: built-in loopback-only config");
   app.add_option("--log-level", log_level, "debug, info, notice, warning or error");
-  app.add_option("--workers", workers, "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
+  app.add_option("--workers", workers,
+                 "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
   app.add_option("--max-agents", max_agents, "most agents tracked at once (default 10000)");
-  app.add_option("--idle-timeout", idle_timeout, "seconds without input before an agent is dropped");
+  app.add_option("--idle-timeout", idle_timeout,
+                 "seconds without input before an agent is dropped");
   app.add_option("--spin-us", spin_us,
                  "poll this many microseconds for more input before blocking (default 0; lower "
                  "latency, more CPU)");

@@ -1,4 +1,7 @@
-// config_test.cpp: augurd's config: defaults, "_comment" keys, error ids and messages, the shipped example.
+// config_test.cpp: augurd's config: defaults, "_comment" keys, error ids and messages, the shipped
+// example.
+#include "config.hpp"
+
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
@@ -6,7 +9,6 @@
 #include <fstream>
 
 #include "augur/core/error.hpp"
-#include "config.hpp"
 
 namespace augur::server {
 namespace {
@@ -38,7 +40,8 @@ TEST(Config, ReadsSettingsAndIgnoresCommentKeys) {
        {"models_dir", "/m"},
        {"domain", 7},
        {"workers", 3},
-       {"episode", {{"_comment", "x"}, {"standstill_time_s", 1.5}, {"restart_when_no_model_fits", false}}}},
+       {"episode",
+        {{"_comment", "x"}, {"standstill_time_s", 1.5}, {"restart_when_no_model_fits", false}}}},
       "augurd.json");
   EXPECT_EQ(config.models_dir, "/m");
   EXPECT_EQ(config.domain, 7u);
@@ -50,21 +53,27 @@ TEST(Config, ReadsSettingsAndIgnoresCommentKeys) {
 
 // Unknown keys, wrong types and bad values name the file, the JSON pointer and the rule.
 TEST(Config, ErrorsNameTheSettingAndTheRule) {
-  EXPECT_EQ(error_of({{"max_agentz", 1}}), "augurd.json: /max_agentz: unknown setting [augur.server.103]");
+  EXPECT_EQ(error_of({{"max_agentz", 1}}),
+            "augurd.json: /max_agentz: unknown setting [augur.server.103]");
   EXPECT_EQ(error_of({{"episode", {{"standstill", 1}}}}),
             "augurd.json: /episode/standstill: unknown setting [augur.server.103]");
-  EXPECT_EQ(error_of({{"workers", "two"}}), "augurd.json: /workers: has the wrong type (string) [augur.server.104]");
-  EXPECT_EQ(error_of({{"workers", -1}}),
-            "augurd.json: /workers: must be in 0..64 (0: score on the DDS thread) [augur.server.104]");
+  EXPECT_EQ(error_of({{"workers", "two"}}),
+            "augurd.json: /workers: has the wrong type (string) [augur.server.104]");
+  EXPECT_EQ(
+      error_of({{"workers", -1}}),
+      "augurd.json: /workers: must be in 0..64 (0: score on the DDS thread) [augur.server.104]");
   EXPECT_EQ(error_of({{"idle_timeout_s", -1}}),
             "augurd.json: /idle_timeout_s: must be a positive number [augur.server.104]");
-  EXPECT_EQ(error_of({{"log_level", "loud"}}),
-            "augurd.json: /log_level: must be debug, info, notice, warning or error [augur.server.104]");
-  EXPECT_EQ(error_of({{"domain", 231}}), "augurd.json: /domain: must be a DDS domain id in 0..230 [augur.server.104]");
+  EXPECT_EQ(
+      error_of({{"log_level", "loud"}}),
+      "augurd.json: /log_level: must be debug, info, notice, warning or error [augur.server.104]");
+  EXPECT_EQ(error_of({{"domain", 231}}),
+            "augurd.json: /domain: must be a DDS domain id in 0..230 [augur.server.104]");
   EXPECT_EQ(error_of({{"spin_us", 10001}}),
             "augurd.json: /spin_us: must be in 0..10000 (microseconds) [augur.server.104]");
-  EXPECT_EQ(error_of({{"recognition", {{"mode", "spotting"}}}}),
-            "augurd.json: /recognition/mode: must be \"continuous\" or \"episodes\" [augur.server.104]");
+  EXPECT_EQ(
+      error_of({{"recognition", {{"mode", "spotting"}}}}),
+      "augurd.json: /recognition/mode: must be \"continuous\" or \"episodes\" [augur.server.104]");
   EXPECT_EQ(error_of({{"recognition", {{"min_fraction", 1.5}}}}),
             "augurd.json: /recognition/min_fraction: must be in [0, 1] [augur.server.104]");
   EXPECT_EQ(error_of({{"recognition", {{"density_confirm_llr", "high"}}}}),

@@ -74,7 +74,9 @@ bool Process::running() {
   return true;
 }
 
-void Process::send(int signal) const { kill(pid_, signal); }
+void Process::send(int signal) const {
+  kill(pid_, signal);
+}
 
 std::optional<int> Process::wait(std::chrono::milliseconds timeout) {
   const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -171,7 +173,8 @@ CommandResult run_cli(const std::vector<std::string>& args, std::chrono::millise
   return run(AUGUR_CLI_PATH, args, timeout);
 }
 
-CommandResult run_daemon_to_exit(const std::vector<std::string>& args, std::chrono::milliseconds timeout) {
+CommandResult run_daemon_to_exit(const std::vector<std::string>& args,
+                                 std::chrono::milliseconds timeout) {
   return run(AUGURD_PATH, args, timeout);
 }
 
@@ -204,14 +207,17 @@ Hmm model_hmm(const ModelSpec& spec) {
   Eigen::MatrixXd b(n, m);
   for (int i = 0; i < n; ++i) {
     pi(i) = hmm["pi"][static_cast<std::size_t>(i)].get<double>();
-    for (int j = 0; j < n; ++j) a(i, j) = hmm["A"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<double>();
-    for (int k = 0; k < m; ++k) b(i, k) = hmm["B"][static_cast<std::size_t>(i)][static_cast<std::size_t>(k)].get<double>();
+    for (int j = 0; j < n; ++j)
+      a(i, j) = hmm["A"][static_cast<std::size_t>(i)][static_cast<std::size_t>(j)].get<double>();
+    for (int k = 0; k < m; ++k)
+      b(i, k) = hmm["B"][static_cast<std::size_t>(i)][static_cast<std::size_t>(k)].get<double>();
   }
   return Hmm(pi, a, b);
 }
 
 void write_file(const std::string& path, const std::string& contents) {
-  const std::string temporary = fs::path(path).parent_path() / ("." + fs::path(path).filename().string() + ".tmp");
+  const std::string temporary =
+      fs::path(path).parent_path() / ("." + fs::path(path).filename().string() + ".tmp");
   {
     std::ofstream out(temporary, std::ios::binary);
     out << contents;
@@ -239,7 +245,8 @@ void claim_domain(std::uint32_t domain) {
     if (std::chrono::steady_clock::now() >= deadline) {
       ::close(fd);
       throw std::runtime_error("DDS domain " + std::to_string(domain) +
-                               " stayed claimed by another test process for 10 minutes (" + path + ")");
+                               " stayed claimed by another test process for 10 minutes (" + path +
+                               ")");
     }
     if (!reported) {
       std::fprintf(stderr, "DDS domain %u is in use by another test run; waiting for it\n", domain);
@@ -253,7 +260,8 @@ void claim_domain(std::uint32_t domain) {
 Daemon::Daemon(std::uint32_t domain, const std::string& models_dir,
                const std::vector<std::string>& extra_args) {
   claim_domain(domain);
-  std::vector<std::string> argv{AUGURD_PATH, "--models", models_dir, "--domain", std::to_string(domain)};
+  std::vector<std::string> argv{AUGURD_PATH, "--models", models_dir, "--domain",
+                                std::to_string(domain)};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   process_ = std::make_unique<Process>(argv, log_dir_.file("augurd.log"));
 }
@@ -272,10 +280,28 @@ TestBus::TestBus(std::uint32_t domain, const std::string& dds_config) {
   const dds::Qos input = dds::input_stream_qos();
   const dds::Qos lossless = dds::lossless_reader_qos();
   const dds::Qos latest = dds::latest_state_qos();
-  tracks_writer_ = dds::check(dds_create_writer(p, participant_->topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic), input.get(), nullptr), "writer");
-  observations_writer_ = dds::check(dds_create_writer(p, participant_->topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic), input.get(), nullptr), "writer");
-  estimates_reader_ = dds::check(dds_create_reader(p, participant_->topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic), lossless.get(), nullptr), "reader");
-  catalog_reader_ = dds::check(dds_create_reader(p, participant_->topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic), latest.get(), nullptr), "reader");
+  tracks_writer_ = dds::check(
+      dds_create_writer(
+          p, participant_->topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
+          input.get(), nullptr),
+      "writer");
+  observations_writer_ = dds::check(
+      dds_create_writer(
+          p,
+          participant_->topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
+          input.get(), nullptr),
+      "writer");
+  estimates_reader_ = dds::check(
+      dds_create_reader(
+          p,
+          participant_->topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
+          lossless.get(), nullptr),
+      "reader");
+  catalog_reader_ = dds::check(
+      dds_create_reader(
+          p, participant_->topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic),
+          latest.get(), nullptr),
+      "reader");
   control_ = std::make_unique<dds::ControlClient>(*participant_);
 }
 
@@ -285,7 +311,8 @@ TestBus::~TestBus() {
 }
 
 void TestBus::wait_for_daemon(std::chrono::milliseconds timeout) {
-  const auto catalog = wait_for_catalog([](const nlohmann::json& c) { return c.at("revision") >= 1; }, timeout);
+  const auto catalog =
+      wait_for_catalog([](const nlohmann::json& c) { return c.at("revision") >= 1; }, timeout);
   if (!catalog.has_value()) throw std::runtime_error("augurd published no catalogue");
   auto matched = [&] {
     dds_publication_matched_status_t tracks{}, observations{};
@@ -293,10 +320,12 @@ void TestBus::wait_for_daemon(std::chrono::milliseconds timeout) {
     dds_get_publication_matched_status(tracks_writer_, &tracks);
     dds_get_publication_matched_status(observations_writer_, &observations);
     dds_get_subscription_matched_status(estimates_reader_, &estimates);
-    return tracks.current_count > 0 && observations.current_count > 0 && estimates.current_count > 0;
+    return tracks.current_count > 0 && observations.current_count > 0 &&
+           estimates.current_count > 0;
   };
   if (!eventually(matched, timeout)) throw std::runtime_error("augurd's endpoints did not match");
-  if (!control_->wait_for_daemon(timeout)) throw std::runtime_error("augurd's control endpoints did not match");
+  if (!control_->wait_for_daemon(timeout))
+    throw std::runtime_error("augurd's control endpoints did not match");
 }
 
 void TestBus::publish_observation(std::uint64_t agent_id, const std::string& channel,
@@ -346,7 +375,8 @@ void TestBus::publish_tracks(const std::vector<TrackState>& tracks, double stamp
                      static_cast<std::uint32_t>(nanoseconds % 1000000000));
 }
 
-std::vector<nlohmann::json> TestBus::take_estimates(std::size_t count, std::chrono::milliseconds timeout) {
+std::vector<nlohmann::json> TestBus::take_estimates(std::size_t count,
+                                                    std::chrono::milliseconds timeout) {
   std::vector<nlohmann::json> estimates;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (estimates.size() < count && std::chrono::steady_clock::now() < deadline) {
@@ -354,7 +384,8 @@ std::vector<nlohmann::json> TestBus::take_estimates(std::size_t count, std::chro
     dds_sample_info_t infos[64];
     const int taken = dds_take(estimates_reader_, samples, infos, 64, 64);
     for (int i = 0; i < taken; ++i) {
-      if (infos[i].valid_data) estimates.push_back(dds::to_json(*static_cast<const dds::BehaviorEstimate*>(samples[i])));
+      if (infos[i].valid_data)
+        estimates.push_back(dds::to_json(*static_cast<const dds::BehaviorEstimate*>(samples[i])));
     }
     if (taken > 0) dds_return_loan(estimates_reader_, samples, taken);
     if (taken <= 0) std::this_thread::sleep_for(2ms);
@@ -370,7 +401,8 @@ std::optional<nlohmann::json> TestBus::wait_for_catalog(
     dds_sample_info_t infos[8];
     const int taken = dds_take(catalog_reader_, samples, infos, 8, 8);
     for (int i = 0; i < taken; ++i) {
-      if (infos[i].valid_data) latest_catalog_ = dds::to_json(*static_cast<const dds::ModelCatalog*>(samples[i]));
+      if (infos[i].valid_data)
+        latest_catalog_ = dds::to_json(*static_cast<const dds::ModelCatalog*>(samples[i]));
     }
     if (taken > 0) dds_return_loan(catalog_reader_, samples, taken);
     if (latest_catalog_.has_value() && accept(*latest_catalog_)) return latest_catalog_;
@@ -412,9 +444,12 @@ NotifySocket::NotifySocket(const std::string& path) {
   bind(fd_, reinterpret_cast<sockaddr*>(&address), sizeof address);
 }
 
-NotifySocket::~NotifySocket() { close(fd_); }
+NotifySocket::~NotifySocket() {
+  close(fd_);
+}
 
-std::string NotifySocket::receive_for(std::chrono::milliseconds duration, const std::string& needle) {
+std::string NotifySocket::receive_for(std::chrono::milliseconds duration,
+                                      const std::string& needle) {
   std::string received;
   const auto deadline = std::chrono::steady_clock::now() + duration;
   while (std::chrono::steady_clock::now() < deadline) {
@@ -434,6 +469,8 @@ std::string NotifySocket::wait_for(const std::string& needle, std::chrono::milli
   return received_;
 }
 
-std::string NotifySocket::collect(std::chrono::milliseconds duration) { return receive_for(duration, ""); }
+std::string NotifySocket::collect(std::chrono::milliseconds duration) {
+  return receive_for(duration, "");
+}
 
 }  // namespace augur::test

@@ -7,11 +7,10 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "augur/core/hmm.hpp"
 #include "augur/dds/control_client.hpp"
@@ -65,7 +64,8 @@ struct CommandResult {
 CommandResult run_program(const std::string& program, const std::vector<std::string>& args,
                           std::chrono::milliseconds timeout = 20s);
 /// Runs `augur ARGS...` to completion (killed after `timeout`).
-CommandResult run_cli(const std::vector<std::string>& args, std::chrono::milliseconds timeout = 20s);
+CommandResult run_cli(const std::vector<std::string>& args,
+                      std::chrono::milliseconds timeout = 20s);
 /// Runs `augurd ARGS...` to completion.
 CommandResult run_daemon_to_exit(const std::vector<std::string>& args,
                                  std::chrono::milliseconds timeout = 20s);
@@ -148,10 +148,12 @@ class TestBus {
                           std::uint32_t nanosec, const std::string& frame_id = "map");
 
   /// Collects estimates (JSON, as augur query prints) until `count` arrived or `timeout`.
-  std::vector<nlohmann::json> take_estimates(std::size_t count, std::chrono::milliseconds timeout = 10s);
+  std::vector<nlohmann::json> take_estimates(std::size_t count,
+                                             std::chrono::milliseconds timeout = 10s);
   /// The newest catalogue that satisfies `accept`, waiting up to `timeout`.
-  std::optional<nlohmann::json> wait_for_catalog(const std::function<bool(const nlohmann::json&)>& accept,
-                                                 std::chrono::milliseconds timeout = 10s);
+  std::optional<nlohmann::json> wait_for_catalog(
+      const std::function<bool(const nlohmann::json&)>& accept,
+      std::chrono::milliseconds timeout = 10s);
   /// One control request; throws when no reply comes within `timeout`.
   dds::ControlResult control(const std::string& command, std::uint64_t agent_id = 0,
                              std::chrono::milliseconds timeout = 10s);
