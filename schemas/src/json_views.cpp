@@ -163,6 +163,14 @@ json to_json(const BehaviorEstimate& estimate) {
           {"hypothesis", estimate.hypothesis}};
 }
 
+json to_json(const BehaviorEstimateArray& estimates) {
+  json elements = json::array();
+  for (uint32_t i = 0; i < estimates.estimates._length; ++i) {
+    elements.push_back(to_json(estimates.estimates._buffer[i]));
+  }
+  return {{"header", to_json(estimates.header)}, {"estimates", elements}};
+}
+
 json to_json(const BehaviorDetection& detection) {
   return {{"header", to_json(detection.header)},
           {"agent_id", detection.agent_id},

@@ -27,6 +27,9 @@ Qos input_stream_qos() {
 Qos estimate_writer_qos() {
   return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 16384);
 }
+Qos estimate_array_writer_qos() {
+  return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 1024);
+}
 Qos event_writer_qos() {
   return reliable(DDS_DURABILITY_VOLATILE, DDS_HISTORY_KEEP_LAST, 4096);
 }

@@ -14,6 +14,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ObservationArray.msg"
   "msg/ModelScore.msg"
   "msg/BehaviorEstimate.msg"
+  "msg/BehaviorEstimateArray.msg"
   "msg/BehaviorDetection.msg"
   "msg/ModelInfo.msg"
   "msg/ModelCatalog.msg"

@@ -18,6 +18,8 @@ nlohmann::json to_json(const Header& header);
 nlohmann::json to_json(const TrackArray& frame);
 nlohmann::json to_json(const ObservationArray& batch);
 nlohmann::json to_json(const BehaviorEstimate& estimate);
+/// {"header": ..., "estimates": [each as to_json(BehaviorEstimate)]}.
+nlohmann::json to_json(const BehaviorEstimateArray& estimates);
 nlohmann::json to_json(const BehaviorDetection& detection);
 nlohmann::json to_json(const TruthSegment& segment);
 /// {"revision": n, "models": [{"name", "version", "source", "kind", "status", "error", ...}]};

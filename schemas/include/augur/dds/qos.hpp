@@ -19,11 +19,17 @@ Qos input_stream_qos();
 /// keeps up loses nothing in bursts (Cyclone throttles the writer on unacknowledged bytes
 /// before the depth is reached); a dead subscriber costs memory, never a stall.
 Qos estimate_writer_qos();
+/// Likelihood arrays (out): reliable, volatile, keep-last 1024 arrays. As the estimates, but
+/// counted in input messages (one array per worker per message): 1024 messages are over a second
+/// of input at the highest rates measured, and a dead subscriber holds at most that many arrays
+/// (bounded in bytes first by Cyclone's throttling on unacknowledged data), never a stall.
+Qos estimate_array_writer_qos();
 /// Detections (out, augurd) and truth segments (out, augur-sim): reliable, volatile, keep-last
 /// 4096. Rare (a few per behavior instance) and each one matters to a scorer, so deep enough that
 /// no reader that keeps up ever loses one; a dead reader costs memory, never a stall.
 Qos event_writer_qos();
-/// Readers of likelihoods that must not lose a sample (benchmarks, recorders): reliable keep-all.
+/// Readers of likelihoods (either form) that must not lose a sample (benchmarks, recorders):
+/// reliable keep-all.
 Qos lossless_reader_qos();
 /// Models and status (out): reliable, transient-local, keep-last 1: a late joiner gets the
 /// whole current catalogue (or the latest status) at once.

@@ -11,6 +11,9 @@ namespace augur::dds {
 inline constexpr const char* kTracksTopic = "rt/augur/tracks";
 inline constexpr const char* kObservationsTopic = "rt/augur/observations";
 inline constexpr const char* kLikelihoodsTopic = "rt/augur/likelihoods";
+// The same estimates, one BehaviorEstimateArray_ per augurd worker per input message (augurd's
+// "estimate_topics": "array" or "both").
+inline constexpr const char* kLikelihoodArraysTopic = "rt/augur/likelihood_arrays";
 // Behavior instances found in the continuous stream (docs/recognition.md).
 inline constexpr const char* kDetectionsTopic = "rt/augur/detections";
 inline constexpr const char* kModelsTopic = "rt/augur/models";
@@ -39,6 +42,7 @@ using Observation = augur_msgs_msg_dds__Observation_;
 using ObservationArray = augur_msgs_msg_dds__ObservationArray_;
 using ModelScore = augur_msgs_msg_dds__ModelScore_;
 using BehaviorEstimate = augur_msgs_msg_dds__BehaviorEstimate_;
+using BehaviorEstimateArray = augur_msgs_msg_dds__BehaviorEstimateArray_;
 using BehaviorDetection = augur_msgs_msg_dds__BehaviorDetection_;
 using ModelInfo = augur_msgs_msg_dds__ModelInfo_;
 using ModelCatalog = augur_msgs_msg_dds__ModelCatalog_;
