@@ -53,7 +53,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   reject_unknown_keys(
       root, source, "",
       {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents", "idle_timeout_s",
-       "status_period_s", "spin_us", "write_batch", "episode", "recognition"});
+       "status_period_s", "spin_us", "write_batch", "estimate_topics", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -64,6 +64,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "status_period_s", config.status_period_s, source, "");
   read(root, "spin_us", config.spin_us, source, "");
   read(root, "write_batch", config.write_batch, source, "");
+  read(root, "estimate_topics", config.estimate_topics, source, "");
   const auto episode = root.find("episode");
   if (episode != root.end()) {
     if (!episode->is_object()) bad_value(source, "/episode", "must be an object");
@@ -126,6 +127,12 @@ void validate(const DaemonConfig& config, const std::string& source) {
   }
   if (config.max_agents < 1) bad_value(source, "/max_agents", "must be at least 1");
   if (config.spin_us > 10000) bad_value(source, "/spin_us", "must be in 0..10000 (microseconds)");
+  if (config.estimate_topics != "single" && config.estimate_topics != "array" &&
+      config.estimate_topics != "both") {
+    bad_value(source, "/estimate_topics",
+              "must be \"single\" (rt/augur/likelihoods), \"array\" "
+              "(rt/augur/likelihood_arrays) or \"both\"");
+  }
   require_positive(config.idle_timeout_s, source, "/idle_timeout_s");
   require_positive(config.status_period_s, source, "/status_period_s");
   require_positive(config.episode.track_lost_timeout_s, source, "/episode/track_lost_timeout_s");
@@ -172,6 +179,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"status_period_s", config.status_period_s},
           {"spin_us", config.spin_us},
           {"write_batch", config.write_batch},
+          {"estimate_topics", config.estimate_topics},
           {"episode",
            {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
             {"standstill_speed", config.episode.standstill_speed},

@@ -77,11 +77,20 @@ struct DaemonConfig {
   /// in every reader; bench/server/README.md). augurd flushes every writer of its own, so
   /// nothing waits longer than the input message that caused it. false: one send per write.
   bool write_batch = true;
+  /// Where estimates are published (docs/protocol.md): "single" (the default), one
+  /// BehaviorEstimate_ per estimate on rt/augur/likelihoods, as ROS 2 subscribers expect;
+  /// "array", one BehaviorEstimateArray_ per worker per input message on
+  /// rt/augur/likelihood_arrays, holding every estimate the worker produced for that message
+  /// (one write instead of one per estimate); "both", each estimate on both topics.
+  std::string estimate_topics = "single";
   /// Command line only (--latency-trace FILE): stage timestamps of every input sample that
   /// gave an estimate, written as CSV at exit (bench/server reads them). "" = off.
   std::string latency_trace;
   EpisodePolicy episode;
   RecognitionPolicy recognition;
+
+  bool publishes_single_estimates() const { return estimate_topics != "array"; }
+  bool publishes_estimate_arrays() const { return estimate_topics != "single"; }
 };
 
 /// Reads a config file. Keys starting with "_" (e.g. "_comment") are ignored, so files can

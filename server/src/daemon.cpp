@@ -231,8 +231,10 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   if (!config_.latency_trace.empty()) enable_latency_trace();
   // Each worker publishes through writers of its own (no lock shared between workers).
   std::vector<EstimateSink*> sinks;
+  const EstimateTopics estimate_topics{config_.publishes_single_estimates(),
+                                       config_.publishes_estimate_arrays()};
   for (int i = 0; i < std::max(1, config_.workers); ++i) {
-    publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_));
+    publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_, estimate_topics));
     sinks.push_back(publishers_.back().get());
   }
   pool_ = std::make_unique<WorkerPool>(config_, sinks);
@@ -634,6 +636,9 @@ StatusRecord Daemon::collect_status() {
     status.control_requests = control_->received();
   }
   status.sessions_ended.emplace_back("model_removed", sessions_ended);
+  for (const auto& publisher : publishers_) {
+    status.estimate_arrays_published += publisher->arrays_published();
+  }
   return status;
 }
 
@@ -653,6 +658,7 @@ nlohmann::json Daemon::status_json() {
           {"tracks_received", status.tracks_received},
           {"observations_received", status.observations_received},
           {"estimates_published", status.estimates_published},
+          {"estimate_arrays_published", status.estimate_arrays_published},
           {"detections_published", status.detections_published},
           {"control_requests", status.control_requests},
           {"rejected", rejected},
@@ -674,11 +680,19 @@ int Daemon::run() {
   pthread_setname_np(ingest_.native_handle(), "augur-ingest");
   dds_set_guardcondition(wakeup_, true);
   systemd_.ready();
-  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}{}",
+  std::string estimate_topics;  // said only when not the default, rt/augur/likelihoods alone
+  if (config_.publishes_estimate_arrays()) {
+    estimate_topics = ", estimates on ";
+    if (config_.publishes_single_estimates()) {
+      estimate_topics += std::string(dds::kLikelihoodsTopic) + " and ";
+    }
+    estimate_topics += dds::kLikelihoodArraysTopic;
+  }
+  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}{}{}",
       config_.domain, config_.models_dir, config_.workers, config_.max_agents,
       config_.dds_config.empty() ? ", DDS on loopback only (built-in config)"
                                  : ", DDS config " + config_.dds_config,
-      secured_ ? ", DDS Security on (evictions per authenticated identity)" : "");
+      secured_ ? ", DDS Security on (evictions per authenticated identity)" : "", estimate_topics);
 
   const sigset_t signals = service_signals();
   auto period = std::chrono::duration<double>(config_.status_period_s);

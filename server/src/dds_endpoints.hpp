@@ -29,7 +29,9 @@ struct StatusRecord {
   std::uint64_t observations_received = 0;
   std::uint64_t estimates_published = 0;
   std::uint64_t detections_published = 0;  ///< in `augur stats` (not in DaemonStatus_)
-  std::uint64_t control_requests = 0;      ///< received, in `augur stats` (not in DaemonStatus_)
+  /// BehaviorEstimateArray_ samples written; in `augur stats` (not in DaemonStatus_).
+  std::uint64_t estimate_arrays_published = 0;
+  std::uint64_t control_requests = 0;  ///< received, in `augur stats` (not in DaemonStatus_)
   double track_rate_hz = 0;
   double estimate_rate_hz = 0;
   std::vector<std::pair<std::string, std::uint64_t>> rejected;

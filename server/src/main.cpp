@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
       "  augurd --models /var/lib/augur/models --domain 0\n"
       "  augurd --config /etc/augur/augurd.json --check"};
   std::string config_file;
-  std::optional<std::string> models_dir, dds_config, log_level, recognition;
+  std::optional<std::string> models_dir, dds_config, log_level, recognition, estimate_topics;
   std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
@@ -134,6 +134,10 @@ int main(int argc, char** argv) {
   app.add_option("--write-batch", write_batch,
                  "true (default): pack estimates into few datagrams per input message; false: "
                  "one datagram per estimate");
+  app.add_option("--estimate-topics", estimate_topics,
+                 "single (default: one BehaviorEstimate per estimate on rt/augur/likelihoods), "
+                 "array (one BehaviorEstimateArray per worker per input message on "
+                 "rt/augur/likelihood_arrays) or both");
   app.add_option("--latency-trace", latency_trace,
                  "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
   app.add_option("--recognition", recognition,
@@ -154,6 +158,7 @@ int main(int argc, char** argv) {
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
     if (spin_us) config.spin_us = *spin_us;
     if (write_batch) config.write_batch = *write_batch;
+    if (estimate_topics) config.estimate_topics = *estimate_topics;
     if (recognition) config.recognition.mode = *recognition;
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;

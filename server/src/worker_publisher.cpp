@@ -1,4 +1,5 @@
-// worker_publisher.cpp: writing one worker's estimates and detections on its own DDS writers.
+// worker_publisher.cpp: writing one worker's estimates (singly and/or as one array per input
+// message) and detections on its own DDS writers.
 #include "worker_publisher.hpp"
 
 #include "augur/dds/qos.hpp"
@@ -7,16 +8,33 @@
 #include "log.hpp"
 
 namespace augur::server {
+namespace {
+bool later(const Stamp& a, const Stamp& b) {
+  return a.sec != b.sec ? a.sec > b.sec : a.nanosec > b.nanosec;
+}
+}  // namespace
 
-WorkerPublisher::WorkerPublisher(const dds::Participant& participant) {
+WorkerPublisher::WorkerPublisher(const dds::Participant& participant, EstimateTopics topics) {
   const dds_entity_t p = participant.handle();
-  const dds::Qos estimates = dds::estimate_writer_qos();
   const dds::Qos events = dds::event_writer_qos();
-  estimate_writer_ = dds::check(
-      dds_create_writer(
-          p, participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
-          estimates.get(), nullptr),
-      "dds_create_writer(likelihoods)");
+  if (topics.single) {
+    const dds::Qos estimates = dds::estimate_writer_qos();
+    estimate_writer_ = dds::check(
+        dds_create_writer(
+            p,
+            participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
+            estimates.get(), nullptr),
+        "dds_create_writer(likelihoods)");
+  }
+  if (topics.arrays) {
+    const dds::Qos arrays = dds::estimate_array_writer_qos();
+    estimate_array_writer_ = dds::check(
+        dds_create_writer(p,
+                          participant.topic(&augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                                            dds::kLikelihoodArraysTopic),
+                          arrays.get(), nullptr),
+        "dds_create_writer(likelihood_arrays)");
+  }
   detection_writer_ = dds::check(
       dds_create_writer(
           p, participant.topic(&augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic),
@@ -27,10 +45,27 @@ WorkerPublisher::WorkerPublisher(const dds::Participant& participant) {
 WorkerPublisher::~WorkerPublisher() {
   flush();
   dds_delete(detection_writer_);
-  dds_delete(estimate_writer_);
+  if (estimate_array_writer_ != 0) dds_delete(estimate_array_writer_);
+  if (estimate_writer_ != 0) dds_delete(estimate_writer_);
 }
 
 void WorkerPublisher::publish(const EstimateRecord& estimate) {
+  if (estimate_array_writer_ != 0) {
+    if (array_size_ == array_records_.size()) array_records_.emplace_back();
+    // Copy-assignment reuses the slot's strings and vectors: no allocation once they are as
+    // large as this estimate's.
+    array_records_[array_size_] = estimate;
+    if (array_size_ == 0) {
+      array_frame_shared_ = true;
+      array_latest_ = estimate.stamp;
+    } else {
+      array_frame_shared_ = array_frame_shared_ && estimate.frame_id == array_records_[0].frame_id;
+      if (later(estimate.stamp, array_latest_)) array_latest_ = estimate.stamp;
+    }
+    ++array_size_;
+    if (estimate_writer_ == 0) trace::mark(trace::kBuilt);  // written at flush (kWritten there)
+  }
+  if (estimate_writer_ == 0) return;
   estimate_message_.assign(estimate);
   trace::mark(trace::kBuilt);
   const dds_return_t result = dds_write(estimate_writer_, &estimate_message_.get());
@@ -48,7 +83,41 @@ void WorkerPublisher::publish(const DetectionRecord& detection) {
     log(LogLevel::warning, "dds_write(detections) failed: {}", dds_strretcode(result));
 }
 
+void WorkerPublisher::write_array() {
+  if (array_size_ == 0) return;
+  // The views are made now, once every record of the message is in place: appending may have
+  // moved the records (and so their short strings) as the vector grew.
+  if (array_views_.size() < array_size_) array_views_.resize(array_size_);
+  if (array_elements_.size() < array_size_) array_elements_.resize(array_size_);
+  for (std::size_t i = 0; i < array_size_; ++i) {
+    array_views_[i].assign(array_records_[i]);
+    array_elements_[i] = array_views_[i].get();
+  }
+  static const std::string kNoSharedFrame;
+  dds::BehaviorEstimateArray message{};
+  message.header.stamp.sec = array_latest_.sec;
+  message.header.stamp.nanosec = array_latest_.nanosec;
+  message.header.frame_id =
+      c_text(array_frame_shared_ ? array_records_[0].frame_id : kNoSharedFrame);
+  message.estimates._buffer = array_elements_.data();
+  message.estimates._length = static_cast<uint32_t>(array_size_);
+  message.estimates._maximum = message.estimates._length;
+  message.estimates._release = false;
+  const dds_return_t result = dds_write(estimate_array_writer_, &message);
+  // With single estimates off, the traced sample of this message (the last one) is written here.
+  if (estimate_writer_ == 0) trace::mark(trace::kWritten);
+  array_size_ = 0;
+  if (result < 0) {
+    log(LogLevel::warning, "dds_write(likelihood_arrays) failed: {}", dds_strretcode(result));
+    return;
+  }
+  arrays_published_.store(arrays_published_.load(std::memory_order_relaxed) + 1,
+                          std::memory_order_relaxed);
+  dds_write_flush(estimate_array_writer_);
+}
+
 void WorkerPublisher::flush() {
+  if (estimate_array_writer_ != 0) write_array();
   if (estimates_pending_) dds_write_flush(estimate_writer_);
   if (detections_pending_) dds_write_flush(detection_writer_);
   estimates_pending_ = false;
