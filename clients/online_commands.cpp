@@ -170,11 +170,12 @@ void run_stats(const OnlineOptions& options) {
   }
   for (const auto& [key, value] : payload.items()) {
     if (key == "rejected") continue;
-    std::cout << std::left << std::setw(24) << key << value.dump() << "\n";
+    // Wide enough for the longest key, estimate_arrays_published, and a space.
+    std::cout << std::left << std::setw(27) << key << value.dump() << "\n";
   }
   std::cout << "rejected input:\n";
   for (const auto& [key, value] : payload.at("rejected").items()) {
-    std::cout << "  " << std::left << std::setw(22) << key << value.dump() << "\n";
+    std::cout << "  " << std::left << std::setw(25) << key << value.dump() << "\n";
   }
 }
 

@@ -5,6 +5,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include "augur/core/error.hpp"
@@ -25,6 +26,7 @@ struct WatchOptions {
   std::size_t count = 0;  // 0 = no limit
   double duration_s = 0;  // 0 = no limit
   std::size_t shown_agents = 4;
+  std::string estimates = "single";  // "single": rt/augur/likelihoods; "array": likelihood_arrays
 };
 
 /// Takes every sample available on `reader` and hands each valid one to `use`.
@@ -55,9 +57,14 @@ void run_watch(const WatchOptions& options) {
   const bool live_view = !options.online.json;
   const dds_entity_t waitset =
       dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
+  // One of the two forms augurd publishes estimates in (its "estimate_topics"): the same
+  // estimates either way, one per sample or one array per worker per input message.
+  const bool arrays = options.estimates == "array";
   const dds_entity_t estimates =
-      make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic,
-                  dds::lossless_reader_qos());
+      arrays ? make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                           dds::kLikelihoodArraysTopic, dds::lossless_reader_qos())
+             : make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimate__desc,
+                           dds::kLikelihoodsTopic, dds::lossless_reader_qos());
   attach(waitset, estimates);
   // The live view also shows detections and, from augur-sim, the truth; --json prints estimates
   // only, as it always has (`augur detections --json` prints the detections).
@@ -103,7 +110,7 @@ void run_watch(const WatchOptions& options) {
       break;
     if (options.count > 0 && received >= options.count) break;
     dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(100));
-    take_each<dds::BehaviorEstimate>(estimates, [&](const dds::BehaviorEstimate& estimate) {
+    const auto use_estimate = [&](const dds::BehaviorEstimate& estimate) {
       if (!wanted(estimate.agent_id)) return;
       if (options.count > 0 && received >= options.count) return;
       ++received;
@@ -112,7 +119,17 @@ void run_watch(const WatchOptions& options) {
       } else {
         view.add_estimate(dds::to_json(estimate));
       }
-    });
+    };
+    if (arrays) {
+      take_each<dds::BehaviorEstimateArray>(
+          estimates, [&](const dds::BehaviorEstimateArray& array) {
+            for (std::uint32_t i = 0; i < array.estimates._length; ++i) {
+              use_estimate(array.estimates._buffer[i]);
+            }
+          });
+    } else {
+      take_each<dds::BehaviorEstimate>(estimates, use_estimate);
+    }
     if (live_view && detections != 0) {
       take_each<dds::BehaviorDetection>(detections, [&](const dds::BehaviorDetection& detection) {
         if (wanted(detection.agent_id)) view.add_detection(dds::to_json(detection));
@@ -146,7 +163,8 @@ void register_watch_command(CLI::App& app) {
       "watch",
       "Live view of several agents, redrawn in place: per agent, a bar for each model's L and\n"
       "posterior, its detections under way (rt/augur/detections) and, when augur-sim publishes\n"
-      "it, the truth. With --json, one BehaviorEstimate per line instead.\n"
+      "it, the truth. With --json, one BehaviorEstimate per line instead (from either\n"
+      "estimate topic: --estimates array reads the arrays, one line per estimate in them).\n"
       "  augur watch --domain 0 --agents 6\n"
       "  augur watch --agent 7\n"
       "  augur watch --json --count 10");
@@ -156,6 +174,12 @@ void register_watch_command(CLI::App& app) {
                    "show at most this many agents, the most recently updated (default 4)")
       ->check(CLI::PositiveNumber);
   command->add_option("--count", options->count, "exit after this many estimates");
+  command
+      ->add_option("--estimates", options->estimates,
+                   "single (default): read rt/augur/likelihoods; array: read "
+                   "rt/augur/likelihood_arrays, for an augurd run with \"estimate_topics\": "
+                   "\"array\"")
+      ->check(CLI::IsMember({"single", "array"}));
   command->add_option("--duration", options->duration_s, "exit after this many seconds");
   add_online_options(*command, options->online);
   command->callback([options] { run_watch(*options); });
