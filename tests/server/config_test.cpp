@@ -85,6 +85,37 @@ TEST(Config, ErrorsNameTheSettingAndTheRule) {
             "augurd.json: /recognition/threshold: unknown setting [augur.server.103]");
 }
 
+// "estimate_topics" picks the estimate topics: single (the default, today's), array or both; any
+// other value, or another type, is refused naming the file and the key.
+TEST(Config, EstimateTopicsIsSingleArrayOrBoth) {
+  const DaemonConfig defaults;
+  EXPECT_EQ(defaults.estimate_topics, "single");
+  EXPECT_TRUE(defaults.publishes_single_estimates());
+  EXPECT_FALSE(defaults.publishes_estimate_arrays());
+  const auto array = config_from_json({{"estimate_topics", "array"}}, "augurd.json");
+  EXPECT_FALSE(array.publishes_single_estimates());
+  EXPECT_TRUE(array.publishes_estimate_arrays());
+  const auto both = config_from_json({{"estimate_topics", "both"}}, "augurd.json");
+  EXPECT_TRUE(both.publishes_single_estimates());
+  EXPECT_TRUE(both.publishes_estimate_arrays());
+  EXPECT_EQ(to_json(both).at("estimate_topics"), "both");
+  const std::string rule =
+      ": /estimate_topics: must be \"single\" (rt/augur/likelihoods), \"array\" "
+      "(rt/augur/likelihood_arrays) or \"both\" [augur.server.104]";
+  EXPECT_EQ(error_of({{"estimate_topics", "arrays"}}), "augurd.json" + rule);
+  EXPECT_EQ(error_of({{"estimate_topics", ""}}), "augurd.json" + rule);
+  EXPECT_EQ(error_of({{"estimate_topics", true}}),
+            "augurd.json: /estimate_topics: has the wrong type (boolean) [augur.server.104]");
+  const std::string path = ::testing::TempDir() + "/augurd-estimate-topics.json";
+  std::ofstream(path) << R"({"estimate_topics": "Single"})";
+  try {
+    load_config_file(path);
+    FAIL() << "\"Single\" was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.what(), path + rule);
+  }
+}
+
 // A file that is not JSON says so, and that JSON has no comments.
 TEST(Config, NonJsonFileIsRejected) {
   const std::string path = ::testing::TempDir() + "/augurd-bad.json";

@@ -310,7 +310,7 @@ TestBus::~TestBus() {
   participant_.reset();
 }
 
-void TestBus::wait_for_daemon(std::chrono::milliseconds timeout) {
+void TestBus::wait_for_daemon(std::chrono::milliseconds timeout, bool single_estimates) {
   const auto catalog =
       wait_for_catalog([](const nlohmann::json& c) { return c.at("revision") >= 1; }, timeout);
   if (!catalog.has_value()) throw std::runtime_error("augurd published no catalogue");
@@ -321,7 +321,7 @@ void TestBus::wait_for_daemon(std::chrono::milliseconds timeout) {
     dds_get_publication_matched_status(observations_writer_, &observations);
     dds_get_subscription_matched_status(estimates_reader_, &estimates);
     return tracks.current_count > 0 && observations.current_count > 0 &&
-           estimates.current_count > 0;
+           (estimates.current_count > 0 || !single_estimates);
   };
   if (!eventually(matched, timeout)) throw std::runtime_error("augurd's endpoints did not match");
   if (!control_->wait_for_daemon(timeout))

@@ -133,8 +133,10 @@ class TestBus {
   explicit TestBus(std::uint32_t domain, const std::string& dds_config = "");
   ~TestBus();
 
-  /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours.
-  void wait_for_daemon(std::chrono::milliseconds timeout = 15s);
+  /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours (and
+  /// its rt/augur/likelihoods writers our estimate reader, unless `single_estimates` is false: an
+  /// augurd with "estimate_topics": "array" has none).
+  void wait_for_daemon(std::chrono::milliseconds timeout = 15s, bool single_estimates = true);
 
   void publish_observation(std::uint64_t agent_id, const std::string& channel, std::uint32_t symbol,
                            std::uint64_t sequence_number, double stamp_s);

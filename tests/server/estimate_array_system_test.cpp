@@ -1,0 +1,376 @@
+// estimate_array_system_test.cpp: augurd's estimate arrays (rt/augur/likelihood_arrays) carry
+// exactly the estimates of rt/augur/likelihoods, one array per worker per input message.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <csignal>
+#include <map>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "augur/core/encoder.hpp"
+#include "augur/dds/json_views.hpp"
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+#include "system_support.hpp"
+
+namespace augur::test {
+// A named namespace: the server system tests are unity-batched, so file-local helpers of
+// different files share one translation unit.
+namespace estimate_arrays {
+
+using nlohmann::json;
+
+constexpr std::uint32_t kBothDomain = 193;
+constexpr std::uint32_t kArrayOnlyDomain = 194;
+constexpr std::size_t kAgents = 8;
+constexpr std::uint64_t kFrames = 125;    // 12 legs of 10 frames and a few more
+constexpr std::uint64_t kLegFrames = 10;  // frames per straight leg
+constexpr double kFrameStep = 0.1;        // s of sensor time between frames
+constexpr double kFirstStamp = 2000.0;
+
+/// Two heading-change models, so that every estimate carries two scores. Their expected lengths
+/// are long enough that no episode restarts (at 2 T_i) within the frames sent.
+void write_array_test_models(const TempDir& models) {
+  write_model(models.file("square.json"),
+              {"square", {{"name", "heading_change"}}, 2, 12, 51, 20.0});
+  write_model(models.file("zigzag.json"),
+              {"zigzag", {{"name", "heading_change"}}, 3, 12, 52, 30.0});
+}
+
+/// kAgents agents driving straight legs of kLegFrames frames at 0.5 m/s, turning +90° and back,
+/// each from its own heading; the same heading-change encoder augurd runs says in which frames
+/// an agent's track completes an event (one estimate each in the episodes mode).
+class ZigzagFleet {
+ public:
+  ZigzagFleet() : encoders_(kAgents, TrackEncoder(TrackEncoderParams{})) {}
+  static double stamp(std::uint64_t frame) { return kFirstStamp + frame * kFrameStep; }
+  /// The tracks of `frame`; adds to `events` the agents whose estimate this frame triggers.
+  std::vector<TestBus::TrackState> frame(std::uint64_t frame, std::size_t& events) {
+    std::vector<TestBus::TrackState> tracks;
+    for (std::size_t a = 0; a < kAgents; ++a) {
+      const double pi = 3.14159265358979323846;
+      const double heading = static_cast<double>(a) * 10.0 * pi / 180.0 +
+                             ((frame / kLegFrames) % 2 == 0 ? 0.0 : pi / 2);
+      TestBus::TrackState track{agent_id(a), 0, 0, 0.5 * std::cos(heading),
+                                0.5 * std::sin(heading)};
+      track.x = x_[a];
+      track.y = y_[a];
+      x_[a] += track.vx * kFrameStep;
+      y_[a] += track.vy * kFrameStep;
+      if (encoders_[a].observe(
+              {seen_by_augurd(stamp(frame)), track.x, track.y, track.vx, track.vy})) {
+        ++events;
+      }
+      tracks.push_back(track);
+    }
+    return tracks;
+  }
+  static std::uint64_t agent_id(std::size_t a) { return 301 + a; }
+  /// `stamp_s` as augurd's encoder gets it: TestBus::publish_tracks's whole nanoseconds, read
+  /// back as sec + nanosec * 1e-9.
+  static double seen_by_augurd(double stamp_s) {
+    const long long nanoseconds = std::llround(stamp_s * 1e9);
+    return static_cast<std::int32_t>(nanoseconds / 1000000000) +
+           static_cast<std::uint32_t>(nanoseconds % 1000000000) * 1e-9;
+  }
+
+ private:
+  std::vector<TrackEncoder> encoders_;
+  std::vector<double> x_ = std::vector<double>(kAgents, 0.0);
+  std::vector<double> y_ = std::vector<double>(kAgents, 0.0);
+};
+
+/// A sample as received, with the writer that wrote it (each augurd worker has its own).
+struct FromWriter {
+  json sample;
+  dds_instance_handle_t writer = 0;
+};
+
+/// The test's own lossless readers of both estimate topics on the bus's participant.
+class EstimateTopicReaders {
+ public:
+  explicit EstimateTopicReaders(const dds::Participant& participant) {
+    const dds::Qos lossless = dds::lossless_reader_qos();
+    singles_reader_ = dds::check(
+        dds_create_reader(
+            participant.handle(),
+            participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
+            lossless.get(), nullptr),
+        "reader(likelihoods)");
+    arrays_reader_ = dds::check(
+        dds_create_reader(participant.handle(),
+                          participant.topic(&augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                                            dds::kLikelihoodArraysTopic),
+                          lossless.get(), nullptr),
+        "reader(likelihood_arrays)");
+  }
+  /// Matched writers of rt/augur/likelihood_arrays.
+  int array_writers() const {
+    dds_subscription_matched_status_t status{};
+    dds_get_subscription_matched_status(arrays_reader_, &status);
+    return static_cast<int>(status.current_count);
+  }
+  void take() {
+    take_from(singles_reader_, singles, [](const void* sample) {
+      return dds::to_json(*static_cast<const dds::BehaviorEstimate*>(sample));
+    });
+    take_from(arrays_reader_, arrays, [](const void* sample) {
+      return dds::to_json(*static_cast<const dds::BehaviorEstimateArray*>(sample));
+    });
+  }
+  std::size_t estimates_in_arrays() const {
+    std::size_t count = 0;
+    for (const FromWriter& array : arrays) count += array.sample.at("estimates").size();
+    return count;
+  }
+
+  std::vector<FromWriter> singles;
+  std::vector<FromWriter> arrays;
+
+ private:
+  template <class ToJson>
+  static void take_from(dds_entity_t reader, std::vector<FromWriter>& into, const ToJson& to_json) {
+    while (true) {
+      void* samples[64] = {};
+      dds_sample_info_t infos[64];
+      const int taken = dds_take(reader, samples, infos, 64, 64);
+      if (taken <= 0) return;
+      for (int i = 0; i < taken; ++i) {
+        if (infos[i].valid_data) into.push_back({to_json(samples[i]), infos[i].publication_handle});
+      }
+      dds_return_loan(reader, samples, taken);
+      if (taken < 64) return;
+    }
+  }
+  dds_entity_t singles_reader_ = 0;
+  dds_entity_t arrays_reader_ = 0;
+};
+
+/// Publishes the fleet's frames; after each frame that triggers estimates, waits until `received`
+/// says that all of them so far have arrived, so that no two frames with estimates are ever in
+/// one input message. Returns the number of estimates the encoder predicts.
+template <class Received>
+std::size_t drive_fleet(TestBus& bus, EstimateTopicReaders& readers, const Received& received,
+                        const Daemon& daemon) {
+  ZigzagFleet fleet;
+  std::size_t expected = 0;
+  for (std::uint64_t frame = 0; frame < kFrames; ++frame) {
+    std::size_t events = 0;
+    const auto tracks = fleet.frame(frame, events);
+    bus.publish_tracks(tracks, ZigzagFleet::stamp(frame));
+    expected += events;
+    if (events == 0) continue;
+    const bool arrived = eventually(
+        [&] {
+          readers.take();
+          return received() >= expected;
+        },
+        15s);
+    EXPECT_TRUE(arrived) << "frame " << frame << ": " << received() << " of " << expected
+                         << " estimates\n"
+                         << daemon.log();
+    if (!arrived) break;
+  }
+  // Anything beyond the prediction would still be on its way: give it time to show.
+  std::this_thread::sleep_for(300ms);
+  readers.take();
+  return expected;
+}
+
+std::vector<std::string> sorted_dumps(const std::vector<json>& estimates) {
+  std::vector<std::string> dumps;
+  for (const json& estimate : estimates) dumps.push_back(estimate.dump());
+  std::sort(dumps.begin(), dumps.end());
+  return dumps;
+}
+
+// With "both", every estimate augurd publishes on rt/augur/likelihoods is in exactly one array on
+// rt/augur/likelihood_arrays, field for field (the multisets are equal), and a worker writes one
+// array per input message: for each frame, one array per worker that scored an agent of it,
+// holding exactly that worker's estimates of the frame. (Episodes mode: one estimate per event,
+// as many as the encoder run here predicts; two workers.)
+TEST(EstimateArraySystem, ArraysCarryTheSameEstimatesOneArrayPerWorkerPerInputMessage) {
+  TempDir models;
+  write_array_test_models(models);
+  std::vector<std::string> args = kEpisodeMode;
+  args.insert(args.end(), {"--workers", "2", "--estimate-topics", "both"});
+  Daemon daemon(kBothDomain, models.path(), args);
+  TestBus bus(kBothDomain);
+  EstimateTopicReaders readers(bus.participant());
+  bus.wait_for_daemon();
+  ASSERT_TRUE(eventually([&] { return readers.array_writers() == 2; }, 15s)) << daemon.log();
+
+  const std::size_t expected = drive_fleet(
+      bus, readers, [&] { return std::min(readers.singles.size(), readers.estimates_in_arrays()); },
+      daemon.log());
+  ASSERT_GT(expected, 8 * kAgents);  // an event per leg and agent, give or take the first
+  ASSERT_EQ(readers.singles.size(), expected) << daemon.log();
+  ASSERT_EQ(readers.estimates_in_arrays(), expected) << daemon.log();
+
+  // The same estimates, every field, as multisets.
+  std::vector<json> singles;
+  std::vector<json> in_arrays;
+  for (const FromWriter& single : readers.singles) singles.push_back(single.sample);
+  for (const FromWriter& array : readers.arrays) {
+    for (const json& estimate : array.sample.at("estimates")) in_arrays.push_back(estimate);
+  }
+  EXPECT_EQ(sorted_dumps(in_arrays), sorted_dumps(singles));
+  for (const json& estimate : singles) {
+    EXPECT_EQ(estimate.at("scores").size(), 2u);
+    EXPECT_EQ(estimate.at("header").at("frame_id"), "map");
+  }
+
+  // Per frame (stamp): the single estimates grouped by the worker (writer) that wrote them.
+  std::map<std::string, std::map<dds_instance_handle_t, std::vector<json>>> by_frame;
+  for (const FromWriter& single : readers.singles) {
+    by_frame[single.sample.at("header").at("stamp").dump()][single.writer].push_back(single.sample);
+  }
+  std::map<std::string, std::vector<const FromWriter*>> arrays_by_frame;
+  std::map<std::uint64_t, std::set<dds_instance_handle_t>> array_writers_of_agent;
+  std::set<dds_instance_handle_t> array_writers;
+  for (const FromWriter& array : readers.arrays) {
+    const json& estimates = array.sample.at("estimates");
+    ASSERT_FALSE(estimates.empty());
+    // One input message, one frame: the header is the frame's, as in each element.
+    for (const json& estimate : estimates) {
+      EXPECT_EQ(estimate.at("header"), array.sample.at("header"));
+      array_writers_of_agent[estimate.at("agent_id").get<std::uint64_t>()].insert(array.writer);
+    }
+    arrays_by_frame[array.sample.at("header").at("stamp").dump()].push_back(&array);
+    array_writers.insert(array.writer);
+  }
+  EXPECT_EQ(array_writers.size(), 2u) << "the agents should be spread over both workers";
+  for (const auto& [agent, writers] : array_writers_of_agent) {
+    EXPECT_EQ(writers.size(), 1u) << "agent " << agent << "'s arrays come from one worker";
+  }
+  ASSERT_EQ(arrays_by_frame.size(), by_frame.size());
+  std::size_t frames_on_both_workers = 0;
+  for (const auto& [stamp, groups] : by_frame) {
+    const auto& arrays = arrays_by_frame[stamp];
+    ASSERT_EQ(arrays.size(), groups.size()) << "frame " << stamp << ": one array per worker";
+    if (groups.size() == 2) ++frames_on_both_workers;
+    // Each array holds exactly one worker's estimates of the frame.
+    std::vector<std::vector<std::string>> from_singles;
+    std::vector<std::vector<std::string>> from_arrays;
+    for (const auto& [writer, estimates] : groups) from_singles.push_back(sorted_dumps(estimates));
+    for (const FromWriter* array : arrays) {
+      from_arrays.push_back(sorted_dumps(array->sample.at("estimates").get<std::vector<json>>()));
+    }
+    std::sort(from_singles.begin(), from_singles.end());
+    std::sort(from_arrays.begin(), from_arrays.end());
+    EXPECT_EQ(from_arrays, from_singles) << "frame " << stamp;
+  }
+  EXPECT_GT(frames_on_both_workers, 0u);
+
+  // augurd counts estimates (once each, whichever topics carry them) and arrays.
+  const json stats = bus.stats();
+  EXPECT_EQ(stats.at("estimates_published").get<std::size_t>(), expected);
+  EXPECT_EQ(stats.at("estimate_arrays_published").get<std::size_t>(), readers.arrays.size());
+}
+
+// With "array" augurd writes no single estimates, only arrays, one per input message with one
+// worker (--workers 0), holding as many estimates as the encoder predicts; `augur watch --json
+// --estimates array` prints each estimate of the arrays, as this test received them.
+TEST(EstimateArraySystem, ArrayOnlyDaemonWritesArraysThatWatchReads) {
+  TempDir models;
+  TempDir logs;
+  write_array_test_models(models);
+  std::vector<std::string> args = kEpisodeMode;
+  args.insert(args.end(), {"--workers", "0", "--estimate-topics", "array"});
+  Daemon daemon(kArrayOnlyDomain, models.path(), args);
+  TestBus bus(kArrayOnlyDomain);
+  EstimateTopicReaders readers(bus.participant());
+  bus.wait_for_daemon(15s, false);
+  ASSERT_TRUE(eventually([&] { return readers.array_writers() == 1; }, 15s)) << daemon.log();
+
+  // The watch's reader is up once a writer of the array topic (this test's, never used) sees it
+  // besides this test's own reader.
+  const dds::Qos qos = dds::estimate_array_writer_qos();
+  const dds_entity_t probe = dds::check(
+      dds_create_writer(bus.participant().handle(),
+                        bus.participant().topic(&augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                                                dds::kLikelihoodArraysTopic),
+                        qos.get(), nullptr),
+      "writer(probe)");
+  // The count is known only once the frames are sent, so watch runs until its duration ends.
+  Process watch({AUGUR_CLI_PATH, "watch", "--domain", std::to_string(kArrayOnlyDomain), "--json",
+                 "--estimates", "array", "--duration", "25"},
+                logs.file("watch.txt"));
+  ASSERT_TRUE(eventually(
+      [&] {
+        dds_publication_matched_status_t status{};
+        dds_get_publication_matched_status(probe, &status);
+        return status.current_count >= 2;
+      },
+      15s))
+      << watch.log();
+  std::this_thread::sleep_for(500ms);  // the watch reader's side of discovery with augurd
+
+  const std::size_t expected = drive_fleet(
+      bus, readers, [&] { return readers.estimates_in_arrays(); }, daemon);
+  ASSERT_GT(expected, 8 * kAgents);
+  EXPECT_TRUE(readers.singles.empty());
+  ASSERT_EQ(readers.estimates_in_arrays(), expected) << daemon.log();
+  std::vector<json> in_arrays;
+  for (const FromWriter& array : readers.arrays) {
+    ASSERT_FALSE(array.sample.at("estimates").empty());
+    for (const json& estimate : array.sample.at("estimates")) {
+      EXPECT_EQ(estimate.at("header"), array.sample.at("header"));
+      in_arrays.push_back(estimate);
+    }
+  }
+  // One worker, one frame with events per input message: one array per such frame.
+  std::set<std::string> frames;
+  for (const json& estimate : in_arrays) frames.insert(estimate.at("header").at("stamp").dump());
+  EXPECT_EQ(readers.arrays.size(), frames.size());
+  const json stats = bus.stats();
+  EXPECT_EQ(stats.at("estimates_published").get<std::size_t>(), expected);
+  EXPECT_EQ(stats.at("estimate_arrays_published").get<std::size_t>(), readers.arrays.size());
+
+  // Until its duration ends, the watch prints every estimate it has read, one per line.
+  ASSERT_TRUE(eventually(
+      [&] {
+        const std::string printed = watch.log();
+        return static_cast<std::size_t>(std::count(printed.begin(), printed.end(), '\n')) >=
+               expected;
+      },
+      10s))
+      << watch.log();
+  watch.send(SIGTERM);
+  watch.wait(10s);
+  std::istringstream lines(watch.log());
+  std::string line;
+  std::vector<json> printed;
+  while (std::getline(lines, line)) printed.push_back(json::parse(line));
+  EXPECT_EQ(printed, in_arrays);  // in the order of the arrays, and within each
+}
+
+// A bad value of "estimate_topics" (or --estimate-topics) stops augurd before it starts, naming
+// the setting, the source and the values allowed.
+TEST(EstimateArraySystem, BadEstimateTopicsIsRefusedAtStart) {
+  TempDir dir;
+  write_file(dir.file("augurd.json"),
+             R"({"models_dir": "/nonexistent", "estimate_topics": "arrays"})");
+  const CommandResult from_file = run_daemon_to_exit({"--config", dir.file("augurd.json")});
+  EXPECT_EQ(from_file.exit_code, 1);
+  EXPECT_NE(from_file.err.find(dir.file("augurd.json") +
+                               ": /estimate_topics: must be \"single\" (rt/augur/likelihoods), "
+                               "\"array\" (rt/augur/likelihood_arrays) or \"both\" "
+                               "[augur.server.104]"),
+            std::string::npos)
+      << from_file.err;
+  const CommandResult from_flag =
+      run_daemon_to_exit({"--models", dir.path(), "--estimate-topics", "none"});
+  EXPECT_EQ(from_flag.exit_code, 1);
+  EXPECT_NE(from_flag.err.find("<command line>: /estimate_topics: must be \"single\""),
+            std::string::npos)
+      << from_flag.err;
+}
+
+}  // namespace estimate_arrays
+}  // namespace augur::test
