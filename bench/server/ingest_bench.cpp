@@ -1,7 +1,8 @@
 // ingest_bench.cpp: augurd's sustained ingest throughput in steady state, with the CPU of every
 // thread of augurd and of the publisher, and every estimate counted.
 //
-// Per configuration (--workers 2, --workers 0, --workers 0 --recognition episodes), one augurd
+// Per configuration (--workers 2, --workers 0, --workers 0 --recognition episodes, and each of
+// the first two with --estimate-topics array, read from rt/augur/likelihood_arrays), one augurd
 // with 6 heading-change models on its own loopback domain. A publisher thread writes frames of
 // AGENTS tracks (reliable, augurd's input QoS) as fast as flow control allows, never more than
 // 200 frames ahead of augurd's estimates, for WARM-UP + SECONDS. The rate is augurd's own: it is
@@ -13,6 +14,7 @@
 #include <pthread.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -100,6 +102,7 @@ struct Result {
   std::size_t frames_sent = 0;
   std::size_t expected = 0;
   std::size_t received = 0;
+  std::size_t samples = 0;  // estimate samples received: = received, or the arrays
   std::map<std::string, double> augurd_cpu, publisher_cpu;  // % of one core per thread name
 };
 
@@ -139,8 +142,9 @@ Result measure(const bench::Endpoints& endpoints, pid_t daemon, std::size_t agen
   double latest_frame = -1;
   const auto take = [&] {
     dds_waitset_wait(endpoints.waitset, nullptr, 0, DDS_MSECS(50));
-    const bench::Taken taken = bench::take_all(endpoints.estimates_reader);
+    const bench::Taken taken = bench::take_all(endpoints);
     result.received += taken.count;
+    result.samples += taken.samples;
     latest_frame = std::max(latest_frame, frame_at(taken.latest_stamp_s));
     processed_frame.store(std::lround(latest_frame));
     return taken.count;
@@ -210,21 +214,44 @@ int main(int argc, char** argv) {
     const char* name;
     const char* prefix;
     std::vector<std::string> args;
+    bench::EstimateForm form;
   };
   const std::vector<Configuration> all_configurations = {
-      {"--workers 2", "workers2_", {"--workers", "2"}},
-      {"--workers 0", "workers0_", {"--workers", "0"}},
+      {"--workers 2", "workers2_", {"--workers", "2"}, bench::EstimateForm::single},
+      {"--workers 0", "workers0_", {"--workers", "0"}, bench::EstimateForm::single},
       {"--workers 0 --recognition episodes",
        "workers0_episodes_",
-       {"--workers", "0", "--recognition", "episodes"}}};
-  // CONFIGURATIONS=workers2_,workers0_ runs only those (by JSON prefix), on DOMAIN, DOMAIN+1, ...
+       {"--workers", "0", "--recognition", "episodes"},
+       bench::EstimateForm::single},
+      {"--workers 2 --estimate-topics array",
+       "workers2_array_",
+       {"--workers", "2", "--estimate-topics", "array"},
+       bench::EstimateForm::arrays},
+      {"--workers 0 --estimate-topics array",
+       "workers0_array_",
+       {"--workers", "0", "--estimate-topics", "array"},
+       bench::EstimateForm::arrays}};
+  // By default the first three (one BehaviorEstimate per estimate). CONFIGURATIONS=workers2_,
+  // workers2_array_ runs those (by JSON prefix) in that order, on DOMAIN, DOMAIN+1, ...
   const char* only = std::getenv("CONFIGURATIONS");
   std::vector<Configuration> configurations;
-  for (const Configuration& configuration : all_configurations) {
-    if (only == nullptr ||
-        ("," + std::string(only) + ",").find("," + std::string(configuration.prefix) + ",") !=
-            std::string::npos)
-      configurations.push_back(configuration);
+  if (only == nullptr) {
+    configurations.assign(all_configurations.begin(), all_configurations.begin() + 3);
+  } else {
+    std::istringstream names(only);
+    std::string name;
+    while (std::getline(names, name, ',')) {
+      const auto found = std::find_if(
+          all_configurations.begin(), all_configurations.end(),
+          [&](const Configuration& configuration) { return name == configuration.prefix; });
+      if (found == all_configurations.end()) {
+        std::cerr << "augurd_ingest_bench: unknown configuration \"" << name
+                  << "\" in CONFIGURATIONS (workers2_, workers0_, workers0_episodes_, "
+                     "workers2_array_, workers0_array_)\n";
+        return 2;
+      }
+      configurations.push_back(*found);
+    }
   }
   nlohmann::json report = {
       {"agents_per_frame", agents}, {"models", kModels}, {"steady_state_s", seconds.count()}};
@@ -242,17 +269,19 @@ int main(int argc, char** argv) {
     Result result;
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain), "");
-      const bench::Endpoints endpoints = bench::connect(participant);
+      const bench::Endpoints endpoints = bench::connect(participant, configuration.form);
       result = measure(endpoints, daemon.pid, agents, seconds);
     }
     bench::finish(daemon, true);
     const auto lost =
         static_cast<std::ptrdiff_t>(result.expected) - static_cast<std::ptrdiff_t>(result.received);
+    const double cpu_us_per_track =
+        result.tracks_per_s > 0 ? total(result.augurd_cpu) * 1e4 / result.tracks_per_s : 0.0;
     std::printf(
         "augurd %s: %.0f track updates/s processed (published %.0f/s), %zu frames sent, "
-        "estimates %zu of %zu (lost %td)\n",
+        "estimates %zu of %zu (lost %td) in %zu samples; augurd CPU %.2f us per track\n",
         configuration.name, result.tracks_per_s, result.published_per_s, result.frames_sent,
-        result.received, result.expected, lost);
+        result.received, result.expected, lost, result.samples, cpu_us_per_track);
     print_cpu("augurd", result.augurd_cpu);
     print_cpu("publisher (this process)", result.publisher_cpu);
     const std::string prefix = configuration.prefix;
@@ -261,6 +290,8 @@ int main(int argc, char** argv) {
     report[prefix + "estimates_expected"] = result.expected;
     report[prefix + "estimates_received"] = result.received;
     report[prefix + "estimates_lost"] = lost;
+    report[prefix + "estimate_samples_received"] = result.samples;
+    report[prefix + "augurd_cpu_us_per_track"] = cpu_us_per_track;
     report[prefix + "augurd_cpu_percent"] = result.augurd_cpu;
     report[prefix + "publisher_cpu_percent"] = result.publisher_cpu;
     none_lost = none_lost && lost == 0;

@@ -32,7 +32,7 @@ dds::TrackArray frame_of(std::vector<dds::Track>& storage, double stamp) {
   return frame;
 }
 
-Endpoints connect(const dds::Participant& participant) {
+Endpoints connect(const dds::Participant& participant, EstimateForm form) {
   using namespace std::chrono_literals;
   const dds::Qos input = dds::input_stream_qos();
   const dds::Qos lossless = dds::lossless_reader_qos();
@@ -42,11 +42,15 @@ Endpoints connect(const dds::Participant& participant) {
                         participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic),
                         input.get(), nullptr),
       "writer");
+  endpoints.form = form;
   endpoints.estimates_reader = dds::check(
-      dds_create_reader(
-          participant.handle(),
-          participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
-          lossless.get(), nullptr),
+      dds_create_reader(participant.handle(),
+                        form == EstimateForm::arrays
+                            ? participant.topic(&augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                                                dds::kLikelihoodArraysTopic)
+                            : participant.topic(&augur_msgs_msg_dds__BehaviorEstimate__desc,
+                                                dds::kLikelihoodsTopic),
+                        lossless.get(), nullptr),
       "reader");
   endpoints.waitset = dds_create_waitset(participant.handle());
   dds_waitset_attach(endpoints.waitset,
@@ -64,7 +68,15 @@ Endpoints connect(const dds::Participant& participant) {
   return endpoints;
 }
 
-Taken take_all(dds_entity_t reader) {
+namespace {
+double seconds_of(const dds::Time& stamp) {
+  return stamp.sec + 1e-9 * stamp.nanosec;
+}
+
+/// Takes every sample of `Sample` that `reader` holds; `estimates_in(sample)` says how many
+/// estimates one holds.
+template <class Sample, class Count>
+Taken take_every(dds_entity_t reader, const Count& estimates_in) {
   constexpr int kBatch = 256;
   Taken taken_all;
   while (true) {
@@ -75,18 +87,31 @@ Taken take_all(dds_entity_t reader) {
     const std::int64_t now = dds_time();
     for (int i = 0; i < taken; ++i) {
       if (!infos[i].valid_data) continue;
-      const auto& estimate = *static_cast<const dds::BehaviorEstimate*>(samples[i]);
-      ++taken_all.count;
+      const auto& sample = *static_cast<const Sample*>(samples[i]);
+      taken_all.count += estimates_in(sample);
+      ++taken_all.samples;
       taken_all.source_ns = infos[i].source_timestamp;
       taken_all.received_ns = now;
+      // An array's header stamp is the latest of its estimates' stamps.
       taken_all.latest_stamp_s =
-          std::max(taken_all.latest_stamp_s,
-                   estimate.header.stamp.sec + 1e-9 * estimate.header.stamp.nanosec);
+          std::max(taken_all.latest_stamp_s, seconds_of(sample.header.stamp));
     }
     dds_return_loan(reader, samples, taken);
     if (taken < kBatch) break;
   }
   return taken_all;
+}
+}  // namespace
+
+Taken take_all(dds_entity_t reader) {
+  return take_every<dds::BehaviorEstimate>(reader, [](const dds::BehaviorEstimate&) { return 1u; });
+}
+
+Taken take_all(const Endpoints& endpoints) {
+  if (endpoints.form == EstimateForm::single) return take_all(endpoints.estimates_reader);
+  return take_every<dds::BehaviorEstimateArray>(
+      endpoints.estimates_reader,
+      [](const dds::BehaviorEstimateArray& array) { return array.estimates._length; });
 }
 
 }  // namespace augur::bench
