@@ -109,12 +109,9 @@ class EstimateTopicReaders {
                           lossless.get(), nullptr),
         "reader(likelihood_arrays)");
   }
-  /// Matched writers of rt/augur/likelihood_arrays.
-  int array_writers() const {
-    dds_subscription_matched_status_t status{};
-    dds_get_subscription_matched_status(arrays_reader_, &status);
-    return static_cast<int>(status.current_count);
-  }
+  /// Matched writers of rt/augur/likelihood_arrays and of rt/augur/likelihoods.
+  int array_writers() const { return matched(arrays_reader_); }
+  int single_writers() const { return matched(singles_reader_); }
   void take() {
     take_from(singles_reader_, singles, [](const void* sample) {
       return dds::to_json(*static_cast<const dds::BehaviorEstimate*>(sample));
@@ -133,6 +130,11 @@ class EstimateTopicReaders {
   std::vector<FromWriter> arrays;
 
  private:
+  static int matched(dds_entity_t reader) {
+    dds_subscription_matched_status_t status{};
+    dds_get_subscription_matched_status(reader, &status);
+    return static_cast<int>(status.current_count);
+  }
   template <class ToJson>
   static void take_from(dds_entity_t reader, std::vector<FromWriter>& into, const ToJson& to_json) {
     while (true) {
@@ -203,7 +205,9 @@ TEST(EstimateArraySystem, ArraysCarryTheSameEstimatesOneArrayPerWorkerPerInputMe
   TestBus bus(kBothDomain);
   EstimateTopicReaders readers(bus.participant());
   bus.wait_for_daemon();
-  ASSERT_TRUE(eventually([&] { return readers.array_writers() == 2; }, 15s)) << daemon.log();
+  ASSERT_TRUE(eventually(
+      [&] { return readers.array_writers() == 2 && readers.single_writers() == 2; }, 15s))
+      << daemon.log();
 
   const std::size_t expected = drive_fleet(
       bus, readers, [&] { return std::min(readers.singles.size(), readers.estimates_in_arrays()); },
@@ -286,7 +290,9 @@ TEST(EstimateArraySystem, ArrayOnlyDaemonWritesArraysThatWatchReads) {
   TestBus bus(kArrayOnlyDomain);
   EstimateTopicReaders readers(bus.participant());
   bus.wait_for_daemon(15s, false);
-  ASSERT_TRUE(eventually([&] { return readers.array_writers() == 1; }, 15s)) << daemon.log();
+  ASSERT_TRUE(eventually(
+      [&] { return readers.array_writers() == 1 && readers.single_writers() == 0; }, 15s))
+      << daemon.log();
 
   // The watch's reader is up once a writer of the array topic (this test's, never used) sees it
   // besides this test's own reader.
