@@ -211,7 +211,7 @@ TEST(EstimateArraySystem, ArraysCarryTheSameEstimatesOneArrayPerWorkerPerInputMe
 
   const std::size_t expected = drive_fleet(
       bus, readers, [&] { return std::min(readers.singles.size(), readers.estimates_in_arrays()); },
-      daemon.log());
+      daemon);
   ASSERT_GT(expected, 8 * kAgents);  // an event per leg and agent, give or take the first
   ASSERT_EQ(readers.singles.size(), expected) << daemon.log();
   ASSERT_EQ(readers.estimates_in_arrays(), expected) << daemon.log();
