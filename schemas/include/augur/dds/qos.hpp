@@ -20,9 +20,9 @@ Qos input_stream_qos();
 /// before the depth is reached); a dead subscriber costs memory, never a stall.
 Qos estimate_writer_qos();
 /// Likelihood arrays (out): reliable, volatile, keep-last 1024 arrays. As the estimates, but
-/// counted in input messages (one array per worker per message): 1024 messages are over a second
-/// of input at the highest rates measured, and a dead subscriber holds at most that many arrays
-/// (bounded in bytes first by Cyclone's throttling on unacknowledged data), never a stall.
+/// counted in input messages (one array per worker per message): 1024 messages are 10 s of a
+/// 100 Hz sensor and longer at the highest rates measured (docs/protocol.md), and a dead
+/// subscriber holds at most that many arrays, never a stall.
 Qos estimate_array_writer_qos();
 /// Detections (out, augurd) and truth segments (out, augur-sim): reliable, volatile, keep-last
 /// 4096. Rare (a few per behavior instance) and each one matters to a scorer, so deep enough that
