@@ -1,5 +1,4 @@
-// worker_publisher.cpp: writing one worker's estimates (singly and/or as one array per input
-// message) and detections on its own DDS writers.
+// worker_publisher.cpp: one worker's estimates (single and/or arrays) and detections, written.
 #include "worker_publisher.hpp"
 
 #include "augur/dds/qos.hpp"

@@ -1,5 +1,4 @@
-// estimate_array_system_test.cpp: augurd's estimate arrays (rt/augur/likelihood_arrays) carry
-// exactly the estimates of rt/augur/likelihoods, one array per worker per input message.
+// estimate_array_system_test.cpp: likelihood arrays carry exactly the single estimates, per worker.
 #include <gtest/gtest.h>
 
 #include <algorithm>
