@@ -1,8 +1,8 @@
 // main.cpp: augurd's command line: `augurd --models DIR --domain N [--config FILE]`, `--check`.
-#include <CLI/CLI.hpp>
 #include <malloc.h>
 #include <sys/resource.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cstdio>
 #include <exception>
@@ -109,7 +109,7 @@ int main(int argc, char** argv) {
       "  augurd --models /var/lib/augur/models --domain 0\n"
       "  augurd --config /etc/augur/augurd.json --check"};
   std::string config_file;
-  std::optional<std::string> models_dir, dds_config, log_level, recognition;
+  std::optional<std::string> models_dir, dds_config, log_level, recognition, estimate_topics;
   std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
@@ -123,15 +123,21 @@ int main(int argc, char** argv) {
   app.add_option("--dds-config", dds_config,
                  "Cyclone DDS XML config file; default: built-in loopback-only config");
   app.add_option("--log-level", log_level, "debug, info, notice, warning or error");
-  app.add_option("--workers", workers, "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
+  app.add_option("--workers", workers,
+                 "recognition threads (default 2; 0 scores on the DDS thread: lowest latency)");
   app.add_option("--max-agents", max_agents, "most agents tracked at once (default 10000)");
-  app.add_option("--idle-timeout", idle_timeout, "seconds without input before an agent is dropped");
+  app.add_option("--idle-timeout", idle_timeout,
+                 "seconds without input before an agent is dropped");
   app.add_option("--spin-us", spin_us,
                  "poll this many microseconds for more input before blocking (default 0; lower "
                  "latency, more CPU)");
   app.add_option("--write-batch", write_batch,
                  "true (default): pack estimates into few datagrams per input message; false: "
                  "one datagram per estimate");
+  app.add_option("--estimate-topics", estimate_topics,
+                 "single (default: one BehaviorEstimate per estimate on rt/augur/likelihoods), "
+                 "array (one BehaviorEstimateArray per worker per input message on "
+                 "rt/augur/likelihood_arrays) or both");
   app.add_option("--latency-trace", latency_trace,
                  "benchmarking: write per-stage timestamps of each event to this CSV file at exit");
   app.add_option("--recognition", recognition,
@@ -152,6 +158,7 @@ int main(int argc, char** argv) {
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
     if (spin_us) config.spin_us = *spin_us;
     if (write_batch) config.write_batch = *write_batch;
+    if (estimate_topics) config.estimate_topics = *estimate_topics;
     if (recognition) config.recognition.mode = *recognition;
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
