@@ -23,7 +23,10 @@ add_library(augur_server STATIC
   src/systemd_notifier.cpp
   src/daemon.cpp
   src/latency_trace.cpp
-  src/track_frame_cdr.cpp)
+  src/track_frame_cdr.cpp
+  src/publication_sources.cpp
+  src/track_intake.cpp
+  src/worker_track_reader.cpp)
 add_library(augur::server ALIAS augur_server)
 target_include_directories(augur_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(augur_server

@@ -1,7 +1,6 @@
 // daemon.cpp: wiring augurd together and running its main, ingest and status loops.
 #include "daemon.hpp"
 
-#include <dds/ddsi/ddsi_serdata.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
@@ -16,7 +15,6 @@
 #include "augur/dds/topics.hpp"
 #include "latency_trace.hpp"
 #include "log.hpp"
-#include "track_frame_cdr.hpp"
 
 namespace augur::server {
 namespace {
@@ -29,18 +27,6 @@ void on_data_available(dds_entity_t, void*) {
   trace::note_delivery(dds_time());
 }
 
-/// A latency trace record for one taken single-agent sample: its source time, delivery, wake-up
-/// and take; 0 (no record) while tracing is off.
-std::uint32_t trace_sample(std::uint64_t agent_id, const dds_sample_info_t& info,
-                           std::int64_t woke_ns, std::int64_t taken_ns) {
-  if (!trace::enabled()) return 0;
-  const std::uint32_t slot = trace::begin(agent_id);
-  trace::set(slot, trace::kSource, info.source_timestamp);
-  trace::set(slot, trace::kWoke, woke_ns);
-  trace::set(slot, trace::kTaken, taken_ns);
-  return slot;
-}
-
 /// The frame id every input taken from one sample shares.
 std::shared_ptr<const std::string> shared_frame_id(const char* frame_id) {
   return std::make_shared<const std::string>(frame_id != nullptr ? frame_id : "");
@@ -50,25 +36,6 @@ std::int64_t steady_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
       .count();
-}
-
-/// The most tracks in one TrackArray, or observations in one ObservationArray, augurd accepts:
-/// a sensor frame holds tens or hundreds. A larger sample is dropped whole before anything is
-/// copied out of it (counted as sample_too_large), so that a hostile or broken writer cannot
-/// make augurd copy and queue millions of entries. 4,096 tracks (688 KB) fit in Cyclone's
-/// sample limit (dds::kMaxSampleBytes, 1 MiB), so this check is what a frame of 4,097 to about
-/// 6,000 tracks meets; a larger one never reaches augurd (Cyclone drops it on receipt).
-constexpr std::uint32_t kMaxEntriesPerSample = 4096;
-static_assert(std::uint64_t{kMaxEntriesPerSample} * 168 + 512 < dds::kMaxSampleBytes,
-              "a TrackArray of kMaxEntriesPerSample tracks (168 bytes each, a 256-byte frame id) "
-              "must fit in Cyclone's sample limit, or sample_too_large could never be counted");
-/// The longest frame_id or observation channel augurd accepts (bytes); longer: string_too_long.
-constexpr std::size_t kMaxInputStringBytes = 256;
-
-/// True when `value` (NUL-terminated, may be null) is longer than kMaxInputStringBytes; reads at
-/// most one byte past the limit.
-bool too_long(const char* value) {
-  return value != nullptr && ::strnlen(value, kMaxInputStringBytes + 1) > kMaxInputStringBytes;
 }
 
 /// How long a thread may go without coming round its loop before the watchdog stops: the
@@ -106,69 +73,16 @@ void take_all(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use
   }
 }
 
-/// Takes every sample `reader` holds in its serialized form (dds_takecdr), 64 at a time, until
-/// it is empty or `stop` is set: `use(bytes, size, info, taken_ns)` for each valid one (the bytes
-/// include the encapsulation header and live until `use` returns), then `after_batch()`.
-template <class Use, class AfterBatch>
-void take_all_serialized(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use,
-                         const AfterBatch& after_batch) {
-  constexpr int kBatch = 64;
-  std::vector<unsigned char> scratch;  // for a sample whose bytes are not in one piece
-  while (!stop.load(std::memory_order_relaxed)) {
-    ddsi_serdata* samples[kBatch] = {};
-    dds_sample_info_t infos[kBatch];
-    const int count = dds_takecdr(reader, samples, kBatch, infos, DDS_ANY_STATE);
-    if (count <= 0) break;
-    const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
-    for (int i = 0; i < count; ++i) {
-      if (infos[i].valid_data) {
-        const std::size_t size = ddsi_serdata_size(samples[i]);
-        ddsrt_iovec_t ref{};
-        ddsi_serdata* referenced = ddsi_serdata_to_ser_ref(samples[i], 0, size, &ref);
-        if (referenced != nullptr && ref.iov_len == size) {
-          use(static_cast<const unsigned char*>(ref.iov_base), size, infos[i], taken_ns);
-        } else {
-          scratch.resize(size);
-          ddsi_serdata_to_ser(samples[i], 0, size, scratch.data());
-          use(scratch.data(), size, infos[i], taken_ns);
-        }
-        if (referenced != nullptr) ddsi_serdata_to_ser_unref(referenced, &ref);
-      }
-      ddsi_serdata_unref(samples[i]);
-    }
-    after_batch();
-    if (count < kBatch) break;
-  }
-}
-
-/// The inputs of a batch for one worker: a TrackBatch's tracks, or the observations.
-std::vector<TrackInput>& inputs_of(TrackBatch& batch) {
-  return batch.tracks;
-}
-std::vector<ObservationInput>& inputs_of(std::vector<ObservationInput>& batch) {
-  return batch;
-}
-
-/// One take's inputs per worker, posted to the workers together.
-template <class Batch>
-class WorkerBuckets {
+/// One take's observations per worker, posted to the workers together.
+class ObservationBuckets {
  public:
-  explicit WorkerBuckets(WorkerPool& pool) : pool_(pool), buckets_(pool.size()) {}
-  Batch& for_agent(std::uint64_t agent_id) { return buckets_[pool_.shard_of(agent_id)]; }
-  /// Room for `inputs` more, shared evenly (and a little more) per worker, growing
-  /// geometrically: reserving just the share on every frame of a long take would copy the
-  /// buckets once per frame.
-  void reserve_more(std::size_t inputs) {
-    const std::size_t share = inputs / buckets_.size() + inputs / 8 + 1;
-    for (auto& bucket : buckets_) {
-      auto& inputs = inputs_of(bucket);
-      const std::size_t needed = inputs.size() + share;
-      if (needed > inputs.capacity()) inputs.reserve(std::max(needed, 2 * inputs.capacity()));
-    }
+  explicit ObservationBuckets(WorkerPool& pool) : pool_(pool), buckets_(pool.size()) {}
+  std::vector<ObservationInput>& for_agent(std::uint64_t agent_id) {
+    return buckets_[pool_.shard_of(agent_id)];
   }
   void post() {
     for (std::size_t worker = 0; worker < buckets_.size(); ++worker) {
-      if (inputs_of(buckets_[worker]).empty()) continue;
+      if (buckets_[worker].empty()) continue;
       pool_.post(worker, std::move(buckets_[worker]));
       buckets_[worker] = {};
     }
@@ -176,7 +90,7 @@ class WorkerBuckets {
 
  private:
   WorkerPool& pool_;
-  std::vector<Batch> buckets_;
+  std::vector<std::vector<ObservationInput>> buckets_;
 };
 
 /// True when `participant` runs with DDS Security. Cyclone DDS 0.10 keeps the security settings
@@ -235,8 +149,10 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   // augurd flushes after its writes (DaemonEndpoints at once, WorkerPublisher per message).
   // Before any writer exists, so that all of them get it.
   if (config_.write_batch) dds_write_set_batch(true);
-  endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
+  const bool workers_read_tracks = config_.workers > 0;
+  endpoints_ = std::make_unique<DaemonEndpoints>(*participant_, !workers_read_tracks);
   secured_ = participant_is_secured(participant_->handle());
+  observation_sources_ = std::make_unique<PublicationSources>(secured_);
   if (!config_.latency_trace.empty()) enable_latency_trace();
   // Each worker publishes through writers of its own (no lock shared between workers).
   std::vector<EstimateSink*> sinks;
@@ -246,7 +162,26 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_, estimate_topics));
     sinks.push_back(publishers_.back().get());
   }
-  pool_ = std::make_unique<WorkerPool>(config_, sinks);
+  // Each worker thread reads the reliable tracks itself, from a reader of its own; the readers
+  // share the input budget of one (docs/operations.md).
+  std::vector<WorkerInput*> inputs;
+  if (workers_read_tracks) {
+    const auto workers = static_cast<std::size_t>(config_.workers);
+    const auto depth = static_cast<std::int32_t>(
+        std::max<std::size_t>(kMinWorkerReaderSamples, dds::kInputReaderMaxSamples / workers));
+    for (std::size_t i = 0; i < workers; ++i) {
+      track_readers_.push_back(
+          std::make_unique<WorkerTrackReader>(*participant_, i, workers, depth, secured_, input_));
+      inputs.push_back(track_readers_.back().get());
+    }
+  } else {
+    reliable_tracks_ = std::make_unique<TrackIntake>(endpoints_->tracks_reader(), secured_, input_,
+                                                     1, std::nullopt, true);
+  }
+  best_effort_tracks_ =
+      std::make_unique<TrackIntake>(endpoints_->best_effort_tracks().reader(), secured_, input_,
+                                    sinks.size(), std::nullopt, true);
+  pool_ = std::make_unique<WorkerPool>(config_, sinks, WorkerPool::kQueueBudgetBytes, inputs);
   control_ = std::make_unique<ControlService>(
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
 
@@ -259,6 +194,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
         endpoints_->request_reader(), endpoints_->service_request_reader(),
         endpoints_->admin_request_reader(), endpoints_->best_effort_tracks().reader(),
         endpoints_->best_effort_observations().reader()}) {
+    if (reader == 0) continue;  // no reliable track reader when the workers read tracks
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset_, condition, reader),
@@ -289,7 +225,10 @@ void Daemon::enable_latency_trace() {
   // Cyclone's receive thread); the ingest thread still takes it through its waitset.
   dds_listener_t* listener = dds_create_listener(nullptr);
   dds_lset_data_available(listener, &on_data_available);
-  dds_set_listener(endpoints_->tracks_reader(), listener);
+  // Every worker's reader receives each sample at the same moment: one of them notes it.
+  dds_set_listener(
+      track_readers_.empty() ? endpoints_->tracks_reader() : track_readers_.front()->reader(),
+      listener);
   dds_set_listener(endpoints_->observations_reader(), listener);
   dds_delete_listener(listener);
 }
@@ -302,6 +241,7 @@ Daemon::~Daemon() {
   if (registry_ != nullptr) registry_->stop();
   control_.reset();
   pool_.reset();
+  track_readers_.clear();
   publishers_.clear();
   endpoints_.reset();
   participant_.reset();  // deletes every DDS entity
@@ -329,91 +269,38 @@ void Daemon::refresh_best_effort_writers() {
   }
 }
 
-std::uint64_t Daemon::source_of(dds_entity_t reader, dds_instance_handle_t publication) {
-  const auto cached = sources_.find(publication);
-  if (cached != sources_.end()) return cached->second;
-  dds_builtintopic_endpoint_t* endpoint = dds_get_matched_publication_data(reader, publication);
-  if (endpoint == nullptr) return 0;
-  // With DDS Security the first 6 bytes of the participant's GUID are its identity (see
-  // kIdentityPrefixBytes); without it the whole GUID is the source.
-  const std::size_t key_bytes =
-      secured_ ? kIdentityPrefixBytes : sizeof(endpoint->participant_key.v);
-  std::uint64_t hash = 14695981039346656037ull;
-  for (std::size_t i = 0; i < key_bytes; ++i) {
-    hash = (hash ^ endpoint->participant_key.v[i]) * 1099511628211ull;
+void Daemon::take_tracks(TrackIntake& intake) {
+  std::vector<TrackBatch> per_worker(pool_->size());
+  while (!stop_) {
+    const int taken = intake.take_routed(woke_ns_, per_worker);
+    for (std::size_t worker = 0; worker < per_worker.size(); ++worker) {
+      if (per_worker[worker].tracks.empty()) continue;
+      pool_->post(worker, std::move(per_worker[worker]));
+      per_worker[worker] = {};
+    }
+    take_control_requests();
+    if (taken < TrackIntake::kBatch) break;
   }
-  dds_builtintopic_free_endpoint(endpoint);
-  // Writers come and go; a table this large has mostly gone ones: start afresh.
-  if (sources_.size() >= 4096) sources_.clear();
-  sources_.emplace(publication, hash);
-  return hash;
-}
-
-bool Daemon::admit_sample(std::uint32_t entries, const char* frame_id) {
-  if (entries > kMaxEntriesPerSample) {
-    samples_too_large_.fetch_add(1, std::memory_order_relaxed);
-    return false;
-  }
-  if (too_long(frame_id)) {
-    strings_too_long_.fetch_add(1, std::memory_order_relaxed);
-    return false;
-  }
-  return true;
-}
-
-void Daemon::take_tracks(dds_entity_t reader) {
-  // Serialized (dds_takecdr), read in place: only the five fields augurd scores are read, and
-  // nothing is copied before the frame is admitted.
-  WorkerBuckets<TrackBatch> buckets(*pool_);
-  take_all_serialized(
-      reader, stop_,
-      [&](const unsigned char* bytes, std::size_t size, const dds_sample_info_t& info,
-          std::int64_t taken_ns) {
-        const std::optional<TrackFrameCdr> frame = TrackFrameCdr::parse(bytes, size);
-        if (!frame.has_value()) {
-          // Cyclone checks a sample's CDR on receipt: this is not expected to happen.
-          samples_unreadable_.fetch_add(1, std::memory_order_relaxed);
-          return;
-        }
-        if (!admit_sample(frame->size(), frame->frame_id())) return;
-        const std::uint32_t slot =
-            frame->size() == 1 ? trace_sample(frame->agent_id(0), info, woke_ns_, taken_ns) : 0;
-        const auto frame_id = shared_frame_id(frame->frame_id());
-        const Stamp stamp{frame->stamp_sec(), frame->stamp_nanosec()};
-        const std::uint64_t source = source_of(reader, info.publication_handle);
-        buckets.reserve_more(frame->size());
-        for (std::uint32_t k = 0; k < frame->size(); ++k) {
-          const std::uint64_t agent_id = frame->agent_id(k);
-          buckets.for_agent(agent_id).add(
-              TrackInput{agent_id, frame->x(k), frame->y(k), frame->vx(k), frame->vy(k), stamp,
-                         nullptr, slot, source},
-              frame_id);
-        }
-        tracks_received_.fetch_add(frame->size(), std::memory_order_relaxed);
-      },
-      [&] {
-        buckets.post();
-        take_control_requests();
-      });
 }
 
 void Daemon::take_observations(dds_entity_t reader) {
-  WorkerBuckets<std::vector<ObservationInput>> buckets(*pool_);
+  ObservationBuckets buckets(*pool_);
   take_all<dds::ObservationArray>(
       reader, stop_,
       [&](const dds::ObservationArray& batch, const dds_sample_info_t& info,
           std::int64_t taken_ns) {
-        if (!admit_sample(batch.observations._length, batch.header.frame_id)) return;
+        if (!admit_sample(batch.observations._length, batch.header.frame_id, &input_)) return;
         const std::uint32_t slot =
             batch.observations._length == 1
-                ? trace_sample(batch.observations._buffer[0].agent_id, info, woke_ns_, taken_ns)
+                ? trace::begin_taken(batch.observations._buffer[0].agent_id, info.source_timestamp,
+                                     woke_ns_, taken_ns)
                 : 0;
         const auto frame_id = shared_frame_id(batch.header.frame_id);
-        const std::uint64_t source = source_of(reader, info.publication_handle);
+        const std::uint64_t source = observation_sources_->of(reader, info.publication_handle);
         for (uint32_t k = 0; k < batch.observations._length; ++k) {
           const dds::Observation& observation = batch.observations._buffer[k];
           if (too_long(observation.encoder)) {
-            strings_too_long_.fetch_add(1, std::memory_order_relaxed);
+            InputCounters::bump(input_.strings_too_long);
             continue;
           }
           buckets.for_agent(observation.agent_id)
@@ -422,7 +309,7 @@ void Daemon::take_observations(dds_entity_t reader) {
                                           observation.symbol, observation.sequence_number,
                                           stamp_of(observation.stamp), frame_id, slot, source});
         }
-        observations_received_.fetch_add(batch.observations._length, std::memory_order_relaxed);
+        InputCounters::bump(input_.observations_received, batch.observations._length);
       },
       [&] {
         buckets.post();
@@ -547,10 +434,10 @@ void Daemon::ingest_loop() {
     }
     // Only the readers whose read conditions fired hold samples (the conditions stay triggered
     // while any sample is there, so none is missed).
-    for (dds_entity_t reader :
-         {endpoints_->tracks_reader(), endpoints_->best_effort_tracks().reader()}) {
-      if (triggered.has(reader)) take_tracks(reader);
+    if (reliable_tracks_ != nullptr && triggered.has(reliable_tracks_->reader())) {
+      take_tracks(*reliable_tracks_);
     }
+    if (triggered.has(best_effort_tracks_->reader())) take_tracks(*best_effort_tracks_);
     for (dds_entity_t reader :
          {endpoints_->observations_reader(), endpoints_->best_effort_observations().reader()}) {
       if (triggered.has(reader)) take_observations(reader);
@@ -567,8 +454,8 @@ void Daemon::ingest_loop() {
 }
 
 std::uint64_t Daemon::oversized_inputs() const {
-  return samples_too_large_.load(std::memory_order_relaxed) +
-         strings_too_long_.load(std::memory_order_relaxed) + control_->too_large();
+  return input_.samples_too_large.load(std::memory_order_relaxed) +
+         input_.strings_too_long.load(std::memory_order_relaxed) + control_->too_large();
 }
 
 bool Daemon::threads_progressing() {
@@ -613,8 +500,8 @@ StatusRecord Daemon::collect_status() {
   status.models_loaded = static_cast<std::uint32_t>(snapshot->models.size());
   status.model_errors = static_cast<std::uint32_t>(snapshot->num_errors());
   status.max_agents = config_.max_agents;
-  status.tracks_received = tracks_received_.load(std::memory_order_relaxed);
-  status.observations_received = observations_received_.load(std::memory_order_relaxed);
+  status.tracks_received = input_.tracks_received.load(std::memory_order_relaxed);
+  status.observations_received = input_.observations_received.load(std::memory_order_relaxed);
   std::array<std::uint64_t, kRejectionCount> rejected{};
   std::uint64_t sessions_ended = 0;
   for (std::size_t worker = 0; worker < pool_->size(); ++worker) {
@@ -633,11 +520,11 @@ StatusRecord Daemon::collect_status() {
     status.rejected.emplace_back(to_string(static_cast<Rejection>(r)), rejected[r]);
   }
   status.rejected.emplace_back("sample_too_large",
-                               samples_too_large_.load(std::memory_order_relaxed));
+                               input_.samples_too_large.load(std::memory_order_relaxed));
   status.rejected.emplace_back("string_too_long",
-                               strings_too_long_.load(std::memory_order_relaxed));
+                               input_.strings_too_long.load(std::memory_order_relaxed));
   status.rejected.emplace_back("sample_unreadable",
-                               samples_unreadable_.load(std::memory_order_relaxed));
+                               input_.samples_unreadable.load(std::memory_order_relaxed));
   if (control_ != nullptr) {
     status.rejected.emplace_back("request_not_permitted", control_->not_permitted());
     status.rejected.emplace_back("request_rate_limited", control_->rate_limited());
@@ -658,6 +545,7 @@ nlohmann::json Daemon::status_json() {
   nlohmann::json sessions_ended = nlohmann::json::object();
   for (const auto& [name, value] : status.sessions_ended) sessions_ended[name] = value;
   return {{"uptime_s", status.uptime_s},
+          {"workers", config_.workers},
           {"models_loaded", status.models_loaded},
           {"model_errors", status.model_errors},
           {"agents", status.agents},

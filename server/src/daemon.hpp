@@ -19,9 +19,13 @@
 #include "config.hpp"
 #include "control_service.hpp"
 #include "dds_endpoints.hpp"
+#include "input_admission.hpp"
+#include "publication_sources.hpp"
 #include "systemd_notifier.hpp"
+#include "track_intake.hpp"
 #include "worker_pool.hpp"
 #include "worker_publisher.hpp"
+#include "worker_track_reader.hpp"
 
 namespace augur::server {
 
@@ -29,8 +33,10 @@ namespace augur::server {
 ///
 /// Threads: the main thread waits for signals synchronously (sigtimedwait; there are no
 /// asynchronous handlers) and publishes status; one ingest thread waits on a DDS waitset for
-/// tracks, observations, control requests and catalogue changes, and posts work to the
-/// worker pool; the workers score and publish estimates.
+/// observations, best-effort tracks, control requests and catalogue changes, and posts work to
+/// the worker pool; the workers read the reliable tracks themselves (each from a reader of its
+/// own, keeping its own agents' tracks), score, and publish estimates. With `workers` = 0 the
+/// ingest thread reads every input and scores it.
 ///
 /// @pre SIGTERM, SIGINT and SIGHUP are blocked in every thread (block_service_signals() before
 ///      any thread is started, DDS's included).
@@ -63,22 +69,9 @@ class Daemon {
   /// logs which one is stuck (once per stall) and returns false, so that no WATCHDOG=1 is sent
   /// and systemd restarts augurd.
   bool threads_progressing();
-  /// Where a sample came from, for fair eviction (Shard, "Limits"): without DDS Security the
-  /// publishing participant (FNV-1a of its GUID), with it the participant's authenticated
-  /// identity (FNV-1a of the GUID's first kIdentityPrefixBytes bytes), so that one identity's
-  /// participants are one source. Cached by writer handle; 0 when the writer is gone. The
-  /// ingest thread only.
-  std::uint64_t source_of(dds_entity_t reader, dds_instance_handle_t publication);
-  /// With DDS Security, Cyclone's authentication plugin (DDS Security 1.1, 9.3.3) sets the first
-  /// 6 bytes of a participant's GUID prefix to 0x80 | the first 47 bits of SHA-256 of its
-  /// identity certificate's subject name, and checks them against the certificate a remote
-  /// participant authenticates with ("c.pdata contains incorrect participant guid"). Cyclone
-  /// 0.10 exposes no other authenticated identity of a remote participant (docs/security.md).
-  static constexpr std::size_t kIdentityPrefixBytes = 6;
-  /// False (and counted as sample_too_large or string_too_long) for an input sample with more
-  /// than kMaxEntriesPerSample entries or an over-long frame_id: it is dropped whole.
-  bool admit_sample(std::uint32_t entries, const char* frame_id);
-  void take_tracks(dds_entity_t reader);
+  /// Takes every track sample `intake`'s reader holds and posts its tracks to their workers (or
+  /// scores them, inline).
+  void take_tracks(TrackIntake& intake);
   void take_observations(dds_entity_t reader);
   void refresh_best_effort_writers();
   void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
@@ -110,7 +103,13 @@ class Daemon {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<DaemonEndpoints> endpoints_;
   std::vector<std::unique_ptr<WorkerPublisher>> publishers_;  ///< one per shard, in shard order
+  /// The workers' own reliable track readers, one per worker thread (none with `workers` = 0).
+  std::vector<std::unique_ptr<WorkerTrackReader>> track_readers_;
   std::unique_ptr<WorkerPool> pool_;
+  /// The ingest thread's track readers: the reliable one with `workers` = 0 (else null), and
+  /// the best-effort one.
+  std::unique_ptr<TrackIntake> reliable_tracks_;
+  std::unique_ptr<TrackIntake> best_effort_tracks_;
   std::unique_ptr<ControlService> control_;
   dds_entity_t waitset_ = 0;
   dds_entity_t wakeup_ = 0;   // guard condition: catalogue changed or stop requested
@@ -120,20 +119,19 @@ class Daemon {
   registry::Snapshot latest_snapshot_;
   std::atomic<bool> catalog_changed_{false};
   std::atomic<bool> stop_{false};
-  std::atomic<std::uint64_t> tracks_received_{0};
-  std::atomic<std::uint64_t> observations_received_{0};
-  std::atomic<std::uint64_t> samples_too_large_{0};  // rejected whole at ingest
-  std::atomic<std::uint64_t> strings_too_long_{0};
-  std::atomic<std::uint64_t> samples_unreadable_{0};  // serialized tracks TrackFrameCdr rejected
+  InputCounters input_;  // every thread that takes input counts here
   /// Samples and requests dropped for their size, all kinds together.
   std::uint64_t oversized_inputs() const;
   std::uint64_t oversized_seen_ = 0;  // ingest thread: oversized_inputs() after the last trim
   std::thread ingest_;
   std::atomic<std::int64_t> ingest_heartbeat_ns_{0};  // steady clock, stamped each ingest round
   bool stall_reported_ = false;
-  std::unordered_map<dds_instance_handle_t, std::uint64_t> sources_;  // see source_of()
   bool secured_ = false;  // augurd's participant runs with DDS Security (set once, at start)
-  std::deque<PendingServiceCall> pending_service_calls_;  // ingest thread only
+  std::unique_ptr<PublicationSources> observation_sources_;  // the ingest thread's, observations
+  std::deque<PendingServiceCall> pending_service_calls_;     // ingest thread only
+  /// The fewest samples a worker's track reader holds, however many workers share the input
+  /// budget (dds::kInputReaderMaxSamples over all of them).
+  static constexpr std::size_t kMinWorkerReaderSamples = 16;
   /// How long a service call waits for its client's reply reader to match.
   static constexpr std::chrono::milliseconds kServiceReplyWait{1000};
   /// Calls held at most; beyond it the oldest is served at once (memory stays bounded).

@@ -44,6 +44,15 @@ std::uint32_t begin(std::uint64_t agent_id) {
   return slot;
 }
 
+std::uint32_t begin_taken(std::uint64_t agent_id, std::int64_t source_ns, std::int64_t woke_ns,
+                          std::int64_t taken_ns) {
+  const std::uint32_t slot = begin(agent_id);
+  set(slot, kSource, source_ns);
+  set(slot, kWoke, woke_ns);
+  set(slot, kTaken, taken_ns);
+  return slot;
+}
+
 void set(std::uint32_t slot, Stage stage, std::int64_t ns) {
   if (slot != 0) g_records[slot].ns[stage] = ns;
 }

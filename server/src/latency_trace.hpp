@@ -12,9 +12,9 @@ namespace augur::server::trace {
 enum Stage : int {
   kSource,     ///< the writer's dds_write (the sample's source timestamp)
   kDelivered,  ///< stored in augurd's reader (data-available listener on the receive thread)
-  kWoke,       ///< the ingest thread's waitset returned
+  kWoke,       ///< the waitset of the thread that takes it returned (ingest thread or worker)
   kTaken,      ///< dds_take returned the sample
-  kDequeued,   ///< the shard starts on it (a worker's queue hop; = taken + ε with --workers 0)
+  kDequeued,   ///< the shard starts on it (after a queue hop where the ingest thread took it)
   kEncoded,    ///< the encoder emitted the symbol (observations: = dequeued)
   kScored,     ///< every model has scored it
   kBuilt,      ///< the BehaviorEstimate is built (record and wire form)
@@ -30,6 +30,10 @@ bool enabled();
 /// Only samples that carry one track or one observation are traced, so each record is
 /// written by one worker.
 std::uint32_t begin(std::uint64_t agent_id);
+/// begin() with the times of a sample just taken: its source time, the taking thread's wake-up
+/// and the take.
+std::uint32_t begin_taken(std::uint64_t agent_id, std::int64_t source_ns, std::int64_t woke_ns,
+                          std::int64_t taken_ns);
 void set(std::uint32_t slot, Stage stage, std::int64_t ns);
 /// The record the calling thread is working on (a shard sets it before it handles a sample).
 void set_current(std::uint32_t slot);

@@ -1,4 +1,5 @@
-// estimate_array_system_test.cpp: likelihood arrays carry exactly the single estimates, per worker.
+// estimate_array_system_test.cpp: likelihood arrays carry exactly the single estimates, per worker;
+// each worker reads every frame with its own track reader and scores only its own agents.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -27,6 +28,7 @@ using nlohmann::json;
 constexpr std::uint32_t kBothDomain = 193;
 constexpr std::uint32_t kArrayOnlyDomain = 194;
 constexpr std::uint32_t kSplitDomain = 195;
+constexpr std::uint32_t kThreeWorkersDomain = 199;
 constexpr std::size_t kAgents = 8;
 constexpr std::uint64_t kFrames = 125;    // 12 legs of 10 frames and a few more
 constexpr std::uint64_t kLegFrames = 10;  // frames per straight leg
@@ -431,6 +433,62 @@ TEST(EstimateArraySystem, BadEstimateTopicsIsRefusedAtStart) {
   EXPECT_NE(from_flag.err.find("<command line>: /estimate_topics: must be \"single\""),
             std::string::npos)
       << from_flag.err;
+}
+
+// With three workers each reads every frame with a reader of its own and keeps its own agents'
+// tracks: every agent is scored exactly once per track (the single estimates are exactly those
+// the encoder predicts, each agent's from one writer, and all three workers score), each track
+// is counted once in tracks_received, and a rejected frame is counted once, not once per worker.
+TEST(EstimateArraySystem, EachOfThreeWorkersReadsEveryFrameAndScoresOnlyItsOwnAgents) {
+  constexpr std::size_t kFleet = 24;
+  constexpr std::uint64_t kFleetFrames = 4 * kLegFrames + 2;
+  TempDir models;
+  write_array_test_models(models);
+  std::vector<std::string> args = kEpisodeMode;
+  args.insert(args.end(), {"--workers", "3"});
+  Daemon daemon(kThreeWorkersDomain, models.path(), args);
+  TestBus bus(kThreeWorkersDomain);
+  EstimateTopicReaders readers(bus.participant());
+  bus.wait_for_daemon();
+  ASSERT_TRUE(eventually([&] { return readers.single_writers() == 3; }, 15s)) << daemon.log();
+  EXPECT_EQ(bus.stats().at("workers"), 3);
+
+  const std::size_t expected = drive_fleet(
+      bus, readers, [&] { return readers.singles.size(); }, daemon, kFleet, kFleetFrames);
+  ASSERT_GE(expected, 3 * kFleet);
+  ASSERT_EQ(readers.singles.size(), expected) << daemon.log();
+  std::map<std::uint64_t, std::set<dds_instance_handle_t>> writers_of_agent;
+  std::set<dds_instance_handle_t> writers;
+  for (const FromWriter& single : readers.singles) {
+    writers_of_agent[single.sample.at("agent_id").get<std::uint64_t>()].insert(single.writer);
+    writers.insert(single.writer);
+  }
+  EXPECT_EQ(writers_of_agent.size(), kFleet);
+  for (const auto& [agent, its_writers] : writers_of_agent) {
+    EXPECT_EQ(its_writers.size(), 1u) << "agent " << agent << " is scored by one worker";
+  }
+  EXPECT_EQ(writers.size(), 3u) << "the agents should be spread over the three workers";
+  EXPECT_EQ(bus.stats().at("tracks_received").get<std::uint64_t>(), kFleet * kFleetFrames);
+
+  // One frame above kMaxEntriesPerSample and one with an over-long frame id: every worker's
+  // reader gets each, and each is counted once.
+  std::vector<TestBus::TrackState> too_many(4097, TestBus::TrackState{1, 0, 0, 0, 0});
+  for (std::size_t i = 0; i < too_many.size(); ++i) too_many[i].agent_id = 10000 + i;
+  bus.publish_tracks_raw(too_many, 9000, 0);
+  bus.publish_tracks_raw({TestBus::TrackState{1, 0, 0, 0, 0}}, 9000, 0, std::string(300, 'f'));
+  json rejected;
+  EXPECT_TRUE(eventually(
+      [&] {
+        rejected = bus.stats().at("rejected");
+        return rejected.at("sample_too_large") == 1 && rejected.at("string_too_long") == 1;
+      },
+      10s))
+      << rejected.dump();
+  std::this_thread::sleep_for(300ms);  // a second count, if there were one, would show by now
+  rejected = bus.stats().at("rejected");
+  EXPECT_EQ(rejected.at("sample_too_large"), 1);
+  EXPECT_EQ(rejected.at("string_too_long"), 1);
+  EXPECT_EQ(bus.stats().at("tracks_received").get<std::uint64_t>(), kFleet * kFleetFrames);
 }
 
 }  // namespace estimate_arrays
