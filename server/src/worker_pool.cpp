@@ -195,6 +195,8 @@ void WorkerPool::run_with_input(Worker& worker, std::size_t index) {
     for (int i = 0; i < kMessagesPerRound && worker.queue->try_pop(message); ++i) {
       busy = true;
       if (!handle_queued(worker, index, message, now)) return;
+      now = std::chrono::steady_clock::now();
+      worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);  // progress
     }
     tracks.tracks.clear();
     tracks.frame_ids.clear();
@@ -205,6 +207,8 @@ void WorkerPool::run_with_input(Worker& worker, std::size_t index) {
         now = std::chrono::steady_clock::now();
         worker.shard->handle_tracks(tracks.tracks, now);
         worker.sink->flush();
+        now = std::chrono::steady_clock::now();
+        worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);
       }
     }
     if (now >= next_sweep) {
