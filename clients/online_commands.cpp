@@ -1,5 +1,6 @@
 // online_commands.cpp: `augur models|query|agents|reset|stats`, and registration of every online
 // command.
+#include <functional>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -69,19 +70,29 @@ void run_models(const OnlineOptions& options) {
   }
 }
 
-/// Sends one control request and returns its reply (exits on timeout).
-dds::ControlResult control(const OnlineOptions& options, const std::string& command,
-                           std::uint64_t agent_id) {
+/// Runs `exchange` with a control client matched to the daemon and returns its reply (exits
+/// when there was none within the timeout).
+dds::ControlResult control_exchange(
+    const OnlineOptions& options,
+    const std::function<std::optional<dds::ControlResult>(dds::ControlClient&)>& exchange) {
   dds::Participant participant(options.domain, options.dds_config);
   dds::ControlClient client(participant);
   client.wait_for_daemon(options.timeout());
-  const auto reply = client.request(command, agent_id, options.timeout());
+  const auto reply = exchange(client);
   if (!reply.has_value()) {
     std::cerr << "augur: no reply from augurd on domain " << options.domain << " within "
               << options.timeout_s << " s (is augurd running?)\n";
     exit_with(kExitFailure);
   }
   return *reply;
+}
+
+/// Sends one control request and returns its reply (exits on timeout).
+dds::ControlResult control(const OnlineOptions& options, const std::string& command,
+                           std::uint64_t agent_id) {
+  return control_exchange(options, [&](dds::ControlClient& client) {
+    return client.request(command, agent_id, options.timeout());
+  });
 }
 
 /// Prints an error reply and exits with the matching code.
@@ -130,7 +141,10 @@ void run_query(const OnlineOptions& options, std::uint64_t agent_id) {
 }
 
 void run_agents(const OnlineOptions& options) {
-  const auto reply = control(options, dds::kListAgents, 0);
+  // Every page of list_agents, as one list.
+  const auto reply = control_exchange(options, [&](dds::ControlClient& client) {
+    return dds::list_all_agents(client, options.timeout());
+  });
   fail_on_error(reply, options);
   const json payload = json::parse(reply.payload_json);
   if (options.json) {
@@ -208,7 +222,12 @@ void register_online_commands(CLI::App& app) {
   {
     auto options = std::make_shared<OnlineOptions>();
     CLI::App* command =
-        app.add_subcommand("agents", "List the agents augurd tracks.\n  augur agents --json");
+        app.add_subcommand("agents",
+                           "List the agents augurd tracks, in ascending id order (all of them: "
+                           "augurd answers\nlist_agents in pages of 64 KiB, and this asks for "
+                           "every page).\n  augur agents --json   # "
+                           "{\"agents\":[{\"agent_id\",\"encoders\":[{\"encoder\",\"episode\","
+                           "\"t\",\"most_likely\"}]},...]}");
     add_online_options(*command, *options);
     command->callback([options] { run_agents(*options); });
   }

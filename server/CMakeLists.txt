@@ -14,6 +14,7 @@ add_library(augur_server STATIC
   src/counters.cpp
   src/recognition_group.cpp
   src/spotter.cpp
+  src/agent_pages.cpp
   src/shard.cpp
   src/worker_pool.cpp
   src/worker_publisher.cpp

@@ -5,9 +5,11 @@
 
 #include <array>
 #include <cstdio>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <thread>
 
+#include "augur/core/json_numbers.hpp"
 #include "augur/dds/qos.hpp"
 #include "augur/dds/topics.hpp"
 
@@ -139,6 +141,31 @@ std::optional<ControlResult> ControlClient::request(const std::string& command,
     if (count > 0) dds_return_loan(reply_reader_, samples, count);
     if (result.has_value()) return result;
   }
+}
+
+std::optional<ControlResult> list_all_agents(ControlClient& client,
+                                             std::chrono::milliseconds timeout) {
+  nlohmann::json agents = nlohmann::json::array();
+  std::uint64_t cursor = 0;
+  while (true) {
+    std::optional<ControlResult> reply = client.request(kListAgents, cursor, timeout);
+    if (!reply.has_value() || reply->status_code != kReplyOk) return reply;
+    const auto bad_page = [&](const std::string& why) {
+      return ControlResult{
+          kReplyInternalError,
+          "augurd's list_agents reply from agent_id " + std::to_string(cursor) + " " + why, "{}"};
+    };
+    nlohmann::json page = nlohmann::json::parse(reply->payload_json, nullptr, false);
+    if (!page.is_object() || !page.contains("agents") || !page["agents"].is_array())
+      return bad_page("is not a page: " + reply->payload_json.substr(0, 200));
+    for (auto& agent : page["agents"]) agents.push_back(std::move(agent));
+    const auto next = page.find("next_agent_id");
+    if (next == page.end()) break;
+    if (!next->is_number_unsigned() || next->get<std::uint64_t>() <= cursor)
+      return bad_page("has next_agent_id " + next->dump() + ", not above the cursor");
+    cursor = next->get<std::uint64_t>();
+  }
+  return ControlResult{kReplyOk, "ok", dump_json({{"agents", std::move(agents)}})};
 }
 
 }  // namespace augur::dds

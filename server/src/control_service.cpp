@@ -7,6 +7,7 @@
 #include <iterator>
 #include <memory>
 
+#include "agent_pages.hpp"
 #include "augur/core/json_numbers.hpp"
 #include "augur/dds/input_limits.hpp"
 #include "dds_endpoints.hpp"
@@ -18,6 +19,29 @@ ControlService::ControlService(ReplySink& replies, WorkerPool& pool,
                                std::function<nlohmann::json()> stats)
     : replies_(replies), pool_(pool), snapshot_(std::move(snapshot)), stats_(std::move(stats)) {}
 
+std::size_t ControlService::cached_requests() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cache_.size();
+}
+
+std::size_t ControlService::cached_reply_bytes() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return cached_bytes_;
+}
+
+std::size_t ControlService::bytes_of(const Key& key, const Reply& reply) {
+  return key.first.size() + reply.message.size() + reply.payload.size();
+}
+
+void ControlService::evict_oldest() {
+  const auto it = cache_.find(order_.front());
+  if (it != cache_.end()) {
+    if (it->second.has_value()) cached_bytes_ -= bytes_of(it->first, *it->second);
+    cache_.erase(it);
+  }
+  order_.pop_front();
+}
+
 bool ControlService::admit(const Key& key) {
   std::optional<Reply> cached;
   {
@@ -26,10 +50,7 @@ bool ControlService::admit(const Key& key) {
     if (it == cache_.end()) {
       cache_.emplace(key, std::nullopt);
       order_.push_back(key);
-      while (order_.size() > kReplyCacheSize) {
-        cache_.erase(order_.front());
-        order_.pop_front();
-      }
+      while (order_.size() > kReplyCacheSize) evict_oldest();
       return true;
     }
     cached = it->second;
@@ -43,10 +64,15 @@ bool ControlService::admit(const Key& key) {
 
 void ControlService::reply(const Key& key, int status_code, const std::string& message,
                            const nlohmann::json& payload) {
-  Reply stored{status_code, message, dump_json(payload)};
+  reply_serialized(key, status_code, message, dump_json(payload));
+}
+
+void ControlService::reply_serialized(const Key& key, int status_code, const std::string& message,
+                                      std::string payload_json) {
+  Reply stored{status_code, message, std::move(payload_json)};
   // Cyclone refuses to write a sample above augurd's sample limit (dds::kMaxSampleBytes, in
-  // both directions): say so instead of leaving the client to time out. Only list_agents with
-  // some 10,000 agent-encoders gets there.
+  // both directions): say so instead of leaving the client to time out. No reply gets there
+  // now that list_agents is paged, unless one agent's encoders alone took that much.
   constexpr std::size_t kReplyOverhead = 1024;  // the reply's other fields and CDR framing
   if (stored.payload.size() + key.first.size() + kReplyOverhead > dds::kMaxSampleBytes) {
     stored = Reply{dds::kReplyInternalError,
@@ -59,7 +85,13 @@ void ControlService::reply(const Key& key, int status_code, const std::string& m
   {
     std::lock_guard<std::mutex> lock(mutex_);
     const auto it = cache_.find(key);
-    if (it != cache_.end()) it->second = stored;
+    if (it != cache_.end()) {
+      if (it->second.has_value()) cached_bytes_ -= bytes_of(key, *it->second);
+      it->second = stored;
+      cached_bytes_ += bytes_of(key, stored);
+      // The oldest go first; never this one (a reply is far smaller than the bound).
+      while (cached_bytes_ > kReplyCacheBytes && order_.front() != key) evict_oldest();
+    }
   }
   replies_.publish_reply(key.first, key.second, stored.status_code, stored.message, stored.payload);
 }
@@ -159,23 +191,28 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
                  }
                }});
   } else if (command == dds::kListAgents) {
+    // One page from the cursor agent_id: every shard hands in what of it could be its own,
+    // and the last to answer merges the parts and cuts the page.
     struct Gather {
       std::mutex mutex;
-      nlohmann::json agents = nlohmann::json::array();
+      std::vector<AgentsPart> parts;
       std::size_t remaining;
     };
     auto gather = std::make_shared<Gather>();
     gather->remaining = pool_.size();
     for (std::size_t worker = 0; worker < pool_.size(); ++worker) {
-      pool_.post(worker, ShardTask{[this, key, gather](Shard& shard) {
-                   const nlohmann::json part = shard.list_agents();
+      pool_.post(worker, ShardTask{[this, key, gather, agent_id](Shard& shard) {
+                   AgentsPart part = shard.list_agents(agent_id);
+                   std::vector<AgentsPart> parts;
                    bool last = false;
                    {
                      std::lock_guard<std::mutex> lock(gather->mutex);
-                     for (const auto& agent : part) gather->agents.push_back(agent);
+                     gather->parts.push_back(std::move(part));
                      last = --gather->remaining == 0;
+                     if (last) parts = std::move(gather->parts);
                    }
-                   if (last) reply(key, dds::kReplyOk, "ok", {{"agents", gather->agents}});
+                   if (last)
+                     reply_serialized(key, dds::kReplyOk, "ok", agents_page(std::move(parts)));
                  }});
     }
   } else {

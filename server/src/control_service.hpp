@@ -30,7 +30,11 @@ namespace augur::server {
 /// Exactly-once: requests are keyed by (client_id, sequence_number). A repeat of a request
 /// already answered gets the cached reply again without being executed twice (a client
 /// retries when its reply reader had not matched yet); a repeat of one still being executed is
-/// ignored. The cache keeps the last kReplyCacheSize requests.
+/// ignored. The cache keeps the last kReplyCacheSize requests, and replies of at most
+/// kReplyCacheBytes together (the oldest go first).
+///
+/// list_agents is paged (docs/protocol.md): agent_id is the cursor, and each shard hands in only
+/// its smallest agents from there that could be in the page (agent_pages.hpp).
 ///
 /// Permissions: a state-changing command (reset_agent) is executed only when it arrived on
 /// rt/augur/control/admin_request, which DDS Security lets only the admin role write
@@ -49,6 +53,8 @@ namespace augur::server {
 class ControlService {
  public:
   static constexpr std::size_t kReplyCacheSize = 1024;
+  /// What the cached replies may hold together: their client ids, messages and payloads.
+  static constexpr std::size_t kReplyCacheBytes = std::size_t{32} << 20;
   static constexpr double kClientRate = 200.0;
   static constexpr double kClientBurst = 400.0;
   static constexpr double kTotalRate = 2000.0;
@@ -73,6 +79,9 @@ class ControlService {
   std::uint64_t too_large() const { return too_large_.load(std::memory_order_relaxed); }
   /// Every request handed to handle(), dropped ones included.
   std::uint64_t received() const { return received_.load(std::memory_order_relaxed); }
+  /// The requests in the reply cache (answered or in flight), and the bytes of their replies.
+  std::size_t cached_requests() const;
+  std::size_t cached_reply_bytes() const;
 
  private:
   using Key = std::pair<std::string, std::uint64_t>;
@@ -91,8 +100,15 @@ class ControlService {
     std::string message;
     std::string payload;
   };
+  /// What a cached reply counts against kReplyCacheBytes.
+  static std::size_t bytes_of(const Key& key, const Reply& reply);
   void reply(const Key& key, int status_code, const std::string& message,
              const nlohmann::json& payload);
+  /// The same with the payload already serialized.
+  void reply_serialized(const Key& key, int status_code, const std::string& message,
+                        std::string payload_json);
+  /// Drops the oldest request from the cache (mutex_ held).
+  void evict_oldest();
   /// Inserts `key` as in flight; false when it was seen before (the cached reply is resent).
   bool admit(const Key& key);
   /// Replies kReplyNotPermitted (and counts it) when `command` changes state and `channel` is
@@ -103,9 +119,10 @@ class ControlService {
   WorkerPool& pool_;
   std::function<registry::Snapshot()> snapshot_;
   std::function<nlohmann::json()> stats_;
-  std::mutex mutex_;  // control path only: the cache is touched by ingest and worker threads
+  mutable std::mutex mutex_;  // control path only: the cache is touched by ingest and workers
   std::map<Key, std::optional<Reply>> cache_;
   std::deque<Key> order_;
+  std::size_t cached_bytes_ = 0;  // bytes_of every reply in cache_
   std::atomic<std::uint64_t> not_permitted_{0};
   std::atomic<std::uint64_t> rate_limited_{0};
   std::atomic<std::uint64_t> too_large_{0};

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "augur/core/json_numbers.hpp"
 #include "estimate_message.hpp"
 #include "latency_trace.hpp"
 
@@ -335,12 +336,14 @@ std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
   return nlohmann::json{{"agent_id", agent_id}, {"episodes", episodes}};
 }
 
-nlohmann::json Shard::list_agents() const {
-  nlohmann::json agents = nlohmann::json::array();
-  // Most recently seen first.
+AgentsPart Shard::list_agents(std::uint64_t from_agent_id) const {
+  std::vector<std::uint64_t> agent_ids;
+  agent_ids.reserve(agents_.size());
   for (AgentSlot slot = agents_.most_recent(); slot != agents_.kNone; slot = agents_.older(slot)) {
-    const Agent& agent = agents_.value(slot);
-    const std::uint64_t agent_id = agents_.id(slot);
+    agent_ids.push_back(agents_.id(slot));
+  }
+  return agents_part(std::move(agent_ids), from_agent_id, [this](std::uint64_t agent_id) {
+    const Agent& agent = agents_.value(agents_.find(agent_id));
     nlohmann::json encoders = nlohmann::json::array();
     for (const auto& group : agent.groups) {
       encoders.push_back(
@@ -349,9 +352,8 @@ nlohmann::json Shard::list_agents() const {
            {"t", group.length()},
            {"most_likely", group.latest() != nullptr ? group.latest()->most_likely : ""}});
     }
-    agents.push_back({{"agent_id", agent_id}, {"encoders", encoders}});
-  }
-  return agents;
+    return dump_json({{"agent_id", agent_id}, {"encoders", encoders}});
+  });
 }
 
 }  // namespace augur::server

@@ -11,6 +11,7 @@
 #include <variant>
 #include <vector>
 
+#include "agent_pages.hpp"
 #include "agent_table.hpp"
 #include "augur/registry/registry.hpp"
 #include "config.hpp"
@@ -112,8 +113,10 @@ class Shard {
   /// Restarts the agent's recognisers; returns the new episode per encoder, or nothing when
   /// the agent is unknown.
   std::optional<nlohmann::json> reset_agent(std::uint64_t agent_id);
-  /// One summary object per agent: id, episode and t per encoder, most likely behavior.
-  nlohmann::json list_agents() const;
+  /// This shard's share of the list_agents page that starts at `from_agent_id`: its agents with
+  /// ids from there on, smallest first, as many as could be in the page (agent_pages.hpp). One
+  /// summary object per agent: id, episode and t per encoder, most likely behavior.
+  AgentsPart list_agents(std::uint64_t from_agent_id) const;
 
  private:
   struct ChannelState {

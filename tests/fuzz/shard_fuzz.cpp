@@ -95,7 +95,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       server::ShardMessage task = server::ShardTask{[agent](server::Shard& s) {
         const auto episodes = s.reset_agent(agent);
         if (episodes.has_value()) augur::fuzz::require(episodes->is_object(), "reset_agent returns episodes");
-        augur::fuzz::require(s.list_agents().size() == s.num_agents(), "list_agents lists every agent");
+        augur::fuzz::require(s.list_agents(0).agents.size() == s.num_agents(), "list_agents lists every agent");
       }};
       shard.handle(task, now);
     } else {

@@ -1,7 +1,10 @@
-"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144 and 145, used
-by no other test): the catalogue, agents, query, reset, stats, watch() and publish_tracks().
+"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145 and 189,
+used by no other test): the catalogue, agents, query, reset, stats, watch() and publish_tracks(),
+and agents() of more agents than one reply of augurd can hold.
 Expected values follow from the tracks sent (a square: one +90° corner, symbol 3, per leg) and
 the model written here, scored by the plain forward recursion in NumPy."""
+import contextlib
+import json
 import math
 import os
 import signal
@@ -15,6 +18,7 @@ import augur
 
 DOMAIN = 144
 DOMAIN_WITHOUT_DAEMON = 145
+DOMAIN_MANY_AGENTS = 189
 AGENT = 77
 
 
@@ -35,22 +39,31 @@ def square_model(tmp_path):
     return models, (pi, A, B)
 
 
+@contextlib.contextmanager
+def running_augurd(augurd_path, models, domain, log_path, extra_args=()):
+    """augurd on `domain` while in the block; then SIGTERM (SIGKILL after 10 s)."""
+    log = open(log_path, "w")
+    process = subprocess.Popen([augurd_path, "--models", str(models), "--domain", str(domain),
+                                *extra_args], stdout=log, stderr=subprocess.STDOUT)
+    try:
+        yield process
+    finally:
+        process.send_signal(signal.SIGTERM)
+        try:
+            process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+        log.close()
+
+
 @pytest.fixture
 def daemon(square_model, augurd_path, tmp_path):
     models, parameters = square_model
-    log = open(tmp_path / "augurd.log", "w")
     # The episodes mode: one recogniser per agent, so the estimates are the prefixes 1..t.
-    process = subprocess.Popen([augurd_path, "--models", str(models), "--domain", str(DOMAIN),
-                                "--recognition", "episodes"],
-                               stdout=log, stderr=subprocess.STDOUT)
-    yield parameters
-    process.send_signal(signal.SIGTERM)
-    try:
-        process.wait(timeout=10)
-    except subprocess.TimeoutExpired:
-        process.kill()
-        process.wait()
-    log.close()
+    with running_augurd(augurd_path, models, DOMAIN, tmp_path / "augurd.log",
+                        ["--recognition", "episodes"]):
+        yield parameters
 
 
 def forward_log_likelihood(pi, A, B, symbols):
@@ -145,3 +158,40 @@ def test_no_daemon_is_a_timeout():
     with pytest.raises(ValueError):
         client.stats()  # closed
     assert list(watch) == []  # its participant is gone: the iterator ends
+
+
+@pytest.fixture
+def six_encoder_daemon(augurd_path, tmp_path):
+    """augurd with six heading-change models of six encoders (their min_speed differs): every
+    agent that sends tracks has six entries in list_agents."""
+    rng = np.random.default_rng(61)
+    models = tmp_path / "six_models"
+    models.mkdir()
+    for i in range(6):
+        pi, A, B = random_rows(rng, 1, 2)[0], random_rows(rng, 2, 2), random_rows(rng, 2, 12)
+        encoder = {"name": "heading_change", "min_speed": 0.05 + 0.01 * i}
+        augur.BehaviorModel(f"model_{i}", augur.HMM(pi, A, B), encoder, expected_length=20.0,
+                            threshold=0.5).save(str(models / f"model_{i}.json"))
+    with running_augurd(augurd_path, models, DOMAIN_MANY_AGENTS, tmp_path / "augurd-many.log",
+                        ["--max-agents", "8000"]):
+        yield
+
+
+def test_agents_follows_every_page(six_encoder_daemon):
+    # 3,000 agents of six encoders: some 1.2 MB of JSON, more than augurd's 1 MiB sample limit
+    # (one reply of every agent was refused with status 4), in pages of 64 KiB.
+    agent_ids = sorted({5 + i * 7919 % 1000003 for i in range(3000)})
+    rows = [(100.0 + 0.1 * frame, agent, 0.05 * frame, float(k), 0.5, 0.0)
+            for frame in range(2) for k, agent in enumerate(agent_ids)]
+    with augur.Client(domain=DOMAIN_MANY_AGENTS, timeout=15) as client:
+        assert len(client.models()["models"]) == 6
+        assert client.publish_tracks(np.array(rows), subscribers=2, wait=10) == \
+            {"published": 2, "tracks": 6000}
+        deadline = time.monotonic() + 30
+        while client.stats()["agents"] < len(agent_ids) and time.monotonic() < deadline:
+            time.sleep(0.2)
+        agents = client.agents()
+        assert [agent["agent_id"] for agent in agents] == agent_ids
+        assert all(len(agent["encoders"]) == 6 for agent in agents)
+        assert len(json.dumps(agents)) > 1 << 20
+        assert client.stats()["agents_evicted"] == 0

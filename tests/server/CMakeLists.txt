@@ -1,7 +1,7 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
-# on loopback (each test its own domain id, 60-99, 100-129 and 193-194 for the estimate arrays,
-# claimed machine-wide for the test's life so that two test runs side by side never share one:
-# system_support.hpp, claim_domain);
+# on loopback (each test its own domain id, 60-99, 100-129, 193-194 for the estimate arrays and
+# 179 for list_agents's pages, claimed machine-wide for the test's life so that two test runs side
+# by side never share one: system_support.hpp, claim_domain);
 # unit tests cover the config and the contract files.
 include(GoogleTest)
 # Every test here carries the "server" label; a list in gtest_discover_tests PROPERTIES would be
@@ -9,8 +9,10 @@ include(GoogleTest)
 set_property(DIRECTORY APPEND PROPERTY LABELS server)
 
 add_executable(augur_server_unit_test
+  agent_pages_test.cpp
   agent_table_test.cpp
   config_test.cpp
+  control_service_test.cpp
   ros2_msgs_match_idl_test.cpp
   spotter_test.cpp
   track_frame_cdr_test.cpp
@@ -41,7 +43,8 @@ if(TARGET augur)
     cli_streams_system_test.cpp
     ros2_qos_system_test.cpp
     ros2_service_system_test.cpp
-    estimate_array_system_test.cpp)
+    estimate_array_system_test.cpp
+    agent_pages_system_test.cpp)
   target_link_libraries(augur_server_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   target_compile_definitions(augur_server_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"

@@ -7,6 +7,7 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -212,6 +213,22 @@ class Client {
   }
 
   json control(const char* command, std::uint64_t agent_id) {
+    return control_exchange([&](dds::ControlClient& client) {
+      return client.request(command, agent_id, milliseconds(timeout_s_));
+    });
+  }
+
+  /// Every agent, from every page of list_agents.
+  json agents() {
+    return control_exchange([&](dds::ControlClient& client) {
+      return dds::list_all_agents(client, milliseconds(timeout_s_));
+    });
+  }
+
+  /// Runs `exchange` on this client's control client (made and matched on first use) and
+  /// returns the reply's payload; raises TimeoutError without one, ControlError on an error.
+  json control_exchange(
+      const std::function<std::optional<dds::ControlResult>(dds::ControlClient&)>& exchange) {
     const dds::Participant& bus = participant();
     std::optional<dds::ControlResult> reply;
     {
@@ -221,7 +238,7 @@ class Client {
         control_ = std::make_unique<dds::ControlClient>(bus);
         control_->wait_for_daemon(milliseconds(timeout_s_));
       }
-      reply = control_->request(command, agent_id, milliseconds(timeout_s_));
+      reply = exchange(*control_);
     }
     if (!reply.has_value()) {
       raise_timeout("no reply from augurd on domain " + std::to_string(bus.domain_id()) +
@@ -400,12 +417,10 @@ void register_client(py::module_& module) {
           "'kind', 'status', 'error', ...}], 'header'}, the latest one seen. Raises TimeoutError\n"
           "when none arrives (also how one waits for augurd to start).")
       .def(
-          "agents",
-          [](Client& self) {
-            return json_to_python(self.control(dds::kListAgents, 0).at("agents"));
-          },
+          "agents", [](Client& self) { return json_to_python(self.agents().at("agents")); },
           "The agents augurd tracks: a list of {'agent_id', 'encoders': [{'encoder', 'episode',\n"
-          "'t', 'most_likely'}]}.")
+          "'t', 'most_likely'}]}, every one in ascending id order (augurd answers in pages; this\n"
+          "asks for each).")
       .def(
           "query",
           [](Client& self, std::uint64_t agent_id, bool every_encoder) {

@@ -76,4 +76,13 @@ class ControlClient {
 /// A client id unique to this process: "<host>/<pid>/<random hex>".
 std::string make_client_id();
 
+/// Every agent augurd tracks, however many: list_agents page by page (agent_id is the cursor,
+/// each reply's next_agent_id the next page's; docs/protocol.md) until a reply has none.
+/// Returns them as one reply: payload_json {"agents": [...]}, in ascending id order. An error
+/// reply to any page is returned as it came; a reply that is not a page, or whose
+/// next_agent_id is not above the cursor it answered, gives kReplyInternalError instead of
+/// asking forever. Nothing when a page gets no reply within `timeout`.
+std::optional<ControlResult> list_all_agents(ControlClient& client,
+                                             std::chrono::milliseconds timeout);
+
 }  // namespace augur::dds
