@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "augur/core/json_numbers.hpp"
 #include "estimate_message.hpp"
 #include "latency_trace.hpp"
 
@@ -29,7 +30,8 @@ Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink&
 
 void Shard::handle(ShardMessage& message, SteadyTime now) {
   if (auto* batch = std::get_if<TrackBatch>(&message)) {
-    for (const auto& track : batch->tracks) handle_track(track, now);
+    handle_tracks(batch->tracks, now);
+    return;
   } else if (auto* observations = std::get_if<std::vector<ObservationInput>>(&message)) {
     for (const auto& observation : *observations) handle_observation(observation, now);
   } else if (auto* update = std::get_if<CatalogUpdate>(&message)) {
@@ -37,6 +39,11 @@ void Shard::handle(ShardMessage& message, SteadyTime now) {
   } else if (auto* task = std::get_if<ShardTask>(&message)) {
     task->run(*this);
   }
+  counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
+}
+
+void Shard::handle_tracks(const std::vector<TrackInput>& tracks, SteadyTime now) {
+  for (const auto& track : tracks) handle_track(track, now);
   counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
 }
 
@@ -329,12 +336,14 @@ std::optional<nlohmann::json> Shard::reset_agent(std::uint64_t agent_id) {
   return nlohmann::json{{"agent_id", agent_id}, {"episodes", episodes}};
 }
 
-nlohmann::json Shard::list_agents() const {
-  nlohmann::json agents = nlohmann::json::array();
-  // Most recently seen first.
+AgentsPart Shard::list_agents(std::uint64_t from_agent_id) const {
+  std::vector<std::uint64_t> agent_ids;
+  agent_ids.reserve(agents_.size());
   for (AgentSlot slot = agents_.most_recent(); slot != agents_.kNone; slot = agents_.older(slot)) {
-    const Agent& agent = agents_.value(slot);
-    const std::uint64_t agent_id = agents_.id(slot);
+    agent_ids.push_back(agents_.id(slot));
+  }
+  return agents_part(std::move(agent_ids), from_agent_id, [this](std::uint64_t agent_id) {
+    const Agent& agent = agents_.value(agents_.find(agent_id));
     nlohmann::json encoders = nlohmann::json::array();
     for (const auto& group : agent.groups) {
       encoders.push_back(
@@ -343,9 +352,8 @@ nlohmann::json Shard::list_agents() const {
            {"t", group.length()},
            {"most_likely", group.latest() != nullptr ? group.latest()->most_likely : ""}});
     }
-    agents.push_back({{"agent_id", agent_id}, {"encoders", encoders}});
-  }
-  return agents;
+    return dump_json({{"agent_id", agent_id}, {"encoders", encoders}});
+  });
 }
 
 }  // namespace augur::server
