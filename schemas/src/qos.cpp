@@ -26,9 +26,10 @@ Qos input_stream_qos() {
   dds_qset_resource_limits(qos.get(), 4096, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   return qos;
 }
-Qos input_reader_qos(std::int32_t max_samples) {
+Qos input_reader_qos() {
   Qos qos = input_stream_qos();
-  dds_qset_resource_limits(qos.get(), max_samples, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
+  dds_qset_resource_limits(qos.get(), kInputReaderMaxSamples, DDS_LENGTH_UNLIMITED,
+                           DDS_LENGTH_UNLIMITED);
   return qos;
 }
 Qos estimate_writer_qos() {

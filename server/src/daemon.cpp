@@ -149,8 +149,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   // augurd flushes after its writes (DaemonEndpoints at once, WorkerPublisher per message).
   // Before any writer exists, so that all of them get it.
   if (config_.write_batch) dds_write_set_batch(true);
-  const bool workers_read_tracks = config_.workers > 0;
-  endpoints_ = std::make_unique<DaemonEndpoints>(*participant_, !workers_read_tracks);
+  endpoints_ = std::make_unique<DaemonEndpoints>(*participant_);
   secured_ = participant_is_secured(participant_->handle());
   observation_sources_ = std::make_unique<PublicationSources>(secured_);
   if (!config_.latency_trace.empty()) enable_latency_trace();
@@ -162,26 +161,12 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_, estimate_topics));
     sinks.push_back(publishers_.back().get());
   }
-  // Each worker thread reads the reliable tracks itself, from a reader of its own; the readers
-  // share the input budget of one (docs/operations.md).
-  std::vector<WorkerInput*> inputs;
-  if (workers_read_tracks) {
-    const auto workers = static_cast<std::size_t>(config_.workers);
-    const auto depth = static_cast<std::int32_t>(
-        std::max<std::size_t>(kMinWorkerReaderSamples, dds::kInputReaderMaxSamples / workers));
-    for (std::size_t i = 0; i < workers; ++i) {
-      track_readers_.push_back(
-          std::make_unique<WorkerTrackReader>(*participant_, i, workers, depth, secured_, input_));
-      inputs.push_back(track_readers_.back().get());
-    }
-  } else {
-    reliable_tracks_ = std::make_unique<TrackIntake>(endpoints_->tracks_reader(), secured_, input_,
-                                                     1, std::nullopt, true);
-  }
-  best_effort_tracks_ =
-      std::make_unique<TrackIntake>(endpoints_->best_effort_tracks().reader(), secured_, input_,
-                                    sinks.size(), std::nullopt, true);
-  pool_ = std::make_unique<WorkerPool>(config_, sinks, WorkerPool::kQueueBudgetBytes, inputs);
+  // The ingest thread reads every track sample once and hands each worker its agents' tracks.
+  reliable_tracks_ =
+      std::make_unique<TrackIntake>(endpoints_->tracks_reader(), secured_, input_, sinks.size());
+  best_effort_tracks_ = std::make_unique<TrackIntake>(endpoints_->best_effort_tracks().reader(),
+                                                      secured_, input_, sinks.size());
+  pool_ = std::make_unique<WorkerPool>(config_, sinks);
   control_ = std::make_unique<ControlService>(
       *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
 
@@ -194,7 +179,6 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
         endpoints_->request_reader(), endpoints_->service_request_reader(),
         endpoints_->admin_request_reader(), endpoints_->best_effort_tracks().reader(),
         endpoints_->best_effort_observations().reader()}) {
-    if (reader == 0) continue;  // no reliable track reader when the workers read tracks
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset_, condition, reader),
@@ -225,10 +209,7 @@ void Daemon::enable_latency_trace() {
   // Cyclone's receive thread); the ingest thread still takes it through its waitset.
   dds_listener_t* listener = dds_create_listener(nullptr);
   dds_lset_data_available(listener, &on_data_available);
-  // Every worker's reader receives each sample at the same moment: one of them notes it.
-  dds_set_listener(
-      track_readers_.empty() ? endpoints_->tracks_reader() : track_readers_.front()->reader(),
-      listener);
+  dds_set_listener(endpoints_->tracks_reader(), listener);
   dds_set_listener(endpoints_->observations_reader(), listener);
   dds_delete_listener(listener);
 }
@@ -241,7 +222,6 @@ Daemon::~Daemon() {
   if (registry_ != nullptr) registry_->stop();
   control_.reset();
   pool_.reset();
-  track_readers_.clear();
   publishers_.clear();
   endpoints_.reset();
   participant_.reset();  // deletes every DDS entity
@@ -272,7 +252,7 @@ void Daemon::refresh_best_effort_writers() {
 void Daemon::take_tracks(TrackIntake& intake) {
   std::vector<TrackBatch> per_worker(pool_->size());
   while (!stop_) {
-    const int taken = intake.take_routed(woke_ns_, per_worker);
+    const int taken = intake.take(woke_ns_, per_worker);
     for (std::size_t worker = 0; worker < per_worker.size(); ++worker) {
       if (per_worker[worker].tracks.empty()) continue;
       pool_->post(worker, std::move(per_worker[worker]));
@@ -434,9 +414,7 @@ void Daemon::ingest_loop() {
     }
     // Only the readers whose read conditions fired hold samples (the conditions stay triggered
     // while any sample is there, so none is missed).
-    if (reliable_tracks_ != nullptr && triggered.has(reliable_tracks_->reader())) {
-      take_tracks(*reliable_tracks_);
-    }
+    if (triggered.has(reliable_tracks_->reader())) take_tracks(*reliable_tracks_);
     if (triggered.has(best_effort_tracks_->reader())) take_tracks(*best_effort_tracks_);
     for (dds_entity_t reader :
          {endpoints_->observations_reader(), endpoints_->best_effort_observations().reader()}) {

@@ -25,7 +25,6 @@
 #include "track_intake.hpp"
 #include "worker_pool.hpp"
 #include "worker_publisher.hpp"
-#include "worker_track_reader.hpp"
 
 namespace augur::server {
 
@@ -33,10 +32,10 @@ namespace augur::server {
 ///
 /// Threads: the main thread waits for signals synchronously (sigtimedwait; there are no
 /// asynchronous handlers) and publishes status; one ingest thread waits on a DDS waitset for
-/// observations, best-effort tracks, control requests and catalogue changes, and posts work to
-/// the worker pool; the workers read the reliable tracks themselves (each from a reader of its
-/// own, keeping its own agents' tracks), score, and publish estimates. With `workers` = 0 the
-/// ingest thread reads every input and scores it.
+/// tracks, observations, control requests and catalogue changes, and posts each worker its
+/// agents' input; the workers score and publish estimates. With `workers` = 0 the ingest thread
+/// scores the input itself. (One reader per worker was measured and dropped: Cyclone DDS 0.10.2
+/// can deliver a sample twice to one of several readers of a writer, docs/protocol.md.)
 ///
 /// @pre SIGTERM, SIGINT and SIGHUP are blocked in every thread (block_service_signals() before
 ///      any thread is started, DDS's included).
@@ -103,11 +102,8 @@ class Daemon {
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<DaemonEndpoints> endpoints_;
   std::vector<std::unique_ptr<WorkerPublisher>> publishers_;  ///< one per shard, in shard order
-  /// The workers' own reliable track readers, one per worker thread (none with `workers` = 0).
-  std::vector<std::unique_ptr<WorkerTrackReader>> track_readers_;
   std::unique_ptr<WorkerPool> pool_;
-  /// The ingest thread's track readers: the reliable one with `workers` = 0 (else null), and
-  /// the best-effort one.
+  /// The ingest thread's track readers: the reliable one and the best-effort one.
   std::unique_ptr<TrackIntake> reliable_tracks_;
   std::unique_ptr<TrackIntake> best_effort_tracks_;
   std::unique_ptr<ControlService> control_;
@@ -129,9 +125,6 @@ class Daemon {
   bool secured_ = false;  // augurd's participant runs with DDS Security (set once, at start)
   std::unique_ptr<PublicationSources> observation_sources_;  // the ingest thread's, observations
   std::deque<PendingServiceCall> pending_service_calls_;     // ingest thread only
-  /// The fewest samples a worker's track reader holds, however many workers share the input
-  /// budget (dds::kInputReaderMaxSamples over all of them).
-  static constexpr std::size_t kMinWorkerReaderSamples = 16;
   /// How long a service call waits for its client's reply reader to match.
   static constexpr std::chrono::milliseconds kServiceReplyWait{1000};
   /// Calls held at most; beyond it the oldest is served at once (memory stays bounded).

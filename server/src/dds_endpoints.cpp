@@ -137,7 +137,7 @@ dds_entity_t make_admin_request_reader(const dds::Participant& participant, cons
 
 }  // namespace
 
-DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant, bool with_tracks_reader) {
+DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
   const dds_entity_t p = participant.handle();
   const auto tracks = participant.topic(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic);
   const auto observations =
@@ -152,10 +152,8 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant, bool with_
   const dds::Qos input = dds::input_reader_qos();
   const dds::Qos latest = dds::latest_state_qos();
   const dds::Qos control = dds::control_qos();
-  if (with_tracks_reader) {
-    tracks_reader_ =
-        dds::check(dds_create_reader(p, tracks, input.get(), nullptr), "dds_create_reader(tracks)");
-  }
+  tracks_reader_ =
+      dds::check(dds_create_reader(p, tracks, input.get(), nullptr), "dds_create_reader(tracks)");
   observations_reader_ = dds::check(dds_create_reader(p, observations, input.get(), nullptr),
                                     "dds_create_reader(observations)");
   best_effort_tracks_ = std::make_unique<dds::BestEffortInput>(

@@ -40,19 +40,15 @@ struct StatusRecord {
 
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and
 /// control requests (tracks and observations each twice: a reliable reader for reliable
-/// writers, which for tracks is the workers' own when there are worker threads, and a filtered
-/// best-effort one for best-effort writers, see dds::BestEffortInput);
+/// writers and a filtered best-effort one for best-effort writers, see dds::BestEffortInput);
 /// writers of the catalogue, status and control replies. The workers publish estimates and
 /// detections through writers of their own (WorkerPublisher). Every write here is flushed at
 /// once, so these topics are sent without delay also when Internal/WriteBatch is on.
 class DaemonEndpoints : public ReplySink {
  public:
-  /// Without `with_tracks_reader` there is no reliable track reader here: the workers own one
-  /// each (WorkerTrackReader).
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
-  DaemonEndpoints(const dds::Participant& participant, bool with_tracks_reader);
+  explicit DaemonEndpoints(const dds::Participant& participant);
 
-  /// The reliable track reader; 0 when the workers read tracks themselves.
   dds_entity_t tracks_reader() const { return tracks_reader_; }
   dds_entity_t observations_reader() const { return observations_reader_; }
   dds_entity_t request_reader() const { return request_reader_; }

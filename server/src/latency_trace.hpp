@@ -12,9 +12,9 @@ namespace augur::server::trace {
 enum Stage : int {
   kSource,     ///< the writer's dds_write (the sample's source timestamp)
   kDelivered,  ///< stored in augurd's reader (data-available listener on the receive thread)
-  kWoke,       ///< the waitset of the thread that takes it returned (ingest thread or worker)
+  kWoke,       ///< the ingest thread's waitset returned
   kTaken,      ///< dds_take returned the sample
-  kDequeued,   ///< the shard starts on it (after a queue hop where the ingest thread took it)
+  kDequeued,   ///< the shard starts on it (a worker's queue hop; = taken + ε with --workers 0)
   kEncoded,    ///< the encoder emitted the symbol (observations: = dequeued)
   kScored,     ///< every model has scored it
   kBuilt,      ///< the BehaviorEstimate is built (record and wire form)

@@ -30,8 +30,7 @@ Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink&
 
 void Shard::handle(ShardMessage& message, SteadyTime now) {
   if (auto* batch = std::get_if<TrackBatch>(&message)) {
-    handle_tracks(batch->tracks, now);
-    return;
+    for (const auto& track : batch->tracks) handle_track(track, now);
   } else if (auto* observations = std::get_if<std::vector<ObservationInput>>(&message)) {
     for (const auto& observation : *observations) handle_observation(observation, now);
   } else if (auto* update = std::get_if<CatalogUpdate>(&message)) {
@@ -39,11 +38,6 @@ void Shard::handle(ShardMessage& message, SteadyTime now) {
   } else if (auto* task = std::get_if<ShardTask>(&message)) {
     task->run(*this);
   }
-  counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
-}
-
-void Shard::handle_tracks(const std::vector<TrackInput>& tracks, SteadyTime now) {
-  for (const auto& track : tracks) handle_track(track, now);
   counters_.agents.store(static_cast<std::uint32_t>(agents_.size()), std::memory_order_relaxed);
 }
 

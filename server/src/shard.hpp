@@ -101,8 +101,6 @@ class Shard {
 
   /// Handles one message; `now` is the wall-clock time of receipt (for idle timeouts and LRU).
   void handle(ShardMessage& message, SteadyTime now);
-  /// Handles tracks (what handle() does with a TrackBatch), in order.
-  void handle_tracks(const std::vector<TrackInput>& tracks, SteadyTime now);
   /// Drops agents idle for longer than idle_timeout_s.
   void expire_idle(SteadyTime now);
 

@@ -54,25 +54,14 @@ class SpscQueue {
       if (sem_clockwait(&filled_, CLOCK_MONOTONIC, &deadline) == 0) break;
       if (errno == ETIMEDOUT) return false;
     }
-    take_slot(out);
-    return true;
-  }
-
-  /// Consumer side. Takes an item if one is there; false (at once) when none is.
-  bool try_pop(T& out) {
-    if (sem_trywait(&filled_) != 0) return false;
-    take_slot(out);
-    return true;
-  }
-
- private:
-  void take_slot(T& out) {
     out = std::move(slots_[tail_]);
     slots_[tail_] = T{};
     tail_ = (tail_ + 1) % slots_.size();
     sem_post(&free_);
+    return true;
   }
 
+ private:
   std::vector<T> slots_;
   std::size_t head_ = 0;  // producer only
   std::size_t tail_ = 0;  // consumer only

@@ -14,37 +14,18 @@
 namespace augur::server {
 
 TrackIntake::TrackIntake(dds_entity_t reader, bool secured, InputCounters& counters,
-                         std::size_t shards, std::optional<std::size_t> own_shard,
-                         bool counts_samples)
+                         std::size_t shards)
     : reader_(reader),
       counters_(counters),
       shards_(std::max<std::size_t>(1, shards)),
-      own_shard_(own_shard),
-      counts_samples_(counts_samples),
       sources_(secured) {}
 
-int TrackIntake::take_own(std::int64_t woke_ns, TrackBatch& batch) {
-  const std::size_t own = own_shard_.value_or(0);
-  if (shards_ == 1) return take(woke_ns, [&](std::uint64_t) { return &batch; });
-  return take(woke_ns, [&](std::uint64_t agent_id) {
-    return spread_agent_id(agent_id) % shards_ == own ? &batch : nullptr;
-  });
-}
-
-int TrackIntake::take_routed(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) {
-  return take(woke_ns, [&](std::uint64_t agent_id) {
-    return &per_shard[spread_agent_id(agent_id) % shards_];
-  });
-}
-
-template <class BatchOf>
-int TrackIntake::take(std::int64_t woke_ns, const BatchOf& batch_of) {
+int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) {
   ddsi_serdata* samples[kBatch] = {};
   dds_sample_info_t infos[kBatch];
   const int count = dds_takecdr(reader_, samples, kBatch, infos, DDS_ANY_STATE);
   if (count <= 0) return 0;
   const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
-  InputCounters* sample_counters = counts_samples_ ? &counters_ : nullptr;
   for (int i = 0; i < count; ++i) {
     if (!infos[i].valid_data) {
       ddsi_serdata_unref(samples[i]);
@@ -65,30 +46,23 @@ int TrackIntake::take(std::int64_t woke_ns, const BatchOf& batch_of) {
     const std::optional<TrackFrameCdr> frame = TrackFrameCdr::parse(bytes, size);
     if (!frame.has_value()) {
       // Cyclone checks a sample's CDR on receipt: this is not expected to happen.
-      if (sample_counters != nullptr) InputCounters::bump(counters_.samples_unreadable);
-    } else if (admit_sample(frame->size(), frame->frame_id(), sample_counters)) {
-      std::shared_ptr<const std::string> frame_id;  // made only if a track of it is kept
+      InputCounters::bump(counters_.samples_unreadable);
+    } else if (admit_sample(frame->size(), frame->frame_id(), &counters_)) {
+      const auto frame_id = std::make_shared<const std::string>(frame->frame_id());
       const Stamp stamp{frame->stamp_sec(), frame->stamp_nanosec()};
-      std::uint64_t source = 0;
-      std::uint64_t kept = 0;
+      const std::uint64_t source = sources_.of(reader_, infos[i].publication_handle);
       for (std::uint32_t k = 0; k < frame->size(); ++k) {
         const std::uint64_t agent_id = frame->agent_id(k);
-        TrackBatch* batch = batch_of(agent_id);
-        if (batch == nullptr) continue;
-        if (frame_id == nullptr) {
-          frame_id = std::make_shared<const std::string>(frame->frame_id());
-          source = sources_.of(reader_, infos[i].publication_handle);
-        }
         const std::uint32_t slot =
             frame->size() == 1
                 ? trace::begin_taken(agent_id, infos[i].source_timestamp, woke_ns, taken_ns)
                 : 0;
-        batch->add(TrackInput{agent_id, frame->x(k), frame->y(k), frame->vx(k), frame->vy(k), stamp,
-                              nullptr, slot, source},
-                   frame_id);
-        ++kept;
+        per_shard[spread_agent_id(agent_id) % shards_].add(
+            TrackInput{agent_id, frame->x(k), frame->y(k), frame->vx(k), frame->vy(k), stamp,
+                       nullptr, slot, source},
+            frame_id);
       }
-      InputCounters::bump(counters_.tracks_received, kept);
+      InputCounters::bump(counters_.tracks_received, frame->size());
     }
     if (referenced != nullptr) ddsi_serdata_to_ser_unref(referenced, &ref);
     ddsi_serdata_unref(samples[i]);

@@ -39,19 +39,15 @@ std::size_t WorkerPool::bytes_of(const ShardMessage& message) {
 }
 
 WorkerPool::WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks,
-                       std::size_t queue_budget_bytes, const std::vector<WorkerInput*>& inputs)
+                       std::size_t queue_budget_bytes)
     : inline_(config.workers == 0) {
   const auto count = static_cast<std::uint32_t>(shard_count(config));
   if (sinks.size() != count) throw std::invalid_argument("WorkerPool: one sink per shard");
-  if (!inputs.empty() && (inputs.size() != count || inline_)) {
-    throw std::invalid_argument("WorkerPool: one input per worker thread, or none");
-  }
   budget_per_worker_ = std::max<std::size_t>(1, queue_budget_bytes / count);
   const std::uint32_t per_shard = (config.max_agents + count - 1) / count;
   for (std::uint32_t i = 0; i < count; ++i) {
     auto worker = std::make_unique<Worker>();
     worker->sink = sinks[i];
-    if (!inputs.empty()) worker->input = inputs[i];
     worker->counters = std::make_unique<ShardCounters>();
     worker->shard = std::make_unique<Shard>(config, per_shard, *sinks[i], *worker->counters);
     if (!inline_) worker->queue = std::make_unique<SpscQueue<ShardMessage>>(kQueueCapacity);
@@ -61,13 +57,7 @@ WorkerPool::WorkerPool(const DaemonConfig& config, const std::vector<EstimateSin
   for (std::size_t i = 0; i < workers_.size(); ++i) {
     Worker* raw = workers_[i].get();
     raw->heartbeat_ns = steady_ns(std::chrono::steady_clock::now());
-    raw->thread = std::thread([this, raw, i] {
-      if (raw->input != nullptr) {
-        run_with_input(*raw, i);
-      } else {
-        run(*raw, i);
-      }
-    });
+    raw->thread = std::thread([this, raw, i] { run(*raw, i); });
     // Named so that `top -H`, gdb and the watchdog's log line can tell the workers apart.
     pthread_setname_np(raw->thread.native_handle(), ("augur-worker-" + std::to_string(i)).c_str());
   }
@@ -103,7 +93,6 @@ void WorkerPool::post(std::size_t worker, ShardMessage message) {
   }
   target.queued_bytes.fetch_add(bytes, std::memory_order_relaxed);
   target.queue->push(std::move(message));
-  if (target.input != nullptr) target.input->wake();
   producer_waits_on_.store(-1, std::memory_order_relaxed);
   producer_progress_ns_.store(steady_ns(std::chrono::steady_clock::now()),
                               std::memory_order_relaxed);
@@ -136,33 +125,10 @@ void WorkerPool::stop() {
     { std::lock_guard<std::mutex> lock(worker->drained_mutex); }
     worker->drained.notify_all();
   }
-  for (auto& worker : workers_) {
-    worker->queue->push(std::monostate{});
-    if (worker->input != nullptr) worker->input->wake();
-  }
+  for (auto& worker : workers_) worker->queue->push(std::monostate{});
   for (auto& worker : workers_) {
     if (worker->thread.joinable()) worker->thread.join();
   }
-}
-
-bool WorkerPool::handle_queued(Worker& worker, std::size_t index, ShardMessage& message,
-                               std::chrono::steady_clock::time_point now) {
-  if (producer_waits_on_.load(std::memory_order_relaxed) == static_cast<int>(index)) {
-    // The slot just freed lets the waiting producer on: that is its progress too.
-    producer_progress_ns_.store(steady_ns(now), std::memory_order_relaxed);
-  }
-  if (std::holds_alternative<std::monostate>(message)) return false;
-  const std::size_t bytes = bytes_of(message);  // before handle() may move from it
-  if (!discarding_.load(std::memory_order_relaxed)) {
-    worker.shard->handle(message, now);
-    worker.sink->flush();
-  }
-  if (bytes > 0) {
-    worker.queued_bytes.fetch_sub(bytes, std::memory_order_relaxed);
-    { std::lock_guard<std::mutex> lock(worker.drained_mutex); }  // no lost wake-up
-    worker.drained.notify_one();
-  }
-  return true;
 }
 
 void WorkerPool::run(Worker& worker, std::size_t index) {
@@ -172,53 +138,27 @@ void WorkerPool::run(Worker& worker, std::size_t index) {
     const bool got = worker.queue->pop(message, kIdleSweepPeriod);
     const auto now = std::chrono::steady_clock::now();
     worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);
-    if (got && !handle_queued(worker, index, message, now)) return;
-    if (now >= next_sweep) {
-      worker.shard->expire_idle(now);
-      worker.sink->flush();  // expiry ends what was under way, and publishes it
-      next_sweep = now + kIdleSweepPeriod;
+    if (got && producer_waits_on_.load(std::memory_order_relaxed) == static_cast<int>(index)) {
+      // The slot just freed lets the waiting producer on: that is its progress too.
+      producer_progress_ns_.store(steady_ns(now), std::memory_order_relaxed);
     }
-  }
-}
-
-void WorkerPool::run_with_input(Worker& worker, std::size_t index) {
-  // Queued messages between two takes at most: a flood through the queue (observations) cannot
-  // starve the reader, nor the reader the queue.
-  constexpr int kMessagesPerRound = 64;
-  auto next_sweep = std::chrono::steady_clock::now() + kIdleSweepPeriod;
-  ShardMessage message;
-  TrackBatch tracks;  // reused: its vectors keep their capacity
-  while (true) {
-    auto now = std::chrono::steady_clock::now();
-    worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);
-    bool busy = false;
-    for (int i = 0; i < kMessagesPerRound && worker.queue->try_pop(message); ++i) {
-      busy = true;
-      if (!handle_queued(worker, index, message, now)) return;
-      now = std::chrono::steady_clock::now();
-      worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);  // progress
-    }
-    tracks.tracks.clear();
-    tracks.frame_ids.clear();
-    busy = worker.input->take(tracks) || busy;
-    if (!tracks.tracks.empty()) {
-      busy = true;
+    if (got) {
+      if (std::holds_alternative<std::monostate>(message)) return;
+      const std::size_t bytes = bytes_of(message);  // before handle() may move from it
       if (!discarding_.load(std::memory_order_relaxed)) {
-        now = std::chrono::steady_clock::now();
-        worker.shard->handle_tracks(tracks.tracks, now);
+        worker.shard->handle(message, now);
         worker.sink->flush();
-        now = std::chrono::steady_clock::now();
-        worker.heartbeat_ns.store(steady_ns(now), std::memory_order_relaxed);
+      }
+      if (bytes > 0) {
+        worker.queued_bytes.fetch_sub(bytes, std::memory_order_relaxed);
+        { std::lock_guard<std::mutex> lock(worker.drained_mutex); }  // no lost wake-up
+        worker.drained.notify_one();
       }
     }
     if (now >= next_sweep) {
       worker.shard->expire_idle(now);
-      worker.sink->flush();
+      worker.sink->flush();  // expiry ends what was under way, and publishes it
       next_sweep = now + kIdleSweepPeriod;
-    }
-    if (!busy) {
-      worker.input->wait(std::max<std::chrono::nanoseconds>(
-          std::chrono::nanoseconds(0), next_sweep - std::chrono::steady_clock::now()));
     }
   }
 }

@@ -16,7 +16,6 @@
 #include "estimate.hpp"
 #include "shard.hpp"
 #include "spsc_queue.hpp"
-#include "worker_input.hpp"
 
 namespace augur::server {
 
@@ -36,13 +35,8 @@ class WorkerPool {
   /// them), so that a sink is only ever called from its own worker's thread. After each message
   /// it handled, the shard's sink is flushed (EstimateSink::flush). Each worker's queue holds at
   /// most `queue_budget_bytes` of input (queued_bytes()), and at most 4096 messages.
-  ///
-  /// With `inputs` (empty, or one per shard), worker i also reads `inputs[i]` itself (its own
-  /// track reader, WorkerInput): it sleeps on that input's wait() instead of its queue, and
-  /// post() wakes it. The inputs must outlive the pool.
   WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks,
-             std::size_t queue_budget_bytes = kQueueBudgetBytes,
-             const std::vector<WorkerInput*>& inputs = {});
+             std::size_t queue_budget_bytes = kQueueBudgetBytes);
 
   /// What all worker queues together may hold, in bytes of queued input (TrackInput and
   /// ObservationInput records): 128 MiB, about 1.9 million tracks, well below augurd's 1 GiB
@@ -88,7 +82,6 @@ class WorkerPool {
  private:
   struct Worker {
     EstimateSink* sink = nullptr;
-    WorkerInput* input = nullptr;  // read by the worker itself, when it has one
     std::unique_ptr<ShardCounters> counters;
     std::unique_ptr<Shard> shard;
     std::unique_ptr<SpscQueue<ShardMessage>> queue;
@@ -99,12 +92,6 @@ class WorkerPool {
     std::condition_variable drained;            // a message was handled: bytes freed
   };
   void run(Worker& worker, std::size_t index);
-  /// run() for a worker with an input: it sleeps on the input, and reads its queue between takes.
-  void run_with_input(Worker& worker, std::size_t index);
-  /// Handles a message taken from `worker`'s queue at `now`; false when it asks the worker to
-  /// stop.
-  bool handle_queued(Worker& worker, std::size_t index, ShardMessage& message,
-                     std::chrono::steady_clock::time_point now);
   static std::size_t shard_count(const DaemonConfig& config);
 
   std::vector<std::unique_ptr<Worker>> workers_;

@@ -93,9 +93,8 @@ def test_client_against_a_real_augurd(daemon):
         assert catalog["models"][0]["error"] is None
 
         watch = client.watch(agent=AGENT, duration=30)
-        # augurd reads tracks with a reliable reader per worker (two) and a sensor-data reader:
-        # wait for all three.
-        published = client.publish_tracks(square_rows(AGENT, 1000.0), subscribers=3, wait=10)
+        # augurd reads tracks twice (a reliable and a sensor-data reader): wait for both.
+        published = client.publish_tracks(square_rows(AGENT, 1000.0), subscribers=2, wait=10)
         assert published == {"published": 400, "tracks": 400}
         estimates = []
         for line in watch:

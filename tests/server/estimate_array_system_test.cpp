@@ -1,5 +1,5 @@
 // estimate_array_system_test.cpp: likelihood arrays carry exactly the single estimates, per worker;
-// each worker reads every frame with its own track reader and scores only its own agents.
+// with three workers each agent is scored once.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -435,11 +435,10 @@ TEST(EstimateArraySystem, BadEstimateTopicsIsRefusedAtStart) {
       << from_flag.err;
 }
 
-// With three workers each reads every frame with a reader of its own and keeps its own agents'
-// tracks: every agent is scored exactly once per track (the single estimates are exactly those
-// the encoder predicts, each agent's from one writer, and all three workers score), each track
-// is counted once in tracks_received, and a rejected frame is counted once, not once per worker.
-TEST(EstimateArraySystem, EachOfThreeWorkersReadsEveryFrameAndScoresOnlyItsOwnAgents) {
+// With three workers every agent is scored by exactly one of them, exactly once per track: the
+// single estimates are exactly those the encoder predicts, each agent's from one writer, and all
+// three workers score; each track is counted once in tracks_received, and a rejected frame once.
+TEST(EstimateArraySystem, ThreeWorkersScoreEachAgentOnceAndCountEachInputOnce) {
   constexpr std::size_t kFleet = 24;
   constexpr std::uint64_t kFleetFrames = 4 * kLegFrames + 2;
   TempDir models;
@@ -470,8 +469,7 @@ TEST(EstimateArraySystem, EachOfThreeWorkersReadsEveryFrameAndScoresOnlyItsOwnAg
   EXPECT_EQ(writers.size(), 3u) << "the agents should be spread over the three workers";
   EXPECT_EQ(bus.stats().at("tracks_received").get<std::uint64_t>(), kFleet * kFleetFrames);
 
-  // One frame above kMaxEntriesPerSample and one with an over-long frame id: every worker's
-  // reader gets each, and each is counted once.
+  // One frame above kMaxEntriesPerSample and one with an over-long frame id: each counted once.
   std::vector<TestBus::TrackState> too_many(4097, TestBus::TrackState{1, 0, 0, 0, 0});
   for (std::size_t i = 0; i < too_many.size(); ++i) too_many[i].agent_id = 10000 + i;
   bus.publish_tracks_raw(too_many, 9000, 0);

@@ -1,5 +1,4 @@
-// spsc_queue_test.cpp: SpscQueue's pops: the timed one keeps to its timeout when the wall clock
-// steps; try_pop never waits.
+// spsc_queue_test.cpp: SpscQueue's timed pop keeps to its timeout when the wall clock steps.
 //
 // The test binary interposes clock_gettime (its own definition wins over libc's for every caller
 // outside libc) and moves CLOCK_REALTIME by an hour while `wall_clock_shift_s` is set: what a
@@ -81,22 +80,6 @@ TEST(SpscQueue, PopReturnsWhatWasPushedInOrder) {
   }
   int value = 0;
   EXPECT_FALSE(queue.pop(value, 10ms));
-}
-
-TEST(SpscQueue, TryPopTakesWhatIsThereAndNeverWaits) {
-  SpscQueue<int> queue(4);
-  int value = 0;
-  EXPECT_FALSE(queue.try_pop(value));
-  queue.push(7);
-  queue.push(8);
-  ASSERT_TRUE(queue.try_pop(value));
-  EXPECT_EQ(value, 7);
-  ASSERT_TRUE(queue.try_pop(value));
-  EXPECT_EQ(value, 8);
-  EXPECT_FALSE(queue.try_pop(value));
-  for (int i = 0; i < 4; ++i) queue.push(i);  // the slots try_pop freed are free again
-  ASSERT_TRUE(queue.pop(value, 0ms));
-  EXPECT_EQ(value, 0);
 }
 
 }  // namespace

@@ -344,18 +344,6 @@ void TestBus::wait_for_daemon(std::chrono::milliseconds timeout, bool single_est
   if (!eventually(matched, timeout)) throw std::runtime_error("augurd's endpoints did not match");
   if (!control_->wait_for_daemon(timeout))
     throw std::runtime_error("augurd's control endpoints did not match");
-  // With worker threads each worker reads tracks with a reader of its own, and a frame sent
-  // before all of them match loses the tracks of the agents of those that have not: wait for
-  // every one (and the best-effort reader, which a reliable writer matches too).
-  const int workers = stats(timeout).value("workers", 1);
-  const std::int32_t track_readers = std::max(1, workers) + 1;
-  const auto all_track_readers = [&] {
-    dds_publication_matched_status_t tracks{};
-    dds_get_publication_matched_status(tracks_writer_, &tracks);
-    return static_cast<std::int32_t>(tracks.current_count) >= track_readers;
-  };
-  if (!eventually(all_track_readers, timeout))
-    throw std::runtime_error("augurd's track readers did not all match");
 }
 
 void TestBus::publish_observation(std::uint64_t agent_id, const std::string& channel,

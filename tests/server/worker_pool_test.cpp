@@ -1,5 +1,5 @@
-// worker_pool_test.cpp: the worker queues' bound in bytes of queued input, the per-worker
-// sinks, and workers that read an input of their own beside their queue.
+// worker_pool_test.cpp: the worker queues' bound in bytes of queued input, and the per-worker
+// sinks.
 #include "worker_pool.hpp"
 
 #include <gtest/gtest.h>
@@ -8,7 +8,6 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
-#include <stdexcept>
 #include <thread>
 #include <vector>
 
@@ -119,93 +118,6 @@ TEST(WorkerPool, EachWorkerFlushesItsOwnSinkAfterEveryMessage) {
   pool.stop();
   EXPECT_GE(first.flushes.load(), 3);
   EXPECT_GE(second.flushes.load(), 1);
-}
-
-/// A WorkerInput that hands out the batches the test gives it, and whose wait() ends only on
-/// wake() (never on its timeout), so that a post() that failed to wake the worker shows.
-class ScriptedInput : public WorkerInput {
- public:
-  void give(TrackBatch batch) {
-    std::lock_guard<std::mutex> lock(mutex_);
-    batches_.push_back(std::move(batch));
-  }
-  bool take(TrackBatch& batch) override {
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (batches_.empty()) return false;
-    for (const TrackInput& track : batches_.front().tracks) batch.tracks.push_back(track);
-    batches_.erase(batches_.begin());
-    return !batches_.empty();
-  }
-  void wait(std::chrono::nanoseconds) override {
-    std::unique_lock<std::mutex> lock(mutex_);
-    waits.fetch_add(1);
-    woken_.wait(lock, [this] { return wake_ || !batches_.empty(); });
-    wake_ = false;
-  }
-  void wake() override {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      wake_ = true;
-    }
-    woken_.notify_all();
-  }
-  std::atomic<int> waits{0};
-
- private:
-  std::mutex mutex_;
-  std::condition_variable woken_;
-  bool wake_ = false;
-  std::vector<TrackBatch> batches_;
-};
-
-template <class Condition>
-bool within_5s(const Condition& condition) {
-  const auto deadline = std::chrono::steady_clock::now() + 5s;
-  while (!condition()) {
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
-}
-
-TEST(WorkerPool, AWorkerWithAnInputHandlesItsTracksAndIsWokenByPost) {
-  DaemonConfig config = one_worker();
-  config.workers = 2;
-  CountingSink first, second;
-  ScriptedInput first_input, second_input;
-  WorkerPool pool(config, std::vector<EstimateSink*>{&first, &second},
-                  WorkerPool::kQueueBudgetBytes,
-                  std::vector<WorkerInput*>{&first_input, &second_input});
-  first_input.give(batch_of(3));
-  first_input.give(batch_of(4));
-  first_input.wake();
-  ASSERT_TRUE(within_5s([&] { return pool.counters(0).tracks.load() == 7; }));
-  EXPECT_EQ(pool.counters(1).tracks.load(), 0u);  // the other worker's input had nothing
-
-  // Both workers now sleep in their input's wait(), which only wake() ends: a posted task runs.
-  ASSERT_TRUE(within_5s([&] { return first_input.waits > 0 && second_input.waits > 0; }));
-  std::atomic<int> ran{0};
-  pool.post(1, ShardTask{[&](Shard&) { ran.fetch_add(1); }});
-  pool.post(0, batch_of(2));  // queued tracks still go through the queue
-  EXPECT_TRUE(within_5s([&] { return ran.load() == 1; }));
-  EXPECT_TRUE(within_5s([&] { return pool.counters(0).tracks.load() == 9; }));
-  pool.stop();  // wakes both waits: returns
-}
-
-TEST(WorkerPool, InputsMustBeOnePerWorkerThread) {
-  CountingSink sink;
-  ScriptedInput input;
-  DaemonConfig inline_config = one_worker();
-  inline_config.workers = 0;
-  EXPECT_THROW(WorkerPool(inline_config, std::vector<EstimateSink*>{&sink},
-                          WorkerPool::kQueueBudgetBytes, std::vector<WorkerInput*>{&input}),
-               std::invalid_argument);
-  DaemonConfig two = one_worker();
-  two.workers = 2;
-  CountingSink other;
-  EXPECT_THROW(WorkerPool(two, std::vector<EstimateSink*>{&sink, &other},
-                          WorkerPool::kQueueBudgetBytes, std::vector<WorkerInput*>{&input}),
-               std::invalid_argument);
 }
 
 }  // namespace

@@ -26,11 +26,10 @@ inline constexpr std::int32_t kBestEffortInputDepth = 64;
 inline constexpr std::int32_t kDeliveryQueueMaxSamples = 64;
 
 /// augurd's reliable readers of tracks and observations: input_stream_qos with at most
-/// `max_samples` samples held (kInputReaderMaxSamples, or a worker's share of them: each worker
-/// reads tracks with a reader of its own), so that a reader holds at most max_samples x
-/// kMaxSampleBytes (128 MiB by default). Resource limits are not matched between writer and
-/// reader, so every writer of input_stream_qos (keep-all within 4096) matches.
-Qos input_reader_qos(std::int32_t max_samples = kInputReaderMaxSamples);
+/// kInputReaderMaxSamples samples held, so that a reader holds at most kInputReaderMaxSamples x
+/// kMaxSampleBytes (128 MiB). Resource limits are not matched between writer and reader, so
+/// every writer of input_stream_qos (keep-all within 4096) matches.
+Qos input_reader_qos();
 
 /// The Cyclone DDS config fragment of augurd's limits: Internal/MaxSampleSize = kMaxSampleBytes
 /// and Internal/DeliveryQueueMaxSamples = kDeliveryQueueMaxSamples, for every domain id, and
