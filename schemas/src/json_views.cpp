@@ -85,6 +85,38 @@ const json& header_of(const json& object) {
   return it == object.end() ? empty : *it;
 }
 
+/// Fills `estimate`, whose strings and sequences the caller's OwnedSample frees.
+void estimate_from_json(const json& object, BehaviorEstimate& estimate) {
+  header_from_json(header_of(object), estimate.header);
+  estimate.agent_id = integer<uint64_t>(object, "agent_id");
+  estimate.encoder = dup(object, "encoder");
+  estimate.episode = integer<uint64_t>(object, "episode");
+  estimate.t = integer<uint32_t>(object, "t");
+  estimate.symbol = integer<uint32_t>(object, "symbol");
+  const json& scores = array_at(object, "scores");
+  allocate<decltype(estimate.scores), ModelScore>(estimate.scores, scores.size());
+  for (std::size_t i = 0; i < scores.size(); ++i) {
+    ModelScore& score = estimate.scores._buffer[i];
+    const json& item = scores[i];
+    score.model = dup(item, "model");
+    score.log_p = number(item, "log_p");
+    score.posterior = number(item, "posterior");
+    score.likelihood = number(item, "likelihood");
+    score.fraction = number(item, "fraction");
+    score.occurring = flag(item, "occurring");
+    score.normalizer_exact = flag(item, "normalizer_exact");
+  }
+  estimate.most_likely = dup(object, "most_likely");
+  estimate.most_likely_fraction = number(object, "most_likely_fraction");
+  const json& next = array_at(object, "next_symbol_probabilities");
+  allocate<decltype(estimate.next_symbol_probabilities), double>(estimate.next_symbol_probabilities,
+                                                                 next.size());
+  for (std::size_t i = 0; i < next.size(); ++i) {
+    estimate.next_symbol_probabilities._buffer[i] = number_or_neg_inf(next[i]);
+  }
+  if (object.contains("hypothesis")) estimate.hypothesis = integer<uint64_t>(object, "hypothesis");
+}
+
 }  // namespace
 
 Time time_from_seconds(double seconds) {
@@ -279,35 +311,17 @@ void from_json(const json& object, OwnedSample<ObservationArray>& owned) {
 }
 
 void from_json(const json& object, OwnedSample<BehaviorEstimate>& owned) {
-  BehaviorEstimate& estimate = owned.get();
-  header_from_json(header_of(object), estimate.header);
-  estimate.agent_id = integer<uint64_t>(object, "agent_id");
-  estimate.encoder = dup(object, "encoder");
-  estimate.episode = integer<uint64_t>(object, "episode");
-  estimate.t = integer<uint32_t>(object, "t");
-  estimate.symbol = integer<uint32_t>(object, "symbol");
-  const json& scores = array_at(object, "scores");
-  allocate<decltype(estimate.scores), ModelScore>(estimate.scores, scores.size());
-  for (std::size_t i = 0; i < scores.size(); ++i) {
-    ModelScore& score = estimate.scores._buffer[i];
-    const json& item = scores[i];
-    score.model = dup(item, "model");
-    score.log_p = number(item, "log_p");
-    score.posterior = number(item, "posterior");
-    score.likelihood = number(item, "likelihood");
-    score.fraction = number(item, "fraction");
-    score.occurring = flag(item, "occurring");
-    score.normalizer_exact = flag(item, "normalizer_exact");
+  estimate_from_json(object, owned.get());
+}
+
+void from_json(const json& object, OwnedSample<BehaviorEstimateArray>& owned) {
+  BehaviorEstimateArray& array = owned.get();
+  header_from_json(header_of(object), array.header);
+  const json& estimates = array_at(object, "estimates");
+  allocate<decltype(array.estimates), BehaviorEstimate>(array.estimates, estimates.size());
+  for (std::size_t i = 0; i < estimates.size(); ++i) {
+    estimate_from_json(estimates[i], array.estimates._buffer[i]);
   }
-  estimate.most_likely = dup(object, "most_likely");
-  estimate.most_likely_fraction = number(object, "most_likely_fraction");
-  const json& next = array_at(object, "next_symbol_probabilities");
-  allocate<decltype(estimate.next_symbol_probabilities), double>(estimate.next_symbol_probabilities,
-                                                                 next.size());
-  for (std::size_t i = 0; i < next.size(); ++i) {
-    estimate.next_symbol_probabilities._buffer[i] = number_or_neg_inf(next[i]);
-  }
-  if (object.contains("hypothesis")) estimate.hypothesis = integer<uint64_t>(object, "hypothesis");
 }
 
 void from_json(const json& object, OwnedSample<BehaviorDetection>& owned) {

@@ -35,6 +35,9 @@ void convert_sample(const cli::RecordedLine& line) {
     convert<dds::ObservationArray>(line.sample, &augur_msgs_msg_dds__ObservationArray__desc);
   } else if (line.topic == "likelihoods") {
     convert<dds::BehaviorEstimate>(line.sample, &augur_msgs_msg_dds__BehaviorEstimate__desc);
+  } else if (line.topic == "likelihood_arrays") {
+    convert<dds::BehaviorEstimateArray>(line.sample,
+                                        &augur_msgs_msg_dds__BehaviorEstimateArray__desc);
   } else if (line.topic == "detections") {
     convert<dds::BehaviorDetection>(line.sample, &augur_msgs_msg_dds__BehaviorDetection__desc);
   } else if (line.topic == "truth") {

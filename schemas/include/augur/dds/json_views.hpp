@@ -50,6 +50,8 @@ class OwnedSample {
 void from_json(const nlohmann::json& json, OwnedSample<TrackArray>& frame);
 void from_json(const nlohmann::json& json, OwnedSample<ObservationArray>& batch);
 void from_json(const nlohmann::json& json, OwnedSample<BehaviorEstimate>& estimate);
+/// {"header": ..., "estimates": [...]}, each element as for a BehaviorEstimate.
+void from_json(const nlohmann::json& json, OwnedSample<BehaviorEstimateArray>& estimates);
 void from_json(const nlohmann::json& json, OwnedSample<BehaviorDetection>& detection);
 void from_json(const nlohmann::json& json, OwnedSample<TruthSegment>& segment);
 void from_json(const nlohmann::json& json, OwnedSample<ModelCatalog>& catalog);
