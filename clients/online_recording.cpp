@@ -3,9 +3,11 @@
 //
 // File format: one JSON object per line,
 //   {"topic": "tracks", "time_ns": 1234, "sample": {...}}
-// where topic is tracks, observations, likelihoods, detections, truth, models or status (the
-// rt/augur/<topic> name), time_ns is nanoseconds since the recording began, and sample is the
-// message as the --json output of the other commands writes it. publish-tracks also accepts
+// where topic is tracks, observations, likelihoods, likelihood_arrays, detections, truth, models
+// or status (the rt/augur/<topic> name), time_ns is nanoseconds since the recording began, and
+// sample is the message as the --json output of the other commands writes it (a
+// likelihood_arrays sample: {"header", "estimates": [each as a likelihoods sample]}). Recordings
+// made before likelihood_arrays lines existed replay as before. publish-tracks also accepts
 // bare TrackArray objects ({"header": ..., "tracks": [...]}), timed by their header stamps, and
 // with --format the pedestrian-annotation layouts of track_files.hpp.
 #include <cmath>
@@ -40,15 +42,15 @@ struct RecordOptions {
 struct ReplayOptions {
   OnlineOptions online;
   std::string input;
-  double rate = 1.0;          // 0 = as fast as possible
-  double wait_s = 2.0;        // for subscribers to match before sending
+  double rate = 1.0;              // 0 = as fast as possible
+  double wait_s = 2.0;            // for subscribers to match before sending
   std::uint32_t subscribers = 1;  // how many to wait for
 };
 
 /// Reads everything available on `reader` and appends it to `out`; returns how many samples.
 template <class T>
-std::size_t drain(dds_entity_t reader, const char* topic, Clock::time_point start, std::ostream& out,
-                  std::size_t budget) {
+std::size_t drain(dds_entity_t reader, const char* topic, Clock::time_point start,
+                  std::ostream& out, std::size_t budget) {
   std::size_t written = 0;
   constexpr int kBatch = 64;
   while (budget == 0 || written < budget) {
@@ -56,10 +58,12 @@ std::size_t drain(dds_entity_t reader, const char* topic, Clock::time_point star
     dds_sample_info_t infos[kBatch];
     const int count = dds_take(reader, samples, infos, kBatch, kBatch);
     if (count <= 0) break;
-    const auto time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
+    const auto time_ns =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start).count();
     for (int i = 0; i < count; ++i) {
       if (!infos[i].valid_data || (budget != 0 && written >= budget)) continue;
-      json line = {{"topic", topic}, {"time_ns", time_ns},
+      json line = {{"topic", topic},
+                   {"time_ns", time_ns},
                    {"sample", dds::to_json(*static_cast<const T*>(samples[i]))}};
       out << dump_json(line) << "\n";
       ++written;
@@ -86,6 +90,10 @@ void run_record(const RecordOptions& options) {
       participant, &augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic, input);
   const dds_entity_t likelihoods = make_reader(
       participant, &augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic, lossless);
+  // augurd's other form of the same estimates ("estimate_topics": "array" or "both").
+  const dds_entity_t likelihood_arrays =
+      make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                  dds::kLikelihoodArraysTopic, lossless);
   const dds_entity_t detections = make_reader(
       participant, &augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic, lossless);
   const dds_entity_t truth =
@@ -94,30 +102,37 @@ void run_record(const RecordOptions& options) {
       make_reader(participant, &augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic, latest);
   const dds_entity_t status =
       make_reader(participant, &augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic, latest);
-  const dds_entity_t waitset = dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
+  const dds_entity_t waitset =
+      dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
   for (dds_entity_t reader :
-       {tracks, observations, likelihoods, detections, truth, models, status}) {
+       {tracks, observations, likelihoods, likelihood_arrays, detections, truth, models, status}) {
     const dds_entity_t condition =
         dds::check(dds_create_readcondition(reader, DDS_ANY_STATE), "dds_create_readcondition");
     dds::check_status(dds_waitset_attach(waitset, condition, 0), "dds_waitset_attach");
   }
   const auto start = Clock::now();
   std::size_t total = 0;
-  while (true) {
-    if (options.duration_s > 0 && Clock::now() - start >= std::chrono::duration<double>(options.duration_s)) break;
+  install_stop_handlers();  // Ctrl-C or SIGTERM ends the recording after whole lines
+  while (!stop_requested()) {
+    if (options.duration_s > 0 &&
+        Clock::now() - start >= std::chrono::duration<double>(options.duration_s))
+      break;
     if (options.count > 0 && total >= options.count) break;
     dds_waitset_wait(waitset, nullptr, 0, DDS_MSECS(100));
     const auto budget = [&] { return options.count > 0 ? options.count - total : 0; };
     total += drain<dds::TrackArray>(tracks, "tracks", start, out, budget());
     total += drain<dds::ObservationArray>(observations, "observations", start, out, budget());
     total += drain<dds::BehaviorEstimate>(likelihoods, "likelihoods", start, out, budget());
+    total += drain<dds::BehaviorEstimateArray>(likelihood_arrays, "likelihood_arrays", start, out,
+                                               budget());
     total += drain<dds::BehaviorDetection>(detections, "detections", start, out, budget());
     total += drain<dds::TruthSegment>(truth, "truth", start, out, budget());
     total += drain<dds::ModelCatalog>(models, "models", start, out, budget());
     total += drain<dds::DaemonStatus>(status, "status", start, out, budget());
     out.flush();
   }
-  if (!options.online.json) std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
+  if (!options.online.json)
+    std::cerr << "augur record: " << total << " samples to " << options.output << "\n";
 }
 
 /// Writers for the topics a recording can replay, created on first use.
@@ -132,13 +147,17 @@ class ReplayWriters {
     auto& slot = writers_[topic];
     if (slot != 0) return slot;
     if (topic == "tracks") {
-      slot = make_writer(participant_, &augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic, dds::input_stream_qos());
-    } else if (topic == "observations") {
-      slot = make_writer(participant_, &augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic,
+      slot = make_writer(participant_, &augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic,
                          dds::input_stream_qos());
+    } else if (topic == "observations") {
+      slot = make_writer(participant_, &augur_msgs_msg_dds__ObservationArray__desc,
+                         dds::kObservationsTopic, dds::input_stream_qos());
     } else if (topic == "likelihoods") {
-      slot = make_writer(participant_, &augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic,
-                         dds::estimate_writer_qos());
+      slot = make_writer(participant_, &augur_msgs_msg_dds__BehaviorEstimate__desc,
+                         dds::kLikelihoodsTopic, dds::estimate_writer_qos());
+    } else if (topic == "likelihood_arrays") {
+      slot = make_writer(participant_, &augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                         dds::kLikelihoodArraysTopic, dds::estimate_array_writer_qos());
     } else if (topic == "detections") {
       slot = make_writer(participant_, &augur_msgs_msg_dds__BehaviorDetection__desc,
                          dds::kDetectionsTopic, dds::event_writer_qos());
@@ -161,7 +180,8 @@ class ReplayWriters {
 };
 
 template <class T>
-bool publish_json(dds_entity_t writer, const json& sample, const dds_topic_descriptor_t* descriptor) {
+bool publish_json(dds_entity_t writer, const json& sample,
+                  const dds_topic_descriptor_t* descriptor) {
   dds::OwnedSample<T> owned(descriptor);
   dds::from_json(sample, owned);
   const dds_return_t result = dds_write(writer, &owned.get());
@@ -179,6 +199,9 @@ bool publish_recorded(dds_entity_t writer, const std::string& topic, const json&
   } else if (topic == "likelihoods") {
     return publish_json<dds::BehaviorEstimate>(writer, sample,
                                                &augur_msgs_msg_dds__BehaviorEstimate__desc);
+  } else if (topic == "likelihood_arrays") {
+    return publish_json<dds::BehaviorEstimateArray>(
+        writer, sample, &augur_msgs_msg_dds__BehaviorEstimateArray__desc);
   } else if (topic == "detections") {
     return publish_json<dds::BehaviorDetection>(writer, sample,
                                                 &augur_msgs_msg_dds__BehaviorDetection__desc);
@@ -228,8 +251,8 @@ void replay(const ReplayOptions& options, bool only_tracks) {
     if (!first_time_s.has_value()) first_time_s = time_s;
     if (options.rate > 0) {
       const double due = (time_s - *first_time_s) / options.rate;
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<Clock::duration>(
-                                                std::chrono::duration<double>(due)));
+      std::this_thread::sleep_until(
+          start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(due)));
     }
     bool ok = false;
     try {
@@ -351,11 +374,12 @@ void publish_track_file(const PublishTracksOptions& options) {
 void register_recording_commands(CLI::App& app) {
   {
     auto options = std::make_shared<RecordOptions>();
-    CLI::App* command = app.add_subcommand("record",
-                                           "Record the rt/augur/* topics (tracks, observations, "
-                                           "likelihoods, detections, truth, models,\n"
-                                           "status) to JSON Lines.\n"
-                                           "  augur record -o session.jsonl --duration 60");
+    CLI::App* command = app.add_subcommand(
+        "record",
+        "Record the rt/augur/* topics (tracks, observations, likelihoods, likelihood_arrays,\n"
+        "detections, truth, models, status) to JSON Lines, one sample per line (an estimate\n"
+        "array is one likelihood_arrays line).\n"
+        "  augur record -o session.jsonl --duration 60");
     command->add_option("-o,--output", options->output, "output file (.jsonl)")->required();
     command->add_option("--duration", options->duration_s, "stop after this many seconds");
     command->add_option("--count", options->count, "stop after this many samples");
@@ -366,13 +390,17 @@ void register_recording_commands(CLI::App& app) {
     auto options = std::make_shared<ReplayOptions>();
     CLI::App* command = app.add_subcommand(
         "replay",
-        "Publish a recording again (tracks, observations, likelihoods, detections, truth, models;\n"
-        "status is skipped).\n"
+        "Publish a recording again (tracks, observations, likelihoods, likelihood_arrays,\n"
+        "detections, truth, models; status is skipped), each with the QoS its topic is written "
+        "with.\n"
         "  augur replay session.jsonl --rate 2");
     command->add_option("input", options->input, "a file written by augur record")->required();
-    command->add_option("--rate", options->rate, "speed-up factor; 0 = as fast as possible (default 1)");
-    command->add_option("--wait", options->wait_s, "seconds to wait for subscribers of each topic (default 2)");
-    command->add_option("--subscribers", options->subscribers, "subscribers to wait for (default 1)");
+    command->add_option("--rate", options->rate,
+                        "speed-up factor; 0 = as fast as possible (default 1)");
+    command->add_option("--wait", options->wait_s,
+                        "seconds to wait for subscribers of each topic (default 2)");
+    command->add_option("--subscribers", options->subscribers,
+                        "subscribers to wait for (default 1)");
     add_online_options(*command, options->online);
     command->callback([options] { replay(*options, false); });
   }
