@@ -74,19 +74,28 @@ std::vector<json> take_all(dds_entity_t reader) {
   return taken;
 }
 
-/// The iterator Client.watch() returns: estimates (rt/augur/likelihoods) and detections
-/// (rt/augur/detections) as recording lines {"topic", "time_ns", "sample"}.
+/// Where Client.watch() reads estimates from: the two forms augurd publishes them in (its
+/// "estimate_topics"), as `augur watch --estimates single|array`.
+enum class EstimateSource { kNone, kSingle, kArray };
+
+/// The iterator Client.watch() returns: estimates (rt/augur/likelihoods, or each element of the
+/// arrays on rt/augur/likelihood_arrays) and detections (rt/augur/detections) as recording lines
+/// {"topic", "time_ns", "sample"}; an estimate from an array is a "likelihoods" line like any.
 class Watch {
  public:
-  Watch(const dds::Participant& participant, bool estimates, bool detections,
+  Watch(const dds::Participant& participant, EstimateSource estimates, bool detections,
         std::optional<std::uint64_t> agent, double duration_s, std::size_t count)
       : agent_(agent), duration_s_(duration_s), count_(count), start_(Clock::now()) {
     const dds::Qos lossless = dds::lossless_reader_qos();
     waitset_ = dds::check(dds_create_waitset(participant.handle()), "dds_create_waitset");
-    if (estimates) {
+    if (estimates == EstimateSource::kSingle) {
       estimates_reader_ = make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimate__desc,
                                       dds::kLikelihoodsTopic, lossless);
       attach(estimates_reader_);
+    } else if (estimates == EstimateSource::kArray) {
+      arrays_reader_ = make_reader(participant, &augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                                   dds::kLikelihoodArraysTopic, lossless);
+      attach(arrays_reader_);
     }
     if (detections) {
       detections_reader_ = make_reader(participant, &augur_msgs_msg_dds__BehaviorDetection__desc,
@@ -99,7 +108,8 @@ class Watch {
   Watch& operator=(const Watch&) = delete;
 
   void close() {
-    for (dds_entity_t* entity : {&estimates_reader_, &detections_reader_, &waitset_}) {
+    for (dds_entity_t* entity :
+         {&estimates_reader_, &arrays_reader_, &detections_reader_, &waitset_}) {
       if (*entity > 0) dds_delete(*entity);
       *entity = 0;
     }
@@ -117,6 +127,7 @@ class Watch {
           continue;
         }
         collect<dds::BehaviorEstimate>(estimates_reader_, "likelihoods");
+        collect_arrays();
         collect<dds::BehaviorDetection>(detections_reader_, "detections");
       }
       if (PyErr_CheckSignals() != 0) throw py::error_already_set();
@@ -142,12 +153,26 @@ class Watch {
   template <class Message>
   void collect(dds_entity_t reader, const char* topic) {
     if (reader <= 0) return;
-    const auto time_ns =
-        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start_).count();
-    for (json& sample : take_all<Message>(reader)) {
-      if (agent_.has_value() && sample.at("agent_id").get<std::uint64_t>() != *agent_) continue;
-      pending_.push_back({{"topic", topic}, {"time_ns", time_ns}, {"sample", std::move(sample)}});
+    const auto time_ns = elapsed_ns();
+    for (json& sample : take_all<Message>(reader)) add(topic, time_ns, std::move(sample));
+  }
+
+  /// Each estimate of each array, in order, as the "likelihoods" line it would be on its own.
+  void collect_arrays() {
+    if (arrays_reader_ <= 0) return;
+    const auto time_ns = elapsed_ns();
+    for (json& array : take_all<dds::BehaviorEstimateArray>(arrays_reader_)) {
+      for (json& estimate : array.at("estimates")) add("likelihoods", time_ns, std::move(estimate));
     }
+  }
+
+  void add(const char* topic, std::int64_t time_ns, json sample) {
+    if (agent_.has_value() && sample.at("agent_id").get<std::uint64_t>() != *agent_) return;
+    pending_.push_back({{"topic", topic}, {"time_ns", time_ns}, {"sample", std::move(sample)}});
+  }
+
+  std::int64_t elapsed_ns() const {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start_).count();
   }
 
   std::optional<std::uint64_t> agent_;
@@ -157,9 +182,25 @@ class Watch {
   std::size_t delivered_ = 0;
   dds_entity_t waitset_ = 0;
   dds_entity_t estimates_reader_ = 0;
+  dds_entity_t arrays_reader_ = 0;
   dds_entity_t detections_reader_ = 0;
   std::deque<json> pending_;
 };
+
+/// Client.watch()'s `estimates`: "single" or True, "array", or False or None for none.
+EstimateSource estimate_source(const py::object& estimates) {
+  if (estimates.is_none()) return EstimateSource::kNone;
+  if (py::isinstance<py::bool_>(estimates)) {
+    return estimates.cast<bool>() ? EstimateSource::kSingle : EstimateSource::kNone;
+  }
+  if (py::isinstance<py::str>(estimates)) {
+    const std::string name = estimates.cast<std::string>();
+    if (name == "single") return EstimateSource::kSingle;
+    if (name == "array") return EstimateSource::kArray;
+  }
+  throw py::value_error("estimates must be 'single', 'array', True or False, not " +
+                        py::repr(estimates).cast<std::string>());
+}
 
 /// One frame to publish: its time and either tracks from an array or a TrackArray sample made
 /// from its JSON.
@@ -444,18 +485,24 @@ void register_client(py::module_& module) {
           "augurd's counters (as `augur stats --json`).")
       .def(
           "watch",
-          [](Client& self, bool estimates, bool detections, std::optional<std::uint64_t> agent,
-             std::optional<double> duration, std::optional<std::size_t> count) {
-            return std::make_unique<Watch>(self.participant(), estimates, detections, agent,
-                                           duration.value_or(0.0), count.value_or(0));
+          [](Client& self, const py::object& estimates, bool detections,
+             std::optional<std::uint64_t> agent, std::optional<double> duration,
+             std::optional<std::size_t> count) {
+            return std::make_unique<Watch>(self.participant(), estimate_source(estimates),
+                                           detections, agent, duration.value_or(0.0),
+                                           count.value_or(0));
           },
-          py::kw_only(), py::arg("estimates") = true, py::arg("detections") = true,
+          py::kw_only(), py::arg("estimates") = "single", py::arg("detections") = true,
           py::arg("agent") = py::none(), py::arg("duration") = py::none(),
           py::arg("count") = py::none(), py::keep_alive<0, 1>(),
           "An iterator of what augurd publishes from now on: {'topic': 'likelihoods' or\n"
           "'detections', 'time_ns' (since the call), 'sample': the BehaviorEstimate or\n"
           "BehaviorDetection dict}, the lines of `augur record`. It ends after `count` lines or\n"
-          "`duration` s, if given (else runs until close() or Ctrl-C); `agent` keeps one agent.")
+          "`duration` s, if given (else runs until close() or Ctrl-C); `agent` keeps one agent.\n"
+          "estimates: 'single' (or True; the default) reads rt/augur/likelihoods, 'array' reads\n"
+          "rt/augur/likelihood_arrays (an augurd with \"estimate_topics\": \"array\") and yields\n"
+          "each estimate of an array as its own 'likelihoods' line, the same as a single one;\n"
+          "False or None reads no estimates.")
       .def("publish_tracks", &Client::publish_tracks, py::arg("tracks"), py::kw_only(),
            py::arg("rate") = 0.0, py::arg("frame_id") = "map", py::arg("wait") = 2.0,
            py::arg("subscribers") = 1,
