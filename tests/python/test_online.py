@@ -1,9 +1,11 @@
-"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145 and 189,
-used by no other test): the catalogue, agents, query, reset, stats, watch() and publish_tracks(),
-and agents() of more agents than one reply of augurd can hold.
+"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145, 189 and
+234, used by no other test): the catalogue, agents, query, reset, stats, watch() and
+publish_tracks(), agents() of more agents than one reply of augurd can hold, and watch() of the
+estimate arrays (augurd's "estimate_topics": "array").
 Expected values follow from the tracks sent (a square: one +90° corner, symbol 3, per leg) and
 the model written here, scored by the plain forward recursion in NumPy."""
 import contextlib
+import fcntl
 import json
 import math
 import os
@@ -19,6 +21,7 @@ import augur
 DOMAIN = 144
 DOMAIN_WITHOUT_DAEMON = 145
 DOMAIN_MANY_AGENTS = 189
+DOMAIN_ARRAYS = 234
 AGENT = 77
 
 
@@ -196,3 +199,65 @@ def test_agents_follows_every_page(six_encoder_daemon):
         assert all(len(agent["encoders"]) == 6 for agent in agents)
         assert len(json.dumps(agents)) > 1 << 20
         assert client.stats()["agents_evicted"] == 0
+
+
+@pytest.fixture
+def arrays_domain():
+    """DOMAIN_ARRAYS, claimed as the C++ system tests claim theirs (tests/server/system_support.hpp,
+    claim_domain): a second test run on the machine waits instead of sharing the domain."""
+    with open(f"/tmp/augur-test-dds-domain-{DOMAIN_ARRAYS}.lock", "a") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        yield DOMAIN_ARRAYS
+
+
+def watched_estimates(client, estimates):
+    """A watch of AGENT's estimates only, from `estimates`; it ends after the four that
+    square_rows gives (one per corner in the episodes mode)."""
+    return client.watch(estimates=estimates, detections=False, agent=AGENT, count=4, duration=30)
+
+
+def test_watch_reads_the_estimate_arrays(square_model, augurd_path, tmp_path, arrays_domain):
+    models, (pi, A, B) = square_model
+    # "both": each estimate on both topics; the array watch yields exactly the single one's lines.
+    with running_augurd(augurd_path, models, arrays_domain, tmp_path / "augurd-both.log",
+                        ["--recognition", "episodes", "--estimate-topics", "both"]):
+        with augur.Client(domain=arrays_domain, timeout=15) as client:
+            client.models()
+            singles = watched_estimates(client, True)  # True is "single", as before
+            from_arrays = watched_estimates(client, "array")
+            assert client.publish_tracks(square_rows(AGENT, 1000.0), subscribers=3, wait=10) == \
+                {"published": 400, "tracks": 400}
+            single_lines, array_lines = list(singles), list(from_arrays)
+    assert [line["topic"] for line in single_lines] == ["likelihoods"] * 4
+    assert [line["topic"] for line in array_lines] == ["likelihoods"] * 4
+    assert all(set(line) == {"topic", "time_ns", "sample"} for line in array_lines)
+    single_estimates = [line["sample"] for line in single_lines]
+    assert [line["sample"] for line in array_lines] == single_estimates
+
+    # "array" only: the same estimates, as predicted, each array holding one (one per frame with
+    # an event); augurd counts estimates once whichever topic carries them.
+    with running_augurd(augurd_path, models, arrays_domain, tmp_path / "augurd-array.log",
+                        ["--recognition", "episodes", "--estimate-topics", "array"]):
+        with augur.Client(domain=arrays_domain, timeout=15) as client:
+            client.models()
+            from_arrays = watched_estimates(client, "array")
+            assert client.publish_tracks(square_rows(AGENT, 1000.0), subscribers=3, wait=10) == \
+                {"published": 400, "tracks": 400}
+            array_lines = list(from_arrays)
+            stats = client.stats()
+    assert [line["topic"] for line in array_lines] == ["likelihoods"] * 4
+    estimates = [line["sample"] for line in array_lines]
+    assert estimates == single_estimates
+    for t, estimate in enumerate(estimates, start=1):
+        assert estimate["agent_id"] == AGENT and estimate["t"] == t and estimate["symbol"] == 3
+        assert estimate["scores"][0]["log_p"] == pytest.approx(
+            forward_log_likelihood(pi, A, B, [3] * t), abs=1e-9)
+    assert stats["estimates_published"] == 4
+    assert stats["estimate_arrays_published"] == 4
+
+
+def test_watch_refuses_an_unknown_estimate_source():
+    with augur.Client(domain=DOMAIN_WITHOUT_DAEMON, timeout=0.5) as client:
+        with pytest.raises(ValueError, match="estimates must be 'single', 'array'"):
+            client.watch(estimates="arrays")
+        assert list(client.watch(estimates=False, detections=False, duration=0.2)) == []

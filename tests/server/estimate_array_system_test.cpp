@@ -1,10 +1,12 @@
 // estimate_array_system_test.cpp: likelihood arrays carry exactly the single estimates, per worker;
-// each worker reads every frame with its own track reader and scores only its own agents.
+// each worker reads every frame with its own track reader and scores only its own agents; `augur
+// record` and `augur replay` carry the arrays.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <csignal>
+#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -29,6 +31,7 @@ constexpr std::uint32_t kBothDomain = 193;
 constexpr std::uint32_t kArrayOnlyDomain = 194;
 constexpr std::uint32_t kSplitDomain = 195;
 constexpr std::uint32_t kThreeWorkersDomain = 199;
+constexpr std::uint32_t kRecordDomain = 200;
 constexpr std::size_t kAgents = 8;
 constexpr std::uint64_t kFrames = 125;    // 12 legs of 10 frames and a few more
 constexpr std::uint64_t kLegFrames = 10;  // frames per straight leg
@@ -489,6 +492,149 @@ TEST(EstimateArraySystem, EachOfThreeWorkersReadsEveryFrameAndScoresOnlyItsOwnAg
   EXPECT_EQ(rejected.at("sample_too_large"), 1);
   EXPECT_EQ(rejected.at("string_too_long"), 1);
   EXPECT_EQ(bus.stats().at("tracks_received").get<std::uint64_t>(), kFleet * kFleetFrames);
+}
+
+/// The lines of a recording, parsed.
+std::vector<json> read_recording(const std::string& path) {
+  std::ifstream in(path);
+  std::vector<json> lines;
+  std::string text;
+  while (std::getline(in, text)) lines.push_back(json::parse(text));
+  return lines;
+}
+
+std::vector<std::string> sorted_array_dumps(const std::vector<FromWriter>& arrays) {
+  std::vector<json> samples;
+  for (const FromWriter& array : arrays) samples.push_back(array.sample);
+  return sorted_dumps(samples);
+}
+
+// `augur record` against an array-only augurd writes each array it receives as a
+// "likelihood_arrays" line, holding, taken together, exactly the estimates the encoder predicts
+// and this test's own reader received, field for field; `augur replay` of that recording
+// publishes the same arrays again on rt/augur/likelihood_arrays, with augurd's QoS for it.
+TEST(EstimateArraySystem, RecordAndReplayCarryTheArrays) {
+  TempDir models;
+  TempDir files;
+  TempDir logs;
+  write_array_test_models(models);
+  const std::string recording = files.file("session.jsonl");
+  std::size_t expected = 0;
+  std::vector<FromWriter> received;
+  {
+    std::vector<std::string> args = kEpisodeMode;
+    args.insert(args.end(), {"--workers", "2", "--estimate-topics", "array"});
+    Daemon daemon(kRecordDomain, models.path(), args);
+    TestBus bus(kRecordDomain);
+    EstimateTopicReaders readers(bus.participant());
+    bus.wait_for_daemon(15s, false);
+    ASSERT_TRUE(eventually([&] { return readers.array_writers() == 2; }, 15s)) << daemon.log();
+
+    // The recorder's reader is up once a writer of the array topic (this test's, never used)
+    // sees it besides this test's own reader.
+    const dds::Qos qos = dds::estimate_array_writer_qos();
+    const dds_entity_t probe = dds::check(
+        dds_create_writer(bus.participant().handle(),
+                          bus.participant().topic(&augur_msgs_msg_dds__BehaviorEstimateArray__desc,
+                                                  dds::kLikelihoodArraysTopic),
+                          qos.get(), nullptr),
+        "writer(probe)");
+    Process record({AUGUR_CLI_PATH, "record", "--domain", std::to_string(kRecordDomain), "-o",
+                    recording, "--duration", "60"},
+                   logs.file("record.txt"));
+    ASSERT_TRUE(eventually(
+        [&] {
+          dds_publication_matched_status_t status{};
+          dds_get_publication_matched_status(probe, &status);
+          return status.current_count >= 2;
+        },
+        15s))
+        << record.log();
+    std::this_thread::sleep_for(500ms);  // the recorder's side of discovery with augurd
+
+    expected = drive_fleet(
+        bus, readers, [&] { return readers.estimates_in_arrays(); }, daemon);
+    ASSERT_GT(expected, 8 * kAgents);
+    ASSERT_EQ(readers.estimates_in_arrays(), expected) << daemon.log();
+    received = readers.arrays;
+
+    // Once the file holds every estimate, SIGTERM ends the recording after whole lines.
+    const auto recorded_estimates = [&] {
+      std::size_t count = 0;
+      std::ifstream in(recording);
+      std::string text;
+      while (std::getline(in, text)) {
+        const json line = json::parse(text, nullptr, false);
+        if (!line.is_discarded() && line.value("topic", "") == "likelihood_arrays") {
+          count += line.at("sample").at("estimates").size();
+        }
+      }
+      return count;
+    };
+    EXPECT_TRUE(eventually([&] { return recorded_estimates() >= expected; }, 10s))
+        << recorded_estimates() << " of " << expected << "\n"
+        << record.log();
+    record.send(SIGTERM);
+    ASSERT_EQ(record.wait(10s), 0) << record.log();
+  }  // augurd stops: the replay below is the only writer of the arrays
+
+  std::vector<json> lines = read_recording(recording);
+  std::vector<json> recorded_arrays;
+  std::vector<json> recorded_estimates;
+  std::map<std::string, std::size_t> lines_per_topic;
+  for (const json& line : lines) {
+    ++lines_per_topic[line.at("topic").get<std::string>()];
+    if (line.at("topic") != "likelihood_arrays") continue;
+    recorded_arrays.push_back(line.at("sample"));
+    for (const json& estimate : line.at("sample").at("estimates")) {
+      recorded_estimates.push_back(estimate);
+    }
+  }
+  EXPECT_EQ(lines_per_topic.count("likelihoods"), 0u) << "an array-only augurd";
+  EXPECT_EQ(lines_per_topic["tracks"], kFrames);
+  ASSERT_EQ(recorded_estimates.size(), expected);
+  EXPECT_EQ(sorted_dumps(recorded_arrays), sorted_array_dumps(received));
+
+  // Replay on the same domain, to readers of every topic the recording holds but status.
+  dds::Participant listener(kRecordDomain, "");
+  EstimateTopicReaders replayed(listener);
+  const auto reader = [&](const dds_topic_descriptor_t* type, const char* topic,
+                          const dds::Qos& qos) {
+    return dds::check(
+        dds_create_reader(listener.handle(), listener.topic(type, topic), qos.get(), nullptr),
+        "reader");
+  };
+  reader(&augur_msgs_msg_dds__TrackArray__desc, dds::kTracksTopic, dds::input_stream_qos());
+  reader(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic, dds::latest_state_qos());
+  reader(&augur_msgs_msg_dds__BehaviorDetection__desc, dds::kDetectionsTopic,
+         dds::lossless_reader_qos());
+  for (const auto& [topic, count] : lines_per_topic) {
+    EXPECT_TRUE(topic == "tracks" || topic == "likelihood_arrays" || topic == "models" ||
+                topic == "detections" || topic == "status")
+        << topic << ": " << count << " lines";
+  }
+  const CommandResult replay =
+      run_cli({"replay", recording, "--domain", std::to_string(kRecordDomain), "--rate", "0",
+               "--wait", "10", "--json"},
+              60s);
+  ASSERT_EQ(replay.exit_code, 0) << replay.err;
+  EXPECT_EQ(json::parse(replay.out).at("published"), lines.size() - lines_per_topic["status"]);
+  ASSERT_TRUE(eventually(
+      [&] {
+        replayed.take();
+        return replayed.arrays.size() >= recorded_arrays.size();
+      },
+      10s))
+      << replayed.arrays.size() << " of " << recorded_arrays.size();
+  std::this_thread::sleep_for(300ms);  // an extra array, if any, would show by now
+  replayed.take();
+  EXPECT_TRUE(replayed.singles.empty());
+  ASSERT_EQ(replayed.arrays.size(), recorded_arrays.size());
+  // Replay keeps the recording's order (one writer), and every field.
+  for (std::size_t i = 0; i < recorded_arrays.size(); ++i) {
+    EXPECT_EQ(replayed.arrays[i].sample, recorded_arrays[i]) << "array " << i;
+  }
+  EXPECT_EQ(sorted_array_dumps(replayed.arrays), sorted_array_dumps(received));
 }
 
 }  // namespace estimate_arrays
