@@ -1,7 +1,7 @@
 # tests/python: pytest of the Python package (clients/python) with Debian's /usr/bin/python3,
 # importing the extension from the build tree. python.offline checks values against
 # tests/data/hmm, tests/data/density, pomegranate 0.14, brute force and the CLI (the C++ core);
-# python.online runs a real augurd on loopback (DDS domains 144 and 145).
+# python.online runs a real augurd on loopback (DDS domains 144, 145, 189 and 200).
 set(python_test_environment
   "PYTHONPATH=${CMAKE_BINARY_DIR}/python"
   "PYTHONDONTWRITEBYTECODE=1"

@@ -1,5 +1,5 @@
-"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145, 189 and
-234, used by no other test): the catalogue, agents, query, reset, stats, watch() and
+"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145 and 189,
+used by no other test, and 200, which tests/server's record test shares, claimed as it claims it): the catalogue, agents, query, reset, stats, watch() and
 publish_tracks(), agents() of more agents than one reply of augurd can hold, and watch() of the
 estimate arrays (augurd's "estimate_topics": "array").
 Expected values follow from the tracks sent (a square: one +90° corner, symbol 3, per leg) and
@@ -21,7 +21,7 @@ import augur
 DOMAIN = 144
 DOMAIN_WITHOUT_DAEMON = 145
 DOMAIN_MANY_AGENTS = 189
-DOMAIN_ARRAYS = 234
+DOMAIN_ARRAYS = 200  # EstimateArraySystem.RecordAndReplayCarryTheArrays uses it too
 AGENT = 77
 
 
@@ -204,7 +204,8 @@ def test_agents_follows_every_page(six_encoder_daemon):
 @pytest.fixture
 def arrays_domain():
     """DOMAIN_ARRAYS, claimed as the C++ system tests claim theirs (tests/server/system_support.hpp,
-    claim_domain): a second test run on the machine waits instead of sharing the domain."""
+    claim_domain): the C++ test on the same domain, or a second test run on the machine, waits
+    instead of sharing it."""
     with open(f"/tmp/augur-test-dds-domain-{DOMAIN_ARRAYS}.lock", "a") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         yield DOMAIN_ARRAYS
