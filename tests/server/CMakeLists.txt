@@ -1,7 +1,7 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
-# on loopback (each test its own domain id, 60-99, 100-129, 193-194 for the estimate arrays and
-# 179 for list_agents's pages, claimed machine-wide for the test's life so that two test runs side
-# by side never share one: system_support.hpp, claim_domain);
+# on loopback (each test its own domain id, 60-99, 100-129, 193-195 and 199-200 for the estimate
+# arrays and 179 for list_agents's pages, claimed machine-wide for the test's life so that two test
+# runs side by side never share one: system_support.hpp, claim_domain);
 # unit tests cover the config and the contract files.
 include(GoogleTest)
 # Every test here carries the "server" label; a list in gtest_discover_tests PROPERTIES would be
