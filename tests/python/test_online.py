@@ -1,7 +1,8 @@
 """test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145 and 189,
-used by no other test, and 200, which tests/server's record test shares, claimed as it claims it): the catalogue, agents, query, reset, stats, watch() and
-publish_tracks(), agents() of more agents than one reply of augurd can hold, and watch() of the
-estimate arrays (augurd's "estimate_topics": "array").
+used by no other test, and 200, shared with tests/server's record test and claimed as it claims
+it): the catalogue, agents, query, reset, stats, watch() and publish_tracks(), agents() of more
+agents than one reply of augurd can hold, and watch() of the estimate arrays (augurd's
+"estimate_topics": "array").
 Expected values follow from the tracks sent (a square: one +90° corner, symbol 3, per leg) and
 the model written here, scored by the plain forward recursion in NumPy."""
 import contextlib
