@@ -46,14 +46,55 @@ void require_positive(double value, const std::string& source, const std::string
   if (!(std::isfinite(value) && value > 0.0)) bad_value(source, path, "must be a positive number");
 }
 
+/// "index" or "count" of "shard": a whole number in 0..2^32-1 (its range is checked by validate).
+std::uint32_t read_shard_number(const json& shard, const char* key, std::uint32_t fallback,
+                                const std::string& source) {
+  const auto it = shard.find(key);
+  if (it == shard.end()) return fallback;
+  const std::string path = std::string("/shard/") + key;
+  if (!it->is_number_integer()) bad_value(source, path, "must be a whole number");
+  if (!it->is_number_unsigned() && it->get<std::int64_t>() < 0)
+    bad_value(source, path, "must not be negative");
+  const auto value = it->get<std::uint64_t>();
+  if (value > UINT32_MAX) bad_value(source, path, "is too large");
+  return static_cast<std::uint32_t>(value);
+}
+
+void validate_shard(const InstanceShard& shard, const std::string& source) {
+  if (shard.count < 1) bad_value(source, "/shard/count", "must be at least 1 (1: no sharding)");
+  if (shard.index >= shard.count) {
+    bad_value(source, "/shard/index",
+              "must be in 0.." + std::to_string(shard.count - 1) + " (below /shard/count, " +
+                  std::to_string(shard.count) + ")");
+  }
+}
+
 }  // namespace
+
+InstanceShard parse_shard(const std::string& text, const std::string& source) {
+  const auto bad = [&] {
+    bad_value(source, "/shard",
+              "--shard must be K/N, this instance's shard K of N instances (0 <= K < N), e.g. "
+              "1/3; got \"" +
+                  text + "\"");
+  };
+  const std::size_t slash = text.find('/');
+  if (slash == std::string::npos || slash == 0 || slash + 1 == text.size()) bad();
+  const auto number = [&](const std::string& digits) {
+    if (digits.size() > 9 || digits.find_first_not_of("0123456789") != std::string::npos) bad();
+    return static_cast<std::uint32_t>(std::stoul(digits));
+  };
+  InstanceShard shard{number(text.substr(0, slash)), number(text.substr(slash + 1))};
+  validate_shard(shard, source);
+  return shard;
+}
 
 DaemonConfig config_from_json(const json& root, const std::string& source, DaemonConfig config) {
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
-  reject_unknown_keys(
-      root, source, "",
-      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents", "idle_timeout_s",
-       "status_period_s", "spin_us", "write_batch", "estimate_topics", "episode", "recognition"});
+  reject_unknown_keys(root, source, "",
+                      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
+                       "idle_timeout_s", "status_period_s", "spin_us", "write_batch",
+                       "estimate_topics", "shard", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -65,6 +106,14 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "spin_us", config.spin_us, source, "");
   read(root, "write_batch", config.write_batch, source, "");
   read(root, "estimate_topics", config.estimate_topics, source, "");
+  const auto shard = root.find("shard");
+  if (shard != root.end()) {
+    if (!shard->is_object())
+      bad_value(source, "/shard", "must be an object {\"index\": K, \"count\": N}");
+    reject_unknown_keys(*shard, source, "/shard", {"index", "count"});
+    config.shard.index = read_shard_number(*shard, "index", config.shard.index, source);
+    config.shard.count = read_shard_number(*shard, "count", config.shard.count, source);
+  }
   const auto episode = root.find("episode");
   if (episode != root.end()) {
     if (!episode->is_object()) bad_value(source, "/episode", "must be an object");
@@ -133,6 +182,7 @@ void validate(const DaemonConfig& config, const std::string& source) {
               "must be \"single\" (rt/augur/likelihoods), \"array\" "
               "(rt/augur/likelihood_arrays) or \"both\"");
   }
+  validate_shard(config.shard, source);
   require_positive(config.idle_timeout_s, source, "/idle_timeout_s");
   require_positive(config.status_period_s, source, "/status_period_s");
   require_positive(config.episode.track_lost_timeout_s, source, "/episode/track_lost_timeout_s");
@@ -180,6 +230,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"spin_us", config.spin_us},
           {"write_batch", config.write_batch},
           {"estimate_topics", config.estimate_topics},
+          {"shard", {{"index", config.shard.index}, {"count", config.shard.count}}},
           {"episode",
            {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
             {"standstill_speed", config.episode.standstill_speed},

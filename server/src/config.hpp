@@ -5,6 +5,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "agent_hash.hpp"
+
 namespace augur::server {
 
 /// When an agent's recognisers restart (a new *episode*). See docs/operations.md, "Episodes".
@@ -86,6 +88,10 @@ struct DaemonConfig {
   /// Command line only (--latency-trace FILE): stage timestamps of every input sample that
   /// gave an estimate, written as CSV at exit (bench/server reads them). "" = off.
   std::string latency_trace;
+  /// Which agents this instance handles when several augurd instances share them
+  /// (docs/operations.md, "Sharding"): "shard": {"index": K, "count": N}, --shard K/N. Every
+  /// instance reads every input; it scores, lists and answers for its own agents only.
+  InstanceShard shard;
   EpisodePolicy episode;
   RecognitionPolicy recognition;
 
@@ -104,6 +110,9 @@ DaemonConfig config_from_json(const nlohmann::json& json, const std::string& sou
 /// Checks the values that flags may also have set.
 /// @throws augur::Error [augur.server.104] naming the setting.
 void validate(const DaemonConfig& config, const std::string& source);
+/// Parses --shard's value "K/N" (0 <= K < N; e.g. "1/3").
+/// @throws augur::Error [augur.server.104] naming `source` and /shard.
+InstanceShard parse_shard(const std::string& text, const std::string& source);
 /// The effective configuration, as JSON (for --check and the log).
 nlohmann::json to_json(const DaemonConfig& config);
 

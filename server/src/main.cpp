@@ -107,9 +107,10 @@ int main(int argc, char** argv) {
       "DDS stays on loopback unless --dds-config (or \"dds_config\") names another config.\n\n"
       "Examples:\n"
       "  augurd --models /var/lib/augur/models --domain 0\n"
+      "  augurd --models /var/lib/augur/models --shard 1/3   # the second of three instances\n"
       "  augurd --config /etc/augur/augurd.json --check"};
   std::string config_file;
-  std::optional<std::string> models_dir, dds_config, log_level, recognition, estimate_topics;
+  std::optional<std::string> models_dir, dds_config, log_level, recognition, estimate_topics, shard;
   std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
@@ -143,6 +144,9 @@ int main(int argc, char** argv) {
   app.add_option("--recognition", recognition,
                  "continuous (spot behaviors anywhere in the stream, the default) or episodes "
                  "(restart at a standstill; docs/recognition.md)");
+  app.add_option("--shard", shard,
+                 "K/N: this instance is shard K of N augurd instances sharing the agents (e.g. "
+                 "1/3; default 0/1, no sharding; docs/operations.md, \"Sharding\")");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -160,6 +164,7 @@ int main(int argc, char** argv) {
     if (write_batch) config.write_batch = *write_batch;
     if (estimate_topics) config.estimate_topics = *estimate_topics;
     if (recognition) config.recognition.mode = *recognition;
+    if (shard) config.shard = augur::server::parse_shard(*shard, "<command line>");
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
     augur::server::validate(config, source);

@@ -116,6 +116,70 @@ TEST(Config, EstimateTopicsIsSingleArrayOrBoth) {
   }
 }
 
+// "shard" {"index", "count"} picks this instance's share of the agents (default 0 of 1: all of
+// them); a count below 1 or an index not below the count is refused naming the key and the rule.
+TEST(Config, ShardIsAnIndexBelowTheCount) {
+  const DaemonConfig defaults;
+  EXPECT_EQ(defaults.shard.index, 0u);
+  EXPECT_EQ(defaults.shard.count, 1u);
+  EXPECT_FALSE(defaults.shard.sharded());
+  const auto second = config_from_json({{"shard", {{"index", 1}, {"count", 3}}}}, "augurd.json");
+  EXPECT_EQ(second.shard.index, 1u);
+  EXPECT_EQ(second.shard.count, 3u);
+  EXPECT_TRUE(second.shard.sharded());
+  EXPECT_EQ(to_json(second).at("shard"), (nlohmann::json{{"index", 1}, {"count", 3}}));
+  EXPECT_EQ(config_from_json({{"shard", {{"count", 2}}}}, "augurd.json").shard.index, 0u);
+  EXPECT_EQ(error_of({{"shard", {{"index", 3}, {"count", 3}}}}),
+            "augurd.json: /shard/index: must be in 0..2 (below /shard/count, 3) "
+            "[augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", {{"index", 1}}}}),
+            "augurd.json: /shard/index: must be in 0..0 (below /shard/count, 1) "
+            "[augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", {{"count", 0}}}}),
+            "augurd.json: /shard/count: must be at least 1 (1: no sharding) [augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", {{"index", -1}, {"count", 3}}}}),
+            "augurd.json: /shard/index: must not be negative [augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", {{"index", 0}, {"count", 1.5}}}}),
+            "augurd.json: /shard/count: must be a whole number [augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", {{"count", 5000000000}}}}),
+            "augurd.json: /shard/count: is too large [augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", "1/3"}}),
+            "augurd.json: /shard: must be an object {\"index\": K, \"count\": N} "
+            "[augur.server.104]");
+  EXPECT_EQ(error_of({{"shard", {{"index", 0}, {"count", 2}, {"of", 2}}}}),
+            "augurd.json: /shard/of: unknown setting [augur.server.103]");
+}
+
+// --shard K/N: two whole numbers, K below N; anything else is refused with the expected form.
+TEST(Config, ShardFlagIsKOfN) {
+  const InstanceShard second = parse_shard("1/3", "<command line>");
+  EXPECT_EQ(second.index, 1u);
+  EXPECT_EQ(second.count, 3u);
+  const InstanceShard only = parse_shard("0/1", "<command line>");
+  EXPECT_FALSE(only.sharded());
+  const auto flag_error = [](const std::string& text) {
+    try {
+      parse_shard(text, "<command line>");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  for (const char* bad : {"1", "1/", "/3", "a/3", "1/3/4", "-1/3", "1 /3", "", "1/9999999999"}) {
+    EXPECT_EQ(flag_error(bad),
+              std::string("<command line>: /shard: --shard must be K/N, this instance's shard K "
+                          "of N instances (0 <= K < N), e.g. 1/3; got \"") +
+                  bad + "\" [augur.server.104]")
+        << bad;
+  }
+  EXPECT_EQ(flag_error("3/3"),
+            "<command line>: /shard/index: must be in 0..2 (below /shard/count, 3) "
+            "[augur.server.104]");
+  EXPECT_EQ(flag_error("0/0"),
+            "<command line>: /shard/count: must be at least 1 (1: no sharding) "
+            "[augur.server.104]");
+}
+
 // A file that is not JSON says so, and that JSON has no comments.
 TEST(Config, NonJsonFileIsRejected) {
   const std::string path = ::testing::TempDir() + "/augurd-bad.json";
