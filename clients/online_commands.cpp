@@ -174,23 +174,69 @@ void run_reset(const OnlineOptions& options, std::uint64_t agent_id) {
   }
 }
 
+/// Prints one augurd's stats reply, counters indented by `indent`.
+void print_stats(const json& payload, const std::string& indent) {
+  for (const auto& [key, value] : payload.items()) {
+    if (key == "rejected" || key == "shard") continue;
+    // Wide enough for the longest key, observations_other_shards, and a space.
+    std::cout << indent << std::left << std::setw(27) << key << value.dump() << "\n";
+  }
+  std::cout << indent << "rejected input:\n";
+  for (const auto& [key, value] : payload.at("rejected").items()) {
+    std::cout << indent << "  " << std::left << std::setw(25) << key << value.dump() << "\n";
+  }
+}
+
 void run_stats(const OnlineOptions& options) {
-  const auto reply = control(options, dds::kStats, 0);
-  fail_on_error(reply, options);
-  const json payload = json::parse(reply.payload_json);
-  if (options.json) {
-    std::cout << dump_json(payload) << "\n";
+  // Every shard answers stats (docs/protocol.md, "Sharding"); an unsharded augurd once.
+  dds::Participant participant(options.domain, options.dds_config);
+  dds::ControlClient client(participant);
+  client.wait_for_daemon(options.timeout());
+  const dds::ShardReplies replies = client.request_shards(dds::kStats, 0, options.timeout());
+  if (replies.count == 0) {
+    std::cerr << "augur: no reply from augurd on domain " << options.domain << " within "
+              << options.timeout_s << " s (is augurd running?)\n";
+    exit_with(kExitFailure);
+  }
+  if (replies.count == 1 && !replies.counts_disagree) {
+    const dds::ControlResult& reply = replies.by_shard.begin()->second;
+    fail_on_error(reply, options);
+    const json payload = json::parse(reply.payload_json);
+    if (options.json) {
+      std::cout << dump_json(payload) << "\n";
+      return;
+    }
+    print_stats(payload, "");
     return;
   }
-  for (const auto& [key, value] : payload.items()) {
-    if (key == "rejected") continue;
-    // Wide enough for the longest key, estimate_arrays_published, and a space.
-    std::cout << std::left << std::setw(27) << key << value.dump() << "\n";
+  // Shards: each one's counters, and the shards that did not answer (down, or not started).
+  json shards = json::array();
+  for (const auto& [index, reply] : replies.by_shard) {
+    fail_on_error(reply, options);
+    shards.push_back(json::parse(reply.payload_json));
   }
-  std::cout << "rejected input:\n";
-  for (const auto& [key, value] : payload.at("rejected").items()) {
-    std::cout << "  " << std::left << std::setw(25) << key << value.dump() << "\n";
+  const std::vector<std::uint32_t> missing = replies.missing();
+  if (options.json) {
+    std::cout << dump_json({{"shard_count", replies.count},
+                            {"shards", shards},
+                            {"missing_shards", missing},
+                            {"shard_counts_disagree", replies.counts_disagree}})
+              << "\n";
+  } else {
+    for (const json& shard : shards) {
+      std::cout << "shard " << shard.at("shard").at("index") << "/" << replies.count << "\n";
+      print_stats(shard, "  ");
+    }
+    for (std::uint32_t index : missing) {
+      std::cout << "shard " << index << "/" << replies.count << ": no reply within "
+                << options.timeout_s << " s (is that augurd instance running?)\n";
+    }
+    if (replies.counts_disagree) {
+      std::cout << "augurd instances on domain " << options.domain
+                << " disagree on the number of shards (check every instance's --shard K/N)\n";
+    }
   }
+  if (!missing.empty() || replies.counts_disagree) exit_with(kExitFailure);
 }
 
 }  // namespace
@@ -246,7 +292,9 @@ void register_online_commands(CLI::App& app) {
     auto options = std::make_shared<OnlineOptions>();
     CLI::App* command = app.add_subcommand(
         "stats",
-        "Print augurd's counters: agents, rates, rejected input by reason.\n  augur stats --json");
+        "Print augurd's counters: agents, rates, rejected input by reason; with several\n"
+        "augurd instances sharing the agents (--shard K/N), each shard's, and the shards that\n"
+        "did not answer (exit code 1).\n  augur stats --json");
     add_online_options(*command, *options);
     command->callback([options] { run_stats(*options); });
   }

@@ -15,8 +15,8 @@ constexpr std::size_t kPageFrameBytes =
 /// within the bounds, and the first one always does.
 class PageBudget {
  public:
-  PageBudget(std::size_t max_bytes, std::size_t max_agents)
-      : max_bytes_(max_bytes), max_agents_(max_agents) {}
+  PageBudget(std::size_t max_bytes, std::size_t max_agents, std::size_t extra_bytes = 0)
+      : max_bytes_(max_bytes), max_agents_(max_agents), bytes_(kPageFrameBytes + extra_bytes) {}
   bool take(const AgentEntry& agent) {
     const std::size_t bytes = bytes_ + agent.json.size() + 1;  // and its comma
     if (agents_ > 0 && (agents_ >= max_agents_ || bytes > max_bytes_)) return false;
@@ -28,7 +28,7 @@ class PageBudget {
  private:
   std::size_t max_bytes_;
   std::size_t max_agents_;
-  std::size_t bytes_ = kPageFrameBytes;
+  std::size_t bytes_;
   std::size_t agents_ = 0;
 };
 
@@ -62,7 +62,7 @@ AgentsPart agents_part(std::vector<std::uint64_t> agent_ids, std::uint64_t from_
 }
 
 std::string agents_page(std::vector<AgentsPart> parts, std::size_t max_bytes,
-                        std::size_t max_agents) {
+                        std::size_t max_agents, const std::string& extra_members) {
   // Past the smallest id a shard left out, the other shards' agents cannot be in this page:
   // the page would skip it.
   std::optional<std::uint64_t> next_agent_id;
@@ -82,7 +82,7 @@ std::string agents_page(std::vector<AgentsPart> parts, std::size_t max_bytes,
             [](const AgentEntry& a, const AgentEntry& b) { return a.agent_id < b.agent_id; });
 
   std::string page = R"({"agents":[)";
-  PageBudget budget(max_bytes, max_agents);
+  PageBudget budget(max_bytes, max_agents, extra_members.size());
   for (std::size_t i = 0; i < agents.size(); ++i) {
     if (!budget.take(agents[i])) {
       next_agent_id = agents[i].agent_id;
@@ -93,6 +93,7 @@ std::string agents_page(std::vector<AgentsPart> parts, std::size_t max_bytes,
   }
   page += ']';
   if (next_agent_id.has_value()) page += R"(,"next_agent_id":)" + std::to_string(*next_agent_id);
+  page += extra_members;
   page += '}';
   return page;
 }

@@ -43,8 +43,10 @@ AgentsPart agents_part(std::vector<std::uint64_t> agent_ids, std::uint64_t from_
 /// ascending id order and cut to `max_bytes` of JSON and `max_agents` agents (at least one
 /// agent when there is any). next_agent_id, the id of the first agent not included, is present
 /// only when more agents remain: every agent with an id below it is in this page or an earlier
-/// one.
+/// one. `extra_members`, when not empty, is appended to the object as it is (e.g.
+/// `,"shard":{"index":1,"count":3}`), and counted in `max_bytes`.
 std::string agents_page(std::vector<AgentsPart> parts, std::size_t max_bytes = kAgentsPageBytes,
-                        std::size_t max_agents = kAgentsPageAgents);
+                        std::size_t max_agents = kAgentsPageAgents,
+                        const std::string& extra_members = "");
 
 }  // namespace augur::server

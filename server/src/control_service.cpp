@@ -16,8 +16,17 @@ namespace augur::server {
 
 ControlService::ControlService(ReplySink& replies, WorkerPool& pool,
                                std::function<registry::Snapshot()> snapshot,
-                               std::function<nlohmann::json()> stats)
-    : replies_(replies), pool_(pool), snapshot_(std::move(snapshot)), stats_(std::move(stats)) {}
+                               std::function<nlohmann::json()> stats, InstanceShard instance)
+    : replies_(replies),
+      pool_(pool),
+      snapshot_(std::move(snapshot)),
+      stats_(std::move(stats)),
+      instance_(instance) {
+  if (instance_.sharded()) {
+    page_shard_member_ = R"(,"shard":{"index":)" + std::to_string(instance_.index) +
+                         R"(,"count":)" + std::to_string(instance_.count) + "}";
+  }
+}
 
 std::size_t ControlService::cached_requests() const {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -152,6 +161,10 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
   }
   const Key key{request.client_id != nullptr ? request.client_id : "", request.sequence_number};
   const std::string command = request.command != nullptr ? request.command : "";
+  // Another augurd instance owns the agent and answers for it (docs/protocol.md, "Sharding").
+  if ((command == dds::kGetEstimate || command == dds::kResetAgent) &&
+      !instance_.owns(request.agent_id))
+    return;
   if (!admit(key)) return;
   if (refuse_unpermitted(key, command, channel)) return;
   const std::uint64_t agent_id = request.agent_id;
@@ -211,8 +224,11 @@ void ControlService::handle(const dds::ControlRequest& request, Channel channel)
                      last = --gather->remaining == 0;
                      if (last) parts = std::move(gather->parts);
                    }
-                   if (last)
-                     reply_serialized(key, dds::kReplyOk, "ok", agents_page(std::move(parts)));
+                   if (last) {
+                     reply_serialized(key, dds::kReplyOk, "ok",
+                                      agents_page(std::move(parts), kAgentsPageBytes,
+                                                  kAgentsPageAgents, page_shard_member_));
+                   }
                  }});
     }
   } else {

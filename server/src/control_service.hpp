@@ -1,4 +1,5 @@
-// control_service.hpp: augurd's answers to rt/augur/control/request (exactly one reply per request).
+// control_service.hpp: augurd's answers to rt/augur/control/request (exactly one reply per
+// request).
 #pragma once
 
 #include <atomic>
@@ -14,6 +15,7 @@
 #include <unordered_map>
 #include <utility>
 
+#include "agent_hash.hpp"
 #include "augur/dds/topics.hpp"
 #include "augur/registry/registry.hpp"
 #include "reply_sink.hpp"
@@ -49,6 +51,13 @@ namespace augur::server {
 /// cannot grow it. A request with a client id or command longer than kMaxRequestStringBytes is
 /// dropped and counted (too_large()).
 ///
+/// Shards (config "shard", docs/protocol.md "Sharding"): where several augurd instances share
+/// the agents, every instance reads every request. get_estimate and reset_agent are answered
+/// only by the instance that owns the agent (the others drop them, uncached and unanswered);
+/// list_agents pages and stats carry `"shard": {"index", "count"}`, so that a client gathers one
+/// reply per shard (dds::ControlClient::request_shards); list_models and an unknown command are
+/// answered by every instance (a client keeps the first reply).
+///
 /// handle() runs on the ingest thread; replies may be sent from worker threads.
 class ControlService {
  public:
@@ -66,8 +75,9 @@ class ControlService {
   enum class Channel { request, admin_request };
 
   /// Replies go to `replies` (augurd: its DaemonEndpoints).
+  /// `instance`: this augurd's shard (the default: unsharded, every agent).
   ControlService(ReplySink& replies, WorkerPool& pool, std::function<registry::Snapshot()> snapshot,
-                 std::function<nlohmann::json()> stats);
+                 std::function<nlohmann::json()> stats, InstanceShard instance = {});
 
   void handle(const dds::ControlRequest& request, Channel channel = Channel::request);
 
@@ -119,7 +129,9 @@ class ControlService {
   WorkerPool& pool_;
   std::function<registry::Snapshot()> snapshot_;
   std::function<nlohmann::json()> stats_;
-  mutable std::mutex mutex_;  // control path only: the cache is touched by ingest and workers
+  InstanceShard instance_;
+  std::string page_shard_member_;  // appended to each list_agents page of a shard ("" unsharded)
+  mutable std::mutex mutex_;       // control path only: the cache is touched by ingest and workers
   std::map<Key, std::optional<Reply>> cache_;
   std::deque<Key> order_;
   std::size_t cached_bytes_ = 0;  // bytes_of every reply in cache_

@@ -32,6 +32,11 @@ std::shared_ptr<const std::string> shared_frame_id(const char* frame_id) {
   return std::make_shared<const std::string>(frame_id != nullptr ? frame_id : "");
 }
 
+/// "K/N" for shard K of N.
+std::string shard_text(const InstanceShard& shard) {
+  return std::to_string(shard.index) + "/" + std::to_string(shard.count);
+}
+
 std::int64_t steady_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -170,20 +175,21 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     const auto depth = static_cast<std::int32_t>(
         std::max<std::size_t>(kMinWorkerReaderSamples, dds::kInputReaderMaxSamples / workers));
     for (std::size_t i = 0; i < workers; ++i) {
-      track_readers_.push_back(
-          std::make_unique<WorkerTrackReader>(*participant_, i, workers, depth, secured_, input_));
+      track_readers_.push_back(std::make_unique<WorkerTrackReader>(
+          *participant_, i, workers, depth, secured_, input_, config_.shard));
       inputs.push_back(track_readers_.back().get());
     }
   } else {
     reliable_tracks_ = std::make_unique<TrackIntake>(endpoints_->tracks_reader(), secured_, input_,
-                                                     1, std::nullopt, true);
+                                                     1, std::nullopt, true, config_.shard);
   }
   best_effort_tracks_ =
       std::make_unique<TrackIntake>(endpoints_->best_effort_tracks().reader(), secured_, input_,
-                                    sinks.size(), std::nullopt, true);
+                                    sinks.size(), std::nullopt, true, config_.shard);
   pool_ = std::make_unique<WorkerPool>(config_, sinks, WorkerPool::kQueueBudgetBytes, inputs);
   control_ = std::make_unique<ControlService>(
-      *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); });
+      *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); },
+      config_.shard);
 
   waitset_ = dds::check(dds_create_waitset(participant_->handle()), "dds_create_waitset");
   wakeup_ =
@@ -285,20 +291,26 @@ void Daemon::take_tracks(TrackIntake& intake) {
 
 void Daemon::take_observations(dds_entity_t reader) {
   ObservationBuckets buckets(*pool_);
+  const InstanceShard shard = config_.shard;
   take_all<dds::ObservationArray>(
       reader, stop_,
       [&](const dds::ObservationArray& batch, const dds_sample_info_t& info,
           std::int64_t taken_ns) {
         if (!admit_sample(batch.observations._length, batch.header.frame_id, &input_)) return;
         const std::uint32_t slot =
-            batch.observations._length == 1
+            batch.observations._length == 1 && shard.owns(batch.observations._buffer[0].agent_id)
                 ? trace::begin_taken(batch.observations._buffer[0].agent_id, info.source_timestamp,
                                      woke_ns_, taken_ns)
                 : 0;
         const auto frame_id = shared_frame_id(batch.header.frame_id);
         const std::uint64_t source = observation_sources_->of(reader, info.publication_handle);
+        std::uint64_t other_shards = 0;
         for (uint32_t k = 0; k < batch.observations._length; ++k) {
           const dds::Observation& observation = batch.observations._buffer[k];
+          if (!shard.owns(observation.agent_id)) {
+            ++other_shards;  // another augurd instance's agent: neither received nor rejected
+            continue;
+          }
           if (too_long(observation.encoder)) {
             InputCounters::bump(input_.strings_too_long);
             continue;
@@ -309,7 +321,9 @@ void Daemon::take_observations(dds_entity_t reader) {
                                           observation.symbol, observation.sequence_number,
                                           stamp_of(observation.stamp), frame_id, slot, source});
         }
-        InputCounters::bump(input_.observations_received, batch.observations._length);
+        InputCounters::bump(input_.observations_received,
+                            batch.observations._length - other_shards);
+        if (other_shards > 0) InputCounters::bump(input_.observations_other_shards, other_shards);
       },
       [&] {
         buckets.post();
@@ -500,6 +514,7 @@ StatusRecord Daemon::collect_status() {
   status.models_loaded = static_cast<std::uint32_t>(snapshot->models.size());
   status.model_errors = static_cast<std::uint32_t>(snapshot->num_errors());
   status.max_agents = config_.max_agents;
+  if (config_.shard.sharded()) status.frame_id = "augur/shard/" + shard_text(config_.shard);
   status.tracks_received = input_.tracks_received.load(std::memory_order_relaxed);
   status.observations_received = input_.observations_received.load(std::memory_order_relaxed);
   std::array<std::uint64_t, kRejectionCount> rejected{};
@@ -544,22 +559,30 @@ nlohmann::json Daemon::status_json() {
   for (const auto& [name, value] : status.rejected) rejected[name] = value;
   nlohmann::json sessions_ended = nlohmann::json::object();
   for (const auto& [name, value] : status.sessions_ended) sessions_ended[name] = value;
-  return {{"uptime_s", status.uptime_s},
-          {"workers", config_.workers},
-          {"models_loaded", status.models_loaded},
-          {"model_errors", status.model_errors},
-          {"agents", status.agents},
-          {"max_agents", status.max_agents},
-          {"agents_evicted", status.agents_evicted},
-          {"agents_expired", status.agents_expired},
-          {"tracks_received", status.tracks_received},
-          {"observations_received", status.observations_received},
-          {"estimates_published", status.estimates_published},
-          {"estimate_arrays_published", status.estimate_arrays_published},
-          {"detections_published", status.detections_published},
-          {"control_requests", status.control_requests},
-          {"rejected", rejected},
-          {"sessions_ended", sessions_ended}};
+  nlohmann::json stats = {
+      {"uptime_s", status.uptime_s},
+      {"workers", config_.workers},
+      {"models_loaded", status.models_loaded},
+      {"model_errors", status.model_errors},
+      {"agents", status.agents},
+      {"max_agents", status.max_agents},
+      {"agents_evicted", status.agents_evicted},
+      {"agents_expired", status.agents_expired},
+      {"tracks_received", status.tracks_received},
+      {"observations_received", status.observations_received},
+      {"tracks_other_shards", input_.tracks_other_shards.load(std::memory_order_relaxed)},
+      {"observations_other_shards",
+       input_.observations_other_shards.load(std::memory_order_relaxed)},
+      {"estimates_published", status.estimates_published},
+      {"estimate_arrays_published", status.estimate_arrays_published},
+      {"detections_published", status.detections_published},
+      {"control_requests", status.control_requests},
+      {"rejected", rejected},
+      {"sessions_ended", sessions_ended}};
+  // A shard says which one it is; its clients gather one reply per shard (docs/protocol.md).
+  if (config_.shard.sharded())
+    stats["shard"] = {{"index", config_.shard.index}, {"count", config_.shard.count}};
+  return stats;
 }
 
 int Daemon::run() {
@@ -585,8 +608,13 @@ int Daemon::run() {
     }
     estimate_topics += dds::kLikelihoodArraysTopic;
   }
-  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}{}{}",
-      config_.domain, config_.models_dir, config_.workers, config_.max_agents,
+  const std::string shard =
+      config_.shard.sharded()
+          ? fmt::format(", shard {} (the agents whose shard hash mod {} is {})",
+                        shard_text(config_.shard), config_.shard.count, config_.shard.index)
+          : "";
+  log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}{}{}{}",
+      config_.domain, config_.models_dir, config_.workers, config_.max_agents, shard,
       config_.dds_config.empty() ? ", DDS on loopback only (built-in config)"
                                  : ", DDS config " + config_.dds_config,
       secured_ ? ", DDS Security on (evictions per authenticated identity)" : "", estimate_topics);
@@ -612,7 +640,8 @@ int Daemon::run() {
       last_estimates_ = status.estimates_published;
       endpoints_->publish_status(status);
       systemd_.status(
-          fmt::format("{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
+          fmt::format("{}{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
+                      config_.shard.sharded() ? "shard " + shard_text(config_.shard) + ": " : "",
                       status.models_loaded, status.model_errors, status.agents,
                       status.track_rate_hz, status.estimate_rate_hz));
       if (threads_progressing()) systemd_.watchdog();

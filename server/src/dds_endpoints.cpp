@@ -224,7 +224,7 @@ void DaemonEndpoints::publish_status(const StatusRecord& status) {
     rejected.push_back(dds::Counter{c_text(name), value});
   dds::DaemonStatus message{};
   message.header.stamp = now();
-  message.header.frame_id = const_cast<char*>("");
+  message.header.frame_id = const_cast<char*>(status.frame_id.c_str());
   message.uptime_s = status.uptime_s;
   message.models_loaded = status.models_loaded;
   message.model_errors = status.model_errors;

@@ -36,6 +36,9 @@ struct StatusRecord {
   double estimate_rate_hz = 0;
   std::vector<std::pair<std::string, std::uint64_t>> rejected;
   std::vector<std::pair<std::string, std::uint64_t>> sessions_ended;  ///< by reason
+  /// DaemonStatus_'s header.frame_id: which instance this is, "augur/shard/K/N" for shard K of N
+  /// (config "shard"), "" for an unsharded augurd (docs/protocol.md, "status").
+  std::string frame_id;
 };
 
 /// The daemon's side of the DDS API (docs/protocol.md): readers of tracks, observations and

@@ -35,6 +35,10 @@ inline bool too_long(const char* value) {
 struct InputCounters {
   std::atomic<std::uint64_t> tracks_received{0};
   std::atomic<std::uint64_t> observations_received{0};
+  /// Tracks and observations of agents another augurd instance owns (config "shard"): dropped
+  /// where they are read, neither received nor rejected here.
+  std::atomic<std::uint64_t> tracks_other_shards{0};
+  std::atomic<std::uint64_t> observations_other_shards{0};
   std::atomic<std::uint64_t> samples_too_large{0};   // more than kMaxEntriesPerSample entries
   std::atomic<std::uint64_t> strings_too_long{0};    // frame_id or channel too long
   std::atomic<std::uint64_t> samples_unreadable{0};  // serialized tracks TrackFrameCdr rejected

@@ -15,12 +15,13 @@ namespace augur::server {
 
 TrackIntake::TrackIntake(dds_entity_t reader, bool secured, InputCounters& counters,
                          std::size_t shards, std::optional<std::size_t> own_shard,
-                         bool counts_samples)
+                         bool counts_samples, InstanceShard instance)
     : reader_(reader),
       counters_(counters),
       shards_(std::max<std::size_t>(1, shards)),
       own_shard_(own_shard),
       counts_samples_(counts_samples),
+      instance_(instance),
       sources_(secured) {}
 
 int TrackIntake::take_own(std::int64_t woke_ns, TrackBatch& batch) {
@@ -71,8 +72,13 @@ int TrackIntake::take(std::int64_t woke_ns, const BatchOf& batch_of) {
       const Stamp stamp{frame->stamp_sec(), frame->stamp_nanosec()};
       std::uint64_t source = 0;
       std::uint64_t kept = 0;
+      std::uint64_t other_shards = 0;
       for (std::uint32_t k = 0; k < frame->size(); ++k) {
         const std::uint64_t agent_id = frame->agent_id(k);
+        if (!instance_.owns(agent_id)) {
+          ++other_shards;
+          continue;
+        }
         TrackBatch* batch = batch_of(agent_id);
         if (batch == nullptr) continue;
         if (frame_id == nullptr) {
@@ -89,6 +95,8 @@ int TrackIntake::take(std::int64_t woke_ns, const BatchOf& batch_of) {
         ++kept;
       }
       InputCounters::bump(counters_.tracks_received, kept);
+      if (counts_samples_ && other_shards > 0)
+        InputCounters::bump(counters_.tracks_other_shards, other_shards);
     }
     if (referenced != nullptr) ddsi_serdata_to_ser_unref(referenced, &ref);
     ddsi_serdata_unref(samples[i]);

@@ -20,9 +20,9 @@ dds_entity_t create_tracks_reader(const dds::Participant& participant, std::int3
 
 WorkerTrackReader::WorkerTrackReader(const dds::Participant& participant, std::size_t shard,
                                      std::size_t shards, std::int32_t max_samples, bool secured,
-                                     InputCounters& counters)
+                                     InputCounters& counters, InstanceShard instance)
     : reader_(create_tracks_reader(participant, max_samples)),
-      intake_(reader_, secured, counters, shards, shard, /*counts_samples=*/shard == 0) {
+      intake_(reader_, secured, counters, shards, shard, /*counts_samples=*/shard == 0, instance) {
   const dds_entity_t p = participant.handle();
   waitset_ = dds::check(dds_create_waitset(p), "dds_create_waitset(worker)");
   wakeup_ = dds::check(dds_create_guardcondition(p), "dds_create_guardcondition(worker)");

@@ -15,8 +15,9 @@ namespace augur::server {
 
 /// The reliable track reader of worker `shard` of `shards` (docs/protocol.md, "Threads"): it
 /// receives every frame, as every worker's reader does, and keeps the tracks of its own shard's
-/// agents (TrackIntake). Its waitset holds the reader's read condition and a guard condition
-/// that wake() sets, so that a message posted to the worker's queue ends its wait.
+/// agents (TrackIntake), of this instance's agents (`instance`, config "shard"). Its waitset holds
+/// the reader's read condition and a guard condition that wake() sets, so that a message posted to
+/// the worker's queue ends its wait.
 ///
 /// Each reader holds at most `max_samples` samples (the input budget, docs/operations.md, is
 /// split between the workers' readers). Reliable, keep-all: a worker that falls behind holds
@@ -25,7 +26,8 @@ class WorkerTrackReader : public WorkerInput {
  public:
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
   WorkerTrackReader(const dds::Participant& participant, std::size_t shard, std::size_t shards,
-                    std::int32_t max_samples, bool secured, InputCounters& counters);
+                    std::int32_t max_samples, bool secured, InputCounters& counters,
+                    InstanceShard instance = {});
   ~WorkerTrackReader() override;
   WorkerTrackReader(const WorkerTrackReader&) = delete;
   WorkerTrackReader& operator=(const WorkerTrackReader&) = delete;

@@ -1,6 +1,6 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
 # on loopback (each test its own domain id, 60-99, 100-129, 193-194 for the estimate arrays and
-# 179 for list_agents's pages, claimed machine-wide for the test's life so that two test runs side
+# 179 for list_agents's pages, 114-115 for the shards, claimed machine-wide for the test's life so that two test runs side
 # by side never share one: system_support.hpp, claim_domain);
 # unit tests cover the config and the contract files.
 include(GoogleTest)
@@ -14,6 +14,7 @@ add_executable(augur_server_unit_test
   config_test.cpp
   control_service_test.cpp
   ros2_msgs_match_idl_test.cpp
+  shard_filter_test.cpp
   spotter_test.cpp
   track_frame_cdr_test.cpp
   worker_pool_test.cpp)
@@ -44,8 +45,11 @@ if(TARGET augur)
     ros2_qos_system_test.cpp
     ros2_service_system_test.cpp
     estimate_array_system_test.cpp
-    agent_pages_system_test.cpp)
+    agent_pages_system_test.cpp
+    shard_system_test.cpp)
   target_link_libraries(augur_server_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
+  # agent_hash.hpp (header-only): the shard hash the sharding test checks instances against.
+  target_include_directories(augur_server_system_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
   target_compile_definitions(augur_server_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"
     AUGUR_CLI_PATH="$<TARGET_FILE:augur>")

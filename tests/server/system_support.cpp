@@ -328,7 +328,8 @@ TestBus::~TestBus() {
   participant_.reset();
 }
 
-void TestBus::wait_for_daemon(std::chrono::milliseconds timeout, bool single_estimates) {
+void TestBus::wait_for_daemon(std::chrono::milliseconds timeout, bool single_estimates,
+                              std::uint32_t shards) {
   const auto catalog =
       wait_for_catalog([](const nlohmann::json& c) { return c.at("revision") >= 1; }, timeout);
   if (!catalog.has_value()) throw std::runtime_error("augurd published no catalogue");
@@ -347,15 +348,40 @@ void TestBus::wait_for_daemon(std::chrono::milliseconds timeout, bool single_est
   // With worker threads each worker reads tracks with a reader of its own, and a frame sent
   // before all of them match loses the tracks of the agents of those that have not: wait for
   // every one (and the best-effort reader, which a reliable writer matches too).
-  const int workers = stats(timeout).value("workers", 1);
-  const std::int32_t track_readers = std::max(1, workers) + 1;
-  const auto all_track_readers = [&] {
+  // With shards, every instance's readers and writers (each one's stats says its workers).
+  std::int32_t track_readers = 0;
+  std::int32_t estimate_writers = 0;
+  for (const nlohmann::json& instance :
+       shards > 1 ? shard_stats(shards, timeout) : std::vector<nlohmann::json>{stats(timeout)}) {
+    const int workers = instance.value("workers", 1);
+    track_readers += std::max(1, workers) + 1;
+    estimate_writers += std::max(1, workers);
+  }
+  const auto all_matched = [&] {
     dds_publication_matched_status_t tracks{};
+    dds_subscription_matched_status_t estimates{};
     dds_get_publication_matched_status(tracks_writer_, &tracks);
-    return static_cast<std::int32_t>(tracks.current_count) >= track_readers;
+    dds_get_subscription_matched_status(estimates_reader_, &estimates);
+    return static_cast<std::int32_t>(tracks.current_count) >= track_readers &&
+           (shards <= 1 || !single_estimates ||
+            static_cast<std::int32_t>(estimates.current_count) >= estimate_writers);
   };
-  if (!eventually(all_track_readers, timeout))
+  if (!eventually(all_matched, timeout))
     throw std::runtime_error("augurd's track readers did not all match");
+}
+
+std::vector<nlohmann::json> TestBus::shard_stats(std::uint32_t shards,
+                                                 std::chrono::milliseconds timeout) {
+  const dds::ShardReplies replies = control_->request_shards(dds::kStats, 0, timeout);
+  if (replies.count != shards || !replies.complete()) {
+    throw std::runtime_error("stats from " + std::to_string(replies.by_shard.size()) + " of " +
+                             std::to_string(shards) + " shards (they said " +
+                             std::to_string(replies.count) + ")");
+  }
+  std::vector<nlohmann::json> stats;
+  for (const auto& [index, reply] : replies.by_shard)
+    stats.push_back(nlohmann::json::parse(reply.payload_json));
+  return stats;
 }
 
 void TestBus::publish_observation(std::uint64_t agent_id, const std::string& channel,

@@ -140,8 +140,11 @@ class TestBus {
 
   /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours (and
   /// its rt/augur/likelihoods writers our estimate reader, unless `single_estimates` is false: an
-  /// augurd with "estimate_topics": "array" has none).
-  void wait_for_daemon(std::chrono::milliseconds timeout = 15s, bool single_estimates = true);
+  /// augurd with "estimate_topics": "array" has none). With `shards` > 1, for that many augurd
+  /// instances started with --shard K/shards: every one's stats, track readers and estimate
+  /// writers.
+  void wait_for_daemon(std::chrono::milliseconds timeout = 15s, bool single_estimates = true,
+                       std::uint32_t shards = 1);
 
   void publish_observation(std::uint64_t agent_id, const std::string& channel, std::uint32_t symbol,
                            std::uint64_t sequence_number, double stamp_s);
@@ -167,6 +170,10 @@ class TestBus {
   /// The daemon's stats (control "stats").
   /// The daemon's stats reply; throws when none comes within `timeout`.
   nlohmann::json stats(std::chrono::milliseconds timeout = 10s);
+  /// Every shard's stats reply, in shard order (dds::ControlClient::request_shards); throws
+  /// unless all `shards` answered within `timeout`.
+  std::vector<nlohmann::json> shard_stats(std::uint32_t shards,
+                                          std::chrono::milliseconds timeout = 10s);
 
   const dds::Participant& participant() const { return *participant_; }
 
