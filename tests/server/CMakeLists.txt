@@ -1,6 +1,6 @@
 # augurd's tests: system tests run augurd and the augur CLI as real processes over real Cyclone DDS
 # on loopback (each test its own domain id, 60-99, 100-129, 193-194 for the estimate arrays and
-# 179 for list_agents's pages, 114-115 for the shards, claimed machine-wide for the test's life so that two test runs side
+# 179 for list_agents's pages, 114-117 for the shards, claimed machine-wide for the test's life so that two test runs side
 # by side never share one: system_support.hpp, claim_domain);
 # unit tests cover the config and the contract files.
 include(GoogleTest)

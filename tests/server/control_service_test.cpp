@@ -135,6 +135,29 @@ TEST(ControlService, ListAgentsOfAnEmptyDaemonIsAnEmptyPage) {
   EXPECT_EQ(reply.payload, R"({"agents":[]})");
 }
 
+// Shard 1 of 3 (inline: each reply is sent within handle()): get_estimate and reset_agent of
+// another shard's agent get no reply at all (its owner answers), its own agents' do; a
+// list_agents page says which shard it is.
+TEST(ControlService, AShardAnswersForItsOwnAgentsOnly) {
+  NoEstimates estimates;
+  WorkerPool pool(with_workers(0), estimates);
+  RecordedReplies replies;
+  ControlService control(
+      replies, pool, [] { return registry::Snapshot{}; }, [] { return json::object(); },
+      InstanceShard{1, 3});
+  // agent 5 is shard 1 of 3, agent 1 shard 2 (docs/protocol.md, "Sharding").
+  ASSERT_EQ(shard_of_agent(5, 3), 1u);
+  ASSERT_EQ(shard_of_agent(1, 3), 2u);
+  send(control, "shards", 1, dds::kGetEstimate, 1);
+  send(control, "shards", 2, dds::kResetAgent, 1);
+  EXPECT_EQ(replies.count(), 0u);
+  send(control, "shards", 3, dds::kGetEstimate, 5);
+  EXPECT_EQ(replies.wait_for(3).status_code, dds::kReplyUnknownAgent);
+  send(control, "shards", 4, dds::kListAgents, 0);
+  EXPECT_EQ(replies.wait_for(4).payload, R"({"agents":[],"shard":{"index":1,"count":3}})");
+  EXPECT_EQ(replies.count(), 2u);
+}
+
 TEST(ControlService, ReplyCacheIsBoundedInBytes) {
   NoEstimates estimates;
   WorkerPool pool(with_workers(0), estimates);  // inline: each reply is sent within handle()

@@ -30,6 +30,8 @@ using server::shard_of_agent;
 
 constexpr std::uint32_t kThreeShardsDomain = 114;
 constexpr std::uint32_t kShardDownDomain = 115;
+constexpr std::uint32_t kManyAgentsDomain = 116;
+constexpr std::uint32_t kObservationsDomain = 117;
 constexpr std::uint32_t kShards = 3;
 constexpr std::size_t kAgents = 30;
 constexpr std::uint64_t kFrames = 65;     // six legs of 10 frames and a few more
@@ -319,6 +321,102 @@ TEST(ShardSystem, ThreeInstancesScoreEachAgentOnceAndListEveryAgentOnce) {
   EXPECT_TRUE(shown.at("missing_shards").empty());
   for (std::uint32_t k = 0; k < kShards; ++k)
     EXPECT_EQ(shown.at("shards")[k].at("shard").at("index"), k);
+}
+
+// More agents than one page of list_agents holds (1,024), on every shard: each instance answers
+// each page with its own agents, and augur agents still lists every agent exactly once, in
+// ascending id order (the round keeps what is below the smallest next_agent_id of the shards).
+TEST(ShardSystem, ManyAgentsAreListedOnceAcrossTheShardsPages) {
+  constexpr std::uint64_t kManyAgents = 3300;
+  TempDir models;
+  write_shard_test_models(models);
+  std::vector<std::unique_ptr<Daemon>> daemons;
+  for (std::uint32_t k = 0; k < kShards; ++k) {
+    daemons.push_back(
+        std::make_unique<Daemon>(kManyAgentsDomain, models.path(), shard_args(k, kShards)));
+  }
+  TestBus bus(kManyAgentsDomain);
+  try {
+    bus.wait_for_daemon(20s, true, kShards);
+  } catch (const std::exception& e) {
+    FAIL() << e.what() << "\n" << logs_of(daemons);
+  }
+  std::vector<TestBus::TrackState> tracks;
+  std::map<std::uint32_t, std::uint64_t> per_shard;
+  for (std::uint64_t i = 0; i < kManyAgents; ++i) {
+    const std::uint64_t id = 7 + i * 7919;  // scattered ids
+    tracks.push_back({id, 0.0, 0.0, 0.5, 0.0});
+    ++per_shard[shard_of_agent(id, kShards)];
+  }
+  for (const auto& [shard, count] : per_shard) ASSERT_GT(count, 1024u) << "shard " << shard;
+  bus.publish_tracks(tracks, 100.0);
+  ASSERT_TRUE(eventually(
+      [&] {
+        std::uint64_t agents = 0;
+        for (const json& stats : bus.shard_stats(kShards))
+          agents += stats.at("agents").get<std::uint64_t>();
+        return agents == kManyAgents;
+      },
+      15s))
+      << logs_of(daemons);
+  const CommandResult listed =
+      run_cli({"agents", "--domain", std::to_string(kManyAgentsDomain), "--json"}, 60s);
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  const json payload = json::parse(listed.out);
+  std::vector<std::uint64_t> ids;
+  for (const json& agent : payload.at("agents")) ids.push_back(agent.at("agent_id"));
+  std::vector<std::uint64_t> expected;
+  for (const auto& track : tracks) expected.push_back(track.agent_id);
+  std::sort(expected.begin(), expected.end());
+  EXPECT_EQ(ids, expected);
+}
+
+// Observations, and scoring on the ingest thread (--workers 0, whose one reliable track reader
+// routes the tracks): shard 0 of 2 inline and shard 1 of 2 with two workers each keep only their
+// own agents' observations and tracks, count the others' as *_other_shards, and every agent's
+// observations are scored once.
+TEST(ShardSystem, ObservationsAndInlineScoringKeepOnlyTheShardsAgents) {
+  constexpr std::uint64_t kObservedAgents = 20;
+  constexpr std::uint64_t kPerAgent = 3;
+  TempDir models;
+  write_model(models.file("obs.json"), {"obs", external_encoder(3), 2, 3, 7, 4.0});
+  std::vector<std::string> inline_args = kEpisodeMode;
+  inline_args.insert(inline_args.end(), {"--workers", "0", "--shard", "0/2"});
+  Daemon inline_shard(kObservationsDomain, models.path(), inline_args);
+  Daemon worker_shard(kObservationsDomain, models.path(), shard_args(1, 2));
+  TestBus bus(kObservationsDomain);
+  try {
+    bus.wait_for_daemon(20s, true, 2);
+  } catch (const std::exception& e) {
+    FAIL() << e.what() << "\n" << inline_shard.log() << worker_shard.log();
+  }
+  std::vector<TestBus::TrackState> tracks;
+  std::map<std::uint32_t, std::uint64_t> own;
+  for (std::uint64_t id = 1; id <= kObservedAgents; ++id) {
+    tracks.push_back({id, 0.0, 0.0, 0.5, 0.0});
+    ++own[shard_of_agent(id, 2)];
+    for (std::uint64_t k = 1; k <= kPerAgent; ++k)
+      bus.publish_observation(id, "test", static_cast<std::uint32_t>(k % 3), k, 50.0 + k);
+  }
+  bus.publish_tracks(tracks, 60.0);
+  const std::vector<json> estimates = bus.take_estimates(kObservedAgents * kPerAgent + 1, 3s);
+  std::map<std::uint64_t, std::size_t> per_agent;
+  for (const json& estimate : estimates) ++per_agent[estimate.at("agent_id").get<std::uint64_t>()];
+  EXPECT_EQ(estimates.size(), kObservedAgents * kPerAgent);
+  for (std::uint64_t id = 1; id <= kObservedAgents; ++id)
+    EXPECT_EQ(per_agent[id], kPerAgent) << "agent " << id;
+
+  const std::vector<json> stats = bus.shard_stats(2);
+  for (std::uint32_t k = 0; k < 2; ++k) {
+    SCOPED_TRACE("shard " + std::to_string(k));
+    const std::uint64_t others = kObservedAgents - own[k];
+    EXPECT_EQ(stats[k].at("workers"), k == 0 ? 0 : 2);
+    EXPECT_EQ(stats[k].at("observations_received"), own[k] * kPerAgent);
+    EXPECT_EQ(stats[k].at("observations_other_shards"), others * kPerAgent);
+    EXPECT_EQ(stats[k].at("tracks_received"), own[k]);
+    EXPECT_EQ(stats[k].at("tracks_other_shards"), others);
+    EXPECT_EQ(stats[k].at("estimates_published"), own[k] * kPerAgent);
+  }
 }
 
 // Shard 1 of 2 is not running: augur agents refuses to list half the agents and names the
