@@ -14,10 +14,11 @@
 namespace augur::server {
 
 TrackIntake::TrackIntake(dds_entity_t reader, bool secured, InputCounters& counters,
-                         std::size_t shards)
+                         std::size_t shards, InstanceShard instance)
     : reader_(reader),
       counters_(counters),
       shards_(std::max<std::size_t>(1, shards)),
+      instance_(instance),
       sources_(secured) {}
 
 int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) {
@@ -51,8 +52,13 @@ int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) 
       const auto frame_id = std::make_shared<const std::string>(frame->frame_id());
       const Stamp stamp{frame->stamp_sec(), frame->stamp_nanosec()};
       const std::uint64_t source = sources_.of(reader_, infos[i].publication_handle);
+      std::uint64_t other_shards = 0;
       for (std::uint32_t k = 0; k < frame->size(); ++k) {
         const std::uint64_t agent_id = frame->agent_id(k);
+        if (!instance_.owns(agent_id)) {
+          ++other_shards;
+          continue;
+        }
         const std::uint32_t slot =
             frame->size() == 1
                 ? trace::begin_taken(agent_id, infos[i].source_timestamp, woke_ns, taken_ns)
@@ -62,7 +68,8 @@ int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) 
                        nullptr, slot, source},
             frame_id);
       }
-      InputCounters::bump(counters_.tracks_received, frame->size());
+      InputCounters::bump(counters_.tracks_received, frame->size() - other_shards);
+      if (other_shards > 0) InputCounters::bump(counters_.tracks_other_shards, other_shards);
     }
     if (referenced != nullptr) ddsi_serdata_to_ser_unref(referenced, &ref);
     ddsi_serdata_unref(samples[i]);

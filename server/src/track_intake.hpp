@@ -1,5 +1,6 @@
 // track_intake.hpp: takes TrackArray samples from one reader in their serialized form, admits
-// them, and hands out their tracks by the worker (shard) that owns each agent.
+// them, keeps this instance's agents (config "shard") and hands out their tracks by the worker
+// that owns each agent.
 #pragma once
 
 #include <dds/dds.h>
@@ -8,6 +9,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "agent_hash.hpp"
 #include "input_admission.hpp"
 #include "publication_sources.hpp"
 #include "shard.hpp"
@@ -18,11 +20,16 @@ namespace augur::server {
 /// read, in place (TrackFrameCdr), and nothing is copied before a frame is admitted
 /// (admit_sample). The ingest thread has one for the reliable reader and one for the sensor-data
 /// reader. Used from one thread.
+///
+/// Only the agents of this augurd instance (`instance`, config "shard") are kept; the others'
+/// tracks are dropped before anything is copied and counted in tracks_other_shards, never in
+/// tracks_received.
 class TrackIntake {
  public:
   /// `shards` is the number of shards (workers, at least 1); a track goes to shard
   /// spread_agent_id(agent_id) % shards, as WorkerPool::shard_of.
-  TrackIntake(dds_entity_t reader, bool secured, InputCounters& counters, std::size_t shards);
+  TrackIntake(dds_entity_t reader, bool secured, InputCounters& counters, std::size_t shards,
+              InstanceShard instance = {});
 
   /// The most samples one take() takes.
   static constexpr int kBatch = 64;
@@ -38,6 +45,7 @@ class TrackIntake {
   dds_entity_t reader_ = 0;
   InputCounters& counters_;
   std::size_t shards_ = 1;
+  InstanceShard instance_;
   PublicationSources sources_;
   std::vector<unsigned char> scratch_;  // a sample whose bytes are not in one piece
 };
