@@ -277,7 +277,7 @@ void Daemon::take_observations(dds_entity_t reader) {
       reader, stop_,
       [&](const dds::ObservationArray& batch, const dds_sample_info_t& info,
           std::int64_t taken_ns) {
-        if (!admit_sample(batch.observations._length, batch.header.frame_id, &input_)) return;
+        if (!admit_sample(batch.observations._length, batch.header.frame_id, input_)) return;
         const std::uint32_t slot =
             batch.observations._length == 1 && shard.owns(batch.observations._buffer[0].agent_id)
                 ? trace::begin_taken(batch.observations._buffer[0].agent_id, info.source_timestamp,

@@ -30,8 +30,8 @@ inline bool too_long(const char* value) {
   return value != nullptr && ::strnlen(value, kMaxInputStringBytes + 1) > kMaxInputStringBytes;
 }
 
-/// What augurd's input readers received and rejected, over every thread that takes input (the
-/// ingest thread, and the workers that read tracks themselves).
+/// What augurd's input readers (all on the ingest thread) received and rejected; atomic, since
+/// the main thread reads them for the status.
 struct InputCounters {
   std::atomic<std::uint64_t> tracks_received{0};
   std::atomic<std::uint64_t> observations_received{0};
@@ -48,16 +48,15 @@ struct InputCounters {
   }
 };
 
-/// False for a sample with more than kMaxEntriesPerSample entries or an over-long frame_id: it
-/// is dropped whole. Counted in `counters` when given (where several readers see the same
-/// sample, only one of them counts it).
-inline bool admit_sample(std::uint32_t entries, const char* frame_id, InputCounters* counters) {
+/// False (and counted in `counters`) for a sample with more than kMaxEntriesPerSample entries or
+/// an over-long frame_id: it is dropped whole.
+inline bool admit_sample(std::uint32_t entries, const char* frame_id, InputCounters& counters) {
   if (entries > kMaxEntriesPerSample) {
-    if (counters != nullptr) InputCounters::bump(counters->samples_too_large);
+    InputCounters::bump(counters.samples_too_large);
     return false;
   }
   if (too_long(frame_id)) {
-    if (counters != nullptr) InputCounters::bump(counters->strings_too_long);
+    InputCounters::bump(counters.strings_too_long);
     return false;
   }
   return true;

@@ -48,7 +48,7 @@ int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) 
     if (!frame.has_value()) {
       // Cyclone checks a sample's CDR on receipt: this is not expected to happen.
       InputCounters::bump(counters_.samples_unreadable);
-    } else if (admit_sample(frame->size(), frame->frame_id(), &counters_)) {
+    } else if (admit_sample(frame->size(), frame->frame_id(), counters_)) {
       const auto frame_id = std::make_shared<const std::string>(frame->frame_id());
       const Stamp stamp{frame->stamp_sec(), frame->stamp_nanosec()};
       const std::uint64_t source = sources_.of(reader_, infos[i].publication_handle);
