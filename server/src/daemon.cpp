@@ -224,6 +224,7 @@ void Daemon::enable_latency_trace() {
 Daemon::~Daemon() {
   stop_ = true;
   if (wakeup_ > 0) dds_set_guardcondition(wakeup_, true);
+  if (pool_ != nullptr) pool_->discard_queued();  // lets an ingest thread blocked in post() go
   if (ingest_.joinable()) ingest_.join();
   if (pool_ != nullptr) pool_->stop();
   if (registry_ != nullptr) registry_->stop();
@@ -646,6 +647,9 @@ int Daemon::run() {
   systemd_.stopping();
   stop_ = true;
   dds_set_guardcondition(wakeup_, true);
+  // The ingest thread may be blocked posting to a full worker: discarding lets it go at once,
+  // where it would otherwise wait for the worker to score up to a batch of queued frames.
+  pool_->discard_queued();
   if (ingest_.joinable()) ingest_.join();
   pool_->stop();
   registry_->stop();

@@ -72,6 +72,7 @@ std::size_t WorkerPool::shard_of(std::uint64_t agent_id) const {
 }
 
 void WorkerPool::post(std::size_t worker, ShardMessage message) {
+  if (discarding_.load(std::memory_order_relaxed)) return;
   if (inline_) {
     if (stopped_) return;
     workers_[worker]->shard->handle(message, std::chrono::steady_clock::now());
@@ -114,10 +115,7 @@ void WorkerPool::expire_idle() {
   workers_.front()->sink->flush();
 }
 
-void WorkerPool::stop() {
-  if (stopped_) return;
-  stopped_ = true;
-  if (inline_) return;
+void WorkerPool::discard_queued() {
   // What is still queued is dropped, not scored: an overloaded augurd stops at once instead of
   // working through thousands of queued frames first.
   discarding_.store(true, std::memory_order_relaxed);
@@ -125,6 +123,13 @@ void WorkerPool::stop() {
     { std::lock_guard<std::mutex> lock(worker->drained_mutex); }
     worker->drained.notify_all();
   }
+}
+
+void WorkerPool::stop() {
+  if (stopped_) return;
+  stopped_ = true;
+  if (inline_) return;
+  discard_queued();
   for (auto& worker : workers_) worker->queue->push(std::monostate{});
   for (auto& worker : workers_) {
     if (worker->thread.joinable()) worker->thread.join();

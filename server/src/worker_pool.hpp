@@ -60,6 +60,10 @@ class WorkerPool {
   std::size_t queued_bytes(std::size_t worker) const {
     return workers_[worker]->queued_bytes.load(std::memory_order_relaxed);
   }
+  /// From now on workers drop what is queued instead of scoring it, and post() returns at once
+  /// without queueing: the producer, blocked on a full worker, is let go. The first half of
+  /// stop(), called before the producer thread is joined so that it cannot wait on slow scoring.
+  void discard_queued();
   /// Stops every worker, dropping what was queued and not yet handled. Idempotent.
   void stop();
   /// Inline mode only (workers = 0): drops idle agents; a no-op with worker threads.
@@ -96,7 +100,7 @@ class WorkerPool {
 
   std::vector<std::unique_ptr<Worker>> workers_;
   std::size_t budget_per_worker_ = 0;
-  std::atomic<bool> discarding_{false};     // set by stop(): workers drop what is queued
+  std::atomic<bool> discarding_{false};     // set by discard_queued(): queued input is dropped
   std::atomic<int> producer_waits_on_{-1};  // the worker whose queue post() is pushing to
   std::atomic<std::int64_t> producer_progress_ns_{0};
   bool inline_ = false;

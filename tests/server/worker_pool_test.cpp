@@ -105,6 +105,38 @@ TEST(WorkerPool, AMessageLargerThanTheBudgetStillPassesAlone) {
   EXPECT_EQ(pool.queued_bytes(0), 0u);
 }
 
+// Shutdown of an overloaded daemon: the ingest thread, blocked posting to a full worker, must be
+// let go at once, not after the worker has scored its way down the queue.
+TEST(WorkerPool, DiscardingReleasesAProducerBlockedOnAFullWorker) {
+  CountingSink sink;
+  WorkerPool pool(one_worker(), std::vector<EstimateSink*>{&sink}, 100 * sizeof(TrackInput));
+  Gate gate;
+  std::atomic<bool> busy{false};
+  pool.post(0, ShardTask{[&](Shard&) {
+              busy = true;
+              gate.wait();
+            }});
+  while (!busy) std::this_thread::sleep_for(1ms);
+  pool.post(0, batch_of(100));  // the byte budget is now full
+  std::atomic<bool> posted{false};
+  std::thread producer([&] {
+    pool.post(0, batch_of(100));
+    posted = true;
+  });
+  std::this_thread::sleep_for(200ms);
+  EXPECT_FALSE(posted) << "post() must wait while the worker's budget is full";
+  pool.discard_queued();  // the worker is still busy: only discarding can release the producer
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (!posted && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
+  EXPECT_TRUE(posted) << "discard_queued() must release a producer blocked on a full worker";
+  std::atomic<bool> ran{false};
+  pool.post(0, ShardTask{[&](Shard&) { ran = true; }});  // dropped, not queued
+  gate.open();
+  producer.join();
+  pool.stop();
+  EXPECT_FALSE(ran) << "a message posted after discard_queued() must not be handled";
+}
+
 TEST(WorkerPool, EachWorkerFlushesItsOwnSinkAfterEveryMessage) {
   DaemonConfig config = one_worker();
   config.workers = 2;
