@@ -82,6 +82,7 @@ struct InitArgs {
   std::string dir;
   int days = 3650;
   bool force = false;
+  std::string protection = "layered";  ///< "layered" or "message": see governance_xml()
 };
 
 [[noreturn]] void fail(const std::string& id, const std::string& where, const std::string& what) {
@@ -202,9 +203,14 @@ void sign(const fs::path& dir, const fs::path& document, const fs::path& signed_
 constexpr const char* kDomainRange =
     "<domains><id_range><min>0</min><max>230</max></id_range></domains>";
 
-/// Governance: no unauthenticated participants; discovery, liveliness, RTPS messages and the
-/// data of every topic encrypted; reading and writing every topic needs a permission.
-std::string governance_xml() {
+/// Governance: no unauthenticated participants; discovery, liveliness and RTPS messages
+/// encrypted; reading and writing every topic needs a permission. `protection` "layered" also
+/// encrypts each topic's submessages and each sample's data with the writer's own key (three
+/// layers per sample); "message" encrypts each RTPS message once, which protects the
+/// submessages and data inside it with the sending participant's key (docs/security.md,
+/// "Protection").
+std::string governance_xml(const std::string& protection) {
+  const char* topic_kind = protection == "message" ? "NONE" : "ENCRYPT";
   return std::string(R"(<?xml version="1.0" encoding="UTF-8"?>
 <!-- governance.xml: Augur's DDS Security domain rules, made by `augur security init`. -->
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
@@ -225,8 +231,10 @@ std::string governance_xml() {
           <enable_liveliness_protection>true</enable_liveliness_protection>
           <enable_read_access_control>true</enable_read_access_control>
           <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
+          <metadata_protection_kind>)" +
+         topic_kind + R"(</metadata_protection_kind>
+          <data_protection_kind>)" +
+         topic_kind + R"(</data_protection_kind>
         </topic_rule>
       </topic_access_rules>
     </domain_rule>
@@ -326,7 +334,7 @@ void run_init(const InitArgs& args) {
                 "/O=Augur/CN=Augur Permissions CA", "", args.days);
   const fs::perms public_file = fs::perms::owner_read | fs::perms::owner_write |
                                 fs::perms::group_read | fs::perms::others_read;
-  write_text(dir / "governance.xml", governance_xml(), public_file);
+  write_text(dir / "governance.xml", governance_xml(args.protection), public_file);
   sign(dir, dir / "governance.xml", dir / "governance.p7s");
 
   const auto now = std::chrono::system_clock::now();
@@ -379,6 +387,11 @@ void register_security_commands(CLI::App& app) {
   init->add_option("--days", args->days, "validity of certificates and permissions, in days")
       ->capture_default_str();
   init->add_flag("--force", args->force, "write into a non-empty DIR, replacing the profile");
+  init->add_option("--protection", args->protection,
+                   "layered: each sample's data, each submessage and each RTPS message encrypted; "
+                   "message: each RTPS message encrypted once (faster; docs/security.md)")
+      ->check(CLI::IsMember({"layered", "message"}))
+      ->capture_default_str();
   init->footer(
       "Roles: tracker publishes tracks and observations; viewer reads likelihoods, models and\n"
       "status and sends read-only requests; admin may also reset agents; augurd gets what it\n"

@@ -216,7 +216,11 @@ int main(int argc, char** argv) {
     const char* prefix;
     std::vector<std::string> args;
     bench::EstimateForm form;
-    bool secure = false;  // DDS Security: augurd with the augurd role, the publisher with admin
+    /// DDS Security, with the profile made by `augur security init --protection PROTECTION`
+    /// ("layered" or "message"; empty: no security): augurd with the augurd role, the
+    /// publisher with admin.
+    std::string protection = {};
+    bool secure() const { return !protection.empty(); }
   };
   const std::vector<Configuration> all_configurations = {
       {"--workers 2", "workers2_", {"--workers", "2"}, bench::EstimateForm::single},
@@ -237,7 +241,12 @@ int main(int argc, char** argv) {
        "secure_workers2_",
        {"--workers", "2"},
        bench::EstimateForm::single,
-       true}};
+       "layered"},
+      {"--workers 2, DDS Security, one encryption per message",
+       "secure_message_workers2_",
+       {"--workers", "2"},
+       bench::EstimateForm::single,
+       "message"}};
   // By default the first three (one BehaviorEstimate per estimate). CONFIGURATIONS=workers2_,
   // workers2_array_ runs those (by JSON prefix) in that order, on DOMAIN, DOMAIN+1, ...
   const char* only = std::getenv("CONFIGURATIONS");
@@ -254,20 +263,24 @@ int main(int argc, char** argv) {
       if (found == all_configurations.end()) {
         std::cerr << "augurd_ingest_bench: unknown configuration \"" << name
                   << "\" in CONFIGURATIONS (workers2_, workers0_, workers0_episodes_, "
-                     "workers2_array_, workers0_array_, secure_workers2_)\n";
+                     "workers2_array_, workers0_array_, secure_workers2_, "
+                     "secure_message_workers2_)\n";
         return 2;
       }
       configurations.push_back(*found);
     }
   }
-  // The secured configuration's profile, made by the real `augur security init` (the roles of
-  // docs/security.md: authentication, access control, encryption of discovery, RTPS messages
-  // and data).
-  const std::string profile = dir + "/dds";
+  // The secured configurations' profiles, made by the real `augur security init` (the roles of
+  // docs/security.md: authentication, access control, encryption of discovery and of RTPS
+  // messages, and with "layered" protection of each sample's data and submessage too).
+  const auto profile_of = [&](const Configuration& configuration) {
+    return dir + "/dds-" + configuration.protection;
+  };
   for (const Configuration& configuration : configurations) {
-    if (!configuration.secure) continue;
+    if (!configuration.secure() || std::filesystem::exists(profile_of(configuration))) continue;
     if (std::string(AUGUR_CLI_PATH).empty() ||
-        bench::run_to_exit({AUGUR_CLI_PATH, "security", "init", profile},
+        bench::run_to_exit({AUGUR_CLI_PATH, "security", "init", profile_of(configuration),
+                            "--protection", configuration.protection},
                            dir + "/security-init.log") != 0) {
       std::fprintf(stderr, "augurd_ingest_bench: augur security init failed (%s)\n",
                    std::string(AUGUR_CLI_PATH).empty() ? "no augur CLI in this build"
@@ -275,7 +288,6 @@ int main(int argc, char** argv) {
       std::filesystem::remove_all(dir);
       return 2;
     }
-    break;
   }
   nlohmann::json report = {
       {"agents_per_frame", agents}, {"models", kModels}, {"steady_state_s", seconds.count()}};
@@ -287,17 +299,19 @@ int main(int argc, char** argv) {
         augurd_path,    "--models", dir + "/models", "--domain", std::to_string(run_domain),
         "--max-agents", "20000",    "--log-level",   "warning"};
     daemon_argv.insert(daemon_argv.end(), configuration.args.begin(), configuration.args.end());
-    if (configuration.secure) {
-      daemon_argv.insert(daemon_argv.end(), {"--dds-config", profile + "/augurd/cyclonedds.xml"});
+    if (configuration.secure()) {
+      daemon_argv.insert(daemon_argv.end(),
+                         {"--dds-config", profile_of(configuration) + "/augurd/cyclonedds.xml"});
     }
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon =
         bench::spawn(daemon_argv, dir + "/augurd.log", "file://" AUGUR_LOOPBACK_CONFIG);
     Result result;
     {
-      augur::dds::Participant participant(
-          static_cast<std::uint32_t>(run_domain),
-          configuration.secure ? profile + "/admin/cyclonedds.xml" : std::string());
+      augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain),
+                                          configuration.secure()
+                                              ? profile_of(configuration) + "/admin/cyclonedds.xml"
+                                              : std::string());
       const bench::Endpoints endpoints = bench::connect(participant, configuration.form);
       result = measure(endpoints, daemon.pid, agents, seconds);
     }
@@ -325,21 +339,23 @@ int main(int argc, char** argv) {
     report[prefix + "publisher_cpu_percent"] = result.publisher_cpu;
     none_lost = none_lost && lost == 0;
   }
-  // Security's share: the secured run against the unsecured one with the same workers.
-  if (report.contains("secure_workers2_throughput_tracks_per_s") &&
-      report.contains("workers2_throughput_tracks_per_s") &&
-      report["workers2_throughput_tracks_per_s"].get<double>() > 0 &&
-      report["workers2_augurd_cpu_us_per_track"].get<double>() > 0) {
-    const double ratio = report["secure_workers2_throughput_tracks_per_s"].get<double>() /
+  // Security's share: each secured run against the unsecured one with the same workers.
+  for (const std::string secured : {"secure_", "secure_message_"}) {
+    if (!report.contains(secured + "workers2_throughput_tracks_per_s") ||
+        !report.contains("workers2_throughput_tracks_per_s") ||
+        report["workers2_throughput_tracks_per_s"].get<double>() <= 0 ||
+        report["workers2_augurd_cpu_us_per_track"].get<double>() <= 0)
+      continue;
+    const double ratio = report[secured + "workers2_throughput_tracks_per_s"].get<double>() /
                          report["workers2_throughput_tracks_per_s"].get<double>();
-    const double cpu_ratio = report["secure_workers2_augurd_cpu_us_per_track"].get<double>() /
+    const double cpu_ratio = report[secured + "workers2_augurd_cpu_us_per_track"].get<double>() /
                              report["workers2_augurd_cpu_us_per_track"].get<double>();
-    report["secure_over_unsecured_throughput"] = ratio;
-    report["secure_over_unsecured_augurd_cpu_per_track"] = cpu_ratio;
+    report[secured + "over_unsecured_throughput"] = ratio;
+    report[secured + "over_unsecured_augurd_cpu_per_track"] = cpu_ratio;
     std::printf(
-        "DDS Security: throughput %.2f of the unsecured run's, augurd CPU per track %.2f "
+        "DDS Security (%s): throughput %.2f of the unsecured run's, augurd CPU per track %.2f "
         "times it\n",
-        ratio, cpu_ratio);
+        secured == "secure_" ? "layered" : "message", ratio, cpu_ratio);
   }
   report["load_average_after"] = bench::load_average();
   std::cout << "load average after: " << bench::load_average() << "\n" << report.dump() << "\n";

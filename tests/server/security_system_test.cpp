@@ -126,38 +126,49 @@ TEST(SecuritySystem, SecuredSimulatorDaemonAndWatchWorkEndToEnd) {
 }
 
 // A participant without the profile (Augur's plain loopback config) gets no sample while a secured
-// tracker streams, no catalogue, and its tracks never reach augurd.
-TEST(SecuritySystem, UnauthenticatedParticipantReceivesNothingAndCannotInject) {
-  const Profile profile;
+// tracker streams, no catalogue, and its tracks never reach augurd; with either protection of the
+// profile (`augur security init --protection`).
+void expect_unauthenticated_participant_gets_nothing(const std::string& protection,
+                                                     std::uint32_t domain) {
+  const Profile profile(protection);
   TempDir logs;
-  Daemon daemon(131, std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio",
+  Daemon daemon(domain, std::string(AUGUR_SOURCE_DIR) + "/plugins/models/turn_leg_ratio",
                 {"--dds-config", profile.config("augurd")});
-  const auto sim = start_simulator(131, profile.config("tracker"), logs);
+  const auto sim = start_simulator(domain, profile.config("tracker"), logs);
   // The admin sees estimates (so there is something to see) ...
-  const CommandResult admin_watch = run_cli(
-      online("watch", 131, profile.config("admin"), {"--json", "--count", "3", "--duration", "30"}),
-      40s);
+  const CommandResult admin_watch = run_cli(online("watch", domain, profile.config("admin"),
+                                                   {"--json", "--count", "3", "--duration", "30"}),
+                                            40s);
   ASSERT_EQ(json_lines(admin_watch.out).size(), 3u) << admin_watch.err;
   // ... the unauthenticated participant none, and no catalogue (transient-local: it would come at
   // once).
   const CommandResult plain_watch =
-      run_cli(online("watch", 131, "", {"--json", "--duration", "4"}), 20s);
+      run_cli(online("watch", domain, "", {"--json", "--duration", "4"}), 20s);
   EXPECT_EQ(plain_watch.out, "");
-  const CommandResult plain_models = run_cli(online("models", 131, "", {"--timeout", "3"}), 20s);
+  const CommandResult plain_models = run_cli(online("models", domain, "", {"--timeout", "3"}), 20s);
   EXPECT_EQ(plain_models.exit_code, 1);
-  EXPECT_THAT(plain_models.err, HasSubstr("no catalogue from augurd on domain 131"));
+  EXPECT_THAT(plain_models.err,
+              HasSubstr("no catalogue from augurd on domain " + std::to_string(domain)));
 
   constexpr std::uint64_t kIntruder = 987654321;
-  run_cli(online("publish-tracks", 131, "",
+  run_cli(online("publish-tracks", domain, "",
                  {tracks_file(logs, kIntruder, 20), "--rate", "0", "--wait", "3"}),
           20s);
   std::this_thread::sleep_for(1s);
   const CommandResult agents =
-      run_cli(online("agents", 131, profile.config("admin"), {"--json"}), 20s);
+      run_cli(online("agents", domain, profile.config("admin"), {"--json"}), 20s);
   ASSERT_EQ(agents.exit_code, 0) << agents.err;
   const auto ids = agent_ids(agents);
   EXPECT_FALSE(ids.empty()) << "the simulator's agents are missing: " << agents.out;
   EXPECT_EQ(ids.count(kIntruder), 0u);
+}
+
+TEST(SecuritySystem, UnauthenticatedParticipantReceivesNothingAndCannotInject) {
+  expect_unauthenticated_participant_gets_nothing("layered", 131);
+}
+
+TEST(SecuritySystem, UnauthenticatedParticipantGetsNothingWithMessageProtection) {
+  expect_unauthenticated_participant_gets_nothing("message", 136);
 }
 
 // A viewer may query but not reset: augurd refuses its reset with a clear reply and counts it;
@@ -249,11 +260,13 @@ bool contains_bytes(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
 }
 
-// With encryption on, neither a model name nor an agent id crosses loopback in plaintext. The same
-// session without security shows both, so the search would find them.
+// With encryption on, neither a model name nor an agent id crosses loopback in plaintext, with
+// either protection (each sample, submessage and message encrypted; or each message once). The
+// same session without security shows both, so the search would find them.
 TEST(SecuritySystem, NoAgentIdOrModelNameInPlaintextOnLoopback) {
   if (geteuid() != 0 || !fs::exists("/usr/bin/tcpdump")) GTEST_SKIP() << "needs root and tcpdump";
-  const Profile profile;
+  const Profile layered("layered");
+  const Profile message("message");
   TempDir dir;
   TempDir models;
   const std::string model_name = "zebracrossingbehavior";
@@ -264,19 +277,21 @@ TEST(SecuritySystem, NoAgentIdOrModelNameInPlaintextOnLoopback) {
     agent_bytes[i] = static_cast<char>((kAgent >> (8 * i)) & 0xFF);  // CDR little-endian
   const std::string recording = observations_file(dir, kAgent, 20);
 
-  auto session = [&](std::uint32_t domain, bool secured, std::size_t* estimates_seen) {
-    return [&, domain, secured, estimates_seen] {
+  // `profile` nullptr: no security.
+  auto session = [&](std::uint32_t domain, const Profile* profile, std::size_t* estimates_seen) {
+    return [&, domain, profile, estimates_seen] {
+      const bool secured = profile != nullptr;
       Daemon daemon(domain, models.path(),
-                    secured ? std::vector<std::string>{"--dds-config", profile.config("augurd")}
+                    secured ? std::vector<std::string>{"--dds-config", profile->config("augurd")}
                             : std::vector<std::string>{});
       Process watch(
           {AUGUR_CLI_PATH, "watch", "--domain", std::to_string(domain), "--json", "--count", "20",
-           "--duration", "20", "--dds-config", secured ? profile.config("viewer") : ""},
+           "--duration", "20", "--dds-config", secured ? profile->config("viewer") : ""},
           dir.file("watch-" + std::to_string(domain) + ".log"));
       const std::vector<std::string> replay{
           "replay", recording, "--rate", "0", "--wait", "10", "--domain", std::to_string(domain)};
       std::vector<std::string> args(replay);
-      if (secured) args.insert(args.end(), {"--dds-config", profile.config("tracker")});
+      if (secured) args.insert(args.end(), {"--dds-config", profile->config("tracker")});
       std::this_thread::sleep_for(1s);
       const CommandResult replayed = run_cli(args, 30s);
       EXPECT_EQ(replayed.exit_code, 0) << replayed.err;
@@ -285,14 +300,17 @@ TEST(SecuritySystem, NoAgentIdOrModelNameInPlaintextOnLoopback) {
     };
   };
   std::size_t secured_estimates = 0;
+  std::size_t message_estimates = 0;
   std::size_t plain_estimates = 0;
   const std::string secured_capture =
-      capture_loopback(134, dir, session(134, true, &secured_estimates));
-  std::string plain_capture = capture_loopback(135, dir, session(135, false, &plain_estimates));
+      capture_loopback(134, dir, session(134, &layered, &secured_estimates));
+  const std::string message_capture =
+      capture_loopback(137, dir, session(137, &message, &message_estimates));
+  std::string plain_capture = capture_loopback(135, dir, session(135, nullptr, &plain_estimates));
   if (!contains_bytes(plain_capture, model_name)) {
     // The control only shows that the search can succeed; on a loaded machine the capture
     // sometimes misses packets (tcpdump's kernel buffer), so it gets one more try.
-    plain_capture = capture_loopback(135, dir, session(135, false, &plain_estimates));
+    plain_capture = capture_loopback(135, dir, session(135, nullptr, &plain_estimates));
   }
 
   EXPECT_EQ(secured_estimates, 20u);
@@ -300,6 +318,10 @@ TEST(SecuritySystem, NoAgentIdOrModelNameInPlaintextOnLoopback) {
   EXPECT_GT(secured_capture.size(), 10000u);
   EXPECT_FALSE(contains_bytes(secured_capture, model_name));
   EXPECT_FALSE(contains_bytes(secured_capture, agent_bytes));
+  EXPECT_EQ(message_estimates, 20u);
+  EXPECT_GT(message_capture.size(), 10000u);
+  EXPECT_FALSE(contains_bytes(message_capture, model_name));
+  EXPECT_FALSE(contains_bytes(message_capture, agent_bytes));
   EXPECT_GT(plain_capture.size(), 10000u);
   EXPECT_TRUE(contains_bytes(plain_capture, model_name));
   EXPECT_TRUE(contains_bytes(plain_capture, agent_bytes));

@@ -478,8 +478,9 @@ nlohmann::json TestBus::stats(std::chrono::milliseconds timeout) {
   return nlohmann::json::parse(control(dds::kStats, 0, timeout).payload_json);
 }
 
-SecurityProfile::SecurityProfile() {
-  const CommandResult init = run_cli({"security", "init", dir_.file("dds")}, 60s);
+SecurityProfile::SecurityProfile(const std::string& protection) {
+  const CommandResult init =
+      run_cli({"security", "init", dir_.file("dds"), "--protection", protection}, 60s);
   if (init.exit_code != 0) throw std::runtime_error("augur security init failed: " + init.err);
 }
 

@@ -187,11 +187,11 @@ class TestBus {
   std::optional<nlohmann::json> latest_catalog_;
 };
 
-/// A DDS Security profile made by the real `augur security init`, in its own temporary
-/// directory (roles augurd, tracker, viewer, admin; docs/security.md).
+/// A DDS Security profile made by the real `augur security init --protection PROTECTION`, in its
+/// own temporary directory (roles augurd, tracker, viewer, admin; docs/security.md).
 class SecurityProfile {
  public:
-  SecurityProfile();
+  explicit SecurityProfile(const std::string& protection = "layered");
   /// The --dds-config of `role`.
   std::string config(const std::string& role) const {
     return dir_.file("dds/" + role + "/cyclonedds.xml");
