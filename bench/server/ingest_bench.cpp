@@ -13,6 +13,7 @@
 // same encoder over the frames sent.
 #include <dirent.h>
 #include <pthread.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -26,6 +27,7 @@
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -220,6 +222,10 @@ int main(int argc, char** argv) {
     /// ("layered" or "message"; empty: no security): augurd with the augurd role, the
     /// publisher with admin.
     std::string protection = {};
+    /// A second estimate reader (`augur watch`, in the same role as the bench) that matches
+    /// augurd's writers and is then frozen with SIGSTOP for the whole run: a reader that stops
+    /// acknowledging must not slow ingest down.
+    bool stopped_reader = false;
     bool secure() const { return !protection.empty(); }
   };
   const std::vector<Configuration> all_configurations = {
@@ -246,7 +252,19 @@ int main(int argc, char** argv) {
        "secure_message_workers2_",
        {"--workers", "2"},
        bench::EstimateForm::single,
-       "message"}};
+       "message"},
+      {"--workers 2, a frozen estimate reader",
+       "workers2_stopped_reader_",
+       {"--workers", "2"},
+       bench::EstimateForm::single,
+       "",
+       true},
+      {"--workers 2, DDS Security, one encryption per message, a frozen estimate reader",
+       "secure_message_workers2_stopped_reader_",
+       {"--workers", "2"},
+       bench::EstimateForm::single,
+       "message",
+       true}};
   // By default the first three (one BehaviorEstimate per estimate). CONFIGURATIONS=workers2_,
   // workers2_array_ runs those (by JSON prefix) in that order, on DOMAIN, DOMAIN+1, ...
   const char* only = std::getenv("CONFIGURATIONS");
@@ -264,7 +282,8 @@ int main(int argc, char** argv) {
         std::cerr << "augurd_ingest_bench: unknown configuration \"" << name
                   << "\" in CONFIGURATIONS (workers2_, workers0_, workers0_episodes_, "
                      "workers2_array_, workers0_array_, secure_workers2_, "
-                     "secure_message_workers2_)\n";
+                     "secure_message_workers2_, workers2_stopped_reader_, "
+                     "secure_message_workers2_stopped_reader_)\n";
         return 2;
       }
       configurations.push_back(*found);
@@ -306,6 +325,19 @@ int main(int argc, char** argv) {
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon =
         bench::spawn(daemon_argv, dir + "/augurd.log", "file://" AUGUR_LOOPBACK_CONFIG);
+    std::optional<bench::ChildProcess> frozen_reader;
+    if (configuration.stopped_reader) {
+      std::vector<std::string> watch{AUGUR_CLI_PATH, "watch", "--domain",
+                                     std::to_string(run_domain), "--json"};
+      if (configuration.secure()) {
+        watch.insert(watch.end(),
+                     {"--dds-config", profile_of(configuration) + "/admin/cyclonedds.xml"});
+      }
+      frozen_reader =
+          bench::spawn(watch, dir + "/frozen-watch.log", "file://" AUGUR_LOOPBACK_CONFIG);
+      std::this_thread::sleep_for(3s);  // discovery, and the secured handshake, are done
+      kill(frozen_reader->pid, SIGSTOP);
+    }
     Result result;
     {
       augur::dds::Participant participant(static_cast<std::uint32_t>(run_domain),
@@ -316,6 +348,10 @@ int main(int argc, char** argv) {
       result = measure(endpoints, daemon.pid, agents, seconds);
     }
     bench::finish(daemon, true);
+    if (frozen_reader.has_value()) {
+      kill(frozen_reader->pid, SIGKILL);
+      bench::finish(*frozen_reader, false);
+    }
     const auto lost =
         static_cast<std::ptrdiff_t>(result.expected) - static_cast<std::ptrdiff_t>(result.received);
     const double cpu_us_per_track =
