@@ -46,6 +46,16 @@ class Gate {
   bool open_ = false;
 };
 
+/// Makes worker 0 busy until `gate` opens; returns once it is.
+void occupy_worker(WorkerPool& pool, Gate& gate) {
+  std::atomic<bool> busy{false};
+  pool.post(0, ShardTask{[&](Shard&) {
+              busy = true;
+              gate.wait();
+            }});
+  while (!busy) std::this_thread::sleep_for(1ms);
+}
+
 TrackBatch batch_of(std::size_t tracks) {
   TrackBatch batch;
   batch.tracks.resize(tracks);
@@ -65,12 +75,7 @@ TEST(WorkerPool, QueuedTracksAreBoundedInBytesNotMessages) {
   const std::size_t budget = 1000 * sizeof(TrackInput);  // room for 1000 queued tracks
   WorkerPool pool(one_worker(), std::vector<EstimateSink*>{&sink}, budget);
   Gate gate;
-  std::atomic<bool> busy{false};
-  pool.post(0, ShardTask{[&](Shard&) {
-              busy = true;
-              gate.wait();
-            }});
-  while (!busy) std::this_thread::sleep_for(1ms);
+  occupy_worker(pool, gate);
 
   // Two messages of 400 tracks fit (800 tracks queued); the third would make 1200.
   pool.post(0, batch_of(400));
@@ -111,12 +116,7 @@ TEST(WorkerPool, DiscardingReleasesAProducerBlockedOnAFullWorker) {
   CountingSink sink;
   WorkerPool pool(one_worker(), std::vector<EstimateSink*>{&sink}, 100 * sizeof(TrackInput));
   Gate gate;
-  std::atomic<bool> busy{false};
-  pool.post(0, ShardTask{[&](Shard&) {
-              busy = true;
-              gate.wait();
-            }});
-  while (!busy) std::this_thread::sleep_for(1ms);
+  occupy_worker(pool, gate);
   pool.post(0, batch_of(100));  // the byte budget is now full
   std::atomic<bool> posted{false};
   std::thread producer([&] {
