@@ -147,7 +147,8 @@ int main(int argc, char** argv) {
   DumpingSink sink;
   if (!dump.empty()) sink.out = std::fopen(dump.c_str(), "w");
   augur::server::ShardCounters counters;
-  augur::server::Shard shard(config, config.max_agents, sink, counters);
+  augur::server::AgentBudget budget(config.max_agents, 1);
+  augur::server::Shard shard(config, budget, sink, counters);
   const auto now = std::chrono::steady_clock::now();
   augur::server::ShardMessage catalog = augur::server::CatalogUpdate{registry.snapshot()};
   shard.handle(catalog, now);

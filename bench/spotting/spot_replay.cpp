@@ -27,9 +27,12 @@ class PrintingSink : public augur::server::EstimateSink {
   void publish(const EstimateRecord& e) override {
     ++estimates;
     if (!print_events) return;
-    const nlohmann::json line = {{"event", e.stamp.seconds()}, {"agent_id", e.agent_id},
-                                 {"symbol", e.symbol},         {"hypothesis", e.hypothesis},
-                                 {"t", e.t},                   {"most_likely", e.most_likely}};
+    const nlohmann::json line = {{"event", e.stamp.seconds()},
+                                 {"agent_id", e.agent_id},
+                                 {"symbol", e.symbol},
+                                 {"hypothesis", e.hypothesis},
+                                 {"t", e.t},
+                                 {"most_likely", e.most_likely}};
     std::cout << line.dump() << "\n";
   }
   bool print_events = false;
@@ -68,7 +71,8 @@ int main(int argc, char** argv) {
   PrintingSink sink;
   sink.print_events = events;
   augur::server::ShardCounters counters;
-  augur::server::Shard shard(config, config.max_agents, sink, counters);
+  augur::server::AgentBudget budget(config.max_agents, 1);
+  augur::server::Shard shard(config, budget, sink, counters);
   augur::server::ShardMessage catalog = augur::server::CatalogUpdate{registry.snapshot()};
   const auto now = std::chrono::steady_clock::now();
   shard.handle(catalog, now);

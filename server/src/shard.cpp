@@ -17,11 +17,11 @@ bool finite(double value) {
 
 }  // namespace
 
-Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink& sink,
+Shard::Shard(const DaemonConfig& config, AgentBudget& budget, EstimateSink& sink,
              ShardCounters& counters)
     : policy_(config.episode),
       recognition_(config.recognition),
-      max_agents_(std::max<std::uint32_t>(1, max_agents)),
+      budget_(budget),
       idle_timeout_(
           std::chrono::nanoseconds(static_cast<std::int64_t>(config.idle_timeout_s * 1e9))),
       sink_(sink),
@@ -29,6 +29,7 @@ Shard::Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink&
       catalog_(std::make_shared<const registry::Catalog>()) {}
 
 void Shard::handle(ShardMessage& message, SteadyTime now) {
+  make_room(kNoSource);  // agents beyond max_agents that other shards' new agents left here
   if (auto* batch = std::get_if<TrackBatch>(&message)) {
     for (const auto& track : batch->tracks) handle_track(track, now);
   } else if (auto* observations = std::get_if<std::vector<ObservationInput>>(&message)) {
@@ -75,10 +76,8 @@ Shard::Agent& Shard::touch(AgentSlot slot, std::uint64_t agent_id, SteadyTime no
     agent.last_seen = now;
     return agent;
   }
-  while (agents_.size() >= max_agents_ && !agents_.empty()) {
-    drop_agent(agents_.eviction_victim(source));
-    ShardCounters::bump(counters_.agents_evicted);
-  }
+  budget_.add();
+  make_room(source);
   Agent& agent = agents_.value(agents_.insert(agent_id, source));
   agent.last_seen = now;
   agent.revision = catalog_->revision;
@@ -148,6 +147,14 @@ void Shard::drop_agent(AgentSlot slot) {
   for (auto& group : agent.groups) group.close();  // what is under way ends, and says so
   publish_detections(agent, agents_.id(slot));
   agents_.erase(slot);
+  budget_.remove();
+}
+
+void Shard::make_room(std::uint64_t source) {
+  while (budget_.must_evict(agents_.size())) {
+    drop_agent(agents_.eviction_victim(source));
+    ShardCounters::bump(counters_.agents_evicted);
+  }
 }
 
 void Shard::publish(const EstimateRecord& estimate) {
@@ -298,6 +305,7 @@ void Shard::handle_observation(const ObservationInput& observation, SteadyTime n
 }
 
 void Shard::expire_idle(SteadyTime now) {
+  make_room(kNoSource);
   while (!agents_.empty()) {
     const AgentSlot oldest = agents_.least_recent();
     if (now - agents_.value(oldest).last_seen <= idle_timeout_) break;

@@ -11,6 +11,7 @@
 #include <variant>
 #include <vector>
 
+#include "agent_budget.hpp"
 #include "agent_pages.hpp"
 #include "agent_table.hpp"
 #include "augur/registry/registry.hpp"
@@ -96,7 +97,9 @@ using ShardMessage = std::variant<std::monostate, TrackBatch, std::vector<Observ
 /// Not thread-safe: everything runs on the owning worker thread.
 class Shard {
  public:
-  Shard(const DaemonConfig& config, std::uint32_t max_agents, EstimateSink& sink,
+  /// `budget` bounds the agents of every shard that shares it (max_agents); it must outlive the
+  /// shard.
+  Shard(const DaemonConfig& config, AgentBudget& budget, EstimateSink& sink,
         ShardCounters& counters);
 
   /// Handles one message; `now` is the wall-clock time of receipt (for idle timeouts and LRU).
@@ -161,12 +164,16 @@ class Shard {
   void publish_detections(Agent& agent, std::uint64_t agent_id);
   /// Forgets the agent, first ending (and publishing) the instances under way.
   void drop_agent(AgentSlot slot);
+  /// Evicts while the budget says this shard must (AgentBudget::must_evict): the least recently
+  /// seen agent of the source with the most agents, ties going against `source`.
+  void make_room(std::uint64_t source);
+  static constexpr std::uint64_t kNoSource = 0;
   void publish(const EstimateRecord& estimate);
   void count_failures(std::uint64_t failures);
 
   EpisodePolicy policy_;
   RecognitionPolicy recognition_;
-  std::uint32_t max_agents_;
+  AgentBudget& budget_;
   std::chrono::nanoseconds idle_timeout_;
   EstimateSink& sink_;
   ShardCounters& counters_;

@@ -40,16 +40,16 @@ std::size_t WorkerPool::bytes_of(const ShardMessage& message) {
 
 WorkerPool::WorkerPool(const DaemonConfig& config, const std::vector<EstimateSink*>& sinks,
                        std::size_t queue_budget_bytes)
-    : inline_(config.workers == 0) {
+    : agent_budget_(config.max_agents, static_cast<std::uint32_t>(shard_count(config))),
+      inline_(config.workers == 0) {
   const auto count = static_cast<std::uint32_t>(shard_count(config));
   if (sinks.size() != count) throw std::invalid_argument("WorkerPool: one sink per shard");
   budget_per_worker_ = std::max<std::size_t>(1, queue_budget_bytes / count);
-  const std::uint32_t per_shard = (config.max_agents + count - 1) / count;
   for (std::uint32_t i = 0; i < count; ++i) {
     auto worker = std::make_unique<Worker>();
     worker->sink = sinks[i];
     worker->counters = std::make_unique<ShardCounters>();
-    worker->shard = std::make_unique<Shard>(config, per_shard, *sinks[i], *worker->counters);
+    worker->shard = std::make_unique<Shard>(config, agent_budget_, *sinks[i], *worker->counters);
     if (!inline_) worker->queue = std::make_unique<SpscQueue<ShardMessage>>(kQueueCapacity);
     workers_.push_back(std::move(worker));
   }

@@ -98,6 +98,7 @@ class WorkerPool {
   void run(Worker& worker, std::size_t index);
   static std::size_t shard_count(const DaemonConfig& config);
 
+  AgentBudget agent_budget_;  ///< max_agents over every worker's shard (before them: outlives them)
   std::vector<std::unique_ptr<Worker>> workers_;
   std::size_t budget_per_worker_ = 0;
   std::atomic<bool> discarding_{false};     // set by discard_queued(): queued input is dropped

@@ -31,18 +31,17 @@ class CheckingSink : public server::EstimateSink {
  public:
   void publish(const server::EstimateRecord& estimate) override {
     for (const auto& score : estimate.scores) {
-      augur::fuzz::require(!(score.posterior < 0.0) && !(score.posterior > 1.0 + 1e-9), "posterior in [0, 1]",
-                           std::to_string(score.posterior));
+      augur::fuzz::require(!(score.posterior < 0.0) && !(score.posterior > 1.0 + 1e-9),
+                           "posterior in [0, 1]", std::to_string(score.posterior));
     }
   }
   void publish(const server::DetectionRecord& detection) override {
-    augur::fuzz::require(detection.confidence >= 0.0 && detection.confidence <= 1.0, "confidence in [0, 1]",
-                         std::to_string(detection.confidence));
-    augur::fuzz::require(detection.end.seconds() >= detection.start.seconds(), "a detection ends after it starts",
-                         detection.behavior);
+    augur::fuzz::require(detection.confidence >= 0.0 && detection.confidence <= 1.0,
+                         "confidence in [0, 1]", std::to_string(detection.confidence));
+    augur::fuzz::require(detection.end.seconds() >= detection.start.seconds(),
+                         "a detection ends after it starts", detection.behavior);
   }
 };
-
 
 /// Mostly ordinary numbers, sometimes the raw bits of a double (NaN, Inf, huge).
 double number(Bytes& in) {
@@ -60,7 +59,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   config.idle_timeout_s = 5.0;
   CheckingSink sink;
   server::ShardCounters counters;
-  server::Shard shard(config, kMaxAgents, sink, counters);
+  server::AgentBudget budget(kMaxAgents, 1);
+  server::Shard shard(config, budget, sink, counters);
   server::ShardMessage catalog = server::CatalogUpdate{models};
   auto now = std::chrono::steady_clock::time_point{} + std::chrono::hours(1);
   shard.handle(catalog, now);
@@ -75,27 +75,31 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       server::TrackBatch tracks;
       const std::size_t count = 1 + in.byte() % 4;
       for (std::size_t k = 0; k < count; ++k) {
-        tracks.add(server::TrackInput{agent, number(in), number(in), number(in), number(in), stamp}, frame_id);
+        tracks.add(server::TrackInput{agent, number(in), number(in), number(in), number(in), stamp},
+                   frame_id);
       }
       server::ShardMessage message = std::move(tracks);
       shard.handle(message, now);
     } else if (op <= 4) {
       static const char* const kChannels[] = {"t", "heading_change", "unknown", ""};
-      server::ObservationInput observation{agent, kChannels[in.byte() % 4], in.byte() % 16u, in.byte(), stamp,
-                                           frame_id};
+      server::ObservationInput observation{
+          agent, kChannels[in.byte() % 4], in.byte() % 16u, in.byte(), stamp, frame_id};
       server::ShardMessage message = std::vector<server::ObservationInput>{observation};
       shard.handle(message, now);
     } else if (op == 5) {
       server::ShardMessage task = server::ShardTask{[agent](server::Shard& s) {
         const auto latest = s.latest_estimates(agent);
-        if (latest.has_value()) augur::fuzz::require(latest->is_array(), "latest_estimates is an array");
+        if (latest.has_value())
+          augur::fuzz::require(latest->is_array(), "latest_estimates is an array");
       }};
       shard.handle(task, now);
     } else if (op == 6) {
       server::ShardMessage task = server::ShardTask{[agent](server::Shard& s) {
         const auto episodes = s.reset_agent(agent);
-        if (episodes.has_value()) augur::fuzz::require(episodes->is_object(), "reset_agent returns episodes");
-        augur::fuzz::require(s.list_agents(0).agents.size() == s.num_agents(), "list_agents lists every agent");
+        if (episodes.has_value())
+          augur::fuzz::require(episodes->is_object(), "reset_agent returns episodes");
+        augur::fuzz::require(s.list_agents(0).agents.size() == s.num_agents(),
+                             "list_agents lists every agent");
       }};
       shard.handle(task, now);
     } else {

@@ -54,9 +54,9 @@ std::vector<std::uint64_t> ids_of(const json& payload) {
 TEST(AgentPagesSystem, TenThousandAgentsAreListedInPagesByTheCliAndPageByPage) {
   TempDir models;
   write_six_encoder_models(models);
-  // --max-agents only so that the uneven hash split over the two workers (each gets
-  // ceil(max_agents / 2)) evicts none of the 10,000.
-  Daemon daemon(kDomain, models.path(), {"--workers", "2", "--max-agents", "12000"});
+  // augurd's default max_agents holds exactly the 10,000 agents, however unevenly the agent hash
+  // splits them over the two workers (the bound is theirs together).
+  Daemon daemon(kDomain, models.path(), {"--workers", "2"});
   TestBus bus(kDomain);
   bus.wait_for_daemon(30s);
 

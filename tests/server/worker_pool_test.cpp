@@ -137,6 +137,61 @@ TEST(WorkerPool, DiscardingReleasesAProducerBlockedOnAFullWorker) {
   EXPECT_FALSE(ran) << "a message posted after discard_queued() must not be handled";
 }
 
+/// A batch of one track each for the agents `ids` (finite, stamped: a shard takes them in).
+TrackBatch tracks_of(const std::vector<std::uint64_t>& ids) {
+  TrackBatch batch;
+  for (std::uint64_t id : ids) {
+    TrackInput track;
+    track.agent_id = id;
+    track.stamp = Stamp{100, 0};
+    batch.tracks.push_back(track);
+  }
+  return batch;
+}
+
+/// Waits until every message posted so far to `worker` has been handled.
+void drain(WorkerPool& pool, std::size_t worker) {
+  std::atomic<bool> done{false};
+  pool.post(worker, ShardTask{[&](Shard&) { done = true; }});
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (!done && std::chrono::steady_clock::now() < deadline) std::this_thread::sleep_for(1ms);
+  ASSERT_TRUE(done);
+}
+
+// max_agents bounds the agents of all workers together, not an even share of each: the agent
+// hash never splits them exactly evenly, and a worker with more than half must not evict while
+// augurd holds fewer than max_agents.
+TEST(WorkerPool, MaxAgentsIsSharedByTheWorkersNotSplitEvenly) {
+  DaemonConfig config = one_worker();
+  config.workers = 2;
+  config.max_agents = 10;
+  CountingSink first, second;
+  WorkerPool pool(config, std::vector<EstimateSink*>{&first, &second});
+  pool.post(0, tracks_of({1, 2, 3, 4, 5, 6, 7, 8}));  // 8 of 10 on one worker
+  pool.post(1, tracks_of({11, 12}));
+  drain(pool, 0);
+  drain(pool, 1);
+  EXPECT_EQ(pool.counters(0).agents_evicted.load(), 0u);
+  EXPECT_EQ(pool.counters(1).agents_evicted.load(), 0u);
+
+  // Now all 10 are held. A new agent of the worker under its fair share (5) is taken in; the
+  // worker over its share gives way, at its next new agent, for that one and for its own.
+  pool.post(1, tracks_of({13}));
+  drain(pool, 1);
+  pool.post(0, tracks_of({9, 10}));
+  drain(pool, 0);
+  EXPECT_EQ(pool.counters(0).agents_evicted.load(), 3u);
+  EXPECT_EQ(pool.counters(1).agents_evicted.load(), 0u);
+  const auto agents_of = [&](std::size_t worker) {
+    std::atomic<std::size_t> agents{0};
+    pool.post(worker, ShardTask{[&](Shard& shard) { agents = shard.num_agents(); }});
+    drain(pool, worker);
+    return agents.load();
+  };
+  EXPECT_EQ(agents_of(0), 7u);
+  EXPECT_EQ(agents_of(1), 3u);
+}
+
 TEST(WorkerPool, EachWorkerFlushesItsOwnSinkAfterEveryMessage) {
   DaemonConfig config = one_worker();
   config.workers = 2;
