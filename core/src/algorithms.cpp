@@ -32,8 +32,10 @@ double score_one(const Hmm& hmm, const int* symbols, std::size_t length) {
 }
 
 // log P of every sequence, sixteen at a time on the lane kernel: the one implementation behind
-// every form of batch (std::vector per sequence, flat buffer with offsets).
-std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::SymbolSpan>& sequences,
+// every form of batch (std::vector per sequence, flat buffer with offsets). span_of(s) gives
+// sequence s as a SymbolSpan: no copy of the batch's spans is made.
+template <class SpanOf>
+std::vector<double> score_spans(const Hmm& hmm, std::size_t count, const SpanOf& span_of,
                                 int threads, ThreadPool* pool) {
   if (pool == nullptr && threads < 1) {
     throw std::invalid_argument("threads = " + std::to_string(threads) + ", expected >= 1");
@@ -41,8 +43,8 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
   const int num_symbols = hmm.num_symbols();
   // Longest first, so the lanes of one block have similar lengths and little idle work.
   const std::vector<std::size_t> order =
-      detail::longest_first(sequences.size(), [&](std::size_t s) { return sequences[s].length; });
-  std::vector<double> results(sequences.size());
+      detail::longest_first(count, [&](std::size_t s) { return span_of(s).length; });
+  std::vector<double> results(count);
   constexpr int kLanes = detail::kForwardLanes;
   const std::size_t blocks = (order.size() + kLanes - 1) / kLanes;
   // Blocks of kLanes sequences are taken in turn by the workers, which check their symbols and
@@ -50,6 +52,7 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
   // is not scored: check_sequences then throws, naming the first such symbol, as before.
   std::atomic<std::size_t> next_block{0};
   std::atomic<bool> symbol_out_of_range{false};
+  const detail::ForwardTables& tables = *hmm.tables();
   auto worker = [&] {
     detail::SymbolSpan lanes[kLanes];
     double lane_results[kLanes];
@@ -59,7 +62,7 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
       const int used = static_cast<int>(std::min<std::size_t>(kLanes, order.size() - start));
       bool in_range = true;
       for (int l = 0; l < used; ++l) {
-        lanes[l] = sequences[order[start + l]];
+        lanes[l] = span_of(order[start + l]);
         in_range =
             in_range & detail::symbols_in_range(lanes[l].symbols, lanes[l].length, num_symbols);
       }
@@ -67,7 +70,7 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
         symbol_out_of_range = true;
         continue;
       }
-      detail::forward_lanes(*hmm.tables(), lanes, used, lane_results, lane_out_of_range);
+      detail::forward_lanes(tables, lanes, used, lane_results, lane_out_of_range);
       for (int l = 0; l < used; ++l) {
         // A lane whose α̂ left the linear range is scored again with the filter's log-space steps.
         results[order[start + l]] = lane_out_of_range[l]
@@ -77,7 +80,11 @@ std::vector<double> score_spans(const Hmm& hmm, const std::vector<detail::Symbol
     }
   };
   detail::run_workers(pool, threads, blocks, worker);
-  if (symbol_out_of_range) detail::check_sequences(sequences, num_symbols);  // throws
+  if (symbol_out_of_range) {  // throws
+    std::vector<detail::SymbolSpan> spans(count);
+    for (std::size_t s = 0; s < count; ++s) spans[s] = span_of(s);
+    detail::check_sequences(spans, num_symbols);
+  }
   return results;
 }
 
@@ -93,14 +100,15 @@ std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>&
 }
 
 namespace {
-std::vector<detail::SymbolSpan> spans_of(const std::vector<Sequence>& sequences) {
-  std::vector<detail::SymbolSpan> spans;
-  spans.reserve(sequences.size());
-  for (const Sequence& sequence : sequences) spans.push_back({sequence.data(), sequence.size()});
-  return spans;
+/// Sequence s of a std::vector batch as a span.
+auto spans_of(const std::vector<Sequence>& sequences) {
+  return [&sequences](std::size_t s) {
+    return detail::SymbolSpan{sequences[s].data(), sequences[s].size()};
+  };
 }
 
-std::vector<detail::SymbolSpan> spans_of(const SequenceBatch& sequences) {
+/// Sequence s of a flat batch as a span, once its offsets are checked.
+auto spans_of(const SequenceBatch& sequences) {
   for (std::size_t s = 0; s < sequences.size(); ++s) {
     if (sequences.offset(s + 1) < sequences.offset(s)) {
       throw std::invalid_argument("batch offsets: sequence " + std::to_string(s) + " ends at " +
@@ -108,32 +116,29 @@ std::vector<detail::SymbolSpan> spans_of(const SequenceBatch& sequences) {
                                   std::to_string(sequences.offset(s)) + ")");
     }
   }
-  std::vector<detail::SymbolSpan> spans;
-  spans.reserve(sequences.size());
-  for (std::size_t s = 0; s < sequences.size(); ++s) {
-    spans.push_back({sequences.symbols(s), sequences.length(s)});
-  }
-  return spans;
+  return [&sequences](std::size_t s) {
+    return detail::SymbolSpan{sequences.symbols(s), sequences.length(s)};
+  };
 }
 }  // namespace
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
                                     int threads) {
-  return score_spans(hmm, spans_of(sequences), threads, nullptr);
+  return score_spans(hmm, sequences.size(), spans_of(sequences), threads, nullptr);
 }
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const std::vector<Sequence>& sequences,
                                     ThreadPool& pool) {
-  return score_spans(hmm, spans_of(sequences), 1, &pool);
+  return score_spans(hmm, sequences.size(), spans_of(sequences), 1, &pool);
 }
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences, int threads) {
-  return score_spans(hmm, spans_of(sequences), threads, nullptr);
+  return score_spans(hmm, sequences.size(), spans_of(sequences), threads, nullptr);
 }
 
 std::vector<double> log_likelihoods(const Hmm& hmm, const SequenceBatch& sequences,
                                     ThreadPool& pool) {
-  return score_spans(hmm, spans_of(sequences), 1, &pool);
+  return score_spans(hmm, sequences.size(), spans_of(sequences), 1, &pool);
 }
 
 ViterbiResult viterbi(const Hmm& hmm, const Sequence& sequence) {

@@ -132,9 +132,10 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
       }
     }
     const Doubles step = zero + static_cast<double>(t);
-    // Two passes over the groups: first every group's products, scale and its inverse, then
-    // every group's normalisation, so that a group's serial sum and division run while the next
-    // group's products are issued, not in front of them.
+    // Three passes over the groups: first every group's products, then every group's scale and
+    // its inverse, then every group's normalisation, so that the groups' serial sums and
+    // divisions run side by side, and while the next group's products are issued, not in front
+    // of them (one pass per group is a quarter slower: the chain of one group is all latency).
     Doubles value[kStates][kGroups];
     Doubles scale[kGroups], inverse[kGroups];
     for (int g = 0; g < kGroups; ++g) {
@@ -174,6 +175,8 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
           }
         }
       }
+    }
+    for (int g = 0; g < kGroups; ++g) {
       // normalize(): the scale over j ascending and its inverse, ...
       scale[g] = value[0][g];
       for (int j = 1; j < kStates; ++j) scale[g] += value[j][g];

@@ -17,12 +17,13 @@ struct SymbolSpan {
   std::size_t length;
 };
 
-/// Whether every one of symbols[0..length) is in [0, M): one pass, no branch per symbol.
+/// Whether every one of symbols[0..length) is in [0, M) (M >= 1): one pass, no branch per symbol,
+/// one unsigned comparison each (a negative symbol is above M as unsigned).
 inline bool symbols_in_range(const int* symbols, std::size_t length, int num_symbols) {
+  const auto limit = static_cast<unsigned>(num_symbols);
   unsigned outside = 0;
   for (std::size_t t = 0; t < length; ++t) {
-    outside |=
-        static_cast<unsigned>(symbols[t] < 0) | static_cast<unsigned>(symbols[t] >= num_symbols);
+    outside |= static_cast<unsigned>(static_cast<unsigned>(symbols[t]) >= limit);
   }
   return outside == 0;
 }
