@@ -186,6 +186,7 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
       // ... α̂ times the inverse, and the range check.
       const Doubles least = least_product * inverse[g];
       Mask below = Mask{};
+      Mask suspect = Mask{};  // lanes whose smallest α̂(j) is below the bound (zeros included)
       if (tables.floors_apply) {
         for (int j = 0; j < kStates; ++j) {
           alpha[j][g] = value[j][g] * inverse[g];
@@ -195,20 +196,14 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
         }
       } else {
         // The smallest α̂(j), zeros included, is not below the bound in almost every step; only
-        // where it is does the check look for the smallest positive one (the same decision).
+        // where it is does the check look for the smallest positive one (the same decision,
+        // below, in the rare branch it shares with the closing of products).
         Doubles smallest = infinity;
         for (int j = 0; j < kStates; ++j) {
           alpha[j][g] = value[j][g] * inverse[g];
           smallest = alpha[j][g] < smallest ? alpha[j][g] : smallest;
         }
-        if (lane_simd::any<kWidth>(smallest < least)) {
-          Doubles smallest_positive = infinity;
-          for (int j = 0; j < kStates; ++j) {
-            const Doubles positive = alpha[j][g] > zero ? alpha[j][g] : infinity;
-            smallest_positive = positive < smallest_positive ? positive : smallest_positive;
-          }
-          below = smallest_positive < least;
-        }
+        suspect = smallest < least;
       }
       // The bookkeeping of ForwardLanes::step, lane by lane the same decisions.
       const Doubles lane_length = lane_simd::in_memory<kWidth>(length_as_double + g * kWidth);
@@ -225,16 +220,28 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
       const Mask live = (step < lane_length) & ~impossible[g];
       const Mask scaled = live & (scale[g] > zero);
       impossible[g] |= live & ~scaled;
-      needs_log_space[g] |= scaled & (below | (scale[g] < least_product));
       const Mask close = scaled & ((count[g] == log_every) | (product[g] < flush_below) |
                                    (scale[g] < flush_below));
-      if (lane_simd::any<kWidth>(close)) {
-        for (int w = 0; w < kWidth; ++w) {
-          if (close[w]) logs.close(g * kWidth + w, product[g][w]);
+      // One test of both rare cases per group and step (every kLogEvery steps, or near the edge
+      // of the range), then each on its own.
+      if (lane_simd::any<kWidth>(suspect | close)) {
+        if (lane_simd::any<kWidth>(suspect)) {
+          Doubles smallest_positive = infinity;
+          for (int j = 0; j < kStates; ++j) {
+            const Doubles positive = alpha[j][g] > zero ? alpha[j][g] : infinity;
+            smallest_positive = positive < smallest_positive ? positive : smallest_positive;
+          }
+          below = smallest_positive < least;
         }
-        product[g] = close ? one : product[g];
-        count[g] = close ? zero : count[g];
+        if (lane_simd::any<kWidth>(close)) {
+          for (int w = 0; w < kWidth; ++w) {
+            if (close[w]) logs.close(g * kWidth + w, product[g][w]);
+          }
+          product[g] = close ? one : product[g];
+          count[g] = close ? zero : count[g];
+        }
       }
+      needs_log_space[g] |= scaled & (below | (scale[g] < least_product));
       product[g] = scaled ? product[g] * scale[g] : product[g];
       count[g] = scaled ? count[g] + 1.0 : count[g];
     }
