@@ -132,9 +132,10 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
       }
     }
     const Doubles step = zero + static_cast<double>(t);
-    // Two passes over the groups: first every group's products, scale and its inverse, then
-    // every group's normalisation, so that a group's serial sum and division run while the next
-    // group's products are issued, not in front of them.
+    // Three passes over the groups: first every group's products, then every group's scale and
+    // its inverse, then every group's normalisation, so that the groups' serial sums and
+    // divisions run side by side, and while the next group's products are issued, not in front
+    // of them (one pass per group is a quarter slower: the chain of one group is all latency).
     Doubles value[kStates][kGroups];
     Doubles scale[kGroups], inverse[kGroups];
     for (int g = 0; g < kGroups; ++g) {
@@ -174,6 +175,8 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
           }
         }
       }
+    }
+    for (int g = 0; g < kGroups; ++g) {
       // normalize(): the scale over j ascending and its inverse, ...
       scale[g] = value[0][g];
       for (int j = 1; j < kStates; ++j) scale[g] += value[j][g];
@@ -183,6 +186,7 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
       // ... α̂ times the inverse, and the range check.
       const Doubles least = least_product * inverse[g];
       Mask below = Mask{};
+      Mask suspect = Mask{};  // lanes whose smallest α̂(j) is below the bound (zeros included)
       if (tables.floors_apply) {
         for (int j = 0; j < kStates; ++j) {
           alpha[j][g] = value[j][g] * inverse[g];
@@ -192,20 +196,14 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
         }
       } else {
         // The smallest α̂(j), zeros included, is not below the bound in almost every step; only
-        // where it is does the check look for the smallest positive one (the same decision).
+        // where it is does the check look for the smallest positive one (the same decision,
+        // below, in the rare branch it shares with the closing of products).
         Doubles smallest = infinity;
         for (int j = 0; j < kStates; ++j) {
           alpha[j][g] = value[j][g] * inverse[g];
           smallest = alpha[j][g] < smallest ? alpha[j][g] : smallest;
         }
-        if (lane_simd::any<kWidth>(smallest < least)) {
-          Doubles smallest_positive = infinity;
-          for (int j = 0; j < kStates; ++j) {
-            const Doubles positive = alpha[j][g] > zero ? alpha[j][g] : infinity;
-            smallest_positive = positive < smallest_positive ? positive : smallest_positive;
-          }
-          below = smallest_positive < least;
-        }
+        suspect = smallest < least;
       }
       // The bookkeeping of ForwardLanes::step, lane by lane the same decisions.
       const Doubles lane_length = lane_simd::in_memory<kWidth>(length_as_double + g * kWidth);
@@ -222,16 +220,28 @@ __attribute__((always_inline)) inline void run_fixed_lanes(const ForwardTables& 
       const Mask live = (step < lane_length) & ~impossible[g];
       const Mask scaled = live & (scale[g] > zero);
       impossible[g] |= live & ~scaled;
-      needs_log_space[g] |= scaled & (below | (scale[g] < least_product));
       const Mask close = scaled & ((count[g] == log_every) | (product[g] < flush_below) |
                                    (scale[g] < flush_below));
-      if (lane_simd::any<kWidth>(close)) {
-        for (int w = 0; w < kWidth; ++w) {
-          if (close[w]) logs.close(g * kWidth + w, product[g][w]);
+      // One test of both rare cases per group and step (every kLogEvery steps, or near the edge
+      // of the range), then each on its own.
+      if (lane_simd::any<kWidth>(suspect | close)) {
+        if (lane_simd::any<kWidth>(suspect)) {
+          Doubles smallest_positive = infinity;
+          for (int j = 0; j < kStates; ++j) {
+            const Doubles positive = alpha[j][g] > zero ? alpha[j][g] : infinity;
+            smallest_positive = positive < smallest_positive ? positive : smallest_positive;
+          }
+          below = smallest_positive < least;
         }
-        product[g] = close ? one : product[g];
-        count[g] = close ? zero : count[g];
+        if (lane_simd::any<kWidth>(close)) {
+          for (int w = 0; w < kWidth; ++w) {
+            if (close[w]) logs.close(g * kWidth + w, product[g][w]);
+          }
+          product[g] = close ? one : product[g];
+          count[g] = close ? zero : count[g];
+        }
       }
+      needs_log_space[g] |= scaled & (below | (scale[g] < least_product));
       product[g] = scaled ? product[g] * scale[g] : product[g];
       count[g] = scaled ? count[g] + 1.0 : count[g];
     }
