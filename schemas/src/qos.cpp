@@ -70,6 +70,15 @@ Qos best_effort_input_qos() {
   return qos;
 }
 
+Qos shard_heartbeat_qos(dds_duration_t lease) {
+  Qos qos(dds_create_qos());
+  dds_qset_reliability(qos.get(), DDS_RELIABILITY_BEST_EFFORT, 0);
+  dds_qset_durability(qos.get(), DDS_DURABILITY_VOLATILE);
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 1);
+  dds_qset_liveliness(qos.get(), DDS_LIVELINESS_MANUAL_BY_TOPIC, lease);
+  return qos;
+}
+
 std::string input_limits_config_xml() {
   // No XML declaration: Participant appends this after another document (CYCLONEDDS_URI's
   // comma-separated form, which dds_create_domain accepts too).

@@ -24,6 +24,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ControlReply.msg"
   "msg/GroundTruth.msg"
   "msg/TruthSegment.msg"
+  "msg/ShardHeartbeat.msg"
   "srv/Control.srv"
   DEPENDENCIES builtin_interfaces std_msgs)
 

@@ -47,5 +47,10 @@ Qos ros2_sensor_data_qos();
 /// best effort, volatile, keep-last 64 (a daemon that falls behind loses the oldest frames of a
 /// best-effort source, as that source chose; reliable sources keep back-pressure on the other).
 Qos best_effort_input_qos();
+/// The shard heartbeat (internal, hot standby), writer and reader alike: best effort (a lost
+/// heartbeat is replaced by the next one, never resent late), volatile, keep-last 1, and
+/// liveliness MANUAL_BY_TOPIC with `lease`: the writer is alive while it writes at least once
+/// per lease, and a reader's liveliness_changed status says when it stops.
+Qos shard_heartbeat_qos(dds_duration_t lease);
 
 }  // namespace augur::dds

@@ -1,6 +1,8 @@
 // topics.hpp: the DDS topic names of Augur's API and the C types that travel on them.
 #pragma once
 
+#include <cstdint>
+#include <string>
 #include <string_view>
 
 #include "augur.h"
@@ -33,6 +35,15 @@ inline constexpr const char* kScanTopic = "rt/augur/scan";
 inline constexpr const char* kGroundTruthTopic = "rt/augur/ground_truth";
 // Published by augur-sim: the true behavior segments of each agent, once each has ended.
 inline constexpr const char* kTruthTopic = "rt/augur/truth";
+/// Internal, augurd to augurd (hot standby, docs/protocol.md): the heartbeat of the primary of
+/// shard `index` of `count`, "augur_internal/shard_heartbeat/K/N". One topic per shard, so that
+/// a standby's reader matches (and its liveliness counts) the primaries of its own shard only.
+/// Without the "rt/" prefix: ROS 2 does not show it.
+inline std::string shard_heartbeat_topic(std::uint32_t index, std::uint32_t count) {
+  return "augur_internal/shard_heartbeat/" + std::to_string(index) + "/" + std::to_string(count);
+}
+/// ShardHeartbeat_.role of a primary.
+inline constexpr const char* kPrimaryRole = "primary";
 
 using Time = builtin_interfaces_msg_dds__Time_;
 using Header = std_msgs_msg_dds__Header_;
@@ -52,6 +63,7 @@ using ControlRequest = augur_msgs_msg_dds__ControlRequest_;
 using ControlReply = augur_msgs_msg_dds__ControlReply_;
 using GroundTruth = augur_msgs_msg_dds__GroundTruth_;
 using TruthSegment = augur_msgs_msg_dds__TruthSegment_;
+using ShardHeartbeat = augur_msgs_msg_dds__ShardHeartbeat_;
 using ControlServiceRequest = augur_msgs_srv_dds__Control_Request_;
 using ControlServiceResponse = augur_msgs_srv_dds__Control_Response_;
 using LaserScan = sensor_msgs_msg_dds__LaserScan_;
