@@ -91,10 +91,11 @@ InstanceShard parse_shard(const std::string& text, const std::string& source) {
 
 DaemonConfig config_from_json(const json& root, const std::string& source, DaemonConfig config) {
   if (!root.is_object()) bad_value(source, "", "the config must be a JSON object");
-  reject_unknown_keys(root, source, "",
-                      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents",
-                       "idle_timeout_s", "status_period_s", "spin_us", "write_batch",
-                       "estimate_topics", "shard", "episode", "recognition"});
+  reject_unknown_keys(
+      root, source, "",
+      {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents", "idle_timeout_s",
+       "status_period_s", "spin_us", "write_batch", "estimate_topics", "shard", "standby",
+       "standby_lease_s", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -106,6 +107,8 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "spin_us", config.spin_us, source, "");
   read(root, "write_batch", config.write_batch, source, "");
   read(root, "estimate_topics", config.estimate_topics, source, "");
+  read(root, "standby", config.standby, source, "");
+  read(root, "standby_lease_s", config.standby_lease_s, source, "");
   const auto shard = root.find("shard");
   if (shard != root.end()) {
     if (!shard->is_object())
@@ -183,6 +186,11 @@ void validate(const DaemonConfig& config, const std::string& source) {
               "(rt/augur/likelihood_arrays) or \"both\"");
   }
   validate_shard(config.shard, source);
+  if (!(config.standby_lease_s >= 0.05 && config.standby_lease_s <= 60.0)) {
+    bad_value(source, "/standby_lease_s",
+              "must be a number of seconds in 0.05..60 (the heartbeat lease of a primary and "
+              "its standby)");
+  }
   require_positive(config.idle_timeout_s, source, "/idle_timeout_s");
   require_positive(config.status_period_s, source, "/status_period_s");
   require_positive(config.episode.track_lost_timeout_s, source, "/episode/track_lost_timeout_s");
@@ -231,6 +239,8 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"write_batch", config.write_batch},
           {"estimate_topics", config.estimate_topics},
           {"shard", {{"index", config.shard.index}, {"count", config.shard.count}}},
+          {"standby", config.standby},
+          {"standby_lease_s", config.standby_lease_s},
           {"episode",
            {{"track_lost_timeout_s", config.episode.track_lost_timeout_s},
             {"standstill_speed", config.episode.standstill_speed},

@@ -92,6 +92,13 @@ struct DaemonConfig {
   /// (docs/operations.md, "Sharding"): "shard": {"index": K, "count": N}, --shard K/N. Every
   /// instance reads every input; it scores, lists and answers for its own agents only.
   InstanceShard shard;
+  /// Hot standby (docs/operations.md, "Hot standby"): this instance runs the same shard as a
+  /// primary and scores everything, but writes estimates and detections only while no primary
+  /// of its shard is alive. Config "standby", --standby.
+  bool standby = false;
+  /// The lease of the shard heartbeat (s): a primary writes one every lease / 4; its standby
+  /// takes over once no live primary has been seen for this long. In 0.05..60.
+  double standby_lease_s = 0.5;
   EpisodePolicy episode;
   RecognitionPolicy recognition;
 

@@ -158,12 +158,14 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   secured_ = participant_is_secured(participant_->handle());
   observation_sources_ = std::make_unique<PublicationSources>(secured_);
   if (!config_.latency_trace.empty()) enable_latency_trace();
+  write_gate_.set_open(!config_.standby);  // a standby starts passive (ShardFailover decides)
   // Each worker publishes through writers of its own (no lock shared between workers).
   std::vector<EstimateSink*> sinks;
   const EstimateTopics estimate_topics{config_.publishes_single_estimates(),
                                        config_.publishes_estimate_arrays()};
   for (int i = 0; i < std::max(1, config_.workers); ++i) {
-    publishers_.push_back(std::make_unique<WorkerPublisher>(*participant_, estimate_topics));
+    publishers_.push_back(
+        std::make_unique<WorkerPublisher>(*participant_, estimate_topics, &write_gate_));
     sinks.push_back(publishers_.back().get());
   }
   // The ingest thread reads every track sample once and hands each worker its agents' tracks
@@ -173,8 +175,10 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
   best_effort_tracks_ = std::make_unique<TrackIntake>(
       endpoints_->best_effort_tracks().reader(), secured_, input_, sinks.size(), config_.shard);
   pool_ = std::make_unique<WorkerPool>(config_, sinks);
+  // A passive standby executes every request (its state stays its primary's) but answers none.
+  replies_ = std::make_unique<GatedReplySink>(*endpoints_, write_gate_);
   control_ = std::make_unique<ControlService>(
-      *endpoints_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); },
+      *replies_, *pool_, [this] { return current_snapshot(); }, [this] { return status_json(); },
       config_.shard);
 
   waitset_ = dds::check(dds_create_waitset(participant_->handle()), "dds_create_waitset");
@@ -228,9 +232,11 @@ Daemon::~Daemon() {
   if (ingest_.joinable()) ingest_.join();
   if (pool_ != nullptr) pool_->stop();
   if (registry_ != nullptr) registry_->stop();
+  failover_.reset();
   control_.reset();
   pool_.reset();
   publishers_.clear();
+  replies_.reset();
   endpoints_.reset();
   participant_.reset();  // deletes every DDS entity
 }
@@ -494,7 +500,10 @@ StatusRecord Daemon::collect_status() {
   status.models_loaded = static_cast<std::uint32_t>(snapshot->models.size());
   status.model_errors = static_cast<std::uint32_t>(snapshot->num_errors());
   status.max_agents = config_.max_agents;
-  if (config_.shard.sharded()) status.frame_id = "augur/shard/" + shard_text(config_.shard);
+  if (config_.shard.sharded() || config_.standby)
+    status.frame_id = "augur/shard/" + shard_text(config_.shard);
+  // A standby says so, and whether it writes: "augur/shard/K/N/standby/active" or ".../passive".
+  if (config_.standby) status.frame_id += "/" + standby_role_text();
   status.tracks_received = input_.tracks_received.load(std::memory_order_relaxed);
   status.observations_received = input_.observations_received.load(std::memory_order_relaxed);
   std::array<std::uint64_t, kRejectionCount> rejected{};
@@ -529,7 +538,13 @@ StatusRecord Daemon::collect_status() {
   status.sessions_ended.emplace_back("model_removed", sessions_ended);
   for (const auto& publisher : publishers_) {
     status.estimate_arrays_published += publisher->arrays_published();
+    status.estimates_withheld += publisher->estimates_withheld();
+    status.detections_withheld += publisher->detections_withheld();
   }
+  // Published = scored less withheld (a passive standby's): the instances' estimates_published
+  // add up to the estimates on the topic.
+  status.estimates_published -= std::min(status.estimates_published, status.estimates_withheld);
+  status.detections_published -= std::min(status.detections_published, status.detections_withheld);
   return status;
 }
 
@@ -562,7 +577,22 @@ nlohmann::json Daemon::status_json() {
   // A shard says which one it is; its clients gather one reply per shard (docs/protocol.md).
   if (config_.shard.sharded())
     stats["shard"] = {{"index", config_.shard.index}, {"count", config_.shard.count}};
+  // Hot standby (docs/operations.md): role, whether it writes, takeovers, yields, withheld.
+  nlohmann::json failover = failover_ != nullptr
+                                ? failover_->to_json()
+                                : nlohmann::json{{"role", config_.standby ? "standby" : "primary"},
+                                                 {"active", write_gate_.open()}};
+  if (config_.standby) {
+    failover["estimates_withheld"] = status.estimates_withheld;
+    failover["detections_withheld"] = status.detections_withheld;
+    failover["replies_withheld"] = replies_->withheld();
+  }
+  stats["failover"] = failover;
   return stats;
+}
+
+std::string Daemon::standby_role_text() const {
+  return write_gate_.open() ? "standby/active" : "standby/passive";
 }
 
 int Daemon::run() {
@@ -575,6 +605,9 @@ int Daemon::run() {
     }
   }
   catalog_changed_ = true;
+  // The heartbeat (primary) or the standby's watch of it, once the models are loaded: a standby
+  // takes over, and a primary claims its shard, only when it can score.
+  failover_ = std::make_unique<ShardFailover>(*participant_, config_, write_gate_);
   ingest_heartbeat_ns_ = steady_now_ns();
   ingest_ = std::thread([this] { ingest_loop(); });
   pthread_setname_np(ingest_.native_handle(), "augur-ingest");
@@ -589,10 +622,12 @@ int Daemon::run() {
     estimate_topics += dds::kLikelihoodArraysTopic;
   }
   const std::string shard =
-      config_.shard.sharded()
-          ? fmt::format(", shard {} (the agents whose shard hash mod {} is {})",
-                        shard_text(config_.shard), config_.shard.count, config_.shard.index)
-          : "";
+      (config_.shard.sharded()
+           ? fmt::format(", shard {} (the agents whose shard hash mod {} is {})",
+                         shard_text(config_.shard), config_.shard.count, config_.shard.index)
+           : "") +
+      (config_.standby ? fmt::format(", hot standby (lease {:.3f} s)", config_.standby_lease_s)
+                       : "");
   log(LogLevel::notice, "augurd ready: domain {}, models {}, {} workers, max_agents {}{}{}{}{}",
       config_.domain, config_.models_dir, config_.workers, config_.max_agents, shard,
       config_.dds_config.empty() ? ", DDS on loopback only (built-in config)"
@@ -621,7 +656,10 @@ int Daemon::run() {
       endpoints_->publish_status(status);
       systemd_.status(
           fmt::format("{}{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
-                      config_.shard.sharded() ? "shard " + shard_text(config_.shard) + ": " : "",
+                      config_.shard.sharded() || config_.standby
+                          ? "shard " + shard_text(config_.shard) +
+                                (config_.standby ? " " + standby_role_text() : "") + ": "
+                          : "",
                       status.models_loaded, status.model_errors, status.agents,
                       status.track_rate_hz, status.estimate_rate_hz));
       if (threads_progressing()) systemd_.watchdog();

@@ -21,6 +21,7 @@
 #include "dds_endpoints.hpp"
 #include "input_admission.hpp"
 #include "publication_sources.hpp"
+#include "standby.hpp"
 #include "systemd_notifier.hpp"
 #include "track_intake.hpp"
 #include "worker_pool.hpp"
@@ -92,6 +93,8 @@ class Daemon {
   void serve_service_call(const PendingServiceCall& call);
   void distribute_catalog();
   StatusRecord collect_status();
+  /// "standby/active" or "standby/passive".
+  std::string standby_role_text() const;
   nlohmann::json status_json();
   registry::Snapshot current_snapshot() const;
 
@@ -101,6 +104,10 @@ class Daemon {
   std::unique_ptr<registry::ModelRegistry> registry_;
   std::unique_ptr<dds::Participant> participant_;
   std::unique_ptr<DaemonEndpoints> endpoints_;
+  /// Open while this instance may write (always for a primary; config "standby").
+  WriteGate write_gate_;
+  std::unique_ptr<ShardFailover> failover_;  ///< the heartbeat (primary) or its reader (standby)
+  std::unique_ptr<GatedReplySink> replies_;  ///< control replies, through write_gate_
   std::vector<std::unique_ptr<WorkerPublisher>> publishers_;  ///< one per shard, in shard order
   std::unique_ptr<WorkerPool> pool_;
   /// The ingest thread's track readers: the reliable one and the best-effort one.

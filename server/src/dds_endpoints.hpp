@@ -32,12 +32,16 @@ struct StatusRecord {
   /// BehaviorEstimateArray_ samples written; in `augur stats` (not in DaemonStatus_).
   std::uint64_t estimate_arrays_published = 0;
   std::uint64_t control_requests = 0;  ///< received, in `augur stats` (not in DaemonStatus_)
+  /// A passive standby's estimates and detections, scored but not written; in `augur stats`.
+  std::uint64_t estimates_withheld = 0;
+  std::uint64_t detections_withheld = 0;
   double track_rate_hz = 0;
   double estimate_rate_hz = 0;
   std::vector<std::pair<std::string, std::uint64_t>> rejected;
   std::vector<std::pair<std::string, std::uint64_t>> sessions_ended;  ///< by reason
   /// DaemonStatus_'s header.frame_id: which instance this is, "augur/shard/K/N" for shard K of N
-  /// (config "shard"), "" for an unsharded augurd (docs/protocol.md, "status").
+  /// (config "shard"), "" for an unsharded augurd; a hot standby adds "/standby/active" or
+  /// "/standby/passive" (docs/protocol.md, "status").
   std::string frame_id;
 };
 

@@ -108,6 +108,7 @@ int main(int argc, char** argv) {
       "Examples:\n"
       "  augurd --models /var/lib/augur/models --domain 0\n"
       "  augurd --models /var/lib/augur/models --shard 1/3   # the second of three instances\n"
+      "  augurd --models /var/lib/augur/models --shard 1/3 --standby   # its hot standby\n"
       "  augurd --config /etc/augur/augurd.json --check"};
   std::string config_file;
   std::optional<std::string> models_dir, dds_config, log_level, recognition, estimate_topics, shard;
@@ -117,6 +118,7 @@ int main(int argc, char** argv) {
   std::optional<bool> write_batch;
   std::optional<double> idle_timeout;
   bool check = false;
+  bool standby = false;
   app.add_option("--config", config_file, "JSON config file (see packaging/augurd.json)")
       ->check(CLI::ExistingFile);
   app.add_option("--models", models_dir, "directory of behavior models (*.json, *.so)");
@@ -147,6 +149,9 @@ int main(int argc, char** argv) {
   app.add_option("--shard", shard,
                  "K/N: this instance is shard K of N augurd instances sharing the agents (e.g. "
                  "1/3; default 0/1, no sharding; docs/operations.md, \"Sharding\")");
+  app.add_flag("--standby", standby,
+               "hot standby of the shard: score everything, write estimates only while no "
+               "primary of the shard is alive (docs/operations.md, \"Hot standby\")");
   app.add_flag("--check", check, "validate the config and the models, print them, and exit");
   CLI11_PARSE(app, argc, argv);
 
@@ -165,6 +170,7 @@ int main(int argc, char** argv) {
     if (estimate_topics) config.estimate_topics = *estimate_topics;
     if (recognition) config.recognition.mode = *recognition;
     if (shard) config.shard = augur::server::parse_shard(*shard, "<command line>");
+    if (standby) config.standby = true;
     config.latency_trace = latency_trace;
     const std::string source = config_file.empty() ? "<command line>" : config_file;
     augur::server::validate(config, source);

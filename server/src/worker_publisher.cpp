@@ -24,9 +24,16 @@ std::size_t cdr_bytes_at_most(const EstimateRecord& estimate) {
   for (const ModelScoreRecord& score : estimate.scores) bytes += kPerScore + score.model.size();
   return bytes;
 }
+
+/// One more in a counter only its worker writes (others read it).
+void count_withheld_one(std::atomic<std::uint64_t>& counter) {
+  counter.store(counter.load(std::memory_order_relaxed) + 1, std::memory_order_relaxed);
+}
 }  // namespace
 
-WorkerPublisher::WorkerPublisher(const dds::Participant& participant, EstimateTopics topics) {
+WorkerPublisher::WorkerPublisher(const dds::Participant& participant, EstimateTopics topics,
+                                 const WriteGate* gate)
+    : gate_(gate) {
   const dds_entity_t p = participant.handle();
   const dds::Qos events = dds::event_writer_qos();
   if (topics.single) {
@@ -62,6 +69,10 @@ WorkerPublisher::~WorkerPublisher() {
 }
 
 void WorkerPublisher::publish(const EstimateRecord& estimate) {
+  if (gate_ != nullptr && !gate_->open()) {
+    count_withheld_one(estimates_withheld_);  // a passive standby: scored, not written
+    return;
+  }
   if (estimate_array_writer_ != 0) {
     // An array that would pass kMaxArrayBytes is written first: this estimate starts the next.
     const std::size_t bytes = cdr_bytes_at_most(estimate);
@@ -92,6 +103,10 @@ void WorkerPublisher::publish(const EstimateRecord& estimate) {
 }
 
 void WorkerPublisher::publish(const DetectionRecord& detection) {
+  if (gate_ != nullptr && !gate_->open()) {
+    count_withheld_one(detections_withheld_);
+    return;
+  }
   const DetectionMessage message(detection);
   const dds_return_t result = dds_write(detection_writer_, &message.get());
   detections_pending_ = true;

@@ -11,6 +11,7 @@
 #include "augur/dds/participant.hpp"
 #include "estimate.hpp"
 #include "estimate_message.hpp"
+#include "standby.hpp"
 
 namespace augur::server {
 
@@ -36,11 +37,15 @@ struct EstimateTopics {
 /// `write_batch`, on by default: Daemon switches it on with dds_write_set_batch before any writer
 /// exists; without it every dds_write sends at once and flush() sends nothing more).
 ///
-/// Not thread-safe: used by its worker alone (arrays_published() may be read from any thread).
+/// With a `gate` (a hot standby's, docs/protocol.md "Hot standby"), nothing is written while the
+/// gate is closed: each estimate and detection is counted as withheld instead.
+///
+/// Not thread-safe: used by its worker alone (the counters may be read from any thread).
 class WorkerPublisher : public EstimateSink {
  public:
   /// @throws augur::Error [augur.dds.101] naming the DDS call that failed.
-  explicit WorkerPublisher(const dds::Participant& participant, EstimateTopics topics = {});
+  explicit WorkerPublisher(const dds::Participant& participant, EstimateTopics topics = {},
+                           const WriteGate* gate = nullptr);
   ~WorkerPublisher() override;
   WorkerPublisher(const WorkerPublisher&) = delete;
   WorkerPublisher& operator=(const WorkerPublisher&) = delete;
@@ -57,6 +62,13 @@ class WorkerPublisher : public EstimateSink {
   /// BehaviorEstimateArray_ samples written so far.
   std::uint64_t arrays_published() const {
     return arrays_published_.load(std::memory_order_relaxed);
+  }
+  /// Estimates and detections not written because the gate was closed.
+  std::uint64_t estimates_withheld() const {
+    return estimates_withheld_.load(std::memory_order_relaxed);
+  }
+  std::uint64_t detections_withheld() const {
+    return detections_withheld_.load(std::memory_order_relaxed);
   }
 
  private:
@@ -82,6 +94,9 @@ class WorkerPublisher : public EstimateSink {
   bool array_frame_shared_ = true;  // every record in use has the first one's frame_id
   Stamp array_latest_;              // the latest stamp of the records in use
   std::atomic<std::uint64_t> arrays_published_{0};
+  const WriteGate* gate_ = nullptr;  // none: always written
+  std::atomic<std::uint64_t> estimates_withheld_{0};
+  std::atomic<std::uint64_t> detections_withheld_{0};
 };
 
 }  // namespace augur::server

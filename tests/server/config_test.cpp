@@ -150,6 +150,32 @@ TEST(Config, ShardIsAnIndexBelowTheCount) {
             "augurd.json: /shard/of: unknown setting [augur.server.103]");
 }
 
+// "standby" (default false) and "standby_lease_s" (default 0.5 s, in 0.05..60): a bad lease names
+// the setting and the range; the effective config shows both.
+TEST(Config, StandbyAndItsLease) {
+  const DaemonConfig defaults;
+  EXPECT_FALSE(defaults.standby);
+  EXPECT_DOUBLE_EQ(defaults.standby_lease_s, 0.5);
+  const auto standby = config_from_json(
+      {{"shard", {{"index", 1}, {"count", 3}}}, {"standby", true}, {"standby_lease_s", 0.25}},
+      "augurd.json");
+  EXPECT_TRUE(standby.standby);
+  EXPECT_DOUBLE_EQ(standby.standby_lease_s, 0.25);
+  EXPECT_EQ(to_json(standby).at("standby"), true);
+  EXPECT_DOUBLE_EQ(to_json(standby).at("standby_lease_s").get<double>(), 0.25);
+  const std::string rule =
+      "augurd.json: /standby_lease_s: must be a number of seconds in 0.05..60 (the heartbeat "
+      "lease of a primary and its standby) [augur.server.104]";
+  EXPECT_EQ(error_of({{"standby_lease_s", 0.0}}), rule);
+  EXPECT_EQ(error_of({{"standby_lease_s", 0.01}}), rule);
+  EXPECT_EQ(error_of({{"standby_lease_s", 61}}), rule);
+  EXPECT_EQ(error_of({{"standby_lease_s", -1}}), rule);
+  EXPECT_EQ(error_of({{"standby_lease_s", "0.5"}}),
+            "augurd.json: /standby_lease_s: has the wrong type (string) [augur.server.104]");
+  EXPECT_EQ(error_of({{"standby", "yes"}}),
+            "augurd.json: /standby: has the wrong type (string) [augur.server.104]");
+}
+
 // --shard K/N: two whole numbers, K below N; anything else is refused with the expected form.
 TEST(Config, ShardFlagIsKOfN) {
   const InstanceShard second = parse_shard("1/3", "<command line>");
