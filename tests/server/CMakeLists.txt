@@ -48,7 +48,9 @@ if(TARGET augur)
     ros2_service_system_test.cpp
     estimate_array_system_test.cpp
     agent_pages_system_test.cpp
-    shard_system_test.cpp)
+    shard_system_test.cpp
+    failover_support.cpp
+    standby_system_test.cpp)
   target_link_libraries(augur_server_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
   # agent_hash.hpp (header-only): the shard hash the sharding test checks instances against.
   target_include_directories(augur_server_system_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
@@ -92,9 +94,14 @@ if(TARGET augur AND TARGET augur-sim)
     fault_system_test.cpp
     fault_models_system_test.cpp
     fault_clients_system_test.cpp
+    netns_support.cpp
+    failover_support.cpp
     network_isolation_system_test.cpp
+    failover_system_test.cpp
     participant_system_test.cpp)
   target_link_libraries(augur_reliability_system_test PRIVATE augur::dds augur::core GTest::gtest_main)
+  # agent_hash.hpp (header-only): which shard owns an agent, for the failover tests.
+  target_include_directories(augur_reliability_system_test PRIVATE ${PROJECT_SOURCE_DIR}/server/src)
   target_compile_definitions(augur_reliability_system_test PRIVATE
     AUGURD_PATH="$<TARGET_FILE:augurd>"
     AUGUR_CLI_PATH="$<TARGET_FILE:augur>"

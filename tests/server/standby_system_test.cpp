@@ -1,0 +1,170 @@
+// standby_system_test.cpp: a primary augurd and its hot standby (--standby) on loopback: the
+// standby scores everything but writes nothing while the primary lives, takes over within the
+// bound when the primary is killed (kill -9), and yields when a primary is back, without lasting
+// duplicate estimates. Domain 118 (free before this test: grep of tests/, bench/, clients/).
+#include <dds/dds.h>
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <memory>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "augur/dds/qos.hpp"
+#include "augur/dds/topics.hpp"
+#include "failover_support.hpp"
+#include "system_support.hpp"
+
+namespace augur::test {
+// A named namespace: the server system tests are unity-batched.
+namespace standby {
+
+constexpr std::uint32_t kStandbyDomain = 118;
+
+/// The frame ids of the rt/augur/status samples that arrived since the last look.
+class StatusFrames {
+ public:
+  explicit StatusFrames(const dds::Participant& participant) {
+    dds::Qos qos = dds::latest_state_qos();
+    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 64);  // every instance's, not the newest
+    reader_ = dds::check(
+        dds_create_reader(
+            participant.handle(),
+            participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic),
+            qos.get(), nullptr),
+        "dds_create_reader(status)");
+  }
+  ~StatusFrames() { dds_delete(reader_); }
+  std::set<std::string> take() {
+    std::set<std::string> frames;
+    void* samples[64] = {};
+    dds_sample_info_t infos[64];
+    const int taken = dds_take(reader_, samples, infos, 64, 64);
+    for (int i = 0; i < taken; ++i) {
+      const auto* status = static_cast<const dds::DaemonStatus*>(samples[i]);
+      if (infos[i].valid_data && status->header.frame_id != nullptr)
+        frames.insert(status->header.frame_id);
+    }
+    if (taken > 0) dds_return_loan(reader_, samples, taken);
+    return frames;
+  }
+  /// Waits until a status with `frame_id` arrives.
+  bool wait_for(const std::string& frame_id, std::chrono::milliseconds timeout) {
+    return eventually([&] { return take().count(frame_id) > 0; }, timeout);
+  }
+
+ private:
+  dds_entity_t reader_ = 0;
+};
+
+std::vector<std::uint64_t> some_agents(std::size_t count) {
+  std::vector<std::uint64_t> agents;
+  for (std::size_t i = 0; i < count; ++i) agents.push_back(1001 + i);
+  return agents;
+}
+
+std::vector<std::string> daemon_args(bool standby) {
+  std::vector<std::string> args = kEpisodeMode;
+  if (standby) args.push_back("--standby");
+  return args;
+}
+
+// The whole life of a standby on loopback, lease 0.5 s (the default).
+TEST(StandbySystem, SilentWhileThePrimaryLivesTakesOverOnKillYieldsWhenItReturns) {
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 118});
+  auto primary = std::make_unique<Daemon>(kStandbyDomain, models.path(), daemon_args(false));
+  Daemon standby(kStandbyDomain, models.path(), daemon_args(true));
+  TestBus bus(kStandbyDomain);
+  StatusFrames status(bus.participant());
+  ASSERT_NO_THROW(bus.wait_for_daemon(20s)) << primary->log() << standby.log();
+  const std::vector<std::uint64_t> agents = some_agents(12);
+  FailoverTraffic traffic(bus, agents);
+
+  // Both score; only the primary writes: every estimate exactly once.
+  traffic.run_for(3s);
+  traffic.drain(300ms);
+  const auto warm = traffic.tally(agents, 10, traffic.rounds());
+  EXPECT_GT(warm.expected, 400u);
+  EXPECT_EQ(warm.missing, 0u) << primary->log();
+  EXPECT_EQ(warm.duplicated, 0u) << standby.log();
+  EXPECT_TRUE(status.wait_for("augur/shard/0/1/standby/passive", 5s)) << standby.log();
+
+  // kill -9: the standby's first estimate within the bound (lease 0.5 s, target <= 1 s), and
+  // from then on every estimate exactly once.
+  primary->process().send(SIGKILL);
+  const auto killed = FailoverTraffic::Clock::now();
+  traffic.run_for(3s);
+  traffic.drain(300ms);
+  const auto first = traffic.first_arrival_after(agents, killed);
+  ASSERT_TRUE(first.has_value()) << "the standby never took over\n" << standby.log();
+  const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(*first - killed);
+  std::printf("takeover gap after kill -9 on loopback: %lld ms\n",
+              static_cast<long long>(gap.count()));
+  EXPECT_LE(gap.count(), 1000) << standby.log();
+  EXPECT_GE(gap.count(), 300) << "taken over before the lease could have expired";
+  const int after_gap = traffic.first_round_after(*first);
+  const auto taken_over = traffic.tally(agents, after_gap, traffic.rounds());
+  EXPECT_GT(taken_over.expected, 300u);
+  EXPECT_EQ(taken_over.missing, 0u) << standby.log();
+  EXPECT_EQ(taken_over.duplicated, 0u);
+  const nlohmann::json stats = bus.stats();
+  ASSERT_TRUE(stats.contains("failover")) << stats.dump();
+  EXPECT_EQ(stats["failover"]["role"], "standby");
+  EXPECT_EQ(stats["failover"]["active"], true);
+  EXPECT_EQ(stats["failover"]["takeovers"], 1);
+  EXPECT_EQ(stats["failover"]["yields"], 0);
+  EXPECT_GT(stats["failover"]["estimates_withheld"].get<std::uint64_t>(), warm.expected / 2);
+  EXPECT_TRUE(status.wait_for("augur/shard/0/1/standby/active", 5s));
+
+  // A primary starts again: the standby yields at its first heartbeat; duplicates only in that
+  // window, none once it has passed.
+  primary = std::make_unique<Daemon>(kStandbyDomain, models.path(), daemon_args(false));
+  const auto restarted = FailoverTraffic::Clock::now();
+  traffic.run_for(6s);
+  traffic.drain(300ms);
+  EXPECT_TRUE(
+      eventually([&] { return standby.log().find("yielding, passive") != std::string::npos; }, 5s))
+      << standby.log();
+  const int settled = traffic.first_round_after(restarted + 4s);
+  const auto resumed = traffic.tally(agents, settled, traffic.rounds());
+  EXPECT_GT(resumed.expected, 200u);
+  EXPECT_EQ(resumed.missing, 0u) << primary->log() << standby.log();
+  EXPECT_EQ(resumed.duplicated, 0u) << standby.log();
+  EXPECT_TRUE(status.wait_for("augur/shard/0/1/standby/passive", 5s));
+  const nlohmann::json primary_stats = bus.stats();
+  EXPECT_EQ(primary_stats["failover"]["role"], "primary") << primary_stats.dump();
+  EXPECT_GT(primary_stats["failover"]["heartbeats_sent"].get<std::uint64_t>(), 4u);
+}
+
+// A standby whose primary never comes takes over once the start grace (lease + 1 s) has passed,
+// and not before; "standby_lease_s" sets the lease.
+TEST(StandbySystem, AStandbyAloneTakesOverAfterItsStartGrace) {
+  TempDir models;
+  TempDir dir;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 118});
+  write_file(dir.file("standby.json"), R"({"standby": true, "standby_lease_s": 0.2})");
+  std::vector<std::string> args = daemon_args(false);
+  args.insert(args.end(), {"--config", dir.file("standby.json")});
+  const auto started = FailoverTraffic::Clock::now();
+  Daemon standby(kStandbyDomain, models.path(), args);
+  TestBus bus(kStandbyDomain);
+  StatusFrames status(bus.participant());
+  ASSERT_TRUE(status.wait_for("augur/shard/0/1/standby/active", 10s)) << standby.log();
+  EXPECT_GE(FailoverTraffic::Clock::now() - started, 1200ms);
+  const nlohmann::json stats = bus.stats();
+  EXPECT_EQ(stats["failover"]["takeovers"], 1) << stats.dump();
+  EXPECT_DOUBLE_EQ(stats["failover"]["lease_s"].get<double>(), 0.2);
+  const std::vector<std::uint64_t> agents = some_agents(4);
+  FailoverTraffic traffic(bus, agents);
+  traffic.run_for(1s);
+  traffic.drain(300ms);
+  const auto tally = traffic.tally(agents, 0, traffic.rounds());
+  EXPECT_EQ(tally.missing, 0u) << standby.log();
+  EXPECT_EQ(tally.duplicated, 0u);
+}
+
+}  // namespace standby
+}  // namespace augur::test
