@@ -27,10 +27,11 @@ void FailoverTraffic::publish_round() {
   const int round = rounds();
   published_at_.push_back(Clock::now());
   const double stamp_s = kFirstStampS + round / 1000.0;
-  for (std::uint64_t agent : agents_) {
-    bus_.publish_observation(agent, "test", static_cast<std::uint32_t>(round % 3),
-                             static_cast<std::uint64_t>(round) + 1, stamp_s);
-  }
+  // One sample per round (every agent in it): a writer's history of unacknowledged samples stays
+  // small also while a killed instance's reader is still matched (until its lease ends).
+  delivered_.push_back(
+      bus_.publish_observation_batch(agents_, "test", static_cast<std::uint32_t>(round % 3),
+                                     static_cast<std::uint64_t>(round) + 1, stamp_s));
 }
 
 void FailoverTraffic::take() {
@@ -96,6 +97,10 @@ FailoverTraffic::Tally FailoverTraffic::tally(const std::vector<std::uint64_t>& 
                                               int first_round, int last_round) const {
   Tally tally;
   for (int round = first_round; round < last_round; ++round) {
+    if (!delivered_.at(round)) {
+      ++tally.undelivered_rounds;  // the sample reached no instance: nothing to expect
+      continue;
+    }
     for (std::uint64_t agent : agents) {
       ++tally.expected;
       const int seen = copies(agent, round);

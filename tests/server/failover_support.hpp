@@ -13,9 +13,9 @@
 
 namespace augur::test {
 
-/// Drives `agents` through `bus`: each round publishes one observation per agent on channel
-/// "test" (symbols 0, 1, 2 in turn), stamped with the round (sensor time 100 s + round ms), and
-/// takes every estimate that has arrived, noting when. augurd must run in the "episodes"
+/// Drives `agents` through `bus`: each round publishes one sample with one observation per agent
+/// on channel "test" (symbols 0, 1, 2 in turn), stamped with the round (sensor time 100 s + round
+/// ms), and takes every estimate that has arrived, noting when. augurd must run in the "episodes"
 /// recognition mode with one model on channel "test", so that each observation gives exactly one
 /// estimate: an (agent, round) pair seen twice is a duplicate, one never seen is lost.
 class FailoverTraffic {
@@ -46,6 +46,8 @@ class FailoverTraffic {
     std::size_t expected = 0;    ///< (agent, round) pairs looked at
     std::size_t missing = 0;     ///< ... of which no estimate arrived
     std::size_t duplicated = 0;  ///< copies beyond the first, summed
+    /// Rounds whose input write timed out (they reached no instance; not looked at).
+    std::size_t undelivered_rounds = 0;
   };
   /// Over `agents` and rounds [first_round, last_round).
   Tally tally(const std::vector<std::uint64_t>& agents, int first_round, int last_round) const;
@@ -60,6 +62,7 @@ class FailoverTraffic {
   std::vector<std::uint64_t> agents_;
   std::chrono::milliseconds period_;
   std::vector<Clock::time_point> published_at_;
+  std::vector<bool> delivered_;  // by round: false when its write timed out
   /// (agent, round) -> arrival times of its copies.
   std::map<std::pair<std::uint64_t, int>, std::vector<Clock::time_point>> arrivals_;
   std::size_t received_ = 0;

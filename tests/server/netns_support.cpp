@@ -130,6 +130,7 @@ std::string NamespaceNetwork::dds_config(const TempDir& dir, std::size_t i) cons
       <ParticipantIndex>auto</ParticipantIndex>
       <MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
       <SPDPInterval>1s</SPDPInterval>
+      <LeaseDuration>3s</LeaseDuration>
       <Peers>)";
   for (std::size_t peer = 0; peer < size(); ++peer) {
     if (peer != i) out << "<Peer address=\"" << address(peer) << "\"/>";

@@ -58,8 +58,9 @@ class NamespaceNetwork {
   };
 
   /// A Cyclone DDS config for host i, written into `dir`: its veth interface only, every other
-  /// host's address as a unicast peer, no multicast, and discovery that notices a returning
-  /// peer within about a second (SPDP every second).
+  /// host's address as a unicast peer, no multicast, discovery that notices a returning peer
+  /// within about a second (SPDP every second), and a participant lease of 3 s (default 10 s), so
+  /// that the readers of a killed augurd stop holding up reliable writers sooner.
   std::string dds_config(const TempDir& dir, std::size_t i) const;
 
  private:

@@ -403,6 +403,33 @@ void TestBus::publish_observation(std::uint64_t agent_id, const std::string& cha
   dds::check_status(dds_write(observations_writer_, &batch), "dds_write(observations)");
 }
 
+bool TestBus::publish_observation_batch(const std::vector<std::uint64_t>& agents,
+                                        const std::string& channel, std::uint32_t symbol,
+                                        std::uint64_t sequence_number, double stamp_s) {
+  std::vector<dds::Observation> observations(agents.size());
+  dds::Time stamp{};
+  stamp.sec = static_cast<int32_t>(std::floor(stamp_s));
+  stamp.nanosec = static_cast<uint32_t>((stamp_s - std::floor(stamp_s)) * 1e9);
+  for (std::size_t i = 0; i < agents.size(); ++i) {
+    observations[i] = dds::Observation{};
+    observations[i].agent_id = agents[i];
+    observations[i].encoder = const_cast<char*>(channel.c_str());
+    observations[i].symbol = symbol;
+    observations[i].sequence_number = sequence_number;
+    observations[i].stamp = stamp;
+  }
+  dds::ObservationArray batch{};
+  batch.header.stamp = stamp;
+  batch.header.frame_id = const_cast<char*>("test");
+  batch.observations._buffer = observations.data();
+  batch.observations._length = static_cast<uint32_t>(observations.size());
+  batch.observations._maximum = batch.observations._length;
+  const dds_return_t result = dds_write(observations_writer_, &batch);
+  if (result == DDS_RETCODE_TIMEOUT) return false;
+  dds::check_status(result, "dds_write(observations)");
+  return true;
+}
+
 void TestBus::publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
                                  std::uint32_t nanosec, const std::string& frame_id) {
   std::vector<dds::Track> wire(tracks.size());

@@ -148,6 +148,13 @@ class TestBus {
 
   void publish_observation(std::uint64_t agent_id, const std::string& channel, std::uint32_t symbol,
                            std::uint64_t sequence_number, double stamp_s);
+  /// One ObservationArray_ holding the same observation (channel, symbol, sequence number,
+  /// stamp) for each of `agents`. Returns false when the write timed out (a reliable reader
+  /// that does not acknowledge, e.g. of an instance killed a moment ago, held it up for the
+  /// input QoS's 1 s): that sample reached no one. Throws on any other failure.
+  bool publish_observation_batch(const std::vector<std::uint64_t>& agents,
+                                 const std::string& channel, std::uint32_t symbol,
+                                 std::uint64_t sequence_number, double stamp_s);
   struct TrackState {
     std::uint64_t agent_id;
     double x, y, vx, vy;
