@@ -29,3 +29,23 @@ else()
   target_compile_definitions(augurd_ingest_bench PRIVATE AUGUR_CLI_PATH="")
 endif()
 augur_strict_warnings(augurd_ingest_bench)
+
+# Hot-standby takeover and shard scaling across network namespaces (failover_bench.cpp; needs
+# root, skips otherwise). It drives augurd with the server system tests' own support
+# (tests/server: processes, the test bus, the namespaces and the estimate ledger), so that the
+# tests and the benchmark measure with one piece of code.
+if(TARGET augur)
+  add_executable(failover_bench
+    failover_bench.cpp
+    ${PROJECT_SOURCE_DIR}/tests/server/system_support.cpp
+    ${PROJECT_SOURCE_DIR}/tests/server/netns_support.cpp
+    ${PROJECT_SOURCE_DIR}/tests/server/failover_support.cpp)
+  target_include_directories(failover_bench PRIVATE
+    ${PROJECT_SOURCE_DIR}/tests/server ${PROJECT_SOURCE_DIR}/server/src)
+  target_link_libraries(failover_bench PRIVATE
+    augur_bench_traffic augur_bench_support augur::dds augur::core Threads::Threads)
+  target_compile_definitions(failover_bench PRIVATE
+    AUGURD_PATH="$<TARGET_FILE:augurd>" AUGUR_CLI_PATH="$<TARGET_FILE:augur>")
+  add_dependencies(failover_bench augurd augur)
+  augur_strict_warnings(failover_bench)
+endif()
