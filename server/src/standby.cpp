@@ -2,6 +2,8 @@
 // over or yields (docs/protocol.md, "Hot standby").
 #include "standby.hpp"
 
+#include <pthread.h>
+
 #include <random>
 
 #include "augur/dds/qos.hpp"
@@ -93,6 +95,7 @@ ShardFailover::ShardFailover(const dds::Participant& participant, const DaemonCo
       return;
     }
     thread_ = std::thread([this] { run_primary(); });
+    pthread_setname_np(thread_.native_handle(), "augur-heartbeat");
     return;
   }
   gate_.set_open(false);  // passive until the rule says otherwise
@@ -107,6 +110,7 @@ ShardFailover::ShardFailover(const dds::Participant& participant, const DaemonCo
   dds::check_status(dds_waitset_attach(waitset_, reader_, reader_), "dds_waitset_attach(standby)");
   dds::check_status(dds_waitset_attach(waitset_, wakeup_, 0), "dds_waitset_attach(standby)");
   thread_ = std::thread([this] { run_standby(); });
+  pthread_setname_np(thread_.native_handle(), "augur-standby");
 }
 
 ShardFailover::~ShardFailover() {
