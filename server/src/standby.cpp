@@ -80,11 +80,14 @@ ShardFailover::ShardFailover(const dds::Participant& participant, const DaemonCo
       instance_id_(new_instance_id()) {
   const dds::Qos qos = dds::shard_heartbeat_qos(lease_.count());
   const std::string topic_name = dds::shard_heartbeat_topic(shard_.index, shard_.count);
+  // With DDS Security, permissions without the topic refuse the topic itself (and the writer).
   const dds_entity_t topic =
-      participant.topic(&augur_msgs_msg_dds__ShardHeartbeat__desc, topic_name.c_str());
+      dds_create_topic(participant.handle(), &augur_msgs_msg_dds__ShardHeartbeat__desc,
+                       topic_name.c_str(), nullptr, nullptr);
   if (!standby_) {
     gate_.set_open(true);
-    writer_ = dds_create_writer(participant.handle(), topic, qos.get(), nullptr);
+    writer_ =
+        topic < 0 ? topic : dds_create_writer(participant.handle(), topic, qos.get(), nullptr);
     if (writer_ < 0) {
       log(LogLevel::warning,
           "cannot write the shard heartbeat {} ({}): a standby of this shard will take over "
@@ -99,6 +102,7 @@ ShardFailover::ShardFailover(const dds::Participant& participant, const DaemonCo
     return;
   }
   gate_.set_open(false);  // passive until the rule says otherwise
+  dds::check(topic, "dds_create_topic(shard heartbeat)");
   reader_ = dds::check(dds_create_reader(participant.handle(), topic, qos.get(), nullptr),
                        "dds_create_reader(shard heartbeat)");
   dds::check_status(

@@ -42,6 +42,9 @@ inline constexpr const char* kTruthTopic = "rt/augur/truth";
 inline std::string shard_heartbeat_topic(std::uint32_t index, std::uint32_t count) {
   return "augur_internal/shard_heartbeat/" + std::to_string(index) + "/" + std::to_string(count);
 }
+/// Every shard's heartbeat topic, as a DDS Security permissions pattern (the augurd role
+/// publishes and subscribes to it: docs/security.md).
+inline constexpr const char* kShardHeartbeatTopics = "augur_internal/shard_heartbeat/*";
 /// ShardHeartbeat_.role of a primary.
 inline constexpr const char* kPrimaryRole = "primary";
 
