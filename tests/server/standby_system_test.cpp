@@ -1,7 +1,8 @@
 // standby_system_test.cpp: a primary augurd and its hot standby (--standby) on loopback: the
 // standby scores everything but writes nothing while the primary lives, takes over within the
 // bound when the primary is killed (kill -9), and yields when a primary is back, without lasting
-// duplicate estimates. Domain 118 (free before this test: grep of tests/, bench/, clients/).
+// duplicate estimates; and the same with DDS Security on. Domains 118 and 121 (free before these
+// tests: grep of tests/, bench/, clients/).
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
@@ -137,6 +138,51 @@ TEST(StandbySystem, SilentWhileThePrimaryLivesTakesOverOnKillYieldsWhenItReturns
   const nlohmann::json primary_stats = bus.stats();
   EXPECT_EQ(primary_stats["failover"]["role"], "primary") << primary_stats.dump();
   EXPECT_GT(primary_stats["failover"]["heartbeats_sent"].get<std::uint64_t>(), 4u);
+}
+
+// With DDS Security on (the augurd role of one `augur security init` profile for both instances,
+// the admin role for the test's client), started side by side: the secured handshake must not
+// make the standby take over while the primary lives, and it takes over on kill -9 as without
+// security. (The heartbeat topic is in the augurd role's permissions.)
+TEST(StandbySystem, SecuredStandbyIsSilentBesideItsPrimaryAndTakesOverOnKill) {
+  constexpr std::uint32_t kSecuredDomain = 121;
+  const SecurityProfile profile;
+  TempDir models;
+  write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 121});
+  const auto secured_args = [&](bool standby) {
+    std::vector<std::string> args = daemon_args(standby);
+    args.insert(args.end(), {"--dds-config", profile.config("augurd")});
+    return args;
+  };
+  auto primary = std::make_unique<Daemon>(kSecuredDomain, models.path(), secured_args(false));
+  Daemon standby(kSecuredDomain, models.path(), secured_args(true));
+  TestBus bus(kSecuredDomain, profile.config("admin"));
+  ASSERT_NO_THROW(bus.wait_for_daemon(30s)) << primary->log() << standby.log();
+  const std::vector<std::uint64_t> agents = some_agents(8);
+  FailoverTraffic traffic(bus, agents);
+  traffic.run_for(3s);
+  traffic.drain(300ms);
+  const auto warm = traffic.tally(agents, 10, traffic.rounds());
+  EXPECT_GT(warm.expected, 250u);
+  EXPECT_EQ(warm.missing, 0u) << primary->log();
+  EXPECT_EQ(warm.duplicated, 0u) << standby.log();
+  EXPECT_EQ(standby.log().find("taking over"), std::string::npos) << standby.log();
+
+  primary->process().send(SIGKILL);
+  const auto killed = FailoverTraffic::Clock::now();
+  traffic.run_for(3s);
+  traffic.drain(300ms);
+  const auto first = traffic.first_arrival_after(agents, killed);
+  ASSERT_TRUE(first.has_value()) << "the secured standby never took over\n" << standby.log();
+  const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(*first - killed);
+  std::printf("takeover gap after kill -9, DDS Security on: %lld ms\n",
+              static_cast<long long>(gap.count()));
+  EXPECT_LE(gap.count(), 1000) << standby.log();
+  const auto taken_over =
+      traffic.tally(agents, traffic.first_round_after(*first), traffic.rounds());
+  EXPECT_GT(taken_over.expected, 150u);
+  EXPECT_EQ(taken_over.missing, 0u) << standby.log();
+  EXPECT_EQ(taken_over.duplicated, 0u);
 }
 
 // A standby whose primary never comes takes over once the start grace (lease + 1 s) has passed,
