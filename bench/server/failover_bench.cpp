@@ -48,32 +48,14 @@ namespace {
 
 using namespace std::chrono_literals;
 using augur::test::FailoverTraffic;
+using augur::test::HostedProcess;
 using augur::test::NamespaceNetwork;
-using augur::test::Process;
 using augur::test::TempDir;
 using augur::test::TestBus;
 
 constexpr std::uint32_t kBenchDomain = 120;
 constexpr int kThroughputModels = 100;
 constexpr std::uint64_t kLegFrames = 6;  // frames per straight leg (the encoder settles in 5)
-
-/// An augurd inside one host of `network`, stopped with SIGTERM at destruction.
-class HostedAugurd {
- public:
-  HostedAugurd(const NamespaceNetwork& network, std::size_t host, std::vector<std::string> args,
-               const std::string& log_path)
-      : process_(network.inside(host, std::move(args)), log_path) {}
-  ~HostedAugurd() {
-    if (process_.running()) {
-      process_.send(SIGTERM);
-      process_.wait(10s);
-    }
-  }
-  Process& process() { return process_; }
-
- private:
-  Process process_;
-};
 
 std::vector<std::string> augurd_args(const std::string& models, const std::string& dds_config) {
   return {augur::test::augurd_path(),   "--models",     models,    "--domain",
@@ -99,8 +81,8 @@ nlohmann::json measure_failover(const TempDir& dir) {
     if (standby) args.push_back("--standby");
     return args;
   };
-  auto primary = std::make_unique<HostedAugurd>(network, 1, args_of(1, false), dir.file("p1.log"));
-  HostedAugurd standby(network, 2, args_of(2, true), dir.file("s.log"));
+  auto primary = std::make_unique<HostedProcess>(network, 1, args_of(1, false), dir.file("p1.log"));
+  HostedProcess standby(network, 2, args_of(2, true), dir.file("s.log"));
   auto bus = client_bus(network, configs[0]);
   bus->wait_for_daemon(40s);
   std::vector<std::uint64_t> agents;
@@ -110,7 +92,7 @@ nlohmann::json measure_failover(const TempDir& dir) {
   primary->process().send(SIGKILL);
   const auto killed = FailoverTraffic::Clock::now();
   traffic.run_for(3s);
-  primary = std::make_unique<HostedAugurd>(network, 1, args_of(1, false), dir.file("p2.log"));
+  primary = std::make_unique<HostedProcess>(network, 1, args_of(1, false), dir.file("p2.log"));
   const auto restarted = FailoverTraffic::Clock::now();
   traffic.run_for(5s);
   traffic.drain(500ms);
@@ -167,12 +149,12 @@ Throughput measure_throughput(const TempDir& dir, std::uint32_t shards, std::siz
   std::vector<std::string> configs;
   for (std::size_t host = 0; host <= shards; ++host)
     configs.push_back(network.dds_config(dir, host));
-  std::vector<std::unique_ptr<HostedAugurd>> daemons;
+  std::vector<std::unique_ptr<HostedProcess>> daemons;
   for (std::uint32_t k = 0; k < shards; ++k) {
     std::vector<std::string> args = augurd_args(models, configs[k + 1]);
     args.insert(args.end(),
                 {"--workers", "0", "--shard", std::to_string(k) + "/" + std::to_string(shards)});
-    daemons.push_back(std::make_unique<HostedAugurd>(
+    daemons.push_back(std::make_unique<HostedProcess>(
         network, k + 1, args,
         dir.file("t" + std::to_string(shards) + "-" + std::to_string(k) + ".log")));
   }

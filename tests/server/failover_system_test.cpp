@@ -32,24 +32,6 @@ constexpr std::size_t kHosts = 2 + kShards;
 /// The bound the tests hold takeover to (docs/operations.md: lease + a poll, target <= 1 s).
 constexpr long kTakeoverBoundMs = 1000;
 
-/// An augurd on one host: SIGTERM at destruction (SIGKILL after 10 s).
-class HostedDaemon {
- public:
-  HostedDaemon(const NamespaceNetwork& network, std::size_t host,
-               const std::vector<std::string>& args, const std::string& log_path)
-      : process_(network.inside(host, args), log_path) {}
-  ~HostedDaemon() {
-    if (process_.running()) {
-      process_.send(SIGTERM);
-      process_.wait(10s);
-    }
-  }
-  Process& process() { return process_; }
-
- private:
-  Process process_;
-};
-
 /// Five hosts: the client (0), the primaries of shards 0..2 (1..3) and the standby of shard 1
 /// (4), each augurd in the "episodes" mode with one model on channel "test".
 class FailoverHosts {
@@ -65,7 +47,7 @@ class FailoverHosts {
   std::size_t host_of_primary(std::uint32_t shard) const { return 1 + shard; }
 
   /// Starts the augurd of `host` (a primary of shard host - 1, or the standby).
-  std::unique_ptr<HostedDaemon> start(std::size_t host) {
+  std::unique_ptr<HostedProcess> start(std::size_t host) {
     const bool standby = host == kStandbyHost;
     const std::uint32_t shard = standby ? kStandbyShard : static_cast<std::uint32_t>(host - 1);
     std::vector<std::string> args = {augurd_path(),
@@ -82,7 +64,7 @@ class FailoverHosts {
     const std::string log =
         dir_.file("augurd-host" + std::to_string(host) + "-" + std::to_string(++starts_) + ".log");
     logs_.push_back(log);
-    return std::make_unique<HostedDaemon>(network_, host, args, log);
+    return std::make_unique<HostedProcess>(network_, host, args, log);
   }
   /// The client's bus, inside host 0.
   std::unique_ptr<TestBus> client() {
@@ -115,8 +97,8 @@ std::vector<std::uint64_t> fleet() {
 
 /// All four daemons and the client, ready (the three shards answer, the standby is passive).
 struct Deployment {
-  std::vector<std::unique_ptr<HostedDaemon>> primaries;
-  std::unique_ptr<HostedDaemon> standby;
+  std::vector<std::unique_ptr<HostedProcess>> primaries;
+  std::unique_ptr<HostedProcess> standby;
   std::unique_ptr<TestBus> bus;
 };
 

@@ -4,8 +4,11 @@
 // multicast).
 #pragma once
 
+#include <signal.h>
+
 #include <cstddef>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "system_support.hpp"
@@ -73,6 +76,27 @@ class NamespaceNetwork {
   bool bridge_created_ = false;
   std::string failure_;
   std::string last_error_;
+};
+
+/// A process (an augurd, usually) run inside one host of `network`: SIGTERM at destruction, and
+/// SIGKILL after 10 s if it has not exited.
+class HostedProcess {
+ public:
+  HostedProcess(const NamespaceNetwork& network, std::size_t host, std::vector<std::string> args,
+                const std::string& log_path)
+      : process_(network.inside(host, std::move(args)), log_path) {}
+  ~HostedProcess() {
+    if (process_.running()) {
+      process_.send(SIGTERM);
+      process_.wait(10s);
+    }
+  }
+  HostedProcess(const HostedProcess&) = delete;
+  HostedProcess& operator=(const HostedProcess&) = delete;
+  Process& process() { return process_; }
+
+ private:
+  Process process_;
 };
 
 }  // namespace augur::test
