@@ -112,57 +112,61 @@ Deployment deploy(FailoverHosts& hosts) {
   return deployment;
 }
 
+/// Every case starts from the same deployment on five hosts; skipped where namespaces cannot be
+/// made (not root, no iproute2).
+class FailoverNetnsSystem : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    if (const std::string why = NamespaceNetwork::unavailable(); !why.empty()) GTEST_SKIP() << why;
+    hosts_ = std::make_unique<FailoverHosts>();
+    if (!hosts_->network().failure().empty())
+      GTEST_SKIP() << "cannot make network namespaces here: " << hosts_->network().failure();
+    ASSERT_NO_THROW(deployment_ = deploy(*hosts_)) << hosts_->logs();
+  }
+
+  std::unique_ptr<FailoverHosts> hosts_;
+  Deployment deployment_;  // after hosts_: its daemons stop before the namespaces go
+};
+
 // (a) 3 shards and a standby of shard 1, 30 agents spread over the shards: every (agent, round)
 // estimated exactly once, the standby's included in none.
-TEST(FailoverNetnsSystem, ThreeShardsAndAStandbyEstimateEachAgentExactlyOnce) {
-  if (const std::string why = NamespaceNetwork::unavailable(); !why.empty()) GTEST_SKIP() << why;
-  FailoverHosts hosts;
-  if (!hosts.network().failure().empty())
-    GTEST_SKIP() << "cannot make network namespaces here: " << hosts.network().failure();
-  Deployment deployment;
-  ASSERT_NO_THROW(deployment = deploy(hosts)) << hosts.logs();
+TEST_F(FailoverNetnsSystem, ThreeShardsAndAStandbyEstimateEachAgentExactlyOnce) {
   const auto agents = fleet();
   for (std::uint32_t shard = 0; shard < kShards; ++shard)
     ASSERT_GE(agents_of_shard(agents, shard, kShards).size(), 3u) << "shard " << shard;
-  FailoverTraffic traffic(*deployment.bus, agents);
+  FailoverTraffic traffic(*deployment_.bus, agents);
   traffic.run_for(5s);
   traffic.drain(500ms);
   const auto tally = traffic.tally(agents, 20, traffic.rounds());
   EXPECT_GT(tally.expected, 2000u);
-  EXPECT_EQ(tally.missing, 0u) << hosts.logs();
-  EXPECT_EQ(tally.duplicated, 0u) << hosts.logs();
-  const auto shards = deployment.bus->shard_stats(kShards);
+  EXPECT_EQ(tally.missing, 0u) << hosts_->logs();
+  EXPECT_EQ(tally.duplicated, 0u) << hosts_->logs();
+  const auto shards = deployment_.bus->shard_stats(kShards);
   ASSERT_EQ(shards.size(), kShards);
   for (const auto& stats : shards) EXPECT_EQ(stats["failover"]["role"], "primary") << stats.dump();
 }
 
 // (b) kill -9 of shard 1's primary: the standby's first estimate of shard 1's agents within the
 // bound, none lost after it, none twice; the other shards never notice.
-TEST(FailoverNetnsSystem, KillOfAPrimaryTheStandbyTakesOverWithinTheBound) {
-  if (const std::string why = NamespaceNetwork::unavailable(); !why.empty()) GTEST_SKIP() << why;
-  FailoverHosts hosts;
-  if (!hosts.network().failure().empty())
-    GTEST_SKIP() << "cannot make network namespaces here: " << hosts.network().failure();
-  Deployment deployment;
-  ASSERT_NO_THROW(deployment = deploy(hosts)) << hosts.logs();
+TEST_F(FailoverNetnsSystem, KillOfAPrimaryTheStandbyTakesOverWithinTheBound) {
   const auto agents = fleet();
   const auto shard_agents = agents_of_shard(agents, kStandbyShard, kShards);
-  FailoverTraffic traffic(*deployment.bus, agents);
+  FailoverTraffic traffic(*deployment_.bus, agents);
   traffic.run_for(3s);
-  deployment.primaries[kStandbyShard]->process().send(SIGKILL);
+  deployment_.primaries[kStandbyShard]->process().send(SIGKILL);
   const auto killed = FailoverTraffic::Clock::now();
   traffic.run_for(4s);
   traffic.drain(500ms);
   const auto first = traffic.first_arrival_after(shard_agents, killed);
-  ASSERT_TRUE(first.has_value()) << "the standby never took over\n" << hosts.logs();
+  ASSERT_TRUE(first.has_value()) << "the standby never took over\n" << hosts_->logs();
   const long gap_ms =
       std::chrono::duration_cast<std::chrono::milliseconds>(*first - killed).count();
   std::printf("takeover gap after kill -9: %ld ms\n", gap_ms);
-  EXPECT_LE(gap_ms, kTakeoverBoundMs) << hosts.logs();
+  EXPECT_LE(gap_ms, kTakeoverBoundMs) << hosts_->logs();
   const auto after =
       traffic.tally(shard_agents, traffic.first_round_after(*first), traffic.rounds());
   EXPECT_GT(after.expected, 150u);
-  EXPECT_EQ(after.missing, 0u) << hosts.logs();
+  EXPECT_EQ(after.missing, 0u) << hosts_->logs();
   EXPECT_EQ(after.duplicated, 0u);
   for (std::uint32_t shard : {0u, 2u}) {
     const auto others =
@@ -174,65 +178,53 @@ TEST(FailoverNetnsSystem, KillOfAPrimaryTheStandbyTakesOverWithinTheBound) {
 
 // (c) shard 1's primary loses its link (ip link set down): the standby takes over within the
 // bound; the link mended, the primary is heard again, the standby yields, and duplicates stop.
-TEST(FailoverNetnsSystem, ACutLinkTheStandbyTakesOverAndYieldsWhenTheLinkIsBack) {
-  if (const std::string why = NamespaceNetwork::unavailable(); !why.empty()) GTEST_SKIP() << why;
-  FailoverHosts hosts;
-  if (!hosts.network().failure().empty())
-    GTEST_SKIP() << "cannot make network namespaces here: " << hosts.network().failure();
-  Deployment deployment;
-  ASSERT_NO_THROW(deployment = deploy(hosts)) << hosts.logs();
+TEST_F(FailoverNetnsSystem, ACutLinkTheStandbyTakesOverAndYieldsWhenTheLinkIsBack) {
   const auto agents = fleet();
   const auto shard_agents = agents_of_shard(agents, kStandbyShard, kShards);
-  FailoverTraffic traffic(*deployment.bus, agents);
+  FailoverTraffic traffic(*deployment_.bus, agents);
   traffic.run_for(3s);
-  const std::size_t cut_host = hosts.host_of_primary(kStandbyShard);
-  ASSERT_TRUE(hosts.network().set_link(cut_host, false)) << hosts.network().failure();
+  const std::size_t cut_host = hosts_->host_of_primary(kStandbyShard);
+  ASSERT_TRUE(hosts_->network().set_link(cut_host, false)) << hosts_->network().failure();
   const auto cut = FailoverTraffic::Clock::now();
   traffic.run_for(3s);
   const auto first = traffic.first_arrival_after(shard_agents, cut);
-  ASSERT_TRUE(first.has_value()) << "the standby never took over\n" << hosts.logs();
+  ASSERT_TRUE(first.has_value()) << "the standby never took over\n" << hosts_->logs();
   const long gap_ms = std::chrono::duration_cast<std::chrono::milliseconds>(*first - cut).count();
   std::printf("takeover gap after a cut link: %ld ms\n", gap_ms);
-  EXPECT_LE(gap_ms, kTakeoverBoundMs) << hosts.logs();
+  EXPECT_LE(gap_ms, kTakeoverBoundMs) << hosts_->logs();
   const int cut_rounds_end = traffic.rounds();
   const auto during =
       traffic.tally(shard_agents, traffic.first_round_after(*first), cut_rounds_end);
   EXPECT_EQ(during.missing, 0u) << "the standby lost estimates while the link was down";
 
-  ASSERT_TRUE(hosts.network().set_link(cut_host, true)) << hosts.network().failure();
+  ASSERT_TRUE(hosts_->network().set_link(cut_host, true)) << hosts_->network().failure();
   const auto mended = FailoverTraffic::Clock::now();
   traffic.run_for(7s);
   traffic.drain(500ms);
   const auto settled =
       traffic.tally(shard_agents, traffic.first_round_after(mended + 4s), traffic.rounds());
   EXPECT_GT(settled.expected, 200u);
-  EXPECT_EQ(settled.missing, 0u) << hosts.logs();
+  EXPECT_EQ(settled.missing, 0u) << hosts_->logs();
   EXPECT_EQ(settled.duplicated, 0u) << "duplicates lasted after the link came back\n"
-                                    << hosts.logs();
+                                    << hosts_->logs();
   const auto window = traffic.tally(shard_agents, traffic.first_round_after(mended),
                                     traffic.first_round_after(mended + 4s));
   std::printf("after the mended link: %zu duplicates within the window\n", window.duplicated);
-  EXPECT_NE(hosts.logs().find("yielding, passive"), std::string::npos) << hosts.logs();
+  EXPECT_NE(hosts_->logs().find("yielding, passive"), std::string::npos) << hosts_->logs();
 }
 
 // (d) shard 2 (no standby) restarts: its agents get no estimates while it is down (the test can
 // see a loss), and every one again once it is back.
-TEST(FailoverNetnsSystem, AShardThatRestartsResumesItsAgents) {
-  if (const std::string why = NamespaceNetwork::unavailable(); !why.empty()) GTEST_SKIP() << why;
-  FailoverHosts hosts;
-  if (!hosts.network().failure().empty())
-    GTEST_SKIP() << "cannot make network namespaces here: " << hosts.network().failure();
-  Deployment deployment;
-  ASSERT_NO_THROW(deployment = deploy(hosts)) << hosts.logs();
+TEST_F(FailoverNetnsSystem, AShardThatRestartsResumesItsAgents) {
   const auto agents = fleet();
   const auto shard_agents = agents_of_shard(agents, 2, kShards);
-  FailoverTraffic traffic(*deployment.bus, agents);
+  FailoverTraffic traffic(*deployment_.bus, agents);
   traffic.run_for(2s);
-  deployment.primaries[2].reset();  // SIGTERM
+  deployment_.primaries[2].reset();  // SIGTERM
   const auto stopped = FailoverTraffic::Clock::now();
   traffic.run_for(2s);
   const int down_end = traffic.rounds();
-  deployment.primaries[2] = hosts.start(hosts.host_of_primary(2));
+  deployment_.primaries[2] = hosts_->start(hosts_->host_of_primary(2));
   const auto restarted = FailoverTraffic::Clock::now();
   traffic.run_for(7s);
   traffic.drain(500ms);
@@ -242,7 +234,7 @@ TEST(FailoverNetnsSystem, AShardThatRestartsResumesItsAgents) {
   const auto resumed =
       traffic.tally(shard_agents, traffic.first_round_after(restarted + 4s), traffic.rounds());
   EXPECT_GT(resumed.expected, 200u);
-  EXPECT_EQ(resumed.missing, 0u) << hosts.logs();
+  EXPECT_EQ(resumed.missing, 0u) << hosts_->logs();
   EXPECT_EQ(resumed.duplicated, 0u);
 }
 
