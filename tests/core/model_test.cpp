@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 
 namespace augur {
 namespace {
@@ -138,6 +139,22 @@ TEST(ModelCodec, FileNormalizerIsCheckedAgainstTheHmm) {
   EXPECT_EQ(refused(std::log(0.9), std::log(0.95), false), "augur.model.402");  // lower too high
   EXPECT_EQ(refused(std::log(0.1), std::log(0.2), true), "augur.model.402");    // "exact" apart
   EXPECT_EQ(refused(std::log(0.1), std::log(0.2), false), "accepted");
+}
+
+// A T_i so large that ceil(2 T_i) is beyond std::size_t (a fuzzed plugin descriptor had
+// 5.4e154) saturates instead of converting out of range (undefined; UBSan in the asan preset).
+TEST(ModelCodec, NormalizerHorizonSaturatesForAHugeExpectedLength) {
+  BehaviorModel model = behavior_model_from_json(valid_model(), "x.json");
+  model.expected_length = 2.5;
+  EXPECT_EQ(normalizer_horizon(model), 5u);
+  model.expected_length = 0.1;
+  EXPECT_EQ(normalizer_horizon(model), 1u);
+  for (const double huge : {5.36312e154, 1e19, std::numeric_limits<double>::infinity()}) {
+    model.expected_length = huge;
+    EXPECT_EQ(normalizer_horizon(model), std::numeric_limits<std::size_t>::max()) << huge;
+  }
+  model.expected_length = 1e18;
+  EXPECT_EQ(normalizer_horizon(model), std::size_t{2000000000000000000});
 }
 
 TEST(ModelCodec, ExternalEncoder) {
@@ -288,14 +305,16 @@ TEST(DensityModelCodec, LoadsRoundTripsAndChecksTheEncoderAndTwins) {
   EXPECT_THAT(error_of(changed), HasSubstr("/hmm/emissions: a density HMM"));
   changed = valid_model();
   changed["encoder"] = json["encoder"];
-  EXPECT_THAT(error_of(changed), HasSubstr("/hmm: encoder \"track_features\" emits feature vectors"));
+  EXPECT_THAT(error_of(changed),
+              HasSubstr("/hmm: encoder \"track_features\" emits feature vectors"));
   changed = json;
   changed["hmm"]["emissions"][1]["means"][1][0] = 80.0;  // the twin no longer mirrors state 0
   EXPECT_EQ(density_error(changed),
             "c.json: /hmm/emissions/1/means/1/0: the mean differs from its twin's mirror image, "
             "state 0 (\"symmetry\": \"mirror\" needs mirror-tied states: docs/model-format.md) "
             "[augur.model.304]");
-  for (const char* file : {"density_negative_variance", "density_unknown_feature", "density_unknown_key"}) {
+  for (const char* file :
+       {"density_negative_variance", "density_unknown_feature", "density_unknown_key"}) {
     EXPECT_THROW(load_density_behavior_model(dir + "invalid/" + file + ".json"), Error) << file;
   }
   // A density's normaliser may exceed 1 (log_upper > 0), a probability's may not; a table in

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
@@ -49,7 +51,8 @@ using BehaviorModel = BehaviorModelOf<Hmm>;
 /// A behavior over feature vectors: a DensityHmm fed by the "track_features" encoder.
 using DensityBehaviorModel = BehaviorModelOf<DensityHmm>;
 
-/// True for a valid model name: 1-64 characters of [A-Za-z0-9_.-] (file names and topics stay safe).
+/// True for a valid model name: 1-64 characters of [A-Za-z0-9_.-] (file names and topics stay
+/// safe).
 bool is_valid_model_name(const std::string& name);
 
 /// Parses JSON text with the depth limit, so hostile input can't overflow the stack.
@@ -68,7 +71,8 @@ BehaviorModel behavior_model_from_json(const nlohmann::json& json, const std::st
 /// unless listed in `allowed_extra_keys`).
 /// @throws augur::Error
 Hmm hmm_from_json(const nlohmann::json& json, const std::string& source,
-                  const std::string& path = "", const std::vector<std::string>& allowed_extra_keys = {});
+                  const std::string& path = "",
+                  const std::vector<std::string>& allowed_extra_keys = {});
 
 /// Parses a density HMM object {"pi": [N], "A": [[N]*N], "emissions": [{"weights": [K],
 /// "means": [[D]*K], "variances": [[D]*K]}*N]} (see docs/model-format.md); extra keys rejected
@@ -144,10 +148,16 @@ nlohmann::json hmm_to_json(const Hmm& hmm);
 nlohmann::json behavior_model_to_json(const BehaviorModel& model);
 nlohmann::json behavior_model_to_json(const DensityBehaviorModel& model);
 
-/// The normaliser horizon used for a model: ceil(2 * T_i), at least 1.
+/// The normaliser horizon used for a model: ceil(2 * T_i), at least 1. A T_i whose horizon no
+/// std::size_t holds (only a bad file or descriptor has one: callers refuse any horizon above
+/// what they compute) gives the largest std::size_t instead of an out-of-range conversion.
 template <class HmmType>
 std::size_t normalizer_horizon(const BehaviorModelOf<HmmType>& model) {
-  return std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(2.0 * model.expected_length)));
+  const double steps = std::ceil(2.0 * model.expected_length);
+  // The largest std::size_t as a double (2^64 where it has 64 bits): a double below it converts.
+  constexpr auto kLargest = std::numeric_limits<std::size_t>::max();
+  if (!(steps < static_cast<double>(kLargest))) return kLargest;
+  return std::max<std::size_t>(1, static_cast<std::size_t>(steps));
 }
 
 /// Returns `model` with its normaliser computed up to normalizer_horizon(), unless present.
