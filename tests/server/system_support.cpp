@@ -291,7 +291,7 @@ Daemon::~Daemon() {
   }
 }
 
-TestBus::TestBus(std::uint32_t domain, const std::string& dds_config) {
+TestBus::TestBus(std::uint32_t domain, const std::string& dds_config, Estimates estimates) {
   claim_domain(domain);
   participant_ = std::make_unique<dds::Participant>(domain, dds_config);
   const dds_entity_t p = participant_->handle();
@@ -309,12 +309,14 @@ TestBus::TestBus(std::uint32_t domain, const std::string& dds_config) {
           participant_->topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic),
           input.get(), nullptr),
       "writer");
-  estimates_reader_ = dds::check(
-      dds_create_reader(
-          p,
-          participant_->topic(&augur_msgs_msg_dds__BehaviorEstimate__desc, dds::kLikelihoodsTopic),
-          lossless.get(), nullptr),
-      "reader");
+  if (estimates == Estimates::read) {
+    estimates_reader_ = dds::check(
+        dds_create_reader(p,
+                          participant_->topic(&augur_msgs_msg_dds__BehaviorEstimate__desc,
+                                              dds::kLikelihoodsTopic),
+                          lossless.get(), nullptr),
+        "reader");
+  }
   catalog_reader_ = dds::check(
       dds_create_reader(
           p, participant_->topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic),
@@ -330,6 +332,7 @@ TestBus::~TestBus() {
 
 void TestBus::wait_for_daemon(std::chrono::milliseconds timeout, bool single_estimates,
                               std::uint32_t shards) {
+  if (estimates_reader_ == 0) single_estimates = false;
   const auto catalog =
       wait_for_catalog([](const nlohmann::json& c) { return c.at("revision") >= 1; }, timeout);
   if (!catalog.has_value()) throw std::runtime_error("augurd published no catalogue");
@@ -460,6 +463,7 @@ void TestBus::publish_tracks(const std::vector<TrackState>& tracks, double stamp
 
 std::vector<nlohmann::json> TestBus::take_estimates(std::size_t count,
                                                     std::chrono::milliseconds timeout) {
+  if (estimates_reader_ == 0) throw std::logic_error("take_estimates on a bus that ignores them");
   std::vector<nlohmann::json> estimates;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   while (estimates.size() < count && std::chrono::steady_clock::now() < deadline) {

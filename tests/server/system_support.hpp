@@ -133,14 +133,18 @@ class Daemon {
 /// catalogue, and sends control requests.
 class TestBus {
  public:
+  /// Whether the bus subscribes to rt/augur/likelihoods. A bus that never takes them should not:
+  /// its reader keeps every estimate (lossless_reader_qos) and receiving them costs CPU.
+  enum class Estimates { read, ignore };
   /// `dds_config`: a Cyclone DDS config file for the bus's participant ("" = Augur's loopback
   /// config); every participant of this process on `domain` must then use the same one.
-  explicit TestBus(std::uint32_t domain, const std::string& dds_config = "");
+  explicit TestBus(std::uint32_t domain, const std::string& dds_config = "",
+                   Estimates estimates = Estimates::read);
   ~TestBus();
 
   /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours (and
   /// its rt/augur/likelihoods writers our estimate reader, unless `single_estimates` is false: an
-  /// augurd with "estimate_topics": "array" has none). With `shards` > 1, for that many augurd
+  /// augurd with "estimate_topics": "array" has none; nor does a bus with Estimates::ignore). With `shards` > 1, for that many augurd
   /// instances started with --shard K/shards: every one's stats, track readers and estimate
   /// writers.
   void wait_for_daemon(std::chrono::milliseconds timeout = 15s, bool single_estimates = true,
@@ -164,7 +168,8 @@ class TestBus {
   void publish_tracks_raw(const std::vector<TrackState>& tracks, std::int32_t sec,
                           std::uint32_t nanosec, const std::string& frame_id = "map");
 
-  /// Collects estimates (JSON, as augur query prints) until `count` arrived or `timeout`.
+  /// Collects estimates (JSON, as augur query prints) until `count` arrived or `timeout`; throws
+  /// on a bus made with Estimates::ignore.
   std::vector<nlohmann::json> take_estimates(std::size_t count,
                                              std::chrono::milliseconds timeout = 10s);
   /// The newest catalogue that satisfies `accept`, waiting up to `timeout`.
