@@ -418,17 +418,22 @@ int main(int argc, char** argv) {
   const Endpoints echo_endpoints = connect(echo_participant);
   Latency echo_latency, echo_latency_100hz;
   TrackLatencyRun echo_tracks(frame_interval, 1), echo_tracks_100hz(10ms, 3);
-  // Two workers and inline in the default (continuous spotting) mode, and inline in episodic
-  // mode, which scores 6 models per event instead of every live hypothesis under each.
+  // Two workers and inline in the default (continuous spotting) mode, each with listener
+  // intake (the default) and without it, and inline in episodic mode, which scores 6 models
+  // per event instead of every live hypothesis under each.
   struct Configuration {
     int workers;
     bool episodes;
+    bool listener_intake;  // false: --listener-intake false (the ingest thread takes everything)
   };
   for (const Configuration configuration :
-       {Configuration{2, false}, Configuration{0, false}, Configuration{0, true}}) {
+       {Configuration{2, false, true}, Configuration{2, false, false},
+        Configuration{0, false, true}, Configuration{0, false, false},
+        Configuration{0, true, true}}) {
     const int workers = configuration.workers;
     const std::string mode = configuration.episodes ? "episodes" : "continuous";
-    const int run_domain = domain + 10 + workers + (configuration.episodes ? 5 : 0);
+    const int run_domain = domain + 10 + workers + (configuration.episodes ? 5 : 0) +
+                           (configuration.listener_intake ? 0 : 1);
     const std::string trace_path = dir + "/trace" + std::to_string(run_domain) + ".csv";
     std::vector<std::string> daemon_argv{AUGURD_PATH,
                                          "--models",
@@ -445,11 +450,15 @@ int main(int argc, char** argv) {
                                          trace_path,
                                          "--recognition",
                                          mode};
+    if (!configuration.listener_intake)
+      daemon_argv.insert(daemon_argv.end(), {"--listener-intake", "false"});
     daemon_argv.insert(daemon_argv.end(), extra_daemon_args.begin(), extra_daemon_args.end());
     const auto daemon = spawn_loopback(daemon_argv, dir + "/augurd.log");
     Run run{"--workers " + std::to_string(workers) +
-                (configuration.episodes ? " --recognition episodes" : ""),
-            "workers" + std::to_string(workers) + (configuration.episodes ? "_episodes_" : "_"),
+                (configuration.episodes ? " --recognition episodes" : "") +
+                (configuration.listener_intake ? "" : " --listener-intake false"),
+            "workers" + std::to_string(workers) + (configuration.episodes ? "_episodes" : "") +
+                (configuration.listener_intake ? "_" : "_no_listener_"),
             {},
             {},
             {},

@@ -181,7 +181,8 @@ class ShardSet {
       tracks_[a].agent_id = 100000 + a;
       std::tie(tracks_[a].vx, tracks_[a].vy) = augur::bench::velocity(a, frame_, kLegFrames);
     }
-    const auto message = augur::bench::frame_of(tracks_, 5000.0 + frame_ * augur::bench::kFrameStep);
+    const auto message =
+        augur::bench::frame_of(tracks_, 5000.0 + frame_ * augur::bench::kFrameStep);
     if (dds_write(writer_, &message) != DDS_RETCODE_OK) return false;
     ++frame_;
     return true;
@@ -305,11 +306,12 @@ nlohmann::json measure_throughput(const TempDir& dir, std::size_t agents,
     const double one = this_round[0].track_updates_per_s;
     ratio_2.push_back(this_round[1].track_updates_per_s / one);
     ratio_3.push_back(this_round[2].track_updates_per_s / one);
-    std::printf("round %d: 1 shard %.0f, 2 shards %.0f (%.2f x), 3 shards %.0f (%.2f x) track "
-                "updates/s; per CPU second of the busiest %.0f, %.0f, %.0f\n",
-                round + 1, one, this_round[1].track_updates_per_s, ratio_2.back(),
-                this_round[2].track_updates_per_s, ratio_3.back(), this_round[0].per_busiest_cpu_s,
-                this_round[1].per_busiest_cpu_s, this_round[2].per_busiest_cpu_s);
+    std::printf(
+        "round %d: 1 shard %.0f, 2 shards %.0f (%.2f x), 3 shards %.0f (%.2f x) track "
+        "updates/s; per CPU second of the busiest %.0f, %.0f, %.0f\n",
+        round + 1, one, this_round[1].track_updates_per_s, ratio_2.back(),
+        this_round[2].track_updates_per_s, ratio_3.back(), this_round[0].per_busiest_cpu_s,
+        this_round[1].per_busiest_cpu_s, this_round[2].per_busiest_cpu_s);
     std::fflush(stdout);
     per_round.push_back({{"throughput_1_shard", std::round(one)},
                          {"throughput_2_shards", std::round(this_round[1].track_updates_per_s)},

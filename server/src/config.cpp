@@ -94,8 +94,8 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   reject_unknown_keys(
       root, source, "",
       {"models_dir", "domain", "dds_config", "log_level", "workers", "max_agents", "idle_timeout_s",
-       "status_period_s", "spin_us", "write_batch", "estimate_topics", "shard", "standby",
-       "standby_lease_s", "episode", "recognition"});
+       "status_period_s", "spin_us", "write_batch", "listener_intake", "estimate_topics", "shard",
+       "standby", "standby_lease_s", "episode", "recognition"});
   read(root, "models_dir", config.models_dir, source, "");
   read(root, "domain", config.domain, source, "");
   read(root, "dds_config", config.dds_config, source, "");
@@ -106,6 +106,7 @@ DaemonConfig config_from_json(const json& root, const std::string& source, Daemo
   read(root, "status_period_s", config.status_period_s, source, "");
   read(root, "spin_us", config.spin_us, source, "");
   read(root, "write_batch", config.write_batch, source, "");
+  read(root, "listener_intake", config.listener_intake, source, "");
   read(root, "estimate_topics", config.estimate_topics, source, "");
   read(root, "standby", config.standby, source, "");
   read(root, "standby_lease_s", config.standby_lease_s, source, "");
@@ -237,6 +238,7 @@ nlohmann::json to_json(const DaemonConfig& config) {
           {"status_period_s", config.status_period_s},
           {"spin_us", config.spin_us},
           {"write_batch", config.write_batch},
+          {"listener_intake", config.listener_intake},
           {"estimate_topics", config.estimate_topics},
           {"shard", {{"index", config.shard.index}, {"count", config.shard.count}}},
           {"standby", config.standby},

@@ -79,6 +79,13 @@ struct DaemonConfig {
   /// in every reader; bench/server/README.md). augurd flushes every writer of its own, so
   /// nothing waits longer than the input message that caused it. false: one send per write.
   bool write_batch = true;
+  /// A small input sample (at most kListenerIntakeBytes serialized) that arrives while augurd
+  /// is idle is taken on Cyclone DDS's receive thread, in the input readers' data-available
+  /// listener, instead of waking the ingest thread: one thread wake-up fewer between a sample
+  /// and its estimate. Inline (workers 0) it is scored there; with workers it is handed to its
+  /// worker there. Busy, or for larger samples, the ingest thread takes them as before.
+  /// false: the ingest thread takes everything.
+  bool listener_intake = true;
   /// Where estimates are published (docs/protocol.md): "single" (the default), one
   /// BehaviorEstimate_ per estimate on rt/augur/likelihoods, as ROS 2 subscribers expect;
   /// "array", one BehaviorEstimateArray_ per worker per input message on

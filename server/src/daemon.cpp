@@ -1,6 +1,7 @@
 // daemon.cpp: wiring augurd together and running its main, ingest and status loops.
 #include "daemon.hpp"
 
+#include <dds/ddsi/ddsi_serdata.h>
 #include <malloc.h>
 #include <pthread.h>
 #include <signal.h>
@@ -23,8 +24,19 @@ Stamp stamp_of(const dds::Time& time) {
   return Stamp{time.sec, time.nanosec};
 }
 
-void on_data_available(dds_entity_t, void*) {
-  trace::note_delivery(dds_time());
+/// The largest serialized input sample the listener takes (config "listener_intake"): about 90
+/// tracks or 400 observations, a few tens of microseconds of scoring on the receive thread.
+constexpr std::uint32_t kListenerIntakeBytes = 16 * 1024;
+
+/// True when the oldest sample `reader` holds is at most kListenerIntakeBytes serialized. (A
+/// read marks it read; the ingest thread's read conditions and takes are for any state.)
+bool small_sample_waiting(dds_entity_t reader) {
+  ddsi_serdata* sample = nullptr;
+  dds_sample_info_t info;
+  if (dds_readcdr(reader, &sample, 1, &info, DDS_ANY_STATE) != 1) return false;
+  const bool small = ddsi_serdata_size(sample) <= kListenerIntakeBytes;
+  ddsi_serdata_unref(sample);
+  return small;
 }
 
 /// The frame id every input taken from one sample shares.
@@ -56,17 +68,18 @@ sigset_t service_signals() {
   return set;
 }
 
-/// Takes every sample `reader` holds, 64 at a time, until it is empty or `stop` is set:
-/// `use(sample, info, taken_ns)` for each valid one while the batch is on loan, then
-/// `after_batch()` once its loan is returned.
+/// Takes every sample `reader` holds, 64 at a time, until it is empty or `stop` is set (only
+/// the first one with `only_one`): `use(sample, info, taken_ns)` for each valid one while the
+/// batch is on loan, then `after_batch()` once its loan is returned.
 template <class Sample, class Use, class AfterBatch>
 void take_all(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use,
-              const AfterBatch& after_batch) {
+              const AfterBatch& after_batch, bool only_one = false) {
   constexpr int kBatch = 64;
+  const int batch = only_one ? 1 : kBatch;
   while (!stop.load(std::memory_order_relaxed)) {
     void* samples[kBatch] = {};
     dds_sample_info_t infos[kBatch];
-    const int count = dds_take(reader, samples, infos, kBatch, kBatch);
+    const int count = dds_take(reader, samples, infos, kBatch, static_cast<std::uint32_t>(batch));
     if (count <= 0) break;
     const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
     for (int i = 0; i < count; ++i) {
@@ -74,7 +87,7 @@ void take_all(dds_entity_t reader, const std::atomic<bool>& stop, const Use& use
     }
     dds_return_loan(reader, samples, count);
     after_batch();
-    if (count < kBatch) break;
+    if (only_one || count < kBatch) break;
   }
 }
 
@@ -195,6 +208,7 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
     dds::check_status(dds_waitset_attach(waitset_, condition, reader),
                       "dds_waitset_attach(reader)");
   }
+  set_input_listeners();
   // The best-effort readers themselves trigger on SUBSCRIPTION_MATCHED (their status mask).
   for (dds::BestEffortInput* input :
        {&endpoints_->best_effort_tracks(), &endpoints_->best_effort_observations()}) {
@@ -215,20 +229,16 @@ Daemon::Daemon(DaemonConfig config) : config_(std::move(config)) {
 }
 
 void Daemon::enable_latency_trace() {
+  // The input readers' listener (set_input_listeners) notes when each sample is stored in its
+  // reader, on Cyclone's receive thread.
   trace::enable(1u << 17);  // 131,072 traced samples (10 MiB)
-  // Only for the trace: a listener that notes when a sample is stored in the reader (on
-  // Cyclone's receive thread); the ingest thread still takes it through its waitset.
-  dds_listener_t* listener = dds_create_listener(nullptr);
-  dds_lset_data_available(listener, &on_data_available);
-  dds_set_listener(endpoints_->tracks_reader(), listener);
-  dds_set_listener(endpoints_->observations_reader(), listener);
-  dds_delete_listener(listener);
 }
 
 Daemon::~Daemon() {
   stop_ = true;
   if (wakeup_ > 0) dds_set_guardcondition(wakeup_, true);
   if (pool_ != nullptr) pool_->discard_queued();  // lets an ingest thread blocked in post() go
+  close_listener_intake();
   if (ingest_.joinable()) ingest_.join();
   if (pool_ != nullptr) pool_->stop();
   if (registry_ != nullptr) registry_->stop();
@@ -267,17 +277,62 @@ void Daemon::take_tracks(TrackIntake& intake) {
   std::vector<TrackBatch> per_worker(pool_->size());
   while (!stop_) {
     const int taken = intake.take(woke_ns_, per_worker);
-    for (std::size_t worker = 0; worker < per_worker.size(); ++worker) {
-      if (per_worker[worker].tracks.empty()) continue;
-      pool_->post(worker, std::move(per_worker[worker]));
-      per_worker[worker] = {};
-    }
+    post_tracks(per_worker);
     take_control_requests();
     if (taken < TrackIntake::kBatch) break;
   }
 }
 
-void Daemon::take_observations(dds_entity_t reader) {
+void Daemon::post_tracks(std::vector<TrackBatch>& per_worker) {
+  for (std::size_t worker = 0; worker < per_worker.size(); ++worker) {
+    if (per_worker[worker].tracks.empty()) continue;
+    pool_->post(worker, std::move(per_worker[worker]));
+    per_worker[worker] = {};
+  }
+}
+
+void Daemon::on_input_available(dds_entity_t reader, void* arg) {
+  if (trace::enabled()) trace::note_delivery(dds_time());
+  static_cast<Daemon*>(arg)->take_on_listener(reader);
+}
+
+void Daemon::take_on_listener(dds_entity_t reader) {
+  if (!config_.listener_intake) return;
+  std::unique_lock<std::mutex> lock(intake_mutex_, std::try_to_lock);
+  if (!lock.owns_lock() || !listener_intake_open_ || stop_) return;
+  if (catalog_changed_.load() || !pool_->idle() || !small_sample_waiting(reader)) return;
+  woke_ns_ = trace::enabled() ? dds_time() : 0;  // no wake-up: the sample is just stored
+  if (reader == reliable_tracks_->reader() || reader == best_effort_tracks_->reader()) {
+    TrackIntake& intake =
+        reader == reliable_tracks_->reader() ? *reliable_tracks_ : *best_effort_tracks_;
+    std::vector<TrackBatch> per_worker(pool_->size());
+    if (intake.take(woke_ns_, per_worker, 1) > 0)
+      InputCounters::bump(input_.samples_taken_on_listener);
+    post_tracks(per_worker);
+  } else {
+    take_observations(reader, true);
+    InputCounters::bump(input_.samples_taken_on_listener);
+  }
+}
+
+void Daemon::set_input_listeners() {
+  if (!config_.listener_intake && !trace::enabled()) return;
+  dds_listener_t* listener = dds_create_listener(this);
+  dds_lset_data_available(listener, &Daemon::on_input_available);
+  for (dds_entity_t reader :
+       {endpoints_->tracks_reader(), endpoints_->best_effort_tracks().reader(),
+        endpoints_->observations_reader(), endpoints_->best_effort_observations().reader()}) {
+    dds::check_status(dds_set_listener(reader, listener), "dds_set_listener(input)");
+  }
+  dds_delete_listener(listener);
+}
+
+void Daemon::close_listener_intake() {
+  std::lock_guard<std::mutex> lock(intake_mutex_);
+  listener_intake_open_ = false;
+}
+
+void Daemon::take_observations(dds_entity_t reader, bool only_one) {
   ObservationBuckets buckets(*pool_);
   const InstanceShard shard = config_.shard;
   take_all<dds::ObservationArray>(
@@ -315,8 +370,9 @@ void Daemon::take_observations(dds_entity_t reader) {
       },
       [&] {
         buckets.post();
-        take_control_requests();
-      });
+        if (!only_one) take_control_requests();
+      },
+      only_one);
 }
 
 void Daemon::take_requests_from(dds_entity_t reader, ControlService::Channel channel) {
@@ -417,6 +473,7 @@ void Daemon::ingest_loop() {
   while (!stop_) {
     ingest_heartbeat_ns_.store(steady_now_ns(), std::memory_order_relaxed);
     const Triggered triggered = wait_for_input();
+    const std::lock_guard<std::mutex> intake(intake_mutex_);
     if (trace::enabled()) woke_ns_ = dds_time();
     if (std::chrono::steady_clock::now() >= next_sweep) {
       pool_->expire_idle();  // inline mode only (workers = 0)
@@ -450,6 +507,7 @@ void Daemon::ingest_loop() {
       oversized_seen_ = oversized;
       malloc_trim(0);
     }
+    listener_intake_open_ = !stop_;  // the shards have what this round handed out
   }
 }
 
@@ -568,6 +626,8 @@ nlohmann::json Daemon::status_json() {
       {"tracks_other_shards", input_.tracks_other_shards.load(std::memory_order_relaxed)},
       {"observations_other_shards",
        input_.observations_other_shards.load(std::memory_order_relaxed)},
+      {"samples_taken_on_listener",
+       input_.samples_taken_on_listener.load(std::memory_order_relaxed)},
       {"estimates_published", status.estimates_published},
       {"estimate_arrays_published", status.estimate_arrays_published},
       {"detections_published", status.detections_published},
@@ -688,6 +748,7 @@ int Daemon::run() {
   // The ingest thread may be blocked posting to a full worker: discarding lets it go at once,
   // where it would otherwise wait for the worker to score up to a batch of queued frames.
   pool_->discard_queued();
+  close_listener_intake();
   if (ingest_.joinable()) ingest_.join();
   pool_->stop();
   registry_->stop();

@@ -72,7 +72,24 @@ class Daemon {
   /// Takes every track sample `intake`'s reader holds and posts its tracks to their workers (or
   /// scores them, inline).
   void take_tracks(TrackIntake& intake);
-  void take_observations(dds_entity_t reader);
+  /// Posts each worker's batch of `per_worker` to it (and empties them).
+  void post_tracks(std::vector<TrackBatch>& per_worker);
+  /// Takes the reader's observation samples (only the first one with `only_one`) and posts
+  /// them to their workers.
+  void take_observations(dds_entity_t reader, bool only_one = false);
+  /// The input readers' data-available listener, on Cyclone's receive thread (`arg`: the
+  /// Daemon): notes the delivery for the latency trace and calls take_on_listener.
+  static void on_input_available(dds_entity_t reader, void* arg);
+  /// Listener intake (config "listener_intake"): takes one sample of `reader` and does what
+  /// the ingest thread would do with it, if the sample is small, no thread holds intake_mutex_,
+  /// every worker is idle (so that posting cannot block the receive thread) and no catalogue
+  /// is waiting to be handed out. Otherwise leaves it to the ingest thread.
+  void take_on_listener(dds_entity_t reader);
+  /// Sets the listener on the input readers (listener intake or the latency trace).
+  void set_input_listeners();
+  /// Ends listener intake: from now on the listener takes nothing (called before the ingest
+  /// thread is joined and the workers are stopped).
+  void close_listener_intake();
   void refresh_best_effort_writers();
   void take_requests_from(dds_entity_t reader, ControlService::Channel channel);
   /// Takes every control request and ROS 2 service call waiting, and serves the ready calls.
@@ -116,7 +133,12 @@ class Daemon {
   std::unique_ptr<ControlService> control_;
   dds_entity_t waitset_ = 0;
   dds_entity_t wakeup_ = 0;   // guard condition: catalogue changed or stop requested
-  std::int64_t woke_ns_ = 0;  // latency trace: when the ingest thread's waitset last returned
+  std::int64_t woke_ns_ = 0;  // latency trace: when the sample's taker woke (intake_mutex_)
+  /// Held by whichever thread takes input and touches the shards through the pool: the ingest
+  /// thread for each round of its loop, the listener for one sample. Posting (the pool's single
+  /// producer) and inline scoring therefore never run on two threads at once.
+  std::mutex intake_mutex_;
+  bool listener_intake_open_ = false;  // intake_mutex_: the ingest thread has run its first round
 
   mutable std::mutex snapshot_mutex_;  // catalogue hand-over from the registry thread
   registry::Snapshot latest_snapshot_;

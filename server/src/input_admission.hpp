@@ -30,8 +30,9 @@ inline bool too_long(const char* value) {
   return value != nullptr && ::strnlen(value, kMaxInputStringBytes + 1) > kMaxInputStringBytes;
 }
 
-/// What augurd's input readers (all on the ingest thread) received and rejected; atomic, since
-/// the main thread reads them for the status.
+/// What augurd's input readers (on the ingest thread, or on Cyclone's receive thread with
+/// listener intake) received and rejected; atomic, since the main thread reads them for the
+/// status.
 struct InputCounters {
   std::atomic<std::uint64_t> tracks_received{0};
   std::atomic<std::uint64_t> observations_received{0};
@@ -42,6 +43,9 @@ struct InputCounters {
   std::atomic<std::uint64_t> samples_too_large{0};   // more than kMaxEntriesPerSample entries
   std::atomic<std::uint64_t> strings_too_long{0};    // frame_id or channel too long
   std::atomic<std::uint64_t> samples_unreadable{0};  // serialized tracks TrackFrameCdr rejected
+  /// Input samples taken by the readers' listener on Cyclone's receive thread (config
+  /// "listener_intake") rather than by the ingest thread.
+  std::atomic<std::uint64_t> samples_taken_on_listener{0};
 
   static void bump(std::atomic<std::uint64_t>& counter, std::uint64_t by = 1) {
     counter.fetch_add(by, std::memory_order_relaxed);

@@ -115,7 +115,7 @@ int main(int argc, char** argv) {
   std::string latency_trace;
   std::optional<std::uint32_t> domain, max_agents, spin_us;
   std::optional<int> workers;
-  std::optional<bool> write_batch;
+  std::optional<bool> write_batch, listener_intake;
   std::optional<double> idle_timeout;
   bool check = false;
   bool standby = false;
@@ -137,6 +137,9 @@ int main(int argc, char** argv) {
   app.add_option("--write-batch", write_batch,
                  "true (default): pack estimates into few datagrams per input message; false: "
                  "one datagram per estimate");
+  app.add_option("--listener-intake", listener_intake,
+                 "true (default): take a small sample that finds augurd idle on DDS's receive "
+                 "thread (one wake-up fewer); false: the ingest thread takes every sample");
   app.add_option("--estimate-topics", estimate_topics,
                  "single (default: one BehaviorEstimate per estimate on rt/augur/likelihoods), "
                  "array (one BehaviorEstimateArray per worker per input message on "
@@ -167,6 +170,7 @@ int main(int argc, char** argv) {
     if (idle_timeout) config.idle_timeout_s = *idle_timeout;
     if (spin_us) config.spin_us = *spin_us;
     if (write_batch) config.write_batch = *write_batch;
+    if (listener_intake) config.listener_intake = *listener_intake;
     if (estimate_topics) config.estimate_topics = *estimate_topics;
     if (recognition) config.recognition.mode = *recognition;
     if (shard) config.shard = augur::server::parse_shard(*shard, "<command line>");

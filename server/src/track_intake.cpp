@@ -21,10 +21,12 @@ TrackIntake::TrackIntake(dds_entity_t reader, bool secured, InputCounters& count
       instance_(instance),
       sources_(secured) {}
 
-int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard) {
+int TrackIntake::take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard, int max_samples) {
   ddsi_serdata* samples[kBatch] = {};
   dds_sample_info_t infos[kBatch];
-  const int count = dds_takecdr(reader_, samples, kBatch, infos, DDS_ANY_STATE);
+  const int count =
+      dds_takecdr(reader_, samples, static_cast<std::uint32_t>(std::clamp(max_samples, 1, kBatch)),
+                  infos, DDS_ANY_STATE);
   if (count <= 0) return 0;
   const std::int64_t taken_ns = trace::enabled() ? dds_time() : 0;
   for (int i = 0; i < count; ++i) {

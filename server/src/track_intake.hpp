@@ -34,10 +34,11 @@ class TrackIntake {
   /// The most samples one take() takes.
   static constexpr int kBatch = 64;
 
-  /// Takes up to kBatch samples and appends each track to `per_shard[its shard]` (`per_shard`
-  /// has one batch per shard). `woke_ns` is when the caller's wait returned (for the latency
-  /// trace). Returns the number of samples taken: kBatch means there may be more.
-  int take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard);
+  /// Takes up to `max_samples` (at most kBatch) samples and appends each track to
+  /// `per_shard[its shard]` (`per_shard` has one batch per shard). `woke_ns` is when the
+  /// caller's wait returned (for the latency trace). Returns the number of samples taken:
+  /// `max_samples` means there may be more.
+  int take(std::int64_t woke_ns, std::vector<TrackBatch>& per_shard, int max_samples = kBatch);
 
   dds_entity_t reader() const { return reader_; }
 

@@ -67,6 +67,13 @@ WorkerPool::~WorkerPool() {
   stop();
 }
 
+bool WorkerPool::idle() const {
+  for (const auto& worker : workers_) {
+    if (worker->queued_bytes.load(std::memory_order_acquire) != 0) return false;
+  }
+  return true;
+}
+
 std::size_t WorkerPool::shard_of(std::uint64_t agent_id) const {
   return static_cast<std::size_t>(spread_agent_id(agent_id) % workers_.size());
 }

@@ -60,6 +60,8 @@ class WorkerPool {
   std::size_t queued_bytes(std::size_t worker) const {
     return workers_[worker]->queued_bytes.load(std::memory_order_relaxed);
   }
+  /// True when no worker has input queued or in hand: a post() now returns at once.
+  bool idle() const;
   /// From now on workers drop what is queued instead of scoring it, and post() returns at once
   /// without queueing: the producer, blocked on a full worker, is let go. The first half of
   /// stop(), called before the producer thread is joined so that it cannot wait on slow scoring.

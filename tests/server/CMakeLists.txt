@@ -39,6 +39,7 @@ if(TARGET augur)
     system_support.cpp
     catalog_system_test.cpp
     scoring_system_test.cpp
+    listener_intake_system_test.cpp
     control_system_test.cpp
     robustness_system_test.cpp
     episode_system_test.cpp

@@ -40,10 +40,13 @@ TEST(Config, ReadsSettingsAndIgnoresCommentKeys) {
        {"models_dir", "/m"},
        {"domain", 7},
        {"workers", 3},
+       {"listener_intake", false},
        {"episode",
         {{"_comment", "x"}, {"standstill_time_s", 1.5}, {"restart_when_no_model_fits", false}}}},
       "augurd.json");
   EXPECT_EQ(config.models_dir, "/m");
+  EXPECT_FALSE(config.listener_intake);
+  EXPECT_TRUE(DaemonConfig{}.listener_intake);
   EXPECT_EQ(config.domain, 7u);
   EXPECT_EQ(config.workers, 3);
   EXPECT_EQ(config.episode.standstill_time_s, 1.5);

@@ -144,9 +144,9 @@ class TestBus {
 
   /// Waits until augurd's catalogue (revision >= 1) has arrived and its readers match ours (and
   /// its rt/augur/likelihoods writers our estimate reader, unless `single_estimates` is false: an
-  /// augurd with "estimate_topics": "array" has none; nor does a bus with Estimates::ignore). With `shards` > 1, for that many augurd
-  /// instances started with --shard K/shards: every one's stats, track readers and estimate
-  /// writers.
+  /// augurd with "estimate_topics": "array" has none; nor does a bus with Estimates::ignore). With
+  /// `shards` > 1, for that many augurd instances started with --shard K/shards: every one's stats,
+  /// track readers and estimate writers.
   void wait_for_daemon(std::chrono::milliseconds timeout = 15s, bool single_estimates = true,
                        std::uint32_t shards = 1);
 
