@@ -72,13 +72,47 @@ std::vector<std::string> daemon_args(bool standby) {
   return args;
 }
 
+/// Augur's loopback-only config (config/cyclonedds-loopback.xml) with a DDS participant lease
+/// of 3 s instead of Cyclone's 10 s. A primary killed with kill -9 stays matched to the test's
+/// reliable writer until its lease expires, and its unacknowledged samples then hold the writer
+/// up once they pass the history's high-water mark (docs/operations.md, "Hot standby"). With
+/// 10 s that happened, at times, before the lease expired, while the test counted the rounds
+/// after the primary's return.
+std::string short_lease_config(const TempDir& dir) {
+  const std::string path = dir.file("cyclonedds-short-lease.xml");
+  write_file(path, R"(<?xml version="1.0" encoding="UTF-8"?>
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain Id="any">
+    <General>
+      <Interfaces><NetworkInterface name="lo"/></Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>30</MaxAutoParticipantIndex>
+      <Peers><Peer address="127.0.0.1"/></Peers>
+      <LeaseDuration>3s</LeaseDuration>
+    </Discovery>
+  </Domain>
+</CycloneDDS>
+)");
+  return path;
+}
+
 // The whole life of a standby on loopback, lease 0.5 s (the default).
 TEST(StandbySystem, SilentWhileThePrimaryLivesTakesOverOnKillYieldsWhenItReturns) {
   TempDir models;
   write_model(models.file("alpha.json"), {"alpha", external_encoder(3), 2, 3, 118});
-  auto primary = std::make_unique<Daemon>(kStandbyDomain, models.path(), daemon_args(false));
-  Daemon standby(kStandbyDomain, models.path(), daemon_args(true));
-  TestBus bus(kStandbyDomain);
+  TempDir config_dir;
+  const std::string dds_config = short_lease_config(config_dir);
+  const auto args = [&](bool standby) {
+    std::vector<std::string> with_config = daemon_args(standby);
+    with_config.insert(with_config.end(), {"--dds-config", dds_config});
+    return with_config;
+  };
+  auto primary = std::make_unique<Daemon>(kStandbyDomain, models.path(), args(false));
+  Daemon standby(kStandbyDomain, models.path(), args(true));
+  TestBus bus(kStandbyDomain, dds_config);
   StatusFrames status(bus.participant());
   ASSERT_NO_THROW(bus.wait_for_daemon(20s)) << primary->log() << standby.log();
   const std::vector<std::uint64_t> agents = some_agents(12);
@@ -122,7 +156,7 @@ TEST(StandbySystem, SilentWhileThePrimaryLivesTakesOverOnKillYieldsWhenItReturns
 
   // A primary starts again: the standby yields at its first heartbeat; duplicates only in that
   // window, none once it has passed.
-  primary = std::make_unique<Daemon>(kStandbyDomain, models.path(), daemon_args(false));
+  primary = std::make_unique<Daemon>(kStandbyDomain, models.path(), args(false));
   const auto restarted = FailoverTraffic::Clock::now();
   traffic.run_for(6s);
   traffic.drain(300ms);
