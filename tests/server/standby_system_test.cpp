@@ -8,6 +8,7 @@
 
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
@@ -72,6 +73,21 @@ std::vector<std::string> daemon_args(bool standby) {
   return args;
 }
 
+/// Kills `primary` with kill -9 and runs the traffic for 3 s more: when it was killed, and the
+/// first estimate of the standby after it (none: the standby never took over).
+struct Takeover {
+  FailoverTraffic::Clock::time_point killed;
+  std::optional<FailoverTraffic::Clock::time_point> first;
+};
+Takeover kill_primary(Daemon& primary, FailoverTraffic& traffic,
+                      const std::vector<std::uint64_t>& agents) {
+  primary.process().send(SIGKILL);
+  const auto killed = FailoverTraffic::Clock::now();
+  traffic.run_for(3s);
+  traffic.drain(300ms);
+  return {killed, traffic.first_arrival_after(agents, killed)};
+}
+
 /// Augur's loopback-only config (config/cyclonedds-loopback.xml) with a DDS participant lease
 /// of 3 s instead of Cyclone's 10 s. A primary killed with kill -9 stays matched to the test's
 /// reliable writer until its lease expires, and its unacknowledged samples then hold the writer
@@ -129,13 +145,10 @@ TEST(StandbySystem, SilentWhileThePrimaryLivesTakesOverOnKillYieldsWhenItReturns
 
   // kill -9: the standby's first estimate within the bound (lease 0.5 s, target <= 1 s), and
   // from then on every estimate exactly once.
-  primary->process().send(SIGKILL);
-  const auto killed = FailoverTraffic::Clock::now();
-  traffic.run_for(3s);
-  traffic.drain(300ms);
-  const auto first = traffic.first_arrival_after(agents, killed);
+  const Takeover takeover = kill_primary(*primary, traffic, agents);
+  const auto& first = takeover.first;
   ASSERT_TRUE(first.has_value()) << "the standby never took over\n" << standby.log();
-  const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(*first - killed);
+  const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(*first - takeover.killed);
   std::printf("takeover gap after kill -9 on loopback: %lld ms\n",
               static_cast<long long>(gap.count()));
   EXPECT_LE(gap.count(), 1000) << standby.log();
@@ -202,13 +215,10 @@ TEST(StandbySystem, SecuredStandbyIsSilentBesideItsPrimaryAndTakesOverOnKill) {
   EXPECT_EQ(warm.duplicated, 0u) << standby.log();
   EXPECT_EQ(standby.log().find("taking over"), std::string::npos) << standby.log();
 
-  primary->process().send(SIGKILL);
-  const auto killed = FailoverTraffic::Clock::now();
-  traffic.run_for(3s);
-  traffic.drain(300ms);
-  const auto first = traffic.first_arrival_after(agents, killed);
+  const Takeover takeover = kill_primary(*primary, traffic, agents);
+  const auto& first = takeover.first;
   ASSERT_TRUE(first.has_value()) << "the secured standby never took over\n" << standby.log();
-  const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(*first - killed);
+  const auto gap = std::chrono::duration_cast<std::chrono::milliseconds>(*first - takeover.killed);
   std::printf("takeover gap after kill -9, DDS Security on: %lld ms\n",
               static_cast<long long>(gap.count()));
   EXPECT_LE(gap.count(), 1000) << standby.log();
