@@ -62,7 +62,7 @@ std::vector<Role> augur_roles() {
         dds::kControlServiceReplyTopic, dds::kShardHeartbeatTopics},
        {dds::kTracksTopic, dds::kObservationsTopic, dds::kControlRequestTopic,
         dds::kControlAdminRequestTopic, dds::kControlServiceRequestTopic,
-        dds::kShardHeartbeatTopics}},
+        dds::kShardHeartbeatTopics, dds::kStatusTopic}},
       {"tracker",
        "a tracker or augur-sim: publishes tracks and observations (and the sensor streams)",
        {dds::kTracksTopic, dds::kObservationsTopic, dds::kScanTopic, dds::kGroundTruthTopic,

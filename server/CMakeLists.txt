@@ -27,7 +27,8 @@ add_library(augur_server STATIC
   src/track_frame_cdr.cpp
   src/publication_sources.cpp
   src/track_intake.cpp
-  src/standby.cpp)
+  src/standby.cpp
+  src/shard_watch.cpp)
 add_library(augur::server ALIAS augur_server)
 target_include_directories(augur_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(augur_server

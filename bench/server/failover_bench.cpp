@@ -20,8 +20,13 @@
 // it also gives the track updates per CPU second of the busiest instance (/proc/PID/stat), what
 // the shards reach with a core each. The client reads no estimates (it shares the cores).
 //
-// Usage: failover_bench [WINDOW_SECONDS=3] [AGENTS=200] [ROUNDS=5]. Ends with one JSON line;
-// the throughput figures in it are medians over the rounds.
+// The throughput part's links carry jumbo frames (MTU, default 9000): the namespaces' network
+// stack runs on the same 2 cores as the shards (the writer's thread pays for every receiver's
+// kernel path), and with 1500-byte frames Cyclone's 14,720-byte messages go out as IP fragments,
+// a cost that separate hosts would not take from the shards' cores.
+//
+// Usage: failover_bench [WINDOW_SECONDS=3] [AGENTS=200] [ROUNDS=8] [MTU=9000]. Ends with one JSON
+// line; the throughput figures in it are medians over the rounds.
 #include <signal.h>
 #include <unistd.h>
 
@@ -231,11 +236,11 @@ double median(std::vector<double> values) {
 /// compare windows seconds apart. One writer thread feeds whichever set is measured; between
 /// windows the last set drains what its readers hold, so that no set scores beside another.
 nlohmann::json measure_throughput(const TempDir& dir, std::size_t agents,
-                                  std::chrono::seconds window, int rounds) {
+                                  std::chrono::seconds window, int rounds, int mtu) {
   const std::string models = dir.file("models-100");
   std::filesystem::create_directories(models);
   augur::bench::write_random_models(models, "behavior", kThroughputModels, 1000);
-  NamespaceNetwork network("ft", 1 + 1 + 2 + 3);  // the client, then the sets' hosts
+  NamespaceNetwork network("ft", 1 + 1 + 2 + 3, mtu);  // the client, then the sets' hosts
   if (!network.failure().empty()) throw std::runtime_error(network.failure());
   std::vector<std::unique_ptr<ShardSet>> sets;
   std::size_t next_host = 1;
@@ -344,7 +349,8 @@ nlohmann::json measure_throughput(const TempDir& dir, std::size_t agents,
 int main(int argc, char** argv) {
   const std::chrono::seconds window(argc > 1 ? std::stoi(argv[1]) : 3);
   const std::size_t agents = argc > 2 ? std::stoul(argv[2]) : 200;
-  const int rounds = argc > 3 ? std::stoi(argv[3]) : 5;
+  const int rounds = argc > 3 ? std::stoi(argv[3]) : 8;
+  const int mtu = argc > 4 ? std::stoi(argv[4]) : 9000;
   if (const std::string why = NamespaceNetwork::unavailable(); !why.empty()) {
     std::printf("failover_bench: skipped: %s\n", why.c_str());
     std::printf("%s\n", nlohmann::json{{"skipped", why}}.dump().c_str());
@@ -357,7 +363,7 @@ int main(int argc, char** argv) {
     report = measure_failover(dir);
     std::printf("failover: %s\n", report.dump().c_str());
     std::fflush(stdout);
-    report.update(measure_throughput(dir, agents, window, rounds));
+    report.update(measure_throughput(dir, agents, window, rounds, mtu));
   } catch (const std::exception& e) {
     // The temporary directory goes with `dir`: its logs are kept in a copy.
     const std::string kept = "/tmp/failover_bench-logs-" + std::to_string(getpid());
@@ -368,6 +374,7 @@ int main(int argc, char** argv) {
   }
   report["agents_per_frame"] = agents;
   report["models"] = kThroughputModels;
+  report["link_mtu"] = mtu;
   report["load_average"] = augur::bench::load_average();
   std::printf("%s\n", report.dump().c_str());
   return 0;

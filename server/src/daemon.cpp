@@ -655,6 +655,50 @@ std::string Daemon::standby_role_text() const {
   return write_gate_.open() ? "standby/active" : "standby/passive";
 }
 
+std::optional<ShardWatch> Daemon::start_shard_watch() {
+  if (!config_.shard.sharded()) return std::nullopt;
+  const std::string refused = endpoints_->watch_status();
+  if (!refused.empty()) {
+    log(LogLevel::warning,
+        "cannot read {} ({}): the shards of this set that are down are not announced on it (with "
+        "DDS Security, a profile made by `augur security init` lets augurd subscribe to it)",
+        dds::kStatusTopic, refused);
+    return std::nullopt;
+  }
+  const auto down_after = std::chrono::duration_cast<ShardWatch::Clock::duration>(
+      std::chrono::duration<double>(kStatusPeriodsToDown * config_.status_period_s));
+  return ShardWatch(config_.shard, down_after, ShardWatch::Clock::now());
+}
+
+void Daemon::announce_down_shards(ShardWatch& watch, ShardWatch::Clock::time_point now) {
+  for (const std::string& frame_id : endpoints_->take_status_frame_ids()) {
+    watch.status_seen(frame_id, now);
+  }
+  const std::vector<std::uint32_t> down = watch.down(now);
+  for (const std::uint32_t k : down) {
+    if (std::find(shards_down_.begin(), shards_down_.end(), k) == shards_down_.end()) {
+      log(LogLevel::warning,
+          "shard {}/{} is down: no status from an instance serving it for {:.1f} s; its agents "
+          "are not scored",
+          k, config_.shard.count, kStatusPeriodsToDown * config_.status_period_s);
+    }
+  }
+  for (const std::uint32_t k : shards_down_) {
+    if (std::find(down.begin(), down.end(), k) == down.end()) {
+      log(LogLevel::notice, "shard {}/{} is back", k, config_.shard.count);
+    }
+  }
+  shards_down_ = down;
+  // Only an instance that serves its shard announces (a passive standby stays silent).
+  std::vector<std::string> notices;
+  if (write_gate_.open()) {
+    for (const std::uint32_t k : down) {
+      notices.push_back(shard_down_frame_id(InstanceShard{k, config_.shard.count}));
+    }
+  }
+  endpoints_->publish_shard_down_notices(notices);
+}
+
 int Daemon::run() {
   registry_->start();  // loads every model before READY
   {
@@ -695,6 +739,7 @@ int Daemon::run() {
       secured_ ? ", DDS Security on (evictions per authenticated identity)" : "", estimate_topics);
 
   const sigset_t signals = service_signals();
+  std::optional<ShardWatch> shard_watch = start_shard_watch();
   auto period = std::chrono::duration<double>(config_.status_period_s);
   if (systemd_.watchdog_interval().has_value()) {
     period = std::min(period, std::chrono::duration<double>(*systemd_.watchdog_interval()) / 2.0);
@@ -714,6 +759,7 @@ int Daemon::run() {
       last_tracks_ = status.tracks_received;
       last_estimates_ = status.estimates_published;
       endpoints_->publish_status(status);
+      if (shard_watch) announce_down_shards(*shard_watch, now);
       systemd_.status(
           fmt::format("{}{} models ({} errors), {} agents, {:.0f} tracks/s, {:.0f} estimates/s",
                       config_.shard.sharded() || config_.standby

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <thread>
 #include <unordered_map>
@@ -21,6 +22,7 @@
 #include "dds_endpoints.hpp"
 #include "input_admission.hpp"
 #include "publication_sources.hpp"
+#include "shard_watch.hpp"
 #include "standby.hpp"
 #include "systemd_notifier.hpp"
 #include "track_intake.hpp"
@@ -110,6 +112,16 @@ class Daemon {
   void serve_service_call(const PendingServiceCall& call);
   void distribute_catalog();
   StatusRecord collect_status();
+  /// A sharded instance's watch of the other shards on rt/augur/status (nullopt unsharded, or
+  /// where DDS refuses the reader: logged).
+  std::optional<ShardWatch> start_shard_watch();
+  /// With each status: reads the status samples that came, logs the shards that went down or
+  /// came back, and keeps a shard-down notice on rt/augur/status for each one down (only while
+  /// this instance serves its own shard).
+  void announce_down_shards(ShardWatch& watch, ShardWatch::Clock::time_point now);
+  /// Status periods (this instance's status_period_s) without a status from an instance serving
+  /// a shard before that shard counts as down.
+  static constexpr double kStatusPeriodsToDown = 3.0;
   /// "standby/active" or "standby/passive".
   std::string standby_role_text() const;
   nlohmann::json status_json();
@@ -124,6 +136,7 @@ class Daemon {
   /// Open while this instance may write (always for a primary; config "standby").
   WriteGate write_gate_;
   std::unique_ptr<ShardFailover> failover_;  ///< the heartbeat (primary) or its reader (standby)
+  std::vector<std::uint32_t> shards_down_;   ///< of this set, as the status loop last saw
   std::unique_ptr<GatedReplySink> replies_;  ///< control replies, through write_gate_
   std::vector<std::unique_ptr<WorkerPublisher>> publishers_;  ///< one per shard, in shard order
   std::unique_ptr<WorkerPool> pool_;

@@ -1,6 +1,7 @@
 // dds_endpoints.cpp: creating augurd's DDS entities and converting its records to wire types.
 #include "dds_endpoints.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
@@ -144,6 +145,7 @@ DaemonEndpoints::DaemonEndpoints(const dds::Participant& participant) {
       participant.topic(&augur_msgs_msg_dds__ObservationArray__desc, dds::kObservationsTopic);
   const auto models = participant.topic(&augur_msgs_msg_dds__ModelCatalog__desc, dds::kModelsTopic);
   const auto status = participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic);
+  status_topic_ = status;
   const auto request =
       participant.topic(&augur_msgs_msg_dds__ControlRequest__desc, dds::kControlRequestTopic);
   const auto reply =
@@ -217,6 +219,72 @@ void DaemonEndpoints::publish_catalog(const registry::Catalog& catalog) {
 }
 
 void DaemonEndpoints::publish_status(const StatusRecord& status) {
+  write_status(status_writer_, status);
+}
+
+std::string DaemonEndpoints::watch_status() {
+  if (status_reader_ > 0) return "";
+  // Deeper than the writers' keep-last 1: the topic is keyless, so one history holds the samples
+  // of every instance, and each must be seen.
+  dds::Qos qos = dds::latest_state_qos();
+  dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 256);
+  const dds_entity_t reader =
+      dds_create_reader(dds_get_participant(status_writer_), status_topic_, qos.get(), nullptr);
+  if (reader < 0) return dds_strretcode(reader);
+  status_reader_ = reader;
+  return "";
+}
+
+std::vector<std::string> DaemonEndpoints::take_status_frame_ids() {
+  std::vector<std::string> frame_ids;
+  if (status_reader_ <= 0) return frame_ids;
+  constexpr int kBatch = 32;
+  while (true) {
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    const int count = dds_take(status_reader_, samples, infos, kBatch, kBatch);
+    if (count <= 0) break;
+    for (int i = 0; i < count; ++i) {
+      const auto& sample = *static_cast<const dds::DaemonStatus*>(samples[i]);
+      if (infos[i].valid_data && sample.header.frame_id != nullptr) {
+        frame_ids.emplace_back(sample.header.frame_id);
+      }
+    }
+    dds_return_loan(status_reader_, samples, count);
+    if (count < kBatch) break;
+  }
+  return frame_ids;
+}
+
+void DaemonEndpoints::publish_shard_down_notices(const std::vector<std::string>& frame_ids) {
+  for (auto it = shard_down_writers_.begin(); it != shard_down_writers_.end();) {
+    if (std::find(frame_ids.begin(), frame_ids.end(), it->first) == frame_ids.end()) {
+      dds_delete(it->second);
+      it = shard_down_writers_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (const std::string& frame_id : frame_ids) {
+    auto found = shard_down_writers_.find(frame_id);
+    if (found == shard_down_writers_.end()) {
+      const dds::Qos qos = dds::latest_state_qos();
+      const dds_entity_t writer =
+          dds_create_writer(dds_get_participant(status_writer_), status_topic_, qos.get(), nullptr);
+      if (writer < 0) {
+        log(LogLevel::warning, "dds_create_writer(status, {}) failed: {}", frame_id,
+            dds_strretcode(writer));
+        continue;
+      }
+      found = shard_down_writers_.emplace(frame_id, writer).first;
+    }
+    StatusRecord notice;
+    notice.frame_id = frame_id;
+    write_status(found->second, notice);
+  }
+}
+
+void DaemonEndpoints::write_status(dds_entity_t writer, const StatusRecord& status) {
   std::vector<dds::Counter> rejected;
   for (const auto& [name, value] : status.rejected)
     rejected.push_back(dds::Counter{c_text(name), value});
@@ -246,8 +314,8 @@ void DaemonEndpoints::publish_status(const StatusRecord& status) {
   message.sessions_ended._length = static_cast<uint32_t>(sessions_ended.size());
   message.sessions_ended._maximum = message.sessions_ended._length;
   message.sessions_ended._release = false;
-  const dds_return_t result = dds_write(status_writer_, &message);
-  dds_write_flush(status_writer_);
+  const dds_return_t result = dds_write(writer, &message);
+  dds_write_flush(writer);
   if (result < 0) log(LogLevel::warning, "dds_write(status) failed: {}", dds_strretcode(result));
 }
 

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -68,6 +69,18 @@ class DaemonEndpoints : public ReplySink {
 
   void publish_catalog(const registry::Catalog& catalog);
   void publish_status(const StatusRecord& status);
+  /// Starts reading rt/augur/status (every instance's samples, this one's included), for a
+  /// sharded instance's ShardWatch. Returns DDS's error ("" when the reader was made), e.g. with
+  /// DDS Security permissions that do not let augurd subscribe to the topic.
+  std::string watch_status();
+  /// The frame ids of the status samples that arrived since the last call (none before
+  /// watch_status()).
+  std::vector<std::string> take_status_frame_ids();
+  /// Writes a shard-down notice (a DaemonStatus_ with only its header set) for each of
+  /// `frame_ids`, each from a writer of its own, so that a monitor that joins late gets every
+  /// one (the topic keeps the last sample per writer); the notices not listed are withdrawn
+  /// (their writers deleted).
+  void publish_shard_down_notices(const std::vector<std::string>& frame_ids);
   /// A reply to a control request; to a request of the ROS 2 service (client_id from
   /// service_client_id()) on its reply topic, with the rmw_cyclonedds header.
   void publish_reply(const std::string& client_id, std::uint64_t sequence_number, int status_code,
@@ -81,6 +94,7 @@ class DaemonEndpoints : public ReplySink {
 
  private:
   void create_service_endpoints(const dds::Participant& participant);
+  void write_status(dds_entity_t writer, const StatusRecord& status);
   void publish_service_reply(std::uint64_t client_guid, std::uint64_t sequence_number,
                              int status_code, const std::string& message,
                              const std::string& payload_json);
@@ -93,6 +107,9 @@ class DaemonEndpoints : public ReplySink {
   dds_entity_t admin_request_reader_ = 0;
   dds_entity_t catalog_writer_ = 0;
   dds_entity_t status_writer_ = 0;
+  dds_entity_t status_topic_ = 0;
+  dds_entity_t status_reader_ = 0;                          ///< watch_status()
+  std::map<std::string, dds_entity_t> shard_down_writers_;  ///< by the notice's frame id
   dds_entity_t reply_writer_ = 0;
   dds_entity_t service_request_reader_ = 0;
   dds_entity_t service_reply_writer_ = 0;

@@ -16,6 +16,7 @@ add_executable(augur_server_unit_test
   control_service_test.cpp
   ros2_msgs_match_idl_test.cpp
   shard_filter_test.cpp
+  shard_watch_test.cpp
   standby_rule_test.cpp
   spotter_test.cpp
   track_frame_cdr_test.cpp

@@ -23,7 +23,8 @@ std::string NamespaceNetwork::unavailable() {
   return "";
 }
 
-NamespaceNetwork::NamespaceNetwork(const std::string& label, std::size_t hosts) {
+NamespaceNetwork::NamespaceNetwork(const std::string& label, std::size_t hosts, int mtu) {
+  const std::string link_mtu = std::to_string(mtu);
   const std::string tag = std::to_string(getpid());
   const std::string prefix = "augur-" + label + "-" + tag;
   bridge_namespace_ = prefix + "-br";
@@ -34,13 +35,19 @@ NamespaceNetwork::NamespaceNetwork(const std::string& label, std::size_t hosts) 
   bridge_created_ = true;
   for (const std::vector<std::string>& step :
        {std::vector<std::string>{"-n", bridge_namespace_, "link", "set", "lo", "up"},
-        std::vector<std::string>{"-n", bridge_namespace_, "link", "add", kBridge, "type", "bridge"},
+        std::vector<std::string>{"-n", bridge_namespace_, "link", "add", kBridge, "mtu", link_mtu,
+                                 "type", "bridge"},
         std::vector<std::string>{"-n", bridge_namespace_, "link", "set", kBridge, "up"}}) {
     if (!ip(step)) {
       failure_ = "making the bridge failed: " + last_error_;
       return;
     }
   }
+  // Where br_netfilter is loaded, its hooks are on in every new namespace; off in this one (the
+  // files are absent without the module, and nothing else depends on it).
+  ip({"netns", "exec", bridge_namespace_, "/bin/sh", "-c",
+      "for f in /proc/sys/net/bridge/bridge-nf-call-*; do [ -e \"$f\" ] && echo 0 > \"$f\"; "
+      "done; true"});
   // Interface names have at most 15 characters: "ah" / "ab", the last 8 digits of the pid, the
   // host's number.
   const std::string short_tag = tag.size() > 8 ? tag.substr(tag.size() - 8) : tag;
@@ -56,8 +63,8 @@ NamespaceNetwork::NamespaceNetwork(const std::string& label, std::size_t hosts) 
     host_links_.push_back(host_link);
     created_.push_back(true);
     const std::vector<std::vector<std::string>> steps = {
-        {"link", "add", host_link, "netns", name, "type", "veth", "peer", "name", bridge_link,
-         "netns", bridge_namespace_},
+        {"link", "add", host_link, "netns", name, "mtu", link_mtu, "type", "veth", "peer", "name",
+         bridge_link, "netns", bridge_namespace_, "mtu", link_mtu},
         {"-n", bridge_namespace_, "link", "set", bridge_link, "master", kBridge},
         {"-n", bridge_namespace_, "link", "set", bridge_link, "up"},
         {"-n", name, "link", "set", "lo", "up"},

@@ -20,11 +20,14 @@ namespace augur::test {
 /// own loopback. Nothing is configured on the host's own network stack (the veth pairs are made
 /// with both ends in namespaces) and no namespace has a route out: no traffic leaves them.
 /// Everything is removed at destruction (deleting a namespace deletes its veth ends and the
-/// bridge), also when the test fails.
+/// bridge), also when the test fails. The bridge does not pass its frames through the kernel's
+/// netfilter hooks (bridge-nf-call-iptables and the like are 0 in its namespace only): nothing
+/// filters them, and on these 2 cores the hooks cost the sender a tenth of its CPU.
 class NamespaceNetwork {
  public:
-  /// `label` (a few letters) names the namespaces, e.g. "iso" gives augur-iso-PID-h0.
-  NamespaceNetwork(const std::string& label, std::size_t hosts);
+  /// `label` (a few letters) names the namespaces, e.g. "iso" gives augur-iso-PID-h0. `mtu` is
+  /// every link's (the veth pairs and the bridge): 1500 as on Ethernet, 9000 for jumbo frames.
+  NamespaceNetwork(const std::string& label, std::size_t hosts, int mtu = 1500);
   ~NamespaceNetwork();
   NamespaceNetwork(const NamespaceNetwork&) = delete;
   NamespaceNetwork& operator=(const NamespaceNetwork&) = delete;

@@ -1,6 +1,7 @@
 // shard_system_test.cpp: three augurd instances (--shard 0/3, 1/3, 2/3) on one domain share a
 // fleet: each agent is scored by the one instance the shard hash names, and the clients see one
-// service (augur agents, query and stats); a shard that is down is named.
+// service (augur agents, query and stats); a shard that is down is named, in augur stats and on
+// the status topic.
 #include <dds/dds.h>
 #include <gtest/gtest.h>
 
@@ -32,6 +33,7 @@ constexpr std::uint32_t kThreeShardsDomain = 114;
 constexpr std::uint32_t kShardDownDomain = 115;
 constexpr std::uint32_t kManyAgentsDomain = 116;
 constexpr std::uint32_t kObservationsDomain = 117;
+constexpr std::uint32_t kDownNoticeDomain = 156;
 constexpr std::uint32_t kShards = 3;
 constexpr std::size_t kAgents = 30;
 constexpr std::uint64_t kFrames = 65;     // six legs of 10 frames and a few more
@@ -452,6 +454,46 @@ TEST(ShardSystem, AShardThatIsDownIsNamed) {
   EXPECT_EQ(orphan.exit_code, 1) << orphan.err;
   EXPECT_NE(orphan.err.find("no reply"), std::string::npos) << orphan.err;
   EXPECT_NE(only.log().find("shard 0/2"), std::string::npos) << only.log();
+}
+
+// With a status period of 0.25 s (down after 3 periods): shard 0 of 2, alone, announces on
+// rt/augur/status that shard 1 is down (frame id augur/shard/1/2/down); once shard 1 runs the
+// notice stops; after a kill -9 of shard 1 it comes back.
+TEST(ShardSystem, AShardThatIsDownIsAnnouncedOnTheStatusTopic) {
+  TempDir models;
+  write_shard_test_models(models);
+  TempDir configs;
+  write_file(configs.file("augurd.json"), R"({"status_period_s": 0.25})");
+  const auto args = [&](std::uint32_t index) {
+    std::vector<std::string> with_config = shard_args(index, 2);
+    with_config.insert(with_config.end(), {"--config", configs.file("augurd.json")});
+    return with_config;
+  };
+  const std::string notice = "augur/shard/1/2/down";
+  Daemon first(kDownNoticeDomain, models.path(), args(0));
+  TestBus bus(kDownNoticeDomain);
+  StatusFrames status(bus.participant());
+  ASSERT_TRUE(status.wait_for(notice, 15s)) << first.log();
+  EXPECT_NE(first.log().find("shard 1/2 is down"), std::string::npos) << first.log();
+
+  auto second = std::make_unique<Daemon>(kDownNoticeDomain, models.path(), args(1));
+  ASSERT_TRUE(status.wait_for("augur/shard/1/2", 20s)) << second->log();
+  // The first instance sees it at its next status at the latest; after that, no notice.
+  ASSERT_TRUE(
+      eventually([&] { return first.log().find("shard 1/2 is back") != std::string::npos; }, 5s))
+      << first.log();
+  std::this_thread::sleep_for(500ms);  // a notice written just before is in flight
+  status.take();
+  std::this_thread::sleep_for(1500ms);  // six status periods
+  const std::set<std::string> while_up = status.take();
+  EXPECT_EQ(while_up.count(notice), 0u);
+  EXPECT_EQ(while_up.count("augur/shard/0/2"), 1u);
+  EXPECT_EQ(while_up.count("augur/shard/1/2"), 1u);
+
+  second->process().send(SIGKILL);
+  second->process().wait(5s);
+  EXPECT_TRUE(status.wait_for(notice, 10s)) << first.log();
+  second.reset();
 }
 
 }  // namespace shards

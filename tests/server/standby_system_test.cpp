@@ -25,42 +25,6 @@ namespace standby {
 
 constexpr std::uint32_t kStandbyDomain = 118;
 
-/// The frame ids of the rt/augur/status samples that arrived since the last look.
-class StatusFrames {
- public:
-  explicit StatusFrames(const dds::Participant& participant) {
-    dds::Qos qos = dds::latest_state_qos();
-    dds_qset_history(qos.get(), DDS_HISTORY_KEEP_LAST, 64);  // every instance's, not the newest
-    reader_ = dds::check(
-        dds_create_reader(
-            participant.handle(),
-            participant.topic(&augur_msgs_msg_dds__DaemonStatus__desc, dds::kStatusTopic),
-            qos.get(), nullptr),
-        "dds_create_reader(status)");
-  }
-  ~StatusFrames() { dds_delete(reader_); }
-  std::set<std::string> take() {
-    std::set<std::string> frames;
-    void* samples[64] = {};
-    dds_sample_info_t infos[64];
-    const int taken = dds_take(reader_, samples, infos, 64, 64);
-    for (int i = 0; i < taken; ++i) {
-      const auto* status = static_cast<const dds::DaemonStatus*>(samples[i]);
-      if (infos[i].valid_data && status->header.frame_id != nullptr)
-        frames.insert(status->header.frame_id);
-    }
-    if (taken > 0) dds_return_loan(reader_, samples, taken);
-    return frames;
-  }
-  /// Waits until a status with `frame_id` arrives.
-  bool wait_for(const std::string& frame_id, std::chrono::milliseconds timeout) {
-    return eventually([&] { return take().count(frame_id) > 0; }, timeout);
-  }
-
- private:
-  dds_entity_t reader_ = 0;
-};
-
 std::vector<std::uint64_t> some_agents(std::size_t count) {
   std::vector<std::uint64_t> agents;
   for (std::size_t i = 0; i < count; ++i) agents.push_back(1001 + i);

@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -215,6 +216,22 @@ class SecurityProfile {
 
 /// Polls `condition` every 20 ms until it holds or `timeout` passes.
 bool eventually(const std::function<bool()>& condition, std::chrono::milliseconds timeout = 10s);
+
+/// The frame ids of the rt/augur/status samples that arrived since the last look (a reader
+/// with a deep history: the topic is keyless, and every instance's samples count).
+class StatusFrames {
+ public:
+  explicit StatusFrames(const dds::Participant& participant);
+  ~StatusFrames();
+  StatusFrames(const StatusFrames&) = delete;
+  StatusFrames& operator=(const StatusFrames&) = delete;
+  std::set<std::string> take();
+  /// Waits until a status with `frame_id` arrives.
+  bool wait_for(const std::string& frame_id, std::chrono::milliseconds timeout);
+
+ private:
+  int reader_ = 0;
+};
 
 /// A bound AF_UNIX datagram socket standing in for systemd's NOTIFY_SOCKET.
 class NotifySocket {
