@@ -192,51 +192,39 @@ void run_stats(const OnlineOptions& options) {
   dds::Participant participant(options.domain, options.dds_config);
   dds::ControlClient client(participant);
   client.wait_for_daemon(options.timeout());
-  const dds::ShardReplies replies = client.request_shards(dds::kStats, 0, options.timeout());
-  if (replies.count == 0) {
+  const std::optional<dds::ControlResult> reply =
+      dds::stats_of_every_shard(client, options.timeout());
+  if (!reply.has_value()) {
     std::cerr << "augur: no reply from augurd on domain " << options.domain << " within "
               << options.timeout_s << " s (is augurd running?)\n";
     exit_with(kExitFailure);
   }
-  if (replies.count == 1 && !replies.counts_disagree) {
-    const dds::ControlResult& reply = replies.by_shard.begin()->second;
-    fail_on_error(reply, options);
-    const json payload = json::parse(reply.payload_json);
-    if (options.json) {
-      std::cout << dump_json(payload) << "\n";
-      return;
-    }
-    print_stats(payload, "");
-    return;
-  }
-  // Shards: each one's counters, and the shards that did not answer (down, or not started).
-  json shards = json::array();
-  for (const auto& [index, reply] : replies.by_shard) {
-    fail_on_error(reply, options);
-    shards.push_back(json::parse(reply.payload_json));
-  }
-  const std::vector<std::uint32_t> missing = replies.missing();
+  fail_on_error(*reply, options);
+  const json payload = json::parse(reply->payload_json);
   if (options.json) {
-    std::cout << dump_json({{"shard_count", replies.count},
-                            {"shards", shards},
-                            {"missing_shards", missing},
-                            {"shard_counts_disagree", replies.counts_disagree}})
-              << "\n";
+    std::cout << dump_json(payload) << "\n";
+  } else if (!payload.contains("shards")) {
+    print_stats(payload, "");
   } else {
-    for (const json& shard : shards) {
-      std::cout << "shard " << shard.at("shard").at("index") << "/" << replies.count << "\n";
+    // Shards: each one's counters, and the shards that did not answer (down, or not started).
+    const auto count = payload.at("shard_count").get<std::uint32_t>();
+    for (const json& shard : payload.at("shards")) {
+      std::cout << "shard " << shard.at("shard").at("index") << "/" << count << "\n";
       print_stats(shard, "  ");
     }
-    for (std::uint32_t index : missing) {
-      std::cout << "shard " << index << "/" << replies.count << ": no reply within "
-                << options.timeout_s << " s (is that augurd instance running?)\n";
+    for (const json& index : payload.at("missing_shards")) {
+      std::cout << "shard " << index << "/" << count << ": no reply within " << options.timeout_s
+                << " s (is that augurd instance running?)\n";
     }
-    if (replies.counts_disagree) {
+    if (payload.at("shard_counts_disagree").get<bool>()) {
       std::cout << "augurd instances on domain " << options.domain
                 << " disagree on the number of shards (check every instance's --shard K/N)\n";
     }
   }
-  if (!missing.empty() || replies.counts_disagree) exit_with(kExitFailure);
+  if (payload.contains("shards") &&
+      (!payload.at("missing_shards").empty() || payload.at("shard_counts_disagree").get<bool>())) {
+    exit_with(kExitFailure);
+  }
 }
 
 }  // namespace

@@ -283,4 +283,21 @@ std::optional<ControlResult> list_all_agents(ControlClient& client,
   return ControlResult{kReplyOk, "ok", dump_json({{"agents", std::move(agents)}})};
 }
 
+std::optional<ControlResult> stats_of_every_shard(ControlClient& client,
+                                                  std::chrono::milliseconds timeout) {
+  ShardReplies replies = client.request_shards(kStats, 0, timeout);
+  if (replies.count == 0) return std::nullopt;
+  if (replies.count == 1 && !replies.counts_disagree) return replies.by_shard.begin()->second;
+  nlohmann::json shards = nlohmann::json::array();
+  for (auto& [index, reply] : replies.by_shard) {
+    if (reply.status_code != kReplyOk) return reply;
+    shards.push_back(nlohmann::json::parse(reply.payload_json, nullptr, false));
+  }
+  return ControlResult{kReplyOk, "ok",
+                       dump_json({{"shard_count", replies.count},
+                                  {"shards", std::move(shards)},
+                                  {"missing_shards", replies.missing()},
+                                  {"shard_counts_disagree", replies.counts_disagree}})};
+}
+
 }  // namespace augur::dds

@@ -1,7 +1,8 @@
-"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145 and 189,
-used by no other test, and 200, shared with tests/server's record test and claimed as it claims
+"""test_online.py: augur.Client against a real augurd on loopback DDS (domains 144, 145, 157 and
+189, used by no other test, and 200, shared with tests/server's record test and claimed as it claims
 it): the catalogue, agents, query, reset, stats, watch() and publish_tracks(), agents() of more
-agents than one reply of augurd can hold, and watch() of the estimate arrays (augurd's
+agents than one reply of augurd can hold, stats() of two shards (one of them then stopped),
+and watch() of the estimate arrays (augurd's
 "estimate_topics": "array").
 Expected values follow from the tracks sent (a square: one +90° corner, symbol 3, per leg) and
 the model written here, scored by the plain forward recursion in NumPy."""
@@ -22,6 +23,7 @@ import augur
 DOMAIN = 144
 DOMAIN_WITHOUT_DAEMON = 145
 DOMAIN_MANY_AGENTS = 189
+DOMAIN_SHARDS = 157
 DOMAIN_ARRAYS = 200  # EstimateArraySystem.RecordAndReplayCarryTheArrays uses it too
 AGENT = 77
 
@@ -162,6 +164,30 @@ def test_no_daemon_is_a_timeout():
     with pytest.raises(ValueError):
         client.stats()  # closed
     assert list(watch) == []  # its participant is gone: the iterator ends
+
+
+def test_stats_of_two_shards_names_the_one_that_stopped(square_model, augurd_path, tmp_path):
+    models, _ = square_model
+    shard = lambda k: ["--recognition", "episodes", "--shard", f"{k}/2"]
+    with running_augurd(augurd_path, models, DOMAIN_SHARDS, tmp_path / "shard0.log", shard(0)):
+        with augur.Client(domain=DOMAIN_SHARDS, timeout=15) as client:
+            with running_augurd(augurd_path, models, DOMAIN_SHARDS, tmp_path / "shard1.log",
+                                shard(1)):
+                deadline = time.monotonic() + 20
+                stats = client.stats()
+                while stats.get("missing_shards") != [] and time.monotonic() < deadline:
+                    stats = client.stats()
+                assert stats["shard_count"] == 2
+                assert stats["missing_shards"] == []
+                assert not stats["shard_counts_disagree"]
+                assert [s["shard"]["index"] for s in stats["shards"]] == [0, 1]
+                assert all("tracks_received" in s for s in stats["shards"])
+        # Shard 1 is gone: the reply of shard 0, and shard 1 named as missing.
+        with augur.Client(domain=DOMAIN_SHARDS, timeout=2) as client:
+            stats = client.stats()
+            assert stats["shard_count"] == 2
+            assert stats["missing_shards"] == [1]
+            assert [s["shard"]["index"] for s in stats["shards"]] == [0]
 
 
 @pytest.fixture

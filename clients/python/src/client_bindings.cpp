@@ -259,6 +259,13 @@ class Client {
     });
   }
 
+  /// stats from every shard (dds::stats_of_every_shard).
+  json stats() {
+    return control_exchange([&](dds::ControlClient& client) {
+      return dds::stats_of_every_shard(client, milliseconds(timeout_s_));
+    });
+  }
+
   /// Every agent, from every page of list_agents.
   json agents() {
     return control_exchange([&](dds::ControlClient& client) {
@@ -481,8 +488,10 @@ void register_client(py::module_& module) {
           "Starts a new episode for the agent: {'agent_id', 'episodes'}. Sent on the admin\n"
           "request topic (under DDS Security only the admin role may).")
       .def(
-          "stats", [](Client& self) { return json_to_python(self.control(dds::kStats, 0)); },
-          "augurd's counters (as `augur stats --json`).")
+          "stats", [](Client& self) { return json_to_python(self.stats()); },
+          "augurd's counters (as `augur stats --json`): one dict for an unsharded augurd; for "
+          "shards {\"shard_count\", \"shards\": [each one's counters], \"missing_shards\": "
+          "[those that did not answer within the timeout], \"shard_counts_disagree\"}.")
       .def(
           "watch",
           [](Client& self, const py::object& estimates, bool detections,

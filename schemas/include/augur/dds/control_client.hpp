@@ -121,4 +121,12 @@ std::string make_client_id();
 std::optional<ControlResult> list_all_agents(ControlClient& client,
                                              std::chrono::milliseconds timeout);
 
+/// stats from every augurd instance on the domain (`augur stats --json`, Python's
+/// `Client.stats()`): the one reply of an unsharded augurd as it came; for shards one reply whose
+/// payload_json is {"shard_count": N, "shards": [each shard's stats, by index], "missing_shards":
+/// [the indexes that did not reply within `timeout`], "shard_counts_disagree": bool}, status ok.
+/// A shard's error reply is returned as it came. Nothing when no reply came at all.
+std::optional<ControlResult> stats_of_every_shard(ControlClient& client,
+                                                  std::chrono::milliseconds timeout);
+
 }  // namespace augur::dds
