@@ -456,14 +456,14 @@ TEST(ShardSystem, AShardThatIsDownIsNamed) {
   EXPECT_NE(only.log().find("shard 0/2"), std::string::npos) << only.log();
 }
 
-// With a status period of 0.25 s (down after 3 periods): shard 0 of 2, alone, announces on
+// With a status period of 0.5 s (down after 3 periods): shard 0 of 2, alone, announces on
 // rt/augur/status that shard 1 is down (frame id augur/shard/1/2/down); once shard 1 runs the
 // notice stops; after a kill -9 of shard 1 it comes back.
 TEST(ShardSystem, AShardThatIsDownIsAnnouncedOnTheStatusTopic) {
   TempDir models;
   write_shard_test_models(models);
   TempDir configs;
-  write_file(configs.file("augurd.json"), R"({"status_period_s": 0.25})");
+  write_file(configs.file("augurd.json"), R"({"status_period_s": 0.5})");
   const auto args = [&](std::uint32_t index) {
     std::vector<std::string> with_config = shard_args(index, 2);
     with_config.insert(with_config.end(), {"--config", configs.file("augurd.json")});
@@ -484,7 +484,7 @@ TEST(ShardSystem, AShardThatIsDownIsAnnouncedOnTheStatusTopic) {
       << first.log();
   std::this_thread::sleep_for(500ms);  // a notice written just before is in flight
   status.take();
-  std::this_thread::sleep_for(1500ms);  // six status periods
+  std::this_thread::sleep_for(3s);  // six status periods
   const std::set<std::string> while_up = status.take();
   EXPECT_EQ(while_up.count(notice), 0u);
   EXPECT_EQ(while_up.count("augur/shard/0/2"), 1u);
