@@ -558,8 +558,7 @@ StatusRecord Daemon::collect_status() {
   status.models_loaded = static_cast<std::uint32_t>(snapshot->models.size());
   status.model_errors = static_cast<std::uint32_t>(snapshot->num_errors());
   status.max_agents = config_.max_agents;
-  if (config_.shard.sharded() || config_.standby)
-    status.frame_id = "augur/shard/" + shard_text(config_.shard);
+  if (config_.shard.sharded() || config_.standby) status.frame_id = status_frame_id(config_.shard);
   // A standby says so, and whether it writes: "augur/shard/K/N/standby/active" or ".../passive".
   if (config_.standby) status.frame_id += "/" + standby_role_text();
   status.tracks_received = input_.tracks_received.load(std::memory_order_relaxed);

@@ -43,9 +43,13 @@ std::optional<StatusSource> parse_status_source(std::string_view frame_id) {
   return std::nullopt;  // a shard-down notice, or unknown
 }
 
+std::string status_frame_id(InstanceShard shard) {
+  return std::string(kShardPrefix) + std::to_string(shard.index) + "/" +
+         std::to_string(shard.count);
+}
+
 std::string shard_down_frame_id(InstanceShard down) {
-  return std::string(kShardPrefix) + std::to_string(down.index) + "/" + std::to_string(down.count) +
-         "/down";
+  return status_frame_id(down) + "/down";
 }
 
 ShardWatch::ShardWatch(InstanceShard self, Clock::duration down_after, Clock::time_point started,

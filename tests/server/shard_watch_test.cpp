@@ -42,6 +42,8 @@ TEST(StatusSource, ReadsPrimariesAndStandbysAndNothingElse) {
 }
 
 TEST(StatusSource, TheDownNoticeNamesTheShardAndIsNotASource) {
+  EXPECT_EQ(status_frame_id(InstanceShard{1, 3}), "augur/shard/1/3");
+  EXPECT_TRUE(parse_status_source(status_frame_id(InstanceShard{1, 3})).has_value());
   EXPECT_EQ(shard_down_frame_id(InstanceShard{1, 3}), "augur/shard/1/3/down");
   EXPECT_FALSE(parse_status_source(shard_down_frame_id(InstanceShard{0, 2})).has_value());
 }
