@@ -75,6 +75,10 @@ TEST(ModelCodec, ErrorsNameFilePathAndRule) {
   EXPECT_EQ(error_of(with("/name", "has space")),
             "models/square.json: /name: name \"has space\" must be 1-64 characters of "
             "[A-Za-z0-9_.-] [augur.model.106]");
+  // A name with control characters in it: shown escaped, so what() keeps its id.
+  EXPECT_EQ(error_of(with("/name", std::string("a\0b\nc", 5))),
+            "models/square.json: /name: name \"a\\x00b\\x0ac\" must be 1-64 characters of "
+            "[A-Za-z0-9_.-] [augur.model.106]");
   EXPECT_EQ(error_of(with("/hmm/A/1/0", "NaN")),
             "models/square.json: /hmm/A/1/0: expected a number, found a string (\"NaN\") "
             "[augur.model.202]");

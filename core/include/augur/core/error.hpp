@@ -14,6 +14,8 @@ namespace augur {
 ///   "<source>: <location>: <rule> [<id>]"
 /// for example
 ///   "models/triangle.json: /hmm/A/2: row sums to 1.2, expected 1 ± 1e-6 [augur.model.204]".
+/// Control characters there (a NUL or a newline quoted from the input) are written as \xNN, so
+/// what() is one whole line; source(), location() and rule() keep them as given.
 class Error : public std::runtime_error {
  public:
   Error(std::string id, std::string source, std::string location, std::string rule);
