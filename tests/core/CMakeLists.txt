@@ -26,7 +26,8 @@ add_executable(augur_core_unit_test
   density_mixture_test.cpp
   density_reference_test.cpp
   density_training_test.cpp
-  density_normalizer_test.cpp)
+  density_normalizer_test.cpp
+  forward_filter_bank_test.cpp)
 target_link_libraries(augur_core_unit_test PRIVATE augur::core GTest::gtest_main GTest::gmock)
 target_compile_definitions(augur_core_unit_test PRIVATE AUGUR_TEST_DATA_DIR="${AUGUR_TEST_DATA_DIR}"
   AUGUR_SHIPPED_MODELS_DIR="${PROJECT_SOURCE_DIR}/plugins/models")

@@ -43,6 +43,16 @@ class ScaleAccumulator {
   double product_ = 1.0;
   int count_ = 0;
 };
+
+/// Everything an online filter knows besides its α̂ (and its log-space buffers): one per
+/// ForwardFilter, one per slot of a ForwardFilterBank.
+struct FilterProgress {
+  std::size_t length = 0;
+  std::size_t log_space_steps = 0;
+  bool impossible = false;
+  bool log_steps = false;  ///< the next step runs in log space
+  ScaleAccumulator log_scale;
+};
 }  // namespace detail
 
 /// Online forward filter (Rabiner 1989, eqs. 19-21 with the scaling of section V.A).
@@ -91,13 +101,13 @@ class ForwardFilter {
   double log_likelihood() const;
 
   /// Number of observations since construction or reset().
-  std::size_t length() const { return length_; }
+  std::size_t length() const { return progress_.length; }
 
   /// Steps since construction or reset() that ran in log space (the linear range did not hold).
-  std::size_t log_space_steps() const { return log_space_steps_; }
+  std::size_t log_space_steps() const { return progress_.log_space_steps; }
 
   /// True once an observation had probability 0.
-  bool impossible() const { return impossible_; }
+  bool impossible() const { return progress_.impossible; }
 
   /// P(q_t = i | O_1..t); π before any observation; all zeros once impossible.
   const Eigen::VectorXd& state_probabilities() const { return alpha_; }
@@ -113,20 +123,77 @@ class ForwardFilter {
   double predict_symbol(int symbol) const;
 
  private:
-  /// P(q_{t+1} = j | O_1..t) = Σ_i α̂_t(i) a_ij (π before any observation), summed in order of i.
-  double next_state_probability(int j) const;
-
   std::shared_ptr<const detail::ForwardTables> tables_;
   detail::LinearStep linear_step_;  ///< the linear step for this N and CPU, chosen at construction
   Eigen::VectorXd alpha_;
   Eigen::VectorXd scratch_;
   Eigen::VectorXd log_alpha_;  ///< log α̂_t, while stepping in log space (empty before the first)
   Eigen::VectorXd log_terms_;  ///< scratch of the log-space step (empty before the first)
-  bool log_steps_ = false;     ///< the next step runs in log space
-  std::size_t log_space_steps_ = 0;
-  std::size_t length_ = 0;
-  bool impossible_ = false;
-  detail::ScaleAccumulator log_scale_;
+  detail::FilterProgress progress_;
+};
+
+/// Many online forward filters of one HMM, each in a *slot*, their α̂ side by side in one block
+/// of memory: for a caller that runs many filters of the same model over the same stream (the
+/// spotter's hypotheses, which begin at different events). Each slot runs ForwardFilter's very
+/// arithmetic, so its log P, α̂ and predictions equal, bit for bit, those of a ForwardFilter fed
+/// the same symbols; only where the state lives differs (one allocation for every slot, stepped
+/// in one pass, instead of three heap blocks per filter).
+///
+/// Slot numbers stay valid until close(); a closed slot's number may be given out again by
+/// open(). Not thread-safe.
+///
+/// Example:
+///   augur::ForwardFilterBank bank(hmm);
+///   std::size_t early = bank.open();
+///   bank.add_to_all(2);                       // early has seen {2}
+///   std::size_t late = bank.open();
+///   bank.add_to_all(1);                       // early {2, 1}, late {1}
+///   double lp = bank.log_likelihood(early);   // as ForwardFilter after observe(2), observe(1)
+class ForwardFilterBank {
+ public:
+  explicit ForwardFilterBank(const Hmm& hmm);
+
+  /// A slot as a new filter (α̂ = π, no observation).
+  std::size_t open();
+  /// Gives the slot up; its number may come back from a later open().
+  void close(std::size_t slot);
+  /// Slots open now.
+  std::size_t num_open() const { return num_open_; }
+
+  /// Adds one observation to one slot, as ForwardFilter::add.
+  /// @throws std::out_of_range when symbol is outside [0, M) (nothing changes then).
+  void add(std::size_t slot, int symbol);
+  /// Adds one observation to every open slot, in one pass.
+  /// @throws std::out_of_range when symbol is outside [0, M) (nothing changes then).
+  void add_to_all(int symbol);
+
+  /// Per slot, as the ForwardFilter members of the same names.
+  double log_likelihood(std::size_t slot) const;
+  std::size_t length(std::size_t slot) const { return progress_[slot].length; }
+  std::size_t log_space_steps(std::size_t slot) const { return progress_[slot].log_space_steps; }
+  bool impossible(std::size_t slot) const { return progress_[slot].impossible; }
+  /// P(q_t = i | O_1..t) of the slot: N values.
+  const double* state_probabilities(std::size_t slot) const {
+    return alpha_.data() + slot * num_states_;
+  }
+  double predict_symbol(std::size_t slot, int symbol) const;
+  void predict_next_symbol(std::size_t slot, double* next_symbol) const;
+
+ private:
+  double* alpha_of(std::size_t slot) { return alpha_.data() + slot * num_states_; }
+  void add_to_slot(std::size_t slot, int symbol);
+
+  std::shared_ptr<const detail::ForwardTables> tables_;
+  detail::LinearStep linear_step_;
+  std::size_t num_states_;
+  std::vector<double> alpha_;                     ///< α̂ of slot s at [s·N, (s + 1)·N)
+  std::vector<detail::FilterProgress> progress_;  ///< per slot
+  std::vector<char> open_;                        ///< per slot
+  std::vector<std::size_t> closed_;               ///< slots to give out again
+  std::vector<Eigen::VectorXd> log_alpha_;        ///< per slot, made at its first log-space step
+  Eigen::VectorXd scratch_;
+  Eigen::VectorXd log_terms_;
+  std::size_t num_open_ = 0;
 };
 
 }  // namespace augur
