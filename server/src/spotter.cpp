@@ -5,6 +5,7 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <stdexcept>
 
 #include "augur/core/density_algorithms.hpp"
 #include "augur/core/recognizer.hpp"
@@ -79,6 +80,15 @@ Spotter::Spotter(const RecognitionPolicy& policy,
       filler_log_f_(filler_log_distribution(models_, num_symbols)),
       filler_densities_(density_models(models_)),
       instances_(models_.size()) {
+  banks_.resize(models_.size());
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    // A symbol model file's filter is core's own (what its session would run); a plugin keeps
+    // its own session, whatever it exports.
+    const registry::Model& model = *models_[i];
+    if (model.kind() == registry::ModelKind::json && model.behavior_model() != nullptr)
+      banks_[i] = std::make_unique<ForwardFilterBank>(model.behavior_model()->hmm);
+    slot_sessions_.push_back(std::make_unique<SlotSession>());
+  }
   // Density models' encoder reports no stop, so their instances are confirmed as they stand.
   confirm_llr_ = filler_densities_.empty() ? policy_.confirm_llr : policy_.density_confirm_llr;
   double states = 0.0;
@@ -121,11 +131,33 @@ const Spotter::Hypothesis* Spotter::find(std::uint64_t id) const {
 }
 
 const registry::Score* Spotter::score(const Hypothesis& h, std::size_t model) const {
-  return h.sessions[model] != nullptr ? &h.sessions[model]->current() : nullptr;
+  const Scoring& scoring = h.scoring[model];
+  if (scoring.session != nullptr) return &scoring.session->current();
+  if (scoring.slot == kNoSlot) return nullptr;
+  if (scoring.score_at != events_) {
+    const int symbol = h.length == 1 ? h.first_symbol : last_symbol_;
+    registry::fill_symbol_score(scoring.score, *models_[model]->behavior_model(), log_p(h, model),
+                                banks_[model]->length(scoring.slot), symbol);
+    scoring.score_at = events_;
+  }
+  return &scoring.score;
 }
 
 double Spotter::log_p(const Hypothesis& h, std::size_t model) const {
-  return h.sessions[model] != nullptr ? h.sessions[model]->current_log_p() : kNegInf;
+  const Scoring& scoring = h.scoring[model];
+  if (scoring.session != nullptr) return scoring.session->current_log_p();
+  if (scoring.slot == kNoSlot) return kNegInf;
+  if (scoring.log_p_at != events_) {
+    scoring.log_p = banks_[model]->log_likelihood(scoring.slot);
+    scoring.log_p_at = events_;
+  }
+  return scoring.log_p;
+}
+
+double Spotter::next_symbol_probability(const Hypothesis& h, std::size_t model, int symbol) const {
+  const Scoring& scoring = h.scoring[model];
+  if (scoring.session != nullptr) return scoring.session->next_symbol_probability(symbol);
+  return banks_[model]->predict_symbol(scoring.slot, symbol);
 }
 
 double Spotter::llr(const Hypothesis& h, std::size_t model) const {
@@ -162,7 +194,7 @@ Spotter::Completion Spotter::completion(const Hypothesis& h, std::size_t model,
                            policy_.min_fraction * models_[model]->entry().expected_length;
   // Without a stop symbol, or at the stop itself, the instance is scored as it stands.
   if (at_stop || stop_symbol_ < 0) return {long_enough, llr(h, model)};
-  const double p_stop = h.sessions[model]->next_symbol_probability(stop_symbol_);
+  const double p_stop = next_symbol_probability(h, model, stop_symbol_);
   if (!(p_stop > 0.0)) return {false, kNegInf};
   // As if the stop came now: the instance O_s..t followed by "stopped", against the filler. A
   // model that expects more of the behavior gives the stop little probability, and so the
@@ -231,17 +263,29 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
   h.start_time = event.leg_start;
   h.length = 1;
   h.filler_log_p = filler_log(event, true);
-  h.sessions.resize(models_.size());
+  h.first_symbol = event.first_symbol;
+  h.scoring.resize(models_.size());
   h.hosted.assign(models_.size(), 0);
   for (std::size_t i = 0; i < models_.size(); ++i) {
-    std::unique_ptr<registry::ScoringSession>& session = h.sessions[i];
-    try {
-      if (session != nullptr) {
-        session->reset();  // a retired JSON session: the same as a new one (see retire())
-      } else {
-        session = models_[i]->create_session();
-        session->set_prediction(registry::Prediction::on_demand);  // read for few hypotheses
+    Scoring& scoring = h.scoring[i];
+    if (banks_[i] != nullptr) {
+      if (event.has_features()) continue;  // a symbol model takes no feature vectors
+      const std::size_t slot = banks_[i]->open();
+      try {
+        banks_[i]->add(slot, event.first_symbol);
+      } catch (const std::exception&) {  // a symbol outside the model's M
+        banks_[i]->close(slot);
+        ++failures;
+        continue;
       }
+      scoring.slot = slot;
+      scoring.log_p_at = scoring.score_at = 0;
+      continue;
+    }
+    std::unique_ptr<registry::ScoringSession>& session = scoring.session;
+    try {
+      session = models_[i]->create_session();
+      session->set_prediction(registry::Prediction::on_demand);  // read for few hypotheses
       if (event.has_features()) {
         session->observe_features(event.first_features.data(),
                                   static_cast<std::size_t>(event.first_features.size()));
@@ -256,20 +300,23 @@ void Spotter::open_hypothesis(const SpotEvent& event, std::uint64_t& failures) {
   hypotheses_.push_back(std::move(h));
 }
 
+void Spotter::release(Hypothesis& h) {
+  // A session is never reused: a plugin's reset is the plugin's own, and creating its session
+  // may fail (and be counted); a density session keeps padded scratch it never resets.
+  for (std::size_t i = 0; i < h.scoring.size(); ++i) {
+    Scoring& scoring = h.scoring[i];
+    scoring.session.reset();
+    if (scoring.slot != kNoSlot) banks_[i]->close(scoring.slot);
+    scoring.slot = kNoSlot;
+  }
+}
+
 void Spotter::retire(Hypothesis&& h) {
+  release(h);
   // At most one hypothesis opens per event, so a few spares serve the steady state; a stop
   // retires every hypothesis at once, and keeping them all would hold each agent's peak memory.
   constexpr std::size_t kMaxSpare = 4;
-  if (spare_.size() >= kMaxSpare) return;  // h's sessions end with it
-  // Only a symbol model file's session is reused: its reset() restores every bit of its state
-  // (ForwardFilter::reset). A plugin's reset is the plugin's own, and creating its session may
-  // fail (and be counted); a density session keeps padded scratch it never resets.
-  for (std::size_t i = 0; i < h.sessions.size(); ++i) {
-    const auto& model = *models_[i];
-    if (model.kind() != registry::ModelKind::json || model.behavior_model() == nullptr)
-      h.sessions[i].reset();
-  }
-  spare_.push_back(std::move(h));
+  if (spare_.size() < kMaxSpare) spare_.push_back(std::move(h));
 }
 
 void Spotter::retire_all() {
@@ -315,12 +362,32 @@ void Spotter::note_end_points(const SpotEvent& event) {
   }
 }
 
+void Spotter::step_banks(int symbol, std::uint64_t& failures) {
+  for (std::size_t i = 0; i < models_.size(); ++i) {
+    if (banks_[i] == nullptr || banks_[i]->num_open() == 0) continue;
+    try {
+      banks_[i]->add_to_all(symbol);
+    } catch (const std::exception&) {  // a symbol outside the model's M: it drops out
+      for (auto& h : hypotheses_) {
+        if (h.scoring[i].slot == kNoSlot) continue;
+        banks_[i]->close(h.scoring[i].slot);
+        h.scoring[i].slot = kNoSlot;
+        ++failures;
+      }
+    }
+  }
+}
+
 void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
   // Every live hypothesis takes the event; then a new one may open at it (at every feature
   // vector: each is a turn).
   const double filler = hypotheses_.empty() ? 0.0 : filler_log(event, false);
+  ++events_;  // every slot's log P and score are due
+  last_symbol_ = event.symbol;
+  if (!event.has_features()) step_banks(event.symbol, failures);
   for (auto& h : hypotheses_) {
-    for (auto& session : h.sessions) {
+    for (auto& scoring : h.scoring) {
+      std::unique_ptr<registry::ScoringSession>& session = scoring.session;
       if (session == nullptr) continue;
       try {
         if (event.has_features()) {
@@ -435,9 +502,10 @@ void Spotter::prune() {
   const auto removable = [&](const Hypothesis& h) {
     if (attached(h.id)) return false;
     if (h.length > max_length_) return true;
-    return std::none_of(h.sessions.begin(), h.sessions.end(), [](const auto& session) {
-      return session != nullptr && !std::isinf(session->current_log_p());
-    });
+    for (std::size_t i = 0; i < models_.size(); ++i) {
+      if (!std::isinf(log_p(h, i))) return false;  // -inf where not scored
+    }
+    return true;
   };
   // Keeps the order of those that stay (oldest first), as std::remove_if would.
   std::size_t kept = 0;
@@ -538,10 +606,47 @@ const Spotter::View* Spotter::leading() {
   view.scores.clear();
   view.sessions.clear();
   for (std::size_t i = 0; i < models_.size(); ++i) {
-    view.scores.push_back(score(*lead, i));
-    view.sessions.push_back(lead->sessions[i].get());
+    const Scoring& scoring = lead->scoring[i];
+    const registry::Score* s = score(*lead, i);
+    view.scores.push_back(s);
+    if (scoring.slot != kNoSlot) {
+      slot_sessions_[i]->show(*banks_[i], scoring.slot, *s, models_[i]->num_symbols());
+      view.sessions.push_back(slot_sessions_[i].get());
+    } else {
+      view.sessions.push_back(scoring.session.get());
+    }
   }
   return &view;
+}
+
+void Spotter::SlotSession::show(const ForwardFilterBank& bank, std::size_t slot,
+                                const registry::Score& score, int num_symbols) {
+  bank_ = &bank;
+  slot_ = slot;
+  score_ = &score;
+  num_symbols_ = num_symbols;
+}
+
+const registry::Score& Spotter::SlotSession::observe(int) {
+  throw std::logic_error("a spotter's view of a hypothesis takes no events");
+}
+
+std::optional<registry::Score> Spotter::SlotSession::observe_sample(const TrackSample&) {
+  throw std::logic_error("a spotter's view of a hypothesis takes no events");
+}
+
+void Spotter::SlotSession::reset() {
+  throw std::logic_error("a spotter's view of a hypothesis cannot be reset");
+}
+
+double Spotter::SlotSession::next_symbol_probability(int symbol) const {
+  if (symbol < 0 || symbol >= num_symbols_) return 0.0;
+  return bank_->predict_symbol(slot_, symbol);
+}
+
+void Spotter::SlotSession::predict_next_symbol(std::vector<double>& next_symbol) const {
+  next_symbol.resize(static_cast<std::size_t>(num_symbols_));
+  bank_->predict_next_symbol(slot_, next_symbol.data());
 }
 
 }  // namespace augur::server

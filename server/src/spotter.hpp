@@ -7,9 +7,11 @@
 #include <cstdint>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <utility>
 #include <vector>
 
+#include "augur/core/forward_filter.hpp"
 #include "augur/registry/registry.hpp"
 #include "config.hpp"
 #include "estimate.hpp"
@@ -56,6 +58,9 @@ struct SpotEvent {
 ///    fitting (LLR < start_llr, log P = -inf, too long) before it was confirmed.
 ///
 /// Memory and time per event are bounded: O(max_hypotheses · Σ_i N_i²).
+/// A symbol model file's hypotheses are slots of one augur::ForwardFilterBank per model (their α̂
+/// side by side, stepped in one pass: the same bits as a session each); plugins and density
+/// models get a scoring session per hypothesis.
 /// Not thread-safe: owned by one shard thread.
 class Spotter {
  public:
@@ -90,13 +95,46 @@ class Spotter {
   std::size_t num_hypotheses() const { return hypotheses_.size(); }
 
  private:
+  static constexpr std::size_t kNoSlot = std::numeric_limits<std::size_t>::max();
+  /// One model on one hypothesis: a slot of the model's bank, or a session of its own.
+  struct Scoring {
+    std::unique_ptr<registry::ScoringSession> session;  ///< plugins and density models
+    std::size_t slot = kNoSlot;                         ///< symbol model files: in banks_[model]
+    // A slot's log P and score, formed when read (as a session's add_symbol() leaves them):
+    // each is current when its stamp is the spotter's events_.
+    mutable double log_p = 0.0;
+    mutable std::uint64_t log_p_at = 0;
+    mutable registry::Score score;
+    mutable std::uint64_t score_at = 0;
+    bool live() const { return session != nullptr || slot != kNoSlot; }
+  };
   struct Hypothesis {
     std::uint64_t id = 0;
     double start_time = 0.0;  ///< s, when its first leg began
     std::size_t length = 0;   ///< events
     double filler_log_p = 0.0;
-    std::vector<std::unique_ptr<registry::ScoringSession>> sessions;  ///< per model
-    std::vector<char> hosted;  ///< per model: an instance of it began here (never a second one)
+    int first_symbol = -1;         ///< its first event's symbol (as a first turn)
+    std::vector<Scoring> scoring;  ///< per model
+    std::vector<char> hosted;      ///< per model: an instance of it began here (never a second one)
+  };
+  /// A bank slot as a read-only scoring session, for View::sessions (the estimate reads its
+  /// score and prediction); it changes nothing, and the calls that would throw std::logic_error.
+  class SlotSession final : public registry::ScoringSession {
+   public:
+    void show(const ForwardFilterBank& bank, std::size_t slot, const registry::Score& score,
+              int num_symbols);
+    const registry::Score& observe(int) override;
+    std::optional<registry::Score> observe_sample(const TrackSample&) override;
+    void reset() override;
+    const registry::Score& current() const override { return *score_; }
+    double next_symbol_probability(int symbol) const override;
+    void predict_next_symbol(std::vector<double>& next_symbol) const override;
+
+   private:
+    const ForwardFilterBank* bank_ = nullptr;
+    std::size_t slot_ = 0;
+    const registry::Score* score_ = nullptr;
+    int num_symbols_ = 0;
   };
   /// Where a confirmed instance could end, and its figures there.
   struct EndPoint {
@@ -128,7 +166,13 @@ class Spotter {
 
   Hypothesis* find(std::uint64_t id);
   const Hypothesis* find(std::uint64_t id) const;
-  /// log P of the model's session on the hypothesis; -inf without a session.
+  /// Steps every hypothesis's slot of every bank by the event's symbol.
+  void step_banks(int symbol, std::uint64_t& failures);
+  /// Gives up the hypothesis's slots and sessions (it keeps its storage).
+  void release(Hypothesis& h);
+  /// P(O_{t+1} = symbol | O_1..t) of the model on the hypothesis (it must be live).
+  double next_symbol_probability(const Hypothesis& h, std::size_t model, int symbol) const;
+  /// log P of the model on the hypothesis; -inf where it is not scored.
   double log_p(const Hypothesis& h, std::size_t model) const;
   double llr(const Hypothesis& h, std::size_t model) const;
   /// The exclusive posterior of every model on the hypothesis, in models() order: a view of
@@ -155,8 +199,7 @@ class Spotter {
   void emit(std::size_t model, const Instance& instance, const char* state, const Stamp& stamp,
             std::vector<DetectionRecord>& detections) const;
   void open_hypothesis(const SpotEvent& event, std::uint64_t& failures);
-  /// Keeps a hypothesis that goes, so that the next one to open reuses its sessions (see
-  /// open_hypothesis) and storage.
+  /// Keeps a hypothesis that goes, so that the next one to open reuses its storage.
   void retire(Hypothesis&& h);
   /// Retires every hypothesis.
   void retire_all();
@@ -170,6 +213,10 @@ class Spotter {
   int stop_symbol_ = -1;
   std::size_t max_length_ = 0;
   double confirm_llr_ = 0.0;  ///< policy_.confirm_llr, or density_confirm_llr for density models
+  /// Per model: the filters of every hypothesis, for a symbol model file; nullptr otherwise.
+  std::vector<std::unique_ptr<ForwardFilterBank>> banks_;
+  /// Per model: leading()'s view of a bank slot.
+  std::vector<std::unique_ptr<SlotSession>> slot_sessions_;
   std::vector<double> filler_log_f_;  ///< log f(o), per symbol
   /// The density models whose states make the filler of feature vectors.
   std::vector<std::shared_ptr<const DensityBehaviorModel>> filler_densities_;
@@ -180,7 +227,7 @@ class Spotter {
   /// log f of the event as it comes (`as_first`: as a behavior's first event).
   double filler_log(const SpotEvent& event, bool as_first);
   std::vector<Hypothesis> hypotheses_;  ///< oldest first
-  std::vector<Hypothesis> spare_;       ///< retired, their storage and reusable sessions kept
+  std::vector<Hypothesis> spare_;       ///< retired, their storage kept
   std::vector<Instance> instances_;     ///< per model
   // Buffers reused from event to event, so that scoring an event allocates nothing.
   mutable std::vector<double> log_p_scratch_;               ///< posteriors(): log P per model
@@ -188,6 +235,8 @@ class Spotter {
   std::vector<std::pair<double, std::size_t>> candidates_;  ///< confirm_instances()
   View lead_view_;                                          ///< leading()
   std::uint64_t next_id_ = 1;
+  std::uint64_t events_ = 1;  ///< events scored, plus one (0: a stamp no value has)
+  int last_symbol_ = -1;      ///< the last event's symbol
   Stamp last_stamp_;
   bool after_stop_ = false;
   double found_until_any_ =

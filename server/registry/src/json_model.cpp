@@ -18,7 +18,6 @@
 #include "loaders.hpp"
 
 namespace augur::registry::detail {
-namespace {
 
 /// The score after t events with log P `log_p` under `behavior` (either kind of model): the
 /// paper's L_i with the normaliser's growth past its table, t / T_i and the threshold.
@@ -35,6 +34,8 @@ void fill_score(Score& score, const Behavior& behavior, double log_p, std::size_
   score.length = t;
   score.symbol = symbol;
 }
+
+namespace {
 
 /// One agent under one JSON model: core's online forward filter plus the paper's L_i.
 class JsonSession final : public ScoringSession {
@@ -293,3 +294,12 @@ std::shared_ptr<const Model> load_json_model(const std::string& path,
 }
 
 }  // namespace augur::registry::detail
+
+namespace augur::registry {
+
+void fill_symbol_score(Score& score, const BehaviorModel& behavior, double log_p, std::size_t t,
+                       int symbol) {
+  detail::fill_score(score, behavior, log_p, t, symbol, 0.0);
+}
+
+}  // namespace augur::registry

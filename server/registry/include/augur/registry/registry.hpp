@@ -83,6 +83,12 @@ struct Score {
   std::vector<double> next_symbol;
 };
 
+/// Fills `score` (all but next_symbol) as a symbol model file's session does after t events with
+/// log P `log_p`, the last of them `symbol`: the paper's L_i, t / T_i and the threshold. For a
+/// host that runs such a model's filter itself (the spotter's augur::ForwardFilterBank).
+void fill_symbol_score(Score& score, const BehaviorModel& behavior, double log_p, std::size_t t,
+                       int symbol);
+
 /// When a session forms Score::next_symbol (ScoringSession::set_prediction).
 enum class Prediction {
   every_event,  ///< observe() and reset() form it (the default)
