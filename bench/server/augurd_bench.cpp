@@ -426,6 +426,9 @@ int main(int argc, char** argv) {
     bool episodes;
     bool listener_intake;  // false: --listener-intake false (the ingest thread takes everything)
   };
+  // AUGURD=PATH runs another build of augurd (to compare two builds, run after run).
+  const char* augurd_override = std::getenv("AUGURD");
+  const std::string augurd_path = augurd_override != nullptr ? augurd_override : AUGURD_PATH;
   for (const Configuration configuration :
        {Configuration{2, false, true}, Configuration{2, false, false},
         Configuration{0, false, true}, Configuration{0, false, false},
@@ -435,7 +438,7 @@ int main(int argc, char** argv) {
     const int run_domain = domain + 10 + workers + (configuration.episodes ? 5 : 0) +
                            (configuration.listener_intake ? 0 : 1);
     const std::string trace_path = dir + "/trace" + std::to_string(run_domain) + ".csv";
-    std::vector<std::string> daemon_argv{AUGURD_PATH,
+    std::vector<std::string> daemon_argv{augurd_path,
                                          "--models",
                                          dir + "/models",
                                          "--domain",

@@ -44,9 +44,9 @@ void expect_slot_equals_filter(const ForwardFilterBank& bank, std::size_t slot,
   }
 }
 
-// Slots open at random events and close at random, under models of 1 to 20 states (the fixed
-// steps up to 16 and the general one beyond), sparse enough that uniformly drawn symbols make
-// some slots impossible.
+// Slots open at random events and close at random (some ten open at a time), under models of 1 to
+// 20 states (the fixed steps up to 16 and the general one beyond), sparse enough that uniformly
+// drawn symbols make some slots impossible.
 TEST(ForwardFilterBank, EverySlotEqualsItsOwnFilterBitForBit) {
   std::mt19937_64 rng(41);
   for (int trial = 0; trial < 24; ++trial) {
@@ -56,7 +56,7 @@ TEST(ForwardFilterBank, EverySlotEqualsItsOwnFilterBitForBit) {
     ForwardFilterBank bank(hmm);
     std::map<std::size_t, std::unique_ptr<ForwardFilter>> filters;  // by slot
     std::uniform_int_distribution<int> symbol_of(0, m - 1);
-    std::bernoulli_distribution opens(0.3), closes(0.08);
+    std::bernoulli_distribution opens(0.5), closes(0.05);
     std::size_t impossible_seen = 0;
     for (int t = 0; t < 150; ++t) {
       const int symbol = symbol_of(rng);
@@ -119,6 +119,32 @@ TEST(ForwardFilterBank, LogSpaceStepsAsTheFilterTakesThem) {
   const std::size_t again = bank.open();
   EXPECT_EQ(again, first);
   expect_slot_equals_filter(bank, again, ForwardFilter(hmm), hmm, "the reopened slot");
+}
+
+// Five slots stepped together where every step after the first must leave the linear range: each
+// takes the filter's log-space step, with the filter's bits.
+TEST(ForwardFilterBank, SlotsSteppedTogetherTakeLogSpaceSteps) {
+  Eigen::VectorXd pi(3);
+  pi << 1.0, 0.0, 0.0;
+  Eigen::MatrixXd A(3, 3);
+  A << 0.0, 1e-300, 1.0 - 1e-300, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0;
+  Eigen::MatrixXd B(3, 3);
+  B << 1.0, 0.0, 0.0, 0.0, 1e-20, 1.0 - 1e-20, 0.0, 1.0, 0.0;
+  const Hmm hmm(pi, A, B);
+  ForwardFilterBank bank(hmm);
+  std::vector<std::size_t> slots;
+  std::vector<ForwardFilter> filters;
+  for (int k = 0; k < 5; ++k) {
+    slots.push_back(bank.open());
+    filters.emplace_back(hmm);
+  }
+  for (int symbol : {0, 1, 1, 2}) {
+    bank.add_to_all(symbol);
+    for (ForwardFilter& filter : filters) filter.add(symbol);
+    for (std::size_t k = 0; k < slots.size(); ++k)
+      expect_slot_equals_filter(bank, slots[k], filters[k], hmm, "slot " + std::to_string(k));
+  }
+  EXPECT_EQ(bank.log_space_steps(slots[4]), 3u);
 }
 
 // A symbol out of range throws with the range and changes no slot.
