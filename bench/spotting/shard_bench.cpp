@@ -3,11 +3,13 @@
 // detection written out in full (hex floats), so that two builds can be compared bit for bit.
 //
 // Usage: shard_bench [--mode continuous|episodes] [--traffic ingest|wander] [--agents 1000]
-//                    [--frames 600] [--models DIR] [--dump FILE]
+//                    [--frames 600] [--models DIR] [--dump FILE] [--evict-mb MB]
 // Without --models: the 6 random heading-change models of augurd_ingest_bench (seed 1000).
 // "ingest" traffic is augurd_ingest_bench's (straight legs of 10 frames, turning ±90°); "wander"
 // gives each agent legs of 2-12 s, turns of any size, now and then a stop, and rectangles
-// (seeded).
+// (seeded). --evict-mb writes that many MB between frames, outside the timed part, so that each
+// frame finds the shard's data out of the caches: with --agents 1, the cost of one event as a
+// 10 Hz sensor's frame meets it in augurd (augurd_bench's score stage), without DDS.
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -118,7 +120,7 @@ std::pair<double, double> ingest_velocity(std::uint64_t agent, std::uint64_t fra
 int main(int argc, char** argv) {
   CLI::App app{"Times frames of tracks through one augurd shard (no DDS)"};
   std::string mode = "continuous", traffic = "ingest", models_dir, dump;
-  std::size_t agents = 1000, frames = 600, warm_up = 100;
+  std::size_t agents = 1000, frames = 600, warm_up = 100, evict_mb = 0;
   app.add_option("--mode", mode, "recognition mode: continuous or episodes");
   app.add_option("--traffic", traffic, "ingest or wander");
   app.add_option("--agents", agents, "tracks per frame");
@@ -126,6 +128,7 @@ int main(int argc, char** argv) {
   app.add_option("--warm-up", warm_up, "frames before timing starts");
   app.add_option("--models", models_dir, "models directory (default: 6 random models)");
   app.add_option("--dump", dump, "write every estimate and detection to this file");
+  app.add_option("--evict-mb", evict_mb, "MB written between frames (0: none), to time cold events");
   CLI11_PARSE(app, argc, argv);
 
   const std::string temp =
@@ -159,6 +162,7 @@ int main(int argc, char** argv) {
   augur::server::TrackBatch frame;
   frame.tracks.resize(agents);
   frame.frame_ids.push_back(frame_id);
+  std::vector<unsigned char> evictor(evict_mb << 20);
   std::chrono::steady_clock::duration timed{};
   std::uint64_t events_before = 0;
   for (std::size_t f = 0; f < warm_up + frames; ++f) {
@@ -178,6 +182,8 @@ int main(int argc, char** argv) {
       track.frame_id = frame_id.get();
     }
     augur::server::ShardMessage message = frame;
+    volatile unsigned char* evict = evictor.data();  // stores the compiler must keep
+    for (std::size_t i = 0; i < evictor.size(); i += 64) evict[i] = static_cast<unsigned char>(f);
     const auto start = std::chrono::steady_clock::now();
     shard.handle(message, now);
     if (f >= warm_up) timed += std::chrono::steady_clock::now() - start;

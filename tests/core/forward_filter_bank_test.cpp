@@ -93,16 +93,10 @@ TEST(ForwardFilterBank, EverySlotEqualsItsOwnFilterBitForBit) {
   }
 }
 
-// The model of LinearRange.AModelThatNeedsLogSpaceStillGetsIt (forward_filter_test.cpp): its
-// slots step in log space exactly where the filter does, with the same bits.
+// Under test::log_space_hmm() a slot steps in log space exactly where the filter does, with the
+// same bits.
 TEST(ForwardFilterBank, LogSpaceStepsAsTheFilterTakesThem) {
-  Eigen::VectorXd pi(3);
-  pi << 1.0, 0.0, 0.0;
-  Eigen::MatrixXd A(3, 3);
-  A << 0.0, 1e-300, 1.0 - 1e-300, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0;
-  Eigen::MatrixXd B(3, 3);
-  B << 1.0, 0.0, 0.0, 0.0, 1e-20, 1.0 - 1e-20, 0.0, 1.0, 0.0;
-  const Hmm hmm(pi, A, B);
+  const Hmm hmm = test::log_space_hmm();
   ForwardFilterBank bank(hmm);
   const std::size_t first = bank.open();
   const std::size_t second = bank.open();
@@ -124,13 +118,7 @@ TEST(ForwardFilterBank, LogSpaceStepsAsTheFilterTakesThem) {
 // Five slots stepped together where every step after the first must leave the linear range: each
 // takes the filter's log-space step, with the filter's bits.
 TEST(ForwardFilterBank, SlotsSteppedTogetherTakeLogSpaceSteps) {
-  Eigen::VectorXd pi(3);
-  pi << 1.0, 0.0, 0.0;
-  Eigen::MatrixXd A(3, 3);
-  A << 0.0, 1e-300, 1.0 - 1e-300, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0;
-  Eigen::MatrixXd B(3, 3);
-  B << 1.0, 0.0, 0.0, 0.0, 1e-20, 1.0 - 1e-20, 0.0, 1.0, 0.0;
-  const Hmm hmm(pi, A, B);
+  const Hmm hmm = test::log_space_hmm();
   ForwardFilterBank bank(hmm);
   std::vector<std::size_t> slots;
   std::vector<ForwardFilter> filters;

@@ -217,13 +217,7 @@ TEST(LinearRange, OneTinyTransitionStaysLinear) {
 // state 1 emits, makes log P depend on it: those steps must run in log space, and long double
 // arithmetic (where both are normal numbers) checks that nothing was rounded away.
 TEST(LinearRange, AModelThatNeedsLogSpaceStillGetsIt) {
-  Eigen::VectorXd pi(3);
-  pi << 1.0, 0.0, 0.0;
-  Eigen::MatrixXd A(3, 3);
-  A << 0.0, 1e-300, 1.0 - 1e-300, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0;
-  Eigen::MatrixXd B(3, 3);
-  B << 1.0, 0.0, 0.0, 0.0, 1e-20, 1.0 - 1e-20, 0.0, 1.0, 0.0;
-  const Hmm hmm(pi, A, B);
+  const Hmm hmm = test::log_space_hmm();
   for (const Sequence& sequence : {Sequence{0, 1, 2}, Sequence{0, 1, 1, 2}, Sequence{0, 1, 1}}) {
     ForwardFilter filter(hmm);
     for (int symbol : sequence) filter.add(symbol);

@@ -167,4 +167,18 @@ inline double brute_force_probability(const Hmm& hmm, const Sequence& sequence) 
   return total;
 }
 
+/// A model that needs log space: state 1 is entered only at the second step, through a_01 =
+/// 1e-300, and emits symbol 1 at 1e-20, so after 0, 1 its probability is 1e-320 (subnormal in
+/// linear arithmetic) and after a second 1 it is 1e-340, below every double; symbol 2 is emitted
+/// by state 1 alone. Every step after the first of 0, 1, 1, 2 runs in log space.
+inline Hmm log_space_hmm() {
+  Eigen::VectorXd pi(3);
+  pi << 1.0, 0.0, 0.0;
+  Eigen::MatrixXd A(3, 3);
+  A << 0.0, 1e-300, 1.0 - 1e-300, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0;
+  Eigen::MatrixXd B(3, 3);
+  B << 1.0, 0.0, 0.0, 0.0, 1e-20, 1.0 - 1e-20, 0.0, 1.0, 0.0;
+  return Hmm(pi, A, B);
+}
+
 }  // namespace augur::test
