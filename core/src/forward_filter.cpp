@@ -61,41 +61,17 @@ detail::LinearStep linear_step_for(int num_states) {
   return has_avx2 ? general_linear_step_avx2 : general_linear_step_baseline;
 }
 
-/// One observation of one online filter (ForwardFilter::add, and each slot of a
-/// ForwardFilterBank): the linear step where its result is in range, else a log-space step.
-/// Returns true when the new α̂ is in `scratch` (the caller swaps or copies it into `alpha`),
-/// false when `alpha` holds it already. Cloned for AVX2 where the CPU has it (FMA stays off, so
-/// every clone gives the same bits).
-AUGUR_AVX2_CLONES bool filter_add(const detail::ForwardTables& tables,
-                                  detail::LinearStep linear_step, detail::FilterProgress& progress,
-                                  double* alpha, double* scratch, Eigen::VectorXd& log_alpha,
-                                  Eigen::VectorXd& log_terms, int symbol) {
-  if (symbol < 0 || symbol >= tables.num_symbols)
-    detail::check_symbol(symbol, tables.num_symbols);  // throws std::out_of_range
-  ++progress.length;
-  if (progress.impossible) return false;
+/// filter_add's log-space step, apart so that the linear step's path stays short: from the
+/// linear α̂ when the step before was linear (its result was out of range), else from log α̂.
+/// Returns false (alpha holds the new α̂).
+AUGUR_AVX2_CLONES __attribute__((noinline)) bool filter_add_in_log_space(
+    const detail::ForwardTables& tables, detail::FilterProgress& progress, double* alpha,
+    double* scratch, Eigen::VectorXd& log_alpha, Eigen::VectorXd& log_terms, int symbol) {
   const int n = tables.num_states;
   if (!progress.log_steps) {
-    // The linear step, kept when its result is in the linear range (forward_step.hpp).
-    bool in_range = false;
-    double scale = 0.0;
-    if (progress.length > 1) {
-      scale = linear_step(tables, alpha, symbol, scratch, in_range);
-    } else if (tables.first_step_linear[symbol]) {
-      scale = detail::forward_first(tables, symbol, scratch, in_range);
-    }
-    if (in_range) {
-      if (!(scale > 0.0)) {  // in the linear range a zero scale is a real zero
-        progress.impossible = true;
-        std::fill(alpha, alpha + n, 0.0);
-        return false;
-      }
-      progress.log_scale.add(scale);
-      return true;
-    }
-    // Not in range: this step runs in log space, from α̂_{t-1} (normal numbers, so their logs are
-    // exact to rounding: it came from a step in range, from exp of a log-space α̂ clearly in
-    // range, or is π). Most filters never get here, so the log-space buffers are made now.
+    // From α̂_{t-1} (normal numbers, so their logs are exact to rounding: it came from a step in
+    // range, from exp of a log-space α̂ clearly in range, or is π). Most filters never get here,
+    // so the log-space buffers are made now.
     if (log_alpha.size() != n) {
       log_alpha.resize(n);
       log_terms.resize(n);
@@ -135,6 +111,44 @@ AUGUR_AVX2_CLONES bool filter_add(const detail::ForwardTables& tables,
   }
   if (linear_next) progress.log_steps = false;
   return false;
+}
+
+/// One observation of one online filter (ForwardFilter::add, and each slot of a
+/// ForwardFilterBank): the linear step where its result is in range, else a log-space step.
+/// Returns true when the new α̂ is in `scratch` (the caller swaps or copies it into `alpha`),
+/// false when `alpha` holds it already. Inlined into its callers, which are cloned for AVX2 where
+/// the CPU has it (FMA stays off, so every clone gives the same bits).
+__attribute__((always_inline)) inline bool filter_add(const detail::ForwardTables& tables,
+                                                      detail::LinearStep linear_step,
+                                                      detail::FilterProgress& progress,
+                                                      double* alpha, double* scratch,
+                                                      Eigen::VectorXd& log_alpha,
+                                                      Eigen::VectorXd& log_terms, int symbol) {
+  if (symbol < 0 || symbol >= tables.num_symbols)
+    detail::check_symbol(symbol, tables.num_symbols);  // throws std::out_of_range
+  ++progress.length;
+  if (progress.impossible) return false;
+  if (!progress.log_steps) {
+    // The linear step, kept when its result is in the linear range (forward_step.hpp).
+    bool in_range = false;
+    double scale = 0.0;
+    if (progress.length > 1) {
+      scale = linear_step(tables, alpha, symbol, scratch, in_range);
+    } else if (tables.first_step_linear[symbol]) {
+      scale = detail::forward_first(tables, symbol, scratch, in_range);
+    }
+    if (in_range) {
+      if (!(scale > 0.0)) {  // in the linear range a zero scale is a real zero
+        progress.impossible = true;
+        std::fill(alpha, alpha + tables.num_states, 0.0);
+        return false;
+      }
+      progress.log_scale.add(scale);
+      return true;
+    }
+  }
+  // Not in range, or already stepping in log space.
+  return filter_add_in_log_space(tables, progress, alpha, scratch, log_alpha, log_terms, symbol);
 }
 
 double filter_log_likelihood(const detail::FilterProgress& progress) {
@@ -193,7 +207,7 @@ void ForwardFilter::reset() {
   progress_ = detail::FilterProgress();
 }
 
-void ForwardFilter::add(int symbol) {
+AUGUR_AVX2_CLONES void ForwardFilter::add(int symbol) {
   if (filter_add(*tables_, linear_step_, progress_, alpha_.data(), scratch_.data(), log_alpha_,
                  log_terms_, symbol)) {
     alpha_.swap(scratch_);
@@ -255,7 +269,7 @@ void ForwardFilterBank::close(std::size_t slot) {
   --num_open_;
 }
 
-void ForwardFilterBank::add_to_slot(std::size_t slot, int symbol) {
+AUGUR_AVX2_CLONES void ForwardFilterBank::add_to_slot(std::size_t slot, int symbol) {
   double* alpha = alpha_of(slot);
   if (filter_add(*tables_, linear_step_, progress_[slot], alpha, scratch_.data(), log_alpha_[slot],
                  log_terms_, symbol)) {
