@@ -157,6 +157,7 @@ double Spotter::log_p(const Hypothesis& h, std::size_t model) const {
 double Spotter::next_symbol_probability(const Hypothesis& h, std::size_t model, int symbol) const {
   const Scoring& scoring = h.scoring[model];
   if (scoring.session != nullptr) return scoring.session->next_symbol_probability(symbol);
+  if (symbol < 0 || symbol >= models_[model]->num_symbols()) return 0.0;  // as a session's
   return banks_[model]->predict_symbol(scoring.slot, symbol);
 }
 

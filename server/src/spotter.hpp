@@ -106,7 +106,6 @@ class Spotter {
     mutable std::uint64_t log_p_at = 0;
     mutable registry::Score score;
     mutable std::uint64_t score_at = 0;
-    bool live() const { return session != nullptr || slot != kNoSlot; }
   };
   struct Hypothesis {
     std::uint64_t id = 0;
@@ -118,7 +117,7 @@ class Spotter {
     std::vector<char> hosted;      ///< per model: an instance of it began here (never a second one)
   };
   /// A bank slot as a read-only scoring session, for View::sessions (the estimate reads its
-  /// score and prediction); it changes nothing, and the calls that would throw std::logic_error.
+  /// score and prediction): observe(), observe_sample() and reset() throw std::logic_error.
   class SlotSession final : public registry::ScoringSession {
    public:
     void show(const ForwardFilterBank& bank, std::size_t slot, const registry::Score& score,
