@@ -269,7 +269,7 @@ void ForwardFilterBank::close(std::size_t slot) {
   --num_open_;
 }
 
-AUGUR_AVX2_CLONES void ForwardFilterBank::add_to_slot(std::size_t slot, int symbol) {
+AUGUR_AVX2_CLONES void ForwardFilterBank::add(std::size_t slot, int symbol) {
   double* alpha = alpha_of(slot);
   if (filter_add(*tables_, linear_step_, progress_[slot], alpha, scratch_.data(), log_alpha_[slot],
                  log_terms_, symbol)) {
@@ -277,15 +277,11 @@ AUGUR_AVX2_CLONES void ForwardFilterBank::add_to_slot(std::size_t slot, int symb
   }
 }
 
-void ForwardFilterBank::add(std::size_t slot, int symbol) {
-  add_to_slot(slot, symbol);  // throws before it changes anything
-}
-
 void ForwardFilterBank::add_to_all(int symbol) {
   if (symbol < 0 || symbol >= tables_->num_symbols)
     detail::check_symbol(symbol, tables_->num_symbols);  // throws std::out_of_range
   for (std::size_t slot = 0; slot < open_.size(); ++slot) {
-    if (open_[slot] != 0) add_to_slot(slot, symbol);
+    if (open_[slot] != 0) add(slot, symbol);
   }
 }
 

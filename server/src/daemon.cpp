@@ -44,11 +44,6 @@ std::shared_ptr<const std::string> shared_frame_id(const char* frame_id) {
   return std::make_shared<const std::string>(frame_id != nullptr ? frame_id : "");
 }
 
-/// "K/N" for shard K of N.
-std::string shard_text(const InstanceShard& shard) {
-  return std::to_string(shard.index) + "/" + std::to_string(shard.count);
-}
-
 std::int64_t steady_now_ns() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())

@@ -43,9 +43,12 @@ std::optional<StatusSource> parse_status_source(std::string_view frame_id) {
   return std::nullopt;  // a shard-down notice, or unknown
 }
 
+std::string shard_text(InstanceShard shard) {
+  return std::to_string(shard.index) + "/" + std::to_string(shard.count);
+}
+
 std::string status_frame_id(InstanceShard shard) {
-  return std::string(kShardPrefix) + std::to_string(shard.index) + "/" +
-         std::to_string(shard.count);
+  return std::string(kShardPrefix) + shard_text(shard);
 }
 
 std::string shard_down_frame_id(InstanceShard down) {

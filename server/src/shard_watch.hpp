@@ -24,6 +24,8 @@ struct StatusSource {
 /// (".../down") and anything else.
 std::optional<StatusSource> parse_status_source(std::string_view frame_id);
 
+/// "K/N" for shard K of N, as logs and frame ids write it.
+std::string shard_text(InstanceShard shard);
 /// header.frame_id of a sharded instance's status: "augur/shard/K/N" (a standby adds its role).
 std::string status_frame_id(InstanceShard shard);
 /// header.frame_id of the notice that shard `down` of the set is down: "augur/shard/K/N/down".

@@ -87,6 +87,8 @@ Spotter::Spotter(const RecognitionPolicy& policy,
     const registry::Model& model = *models_[i];
     if (model.kind() == registry::ModelKind::json && model.behavior_model() != nullptr)
       banks_[i] = std::make_unique<ForwardFilterBank>(model.behavior_model()->hmm);
+    else
+      has_sessions_ = true;
     slot_sessions_.push_back(std::make_unique<SlotSession>());
   }
   // Density models' encoder reports no stop, so their instances are confirmed as they stand.
@@ -379,6 +381,24 @@ void Spotter::step_banks(int symbol, std::uint64_t& failures) {
   }
 }
 
+void Spotter::step_sessions(Hypothesis& h, const SpotEvent& event, std::uint64_t& failures) {
+  for (auto& scoring : h.scoring) {
+    std::unique_ptr<registry::ScoringSession>& session = scoring.session;
+    if (session == nullptr) continue;
+    try {
+      if (event.has_features()) {
+        session->observe_features(event.features.data(),
+                                  static_cast<std::size_t>(event.features.size()));
+      } else {
+        session->add_symbol(event.symbol);  // its score is formed where it is read
+      }
+    } catch (const std::exception&) {
+      session.reset();
+      ++failures;
+    }
+  }
+}
+
 void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
   // Every live hypothesis takes the event; then a new one may open at it (at every feature
   // vector: each is a turn).
@@ -387,21 +407,7 @@ void Spotter::extend(const SpotEvent& event, std::uint64_t& failures) {
   last_symbol_ = event.symbol;
   if (!event.has_features()) step_banks(event.symbol, failures);
   for (auto& h : hypotheses_) {
-    for (auto& scoring : h.scoring) {
-      std::unique_ptr<registry::ScoringSession>& session = scoring.session;
-      if (session == nullptr) continue;
-      try {
-        if (event.has_features()) {
-          session->observe_features(event.features.data(),
-                                    static_cast<std::size_t>(event.features.size()));
-        } else {
-          session->add_symbol(event.symbol);  // its score is formed where it is read
-        }
-      } catch (const std::exception&) {
-        session.reset();
-        ++failures;
-      }
-    }
+    if (has_sessions_) step_sessions(h, event, failures);
     h.filler_log_p += filler;
     ++h.length;
   }

@@ -165,6 +165,8 @@ class Spotter {
 
   Hypothesis* find(std::uint64_t id);
   const Hypothesis* find(std::uint64_t id) const;
+  /// Steps the hypothesis's sessions by the event (a session that throws is dropped and counted).
+  void step_sessions(Hypothesis& h, const SpotEvent& event, std::uint64_t& failures);
   /// Steps every hypothesis's slot of every bank by the event's symbol.
   void step_banks(int symbol, std::uint64_t& failures);
   /// Gives up the hypothesis's slots and sessions (it keeps its storage).
@@ -214,6 +216,7 @@ class Spotter {
   double confirm_llr_ = 0.0;  ///< policy_.confirm_llr, or density_confirm_llr for density models
   /// Per model: the filters of every hypothesis, for a symbol model file; nullptr otherwise.
   std::vector<std::unique_ptr<ForwardFilterBank>> banks_;
+  bool has_sessions_ = false;  ///< some model scores with a session per hypothesis (no bank)
   /// Per model: leading()'s view of a bank slot.
   std::vector<std::unique_ptr<SlotSession>> slot_sessions_;
   std::vector<double> filler_log_f_;  ///< log f(o), per symbol

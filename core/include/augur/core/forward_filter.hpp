@@ -181,7 +181,6 @@ class ForwardFilterBank {
 
  private:
   double* alpha_of(std::size_t slot) { return alpha_.data() + slot * num_states_; }
-  void add_to_slot(std::size_t slot, int symbol);
 
   std::shared_ptr<const detail::ForwardTables> tables_;
   detail::LinearStep linear_step_;
